@@ -1,0 +1,58 @@
+find_package(Boost 1.74 REQUIRED COMPONENTS filesystem)
+find_package(nlohmann_json REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(HDF5 REQUIRED COMPONENTS CXX)
+find_package(Threads REQUIRED)
+
+# The headers a plugin includes: the ABI and the component interfaces. Header-only and light.
+add_library(priorlab_abi INTERFACE)
+target_include_directories(priorlab_abi INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(priorlab_abi INTERFACE nlohmann_json::nlohmann_json Boost::headers)
+
+add_custom_target(priorlab_plugins)
+
+# The host library: everything the executable does, so that tests can call it directly.
+# The manifest schema is compiled in, so the host needs no data files at run time.
+set(PRIORLAB_MANIFEST_SCHEMA ${PROJECT_SOURCE_DIR}/schemas/manifest.schema.json)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PRIORLAB_MANIFEST_SCHEMA})
+file(READ ${PRIORLAB_MANIFEST_SCHEMA} PRIORLAB_MANIFEST_SCHEMA_TEXT)
+configure_file(src/schemas_embedded.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/schemas_embedded.cpp @ONLY)
+
+add_library(priorlab_core STATIC
+  ${CMAKE_CURRENT_BINARY_DIR}/schemas_embedded.cpp
+  src/plugin_registry.cpp
+  src/schema.cpp
+  src/json_util.cpp
+  src/manifest.cpp
+  src/plan.cpp
+  src/stage_train.cpp
+  src/stage_eval.cpp
+  src/stage_demos.cpp
+  src/stage_prior.cpp
+  src/stage.cpp
+  src/runner.cpp
+  src/slurm.cpp
+  src/records.cpp
+  src/report.cpp
+  src/plots.cpp
+  src/demo_file.cpp
+  src/bench.cpp
+  src/progress.cpp
+)
+target_include_directories(priorlab_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+                                                ${CMAKE_CURRENT_SOURCE_DIR}/src
+                                                ${HDF5_INCLUDE_DIRS})
+target_link_libraries(priorlab_core PUBLIC priorlab_abi Boost::filesystem ${HDF5_LIBRARIES}
+                                            Threads::Threads ${CMAKE_DL_LIBS})
+target_compile_definitions(priorlab_core PUBLIC
+  PRIORLAB_VERSION="${PROJECT_VERSION}"
+  PRIORLAB_BUILD_PLUGIN_DIR="${PRIORLAB_PLUGIN_DIR}"
+  PRIORLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  ${HDF5_DEFINITIONS})
+
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs videoio)
+add_executable(priorlab src/main.cpp src/render.cpp)
+target_link_libraries(priorlab PRIVATE priorlab_core CLI11::CLI11 ${OpenCV_LIBS})
+target_include_directories(priorlab PRIVATE ${OpenCV_INCLUDE_DIRS})
+set_target_properties(priorlab PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+add_dependencies(priorlab priorlab_plugins)

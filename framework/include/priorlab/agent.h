@@ -1,0 +1,40 @@
+// The agent interface: a learner that acts, observes transitions and updates itself (Acme's
+// actor + learner behind one object; the host's environment loop drives it).
+#pragma once
+
+#include <map>
+#include <string>
+
+#include "priorlab/environment.h"
+
+namespace priorlab {
+
+// One transition as the host's loop hands it over. Pointers are valid during the call only:
+// an agent that keeps data copies it (into its replay buffer, once).
+struct Transition {
+  const void* obs = nullptr;       // spec().obs_bytes()
+  const float* action = nullptr;   // action_dim values in [-1, 1]
+  double reward = 0;
+  const void* next_obs = nullptr;
+  bool terminated = false;
+  bool truncated = false;
+  bool episode_start = false;      // obs is the first of an episode
+};
+
+enum class ActMode { explore, deterministic };
+
+using Metrics = std::map<std::string, double>;
+
+class Agent {
+ public:
+  virtual ~Agent() = default;
+  virtual void act(const void* obs, ActMode mode, float* action) = 0;
+  // Stores the transition and trains when the agent's schedule says so; returns the metrics of
+  // any update it made (empty when none).
+  virtual Metrics observe(const Transition& transition) = 0;
+  // Everything needed to continue exactly: networks, optimisers, buffers, RNG, counters.
+  virtual void save(const std::string& dir) const = 0;
+  virtual void load(const std::string& dir) = 0;
+};
+
+}  // namespace priorlab

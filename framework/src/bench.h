@@ -1,0 +1,21 @@
+// `priorlab bench`: throughput figures for docs and benchmarks.
+#pragma once
+
+#include "json_util.h"
+#include "plugin_registry.h"
+
+namespace priorlab {
+
+// Steps an environment with uniformly random actions (observations built), resetting at episode
+// ends: {"steps_per_s", "step_us", ...the environment's profile()}.
+json bench_env(PluginRegistry& registry, const json& env_block, long steps, std::uint64_t seed);
+
+// Fills an agent with random transitions from the environment until it updates, then times
+// `updates` calls of observe() that update: {"update_ms", "updates", "warmup_transitions"}.
+// `prior_block` (null for none): a prior of that kind, unfitted, is handed to the agent; the cost
+// of querying it is the same as a fitted one's.
+json bench_update(PluginRegistry& registry, const json& env_block, const json& agent_block,
+                  const json& prior_block, int updates, std::uint64_t seed, int threads,
+                  long max_warmup);
+
+}  // namespace priorlab

@@ -1,0 +1,90 @@
+// Demonstration files: HDF5 in the layout of robomimic and D4RL, readable by h5py.
+//   /data                      attrs: format_version, env, obs_dtype, obs_shape, action_names,
+//                                     action_low, action_high, demonstrator, style, attempts
+//   /data/demo_N/obs           (T, *obs_shape) uint8 or float32, the observation acted on
+//   /data/demo_N/actions       (T, action_dim) float32 in raw units (e.g. m/s)
+//   /data/demo_N               attrs: scenario, style, flow, seed, length, success
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "priorlab/environment.h"
+
+namespace priorlab {
+
+inline constexpr int kDemoFormatVersion = 1;
+
+struct DemoEpisode {
+  std::string scenario, style;
+  int flow = -1;
+  std::uint64_t seed = 0;
+  bool success = false;
+  std::vector<unsigned char> obs;  // length * obs_bytes
+  std::vector<float> actions;      // length * action_dim, raw units
+  long length = 0;
+};
+
+struct DemoFileInfo {
+  int format_version = 0;
+  std::string env, demonstrator, style;
+  DType obs_dtype = DType::uint8;
+  std::vector<std::int64_t> obs_shape;
+  std::vector<float> action_low, action_high;
+  std::vector<std::string> action_names;
+  long attempts = 0;
+  int episodes = 0;
+  std::size_t obs_bytes() const;
+  int action_dim() const { return static_cast<int>(action_low.size()); }
+};
+
+class DemoWriter {
+ public:
+  // Creates the file, or reopens one written by an interrupted collection to append to it.
+  DemoWriter(const std::string& path, const EnvSpec& spec, const std::string& demonstrator,
+             const std::string& style);
+  ~DemoWriter();
+  int episodes() const { return episodes_; }
+  long attempts() const { return attempts_; }
+  // Writes the episode and flushes it to disk.
+  void add(const DemoEpisode& episode);
+  void set_attempts(long attempts);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  EnvSpec spec_;
+  int episodes_ = 0;
+  long attempts_ = 0;
+};
+
+class DemoReader {
+ public:
+  // Throws UserError "FILE: reason" for a missing, truncated or foreign file.
+  explicit DemoReader(const std::string& path);
+  ~DemoReader();
+  const DemoFileInfo& info() const { return info_; }
+  DemoEpisode episode(int index) const;  // demo_<index>
+  // Only the attributes and the length, without reading the frames.
+  DemoEpisode episode_header(int index) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  std::string path_;
+  DemoFileInfo info_;
+};
+
+// `priorlab demos inspect`: counts, lengths and per-dimension action histograms.
+nlohmann::json inspect_demos(const std::string& path);
+std::string format_demo_summary(const nlohmann::json& summary);
+
+// Raw units -> [-1, 1] with the file's action bounds (identity when the bounds are [-1, 1]).
+float normalise_action(float raw, float low, float high);
+float raw_action(float normalised, float low, float high);
+
+}  // namespace priorlab

@@ -1,0 +1,169 @@
+#include "plan.h"
+
+#include <filesystem>
+#include <map>
+
+#include "records.h"
+
+namespace priorlab {
+namespace fs = std::filesystem;
+
+const char* to_string(StageKind kind) {
+  switch (kind) {
+    case StageKind::demos: return "demos";
+    case StageKind::prior: return "prior";
+    case StageKind::train: return "train";
+    case StageKind::eval: return "eval";
+  }
+  return "unknown";
+}
+
+bool parse_stage_kind(const std::string& text, StageKind* kind) {
+  for (StageKind k : {StageKind::demos, StageKind::prior, StageKind::train, StageKind::eval})
+    if (text == to_string(k)) {
+      *kind = k;
+      return true;
+    }
+  return false;
+}
+
+const char* to_string(StageState state) {
+  switch (state) {
+    case StageState::todo: return "todo";
+    case StageState::partial: return "partial";
+    case StageState::cached: return "cached";
+  }
+  return "unknown";
+}
+
+std::string run_folder_name(const RunSpec& run, const std::string& train_key) {
+  std::string label;
+  for (char c : run.label) {
+    bool ok = std::isalnum(static_cast<unsigned char>(c)) || c == '=' || c == ',' || c == '.' ||
+              c == '_' || c == '-';
+    label += ok ? c : '_';
+  }
+  if (label.size() > 120) label = label.substr(0, 120);
+  return (label.empty() ? "run" : label) + "-" + train_key.substr(0, 16);
+}
+
+namespace {
+
+int add_stage(Plan& plan, std::map<std::string, int>& by_key, Stage stage, int run) {
+  std::string id = std::string(to_string(stage.kind)) + stage.key;
+  auto it = by_key.find(id);
+  if (it != by_key.end()) {
+    plan.stages[it->second].runs.push_back(run);
+    return it->second;
+  }
+  stage.runs.push_back(run);
+  plan.stages.push_back(stage);
+  by_key[id] = static_cast<int>(plan.stages.size()) - 1;
+  return by_key[id];
+}
+
+}  // namespace
+
+Plan make_plan(const Manifest& manifest, const std::string& out_dir_in) {
+  Plan plan;
+  plan.manifest = manifest.file;
+  std::string name = manifest.document.value("name", std::string("experiment"));
+  plan.out_dir = fs::absolute(out_dir_in.empty() ? fs::path("runs") / name : fs::path(out_dir_in))
+                     .lexically_normal()
+                     .string();
+  plan.runs = manifest.runs;
+  std::map<std::string, int> by_key;
+  for (std::size_t r = 0; r < manifest.runs.size(); ++r) {
+    const json& c = manifest.runs[r].config;
+    int run = static_cast<int>(r);
+    int demos = -1, prior = -1;
+    json train_inputs = json::object();
+    if (c.contains("demos")) {
+      Stage s;
+      s.kind = StageKind::demos;
+      s.config = {{"env", c["env"]}, {"demos", c["demos"]}};
+      s.key = stable_hash(s.config);
+      s.dir = (fs::path(plan.out_dir) / "stages" / ("demos-" + s.key)).string();
+      demos = add_stage(plan, by_key, s, run);
+      train_inputs["demos"] = plan.stages[demos].key;
+    }
+    if (c.contains("prior") && demos >= 0) {
+      Stage s;
+      s.kind = StageKind::prior;
+      // Not the run seed: a seed sweep shares one prior (its own seed is in its config).
+      s.config = {{"prior", c["prior"]}, {"env", c["env"]}, {"device", c["device"]}};
+      s.config["demos_key"] = plan.stages[demos].key;
+      s.key = stable_hash(s.config);
+      s.dir = (fs::path(plan.out_dir) / "stages" / ("prior-" + s.key)).string();
+      s.inputs = {demos};
+      prior = add_stage(plan, by_key, s, run);
+      train_inputs["prior"] = plan.stages[prior].key;
+    }
+    Stage train;
+    train.kind = StageKind::train;
+    train.config = {{"env", c["env"]}, {"train", c["train"]}, {"seed", c["seed"]},
+                    {"device", c["device"]}, {"inputs", train_inputs}};
+    train.key = stable_hash(train.config);
+    std::string run_dir =
+        (fs::path(plan.out_dir) / "runs" / run_folder_name(manifest.runs[r], train.key)).string();
+    train.dir = run_dir;
+    if (demos >= 0) train.inputs.push_back(demos);
+    if (prior >= 0) train.inputs.push_back(prior);
+    int t = add_stage(plan, by_key, train, run);
+    plan.run_dirs.push_back(plan.stages[t].dir);
+    if (c["eval"].value("episodes", 0) > 0) {
+      Stage eval;
+      eval.kind = StageKind::eval;
+      eval.config = {{"eval", c["eval"]}, {"train_key", plan.stages[t].key}};
+      eval.key = stable_hash(eval.config);
+      eval.dir = plan.stages[t].dir;
+      eval.inputs = {t};
+      add_stage(plan, by_key, eval, run);
+    }
+  }
+  refresh_states(plan);
+  return plan;
+}
+
+bool stage_finished(const Stage& stage) {
+  json p = read_stage_status(stage.dir, to_string(stage.kind));
+  return p.value("status", std::string()) == "complete" && p.value("key", std::string()) == stage.key;
+}
+
+void refresh_states(Plan& plan) {
+  for (auto& s : plan.stages) {
+    if (stage_finished(s)) {
+      s.state = StageState::cached;
+    } else if (s.kind == StageKind::train && has_checkpoint(s.dir)) {
+      s.state = StageState::partial;
+    } else {
+      s.state = StageState::todo;
+    }
+  }
+}
+
+json Plan::to_json() const {
+  json out;
+  out["manifest"] = manifest;
+  out["out_dir"] = out_dir;
+  out["runs"] = json::array();
+  for (std::size_t r = 0; r < runs.size(); ++r) {
+    json run = {{"index", runs[r].index}, {"label", runs[r].label}, {"dir", run_dirs[r]},
+                {"method", runs[r].config.value("method", "")},
+                {"task", runs[r].config.value("task", "")},
+                {"seed", runs[r].config.value("seed", 0)}, {"overrides", runs[r].overrides},
+                {"stages", json::array()}};
+    for (std::size_t i = 0; i < stages.size(); ++i)
+      for (int user : stages[i].runs)
+        if (user == static_cast<int>(r)) run["stages"].push_back(i);
+    out["runs"].push_back(run);
+  }
+  out["stages"] = json::array();
+  for (const auto& s : stages)
+    out["stages"].push_back({{"kind", to_string(s.kind)}, {"key", s.key}, {"dir", s.dir},
+                             {"state", to_string(s.state)}, {"inputs", s.inputs},
+                             {"runs", s.runs}});
+  return out;
+}
+
+}  // namespace priorlab

@@ -1,0 +1,50 @@
+// The stage graph of a manifest: demos -> prior -> train -> eval, each keyed by the hash of its
+// resolved config and its inputs' keys, so that stages shared by several runs of a sweep run
+// once and finished stages are found again on a rerun.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "manifest.h"
+
+namespace priorlab {
+
+enum class StageKind { demos, prior, train, eval };
+const char* to_string(StageKind kind);
+bool parse_stage_kind(const std::string& text, StageKind* kind);
+
+enum class StageState { todo, partial, cached };  // partial: a train stage with a checkpoint
+const char* to_string(StageState state);
+
+struct Stage {
+  StageKind kind;
+  std::string key;          // 16 hex digits
+  std::string dir;          // absolute folder of its outputs
+  json config;              // what the stage needs (and what its key hashes)
+  std::vector<int> inputs;  // indices of the stages it reads
+  std::vector<int> runs;    // indices of the runs that use it
+  StageState state = StageState::todo;
+};
+
+struct Plan {
+  std::string manifest;
+  std::string out_dir;
+  std::vector<RunSpec> runs;
+  std::vector<std::string> run_dirs;  // per run: its run folder (train and eval outputs)
+  std::vector<Stage> stages;          // inputs before their readers
+  json to_json() const;
+};
+
+// out_dir defaults to runs/<manifest name> relative to the working directory.
+Plan make_plan(const Manifest& manifest, const std::string& out_dir);
+// Looks at the out folder to mark stages cached or partial.
+void refresh_states(Plan& plan);
+
+// A stage is finished when its folder says so (status complete with the same key).
+bool stage_finished(const Stage& stage);
+
+// The folder name of a run: a readable label and the train key, e.g. "seed=1-3fa9c2d0e1b2a4c5".
+std::string run_folder_name(const RunSpec& run, const std::string& train_key);
+
+}  // namespace priorlab

@@ -1,0 +1,132 @@
+// Training curves drawn by gnuplot (PNG through pngcairo, and SVG): the rolling success rate of
+// each run on a common step grid, smoothed by an exponential moving average over 3000 steps
+// (FACTS.md: the paper's Fig. 4), then the mean and a 95% band over seeds per method.
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+
+#include "records.h"
+#include "report.h"
+
+namespace priorlab {
+namespace fs = std::filesystem;
+
+std::vector<double> curve_on_grid(const std::vector<std::pair<double, double>>& points,
+                                  const std::vector<double>& grid) {
+  // The rolling rate is a step function: its value at x is that of the last episode ended by x.
+  std::vector<double> out;
+  out.reserve(grid.size());
+  std::size_t j = 0;
+  double current = 0.0;
+  for (double x : grid) {
+    while (j < points.size() && points[j].first <= x) current = points[j++].second;
+    out.push_back(current);
+  }
+  return out;
+}
+
+std::vector<double> ema_smooth(const std::vector<double>& grid, const std::vector<double>& values,
+                               double span_steps) {
+  std::vector<double> out(values.size());
+  if (values.empty()) return out;
+  out[0] = values[0];
+  for (std::size_t i = 1; i < values.size(); ++i) {
+    double w = span_steps > 0 ? 1.0 - std::exp(-(grid[i] - grid[i - 1]) / span_steps) : 1.0;
+    out[i] = out[i - 1] + w * (values[i] - out[i - 1]);
+  }
+  return out;
+}
+
+namespace {
+std::string sanitise(const std::string& s) {
+  std::string out;
+  for (char c : s) out += std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' ? c : '_';
+  return out.empty() ? "task" : out;
+}
+std::string gp_quote(const std::string& s) {
+  std::string out = "\"";
+  for (char c : s) {
+    if (c == '"' || c == '\\') out += '\\';
+    if (c == '_') out += "\\\\";  // gnuplot's enhanced text would subscript after '_'
+    out += c;
+  }
+  return out + "\"";
+}
+}  // namespace
+
+std::vector<std::string> write_plots(const std::vector<RunRecord>& runs, const std::string& dir,
+                                     double smooth_steps) {
+  if (std::system("command -v gnuplot >/dev/null 2>&1") != 0)
+    throw UserError("--plots needs gnuplot (Debian package gnuplot-nox): run tools/bootstrap");
+  fs::create_directories(dir);
+  std::map<std::string, std::map<std::string, std::vector<const RunRecord*>>> by_task;
+  for (const auto& r : runs) by_task[r.task][r.method].push_back(&r);
+  std::vector<std::string> written;
+  for (const auto& [task, methods] : by_task) {
+    double max_step = 0;
+    std::map<const RunRecord*, std::vector<std::pair<double, double>>> points;
+    for (const auto& [method, group] : methods)
+      for (const RunRecord* r : group) {
+        fs::path csv = fs::path(r->dir) / "metrics.csv";
+        if (!fs::exists(csv)) continue;
+        for (const auto& row : read_metrics(csv.string())) {
+          points[r].push_back({static_cast<double>(row.step), row.rolling_success_rate});
+          max_step = std::max(max_step, static_cast<double>(row.step));
+        }
+      }
+    if (max_step <= 0) continue;
+    const int n = 200;
+    std::vector<double> grid(n);
+    for (int i = 0; i < n; ++i) grid[i] = max_step * i / (n - 1);
+    std::string base = (fs::path(dir) / ("curves_" + sanitise(task))).string();
+    std::ofstream data(base + ".dat");
+    std::string plot_cmd;
+    int block = 0;
+    const char* colours[] = {"#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f"};
+    for (const auto& [method, group] : methods) {
+      std::vector<std::vector<double>> curves;
+      for (const RunRecord* r : group)
+        if (!points[r].empty()) curves.push_back(ema_smooth(grid, curve_on_grid(points[r], grid), smooth_steps));
+      if (curves.empty()) continue;
+      data << "# " << method << " (" << curves.size() << " runs): step mean low high\n";
+      for (int i = 0; i < n; ++i) {
+        std::vector<double> v;
+        for (const auto& c : curves) v.push_back(c[i]);
+        double m = 0;
+        for (double x : v) m += x;
+        m /= static_cast<double>(v.size());
+        double half = v.size() > 1 ? 1.96 * sample_sd(v) / std::sqrt(static_cast<double>(v.size())) : 0.0;
+        data << grid[i] << " " << m << " " << std::max(0.0, m - half) << " " << std::min(1.0, m + half) << "\n";
+      }
+      data << "\n\n";
+      std::string colour = colours[block % 8];
+      std::string title = method + " (" + std::to_string(curves.size()) + " runs)";
+      if (!plot_cmd.empty()) plot_cmd += ", \\\n     ";
+      plot_cmd += "'" + base + ".dat' index " + std::to_string(block) +
+                  " using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '" + colour +
+                  "' notitle, '" + base + ".dat' index " + std::to_string(block) +
+                  " using 1:2 with lines lw 2 lc rgb '" + colour + "' title " + gp_quote(title);
+      ++block;
+    }
+    data.close();
+    if (plot_cmd.empty()) continue;
+    std::string script = "set xlabel 'environment steps'\nset ylabel 'success rate (last episodes)'\n"
+                         "set yrange [0:1]\nset grid\nset key left top\nset title " + gp_quote(task) + "\n";
+    std::string gp = base + ".gp";
+    std::ofstream out(gp);
+    out << "set terminal pngcairo size 900,560 font 'sans,11'\nset output '" << base << ".png'\n"
+        << script << "plot " << plot_cmd << "\n"
+        << "set terminal svg size 900,560 font 'sans,11'\nset output '" << base << ".svg'\nreplot\n";
+    out.close();
+    std::string command = "gnuplot '" + gp + "' 2>'" + base + ".gnuplot.log'";
+    if (std::system(command.c_str()) != 0)
+      throw UserError("gnuplot failed on " + gp + " (see " + base + ".gnuplot.log)");
+    written.push_back(base + ".png");
+    written.push_back(base + ".svg");
+  }
+  return written;
+}
+
+}  // namespace priorlab

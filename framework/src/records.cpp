@@ -1,0 +1,203 @@
+#include "records.h"
+
+#include <array>
+#include <chrono>
+#include <cstdio>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <H5public.h>
+#include <nlohmann/json.hpp>
+#include <unistd.h>
+
+namespace priorlab {
+namespace fs = std::filesystem;
+
+namespace {
+std::string run_capture(const std::string& command) {
+  std::string out;
+  std::FILE* pipe = ::popen(command.c_str(), "r");
+  if (!pipe) return out;
+  std::array<char, 256> buffer{};
+  while (std::fgets(buffer.data(), buffer.size(), pipe)) out += buffer.data();
+  ::pclose(pipe);
+  while (!out.empty() && (out.back() == '\n' || out.back() == '\r')) out.pop_back();
+  return out;
+}
+}  // namespace
+
+std::string now_iso8601() {
+  auto now = std::chrono::system_clock::now();
+  std::time_t t = std::chrono::system_clock::to_time_t(now);
+  std::tm tm{};
+  ::gmtime_r(&t, &tm);
+  char text[32];
+  std::strftime(text, sizeof text, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return text;
+}
+
+json provenance_base() {
+  static json cached = [] {
+    json p;
+    std::string src = PRIORLAB_SOURCE_DIR;
+    std::string commit = run_capture("git -C '" + src + "' rev-parse HEAD 2>/dev/null");
+    std::string dirty = run_capture("git -C '" + src + "' status --porcelain --untracked-files=no 2>/dev/null");
+    p["git"] = {{"commit", commit.empty() ? "unknown" : commit}, {"dirty", !dirty.empty()},
+                {"source_dir", src}};
+    char host[256] = {0};
+    ::gethostname(host, sizeof host - 1);
+    p["host"] = host;
+    unsigned maj = 0, min = 0, rel = 0;
+    H5get_libversion(&maj, &min, &rel);
+    p["versions"] = {{"priorlab", PRIORLAB_VERSION},
+                     {"compiler", __VERSION__},
+                     {"nlohmann_json", std::to_string(NLOHMANN_JSON_VERSION_MAJOR) + "." +
+                                           std::to_string(NLOHMANN_JSON_VERSION_MINOR) + "." +
+                                           std::to_string(NLOHMANN_JSON_VERSION_PATCH)},
+                     {"hdf5", std::to_string(maj) + "." + std::to_string(min) + "." + std::to_string(rel)}};
+    return p;
+  }();
+  return cached;
+}
+
+json read_stage_status(const std::string& dir, const std::string& kind) {
+  fs::path file = fs::path(dir) / "provenance.json";
+  std::error_code ec;
+  if (!fs::exists(file, ec)) return json::object();
+  try {
+    json p = read_json_file(file.string());
+    if (p.contains("stages") && p["stages"].contains(kind)) return p["stages"][kind];
+  } catch (const UserError&) {
+  }
+  return json::object();
+}
+
+void update_stage_status(const std::string& dir, const std::string& kind, const json& fields,
+                         const json& base) {
+  fs::path file = fs::path(dir) / "provenance.json";
+  json p = base.is_object() ? base : json::object();
+  std::error_code ec;
+  if (fs::exists(file, ec)) {
+    try {
+      p = read_json_file(file.string());
+      // Fresh process-level facts (commit, versions) replace the old ones.
+      for (auto it = base.begin(); it != base.end(); ++it)
+        if (it.key() != "stages") p[it.key()] = it.value();
+    } catch (const UserError&) {
+    }
+  }
+  json& stage = p["stages"][kind];
+  for (auto it = fields.begin(); it != fields.end(); ++it) stage[it.key()] = it.value();
+  // The folder's status is the worst of its stages: failed > interrupted > running > complete.
+  std::string overall = "complete";
+  auto rank = [](const std::string& s) {
+    if (s == "failed") return 4;
+    if (s == "interrupted") return 3;
+    if (s == "running") return 2;
+    if (s == "complete") return 1;
+    return 0;
+  };
+  int worst = 0;
+  for (auto it = p["stages"].begin(); it != p["stages"].end(); ++it) {
+    std::string s = it.value().value("status", std::string());
+    if (rank(s) > worst) {
+      worst = rank(s);
+      overall = s;
+    }
+  }
+  p["status"] = overall;
+  // Start and end of the folder's work: first start, last end.
+  std::string started, ended;
+  for (auto it = p["stages"].begin(); it != p["stages"].end(); ++it) {
+    std::string s = it.value().value("started", std::string());
+    std::string e = it.value().value("ended", std::string());
+    if (!s.empty() && (started.empty() || s < started)) started = s;
+    if (!e.empty() && e > ended) ended = e;
+  }
+  if (!started.empty()) p["started"] = started;
+  if (!ended.empty()) p["ended"] = ended;
+  fs::create_directories(dir, ec);
+  write_json_file(file.string(), p);
+}
+
+bool has_checkpoint(const std::string& run_dir) {
+  std::error_code ec;
+  return fs::exists(fs::path(run_dir) / "checkpoint" / "state.json", ec);
+}
+
+const char* MetricsWriter::header() {
+  return "step,episode,return,success,length,rolling_success_rate,outcome\n";
+}
+
+MetricsWriter::MetricsWriter(const std::string& path, long keep_episodes) {
+  std::vector<std::string> lines;
+  {
+    std::ifstream in(path);
+    std::string line;
+    bool first = true;
+    while (std::getline(in, line)) {
+      if (first) {
+        first = false;
+        continue;  // header
+      }
+      if (static_cast<long>(lines.size()) >= keep_episodes) break;
+      // A row cut short by a kill has no newline and fewer fields: drop it.
+      if (std::count(line.begin(), line.end(), ',') != 6) break;
+      lines.push_back(line);
+    }
+  }
+  std::string content = header();
+  for (const auto& l : lines) content += l + "\n";
+  write_text_file(path, content);
+  file_ = std::fopen(path.c_str(), "a");
+  if (!file_) throw UserError(path + ": cannot append");
+}
+
+MetricsWriter::~MetricsWriter() {
+  if (file_) std::fclose(file_);
+}
+
+void MetricsWriter::append(long step, long episode, double episode_return, bool success,
+                           long length, double rolling_success_rate, const std::string& outcome) {
+  std::string row = std::to_string(step) + "," + std::to_string(episode) + "," +
+                    format_number(episode_return) + "," + (success ? "1" : "0") + "," +
+                    std::to_string(length) + "," + format_number(rolling_success_rate) + "," +
+                    outcome + "\n";
+  std::fputs(row.c_str(), file_);
+  std::fflush(file_);  // the kernel has it: a SIGKILL of this process loses nothing
+}
+
+std::vector<MetricsRow> read_metrics(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw UserError(path + ": cannot open");
+  std::vector<MetricsRow> rows;
+  std::string line;
+  int number = 0;
+  while (std::getline(in, line)) {
+    ++number;
+    if (number == 1 || line.empty()) continue;
+    std::stringstream fields(line);
+    std::vector<std::string> f;
+    std::string part;
+    while (std::getline(fields, part, ',')) f.push_back(part);
+    if (f.size() < 6) throw UserError(path + ":" + std::to_string(number) + ": expected 7 fields");
+    try {
+      MetricsRow r;
+      r.step = std::stol(f[0]);
+      r.episode = std::stol(f[1]);
+      r.episode_return = std::stod(f[2]);
+      r.success = f[3] == "1";
+      r.length = std::stol(f[4]);
+      r.rolling_success_rate = std::stod(f[5]);
+      r.outcome = f.size() > 6 ? f[6] : "";
+      rows.push_back(r);
+    } catch (const std::exception&) {
+      throw UserError(path + ":" + std::to_string(number) + ": not a metrics row");
+    }
+  }
+  return rows;
+}
+
+}  // namespace priorlab

@@ -1,0 +1,289 @@
+#include "report.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <map>
+#include <set>
+#include <sstream>
+
+namespace priorlab {
+namespace fs = std::filesystem;
+
+std::vector<RunRecord> find_runs(const std::vector<std::string>& paths) {
+  std::vector<RunRecord> runs;
+  std::set<std::string> seen;
+  auto consider = [&](const fs::path& dir) {
+    fs::path config = dir / "config.json", prov = dir / "provenance.json";
+    std::error_code ec;
+    if (!fs::exists(config, ec) || !fs::exists(prov, ec)) return;
+    std::string canonical = fs::weakly_canonical(dir, ec).string();
+    if (!seen.insert(canonical).second) return;
+    json p = read_json_file(prov.string());
+    if (!p.contains("stages") || !p["stages"].contains("train")) return;
+    RunRecord r;
+    r.dir = dir.string();
+    r.config = read_json_file(config.string());
+    r.method = r.config.value("method", "");
+    r.task = r.config.value("task", "");
+    r.seed = r.config.value("seed", 0);
+    r.status = p.value("status", "");
+    json rep = r.config.value("report", json::object());
+    r.paper_table = rep.value("paper_table", std::string("table2_success_rate_percent"));
+    r.paper_row = rep.value("paper_row", r.method);
+    r.paper_task = rep.value("paper_task", r.task);
+    if (fs::exists(dir / "eval.json", ec)) r.eval = read_json_file((dir / "eval.json").string());
+    runs.push_back(r);
+  };
+  for (const auto& path : paths) {
+    std::error_code ec;
+    if (!fs::is_directory(path, ec)) throw UserError(path + ": not a folder");
+    consider(path);
+    for (auto it = fs::recursive_directory_iterator(path, ec); it != fs::recursive_directory_iterator(); ++it) {
+      if (!it->is_directory()) continue;
+      std::string name = it->path().filename().string();
+      if (name == "checkpoint" || name == "checkpoint.old" || name == "checkpoint.tmp") {
+        it.disable_recursion_pending();
+        continue;
+      }
+      consider(it->path());
+    }
+  }
+  std::sort(runs.begin(), runs.end(), [](const RunRecord& a, const RunRecord& b) {
+    return std::tie(a.task, a.method, a.seed, a.dir) < std::tie(b.task, b.method, b.seed, b.dir);
+  });
+  return runs;
+}
+
+double interquartile_mean(std::vector<double> v) {
+  if (v.empty()) return std::nan("");
+  std::sort(v.begin(), v.end());
+  std::size_t cut = static_cast<std::size_t>(0.25 * static_cast<double>(v.size()));
+  double sum = 0;
+  for (std::size_t i = cut; i < v.size() - cut; ++i) sum += v[i];
+  return sum / static_cast<double>(v.size() - 2 * cut);
+}
+
+double sample_sd(const std::vector<double>& v) {
+  if (v.size() < 2) return 0.0;
+  double m = 0;
+  for (double x : v) m += x;
+  m /= static_cast<double>(v.size());
+  double s = 0;
+  for (double x : v) s += (x - m) * (x - m);
+  return std::sqrt(s / static_cast<double>(v.size() - 1));
+}
+
+namespace {
+double quantile(const std::vector<double>& sorted, double q) {
+  if (sorted.empty()) return std::nan("");
+  double pos = q * static_cast<double>(sorted.size() - 1);
+  std::size_t lo = static_cast<std::size_t>(std::floor(pos));
+  std::size_t hi = std::min(lo + 1, sorted.size() - 1);
+  return sorted[lo] + (pos - static_cast<double>(lo)) * (sorted[hi] - sorted[lo]);
+}
+double mean_of(const std::vector<double>& v) {
+  double s = 0;
+  for (double x : v) s += x;
+  return v.empty() ? std::nan("") : s / static_cast<double>(v.size());
+}
+}  // namespace
+
+std::pair<double, double> stratified_bootstrap_ci(const std::vector<std::vector<double>>& strata,
+                                                  int resamples, double level, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::vector<double> stats;
+  stats.reserve(resamples);
+  for (int b = 0; b < resamples; ++b) {
+    double total = 0;
+    int used = 0;
+    for (const auto& s : strata) {
+      if (s.empty()) continue;
+      double sum = 0;
+      for (std::size_t i = 0; i < s.size(); ++i) sum += s[rng() % s.size()];
+      total += sum / static_cast<double>(s.size());
+      ++used;
+    }
+    stats.push_back(used ? total / used : std::nan(""));
+  }
+  std::sort(stats.begin(), stats.end());
+  double alpha = (1.0 - level) / 2.0;
+  return {quantile(stats, alpha), quantile(stats, 1.0 - alpha)};
+}
+
+namespace {
+json paper_cell(const json& paper, const std::string& table, const std::string& row, const std::string& task) {
+  if (!paper.is_object() || !paper.contains(table)) return nullptr;
+  const json& t = paper[table];
+  if (!t.contains(row) || !t[row].contains(task)) return nullptr;
+  return t[row][task];
+}
+json number_or_null(double v) { return std::isnan(v) ? json(nullptr) : json(v); }
+}  // namespace
+
+json build_report(const std::vector<RunRecord>& runs, const json& paper) {
+  std::map<std::pair<std::string, std::string>, std::vector<const RunRecord*>> cells;
+  for (const auto& r : runs) cells[{r.task, r.method}].push_back(&r);
+  json report = {{"cells", json::array()}, {"overall", json::array()}};
+  std::map<std::string, std::vector<std::vector<double>>> per_method_strata;
+  for (const auto& [key, group] : cells) {
+    std::vector<double> success;
+    std::vector<double> durations;
+    std::vector<int> seeds;
+    int without_eval = 0;
+    for (const RunRecord* r : group) {
+      seeds.push_back(r->seed);
+      if (!r->eval.contains("aggregate")) {
+        ++without_eval;
+        continue;
+      }
+      success.push_back(100.0 * r->eval["aggregate"]["success_rate"].get<double>());
+      for (const auto& e : r->eval["episodes"])
+        if (e.value("success", false)) durations.push_back(e["duration_s"].get<double>());
+    }
+    json cell = {{"task", key.first}, {"method", key.second}, {"runs", group.size()},
+                 {"runs_without_eval", without_eval}, {"seeds", seeds}};
+    cell["success_rate_per_run"] = success;
+    cell["success_rate_mean"] = number_or_null(mean_of(success));
+    auto ci = success.empty() ? std::pair<double, double>{std::nan(""), std::nan("")}
+                              : stratified_bootstrap_ci({success});
+    cell["success_rate_ci95"] = {number_or_null(ci.first), number_or_null(ci.second)};
+    cell["success_rate_iqm"] = number_or_null(interquartile_mean(success));
+    cell["duration_episodes"] = durations.size();
+    cell["duration_mean_s"] = number_or_null(mean_of(durations));
+    cell["duration_sd_s"] = durations.empty() ? json(nullptr) : json(sample_sd(durations));
+    const RunRecord* first = group.front();
+    cell["paper_table"] = first->paper_table;
+    cell["paper_success_rate"] = paper_cell(paper, first->paper_table, first->paper_row, first->paper_task);
+    json d = paper_cell(paper, "table3_duration_seconds_mean_sd", first->paper_row, first->paper_task);
+    cell["paper_duration_s"] = first->paper_table == "table2_success_rate_percent" ? d : json(nullptr);
+    report["cells"].push_back(cell);
+    if (!success.empty()) per_method_strata[key.second].push_back(success);
+  }
+  for (const auto& [method, strata] : per_method_strata) {
+    if (strata.size() < 2) continue;  // one task: the cell already says it all
+    std::vector<double> means, all;
+    for (const auto& s : strata) {
+      means.push_back(mean_of(s));
+      all.insert(all.end(), s.begin(), s.end());
+    }
+    auto ci = stratified_bootstrap_ci(strata);
+    report["overall"].push_back({{"method", method}, {"tasks", strata.size()},
+                                 {"success_rate_mean", mean_of(means)},
+                                 {"success_rate_ci95", {ci.first, ci.second}},
+                                 {"success_rate_iqm", interquartile_mean(all)}});
+  }
+  return report;
+}
+
+namespace {
+std::string fmt(const json& v, int decimals) {
+  if (v.is_null()) return "–";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", decimals, v.get<double>());
+  return buf;
+}
+std::string fmt_ci(const json& ci) {
+  if (!ci.is_array() || ci[0].is_null()) return "–";
+  return "[" + fmt(ci[0], 1) + ", " + fmt(ci[1], 1) + "]";
+}
+std::string fmt_duration(const json& mean, const json& sd) {
+  if (mean.is_null()) return "–";
+  return fmt(mean, 2) + " ± " + fmt(sd, 2);
+}
+std::string fmt_paper_duration(const json& d) {
+  if (!d.is_array()) return "–";
+  return fmt(d[0], 2) + " ± " + fmt(d[1], 2);
+}
+std::string latex_escape(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    if (c == '_' || c == '%' || c == '&' || c == '#') out += '\\';
+    out += c;
+  }
+  return out;
+}
+std::string csv_field(const std::string& s) {
+  if (s.find_first_of(",\"\n") == std::string::npos) return s;
+  std::string out = "\"";
+  for (char c : s) out += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return out + "\"";
+}
+}  // namespace
+
+std::string render_report(const json& report, const std::string& format) {
+  std::ostringstream out;
+  const json& cells = report["cells"];
+  if (format == "json") return report.dump(2) + "\n";
+  if (format == "csv") {
+    out << "task,method,runs,success_rate_mean,ci95_low,ci95_high,success_rate_iqm,"
+           "duration_mean_s,duration_sd_s,paper_success_rate,paper_duration_mean_s,paper_duration_sd_s\n";
+    auto num = [](const json& v) { return v.is_null() ? std::string() : format_number(v.get<double>()); };
+    for (const auto& c : cells) {
+      json pd = c["paper_duration_s"];
+      out << csv_field(c["task"]) << "," << csv_field(c["method"]) << "," << c["runs"].get<int>() << ","
+          << num(c["success_rate_mean"]) << "," << num(c["success_rate_ci95"][0]) << ","
+          << num(c["success_rate_ci95"][1]) << "," << num(c["success_rate_iqm"]) << ","
+          << num(c["duration_mean_s"]) << "," << num(c["duration_sd_s"]) << ","
+          << num(c["paper_success_rate"]) << "," << (pd.is_array() ? num(pd[0]) : "") << ","
+          << (pd.is_array() ? num(pd[1]) : "") << "\n";
+    }
+    return out.str();
+  }
+  if (format == "latex") {
+    out << "\\begin{tabular}{llrrcrcrc}\n\\hline\n"
+        << "Task & Method & Runs & Success (\\%) & 95\\% CI & IQM & Duration (s) & Paper (\\%) & Paper duration (s) \\\\\n\\hline\n";
+    for (const auto& c : cells) {
+      std::string d = fmt_duration(c["duration_mean_s"], c["duration_sd_s"]);
+      std::string pd = fmt_paper_duration(c["paper_duration_s"]);
+      auto tex = [](std::string s) {
+        auto pos = s.find("±");
+        if (pos != std::string::npos) s.replace(pos, std::string("±").size(), "$\\pm$");
+        return s == "–" ? std::string("--") : s;
+      };
+      std::string ci = fmt_ci(c["success_rate_ci95"]);
+      out << latex_escape(c["task"]) << " & " << latex_escape(c["method"]) << " & " << c["runs"].get<int>()
+          << " & " << tex(fmt(c["success_rate_mean"], 1)) << " & " << tex(ci) << " & "
+          << tex(fmt(c["success_rate_iqm"], 1)) << " & " << tex(d) << " & "
+          << tex(fmt(c["paper_success_rate"], 0)) << " & " << tex(pd) << " \\\\\n";
+    }
+    out << "\\hline\n\\end{tabular}\n";
+    return out.str();
+  }
+  // markdown
+  out << "| task | method | runs | success % | 95% CI | IQM | duration s (successes) | paper success % | paper duration s |\n"
+      << "|---|---|---:|---:|---|---:|---|---:|---|\n";
+  for (const auto& c : cells) {
+    std::string runs = std::to_string(c["runs"].get<int>());
+    if (c["runs_without_eval"].get<int>() > 0)
+      runs += " (" + std::to_string(c["runs_without_eval"].get<int>()) + " not evaluated)";
+    out << "| " << c["task"].get<std::string>() << " | " << c["method"].get<std::string>() << " | " << runs
+        << " | " << fmt(c["success_rate_mean"], 1) << " | " << fmt_ci(c["success_rate_ci95"]) << " | "
+        << fmt(c["success_rate_iqm"], 1) << " | " << fmt_duration(c["duration_mean_s"], c["duration_sd_s"])
+        << " | " << fmt(c["paper_success_rate"], 0) << " | " << fmt_paper_duration(c["paper_duration_s"]) << " |\n";
+  }
+  if (!report["overall"].empty()) {
+    out << "\n| method | tasks | mean success % over tasks | 95% stratified-bootstrap CI | IQM |\n|---|---:|---:|---|---:|\n";
+    for (const auto& o : report["overall"])
+      out << "| " << o["method"].get<std::string>() << " | " << o["tasks"].get<int>() << " | "
+          << fmt(o["success_rate_mean"], 1) << " | " << fmt_ci(o["success_rate_ci95"]) << " | "
+          << fmt(o["success_rate_iqm"], 1) << " |\n";
+  }
+  return out.str();
+}
+
+json load_paper_results(const std::string& explicit_file) {
+  std::vector<std::string> candidates;
+  if (!explicit_file.empty()) return read_json_file(explicit_file);
+  if (const char* env = std::getenv("PRIORLAB_PAPER_RESULTS")) candidates.push_back(env);
+  candidates.push_back(std::string(PRIORLAB_SOURCE_DIR) + "/../shared/reference/paper_results.json");
+  candidates.push_back(std::string(PRIORLAB_SOURCE_DIR) + "/docs/paper_results.json");
+  for (const auto& c : candidates) {
+    std::error_code ec;
+    if (fs::exists(c, ec)) return read_json_file(c);
+  }
+  return json::object();
+}
+
+}  // namespace priorlab

@@ -1,0 +1,85 @@
+// Executing one stage in the current process (the runner starts one process per stage).
+#pragma once
+
+#include <atomic>
+#include <memory>
+#include <string>
+
+#include "json_util.h"
+#include "plugin_registry.h"
+#include "priorlab/agent.h"
+#include "priorlab/prior.h"
+
+namespace priorlab {
+
+// Exit codes of a stage process.
+inline constexpr int kStageOk = 0;
+inline constexpr int kStageFailed = 1;
+inline constexpr int kStageInterrupted = 130;
+
+// 0: run on; 1: finish the current episode, checkpoint and stop; 2: stop now.
+int stop_level();
+void request_stop(int level);
+// SIGINT/SIGTERM raise the stop level by one each time.
+void install_stop_handlers();
+
+// Writes timestamped lines to stderr (the stage's log.txt) and counts warnings and errors.
+class StageLog : public Log {
+ public:
+  void write(LogLevel level, const std::string& source, const std::string& message) override;
+  void info(const std::string& source, const std::string& message) { write(LogLevel::info, source, message); }
+  int warnings() const { return warnings_; }
+  int errors() const { return errors_; }
+
+ private:
+  int warnings_ = 0;
+  int errors_ = 0;
+};
+
+// Everything a stage function gets: the spec written by the runner, the plugins, a log.
+struct StageRun {
+  json spec;              // {kind, key, dir, run, inputs, threads, plugin_paths, provenance}
+  json run;               // the run's resolved config (spec["run"])
+  std::string dir;
+  int threads = 1;
+  PluginRegistry registry;
+  StageLog log;
+
+  Context context(std::uint64_t stream) const;  // seed mixed from the run seed and a stream
+  std::shared_ptr<Prior> load_prior(const EnvSpec* spec);  // from inputs.prior, or null
+  std::string demonstrations_file() const;        // inputs.demos/demos.h5 or demos.file, or ""
+  void status(const json& fields);                // update this stage's provenance entry
+};
+
+// Runs the stage described by the spec file; returns a kStage* code. Never throws.
+int run_stage_file(const std::string& spec_file);
+
+int run_train_stage(StageRun& stage);
+int run_eval_stage(StageRun& stage);
+int run_demos_stage(StageRun& stage);
+int run_prior_stage(StageRun& stage);
+
+// Writes progress.json in the stage folder at most once a second (the runner shows it).
+class ProgressFile {
+ public:
+  ProgressFile(std::string dir, std::string kind, long total);
+  void update(long done, const json& extra = json::object(), bool force = false);
+
+ private:
+  std::string path_, kind_;
+  long total_;
+  double started_, last_write_ = -1e9, last_log_ = 0;
+  long start_done_ = -1;
+};
+
+double monotonic_seconds();
+
+// Episode seeds: distinct streams for training, evaluation and demonstrations.
+inline std::uint64_t train_episode_seed(std::uint64_t seed, long episode) {
+  return mix_seed(seed, 1000000 + static_cast<std::uint64_t>(episode));
+}
+inline std::uint64_t eval_episode_seed(std::uint64_t seed, long episode) {
+  return mix_seed(seed ^ 0x5eed5eedULL, 2000000 + static_cast<std::uint64_t>(episode));
+}
+
+}  // namespace priorlab

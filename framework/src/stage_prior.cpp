@@ -1,0 +1,26 @@
+// The prior stage: fits pi_E on the demonstrations (paper Sec. III-B, III-C) and saves it.
+#include <filesystem>
+
+#include "priorlab/prior.h"
+#include "stage.h"
+
+namespace priorlab {
+namespace fs = std::filesystem;
+
+int run_prior_stage(StageRun& stage) {
+  std::string demos = stage.demonstrations_file();
+  if (demos.empty()) throw UserError("the prior stage has no demonstrations as input");
+  Context ctx = stage.context(31);
+  ctx.seed = mix_seed(stage.run["prior"].value("seed", 0ULL), 31);  // shared across run seeds
+  auto env = stage.registry.create_as<Environment>(ComponentKind::environment, stage.run["env"], ctx);
+  ctx.env_spec = &env->spec();
+  auto prior = stage.registry.create_as<Prior>(ComponentKind::prior, stage.run["prior"], ctx);
+  PriorFitReport report = prior->fit(demos, stage.dir);
+  fs::path out = fs::path(stage.dir) / "prior";
+  fs::create_directories(out);
+  prior->save(out.string());
+  stage.status({{"result", report.final}, {"metrics_csv", report.metrics_csv}});
+  return kStageOk;
+}
+
+}  // namespace priorlab

@@ -1,0 +1,163 @@
+// The train stage: the environment loop that feeds an agent, with metrics.csv, checkpoints at
+// episode boundaries and exact resume. Episodes are seeded from (run seed, episode index), so a
+// run resumed from a checkpoint replays the very episodes the uninterrupted run would have.
+#include <deque>
+#include <filesystem>
+#include <numeric>
+#include <vector>
+
+#include "priorlab/environment.h"
+#include "records.h"
+#include "stage.h"
+
+namespace priorlab {
+namespace fs = std::filesystem;
+
+namespace {
+
+struct LoopState {
+  long step = 0;
+  long episode = 0;            // finished episodes
+  long last_checkpoint = 0;    // step of the last checkpoint
+  std::deque<int> recent;      // successes of the last rolling_window episodes
+
+  json to_json() const {
+    return {{"step", step}, {"episode", episode}, {"last_checkpoint", last_checkpoint},
+            {"recent", std::vector<int>(recent.begin(), recent.end())}};
+  }
+  static LoopState from_json(const json& j) {
+    LoopState s;
+    s.step = j.at("step").get<long>();
+    s.episode = j.at("episode").get<long>();
+    s.last_checkpoint = j.at("last_checkpoint").get<long>();
+    for (int v : j.at("recent").get<std::vector<int>>()) s.recent.push_back(v);
+    return s;
+  }
+  double rolling_rate() const {
+    if (recent.empty()) return 0.0;
+    return std::accumulate(recent.begin(), recent.end(), 0.0) / static_cast<double>(recent.size());
+  }
+};
+
+// Writes the agent and the loop state beside the old checkpoint, then swaps them in, so that a
+// kill at any moment leaves one complete checkpoint.
+void write_checkpoint(const std::string& dir, const Agent& agent, const LoopState& state,
+                      const std::string& key) {
+  fs::path root = dir;
+  fs::path tmp = root / "checkpoint.tmp", cur = root / "checkpoint", old = root / "checkpoint.old";
+  fs::remove_all(tmp);
+  fs::create_directories(tmp / "agent");
+  agent.save((tmp / "agent").string());
+  json state_json = state.to_json();
+  state_json["key"] = key;
+  write_json_file((tmp / "state.json").string(), state_json);
+  fs::remove_all(old);
+  if (fs::exists(cur)) fs::rename(cur, old);
+  fs::rename(tmp, cur);
+  fs::remove_all(old);
+}
+
+// A checkpoint interrupted half-way through its swap is recovered from checkpoint.old.
+bool find_checkpoint(const std::string& dir) {
+  fs::path root = dir;
+  if (fs::exists(root / "checkpoint" / "state.json")) return true;
+  if (fs::exists(root / "checkpoint.old" / "state.json")) {
+    fs::remove_all(root / "checkpoint");
+    fs::rename(root / "checkpoint.old", root / "checkpoint");
+    return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+int run_train_stage(StageRun& stage) {
+  const json& train = stage.run["train"];
+  const long steps = train["steps"].get<long>();
+  const long checkpoint_every = train["checkpoint_every"].get<long>();
+  const std::size_t window = train["rolling_window"].get<std::size_t>();
+  const Split split = train.value("split", "train") == "test" ? Split::test : Split::train;
+  const std::uint64_t seed = stage.run.value("seed", 0ULL);
+  const std::string key = stage.spec["key"].get<std::string>();
+
+  write_json_file((fs::path(stage.dir) / "config.json").string(), stage.run);
+  auto env = stage.registry.create_as<Environment>(ComponentKind::environment, stage.run["env"],
+                                                   stage.context(1));
+  const EnvSpec& spec = env->spec();
+  Context agent_context = stage.context(2);
+  agent_context.env_spec = &spec;
+  agent_context.prior = stage.load_prior(&spec);
+  agent_context.demonstrations = stage.demonstrations_file();
+  auto agent = stage.registry.create_as<Agent>(ComponentKind::agent, train["agent"], agent_context);
+
+  LoopState state;
+  if (find_checkpoint(stage.dir)) {
+    json saved = read_json_file((fs::path(stage.dir) / "checkpoint" / "state.json").string());
+    if (saved.value("key", std::string()) != key)
+      throw UserError(stage.dir + "/checkpoint: belongs to another configuration (key " +
+                      saved.value("key", std::string("?")) + ", expected " + key + ")");
+    state = LoopState::from_json(saved);
+    agent->load((fs::path(stage.dir) / "checkpoint" / "agent").string());
+    stage.log.info("train", "resuming at step " + std::to_string(state.step) + ", episode " +
+                                std::to_string(state.episode));
+  }
+  MetricsWriter metrics((fs::path(stage.dir) / "metrics.csv").string(), state.episode);
+  ProgressFile progress(stage.dir, "train", steps);
+
+  std::vector<unsigned char> obs(spec.obs_bytes()), next_obs(spec.obs_bytes());
+  std::vector<float> action(static_cast<std::size_t>(spec.action_dim));
+  bool hard_stop = false;
+  while (state.step < steps && !hard_stop) {
+    env->reset({train_episode_seed(seed, state.episode), split, -1}, obs.data());
+    double episode_return = 0;
+    long length = 0;
+    StepResult result;
+    bool first = true;
+    while (state.step < steps) {
+      agent->act(obs.data(), ActMode::explore, action.data());
+      result = env->step(action.data(), next_obs.data());
+      Transition t{obs.data(), action.data(), result.reward, next_obs.data(),
+                   result.terminated, result.truncated, first};
+      agent->observe(t);
+      first = false;
+      episode_return += result.reward;
+      ++length;
+      ++state.step;
+      std::swap(obs, next_obs);
+      if (result.done()) break;
+      if (stop_level() >= 2) {
+        hard_stop = true;
+        break;
+      }
+    }
+    if (!result.done()) break;  // the step budget (or a hard stop) cut the episode: not recorded
+    ++state.episode;
+    bool success = result.outcome == Outcome::success;
+    state.recent.push_back(success ? 1 : 0);
+    while (state.recent.size() > window) state.recent.pop_front();
+    metrics.append(state.step, state.episode, episode_return, success, length,
+                   state.rolling_rate(), to_string(result.outcome));
+    progress.update(state.step, {{"episode", state.episode}, {"rolling_success", state.rolling_rate()}});
+    bool stopping = stop_level() >= 1;
+    if (stopping || state.step - state.last_checkpoint >= checkpoint_every) {
+      state.last_checkpoint = state.step;
+      write_checkpoint(stage.dir, *agent, state, key);
+    }
+    if (stopping) {
+      stage.log.info("train", "stopped at step " + std::to_string(state.step) + " after a checkpoint");
+      return kStageInterrupted;
+    }
+  }
+  if (hard_stop) {
+    stage.log.info("train", "stopped at once; the last checkpoint is at step " +
+                                std::to_string(state.last_checkpoint));
+    return kStageInterrupted;
+  }
+  state.last_checkpoint = state.step;
+  write_checkpoint(stage.dir, *agent, state, key);
+  progress.update(state.step, {{"episode", state.episode}, {"rolling_success", state.rolling_rate()}}, true);
+  env->close();
+  return kStageOk;
+}
+
+}  // namespace priorlab

@@ -1,0 +1,2 @@
+priorlab_add_plugin_core(priorlab_agents_basic_core SOURCES random_agent.cpp)
+priorlab_add_plugin(agents_basic SOURCES plugin.cpp LIBS priorlab_agents_basic_core)

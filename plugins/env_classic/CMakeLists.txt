@@ -1,0 +1,2 @@
+priorlab_add_plugin_core(priorlab_env_classic_core SOURCES pendulum.cpp)
+priorlab_add_plugin(env_classic SOURCES plugin.cpp LIBS priorlab_env_classic_core)

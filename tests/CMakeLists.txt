@@ -1,0 +1,26 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# priorlab_add_test(NAME SOURCES src... LIBS libs... [LABELS labels...])
+# Tests run from the build folder with PRIORLAB_PLUGIN_PATH cleared so that only the build's own
+# plugins are seen. The default run (tools/test) excludes the label "slow".
+function(priorlab_add_test name)
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS;LABELS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
+  target_compile_definitions(${name} PRIVATE
+    PRIORLAB_TEST_PLUGIN_DIR="${PRIORLAB_TEST_PLUGIN_DIR}"
+    PRIORLAB_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    PRIORLAB_TEST_BINARY_DIR="${CMAKE_BINARY_DIR}")
+  set(labels ${T_LABELS})
+  if(NOT labels)
+    set(labels unit)
+  endif()
+  gtest_discover_tests(${name} PROPERTIES LABELS "${labels}"
+                       ENVIRONMENT "PRIORLAB_PLUGIN_PATH=;OPENBLAS_NUM_THREADS=1;OMP_NUM_THREADS=1"
+                       DISCOVERY_TIMEOUT 60)
+endfunction()
+
+add_subdirectory(framework)
+add_subdirectory(plugins)

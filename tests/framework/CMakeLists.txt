@@ -1,0 +1,12 @@
+add_subdirectory(test_plugins)
+
+priorlab_add_test(test_framework
+  SOURCES test_json_util.cpp test_schema.cpp test_plugin_registry.cpp test_manifest.cpp
+          test_plan.cpp test_report.cpp test_demo_file.cpp
+  LIBS priorlab_core)
+add_dependencies(test_framework priorlab_test_plugins priorlab_plugins)
+
+# End-to-end: the priorlab executable as a user runs it (processes, signals, files).
+priorlab_add_test(test_runner SOURCES test_runner.cpp LIBS priorlab_core)
+add_dependencies(test_runner priorlab priorlab_test_plugins priorlab_plugins)
+target_compile_definitions(test_runner PRIVATE PRIORLAB_EXE="$<TARGET_FILE:priorlab>")

@@ -1,0 +1,118 @@
+// Report numbers against hand computation.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+
+#include "host_fixture.h"
+#include "records.h"
+#include "report.h"
+
+using namespace priorlab;
+
+TEST(Report, InterquartileMeanMatchesScipyTrimMean) {
+  // scipy.stats.trim_mean([1..8], 0.25): cut 2 at each end -> mean(3,4,5,6) = 4.5
+  EXPECT_DOUBLE_EQ(interquartile_mean({8, 1, 7, 2, 6, 3, 5, 4}), 4.5);
+  // n = 5: int(1.25) = 1 cut each end -> mean(2, 3, 10) = 5
+  EXPECT_DOUBLE_EQ(interquartile_mean({1, 2, 3, 10, 100}), 5.0);
+  EXPECT_DOUBLE_EQ(interquartile_mean({4}), 4.0);
+}
+
+TEST(Report, SampleSd) {
+  EXPECT_NEAR(sample_sd({2, 4, 4, 4, 5, 5, 7, 9}), 2.138089935, 1e-9);
+  EXPECT_EQ(sample_sd({3}), 0.0);
+}
+
+TEST(Report, BootstrapIntervalBracketsTheMeanAndCollapsesWithoutSpread) {
+  auto ci = stratified_bootstrap_ci({{90, 90, 90}});
+  EXPECT_DOUBLE_EQ(ci.first, 90);
+  EXPECT_DOUBLE_EQ(ci.second, 90);
+  ci = stratified_bootstrap_ci({{0, 100}});
+  EXPECT_GE(ci.first, 0);
+  EXPECT_LE(ci.first, 10);  // all-zero resamples happen a quarter of the time
+  EXPECT_GE(ci.second, 90);
+  // Two strata: the statistic is the mean of the strata means; stratum {50} has no spread.
+  ci = stratified_bootstrap_ci({{50}, {0, 100}});
+  EXPECT_GE(ci.first, 25 - 1e-9);
+  EXPECT_LE(ci.second, 75 + 1e-9);
+  // Deterministic for a seed.
+  EXPECT_EQ(stratified_bootstrap_ci({{1, 5, 9}}, 500, 0.95, 7), stratified_bootstrap_ci({{1, 5, 9}}, 500, 0.95, 7));
+}
+
+TEST(Report, CurvesOnAGridAreStepFunctionsAndTheEmaFollows) {
+  std::vector<double> grid{0, 10, 20, 30};
+  auto v = curve_on_grid({{5, 0.5}, {20, 1.0}}, grid);
+  EXPECT_EQ(v, (std::vector<double>{0, 0.5, 1.0, 1.0}));
+  auto s = ema_smooth(grid, v, 10.0);
+  EXPECT_DOUBLE_EQ(s[0], 0.0);
+  double w = 1 - std::exp(-1.0);
+  EXPECT_NEAR(s[1], w * 0.5, 1e-12);
+  EXPECT_NEAR(s[2], s[1] + w * (1.0 - s[1]), 1e-12);
+}
+
+namespace {
+void write_run(const std::filesystem::path& dir, const std::string& method, const std::string& task, int seed,
+               const std::vector<std::pair<bool, double>>& episodes) {
+  std::filesystem::create_directories(dir);
+  write_json_file((dir / "config.json").string(), {{"method", method}, {"task", task}, {"seed", seed}});
+  update_stage_status(dir.string(), "train", {{"status", "complete"}, {"key", "k"}});
+  json eps = json::array();
+  int successes = 0;
+  for (const auto& [ok, d] : episodes) {
+    eps.push_back({{"success", ok}, {"duration_s", d}, {"outcome", ok ? "success" : "collision"}, {"return", ok ? 1 : -1}});
+    successes += ok;
+  }
+  write_json_file((dir / "eval.json").string(),
+                  {{"aggregate", {{"success_rate", static_cast<double>(successes) / episodes.size()}}}, {"episodes", eps}});
+  std::ofstream(dir / "metrics.csv") << MetricsWriter::header() << "100,1,1,1,100,1,success\n";
+}
+}  // namespace
+
+TEST(Report, CellsAgainstHandComputedValuesWithThePaperBeside) {
+  auto dir = testkit::scratch_dir("r");
+  // value_penalty on left_turn_aggressive, 2 seeds: 3/4 and 1/4 successes -> 75%, 25%.
+  write_run(dir / "a", "value_penalty", "left_turn_aggressive", 0, {{true, 10}, {true, 12}, {true, 14}, {false, 40}});
+  write_run(dir / "b", "value_penalty", "left_turn_aggressive", 1, {{true, 20}, {false, 3}, {false, 3}, {false, 3}});
+  write_run(dir / "c", "sac", "roundabout", 0, {{true, 40}, {true, 50}});
+  auto runs = find_runs({dir.string()});
+  ASSERT_EQ(runs.size(), 3u);
+  json paper = json::parse(R"({"table2_success_rate_percent": {"value_penalty": {"left_turn_aggressive": 96}},
+                              "table3_duration_seconds_mean_sd": {"value_penalty": {"left_turn_aggressive": [14.26, 1.24]}}})");
+  json report = build_report(runs, paper);
+  ASSERT_EQ(report["cells"].size(), 2u);
+  const json& vp = report["cells"][0];  // sorted by task: left_turn_aggressive first
+  EXPECT_EQ(vp["method"], "value_penalty");
+  EXPECT_EQ(vp["runs"], 2);
+  EXPECT_DOUBLE_EQ(vp["success_rate_mean"].get<double>(), 50.0);
+  EXPECT_DOUBLE_EQ(vp["success_rate_iqm"].get<double>(), 50.0);
+  // Durations of the 4 successful episodes: 10, 12, 14, 20 -> mean 14, sd sqrt(56/3).
+  EXPECT_DOUBLE_EQ(vp["duration_mean_s"].get<double>(), 14.0);
+  EXPECT_NEAR(vp["duration_sd_s"].get<double>(), std::sqrt(56.0 / 3.0), 1e-12);
+  EXPECT_EQ(vp["paper_success_rate"], 96);
+  EXPECT_EQ(vp["paper_duration_s"], json({14.26, 1.24}));
+  EXPECT_GE(vp["success_rate_ci95"][0].get<double>(), 25.0);
+  EXPECT_LE(vp["success_rate_ci95"][1].get<double>(), 75.0);
+  const json& sac = report["cells"][1];
+  EXPECT_DOUBLE_EQ(sac["success_rate_mean"].get<double>(), 100.0);
+  EXPECT_TRUE(sac["paper_success_rate"].is_null());
+
+  std::string md = render_report(report, "markdown");
+  EXPECT_NE(md.find("| left_turn_aggressive | value_penalty | 2 | 50.0 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("14.00 ± 4.32"), std::string::npos) << md;
+  EXPECT_NE(md.find("| 96 | 14.26 ± 1.24 |"), std::string::npos) << md;
+  std::string csv = render_report(report, "csv");
+  EXPECT_NE(csv.find("left_turn_aggressive,value_penalty,2,50,"), std::string::npos) << csv;
+  std::string tex = render_report(report, "latex");
+  EXPECT_NE(tex.find("left\\_turn\\_aggressive & value\\_penalty & 2 & 50.0"), std::string::npos) << tex;
+  EXPECT_NE(tex.find("\\end{tabular}"), std::string::npos);
+  EXPECT_EQ(json::parse(render_report(report, "json")), report);
+}
+
+TEST(Report, PlotsAreWrittenAsPngAndSvg) {
+  auto dir = testkit::scratch_dir("r");
+  write_run(dir / "a", "random", "pendulum", 0, {{false, 10}});
+  write_run(dir / "b", "random", "pendulum", 1, {{false, 10}});
+  auto files = write_plots(find_runs({dir.string()}), (dir / "plots").string());
+  ASSERT_EQ(files.size(), 2u);
+  for (const auto& f : files) EXPECT_GT(std::filesystem::file_size(f), 1000u) << f;
+}

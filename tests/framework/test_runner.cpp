@@ -1,0 +1,291 @@
+// The priorlab executable end to end, as a user runs it: processes, signals, files on disk.
+#include <gtest/gtest.h>
+
+#include <array>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <fstream>
+#include <thread>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include "host_fixture.h"
+#include "json_util.h"
+#include "records.h"
+
+using namespace priorlab;
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Result {
+  int code;
+  std::string output;
+};
+
+Result run(const std::string& args) {
+  std::string command = std::string(PRIORLAB_EXE) + " " + args + " 2>&1";
+  std::FILE* pipe = ::popen(command.c_str(), "r");
+  std::string out;
+  std::array<char, 512> buf{};
+  while (std::fgets(buf.data(), buf.size(), pipe)) out += buf.data();
+  int status = ::pclose(pipe);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status), out};
+}
+
+pid_t spawn(const std::vector<std::string>& args, const std::string& log) {
+  pid_t pid = ::fork();
+  if (pid == 0) {
+    std::FILE* f = std::freopen(log.c_str(), "w", stderr);
+    (void)f;
+    ::dup2(2, 1);
+    std::vector<char*> argv{const_cast<char*>(PRIORLAB_EXE)};
+    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    ::execv(PRIORLAB_EXE, argv.data());
+    ::_exit(127);
+  }
+  return pid;
+}
+
+int wait_exit(pid_t pid) {
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+
+long metrics_rows(const fs::path& file) {
+  std::ifstream in(file);
+  std::string line;
+  long n = -1;
+  while (std::getline(in, line)) ++n;
+  return std::max(0L, n);
+}
+
+std::string slurp(const fs::path& file) { return read_text_file(file.string()); }
+
+// Waits until a predicate holds (polling), at most `seconds`.
+template <class F>
+bool wait_for(F predicate, double seconds) {
+  auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+  while (std::chrono::steady_clock::now() < end) {
+    if (predicate()) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return predicate();
+}
+
+fs::path only_run_dir(const fs::path& out) {
+  std::vector<fs::path> dirs;
+  for (const auto& e : fs::directory_iterator(out / "runs")) dirs.push_back(e.path());
+  EXPECT_EQ(dirs.size(), 1u);
+  return dirs.empty() ? fs::path() : dirs[0];
+}
+
+class RunnerTest : public ::testing::Test {
+ protected:
+  void SetUp() override { dir_ = testkit::scratch_dir("run"); }
+  std::string manifest(const std::string& name, const std::string& body) {
+    std::string path = (dir_ / (name + ".json")).string();
+    std::ofstream(path) << body;
+    return path;
+  }
+  // A pendulum manifest whose agent is the slow test agent.
+  std::string slow_manifest(int steps, int sleep_us, int checkpoint_every) {
+    return manifest("slow", R"({"name": "slow", "plugin_paths": [")" + std::string(PRIORLAB_TEST_PLUGIN_DIR) +
+                                R"(/good"], "env": "pendulum",
+      "train": {"agent": {"name": "test_agent", "sleep_us": )" + std::to_string(sleep_us) + R"(},
+                "steps": )" + std::to_string(steps) + R"(, "checkpoint_every": )" + std::to_string(checkpoint_every) + R"(},
+      "eval": {"episodes": 2}})");
+  }
+  fs::path dir_;
+};
+
+}  // namespace
+
+TEST_F(RunnerTest, QuickstartManifestValidatesAndPluginsAreListed) {
+  Result v = run("validate " + std::string(PRIORLAB_TEST_SOURCE_DIR) + "/experiments/quickstart.json");
+  EXPECT_EQ(v.code, 0) << v.output;
+  Result p = run("plugins --json");
+  ASSERT_EQ(p.code, 0) << p.output;
+  json j = json::parse(p.output);
+  bool pendulum = false, random = false;
+  for (const auto& c : j["components"]) {
+    pendulum |= c["kind"] == "environment" && c["name"] == "pendulum" && c["library"] == "env_classic";
+    random |= c["kind"] == "agent" && c["name"] == "random";
+    EXPECT_TRUE(c.contains("version"));
+    EXPECT_TRUE(c["config_schema"].is_object());
+  }
+  EXPECT_TRUE(pendulum && random);
+  EXPECT_TRUE(j["errors"].empty()) << j["errors"].dump();
+}
+
+TEST_F(RunnerTest, InvalidManifestExitsTwoWithPointerLines) {
+  std::string m = manifest("bad", R"({"name": "bad", "env": "pendulum", "train": {"agent": "random", "steps": -5}})");
+  Result r = run("validate " + m);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find(m + ":/train/steps: "), std::string::npos) << r.output;
+  Result run_bad = run("run " + m + " --out " + (dir_ / "out").string());
+  EXPECT_EQ(run_bad.code, 2);
+  EXPECT_FALSE(fs::exists(dir_ / "out")) << "nothing may run from an invalid manifest";
+  Result missing = run("run " + (dir_ / "nothere.json").string());
+  EXPECT_EQ(missing.code, 2);
+  EXPECT_NE(missing.output.find("nothere.json"), std::string::npos);
+  Result bad_report = run("report " + (dir_ / "nothing").string());
+  EXPECT_EQ(bad_report.code, 2);
+}
+
+TEST_F(RunnerTest, SweepRunsWritesTheRunFolderAndARerunIsCached) {
+  std::string m = manifest("sweep", R"({"name": "sweep", "env": "pendulum",
+    "train": {"agent": "random", "steps": 1000, "checkpoint_every": 400},
+    "eval": {"episodes": 3}, "sweep": {"grid": {"seed": [0, 1]}}})");
+  fs::path out = dir_ / "out";
+  Result r = run("run " + m + " --out " + out.string() + " --jobs 2");
+  ASSERT_EQ(r.code, 0) << r.output;
+  int folders = 0;
+  for (const auto& e : fs::directory_iterator(out / "runs")) {
+    ++folders;
+    fs::path d = e.path();
+    for (const char* f : {"config.json", "provenance.json", "metrics.csv", "eval.json", "log.txt"})
+      EXPECT_TRUE(fs::exists(d / f)) << d / f;
+    EXPECT_TRUE(fs::exists(d / "checkpoint" / "state.json"));
+    json p = read_json_file((d / "provenance.json").string());
+    EXPECT_EQ(p["status"], "complete");
+    EXPECT_EQ(p["stages"]["train"]["status"], "complete");
+    EXPECT_EQ(p["stages"]["eval"]["status"], "complete");
+    EXPECT_TRUE(p["git"].contains("commit"));
+    EXPECT_TRUE(p["git"].contains("dirty"));
+    EXPECT_TRUE(p.contains("host"));
+    EXPECT_TRUE(p["versions"].contains("priorlab"));
+    EXPECT_TRUE(p["stages"]["train"]["plugins"].contains("environment/pendulum"));
+    EXPECT_TRUE(p.contains("started") && p.contains("ended"));
+    EXPECT_EQ(metrics_rows(d / "metrics.csv"), 5);  // 1000 steps of 200-step episodes
+    json eval = read_json_file((d / "eval.json").string());
+    EXPECT_EQ(eval["episodes"].size(), 3u);
+    EXPECT_EQ(eval["aggregate"]["episodes"], 3);
+    json config = read_json_file((d / "config.json").string());
+    EXPECT_EQ(config["env"]["g"], 10.0);  // fully resolved
+  }
+  EXPECT_EQ(folders, 2);
+  Result again = run("run " + m + " --out " + out.string());
+  ASSERT_EQ(again.code, 0) << again.output;
+  EXPECT_NE(again.output.find("4 cached"), std::string::npos) << again.output;
+  EXPECT_EQ(again.output.find("started"), std::string::npos) << again.output;
+  Result plan = run("plan " + m + " --out " + out.string() + " --json");
+  ASSERT_EQ(plan.code, 0);
+  for (const auto& s : json::parse(plan.output)["stages"]) EXPECT_EQ(s["state"], "cached");
+  // A changed eval setting re-evaluates without retraining.
+  Result more = run("run " + m + " --out " + out.string() + " --set eval.episodes=4");
+  ASSERT_EQ(more.code, 0) << more.output;
+  EXPECT_NE(more.output.find("2 cached"), std::string::npos) << more.output;
+
+  Result report = run("report " + out.string() + " --format csv --plots " + (dir_ / "plots").string());
+  ASSERT_EQ(report.code, 0) << report.output;
+  EXPECT_NE(report.output.find("pendulum,random,2,0,"), std::string::npos) << report.output;
+  EXPECT_TRUE(fs::exists(dir_ / "plots" / "curves_pendulum.png"));
+  EXPECT_TRUE(fs::exists(dir_ / "plots" / "curves_pendulum.svg"));
+}
+
+TEST_F(RunnerTest, SameSeedSameMetricsByteForByteOtherSeedDiffers) {
+  std::string m = manifest("det", R"({"name": "det", "env": "pendulum", "threads": 1,
+    "train": {"agent": "random", "steps": 2000}, "eval": {"episodes": 0}})");
+  ASSERT_EQ(run("run " + m + " --out " + (dir_ / "a").string()).code, 0);
+  ASSERT_EQ(run("run " + m + " --out " + (dir_ / "b").string()).code, 0);
+  ASSERT_EQ(run("run " + m + " --out " + (dir_ / "c").string() + " --set seed=1").code, 0);
+  std::string a = slurp(only_run_dir(dir_ / "a") / "metrics.csv");
+  EXPECT_EQ(a, slurp(only_run_dir(dir_ / "b") / "metrics.csv"));
+  EXPECT_NE(a, slurp(only_run_dir(dir_ / "c") / "metrics.csv"));
+  EXPECT_EQ(metrics_rows(only_run_dir(dir_ / "a") / "metrics.csv"), 10);
+}
+
+TEST_F(RunnerTest, SigkillOfATrainStageLosesNoFinishedEpisodeAndResumesExactly) {
+  // 3000 steps at ~0.4 ms: about 1.2 s of training; checkpoints every other episode.
+  std::string m = slow_manifest(3000, 400, 400);
+  ASSERT_EQ(run("run " + m + " --out " + (dir_ / "reference").string()).code, 0);
+  std::string reference = slurp(only_run_dir(dir_ / "reference") / "metrics.csv");
+
+  fs::path out = dir_ / "killed";
+  pid_t runner = spawn({"run", m, "--out", out.string()}, (dir_ / "killed.log").string());
+  fs::path run_dir;
+  ASSERT_TRUE(wait_for([&] {
+    if (!fs::exists(out / "runs")) return false;
+    for (const auto& e : fs::directory_iterator(out / "runs")) run_dir = e.path();
+    return !run_dir.empty() && metrics_rows(run_dir / "metrics.csv") >= 5 && has_checkpoint(run_dir.string());
+  }, 60));
+  json p = read_json_file((run_dir / "provenance.json").string());
+  pid_t stage = p["stages"]["train"]["pid"].get<int>();
+  ASSERT_EQ(::kill(stage, SIGKILL), 0);
+  long rows_at_kill = metrics_rows(run_dir / "metrics.csv");
+  EXPECT_EQ(wait_exit(runner), 1);  // the runner records the failure and exits non-zero
+  EXPECT_GE(metrics_rows(run_dir / "metrics.csv"), rows_at_kill) << "finished episodes were lost";
+  p = read_json_file((run_dir / "provenance.json").string());
+  EXPECT_EQ(p["stages"]["train"]["status"], "failed");
+  EXPECT_NE(p["stages"]["train"]["error"].get<std::string>().find("signal 9"), std::string::npos);
+  ASSERT_LT(rows_at_kill, 15) << "the stage finished before it was killed: slow it down";
+
+  Result resumed = run("run " + m + " --out " + out.string());
+  ASSERT_EQ(resumed.code, 0) << resumed.output;
+  EXPECT_NE(resumed.output.find("resuming"), std::string::npos) << resumed.output;
+  EXPECT_EQ(slurp(run_dir / "metrics.csv"), reference);
+}
+
+TEST_F(RunnerTest, CtrlCCheckpointsStopsCleanlyAndResumes) {
+  std::string m = slow_manifest(3000, 400, 100000);  // no periodic checkpoint: only Ctrl-C's
+  ASSERT_EQ(run("run " + m + " --out " + (dir_ / "reference").string()).code, 0);
+  std::string reference = slurp(only_run_dir(dir_ / "reference") / "metrics.csv");
+  fs::path out = dir_ / "interrupted";
+  pid_t runner = spawn({"run", m, "--out", out.string()}, (dir_ / "int.log").string());
+  fs::path run_dir;
+  ASSERT_TRUE(wait_for([&] {
+    if (!fs::exists(out / "runs")) return false;
+    for (const auto& e : fs::directory_iterator(out / "runs")) run_dir = e.path();
+    return !run_dir.empty() && metrics_rows(run_dir / "metrics.csv") >= 2;
+  }, 60));
+  ::kill(runner, SIGINT);
+  EXPECT_EQ(wait_exit(runner), 130);
+  json p = read_json_file((run_dir / "provenance.json").string());
+  EXPECT_EQ(p["stages"]["train"]["status"], "interrupted");
+  ASSERT_TRUE(has_checkpoint(run_dir.string()));
+  json state = read_json_file((run_dir / "checkpoint" / "state.json").string());
+  EXPECT_EQ(state["episode"].get<long>(), metrics_rows(run_dir / "metrics.csv"));
+  ASSERT_LT(state["episode"].get<long>(), 15);
+  Result resumed = run("run " + m + " --out " + out.string());
+  ASSERT_EQ(resumed.code, 0) << resumed.output;
+  EXPECT_EQ(slurp(run_dir / "metrics.csv"), reference);
+}
+
+TEST_F(RunnerTest, AFailedRunIsRecordedWithItsLogAndTheOthersFinish) {
+  std::string m = manifest("fail", R"({"name": "fail", "plugin_paths": [")" + std::string(PRIORLAB_TEST_PLUGIN_DIR) +
+                                       R"(/good"], "env": "pendulum",
+    "train": {"agent": {"name": "test_agent"}, "steps": 600}, "eval": {"episodes": 1},
+    "sweep": {"list": [{"train.agent.fail_at_step": 300}, {"train.agent.fail_at_step": 0},
+                       {"train.agent.fail_at_step": 250, "train.agent.how": "abort"}]}})");
+  fs::path out = dir_ / "out";
+  Result r = run("run " + m + " --out " + out.string());
+  EXPECT_EQ(r.code, 1) << r.output;
+  EXPECT_NE(r.output.find("FAILED train train.agent.fail_at_step=300"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("skipped eval"), std::string::npos) << r.output;
+  int complete = 0, failed = 0;
+  for (const auto& e : fs::directory_iterator(out / "runs")) {
+    json p = read_json_file((e.path() / "provenance.json").string());
+    if (p["status"] == "complete") {
+      ++complete;
+      EXPECT_TRUE(fs::exists(e.path() / "eval.json"));
+    } else {
+      ++failed;
+      EXPECT_EQ(p["status"], "failed");
+      std::string error = p["stages"]["train"]["error"].get<std::string>();
+      std::string log = slurp(e.path() / "log.txt");
+      if (error.find("signal") != std::string::npos) {
+        EXPECT_NE(error.find("signal 6"), std::string::npos) << error;  // abort
+      } else {
+        EXPECT_NE(error.find("failed at step 300"), std::string::npos) << error;
+        EXPECT_NE(log.find("failed at step 300"), std::string::npos) << log;
+      }
+    }
+  }
+  EXPECT_EQ(complete, 1);
+  EXPECT_EQ(failed, 2);
+}

@@ -1,0 +1,5 @@
+add_subdirectory(env_classic)
+add_subdirectory(agents_basic)
+if(PRIORLAB_WITH_SUMO AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/env_sumo/CMakeLists.txt)
+  add_subdirectory(env_sumo)
+endif()

@@ -1,0 +1,1 @@
+priorlab_add_test(test_agents_basic SOURCES test_random_agent.cpp LIBS priorlab_agents_basic_core priorlab_core)

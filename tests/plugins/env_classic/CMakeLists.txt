@@ -1,0 +1,2 @@
+priorlab_add_test(test_env_classic SOURCES test_pendulum.cpp LIBS priorlab_env_classic_core priorlab_core)
+add_dependencies(test_env_classic priorlab_plugins)
