@@ -1,0 +1,93 @@
+#include "flows.h"
+
+#include <cstdio>
+#include <random>
+#include <sstream>
+
+namespace priorlab::env_sumo {
+namespace {
+
+// Uniform [0,1) from the fully specified mt19937_64, so flows are identical on every platform
+// (std::uniform_real_distribution is implementation-defined).
+class Uniform {
+ public:
+  explicit Uniform(std::uint64_t seed) : engine_(seed) {}
+  double operator()(double lo, double hi) {
+    double u = static_cast<double>(engine_() >> 11) * (1.0 / 9007199254740992.0);
+    return lo + (hi - lo) * u;
+  }
+
+ private:
+  std::mt19937_64 engine_;
+};
+
+std::uint64_t flow_seed(const std::string& scenario, bool test_split, int index,
+                        std::uint64_t seed) {
+  std::uint64_t h = seed;
+  for (char c : scenario) h = h * 1099511628211ull ^ static_cast<unsigned char>(c);
+  h = h * 1099511628211ull ^ (test_split ? 2u : 1u);
+  h = h * 1099511628211ull ^ static_cast<std::uint64_t>(index);
+  return h;
+}
+
+std::string fmt(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.4f", v);
+  return buf;
+}
+
+}  // namespace
+
+std::string flow_xml(const Scenario& scenario, bool test_split, int index, std::uint64_t seed) {
+  Uniform u(flow_seed(scenario.name, test_split, index, seed));
+  std::ostringstream os;
+  os << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
+     << "<!-- priorlab env_sumo: " << scenario.name << " " << (test_split ? "test" : "train")
+     << " flow " << index << ", generated from seed " << seed << " by make_flows. -->\n"
+     << "<routes>\n    <vTypeDistribution id=\"drivers\">\n";
+  for (int t = 0; t < scenario.driver_types; ++t) {
+    // Ranges: FACTS.md "Traffic". Speed factor ~ N(mean, 0.1) cut to [0.2, 2].
+    double speed_mean = u(0.6, 1.0);
+    double min_gap = u(2.0, 4.0);
+    double sigma = u(0.3, 0.7);
+    double lc_speed_gain = u(1.0, 2.0);
+    double lc_impatience = u(0.0, 1.0);
+    double lc_cooperative = u(0.0, 1.0);
+    double ignore_foe = u(0.0, 1.0);
+    double impatience = u(0.0, 1.0);
+    os << "        <vType id=\"driver" << t << "\" vClass=\"passenger\" probability=\"1\""
+       << " length=\"5\" width=\"1.8\" accel=\"2.6\" decel=\"4.5\""
+       << " speedFactor=\"normc(" << fmt(speed_mean) << ",0.1,0.2,2)\""
+       << " minGap=\"" << fmt(min_gap) << "\" sigma=\"" << fmt(sigma) << "\""
+       << " lcSpeedGain=\"" << fmt(lc_speed_gain) << "\" lcImpatience=\""
+       << fmt(lc_impatience) << "\" lcCooperative=\"" << fmt(lc_cooperative) << "\""
+       << " jmIgnoreFoeProb=\"" << fmt(ignore_foe) << "\" impatience=\"" << fmt(impatience)
+       << "\" color=\"192,192,192\"/>\n";
+  }
+  os << "    </vTypeDistribution>\n";
+  for (const auto& r : scenario.routes) {
+    os << "    <route id=\"r_" << r.id << "\" edges=\"";
+    for (std::size_t i = 0; i < r.edges.size(); ++i) os << (i ? " " : "") << r.edges[i];
+    os << "\"/>\n";
+  }
+  // probability: departures per second as a Bernoulli process (SUMO's own random flows), so
+  // the timing as well as the depart positions vary with --seed.
+  double probability = scenario.vehicles_per_hour / 3600.0;
+  for (const auto& r : scenario.routes) {
+    os << "    <flow id=\"" << r.id << "\" type=\"drivers\" route=\"r_" << r.id
+       << "\" begin=\"0\" end=\"3600\" probability=\"" << fmt(probability)
+       << "\" departLane=\"" << r.depart_lane
+       << "\" departPos=\"random\" departSpeed=\"max\"/>\n";
+  }
+  os << "</routes>\n";
+  return os.str();
+}
+
+std::string flow_path(const std::string& data_dir, const std::string& scenario, bool test_split,
+                      int index) {
+  char name[32];
+  std::snprintf(name, sizeof name, "%s_%02d.rou.xml", test_split ? "test" : "train", index);
+  return data_dir + "/" + scenario + "/" + name;
+}
+
+}  // namespace priorlab::env_sumo

@@ -1,0 +1,41 @@
+// The two urban driving scenarios of the paper (Sec. V-A, Fig. 2): their road networks, the
+// ego's start, route and goal, the traffic routes, and the episode timing. Units: m, s.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace priorlab::env_sumo {
+
+// One traffic route of a scenario: the edges and the lane vehicles depart on.
+struct TrafficRoute {
+  std::string id;
+  std::vector<std::string> edges;
+  int depart_lane = 0;
+};
+
+struct Scenario {
+  std::string name;
+  std::vector<std::string> ego_route;  // edges
+  int ego_depart_lane = 0;
+  double ego_depart_pos = 0;   // m along the first edge (front bumper)
+  std::string conflict_edge;   // the ego enters the conflict zone at this edge's end
+  std::string goal_edge;
+  double goal_pos = 0;         // m along goal_edge: reaching it is success
+  double warmup_s = 0;         // traffic runs this long before the ego is inserted
+  double time_limit_s = 0;     // episode cap (truncation)
+  int driver_types = 0;        // vTypes mixed in each flow
+  std::vector<TrafficRoute> routes;
+  double vehicles_per_hour = 100;  // per route
+  double top_view_m = 0;       // width of the people's top view, m
+};
+
+// nullptr when the name is unknown.
+const Scenario* find_scenario(const std::string& name);
+std::vector<std::string> scenario_names();
+
+inline constexpr int kTrainFlows = 20;
+inline constexpr int kTestFlows = 50;
+inline constexpr double kStepSeconds = 0.1;
+
+}  // namespace priorlab::env_sumo

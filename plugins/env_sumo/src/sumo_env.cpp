@@ -1,0 +1,606 @@
+#include "sumo_env.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <stdexcept>
+
+#include <libsumo/libsumo.h>
+#include <opencv2/imgproc.hpp>
+
+#include "flows.h"
+
+#ifndef PRIORLAB_ENV_SUMO_DATA_DIR
+#define PRIORLAB_ENV_SUMO_DATA_DIR ""
+#endif
+
+namespace priorlab::env_sumo {
+namespace {
+
+constexpr const char* kEgo = "ego";
+constexpr const char* kEgoType = "priorlab_ego";
+constexpr const char* kEgoRoute = "priorlab_ego_route";
+constexpr double kEgoLength = 5.0, kEgoWidth = 1.8;
+constexpr double kMaxTarget = 10.0;
+// Speed mode bits: 2 max accel, 4 max decel, 32 disregard right of way inside junctions; safe
+// speed (1) and right of way (8) off, so the ego does what it is told and can collide.
+constexpr int kEgoSpeedMode = 2 | 4 | 32;
+// Lane-change mode: strategic changes (to stay on the route) unless a command of ours says
+// otherwise; no cooperative, speed-gain or keep-right changes; our commands ignore others' gaps.
+constexpr int kEgoLaneChangeMode = 1;
+
+// The simulation libsumo holds in this process and the env that loaded it last.
+const SumoEnv* g_active = nullptr;
+
+void close_at_exit() {
+  try {
+    if (libsumo::Simulation::isLoaded()) libsumo::Simulation::close();
+  } catch (...) {
+  }
+}
+
+double heading_of(double sumo_angle_deg) {
+  // SUMO: degrees clockwise from north. Here: radians counter-clockwise from +x.
+  return (90.0 - sumo_angle_deg) * M_PI / 180.0;
+}
+
+double wrap_angle(double a) {
+  while (a > M_PI) a -= 2 * M_PI;
+  while (a < -M_PI) a += 2 * M_PI;
+  return a;
+}
+
+std::uint64_t splitmix64(std::uint64_t x) {
+  x += 0x9e3779b97f4a7c15ull;
+  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ull;
+  x = (x ^ (x >> 27)) * 0x94d049bb133111ebull;
+  return x ^ (x >> 31);
+}
+
+std::string edge_of_lane(const std::string& lane) {
+  auto pos = lane.rfind('_');
+  return pos == std::string::npos ? lane : lane.substr(0, pos);
+}
+
+// Edge and index from a lane id "<edge>_<index>" (SUMO's naming), saving two getters per
+// vehicle and step; a vehicle off any lane (teleporting) gets "" and -1.
+void split_lane_id(VehicleState& v) {
+  auto pos = v.lane.rfind('_');
+  if (v.lane.empty() || pos == std::string::npos) {
+    v.road.clear();
+    v.lane_index = -1;
+    return;
+  }
+  v.road.assign(v.lane, 0, pos);
+  v.lane_index = std::atoi(v.lane.c_str() + pos + 1);
+}
+
+double micros_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
+}
+
+}  // namespace
+
+std::string default_data_dir() { return PRIORLAB_ENV_SUMO_DATA_DIR; }
+
+SumoEnvConfig SumoEnvConfig::from_json(const nlohmann::json& j) {
+  if (!j.is_null() && !j.is_object()) throw std::runtime_error("env_sumo: config must be an object");
+  SumoEnvConfig c;
+  if (j.is_null()) return c;
+  try {
+    c.reward = j.value("reward", c.reward);
+    c.warmup_s = j.value("warmup_s", c.warmup_s);
+    c.time_limit_s = j.value("time_limit_s", c.time_limit_s);
+    c.traffic_scale = j.value("traffic_scale", c.traffic_scale);
+    c.gui = j.value("gui", c.gui);
+    c.gui_delay_ms = j.value("gui_delay_ms", c.gui_delay_ms);
+    c.data_dir = j.value("data_dir", c.data_dir);
+    c.lane_change_hold_steps = j.value("lane_change_hold_steps", c.lane_change_hold_steps);
+    c.lane_change_duration_s = j.value("lane_change_duration_s", c.lane_change_duration_s);
+    c.box_collision_check = j.value("box_collision_check", c.box_collision_check);
+  } catch (const nlohmann::json::exception& e) {
+    throw std::runtime_error(std::string("env_sumo: bad config: ") + e.what());
+  }
+  if (c.reward != "sparse" && c.reward != "shaped")
+    throw std::runtime_error("env_sumo: reward must be \"sparse\" or \"shaped\", not \"" +
+                             c.reward + "\"");
+  if (c.traffic_scale < 0) throw std::runtime_error("env_sumo: traffic_scale must be >= 0");
+  if (c.lane_change_hold_steps < 1)
+    throw std::runtime_error("env_sumo: lane_change_hold_steps must be >= 1");
+  return c;
+}
+
+std::string config_schema(const Scenario& s) {
+  nlohmann::json schema = {
+      {"$schema", "http://json-schema.org/draft-07/schema#"},
+      {"title", s.name},
+      {"type", "object"},
+      {"additionalProperties", false},
+      {"properties",
+       {{"reward",
+         {{"enum", {"sparse", "shaped"}},
+          {"default", "sparse"},
+          {"description", "sparse: +1 goal, -1 collision/off-road; shaped: + 0.001 x speed"}}},
+        {"warmup_s",
+         {{"type", "number"}, {"minimum", 0}, {"default", s.warmup_s},
+          {"description", "s of traffic before the ego enters"}}},
+        {"time_limit_s",
+         {{"type", "number"}, {"exclusiveMinimum", 0}, {"default", s.time_limit_s},
+          {"description", "episode cap in s (a truncation); max_episode_steps = 10 x this"}}},
+        {"traffic_scale",
+         {{"type", "number"}, {"minimum", 0}, {"default", 1.0},
+          {"description", "SUMO --scale of the 100 veh/h/route flows; 0: no traffic"}}},
+        {"gui", {{"type", "boolean"}, {"default", false},
+                 {"description", "watch in sumo-gui (in process)"}}},
+        {"gui_delay_ms", {{"type", "number"}, {"minimum", 0}, {"default", 100}}},
+        {"data_dir", {{"type", "string"}, {"default", ""},
+                      {"description", "folder of the .net.xml and flows; empty: the build's"}}},
+        {"lane_change_hold_steps",
+         {{"type", "integer"}, {"minimum", 1}, {"default", 3},
+          {"description", "consecutive steps a lane-change command must be held"}}},
+        {"lane_change_duration_s",
+         {{"type", "number"}, {"minimum", 0}, {"default", 1.0},
+          {"description", "SUMO --lanechange.duration (continuous lane changes)"}}},
+        {"box_collision_check",
+         {{"type", "boolean"}, {"default", true},
+          {"description", "second collision check: ego box against neighbour boxes"}}}}}};
+  return schema.dump();
+}
+
+SumoEnv::SumoEnv(const std::string& scenario, const SumoEnvConfig& config, const Context& context)
+    : scenario_(find_scenario(scenario)), config_(config), context_(context) {
+  if (!scenario_) {
+    throw std::runtime_error("env_sumo: unknown scenario '" + scenario +
+                             "' (known: left_turn, roundabout)");
+  }
+  setenv("SUMO_HOME", "/usr/share/sumo", 0);
+  data_dir_ = config_.data_dir.empty() ? default_data_dir() : config_.data_dir;
+  net_file_ = data_dir_ + "/" + scenario_->name + ".net.xml";
+  if (!std::filesystem::exists(net_file_)) {
+    throw std::runtime_error("env_sumo: missing SUMO network " + net_file_ +
+                             " (build the target priorlab_env_sumo or set data_dir)");
+  }
+  if (config_.traffic_scale > 0) {
+    std::string first = flow_path(data_dir_, scenario_->name, false, 0);
+    if (!std::filesystem::exists(first)) {
+      throw std::runtime_error("env_sumo: missing SUMO flow file " + first +
+                               " (build the target priorlab_env_sumo or set data_dir)");
+    }
+  }
+  warmup_s_ = config_.warmup_s >= 0 ? config_.warmup_s : scenario_->warmup_s;
+  double time_limit = config_.time_limit_s > 0 ? config_.time_limit_s : scenario_->time_limit_s;
+
+  spec_.name = scenario_->name;
+  spec_.obs_shape = {BevRenderer::kSize, BevRenderer::kSize, 9};
+  spec_.obs_dtype = DType::uint8;
+  spec_.action_dim = 2;
+  // Raw units of the demonstrations: target speed in m/s, lane change -1 left .. +1 right.
+  spec_.action_low = {0.0f, -1.0f};
+  spec_.action_high = {10.0f, 1.0f};
+  spec_.action_names = {"target_speed_mps", "lane_change"};
+  spec_.max_episode_steps = static_cast<int>(std::lround(time_limit / kStepSeconds));
+  spec_.step_seconds = kStepSeconds;
+  spec_.train_flows = kTrainFlows;
+  spec_.test_flows = kTestFlows;
+
+  for (auto& f : frames_) f = cv::Mat(BevRenderer::kSize, BevRenderer::kSize, CV_8UC3);
+  scene_.ego_route = scenario_->ego_route;
+  static const bool registered = (std::atexit(close_at_exit), true);
+  (void)registered;
+}
+
+SumoEnv::~SumoEnv() {
+  if (g_active == this) g_active = nullptr;
+}
+
+void SumoEnv::close() {
+  if (g_active == this) {
+    g_active = nullptr;
+    try {
+      if (libsumo::Simulation::isLoaded()) libsumo::Simulation::close();
+    } catch (...) {
+    }
+  }
+  done_ = true;
+}
+
+void SumoEnv::require_active() const {
+  if (g_active != this) {
+    throw std::runtime_error(
+        "env_sumo: another environment reset the process's SUMO simulation since; reset first");
+  }
+}
+
+void SumoEnv::load_simulation(const ResetOptions& options) {
+  int n = options.split == Split::train ? kTrainFlows : kTestFlows;
+  if (options.flow >= n) {
+    throw std::runtime_error("env_sumo: flow " + std::to_string(options.flow) + " out of range: " +
+                             to_string(options.split) + " has " + std::to_string(n));
+  }
+  flow_ = options.flow >= 0 ? options.flow : static_cast<int>(splitmix64(options.seed) % n);
+
+  std::vector<std::string> args = {"-n", net_file_};
+  if (config_.traffic_scale > 0) {
+    std::string routes = flow_path(data_dir_, scenario_->name, options.split == Split::test, flow_);
+    if (!std::filesystem::exists(routes))
+      throw std::runtime_error("env_sumo: missing SUMO flow file " + routes);
+    args.insert(args.end(), {"-r", routes, "--scale", std::to_string(config_.traffic_scale)});
+  }
+  char lc_duration[32];
+  std::snprintf(lc_duration, sizeof lc_duration, "%g", config_.lane_change_duration_s);
+  args.insert(args.end(),
+              {"--step-length", "0.1", "--begin", "0",
+               "--seed", std::to_string(options.seed % 2147483647ull),
+               "--collision.action", "warn", "--collision.check-junctions", "true",
+               "--collision.mingap-factor", "0",
+               "--lanechange.duration", lc_duration,
+               "--no-step-log", "true", "--no-warnings", "true", "--duration-log.disable", "true",
+               "--xml-validation", "never", "--xml-validation.net", "never"});
+  if (config_.gui) {
+    args.insert(args.end(), {"--start", "true", "--quit-on-end", "true", "--delay",
+                             std::to_string(config_.gui_delay_ms)});
+  }
+  try {
+    if (libsumo::Simulation::isLoaded()) {
+      libsumo::Simulation::load(args);
+    } else {
+      args.insert(args.begin(), config_.gui ? "sumo-gui" : "sumo");
+      libsumo::Simulation::start(args);
+    }
+  } catch (const std::exception& e) {
+    throw std::runtime_error(std::string("env_sumo: SUMO failed to load ") + net_file_ + ": " +
+                             e.what());
+  }
+  g_active = this;
+}
+
+void SumoEnv::read_road_geometry() {
+  roads_ = RoadGeometry();
+  double xmin = 1e300, ymin = 1e300, xmax = -1e300, ymax = -1e300;
+  auto extend = [&](double x, double y) {
+    xmin = std::min(xmin, x), xmax = std::max(xmax, x);
+    ymin = std::min(ymin, y), ymax = std::max(ymax, y);
+  };
+  for (const std::string& id : libsumo::Lane::getIDList()) {
+    RoadGeometry::Lane lane;
+    lane.id = id;
+    lane.edge = edge_of_lane(id);
+    lane.width = libsumo::Lane::getWidth(id);
+    for (const auto& p : libsumo::Lane::getShape(id).value) {
+      lane.shape.push_back({p.x, p.y});
+      extend(p.x, p.y);
+    }
+    roads_.lanes.push_back(std::move(lane));
+  }
+  for (const std::string& id : libsumo::Junction::getIDList()) {
+    std::vector<Point2> outline;
+    for (const auto& p : libsumo::Junction::getShape(id).value) {
+      outline.push_back({p.x, p.y});
+      extend(p.x, p.y);
+    }
+    roads_.junctions.push_back(std::move(outline));
+  }
+  roads_.xmin = xmin - 2, roads_.xmax = xmax + 2, roads_.ymin = ymin - 2, roads_.ymax = ymax + 2;
+  bev_.build(roads_);
+  geometry_ready_ = true;
+}
+
+void SumoEnv::reset(const ResetOptions& options, void* obs) {
+  using namespace libsumo;
+  load_simulation(options);
+  if (!geometry_ready_) read_road_geometry();
+
+  const Scenario& s = *scenario_;
+  VehicleType::copy("DEFAULT_VEHTYPE", kEgoType);
+  VehicleType::setAccel(kEgoType, 2.6);
+  VehicleType::setDecel(kEgoType, 4.5);
+  VehicleType::setLength(kEgoType, kEgoLength);
+  VehicleType::setWidth(kEgoType, kEgoWidth);
+  VehicleType::setMaxSpeed(kEgoType, kMaxTarget);
+  VehicleType::setColor(kEgoType, TraCIColor(210, 30, 30));
+  Route::add(kEgoRoute, s.ego_route);
+
+  const int warmup_steps = static_cast<int>(std::lround(warmup_s_ / kStepSeconds));
+  for (int i = 0; i < warmup_steps; ++i) Simulation::step();
+
+  // Clear the ego's insertion spot so that SUMO's insertion checks (leader and follower gaps)
+  // do not delay it; Vehicle::add inserts during the next step, so clear and step until it is
+  // in (vehicles departing in that same step can still block it).
+  auto clear_spot = [&s] {
+    for (const std::string& id : Vehicle::getIDList()) {
+      if (id == kEgo || Vehicle::getRoadID(id) != s.ego_route.front()) continue;
+      double pos = Vehicle::getLanePosition(id);
+      if (pos > s.ego_depart_pos - 40 && pos < s.ego_depart_pos + 15) Vehicle::remove(id);
+    }
+  };
+  clear_spot();
+  Vehicle::add(kEgo, kEgoRoute, kEgoType, "now", std::to_string(s.ego_depart_lane),
+               std::to_string(s.ego_depart_pos), "0");
+  Vehicle::setSpeedMode(kEgo, kEgoSpeedMode);
+  Vehicle::setLaneChangeMode(kEgo, kEgoLaneChangeMode);
+  Vehicle::setSpeed(kEgo, 0.0);
+  for (int attempt = 0; attempt < 20; ++attempt) {
+    Simulation::step();
+    refresh_vehicle_list();
+    if (ego_present_) break;
+    clear_spot();
+  }
+  if (!ego_present_) throw std::runtime_error("env_sumo: SUMO did not insert the ego vehicle");
+
+  ego_t0_ = Simulation::getTime();
+  route_s0_ = Vehicle::getLanePosition(kEgo) - Vehicle::getDistance(kEgo);
+  conflict_s_ = Lane::getLength(s.conflict_edge + "_0");
+  goal_s_ = Vehicle::getLanePosition(kEgo) + Vehicle::getDrivingDistance(kEgo, s.goal_edge, s.goal_pos);
+  ego_lane_count_ = Edge::getLaneNumber(s.ego_route.front());
+
+  steps_ = 0;
+  done_ = false;
+  target_speed_ = 0;
+  lane_command_ = 0, lane_held_ = 0;
+  read_state();
+  prev_speed_ = scene_.ego.speed;
+  prev_accel_ = 0;
+  accel_ = 0;
+  prev_heading_ = scene_.ego.heading;
+  render_frame();
+  // A new episode's stack holds its first frame three times.
+  for (int k = 0; k < 3; ++k) {
+    if (k != newest_) frames_[newest_].copyTo(frames_[k]);
+  }
+  write_observation(obs);
+}
+
+void SumoEnv::refresh_vehicle_list() {
+  using namespace libsumo;
+  std::vector<std::string> ids = Vehicle::getIDList();
+  std::vector<Tracked> next;
+  next.reserve(ids.size());
+  ego_present_ = false;
+  for (std::string& id : ids) {
+    if (id == kEgo) {
+      ego_present_ = true;
+      continue;
+    }
+    auto known = std::find_if(tracked_.begin(), tracked_.end(),
+                              [&](const Tracked& t) { return t.id == id; });
+    if (known != tracked_.end()) {
+      next.push_back(std::move(*known));
+    } else {
+      Tracked t;
+      t.length = Vehicle::getLength(id);
+      t.width = Vehicle::getWidth(id);
+      t.id = std::move(id);
+      next.push_back(std::move(t));
+    }
+  }
+  tracked_ = std::move(next);
+  scene_.others.resize(tracked_.size());
+  other_boxes_.resize(tracked_.size());
+  for (std::size_t i = 0; i < tracked_.size(); ++i) {
+    scene_.others[i].id = tracked_[i].id;
+    scene_.others[i].length = tracked_[i].length;
+    scene_.others[i].width = tracked_[i].width;
+  }
+}
+
+void SumoEnv::read_state() {
+  using namespace libsumo;
+  // Only departures and arrivals change the set of vehicles (collisions only warn).
+  if (Simulation::getDepartedNumber() > 0 || Simulation::getArrivedNumber() > 0 ||
+      Simulation::getStartingTeleportNumber() > 0) {
+    refresh_vehicle_list();
+  }
+  for (std::size_t i = 0; i < tracked_.size(); ++i) {
+    VehicleState& v = scene_.others[i];
+    const std::string& id = tracked_[i].id;
+    TraCIPosition front = Vehicle::getPosition(id);
+    v.heading = heading_of(Vehicle::getAngle(id));
+    // SUMO's position is the middle of the front bumper.
+    v.x = front.x - 0.5 * v.length * std::cos(v.heading);
+    v.y = front.y - 0.5 * v.length * std::sin(v.heading);
+    v.speed = Vehicle::getSpeed(id);
+    v.lane = Vehicle::getLaneID(id);
+    split_lane_id(v);
+    other_boxes_[i] = {v.x, v.y, v.heading, v.length, v.width};
+  }
+  scene_.target_speed = target_speed_;
+  if (!ego_present_) return;
+  VehicleState& e = scene_.ego;
+  e.id = kEgo;
+  e.length = kEgoLength, e.width = kEgoWidth;
+  TraCIPosition front = Vehicle::getPosition(kEgo);
+  e.heading = heading_of(Vehicle::getAngle(kEgo));
+  e.x = front.x - 0.5 * e.length * std::cos(e.heading);
+  e.y = front.y - 0.5 * e.length * std::sin(e.heading);
+  e.speed = Vehicle::getSpeed(kEgo);
+  e.lane = Vehicle::getLaneID(kEgo);
+  split_lane_id(e);
+  accel_ = Vehicle::getAcceleration(kEgo);
+  ego_lane_pos_ = Vehicle::getLanePosition(kEgo);
+  ego_odometer_ = Vehicle::getDistance(kEgo);
+  ego_box_ = {e.x, e.y, e.heading, e.length, e.width};
+  double s = route_s0_ + ego_odometer_;
+  scene_.time = Simulation::getTime() - ego_t0_;
+  scene_.distance_to_conflict = conflict_s_ - s;
+  scene_.distance_to_goal = goal_s_ - s;
+}
+
+void SumoEnv::render_frame() {
+  newest_ = (newest_ + 1) % 3;
+  bev_.draw(ego_box_, other_boxes_, frames_[newest_]);
+}
+
+void SumoEnv::write_observation(void* obs) const {
+  // HWC with the three frames interleaved per pixel, oldest first. Each 3-byte pixel moves as
+  // one 4-byte copy whose spare byte the next copy overwrites; the last pixel moves bytewise so
+  // that nothing is read or written past the ends.
+  auto* out = static_cast<std::uint8_t*>(obs);
+  const std::uint8_t* f[3];
+  for (int k = 0; k < 3; ++k) f[k] = frames_[(newest_ + 1 + k) % 3].ptr<std::uint8_t>();
+  const int pixels = BevRenderer::kSize * BevRenderer::kSize;
+  for (int p = 0; p < pixels - 1; ++p, out += 9) {
+    std::memcpy(out, f[0] + 3 * p, 4);
+    std::memcpy(out + 3, f[1] + 3 * p, 4);
+    std::memcpy(out + 6, f[2] + 3 * p, 4);
+  }
+  for (int k = 0; k < 3; ++k) std::memcpy(out + 3 * k, f[k] + 3 * (pixels - 1), 3);
+}
+
+StepResult SumoEnv::step(const float* action, void* obs) {
+  using namespace libsumo;
+  require_active();
+  if (done_) throw std::runtime_error("env_sumo: step after the episode ended; reset first");
+  StepResult result;
+
+  // Action -> target speed and lane-change command.
+  float a0 = std::isfinite(action[0]) ? action[0] : -1.0f;
+  float a1 = std::isfinite(action[1]) ? action[1] : 0.0f;
+  target_speed_ = std::clamp((static_cast<double>(a0) + 1.0) * 5.0, 0.0, kMaxTarget);
+  int command = a1 < -1.0f / 3 ? +1 : (a1 > 1.0f / 3 ? -1 : 0);  // +1: left (higher index)
+  lane_held_ = (command != 0 && command == lane_command_) ? lane_held_ + 1 : (command != 0);
+  lane_command_ = command;
+
+  auto t0 = std::chrono::steady_clock::now();
+  Vehicle::setSpeed(kEgo, target_speed_);
+  if (lane_held_ >= config_.lane_change_hold_steps) {
+    int lanes = Edge::getLaneNumber(scene_.ego.road);
+    int target = scene_.ego.lane_index + command;
+    // Beyond the road's edge there is no lane to change to: the command is ignored.
+    if (!scene_.ego.road.empty() && scene_.ego.road[0] != ':' && target >= 0 && target < lanes) {
+      Vehicle::changeLane(kEgo, target, 2.0);
+    }
+    lane_held_ = 0;
+  }
+  Simulation::step();
+  read_state();
+  bool collided = false;
+  if (ego_present_ && Simulation::getCollidingVehiclesNumber() > 0) {
+    for (const std::string& id : Simulation::getCollidingVehiclesIDList()) collided |= id == kEgo;
+  }
+  sumo_us_ += micros_since(t0);
+  if (ego_present_ && !collided && config_.box_collision_check) {
+    for (const Box& b : other_boxes_) {
+      if (boxes_overlap(ego_box_, b)) {
+        collided = true;
+        break;
+      }
+    }
+  }
+
+  auto t1 = std::chrono::steady_clock::now();
+  render_frame();
+  write_observation(obs);
+  render_us_ += micros_since(t1);
+  ++profiled_steps_;
+  ++steps_;
+
+  // Outcome: collision first, then leaving the network, then the goal, then the time cap.
+  const double speed = ego_present_ ? scene_.ego.speed : 0.0;
+  if (collided) {
+    result.outcome = Outcome::collision;
+  } else if (!ego_present_) {
+    result.outcome = Outcome::off_road;
+  } else if (scene_.ego.road == scenario_->goal_edge && ego_lane_pos_ >= scenario_->goal_pos) {
+    result.outcome = Outcome::success;
+  }
+  if (result.outcome != Outcome::running) {
+    result.terminated = true;
+  } else if (steps_ >= spec_.max_episode_steps) {
+    result.truncated = true;
+    result.outcome = Outcome::timeout;
+  }
+  done_ = result.done();
+
+  if (result.outcome == Outcome::success) result.reward = 1.0;
+  if (result.outcome == Outcome::collision || result.outcome == Outcome::off_road)
+    result.reward = -1.0;
+  if (config_.reward == "shaped") result.reward += 0.001 * speed;
+
+  Dynamics& d = result.dynamics;
+  d.valid = ego_present_;
+  if (ego_present_) {
+    d.speed = speed;
+    d.accel = accel_;
+    d.jerk = (accel_ - prev_accel_) / kStepSeconds;
+    d.yaw_rate = wrap_angle(scene_.ego.heading - prev_heading_) / kStepSeconds;
+    d.curvature = speed > 0.1 ? d.yaw_rate / speed : 0.0;
+    prev_speed_ = speed, prev_accel_ = accel_, prev_heading_ = scene_.ego.heading;
+  }
+  return result;
+}
+
+void SumoEnv::add_standing_vehicle(const std::string& id, const std::string& lane, double pos) {
+  using namespace libsumo;
+  require_active();
+  std::string route = "priorlab_standing_" + id;
+  Route::add(route, {edge_of_lane(lane)});
+  std::string index = lane.substr(lane.rfind('_') + 1);
+  Vehicle::add(id, route, "DEFAULT_VEHTYPE", "now", index, std::to_string(pos), "0");
+  Vehicle::setSpeedMode(id, 0);
+  Vehicle::setSpeed(id, 0.0);
+}
+
+std::map<std::string, double> SumoEnv::profile() const {
+  if (profiled_steps_ == 0) return {{"sumo_step_us", 0.0}, {"render_us", 0.0}};
+  return {{"sumo_step_us", sumo_us_ / profiled_steps_},
+          {"render_us", render_us_ / profiled_steps_}};
+}
+
+void SumoEnv::reset_profile() {
+  sumo_us_ = render_us_ = 0;
+  profiled_steps_ = 0;
+}
+
+bool SumoEnv::render_top_view(int width, int height, std::uint8_t* rgb) const {
+  if (!geometry_ready_ || width <= 0 || height <= 0 || !rgb) return false;
+  cv::Mat image(height, width, CV_8UC3, rgb);
+  image.setTo(cv::Scalar(0, 0, 0));
+  const double res = scenario_->top_view_m / width;
+  const double x0 = scene_.ego.x - 0.5 * width * res, y0 = scene_.ego.y + 0.5 * height * res;
+  draw_roads(roads_, image, x0, y0, res, cv::Scalar(80, 80, 80));
+  // The ego's route in green (the paper's Fig. 2 shows the accessible route that way).
+  RoadGeometry route;
+  for (const auto& lane : roads_.lanes) {
+    if (std::find(scene_.ego_route.begin(), scene_.ego_route.end(), lane.edge) !=
+        scene_.ego_route.end())
+      route.lanes.push_back(lane);
+  }
+  draw_roads(route, image, x0, y0, res, cv::Scalar(50, 110, 50));
+  auto to_pixel = [&](const Point2& p) { return Point2{(p.x - x0) / res, (y0 - p.y) / res}; };
+  // Goal marker.
+  for (const auto& lane : roads_.lanes) {
+    if (lane.edge != scenario_->goal_edge || lane.id != scenario_->goal_edge + "_0") continue;
+    double left = scenario_->goal_pos;
+    for (std::size_t i = 0; i + 1 < lane.shape.size(); ++i) {
+      double len = std::hypot(lane.shape[i + 1].x - lane.shape[i].x,
+                              lane.shape[i + 1].y - lane.shape[i].y);
+      if (left <= len || i + 2 == lane.shape.size()) {
+        double t = std::min(1.0, left / std::max(len, 1e-9));
+        Point2 g{lane.shape[i].x + t * (lane.shape[i + 1].x - lane.shape[i].x),
+                 lane.shape[i].y + t * (lane.shape[i + 1].y - lane.shape[i].y)};
+        Point2 p = to_pixel(g);
+        cv::circle(image, cv::Point(int(p.x), int(p.y)), std::max(3, int(2.0 / res)),
+                   cv::Scalar(60, 220, 60), cv::FILLED, cv::LINE_AA);
+        break;
+      }
+      left -= len;
+    }
+  }
+  for (const Box& b : other_boxes_) fill_box(image, b, cv::Scalar(192, 192, 192), to_pixel);
+  if (ego_present_ || !done_) fill_box(image, ego_box_, cv::Scalar(210, 30, 30), to_pixel);
+  // The agent's 32 x 32 m field of view.
+  Box view{ego_box_.x, ego_box_.y, ego_box_.heading, 32.0, 32.0};
+  auto corners = box_corners(view);
+  std::vector<cv::Point> outline;
+  for (const auto& c : corners) {
+    Point2 p = to_pixel(c);
+    outline.emplace_back(int(std::lround(p.x)), int(std::lround(p.y)));
+  }
+  cv::polylines(image, outline, true, cv::Scalar(230, 200, 40), 1, cv::LINE_AA);
+  return true;
+}
+
+}  // namespace priorlab::env_sumo

@@ -1,0 +1,132 @@
+// SumoEnv: the paper's urban driving tasks (Sec. V-A: unprotected left turn, roundabout) on
+// SUMO through libsumo, in process. One step is 0.1 s of simulated time.
+//
+// Action (Sec. III-C): a0 in [-1, 1] -> target speed (a0 + 1) * 5 m/s in [0, 10]; a1 -> lane
+// change: a1 < -1/3 to the left, a1 > 1/3 to the right, else keep the lane. A lane change is
+// started only once the same command has been held for `lane_change_hold_steps` consecutive
+// steps. SUMO's own lane following with the ego's accel/decel limits (2.6 / 4.5 m/s^2) tracks
+// the target speed; the ego ignores right of way and safe gaps, so it can collide.
+// Observation (Sec. III-B): 80 x 80 x 9 uint8, three RGB bird's-eye frames, oldest first (HWC).
+// Reward (Sec. IV/V): "sparse" +1 goal, -1 collision or off-road, 0 otherwise; "shaped" adds
+// 0.001 x speed (m/s) per step (the r' of the SAC/PPO/GAIL baselines).
+// Episodes end in success (goal reached), collision, off_road (the ego left the road network)
+// or the time cap (40 s / 60 s), which is a truncation.
+//
+// libsumo holds one simulation per process: several SumoEnv objects may exist, but only the
+// one reset last may step.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+
+#include "bev.h"
+#include "priorlab/abi.h"
+#include "priorlab/environment.h"
+#include "scenario.h"
+
+namespace priorlab::env_sumo {
+
+struct SumoEnvConfig {
+  std::string reward = "sparse";   // "sparse" | "shaped"
+  double warmup_s = -1;            // < 0: the scenario's (15 s / 30 s)
+  double time_limit_s = -1;        // < 0: the scenario's (40 s / 60 s)
+  double traffic_scale = 1.0;      // SUMO --scale of the flows; 0: no traffic at all
+  bool gui = false;                // run sumo-gui (in process) to watch
+  double gui_delay_ms = 100;       // sumo-gui delay per step
+  std::string data_dir;            // "": the build's generated data
+  int lane_change_hold_steps = 3;  // consecutive steps a lane-change command must be held
+  double lane_change_duration_s = 1.0;  // SUMO --lanechange.duration (0: instantaneous)
+  bool box_collision_check = true;  // also test the ego's box against its neighbours
+
+  // Reads a config block; missing keys keep the defaults above. Throws std::runtime_error.
+  static SumoEnvConfig from_json(const nlohmann::json& config);
+};
+
+// The JSON Schema (draft 7) of a scenario's config, defaults included.
+std::string config_schema(const Scenario& scenario);
+// The folder the build generated the networks and flows into.
+std::string default_data_dir();
+
+class SumoEnv final : public Environment {
+ public:
+  // Throws std::runtime_error (one line) for an unknown scenario or missing SUMO files.
+  SumoEnv(const std::string& scenario, const SumoEnvConfig& config, const Context& context = {});
+  SumoEnv(const std::string& scenario, const nlohmann::json& config, const Context& context = {})
+      : SumoEnv(scenario, SumoEnvConfig::from_json(config), context) {}
+  ~SumoEnv() override;
+
+  const EnvSpec& spec() const override { return spec_; }
+  void reset(const ResetOptions& options, void* obs) override;
+  StepResult step(const float* action, void* obs) override;
+  const Scene& scene() const override { return scene_; }
+  void close() override;
+  bool render_top_view(int width, int height, std::uint8_t* rgb) const override;
+  std::map<std::string, double> profile() const override;
+  void reset_profile() override;
+
+  // For tests and tools: a vehicle standing still at `pos` m along lane `lane`, inserted (as
+  // SUMO does) during the next step.
+  void add_standing_vehicle(const std::string& id, const std::string& lane, double pos);
+  const Scenario& scenario() const { return *scenario_; }
+  int flow_index() const { return flow_; }
+  // The newest BEV frame (80 x 80 RGB).
+  const cv::Mat& last_frame() const { return frames_[newest_]; }
+
+ private:
+  struct Tracked {
+    std::string id;
+    double length = 5, width = 1.8;
+  };
+
+  void load_simulation(const ResetOptions& options);
+  void read_road_geometry();
+  void refresh_vehicle_list();
+  void read_state();
+  void render_frame();
+  void write_observation(void* obs) const;
+  void require_active() const;
+
+  const Scenario* scenario_;
+  SumoEnvConfig config_;
+  Context context_;
+  EnvSpec spec_;
+  std::string data_dir_, net_file_;
+  double warmup_s_ = 0;
+
+  // Geometry and drawing.
+  bool geometry_ready_ = false;
+  RoadGeometry roads_;
+  BevRenderer bev_;
+  std::array<cv::Mat, 3> frames_;
+  int newest_ = 0;
+
+  // Vehicles: the ids seen in SUMO (refreshed only when vehicles depart or arrive).
+  std::vector<Tracked> tracked_;
+  bool ego_present_ = false;
+  std::vector<Box> other_boxes_;
+  Box ego_box_;
+  Scene scene_;
+
+  // Episode.
+  int flow_ = -1;
+  int steps_ = 0;
+  bool done_ = true;
+  double ego_t0_ = 0;
+  double route_s0_ = 0, conflict_s_ = 0, goal_s_ = 0, ego_lane_pos_ = 0, ego_odometer_ = 0;
+  int ego_lane_count_ = 1;
+  double target_speed_ = 0;
+  int lane_command_ = 0, lane_held_ = 0;
+  double prev_speed_ = 0, prev_accel_ = 0, prev_heading_ = 0, accel_ = 0;
+
+  // Profile (microseconds summed over profiled steps).
+  double sumo_us_ = 0, render_us_ = 0;
+  long profiled_steps_ = 0;
+};
+
+}  // namespace priorlab::env_sumo

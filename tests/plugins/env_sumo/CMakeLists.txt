@@ -1,0 +1,1 @@
+priorlab_add_test(test_env_sumo SOURCES test_env_sumo.cpp LIBS priorlab_env_sumo_core)

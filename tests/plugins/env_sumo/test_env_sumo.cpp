@@ -1,0 +1,396 @@
+// env_sumo against real SUMO (libsumo, no mocks): determinism, outcomes, the bird's-eye view,
+// flows and config errors.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdint>
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <vector>
+
+#include "flows.h"
+#include "sumo_env.h"
+
+namespace priorlab::env_sumo {
+namespace {
+
+using Obs = std::vector<std::uint8_t>;
+
+std::uint64_t fnv(const Obs& data, std::uint64_t h = 1469598103934665603ull) {
+  for (auto b : data) h = (h ^ b) * 1099511628211ull;
+  return h;
+}
+
+struct Trace {
+  std::uint64_t obs_hash = 0;
+  std::vector<double> ego_x;
+  Outcome outcome = Outcome::running;
+  int steps = 0;
+};
+
+// A fixed, deterministic action sequence.
+Trace run_episode(SumoEnv& env, const ResetOptions& options, int max_steps) {
+  Obs obs(env.spec().obs_bytes());
+  env.reset(options, obs.data());
+  Trace t;
+  t.obs_hash = fnv(obs);
+  for (int i = 0; i < max_steps; ++i) {
+    float action[2] = {static_cast<float>(std::sin(0.05 * i)), 0.0f};
+    StepResult r = env.step(action, obs.data());
+    t.obs_hash = fnv(obs, t.obs_hash);
+    t.ego_x.push_back(env.scene().ego.x);
+    for (const auto& v : env.scene().others) t.ego_x.push_back(v.x);
+    ++t.steps;
+    if (r.done()) {
+      t.outcome = r.outcome;
+      break;
+    }
+  }
+  return t;
+}
+
+nlohmann::json busy() { return {{"traffic_scale", 4.0}}; }
+nlohmann::json empty_roads() { return {{"traffic_scale", 0.0}}; }
+
+// Pixel (row, col) of channel block k (0 oldest .. 2 newest) of an observation.
+cv::Vec3b pixel(const Obs& obs, int row, int col, int k) {
+  const std::uint8_t* p = obs.data() + (row * 80 + col) * 9 + 3 * k;
+  return {p[0], p[1], p[2]};
+}
+
+struct Extent {
+  int rmin = 1000, rmax = -1, cmin = 1000, cmax = -1, count = 0;
+};
+Extent extent_of(const Obs& obs, int k, cv::Vec3b colour) {
+  Extent e;
+  for (int r = 0; r < 80; ++r)
+    for (int c = 0; c < 80; ++c)
+      if (pixel(obs, r, c, k) == colour) {
+        e.rmin = std::min(e.rmin, r), e.rmax = std::max(e.rmax, r);
+        e.cmin = std::min(e.cmin, c), e.cmax = std::max(e.cmax, c);
+        ++e.count;
+      }
+  return e;
+}
+
+TEST(EnvSumo, SpecMatchesThePaper) {
+  SumoEnv left("left_turn", nlohmann::json::object());
+  EXPECT_EQ(left.spec().obs_shape, (std::vector<std::int64_t>{80, 80, 9}));
+  EXPECT_EQ(left.spec().obs_dtype, DType::uint8);
+  EXPECT_EQ(left.spec().action_dim, 2);
+  EXPECT_EQ(left.spec().max_episode_steps, 400);
+  EXPECT_DOUBLE_EQ(left.spec().step_seconds, 0.1);
+  EXPECT_EQ(left.spec().train_flows, 20);
+  EXPECT_EQ(left.spec().test_flows, 50);
+  SumoEnv round("roundabout", nlohmann::json::object());
+  EXPECT_EQ(round.spec().max_episode_steps, 600);
+  // The published schema parses and carries the defaults.
+  auto schema = nlohmann::json::parse(config_schema(round.scenario()));
+  EXPECT_EQ(schema["properties"]["warmup_s"]["default"], 30.0);
+  EXPECT_EQ(schema["properties"]["reward"]["default"], "sparse");
+}
+
+TEST(EnvSumo, SameSeedGivesTheSameEpisode) {
+  SumoEnv env("left_turn", busy());
+  ResetOptions options;
+  options.seed = 11;
+  Trace a = run_episode(env, options, 120);
+  Trace b = run_episode(env, options, 120);
+  EXPECT_EQ(a.obs_hash, b.obs_hash);
+  EXPECT_EQ(a.ego_x, b.ego_x);
+  EXPECT_EQ(a.outcome, b.outcome);
+  EXPECT_EQ(a.steps, b.steps);
+  // A second environment object in the same process replays it too.
+  SumoEnv other("left_turn", busy());
+  Trace c = run_episode(other, options, 120);
+  EXPECT_EQ(a.obs_hash, c.obs_hash);
+}
+
+TEST(EnvSumo, DifferentSeedGivesADifferentEpisode) {
+  SumoEnv env("roundabout", busy());
+  ResetOptions options;
+  options.flow = 3;  // same flow: only SUMO's seed differs
+  options.seed = 1;
+  Trace a = run_episode(env, options, 60);
+  options.seed = 2;
+  Trace b = run_episode(env, options, 60);
+  EXPECT_NE(a.obs_hash, b.obs_hash);
+  EXPECT_NE(a.ego_x, b.ego_x);
+}
+
+TEST(EnvSumo, ResetPicksTheRequestedFlow) {
+  SumoEnv env("left_turn", nlohmann::json::object());
+  Obs obs(env.spec().obs_bytes());
+  ResetOptions options;
+  options.split = Split::test;
+  options.flow = 42;
+  env.reset(options, obs.data());
+  EXPECT_EQ(env.flow_index(), 42);
+  options.flow = 50;
+  EXPECT_THROW(env.reset(options, obs.data()), std::runtime_error);
+  options.flow = -1;
+  options.split = Split::train;
+  std::set<int> flows;
+  for (std::uint64_t seed = 0; seed < 10; ++seed) {
+    options.seed = seed;
+    env.reset(options, obs.data());
+    EXPECT_LT(env.flow_index(), 20);
+    flows.insert(env.flow_index());
+  }
+  EXPECT_GT(flows.size(), 3u);
+}
+
+// The ego waits at the stop line until an eastbound car approaches, then accelerates straight
+// into its path, ignoring right of way.
+TEST(EnvSumo, DrivingIntoCrossingTrafficIsACollision) {
+  SumoEnv env("left_turn", nlohmann::json{{"traffic_scale", 6.0}});
+  Obs obs(env.spec().obs_bytes());
+  int collisions = 0;
+  for (std::uint64_t seed = 0; seed < 8 && collisions < 2; ++seed) {
+    ResetOptions options;
+    options.seed = seed;
+    env.reset(options, obs.data());
+    bool go = false;
+    for (int i = 0; i < 300; ++i) {
+      for (const auto& v : env.scene().others) {
+        // WC ends at x = -10.4 (the junction); go when a car is 30-45 m from the crossing.
+        if (v.road == "WC" && v.x > -45 && v.x < -30 && v.speed > 5) go = true;
+      }
+      float action[2] = {go ? 1.0f : -1.0f, 0.0f};
+      StepResult r = env.step(action, obs.data());
+      if (!r.done()) continue;
+      if (r.outcome == Outcome::collision) {
+        ++collisions;
+        EXPECT_TRUE(r.terminated);
+        EXPECT_FALSE(r.truncated);
+        EXPECT_DOUBLE_EQ(r.reward, -1.0);
+        EXPECT_THROW(env.step(action, obs.data()), std::runtime_error);
+      }
+      break;
+    }
+  }
+  EXPECT_GE(collisions, 1);
+}
+
+TEST(EnvSumo, EmptyRoadLeftTurnReachesTheGoal) {
+  SumoEnv env("left_turn", empty_roads());
+  Obs obs(env.spec().obs_bytes());
+  env.reset({}, obs.data());
+  EXPECT_TRUE(env.scene().others.empty());
+  EXPECT_NEAR(env.scene().distance_to_conflict, 13.6, 0.5);
+  EXPECT_NEAR(env.scene().distance_to_goal, 97.6, 1.0);
+  float action[2] = {1.0f, 0.0f};  // 10 m/s, keep lane
+  StepResult r;
+  int steps = 0;
+  double max_accel = 0;
+  while (!r.done() && steps < 400) {
+    r = env.step(action, obs.data());
+    ++steps;
+    ASSERT_TRUE(r.dynamics.valid);
+    max_accel = std::max(max_accel, r.dynamics.accel);
+  }
+  EXPECT_EQ(r.outcome, Outcome::success);
+  EXPECT_TRUE(r.terminated);
+  EXPECT_FALSE(r.truncated);
+  EXPECT_DOUBLE_EQ(r.reward, 1.0);
+  EXPECT_LE(env.scene().distance_to_goal, 1.0);
+  EXPECT_EQ(env.scene().ego.road, "CW");
+  EXPECT_LT(steps, 200);  // 98 m at up to 10 m/s
+  EXPECT_NEAR(max_accel, 2.6, 0.05);  // the passenger-car limit
+  EXPECT_GT(r.dynamics.speed, 9.0);
+  auto prof = env.profile();
+  EXPECT_GT(prof["sumo_step_us"], 0);
+  EXPECT_GT(prof["render_us"], 0);
+  env.reset_profile();
+  EXPECT_EQ(env.profile()["sumo_step_us"], 0);
+}
+
+TEST(EnvSumo, EmptyRoadRoundaboutReachesTheGoalAndShapedRewardPaysSpeed) {
+  SumoEnv env("roundabout", nlohmann::json{{"traffic_scale", 0.0}, {"reward", "shaped"}});
+  Obs obs(env.spec().obs_bytes());
+  env.reset({}, obs.data());
+  float action[2] = {1.0f, 0.0f};
+  StepResult r;
+  int steps = 0;
+  double turned = 0;
+  while (!r.done() && steps < 600) {
+    r = env.step(action, obs.data());
+    ++steps;
+    turned += r.dynamics.yaw_rate * 0.1;
+    if (!r.done()) {
+      EXPECT_NEAR(r.reward, 0.001 * r.dynamics.speed, 1e-12);
+    }
+  }
+  EXPECT_EQ(r.outcome, Outcome::success);
+  EXPECT_NEAR(r.reward, 1.0 + 0.001 * r.dynamics.speed, 1e-12);
+  EXPECT_EQ(env.scene().ego.road, "S_out");
+  // From heading west on the east arm to heading south: a net left turn of 90 degrees
+  // (right, left round the ring, right again).
+  EXPECT_NEAR(turned, M_PI / 2, 0.3);
+}
+
+TEST(EnvSumo, LaneChangeNeedsTheCommandHeld) {
+  SumoEnv env("roundabout", nlohmann::json{{"traffic_scale", 0.0}, {"lane_change_hold_steps", 3}});
+  Obs obs(env.spec().obs_bytes());
+  env.reset({}, obs.data());
+  float go[2] = {0.0f, 0.0f};
+  while (env.scene().ego.road != "RE_RN") env.step(go, obs.data());
+  for (int i = 0; i < 10; ++i) env.step(go, obs.data());
+  ASSERT_EQ(env.scene().ego.lane_index, 0);
+  // Interrupted commands never complete a lane change.
+  for (int i = 0; i < 30; ++i) {
+    float a[2] = {0.0f, i % 3 == 2 ? 0.0f : -1.0f};
+    env.step(a, obs.data());
+    ASSERT_EQ(env.scene().ego.lane_index, 0) << "step " << i;
+  }
+  // Held, it does (to the left: the inner lane).
+  int steps = 0;
+  float left[2] = {0.0f, -1.0f};
+  while (env.scene().ego.lane_index == 0 && steps < 40) {
+    env.step(left, obs.data());
+    ++steps;
+  }
+  EXPECT_EQ(env.scene().ego.lane_index, 1);
+  EXPECT_GE(steps, 3);
+}
+
+TEST(EnvSumo, TimeoutIsATruncation) {
+  SumoEnv env("left_turn", nlohmann::json{{"traffic_scale", 0.0}, {"time_limit_s", 3.0}});
+  EXPECT_EQ(env.spec().max_episode_steps, 30);
+  Obs obs(env.spec().obs_bytes());
+  env.reset({}, obs.data());
+  float stop[2] = {-1.0f, 0.0f};
+  StepResult r;
+  int steps = 0;
+  while (!r.done()) {
+    r = env.step(stop, obs.data());
+    ++steps;
+  }
+  EXPECT_EQ(steps, 30);
+  EXPECT_TRUE(r.truncated);
+  EXPECT_FALSE(r.terminated);
+  EXPECT_EQ(r.outcome, Outcome::timeout);
+  EXPECT_DOUBLE_EQ(r.reward, 0.0);
+  EXPECT_NEAR(env.scene().time, 3.0, 1e-9);
+  EXPECT_EQ(env.scene().ego.speed, 0.0);
+}
+
+TEST(EnvSumo, BirdsEyeViewIsEgoCentredHeadingUp) {
+  SumoEnv env("left_turn", empty_roads());
+  Obs obs(env.spec().obs_bytes());
+  env.reset({}, obs.data());
+  const cv::Vec3b red(210, 30, 30), white(192, 192, 192), road(80, 80, 80);
+  // Reset fills the stack with the first frame.
+  for (int k = 0; k < 2; ++k)
+    for (int r = 0; r < 80; ++r)
+      for (int c = 0; c < 80; ++c) ASSERT_EQ(pixel(obs, r, c, k), pixel(obs, r, c, 2));
+  // The ego, 5 x 1.8 m, heading north: 12.5 rows tall, 4.5 columns wide, centred at 39.5.
+  Extent ego = extent_of(obs, 2, red);
+  EXPECT_NEAR(0.5 * (ego.rmin + ego.rmax), 39.5, 0.6);
+  EXPECT_NEAR(0.5 * (ego.cmin + ego.cmax), 39.5, 0.6);
+  EXPECT_NEAR(ego.rmax - ego.rmin + 1, 12.5, 1.0);
+  EXPECT_NEAR(ego.cmax - ego.cmin + 1, 4.5, 1.0);
+  EXPECT_EQ(pixel(obs, 39, 40, 2), red);
+  // The road: the ego's lane ahead and behind; the approach's right edge is 4.8 m to the right
+  // of the ego's centre (it drives in the left of two 3.2 m lanes): road 0.6 m inside it,
+  // nothing 1 m beyond it.
+  EXPECT_EQ(pixel(obs, 5, 40, 2), road);
+  EXPECT_EQ(pixel(obs, 75, 40, 2), road);
+  EXPECT_EQ(pixel(obs, 70, 50, 2), road);
+  EXPECT_EQ(pixel(obs, 70, 54, 2), cv::Vec3b(0, 0, 0));
+
+  // A car standing on the right lane 5 m further on: front at 45 m vs the ego's 40 m, so its
+  // centre is 5 m ahead (12.5 px up) and 3.2 m to the right (8 px).
+  env.add_standing_vehicle("probe", "SC_0", 45.0);
+  float stop[2] = {-1.0f, 0.0f};
+  env.step(stop, obs.data());
+  ASSERT_EQ(env.scene().others.size(), 1u);
+  Extent car = extent_of(obs, 2, white);
+  EXPECT_NEAR(0.5 * (car.rmin + car.rmax), 39.5 - 12.5, 0.6);
+  EXPECT_NEAR(0.5 * (car.cmin + car.cmax), 39.5 + 8.0, 0.6);
+  EXPECT_EQ(pixel(obs, 27, 47, 2), white);
+  // Oldest first: the car is only in the newest frame.
+  EXPECT_EQ(extent_of(obs, 0, white).count, 0);
+  EXPECT_EQ(extent_of(obs, 1, white).count, 0);
+  EXPECT_EQ(extent_of(obs, 2, red).count, extent_of(obs, 0, red).count);
+
+  // The wide top view draws roads, the car and the ego.
+  std::vector<std::uint8_t> top(320 * 240 * 3);
+  ASSERT_TRUE(env.render_top_view(320, 240, top.data()));
+  int red_px = 0, white_px = 0;
+  for (std::size_t i = 0; i < top.size(); i += 3) {
+    red_px += top[i] == 210 && top[i + 1] == 30 && top[i + 2] == 30;
+    white_px += top[i] == 192 && top[i + 1] == 192 && top[i + 2] == 192;
+  }
+  EXPECT_GT(red_px, 5);
+  EXPECT_GT(white_px, 5);
+}
+
+TEST(EnvSumo, BirdsEyeViewTurnsWithTheEgo) {
+  SumoEnv env("roundabout", empty_roads());
+  Obs obs(env.spec().obs_bytes());
+  env.reset({}, obs.data());
+  float go[2] = {0.0f, 0.0f};
+  for (int i = 0; i < 120; ++i) env.step(go, obs.data());
+  double heading = env.scene().ego.heading;
+  ASSERT_GT(std::abs(std::sin(heading)) * std::abs(std::cos(heading)), 0.1)
+      << "the ego should be on the ring, heading diagonally";
+  Extent ego = extent_of(obs, 2, cv::Vec3b(210, 30, 30));
+  EXPECT_NEAR(0.5 * (ego.rmin + ego.rmax), 39.5, 0.6);
+  EXPECT_NEAR(0.5 * (ego.cmin + ego.cmax), 39.5, 0.6);
+  EXPECT_NEAR(ego.rmax - ego.rmin + 1, 12.5, 1.0);
+  EXPECT_NEAR(ego.cmax - ego.cmin + 1, 4.5, 1.0);
+}
+
+std::string read(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+TEST(EnvSumo, TrainAndTestFlowsDiffer) {
+  for (const std::string name : {"left_turn", "roundabout"}) {
+    const Scenario& s = *find_scenario(name);
+    std::set<std::string> seen;
+    for (int split = 0; split < 2; ++split) {
+      for (int i = 0; i < (split ? kTestFlows : kTrainFlows); ++i) {
+        std::string text = read(flow_path(default_data_dir(), name, split == 1, i));
+        ASSERT_FALSE(text.empty()) << name << " " << split << " " << i;
+        // The shipped file is what the generator makes.
+        EXPECT_EQ(text, flow_xml(s, split == 1, i));
+        // Every flow's drivers differ (compare the vType block only).
+        seen.insert(text.substr(text.find("<vTypeDistribution"), text.find("</vTypeDistribution>") - text.find("<vTypeDistribution")));
+      }
+    }
+    EXPECT_EQ(seen.size(), static_cast<std::size_t>(kTrainFlows + kTestFlows)) << name;
+    std::string one = flow_xml(s, false, 0);
+    std::size_t types = 0;
+    for (std::size_t p = one.find("<vType "); p != std::string::npos; p = one.find("<vType ", p + 1)) ++types;
+    EXPECT_EQ(types, static_cast<std::size_t>(s.driver_types));
+  }
+}
+
+TEST(EnvSumo, BadConfigGetsAClearError) {
+  auto message = [](auto&& make) {
+    try {
+      make();
+    } catch (const std::runtime_error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(message([] { SumoEnv("highway", nlohmann::json::object()); }).find("unknown scenario 'highway'"),
+            std::string::npos);
+  EXPECT_NE(message([] { SumoEnv("left_turn", nlohmann::json{{"data_dir", "/nonexistent"}}); })
+                .find("missing SUMO network /nonexistent/left_turn.net.xml"),
+            std::string::npos);
+  EXPECT_NE(message([] { SumoEnv("left_turn", nlohmann::json{{"reward", "dense"}}); }).find("reward"),
+            std::string::npos);
+  EXPECT_NE(message([] { SumoEnv("left_turn", nlohmann::json{{"traffic_scale", "lots"}}); }).find("bad config"),
+            std::string::npos);
+}
+
+}  // namespace
+}  // namespace priorlab::env_sumo
