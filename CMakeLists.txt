@@ -30,6 +30,11 @@ set(PRIORLAB_TEST_PLUGIN_DIR ${CMAKE_BINARY_DIR}/test_plugins)
 
 include(cmake/priorlab.cmake)
 
+# Found here so that its imported targets are visible to the plugins and to the tests.
+if(PRIORLAB_WITH_TORCH)
+  find_package(Torch REQUIRED)
+endif()
+
 enable_testing()
 add_subdirectory(framework)
 add_subdirectory(plugins)

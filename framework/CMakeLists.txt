@@ -18,16 +18,23 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PRIORLAB_MANIFE
 file(READ ${PRIORLAB_MANIFEST_SCHEMA} PRIORLAB_MANIFEST_SCHEMA_TEXT)
 configure_file(src/schemas_embedded.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/schemas_embedded.cpp @ONLY)
 
+# Demonstration files (HDF5), also linked into plugins that read them (priors, GAIL).
+add_library(priorlab_demo_io STATIC src/demo_file.cpp src/json_util.cpp)
+target_include_directories(priorlab_demo_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src ${HDF5_INCLUDE_DIRS})
+target_link_libraries(priorlab_demo_io PUBLIC priorlab_abi ${HDF5_LIBRARIES})
+target_compile_definitions(priorlab_demo_io PUBLIC ${HDF5_DEFINITIONS})
+set_target_properties(priorlab_demo_io PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+
 add_library(priorlab_core STATIC
   ${CMAKE_CURRENT_BINARY_DIR}/schemas_embedded.cpp
   src/plugin_registry.cpp
   src/schema.cpp
-  src/json_util.cpp
   src/manifest.cpp
   src/plan.cpp
   src/stage_train.cpp
   src/stage_eval.cpp
   src/stage_demos.cpp
+  src/demos.cpp
   src/stage_prior.cpp
   src/stage.cpp
   src/runner.cpp
@@ -35,14 +42,13 @@ add_library(priorlab_core STATIC
   src/records.cpp
   src/report.cpp
   src/plots.cpp
-  src/demo_file.cpp
   src/bench.cpp
   src/progress.cpp
 )
 target_include_directories(priorlab_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                                 ${CMAKE_CURRENT_SOURCE_DIR}/src
                                                 ${HDF5_INCLUDE_DIRS})
-target_link_libraries(priorlab_core PUBLIC priorlab_abi Boost::filesystem ${HDF5_LIBRARIES}
+target_link_libraries(priorlab_core PUBLIC priorlab_abi priorlab_demo_io Boost::filesystem ${HDF5_LIBRARIES}
                                             Threads::Threads ${CMAKE_DL_LIBS})
 target_compile_definitions(priorlab_core PUBLIC
   PRIORLAB_VERSION="${PROJECT_VERSION}"

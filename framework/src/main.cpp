@@ -1,4 +1,5 @@
 // priorlab: the host program. Subcommands follow docs/architecture.md's command-line contract.
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -9,9 +10,11 @@
 
 #include "bench.h"
 #include "demo_file.h"
+#include "demos.h"
 #include "manifest.h"
 #include "plan.h"
 #include "plugin_registry.h"
+#include "priorlab/demonstrator.h"
 #include "render.h"
 #include "report.h"
 #include "runner.h"
@@ -171,6 +174,30 @@ int main(int argc, char** argv) {
   inspect_cmd->add_option("file", demo_file, "HDF5 file")->required();
   inspect_cmd->add_flag("--json", inspect_json, "JSON output");
 
+  auto* collect_cmd = demos_cmd->add_subcommand("collect", "Drive a demonstrator and keep its successful episodes in an HDF5 file (resumes a partial file)");
+  std::string demonstrator_name, demonstrator_config, demos_split = "train";
+  CollectOptions collect;
+  collect_cmd->add_option("--env", env_name, "Environment name")->required();
+  collect_cmd->add_option("--config", env_config, "Environment config as JSON");
+  collect_cmd->add_option("--demonstrator", demonstrator_name, "Demonstrator name")->required();
+  collect_cmd->add_option("--demonstrator-config", demonstrator_config, "Demonstrator config as JSON");
+  collect_cmd->add_option("--count", collect.count, "Successful episodes to keep")->check(CLI::PositiveNumber);
+  collect_cmd->add_option("--max-attempts", collect.max_attempts, "Give up after this many episodes")->check(CLI::PositiveNumber);
+  collect_cmd->add_option("--seed", collect.seed, "Seed of the episodes");
+  collect_cmd->add_option("--split", demos_split, "train or test flows")->check(CLI::IsMember({"train", "test"}));
+  collect_cmd->add_option("--out", demo_file, "HDF5 file to write")->required();
+  auto* evaluate_cmd = demos_cmd->add_subcommand("evaluate", "Success rate and duration of a demonstrator on every flow of a split");
+  int evaluate_episodes = 0;
+  bool evaluate_json = false;
+  evaluate_cmd->add_option("--env", env_name, "Environment name")->required();
+  evaluate_cmd->add_option("--config", env_config, "Environment config as JSON");
+  evaluate_cmd->add_option("--demonstrator", demonstrator_name, "Demonstrator name")->required();
+  evaluate_cmd->add_option("--demonstrator-config", demonstrator_config, "Demonstrator config as JSON");
+  evaluate_cmd->add_option("--split", demos_split, "train or test flows")->check(CLI::IsMember({"train", "test"}));
+  evaluate_cmd->add_option("--episodes", evaluate_episodes, "Episodes (default: one per flow of the split)");
+  evaluate_cmd->add_option("--seed", collect.seed, "Seed of the episodes");
+  evaluate_cmd->add_flag("--json", evaluate_json, "JSON output with every episode");
+
   // internal: one stage in this process
   auto* stage_cmd = app.add_subcommand("_stage", "");
   stage_cmd->group("");  // hidden: the runner's
@@ -284,6 +311,39 @@ int main(int argc, char** argv) {
       render.env_config = parse_json_option(env_config, "--config");
       int frames = render_episode(registry, render);
       std::fprintf(stderr, "wrote %d frame(s) to %s\n", frames, render.out_dir.c_str());
+      return 0;
+    }
+    if (*collect_cmd || *evaluate_cmd) {
+      load_plugins(registry, plugin_paths, true);
+      install_stop_handlers();
+      StageLog log;
+      Context ctx;
+      ctx.seed = mix_seed(collect.seed, 21);
+      ctx.log = &log;
+      auto env = registry.create_as<Environment>(ComponentKind::environment, block_from(env_name, env_config, "--config"), ctx);
+      auto demonstrator = registry.create_as<Demonstrator>(
+          ComponentKind::demonstrator, block_from(demonstrator_name, demonstrator_config, "--demonstrator-config"), ctx);
+      Split split = demos_split == "test" ? Split::test : Split::train;
+      if (*collect_cmd) {
+        collect.split = split;
+        json r = collect_demonstrations(*env, *demonstrator, demonstrator_name, demo_file, collect, &log, nullptr);
+        std::printf("%s: %d demonstration(s) kept of %ld attempt(s)\n", demo_file.c_str(), r["episodes"].get<int>(),
+                    r["attempts"].get<long>());
+        if (stop_level() > 0) return kStageInterrupted;
+        return r["episodes"].get<int>() >= collect.count ? 0 : 1;
+      }
+      json r = evaluate_demonstrator(*env, *demonstrator, split, evaluate_episodes, collect.seed);
+      if (evaluate_json) {
+        std::cout << r.dump(2) << "\n";
+      } else {
+        const json& a = r["aggregate"];
+        std::printf("%s on %s (%s flows): success %d/%d = %.1f%%, duration %s s, outcomes %s\n", demonstrator_name.c_str(),
+                    env_name.c_str(), demos_split.c_str(), a["successes"].get<int>(), a["episodes"].get<int>(),
+                    100.0 * a["success_rate"].get<double>(),
+                    a["duration_mean_s"].is_null() ? "-" : (format_number(std::round(a["duration_mean_s"].get<double>() * 100) / 100) + " +- " +
+                                                             format_number(std::round(a["duration_sd_s"].get<double>() * 100) / 100)).c_str(),
+                    a["outcomes"].dump().c_str());
+      }
       return 0;
     }
     if (*inspect_cmd) {

@@ -198,12 +198,10 @@ Manifest load_manifest(const std::string& file, const std::vector<std::string>& 
       config["method"] = method;
     }
     if (!config.contains("task")) {
+      // The paper's task names are the demonstrators' (left_turn_aggressive, roundabout).
       std::string task = block_name(config["env"]);
-      if (config.contains("demos")) {
-        const json& d = config["demos"]["demonstrator"];
-        const json* style = d.is_object() ? find_dotted(d, "style") : nullptr;
-        if (style && style->is_string()) task += "_" + style->get<std::string>();
-      }
+      if (config.contains("demos") && config["demos"].contains("demonstrator"))
+        task = block_name(config["demos"]["demonstrator"]);
       config["task"] = task;
     }
     if (!labels.insert(run.label).second) {

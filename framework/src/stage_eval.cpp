@@ -6,13 +6,12 @@
 #include <vector>
 
 #include "priorlab/environment.h"
+#include "demos.h"
 #include "records.h"
 #include "stage.h"
 
 namespace priorlab {
 namespace fs = std::filesystem;
-
-json summarise_episodes(const json& episodes);
 
 json summarise_episodes(const json& episodes) {
   std::map<std::string, int> outcomes;

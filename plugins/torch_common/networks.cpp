@@ -1,0 +1,99 @@
+#include "networks.h"
+
+namespace priorlab::nn {
+
+std::int64_t ObsLayout::features() const {
+  std::int64_t n = 1;
+  for (auto d : shape) n *= d;
+  return n;
+}
+
+EncoderImpl::EncoderImpl(const ObsLayout& layout) : image_(layout.image) {
+  if (image_) {
+    const std::int64_t channels = layout.shape.at(2);
+    c1_ = register_module("conv1", torch::nn::Conv2d(torch::nn::Conv2dOptions(channels, 16, 3).stride(3)));
+    c2_ = register_module("conv2", torch::nn::Conv2d(torch::nn::Conv2dOptions(16, 64, 3).stride(2)));
+    c3_ = register_module("conv3", torch::nn::Conv2d(torch::nn::Conv2dOptions(64, 128, 3).stride(2)));
+    c4_ = register_module("conv4", torch::nn::Conv2d(torch::nn::Conv2dOptions(128, kFeatures, 3).stride(2)));
+  } else {
+    l1_ = register_module("fc1", torch::nn::Linear(layout.features(), kFeatures));
+    l2_ = register_module("fc2", torch::nn::Linear(kFeatures, kFeatures));
+  }
+}
+
+torch::Tensor EncoderImpl::forward(const torch::Tensor& x) {
+  if (!image_) return torch::relu(l2_(torch::relu(l1_(x))));
+  auto h = torch::relu(c1_(x));
+  h = torch::relu(c2_(h));
+  h = torch::relu(c3_(h));
+  h = torch::relu(c4_(h));
+  return h.mean({2, 3});  // global average pooling
+}
+
+GaussianPolicyImpl::GaussianPolicyImpl(const ObsLayout& layout, std::int64_t action_dim, bool squashed)
+    : squashed_(squashed) {
+  encoder_ = register_module("encoder", Encoder(layout));
+  h1_ = register_module("fc1", torch::nn::Linear(EncoderImpl::kFeatures, 128));
+  h2_ = register_module("fc2", torch::nn::Linear(128, 32));
+  mean_ = register_module("mean", torch::nn::Linear(32, action_dim));
+  scale_ = register_module("scale", torch::nn::Linear(32, action_dim));
+}
+
+GaussianOut GaussianPolicyImpl::forward(const torch::Tensor& obs) {
+  auto h = torch::relu(h2_(torch::relu(h1_(encoder_(obs)))));
+  GaussianOut out;
+  out.mean = mean_(h);
+  if (squashed_) {
+    out.log_std = torch::clamp(scale_(h), -20.0, 2.0);
+    out.std = torch::exp(out.log_std);
+  } else {
+    out.std = torch::nn::functional::softplus(scale_(h));
+    out.log_std = torch::log(out.std);
+  }
+  return out;
+}
+
+QNetworkImpl::QNetworkImpl(const ObsLayout& layout, std::int64_t action_dim, bool sigmoid) : sigmoid_(sigmoid) {
+  encoder_ = register_module("encoder", Encoder(layout));
+  a1_ = register_module("action", torch::nn::Linear(action_dim, 64));
+  h1_ = register_module("fc1", torch::nn::Linear(EncoderImpl::kFeatures + 64, 128));
+  h2_ = register_module("fc2", torch::nn::Linear(128, 32));
+  out_ = register_module("out", torch::nn::Linear(32, 1));
+}
+
+torch::Tensor QNetworkImpl::encode(const torch::Tensor& obs) { return encoder_(obs); }
+
+torch::Tensor QNetworkImpl::head(const torch::Tensor& features, const torch::Tensor& action) {
+  auto h = torch::cat({features, torch::relu(a1_(action))}, 1);
+  h = torch::relu(h2_(torch::relu(h1_(h))));
+  auto q = out_(h).squeeze(1);
+  return sigmoid_ ? torch::sigmoid(q) : q;
+}
+
+torch::Tensor QNetworkImpl::forward(const torch::Tensor& obs, const torch::Tensor& action) {
+  return head(encode(obs), action);
+}
+
+VNetworkImpl::VNetworkImpl(const ObsLayout& layout) {
+  encoder_ = register_module("encoder", Encoder(layout));
+  h1_ = register_module("fc1", torch::nn::Linear(EncoderImpl::kFeatures, 128));
+  h2_ = register_module("fc2", torch::nn::Linear(128, 32));
+  out_ = register_module("out", torch::nn::Linear(32, 1));
+}
+
+torch::Tensor VNetworkImpl::forward(const torch::Tensor& obs) {
+  return out_(torch::relu(h2_(torch::relu(h1_(encoder_(obs)))))).squeeze(1);
+}
+
+void polyak_update(torch::nn::Module& target, const torch::nn::Module& source, double tau) {
+  torch::NoGradGuard no_grad;
+  auto t = target.parameters();
+  auto s = source.parameters();
+  TORCH_CHECK(t.size() == s.size(), "polyak_update: modules differ");
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    if (tau >= 1.0) t[i].copy_(s[i]);
+    else t[i].mul_(1.0 - tau).add_(s[i], tau);
+  }
+}
+
+}  // namespace priorlab::nn

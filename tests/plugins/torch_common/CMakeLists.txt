@@ -1,0 +1,1 @@
+priorlab_add_test(test_torch_common SOURCES test_torch_common.cpp LIBS priorlab_torch_common)

@@ -1,0 +1,97 @@
+// The shared networks and Gaussian algebra against hand computation and Monte Carlo.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "gaussian.h"
+#include "networks.h"
+#include "observations.h"
+#include "threads.h"
+
+using namespace priorlab;
+using namespace priorlab::nn;
+
+TEST(Gaussian, LogProbAndEntropyByHand) {
+  configure_threads(1);
+  auto x = torch::tensor({{0.5, -1.0}});
+  auto m = torch::tensor({{0.0, 0.0}});
+  auto s = torch::tensor({{1.0, 2.0}});
+  // log N(0.5; 0, 1) + log N(-1; 0, 2) = (-0.125 - 0.9189385) + (-0.125 - log 2 - 0.9189385)
+  double expected = -0.125 - 0.5 * std::log(2 * M_PI) + (-0.125 - std::log(2.0) - 0.5 * std::log(2 * M_PI));
+  EXPECT_NEAR(gaussian_log_prob(x, m, s).item<double>(), expected, 1e-5);
+  EXPECT_NEAR(gaussian_entropy(s).item<double>(), std::log(2.0) + (1 + std::log(2 * M_PI)), 1e-5);
+}
+
+TEST(Gaussian, KlByHandAndAgainstMonteCarlo) {
+  auto m1 = torch::tensor({{0.3, -0.2}}), s1 = torch::tensor({{0.5, 0.8}});
+  auto m2 = torch::tensor({{0.0, 0.1}}), s2 = torch::tensor({{0.4, 1.0}});
+  double hand = 0;
+  double a[2][4] = {{0.3, 0.5, 0.0, 0.4}, {-0.2, 0.8, 0.1, 1.0}};
+  for (auto& d : a) hand += std::log(d[3] / d[1]) + (d[1] * d[1] + (d[0] - d[2]) * (d[0] - d[2])) / (2 * d[3] * d[3]) - 0.5;
+  double kl = gaussian_kl(m1, s1, m2, s2).item<double>();
+  EXPECT_NEAR(kl, hand, 1e-5);
+  torch::manual_seed(0);
+  const int n = 400000;
+  auto x = m1 + s1 * torch::randn({n, 2});
+  double mc = (gaussian_log_prob(x, m1.expand({n, 2}), s1.expand({n, 2})) -
+               gaussian_log_prob(x, m2.expand({n, 2}), s2.expand({n, 2}))).mean().item<double>();
+  EXPECT_NEAR(mc, kl, 0.01);
+  EXPECT_NEAR(gaussian_kl(m1, s1, m1, s1).item<double>(), 0.0, 1e-7);
+}
+
+TEST(Gaussian, TanhCorrectionIsTheChangeOfVariables) {
+  // For a = tanh(u), p(a) = p(u) / |da/du| = p(u) / (1 - tanh(u)^2).
+  auto u = torch::tensor({{0.7}});
+  auto m = torch::tensor({{0.2}}), s = torch::tensor({{0.6}});
+  double by_hand = gaussian_log_prob(u, m, s).item<double>() - std::log(1 - std::tanh(0.7) * std::tanh(0.7));
+  EXPECT_NEAR(tanh_log_prob(u, m, s, 0.0).item<double>(), by_hand, 1e-6);
+  EXPECT_NEAR(tanh_log_prob(u, m, s).item<double>(), by_hand, 1e-4);  // eps 1e-6 barely moves it
+}
+
+TEST(Gaussian, NllAsInTheReferenceCode) {
+  auto m = torch::tensor({{0.0, 1.0}}), s = torch::tensor({{1.0, 0.5}}), y = torch::tensor({{1.0, 1.0}});
+  double v1 = 1.0 + 1e-6, v2 = 0.25 + 1e-6;
+  double expected = 0.5 * ((std::log(v1) + 1.0 / v1) + (std::log(v2) + 0.0)) / 2.0;
+  EXPECT_NEAR(gaussian_nll(m, s, y).item<double>(), expected, 1e-6);
+}
+
+TEST(Networks, ShapesOfThePaperNetworks) {
+  torch::manual_seed(1);
+  EnvSpec spec;
+  spec.obs_shape = {80, 80, 9};
+  spec.obs_dtype = DType::uint8;
+  ObsLayout layout = layout_of(spec);
+  std::vector<std::uint8_t> frames(2 * 80 * 80 * 9, 128);
+  auto x = observations_to_tensor(layout, frames.data(), 2);
+  EXPECT_EQ(x.sizes(), (std::vector<std::int64_t>{2, 9, 80, 80}));
+  EXPECT_NEAR(x.max().item<float>(), 128.0f / 255.0f, 1e-6);
+  GaussianPolicy plain(layout, 2, false), squashed(layout, 2, true);
+  auto out = plain->forward(x);
+  EXPECT_EQ(out.mean.sizes(), (std::vector<std::int64_t>{2, 2}));
+  EXPECT_TRUE((out.std > 0).all().item<bool>());
+  auto sq = squashed->forward(x);
+  EXPECT_TRUE((sq.log_std >= -20).all().item<bool>() && (sq.log_std <= 2).all().item<bool>());
+  QNetwork q(layout, 2);
+  EXPECT_EQ(q->forward(x, torch::zeros({2, 2})).sizes(), (std::vector<std::int64_t>{2}));
+  VNetwork v(layout);
+  EXPECT_EQ(v->forward(x).sizes(), (std::vector<std::int64_t>{2}));
+  // Parameter count of the conv encoder: 9*16*9+16 + 16*64*9+64 + 64*128*9+128 + 128*256*9+256
+  std::int64_t conv = 9 * 16 * 9 + 16 + 16 * 64 * 9 + 64 + 64 * 128 * 9 + 128 + 128 * 256 * 9 + 256;
+  std::int64_t params = 0;
+  for (const auto& p : Encoder(layout)->parameters()) params += p.numel();
+  EXPECT_EQ(params, conv);
+}
+
+TEST(Networks, PolyakBlendsTowardsTheSource) {
+  EnvSpec spec;
+  spec.obs_shape = {3};
+  ObsLayout layout = layout_of(spec);
+  torch::manual_seed(2);
+  VNetwork a(layout), b(layout);
+  auto before = b->parameters()[0].clone();
+  polyak_update(*b, *a, 0.25);
+  auto expected = 0.75 * before + 0.25 * a->parameters()[0];
+  EXPECT_TRUE(torch::allclose(b->parameters()[0], expected));
+  polyak_update(*b, *a, 1.0);
+  EXPECT_TRUE(torch::equal(b->parameters()[0], a->parameters()[0]));
+}
