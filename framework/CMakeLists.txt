@@ -44,6 +44,7 @@ add_library(priorlab_core STATIC
   src/plots.cpp
   src/bench.cpp
   src/progress.cpp
+  src/docs.cpp
 )
 target_include_directories(priorlab_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                                 ${CMAKE_CURRENT_SOURCE_DIR}/src

@@ -11,6 +11,7 @@
 #include "bench.h"
 #include "demo_file.h"
 #include "demos.h"
+#include "docs.h"
 #include "manifest.h"
 #include "plan.h"
 #include "plugin_registry.h"
@@ -198,6 +199,12 @@ int main(int argc, char** argv) {
   evaluate_cmd->add_option("--seed", collect.seed, "Seed of the episodes");
   evaluate_cmd->add_flag("--json", evaluate_json, "JSON output with every episode");
 
+  // docs
+  auto* docs_cmd = app.add_subcommand("docs", "Print reference documentation generated from the schemas");
+  docs_cmd->require_subcommand(1);
+  auto* docs_manifest = docs_cmd->add_subcommand("manifest", "The manifest reference (markdown)");
+  auto* docs_components = docs_cmd->add_subcommand("components", "Every loaded component's parameters (markdown)");
+
   // internal: one stage in this process
   auto* stage_cmd = app.add_subcommand("_stage", "");
   stage_cmd->group("");  // hidden: the runner's
@@ -311,6 +318,15 @@ int main(int argc, char** argv) {
       render.env_config = parse_json_option(env_config, "--config");
       int frames = render_episode(registry, render);
       std::fprintf(stderr, "wrote %d frame(s) to %s\n", frames, render.out_dir.c_str());
+      return 0;
+    }
+    if (*docs_manifest) {
+      std::cout << manifest_reference();
+      return 0;
+    }
+    if (*docs_components) {
+      load_plugins(registry, plugin_paths, true);
+      std::cout << components_reference(registry);
       return 0;
     }
     if (*collect_cmd || *evaluate_cmd) {

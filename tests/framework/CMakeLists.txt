@@ -2,7 +2,7 @@ add_subdirectory(test_plugins)
 
 priorlab_add_test(test_framework
   SOURCES test_json_util.cpp test_schema.cpp test_plugin_registry.cpp test_manifest.cpp
-          test_plan.cpp test_report.cpp test_demo_file.cpp
+          test_plan.cpp test_report.cpp test_demo_file.cpp test_docs.cpp
   LIBS priorlab_core)
 add_dependencies(test_framework priorlab_test_plugins priorlab_plugins)
 
@@ -10,3 +10,10 @@ add_dependencies(test_framework priorlab_test_plugins priorlab_plugins)
 priorlab_add_test(test_runner SOURCES test_runner.cpp LIBS priorlab_core)
 add_dependencies(test_runner priorlab priorlab_test_plugins priorlab_plugins)
 target_compile_definitions(test_runner PRIVATE PRIORLAB_EXE="$<TARGET_FILE:priorlab>")
+
+# The Slurm backend against a real local cluster (skipped, exit 77, without root or slurm).
+add_test(NAME SlurmBackend.JobArraysRunAndRerunIsCached
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm/test_slurm_backend.sh $<TARGET_FILE:priorlab>)
+set_tests_properties(SlurmBackend.JobArraysRunAndRerunIsCached PROPERTIES
+  LABELS "unit;slurm" SKIP_RETURN_CODE 77 TIMEOUT 300 RESOURCE_LOCK slurm
+  ENVIRONMENT "PRIORLAB_PLUGIN_PATH=;OPENBLAS_NUM_THREADS=1")

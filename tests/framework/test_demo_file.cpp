@@ -8,6 +8,7 @@
 #include "demo_file.h"
 #include "host_fixture.h"
 #include "json_util.h"
+#include "schema.h"
 
 using namespace priorlab;
 
@@ -74,6 +75,9 @@ TEST(DemoFile, RoundTripAndAppend) {
   EXPECT_FLOAT_EQ(raw_action(-1.0f, 0.0f, 10.0f), 0.0f);
 
   json summary = inspect_demos(path);
+  Schema schema = Schema::from_json(
+      read_json_file(std::string(PRIORLAB_TEST_SOURCE_DIR) + "/schemas/demonstrations.schema.json"), "demonstrations");
+  for (const auto& e : schema.validate(summary)) ADD_FAILURE() << e.pointer << ": " << e.message;
   EXPECT_EQ(summary["episodes"], 2);
   EXPECT_EQ(summary["steps"], 8);
   long total = 0;

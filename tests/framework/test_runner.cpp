@@ -14,6 +14,7 @@
 #include "host_fixture.h"
 #include "json_util.h"
 #include "records.h"
+#include "schema.h"
 
 using namespace priorlab;
 namespace fs = std::filesystem;
@@ -65,6 +66,13 @@ long metrics_rows(const fs::path& file) {
 }
 
 std::string slurp(const fs::path& file) { return read_text_file(file.string()); }
+
+void expect_valid(const std::string& schema_name, const fs::path& file) {
+  Schema schema = Schema::from_json(
+      read_json_file(std::string(PRIORLAB_TEST_SOURCE_DIR) + "/schemas/" + schema_name), schema_name);
+  for (const auto& e : schema.validate(read_json_file(file.string())))
+    ADD_FAILURE() << file << ":" << e.pointer << ": " << e.message << " (against " << schema_name << ")";
+}
 
 // Waits until a predicate holds (polling), at most `seconds`.
 template <class F>
@@ -151,6 +159,8 @@ TEST_F(RunnerTest, SweepRunsWritesTheRunFolderAndARerunIsCached) {
     for (const char* f : {"config.json", "provenance.json", "metrics.csv", "eval.json", "log.txt"})
       EXPECT_TRUE(fs::exists(d / f)) << d / f;
     EXPECT_TRUE(fs::exists(d / "checkpoint" / "state.json"));
+    expect_valid("provenance.schema.json", d / "provenance.json");
+    expect_valid("eval.schema.json", d / "eval.json");
     json p = read_json_file((d / "provenance.json").string());
     EXPECT_EQ(p["status"], "complete");
     EXPECT_EQ(p["stages"]["train"]["status"], "complete");
