@@ -1,0 +1,200 @@
+#include "driving.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+
+namespace priorlab::demonstrators {
+namespace {
+
+KeyboardDriver::Config driver_config(int key_interval_steps) {
+  KeyboardDriver::Config c;
+  c.min_press_interval_steps = std::max(1, key_interval_steps);
+  return c;
+}
+
+constexpr double kDt = 0.1;
+constexpr double kAccel = 2.6, kDecel = 4.5;  // the ego's limits in env_sumo
+
+}  // namespace
+
+double config_number(const nlohmann::json& config, const char* key, double fallback) {
+  if (config.is_object() && config.contains(key) && config[key].is_number()) return config[key].get<double>();
+  return fallback;
+}
+
+DrivingDemonstrator::DrivingDemonstrator(int key_interval_steps)
+    : driver_(driver_config(key_interval_steps)) {}
+
+void DrivingDemonstrator::begin_episode(const Scene& scene) {
+  driver_.reset(scene.ego.lane_index);
+  last_speed_.clear();
+  accel_.clear();
+}
+
+void DrivingDemonstrator::observe(const Scene& scene) {
+  driver_.observe(scene.ego.lane_index);
+  // Accelerations of the others from their speeds a step apart (vehicles come and go).
+  std::map<std::string, double> speeds;
+  for (const VehicleState& v : scene.others) {
+    auto it = last_speed_.find(v.id);
+    accel_[v.id] = it == last_speed_.end() ? 0.0 : (v.speed - it->second) / kDt;
+    speeds[v.id] = v.speed;
+  }
+  for (auto it = accel_.begin(); it != accel_.end();) it = speeds.count(it->first) ? std::next(it) : accel_.erase(it);
+  last_speed_ = std::move(speeds);
+}
+
+void DrivingDemonstrator::key_towards(double desired) {
+  const double step = driver_.config().speed_step;
+  double level = std::clamp(std::floor(std::max(0.0, desired) / step + 1e-9) * step, 0.0,
+                            driver_.config().max_speed);
+  if (level > driver_.target_speed() + 1e-9) {
+    driver_.press(Key::up);
+  } else if (level < driver_.target_speed() - 1e-9) {
+    driver_.press(Key::down);
+  }
+}
+
+double DrivingDemonstrator::stopping_speed(double distance, double decel) {
+  return distance <= 0 ? 0.0 : std::sqrt(2.0 * decel * distance);
+}
+
+void DrivingDemonstrator::locate(const Scene& scene, const Path& path, double* s_front, double* d) const {
+  double s = 0;
+  path.project(scene.ego.x, scene.ego.y, &s, d);
+  *s_front = s + 0.5 * scene.ego.length;
+}
+
+double DrivingDemonstrator::follow_speed(const Scene& scene, const Path& path, double s_front,
+                                         double d_ego, double lane_tolerance) const {
+  double best = std::numeric_limits<double>::infinity();
+  for (const VehicleState& v : scene.others) {
+    double s = 0, d = 0;
+    path.project(v.x, v.y, &s, &d);
+    if (std::fabs(d - d_ego) > lane_tolerance) continue;
+    double rear = s - 0.5 * v.length;
+    if (s < s_front - 0.5 * scene.ego.length || rear > s_front + 80) continue;
+    // Moving roughly along the path (not crossing it).
+    double along = std::cos(v.heading - path.at(s).heading);
+    if (along < 0.5 && v.speed > 1.0) continue;
+    double lead_speed = std::max(0.0, v.speed * along);
+    double gap = rear - s_front - 4.0;  // keep 4 m standing gap
+    double safe = gap <= 0 ? 0.0 : std::sqrt(lead_speed * lead_speed + 2.0 * 3.0 * gap);
+    // A time gap of about 1 s at speed as well.
+    safe = std::min(safe, lead_speed + std::max(0.0, gap) / 1.0);
+    best = std::min(best, safe);
+  }
+  return best;
+}
+
+// How far a vehicle drives in t seconds (t < 0: how far back it was): at its speed, or braking
+// to a stop at `decel` when it was seen braking, and never through a standing vehicle ahead.
+struct Motion {
+  const VehicleState* v = nullptr;
+  bool ring = false;
+  double decel = 0;   // m/s^2 >= 0: seen braking
+  double cap = 1e9;   // m: a standing vehicle ahead in its lane
+  double travel(double t) const {
+    if (t <= 0) return v->speed * t;
+    double d = v->speed * t;
+    if (decel > 0) {
+      double stop_t = v->speed / decel;
+      d = t < stop_t ? v->speed * t - 0.5 * decel * t * t : 0.5 * v->speed * stop_t;
+    }
+    return std::min(d, cap);
+  }
+};
+
+Conflict DrivingDemonstrator::predict_conflict(const Scene& scene, const Path& path, double s_front,
+                                               const GoCheck& check) const {
+  Conflict result;
+  const double ego_len = scene.ego.length + check.margin_long;
+  const double ego_wid = scene.ego.width + check.margin_lat;
+  // Candidates: vehicles close enough to matter within the horizon.
+  std::vector<Motion> near;
+  for (const VehicleState& v : scene.others) {
+    double reach = v.speed * (check.horizon_s + check.gap_front_s) + 60.0;
+    if (std::hypot(v.x - scene.ego.x, v.y - scene.ego.y) > reach) continue;
+    if (check.ignore) {
+      auto it = accel_.find(v.id);
+      if (check.ignore(v, it == accel_.end() ? 0.0 : it->second)) continue;
+    }
+    Motion m;
+    m.v = &v;
+    m.ring = check.ring && on_ring(v);
+    if (check.trust_braking) {
+      auto it = accel_.find(v.id);
+      if (it != accel_.end() && it->second < -check.braking_threshold) m.decel = -it->second;
+    }
+    if (!m.ring) {
+      // A vehicle standing ahead in the same lane (straight roads): this one stops behind it.
+      for (const VehicleState& w : scene.others) {
+        if (&w == &v || w.speed > 0.5) continue;
+        double dx = w.x - v.x, dy = w.y - v.y;
+        double along = dx * std::cos(v.heading) + dy * std::sin(v.heading);
+        double across = -dx * std::sin(v.heading) + dy * std::cos(v.heading);
+        if (along > 0 && std::fabs(across) < 1.2)
+          m.cap = std::min(m.cap, std::max(0.0, along - 0.5 * (v.length + w.length) - 1.0));
+      }
+    }
+    near.push_back(m);
+  }
+  double s = s_front, speed = scene.ego.speed, target = driver_.target_speed();
+  const int interval = driver_.config().min_press_interval_steps;
+  int since_press = driver_.can_press_longitudinal() ? interval : 0;
+  for (double t = 0; t <= check.horizon_s && s - ego_len < check.s_end; t += kDt) {
+    Pose p = path.at(s - 0.5 * scene.ego.length);
+    const Box ego_margin{p.x, p.y, p.heading, ego_len, ego_wid};
+    const Box ego_exact{p.x, p.y, p.heading, scene.ego.length + 0.2, scene.ego.width + 0.2};
+    for (const Motion& m : near) {
+      const VehicleState& v = *m.v;
+      // A standing vehicle (SUMO stops yielding traffic just short of the ego's path) only
+      // blocks what it really covers.
+      const Box& ego = v.speed < 0.5 && m.decel == 0 ? ego_exact : ego_margin;
+      bool hit = false;
+      double back = m.travel(t - check.gap_back_s), front = m.travel(t + check.gap_front_s);
+      if (m.ring) {
+        // Round the ring a straight box would leave the lane: sweep along the arc.
+        double step = 2.0;
+        // A vehicle on the inner lane may change out at any moment: it counts on both lanes.
+        const double r = std::hypot(v.x, v.y);
+        const bool inner = r < 0.5 * (kRingInnerRadius + kRingOuterRadius);
+        for (double dist = back; dist <= front + 1e-9 && !hit; dist += step) {
+          Box o = predict(v, dist, true);
+          o.length += 1.0;
+          hit = boxes_overlap(ego, o);
+          const bool now = dist >= m.travel(t - 0.5) && dist <= m.travel(t + 0.5);
+          if (!hit && inner && check.inner_lane_may_change && now) {
+            double k = kRingOuterRadius / std::max(1.0, r);
+            o.x *= k, o.y *= k;
+            hit = boxes_overlap(ego, o);
+          }
+          if (front - dist < step && front - dist > 1e-9) step = front - dist;
+        }
+      } else {
+        Box o = predict(v, 0.5 * (back + front), false);
+        o.length += (front - back) + 1.0;
+        hit = boxes_overlap(ego, o);
+      }
+      if (hit) {
+        result.found = true;
+        result.id = v.id;
+        result.time = t;
+        return result;
+      }
+    }
+    // The key plan: up once per interval towards the cruise level.
+    if (target < check.cruise - 1e-9 && since_press >= interval) {
+      target = std::min(check.cruise, target + driver_.config().speed_step);
+      since_press = 0;
+    }
+    ++since_press;
+    speed = std::clamp(target, speed - kDecel * kDt, speed + kAccel * kDt);
+    s += speed * kDt;
+  }
+  return result;
+}
+
+}  // namespace priorlab::demonstrators

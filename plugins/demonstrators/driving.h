@@ -1,0 +1,80 @@
+// What the scripted drivers share: a KeyboardDriver they press keys on (never writing actions
+// directly), a keyed speed tracker, car following along the ego's path, and the conflict
+// predictor that decides whether "going now" is safe.
+#pragma once
+
+#include <functional>
+#include <map>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "geometry.h"
+#include "keyboard_driver.h"
+#include "priorlab/demonstrator.h"
+
+namespace priorlab::demonstrators {
+
+// The plan "go now": from the ego's current state, press up once per key interval until the
+// target reaches `cruise` m/s, and drive along the path until the ego's front passes `s_end`
+// (or `horizon_s`). Every other vehicle is predicted at constant speed; the plan is unsafe if
+// the ego's box (grown by the margins) overlaps another's box grown ahead by speed x gap_front_s
+// (it would arrive less than gap_front_s after the ego) or behind by speed x gap_back_s (the
+// ego would pass less than gap_back_s behind it).
+struct GoCheck {
+  double cruise = 10;
+  double gap_front_s = 3;
+  double gap_back_s = 1;
+  double s_end = 0;
+  double horizon_s = 12;
+  double margin_long = 1.0;  // m added to the ego's length
+  double margin_lat = 0.6;   // m added to the ego's width
+  bool ring = false;         // predict vehicles on the ring round it (roundabout)
+  bool inner_lane_may_change = true;  // ring: inner-lane vehicles count on the outer lane too
+  // Predict a vehicle seen braking harder than braking_threshold m/s^2 (it yields to the ego)
+  // to keep braking to a stop (the aggressive driver counts on it).
+  bool trust_braking = false;
+  double braking_threshold = 2.0;
+  // Vehicles the driver judges not to come its way (vehicle, its acceleration m/s^2).
+  std::function<bool(const VehicleState&, double)> ignore;
+};
+
+struct Conflict {
+  bool found = false;
+  std::string id;
+  double time = 0;  // s into the plan
+};
+
+class DrivingDemonstrator : public Demonstrator {
+ public:
+  // `key_interval_steps`: at most one speed key every that many steps (human pace).
+  explicit DrivingDemonstrator(int key_interval_steps);
+
+  void begin_episode(const Scene& scene) override;
+
+ protected:
+  // One step's bookkeeping (the driver sees the ego's lane) before the decisions.
+  void observe(const Scene& scene);
+  // Presses up or down (at most one key, only when the key clock allows) towards the speed
+  // level just below `desired` m/s. The level is a multiple of the 2 m/s key step.
+  void key_towards(double desired);
+  // The highest speed (m/s) that keeps a safe distance to the nearest vehicle ahead on the
+  // path within `lane_tolerance` m of lateral offset `d_ego`; +inf when there is none.
+  double follow_speed(const Scene& scene, const Path& path, double s_front, double d_ego,
+                      double lane_tolerance) const;
+  // Speed (m/s) that brings the ego to a stop `distance` m ahead at a comfortable deceleration.
+  static double stopping_speed(double distance, double decel = 2.5);
+  Conflict predict_conflict(const Scene& scene, const Path& path, double s_front,
+                            const GoCheck& check) const;
+  // The ego's front along the path and its lateral offset.
+  void locate(const Scene& scene, const Path& path, double* s_front, double* d) const;
+
+  KeyboardDriver driver_;
+  std::map<std::string, double> last_speed_, accel_;  // the others' speeds and accelerations
+};
+
+// Reads a number from a config block (already completed with defaults by the host) or the
+// given default when the key is missing (direct construction in tools and tests).
+double config_number(const nlohmann::json& config, const char* key, double fallback);
+
+}  // namespace priorlab::demonstrators

@@ -1,0 +1,144 @@
+#include "geometry.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace priorlab::demonstrators {
+namespace {
+
+std::vector<Vec2> ring_arc(double radius, double from_deg, double to_deg, double step_deg) {
+  std::vector<Vec2> out;
+  int n = static_cast<int>(std::ceil((to_deg - from_deg) / step_deg));
+  for (int i = 0; i <= n; ++i) {
+    double a = (from_deg + (to_deg - from_deg) * i / n) * M_PI / 180.0;
+    out.push_back({radius * std::cos(a), radius * std::sin(a)});
+  }
+  return out;
+}
+
+double roundabout_s_of(const Vec2& p) {
+  double s = 0, d = 0;
+  roundabout_path().project(p.x, p.y, &s, &d);
+  return s;
+}
+
+}  // namespace
+
+Path::Path(std::vector<Vec2> points) : points_(std::move(points)) {
+  s_.assign(points_.size(), 0.0);
+  for (std::size_t i = 1; i < points_.size(); ++i)
+    s_[i] = s_[i - 1] + std::hypot(points_[i].x - points_[i - 1].x, points_[i].y - points_[i - 1].y);
+}
+
+Pose Path::at(double s) const {
+  if (points_.size() < 2) return {};
+  s = std::clamp(s, 0.0, length());
+  std::size_t i = std::upper_bound(s_.begin(), s_.end(), s) - s_.begin();
+  i = std::clamp<std::size_t>(i, 1, points_.size() - 1);
+  const Vec2 &a = points_[i - 1], &b = points_[i];
+  double len = std::max(1e-9, s_[i] - s_[i - 1]);
+  double t = (s - s_[i - 1]) / len;
+  return {a.x + t * (b.x - a.x), a.y + t * (b.y - a.y), std::atan2(b.y - a.y, b.x - a.x)};
+}
+
+void Path::project(double x, double y, double* s_out, double* d_out) const {
+  double best = std::numeric_limits<double>::infinity(), best_s = 0, best_d = 0;
+  for (std::size_t i = 1; i < points_.size(); ++i) {
+    const Vec2 &a = points_[i - 1], &b = points_[i];
+    double ux = b.x - a.x, uy = b.y - a.y;
+    double len2 = ux * ux + uy * uy;
+    if (len2 < 1e-12) continue;
+    double t = ((x - a.x) * ux + (y - a.y) * uy) / len2;
+    // The ends extend straight on, so that points before the start or past the end project too.
+    double tc = (i == 1) ? std::min(t, 1.0) : (i + 1 == points_.size() ? std::max(t, 0.0) : std::clamp(t, 0.0, 1.0));
+    double px = a.x + tc * ux, py = a.y + tc * uy;
+    double dist = std::hypot(x - px, y - py);
+    if (dist < best) {
+      best = dist;
+      double len = std::sqrt(len2);
+      best_s = s_[i - 1] + tc * len;
+      best_d = (ux * (y - a.y) - uy * (x - a.x)) / len;
+    }
+  }
+  *s_out = best_s;
+  *d_out = best_d;
+}
+
+bool boxes_overlap(const Box& a, const Box& b) {
+  // Separating axis test on the four edge normals.
+  auto corners = [](const Box& q, double cx[4], double cy[4]) {
+    double c = std::cos(q.heading), s = std::sin(q.heading);
+    double hl = 0.5 * q.length, hw = 0.5 * q.width;
+    const double lx[4] = {hl, hl, -hl, -hl}, ly[4] = {hw, -hw, -hw, hw};
+    for (int k = 0; k < 4; ++k) {
+      cx[k] = q.x + lx[k] * c - ly[k] * s;
+      cy[k] = q.y + lx[k] * s + ly[k] * c;
+    }
+  };
+  double ax[4], ay[4], bx[4], by[4];
+  corners(a, ax, ay);
+  corners(b, bx, by);
+  for (const Box* q : {&a, &b}) {
+    for (double angle : {q->heading, q->heading + M_PI / 2}) {
+      double nx = std::cos(angle), ny = std::sin(angle);
+      double amin = 1e300, amax = -1e300, bmin = 1e300, bmax = -1e300;
+      for (int k = 0; k < 4; ++k) {
+        double pa = ax[k] * nx + ay[k] * ny, pb = bx[k] * nx + by[k] * ny;
+        amin = std::min(amin, pa), amax = std::max(amax, pa);
+        bmin = std::min(bmin, pb), bmax = std::max(bmax, pb);
+      }
+      if (amax < bmin || bmax < amin) return false;
+    }
+  }
+  return true;
+}
+
+const Path& left_turn_path() {
+  static const Path path({{1.60, -64.00}, {1.60, -10.40}, {0.85, -3.75}, {-1.40, 1.00},
+                          {-5.15, 3.85}, {-10.40, 4.80}, {-76.00, 4.80}});
+  return path;
+}
+
+const Path& roundabout_path() {
+  static const Path path = [] {
+    std::vector<Vec2> p = {{107.00, 1.60}, {57.09, 1.60}, {54.82, 1.93}, {53.09, 2.93}, {51.91, 4.60}};
+    // Ring lane 0 from the entry (51.29, 6.94) at 7.7 degrees to the exit (-6.94, -51.29) at
+    // 262.3 degrees, counter-clockwise.
+    for (const Vec2& q : ring_arc(kRingOuterRadius, 7.7, 262.3, 2.5)) p.push_back(q);
+    for (const Vec2& q : std::vector<Vec2>{{-4.60, -51.91}, {-2.93, -53.09}, {-1.93, -54.82}, {-1.60, -57.09}, {-1.60, -107.00}})
+      p.push_back(q);
+    return Path(std::move(p));
+  }();
+  return path;
+}
+
+const double kRoundaboutRingStart = roundabout_s_of({51.29, 6.94});
+const double kRoundaboutExit = roundabout_s_of({-6.94, -51.29});
+
+bool on_ring(const VehicleState& v) {
+  const std::string& r = v.road;
+  if (r.size() >= 5 && r[0] == 'R' && r[2] == '_' && r[3] == 'R') return true;  // RE_RN ...
+  if (r.size() >= 5 && r[0] == ':' && r[1] == 'R' && r.substr(r.size() - 2) == "_2") return true;
+  // Fallback on position: within the ring's annulus.
+  double rad = std::hypot(v.x, v.y);
+  return r.empty() && rad > kRingInnerRadius - 2.5 && rad < kRingOuterRadius + 2.5;
+}
+
+Box box_of(const VehicleState& v) { return {v.x, v.y, v.heading, v.length, v.width}; }
+
+Box predict(const VehicleState& v, double distance, bool ring_model) {
+  Box b = box_of(v);
+  if (ring_model) {
+    double r = std::max(1.0, std::hypot(v.x, v.y));
+    double a = std::atan2(v.y, v.x) + distance / r;
+    b.x = r * std::cos(a), b.y = r * std::sin(a);
+    b.heading = a + M_PI / 2;
+  } else {
+    b.x += distance * std::cos(v.heading);
+    b.y += distance * std::sin(v.heading);
+  }
+  return b;
+}
+
+}  // namespace priorlab::demonstrators

@@ -1,0 +1,61 @@
+// Scripted left-turn drivers for env_sumo's `left_turn` (the paper's unprotected left turn,
+// Sec. V-A): two styles of the same rule set, pressing keys on a KeyboardDriver.
+//
+// Every step the driver asks the conflict predictor (driving.h) whether "go now" is safe: the
+// ego accelerates along its path (SC lane 1 -> junction -> CW lane 0) at the key pace, every
+// other vehicle keeps its speed, and the ego must clear each one's path with `gap_s` seconds to
+// spare before it arrives (and `gap_behind_s` after it has passed), until the ego is
+// `clear_after_m` into CW. Otherwise:
+// - aggressive: never stops before the junction: it creeps (`creep_speed` m/s) over the stop
+//   line up to `creep_distance_m` into the junction, short of the first main-road lane, and
+//   goes as soon as the (short) gap allows; main-road traffic has to brake for it.
+// - conservative: brakes to a full stop `stop_margin_m` before the stop line, looks at least
+//   `min_wait_s`, and goes only with a long gap in both directions, at a lower `cruise` speed.
+// Once across the stop line and going it does not stop in the junction; car following keeps
+// a safe distance to vehicles ahead on its path throughout.
+#pragma once
+
+#include <nlohmann/json.hpp>
+
+#include "driving.h"
+
+namespace priorlab::demonstrators {
+
+struct LeftTurnConfig {
+  bool aggressive = true;
+  double gap_s = 1.0;
+  double gap_behind_s = 0.3;
+  double cruise = 10.0;          // m/s
+  double approach_speed = 6.0;   // m/s before the junction while it is not clear
+  double creep_speed = 2.0;      // m/s (aggressive)
+  double entry_speed = 8.0;      // m/s at most before committing (aggressive)
+  double creep_distance_m = 2.5;  // m past the stop line (aggressive)
+  double stop_margin_m = 1.0;    // m before the stop line (conservative)
+  double min_wait_s = 0.0;       // s standing at the line before going (conservative)
+  double clear_after_m = 8.0;    // m into CW the gap check covers
+  int key_interval_steps = 3;
+
+  static LeftTurnConfig defaults(bool aggressive);
+  static LeftTurnConfig from_json(const nlohmann::json& config, bool aggressive);
+  static std::string schema(bool aggressive);
+};
+
+class LeftTurnDemonstrator final : public DrivingDemonstrator {
+ public:
+  explicit LeftTurnDemonstrator(const LeftTurnConfig& config);
+  std::string style() const override { return config_.aggressive ? "aggressive" : "conservative"; }
+  void begin_episode(const Scene& scene) override;
+  bool act(const void* obs, const Scene& scene, float* action) override;
+
+  // For tools: what the driver is doing.
+  std::string debug() const;
+
+ private:
+  enum class Phase { approach, wait, go };
+  LeftTurnConfig config_;
+  Phase phase_ = Phase::approach;
+  int waited_steps_ = 0;
+  Conflict last_conflict_;
+};
+
+}  // namespace priorlab::demonstrators

@@ -1,0 +1,160 @@
+#include "roundabout.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace priorlab::demonstrators {
+
+RoundaboutConfig RoundaboutConfig::from_json(const nlohmann::json& j) {
+  RoundaboutConfig c;
+  c.entry_gap_s = config_number(j, "entry_gap_s", c.entry_gap_s);
+  c.gap_behind_s = config_number(j, "gap_behind_s", c.gap_behind_s);
+  c.merge_clear_m = config_number(j, "merge_clear_m", c.merge_clear_m);
+  c.approach_speed = config_number(j, "approach_speed", c.approach_speed);
+  c.cruise = config_number(j, "cruise_speed", c.cruise);
+  c.exit_guess_speed = config_number(j, "exit_guess_speed", c.exit_guess_speed);
+  c.exit_guess_m = config_number(j, "exit_guess_m", c.exit_guess_m);
+  c.entry_speed = config_number(j, "entry_speed", c.entry_speed);
+  c.lane_gap_m = config_number(j, "lane_gap_m", c.lane_gap_m);
+  c.lane_gap_s = config_number(j, "lane_gap_s", c.lane_gap_s);
+  c.exit_prepare_m = config_number(j, "exit_prepare_m", c.exit_prepare_m);
+  c.exit_slow_m = config_number(j, "exit_slow_m", c.exit_slow_m);
+  if (j.is_object() && j.contains("use_inner_lane") && j["use_inner_lane"].is_boolean())
+    c.use_inner_lane = j["use_inner_lane"].get<bool>();
+  c.key_interval_steps = static_cast<int>(config_number(j, "key_interval_steps", c.key_interval_steps));
+  return c;
+}
+
+std::string RoundaboutConfig::schema() {
+  RoundaboutConfig c;
+  auto number = [](double def, double min, double max, const char* text) {
+    return nlohmann::json{{"type", "number"}, {"minimum", min}, {"maximum", max}, {"default", def},
+                          {"description", text}};
+  };
+  nlohmann::json schema = {
+      {"$schema", "http://json-schema.org/draft-07/schema#"},
+      {"title", "roundabout"},
+      {"type", "object"},
+      {"additionalProperties", false},
+      {"properties",
+       {{"entry_gap_s", number(c.entry_gap_s, 0, 10, "s a ring vehicle may at least arrive after the ego has merged")},
+        {"gap_behind_s", number(c.gap_behind_s, 0, 10, "s the ego enters at least behind a ring vehicle that passed")},
+        {"merge_clear_m", number(c.merge_clear_m, 0, 60, "m into the ring the entry check covers")},
+        {"approach_speed", number(c.approach_speed, 2, 10, "m/s towards the entry while it is not clear")},
+        {"entry_speed", number(c.entry_speed, 2, 10, "m/s at most until the ego is on the ring")},
+        {"exit_guess_speed", number(c.exit_guess_speed, 0, 30, "m/s: a slower, not accelerating outer-ring vehicle near the east exit is taken to turn off")},
+        {"exit_guess_m", number(c.exit_guess_m, 0, 100, "m before the east exit where that guess is made")},
+        {"cruise_speed", number(c.cruise, 2, 10, "m/s on the ring and after")},
+        {"lane_gap_m", number(c.lane_gap_m, 0, 50, "m of free lane needed ahead and behind for a lane change")},
+        {"lane_gap_s", number(c.lane_gap_s, 0, 10, "s x closing speed added to lane_gap_m")},
+        {"exit_prepare_m", number(c.exit_prepare_m, 10, 200, "m before the exit where the ego asks for the outer lane")},
+        {"exit_slow_m", number(c.exit_slow_m, 0, 100, "m before the exit where it slows down if still inside")},
+        {"use_inner_lane", {{"type", "boolean"}, {"default", c.use_inner_lane},
+                            {"description", "move to the inner lane on the ring"}}},
+        {"key_interval_steps",
+         {{"type", "integer"}, {"minimum", 1}, {"maximum", 20}, {"default", c.key_interval_steps},
+          {"description", "at most one speed key per this many 0.1 s steps (human pace)"}}}}}};
+  return schema.dump();
+}
+
+RoundaboutDemonstrator::RoundaboutDemonstrator(const RoundaboutConfig& config)
+    : DrivingDemonstrator(config.key_interval_steps), config_(config) {}
+
+void RoundaboutDemonstrator::begin_episode(const Scene& scene) {
+  DrivingDemonstrator::begin_episode(scene);
+  phase_ = Phase::approach;
+}
+
+std::string RoundaboutDemonstrator::debug() const {
+  std::string out = phase_ == Phase::approach ? "approach" : (phase_ == Phase::ring ? "ring" : "exit");
+  if (last_conflict_.found) out += " conflict " + last_conflict_.id + " at +" + std::to_string(last_conflict_.time).substr(0, 4) + " s";
+  return out;
+}
+
+bool RoundaboutDemonstrator::lane_gap_ok(const Scene& scene, const Path& path, double s_front,
+                                         double target_d) const {
+  const double v_ego = scene.ego.speed, s_rear = s_front - scene.ego.length;
+  for (const VehicleState& v : scene.others) {
+    // Traffic entering from an arm joins the outer lane: none may be close by.
+    const bool entering = (v.road.size() > 3 && v.road.compare(v.road.size() - 3, 3, "_in") == 0) ||
+                          (v.road.size() > 3 && v.road[0] == ':' && v.road[1] == 'R' &&
+                           v.road.compare(v.road.size() - 2, 2, "_0") == 0);
+    if (target_d < 0.5 * kLaneWidth && entering &&
+        std::hypot(v.x - scene.ego.x, v.y - scene.ego.y) < config_.lane_gap_m + 20.0)
+      return false;
+    double s = 0, d = 0;
+    path.project(v.x, v.y, &s, &d);
+    if (std::fabs(d - target_d) > 1.8) continue;
+    double half = 0.5 * v.length;
+    if (s >= s_front - 0.5 * scene.ego.length) {
+      double gap = s - half - s_front;
+      if (gap < config_.lane_gap_m + std::max(0.0, v_ego - v.speed) * config_.lane_gap_s) return false;
+    } else {
+      double gap = s_rear - (s + half);
+      if (gap < config_.lane_gap_m + std::max(0.0, v.speed - v_ego) * config_.lane_gap_s + 0.5 * v.speed)
+        return false;
+    }
+  }
+  return true;
+}
+
+bool RoundaboutDemonstrator::act(const void*, const Scene& scene, float* action) {
+  observe(scene);
+  const Path& path = roundabout_path();
+  double s = 0, d = 0;
+  locate(scene, path, &s, &d);
+  double desired = config_.cruise;
+  const bool inner = d > 0.5 * kLaneWidth;
+  const double lane_d = inner ? kLaneWidth : 0.0;
+
+  if (phase_ == Phase::approach) {
+    if (s > kRoundaboutEntry + 1.0) {
+      phase_ = Phase::ring;
+    } else {
+      GoCheck check;
+      check.cruise = config_.cruise;
+      check.gap_front_s = config_.entry_gap_s;
+      check.gap_back_s = config_.gap_behind_s;
+      check.s_end = kRoundaboutRingStart + config_.merge_clear_m;
+      check.ring = true;
+      // Ring traffic about to leave by the east exit has slowed down for the turn (through
+      // traffic runs at 15-28 m/s there); a driver reads that as "it is turning off".
+      const double guess_speed = config_.exit_guess_speed, guess_m = config_.exit_guess_m;
+      check.ignore = [guess_speed, guess_m](const VehicleState& v, double accel) {
+        if (!on_ring(v) || std::hypot(v.x, v.y) < 0.5 * (kRingInnerRadius + kRingOuterRadius)) return false;
+        double angle = std::atan2(v.y, v.x);  // the east exit is at angle ~ -0.13 rad
+        double to_exit = (-0.13 - angle) * kRingOuterRadius;
+        return to_exit > 0 && to_exit < guess_m && v.speed < guess_speed && accel < 0.3;
+      };
+      last_conflict_ = predict_conflict(scene, path, s, check);
+      if (last_conflict_.found)
+        desired = std::min(config_.approach_speed, stopping_speed(kRoundaboutEntry - 0.5 - s, 2.0));
+      else
+        desired = std::min(desired, config_.entry_speed);
+    }
+  }
+  if (phase_ == Phase::ring && s > kRoundaboutExit + 2.0) phase_ = Phase::exit;
+  if (phase_ == Phase::ring) {
+    const double to_exit = kRoundaboutExit - s;
+    if (!inner && config_.use_inner_lane && s > kRoundaboutRingStart + 8.0 &&
+        to_exit > config_.exit_prepare_m + 10.0) {
+      // Press while the gap is there; let go when it closes before the change has begun.
+      bool ok = lane_gap_ok(scene, path, s, kLaneWidth);
+      if (driver_.lane_request() == 0 && ok) driver_.press(Key::left);
+      if (driver_.lane_request() != 0 && !ok) driver_.release_lane();
+    } else if (inner && to_exit < config_.exit_prepare_m) {
+      bool ok = lane_gap_ok(scene, path, s, 0.0);
+      if (driver_.lane_request() == 0 && ok) driver_.press(Key::right);
+      if (driver_.lane_request() != 0 && !ok) driver_.release_lane();
+      if (to_exit < config_.exit_slow_m) desired = std::min(desired, 4.0);
+    } else if (driver_.lane_request() > 0 && (inner || to_exit < config_.exit_prepare_m + 10.0)) {
+      driver_.release_lane();
+    }
+  }
+  desired = std::min(desired, follow_speed(scene, path, s, lane_d, 1.8));
+  key_towards(desired);
+  driver_.action(action);
+  return true;
+}
+
+}  // namespace priorlab::demonstrators

@@ -1,0 +1,112 @@
+// demonstrators_eval: success rate and duration of a demonstrator over every flow of a split,
+// without the host (the host's `priorlab demos evaluate` does the same through plugins).
+//   demonstrators_eval ENV DEMONSTRATOR [--split train|test] [--flows N] [--env-config JSON]
+//                      [--config JSON] [--seed S] [--trace FLOW] [--json]
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "catalog.h"
+#include "pendulum.h"
+#include "sumo_env.h"
+
+using namespace priorlab;
+
+int main(int argc, char** argv) {
+  if (argc < 3) {
+    std::fprintf(stderr, "usage: %s ENV DEMONSTRATOR [--split train|test] [--flows N] [--env-config JSON] [--config JSON] [--seed S] [--trace FLOW] [--json]\n", argv[0]);
+    return 2;
+  }
+  std::string env_name = argv[1], demo_name = argv[2], split_name = "train";
+  nlohmann::json env_config = nlohmann::json::object(), demo_config = nlohmann::json::object();
+  int flows = -1, trace = -2;
+  std::uint64_t seed = 0;
+  bool as_json = false, show_others = false;
+  for (int i = 3; i < argc; ++i) {
+    std::string a = argv[i];
+    auto next = [&] { return std::string(i + 1 < argc ? argv[++i] : ""); };
+    if (a == "--split") split_name = next();
+    else if (a == "--flows") flows = std::stoi(next());
+    else if (a == "--env-config") env_config = nlohmann::json::parse(next());
+    else if (a == "--config") demo_config = nlohmann::json::parse(next());
+    else if (a == "--seed") seed = std::stoull(next());
+    else if (a == "--trace") trace = std::stoi(next());
+    else if (a == "--json") as_json = true;
+    else if (a == "--others") show_others = true;
+    else {
+      std::fprintf(stderr, "unknown option %s\n", a.c_str());
+      return 2;
+    }
+  }
+  std::unique_ptr<Environment> env;
+  if (env_name == "pendulum") env = std::make_unique<classic::Pendulum>(env_config);
+  else env = std::make_unique<env_sumo::SumoEnv>(env_name, env_config);
+  auto demo = demonstrators::make_demonstrator(demo_name, demo_config);
+  const EnvSpec& spec = env->spec();
+  Split split = split_name == "test" ? Split::test : Split::train;
+  int n = flows > 0 ? flows : (split == Split::test ? spec.test_flows : spec.train_flows);
+  if (n <= 0) n = 20;
+  const bool flowed = (split == Split::test ? spec.test_flows : spec.train_flows) > 0;
+  std::vector<unsigned char> obs(spec.obs_bytes());
+  std::vector<float> action(spec.action_dim);
+  int successes = 0;
+  double sum_d = 0, sum_d2 = 0, sum_return = 0;
+  std::vector<std::string> outcomes;
+  auto t0 = std::chrono::steady_clock::now();
+  for (int k = 0; k < n; ++k) {
+    int flow = flowed ? k : -1;
+    if (trace >= -1 && flowed && trace != k) continue;
+    env->reset({seed + static_cast<std::uint64_t>(k), split, flow}, obs.data());
+    demo->begin_episode(env->scene());
+    StepResult r;
+    double ret = 0;
+    int steps = 0;
+    do {
+      if (!demo->act(obs.data(), env->scene(), action.data())) break;
+      r = env->step(action.data(), obs.data());
+      ret += r.reward;
+      ++steps;
+      if (trace >= -1) {
+        const Scene& s = env->scene();
+        std::printf("t=%5.1f a=(%+.2f,%+.2f) v=%5.2f tgt=%4.1f pos=(%6.1f,%6.1f) lane=%s dconf=%6.1f dgoal=%6.1f %s\n", s.time,
+                    action[0], action[1], s.ego.speed, s.target_speed, s.ego.x, s.ego.y, s.ego.lane.c_str(),
+                    s.distance_to_conflict, s.distance_to_goal, demonstrators::debug_state(*demo).c_str());
+        if (show_others && (steps % 10 == 0 || r.done()))
+          for (const auto& v : s.others)
+            if (std::hypot(v.x - s.ego.x, v.y - s.ego.y) < 40)
+              std::printf("    %-10s (%6.1f,%6.1f) h=%5.2f v=%5.2f %s\n", v.id.c_str(), v.x, v.y, v.heading, v.speed, v.lane.c_str());
+      }
+    } while (!r.done());
+    double duration = steps * (spec.step_seconds > 0 ? spec.step_seconds : 1.0);
+    bool ok = r.outcome == Outcome::success;
+    sum_return += ret;
+    if (ok) {
+      ++successes;
+      sum_d += duration;
+      sum_d2 += duration * duration;
+    }
+    outcomes.push_back(to_string(r.outcome));
+    if (!as_json)
+      std::printf("flow %2d: %-9s %5.1f s  return %8.2f\n", k, to_string(r.outcome), duration, ret);
+  }
+  double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  int episodes = static_cast<int>(outcomes.size());
+  double mean = successes ? sum_d / successes : 0;
+  double sd = successes > 1 ? std::sqrt(std::max(0.0, (sum_d2 - successes * mean * mean) / (successes - 1))) : 0;
+  nlohmann::json result = {{"env", env_name}, {"demonstrator", demo_name}, {"split", split_name},
+                           {"env_config", env_config}, {"config", demo_config}, {"episodes", episodes},
+                           {"successes", successes},
+                           {"success_rate", episodes ? double(successes) / episodes : 0.0},
+                           {"duration_mean_s", mean}, {"duration_sd_s", sd},
+                           {"mean_return", episodes ? sum_return / episodes : 0.0},
+                           {"outcomes", outcomes}, {"wall_s", secs}};
+  if (as_json) std::printf("%s\n", result.dump().c_str());
+  else std::printf("%s %s %s: success %d/%d, duration %.2f +- %.2f s, mean return %.2f (%.1f s wall)\n", env_name.c_str(),
+                   demo_name.c_str(), split_name.c_str(), successes, episodes, mean, sd,
+                   episodes ? sum_return / episodes : 0.0, secs);
+  return 0;
+}

@@ -1,0 +1,306 @@
+// The demonstrators against real SUMO (libsumo, no mocks) and the pendulum: the keyboard model
+// by hand-worked key sequences, determinism, the paths against env_sumo's roads, the paper's
+// acceptance numbers (success on the training flows, conservative slower than aggressive,
+// pendulum return), and loading through the host without warnings.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "catalog.h"
+#include "geometry.h"
+#include "host_fixture.h"
+#include "keyboard_demonstrator.h"
+#include "keyboard_driver.h"
+#include "pendulum.h"
+#include "sumo_env.h"
+
+namespace priorlab::demonstrators {
+namespace {
+
+std::vector<float> act_and_read(KeyboardDriver& k) {
+  std::vector<float> a(2);
+  k.action(a.data());
+  return a;
+}
+
+TEST(KeyboardDriver, SpeedStartsAtTwoStepsByTwoAndClamps) {
+  KeyboardDriver k;
+  k.reset(0);
+  EXPECT_DOUBLE_EQ(k.target_speed(), 2.0);
+  EXPECT_FLOAT_EQ(act_and_read(k)[0], -0.6f);  // 2 / 5 - 1
+  EXPECT_FLOAT_EQ(act_and_read(k)[1], 0.0f);
+  // up x5: 4, 6, 8, 10, 10 (clamped)
+  const double ups[] = {4, 6, 8, 10, 10};
+  for (double expected : ups) {
+    k.observe(0);
+    EXPECT_TRUE(k.press(Key::up));
+    EXPECT_DOUBLE_EQ(k.target_speed(), expected);
+  }
+  EXPECT_FLOAT_EQ(act_and_read(k)[0], 1.0f);
+  // No key: keeps the last target.
+  for (int i = 0; i < 7; ++i) k.observe(0);
+  EXPECT_DOUBLE_EQ(k.target_speed(), 10.0);
+  // down x6: 8, 6, 4, 2, 0, 0 (clamped)
+  const double downs[] = {8, 6, 4, 2, 0, 0};
+  for (double expected : downs) {
+    k.observe(0);
+    k.press(Key::down);
+    EXPECT_DOUBLE_EQ(k.target_speed(), expected);
+  }
+  EXPECT_FLOAT_EQ(act_and_read(k)[0], -1.0f);
+  // A new episode starts at 2 m/s again.
+  k.reset(1);
+  EXPECT_DOUBLE_EQ(k.target_speed(), 2.0);
+}
+
+TEST(KeyboardDriver, LaneRequestIsHeldUntilTheLaneIndexChanges) {
+  KeyboardDriver k;
+  k.reset(0);
+  k.observe(0);
+  k.press(Key::left);
+  // env_sumo: a1 < -1/3 is a change to the left (higher index).
+  for (int i = 0; i < 5; ++i) {
+    EXPECT_FLOAT_EQ(act_and_read(k)[1], -1.0f);
+    k.observe(0);  // still on lane 0: held
+  }
+  EXPECT_EQ(k.lane_request(), +1);
+  k.observe(1);  // the change happened
+  EXPECT_EQ(k.lane_request(), 0);
+  EXPECT_FLOAT_EQ(act_and_read(k)[1], 0.0f);
+  k.press(Key::right);
+  EXPECT_FLOAT_EQ(act_and_read(k)[1], 1.0f);
+  k.observe(1);
+  EXPECT_FLOAT_EQ(act_and_read(k)[1], 1.0f);
+  // Pressing the other way replaces the request; releasing ends it.
+  k.press(Key::left);
+  EXPECT_EQ(k.lane_request(), +1);
+  k.release_lane();
+  EXPECT_FLOAT_EQ(act_and_read(k)[1], 0.0f);
+  // The speed keys do not touch the lane request and vice versa.
+  k.press(Key::right);
+  k.observe(1);
+  k.press(Key::up);
+  EXPECT_EQ(k.lane_request(), -1);
+  EXPECT_DOUBLE_EQ(k.target_speed(), 4.0);
+  k.observe(0);
+  EXPECT_EQ(k.lane_request(), 0);
+  EXPECT_DOUBLE_EQ(k.target_speed(), 4.0);
+}
+
+TEST(KeyboardDriver, HumanPaceRefusesPressesTooCloseTogether) {
+  KeyboardDriver::Config c;
+  c.min_press_interval_steps = 3;
+  KeyboardDriver k(c);
+  k.reset(0);
+  k.observe(0);
+  EXPECT_TRUE(k.press(Key::up));     // step 1: 4
+  k.observe(0);
+  EXPECT_FALSE(k.press(Key::up));    // step 2: refused
+  k.observe(0);
+  EXPECT_FALSE(k.press(Key::down));  // step 3: refused
+  k.observe(0);
+  EXPECT_TRUE(k.press(Key::up));     // step 4: 6
+  EXPECT_DOUBLE_EQ(k.target_speed(), 6.0);
+  EXPECT_TRUE(k.press(Key::left));   // lane keys are not rate limited
+}
+
+TEST(KeyboardDemonstrator, ArrowKeyCodesAndEscape) {
+  EXPECT_EQ(key_from_code(65362), Key::up);
+  EXPECT_EQ(key_from_code(65364), Key::down);
+  EXPECT_EQ(key_from_code(65361), Key::left);
+  EXPECT_EQ(key_from_code(65363), Key::right);
+  EXPECT_EQ(key_from_code('x'), Key::none);
+  EXPECT_TRUE(is_give_up_code(27));
+  EXPECT_FALSE(is_give_up_code(65362));
+}
+
+struct Episode {
+  std::vector<float> actions;
+  Outcome outcome = Outcome::running;
+  double duration = 0;
+  double ret = 0;
+};
+
+Episode run(Environment& env, Demonstrator& demo, const ResetOptions& options) {
+  std::vector<unsigned char> obs(env.spec().obs_bytes());
+  std::vector<float> action(env.spec().action_dim);
+  env.reset(options, obs.data());
+  demo.begin_episode(env.scene());
+  Episode e;
+  StepResult r;
+  int steps = 0;
+  do {
+    EXPECT_TRUE(demo.act(obs.data(), env.scene(), action.data()));
+    for (float a : action) {
+      EXPECT_GE(a, -1.0f);
+      EXPECT_LE(a, 1.0f);
+    }
+    e.actions.insert(e.actions.end(), action.begin(), action.end());
+    r = env.step(action.data(), obs.data());
+    e.ret += r.reward;
+    ++steps;
+  } while (!r.done());
+  e.outcome = r.outcome;
+  e.duration = steps * (env.spec().step_seconds > 0 ? env.spec().step_seconds : 1.0);
+  return e;
+}
+
+struct Stats {
+  int episodes = 0, successes = 0;
+  double mean_duration = 0;
+};
+
+Stats evaluate(const std::string& scenario, const std::string& demonstrator, int flows,
+               const nlohmann::json& env_config = nlohmann::json::object()) {
+  env_sumo::SumoEnv env(scenario, env_config);
+  auto demo = make_demonstrator(demonstrator, nlohmann::json::object());
+  Stats s;
+  double total = 0;
+  for (int f = 0; f < flows; ++f) {
+    Episode e = run(env, *demo, {static_cast<std::uint64_t>(f), Split::train, f});
+    ++s.episodes;
+    if (e.outcome == Outcome::success) {
+      ++s.successes;
+      total += e.duration;
+    }
+  }
+  s.mean_duration = s.successes ? total / s.successes : 0;
+  return s;
+}
+
+TEST(Demonstrators, SameSeedAndFlowGiveTheSameActions) {
+  for (const char* name : {"left_turn_aggressive", "left_turn_conservative", "roundabout"}) {
+    std::string scenario = std::string(name) == "roundabout" ? "roundabout" : "left_turn";
+    env_sumo::SumoEnv env(scenario, nlohmann::json{{"traffic_scale", 2.0}});
+    auto demo = make_demonstrator(name, nlohmann::json::object());
+    Episode a = run(env, *demo, {7, Split::train, 3});
+    Episode b = run(env, *demo, {7, Split::train, 3});
+    EXPECT_EQ(a.actions, b.actions) << name;
+    EXPECT_EQ(a.outcome, b.outcome) << name;
+    // Keyboard character: target speeds on the 2 m/s grid, lane values in {-1, 0, 1}.
+    for (std::size_t i = 0; i < a.actions.size(); i += 2) {
+      double target = (a.actions[i] + 1.0) * 5.0;
+      EXPECT_NEAR(target, 2.0 * std::round(target / 2.0), 1e-5) << name;
+      EXPECT_TRUE(a.actions[i + 1] == -1.0f || a.actions[i + 1] == 0.0f || a.actions[i + 1] == 1.0f);
+    }
+  }
+}
+
+TEST(Demonstrators, SpeedKeysComeAtMostOneEveryThreeSteps) {
+  env_sumo::SumoEnv env("left_turn", nlohmann::json{{"traffic_scale", 2.0}});
+  auto demo = make_demonstrator("left_turn_conservative", nlohmann::json::object());
+  Episode e = run(env, *demo, {1, Split::train, 5});
+  int last_change = -100;
+  float previous = -0.6f;  // 2 m/s at the start
+  for (std::size_t i = 0; i < e.actions.size(); i += 2) {
+    int step = static_cast<int>(i / 2);
+    if (e.actions[i] != previous) {
+      EXPECT_NEAR(std::fabs(e.actions[i] - previous), 0.4f, 1e-5);  // one 2 m/s press
+      EXPECT_GE(step - last_change, 3);
+      last_change = step;
+      previous = e.actions[i];
+    }
+  }
+}
+
+// The scripted drivers' paths are env_sumo's roads: an ego on empty roads stays on them.
+TEST(Demonstrators, PathsFollowTheRoads) {
+  struct Case {
+    const char* scenario;
+    const char* demonstrator;
+    const Path* path;
+  };
+  for (const Case& c : {Case{"left_turn", "left_turn_aggressive", &left_turn_path()},
+                        Case{"roundabout", "roundabout", &roundabout_path()}}) {
+    env_sumo::SumoEnv env(c.scenario, nlohmann::json{{"traffic_scale", 0.0}});
+    auto demo = make_demonstrator(c.demonstrator, nlohmann::json{{"use_inner_lane", false}});
+    std::vector<unsigned char> obs(env.spec().obs_bytes());
+    float action[2];
+    env.reset({0, Split::train, 0}, obs.data());
+    demo->begin_episode(env.scene());
+    StepResult r;
+    double worst = 0;
+    do {
+      demo->act(obs.data(), env.scene(), action);
+      r = env.step(action, obs.data());
+      double s = 0, d = 0;
+      c.path->project(env.scene().ego.x, env.scene().ego.y, &s, &d);
+      worst = std::max(worst, std::fabs(d));
+    } while (!r.done());
+    EXPECT_EQ(r.outcome, Outcome::success) << c.scenario;
+    EXPECT_LT(worst, 0.8) << c.scenario;  // junction shapes vs the sampled arc
+  }
+  double s = 0, d = 0;
+  left_turn_path().project(1.6, -10.4, &s, &d);
+  EXPECT_NEAR(s, kLeftTurnStopLine, 1e-6);
+  roundabout_path().project(57.09, 1.6, &s, &d);
+  EXPECT_NEAR(s, kRoundaboutEntry, 1e-6);
+}
+
+TEST(Demonstrators, LeftTurnStylesSucceedOnTheTrainingFlows) {
+  Stats aggressive = evaluate("left_turn", "left_turn_aggressive", 20);
+  Stats conservative = evaluate("left_turn", "left_turn_conservative", 20);
+  EXPECT_GE(aggressive.successes, 18) << "of " << aggressive.episodes;
+  EXPECT_GE(conservative.successes, 18) << "of " << conservative.episodes;
+  // Paper: conservative left turns take 4-5 s longer; successful ones take about 10-20 s.
+  EXPECT_GE(conservative.mean_duration, aggressive.mean_duration + 3.0)
+      << aggressive.mean_duration << " vs " << conservative.mean_duration;
+  EXPECT_GT(aggressive.mean_duration, 8.0);
+  EXPECT_LT(conservative.mean_duration, 25.0);
+}
+
+TEST(Demonstrators, LeftTurnStylesStaySafeInDenseTraffic) {
+  nlohmann::json dense = {{"traffic_scale", 3.0}};
+  Stats aggressive = evaluate("left_turn", "left_turn_aggressive", 20, dense);
+  Stats conservative = evaluate("left_turn", "left_turn_conservative", 20, dense);
+  EXPECT_GE(aggressive.successes, 16);
+  EXPECT_GE(conservative.successes, 16);
+  EXPECT_GE(conservative.mean_duration, aggressive.mean_duration + 3.0);
+}
+
+TEST(Demonstrators, RoundaboutSucceedsOnTheTrainingFlows) {
+  Stats s = evaluate("roundabout", "roundabout", 20);
+  EXPECT_GE(s.successes, 18) << "of " << s.episodes;
+  EXPECT_LT(s.mean_duration, 60.0);
+}
+
+TEST(Demonstrators, PendulumSwingUpBeatsMinus250) {
+  classic::Pendulum env(nlohmann::json{{"g", 10.0}, {"max_episode_steps", 200}});
+  auto demo = make_demonstrator("pendulum_swing_up", nlohmann::json::object());
+  double total = 0;
+  for (int seed = 0; seed < 20; ++seed) total += run(env, *demo, {static_cast<std::uint64_t>(seed), Split::train, -1}).ret;
+  EXPECT_GE(total / 20, -250.0);
+}
+
+TEST(Demonstrators, LoadThroughTheHostWithoutWarnings) {
+  PluginRegistry registry;
+  testkit::load_build_plugins(registry);
+  testkit::FailOnWarningLog log;
+  Context ctx;
+  ctx.log = &log;
+  for (const char* name : {"left_turn_aggressive", "left_turn_conservative", "roundabout", "keyboard",
+                           "pendulum_swing_up"}) {
+    const LoadedComponent* c = registry.find(ComponentKind::demonstrator, name);
+    ASSERT_NE(c, nullptr) << name;
+    EXPECT_EQ(c->library, "demonstrators");
+  }
+  auto env = registry.create_as<Environment>(ComponentKind::environment, json{{"name", "left_turn"}}, ctx);
+  ctx.env_spec = &env->spec();
+  auto demo = registry.create_as<Demonstrator>(
+      ComponentKind::demonstrator, json{{"name", "left_turn_conservative"}, {"gap_s", 3.5}}, ctx);
+  EXPECT_EQ(demo->style(), "conservative");
+  EXPECT_EQ(run(*env, *demo, {0, Split::train, 0}).outcome, Outcome::success);
+  // The keyboard demonstrator is built (the window opens only when an episode begins).
+  auto keyboard = registry.create_as<Demonstrator>(ComponentKind::demonstrator, json{{"name", "keyboard"}}, ctx);
+  EXPECT_EQ(keyboard->style(), "human");
+  // Configs are checked against the schemas.
+  EXPECT_ANY_THROW(registry.create(ComponentKind::demonstrator, json{{"name", "roundabout"}, {"entry_gap_s", -1}}, ctx));
+  EXPECT_ANY_THROW(registry.create(ComponentKind::demonstrator, json{{"name", "roundabout"}, {"no_such_key", 1}}, ctx));
+  auto pendulum = registry.create_as<Environment>(ComponentKind::environment, json{{"name", "pendulum"}}, ctx);
+  auto swing = registry.create_as<Demonstrator>(ComponentKind::demonstrator, json{{"name", "pendulum_swing_up"}}, ctx);
+  EXPECT_GE(run(*pendulum, *swing, {3, Split::train, -1}).ret, -400.0);
+}
+
+}  // namespace
+}  // namespace priorlab::demonstrators
