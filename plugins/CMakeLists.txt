@@ -1,6 +1,7 @@
 # One folder per plugin family; each builds one shared library (see cmake/priorlab.cmake).
 add_subdirectory(env_classic)
 add_subdirectory(agents_basic)
+add_subdirectory(demonstrators)
 if(PRIORLAB_WITH_TORCH)
   add_subdirectory(torch_common)
 endif()

@@ -119,6 +119,8 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"markdown", "latex", "csv", "json"}));
   report_cmd->add_option("--plots", plots_dir, "Write training curves (PNG and SVG) into this folder");
   report_cmd->add_option("--smooth-steps", smooth_steps, "EMA span of the curves in environment steps");
+  std::string curve = "success";
+  report_cmd->add_option("--curve", curve, "success (rolling success rate) or return")->check(CLI::IsMember({"success", "return"}));
   report_cmd->add_option("--paper", paper_file, "paper_results.json (default: the shared reference copy)");
   report_cmd->add_option("--output,-o", report_output, "Write the table to this file instead of stdout");
 
@@ -288,7 +290,7 @@ int main(int argc, char** argv) {
         write_text_file(report_output, text);
       }
       if (!plots_dir.empty())
-        for (const auto& f : write_plots(runs, plots_dir, smooth_steps)) std::fprintf(stderr, "wrote %s\n", f.c_str());
+        for (const auto& f : write_plots(runs, plots_dir, smooth_steps, curve)) std::fprintf(stderr, "wrote %s\n", f.c_str());
       return 0;
     }
     if (*bench_env_cmd) {

@@ -15,11 +15,12 @@ namespace fs = std::filesystem;
 
 std::vector<double> curve_on_grid(const std::vector<std::pair<double, double>>& points,
                                   const std::vector<double>& grid) {
-  // The rolling rate is a step function: its value at x is that of the last episode ended by x.
+  // The rolling rate is a step function: its value at x is that of the last episode ended by x;
+  // before the first episode ends there is no value (NaN), rather than a made-up zero.
   std::vector<double> out;
   out.reserve(grid.size());
   std::size_t j = 0;
-  double current = 0.0;
+  double current = std::nan("");
   for (double x : grid) {
     while (j < points.size() && points[j].first <= x) current = points[j++].second;
     out.push_back(current);
@@ -29,10 +30,14 @@ std::vector<double> curve_on_grid(const std::vector<std::pair<double, double>>& 
 
 std::vector<double> ema_smooth(const std::vector<double>& grid, const std::vector<double>& values,
                                double span_steps) {
-  std::vector<double> out(values.size());
-  if (values.empty()) return out;
-  out[0] = values[0];
-  for (std::size_t i = 1; i < values.size(); ++i) {
+  // Starts at the first value there is, so that the curve is not dragged from an invented 0.
+  std::vector<double> out(values.size(), std::nan(""));
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    if (std::isnan(values[i])) continue;
+    if (i == 0 || std::isnan(out[i - 1])) {
+      out[i] = values[i];
+      continue;
+    }
     double w = span_steps > 0 ? 1.0 - std::exp(-(grid[i] - grid[i - 1]) / span_steps) : 1.0;
     out[i] = out[i - 1] + w * (values[i] - out[i - 1]);
   }
@@ -57,7 +62,8 @@ std::string gp_quote(const std::string& s) {
 }  // namespace
 
 std::vector<std::string> write_plots(const std::vector<RunRecord>& runs, const std::string& dir,
-                                     double smooth_steps) {
+                                     double smooth_steps, const std::string& curve) {
+  const bool success_curve = curve != "return";
   if (std::system("command -v gnuplot >/dev/null 2>&1") != 0)
     throw UserError("--plots needs gnuplot (Debian package gnuplot-nox): run tools/bootstrap");
   fs::create_directories(dir);
@@ -72,7 +78,7 @@ std::vector<std::string> write_plots(const std::vector<RunRecord>& runs, const s
         fs::path csv = fs::path(r->dir) / "metrics.csv";
         if (!fs::exists(csv)) continue;
         for (const auto& row : read_metrics(csv.string())) {
-          points[r].push_back({static_cast<double>(row.step), row.rolling_success_rate});
+          points[r].push_back({static_cast<double>(row.step), success_curve ? row.rolling_success_rate : row.episode_return});
           max_step = std::max(max_step, static_cast<double>(row.step));
         }
       }
@@ -93,12 +99,16 @@ std::vector<std::string> write_plots(const std::vector<RunRecord>& runs, const s
       data << "# " << method << " (" << curves.size() << " runs): step mean low high\n";
       for (int i = 0; i < n; ++i) {
         std::vector<double> v;
-        for (const auto& c : curves) v.push_back(c[i]);
+        for (const auto& c : curves)
+          if (!std::isnan(c[i])) v.push_back(c[i]);
+        if (v.empty()) continue;  // no run has finished an episode yet
         double m = 0;
         for (double x : v) m += x;
         m /= static_cast<double>(v.size());
         double half = v.size() > 1 ? 1.96 * sample_sd(v) / std::sqrt(static_cast<double>(v.size())) : 0.0;
-        data << grid[i] << " " << m << " " << std::max(0.0, m - half) << " " << std::min(1.0, m + half) << "\n";
+        double lo = m - half, hi = m + half;
+        if (success_curve) lo = std::max(0.0, lo), hi = std::min(1.0, hi);
+        data << grid[i] << " " << m << " " << lo << " " << hi << "\n";
       }
       data << "\n\n";
       std::string colour = colours[block % 8];
@@ -112,8 +122,10 @@ std::vector<std::string> write_plots(const std::vector<RunRecord>& runs, const s
     }
     data.close();
     if (plot_cmd.empty()) continue;
-    std::string script = "set xlabel 'environment steps'\nset ylabel 'success rate (last episodes)'\n"
-                         "set yrange [0:1]\nset grid\nset key left top\nset title " + gp_quote(task) + "\n";
+    std::string script = std::string("set xlabel 'environment steps'\n") +
+                         (success_curve ? "set ylabel 'success rate (last 20 episodes)'\nset yrange [0:1]\n"
+                                        : "set ylabel 'episode return'\n") +
+                         "set grid\nset key left top\nset title " + gp_quote(task) + "\n";
     std::string gp = base + ".gp";
     std::ofstream out(gp);
     out << "set terminal pngcairo size 900,560 font 'sans,11'\nset output '" << base << ".png'\n"

@@ -128,7 +128,7 @@ json build_report(const std::vector<RunRecord>& runs, const json& paper) {
   json report = {{"cells", json::array()}, {"overall", json::array()}};
   std::map<std::string, std::vector<std::vector<double>>> per_method_strata;
   for (const auto& [key, group] : cells) {
-    std::vector<double> success;
+    std::vector<double> success, returns;
     std::vector<double> durations;
     std::vector<int> seeds;
     int without_eval = 0;
@@ -139,6 +139,7 @@ json build_report(const std::vector<RunRecord>& runs, const json& paper) {
         continue;
       }
       success.push_back(100.0 * r->eval["aggregate"]["success_rate"].get<double>());
+      returns.push_back(r->eval["aggregate"].value("return_mean", 0.0));
       for (const auto& e : r->eval["episodes"])
         if (e.value("success", false)) durations.push_back(e["duration_s"].get<double>());
     }
@@ -150,6 +151,7 @@ json build_report(const std::vector<RunRecord>& runs, const json& paper) {
                               : stratified_bootstrap_ci({success});
     cell["success_rate_ci95"] = {number_or_null(ci.first), number_or_null(ci.second)};
     cell["success_rate_iqm"] = number_or_null(interquartile_mean(success));
+    cell["return_mean"] = number_or_null(mean_of(returns));
     cell["duration_episodes"] = durations.size();
     cell["duration_mean_s"] = number_or_null(mean_of(durations));
     cell["duration_sd_s"] = durations.empty() ? json(nullptr) : json(sample_sd(durations));
@@ -218,14 +220,14 @@ std::string render_report(const json& report, const std::string& format) {
   if (format == "json") return report.dump(2) + "\n";
   if (format == "csv") {
     out << "task,method,runs,success_rate_mean,ci95_low,ci95_high,success_rate_iqm,"
-           "duration_mean_s,duration_sd_s,paper_success_rate,paper_duration_mean_s,paper_duration_sd_s\n";
+           "duration_mean_s,duration_sd_s,return_mean,paper_success_rate,paper_duration_mean_s,paper_duration_sd_s\n";
     auto num = [](const json& v) { return v.is_null() ? std::string() : format_number(v.get<double>()); };
     for (const auto& c : cells) {
       json pd = c["paper_duration_s"];
       out << csv_field(c["task"]) << "," << csv_field(c["method"]) << "," << c["runs"].get<int>() << ","
           << num(c["success_rate_mean"]) << "," << num(c["success_rate_ci95"][0]) << ","
           << num(c["success_rate_ci95"][1]) << "," << num(c["success_rate_iqm"]) << ","
-          << num(c["duration_mean_s"]) << "," << num(c["duration_sd_s"]) << ","
+          << num(c["duration_mean_s"]) << "," << num(c["duration_sd_s"]) << "," << num(c["return_mean"]) << ","
           << num(c["paper_success_rate"]) << "," << (pd.is_array() ? num(pd[0]) : "") << ","
           << (pd.is_array() ? num(pd[1]) : "") << "\n";
     }
@@ -252,8 +254,8 @@ std::string render_report(const json& report, const std::string& format) {
     return out.str();
   }
   // markdown
-  out << "| task | method | runs | success % | 95% CI | IQM | duration s (successes) | paper success % | paper duration s |\n"
-      << "|---|---|---:|---:|---|---:|---|---:|---|\n";
+  out << "| task | method | runs | success % | 95% CI | IQM | duration s (successes) | return | paper success % | paper duration s |\n"
+      << "|---|---|---:|---:|---|---:|---|---:|---:|---|\n";
   for (const auto& c : cells) {
     std::string runs = std::to_string(c["runs"].get<int>());
     if (c["runs_without_eval"].get<int>() > 0)
@@ -261,7 +263,7 @@ std::string render_report(const json& report, const std::string& format) {
     out << "| " << c["task"].get<std::string>() << " | " << c["method"].get<std::string>() << " | " << runs
         << " | " << fmt(c["success_rate_mean"], 1) << " | " << fmt_ci(c["success_rate_ci95"]) << " | "
         << fmt(c["success_rate_iqm"], 1) << " | " << fmt_duration(c["duration_mean_s"], c["duration_sd_s"])
-        << " | " << fmt(c["paper_success_rate"], 0) << " | " << fmt_paper_duration(c["paper_duration_s"]) << " |\n";
+        << " | " << fmt(c["return_mean"], 2) << " | " << fmt(c["paper_success_rate"], 0) << " | " << fmt_paper_duration(c["paper_duration_s"]) << " |\n";
   }
   if (!report["overall"].empty()) {
     out << "\n| method | tasks | mean success % over tasks | 95% stratified-bootstrap CI | IQM |\n|---|---:|---:|---|---:|\n";

@@ -42,8 +42,10 @@ json load_paper_results(const std::string& explicit_file);
 
 // Training curves (rolling success vs steps, mean and 95% band over seeds), one figure per task,
 // written as PNG and SVG by gnuplot. Returns the files written.
+// `curve` is "success" (the rolling success rate, the paper's Fig. 4) or "return" (episode
+// return, for tasks without a goal such as pendulum).
 std::vector<std::string> write_plots(const std::vector<RunRecord>& runs, const std::string& dir,
-                                     double smooth_steps = 3000.0);
+                                     double smooth_steps = 3000.0, const std::string& curve = "success");
 
 // Curve helpers, exposed for tests.
 std::vector<double> curve_on_grid(const std::vector<std::pair<double, double>>& points,

@@ -124,6 +124,8 @@ int run_train_stage(StageRun& stage) {
       ++length;
       ++state.step;
       std::swap(obs, next_obs);
+      // Rate-limited inside (one clock read per step): long episodes show progress too.
+      progress.update(state.step, {{"episode", state.episode}, {"rolling_success", state.rolling_rate()}});
       if (result.done()) break;
       if (stop_level() >= 2) {
         hard_stop = true;

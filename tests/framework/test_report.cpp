@@ -42,12 +42,14 @@ TEST(Report, BootstrapIntervalBracketsTheMeanAndCollapsesWithoutSpread) {
 TEST(Report, CurvesOnAGridAreStepFunctionsAndTheEmaFollows) {
   std::vector<double> grid{0, 10, 20, 30};
   auto v = curve_on_grid({{5, 0.5}, {20, 1.0}}, grid);
-  EXPECT_EQ(v, (std::vector<double>{0, 0.5, 1.0, 1.0}));
+  EXPECT_TRUE(std::isnan(v[0]));  // no episode has ended at step 0
+  EXPECT_EQ(std::vector<double>(v.begin() + 1, v.end()), (std::vector<double>{0.5, 1.0, 1.0}));
   auto s = ema_smooth(grid, v, 10.0);
-  EXPECT_DOUBLE_EQ(s[0], 0.0);
+  EXPECT_TRUE(std::isnan(s[0]));
+  EXPECT_DOUBLE_EQ(s[1], 0.5);  // starts at the first value
   double w = 1 - std::exp(-1.0);
-  EXPECT_NEAR(s[1], w * 0.5, 1e-12);
-  EXPECT_NEAR(s[2], s[1] + w * (1.0 - s[1]), 1e-12);
+  EXPECT_NEAR(s[2], 0.5 + w * 0.5, 1e-12);
+  EXPECT_NEAR(s[3], s[2] + w * (1.0 - s[2]), 1e-12);
 }
 
 namespace {
@@ -99,9 +101,10 @@ TEST(Report, CellsAgainstHandComputedValuesWithThePaperBeside) {
   std::string md = render_report(report, "markdown");
   EXPECT_NE(md.find("| left_turn_aggressive | value_penalty | 2 | 50.0 |"), std::string::npos) << md;
   EXPECT_NE(md.find("14.00 ± 4.32"), std::string::npos) << md;
-  EXPECT_NE(md.find("| 96 | 14.26 ± 1.24 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| 0.00 | 96 | 14.26 ± 1.24 |"), std::string::npos) << md;
   std::string csv = render_report(report, "csv");
   EXPECT_NE(csv.find("left_turn_aggressive,value_penalty,2,50,"), std::string::npos) << csv;
+  EXPECT_NE(csv.find(",14,4.3204"), std::string::npos) << csv;
   std::string tex = render_report(report, "latex");
   EXPECT_NE(tex.find("left\\_turn\\_aggressive & value\\_penalty & 2 & 50.0"), std::string::npos) << tex;
   EXPECT_NE(tex.find("\\end{tabular}"), std::string::npos);

@@ -130,6 +130,18 @@ TEST_F(RunnerTest, QuickstartManifestValidatesAndPluginsAreListed) {
   EXPECT_TRUE(j["errors"].empty()) << j["errors"].dump();
 }
 
+TEST_F(RunnerTest, EveryShippedManifestValidates) {
+  int checked = 0;
+  for (const auto& e : fs::recursive_directory_iterator(fs::path(PRIORLAB_TEST_SOURCE_DIR) / "experiments")) {
+    std::string name = e.path().filename().string();
+    if (e.path().extension() != ".json" || (name.size() > 10 && name.substr(name.size() - 10) == ".base.json")) continue;
+    Result v = run("validate " + e.path().string());
+    EXPECT_EQ(v.code, 0) << v.output;
+    ++checked;
+  }
+  EXPECT_GE(checked, 10);
+}
+
 TEST_F(RunnerTest, InvalidManifestExitsTwoWithPointerLines) {
   std::string m = manifest("bad", R"({"name": "bad", "env": "pendulum", "train": {"agent": "random", "steps": -5}})");
   Result r = run("validate " + m);

@@ -1,5 +1,6 @@
 add_subdirectory(env_classic)
 add_subdirectory(agents_basic)
+add_subdirectory(demonstrators)
 if(PRIORLAB_WITH_TORCH)
   add_subdirectory(torch_common)
 endif()
