@@ -88,6 +88,8 @@ TEST(Plan, DemosAndPriorAreSharedAcrossASeedSweep) {
   EXPECT_EQ(p.stages[1].inputs, std::vector<int>{0});
   // Each train stage reads the demos and the prior.
   for (const auto& s : p.stages) {
-    if (s.kind == StageKind::train) EXPECT_EQ(s.inputs, (std::vector<int>{0, 1}));
+    if (s.kind == StageKind::train) {
+      EXPECT_EQ(s.inputs, (std::vector<int>{0, 1}));
+    }
   }
 }
