@@ -1,0 +1,81 @@
+#include "bc_agent.h"
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+namespace priorlab::priors {
+namespace fs = std::filesystem;
+
+namespace {
+constexpr const char* kMarker = "bc.json";
+}
+
+const char* BcAgent::schema() {
+  return R"({
+    "$schema": "http://json-schema.org/draft-07/schema#",
+    "type": "object",
+    "additionalProperties": false,
+    "properties": {
+      "explore": {"type": "string", "enum": ["mean", "sample"], "default": "mean",
+                  "description": "Action when exploring (training stage): the prior's mean, as at test time, or a draw from the prior's Gaussian. Deterministic acting always uses the mean."}
+    }
+  })";
+}
+
+BcAgent::BcAgent(const nlohmann::json& config, const Context& context)
+    : prior_(context.prior),
+      action_dim_(0),
+      sample_when_exploring_(config.value("explore", std::string("mean")) == "sample"),
+      rng_(context.seed ^ 0xBC0A6E47ULL) {
+  if (!prior_)
+    throw std::runtime_error(
+        "bc agent: no fitted prior (Context::prior is null); the manifest needs a prior stage whose output is "
+        "this stage's 'prior' input");
+  if (!context.env_spec) throw std::runtime_error("bc agent: no environment spec in the context (Context::env_spec is null)");
+  action_dim_ = context.env_spec->action_dim;
+  mean_.resize(action_dim_);
+  std_.resize(action_dim_);
+}
+
+void BcAgent::act(const void* obs, ActMode mode, float* action) {
+  prior_->query(obs, 1, mean_.data(), std_.data());
+  const bool sample = mode == ActMode::explore && sample_when_exploring_;
+  for (int d = 0; d < action_dim_; ++d) {
+    float a = sample ? mean_[d] + std_[d] * normal_(rng_) : mean_[d];
+    action[d] = std::clamp(a, -1.0f, 1.0f);
+  }
+}
+
+Metrics BcAgent::observe(const Transition&) { return {}; }
+
+void BcAgent::save(const std::string& dir) const {
+  fs::create_directories(dir);
+  std::ostringstream rng;
+  rng << rng_;
+  nlohmann::json marker = {{"agent", "bc"},
+                           {"policy", "the fitted prior of the prior stage (not stored here)"},
+                           {"rng", rng.str()}};
+  std::ofstream out(fs::path(dir) / kMarker);
+  out << marker.dump(2) << '\n';
+  if (!out) throw std::runtime_error((fs::path(dir) / kMarker).string() + ": cannot write");
+}
+
+void BcAgent::load(const std::string& dir) {
+  const fs::path path = fs::path(dir) / kMarker;
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(path.string() + ": no such file: " + dir + " is not a bc checkpoint");
+  nlohmann::json marker;
+  try {
+    marker = nlohmann::json::parse(in);
+  } catch (const nlohmann::json::exception& e) {
+    throw std::runtime_error(path.string() + ": not valid JSON: " + e.what());
+  }
+  if (marker.value("agent", std::string()) != "bc") throw std::runtime_error(path.string() + ": not a bc checkpoint");
+  std::istringstream rng(marker.value("rng", std::string()));
+  if (!(rng >> rng_)) throw std::runtime_error(path.string() + ": unreadable rng state");
+}
+
+}  // namespace priorlab::priors

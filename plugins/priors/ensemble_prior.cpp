@@ -1,0 +1,483 @@
+#include "ensemble_prior.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <numeric>
+#include <random>
+#include <sstream>
+#include <stdexcept>
+
+#include <torch/torch.h>
+
+#include "demo_dataset.h"
+#include "gaussian.h"
+#include "mixture.h"
+#include "networks.h"
+#include "observations.h"
+#include "threads.h"
+
+namespace priorlab::priors {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+constexpr const char* kSidecar = "prior.json";
+constexpr const char* kFormat = "priorlab.prior";
+constexpr int kFormatVersion = 1;
+constexpr std::int64_t kQueryChunk = 512;  // frames per forward pass in query and evaluation
+
+std::uint64_t splitmix64(std::uint64_t x) {
+  x += 0x9E3779B97F4A7C15ULL;
+  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ULL;
+  x = (x ^ (x >> 27)) * 0x94D049BB133111EBULL;
+  return x ^ (x >> 31);
+}
+
+std::string shape_text(const std::vector<std::int64_t>& shape) {
+  std::string s = "[";
+  for (std::size_t i = 0; i < shape.size(); ++i) s += (i ? "," : "") + std::to_string(shape[i]);
+  return s + "]";
+}
+
+json common_properties() {
+  return {
+      {"seed", {{"type", "integer"}, {"minimum", 0}, {"default", 0},
+                {"description", "Seed of the fit; the host derives Context::seed from it (shared by every run seed). "
+                                "It fixes the action noise, the held-out demonstrations and each member's "
+                                "initialisation and data order."}}},
+      {"epochs", {{"type", "integer"}, {"minimum", 1}, {"default", 100}, {"description", "Passes over the training demonstrations per member."}}},
+      {"lr", {{"type", "number"}, {"exclusiveMinimum", 0}, {"default", 3e-4}, {"description", "Adam learning rate (LibTorch's default would be 1e-3)."}}},
+      {"adam_beta1", {{"type", "number"}, {"minimum", 0}, {"exclusiveMaximum", 1}, {"default", 0.5},
+                      {"description", "Adam beta1; 0.5 as in the reference code (beta2 0.999)."}}},
+      {"batch_size", {{"type", "integer"}, {"minimum", 1}, {"default", 32}, {"description", "Minibatch size (frames)."}}},
+      {"action_noise", {{"type", "number"}, {"minimum", 0}, {"default", 0.1},
+                        {"description", "Std of N(0, noise^2) added once to each demonstrated action, in raw units "
+                                        "(m/s for the target speed, the stored lane-change value), before clipping to "
+                                        "the raw action bounds and mapping to [-1, 1]."}}},
+      {"demo_count", {{"type", "integer"}, {"minimum", 0}, {"default", 0},
+                      {"description", "Use the first N demonstrations of the file (the paper's Table 5: 10/20/40); 0: all."}}},
+      {"heldout_fraction", {{"type", "number"}, {"minimum", 0}, {"maximum", 0.9}, {"default", 0.1},
+                            {"description", "Fraction of the selected demonstrations (whole trajectories, at least one "
+                                            "when > 0) held out to report the held-out NLL; 0 trains on all."}}}};
+}
+
+json std_offset_property() {
+  return {{"type", "number"}, {"minimum", 0}, {"default", 0.1},
+          {"description", "Added to each member's std before the mixture (reference code: 0.1)."}};
+}
+
+}  // namespace
+
+const char* to_string(PriorRule rule) {
+  switch (rule) {
+    case PriorRule::gaussian: return "gaussian";
+    case PriorRule::fixed_sigma: return "fixed_sigma";
+    case PriorRule::ensemble: return "ensemble";
+  }
+  return "unknown";
+}
+
+std::string EnsemblePrior::schema(PriorRule rule) {
+  json props = common_properties();
+  switch (rule) {
+    case PriorRule::ensemble:
+      props["members"] = {{"type", "integer"}, {"minimum", 1}, {"default", 5},
+                          {"description", "Ensemble size M (different seeds for init and data order, no bootstrap)."}};
+      props["std_offset"] = std_offset_property();
+      break;
+    case PriorRule::gaussian:
+      props["std_offset"] = std_offset_property();
+      props["std_offset"]["description"] =
+          "Added to the network's std, as the ensemble adds it to each member, so that this prior is the "
+          "ensemble's first member alone; 0 gives the bare NLL fit.";
+      break;
+    case PriorRule::fixed_sigma:
+      props["sigma"] = {{"type", "number"}, {"exclusiveMinimum", 0}, {"default", 0.2},
+                        {"description", "The constant std in the normalised action space (paper Sec. VI-C: 0.2)."}};
+      break;
+  }
+  json s = {{"$schema", "http://json-schema.org/draft-07/schema#"},
+            {"type", "object"},
+            {"additionalProperties", false},
+            {"properties", props}};
+  return s.dump();
+}
+
+PriorConfig PriorConfig::from_json(PriorRule rule, const json& c) {
+  PriorConfig p;
+  p.epochs = c.value("epochs", p.epochs);
+  p.lr = c.value("lr", p.lr);
+  p.adam_beta1 = c.value("adam_beta1", p.adam_beta1);
+  p.batch_size = c.value("batch_size", p.batch_size);
+  p.action_noise = c.value("action_noise", p.action_noise);
+  p.demo_count = c.value("demo_count", p.demo_count);
+  p.heldout_fraction = c.value("heldout_fraction", p.heldout_fraction);
+  p.std_offset = rule == PriorRule::fixed_sigma ? 0.0 : c.value("std_offset", p.std_offset);
+  p.sigma = c.value("sigma", p.sigma);
+  p.members = rule == PriorRule::ensemble ? c.value("members", p.members) : 1;
+  if (p.epochs < 1 || p.batch_size < 1 || p.members < 1 || p.lr <= 0 || p.sigma <= 0)
+    throw std::invalid_argument(std::string(to_string(rule)) + " prior: epochs, batch_size, members, lr and sigma must be positive");
+  return p;
+}
+
+std::uint64_t EnsemblePrior::member_seed(std::uint64_t seed, int member) {
+  return splitmix64(splitmix64(seed) + 0x632BE59BD9B4E019ULL * static_cast<std::uint64_t>(member + 1));
+}
+
+struct EnsemblePrior::Networks {
+  nn::ObsLayout layout;
+  DType obs_dtype = DType::float32;
+  int action_dim = 0;
+  std::vector<float> low, high;
+  std::vector<std::string> action_names;
+  std::vector<nn::GaussianPolicy> members;  // forward() is not const: query() calls it on copies of the holders
+  torch::Device device{torch::kCPU};
+
+  void build(int count, std::uint64_t seed, bool seeded) {
+    members.clear();
+    for (int i = 0; i < count; ++i) {
+      if (seeded) torch::manual_seed(EnsemblePrior::member_seed(seed, i));
+      nn::GaussianPolicy net(layout, action_dim, /*squashed=*/false);
+      net->to(device);
+      members.push_back(net);
+    }
+  }
+
+  // Raw observations (N, *shape) in the file's/environment's dtype, on the CPU -> network input.
+  torch::Tensor input(const torch::Tensor& raw) const { return nn::to_network_input(layout, raw).to(device); }
+
+  // (M, N, A) means and stds of the members in [first, last), no grad, eval mode.
+  std::pair<torch::Tensor, torch::Tensor> forward(const void* obs, std::int64_t n, int first, int last) const {
+    torch::NoGradGuard no_grad;
+    std::vector<std::int64_t> shape{n};
+    shape.insert(shape.end(), layout.shape.begin(), layout.shape.end());
+    auto raw = torch::from_blob(const_cast<void*>(obs), shape,
+                                torch::TensorOptions().dtype(layout.image ? torch::kUInt8 : torch::kFloat32));
+    std::vector<torch::Tensor> means, stds;
+    for (int i = first; i < last; ++i) {
+      nn::GaussianPolicy net = members[i];
+      std::vector<torch::Tensor> m, s;
+      for (std::int64_t b = 0; b < n; b += kQueryChunk) {
+        auto out = net->forward(input(raw.slice(0, b, std::min(n, b + kQueryChunk))));
+        m.push_back(out.mean);
+        s.push_back(out.std);
+      }
+      means.push_back(torch::cat(m, 0));
+      stds.push_back(torch::cat(s, 0));
+    }
+    return {torch::stack(means, 0), torch::stack(stds, 0)};
+  }
+};
+
+EnsemblePrior::EnsemblePrior(PriorRule rule, const json& config, const Context& context)
+    : rule_(rule),
+      config_json_(config),
+      config_(PriorConfig::from_json(rule, config)),
+      members_(config_.members),
+      seed_(context.seed),
+      device_("cpu"),
+      log_(context.log),
+      env_spec_(context.env_spec) {
+  nn::configure_threads(context.threads);
+  if (context.device == "cuda") {
+    if (torch::cuda::is_available()) device_ = "cuda";
+    else context.warn(std::string("prior.") + to_string(rule), "device cuda requested but this LibTorch has no CUDA device: using the CPU");
+  } else if (context.device != "cpu" && !context.device.empty()) {
+    throw std::invalid_argument(std::string(to_string(rule)) + " prior: unknown device '" + context.device + "' (cpu or cuda)");
+  }
+}
+
+EnsemblePrior::~EnsemblePrior() = default;
+
+int EnsemblePrior::action_dim() const { return nets_ ? nets_->action_dim : 0; }
+
+void EnsemblePrior::info(const std::string& message) const {
+  if (log_) log_->write(LogLevel::info, std::string("prior.") + to_string(rule_), message);
+}
+
+void EnsemblePrior::require_networks(const char* what) const {
+  if (!nets_ || nets_->members.empty())
+    throw std::logic_error(std::string(to_string(rule_)) + " prior: " + what + " before fit() or load()");
+}
+
+void EnsemblePrior::check_against_env(const std::string& where, const std::vector<std::int64_t>& shape, DType dtype,
+                                      int action_dim, const std::vector<float>& low, const std::vector<float>& high) const {
+  if (!env_spec_) return;
+  const EnvSpec& e = *env_spec_;
+  auto fail = [&](const std::string& what) {
+    throw std::runtime_error(where + ": " + what + " does not match environment '" + e.name + "'");
+  };
+  if (shape != e.obs_shape) fail("observation shape " + shape_text(shape) + " (environment " + shape_text(e.obs_shape) + ")");
+  if (dtype != e.obs_dtype) fail(std::string("observation dtype ") + priorlab::to_string(dtype));
+  if (action_dim != e.action_dim) fail("action dimension " + std::to_string(action_dim) + " (environment " + std::to_string(e.action_dim) + ")");
+  std::vector<float> elow = e.action_low, ehigh = e.action_high;
+  if (elow.empty()) elow.assign(e.action_dim, -1.0f);
+  if (ehigh.empty()) ehigh.assign(e.action_dim, 1.0f);
+  if (low != elow || high != ehigh) fail("action bounds");
+}
+
+namespace {
+
+double mean_nll(nn::GaussianPolicy& net, const torch::Tensor& obs, const torch::Tensor& actions,
+                const std::function<torch::Tensor(const torch::Tensor&)>& input, torch::Device device) {
+  torch::NoGradGuard no_grad;
+  net->eval();
+  const std::int64_t n = obs.size(0);
+  double sum = 0;
+  for (std::int64_t b = 0; b < n; b += kQueryChunk) {
+    std::int64_t e = std::min(n, b + kQueryChunk);
+    auto out = net->forward(input(obs.slice(0, b, e)));
+    sum += nn::gaussian_nll(out.mean, out.std, actions.slice(0, b, e).to(device)).item<double>() * static_cast<double>(e - b);
+  }
+  net->train();
+  return sum / static_cast<double>(n);
+}
+
+}  // namespace
+
+PriorFitReport EnsemblePrior::fit(const std::string& demonstrations, const std::string& work_dir) {
+  const auto started = std::chrono::steady_clock::now();
+  DemoDataOptions options;
+  options.demo_count = config_.demo_count;
+  options.heldout_fraction = config_.heldout_fraction;
+  options.action_noise = config_.action_noise;
+  options.seed = seed_;
+  DemoData data = load_demo_data(demonstrations, options);
+  const DemoFileInfo& fi = data.info;
+  check_against_env(demonstrations, fi.obs_shape, fi.obs_dtype, fi.action_dim(), fi.action_low, fi.action_high);
+
+  auto nets = std::make_unique<Networks>();
+  nets->layout.shape = fi.obs_shape;
+  nets->layout.image = fi.obs_dtype == DType::uint8 && fi.obs_shape.size() == 3;
+  if (!nets->layout.image && fi.obs_dtype != DType::float32)
+    throw std::runtime_error(demonstrations + ": uint8 observations must be HWC image stacks, got shape " + shape_text(fi.obs_shape));
+  nets->obs_dtype = fi.obs_dtype;
+  nets->action_dim = fi.action_dim();
+  nets->low = fi.action_low;
+  nets->high = fi.action_high;
+  nets->action_names = fi.action_names;
+  nets->device = torch::Device(device_ == "cuda" ? torch::kCUDA : torch::kCPU);
+
+  auto to_tensors = [&](DemoSplit& split) {
+    std::vector<std::int64_t> shape{split.samples};
+    shape.insert(shape.end(), fi.obs_shape.begin(), fi.obs_shape.end());
+    auto obs = torch::from_blob(split.obs.data(), shape,
+                                torch::TensorOptions().dtype(nets->layout.image ? torch::kUInt8 : torch::kFloat32));
+    auto act = torch::from_blob(split.actions.data(), {split.samples, static_cast<std::int64_t>(fi.action_dim())},
+                                torch::TensorOptions().dtype(torch::kFloat32));
+    return std::make_pair(obs, act);
+  };
+  auto [train_obs, train_act] = to_tensors(data.train);
+  auto [held_obs, held_act] = to_tensors(data.heldout);
+  const bool has_heldout = data.heldout.samples > 0;
+  const Networks& n_ref = *nets;
+  auto input = [&n_ref](const torch::Tensor& raw) { return n_ref.input(raw); };
+
+  fs::create_directories(work_dir);
+  const std::string csv_name = "prior_metrics.csv";
+  std::ofstream csv(fs::path(work_dir) / csv_name);
+  if (!csv) throw std::runtime_error((fs::path(work_dir) / csv_name).string() + ": cannot write");
+  csv << "epoch,member,train_nll,heldout_nll\n";
+  info("fitting " + std::to_string(members_) + " member(s) on " + std::to_string(data.train.demos.size()) +
+       " demonstrations (" + std::to_string(data.train.samples) + " frames), " + std::to_string(data.heldout.demos.size()) +
+       " held out (" + std::to_string(data.heldout.samples) + " frames), device " + device_);
+
+  nets->build(members_, seed_, /*seeded=*/true);
+  const std::int64_t n = data.train.samples;
+  double final_train = 0, final_heldout = 0;
+  for (int m = 0; m < members_; ++m) {
+    nn::GaussianPolicy net = nets->members[m];
+    net->train();
+    torch::optim::Adam adam(net->parameters(),
+                            torch::optim::AdamOptions(config_.lr).betas(std::make_tuple(config_.adam_beta1, 0.999)));
+    std::mt19937_64 order_rng(member_seed(seed_, m) ^ 0xD47A0DE5ULL);
+    std::vector<std::int64_t> order(n);
+    std::iota(order.begin(), order.end(), 0);
+    double train_nll = 0, heldout_nll = 0;
+    for (int epoch = 1; epoch <= config_.epochs; ++epoch) {
+      std::shuffle(order.begin(), order.end(), order_rng);
+      double sum = 0;
+      for (std::int64_t b = 0; b < n; b += config_.batch_size) {
+        std::int64_t e = std::min(n, b + config_.batch_size);
+        auto idx = torch::from_blob(order.data() + b, {e - b}, torch::TensorOptions().dtype(torch::kInt64));
+        auto out = net->forward(input(train_obs.index_select(0, idx)));
+        auto loss = nn::gaussian_nll(out.mean, out.std, train_act.index_select(0, idx).to(nets->device));
+        adam.zero_grad();
+        loss.backward();
+        adam.step();
+        sum += loss.item<double>() * static_cast<double>(e - b);
+      }
+      train_nll = sum / static_cast<double>(n);  // running mean over the epoch's minibatches
+      csv << epoch << ',' << m << ',' << train_nll << ',';
+      if (has_heldout) {
+        heldout_nll = mean_nll(net, held_obs, held_act, input, nets->device);
+        csv << heldout_nll;
+      }
+      csv << '\n';
+      if (epoch % 10 == 0 || epoch == config_.epochs) {
+        csv.flush();
+        std::ostringstream line;
+        line << "member " << m + 1 << "/" << members_ << " epoch " << epoch << "/" << config_.epochs << " train_nll " << train_nll;
+        if (has_heldout) line << " heldout_nll " << heldout_nll;
+        info(line.str());
+      }
+    }
+    net->eval();
+    final_train += train_nll / members_;
+    final_heldout += heldout_nll / members_;
+  }
+  nets_ = std::move(nets);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+
+  PriorFitReport report;
+  report.metrics_csv = csv_name;
+  report.final["train_nll"] = final_train;  // mean over members, last epoch
+  report.final["train_frames"] = static_cast<double>(data.train.samples);
+  report.final["train_demos"] = static_cast<double>(data.train.demos.size());
+  report.final["heldout_demos"] = static_cast<double>(data.heldout.demos.size());
+  report.final["heldout_frames"] = static_cast<double>(data.heldout.samples);
+  report.final["fit_seconds"] = seconds;
+  report.final["seconds_per_epoch"] = seconds / config_.epochs;  // all members together
+  if (has_heldout) {
+    report.final["heldout_nll"] = final_heldout;
+    // The prior as it is queried (offset, mixture or fixed sigma) on the held-out frames.
+    std::vector<float> mean(held_act.numel()), std(held_act.numel());
+    query(data.heldout.obs.data(), static_cast<int>(data.heldout.samples), mean.data(), std.data());
+    auto m = torch::from_blob(mean.data(), held_act.sizes(), torch::kFloat32);
+    auto s = torch::from_blob(std.data(), held_act.sizes(), torch::kFloat32);
+    report.final["heldout_nll_prior"] = nn::gaussian_nll(m, s, held_act).item<double>();
+  }
+  fit_summary_ = {{"demonstrations", demonstrations}, {"train_demos", data.train.demos}, {"heldout_demos", data.heldout.demos},
+                  {"final", report.final}};
+  return report;
+}
+
+void EnsemblePrior::query(const void* obs, int n, float* mean, float* std) const {
+  require_networks("query()");
+  if (n <= 0) return;
+  const int count = rule_ == PriorRule::ensemble ? members_ : 1;
+  auto [means, stds] = nets_->forward(obs, n, 0, count);
+  torch::Tensor m, s;
+  if (rule_ == PriorRule::ensemble) {
+    auto mix = mixture_moments(means, stds, config_.std_offset);
+    m = mix.mean;
+    s = mix.std;
+  } else if (rule_ == PriorRule::gaussian) {
+    m = means[0];
+    s = stds[0] + config_.std_offset;
+  } else {
+    m = means[0];
+    s = torch::full_like(m, config_.sigma);
+  }
+  m = m.to(torch::kCPU, torch::kFloat32).contiguous();
+  s = s.to(torch::kCPU, torch::kFloat32).contiguous();
+  std::memcpy(mean, m.data_ptr<float>(), sizeof(float) * m.numel());
+  std::memcpy(std, s.data_ptr<float>(), sizeof(float) * s.numel());
+}
+
+void EnsemblePrior::query_member(int member, const void* obs, int n, float* mean, float* std) const {
+  require_networks("query_member()");
+  if (member < 0 || member >= static_cast<int>(nets_->members.size()))
+    throw std::out_of_range(std::string(to_string(rule_)) + " prior: no member " + std::to_string(member));
+  auto [means, stds] = nets_->forward(obs, n, member, member + 1);
+  auto m = means[0].to(torch::kCPU).contiguous();
+  auto s = (stds[0] + config_.std_offset).to(torch::kCPU).contiguous();
+  std::memcpy(mean, m.data_ptr<float>(), sizeof(float) * m.numel());
+  std::memcpy(std, s.data_ptr<float>(), sizeof(float) * s.numel());
+}
+
+void EnsemblePrior::save(const std::string& dir) const {
+  require_networks("save()");
+  fs::create_directories(dir);
+  json files = json::array();
+  for (int i = 0; i < members_; ++i) {
+    std::string name = "member_" + std::to_string(i) + ".pt";
+    torch::save(nets_->members[i], (fs::path(dir) / name).string());
+    files.push_back(name);
+  }
+  std::vector<std::uint64_t> seeds;
+  for (int i = 0; i < members_; ++i) seeds.push_back(member_seed(seed_, i));
+  json sidecar = {{"format", kFormat},
+                  {"format_version", kFormatVersion},
+                  {"component", to_string(rule_)},
+                  {"config", config_json_},
+                  {"seed", seed_},
+                  {"obs", {{"shape", nets_->layout.shape}, {"dtype", priorlab::to_string(nets_->obs_dtype)}, {"image", nets_->layout.image}}},
+                  {"action_dim", nets_->action_dim},
+                  {"action_low", nets_->low},
+                  {"action_high", nets_->high},
+                  {"action_names", nets_->action_names},
+                  {"members", members_},
+                  {"member_files", files},
+                  {"member_seeds", seeds},
+                  {"network", "torch_common GaussianPolicy (plain, softplus std)"},
+                  {"fit", fit_summary_}};
+  fs::path tmp = fs::path(dir) / (std::string(kSidecar) + ".tmp");
+  {
+    std::ofstream out(tmp);
+    out << sidecar.dump(2) << '\n';
+    if (!out) throw std::runtime_error(tmp.string() + ": cannot write");
+  }
+  fs::rename(tmp, fs::path(dir) / kSidecar);
+}
+
+void EnsemblePrior::load(const std::string& dir) {
+  const fs::path path = fs::path(dir) / kSidecar;
+  const std::string where = path.string();
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(where + ": no such file: " + dir + " is not a saved prior");
+  json s;
+  try {
+    s = json::parse(in);
+  } catch (const json::exception& e) {
+    throw std::runtime_error(where + ": not valid JSON: " + e.what());
+  }
+  auto fail = [&](const std::string& what) { throw std::runtime_error(where + ": " + what); };
+  try {
+    if (s.value("format", std::string()) != kFormat) fail("not a priorlab prior sidecar (format '" + s.value("format", std::string()) + "')");
+    if (s.value("format_version", 0) != kFormatVersion)
+      fail("format_version " + std::to_string(s.value("format_version", 0)) + ", this plugin reads " + std::to_string(kFormatVersion));
+    const std::string component = s.at("component").get<std::string>();
+    if (component != to_string(rule_))
+      fail("holds a '" + component + "' prior, but this component is '" + to_string(rule_) + "'");
+    const int members = s.at("members").get<int>();
+    if (members != members_)
+      fail("holds " + std::to_string(members) + " member(s), the config asks for " + std::to_string(members_));
+    auto nets = std::make_unique<Networks>();
+    nets->layout.shape = s.at("obs").at("shape").get<std::vector<std::int64_t>>();
+    nets->layout.image = s.at("obs").at("image").get<bool>();
+    nets->obs_dtype = s.at("obs").at("dtype").get<std::string>() == "uint8" ? DType::uint8 : DType::float32;
+    nets->action_dim = s.at("action_dim").get<int>();
+    nets->low = s.at("action_low").get<std::vector<float>>();
+    nets->high = s.at("action_high").get<std::vector<float>>();
+    nets->action_names = s.value("action_names", std::vector<std::string>{});
+    nets->device = torch::Device(device_ == "cuda" ? torch::kCUDA : torch::kCPU);
+    check_against_env(where, nets->layout.shape, nets->obs_dtype, nets->action_dim, nets->low, nets->high);
+    const auto files = s.at("member_files").get<std::vector<std::string>>();
+    if (static_cast<int>(files.size()) != members) fail("member_files lists " + std::to_string(files.size()) + " files for " + std::to_string(members) + " members");
+    nets->build(members, 0, /*seeded=*/false);
+    for (int i = 0; i < members; ++i) {
+      fs::path file = fs::path(dir) / files[i];
+      if (!fs::exists(file)) fail("member archive " + file.string() + " is missing");
+      try {
+        torch::load(nets->members[i], file.string(), torch::Device(torch::kCPU));
+      } catch (const c10::Error& e) {
+        fail("member archive " + file.string() + " does not fit the network of the sidecar: " + e.what_without_backtrace());
+      }
+      nets->members[i]->to(nets->device);
+      nets->members[i]->eval();
+    }
+    seed_ = s.value("seed", seed_);
+    fit_summary_ = s.value("fit", json::object());
+    nets_ = std::move(nets);
+  } catch (const json::exception& e) {
+    fail(std::string("malformed sidecar: ") + e.what());
+  }
+}
+
+}  // namespace priorlab::priors

@@ -1,0 +1,2 @@
+priorlab_add_test(test_priors SOURCES test_priors.cpp LIBS priorlab_priors_core priorlab_core)
+add_dependencies(test_priors priorlab_plugins)

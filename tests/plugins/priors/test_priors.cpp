@@ -1,0 +1,493 @@
+// The expert priors and the bc agent: formulas against hand computation, recovery of a known
+// Gaussian, the ensemble's out-of-distribution std, determinism, save/load, and loading through
+// the host. Demonstration files are real HDF5 written with DemoWriter.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <random>
+
+#include "bc_agent.h"
+#include "demo_dataset.h"
+#include "demo_file.h"
+#include "ensemble_prior.h"
+#include "gaussian.h"
+#include "host_fixture.h"
+#include "mixture.h"
+#include "threads.h"
+
+using namespace priorlab;
+using namespace priorlab::priors;
+namespace fs = std::filesystem;
+
+namespace {
+
+// Vector observations of `dim` floats uniform in [-1, 1]; one action y = 0.5 x0 + N(0, 0.2^2).
+EnvSpec vector_spec(int dim = 8) {
+  EnvSpec s;
+  s.name = "synthetic_vector";
+  s.obs_shape = {dim};
+  s.obs_dtype = DType::float32;
+  s.action_dim = 1;
+  s.action_low = {-1.0f};
+  s.action_high = {1.0f};
+  s.action_names = {"y"};
+  return s;
+}
+
+std::string write_linear_demos(const fs::path& dir, const EnvSpec& spec, int demos, int length, unsigned seed) {
+  std::string path = (dir / "demos.h5").string();
+  DemoWriter writer(path, spec, "synthetic", "linear");
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> uni(-1.0f, 1.0f);
+  std::normal_distribution<float> noise(0.0f, 0.2f);
+  const int dim = static_cast<int>(spec.obs_shape[0]);
+  for (int d = 0; d < demos; ++d) {
+    DemoEpisode e;
+    e.scenario = "synthetic";
+    e.style = "linear";
+    e.flow = d;
+    e.seed = d;
+    e.success = true;
+    e.length = length;
+    std::vector<float> obs(static_cast<std::size_t>(length) * dim);
+    for (auto& v : obs) v = uni(rng);
+    for (int t = 0; t < length; ++t) e.actions.push_back(0.5f * obs[t * dim] + noise(rng));
+    e.obs.resize(obs.size() * sizeof(float));
+    std::memcpy(e.obs.data(), obs.data(), e.obs.size());
+    writer.add(e);
+  }
+  return path;
+}
+
+// 80x80x9 stacks of a grey road with a moving bright box, two raw actions in [0, 10] x [-1, 1]
+// (the driving tasks' layout), discrete actions as a keyboard demonstrator gives them.
+EnvSpec image_spec() {
+  EnvSpec s;
+  s.name = "synthetic_bev";
+  s.obs_shape = {80, 80, 9};
+  s.obs_dtype = DType::uint8;
+  s.action_dim = 2;
+  s.action_low = {0.0f, -1.0f};
+  s.action_high = {10.0f, 1.0f};
+  s.action_names = {"target_speed_mps", "lane_change"};
+  return s;
+}
+
+std::string write_image_demos(const fs::path& dir, int demos, int length, unsigned seed) {
+  EnvSpec spec = image_spec();
+  std::string path = (dir / "demos.h5").string();
+  DemoWriter writer(path, spec, "synthetic", "boxes");
+  std::mt19937 rng(seed);
+  const std::size_t frame = spec.obs_bytes();
+  for (int d = 0; d < demos; ++d) {
+    DemoEpisode e;
+    e.scenario = "synthetic";
+    e.style = "boxes";
+    e.flow = d;
+    e.seed = d;
+    e.success = true;
+    e.length = length;
+    e.obs.assign(frame * length, 80);
+    int speed = 2;
+    for (int t = 0; t < length; ++t) {
+      unsigned char* f = e.obs.data() + frame * t;
+      int y0 = (t + 7 * d) % 70;
+      for (int y = y0; y < y0 + 10; ++y)
+        for (int x = 30; x < 40; ++x)
+          for (int c = 0; c < 9; ++c) f[(y * 80 + x) * 9 + c] = c % 3 == 0 ? 210 : 30;
+      if (rng() % 10 == 0) speed = std::min(10, std::max(0, speed + (rng() % 2 ? 2 : -2)));
+      e.actions.push_back(static_cast<float>(speed));
+      e.actions.push_back(static_cast<float>(static_cast<int>(rng() % 3) - 1) * (rng() % 5 == 0 ? 1.0f : 0.0f));
+    }
+    writer.add(e);
+  }
+  return path;
+}
+
+Context make_context(std::uint64_t seed, Log* log = nullptr, const EnvSpec* spec = nullptr) {
+  Context c;
+  c.seed = seed;
+  c.threads = 1;
+  c.device = "cpu";
+  c.log = log;
+  c.env_spec = spec;
+  return c;
+}
+
+nlohmann::json fast_config(int epochs, nlohmann::json extra = nlohmann::json::object()) {
+  nlohmann::json c = {{"epochs", epochs}, {"batch_size", 32}, {"action_noise", 0.0}, {"heldout_fraction", 0.1}};
+  for (auto& [k, v] : extra.items()) c[k] = v;
+  return c;
+}
+
+struct Answer {
+  std::vector<float> mean, std;
+};
+Answer ask(const Prior& prior, const std::vector<float>& obs, int n, int action_dim) {
+  Answer a{std::vector<float>(static_cast<std::size_t>(n) * action_dim), std::vector<float>(static_cast<std::size_t>(n) * action_dim)};
+  prior.query(obs.data(), n, a.mean.data(), a.std.data());
+  return a;
+}
+Answer ask_member(const EnsemblePrior& prior, int member, const std::vector<float>& obs, int n, int action_dim) {
+  Answer a{std::vector<float>(static_cast<std::size_t>(n) * action_dim), std::vector<float>(static_cast<std::size_t>(n) * action_dim)};
+  prior.query_member(member, obs.data(), n, a.mean.data(), a.std.data());
+  return a;
+}
+
+std::vector<float> random_vectors(int n, int dim, float low, float high, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> uni(low, high);
+  std::vector<float> v(static_cast<std::size_t>(n) * dim);
+  for (auto& x : v) x = uni(rng);
+  return v;
+}
+
+double mean_of(const std::vector<float>& v) {
+  double s = 0;
+  for (float x : v) s += x;
+  return s / static_cast<double>(v.size());
+}
+
+}  // namespace
+
+TEST(PriorFormulas, MixtureMomentsByHand) {
+  nn::configure_threads(1);
+  // Two members, one state, one action: m = (0.2, 0.6), s = (0.1, 0.3), offset 0.1 -> s' = (0.2, 0.4).
+  // mu = 0.4; sigma^2 = mean(s'^2) + mean(m^2) - mu^2 = 0.10 + 0.20 - 0.16 = 0.14.
+  auto means = torch::tensor({0.2f, 0.6f}).reshape({2, 1, 1});
+  auto stds = torch::tensor({0.1f, 0.3f}).reshape({2, 1, 1});
+  auto mix = mixture_moments(means, stds, 0.1);
+  EXPECT_NEAR(mix.mean.item<double>(), 0.4, 1e-6);
+  EXPECT_NEAR(mix.std.item<double>(), std::sqrt(0.14), 1e-6);
+  // One member: the mixture is that member with its offset.
+  auto one = mixture_moments(torch::tensor({{{-0.3f, 0.5f}}}), torch::tensor({{{0.2f, 0.05f}}}), 0.1);
+  EXPECT_NEAR(one.mean[0][0].item<double>(), -0.3, 1e-6);
+  EXPECT_NEAR(one.std[0][0].item<double>(), 0.3, 1e-6);
+  EXPECT_NEAR(one.std[0][1].item<double>(), 0.15, 1e-6);
+  // Identical members: no model uncertainty, the std is the members' (s + offset).
+  auto same = mixture_moments(torch::full({3, 2, 1}, 0.7f), torch::full({3, 2, 1}, 0.25f), 0.1);
+  EXPECT_NEAR(same.std[1][0].item<double>(), 0.35, 1e-5);
+}
+
+TEST(PriorFormulas, NllAndActionTargetsByHand) {
+  // 0.5 mean(log(s^2 + 1e-6) + (y - m)^2 / (s^2 + 1e-6)) over two elements.
+  auto m = torch::tensor({{0.1f, -0.2f}}), s = torch::tensor({{0.2f, 0.5f}}), y = torch::tensor({{0.3f, -0.2f}});
+  double v1 = 0.04 + 1e-6, v2 = 0.25 + 1e-6;
+  double hand = 0.5 * ((std::log(v1) + 0.04 / v1) + std::log(v2)) / 2.0;
+  EXPECT_NEAR(nn::gaussian_nll(m, s, y).item<double>(), hand, 1e-5);
+  // Speed 4 m/s + noise 0.1 -> 4.1 -> 2 * 4.1 / 10 - 1 = -0.18; clipped at 10 m/s -> 1.
+  EXPECT_NEAR(prepare_action(4.0f, 0.1f, 0.0f, 10.0f), -0.18f, 1e-6);
+  EXPECT_FLOAT_EQ(prepare_action(10.0f, 0.3f, 0.0f, 10.0f), 1.0f);
+  EXPECT_FLOAT_EQ(prepare_action(0.0f, -0.2f, 0.0f, 10.0f), -1.0f);
+  EXPECT_FLOAT_EQ(prepare_action(-1.0f, -0.2f, -1.0f, 1.0f), -1.0f);  // lane change clipped too
+  EXPECT_NEAR(prepare_action(0.0f, 0.05f, -1.0f, 1.0f), 0.05f, 1e-7);
+}
+
+TEST(PriorDemoData, HoldsOutWholeDemonstrationsAndSelectsTheFirstN) {
+  auto dir = testkit::scratch_dir("data");
+  auto path = write_image_demos(dir, 10, 12, 1);
+  DemoDataOptions o;
+  o.heldout_fraction = 0.2;
+  o.action_noise = 0.1;
+  o.seed = 3;
+  DemoData a = load_demo_data(path, o);
+  EXPECT_EQ(a.heldout.demos.size(), 2u);
+  EXPECT_EQ(a.train.demos.size(), 8u);
+  EXPECT_EQ(a.train.samples, 8 * 12);
+  EXPECT_EQ(a.train.obs.size(), static_cast<std::size_t>(8 * 12 * 80 * 80 * 9));
+  for (float v : a.train.actions) {
+    EXPECT_GE(v, -1.0f);
+    EXPECT_LE(v, 1.0f);
+  }
+  DemoData b = load_demo_data(path, o);
+  EXPECT_EQ(a.train.actions, b.train.actions);
+  EXPECT_EQ(a.heldout.demos, b.heldout.demos);
+  o.demo_count = 5;
+  DemoData c = load_demo_data(path, o);
+  EXPECT_EQ(c.train.demos.size() + c.heldout.demos.size(), 5u);
+  for (int d : c.train.demos) EXPECT_LT(d, 5);
+  o.demo_count = 11;
+  EXPECT_THROW(load_demo_data(path, o), std::runtime_error);
+}
+
+TEST(GaussianPrior, RecoversAKnownMeanAndStd) {
+  auto dir = testkit::scratch_dir("fit");
+  EnvSpec spec = vector_spec();
+  auto path = write_linear_demos(dir, spec, 40, 100, 11);
+  testkit::FailOnWarningLog log;
+  EnsemblePrior prior(PriorRule::gaussian, fast_config(8, {{"std_offset", 0.0}, {"lr", 1e-3}}), make_context(0, &log, &spec));
+  PriorFitReport report = prior.fit(path, dir.string());
+  // States drawn as the demonstrations were (the std is state-dependent: query where it was fitted).
+  const int n = 64;
+  auto obs = random_vectors(n, 8, -1.0f, 1.0f, 21);
+  Answer a = ask(prior, obs, n, 1);
+  double abs_error = 0, mean_std = 0;
+  for (int i = 0; i < n; ++i) {
+    EXPECT_NEAR(a.mean[i], 0.5f * obs[i * 8], 0.12) << "state " << i;
+    EXPECT_NEAR(a.std[i], 0.2f, 0.08) << "state " << i;
+    abs_error += std::fabs(a.mean[i] - 0.5f * obs[i * 8]) / n;
+    mean_std += a.std[i] / n;
+  }
+  EXPECT_LT(abs_error, 0.04);
+  EXPECT_NEAR(mean_std, 0.2, 0.035);
+  std::cout << "recovery: mean |m - 0.5 x0| " << abs_error << ", mean std " << mean_std << " (true 0.2)\n";
+  // The NLL of N(0.5 x, 0.2^2) is 0.5 (log 0.04 + 1) = -1.109: train and held-out near it.
+  EXPECT_LT(report.final.at("train_nll"), -1.0);
+  EXPECT_LT(report.final.at("heldout_nll"), -1.0);
+  EXPECT_EQ(report.metrics_csv, "prior_metrics.csv");
+  std::ifstream csv(dir / report.metrics_csv);
+  std::string line;
+  int rows = 0;
+  std::getline(csv, line);
+  EXPECT_EQ(line, "epoch,member,train_nll,heldout_nll");
+  while (std::getline(csv, line)) ++rows;
+  EXPECT_EQ(rows, 8);
+}
+
+TEST(EnsemblePrior, StdGrowsFarFromTheDemonstrations) {
+  auto dir = testkit::scratch_dir("ood");
+  EnvSpec spec = vector_spec();
+  auto path = write_linear_demos(dir, spec, 10, 100, 12);
+  EnsemblePrior ensemble(PriorRule::ensemble, fast_config(15, {{"members", 5}}), make_context(4, nullptr, &spec));
+  ensemble.fit(path, dir.string());
+  const int n = 64;
+  auto near = random_vectors(n, 8, -1.0f, 1.0f, 5);
+  auto far = random_vectors(n, 8, 6.0f, 10.0f, 6);
+  double ratio = mean_of(ask(ensemble, far, n, 1).std) / mean_of(ask(ensemble, near, n, 1).std);
+  // The single Gaussian of the same seed is member 0 (with its std offset).
+  double single = mean_of(ask_member(ensemble, 0, far, n, 1).std) / mean_of(ask_member(ensemble, 0, near, n, 1).std);
+  std::cout << "OOD std ratio (far / demonstration states): ensemble " << ratio << ", single gaussian " << single << "\n";
+  ::testing::Test::RecordProperty("ensemble_ood_ratio", std::to_string(ratio));
+  ::testing::Test::RecordProperty("gaussian_ood_ratio", std::to_string(single));
+  EXPECT_GE(ratio, 1.5);
+}
+
+TEST(EnsemblePrior, GaussianIsMemberZeroAndFixedSigmaIsItsMean) {
+  auto dir = testkit::scratch_dir("member0");
+  EnvSpec spec = vector_spec();
+  auto path = write_linear_demos(dir, spec, 6, 50, 13);
+  auto cfg = fast_config(3, {{"action_noise", 0.1}});
+  auto ecfg = cfg;
+  ecfg["members"] = 3;
+  auto fcfg = cfg;
+  fcfg["sigma"] = 0.35;
+  EnsemblePrior ensemble(PriorRule::ensemble, ecfg, make_context(9, nullptr, &spec));
+  EnsemblePrior gaussian(PriorRule::gaussian, cfg, make_context(9, nullptr, &spec));
+  EnsemblePrior fixed(PriorRule::fixed_sigma, fcfg, make_context(9, nullptr, &spec));
+  ensemble.fit(path, (dir / "e").string());
+  gaussian.fit(path, (dir / "g").string());
+  fixed.fit(path, (dir / "f").string());
+  auto obs = random_vectors(16, 8, -1.0f, 1.0f, 7);
+  Answer m0 = ask_member(ensemble, 0, obs, 16, 1), g = ask(gaussian, obs, 16, 1), f = ask(fixed, obs, 16, 1);
+  EXPECT_EQ(g.mean, m0.mean);
+  EXPECT_EQ(g.std, m0.std);
+  EXPECT_EQ(f.mean, g.mean);
+  for (float s : f.std) EXPECT_EQ(s, 0.35f);
+  // The members differ (own seeds), and the mixture is not member 0.
+  EXPECT_NE(ask_member(ensemble, 1, obs, 16, 1).mean, m0.mean);
+  EXPECT_NE(ask(ensemble, obs, 16, 1).std, m0.std);
+}
+
+TEST(EnsemblePrior, FitIsReproducibleFromItsSeed) {
+  auto dir = testkit::scratch_dir("seed");
+  EnvSpec spec = vector_spec();
+  auto path = write_linear_demos(dir, spec, 6, 50, 14);
+  auto cfg = fast_config(3, {{"members", 2}, {"action_noise", 0.1}});
+  auto fit = [&](std::uint64_t seed, const std::string& name) {
+    EnsemblePrior p(PriorRule::ensemble, cfg, make_context(seed, nullptr, &spec));
+    p.fit(path, (dir / name).string());
+    return ask(p, random_vectors(8, 8, -1.0f, 1.0f, 3), 8, 1);
+  };
+  Answer a = fit(21, "a"), b = fit(21, "b"), c = fit(22, "c");
+  EXPECT_EQ(a.mean, b.mean);
+  EXPECT_EQ(a.std, b.std);
+  EXPECT_NE(a.mean, c.mean);
+  EXPECT_NE(a.std, c.std);
+}
+
+TEST(EnsemblePrior, SaveLoadRoundTripOnImages) {
+  auto dir = testkit::scratch_dir("saveload");
+  auto path = write_image_demos(dir, 4, 40, 2);
+  EnvSpec spec = image_spec();
+  testkit::FailOnWarningLog log;
+  auto cfg = fast_config(2, {{"members", 2}, {"action_noise", 0.1}, {"heldout_fraction", 0.25}});
+  EnsemblePrior fitted(PriorRule::ensemble, cfg, make_context(5, &log, &spec));
+  PriorFitReport report = fitted.fit(path, dir.string());
+  EXPECT_EQ(report.final.at("heldout_demos"), 1.0);
+  EXPECT_TRUE(std::isfinite(report.final.at("heldout_nll")));
+  EXPECT_TRUE(std::isfinite(report.final.at("heldout_nll_prior")));
+  fitted.save((dir / "prior").string());
+  EXPECT_TRUE(fs::exists(dir / "prior" / "prior.json"));
+  EXPECT_TRUE(fs::exists(dir / "prior" / "member_1.pt"));
+
+  DemoReader reader(path);
+  DemoEpisode e = reader.episode(0);
+  std::vector<unsigned char> frames(e.obs.begin(), e.obs.begin() + 5 * spec.obs_bytes());
+  auto query = [&](const Prior& p) {
+    Answer a{std::vector<float>(10), std::vector<float>(10)};
+    p.query(frames.data(), 5, a.mean.data(), a.std.data());
+    return a;
+  };
+  EnsemblePrior loaded(PriorRule::ensemble, cfg, make_context(999, &log, &spec));
+  loaded.load((dir / "prior").string());
+  Answer x = query(fitted), y = query(loaded);
+  EXPECT_EQ(x.mean, y.mean);
+  EXPECT_EQ(x.std, y.std);
+  for (float s : x.std) EXPECT_GT(s, 0.1f);  // at least the offset
+
+  auto load_error = [&](PriorRule rule, const nlohmann::json& config, const EnvSpec* env) {
+    EnsemblePrior p(rule, config, make_context(0, nullptr, env));
+    try {
+      p.load((dir / "prior").string());
+    } catch (const std::runtime_error& err) {
+      return std::string(err.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(load_error(PriorRule::gaussian, cfg, &spec).find("holds a 'ensemble' prior, but this component is 'gaussian'"), std::string::npos);
+  auto three = cfg;
+  three["members"] = 3;
+  EXPECT_NE(load_error(PriorRule::ensemble, three, &spec).find("holds 2 member(s), the config asks for 3"), std::string::npos);
+  EnvSpec other = spec;
+  other.obs_shape = {64, 64, 9};
+  EXPECT_NE(load_error(PriorRule::ensemble, cfg, &other).find("observation shape [80,80,9]"), std::string::npos);
+  EnsemblePrior empty(PriorRule::ensemble, cfg, make_context(0));
+  EXPECT_THROW(empty.load((dir / "nothing").string()), std::runtime_error);
+  EXPECT_THROW(query(empty), std::logic_error);
+}
+
+namespace {
+class ConstantPrior : public Prior {
+ public:
+  PriorFitReport fit(const std::string&, const std::string&) override { return {}; }
+  void query(const void*, int n, float* mean, float* std) const override {
+    for (int i = 0; i < n; ++i) mean[2 * i] = 1.7f, mean[2 * i + 1] = -0.25f, std[2 * i] = 0.3f, std[2 * i + 1] = 0.3f;
+  }
+  void save(const std::string&) const override {}
+  void load(const std::string&) override {}
+};
+}  // namespace
+
+TEST(BcAgent, ActsWithThePriorsMeanClipped) {
+  EnvSpec spec = image_spec();
+  Context ctx = make_context(0, nullptr, &spec);
+  ctx.prior = std::make_shared<ConstantPrior>();
+  BcAgent bc(nlohmann::json::object(), ctx);
+  std::vector<unsigned char> obs(spec.obs_bytes(), 0);
+  float a[2];
+  for (ActMode mode : {ActMode::deterministic, ActMode::explore}) {
+    bc.act(obs.data(), mode, a);
+    EXPECT_EQ(a[0], 1.0f);
+    EXPECT_EQ(a[1], -0.25f);
+  }
+  EXPECT_TRUE(bc.observe(Transition{}).empty());
+  BcAgent sampler(nlohmann::json{{"explore", "sample"}}, ctx);
+  sampler.act(obs.data(), ActMode::explore, a);
+  EXPECT_NE(a[1], -0.25f);
+  auto dir = testkit::scratch_dir("bc");
+  sampler.save(dir.string());
+  float next[2], again[2];
+  sampler.act(obs.data(), ActMode::explore, next);
+  sampler.load(dir.string());
+  sampler.act(obs.data(), ActMode::explore, again);
+  EXPECT_EQ(next[1], again[1]);  // the RNG continues from the checkpoint
+  EXPECT_THROW(sampler.load((dir / "missing").string()), std::runtime_error);
+  Context none = make_context(0, nullptr, &spec);
+  try {
+    BcAgent orphan(nlohmann::json::object(), none);
+    ADD_FAILURE() << "bc without a prior must not construct";
+  } catch (const std::runtime_error& err) {
+    EXPECT_NE(std::string(err.what()).find("Context::prior is null"), std::string::npos);
+  }
+}
+
+TEST(PriorsHost, LoadsPriorsAndBcWithoutWarnings) {
+  PluginRegistry registry;
+  testkit::load_build_plugins(registry);
+  for (const char* name : {"ensemble", "gaussian", "fixed_sigma"}) EXPECT_NE(registry.find(ComponentKind::prior, name), nullptr) << name;
+  ASSERT_NE(registry.find(ComponentKind::agent, "bc"), nullptr);
+  std::vector<SchemaError> errors;
+  ResolvedBlock defaults = registry.resolve(ComponentKind::prior, nlohmann::json("ensemble"), &errors);
+  EXPECT_TRUE(errors.empty());
+  EXPECT_EQ(defaults.config.at("members"), 5);
+  EXPECT_EQ(defaults.config.at("epochs"), 100);
+  EXPECT_EQ(defaults.config.at("batch_size"), 32);
+  EXPECT_DOUBLE_EQ(defaults.config.at("lr").get<double>(), 3e-4);
+  EXPECT_DOUBLE_EQ(defaults.config.at("std_offset").get<double>(), 0.1);
+  EXPECT_DOUBLE_EQ(registry.resolve(ComponentKind::prior, nlohmann::json("fixed_sigma"), &errors).config.at("sigma").get<double>(), 0.2);
+
+  auto dir = testkit::scratch_dir("host");
+  EnvSpec spec = vector_spec();
+  auto path = write_linear_demos(dir, spec, 5, 40, 15);
+  testkit::FailOnWarningLog log;
+  Context ctx = make_context(3, &log, &spec);
+  auto block = nlohmann::json{{"name", "ensemble"}, {"members", 2}, {"epochs", 2}, {"action_noise", 0.0}};
+  auto prior = registry.create_as<Prior>(ComponentKind::prior, block, ctx);
+  PriorFitReport report = prior->fit(path, dir.string());
+  EXPECT_TRUE(std::isfinite(report.final.at("train_nll")));
+  prior->save((dir / "prior").string());
+  auto reloaded = registry.create_as<Prior>(ComponentKind::prior, block, ctx);
+  reloaded->load((dir / "prior").string());
+
+  Context agent_ctx = make_context(3, &log, &spec);
+  agent_ctx.prior = reloaded;
+  auto bc = registry.create_as<Agent>(ComponentKind::agent, nlohmann::json("bc"), agent_ctx);
+  auto obs = random_vectors(1, 8, -1.0f, 1.0f, 8);
+  float mean = 0, std = 0, action = 0;
+  prior->query(obs.data(), 1, &mean, &std);
+  bc->act(obs.data(), ActMode::deterministic, &action);
+  EXPECT_EQ(action, std::clamp(mean, -1.0f, 1.0f));
+  bc->act(obs.data(), ActMode::explore, &action);
+  EXPECT_EQ(action, std::clamp(mean, -1.0f, 1.0f));
+  EXPECT_TRUE(bc->observe(Transition{}).empty());
+  bc->save((dir / "agent").string());
+  bc->load((dir / "agent").string());
+
+  Context orphan = make_context(3, &log, &spec);
+  EXPECT_THROW(registry.create(ComponentKind::agent, nlohmann::json("bc"), orphan), std::runtime_error);
+}
+
+// The fit time of docs/priors.md: 40 demonstrations x 150 frames of 80x80x9, the paper's
+// networks, `PRIORLAB_PRIOR_TIMING=<epochs>` (skipped otherwise: about a minute per epoch
+// and member on one core).
+TEST(PriorTiming, FitEpochOnARealisticFile) {
+  const char* env = std::getenv("PRIORLAB_PRIOR_TIMING");
+  if (!env) GTEST_SKIP() << "set PRIORLAB_PRIOR_TIMING=<epochs> to time a fit";
+  const int epochs = std::max(1, std::atoi(env));
+  const char* m = std::getenv("PRIORLAB_PRIOR_TIMING_MEMBERS");
+  const int members = m ? std::max(1, std::atoi(m)) : 1;
+  const char* t = std::getenv("PRIORLAB_PRIOR_TIMING_THREADS");
+  auto dir = testkit::scratch_dir("timing");
+  auto t0 = std::chrono::steady_clock::now();
+  auto path = write_image_demos(dir, 40, 150, 3);
+  double write_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EnvSpec spec = image_spec();
+  Context ctx = make_context(0, nullptr, &spec);
+  ctx.threads = t ? std::max(1, std::atoi(t)) : 1;
+  if (const char* d = std::getenv("PRIORLAB_PRIOR_TIMING_DEVICE")) ctx.device = d;
+  EnsemblePrior prior(PriorRule::ensemble, nlohmann::json{{"epochs", epochs}, {"members", members}}, ctx);
+  t0 = std::chrono::steady_clock::now();
+  PriorFitReport r = prior.fit(path, dir.string());
+  double fit_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::vector<unsigned char> one(spec.obs_bytes(), 80);
+  float mean[2], std[2];
+  t0 = std::chrono::steady_clock::now();
+  for (int i = 0; i < 20; ++i) prior.query(one.data(), 1, mean, std);
+  double query_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count() / 20;
+  std::vector<unsigned char> batch(32 * spec.obs_bytes(), 80);
+  std::vector<float> bm(64), bs(64);
+  t0 = std::chrono::steady_clock::now();
+  for (int i = 0; i < 5; ++i) prior.query(batch.data(), 32, bm.data(), bs.data());
+  double batch_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count() / 5;
+  std::cout << "file write " << write_s << " s; fit " << fit_s << " s for " << epochs << " epoch(s) x " << members
+            << " member(s) on " << r.final.at("train_frames") << " frames (threads " << ctx.threads << ", device "
+            << ctx.device << "): " << fit_s / (epochs * members) << " s per epoch and member; query of 1 frame "
+            << query_ms << " ms, of 32 frames " << batch_ms << " ms (" << members << " member(s))\n";
+}
