@@ -1,14 +1,19 @@
 #include "bench.h"
 
+#include <filesystem>
 #include <random>
+
+#include <unistd.h>
 #include <vector>
 
 #include "priorlab/agent.h"
 #include "priorlab/environment.h"
 #include "priorlab/prior.h"
+#include "demo_file.h"
 #include "stage.h"
 
 namespace priorlab {
+namespace fs = std::filesystem;
 
 namespace {
 struct NullLog : Log {
@@ -49,6 +54,50 @@ json bench_env(PluginRegistry& registry, const json& env_block, long steps, std:
   return out;
 }
 
+namespace {
+// A prior fitted just enough to answer queries: on ten short episodes of random driving, for one
+// epoch when the prior has an "epochs" parameter. Its query cost does not depend on its fit.
+std::shared_ptr<Prior> fitted_for_bench(PluginRegistry& registry, Environment& env, const json& prior_block,
+                                        const Context& ctx) {
+  json block = prior_block.is_string() ? json{{"name", prior_block.get<std::string>()}} : prior_block;
+  if (const LoadedComponent* c = registry.find(ComponentKind::prior, block.value("name", std::string()))) {
+    const json& props = c->schema.document().value("properties", json::object());
+    if (props.contains("epochs") && !block.contains("epochs")) block["epochs"] = 1;
+  }
+  auto prior = registry.create_as<Prior>(ComponentKind::prior, block, ctx);
+  fs::path dir = fs::temp_directory_path() / ("priorlab-bench-" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const EnvSpec& spec = env.spec();
+  {
+    DemoWriter writer((dir / "demos.h5").string(), spec, "random", "bench");
+    std::vector<unsigned char> obs(spec.obs_bytes());
+    std::vector<float> action(spec.action_dim);
+    std::mt19937_64 rng(ctx.seed);
+    std::uniform_real_distribution<float> uniform(-1.0f, 1.0f);
+    for (int e = 0; e < 10; ++e) {
+      DemoEpisode episode;
+      episode.scenario = spec.name;
+      episode.style = "bench";
+      episode.success = true;
+      env.reset({mix_seed(ctx.seed, 100 + e), Split::train, -1}, obs.data());
+      for (int t = 0; t < 20; ++t) {
+        for (auto& a : action) a = uniform(rng);
+        episode.obs.insert(episode.obs.end(), obs.begin(), obs.end());
+        for (int d = 0; d < spec.action_dim; ++d)
+          episode.actions.push_back(raw_action(action[d], spec.action_low.empty() ? -1.0f : spec.action_low[d],
+                                               spec.action_high.empty() ? 1.0f : spec.action_high[d]));
+        ++episode.length;
+        if (env.step(action.data(), obs.data()).done()) break;
+      }
+      writer.add(episode);
+    }
+  }
+  prior->fit((dir / "demos.h5").string(), dir.string());
+  fs::remove_all(dir);
+  return prior;
+}
+}  // namespace
+
 json bench_update(PluginRegistry& registry, const json& env_block, const json& agent_block,
                   const json& prior_block, int updates, std::uint64_t seed, int threads,
                   long max_warmup) {
@@ -60,7 +109,7 @@ json bench_update(PluginRegistry& registry, const json& env_block, const json& a
   auto env = registry.create_as<Environment>(ComponentKind::environment, env_block, ctx);
   const EnvSpec& spec = env->spec();
   ctx.env_spec = &spec;
-  if (!prior_block.is_null()) ctx.prior = registry.create_as<Prior>(ComponentKind::prior, prior_block, ctx);
+  if (!prior_block.is_null()) ctx.prior = fitted_for_bench(registry, *env, prior_block, ctx);
   auto agent = registry.create_as<Agent>(ComponentKind::agent, agent_block, ctx);
   std::vector<unsigned char> obs(spec.obs_bytes()), next(spec.obs_bytes());
   std::vector<float> action(spec.action_dim);
@@ -92,6 +141,8 @@ json bench_update(PluginRegistry& registry, const json& env_block, const json& a
     throw UserError("agent " + agent_block.dump() + " made no update in " + std::to_string(max_warmup) +
                     " transitions (--max-warmup)");
   long warmup = transitions;
+  // The first updates pay for the allocator's and the kernels' first touches: not timed.
+  for (int skipped = 0; skipped < 5;) skipped += feed(&dt) ? 1 : 0;
   double total = 0;
   int timed = 0;
   while (timed < updates) {

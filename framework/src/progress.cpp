@@ -27,7 +27,7 @@ ProgressDisplay::ProgressDisplay(bool quiet) : tty_(::isatty(2) != 0), quiet_(qu
 std::string ProgressDisplay::describe(const ProgressLine& line) const {
   std::string text = line.label;
   std::error_code ec;
-  if (!std::filesystem::exists(line.progress_file, ec)) return text + ": starting";
+  if (!std::filesystem::exists(line.progress_file, ec)) return text + ": running";
   try {
     json p = read_json_file(line.progress_file);
     char buf[256];

@@ -1,0 +1,5 @@
+# agents: actor_critic (with a regulariser from the regularisers plugin), ppo, gail; the replay.
+priorlab_add_plugin_core(priorlab_agents_core
+  SOURCES replay.cpp common.cpp actor_critic.cpp ppo.cpp gail.cpp
+  LIBS priorlab_torch_common priorlab_demo_io)
+priorlab_add_plugin(agents SOURCES plugin.cpp LIBS priorlab_agents_core)

@@ -1,0 +1,294 @@
+#include "actor_critic.h"
+
+#include <filesystem>
+#include <stdexcept>
+
+#include "gaussian.h"
+#include "observations.h"
+#include "threads.h"
+
+namespace priorlab::agents {
+
+namespace fs = std::filesystem;
+
+ActorCriticLosses actor_critic_losses(const torch::Tensor& q1_data, const torch::Tensor& q2_data,
+                                      const torch::Tensor& q1_pi, const torch::Tensor& q2_pi,
+                                      const torch::Tensor& v, const torch::Tensor& v_target_next,
+                                      const torch::Tensor& reward, const torch::Tensor& terminated,
+                                      const RegulariserTerms& terms, double gamma) {
+  ActorCriticLosses l;
+  l.q_target = (reward + gamma * (1.0 - terminated) * v_target_next).detach();
+  auto min_q_pi = torch::min(q1_pi, q2_pi);
+  l.v_target = min_q_pi.detach() - terms.value;
+  l.q_loss = 0.5 * (q1_data - l.q_target).pow(2).mean() + 0.5 * (q2_data - l.q_target).pow(2).mean();
+  l.v_loss = 0.5 * (v - l.v_target).pow(2).mean();
+  l.actor_loss = (terms.actor - min_q_pi).mean();
+  return l;
+}
+
+const char* ActorCritic::schema() {
+  return R"json({
+  "$schema": "http://json-schema.org/draft-07/schema#",
+  "title": "actor_critic",
+  "description": "The paper's actor-critic (Sec. IV) in the SAC-v1 layout: twin Q, V, Polyak target V, Gaussian policy, with a pluggable regulariser: entropy (SAC), value_penalty or policy_constraint (the expert-prior agents).",
+  "type": "object", "additionalProperties": false,
+  "properties": {
+    "regulariser": {"x-priorlab-component": "regulariser", "type": ["string", "object"], "default": "entropy",
+                    "description": "Regulariser block: entropy (SAC, tanh-squashed policy), value_penalty or policy_constraint (plain Gaussian; need a prior)"},
+    "gamma": {"type": "number", "minimum": 0, "maximum": 1, "default": 0.99, "description": "Discount factor"},
+    "tau": {"type": "number", "exclusiveMinimum": 0, "maximum": 1, "default": 0.005, "description": "Polyak rate of the target V"},
+    "lr": {"type": "number", "exclusiveMinimum": 0, "default": 0.0003, "description": "Adam learning rate of every network"},
+    "beta1": {"type": "number", "minimum": 0, "maximum": 1, "default": 0.5, "description": "Adam beta1 (the reference code's 0.5)"},
+    "batch_size": {"type": "integer", "minimum": 1, "default": 32, "description": "Transitions per gradient update"},
+    "replay_capacity": {"type": "integer", "minimum": 1, "default": 20000, "description": "Transitions the replay holds"},
+    "warmup_steps": {"type": "integer", "minimum": 0, "default": 5000, "description": "Transitions with uniform random actions before the first update"},
+    "update_every": {"type": "integer", "minimum": 1, "default": 1, "description": "Environment steps per gradient update"},
+    "frame_channels": {"type": "integer", "minimum": 1, "default": 3, "description": "Channels per frame of an image stack (RGB: 3); the replay stores each frame once"},
+    "shared_encoder": {"type": "boolean", "default": true, "description": "One encoder pass per Q network serves Q(s,a) and Q(s,a~) (same result, less work)"},
+    "cache_prior": {"type": "boolean", "default": true, "description": "Query the prior once per stored state and cache its answer (same result as querying every batch)"}
+  }
+})json";
+}
+
+ActorCritic::ActorCritic(const nlohmann::json& config, const Context& context,
+                         std::shared_ptr<Regulariser> regulariser)
+    : config_(config),
+      context_(context),
+      spec_(*context.env_spec),
+      device_(device_of(context)),
+      layout_(nn::layout_of(*context.env_spec)),
+      regulariser_(std::move(regulariser)),
+      prior_(context.prior),
+      gamma_(config.value("gamma", 0.99)),
+      tau_(config.value("tau", 0.005)),
+      batch_size_(config.value("batch_size", 32)),
+      warmup_(config.value("warmup_steps", 5000L)),
+      update_every_(config.value("update_every", 1L)),
+      rng_(context.seed) {
+  nn::configure_threads(context.threads);
+  if (!regulariser_) {
+    if (!context.factory) throw std::runtime_error("actor_critic: no component factory to build the regulariser with");
+    nlohmann::json block = config.value("regulariser", nlohmann::json("entropy"));
+    regulariser_ = std::static_pointer_cast<Regulariser>(context.factory->create(ComponentKind::regulariser, block, context));
+  }
+  if (regulariser_->needs_prior() && !prior_)
+    throw std::runtime_error("actor_critic: the regulariser needs an expert prior and Context::prior is empty");
+  squashed_ = regulariser_->squashed_policy();
+  shared_encoder_ = config.value("shared_encoder", true);
+  cache_prior_ = config.value("cache_prior", true) && prior_ != nullptr;
+
+  torch::manual_seed(context.seed);  // network initialisation only; sampling uses rng_
+  const std::int64_t a = spec_.action_dim;
+  policy_ = nn::GaussianPolicy(layout_, a, squashed_);
+  q1_ = nn::QNetwork(layout_, a);
+  q2_ = nn::QNetwork(layout_, a);
+  v_ = nn::VNetwork(layout_);
+  v_target_ = nn::VNetwork(layout_);
+  for (torch::nn::Module* m : std::initializer_list<torch::nn::Module*>{policy_.get(), q1_.get(), q2_.get(), v_.get(), v_target_.get()})
+    m->to(device_);
+  nn::polyak_update(*v_target_, *v_, 1.0);
+  for (auto& p : v_target_->parameters()) p.set_requires_grad(false);
+
+  const double lr = config.value("lr", 3e-4), beta1 = config.value("beta1", 0.5);
+  policy_opt_ = make_adam(policy_->parameters(), lr, beta1);
+  auto q_params = q1_->parameters();
+  for (auto& p : q2_->parameters()) q_params.push_back(p);
+  q_opt_ = make_adam(q_params, lr, beta1);  // Adam is per parameter: one optimiser = two
+  v_opt_ = make_adam(v_->parameters(), lr, beta1);
+
+  replay_ = std::make_unique<ReplayBuffer>(spec_, config.value("replay_capacity", 20000L),
+                                           config.value("frame_channels", 3), cache_prior_);
+  batch_ = replay_->make_batch(batch_size_);
+  if (!batch_.prior_mean.defined() && prior_) {
+    batch_.prior_mean = torch::empty({batch_size_, a});
+    batch_.prior_std = torch::empty({batch_size_, a});
+    prior_obs_.resize(static_cast<std::size_t>(batch_size_) * spec_.obs_bytes());
+  }
+  device_batch_ = batch_;
+  if (!device_.is_cpu()) {
+    auto to = [&](const torch::Tensor& t) { return t.defined() ? t.to(device_) : t; };
+    device_batch_.obs = to(batch_.obs);
+    device_batch_.next_obs = to(batch_.next_obs);
+    device_batch_.action = to(batch_.action);
+    device_batch_.reward = to(batch_.reward);
+    device_batch_.terminated = to(batch_.terminated);
+    device_batch_.prior_mean = to(batch_.prior_mean);
+    device_batch_.prior_std = to(batch_.prior_std);
+  }
+  noise_cpu_ = torch::empty({batch_size_, a});
+  noise_ = device_.is_cpu() ? noise_cpu_ : noise_cpu_.to(device_);
+  prior_mean_.resize(a);
+  prior_std_.resize(a);
+}
+
+std::vector<torch::Tensor> ActorCritic::all_parameters() const {
+  std::vector<torch::Tensor> out;
+  for (const torch::nn::Module* m : std::initializer_list<const torch::nn::Module*>{policy_.get(), q1_.get(), q2_.get(), v_.get(), v_target_.get()})
+    for (const auto& p : m->parameters()) out.push_back(p.detach().cpu());
+  return out;
+}
+
+ActorCritic::Sample ActorCritic::sample_policy(const torch::Tensor& obs) {
+  Sample s;
+  s.dist = policy_->forward(obs);
+  const std::int64_t n = obs.size(0);
+  torch::Tensor noise;
+  if (n == batch_size_) {
+    rng_.normal_(noise_cpu_);
+    if (!device_.is_cpu()) noise_.copy_(noise_cpu_);
+    noise = noise_;
+  } else {
+    torch::Tensor cpu = torch::empty({n, spec_.action_dim});
+    rng_.normal_(cpu);
+    noise = cpu.to(device_);
+  }
+  s.u = s.dist.mean + s.dist.std * noise;
+  if (squashed_) {
+    s.action = torch::tanh(s.u);
+    s.log_prob = nn::tanh_log_prob(s.u, s.dist.mean, s.dist.std);
+  } else {
+    s.action = s.u;
+    s.log_prob = nn::gaussian_log_prob(s.u, s.dist.mean, s.dist.std);
+  }
+  return s;
+}
+
+void ActorCritic::act(const void* obs, ActMode mode, float* action) {
+  const int a = spec_.action_dim;
+  if (mode == ActMode::explore && transitions_ < warmup_) {
+    std::uniform_real_distribution<float> uniform(-1.0f, 1.0f);
+    for (int i = 0; i < a; ++i) action[i] = uniform(rng_.std_rng);
+    return;
+  }
+  torch::NoGradGuard no_grad;
+  auto x = nn::observations_to_tensor(layout_, obs, 1).to(device_);
+  torch::Tensor out;
+  if (mode == ActMode::deterministic) {
+    auto dist = policy_->forward(x);
+    out = squashed_ ? torch::tanh(dist.mean) : dist.mean;
+  } else {
+    out = sample_policy(x).action;
+  }
+  out = out.to(torch::kCPU).contiguous();
+  std::copy(out.data_ptr<float>(), out.data_ptr<float>() + a, action);
+}
+
+Metrics ActorCritic::observe(const Transition& t) {
+  if (cache_prior_) {
+    prior_->query(t.obs, 1, prior_mean_.data(), prior_std_.data());
+    replay_->add(t, prior_mean_.data(), prior_std_.data());
+  } else {
+    replay_->add(t);
+  }
+  ++transitions_;
+  if (transitions_ < warmup_ || replay_->size() < 1 || (transitions_ - warmup_) % update_every_ != 0) return {};
+  return update();
+}
+
+Metrics ActorCritic::update() {
+  replay_->sample(rng_.std_rng, batch_);
+  if (prior_ && !cache_prior_) {
+    // As the reference code does it: the prior on every batch (same answer, more work).
+    const std::size_t bytes = spec_.obs_bytes();
+    for (int j = 0; j < batch_size_; ++j) replay_->observation(batch_.index[j], false, &prior_obs_[j * bytes]);
+    prior_->query(prior_obs_.data(), batch_size_, batch_.prior_mean.data_ptr<float>(), batch_.prior_std.data_ptr<float>());
+  }
+  ReplayBatch& b = device_batch_;
+  if (!device_.is_cpu()) {
+    b.obs.copy_(batch_.obs);
+    b.next_obs.copy_(batch_.next_obs);
+    b.action.copy_(batch_.action);
+    b.reward.copy_(batch_.reward);
+    b.terminated.copy_(batch_.terminated);
+    if (b.prior_mean.defined()) {
+      b.prior_mean.copy_(batch_.prior_mean);
+      b.prior_std.copy_(batch_.prior_std);
+    }
+  }
+
+  torch::Tensor v_next;
+  {
+    torch::NoGradGuard no_grad;
+    v_next = v_target_->forward(b.next_obs);
+  }
+  Sample pi = sample_policy(b.obs);
+  torch::Tensor q1_data, q2_data, q1_pi, q2_pi;
+  if (shared_encoder_) {
+    auto f1 = q1_->encode(b.obs), f2 = q2_->encode(b.obs);
+    q1_data = q1_->head(f1, b.action);
+    q2_data = q2_->head(f2, b.action);
+    // The actor's gradient needs d Q / d a~ only: the features are constants for it.
+    q1_pi = q1_->head(f1.detach(), pi.action);
+    q2_pi = q2_->head(f2.detach(), pi.action);
+  } else {
+    q1_data = q1_->forward(b.obs, b.action);
+    q2_data = q2_->forward(b.obs, b.action);
+    q1_pi = q1_->forward(b.obs, pi.action);
+    q2_pi = q2_->forward(b.obs, pi.action);
+  }
+  PolicyBatch pb{pi.dist.mean, pi.dist.std, pi.log_prob, b.prior_mean, b.prior_std};
+  RegulariserTerms terms = regulariser_->terms(pb);
+  auto v = v_->forward(b.obs);
+  ActorCriticLosses l = actor_critic_losses(q1_data, q2_data, q1_pi, q2_pi, v, v_next, b.reward, b.terminated, terms, gamma_);
+  auto& q_loss = l.q_loss;
+  auto& v_loss = l.v_loss;
+  auto& actor_loss = l.actor_loss;
+
+  policy_opt_->zero_grad();
+  actor_loss.backward();
+  q_opt_->zero_grad();  // drops what the actor's backward left in the Q heads
+  v_opt_->zero_grad();
+  (q_loss + v_loss).backward();
+  policy_opt_->step();
+  q_opt_->step();
+  v_opt_->step();
+  nn::polyak_update(*v_target_, *v_, tau_);
+  Metrics m = regulariser_->update(terms);
+  ++updates_;
+  m["q_loss"] = q_loss.item<double>();
+  m["v_loss"] = v_loss.item<double>();
+  m["actor_loss"] = actor_loss.item<double>();
+  m["updates"] = static_cast<double>(updates_);
+  return m;
+}
+
+void ActorCritic::save(const std::string& dir) const {
+  fs::create_directories(fs::path(dir) / "regulariser");
+  torch::serialize::OutputArchive archive;
+  save_module(archive, "policy", *policy_);
+  save_module(archive, "q1", *q1_);
+  save_module(archive, "q2", *q2_);
+  save_module(archive, "v", *v_);
+  save_module(archive, "v_target", *v_target_);
+  save_optimiser(archive, "policy_adam", *policy_opt_);
+  save_optimiser(archive, "q_adam", *q_opt_);
+  save_optimiser(archive, "v_adam", *v_opt_);
+  rng_.save_torch(archive);
+  archive.save_to((fs::path(dir) / "networks.pt").string());
+  regulariser_->save((fs::path(dir) / "regulariser").string());
+  replay_->save((fs::path(dir) / "replay.bin").string());
+  write_json((fs::path(dir) / "actor_critic.json").string(),
+             {{"transitions", transitions_}, {"updates", updates_}, {"std_rng", rng_.save_std()}, {"config", config_}});
+}
+
+void ActorCritic::load(const std::string& dir) {
+  nlohmann::json state = read_json((fs::path(dir) / "actor_critic.json").string());
+  torch::serialize::InputArchive archive;
+  archive.load_from((fs::path(dir) / "networks.pt").string(), device_);
+  load_module(archive, "policy", *policy_);
+  load_module(archive, "q1", *q1_);
+  load_module(archive, "q2", *q2_);
+  load_module(archive, "v", *v_);
+  load_module(archive, "v_target", *v_target_);
+  load_optimiser(archive, "policy_adam", *policy_opt_);
+  load_optimiser(archive, "q_adam", *q_opt_);
+  load_optimiser(archive, "v_adam", *v_opt_);
+  rng_.load_torch(archive);
+  regulariser_->load((fs::path(dir) / "regulariser").string());
+  replay_->load((fs::path(dir) / "replay.bin").string());
+  transitions_ = state.at("transitions").get<long>();
+  updates_ = state.at("updates").get<long>();
+  rng_.load_std(state.at("std_rng"));
+}
+
+}  // namespace priorlab::agents

@@ -1,0 +1,100 @@
+// actor_critic: the paper's actor-critic (Sec. IV) in the SAC-v1 layout: twin Q networks, a V
+// network and a Polyak target V (tau 0.005), a Gaussian policy, and a pluggable regulariser
+// (priorlab/torch/regulariser.h) that makes it SAC (entropy), the value-penalty agent or the
+// policy-constraint agent. Per update, on a batch (s, a, r, s', d) with a~ ~ pi(.|s) fresh:
+//   Q target   y      = r + gamma (1 - terminated) V_target(s')
+//   Q loss     L_Qi   = 0.5 mean (Q_i(s, a) - y)^2,                   i = 1, 2
+//   V target   V_hat  = min_i Q_i(s, a~) - value_term(s)               (no gradient)
+//   V loss     L_V    = 0.5 mean (V(s) - V_hat)^2
+//   actor loss L_pi   = mean (actor_term(s) - min_i Q_i(s, a~))        (gradient into pi only)
+//   then V_target <- tau V + (1 - tau) V_target and the regulariser's own step.
+// Q_i(s, a) and Q_i(s, a~) share one pass of Q_i's encoder (QNetwork::encode/head); the prior's
+// answers for s come cached from the replay. Warm-up: uniform random actions for the first
+// `warmup_steps` transitions, then one update per `update_every` transitions.
+#pragma once
+
+#include <memory>
+
+#include <nlohmann/json.hpp>
+#include <torch/torch.h>
+
+#include "common.h"
+#include "networks.h"
+#include "priorlab/abi.h"
+#include "priorlab/agent.h"
+#include "priorlab/prior.h"
+#include "priorlab/torch/regulariser.h"
+#include "replay.h"
+
+namespace priorlab::agents {
+
+// The losses of one update from the networks' outputs (all (N) tensors), as written above.
+struct ActorCriticLosses {
+  torch::Tensor q_target, v_target;        // y and V_hat, detached
+  torch::Tensor q_loss, v_loss, actor_loss;
+};
+ActorCriticLosses actor_critic_losses(const torch::Tensor& q1_data, const torch::Tensor& q2_data,
+                                      const torch::Tensor& q1_pi, const torch::Tensor& q2_pi,
+                                      const torch::Tensor& v, const torch::Tensor& v_target_next,
+                                      const torch::Tensor& reward, const torch::Tensor& terminated,
+                                      const RegulariserTerms& terms, double gamma);
+
+class ActorCritic : public Agent {
+ public:
+  static const char* schema();
+  // `regulariser` overrides the config's block (tests); otherwise it is built through
+  // context.factory.
+  ActorCritic(const nlohmann::json& config, const Context& context,
+              std::shared_ptr<Regulariser> regulariser = nullptr);
+
+  void act(const void* obs, ActMode mode, float* action) override;
+  Metrics observe(const Transition& transition) override;
+  void save(const std::string& dir) const override;
+  void load(const std::string& dir) override;
+
+  // One gradient update on a fresh batch (also what observe() calls).
+  Metrics update();
+
+  // Tests and tools.
+  const ReplayBuffer& replay() const { return *replay_; }
+  nn::GaussianPolicy& policy() { return policy_; }
+  std::vector<torch::Tensor> all_parameters() const;
+  long updates() const { return updates_; }
+  bool squashed() const { return squashed_; }
+  // The action sampling path: a sample of pi(.|obs) for a batch of network inputs, with its
+  // log-probability (tanh-corrected when squashed) and the pre-squash value u.
+  struct Sample {
+    torch::Tensor action, log_prob, u;
+    nn::GaussianOut dist;
+  };
+  Sample sample_policy(const torch::Tensor& obs);
+
+ private:
+  nlohmann::json config_;
+  Context context_;
+  const EnvSpec& spec_;
+  torch::Device device_;
+  nn::ObsLayout layout_;
+  std::shared_ptr<Regulariser> regulariser_;
+  std::shared_ptr<Prior> prior_;
+  bool squashed_, shared_encoder_, cache_prior_;
+  double gamma_, tau_;
+  int batch_size_;
+  long warmup_, update_every_;
+
+  nn::GaussianPolicy policy_{nullptr};
+  nn::QNetwork q1_{nullptr}, q2_{nullptr};
+  nn::VNetwork v_{nullptr}, v_target_{nullptr};
+  std::unique_ptr<torch::optim::Adam> policy_opt_, q_opt_, v_opt_;
+
+  std::unique_ptr<ReplayBuffer> replay_;
+  ReplayBatch batch_;          // CPU, preallocated
+  ReplayBatch device_batch_;   // on the device (aliases batch_ on the CPU)
+  torch::Tensor noise_cpu_, noise_;
+  RandomStreams rng_;
+  long transitions_ = 0, updates_ = 0;
+  std::vector<float> prior_mean_, prior_std_;
+  std::vector<unsigned char> prior_obs_;  // uncached prior: the batch in the environment's layout
+};
+
+}  // namespace priorlab::agents

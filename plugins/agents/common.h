@@ -1,0 +1,44 @@
+// Pieces every learning agent here shares: Adam as the reference code configures it, the agent's
+// own random streams (std for warm-up and sampling indices, a torch generator for policy noise,
+// so that nothing else in the process can shift an agent's sequence), and checkpoint helpers.
+#pragma once
+
+#include <memory>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+#include <torch/torch.h>
+
+#include "priorlab/abi.h"
+
+namespace priorlab::agents {
+
+std::unique_ptr<torch::optim::Adam> make_adam(const std::vector<torch::Tensor>& params, double lr, double beta1);
+
+// Random streams of one agent, saved and restored bit for bit.
+struct RandomStreams {
+  explicit RandomStreams(std::uint64_t seed);
+  std::mt19937_64 std_rng;
+  at::Generator torch_gen;
+  // N(0, 1) into a CPU tensor in place.
+  void normal_(torch::Tensor& cpu);
+  nlohmann::json save_std() const;
+  void load_std(const nlohmann::json& j);
+  void save_torch(torch::serialize::OutputArchive& archive) const;
+  void load_torch(torch::serialize::InputArchive& archive);
+};
+
+torch::Device device_of(const Context& context);
+
+void write_json(const std::string& file, const nlohmann::json& j);
+nlohmann::json read_json(const std::string& file);
+
+// Module and optimiser into a sub-archive of `archive` under `name`.
+void save_module(torch::serialize::OutputArchive& archive, const std::string& name, const torch::nn::Module& m);
+void load_module(torch::serialize::InputArchive& archive, const std::string& name, torch::nn::Module& m);
+void save_optimiser(torch::serialize::OutputArchive& archive, const std::string& name, const torch::optim::Optimizer& o);
+void load_optimiser(torch::serialize::InputArchive& archive, const std::string& name, torch::optim::Optimizer& o);
+
+}  // namespace priorlab::agents

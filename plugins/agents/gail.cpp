@@ -1,0 +1,135 @@
+#include "gail.h"
+
+#include <cstring>
+#include <filesystem>
+#include <stdexcept>
+
+#include "demo_file.h"
+#include "observations.h"
+
+namespace priorlab::agents {
+
+namespace fs = std::filesystem;
+
+torch::Tensor gail_reward(const torch::Tensor& d) { return torch::log(d + 1e-8); }
+
+const char* Gail::schema() {
+  return R"json({
+  "$schema": "http://json-schema.org/draft-07/schema#",
+  "title": "gail",
+  "description": "GAIL: the ppo agent as generator, rewarded log(D(s,a) + 1e-8) by a discriminator of the Q network's shape with a sigmoid; needs demonstrations.",
+  "type": "object", "additionalProperties": false,
+  "properties": {
+    "generator": {"type": "object", "default": {}, "description": "Config of the ppo generator (the ppo schema; its defaults apply)"},
+    "disc_lr": {"type": "number", "exclusiveMinimum": 0, "default": 0.0003, "description": "Discriminator Adam learning rate"},
+    "disc_beta1": {"type": "number", "minimum": 0, "maximum": 1, "default": 0.9, "description": "Discriminator Adam beta1"},
+    "disc_max_grad_norm": {"type": "number", "exclusiveMinimum": 0, "default": 5.0, "description": "Discriminator gradient-norm clip"},
+    "disc_minibatches": {"type": "integer", "minimum": 0, "default": 16, "description": "Discriminator steps after each PPO update"},
+    "disc_batch": {"type": "integer", "minimum": 1, "default": 32, "description": "Expert and policy samples per discriminator step (each)"}
+  }
+})json";
+}
+
+Gail::Gail(const nlohmann::json& config, const Context& context)
+    : config_(config),
+      disc_minibatches_(config.value("disc_minibatches", 16)),
+      disc_batch_(config.value("disc_batch", 32)),
+      max_grad_norm_(config.value("disc_max_grad_norm", 5.0)) {
+  if (context.demonstrations.empty())
+    throw std::runtime_error("gail needs demonstrations (Context::demonstrations is empty: add a demos stage)");
+  const EnvSpec& spec = *context.env_spec;
+  DemoReader reader(context.demonstrations);
+  const DemoFileInfo& info = reader.info();
+  if (info.obs_shape != spec.obs_shape || info.obs_dtype != spec.obs_dtype || info.action_dim() != spec.action_dim)
+    throw std::runtime_error(context.demonstrations + ": observations or actions do not match the environment " + spec.name);
+  std::int64_t total = 0;
+  for (int e = 0; e < info.episodes; ++e) total += reader.episode_header(e).length;
+  if (total == 0) throw std::runtime_error(context.demonstrations + ": no demonstrated steps");
+  std::vector<std::int64_t> shape{total};
+  shape.insert(shape.end(), spec.obs_shape.begin(), spec.obs_shape.end());
+  expert_obs_raw_ = torch::empty(shape, spec.obs_dtype == DType::uint8 ? torch::kUInt8 : torch::kFloat32);
+  expert_action_ = torch::empty({total, static_cast<std::int64_t>(spec.action_dim)});
+  const std::size_t bytes = spec.obs_bytes();
+  std::int64_t row = 0;
+  for (int e = 0; e < info.episodes; ++e) {
+    DemoEpisode ep = reader.episode(e);
+    std::memcpy(static_cast<unsigned char*>(expert_obs_raw_.data_ptr()) + row * bytes, ep.obs.data(), ep.length * bytes);
+    float* a = expert_action_.data_ptr<float>() + row * spec.action_dim;
+    for (long t = 0; t < ep.length; ++t)
+      for (int i = 0; i < spec.action_dim; ++i)
+        a[t * spec.action_dim + i] = normalise_action(ep.actions[t * spec.action_dim + i], info.action_low[i], info.action_high[i]);
+    row += ep.length;
+  }
+
+  generator_ = std::make_unique<Ppo>(config.value("generator", nlohmann::json::object()), context, &hooks_);
+  torch::manual_seed(context.seed + 1);
+  disc_ = nn::QNetwork(generator_->layout(), spec.action_dim, /*sigmoid=*/true);
+  disc_->to(generator_->device());
+  disc_opt_ = make_adam(disc_->parameters(), config.value("disc_lr", 3e-4), config.value("disc_beta1", 0.9));
+  context.info("gail", "expert data: " + std::to_string(info.episodes) + " episodes, " + std::to_string(total) + " steps");
+}
+
+std::vector<torch::Tensor> Gail::all_parameters() const {
+  auto out = generator_->all_parameters();
+  for (const auto& p : disc_->parameters()) out.push_back(p.detach().cpu());
+  return out;
+}
+
+torch::Tensor Gail::discriminate(const torch::Tensor& obs, const torch::Tensor& action) { return disc_->forward(obs, action); }
+
+void Gail::relabel(Rollout& rollout) {
+  torch::NoGradGuard no_grad;
+  std::vector<torch::Tensor> parts;
+  const std::int64_t n = rollout.obs.size(0);
+  for (std::int64_t i = 0; i < n; i += 256) {
+    const std::int64_t j = std::min(i + 256, n);
+    parts.push_back(gail_reward(disc_->forward(rollout.obs.slice(0, i, j), rollout.action.slice(0, i, j))));
+  }
+  rollout.reward = torch::cat(parts).cpu();
+}
+
+Metrics Gail::train_discriminator(const Rollout& rollout) {
+  const auto device = generator_->device();
+  auto& rng = generator_->rng().std_rng;
+  const std::int64_t n = rollout.obs.size(0), m = expert_obs_raw_.size(0);
+  std::uniform_int_distribution<std::int64_t> pick_policy(0, n - 1), pick_expert(0, m - 1);
+  std::vector<std::int64_t> pi(disc_batch_), ex(disc_batch_);
+  auto ones = torch::ones({disc_batch_}, torch::TensorOptions().device(device));
+  auto zeros = torch::zeros({disc_batch_}, torch::TensorOptions().device(device));
+  double loss_sum = 0, d_expert = 0, d_policy = 0;
+  for (int step = 0; step < disc_minibatches_; ++step) {
+    for (auto& i : pi) i = pick_policy(rng);
+    for (auto& i : ex) i = pick_expert(rng);
+    auto pi_idx = torch::tensor(pi, torch::kInt64), ex_idx = torch::tensor(ex, torch::kInt64);
+    auto pi_dev = pi_idx.to(device);
+    auto expert_obs = nn::to_network_input(generator_->layout(), expert_obs_raw_.index_select(0, ex_idx).to(device));
+    auto de = disc_->forward(expert_obs, expert_action_.index_select(0, ex_idx).to(device));
+    auto dp = disc_->forward(rollout.obs.index_select(0, pi_dev), rollout.action.index_select(0, pi_dev));
+    auto loss = torch::binary_cross_entropy(de, ones) + torch::binary_cross_entropy(dp, zeros);
+    disc_opt_->zero_grad();
+    loss.backward();
+    torch::nn::utils::clip_grad_norm_(disc_->parameters(), max_grad_norm_);
+    disc_opt_->step();
+    loss_sum += loss.item<double>();
+    d_expert += de.mean().item<double>();
+    d_policy += dp.mean().item<double>();
+  }
+  const double k = std::max(1, disc_minibatches_);
+  return {{"disc_loss", loss_sum / k}, {"d_expert", d_expert / k}, {"d_policy", d_policy / k}};
+}
+
+void Gail::save_discriminator(const std::string& dir) const {
+  torch::serialize::OutputArchive archive;
+  save_module(archive, "discriminator", *disc_);
+  save_optimiser(archive, "discriminator_adam", *disc_opt_);
+  archive.save_to((fs::path(dir) / "discriminator.pt").string());
+}
+
+void Gail::load_discriminator(const std::string& dir) {
+  torch::serialize::InputArchive archive;
+  archive.load_from((fs::path(dir) / "discriminator.pt").string(), generator_->device());
+  load_module(archive, "discriminator", *disc_);
+  load_optimiser(archive, "discriminator_adam", *disc_opt_);
+}
+
+}  // namespace priorlab::agents

@@ -1,0 +1,65 @@
+// gail: generative adversarial imitation (the paper's GAIL baseline). The generator is the ppo
+// agent itself (composition: this class owns a Ppo and hooks into its rollouts); the
+// discriminator D(s, a) has the Q network's shape with a sigmoid output. Per PPO update:
+//   rewards    r_t = log(D(s_t, a_t) + 1e-8)                       (before GAE)
+//   then `disc_minibatches` steps of BCE with expert samples labelled 1, policy samples 0:
+//              L_D = -mean log D(s_E, a_E) - mean log(1 - D(s, a))
+// Expert (s, a) come from Context::demonstrations (HDF5), actions normalised to [-1, 1] with the
+// file's bounds.
+#pragma once
+
+#include <memory>
+
+#include "ppo.h"
+
+namespace priorlab::agents {
+
+// log(D + 1e-8): the generator's reward.
+torch::Tensor gail_reward(const torch::Tensor& d);
+
+class Gail : public Agent {
+ public:
+  static const char* schema();
+  Gail(const nlohmann::json& config, const Context& context);
+
+  void act(const void* obs, ActMode mode, float* action) override { generator_->act(obs, mode, action); }
+  Metrics observe(const Transition& transition) override { return generator_->observe(transition); }
+  void save(const std::string& dir) const override { generator_->save(dir); }
+  void load(const std::string& dir) override { generator_->load(dir); }
+
+  long expert_samples() const { return expert_obs_raw_.size(0); }
+  // D(s, a) for network inputs.
+  torch::Tensor discriminate(const torch::Tensor& obs, const torch::Tensor& action);
+  Ppo& generator() { return *generator_; }
+  std::vector<torch::Tensor> all_parameters() const;
+
+ private:
+  // What the generator calls around its updates.
+  class Hooks : public RolloutHooks {
+   public:
+    explicit Hooks(Gail& gail) : gail_(gail) {}
+    void relabel(Rollout& rollout) override { gail_.relabel(rollout); }
+    Metrics after_update(const Rollout& rollout) override { return gail_.train_discriminator(rollout); }
+    void save(const std::string& dir) const override { gail_.save_discriminator(dir); }
+    void load(const std::string& dir) override { gail_.load_discriminator(dir); }
+
+   private:
+    Gail& gail_;
+  };
+
+  void relabel(Rollout& rollout);
+  Metrics train_discriminator(const Rollout& rollout);
+  void save_discriminator(const std::string& dir) const;
+  void load_discriminator(const std::string& dir);
+
+  nlohmann::json config_;
+  Hooks hooks_{*this};
+  nn::QNetwork disc_{nullptr};
+  std::unique_ptr<torch::optim::Adam> disc_opt_;
+  torch::Tensor expert_obs_raw_, expert_action_;  // CPU: environment layout / normalised
+  int disc_minibatches_, disc_batch_;
+  double max_grad_norm_;
+  std::unique_ptr<Ppo> generator_;
+};
+
+}  // namespace priorlab::agents

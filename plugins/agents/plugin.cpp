@@ -1,0 +1,44 @@
+// agents: the learning agents (actor_critic with its regularisers, ppo, gail).
+#include "actor_critic.h"
+#include "gail.h"
+#include "ppo.h"
+
+namespace {
+
+using priorlab::Agent;
+using priorlab::ComponentKind;
+using priorlab::Context;
+namespace a = priorlab::agents;
+
+void require_spec(const Context& context, const char* name) {
+  if (!context.env_spec) throw std::runtime_error(std::string(name) + ": no environment spec in the context");
+}
+
+const priorlab::LibraryDescriptor* describe() {
+  static const priorlab::LibraryDescriptor descriptor{
+      priorlab::kAbiVersion,
+      "agents",
+      "1.0.0",
+      {{ComponentKind::agent, "actor_critic",
+        "SAC-v1 actor-critic with a pluggable regulariser (entropy = SAC, value_penalty, policy_constraint)",
+        a::ActorCritic::schema(),
+        [](const nlohmann::json& c, const Context& ctx) {
+          require_spec(ctx, "actor_critic");
+          return priorlab::make_component<Agent, a::ActorCritic>(c, ctx);
+        }},
+       {ComponentKind::agent, "ppo", "PPO with the clipped surrogate and GAE", a::Ppo::schema(),
+        [](const nlohmann::json& c, const Context& ctx) {
+          require_spec(ctx, "ppo");
+          return priorlab::make_component<Agent, a::Ppo>(c, ctx);
+        }},
+       {ComponentKind::agent, "gail", "GAIL: PPO generator rewarded by a discriminator against demonstrations",
+        a::Gail::schema(), [](const nlohmann::json& c, const Context& ctx) {
+          require_spec(ctx, "gail");
+          return priorlab::make_component<Agent, a::Gail>(c, ctx);
+        }}}};
+  return &descriptor;
+}
+
+}  // namespace
+
+PRIORLAB_PLUGIN(describe)

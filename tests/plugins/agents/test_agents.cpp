@@ -1,0 +1,286 @@
+// The agents on pendulum with tiny settings: the tanh log-prob correction through the sampling
+// path, deterministic evaluation, exact resume (N steps straight = N/2 + save + load into a fresh
+// agent + N/2), determinism, cached prior answers, and loading through the host.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+
+#include "actor_critic.h"
+#include "demo_file.h"
+#include "gail.h"
+#include "gaussian.h"
+#include "host_fixture.h"
+#include "pendulum.h"
+#include "ppo.h"
+#include "regularisers.h"
+#include "stand_in_prior.h"
+#include "threads.h"
+
+using namespace priorlab;
+using namespace priorlab::agents;
+using priorlab::classic::Pendulum;
+
+namespace {
+
+nlohmann::json pendulum_config() { return {{"g", 10.0}, {"max_episode_steps", 50}}; }
+
+struct World {
+  Pendulum env{pendulum_config()};
+  Context ctx;
+  std::shared_ptr<testkit::StandInPrior> prior;
+  explicit World(std::uint64_t seed) {
+    nn::configure_threads(1);
+    ctx.seed = seed;
+    ctx.env_spec = &env.spec();
+    prior = std::make_shared<testkit::StandInPrior>(env.spec().obs_bytes(), false, env.spec().action_dim);
+    ctx.prior = prior;
+  }
+};
+
+nlohmann::json small_ac() {
+  return {{"warmup_steps", 30}, {"batch_size", 8}, {"replay_capacity", 120}, {"gamma", 0.99}, {"tau", 0.005},
+          {"lr", 3e-4}, {"beta1", 0.5}, {"update_every", 1}, {"frame_channels", 3}, {"shared_encoder", true},
+          {"cache_prior", true}};
+}
+nlohmann::json small_ppo() { return {{"horizon", 64}, {"minibatch", 16}, {"epochs", 2}}; }
+
+std::shared_ptr<Regulariser> make_regulariser(const std::string& name, const Context& ctx) {
+  if (name == "value_penalty") return std::make_shared<regularisers::ValuePenalty>(nlohmann::json::object(), ctx);
+  if (name == "policy_constraint") return std::make_shared<regularisers::PolicyConstraint>(nlohmann::json::object(), ctx);
+  return std::make_shared<regularisers::Entropy>(nlohmann::json::object(), ctx);
+}
+
+// Episodes [from, from + count) of the host's loop (episode seeds from the index); returns the
+// actions taken.
+std::vector<float> run_episodes(Agent& agent, long from, long count) {
+  Pendulum env(pendulum_config());
+  std::vector<float> actions;
+  float obs[3], next[3], a[1];
+  for (long e = from; e < from + count; ++e) {
+    env.reset({static_cast<std::uint64_t>(1000 + e), Split::train, -1}, obs);
+    bool first = true;
+    while (true) {
+      agent.act(obs, ActMode::explore, a);
+      StepResult r = env.step(a, next);
+      agent.observe(Transition{obs, a, r.reward, next, r.terminated, r.truncated, first});
+      first = false;
+      actions.push_back(a[0]);
+      std::copy(next, next + 3, obs);
+      if (r.done()) break;
+    }
+  }
+  return actions;
+}
+
+std::size_t first_difference(const std::vector<float>& a, const std::vector<float>& b) {
+  std::size_t i = 0;
+  while (i < a.size() && i < b.size() && a[i] == b[i]) ++i;
+  return i;
+}
+
+void expect_same_parameters(const std::vector<torch::Tensor>& a, const std::vector<torch::Tensor>& b) {
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) ASSERT_TRUE(torch::equal(a[i], b[i])) << "parameter " << i;
+}
+
+std::string write_demos(const std::filesystem::path& dir) {
+  Pendulum env(pendulum_config());
+  std::string file = (dir / "demos.h5").string();
+  DemoWriter writer(file, env.spec(), "test", "energy");
+  for (int e = 0; e < 3; ++e) {
+    DemoEpisode ep;
+    ep.scenario = "pendulum";
+    ep.style = "energy";
+    ep.success = true;
+    float obs[3];
+    env.reset({static_cast<std::uint64_t>(e), Split::train, -1}, obs);
+    for (int t = 0; t < 50; ++t) {
+      float a = std::clamp(obs[2] * obs[0], -1.0f, 1.0f);  // pump energy
+      ep.obs.insert(ep.obs.end(), reinterpret_cast<unsigned char*>(obs), reinterpret_cast<unsigned char*>(obs) + 12);
+      ep.actions.push_back(a);
+      env.step(&a, obs);
+    }
+    ep.length = 50;
+    writer.add(ep);
+  }
+  return file;
+}
+
+}  // namespace
+
+TEST(ActorCritic, TanhLogProbCorrectionOnTheSamplingPath) {
+  World w(1);
+  ActorCritic sac(small_ac(), w.ctx, make_regulariser("entropy", w.ctx));
+  ASSERT_TRUE(sac.squashed());
+  torch::NoGradGuard no_grad;
+  auto obs = torch::tensor({{1.0f, 0.0f, 0.5f}, {0.0f, 1.0f, -2.0f}, {-1.0f, 0.0f, 4.0f}});
+  auto s = sac.sample_policy(obs);
+  for (int j = 0; j < 3; ++j) {
+    double u = s.u[j][0].item<double>(), m = s.dist.mean[j][0].item<double>(), sd = s.dist.std[j][0].item<double>();
+    double z = (u - m) / sd;
+    double by_hand = -0.5 * z * z - std::log(sd) - 0.5 * std::log(2 * M_PI) - std::log(1 - std::tanh(u) * std::tanh(u) + 1e-6);
+    EXPECT_NEAR(s.log_prob[j].item<double>(), by_hand, 1e-4);
+    EXPECT_NEAR(s.action[j][0].item<double>(), std::tanh(u), 1e-6);
+  }
+  ActorCritic vp(small_ac(), w.ctx, make_regulariser("value_penalty", w.ctx));
+  ASSERT_FALSE(vp.squashed());
+  auto p = vp.sample_policy(obs);
+  EXPECT_TRUE(torch::allclose(p.action, p.u));
+  EXPECT_TRUE(torch::allclose(p.log_prob, nn::gaussian_log_prob(p.u, p.dist.mean, p.dist.std)));
+}
+
+TEST(ActorCritic, DeterministicActionIsTheMeanSquashedForSac) {
+  World w(2);
+  for (const char* reg : {"entropy", "value_penalty"}) {
+    ActorCritic agent(small_ac(), w.ctx, make_regulariser(reg, w.ctx));
+    float obs[3] = {0.6f, 0.8f, -1.0f}, a[1], b[1];
+    agent.act(obs, ActMode::deterministic, a);
+    agent.act(obs, ActMode::deterministic, b);
+    EXPECT_EQ(a[0], b[0]);
+    torch::NoGradGuard no_grad;
+    auto mean = agent.policy()->forward(torch::tensor({{0.6f, 0.8f, -1.0f}})).mean[0][0].item<float>();
+    EXPECT_NEAR(a[0], agent.squashed() ? std::tanh(mean) : mean, 1e-6) << reg;
+  }
+}
+
+class ActorCriticResume : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(ActorCriticResume, HalfSaveLoadHalfEqualsStraight) {
+  const std::string reg = GetParam();
+  World w(7);
+  ActorCritic straight(small_ac(), w.ctx, make_regulariser(reg, w.ctx));
+  auto all = run_episodes(straight, 0, 4);  // 200 steps, 170 updates, the ring wraps
+  ASSERT_GT(straight.updates(), 100);
+
+  auto dir = testkit::scratch_dir(reg);
+  std::vector<float> split;
+  {
+    ActorCritic first(small_ac(), w.ctx, make_regulariser(reg, w.ctx));
+    split = run_episodes(first, 0, 2);
+    first.save(dir.string());
+  }
+  ActorCritic resumed(small_ac(), w.ctx, make_regulariser(reg, w.ctx));
+  resumed.load(dir.string());
+  auto rest = run_episodes(resumed, 2, 2);
+  split.insert(split.end(), rest.begin(), rest.end());
+  EXPECT_EQ(all, split);
+  expect_same_parameters(straight.all_parameters(), resumed.all_parameters());
+  EXPECT_EQ(straight.updates(), resumed.updates());
+}
+
+INSTANTIATE_TEST_SUITE_P(Regularisers, ActorCriticResume,
+                         ::testing::Values("entropy", "value_penalty", "policy_constraint"));
+
+TEST(ActorCritic, SameSeedSameActionsOtherSeedOther) {
+  auto trace = [](std::uint64_t seed) {
+    World w(seed);
+    ActorCritic agent(small_ac(), w.ctx, make_regulariser("entropy", w.ctx));
+    return run_episodes(agent, 0, 2);
+  };
+  auto a = trace(3);
+  EXPECT_EQ(a, trace(3));
+  EXPECT_NE(a, trace(4));
+}
+
+TEST(ActorCritic, PriorIsQueriedOncePerStoredTransition) {
+  World w(5);
+  ActorCritic agent(small_ac(), w.ctx, make_regulariser("value_penalty", w.ctx));
+  run_episodes(agent, 0, 2);  // 100 transitions, 71 updates of batch 8
+  EXPECT_EQ(w.prior->queries, 100);
+  // Uncached (as the reference code does it) gives the very same learning, at more queries.
+  World w2(5);
+  auto config = small_ac();
+  config["cache_prior"] = false;
+  config["shared_encoder"] = false;
+  ActorCritic plain(config, w2.ctx, make_regulariser("value_penalty", w2.ctx));
+  run_episodes(plain, 0, 2);
+  EXPECT_EQ(w2.prior->queries, 71 * 8);
+  auto a = agent.all_parameters(), b = plain.all_parameters();
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) EXPECT_TRUE(torch::allclose(a[i], b[i], 1e-4, 1e-5)) << i;
+}
+
+TEST(Ppo, HalfSaveLoadHalfEqualsStraightMidRollout) {
+  World w(8);
+  Ppo straight(small_ppo(), w.ctx);
+  auto all = run_episodes(straight, 0, 4);  // 200 steps: 3 updates of 64, resumed at step 100
+  EXPECT_EQ(straight.updates(), 3);
+  auto dir = testkit::scratch_dir("ppo");
+  std::vector<float> split;
+  {
+    Ppo first(small_ppo(), w.ctx);
+    split = run_episodes(first, 0, 2);
+    first.save(dir.string());
+  }
+  Ppo resumed(small_ppo(), w.ctx);
+  resumed.load(dir.string());
+  auto rest = run_episodes(resumed, 2, 2);
+  split.insert(split.end(), rest.begin(), rest.end());
+  EXPECT_EQ(all, split) << "first difference at step " << first_difference(all, split);
+  expect_same_parameters(straight.all_parameters(), resumed.all_parameters());
+}
+
+TEST(Gail, ReadsDemonstrationsAndResumesExactly) {
+  auto dir = testkit::scratch_dir("gail");
+  World w(9);
+  w.ctx.demonstrations = write_demos(dir);
+  nlohmann::json config{{"generator", small_ppo()}, {"disc_minibatches", 4}, {"disc_batch", 16}};
+  Gail straight(config, w.ctx);
+  EXPECT_EQ(straight.expert_samples(), 150);
+  auto all = run_episodes(straight, 0, 4);
+  auto ckpt = dir / "ckpt";
+  std::filesystem::create_directories(ckpt);
+  std::vector<float> split;
+  {
+    Gail first(config, w.ctx);
+    split = run_episodes(first, 0, 2);
+    first.save(ckpt.string());
+  }
+  Gail resumed(config, w.ctx);
+  resumed.load(ckpt.string());
+  auto rest = run_episodes(resumed, 2, 2);
+  split.insert(split.end(), rest.begin(), rest.end());
+  EXPECT_EQ(all, split);
+  expect_same_parameters(straight.all_parameters(), resumed.all_parameters());
+  Context no_demos = w.ctx;
+  no_demos.demonstrations.clear();
+  EXPECT_THROW(Gail(config, no_demos), std::runtime_error);
+}
+
+TEST(Agents, LoadThroughTheHostWithoutWarnings) {
+  PluginRegistry registry;
+  testkit::load_build_plugins(registry);
+  testkit::FailOnWarningLog log;
+  World w(11);
+  w.ctx.log = &log;
+  w.ctx.demonstrations = write_demos(testkit::scratch_dir("demos"));
+  std::vector<SchemaError> errors;
+  auto resolved = registry.resolve(ComponentKind::agent, nlohmann::json("actor_critic"), &errors);
+  ASSERT_TRUE(errors.empty());
+  EXPECT_EQ(resolved.config["regulariser"]["name"], "entropy");
+  EXPECT_EQ(resolved.config["warmup_steps"], 5000);
+  EXPECT_EQ(resolved.config["batch_size"], 32);
+  EXPECT_EQ(resolved.config["replay_capacity"], 20000);
+  for (const char* reg : {"entropy", "value_penalty", "policy_constraint"}) {
+    nlohmann::json block{{"name", "actor_critic"}, {"regulariser", reg}, {"warmup_steps", 10}, {"batch_size", 4}};
+    auto agent = registry.create_as<Agent>(ComponentKind::agent, block, w.ctx);
+    run_episodes(*agent, 0, 1);
+  }
+  nlohmann::json with_config{{"name", "actor_critic"}, {"regulariser", {{"name", "policy_constraint"}, {"epsilon", 0.5}}}};
+  EXPECT_NO_THROW(registry.create(ComponentKind::agent, with_config, w.ctx));
+  auto ppo = registry.create_as<Agent>(ComponentKind::agent, nlohmann::json{{"name", "ppo"}, {"horizon", 32}}, w.ctx);
+  run_episodes(*ppo, 0, 1);
+  auto gail = registry.create_as<Agent>(ComponentKind::agent,
+                                        nlohmann::json{{"name", "gail"}, {"generator", {{"horizon", 32}}}}, w.ctx);
+  run_episodes(*gail, 0, 1);
+  // A regulariser that needs a prior fails clearly without one.
+  Context no_prior = w.ctx;
+  no_prior.prior.reset();
+  try {
+    registry.create(ComponentKind::agent, nlohmann::json{{"name", "actor_critic"}, {"regulariser", "value_penalty"}}, no_prior);
+    FAIL() << "value_penalty started without a prior";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("needs an expert prior"), std::string::npos) << e.what();
+  }
+}

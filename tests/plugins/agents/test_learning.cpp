@@ -1,0 +1,210 @@
+// Learning tests on pendulum (ctest -L slow; minutes each). Thresholds from issue #5:
+//   SAC (actor_critic + entropy) mean return >= -250 over the last 10 episodes within 20,000
+//   steps, 3 of 3 seeds; PPO from random to >= -600 within 300,000 steps; GAIL from a SAC
+//   expert's demonstrations reaches at least half the expert's improvement over random;
+//   actor_critic with an ensemble prior fitted on those demonstrations learns faster than SAC.
+// Each test prints its numbers (docs/agents.md collects them).
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <numeric>
+
+#include "actor_critic.h"
+#include "demo_file.h"
+#include "gail.h"
+#include "host_fixture.h"
+#include "pendulum.h"
+#include "ppo.h"
+#include "regularisers.h"
+#include "threads.h"
+
+using namespace priorlab;
+using namespace priorlab::agents;
+using priorlab::classic::Pendulum;
+
+namespace {
+
+Pendulum make_env() { return Pendulum(nlohmann::json{{"g", 10.0}, {"max_episode_steps", 200}}); }
+
+// The host's loop for `steps` steps; returns per-episode returns.
+std::vector<double> train(Agent& agent, long steps, std::uint64_t seed) {
+  Pendulum env = make_env();
+  std::vector<double> returns;
+  float obs[3], next[3], a[1];
+  long step = 0;
+  for (long e = 0; step < steps; ++e) {
+    env.reset({seed * 100000 + static_cast<std::uint64_t>(e), Split::train, -1}, obs);
+    double ret = 0;
+    bool first = true;
+    while (true) {
+      agent.act(obs, ActMode::explore, a);
+      StepResult r = env.step(a, next);
+      agent.observe(Transition{obs, a, r.reward, next, r.terminated, r.truncated, first});
+      first = false;
+      ret += r.reward;
+      ++step;
+      std::copy(next, next + 3, obs);
+      if (r.done()) break;
+    }
+    returns.push_back(ret);
+  }
+  return returns;
+}
+
+double mean_of(const std::vector<double>& v, std::size_t from, std::size_t to) {
+  to = std::min(to, v.size());
+  return std::accumulate(v.begin() + from, v.begin() + to, 0.0) / static_cast<double>(to - from);
+}
+double last_mean(const std::vector<double>& v, std::size_t n = 10) { return mean_of(v, v.size() - n, v.size()); }
+
+// Deterministic evaluation; optionally records the episodes as demonstrations.
+double evaluate(Agent& agent, int episodes, DemoWriter* writer = nullptr) {
+  Pendulum env = make_env();
+  double total = 0;
+  float obs[3], a[1];
+  for (int e = 0; e < episodes; ++e) {
+    env.reset({777000 + static_cast<std::uint64_t>(e), Split::test, -1}, obs);
+    DemoEpisode ep;
+    ep.scenario = "pendulum";
+    ep.style = "sac";
+    ep.success = true;
+    while (true) {
+      agent.act(obs, ActMode::deterministic, a);
+      ep.obs.insert(ep.obs.end(), reinterpret_cast<unsigned char*>(obs), reinterpret_cast<unsigned char*>(obs) + 12);
+      ep.actions.push_back(a[0]);
+      ++ep.length;
+      StepResult r = env.step(a, obs);
+      total += r.reward;
+      if (r.done()) break;
+    }
+    if (writer) writer->add(ep);
+  }
+  return total / episodes;
+}
+
+double random_return(int episodes) {
+  Pendulum env = make_env();
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<float> u(-1, 1);
+  double total = 0;
+  float obs[3], a[1];
+  for (int e = 0; e < episodes; ++e) {
+    env.reset({777000 + static_cast<std::uint64_t>(e), Split::test, -1}, obs);
+    while (true) {
+      a[0] = u(rng);
+      StepResult r = env.step(a, obs);
+      total += r.reward;
+      if (r.done()) break;
+    }
+  }
+  return total / episodes;
+}
+
+struct World {
+  Pendulum env = make_env();
+  Context ctx;
+  explicit World(std::uint64_t seed) {
+    nn::configure_threads(1);
+    ctx.seed = seed;
+    ctx.env_spec = &env.spec();
+  }
+};
+
+// FACTS defaults except the warm-up (pendulum needs 1000 random steps, not 5000).
+nlohmann::json sac_config() { return {{"warmup_steps", 1000}}; }
+
+std::filesystem::path shared_dir() {
+  auto dir = std::filesystem::path(PRIORLAB_TEST_BINARY_DIR) / "test_scratch" / "learning";
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
+// A SAC expert's deterministic episodes (trained once; reused by the GAIL and prior tests).
+std::string expert_demos(double* expert_return) {
+  static std::string file;
+  static double ret = 0;
+  if (file.empty()) {
+    World w(100);
+    ActorCritic sac(sac_config(), w.ctx, std::make_shared<regularisers::Entropy>(nlohmann::json::object(), w.ctx));
+    train(sac, 20000, 100);
+    file = (shared_dir() / "sac_expert.h5").string();
+    std::filesystem::remove(file);
+    DemoWriter writer(file, w.env.spec(), "sac_expert", "sac");
+    ret = evaluate(sac, 20, &writer);
+    std::printf("[learning] SAC expert: %.1f over 20 deterministic episodes (demonstrations: %s)\n", ret, file.c_str());
+  }
+  *expert_return = ret;
+  return file;
+}
+
+}  // namespace
+
+TEST(Learning, SacSolvesPendulumWithin20kStepsOnThreeSeeds) {
+  int passed = 0;
+  for (std::uint64_t seed : {0, 1, 2}) {
+    World w(seed);
+    ActorCritic sac(sac_config(), w.ctx, std::make_shared<regularisers::Entropy>(nlohmann::json::object(), w.ctx));
+    auto returns = train(sac, 20000, seed);
+    const double last = last_mean(returns);
+    std::printf("[learning] SAC seed %llu: mean return of the last 10 episodes %.1f (first 10: %.1f)\n",
+                static_cast<unsigned long long>(seed), last, mean_of(returns, 0, 10));
+    RecordProperty("sac_seed_" + std::to_string(seed), std::to_string(last));
+    passed += last >= -250.0;
+  }
+  EXPECT_EQ(passed, 3);
+}
+
+TEST(Learning, PpoImprovesFromRandomToMinus600Within300kSteps) {
+  World w(0);
+  Ppo ppo(nlohmann::json::object(), w.ctx);
+  auto returns = train(ppo, 300000, 0);
+  const double first = mean_of(returns, 0, 10), last = last_mean(returns);
+  std::printf("[learning] PPO: first 10 episodes %.1f, last 10 %.1f (%zu episodes)\n", first, last, returns.size());
+  EXPECT_GE(last, -600.0);
+}
+
+TEST(Learning, GailReachesHalfTheExpertsImprovementOverRandom) {
+  double expert = 0;
+  const std::string demos = expert_demos(&expert);
+  const double random = random_return(20);
+  World w(0);
+  w.ctx.demonstrations = demos;
+  Gail gail(nlohmann::json::object(), w.ctx);
+  auto returns = train(gail, 300000, 0);
+  const double last = last_mean(returns), eval = evaluate(gail, 20);
+  const double needed = random + 0.5 * (expert - random);
+  std::printf("[learning] GAIL: random %.1f, expert %.1f, needed %.1f; GAIL last 10 training episodes %.1f, "
+              "deterministic %.1f\n", random, expert, needed, last, eval);
+  EXPECT_GE(std::max(last, eval), needed);
+}
+
+TEST(Learning, AnExpertPriorMakesTheActorCriticLearnFaster) {
+  PluginRegistry registry;
+  testkit::load_build_plugins(registry);
+  if (!registry.find(ComponentKind::prior, "ensemble")) GTEST_SKIP() << "the priors plugin is not built";
+  double expert = 0;
+  const std::string demos = expert_demos(&expert);
+  World w(0);
+  auto prior = registry.create_as<Prior>(ComponentKind::prior, nlohmann::json("ensemble"), w.ctx);
+  auto fit_dir = shared_dir() / "prior_fit";
+  std::filesystem::create_directories(fit_dir);
+  prior->fit(demos, fit_dir.string());
+  const long steps = 6000;
+  std::vector<double> with, without;
+  for (std::uint64_t seed : {0, 1, 2}) {
+    World a(seed), b(seed);
+    a.ctx.prior = prior;
+    ActorCritic vp(sac_config(), a.ctx, std::make_shared<regularisers::ValuePenalty>(nlohmann::json::object(), a.ctx));
+    ActorCritic sac(sac_config(), b.ctx, std::make_shared<regularisers::Entropy>(nlohmann::json::object(), b.ctx));
+    auto rv = train(vp, steps, seed), rs = train(sac, steps, seed);
+    // Mean return of the episodes after the warm-up (episodes 5..29).
+    with.push_back(mean_of(rv, 5, rv.size()));
+    without.push_back(mean_of(rs, 5, rs.size()));
+    std::printf("[learning] seed %llu, episodes 6-30: value_penalty + ensemble prior %.1f, SAC %.1f\n",
+                static_cast<unsigned long long>(seed), with.back(), without.back());
+  }
+  const double m_with = std::accumulate(with.begin(), with.end(), 0.0) / 3, m_without = std::accumulate(without.begin(), without.end(), 0.0) / 3;
+  std::printf("[learning] prior vs none over 3 seeds: %.1f vs %.1f\n", m_with, m_without);
+  EXPECT_GT(m_with, m_without);
+}

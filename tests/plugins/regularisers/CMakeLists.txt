@@ -1,0 +1,4 @@
+priorlab_add_test(test_regularisers SOURCES test_regularisers.cpp
+  LIBS priorlab_regularisers_core priorlab_core)
+target_include_directories(test_regularisers PRIVATE ${PROJECT_SOURCE_DIR}/tests/plugins/agents)
+add_dependencies(test_regularisers priorlab_plugins)

@@ -1,0 +1,206 @@
+#!/usr/bin/python3
+"""The plain PyTorch reference for the update-speed target (docs/agents.md, issue #5).
+
+One value-penalty update of the paper's networks at batch 32, written the way the reference code
+does it: the ensemble prior (5 policy networks) queried on every batch, separate encoder passes
+for Q(s, a) and Q(s, a~), the batch converted from a uint8 replay. One thread, like `priorlab
+bench update --threads 1`. In the same run: the FLOP rate of a large single-precision matmul,
+the FLOPs of the (optimised) update counted layer by layer, and -- when --priorlab is given --
+our own `priorlab bench update` for the same update, so that every ratio comes from one run.
+
+  python3 tools/bench_update_reference.py [--updates 20] [--priorlab build/bin/priorlab] [--json]
+"""
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
+import torch  # noqa: E402
+import torch.nn as nn  # noqa: E402
+import torch.nn.functional as F  # noqa: E402
+
+BATCH, ACTIONS = 32, 2
+
+
+class Encoder(nn.Module):
+    def __init__(self):
+        super().__init__()
+        self.c1 = nn.Conv2d(9, 16, 3, stride=3)
+        self.c2 = nn.Conv2d(16, 64, 3, stride=2)
+        self.c3 = nn.Conv2d(64, 128, 3, stride=2)
+        self.c4 = nn.Conv2d(128, 256, 3, stride=2)
+
+    def forward(self, x):
+        x = F.relu(self.c1(x))
+        x = F.relu(self.c2(x))
+        x = F.relu(self.c3(x))
+        x = F.relu(self.c4(x))
+        return x.mean(dim=(2, 3))
+
+
+class Policy(nn.Module):  # plain Gaussian (the expert-prior agents and the prior's members)
+    def __init__(self):
+        super().__init__()
+        self.enc = Encoder()
+        self.h1, self.h2 = nn.Linear(256, 128), nn.Linear(128, 32)
+        self.mean, self.scale = nn.Linear(32, ACTIONS), nn.Linear(32, ACTIONS)
+
+    def forward(self, x):
+        h = F.relu(self.h2(F.relu(self.h1(self.enc(x)))))
+        return self.mean(h), F.softplus(self.scale(h))
+
+
+class QNet(nn.Module):
+    def __init__(self):
+        super().__init__()
+        self.enc = Encoder()
+        self.a1 = nn.Linear(ACTIONS, 64)
+        self.h1, self.h2, self.out = nn.Linear(256 + 64, 128), nn.Linear(128, 32), nn.Linear(32, 1)
+
+    def forward(self, x, a):
+        h = torch.cat([self.enc(x), F.relu(self.a1(a))], 1)
+        return self.out(F.relu(self.h2(F.relu(self.h1(h))))).squeeze(1)
+
+
+class VNet(nn.Module):
+    def __init__(self):
+        super().__init__()
+        self.enc = Encoder()
+        self.h1, self.h2, self.out = nn.Linear(256, 128), nn.Linear(128, 32), nn.Linear(32, 1)
+
+    def forward(self, x):
+        return self.out(F.relu(self.h2(F.relu(self.h1(self.enc(x)))))).squeeze(1)
+
+
+def kl(m1, s1, m2, s2):
+    return (torch.log(s2 / s1) + (s1 ** 2 + (m1 - m2) ** 2) / (2 * s2 ** 2) - 0.5).sum(-1)
+
+
+def log_prob(x, m, s):
+    return (-0.5 * ((x - m) / s) ** 2 - torch.log(s) - 0.5 * np.log(2 * np.pi)).sum(-1)
+
+
+def reference_update_ms(updates):
+    torch.manual_seed(0)
+    rng = np.random.default_rng(0)
+    replay_obs = rng.integers(0, 256, size=(1000, 80, 80, 9), dtype=np.uint8)
+    replay_next = rng.integers(0, 256, size=(1000, 80, 80, 9), dtype=np.uint8)
+    replay_act = rng.uniform(-1, 1, size=(1000, ACTIONS)).astype(np.float32)
+    replay_rew = rng.normal(size=1000).astype(np.float32)
+    replay_done = (rng.uniform(size=1000) < 0.01).astype(np.float32)
+    policy, q1, q2, v, v_targ = Policy(), QNet(), QNet(), VNet(), VNet()
+    v_targ.load_state_dict(v.state_dict())
+    prior = [Policy() for _ in range(5)]
+    opt = lambda m: torch.optim.Adam(m.parameters(), lr=3e-4, betas=(0.5, 0.999))  # noqa: E731
+    opt_pi, opt_q1, opt_q2, opt_v = opt(policy), opt(q1), opt(q2), opt(v)
+    alpha, gamma, tau = 0.002, 0.99, 0.005
+
+    def update():
+        idx = rng.integers(0, 1000, size=BATCH)
+        s = torch.from_numpy(replay_obs[idx]).permute(0, 3, 1, 2).float() / 255.0
+        s2 = torch.from_numpy(replay_next[idx]).permute(0, 3, 1, 2).float() / 255.0
+        a = torch.from_numpy(replay_act[idx])
+        r = torch.from_numpy(replay_rew[idx])
+        d = torch.from_numpy(replay_done[idx])
+        with torch.no_grad():  # the prior on every batch, moment-matched
+            ms, ss = zip(*[p(s) for p in prior])
+            ms = torch.stack(ms)
+            ss = torch.stack(ss) + 0.1
+            pm = ms.mean(0)
+            ps = torch.sqrt((ss ** 2 + ms ** 2).mean(0) - pm ** 2)
+            y = r + gamma * (1 - d) * v_targ(s2)
+        mean, std = policy(s)
+        a_new = mean + std * torch.randn_like(mean)
+        k = kl(mean, std, pm, ps)
+        q1_data, q2_data = q1(s, a), q2(s, a)
+        q1_pi, q2_pi = q1(s, a_new), q2(s, a_new)  # separate encoder passes
+        min_q = torch.min(q1_pi, q2_pi)
+        v_hat = (min_q - alpha * k).detach()
+        loss_q = 0.5 * ((q1_data - y) ** 2).mean() + 0.5 * ((q2_data - y) ** 2).mean()
+        loss_v = 0.5 * ((v(s) - v_hat) ** 2).mean()
+        loss_pi = (alpha * k - min_q).mean()
+        opt_pi.zero_grad()
+        loss_pi.backward(inputs=list(policy.parameters()))
+        for o in (opt_q1, opt_q2, opt_v):
+            o.zero_grad()
+        (loss_q + loss_v).backward()
+        for o in (opt_pi, opt_q1, opt_q2, opt_v):
+            o.step()
+        with torch.no_grad():
+            for t, p in zip(v_targ.parameters(), v.parameters()):
+                t.mul_(1 - tau).add_(p, alpha=tau)
+
+    for _ in range(3):
+        update()
+    start = time.perf_counter()
+    for _ in range(updates):
+        update()
+    return 1e3 * (time.perf_counter() - start) / updates
+
+
+def matmul_gflops(n=1024, repeats=20):
+    a, b = torch.randn(n, n), torch.randn(n, n)
+    for _ in range(3):
+        a @ b
+    start = time.perf_counter()
+    for _ in range(repeats):
+        a @ b
+    return 2 * n ** 3 * repeats / (time.perf_counter() - start) / 1e9
+
+
+def update_flops():
+    """FLOPs of one optimised update (batch 32): encoder passes on s for pi, Q1, Q2, V and on s'
+    for V_target; backward through pi, Q1, Q2, V (weight and input gradients, except the input
+    gradient of each first conv); the MLP heads (Q heads at two actions each)."""
+    convs = [(9, 16, 26), (16, 64, 12), (64, 128, 5), (128, 256, 2)]  # (in, out, output side)
+    enc_macs = sum(i * 9 * o * s * s for i, o, s in convs)
+    enc_bwd = 2 * enc_macs - convs[0][0] * 9 * convs[0][1] * convs[0][2] ** 2
+    pol_head = 256 * 128 + 128 * 32 + 32 * 2 * ACTIONS
+    q_head = ACTIONS * 64 + 320 * 128 + 128 * 32 + 32
+    v_head = 256 * 128 + 128 * 32 + 32
+    fwd = 5 * enc_macs + pol_head + 4 * q_head + 2 * v_head
+    bwd = 4 * enc_bwd + 2 * pol_head + 4 * 2 * q_head + 2 * v_head
+    return 2 * BATCH * (fwd + bwd)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--updates", type=int, default=20)
+    ap.add_argument("--priorlab", help="path of the priorlab binary: also time our update in this run")
+    ap.add_argument("--prior", default="ensemble")
+    ap.add_argument("--env", default="left_turn")
+    ap.add_argument("--json", action="store_true")
+    args = ap.parse_args()
+    torch.set_num_threads(1)
+    out = {"torch": torch.__version__, "threads": torch.get_num_threads(), "batch": BATCH}
+    out["matmul_gflops"] = matmul_gflops()
+    out["reference_update_ms"] = reference_update_ms(args.updates)
+    out["update_gflop"] = update_flops() / 1e9
+    if args.priorlab:
+        cmd = [args.priorlab, "bench", "update", "--agent", "actor_critic", "--regulariser", "value_penalty",
+               "--prior", args.prior, "--env", args.env, "--updates", str(args.updates), "--json"]
+        res = subprocess.run(cmd, capture_output=True, text=True, env=dict(os.environ, OPENBLAS_NUM_THREADS="1"))
+        if res.returncode != 0:
+            sys.exit("priorlab bench failed: " + res.stderr.strip())
+        ours = json.loads(res.stdout.strip().splitlines()[-1])
+        out["priorlab_update_ms"] = ours["update_ms"]
+        out["priorlab_command"] = " ".join(cmd)
+        out["speedup_vs_reference"] = out["reference_update_ms"] / ours["update_ms"]
+        out["priorlab_gflops"] = out["update_gflop"] / (ours["update_ms"] / 1e3)
+        out["fraction_of_matmul_rate"] = out["priorlab_gflops"] / out["matmul_gflops"]
+        out["matmul_gflops_after"] = matmul_gflops()
+    if args.json:
+        print(json.dumps(out))
+    else:
+        for k, v in out.items():
+            print(f"{k:28s} {v:.3f}" if isinstance(v, float) else f"{k:28s} {v}")
+
+
+if __name__ == "__main__":
+    main()
