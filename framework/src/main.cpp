@@ -6,6 +6,7 @@
 #include <iostream>
 
 #include <CLI/CLI.hpp>
+#include <malloc.h>
 #include <unistd.h>
 
 #include "bench.h"
@@ -68,6 +69,11 @@ json block_from(const std::string& name, const std::string& config_text, const s
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Keep large blocks (a batch of 32 bird's-eye stacks is 7 MB of floats) on the heap instead of
+  // mmap/munmap per allocation: glibc's default returns them to the kernel after each update and
+  // pays page faults on the next, which doubled the update time (docs/agents.md).
+  ::mallopt(M_MMAP_THRESHOLD, 256 << 20);
+  ::mallopt(M_TRIM_THRESHOLD, 1 << 30);
   CLI::App app{"priorlab: deep RL with imitative expert priors for autonomous driving.\n"
                "Runs JSON experiment manifests through plugins (environments, demonstrators, priors,\n"
                "regularisers, agents). See docs/ for the manifest reference and run-folder format."};
