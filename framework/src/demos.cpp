@@ -61,7 +61,7 @@ json collect_demonstrations(Environment& env, Demonstrator& demonstrator, const 
     if (!r.done() && !gave_up) break;  // stopped at once: the episode is not finished
     ++attempt;
     e.success = !gave_up && r.outcome == Outcome::success;
-    if (e.success) writer.add(e);
+    if (e.success || (o.keep_all && !gave_up)) writer.add(e);
     writer.set_attempts(attempt);
     if (log)
       log->write(LogLevel::info, "demos",

@@ -18,6 +18,7 @@ struct CollectOptions {
   long max_attempts = 400;  // give up after this many episodes
   std::uint64_t seed = 0;
   Split split = Split::train;
+  bool keep_all = false;  // keep every finished episode, not only successful ones
 };
 
 // Drives episodes on the split's flows in turn (flow = attempt mod flows), keeps the successful

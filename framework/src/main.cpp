@@ -195,6 +195,7 @@ int main(int argc, char** argv) {
   collect_cmd->add_option("--seed", collect.seed, "Seed of the episodes");
   collect_cmd->add_option("--split", demos_split, "train or test flows")->check(CLI::IsMember({"train", "test"}));
   collect_cmd->add_option("--out", demo_file, "HDF5 file to write")->required();
+  collect_cmd->add_flag("--keep-all", collect.keep_all, "Keep every finished episode, not only successful ones");
   auto* evaluate_cmd = demos_cmd->add_subcommand("evaluate", "Success rate and duration of a demonstrator on every flow of a split");
   int evaluate_episodes = 0;
   bool evaluate_json = false;

@@ -117,7 +117,9 @@ Plan make_plan(const Manifest& manifest, const std::string& out_dir_in) {
       eval.config = {{"eval", c["eval"]}, {"train_key", plan.stages[t].key}};
       eval.key = stable_hash(eval.config);
       eval.dir = plan.stages[t].dir;
+      // The agent is rebuilt for evaluation: it needs the train stage and what the train stage read.
       eval.inputs = {t};
+      for (int in : plan.stages[t].inputs) eval.inputs.push_back(in);
       add_stage(plan, by_key, eval, run);
     }
   }

@@ -39,6 +39,14 @@ std::vector<RunRecord> find_runs(const std::vector<std::string>& paths) {
   for (const auto& path : paths) {
     std::error_code ec;
     if (!fs::is_directory(path, ec)) throw UserError(path + ": not a folder");
+    // An output folder of `priorlab run`: the runs of its latest plan, not folders left behind by
+    // earlier versions of the manifest.
+    fs::path plan = fs::path(path) / "plan.json";
+    if (fs::exists(plan, ec)) {
+      for (const auto& run : read_json_file(plan.string()).value("runs", json::array()))
+        consider(run.value("dir", std::string()));
+      continue;
+    }
     consider(path);
     for (auto it = fs::recursive_directory_iterator(path, ec); it != fs::recursive_directory_iterator(); ++it) {
       if (!it->is_directory()) continue;

@@ -20,7 +20,8 @@ struct RunRecord {
   std::string paper_table, paper_row, paper_task;
 };
 
-// Finds run folders (config.json + provenance.json with a train stage) under each path.
+// Finds run folders (config.json + provenance.json with a train stage) under each path; for an
+// output folder of `priorlab run` (it has plan.json), the runs of its latest plan.
 std::vector<RunRecord> find_runs(const std::vector<std::string>& paths);
 
 // Interquartile mean: the mean of the middle half (scipy.stats.trim_mean(x, 0.25)).

@@ -32,6 +32,7 @@ int run_demos_stage(StageRun& stage) {
   options.max_attempts = demos["max_attempts"].get<long>();
   options.seed = demos["seed"].get<std::uint64_t>();
   options.split = demos.value("split", "train") == "test" ? Split::test : Split::train;
+  options.keep_all = demos.value("keep", "success") == "all";
   ProgressFile progress(stage.dir, "demos", options.count);
   json result = collect_demonstrations(*env, *demonstrator, demos["demonstrator"].value("name", std::string()),
                                        (fs::path(stage.dir) / "demos.h5").string(), options, &stage.log, &progress);
@@ -40,7 +41,7 @@ int run_demos_stage(StageRun& stage) {
   if (stop_level() > 0) return kStageInterrupted;
   if (result["episodes"].get<int>() < options.count)
     throw UserError("only " + result["episodes"].dump() + " of " + std::to_string(options.count) +
-                    " demonstrations succeeded in " + result["attempts"].dump() +
+                    " demonstrations kept in " + result["attempts"].dump() +
                     " attempts (raise demos.max_attempts)");
   return kStageOk;
 }

@@ -210,6 +210,40 @@ TEST_F(RunnerTest, SweepRunsWritesTheRunFolderAndARerunIsCached) {
   EXPECT_TRUE(fs::exists(dir_ / "plots" / "curves_pendulum.svg"));
 }
 
+TEST_F(RunnerTest, DemosPriorTrainEvalWithTheValuePenaltyEndToEnd) {
+  // The paper's pipeline on pendulum, shrunk: the scripted expert's demonstrations, a Gaussian
+  // prior fitted on them, the actor-critic regularised towards it, and an evaluation that needs the
+  // prior again.
+  Result plugins = run("plugins --json");
+  json j = json::parse(plugins.output);
+  bool have = false;
+  for (const auto& c : j["components"]) have |= c["name"] == "actor_critic";
+  if (!have) GTEST_SKIP() << "needs the torch plugins";
+  std::string m = manifest("pipeline", R"({"name": "pipeline", "env": "pendulum",
+    "demos": {"demonstrator": "pendulum_swing_up", "count": 2, "keep": "all"},
+    "prior": {"name": "gaussian", "epochs": 2},
+    "train": {"agent": {"name": "actor_critic", "regulariser": "value_penalty", "warmup_steps": 150},
+              "steps": 400, "checkpoint_every": 200},
+    "eval": {"episodes": 1}, "sweep": {"grid": {"seed": [0, 1]}}})");
+  fs::path out = dir_ / "out";
+  Result r = run("run " + m + " --out " + out.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  int demos = 0, priors = 0;
+  for (const auto& e : fs::directory_iterator(out / "stages")) {
+    std::string name = e.path().filename().string();
+    demos += name.rfind("demos-", 0) == 0;
+    priors += name.rfind("prior-", 0) == 0;
+  }
+  EXPECT_EQ(demos, 1);   // shared by both seeds
+  EXPECT_EQ(priors, 1);
+  for (const auto& e : fs::directory_iterator(out / "runs")) {
+    json eval = read_json_file((e.path() / "eval.json").string());
+    EXPECT_EQ(eval["episodes"].size(), 1u);
+    EXPECT_EQ(eval["method"], "value_penalty");
+    EXPECT_EQ(eval["task"], "pendulum_swing_up");
+  }
+}
+
 TEST_F(RunnerTest, SameSeedSameMetricsByteForByteOtherSeedDiffers) {
   std::string m = manifest("det", R"({"name": "det", "env": "pendulum", "threads": 1,
     "train": {"agent": "random", "steps": 2000}, "eval": {"episodes": 0}})");
