@@ -76,6 +76,14 @@ std::shared_ptr<Prior> StageRun::load_prior(const EnvSpec* env_spec) {
   return prior;
 }
 
+std::shared_ptr<Agent> StageRun::make_agent(const EnvSpec& spec) {
+  Context c = context(2);
+  c.env_spec = &spec;
+  c.prior = load_prior(&spec);
+  c.demonstrations = demonstrations_file();
+  return registry.create_as<Agent>(ComponentKind::agent, run["train"]["agent"], c);
+}
+
 std::string StageRun::demonstrations_file() const {
   std::string demos_dir = spec["inputs"].value("demos", std::string());
   if (!demos_dir.empty()) return (fs::path(demos_dir) / "demos.h5").string();

@@ -48,6 +48,9 @@ struct StageRun {
   Context context(std::uint64_t stream) const;  // seed mixed from the run seed and a stream
   std::shared_ptr<Prior> load_prior(const EnvSpec* spec);  // from inputs.prior, or null
   std::string demonstrations_file() const;        // inputs.demos/demos.h5 or demos.file, or ""
+  // The run's agent for an environment of this spec, with its prior and demonstrations; the same
+  // seed stream for training and evaluation, so both build the same agent.
+  std::shared_ptr<Agent> make_agent(const EnvSpec& spec);
   void status(const json& fields);                // update this stage's provenance entry
 };
 

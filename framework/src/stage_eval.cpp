@@ -60,12 +60,7 @@ int run_eval_stage(StageRun& stage) {
   auto env = stage.registry.create_as<Environment>(ComponentKind::environment, stage.run["env"],
                                                    stage.context(11));
   const EnvSpec& spec = env->spec();
-  Context agent_context = stage.context(2);
-  agent_context.env_spec = &spec;
-  agent_context.prior = stage.load_prior(&spec);
-  agent_context.demonstrations = stage.demonstrations_file();
-  auto agent = stage.registry.create_as<Agent>(ComponentKind::agent, stage.run["train"]["agent"],
-                                               agent_context);
+  auto agent = stage.make_agent(spec);
   fs::path checkpoint = fs::path(stage.dir) / "checkpoint" / "agent";
   if (!fs::exists(checkpoint)) throw UserError(stage.dir + ": no trained agent to evaluate (checkpoint/agent)");
   agent->load(checkpoint.string());

@@ -84,11 +84,7 @@ int run_train_stage(StageRun& stage) {
   auto env = stage.registry.create_as<Environment>(ComponentKind::environment, stage.run["env"],
                                                    stage.context(1));
   const EnvSpec& spec = env->spec();
-  Context agent_context = stage.context(2);
-  agent_context.env_spec = &spec;
-  agent_context.prior = stage.load_prior(&spec);
-  agent_context.demonstrations = stage.demonstrations_file();
-  auto agent = stage.registry.create_as<Agent>(ComponentKind::agent, train["agent"], agent_context);
+  auto agent = stage.make_agent(spec);
 
   LoopState state;
   if (find_checkpoint(stage.dir)) {
