@@ -15,18 +15,20 @@
 namespace priorlab {
 namespace fs = std::filesystem;
 
-namespace {
-std::string run_capture(const std::string& command) {
+std::string run_command(const std::string& command, int* exit_status) {
   std::string out;
   std::FILE* pipe = ::popen(command.c_str(), "r");
-  if (!pipe) return out;
+  if (!pipe) {
+    if (exit_status) *exit_status = -1;
+    return out;
+  }
   std::array<char, 256> buffer{};
   while (std::fgets(buffer.data(), buffer.size(), pipe)) out += buffer.data();
-  ::pclose(pipe);
-  while (!out.empty() && (out.back() == '\n' || out.back() == '\r')) out.pop_back();
+  int status = ::pclose(pipe);
+  if (exit_status) *exit_status = status;
+  while (!out.empty() && (out.back() == '\n' || out.back() == '\r' || out.back() == ' ')) out.pop_back();
   return out;
 }
-}  // namespace
 
 std::string now_iso8601() {
   auto now = std::chrono::system_clock::now();
@@ -42,8 +44,8 @@ json provenance_base() {
   static json cached = [] {
     json p;
     std::string src = PRIORLAB_SOURCE_DIR;
-    std::string commit = run_capture("git -C '" + src + "' rev-parse HEAD 2>/dev/null");
-    std::string dirty = run_capture("git -C '" + src + "' status --porcelain --untracked-files=no 2>/dev/null");
+    std::string commit = run_command("git -C '" + src + "' rev-parse HEAD 2>/dev/null");
+    std::string dirty = run_command("git -C '" + src + "' status --porcelain --untracked-files=no 2>/dev/null");
     p["git"] = {{"commit", commit.empty() ? "unknown" : commit}, {"dirty", !dirty.empty()},
                 {"source_dir", src}};
     char host[256] = {0};

@@ -12,6 +12,9 @@ namespace priorlab {
 // What every record carries: git commit and dirty flag of the priorlab sources, host, versions.
 json provenance_base();
 std::string now_iso8601();
+// Runs a shell command and returns its standard output without trailing blanks; the exit status
+// (as pclose returns it) goes to *exit_status when given.
+std::string run_command(const std::string& command, int* exit_status = nullptr);
 
 // provenance.json's "stages"/<kind> entry ({} when absent).
 json read_stage_status(const std::string& dir, const std::string& kind);

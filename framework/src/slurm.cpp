@@ -23,19 +23,6 @@ std::string shell_quote(const std::string& s) {
   return out + "'";
 }
 
-std::string capture(const std::string& command, int* code) {
-  std::string out;
-  std::FILE* pipe = ::popen(command.c_str(), "r");
-  if (!pipe) {
-    *code = -1;
-    return out;
-  }
-  std::array<char, 256> buf{};
-  while (std::fgets(buf.data(), buf.size(), pipe)) out += buf.data();
-  *code = ::pclose(pipe);
-  while (!out.empty() && (out.back() == '\n' || out.back() == ' ')) out.pop_back();
-  return out;
-}
 }  // namespace
 
 int submit_slurm(Plan& plan, const Manifest& manifest, const RunOptions& options) {
@@ -78,7 +65,7 @@ int submit_slurm(Plan& plan, const Manifest& manifest, const RunOptions& options
     if (!previous_job.empty()) command += " --dependency=afterok:" + previous_job + " --kill-on-invalid-dep=yes";
     command += " " + shell_quote(script_file.string()) + " 2>&1";
     int code = 0;
-    std::string out = capture(command, &code);
+    std::string out = run_command(command, &code);
     if (code != 0) {
       std::fprintf(stderr, "priorlab: sbatch failed for %s: %s\n", script_file.c_str(), out.c_str());
       return 1;
