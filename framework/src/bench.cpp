@@ -1,7 +1,10 @@
 #include "bench.h"
 
+#include <algorithm>
+#include <cstdlib>
 #include <filesystem>
 #include <random>
+#include <string>
 
 #include <unistd.h>
 #include <vector>
@@ -98,6 +101,15 @@ std::shared_ptr<Prior> fitted_for_bench(PluginRegistry& registry, Environment& e
 }
 }  // namespace
 
+namespace {
+// The image encoder's implementation as the torch plugins will read it (torch_common's
+// onednn_encoder.h): "default" unless PRIORLAB_ENCODER_BACKEND names one.
+std::string bench_encoder_name() {
+  const char* env = std::getenv("PRIORLAB_ENCODER_BACKEND");
+  return env && *env ? env : "default";
+}
+}  // namespace
+
 json bench_update(PluginRegistry& registry, const json& env_block, const json& agent_block,
                   const json& prior_block, int updates, std::uint64_t seed, int threads,
                   long max_warmup) {
@@ -143,16 +155,19 @@ json bench_update(PluginRegistry& registry, const json& env_block, const json& a
   long warmup = transitions;
   // The first updates pay for the allocator's and the kernels' first touches: not timed.
   for (int skipped = 0; skipped < 5;) skipped += feed(&dt) ? 1 : 0;
+  std::vector<double> times;
+  while (static_cast<int>(times.size()) < updates)
+    if (feed(&dt)) times.push_back(1e3 * dt);
   double total = 0;
-  int timed = 0;
-  while (timed < updates) {
-    if (feed(&dt)) {
-      total += dt;
-      ++timed;
-    }
-  }
-  return {{"update_ms", 1e3 * total / timed}, {"updates", timed}, {"warmup_transitions", warmup},
-          {"threads", threads}};
+  for (double t : times) total += t;
+  // The mean is the figure the targets use; the median says how much of it is the machine's
+  // noise (another process, a page fault storm) rather than the update.
+  std::sort(times.begin(), times.end());
+  const double median = times.size() % 2 ? times[times.size() / 2]
+                                         : 0.5 * (times[times.size() / 2 - 1] + times[times.size() / 2]);
+  return {{"update_ms", total / static_cast<double>(times.size())}, {"update_ms_median", median},
+          {"update_ms_min", times.front()}, {"updates", times.size()}, {"warmup_transitions", warmup},
+          {"threads", threads}, {"encoder", bench_encoder_name()}};
 }
 
 }  // namespace priorlab

@@ -155,6 +155,10 @@ int main(int argc, char** argv) {
   bench_update_cmd->add_option("--threads", bench_threads, "Torch threads")->check(CLI::PositiveNumber);
   bench_update_cmd->add_option("--max-warmup", max_warmup, "Give up when no update came after this many transitions");
   bench_update_cmd->add_option("--seed", bench_seed, "Seed");
+  std::string bench_encoder;
+  bench_update_cmd->add_option("--encoder", bench_encoder,
+                               "Image encoder on the CPU: onednn (default) or torch (sets PRIORLAB_ENCODER_BACKEND)")
+      ->check(CLI::IsMember({"onednn", "torch"}));
   bench_update_cmd->add_flag("--json", bench_json, "JSON output");
 
   // env
@@ -309,6 +313,7 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (*bench_update_cmd) {
+      if (!bench_encoder.empty()) ::setenv("PRIORLAB_ENCODER_BACKEND", bench_encoder.c_str(), 1);
       load_plugins(registry, plugin_paths, true);
       json agent = block_from(agent_name, agent_config, "--agent-config");
       if (!regulariser.empty()) agent["regulariser"] = regulariser;

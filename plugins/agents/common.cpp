@@ -2,6 +2,8 @@
 
 #include <ATen/CPUGeneratorImpl.h>
 
+#include "fused_adam.h"
+
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -10,7 +12,7 @@ namespace priorlab::agents {
 
 std::unique_ptr<torch::optim::Adam> make_adam(const std::vector<torch::Tensor>& params, double lr, double beta1) {
   // LibTorch's default lr is 1e-3 and beta1 0.9: both are set explicitly (FACTS.md).
-  return std::make_unique<torch::optim::Adam>(params, torch::optim::AdamOptions(lr).betas({beta1, 0.999}));
+  return std::make_unique<nn::FusedAdam>(params, torch::optim::AdamOptions(lr).betas({beta1, 0.999}));
 }
 
 RandomStreams::RandomStreams(std::uint64_t seed)

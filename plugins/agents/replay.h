@@ -25,7 +25,7 @@ namespace priorlab::agents {
 
 // Preallocated batch tensors; the gather writes into them, nothing else is allocated per batch.
 struct ReplayBatch {
-  torch::Tensor obs_raw, next_raw;  // images: uint8 (B, C, H, W); vectors: float (B, d)
+  torch::Tensor obs_raw, next_raw;  // vectors: float (B, d); images: unused (gathered into obs)
   torch::Tensor obs, next_obs;      // network input: float, images / 255
   torch::Tensor action;             // (B, A)
   torch::Tensor reward;             // (B)
@@ -74,6 +74,7 @@ class ReplayBuffer {
   bool frame_equals(std::int64_t id, const unsigned char* obs, int k) const;
   const unsigned char* frame(std::int64_t id) const { return &frames_[(id % frame_capacity_) * frame_bytes_]; }
   void join(const std::int64_t* ids, unsigned char* out) const;   // network layout
+  void join_float(const std::int64_t* ids, float* out) const;      // images: NHWC floats / 255
   void to_env_layout(const std::int64_t* ids, unsigned char* out) const;
 
   EnvSpec spec_;

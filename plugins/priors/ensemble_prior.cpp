@@ -14,6 +14,7 @@
 #include <torch/torch.h>
 
 #include "demo_dataset.h"
+#include "fused_adam.h"
 #include "gaussian.h"
 #include "mixture.h"
 #include "networks.h"
@@ -293,8 +294,8 @@ PriorFitReport EnsemblePrior::fit(const std::string& demonstrations, const std::
   for (int m = 0; m < members_; ++m) {
     nn::GaussianPolicy net = nets->members[m];
     net->train();
-    torch::optim::Adam adam(net->parameters(),
-                            torch::optim::AdamOptions(config_.lr).betas(std::make_tuple(config_.adam_beta1, 0.999)));
+    nn::FusedAdam adam(net->parameters(),
+                       torch::optim::AdamOptions(config_.lr).betas(std::make_tuple(config_.adam_beta1, 0.999)));
     std::mt19937_64 order_rng(member_seed(seed_, m) ^ 0xD47A0DE5ULL);
     std::vector<std::int64_t> order(n);
     std::iota(order.begin(), order.end(), 0);

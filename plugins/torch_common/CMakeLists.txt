@@ -1,6 +1,14 @@
 # torch_common: the paper's networks and Gaussian algebra, shared by the prior and agent plugins.
 # A static library (hidden visibility) linked into each torch plugin; only those include torch.
+# oneDNN (Debian libdnnl-dev) is the library LibTorch itself runs convolutions with; the image
+# encoder calls it directly (onednn_encoder.h says why).
+find_path(DNNL_INCLUDE_DIR oneapi/dnnl/dnnl.hpp REQUIRED)
+find_library(DNNL_LIBRARY dnnl REQUIRED)
 priorlab_add_plugin_core(priorlab_torch_common
-  SOURCES networks.cpp gaussian.cpp observations.cpp threads.cpp
-  LIBS ${TORCH_LIBRARIES} ${CMAKE_DL_LIBS})
+  SOURCES networks.cpp gaussian.cpp observations.cpp threads.cpp onednn_encoder.cpp fused_adam.cpp
+  LIBS ${TORCH_LIBRARIES} ${DNNL_LIBRARY} ${CMAKE_DL_LIBS})
+target_include_directories(priorlab_torch_common PRIVATE ${DNNL_INCLUDE_DIR})
 target_compile_options(priorlab_torch_common PUBLIC ${TORCH_CXX_FLAGS})
+# The fused Adam loop vectorises only with -O3 and without errno on sqrt; FP contraction stays
+# off so its results do not depend on whether the compiler found an FMA instruction.
+set_source_files_properties(fused_adam.cpp PROPERTIES COMPILE_OPTIONS "-O3;-fno-math-errno;-ffp-contract=off")

@@ -1,5 +1,7 @@
 #include "networks.h"
 
+#include "onednn_encoder.h"
+
 namespace priorlab::nn {
 
 std::int64_t ObsLayout::features() const {
@@ -21,8 +23,17 @@ EncoderImpl::EncoderImpl(const ObsLayout& layout) : image_(layout.image) {
   }
 }
 
+namespace {
+std::int64_t stride(const torch::nn::Conv2d& conv) { return (*conv->options.stride())[0]; }
+}  // namespace
+
 torch::Tensor EncoderImpl::forward(const torch::Tensor& x) {
   if (!image_) return torch::relu(l2_(torch::relu(l1_(x))));
+  if (x.device().is_cpu() && x.scalar_type() == torch::kFloat && !x.requires_grad() &&
+      encoder_backend() == EncoderBackend::onednn)
+    return onednn_conv_encoder(x, {c1_->weight, c1_->bias, c2_->weight, c2_->bias, c3_->weight, c3_->bias,
+                                   c4_->weight, c4_->bias},
+                               {stride(c1_), stride(c2_), stride(c3_), stride(c4_)});
   auto h = torch::relu(c1_(x));
   h = torch::relu(c2_(h));
   h = torch::relu(c3_(h));

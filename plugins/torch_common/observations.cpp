@@ -10,7 +10,10 @@ ObsLayout layout_of(const EnvSpec& spec) {
 }
 
 torch::Tensor to_network_input(const ObsLayout& layout, const torch::Tensor& raw) {
-  if (layout.image) return raw.permute({0, 3, 1, 2}).to(torch::kFloat32).div_(255.0);
+  // Convert while the bytes are still NHWC (one contiguous pass), then view as NCHW: the result
+  // is channels-last, which the encoders read without another copy (even at batch 1, where a
+  // strided conversion came out NCHW and was copied back).
+  if (layout.image) return raw.to(torch::kFloat32).div_(255.0).permute({0, 3, 1, 2});
   return raw.to(torch::kFloat32).reshape({raw.size(0), layout.features()});
 }
 

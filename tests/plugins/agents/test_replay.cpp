@@ -137,12 +137,14 @@ TEST(Replay, GatherGivesTheNetworkLayoutAndSaveLoadRoundTrips) {
   const std::vector<long> picked{0, 3, 7, 11, 2};
   r.gather(picked, b);
   std::vector<unsigned char> env(144);
-  for (int j = 0; j < 5; ++j) {
-    r.observation(picked[j], false, env.data());
-    auto hwc = torch::from_blob(env.data(), {4, 4, 9}, torch::kUInt8).permute({2, 0, 1});
-    EXPECT_TRUE(torch::equal(b.obs_raw[j], hwc)) << j;
-    EXPECT_TRUE(torch::allclose(b.obs[j], hwc.to(torch::kFloat32) / 255.0));
-  }
+  // Channels-last floats, bit for bit what dividing the bytes by 255 gives, for s and s'.
+  EXPECT_TRUE(b.obs.is_contiguous(at::MemoryFormat::ChannelsLast));
+  for (int j = 0; j < 5; ++j)
+    for (bool next : {false, true}) {
+      r.observation(picked[j], next, env.data());
+      auto chw = torch::from_blob(env.data(), {4, 4, 9}, torch::kUInt8).permute({2, 0, 1});
+      EXPECT_TRUE(torch::equal((next ? b.next_obs : b.obs)[j], chw.to(torch::kFloat32) / 255.0)) << j << next;
+    }
   auto dir = testkit::scratch_dir("replay");
   r.save((dir / "replay.bin").string());
   ReplayBuffer loaded(image_spec(), 12, 3, false);

@@ -2,10 +2,13 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <sstream>
 
+#include "fused_adam.h"
 #include "gaussian.h"
 #include "networks.h"
 #include "observations.h"
+#include "onednn_encoder.h"
 #include "threads.h"
 
 using namespace priorlab;
@@ -94,4 +97,111 @@ TEST(Networks, PolyakBlendsTowardsTheSource) {
   EXPECT_TRUE(torch::allclose(b->parameters()[0], expected));
   polyak_update(*b, *a, 1.0);
   EXPECT_TRUE(torch::equal(b->parameters()[0], a->parameters()[0]));
+}
+
+namespace {
+
+// Features and every parameter gradient of one encoder under one backend, for a fixed weighted
+// sum of the features (so each feature's gradient differs).
+struct EncoderResult {
+  torch::Tensor features;
+  std::vector<torch::Tensor> grads;
+};
+
+EncoderResult run_encoder(Encoder& encoder, const torch::Tensor& x, EncoderBackend backend) {
+  set_encoder_backend(backend);
+  for (auto& p : encoder->parameters()) p.mutable_grad() = torch::Tensor();
+  auto f = encoder->forward(x);
+  auto weights = torch::linspace(-1.0, 1.0, f.numel()).view(f.sizes());
+  (f * weights).sum().backward();
+  EncoderResult r{f.detach().clone(), {}};
+  for (auto& p : encoder->parameters()) r.grads.push_back(p.grad().clone());
+  set_encoder_backend(EncoderBackend::onednn);
+  return r;
+}
+
+ObsLayout image_layout() {
+  EnvSpec spec;
+  spec.obs_shape = {80, 80, 9};
+  spec.obs_dtype = DType::uint8;
+  return layout_of(spec);
+}
+
+}  // namespace
+
+TEST(OneDnnEncoder, AgreesWithTheTorchPathInFeaturesAndEveryGradient) {
+  configure_threads(1);
+  torch::manual_seed(3);
+  Encoder encoder(image_layout());
+  for (std::int64_t n : {1, 5, 32}) {
+    // Channels-last (as the replay and observations_to_tensor make it) and plain NCHW input.
+    for (bool channels_last : {true, false}) {
+      auto x = torch::rand({n, 9, 80, 80});
+      if (channels_last) x = x.contiguous(at::MemoryFormat::ChannelsLast);
+      auto ref = run_encoder(encoder, x, EncoderBackend::torch);
+      auto ours = run_encoder(encoder, x, EncoderBackend::onednn);
+      SCOPED_TRACE("batch " + std::to_string(n) + (channels_last ? " channels-last" : " NCHW"));
+      EXPECT_GT(ref.features.abs().max().item<double>(), 1e-3);  // not all ReLUs dead
+      EXPECT_TRUE(torch::allclose(ours.features, ref.features, 1e-4, 1e-5))
+          << (ours.features - ref.features).abs().max().item<double>();
+      ASSERT_EQ(ours.grads.size(), 8u);
+      for (std::size_t i = 0; i < ref.grads.size(); ++i) {
+        const double scale = ref.grads[i].abs().max().item<double>();
+        EXPECT_GT(scale, 0.0) << "parameter " << i;
+        EXPECT_LT((ours.grads[i] - ref.grads[i]).abs().max().item<double>(), 1e-4 * scale + 1e-7) << "parameter " << i;
+      }
+    }
+  }
+}
+
+TEST(OneDnnEncoder, IsDeterministicAndWorksWithoutGradients) {
+  configure_threads(1);
+  torch::manual_seed(4);
+  Encoder encoder(image_layout());
+  auto x = torch::rand({7, 9, 80, 80}).contiguous(at::MemoryFormat::ChannelsLast);
+  auto a = run_encoder(encoder, x, EncoderBackend::onednn), b = run_encoder(encoder, x, EncoderBackend::onednn);
+  EXPECT_TRUE(torch::equal(a.features, b.features));
+  for (std::size_t i = 0; i < a.grads.size(); ++i) EXPECT_TRUE(torch::equal(a.grads[i], b.grads[i])) << i;
+  torch::NoGradGuard no_grad;
+  EXPECT_TRUE(torch::equal(encoder->forward(x), a.features));
+}
+
+TEST(OneDnnEncoder, RejectsWhatItCannotDo) {
+  auto w = torch::rand({16, 9, 3, 3}), b = torch::rand({16});
+  EXPECT_THROW(onednn_conv_encoder(torch::rand({1, 4, 80, 80}), {w, b}, {3}), c10::Error);  // channels
+  EXPECT_THROW(onednn_conv_encoder(torch::rand({1, 9, 2, 2}), {w, b}, {3}), c10::Error);    // no output
+  EXPECT_THROW(onednn_conv_encoder(torch::rand({1, 9, 80, 80}).requires_grad_(), {w, b}, {3}), c10::Error);
+  EXPECT_THROW(onednn_conv_encoder(torch::rand({1, 9, 80, 80}), {w}, {3}), c10::Error);
+}
+
+TEST(FusedAdam, StepsLikeLibTorchsAdamAndSharesItsState) {
+  torch::manual_seed(5);
+  auto init = torch::randn({300, 7});
+  auto a = init.clone().requires_grad_(), b = init.clone().requires_grad_();
+  auto options = torch::optim::AdamOptions(3e-4).betas({0.5, 0.999});
+  torch::optim::Adam reference({a}, options);
+  FusedAdam fused({b}, options);
+  for (int t = 0; t < 50; ++t) {
+    auto g = torch::randn({300, 7}) * (t % 5 + 1);
+    a.mutable_grad() = g.clone();
+    b.mutable_grad() = g.clone();
+    reference.step();
+    fused.step();
+  }
+  EXPECT_GT((a - init).abs().max().item<double>(), 1e-3);  // 50 steps of about lr moved them
+  // Float rounding of the same sequence (an ulp of O(1) parameters) and nothing more: a wrong
+  // bias correction or moment would be off by a good part of a step (3e-4).
+  const double tolerance = 1e-2 * 3e-4;
+  EXPECT_LT((a - b).abs().max().item<double>(), tolerance);
+  // The state is Adam's own: the fused optimiser's checkpoint loads into LibTorch's Adam and on.
+  std::stringstream buffer;
+  torch::save(fused, buffer);
+  torch::optim::Adam restored({a}, options);
+  torch::load(restored, buffer);
+  auto g = torch::randn({300, 7});
+  a.mutable_grad() = g.clone();
+  b.mutable_grad() = g.clone();
+  restored.step();
+  fused.step();
+  EXPECT_LT((a - b).abs().max().item<double>(), tolerance);
 }

@@ -1,0 +1,81 @@
+#include "fused_adam.h"
+
+#include <cmath>
+#include <cstdint>
+
+namespace priorlab::nn {
+
+namespace {
+
+bool fusable(const torch::optim::OptimizerParamGroup& group) {
+  const auto& options = static_cast<const torch::optim::AdamOptions&>(group.options());
+  if (options.amsgrad() || options.weight_decay() != 0) return false;
+  for (const auto& p : group.params()) {
+    if (!p.grad().defined()) continue;
+    const auto& g = p.grad();
+    if (!p.device().is_cpu() || p.scalar_type() != torch::kFloat || !p.is_contiguous() || g.is_sparse() ||
+        g.scalar_type() != torch::kFloat || !g.is_contiguous())
+      return false;
+  }
+  return true;
+}
+
+// The element-wise sequence of torch::optim::Adam::step (LibTorch 1.13), scalars in float as the
+// tensor kernels use them:
+//   m = m * b1 + (1 - b1) * g;  v = v * b2 + (1 - b2) * g * g;
+//   p = p - lr / (1 - b1^t) * m / (sqrt(v) / sqrt(1 - b2^t) + eps)
+void adam_update(float* p, const float* g, float* m, float* v, std::int64_t n, float b1, float one_minus_b1,
+                 float b2, float one_minus_b2, float inv_sqrt_bc2, float eps, float neg_step) {
+  for (std::int64_t i = 0; i < n; ++i) {
+    const float gi = g[i];
+    const float mi = m[i] * b1 + one_minus_b1 * gi;
+    const float vi = v[i] * b2 + one_minus_b2 * gi * gi;
+    m[i] = mi;
+    v[i] = vi;
+    const float denom = std::sqrt(vi) * inv_sqrt_bc2 + eps;
+    p[i] = p[i] + neg_step * (mi / denom);
+  }
+}
+
+}  // namespace
+
+torch::Tensor FusedAdam::step(LossClosure closure) {
+  for (const auto& group : param_groups_)
+    if (!fusable(group)) return torch::optim::Adam::step(std::move(closure));
+  torch::NoGradGuard no_grad;
+  torch::Tensor loss;
+  if (closure != nullptr) {
+    at::AutoGradMode enable_grad(true);
+    loss = closure();
+  }
+  for (auto& group : param_groups_) {
+    auto& options = static_cast<torch::optim::AdamOptions&>(group.options());
+    const double beta1 = std::get<0>(options.betas()), beta2 = std::get<1>(options.betas());
+    for (auto& p : group.params()) {
+      if (!p.grad().defined()) continue;
+      const auto key = c10::guts::to_string(p.unsafeGetTensorImpl());
+      auto it = state_.find(key);
+      if (it == state_.end()) {
+        auto fresh = std::make_unique<torch::optim::AdamParamState>();
+        fresh->step(0);
+        fresh->exp_avg(torch::zeros_like(p, torch::MemoryFormat::Preserve));
+        fresh->exp_avg_sq(torch::zeros_like(p, torch::MemoryFormat::Preserve));
+        it = state_.emplace(key, std::move(fresh)).first;
+      }
+      auto& state = static_cast<torch::optim::AdamParamState&>(*it->second);
+      state.step(state.step() + 1);
+      const double bias_correction1 = 1 - std::pow(beta1, state.step());
+      const double bias_correction2 = 1 - std::pow(beta2, state.step());
+      auto& m = state.exp_avg();
+      auto& v = state.exp_avg_sq();
+      TORCH_CHECK(m.is_contiguous() && v.is_contiguous(), "FusedAdam: optimiser state is not contiguous");
+      adam_update(p.data_ptr<float>(), p.grad().data_ptr<float>(), m.data_ptr<float>(), v.data_ptr<float>(), p.numel(),
+                  static_cast<float>(beta1), static_cast<float>(1 - beta1), static_cast<float>(beta2),
+                  static_cast<float>(1 - beta2), static_cast<float>(1.0 / std::sqrt(bias_correction2)),
+                  static_cast<float>(options.eps()), static_cast<float>(-options.lr() / bias_correction1));
+    }
+  }
+  return loss;
+}
+
+}  // namespace priorlab::nn
