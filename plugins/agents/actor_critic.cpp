@@ -234,10 +234,10 @@ Metrics ActorCritic::update() {
   auto& v_loss = l.v_loss;
   auto& actor_loss = l.actor_loss;
 
-  policy_opt_->zero_grad();
+  clear_grads(*policy_opt_);
   actor_loss.backward();
-  q_opt_->zero_grad();  // drops what the actor's backward left in the Q heads
-  v_opt_->zero_grad();
+  clear_grads(*q_opt_);  // drops what the actor's backward left in the Q heads
+  clear_grads(*v_opt_);
   (q_loss + v_loss).backward();
   policy_opt_->step();
   q_opt_->step();

@@ -15,6 +15,11 @@ std::unique_ptr<torch::optim::Adam> make_adam(const std::vector<torch::Tensor>& 
   return std::make_unique<nn::FusedAdam>(params, torch::optim::AdamOptions(lr).betas({beta1, 0.999}));
 }
 
+void clear_grads(torch::optim::Optimizer& optimiser) {
+  for (auto& group : optimiser.param_groups())
+    for (auto& p : group.params()) p.mutable_grad() = torch::Tensor();
+}
+
 RandomStreams::RandomStreams(std::uint64_t seed)
     : std_rng(seed), torch_gen(at::make_generator<at::CPUGeneratorImpl>(seed ^ 0x9e3779b97f4a7c15ULL)) {}
 

@@ -17,6 +17,12 @@ namespace priorlab::agents {
 
 std::unique_ptr<torch::optim::Adam> make_adam(const std::vector<torch::Tensor>& params, double lr, double beta1);
 
+// zero_grad that leaves no gradient at all rather than zeros: backward then hands its gradient
+// tensors over instead of adding them into zeroed ones (two passes over every parameter saved).
+// Only for parameters that every backward reaches: Adam skips one without a gradient, where
+// zero_grad would have stepped it with a zero gradient.
+void clear_grads(torch::optim::Optimizer& optimiser);
+
 // Random streams of one agent, saved and restored bit for bit.
 struct RandomStreams {
   explicit RandomStreams(std::uint64_t seed);

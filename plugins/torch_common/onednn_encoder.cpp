@@ -320,6 +320,16 @@ std::vector<Layer> layers_of(c10::IntArrayRef x_sizes, const std::vector<torch::
   return layers;
 }
 
+// ReLU's backward in place: the gradient where the layer's output was positive, else 0. Both are
+// dense (rows, channels) tensors this function owns; torch::threshold_backward made a new tensor
+// and was a tenth of the encoder's backward.
+void relu_backward_(torch::Tensor& grad, const torch::Tensor& output) {
+  float* g = grad.data_ptr<float>();
+  const float* y = output.data_ptr<float>();
+  const std::int64_t n = grad.numel();
+  for (std::int64_t i = 0; i < n; ++i) g[i] = y[i] > 0.0f ? g[i] : 0.0f;
+}
+
 struct ConvEncoderFunction : public torch::autograd::Function<ConvEncoderFunction> {
   // params as a TensorList: that is how the autograd machinery sees each one as an input.
   static torch::Tensor forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& x, at::TensorList param_list,
@@ -356,14 +366,15 @@ struct ConvEncoderFunction : public torch::autograd::Function<ConvEncoderFunctio
     const auto layers = layers_of(x_sizes, params, strides);
     const Layer& last = layers.back();
     // Global average pooling spreads each feature's gradient evenly over the last map.
-    auto grad = (grad_outputs[0].contiguous() / static_cast<double>(last.oh * last.ow))
-                    .unsqueeze(1)
-                    .expand({last.n, last.oh * last.ow, last.oc})
-                    .reshape({last.rows(), last.oc});
+    torch::Tensor grad = (grad_outputs[0].contiguous() / static_cast<double>(last.oh * last.ow))
+                             .unsqueeze(1)
+                             .expand({last.n, last.oh * last.ow, last.oc})
+                             .contiguous()
+                             .view({last.rows(), last.oc});
     torch::autograd::variable_list grads(params.size());
     for (std::size_t i = layers.size(); i-- > 0;) {
       const Layer& l = layers[i];
-      grad = torch::threshold_backward(grad, inputs[i + 1].view({l.rows(), l.oc}), 0.0);  // ReLU
+      relu_backward_(grad, inputs[i + 1]);
       torch::Tensor gw, gb;
       auto grad_input = backward_layer(l, inputs[i], patches[i], params[2 * i].contiguous(), grad, &gw, &gb);
       grads[2 * i] = gw;
