@@ -130,6 +130,26 @@ TEST_F(RunnerTest, QuickstartManifestValidatesAndPluginsAreListed) {
   EXPECT_TRUE(j["errors"].empty()) << j["errors"].dump();
 }
 
+TEST_F(RunnerTest, BenchUpdatePrintsTimesAndTheEncoderItRan) {
+  Result plugins = run("plugins --json");
+  json j = json::parse(plugins.output);
+  bool have = false;
+  for (const auto& c : j["components"]) have |= c["name"] == "actor_critic";
+  if (!have) GTEST_SKIP() << "needs the torch plugins";
+  Result r = run(R"(bench update --agent actor_critic --agent-config '{"warmup_steps": 40}' --env pendulum )"
+                 "--updates 4 --encoder torch --json");
+  ASSERT_EQ(r.code, 0) << r.output;
+  json out = json::parse(r.output.substr(r.output.rfind('{')));
+  EXPECT_EQ(out["encoder"], "torch");
+  EXPECT_EQ(out["updates"], 4);
+  EXPECT_GT(out["update_ms_min"].get<double>(), 0.0);
+  EXPECT_LE(out["update_ms_min"].get<double>(), out["update_ms_median"].get<double>());
+  EXPECT_LE(out["update_ms_min"].get<double>(), out["update_ms"].get<double>());
+  Result bad = run("bench update --agent actor_critic --env pendulum --encoder cudnn");
+  EXPECT_NE(bad.code, 0);
+  EXPECT_NE(bad.output.find("--encoder"), std::string::npos) << bad.output;
+}
+
 TEST_F(RunnerTest, EveryShippedManifestValidates) {
   int checked = 0;
   for (const auto& e : fs::recursive_directory_iterator(fs::path(PRIORLAB_TEST_SOURCE_DIR) / "experiments")) {
