@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <numeric>
 
@@ -168,14 +169,18 @@ TEST(Learning, GailReachesHalfTheExpertsImprovementOverRandom) {
   double expert = 0;
   const std::string demos = expert_demos(&expert);
   const double random = random_return(20);
-  World w(0);
+  // PRIORLAB_LEARNING_SEED reruns it with another seed (how stable the result is).
+  const char* seed_env = std::getenv("PRIORLAB_LEARNING_SEED");
+  const std::uint64_t seed = seed_env ? std::stoull(seed_env) : 0;
+  World w(seed);
   w.ctx.demonstrations = demos;
   Gail gail(nlohmann::json::object(), w.ctx);
-  auto returns = train(gail, 300000, 0);
+  auto returns = train(gail, 300000, seed);
   const double last = last_mean(returns), eval = evaluate(gail, 20);
   const double needed = random + 0.5 * (expert - random);
-  std::printf("[learning] GAIL: random %.1f, expert %.1f, needed %.1f; GAIL last 10 training episodes %.1f, "
-              "deterministic %.1f\n", random, expert, needed, last, eval);
+  std::printf("[learning] GAIL seed %llu: random %.1f, expert %.1f, needed %.1f; GAIL last 10 training episodes "
+              "%.1f, deterministic %.1f\n",
+              static_cast<unsigned long long>(seed), random, expert, needed, last, eval);
   EXPECT_GE(std::max(last, eval), needed);
 }
 
