@@ -6,6 +6,7 @@
 // Each test prints its numbers (docs/agents.md collects them).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -73,7 +74,9 @@ double evaluate(Agent& agent, int episodes, DemoWriter* writer = nullptr) {
     while (true) {
       agent.act(obs, ActMode::deterministic, a);
       ep.obs.insert(ep.obs.end(), reinterpret_cast<unsigned char*>(obs), reinterpret_cast<unsigned char*>(obs) + 12);
-      ep.actions.push_back(a[0]);
+      // Demonstration files hold actions in the environment's raw units (the demos stage writes
+      // raw_action of what the demonstrator chose); the agent's are normalised to [-1, 1].
+      ep.actions.push_back(raw_action(std::clamp(a[0], -1.0f, 1.0f), env.spec().action_low[0], env.spec().action_high[0]));
       ++ep.length;
       StepResult r = env.step(a, obs);
       total += r.reward;
