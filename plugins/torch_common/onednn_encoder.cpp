@@ -187,23 +187,30 @@ std::shared_ptr<Plan> plan_for(std::map<decltype(std::declval<Layer>().key()), s
   return slot;
 }
 
-// im2col of an NHWC activation with columns in the weights' own (c, kh, kw) order, so the OIHW
-// weight is the matmul's operand as it is (no permuted copy of it: that copy cost more than the
-// patches, which are half its size at batch 32).
+// Every (patch row, kh, kw) of a layer: f(patch, pixel) gets the offset of channel 0's entry in
+// the patch matrix (channel c at + c * k * k: columns are in the weights' own (c, kh, kw) order)
+// and of the input pixel's channel 0 in the NHWC activation (channel c at + c).
+template <class F>
+void for_each_window(const Layer& l, F f) {
+  std::int64_t patch = 0;
+  for (std::int64_t n = 0; n < l.n; ++n)
+    for (std::int64_t oy = 0; oy < l.oh; ++oy)
+      for (std::int64_t ox = 0; ox < l.ow; ++ox, patch += l.patch())
+        for (std::int64_t kh = 0; kh < l.k; ++kh)
+          for (std::int64_t kw = 0; kw < l.k; ++kw)
+            f(patch + kh * l.k + kw, ((n * l.ih + oy * l.stride + kh) * l.iw + ox * l.stride + kw) * l.ic);
+}
+
+// im2col, in the weights' order so the OIHW weight is the matmul's operand as it is (a permuted
+// copy of the weight cost more than the patches, which are half its size at batch 32).
 torch::Tensor im2col(const torch::Tensor& act, const Layer& l) {
   auto patches = torch::empty({l.rows(), l.patch()});
   const float* a = act.data_ptr<float>();
   float* p = patches.data_ptr<float>();
   const std::int64_t kk = l.k * l.k;
-  for (std::int64_t n = 0; n < l.n; ++n)
-    for (std::int64_t oy = 0; oy < l.oh; ++oy)
-      for (std::int64_t ox = 0; ox < l.ow; ++ox, p += l.patch())
-        for (std::int64_t kh = 0; kh < l.k; ++kh)
-          for (std::int64_t kw = 0; kw < l.k; ++kw) {
-            const float* src = a + ((n * l.ih + oy * l.stride + kh) * l.iw + ox * l.stride + kw) * l.ic;
-            float* dst = p + kh * l.k + kw;
-            for (std::int64_t c = 0; c < l.ic; ++c) dst[c * kk] = src[c];
-          }
+  for_each_window(l, [&](std::int64_t at, std::int64_t pixel) {
+    for (std::int64_t c = 0; c < l.ic; ++c) p[at + c * kk] = a[pixel + c];
+  });
   return patches;
 }
 
@@ -214,15 +221,9 @@ torch::Tensor col2im(const torch::Tensor& grad_patches, const Layer& l) {
   const float* p = grad_patches.data_ptr<float>();
   float* g = grad.data_ptr<float>();
   const std::int64_t kk = l.k * l.k;
-  for (std::int64_t n = 0; n < l.n; ++n)
-    for (std::int64_t oy = 0; oy < l.oh; ++oy)
-      for (std::int64_t ox = 0; ox < l.ow; ++ox, p += l.patch())
-        for (std::int64_t kh = 0; kh < l.k; ++kh)
-          for (std::int64_t kw = 0; kw < l.k; ++kw) {
-            float* dst = g + ((n * l.ih + oy * l.stride + kh) * l.iw + ox * l.stride + kw) * l.ic;
-            const float* src = p + kh * l.k + kw;
-            for (std::int64_t c = 0; c < l.ic; ++c) dst[c] += src[c * kk];
-          }
+  for_each_window(l, [&](std::int64_t at, std::int64_t pixel) {
+    for (std::int64_t c = 0; c < l.ic; ++c) g[pixel + c] += p[at + c * kk];
+  });
   return grad;
 }
 
