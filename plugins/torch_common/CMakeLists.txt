@@ -12,3 +12,6 @@ target_compile_options(priorlab_torch_common PUBLIC ${TORCH_CXX_FLAGS})
 # The fused Adam loop vectorises only with -O3 and without errno on sqrt; FP contraction stays
 # off so its results do not depend on whether the compiler found an FMA instruction.
 set_source_files_properties(fused_adam.cpp PROPERTIES COMPILE_OPTIONS "-O3;-fno-math-errno;-ffp-contract=off")
+# The encoder's ReLU backward is a compare-and-select, which GCC vectorises only when it may
+# assume comparisons raise no floating-point exception (nothing here reads the FP flags).
+set_source_files_properties(onednn_encoder.cpp PROPERTIES COMPILE_OPTIONS "-O3;-fno-trapping-math;-ffp-contract=off")

@@ -3,6 +3,8 @@
 #include <cmath>
 #include <cstdint>
 
+#include "vector_clones.h"
+
 namespace priorlab::nn {
 
 namespace {
@@ -24,6 +26,7 @@ bool fusable(const torch::optim::OptimizerParamGroup& group) {
 // tensor kernels use them:
 //   m = m * b1 + (1 - b1) * g;  v = v * b2 + (1 - b2) * g * g;
 //   p = p - lr / (1 - b1^t) * m / (sqrt(v) / sqrt(1 - b2^t) + eps)
+PRIORLAB_VECTOR_CLONES
 void adam_update(float* p, const float* g, float* m, float* v, std::int64_t n, float b1, float one_minus_b1,
                  float b2, float one_minus_b2, float inv_sqrt_bc2, float eps, float neg_step) {
   for (std::int64_t i = 0; i < n; ++i) {

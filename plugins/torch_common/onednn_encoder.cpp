@@ -9,8 +9,11 @@
 #include <stdexcept>
 #include <string>
 #include <tuple>
+#include <vector>
 
 #include <oneapi/dnnl/dnnl.hpp>
+
+#include "vector_clones.h"
 
 namespace priorlab::nn {
 
@@ -43,29 +46,27 @@ dnnl::stream& cpu_stream() {
 }
 
 // One layer's geometry. Activations are NHWC, i.e. a row-major (n * oh * ow, channels) matrix.
+// oh x ow is the part of the layer's output that the layer above reads, which can be less than
+// the whole map: a stride-2 k3 layer on a 12x12 map reads rows 0-10 only, so row 11 of its input
+// is never needed (the encoder's 80x80 input needs only 69x69: 80 -> 23 -> 11 -> 5 -> 2 instead
+// of 80 -> 26 -> 12 -> 5 -> 2, a fifth less work in the first two layers, same result).
+// ih x iw is the input as it is stored: the tensor's for the first layer, the cropped output of
+// the layer below for the others.
 struct Layer {
   std::int64_t n, ic, oc, k, stride, ih, iw, oh, ow;
   bool input_grad;  // the layer below needs d/d(input): false for the first layer
   std::int64_t rows() const { return n * oh * ow; }
   std::int64_t patch() const { return k * k * ic; }
-  auto key() const { return std::make_tuple(n, ic, oc, k, stride, ih, iw, input_grad); }
+  // Patch columns in the weights' own (c, kh, kw) order, so the OIHW weight is the matmul's
+  // operand as it is, when the patch matrix is the smaller of the two (the last layer: 128 rows
+  // against 256 weight rows at batch 32); else in (kh, kw, c) order, where one window row is one
+  // contiguous run of the NHWC input, and the weight is permuted to match.
+  bool weight_order() const { return rows() < oc; }
+  auto key() const { return std::make_tuple(n, ic, oc, k, stride, ih, iw, oh, ow, input_grad); }
 };
-
-// A conv kernel is slow at a tiny output (the last layer: 2x2 from 5x5; measured 0.8 ms forward
-// and 1.7 ms backward against 0.4 and 0.8 ms for the same arithmetic as im2col + matmul, batch 32,
-// one thread); im2col of a layer that small costs next to nothing.
-bool as_matmul(const Layer& l) { return l.oh * l.ow <= 4; }
-
-dnnl::memory::desc nhwc(std::int64_t n, std::int64_t c, std::int64_t h, std::int64_t w) {
-  return dnnl::memory::desc({n, c, h, w}, dt::f32, tag::nhwc);
-}
 
 dnnl::memory memory_of(const dnnl::memory::desc& md, const torch::Tensor& t) {
   return dnnl::memory(md, cpu_engine(), t.data_ptr());
-}
-
-torch::Tensor buffer_for(const dnnl::memory::desc& md) {
-  return torch::empty({static_cast<std::int64_t>(md.get_size() / sizeof(float))});
 }
 
 dnnl::primitive_attr relu_attr() {
@@ -76,67 +77,11 @@ dnnl::primitive_attr relu_attr() {
   return attr;
 }
 
-// A weight in the layout a primitive wants: the torch tensor itself when the layouts agree.
-struct WeightView {
-  torch::Tensor storage;
-  dnnl::memory memory;
-};
-
-WeightView reordered(const torch::Tensor& weight, const dnnl::memory::desc& user, const dnnl::memory::desc& wanted) {
-  dnnl::memory src = memory_of(user, weight);
-  if (wanted == user) return {weight, src};
-  WeightView out{buffer_for(wanted), {}};
-  out.memory = memory_of(wanted, out.storage);
-  dnnl::reorder(src, out.memory).execute(cpu_stream(), src, out.memory);
-  return out;
-}
-
-// oneDNN convolution primitives for a layer, NHWC in and out, created once per geometry.
-struct ConvPlan {
-  explicit ConvPlan(const Layer& l) : layer(l) {
-    const dims strides{l.stride, l.stride}, pad{0, 0};
-    src = nhwc(l.n, l.ic, l.ih, l.iw);
-    dst = nhwc(l.n, l.oc, l.oh, l.ow);
-    user_weights = dnnl::memory::desc({l.oc, l.ic, l.k, l.k}, dt::f32, tag::oihw);
-    bias = dnnl::memory::desc({l.oc}, dt::f32, tag::x);
-    const dnnl::memory::desc any_weights({l.oc, l.ic, l.k, l.k}, dt::f32, tag::any);
-    fwd_pd = dnnl::convolution_forward::primitive_desc(
-        dnnl::convolution_forward::desc(dnnl::prop_kind::forward_training, dnnl::algorithm::convolution_direct, src,
-                                        any_weights, bias, dst, strides, pad, pad),
-        relu_attr(), cpu_engine());
-    fwd = dnnl::convolution_forward(fwd_pd);
-  }
-  void make_backward() {
-    if (bwd_weights) return;
-    const Layer& l = layer;
-    const dims strides{l.stride, l.stride}, pad{0, 0};
-    const dnnl::memory::desc any_weights({l.oc, l.ic, l.k, l.k}, dt::f32, tag::any);
-    bwd_weights_pd = dnnl::convolution_backward_weights::primitive_desc(
-        dnnl::convolution_backward_weights::desc(dnnl::algorithm::convolution_direct, src, any_weights, bias, dst,
-                                                 strides, pad, pad),
-        cpu_engine(), fwd_pd);
-    if (l.input_grad) {
-      bwd_data_pd = dnnl::convolution_backward_data::primitive_desc(
-          dnnl::convolution_backward_data::desc(dnnl::algorithm::convolution_direct, src, any_weights, dst, strides,
-                                                pad, pad),
-          cpu_engine(), fwd_pd);
-      bwd_data = dnnl::convolution_backward_data(*bwd_data_pd);
-    }
-    bwd_weights = dnnl::convolution_backward_weights(*bwd_weights_pd);
-  }
-  Layer layer;
-  dnnl::memory::desc src, dst, user_weights, bias;
-  dnnl::convolution_forward::primitive_desc fwd_pd;
-  dnnl::convolution_forward fwd;
-  std::optional<dnnl::convolution_backward_weights::primitive_desc> bwd_weights_pd;
-  std::optional<dnnl::convolution_backward_weights> bwd_weights;
-  std::optional<dnnl::convolution_backward_data::primitive_desc> bwd_data_pd;
-  std::optional<dnnl::convolution_backward_data> bwd_data;
-};
-
-// The same layer as im2col + matmul: patches P (rows, ic*k*k) with columns ordered (c, kh, kw),
-// weights W (oc, ic*k*k) in that order, i.e. the OIHW tensor itself. Forward Y = relu(P W^T + b); backward dW = dY^T P,
-// dP = dY W.
+// A layer as im2col + matmul: patches P (rows, k*k*ic), weights W (oc, k*k*ic) with columns in
+// the same order. Forward Y = relu(P W^T + b); backward dW = dY^T P, dP = dY W. oneDNN's direct
+// convolutions on these shapes ran at 45-190 GFLOP/s against 150-200 for the same arithmetic as
+// matmuls (batch 32, one thread), and im2col/col2im in (kh, kw, c) order are a few contiguous
+// copies (0.04-0.2 ms a layer).
 struct MatmulPlan {
   explicit MatmulPlan(const Layer& l) : layer(l) {
     const std::int64_t m = l.rows(), kd = l.patch(), oc = l.oc;
@@ -168,7 +113,6 @@ struct MatmulPlan {
 
 struct Plans {
   std::mutex mutex;
-  std::map<decltype(std::declval<Layer>().key()), std::shared_ptr<ConvPlan>> conv;
   std::map<decltype(std::declval<Layer>().key()), std::shared_ptr<MatmulPlan>> matmul;
 };
 
@@ -177,127 +121,140 @@ Plans& plans() {
   return p;
 }
 
-template <class Plan>
-std::shared_ptr<Plan> plan_for(std::map<decltype(std::declval<Layer>().key()), std::shared_ptr<Plan>>& cache,
-                               const Layer& l, bool backward) {
+std::shared_ptr<MatmulPlan> plan_for(const Layer& l, bool backward) {
   std::lock_guard<std::mutex> lock(plans().mutex);
-  auto& slot = cache[l.key()];
-  if (!slot) slot = std::make_shared<Plan>(l);
+  auto& slot = plans().matmul[l.key()];
+  if (!slot) slot = std::make_shared<MatmulPlan>(l);
   if (backward) slot->make_backward();
   return slot;
 }
 
-// Every (patch row, kh, kw) of a layer: f(patch, pixel) gets the offset of channel 0's entry in
-// the patch matrix (channel c at + c * k * k: columns are in the weights' own (c, kh, kw) order)
-// and of the input pixel's channel 0 in the NHWC activation (channel c at + c).
+// Every window row (patch, kh) of a layer: f(at, pixel, kh) with `at` the row's offset in a
+// (kh, kw, c)-ordered patch matrix (the patch's start + kh * k * ic) and `pixel` the offset of its
+// first input pixel's channel 0 in the NHWC input. The row is k * ic consecutive values in both.
 template <class F>
-void for_each_window(const Layer& l, F f) {
-  std::int64_t patch = 0;
+void for_each_window_row(const Layer& l, F f) {
+  std::int64_t at = 0;
+  const std::int64_t run = l.k * l.ic;
   for (std::int64_t n = 0; n < l.n; ++n)
     for (std::int64_t oy = 0; oy < l.oh; ++oy)
-      for (std::int64_t ox = 0; ox < l.ow; ++ox, patch += l.patch())
-        for (std::int64_t kh = 0; kh < l.k; ++kh)
-          for (std::int64_t kw = 0; kw < l.k; ++kw)
-            f(patch + kh * l.k + kw, ((n * l.ih + oy * l.stride + kh) * l.iw + ox * l.stride + kw) * l.ic);
+      for (std::int64_t ox = 0; ox < l.ow; ++ox)
+        for (std::int64_t kh = 0; kh < l.k; ++kh, at += run)
+          f(at, ((n * l.ih + oy * l.stride + kh) * l.iw + ox * l.stride) * l.ic, kh);
 }
 
-// im2col, in the weights' order so the OIHW weight is the matmul's operand as it is (a permuted
-// copy of the weight cost more than the patches, which are half its size at batch 32).
+// Where entry (kh, kw, c) of a patch row lands in the weights' (c, kh, kw) column order.
+std::int64_t weight_column(const Layer& l, std::int64_t kh, std::int64_t kw, std::int64_t c) {
+  return (c * l.k + kh) * l.k + kw;
+}
+
 torch::Tensor im2col(const torch::Tensor& act, const Layer& l) {
   auto patches = torch::empty({l.rows(), l.patch()});
   const float* a = act.data_ptr<float>();
   float* p = patches.data_ptr<float>();
-  const std::int64_t kk = l.k * l.k;
-  for_each_window(l, [&](std::int64_t at, std::int64_t pixel) {
-    for (std::int64_t c = 0; c < l.ic; ++c) p[at + c * kk] = a[pixel + c];
+  const std::int64_t run = l.k * l.ic;
+  if (!l.weight_order()) {
+    for_each_window_row(l, [&](std::int64_t at, std::int64_t pixel, std::int64_t) {
+      std::memcpy(p + at, a + pixel, sizeof(float) * run);
+    });
+    return patches;
+  }
+  for_each_window_row(l, [&](std::int64_t at, std::int64_t pixel, std::int64_t kh) {
+    float* row = p + (at - kh * run);  // the patch's first column
+    for (std::int64_t kw = 0; kw < l.k; ++kw)
+      for (std::int64_t c = 0; c < l.ic; ++c) row[weight_column(l, kh, kw, c)] = a[pixel + kw * l.ic + c];
   });
   return patches;
 }
 
-// col2im: every patch entry adds into the input pixel it was read from (pixels overlap when the
+PRIORLAB_VECTOR_CLONES
+void add_into(float* __restrict to, const float* __restrict from, std::int64_t n) {
+  for (std::int64_t j = 0; j < n; ++j) to[j] += from[j];
+}
+
+// col2im: every patch entry adds into the input pixel it was read from (windows overlap when the
 // stride is below the kernel size).
 torch::Tensor col2im(const torch::Tensor& grad_patches, const Layer& l) {
   auto grad = torch::zeros({l.n, l.ih, l.iw, l.ic});
   const float* p = grad_patches.data_ptr<float>();
   float* g = grad.data_ptr<float>();
-  const std::int64_t kk = l.k * l.k;
-  for_each_window(l, [&](std::int64_t at, std::int64_t pixel) {
-    for (std::int64_t c = 0; c < l.ic; ++c) g[pixel + c] += p[at + c * kk];
+  const std::int64_t run = l.k * l.ic;
+  if (!l.weight_order()) {
+    for_each_window_row(l, [&](std::int64_t at, std::int64_t pixel, std::int64_t) {
+      add_into(g + pixel, p + at, run);
+    });
+    return grad;
+  }
+  for_each_window_row(l, [&](std::int64_t at, std::int64_t pixel, std::int64_t kh) {
+    const float* row = p + (at - kh * run);
+    for (std::int64_t kw = 0; kw < l.k; ++kw)
+      for (std::int64_t c = 0; c < l.ic; ++c) g[pixel + kw * l.ic + c] += row[weight_column(l, kh, kw, c)];
   });
   return grad;
 }
 
-torch::Tensor forward_layer(const Layer& l, const torch::Tensor& input, const torch::Tensor& weight,
-                            const torch::Tensor& bias, torch::Tensor* patches_out) {
+// The weight as the (oc, k*k*ic) matrix whose columns match the layer's patch order, and the
+// gradient of that matrix back in the OIHW shape of the parameter.
+torch::Tensor weight_matrix(const torch::Tensor& weight, const Layer& l) {
+  if (l.weight_order()) return weight.contiguous().view({l.oc, l.patch()});
+  return weight.permute({0, 2, 3, 1}).contiguous().view({l.oc, l.patch()});
+}
+
+torch::Tensor weight_gradient(const torch::Tensor& grad_matrix, const Layer& l) {
+  if (l.weight_order()) return grad_matrix.view({l.oc, l.ic, l.k, l.k});
+  return grad_matrix.view({l.oc, l.k, l.k, l.ic}).permute({0, 3, 1, 2}).contiguous();
+}
+
+// The first layer's patches of the last input tensor seen. In one update the policy, both Q
+// networks and V read the same observation batch s, and its im2col (5.5 MB at batch 32, a third
+// of the encoder's copying) is the same for all four. A hit needs the same tensor at the same
+// version (no write since) and the same geometry; the entry holds the tensor, so its memory
+// cannot be reused by another while it is cached. Patches are never written after im2col.
+struct FirstLayerPatches {
+  torch::Tensor input, patches;
+  std::int64_t version = -1;
+  decltype(std::declval<Layer>().key()) key;
+};
+
+torch::Tensor first_layer_patches(const torch::Tensor& x, const Layer& l) {
+  thread_local FirstLayerPatches cache;
+  if (cache.input.defined() && cache.input.is_same(x) && cache.version == x._version() && cache.key == l.key())
+    return cache.patches;
+  // NHWC: a channels-last tensor already is; anything else is copied once.
+  cache = {x, im2col(x.contiguous(at::MemoryFormat::ChannelsLast), l), x._version(), l.key()};
+  return cache.patches;
+}
+
+// Y = relu(P W^T + b) for one layer, from its patches P.
+torch::Tensor forward_layer(const Layer& l, const torch::Tensor& patches, const torch::Tensor& w,
+                            const torch::Tensor& bias) {
   auto out = torch::empty({l.rows(), l.oc});
-  auto& stream = cpu_stream();
-  if (as_matmul(l)) {
-    auto plan = plan_for(plans().matmul, l, false);
-    auto patches = im2col(input, l);
-    auto w = weight.view({l.oc, l.patch()});
-    plan->fwd.execute(stream, {{DNNL_ARG_SRC, memory_of(plan->patches, patches)},
-                               {DNNL_ARG_WEIGHTS, memory_of(plan->weights_t, w)},
-                               {DNNL_ARG_BIAS, memory_of(plan->bias, bias)},
-                               {DNNL_ARG_DST, memory_of(plan->out, out)}});
-    *patches_out = patches;
-  } else {
-    auto plan = plan_for(plans().conv, l, false);
-    WeightView w = reordered(weight, plan->user_weights, plan->fwd_pd.weights_desc());
-    plan->fwd.execute(stream, {{DNNL_ARG_SRC, memory_of(plan->src, input)},
-                               {DNNL_ARG_WEIGHTS, w.memory},
-                               {DNNL_ARG_BIAS, memory_of(plan->bias, bias)},
-                               {DNNL_ARG_DST, memory_of(plan->dst, out)}});
-  }
+  auto plan = plan_for(l, false);
+  plan->fwd.execute(cpu_stream(), {{DNNL_ARG_SRC, memory_of(plan->patches, patches)},
+                                   {DNNL_ARG_WEIGHTS, memory_of(plan->weights_t, w)},
+                                   {DNNL_ARG_BIAS, memory_of(plan->bias, bias)},
+                                   {DNNL_ARG_DST, memory_of(plan->out, out)}});
   return out;
 }
 
-// grad: d/d(output) after the ReLU mask, (rows, oc). Writes the weight and bias gradients;
-// returns d/d(input) as an NHWC (n, ih, iw, ic) tensor when the layer has an input gradient.
-torch::Tensor backward_layer(const Layer& l, const torch::Tensor& input, const torch::Tensor& patches,
-                             const torch::Tensor& weight, const torch::Tensor& grad, torch::Tensor* grad_weight,
-                             torch::Tensor* grad_bias) {
+// grad: d/d(output) after the ReLU mask, (rows, oc); w: the layer's weight matrix. Writes the
+// weight gradient; returns d/d(input) as an NHWC (n, ih, iw, ic) tensor when the layer
+// has an input gradient.
+torch::Tensor backward_layer(const Layer& l, const torch::Tensor& patches, const torch::Tensor& w,
+                             const torch::Tensor& grad, torch::Tensor* grad_weight) {
   auto& stream = cpu_stream();
-  torch::Tensor grad_input;
-  if (as_matmul(l)) {
-    *grad_bias = grad.sum(0);
-    auto plan = plan_for(plans().matmul, l, true);
-    auto gw = torch::empty({l.oc, l.patch()});
-    plan->bwd_weights->execute(stream, {{DNNL_ARG_SRC, memory_of(plan->grad_t, grad)},
-                                        {DNNL_ARG_WEIGHTS, memory_of(plan->patches, patches)},
-                                        {DNNL_ARG_DST, memory_of(plan->grad_weights, gw)}});
-    *grad_weight = gw.view({l.oc, l.ic, l.k, l.k});
-    if (l.input_grad) {
-      auto w = weight.view({l.oc, l.patch()});
-      auto gp = torch::empty({l.rows(), l.patch()});
-      plan->bwd_data->execute(stream, {{DNNL_ARG_SRC, memory_of(plan->grad, grad)},
-                                       {DNNL_ARG_WEIGHTS, memory_of(plan->weights, w)},
-                                       {DNNL_ARG_DST, memory_of(plan->patches, gp)}});
-      grad_input = col2im(gp, l);
-    }
-  } else {
-    auto plan = plan_for(plans().conv, l, true);
-    const auto wanted = plan->bwd_weights_pd->diff_weights_desc();
-    *grad_weight = torch::empty({l.oc, l.ic, l.k, l.k});
-    *grad_bias = torch::empty({l.oc});
-    torch::Tensor gw_buffer = wanted == plan->user_weights ? *grad_weight : buffer_for(wanted);
-    dnnl::memory gw = memory_of(wanted, gw_buffer);
-    plan->bwd_weights->execute(stream, {{DNNL_ARG_SRC, memory_of(plan->src, input)},
-                                        {DNNL_ARG_DIFF_DST, memory_of(plan->dst, grad)},
-                                        {DNNL_ARG_DIFF_WEIGHTS, gw},
-                                        {DNNL_ARG_DIFF_BIAS, memory_of(plan->bias, *grad_bias)}});
-    if (!(wanted == plan->user_weights)) {
-      dnnl::memory user = memory_of(plan->user_weights, *grad_weight);
-      dnnl::reorder(gw, user).execute(stream, gw, user);
-    }
-    if (l.input_grad) {
-      WeightView w = reordered(weight, plan->user_weights, plan->bwd_data_pd->weights_desc());
-      grad_input = torch::empty({l.n, l.ih, l.iw, l.ic});
-      plan->bwd_data->execute(stream, {{DNNL_ARG_DIFF_DST, memory_of(plan->dst, grad)},
-                                       {DNNL_ARG_WEIGHTS, w.memory},
-                                       {DNNL_ARG_DIFF_SRC, memory_of(plan->src, grad_input)}});
-    }
-  }
-  return grad_input;
+  auto plan = plan_for(l, true);
+  auto gw = torch::empty({l.oc, l.patch()});
+  plan->bwd_weights->execute(stream, {{DNNL_ARG_SRC, memory_of(plan->grad_t, grad)},
+                                      {DNNL_ARG_WEIGHTS, memory_of(plan->patches, patches)},
+                                      {DNNL_ARG_DST, memory_of(plan->grad_weights, gw)}});
+  *grad_weight = weight_gradient(gw, l);
+  if (!l.input_grad) return {};
+  auto gp = torch::empty({l.rows(), l.patch()});
+  plan->bwd_data->execute(stream, {{DNNL_ARG_SRC, memory_of(plan->grad, grad)},
+                                   {DNNL_ARG_WEIGHTS, memory_of(plan->weights, w)},
+                                   {DNNL_ARG_DST, memory_of(plan->patches, gp)}});
+  return col2im(gp, l);
 }
 
 std::vector<Layer> layers_of(c10::IntArrayRef x_sizes, const std::vector<torch::Tensor>& params,
@@ -318,17 +275,40 @@ std::vector<Layer> layers_of(c10::IntArrayRef x_sizes, const std::vector<torch::
     h = l.oh;
     w = l.ow;
   }
+  // From the top down: each layer computes only what the layer above reads, and that layer's
+  // input is then exactly that crop.
+  for (std::size_t i = layers.size() - 1; i > 0; --i) {
+    Layer &above = layers[i], &below = layers[i - 1];
+    below.oh = above.ih = (above.oh - 1) * above.stride + above.k;
+    below.ow = above.iw = (above.ow - 1) * above.stride + above.k;
+  }
   return layers;
 }
 
-// ReLU's backward in place: the gradient where the layer's output was positive, else 0. Both are
-// dense (rows, channels) tensors this function owns; torch::threshold_backward made a new tensor
-// and was a tenth of the encoder's backward.
-void relu_backward_(torch::Tensor& grad, const torch::Tensor& output) {
-  float* g = grad.data_ptr<float>();
-  const float* y = output.data_ptr<float>();
-  const std::int64_t n = grad.numel();
-  for (std::int64_t i = 0; i < n; ++i) g[i] = y[i] > 0.0f ? g[i] : 0.0f;
+// ReLU's backward in place (the gradient where the layer's output was positive, else 0) and the
+// bias gradient (the column sums of the result) in one pass over the dense (rows, channels)
+// tensors. The sums run in double: a float sum down 17,000 rows (the first layer at batch 32)
+// drifts by 1e-4 of its size (the torch path's does), this one by about 1e-7.
+PRIORLAB_VECTOR_CLONES
+void relu_backward_and_sums(float* __restrict g, const float* __restrict y, std::int64_t rows, std::int64_t cols,
+                            double* __restrict sums) {
+  for (std::int64_t c = 0; c < cols; ++c) sums[c] = 0.0;
+  for (std::int64_t r = 0; r < rows; ++r, g += cols, y += cols)
+    for (std::int64_t c = 0; c < cols; ++c) {
+      const float gc = g[c], v = y[c] > 0.0f ? gc : 0.0f;
+      g[c] = v;
+      sums[c] += static_cast<double>(v);
+    }
+}
+
+// Masks `grad` (rows, oc) in place and returns the bias gradient.
+torch::Tensor relu_backward_(torch::Tensor& grad, const torch::Tensor& output) {
+  const std::int64_t rows = grad.size(0), cols = grad.size(1);
+  std::vector<double> sums(static_cast<std::size_t>(cols));
+  relu_backward_and_sums(grad.data_ptr<float>(), output.data_ptr<float>(), rows, cols, sums.data());
+  auto bias = torch::empty({cols});
+  for (std::int64_t c = 0; c < cols; ++c) bias.data_ptr<float>()[c] = static_cast<float>(sums[c]);
+  return bias;
 }
 
 struct ConvEncoderFunction : public torch::autograd::Function<ConvEncoderFunction> {
@@ -337,21 +317,19 @@ struct ConvEncoderFunction : public torch::autograd::Function<ConvEncoderFunctio
                                const std::vector<std::int64_t>& strides) {
     const std::vector<torch::Tensor> params = param_list.vec();
     const auto layers = layers_of(x.sizes(), params, strides);
-    // NHWC: a channels-last tensor already is; anything else is copied once. inputs[i] is layer
-    // i's input, inputs[i + 1] its output (after the ReLU); patches[i] its im2col matrix (matmul
-    // layers) or an empty tensor.
-    std::vector<torch::Tensor> inputs{x.contiguous(at::MemoryFormat::ChannelsLast)}, patches;
+    // Layer i's patch matrix, weight matrix and output (after the ReLU, NHWC).
+    std::vector<torch::Tensor> patches, weights, outputs;
     for (std::size_t i = 0; i < layers.size(); ++i) {
-      torch::Tensor p;
-      auto w = params[2 * i].contiguous(), b = params[2 * i + 1].contiguous();
-      inputs.push_back(forward_layer(layers[i], inputs.back(), w, b, &p));
-      patches.push_back(p.defined() ? p : torch::empty({0}));
+      patches.push_back(i == 0 ? first_layer_patches(x, layers[0]) : im2col(outputs.back(), layers[i]));
+      weights.push_back(weight_matrix(params[2 * i], layers[i]));
+      outputs.push_back(forward_layer(layers[i], patches.back(), weights.back(), params[2 * i + 1].contiguous()));
     }
     const Layer& last = layers.back();
-    const torch::Tensor act = inputs.back();
+    const torch::Tensor act = outputs.back();
     ctx->save_for_backward(params);
-    ctx->saved_data["inputs"] = inputs;
+    ctx->saved_data["outputs"] = outputs;
     ctx->saved_data["patches"] = patches;
+    ctx->saved_data["weights"] = weights;
     ctx->saved_data["strides"] = strides;
     ctx->saved_data["x_sizes"] = x.sizes().vec();
     return act.view({last.n, last.oh * last.ow, last.oc}).mean(1);
@@ -360,8 +338,9 @@ struct ConvEncoderFunction : public torch::autograd::Function<ConvEncoderFunctio
   static torch::autograd::variable_list backward(torch::autograd::AutogradContext* ctx,
                                                  torch::autograd::variable_list grad_outputs) {
     const auto params = ctx->get_saved_variables();
-    const auto inputs = ctx->saved_data["inputs"].toTensorVector();
+    const auto outputs = ctx->saved_data["outputs"].toTensorVector();
     const auto patches = ctx->saved_data["patches"].toTensorVector();
+    const auto weights = ctx->saved_data["weights"].toTensorVector();
     const auto strides = ctx->saved_data["strides"].toIntVector();
     const auto x_sizes = ctx->saved_data["x_sizes"].toIntVector();
     const auto layers = layers_of(x_sizes, params, strides);
@@ -375,9 +354,8 @@ struct ConvEncoderFunction : public torch::autograd::Function<ConvEncoderFunctio
     torch::autograd::variable_list grads(params.size());
     for (std::size_t i = layers.size(); i-- > 0;) {
       const Layer& l = layers[i];
-      relu_backward_(grad, inputs[i + 1]);
-      torch::Tensor gw, gb;
-      auto grad_input = backward_layer(l, inputs[i], patches[i], params[2 * i].contiguous(), grad, &gw, &gb);
+      torch::Tensor gw, gb = relu_backward_(grad, outputs[i]);
+      auto grad_input = backward_layer(l, patches[i], weights[i], grad, &gw);
       grads[2 * i] = gw;
       grads[2 * i + 1] = gb;
       if (i > 0) grad = grad_input.view({layers[i - 1].rows(), layers[i - 1].oc});

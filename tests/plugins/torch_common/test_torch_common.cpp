@@ -138,17 +138,23 @@ TEST(OneDnnEncoder, AgreesWithTheTorchPathInFeaturesAndEveryGradient) {
     for (bool channels_last : {true, false}) {
       auto x = torch::rand({n, 9, 80, 80});
       if (channels_last) x = x.contiguous(at::MemoryFormat::ChannelsLast);
-      auto ref = run_encoder(encoder, x, EncoderBackend::torch);
+      // The reference is the torch path in double precision: the float torch path itself is off
+      // by up to 1e-4 of a gradient's size at batch 32 (a float sum over 17,000 positions), ours
+      // by about 1e-5.
+      encoder->to(torch::kDouble);
+      auto ref = run_encoder(encoder, x.to(torch::kDouble), EncoderBackend::torch);
+      encoder->to(torch::kFloat);
       auto ours = run_encoder(encoder, x, EncoderBackend::onednn);
       SCOPED_TRACE("batch " + std::to_string(n) + (channels_last ? " channels-last" : " NCHW"));
       EXPECT_GT(ref.features.abs().max().item<double>(), 1e-3);  // not all ReLUs dead
-      EXPECT_TRUE(torch::allclose(ours.features, ref.features, 1e-4, 1e-5))
-          << (ours.features - ref.features).abs().max().item<double>();
+      EXPECT_LT((ours.features.to(torch::kDouble) - ref.features).abs().max().item<double>(),
+                2e-5 * ref.features.abs().max().item<double>());
       ASSERT_EQ(ours.grads.size(), 8u);
       for (std::size_t i = 0; i < ref.grads.size(); ++i) {
         const double scale = ref.grads[i].abs().max().item<double>();
         EXPECT_GT(scale, 0.0) << "parameter " << i;
-        EXPECT_LT((ours.grads[i] - ref.grads[i]).abs().max().item<double>(), 1e-4 * scale + 1e-7) << "parameter " << i;
+        EXPECT_LT((ours.grads[i].to(torch::kDouble) - ref.grads[i]).abs().max().item<double>(), 5e-5 * scale)
+            << "parameter " << i;
       }
     }
   }
@@ -164,6 +170,27 @@ TEST(OneDnnEncoder, IsDeterministicAndWorksWithoutGradients) {
   for (std::size_t i = 0; i < a.grads.size(); ++i) EXPECT_TRUE(torch::equal(a.grads[i], b.grads[i])) << i;
   torch::NoGradGuard no_grad;
   EXPECT_TRUE(torch::equal(encoder->forward(x), a.features));
+}
+
+// The first layer's patches are kept for the last input tensor: a write to that tensor, or
+// another tensor, must not be answered from them.
+TEST(OneDnnEncoder, ReusesFirstLayerPatchesOnlyForTheSameUnchangedInput) {
+  configure_threads(1);
+  torch::manual_seed(6);
+  Encoder encoder(image_layout());
+  torch::NoGradGuard no_grad;
+  auto x = torch::rand({3, 9, 80, 80}).contiguous(at::MemoryFormat::ChannelsLast);
+  auto first = encoder->forward(x);
+  EXPECT_TRUE(torch::equal(encoder->forward(x), first));
+  x.mul_(0.5);  // same tensor, new values
+  auto halved = encoder->forward(x);
+  EXPECT_TRUE(torch::equal(halved, encoder->forward(x.clone())));
+  EXPECT_FALSE(torch::allclose(halved, first));
+  auto other = torch::rand({3, 9, 80, 80}).contiguous(at::MemoryFormat::ChannelsLast);
+  set_encoder_backend(EncoderBackend::torch);
+  auto reference = encoder->forward(other);
+  set_encoder_backend(EncoderBackend::onednn);
+  EXPECT_TRUE(torch::allclose(encoder->forward(other), reference, 1e-4, 1e-5));
 }
 
 TEST(OneDnnEncoder, RejectsWhatItCannotDo) {
