@@ -1,6 +1,5 @@
 #include "replay.h"
 
-#include <array>
 #include <cstring>
 #include <fstream>
 #include <stdexcept>
@@ -115,31 +114,6 @@ void ReplayBuffer::join(const std::int64_t* ids, unsigned char* out) const {
   for (int k = 0; k < k_; ++k) std::memcpy(out + k * frame_bytes_, frame(ids[k]), frame_bytes_);
 }
 
-namespace {
-// byte -> byte / 255 as float division rounds it: a table lookup per pixel instead of a
-// conversion pass and a division pass over the batch.
-const std::array<float, 256>& unit_scale() {
-  static const std::array<float, 256> table = [] {
-    std::array<float, 256> t{};
-    for (int i = 0; i < 256; ++i) t[i] = static_cast<float>(i) / 255.0f;
-    return t;
-  }();
-  return table;
-}
-}  // namespace
-
-void ReplayBuffer::join_float(const std::int64_t* ids, float* out) const {
-  const auto& scale = unit_scale();
-  const std::int64_t channels = static_cast<std::int64_t>(k_) * frame_channels_, pixels = h_ * w_;
-  // Pixel by pixel, so the 14 MB of floats of a batch are written in order (channel by channel
-  // was a strided store per value, twice as slow).
-  std::vector<const unsigned char*> planes(static_cast<std::size_t>(channels));
-  for (int k = 0; k < k_; ++k)
-    for (int c = 0; c < frame_channels_; ++c) planes[k * frame_channels_ + c] = frame(ids[k]) + c * pixels;
-  for (std::int64_t p = 0; p < pixels; ++p, out += channels)
-    for (std::int64_t j = 0; j < channels; ++j) out[j] = scale[planes[j][p]];
-}
-
 void ReplayBuffer::to_env_layout(const std::int64_t* ids, unsigned char* out) const {
   if (!image_) {
     std::memcpy(out, frame(ids[0]), frame_bytes_);
@@ -164,18 +138,18 @@ ReplayBatch ReplayBuffer::make_batch(int batch_size) const {
   auto f32 = torch::TensorOptions().dtype(torch::kFloat32);
   const std::int64_t n = batch_size;
   if (image_) {
+    // The stored bytes, NCHW: a stack's K planar frames one after the other, copied as they are.
+    // The encoders read uint8 as value / 255 (torch_common/networks.h); converting here wrote 14 MB
+    // of floats per batch that the first layer then read back (about 3 ms of a 35 ms update).
     const std::int64_t c = static_cast<std::int64_t>(k_) * frame_channels_;
-    // Channels-last floats for the convolutions: oneDNN runs the encoder's forward and backward
-    // about 20% faster on NHWC input than on NCHW (measured: 9.8 vs 12.5 ms per pass at batch 32).
-    b.obs = torch::empty({n, c, h_, w_}, f32.memory_format(torch::MemoryFormat::ChannelsLast));
-    b.next_obs = torch::empty({n, c, h_, w_}, f32.memory_format(torch::MemoryFormat::ChannelsLast));
+    b.obs_raw = torch::empty({n, c, h_, w_}, torch::TensorOptions().dtype(torch::kUInt8));
   } else {
     const std::int64_t d = static_cast<std::int64_t>(obs_bytes_ / sizeof(float));
     b.obs_raw = torch::empty({n, d}, f32);
-    b.next_raw = torch::empty_like(b.obs_raw);
-    b.obs = b.obs_raw;
-    b.next_obs = b.next_raw;
   }
+  b.next_raw = torch::empty_like(b.obs_raw);
+  b.obs = b.obs_raw;
+  b.next_obs = b.next_raw;
   b.action = torch::empty({n, action_dim_}, f32);
   b.reward = torch::empty({n}, f32);
   b.terminated = torch::empty({n}, f32);
@@ -197,11 +171,8 @@ void ReplayBuffer::sample(std::mt19937_64& rng, ReplayBatch& batch) const {
 
 void ReplayBuffer::gather(const std::vector<long>& index, ReplayBatch& batch) const {
   const std::size_t stack = frame_bytes_ * k_;
-  auto* obs = image_ ? nullptr : static_cast<unsigned char*>(batch.obs_raw.data_ptr());
-  auto* next = image_ ? nullptr : static_cast<unsigned char*>(batch.next_raw.data_ptr());
-  // Images go straight into the channels-last float batch (NHWC in memory).
-  float* obs_f = image_ ? batch.obs.data_ptr<float>() : nullptr;
-  float* next_f = image_ ? batch.next_obs.data_ptr<float>() : nullptr;
+  auto* obs = static_cast<unsigned char*>(batch.obs_raw.data_ptr());
+  auto* next = static_cast<unsigned char*>(batch.next_raw.data_ptr());
   float* action = batch.action.data_ptr<float>();
   float* reward = batch.reward.data_ptr<float>();
   float* term = batch.terminated.data_ptr<float>();
@@ -209,13 +180,8 @@ void ReplayBuffer::gather(const std::vector<long>& index, ReplayBatch& batch) co
   for (std::size_t j = 0; j < index.size(); ++j) {
     const long at = slot(index[j]);
     const std::int64_t* ids = &ids_[static_cast<std::size_t>(at) * 2 * k_];
-    if (image_) {
-      join_float(ids, obs_f + j * stack);
-      join_float(ids + k_, next_f + j * stack);
-    } else {
-      join(ids, obs + j * stack);
-      join(ids + k_, next + j * stack);
-    }
+    join(ids, obs + j * stack);
+    join(ids + k_, next + j * stack);
     std::memcpy(action + j * action_dim_, &action_[at * action_dim_], sizeof(float) * action_dim_);
     reward[j] = reward_[at];
     term[j] = (flags_[at] & 1) ? 1.0f : 0.0f;

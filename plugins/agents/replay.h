@@ -25,8 +25,8 @@ namespace priorlab::agents {
 
 // Preallocated batch tensors; the gather writes into them, nothing else is allocated per batch.
 struct ReplayBatch {
-  torch::Tensor obs_raw, next_raw;  // vectors: float (B, d); images: unused (gathered into obs)
-  torch::Tensor obs, next_obs;      // network input: float, images / 255
+  torch::Tensor obs_raw, next_raw;  // the stored bytes: float (B, d) vectors, uint8 (B, C, H, W) images
+  torch::Tensor obs, next_obs;      // network input: the same tensors (encoders read uint8 as / 255)
   torch::Tensor action;             // (B, A)
   torch::Tensor reward;             // (B)
   torch::Tensor terminated;         // (B) 1 for terminal transitions (no bootstrap)
@@ -74,7 +74,6 @@ class ReplayBuffer {
   bool frame_equals(std::int64_t id, const unsigned char* obs, int k) const;
   const unsigned char* frame(std::int64_t id) const { return &frames_[(id % frame_capacity_) * frame_bytes_]; }
   void join(const std::int64_t* ids, unsigned char* out) const;   // network layout
-  void join_float(const std::int64_t* ids, float* out) const;      // images: NHWC floats / 255
   void to_env_layout(const std::int64_t* ids, unsigned char* out) const;
 
   EnvSpec spec_;

@@ -29,12 +29,14 @@ std::int64_t stride(const torch::nn::Conv2d& conv) { return (*conv->options.stri
 
 torch::Tensor EncoderImpl::forward(const torch::Tensor& x) {
   if (!image_) return torch::relu(l2_(torch::relu(l1_(x))));
-  if (x.device().is_cpu() && x.scalar_type() == torch::kFloat && !x.requires_grad() &&
+  const bool bytes = x.scalar_type() == torch::kUInt8;
+  if (x.device().is_cpu() && (bytes || x.scalar_type() == torch::kFloat) && !x.requires_grad() &&
       encoder_backend() == EncoderBackend::onednn)
     return onednn_conv_encoder(x, {c1_->weight, c1_->bias, c2_->weight, c2_->bias, c3_->weight, c3_->bias,
                                    c4_->weight, c4_->bias},
                                {stride(c1_), stride(c2_), stride(c3_), stride(c4_)});
-  auto h = torch::relu(c1_(x));
+  // uint8 as value / 255, as observations_to_tensor converts.
+  auto h = torch::relu(c1_(bytes ? x.to(c1_->weight.scalar_type()).div_(255.0) : x));
   h = torch::relu(c2_(h));
   h = torch::relu(c3_(h));
   h = torch::relu(c4_(h));

@@ -1,7 +1,7 @@
 // The paper's networks (FACTS.md "Networks"; paper Sec. V-D, Fig. 3). Every network owns its
 // encoder: nothing is shared between the policy, the critics and the prior.
 //
-// Encoder for 80x80x9 bird's-eye stacks (float NCHW in [0, 1]):
+// Encoder for 80x80x9 bird's-eye stacks (float NCHW in [0, 1], or uint8 NCHW read as / 255):
 //   conv 16 k3 s3 -> conv 64 k3 s2 -> conv 128 k3 s2 -> conv 256 k3 s2, ReLU, valid padding
 //   (80 -> 26 -> 12 -> 5 -> 2), global average pooling -> 256 features.
 // Encoder for vector observations (pendulum): 256 ReLU -> 256 ReLU.
@@ -30,7 +30,8 @@ struct ObsLayout {
 class EncoderImpl : public torch::nn::Module {
  public:
   explicit EncoderImpl(const ObsLayout& layout);
-  // Images: float NCHW in [0, 1]. Vectors: float (N, d).
+  // Images: float NCHW in [0, 1], or uint8 NCHW read as value / 255 (the replay's batches).
+  // Vectors: float (N, d).
   torch::Tensor forward(const torch::Tensor& x);
   static constexpr std::int64_t kFeatures = 256;
 

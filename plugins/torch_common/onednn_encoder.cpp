@@ -1,5 +1,6 @@
 #include "onednn_encoder.h"
 
+#include <array>
 #include <cstdlib>
 #include <cstring>
 #include <map>
@@ -54,15 +55,18 @@ dnnl::stream& cpu_stream() {
 // the layer below for the others.
 struct Layer {
   std::int64_t n, ic, oc, k, stride, ih, iw, oh, ow;
-  bool input_grad;  // the layer below needs d/d(input): false for the first layer
+  bool input_grad;     // the layer below needs d/d(input): false for the first layer
+  bool bytes = false;  // the input is a uint8 NCHW batch read as value / 255 (first layer only)
   std::int64_t rows() const { return n * oh * ow; }
   std::int64_t patch() const { return k * k * ic; }
   // Patch columns in the weights' own (c, kh, kw) order, so the OIHW weight is the matmul's
   // operand as it is, when the patch matrix is the smaller of the two (the last layer: 128 rows
   // against 256 weight rows at batch 32); else in (kh, kw, c) order, where one window row is one
   // contiguous run of the NHWC input, and the weight is permuted to match.
-  bool weight_order() const { return rows() < oc; }
-  auto key() const { return std::make_tuple(n, ic, oc, k, stride, ih, iw, oh, ow, input_grad); }
+  // A uint8 NCHW input is read in the weights' order too: there one window row of one channel
+  // is k consecutive bytes.
+  bool weight_order() const { return bytes || rows() < oc; }
+  auto key() const { return std::make_tuple(n, ic, oc, k, stride, ih, iw, oh, ow, input_grad, bytes); }
 };
 
 dnnl::memory memory_of(const dnnl::memory::desc& md, const torch::Tensor& t) {
@@ -172,6 +176,47 @@ void add_into(float* __restrict to, const float* __restrict from, std::int64_t n
   for (std::int64_t j = 0; j < n; ++j) to[j] += from[j];
 }
 
+// The first layer's patches from a uint8 NCHW batch, each byte as byte / 255 rounds in float
+// (what the torch path's conversion gives), in the weights' (c, kh, kw) order: a patch is k * ic
+// runs of k consecutive bytes, one per (channel, window row). The rows' starts are worked out
+// once per output row, and the paper's k = 3 gets an unrolled copy (the generic loop spent more
+// time on its own bookkeeping than on the bytes).
+template <int K>
+void byte_patches(const std::uint8_t* const* rows, std::int64_t runs, std::int64_t k, std::int64_t offset, float* p,
+                  const float* unit) {
+  const std::int64_t width = K > 0 ? K : k;
+  for (std::int64_t r = 0; r < runs; ++r, p += width) {
+    const std::uint8_t* src = rows[r] + offset;
+    for (std::int64_t kw = 0; kw < width; ++kw) p[kw] = unit[src[kw]];
+  }
+}
+
+torch::Tensor im2col_bytes(const torch::Tensor& x, const Layer& l) {
+  static const std::array<float, 256> unit = [] {
+    std::array<float, 256> t{};
+    for (int i = 0; i < 256; ++i) t[i] = static_cast<float>(i) / 255.0f;
+    return t;
+  }();
+  auto patches = torch::empty({l.rows(), l.patch()});
+  const std::uint8_t* a = x.data_ptr<std::uint8_t>();
+  float* p = patches.data_ptr<float>();
+  const std::int64_t runs = l.ic * l.k;
+  std::vector<const std::uint8_t*> rows(static_cast<std::size_t>(runs));
+  for (std::int64_t n = 0; n < l.n; ++n)
+    for (std::int64_t oy = 0; oy < l.oh; ++oy) {
+      for (std::int64_t c = 0; c < l.ic; ++c)
+        for (std::int64_t kh = 0; kh < l.k; ++kh)
+          rows[c * l.k + kh] = a + ((n * l.ic + c) * l.ih + oy * l.stride + kh) * l.iw;
+      for (std::int64_t ox = 0; ox < l.ow; ++ox, p += l.patch()) {
+        if (l.k == 3)
+          byte_patches<3>(rows.data(), runs, l.k, ox * l.stride, p, unit.data());
+        else
+          byte_patches<0>(rows.data(), runs, l.k, ox * l.stride, p, unit.data());
+      }
+    }
+  return patches;
+}
+
 // col2im: every patch entry adds into the input pixel it was read from (windows overlap when the
 // stride is below the kernel size).
 torch::Tensor col2im(const torch::Tensor& grad_patches, const Layer& l) {
@@ -220,8 +265,9 @@ torch::Tensor first_layer_patches(const torch::Tensor& x, const Layer& l) {
   thread_local FirstLayerPatches cache;
   if (cache.input.defined() && cache.input.is_same(x) && cache.version == x._version() && cache.key == l.key())
     return cache.patches;
-  // NHWC: a channels-last tensor already is; anything else is copied once.
-  cache = {x, im2col(x.contiguous(at::MemoryFormat::ChannelsLast), l), x._version(), l.key()};
+  // Floats are read NHWC: a channels-last tensor already is; anything else is copied once.
+  cache = {x, l.bytes ? im2col_bytes(x.contiguous(), l) : im2col(x.contiguous(at::MemoryFormat::ChannelsLast), l),
+           x._version(), l.key()};
   return cache.patches;
 }
 
@@ -257,7 +303,7 @@ torch::Tensor backward_layer(const Layer& l, const torch::Tensor& patches, const
   return col2im(gp, l);
 }
 
-std::vector<Layer> layers_of(c10::IntArrayRef x_sizes, const std::vector<torch::Tensor>& params,
+std::vector<Layer> layers_of(c10::IntArrayRef x_sizes, bool bytes, const std::vector<torch::Tensor>& params,
                              const std::vector<std::int64_t>& strides) {
   std::vector<Layer> layers;
   std::int64_t c = x_sizes[1], h = x_sizes[2], w = x_sizes[3];
@@ -275,6 +321,7 @@ std::vector<Layer> layers_of(c10::IntArrayRef x_sizes, const std::vector<torch::
     h = l.oh;
     w = l.ow;
   }
+  layers[0].bytes = bytes;
   // From the top down: each layer computes only what the layer above reads, and that layer's
   // input is then exactly that crop.
   for (std::size_t i = layers.size() - 1; i > 0; --i) {
@@ -316,7 +363,7 @@ struct ConvEncoderFunction : public torch::autograd::Function<ConvEncoderFunctio
   static torch::Tensor forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& x, at::TensorList param_list,
                                const std::vector<std::int64_t>& strides) {
     const std::vector<torch::Tensor> params = param_list.vec();
-    const auto layers = layers_of(x.sizes(), params, strides);
+    const auto layers = layers_of(x.sizes(), x.scalar_type() == torch::kUInt8, params, strides);
     // Layer i's patch matrix, weight matrix and output (after the ReLU, NHWC).
     std::vector<torch::Tensor> patches, weights, outputs;
     for (std::size_t i = 0; i < layers.size(); ++i) {
@@ -332,6 +379,7 @@ struct ConvEncoderFunction : public torch::autograd::Function<ConvEncoderFunctio
     ctx->saved_data["weights"] = weights;
     ctx->saved_data["strides"] = strides;
     ctx->saved_data["x_sizes"] = x.sizes().vec();
+    ctx->saved_data["x_bytes"] = layers[0].bytes;
     return act.view({last.n, last.oh * last.ow, last.oc}).mean(1);
   }
 
@@ -343,7 +391,7 @@ struct ConvEncoderFunction : public torch::autograd::Function<ConvEncoderFunctio
     const auto weights = ctx->saved_data["weights"].toTensorVector();
     const auto strides = ctx->saved_data["strides"].toIntVector();
     const auto x_sizes = ctx->saved_data["x_sizes"].toIntVector();
-    const auto layers = layers_of(x_sizes, params, strides);
+    const auto layers = layers_of(x_sizes, ctx->saved_data["x_bytes"].toBool(), params, strides);
     const Layer& last = layers.back();
     // Global average pooling spreads each feature's gradient evenly over the last map.
     torch::Tensor grad = (grad_outputs[0].contiguous() / static_cast<double>(last.oh * last.ow))
@@ -379,8 +427,9 @@ const char* encoder_backend_name(EncoderBackend backend) {
 
 torch::Tensor onednn_conv_encoder(const torch::Tensor& x, const std::vector<torch::Tensor>& params,
                                   const std::vector<std::int64_t>& strides) {
-  TORCH_CHECK(x.device().is_cpu() && x.scalar_type() == torch::kFloat && x.dim() == 4,
-              "onednn_conv_encoder: needs a float (N, C, H, W) CPU tensor");
+  TORCH_CHECK(x.device().is_cpu() && (x.scalar_type() == torch::kFloat || x.scalar_type() == torch::kUInt8) &&
+                  x.dim() == 4,
+              "onednn_conv_encoder: needs a float or uint8 (N, C, H, W) CPU tensor");
   TORCH_CHECK(!x.requires_grad(), "onednn_conv_encoder: does not differentiate its input");
   TORCH_CHECK(params.size() == 2 * strides.size() && !strides.empty(),
               "onednn_conv_encoder: one (weight, bias) pair per stride");

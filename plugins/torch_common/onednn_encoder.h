@@ -29,8 +29,9 @@ void set_encoder_backend(EncoderBackend backend);
 const char* encoder_backend_name(EncoderBackend backend);
 
 // conv (valid padding, square kernel, the given stride) -> ReLU, for each (weight, bias) pair of
-// `params`, then global average pooling: (N, C, H, W) float CPU tensor in any memory format ->
-// (N, C_out). Differentiable in the parameters, not in x (x must not require grad).
+// `params`, then global average pooling: (N, C, H, W) CPU tensor -> (N, C_out). x is float in any
+// memory format, or uint8 (read as value / 255, NCHW). Differentiable in the parameters, not in
+// x (x must not require grad).
 torch::Tensor onednn_conv_encoder(const torch::Tensor& x, const std::vector<torch::Tensor>& params,
                                   const std::vector<std::int64_t>& strides);
 

@@ -137,13 +137,14 @@ TEST(Replay, GatherGivesTheNetworkLayoutAndSaveLoadRoundTrips) {
   const std::vector<long> picked{0, 3, 7, 11, 2};
   r.gather(picked, b);
   std::vector<unsigned char> env(144);
-  // Channels-last floats, bit for bit what dividing the bytes by 255 gives, for s and s'.
-  EXPECT_TRUE(b.obs.is_contiguous(at::MemoryFormat::ChannelsLast));
+  // The stored bytes in NCHW, exactly the environment's HWC stack transposed, for s and s'.
+  EXPECT_EQ(b.obs.scalar_type(), torch::kUInt8);
+  EXPECT_TRUE(b.obs.is_contiguous());
   for (int j = 0; j < 5; ++j)
     for (bool next : {false, true}) {
       r.observation(picked[j], next, env.data());
       auto chw = torch::from_blob(env.data(), {4, 4, 9}, torch::kUInt8).permute({2, 0, 1});
-      EXPECT_TRUE(torch::equal((next ? b.next_obs : b.obs)[j], chw.to(torch::kFloat32) / 255.0)) << j << next;
+      EXPECT_TRUE(torch::equal((next ? b.next_obs : b.obs)[j], chw)) << j << next;
     }
   auto dir = testkit::scratch_dir("replay");
   r.save((dir / "replay.bin").string());

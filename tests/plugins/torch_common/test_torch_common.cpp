@@ -160,6 +160,36 @@ TEST(OneDnnEncoder, AgreesWithTheTorchPathInFeaturesAndEveryGradient) {
   }
 }
 
+// The replay hands the encoders its uint8 NCHW bytes: read as value / 255, the same as the
+// float observation would be.
+TEST(OneDnnEncoder, ReadsUint8BatchesAsValueOver255) {
+  configure_threads(1);
+  torch::manual_seed(7);
+  Encoder encoder(image_layout());
+  for (std::int64_t n : {1, 32}) {
+    auto bytes = torch::randint(0, 256, {n, 9, 80, 80}, torch::TensorOptions().dtype(torch::kUInt8));
+    auto unit = bytes.to(torch::kFloat) / 255.0;
+    SCOPED_TRACE("batch " + std::to_string(n));
+    // The torch path converts: exactly the float input's result.
+    auto torch_bytes = run_encoder(encoder, bytes, EncoderBackend::torch);
+    auto torch_unit = run_encoder(encoder, unit, EncoderBackend::torch);
+    EXPECT_TRUE(torch::equal(torch_bytes.features, torch_unit.features));
+    for (std::size_t i = 0; i < torch_unit.grads.size(); ++i)
+      EXPECT_TRUE(torch::equal(torch_bytes.grads[i], torch_unit.grads[i])) << "parameter " << i;
+    // oneDNN reads the bytes itself: against the double-precision reference as above.
+    encoder->to(torch::kDouble);
+    auto ref = run_encoder(encoder, unit.to(torch::kDouble), EncoderBackend::torch);
+    encoder->to(torch::kFloat);
+    auto ours = run_encoder(encoder, bytes, EncoderBackend::onednn);
+    EXPECT_LT((ours.features.to(torch::kDouble) - ref.features).abs().max().item<double>(),
+              2e-5 * ref.features.abs().max().item<double>());
+    for (std::size_t i = 0; i < ref.grads.size(); ++i)
+      EXPECT_LT((ours.grads[i].to(torch::kDouble) - ref.grads[i]).abs().max().item<double>(),
+                5e-5 * ref.grads[i].abs().max().item<double>())
+          << "parameter " << i;
+  }
+}
+
 TEST(OneDnnEncoder, IsDeterministicAndWorksWithoutGradients) {
   configure_threads(1);
   torch::manual_seed(4);
