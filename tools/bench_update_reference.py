@@ -154,11 +154,14 @@ def matmul_gflops(n=1024, repeats=20):
     return 2 * n ** 3 * repeats / (time.perf_counter() - start) / 1e9
 
 
-def update_flops():
+def update_flops(cropped=True):
     """FLOPs of one optimised update (batch 32): encoder passes on s for pi, Q1, Q2, V and on s'
     for V_target; backward through pi, Q1, Q2, V (weight and input gradients, except the input
-    gradient of each first conv); the MLP heads (Q heads at two actions each)."""
-    convs = [(9, 16, 26), (16, 64, 12), (64, 128, 5), (128, 256, 2)]  # (in, out, output side)
+    gradient of each first conv); the MLP heads (Q heads at two actions each). cropped: each conv
+    computes only the part of its output that the next one reads, as priorlab's encoder does
+    (output sides 23, 11, 5, 2 instead of 26, 12, 5, 2; the features are the same)."""
+    sides = (23, 11, 5, 2) if cropped else (26, 12, 5, 2)
+    convs = [(i, o, s) for (i, o), s in zip([(9, 16), (16, 64), (64, 128), (128, 256)], sides)]  # (in, out, side)
     enc_macs = sum(i * 9 * o * s * s for i, o, s in convs)
     enc_bwd = 2 * enc_macs - convs[0][0] * 9 * convs[0][1] * convs[0][2] ** 2
     pol_head = 256 * 128 + 128 * 32 + 32 * 2 * ACTIONS
@@ -181,7 +184,8 @@ def main():
     out = {"torch": torch.__version__, "threads": torch.get_num_threads(), "batch": BATCH}
     out["matmul_gflops"] = matmul_gflops()
     out["reference_update_ms"] = reference_update_ms(args.updates)
-    out["update_gflop"] = update_flops() / 1e9
+    out["update_gflop"] = update_flops() / 1e9  # what our update executes
+    out["update_gflop_uncropped"] = update_flops(cropped=False) / 1e9
     if args.priorlab:
         cmd = [args.priorlab, "bench", "update", "--agent", "actor_critic", "--regulariser", "value_penalty",
                "--prior", args.prior, "--env", args.env, "--updates", str(args.updates), "--json"]
