@@ -5,6 +5,7 @@
 
 #include "gaussian.h"
 #include "observations.h"
+#include "onednn_encoder.h"
 #include "threads.h"
 
 namespace priorlab::agents {
@@ -206,6 +207,9 @@ Metrics ActorCritic::update() {
     }
   }
 
+  // The policy, Q1, Q2 and V all read b.obs: one first-layer im2col serves them. Nothing writes
+  // the batch before the next update's gather.
+  nn::SharedFirstLayer shared_first_layer;
   torch::Tensor v_next;
   {
     torch::NoGradGuard no_grad;

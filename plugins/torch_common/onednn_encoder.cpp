@@ -250,25 +250,44 @@ torch::Tensor weight_gradient(const torch::Tensor& grad_matrix, const Layer& l) 
   return grad_matrix.view({l.oc, l.k, l.k, l.ic}).permute({0, 3, 1, 2}).contiguous();
 }
 
-// The first layer's patches of the last input tensor seen. In one update the policy, both Q
-// networks and V read the same observation batch s, and its im2col (5.5 MB at batch 32, a third
-// of the encoder's copying) is the same for all four. A hit needs the same tensor at the same
-// version (no write since) and the same geometry; the entry holds the tensor, so its memory
-// cannot be reused by another while it is cached. Patches are never written after im2col.
+// The first layer's patches of the last input tensor seen, while a SharedFirstLayer lives on
+// this thread. In one update the policy, both Q networks and V read the same observation batch
+// s, and its im2col (5.5 MB at batch 32) is the same for all four. A hit needs the same tensor
+// at the same version and the same geometry; the entry holds the tensor, so its memory cannot be
+// reused by another while it is cached. The version counter does not see writes through
+// data_ptr() (the replay's gather writes so), hence the explicit scope: outside one nothing is
+// kept. Patches are never written after im2col.
 struct FirstLayerPatches {
   torch::Tensor input, patches;
   std::int64_t version = -1;
   decltype(std::declval<Layer>().key()) key;
 };
 
+struct FirstLayerSharing {
+  int scopes = 0;
+  std::int64_t hits = 0;
+  FirstLayerPatches entry;
+};
+
+FirstLayerSharing& sharing() {
+  thread_local FirstLayerSharing state;
+  return state;
+}
+
 torch::Tensor first_layer_patches(const torch::Tensor& x, const Layer& l) {
-  thread_local FirstLayerPatches cache;
-  if (cache.input.defined() && cache.input.is_same(x) && cache.version == x._version() && cache.key == l.key())
-    return cache.patches;
-  // Floats are read NHWC: a channels-last tensor already is; anything else is copied once.
-  cache = {x, l.bytes ? im2col_bytes(x.contiguous(), l) : im2col(x.contiguous(at::MemoryFormat::ChannelsLast), l),
-           x._version(), l.key()};
-  return cache.patches;
+  auto make = [&] {
+    // Floats are read NHWC: a channels-last tensor already is; anything else is copied once.
+    return l.bytes ? im2col_bytes(x.contiguous(), l) : im2col(x.contiguous(at::MemoryFormat::ChannelsLast), l);
+  };
+  FirstLayerSharing& state = sharing();
+  if (state.scopes == 0) return make();
+  FirstLayerPatches& e = state.entry;
+  if (e.input.defined() && e.input.is_same(x) && e.version == x._version() && e.key == l.key()) {
+    ++state.hits;
+    return e.patches;
+  }
+  e = {x, make(), x._version(), l.key()};
+  return e.patches;
 }
 
 // Y = relu(P W^T + b) for one layer, from its patches P.
@@ -416,6 +435,14 @@ struct ConvEncoderFunction : public torch::autograd::Function<ConvEncoderFunctio
 };
 
 }  // namespace
+
+SharedFirstLayer::SharedFirstLayer() { ++sharing().scopes; }
+
+SharedFirstLayer::~SharedFirstLayer() {
+  if (--sharing().scopes == 0) sharing().entry = {};
+}
+
+std::int64_t SharedFirstLayer::hits() { return sharing().hits; }
 
 EncoderBackend encoder_backend() { return backend_setting(); }
 

@@ -28,6 +28,19 @@ EncoderBackend encoder_backend();
 void set_encoder_backend(EncoderBackend backend);
 const char* encoder_backend_name(EncoderBackend backend);
 
+// While one of these lives on a thread, image encoders there that read the same input tensor
+// share its first-layer patches (ActorCritic::update holds one: the policy, Q1, Q2 and V read
+// the same batch s). The holder promises not to write to those tensors meanwhile: writes through
+// data_ptr() are invisible to torch's version counter. Outside a scope nothing is shared.
+class SharedFirstLayer {
+ public:
+  SharedFirstLayer();
+  ~SharedFirstLayer();
+  SharedFirstLayer(const SharedFirstLayer&) = delete;
+  SharedFirstLayer& operator=(const SharedFirstLayer&) = delete;
+  static std::int64_t hits();  // patches answered from the shared entry on this thread (tests)
+};
+
 // conv (valid padding, square kernel, the given stride) -> ReLU, for each (weight, bias) pair of
 // `params`, then global average pooling: (N, C, H, W) CPU tensor -> (N, C_out). x is float in any
 // memory format, or uint8 (read as value / 255, NCHW). Differentiable in the parameters, not in

@@ -202,25 +202,40 @@ TEST(OneDnnEncoder, IsDeterministicAndWorksWithoutGradients) {
   EXPECT_TRUE(torch::equal(encoder->forward(x), a.features));
 }
 
-// The first layer's patches are kept for the last input tensor: a write to that tensor, or
-// another tensor, must not be answered from them.
-TEST(OneDnnEncoder, ReusesFirstLayerPatchesOnlyForTheSameUnchangedInput) {
+// The first layer's patches are shared only inside a SharedFirstLayer scope, only for the same
+// unchanged tensor; outside a scope a write through data_ptr() (as the replay's gather does it,
+// unseen by the version counter) must show in the next forward.
+TEST(OneDnnEncoder, SharesFirstLayerPatchesOnlyInAScopeAndForTheSameUnchangedInput) {
   configure_threads(1);
   torch::manual_seed(6);
   Encoder encoder(image_layout());
   torch::NoGradGuard no_grad;
   auto x = torch::rand({3, 9, 80, 80}).contiguous(at::MemoryFormat::ChannelsLast);
   auto first = encoder->forward(x);
-  EXPECT_TRUE(torch::equal(encoder->forward(x), first));
-  x.mul_(0.5);  // same tensor, new values
-  auto halved = encoder->forward(x);
-  EXPECT_TRUE(torch::equal(halved, encoder->forward(x.clone())));
-  EXPECT_FALSE(torch::allclose(halved, first));
-  auto other = torch::rand({3, 9, 80, 80}).contiguous(at::MemoryFormat::ChannelsLast);
-  set_encoder_backend(EncoderBackend::torch);
-  auto reference = encoder->forward(other);
-  set_encoder_backend(EncoderBackend::onednn);
-  EXPECT_TRUE(torch::allclose(encoder->forward(other), reference, 1e-4, 1e-5));
+  {
+    SharedFirstLayer scope;
+    const auto hits = SharedFirstLayer::hits();
+    EXPECT_TRUE(torch::equal(encoder->forward(x), first));
+    EXPECT_TRUE(torch::equal(encoder->forward(x), first));
+    EXPECT_EQ(SharedFirstLayer::hits(), hits + 1);  // the second call
+    x.mul_(0.5);  // same tensor, new values, new version
+    auto halved = encoder->forward(x);
+    EXPECT_TRUE(torch::equal(halved, encoder->forward(x.clone())));
+    EXPECT_FALSE(torch::allclose(halved, first));
+    auto other = torch::rand({3, 9, 80, 80}).contiguous(at::MemoryFormat::ChannelsLast);
+    set_encoder_backend(EncoderBackend::torch);
+    auto reference = encoder->forward(other);
+    set_encoder_backend(EncoderBackend::onednn);
+    EXPECT_TRUE(torch::allclose(encoder->forward(other), reference, 1e-4, 1e-5));
+  }
+  // Outside the scope: a raw write, same tensor, same version counter.
+  const auto before = encoder->forward(x);
+  const auto version = x._version();
+  float* data = x.data_ptr<float>();
+  for (std::int64_t i = 0; i < x.numel(); ++i) data[i] = 1.0f - data[i];
+  ASSERT_EQ(x._version(), version);
+  EXPECT_FALSE(torch::allclose(encoder->forward(x), before));
+  EXPECT_TRUE(torch::equal(encoder->forward(x), encoder->forward(x.clone())));
 }
 
 TEST(OneDnnEncoder, RejectsWhatItCannotDo) {
