@@ -220,7 +220,8 @@ torch::Tensor im2col_bytes(const torch::Tensor& x, const Layer& l) {
 // col2im: every patch entry adds into the input pixel it was read from (windows overlap when the
 // stride is below the kernel size).
 torch::Tensor col2im(const torch::Tensor& grad_patches, const Layer& l) {
-  auto grad = torch::zeros({l.n, l.ih, l.iw, l.ic});
+  auto grad = torch::empty({l.n, l.ih, l.iw, l.ic});
+  std::memset(grad.data_ptr<float>(), 0, sizeof(float) * grad.numel());
   const float* p = grad_patches.data_ptr<float>();
   float* g = grad.data_ptr<float>();
   const std::int64_t run = l.k * l.ic;
@@ -238,16 +239,57 @@ torch::Tensor col2im(const torch::Tensor& grad_patches, const Layer& l) {
   return grad;
 }
 
+// Per output channel, a (a, b) block to (b, a): OIHW (c, kh*kw) <-> (kh*kw, c). A plain loop:
+// torch's permute().contiguous() went through its generic strided copy, twice per layer and pass.
+void transpose_blocks(const float* from, float* to, std::int64_t blocks, std::int64_t a, std::int64_t b) {
+  for (std::int64_t o = 0; o < blocks; ++o, from += a * b, to += a * b)
+    for (std::int64_t i = 0; i < a; ++i)
+      for (std::int64_t j = 0; j < b; ++j) to[j * a + i] = from[i * b + j];
+}
+
 // The weight as the (oc, k*k*ic) matrix whose columns match the layer's patch order, and the
 // gradient of that matrix back in the OIHW shape of the parameter.
 torch::Tensor weight_matrix(const torch::Tensor& weight, const Layer& l) {
-  if (l.weight_order()) return weight.contiguous().view({l.oc, l.patch()});
-  return weight.permute({0, 2, 3, 1}).contiguous().view({l.oc, l.patch()});
+  auto w = weight.contiguous();
+  if (l.weight_order()) return w.view({l.oc, l.patch()});
+  auto m = torch::empty({l.oc, l.patch()});
+  transpose_blocks(w.data_ptr<float>(), m.data_ptr<float>(), l.oc, l.ic, l.k * l.k);
+  return m;
 }
 
 torch::Tensor weight_gradient(const torch::Tensor& grad_matrix, const Layer& l) {
   if (l.weight_order()) return grad_matrix.view({l.oc, l.ic, l.k, l.k});
-  return grad_matrix.view({l.oc, l.k, l.k, l.ic}).permute({0, 3, 1, 2}).contiguous();
+  auto g = torch::empty({l.oc, l.ic, l.k, l.k});
+  transpose_blocks(grad_matrix.data_ptr<float>(), g.data_ptr<float>(), l.oc, l.k * l.k, l.ic);
+  return g;
+}
+
+// Global average pooling of the last layer's (n * positions, oc) output, and its backward: each
+// feature's gradient spread evenly over the positions.
+torch::Tensor average_pool(const torch::Tensor& act, const Layer& l) {
+  const std::int64_t positions = l.oh * l.ow;
+  auto out = torch::empty({l.n, l.oc});
+  const float* a = act.data_ptr<float>();
+  float* o = out.data_ptr<float>();
+  for (std::int64_t n = 0; n < l.n; ++n, o += l.oc) {
+    for (std::int64_t c = 0; c < l.oc; ++c) o[c] = 0.0f;
+    for (std::int64_t p = 0; p < positions; ++p, a += l.oc)
+      for (std::int64_t c = 0; c < l.oc; ++c) o[c] += a[c];
+    for (std::int64_t c = 0; c < l.oc; ++c) o[c] /= static_cast<float>(positions);
+  }
+  return out;
+}
+
+torch::Tensor average_pool_backward(const torch::Tensor& grad_features, const Layer& l) {
+  const std::int64_t positions = l.oh * l.ow;
+  auto g = grad_features.contiguous();
+  auto out = torch::empty({l.rows(), l.oc});
+  const float* in = g.data_ptr<float>();
+  float* o = out.data_ptr<float>();
+  for (std::int64_t n = 0; n < l.n; ++n, in += l.oc)
+    for (std::int64_t p = 0; p < positions; ++p, o += l.oc)
+      for (std::int64_t c = 0; c < l.oc; ++c) o[c] = in[c] / static_cast<float>(positions);
+  return out;
 }
 
 // The first layer's patches of the last input tensor seen, while a SharedFirstLayer lives on
@@ -399,7 +441,7 @@ struct ConvEncoderFunction : public torch::autograd::Function<ConvEncoderFunctio
     ctx->saved_data["strides"] = strides;
     ctx->saved_data["x_sizes"] = x.sizes().vec();
     ctx->saved_data["x_bytes"] = layers[0].bytes;
-    return act.view({last.n, last.oh * last.ow, last.oc}).mean(1);
+    return average_pool(act, last);
   }
 
   static torch::autograd::variable_list backward(torch::autograd::AutogradContext* ctx,
@@ -412,12 +454,7 @@ struct ConvEncoderFunction : public torch::autograd::Function<ConvEncoderFunctio
     const auto x_sizes = ctx->saved_data["x_sizes"].toIntVector();
     const auto layers = layers_of(x_sizes, ctx->saved_data["x_bytes"].toBool(), params, strides);
     const Layer& last = layers.back();
-    // Global average pooling spreads each feature's gradient evenly over the last map.
-    torch::Tensor grad = (grad_outputs[0].contiguous() / static_cast<double>(last.oh * last.ow))
-                             .unsqueeze(1)
-                             .expand({last.n, last.oh * last.ow, last.oc})
-                             .contiguous()
-                             .view({last.rows(), last.oc});
+    torch::Tensor grad = average_pool_backward(grad_outputs[0], last);
     torch::autograd::variable_list grads(params.size());
     for (std::size_t i = layers.size(); i-- > 0;) {
       const Layer& l = layers[i];
