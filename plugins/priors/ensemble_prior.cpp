@@ -19,6 +19,7 @@
 #include "mixture.h"
 #include "networks.h"
 #include "observations.h"
+#include "onednn_encoder.h"
 #include "threads.h"
 
 namespace priorlab::priors {
@@ -159,17 +160,24 @@ struct EnsemblePrior::Networks {
     shape.insert(shape.end(), layout.shape.begin(), layout.shape.end());
     auto raw = torch::from_blob(const_cast<void*>(obs), shape,
                                 torch::TensorOptions().dtype(layout.image ? torch::kUInt8 : torch::kFloat32));
-    std::vector<torch::Tensor> means, stds;
-    for (int i = first; i < last; ++i) {
-      nn::GaussianPolicy net = members[i];
-      std::vector<torch::Tensor> m, s;
-      for (std::int64_t b = 0; b < n; b += kQueryChunk) {
-        auto out = net->forward(input(raw.slice(0, b, std::min(n, b + kQueryChunk))));
-        m.push_back(out.mean);
-        s.push_back(out.std);
+    // Chunk by chunk, every member on the same input tensor: converted once, and the members'
+    // encoders share its first-layer patches (on the prior's per-step query of one state, the
+    // conversion and im2col were done five times).
+    std::vector<std::vector<torch::Tensor>> m(static_cast<std::size_t>(last - first)), s(m.size());
+    for (std::int64_t b = 0; b < n; b += kQueryChunk) {
+      auto x = input(raw.slice(0, b, std::min(n, b + kQueryChunk)));
+      nn::SharedFirstLayer shared_first_layer;
+      for (int i = first; i < last; ++i) {
+        nn::GaussianPolicy net = members[i];
+        auto out = net->forward(x);
+        m[i - first].push_back(out.mean);
+        s[i - first].push_back(out.std);
       }
-      means.push_back(torch::cat(m, 0));
-      stds.push_back(torch::cat(s, 0));
+    }
+    std::vector<torch::Tensor> means, stds;
+    for (std::size_t i = 0; i < m.size(); ++i) {
+      means.push_back(torch::cat(m[i], 0));
+      stds.push_back(torch::cat(s[i], 0));
     }
     return {torch::stack(means, 0), torch::stack(stds, 0)};
   }
