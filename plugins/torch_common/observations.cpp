@@ -10,10 +10,9 @@ ObsLayout layout_of(const EnvSpec& spec) {
 }
 
 torch::Tensor to_network_input(const ObsLayout& layout, const torch::Tensor& raw) {
-  // Convert while the bytes are still NHWC (one contiguous pass), then view as NCHW: the result
-  // is channels-last, which the encoders read without another copy (even at batch 1, where a
-  // strided conversion came out NCHW and was copied back).
-  if (layout.image) return raw.to(torch::kFloat32).div_(255.0).permute({0, 3, 1, 2});
+  // Images stay bytes, transposed to NCHW (a quarter of the floats' size): the encoders read uint8
+  // as value / 255, and the oneDNN one builds its first-layer patches from the bytes directly.
+  if (layout.image) return raw.permute({0, 3, 1, 2}).contiguous();
   return raw.to(torch::kFloat32).reshape({raw.size(0), layout.features()});
 }
 
@@ -21,7 +20,7 @@ torch::Tensor observations_to_tensor(const ObsLayout& layout, const void* data, 
   std::vector<std::int64_t> shape{n};
   shape.insert(shape.end(), layout.shape.begin(), layout.shape.end());
   auto dtype = layout.image ? torch::kUInt8 : torch::kFloat32;
-  // from_blob does not copy; to_network_input makes the one float copy.
+  // from_blob does not copy; to_network_input makes the one copy.
   auto raw = torch::from_blob(const_cast<void*>(data), shape, torch::TensorOptions().dtype(dtype));
   return to_network_input(layout, raw);
 }

@@ -1,5 +1,6 @@
-// Observations as the environment writes them -> the networks' float layout.
-// Images: uint8 HWC stacks -> float NCHW in [0, 1] (x / 255). Vectors: float32 (N, d).
+// Observations as the environment writes them -> the networks' input layout.
+// Images: uint8 HWC stacks -> uint8 NCHW, which every image encoder reads as x / 255 (the same
+// as a float NCHW input in [0, 1]). Vectors: float32 (N, d).
 #pragma once
 
 #include <cstdint>

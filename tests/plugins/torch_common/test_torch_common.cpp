@@ -67,7 +67,8 @@ TEST(Networks, ShapesOfThePaperNetworks) {
   std::vector<std::uint8_t> frames(2 * 80 * 80 * 9, 128);
   auto x = observations_to_tensor(layout, frames.data(), 2);
   EXPECT_EQ(x.sizes(), (std::vector<std::int64_t>{2, 9, 80, 80}));
-  EXPECT_NEAR(x.max().item<float>(), 128.0f / 255.0f, 1e-6);
+  EXPECT_EQ(x.scalar_type(), torch::kUInt8);  // the encoders read it as x / 255
+  EXPECT_EQ(x.max().item<int>(), 128);
   GaussianPolicy plain(layout, 2, false), squashed(layout, 2, true);
   auto out = plain->forward(x);
   EXPECT_EQ(out.mean.sizes(), (std::vector<std::int64_t>{2, 2}));
