@@ -36,6 +36,15 @@ Result run(const std::string& args) {
   return {WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status), out};
 }
 
+// Whether the host finds the LibTorch plugins (actor_critic): the tests that need them skip
+// without.
+bool have_torch_plugins() {
+  json j = json::parse(run("plugins --json").output);
+  for (const auto& c : j["components"])
+    if (c["name"] == "actor_critic") return true;
+  return false;
+}
+
 pid_t spawn(const std::vector<std::string>& args, const std::string& log) {
   pid_t pid = ::fork();
   if (pid == 0) {
@@ -131,11 +140,7 @@ TEST_F(RunnerTest, QuickstartManifestValidatesAndPluginsAreListed) {
 }
 
 TEST_F(RunnerTest, BenchUpdatePrintsTimesAndTheEncoderItRan) {
-  Result plugins = run("plugins --json");
-  json j = json::parse(plugins.output);
-  bool have = false;
-  for (const auto& c : j["components"]) have |= c["name"] == "actor_critic";
-  if (!have) GTEST_SKIP() << "needs the torch plugins";
+  if (!have_torch_plugins()) GTEST_SKIP() << "needs the torch plugins";
   Result r = run(R"(bench update --agent actor_critic --agent-config '{"warmup_steps": 40}' --env pendulum )"
                  "--updates 4 --encoder torch --json");
   ASSERT_EQ(r.code, 0) << r.output;
@@ -234,11 +239,7 @@ TEST_F(RunnerTest, DemosPriorTrainEvalWithTheValuePenaltyEndToEnd) {
   // The paper's pipeline on pendulum, shrunk: the scripted expert's demonstrations, a Gaussian
   // prior fitted on them, the actor-critic regularised towards it, and an evaluation that needs the
   // prior again.
-  Result plugins = run("plugins --json");
-  json j = json::parse(plugins.output);
-  bool have = false;
-  for (const auto& c : j["components"]) have |= c["name"] == "actor_critic";
-  if (!have) GTEST_SKIP() << "needs the torch plugins";
+  if (!have_torch_plugins()) GTEST_SKIP() << "needs the torch plugins";
   std::string m = manifest("pipeline", R"({"name": "pipeline", "env": "pendulum",
     "demos": {"demonstrator": "pendulum_swing_up", "count": 2, "keep": "all"},
     "prior": {"name": "gaussian", "epochs": 2},
