@@ -142,14 +142,12 @@ ReplayBatch ReplayBuffer::make_batch(int batch_size) const {
     // The encoders read uint8 as value / 255 (torch_common/networks.h); converting here wrote 14 MB
     // of floats per batch that the first layer then read back (about 3 ms of a 35 ms update).
     const std::int64_t c = static_cast<std::int64_t>(k_) * frame_channels_;
-    b.obs_raw = torch::empty({n, c, h_, w_}, torch::TensorOptions().dtype(torch::kUInt8));
+    b.obs = torch::empty({n, c, h_, w_}, torch::TensorOptions().dtype(torch::kUInt8));
   } else {
     const std::int64_t d = static_cast<std::int64_t>(obs_bytes_ / sizeof(float));
-    b.obs_raw = torch::empty({n, d}, f32);
+    b.obs = torch::empty({n, d}, f32);
   }
-  b.next_raw = torch::empty_like(b.obs_raw);
-  b.obs = b.obs_raw;
-  b.next_obs = b.next_raw;
+  b.next_obs = torch::empty_like(b.obs);
   b.action = torch::empty({n, action_dim_}, f32);
   b.reward = torch::empty({n}, f32);
   b.terminated = torch::empty({n}, f32);
@@ -171,8 +169,8 @@ void ReplayBuffer::sample(std::mt19937_64& rng, ReplayBatch& batch) const {
 
 void ReplayBuffer::gather(const std::vector<long>& index, ReplayBatch& batch) const {
   const std::size_t stack = frame_bytes_ * k_;
-  auto* obs = static_cast<unsigned char*>(batch.obs_raw.data_ptr());
-  auto* next = static_cast<unsigned char*>(batch.next_raw.data_ptr());
+  auto* obs = static_cast<unsigned char*>(batch.obs.data_ptr());
+  auto* next = static_cast<unsigned char*>(batch.next_obs.data_ptr());
   float* action = batch.action.data_ptr<float>();
   float* reward = batch.reward.data_ptr<float>();
   float* term = batch.terminated.data_ptr<float>();

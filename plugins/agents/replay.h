@@ -25,8 +25,9 @@ namespace priorlab::agents {
 
 // Preallocated batch tensors; the gather writes into them, nothing else is allocated per batch.
 struct ReplayBatch {
-  torch::Tensor obs_raw, next_raw;  // the stored bytes: float (B, d) vectors, uint8 (B, C, H, W) images
-  torch::Tensor obs, next_obs;      // network input: the same tensors (encoders read uint8 as / 255)
+  // The stored bytes, which are the network input: float (B, d) vectors, uint8 (B, C, H, W)
+  // images (the encoders read uint8 as value / 255).
+  torch::Tensor obs, next_obs;
   torch::Tensor action;             // (B, A)
   torch::Tensor reward;             // (B)
   torch::Tensor terminated;         // (B) 1 for terminal transitions (no bootstrap)
