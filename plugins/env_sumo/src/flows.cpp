@@ -1,8 +1,10 @@
 #include "flows.h"
 
+#include <cmath>
 #include <cstdio>
 #include <random>
 #include <sstream>
+#include <stdexcept>
 
 namespace priorlab::env_sumo {
 namespace {
@@ -38,13 +40,31 @@ std::string fmt(double v) {
 
 }  // namespace
 
-std::string flow_xml(const Scenario& scenario, bool test_split, int index, std::uint64_t seed) {
+Population population_from_string(const std::string& name) {
+  if (name == "reference") return Population::reference;
+  if (name == "bernoulli") return Population::bernoulli;
+  throw std::runtime_error("env_sumo: traffic must be \"reference\" or \"bernoulli\", not \"" + name +
+                           "\"");
+}
+
+const char* to_string(Population population) {
+  return population == Population::reference ? "reference" : "bernoulli";
+}
+
+std::string flow_xml(const Scenario& scenario, Population population, bool test_split, int index,
+                     std::uint64_t seed) {
   Uniform u(flow_seed(scenario.name, test_split, index, seed));
+  const bool reference = population == Population::reference;
   std::ostringstream os;
   os << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
      << "<!-- priorlab env_sumo: " << scenario.name << " " << (test_split ? "test" : "train")
-     << " flow " << index << ", generated from seed " << seed << " by make_flows. -->\n"
-     << "<routes>\n    <vTypeDistribution id=\"drivers\">\n";
+     << " flow " << index << ", " << to_string(population) << " population, generated from seed "
+     << seed << " by make_flows. -->\n"
+     << "<routes>\n";
+  // The reference gives each driver type its own stream; the Bernoulli flows draw the type of
+  // each departing vehicle from an equally weighted distribution.
+  const char* indent = reference ? "    " : "        ";
+  if (!reference) os << "    <vTypeDistribution id=\"drivers\">\n";
   for (int t = 0; t < scenario.driver_types; ++t) {
     // Ranges: FACTS.md "Traffic". Speed factor ~ N(mean, 0.1) cut to [0.2, 2].
     double speed_mean = u(0.6, 1.0);
@@ -55,7 +75,8 @@ std::string flow_xml(const Scenario& scenario, bool test_split, int index, std::
     double lc_cooperative = u(0.0, 1.0);
     double ignore_foe = u(0.0, 1.0);
     double impatience = u(0.0, 1.0);
-    os << "        <vType id=\"driver" << t << "\" vClass=\"passenger\" probability=\"1\""
+    os << indent << "<vType id=\"driver" << t << "\" vClass=\"passenger\""
+       << (reference ? "" : " probability=\"1\"")
        << " length=\"5\" width=\"1.8\" accel=\"2.6\" decel=\"4.5\""
        << " speedFactor=\"normc(" << fmt(speed_mean) << ",0.1,0.2,2)\""
        << " minGap=\"" << fmt(min_gap) << "\" sigma=\"" << fmt(sigma) << "\""
@@ -64,30 +85,47 @@ std::string flow_xml(const Scenario& scenario, bool test_split, int index, std::
        << " jmIgnoreFoeProb=\"" << fmt(ignore_foe) << "\" impatience=\"" << fmt(impatience)
        << "\" color=\"192,192,192\"/>\n";
   }
-  os << "    </vTypeDistribution>\n";
+  if (!reference) os << "    </vTypeDistribution>\n";
   for (const auto& r : scenario.routes) {
     os << "    <route id=\"r_" << r.id << "\" edges=\"";
     for (std::size_t i = 0; i < r.edges.size(); ++i) os << (i ? " " : "") << r.edges[i];
     os << "\"/>\n";
   }
-  // probability: departures per second as a Bernoulli process (SUMO's own random flows), so
-  // the timing as well as the depart positions vary with --seed.
-  double probability = scenario.vehicles_per_hour / 3600.0;
-  for (const auto& r : scenario.routes) {
-    os << "    <flow id=\"" << r.id << "\" type=\"drivers\" route=\"r_" << r.id
-       << "\" begin=\"0\" end=\"3600\" probability=\"" << fmt(probability)
-       << "\" departLane=\"" << r.depart_lane
-       << "\" departPos=\"random\" departSpeed=\"max\"/>\n";
+  if (reference) {
+    // One vehicle per (route, driver type) and release, driver type by driver type as the
+    // reference's files list them; SUMO inserts those that do not fit as space frees.
+    const int releases = static_cast<int>(std::ceil(kReleaseHorizonS / scenario.release_period_s));
+    for (int k = 0; k < releases; ++k) {
+      const double depart = k * scenario.release_period_s;
+      for (int t = 0; t < scenario.driver_types; ++t) {
+        for (const auto& r : scenario.routes) {
+          os << "    <vehicle id=\"" << r.id << ".d" << t << "." << k << "\" type=\"driver" << t
+             << "\" route=\"r_" << r.id << "\" depart=\"" << fmt(depart) << "\" departLane=\""
+             << r.depart_lane << "\" departPos=\"random\" departSpeed=\"max\" arrivalLane=\""
+             << r.arrival_lane << "\" arrivalPos=\"" << r.arrival_pos << "\"/>\n";
+        }
+      }
+    }
+  } else {
+    // probability: departures per second as a Bernoulli process (SUMO's own random flows), so
+    // the timing as well as the depart positions vary with --seed.
+    double probability = scenario.vehicles_per_hour / 3600.0;
+    for (const auto& r : scenario.routes) {
+      os << "    <flow id=\"" << r.id << "\" type=\"drivers\" route=\"r_" << r.id
+         << "\" begin=\"0\" end=\"3600\" probability=\"" << fmt(probability)
+         << "\" departLane=\"" << r.depart_lane
+         << "\" departPos=\"random\" departSpeed=\"max\"/>\n";
+    }
   }
   os << "</routes>\n";
   return os.str();
 }
 
-std::string flow_path(const std::string& data_dir, const std::string& scenario, bool test_split,
-                      int index) {
+std::string flow_path(const std::string& data_dir, const std::string& scenario,
+                      Population population, bool test_split, int index) {
   char name[32];
   std::snprintf(name, sizeof name, "%s_%02d.rou.xml", test_split ? "test" : "train", index);
-  return data_dir + "/" + scenario + "/" + name;
+  return data_dir + "/" + scenario + (population == Population::bernoulli ? "/bernoulli/" : "/") + name;
 }
 
 }  // namespace priorlab::env_sumo

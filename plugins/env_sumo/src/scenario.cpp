@@ -6,23 +6,28 @@ namespace {
 Scenario make_left_turn() {
   Scenario s;
   s.name = "left_turn";
-  // Networks: networks/left_turn.{nod,edg,con}.xml. SC is the minor south approach (53.6 m),
-  // CW the westbound main road (65.6 m). The ego starts 40 m into SC on its left-turn lane and
-  // ends in CW's rightmost lane: 98 m of path.
+  // Networks: networks/left_turn.{nod,edg,con}.xml, the reference's geometry. SC is the minor
+  // south approach (54.23 m), CW the westbound main road (65 m). The ego starts 40 m into SC on
+  // its left-turn lane (the reference's mission) and its goal is the end of CW (the mission's
+  // "max" offset): 14.2 + 17.5 + 65 = 96.7 m of path. The goal sits 1 m short of the lane's end,
+  // where SUMO would take the ego out of the network.
   s.ego_route = {"SC", "CW"};
   s.ego_depart_lane = 1;
   s.ego_depart_pos = 40.0;
   s.conflict_edge = "SC";
   s.goal_edge = "CW";
-  s.goal_pos = 62.0;
+  s.goal_pos = 64.0;
   s.warmup_s = 15.0;
   s.time_limit_s = 40.0;
   s.driver_types = 4;
-  s.routes = {{"we0", {"WC", "CE"}, 0},
-              {"we1", {"WC", "CE"}, 1},
-              {"ew0", {"EC", "CW"}, 0},
-              {"ew1", {"EC", "CW"}, 1},
-              {"se0", {"SC", "CE"}, 0}};
+  // The reference's five flows; westbound traffic arrives at the end of its lane, the others at
+  // a random position of their last edge (its route file's arrivalPos).
+  s.routes = {{"we0", {"WC", "CE"}, 0, 0, "random"},
+              {"we1", {"WC", "CE"}, 1, 1, "random"},
+              {"ew0", {"EC", "CW"}, 0, 0, "max"},
+              {"ew1", {"EC", "CW"}, 1, 1, "max"},
+              {"se0", {"SC", "CE"}, 0, 0, "random"}};
+  s.release_period_s = 144.0;
   s.top_view_m = 100.0;
   return s;
 }
@@ -30,21 +35,24 @@ Scenario make_left_turn() {
 Scenario make_roundabout() {
   Scenario s;
   s.name = "roundabout";
-  // Ring of radius 47 m (counter-clockwise), arms 60 m node to node (50 m lanes). The ego enters from the east arm
-  // and leaves by the south arm after three quarters of a lap (300 m of path).
+  // The reference's geometry: a two-lane ring (counter-clockwise, quarters of 65.4 m) and short
+  // single-lane arms (E 16.3 m, N 11.8 m, W 17.7 m, S 14.1 m). The ego starts 1 m into the east
+  // arm, meets the ring 15 m later and leaves by the south arm after three quarters of a lap;
+  // its goal is the end of S_out (1 m short, as in the left turn): about 250 m of path.
   s.ego_route = {"E_in", "RE_RN", "RN_RW", "RW_RS", "S_out"};
   s.ego_depart_lane = 0;
-  s.ego_depart_pos = 20.0;
+  s.ego_depart_pos = 1.0;
   s.conflict_edge = "E_in";
   s.goal_edge = "S_out";
-  s.goal_pos = 30.0;
+  s.goal_pos = 13.05;
   s.warmup_s = 30.0;
   s.time_limit_s = 60.0;
   s.driver_types = 6;
   const char* arms[] = {"E", "N", "W", "S"};
   const char* ring[] = {"RE_RN", "RN_RW", "RW_RS", "RS_RE"};
-  // Every arm to every other arm, counter-clockwise round the ring.
-  for (int from = 0; from < 4; ++from) {
+  // The reference's flows: from the south, west and north arms (not the east arm, where the ego
+  // enters) to each other arm, counter-clockwise round the ring.
+  for (int from : {3, 2, 1}) {
     for (int k = 1; k < 4; ++k) {
       int to = (from + k) % 4;
       TrafficRoute r;
@@ -55,8 +63,10 @@ Scenario make_roundabout() {
       s.routes.push_back(r);
     }
   }
-  // A flow that starts on the ring's inner lane (north-west quarter) and leaves by the east arm.
-  s.routes.push_back({"ring1", {"RN_RW", "RW_RS", "RS_RE", "E_out"}, 1});
+  // And one that starts on the ring's inner lane just past the ego's arm (the reference's
+  // east-EN lane 1) and leaves by the south arm, as the ego does.
+  s.routes.push_back({"ring1", {"RE_RN", "RN_RW", "RW_RS", "S_out"}, 1, 0, "random"});
+  s.release_period_s = 216.0;
   s.top_view_m = 170.0;
   return s;
 }

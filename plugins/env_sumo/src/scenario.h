@@ -7,11 +7,14 @@
 
 namespace priorlab::env_sumo {
 
-// One traffic route of a scenario: the edges and the lane vehicles depart on.
+// One traffic route of a scenario: the edges, the lane vehicles depart on and where on the last
+// edge they arrive (SUMO's arrivalPos: "random" or "max"; the reference's routes say which).
 struct TrafficRoute {
   std::string id;
   std::vector<std::string> edges;
   int depart_lane = 0;
+  int arrival_lane = 0;
+  std::string arrival_pos = "random";
 };
 
 struct Scenario {
@@ -21,12 +24,15 @@ struct Scenario {
   double ego_depart_pos = 0;   // m along the first edge (front bumper)
   std::string conflict_edge;   // the ego enters the conflict zone at this edge's end
   std::string goal_edge;
-  double goal_pos = 0;         // m along goal_edge: reaching it is success
+  double goal_pos = 0;         // m along goal_edge: reaching it (or the route's end) is success
   double warmup_s = 0;         // traffic runs this long before the ego is inserted
   double time_limit_s = 0;     // episode cap (truncation)
   int driver_types = 0;        // vTypes mixed in each flow
   std::vector<TrafficRoute> routes;
   double vehicles_per_hour = 100;  // per route
+  // The reference population (FACTS "Traffic population"): one vehicle per (route, driver
+  // type) at t = 0 and again every release_period_s (the flow's 100 veh/h split over the types).
+  double release_period_s = 0;
   double top_view_m = 0;       // width of the people's top view, m
 };
 

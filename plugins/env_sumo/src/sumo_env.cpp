@@ -28,9 +28,13 @@ constexpr double kMaxTarget = 10.0;
 // Speed mode bits: 2 max accel, 4 max decel, 32 disregard right of way inside junctions; safe
 // speed (1) and right of way (8) off, so the ego does what it is told and can collide.
 constexpr int kEgoSpeedMode = 2 | 4 | 32;
-// Lane-change mode: strategic changes (to stay on the route) unless a command of ours says
-// otherwise; no cooperative, speed-gain or keep-right changes; our commands ignore others' gaps.
-constexpr int kEgoLaneChangeMode = 1;
+// Lane-change mode 0: SUMO makes no lane change of its own for the ego (no strategic,
+// cooperative, speed-gain or keep-right changes), so only the policy's commands move it across;
+// those ignore others' gaps, as a driver forcing its way would.
+constexpr int kEgoLaneChangeMode = 0;
+// Within this distance of the end of a lane that does not lead along its route the ego has
+// nowhere left to go: the episode ends off_road (SUMO would otherwise hold it there for good).
+constexpr double kDeadEndReachM = 1.0;
 
 // The simulation libsumo holds in this process and the env that loaded it last.
 const SumoEnv* g_active = nullptr;
@@ -92,6 +96,7 @@ SumoEnvConfig SumoEnvConfig::from_json(const nlohmann::json& j) {
   if (j.is_null()) return c;
   try {
     c.reward = j.value("reward", c.reward);
+    c.traffic = j.value("traffic", c.traffic);
     c.warmup_s = j.value("warmup_s", c.warmup_s);
     c.time_limit_s = j.value("time_limit_s", c.time_limit_s);
     c.traffic_scale = j.value("traffic_scale", c.traffic_scale);
@@ -100,6 +105,8 @@ SumoEnvConfig SumoEnvConfig::from_json(const nlohmann::json& j) {
     c.data_dir = j.value("data_dir", c.data_dir);
     c.lane_change_hold_steps = j.value("lane_change_hold_steps", c.lane_change_hold_steps);
     c.lane_change_duration_s = j.value("lane_change_duration_s", c.lane_change_duration_s);
+    c.traffic_lane_change_duration_s =
+        j.value("traffic_lane_change_duration_s", c.traffic_lane_change_duration_s);
     c.box_collision_check = j.value("box_collision_check", c.box_collision_check);
   } catch (const nlohmann::json::exception& e) {
     throw std::runtime_error(std::string("env_sumo: bad config: ") + e.what());
@@ -107,7 +114,10 @@ SumoEnvConfig SumoEnvConfig::from_json(const nlohmann::json& j) {
   if (c.reward != "sparse" && c.reward != "shaped")
     throw std::runtime_error("env_sumo: reward must be \"sparse\" or \"shaped\", not \"" +
                              c.reward + "\"");
+  population_from_string(c.traffic);  // throws with the reason
   if (c.traffic_scale < 0) throw std::runtime_error("env_sumo: traffic_scale must be >= 0");
+  if (c.lane_change_duration_s < 0 || c.traffic_lane_change_duration_s < 0)
+    throw std::runtime_error("env_sumo: lane change durations must be >= 0");
   if (c.lane_change_hold_steps < 1)
     throw std::runtime_error("env_sumo: lane_change_hold_steps must be >= 1");
   return c;
@@ -124,6 +134,13 @@ std::string config_schema(const Scenario& s) {
          {{"enum", {"sparse", "shaped"}},
           {"default", "sparse"},
           {"description", "sparse: +1 goal, -1 collision/off-road; shaped: + 0.001 x speed"}}},
+        {"traffic",
+         {{"enum", {"reference", "bernoulli"}},
+          {"default", "reference"},
+          {"description",
+           "reference: the reference's endless population (one vehicle per route and driver type "
+           "at t = 0 and periodically, arrivals re-inserted); bernoulli: light 100 veh/h random "
+           "flows per route, no re-insertion"}}},
         {"warmup_s",
          {{"type", "number"}, {"minimum", 0}, {"default", s.warmup_s},
           {"description", "s of traffic before the ego enters"}}},
@@ -132,7 +149,7 @@ std::string config_schema(const Scenario& s) {
           {"description", "episode cap in s (a truncation); max_episode_steps = 10 x this"}}},
         {"traffic_scale",
          {{"type", "number"}, {"minimum", 0}, {"default", 1.0},
-          {"description", "SUMO --scale of the 100 veh/h/route flows; 0: no traffic"}}},
+          {"description", "SUMO --scale of the route file (either population); 0: no traffic"}}},
         {"gui", {{"type", "boolean"}, {"default", false},
                  {"description", "watch in sumo-gui (in process)"}}},
         {"gui_delay_ms", {{"type", "number"}, {"minimum", 0}, {"default", 100}}},
@@ -143,7 +160,10 @@ std::string config_schema(const Scenario& s) {
           {"description", "consecutive steps a lane-change command must be held"}}},
         {"lane_change_duration_s",
          {{"type", "number"}, {"minimum", 0}, {"default", 1.0},
-          {"description", "SUMO --lanechange.duration (continuous lane changes)"}}},
+          {"description", "s the ego's lane change takes once started (0: instantaneous)"}}},
+        {"traffic_lane_change_duration_s",
+         {{"type", "number"}, {"minimum", 0}, {"default", 3.0},
+          {"description", "SUMO --lanechange.duration for the traffic (SMARTS sets 3 s)"}}},
         {"box_collision_check",
          {{"type", "boolean"}, {"default", true},
           {"description", "second collision check: ego box against neighbour boxes"}}}}}};
@@ -163,8 +183,10 @@ SumoEnv::SumoEnv(const std::string& scenario, const SumoEnvConfig& config, const
     throw std::runtime_error("env_sumo: missing SUMO network " + net_file_ +
                              " (build the target priorlab_env_sumo or set data_dir)");
   }
+  endless_ = population_from_string(config_.traffic) == Population::reference;
   if (config_.traffic_scale > 0) {
-    std::string first = flow_path(data_dir_, scenario_->name, false, 0);
+    std::string first =
+        flow_path(data_dir_, scenario_->name, population_from_string(config_.traffic), false, 0);
     if (!std::filesystem::exists(first)) {
       throw std::runtime_error("env_sumo: missing SUMO flow file " + first +
                                " (build the target priorlab_env_sumo or set data_dir)");
@@ -224,16 +246,20 @@ void SumoEnv::load_simulation(const ResetOptions& options) {
 
   std::vector<std::string> args = {"-n", net_file_};
   if (config_.traffic_scale > 0) {
-    std::string routes = flow_path(data_dir_, scenario_->name, options.split == Split::test, flow_);
+    std::string routes = flow_path(data_dir_, scenario_->name, population_from_string(config_.traffic),
+                                   options.split == Split::test, flow_);
     if (!std::filesystem::exists(routes))
       throw std::runtime_error("env_sumo: missing SUMO flow file " + routes);
     args.insert(args.end(), {"-r", routes, "--scale", std::to_string(config_.traffic_scale)});
   }
   char lc_duration[32];
-  std::snprintf(lc_duration, sizeof lc_duration, "%g", config_.lane_change_duration_s);
+  std::snprintf(lc_duration, sizeof lc_duration, "%g", config_.traffic_lane_change_duration_s);
+  // SMARTS's options (FACTS): no teleports, collisions checked in junctions too; "warn" rather
+  // than SMARTS's "none" because the collision list is read here (none disables detection).
   args.insert(args.end(),
               {"--step-length", "0.1", "--begin", "0",
                "--seed", std::to_string(options.seed % 2147483647ull),
+               "--time-to-teleport", "-1",
                "--collision.action", "warn", "--collision.check-junctions", "true",
                "--collision.mingap-factor", "0",
                "--lanechange.duration", lc_duration,
@@ -288,10 +314,91 @@ void SumoEnv::read_road_geometry() {
   geometry_ready_ = true;
 }
 
+void SumoEnv::find_dead_end_lanes() {
+  dead_end_lanes_.clear();
+  const auto& route = scenario_->ego_route;
+  for (std::size_t i = 0; i + 1 < route.size(); ++i) {
+    for (int l = 0; l < libsumo::Edge::getLaneNumber(route[i]); ++l) {
+      std::string lane = route[i] + "_" + std::to_string(l);
+      bool leads_on = false;
+      for (const auto& link : libsumo::Lane::getLinks(lane))
+        leads_on |= edge_of_lane(link.approachedLane) == route[i + 1];
+      if (!leads_on) dead_end_lanes_[lane] = libsumo::Lane::getLength(lane);
+    }
+  }
+}
+
+void SumoEnv::reinsert(const std::string& id, const std::string& route, const std::string& type) {
+  // As SMARTS re-inserts an arrived vehicle: at the start of its route, on a random lane of the
+  // first edge, at position 0, same type; depart speed TraCI's default 0. SUMO inserts it once
+  // there is room.
+  auto lanes = first_edge_lanes_.find(route);
+  if (lanes == first_edge_lanes_.end()) {
+    lanes = first_edge_lanes_
+                .emplace(route, libsumo::Edge::getLaneNumber(libsumo::Route::getEdges(route).front()))
+                .first;
+  }
+  traffic_rng_ = splitmix64(traffic_rng_);
+  int lane = static_cast<int>(traffic_rng_ % static_cast<std::uint64_t>(std::max(1, lanes->second)));
+  libsumo::Vehicle::add(id, route, type, "now", std::to_string(lane), "0", "0");
+  ++reinserted_;
+}
+
+void SumoEnv::advance() {
+  using namespace libsumo;
+  Simulation::step();
+  if (Simulation::getDepartedNumber() > 0 && endless_) {
+    for (const std::string& id : Simulation::getDepartedIDList()) {
+      if (id == kEgo || std::find(standing_.begin(), standing_.end(), id) != standing_.end())
+        continue;
+      std::string route = Vehicle::getRouteID(id);
+      traffic_[id] = {route, Vehicle::getTypeID(id)};
+      // SMARTS sends a vehicle on a looping route round again instead of letting it arrive.
+      auto loop = loop_back_.find(route);
+      if (loop == loop_back_.end()) {
+        std::vector<std::string> edges = Route::getEdges(route);
+        std::vector<std::string> back = Simulation::findRoute(edges.back(), edges.front()).edges;
+        if (back.size() < 2) back.clear();
+        loop = loop_back_.emplace(route, back).first;
+      }
+      if (!loop->second.empty()) looping_.push_back(id);
+    }
+  }
+  for (const std::string& id : looping_) {
+    std::vector<std::string> edges = Vehicle::getRoute(id);
+    if (Vehicle::getRouteIndex(id) != static_cast<int>(edges.size()) - 1) continue;
+    std::vector<std::string> next = Simulation::findRoute(edges.back(), edges.front()).edges;
+    next.insert(next.end(), edges.begin() + 1, edges.end());
+    Vehicle::setRoute(id, next);
+  }
+  if (Simulation::getArrivedNumber() > 0) {
+    for (const std::string& id : Simulation::getArrivedIDList()) {
+      if (id == kEgo) {
+        ego_arrived_ = true;
+        continue;
+      }
+      auto known = traffic_.find(id);
+      if (endless_ && known != traffic_.end()) reinsert(id, known->second.first, known->second.second);
+    }
+  }
+  for (const Release& r : pending_) reinsert(r.id, r.route, r.type);
+  pending_.clear();
+}
+
 void SumoEnv::reset(const ResetOptions& options, void* obs) {
   using namespace libsumo;
   load_simulation(options);
-  if (!geometry_ready_) read_road_geometry();
+  if (!geometry_ready_) {
+    read_road_geometry();
+    find_dead_end_lanes();
+  }
+  traffic_.clear();
+  pending_.clear();
+  looping_.clear();
+  standing_.clear();
+  reinserted_ = 0;
+  traffic_rng_ = splitmix64(options.seed ^ 0x5deece66dull);
+  ego_arrived_ = false;
 
   const Scenario& s = *scenario_;
   VehicleType::copy("DEFAULT_VEHTYPE", kEgoType);
@@ -301,19 +408,31 @@ void SumoEnv::reset(const ResetOptions& options, void* obs) {
   VehicleType::setWidth(kEgoType, kEgoWidth);
   VehicleType::setMaxSpeed(kEgoType, kMaxTarget);
   VehicleType::setColor(kEgoType, TraCIColor(210, 30, 30));
+  // The ego's own lane-change duration: SUMO's continuous lane changes move a vehicle across at
+  // its type's maxSpeedLat where that is set, instead of the global --lanechange.duration.
+  const double lane_width = 3.2;
+  VehicleType::setMaxSpeedLat(kEgoType, config_.lane_change_duration_s > 0
+                                            ? lane_width / config_.lane_change_duration_s
+                                            : 100.0);
   Route::add(kEgoRoute, s.ego_route);
 
   const int warmup_steps = static_cast<int>(std::lround(warmup_s_ / kStepSeconds));
-  for (int i = 0; i < warmup_steps; ++i) Simulation::step();
+  for (int i = 0; i < warmup_steps; ++i) advance();
 
-  // Clear the ego's insertion spot so that SUMO's insertion checks (leader and follower gaps)
-  // do not delay it; Vehicle::add inserts during the next step, so clear and step until it is
-  // in (vehicles departing in that same step can still block it).
-  auto clear_spot = [&s] {
+  // Clear the ego's insertion spot on its lane so that SUMO's insertion checks (leader and
+  // follower gaps) do not delay it; Vehicle::add inserts during the next step, so clear and
+  // step until it is in (vehicles departing in that same step can still block it). The cleared
+  // vehicles re-enter at the start of their routes after the next step: nothing drains.
+  const std::string ego_lane = s.ego_route.front() + "_" + std::to_string(s.ego_depart_lane);
+  auto clear_spot = [&] {
     for (const std::string& id : Vehicle::getIDList()) {
-      if (id == kEgo || Vehicle::getRoadID(id) != s.ego_route.front()) continue;
+      if (id == kEgo || Vehicle::getLaneID(id) != ego_lane) continue;
       double pos = Vehicle::getLanePosition(id);
-      if (pos > s.ego_depart_pos - 40 && pos < s.ego_depart_pos + 15) Vehicle::remove(id);
+      if (pos > s.ego_depart_pos - 40 && pos < s.ego_depart_pos + 15) {
+        pending_.push_back({id, Vehicle::getRouteID(id), Vehicle::getTypeID(id)});
+        traffic_.erase(id);
+        Vehicle::remove(id);
+      }
     }
   };
   clear_spot();
@@ -323,7 +442,7 @@ void SumoEnv::reset(const ResetOptions& options, void* obs) {
   Vehicle::setLaneChangeMode(kEgo, kEgoLaneChangeMode);
   Vehicle::setSpeed(kEgo, 0.0);
   for (int attempt = 0; attempt < 20; ++attempt) {
-    Simulation::step();
+    advance();
     refresh_vehicle_list();
     if (ego_present_) break;
     clear_spot();
@@ -346,9 +465,9 @@ void SumoEnv::reset(const ResetOptions& options, void* obs) {
   accel_ = 0;
   prev_heading_ = scene_.ego.heading;
   render_frame();
-  // A new episode's stack holds its first frame three times.
+  // A new episode's stack starts as zeros before its first frame, as the reference's does.
   for (int k = 0; k < 3; ++k) {
-    if (k != newest_) frames_[newest_].copyTo(frames_[k]);
+    if (k != newest_) frames_[k].setTo(cv::Scalar(0, 0, 0));
   }
   write_observation(obs);
 }
@@ -474,7 +593,7 @@ StepResult SumoEnv::step(const float* action, void* obs) {
     }
     lane_held_ = 0;
   }
-  Simulation::step();
+  advance();
   read_state();
   bool collided = false;
   if (ego_present_ && Simulation::getCollidingVehiclesNumber() > 0) {
@@ -495,6 +614,9 @@ StepResult SumoEnv::step(const float* action, void* obs) {
   write_observation(obs);
   render_us_ += micros_since(t1);
   ++profiled_steps_;
+  // Traffic actually in the network (inserted, not waiting to be), during the ego's episode.
+  vehicles_sum_ += static_cast<double>(tracked_.size());
+  vehicles_max_ = std::max(vehicles_max_, static_cast<long>(tracked_.size()));
   ++steps_;
 
   // Outcome: collision first, then leaving the network, then the goal, then the time cap.
@@ -502,9 +624,14 @@ StepResult SumoEnv::step(const float* action, void* obs) {
   if (collided) {
     result.outcome = Outcome::collision;
   } else if (!ego_present_) {
-    result.outcome = Outcome::off_road;
+    // Gone from the network: at its route's end that is the goal, anywhere else off the road.
+    result.outcome = ego_arrived_ ? Outcome::success : Outcome::off_road;
   } else if (scene_.ego.road == scenario_->goal_edge && ego_lane_pos_ >= scenario_->goal_pos) {
     result.outcome = Outcome::success;
+  } else if (auto dead = dead_end_lanes_.find(scene_.ego.lane);
+             dead != dead_end_lanes_.end() && ego_lane_pos_ >= dead->second - kDeadEndReachM) {
+    // At the end of a lane that does not lead along its route: a missed turn.
+    result.outcome = Outcome::off_road;
   }
   if (result.outcome != Outcome::running) {
     result.terminated = true;
@@ -541,17 +668,21 @@ void SumoEnv::add_standing_vehicle(const std::string& id, const std::string& lan
   Vehicle::add(id, route, "DEFAULT_VEHTYPE", "now", index, std::to_string(pos), "0");
   Vehicle::setSpeedMode(id, 0);
   Vehicle::setSpeed(id, 0.0);
+  standing_.push_back(id);
 }
 
 std::map<std::string, double> SumoEnv::profile() const {
-  if (profiled_steps_ == 0) return {{"sumo_step_us", 0.0}, {"render_us", 0.0}};
+  if (profiled_steps_ == 0)
+    return {{"sumo_step_us", 0.0}, {"render_us", 0.0}, {"vehicles_mean", 0.0}, {"vehicles_max", 0.0}};
   return {{"sumo_step_us", sumo_us_ / profiled_steps_},
-          {"render_us", render_us_ / profiled_steps_}};
+          {"render_us", render_us_ / profiled_steps_},
+          {"vehicles_mean", vehicles_sum_ / profiled_steps_},
+          {"vehicles_max", static_cast<double>(vehicles_max_)}};
 }
 
 void SumoEnv::reset_profile() {
-  sumo_us_ = render_us_ = 0;
-  profiled_steps_ = 0;
+  sumo_us_ = render_us_ = vehicles_sum_ = 0;
+  profiled_steps_ = vehicles_max_ = 0;
 }
 
 bool SumoEnv::render_top_view(int width, int height, std::uint8_t* rgb) const {

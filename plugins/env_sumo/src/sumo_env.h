@@ -9,8 +9,14 @@
 // Observation (Sec. III-B): 80 x 80 x 9 uint8, three RGB bird's-eye frames, oldest first (HWC).
 // Reward (Sec. IV/V): "sparse" +1 goal, -1 collision or off-road, 0 otherwise; "shaped" adds
 // 0.001 x speed (m/s) per step (the r' of the SAC/PPO/GAIL baselines).
-// Episodes end in success (goal reached), collision, off_road (the ego left the road network)
-// or the time cap (40 s / 60 s), which is a truncation.
+// Episodes end in success (goal reached), collision, off_road (the ego left the road network,
+// or drove to the end of a lane that does not lead along its route: it would have had to leave
+// its route there) or the time cap (40 s / 60 s), which is a truncation.
+// Traffic (config "traffic"): "reference", the reference's population (FACTS "Traffic
+// population"): every (route, driver type) released at t = 0 and periodically, and every
+// vehicle that arrives re-inserted at the start of its route (SMARTS's endless traffic), so
+// the population never drains; or "bernoulli", light random flows without re-insertion.
+// The ego changes lanes only when the policy says so: SUMO's own lane changes are off for it.
 //
 // libsumo holds one simulation per process: several SumoEnv objects may exist, but only the
 // one reset last may step.
@@ -34,14 +40,16 @@ namespace priorlab::env_sumo {
 
 struct SumoEnvConfig {
   std::string reward = "sparse";   // "sparse" | "shaped"
+  std::string traffic = "reference";  // "reference" (endless, heavy) | "bernoulli" (light)
   double warmup_s = -1;            // < 0: the scenario's (15 s / 30 s)
   double time_limit_s = -1;        // < 0: the scenario's (40 s / 60 s)
-  double traffic_scale = 1.0;      // SUMO --scale of the flows; 0: no traffic at all
+  double traffic_scale = 1.0;      // SUMO --scale of the route file; 0: no traffic at all
   bool gui = false;                // run sumo-gui (in process) to watch
   double gui_delay_ms = 100;       // sumo-gui delay per step
   std::string data_dir;            // "": the build's generated data
   int lane_change_hold_steps = 3;  // consecutive steps a lane-change command must be held
-  double lane_change_duration_s = 1.0;  // SUMO --lanechange.duration (0: instantaneous)
+  double lane_change_duration_s = 1.0;  // the ego's lane change takes this long (its maxSpeedLat)
+  double traffic_lane_change_duration_s = 3.0;  // SUMO --lanechange.duration (SMARTS's 3 s)
   bool box_collision_check = true;  // also test the ego's box against its neighbours
 
   // Reads a config block; missing keys keep the defaults above. Throws std::runtime_error.
@@ -77,6 +85,8 @@ class SumoEnv final : public Environment {
   int flow_index() const { return flow_; }
   // The newest BEV frame (80 x 80 RGB).
   const cv::Mat& last_frame() const { return frames_[newest_]; }
+  // Traffic vehicles re-inserted at their route's start since the last reset.
+  long reinserted() const { return reinserted_; }
 
  private:
   struct Tracked {
@@ -85,6 +95,11 @@ class SumoEnv final : public Environment {
   };
 
   void load_simulation(const ResetOptions& options);
+  // One SUMO step with the population's bookkeeping: arrived traffic re-inserted at the start
+  // of its route (reference population), looping routes extended, cleared vehicles re-entered.
+  void advance();
+  void reinsert(const std::string& id, const std::string& route, const std::string& type);
+  void find_dead_end_lanes();
   void read_road_geometry();
   void refresh_vehicle_list();
   void read_state();
@@ -109,6 +124,26 @@ class SumoEnv final : public Environment {
   // Vehicles: the ids seen in SUMO (refreshed only when vehicles depart or arrive).
   std::vector<Tracked> tracked_;
   bool ego_present_ = false;
+  bool ego_arrived_ = false;  // SUMO took the ego out at its route's end
+
+  // The population: what re-inserts each departed traffic vehicle (its route and type), the
+  // vehicles cleared for the ego's entry (re-entered after the next step), per route the edges
+  // that lead from its last edge back to its first (empty: not a loop), the vehicles on loops.
+  struct Release {
+    std::string id, route, type;
+  };
+  bool endless_ = true;
+  std::map<std::string, std::pair<std::string, std::string>> traffic_;
+  std::vector<Release> pending_;
+  std::map<std::string, std::vector<std::string>> loop_back_;
+  std::map<std::string, int> first_edge_lanes_;
+  std::vector<std::string> looping_;
+  std::vector<std::string> standing_;  // test vehicles: never re-inserted
+  std::uint64_t traffic_rng_ = 0;
+  long reinserted_ = 0;
+
+  // Lanes of the ego's route that do not lead to its next edge, with their lengths.
+  std::map<std::string, double> dead_end_lanes_;
   std::vector<Box> other_boxes_;
   Box ego_box_;
   Scene scene_;
@@ -124,9 +159,9 @@ class SumoEnv final : public Environment {
   int lane_command_ = 0, lane_held_ = 0;
   double prev_speed_ = 0, prev_accel_ = 0, prev_heading_ = 0, accel_ = 0;
 
-  // Profile (microseconds summed over profiled steps).
-  double sumo_us_ = 0, render_us_ = 0;
-  long profiled_steps_ = 0;
+  // Profile (microseconds summed over profiled steps; traffic vehicles in the network).
+  double sumo_us_ = 0, render_us_ = 0, vehicles_sum_ = 0;
+  long profiled_steps_ = 0, vehicles_max_ = 0;
 };
 
 }  // namespace priorlab::env_sumo

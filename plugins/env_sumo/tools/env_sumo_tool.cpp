@@ -2,9 +2,17 @@
 // `priorlab env render` are the supported commands; this works without the host).
 //   env_sumo_tool bench SCENARIO [STEPS [CONFIG_JSON]]   steps/s with the BEV, bare SUMO stepping
 //   env_sumo_tool render SCENARIO OUT_DIR [CONFIG_JSON [SEED]]   BEV frames, top views as PNG
+//   env_sumo_tool evaluate SCENARIO POLICY [CONFIG_JSON [SPLIT]]   a reference policy on every flow
+//     of a split (default test): outcome counts, mean duration of the successes, traffic counts.
+//     POLICY: random (both action dimensions uniform), random_speed (target speed uniform in
+//     [0, 10] m/s each step, lane kept), or a constant target speed in m/s with the lane kept.
 #include <chrono>
+#include <cmath>
 #include <cstdio>
+#include <random>
 #include <iostream>
+#include <map>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -113,6 +121,61 @@ int render(const std::string& scenario, const std::string& out, const nlohmann::
   return 0;
 }
 
+int evaluate(const std::string& scenario, const std::string& policy, const nlohmann::json& config,
+             const std::string& split) {
+  SumoEnv env(scenario, config);
+  std::vector<std::uint8_t> obs(env.spec().obs_bytes());
+  const bool test = split == "test";
+  const int flows = test ? env.spec().test_flows : env.spec().train_flows;
+  const bool random = policy == "random", random_speed = policy == "random_speed";
+  double speed = 0;
+  if (!random && !random_speed) {
+    std::size_t used = 0;
+    speed = std::stod(policy, &used);
+    if (used != policy.size() || speed < 0 || speed > 10)
+      throw std::runtime_error("evaluate: POLICY must be random, random_speed or a speed in [0, 10] m/s");
+  }
+  std::mt19937_64 rng(12345);
+  std::uniform_real_distribution<float> uniform(-1.0f, 1.0f);
+  std::map<std::string, int> outcomes;
+  double success_time = 0, success_time2 = 0, vehicles = 0;
+  long vehicle_steps = 0, vehicles_max = 0;
+  for (int flow = 0; flow < flows; ++flow) {
+    priorlab::ResetOptions options;
+    options.split = test ? priorlab::Split::test : priorlab::Split::train;
+    options.flow = flow;
+    options.seed = 1000 + flow;
+    env.reset(options, obs.data());
+    env.reset_profile();
+    priorlab::StepResult r;
+    int steps = 0;
+    while (!r.done()) {
+      float action[2] = {static_cast<float>(speed / 5.0 - 1.0), 0.0f};
+      if (random || random_speed) action[0] = uniform(rng);
+      if (random) action[1] = uniform(rng);
+      r = env.step(action, obs.data());
+      ++steps;
+    }
+    auto prof = env.profile();
+    vehicles += prof["vehicles_mean"] * steps, vehicle_steps += steps;
+    vehicles_max = std::max(vehicles_max, static_cast<long>(prof["vehicles_max"]));
+    ++outcomes[priorlab::to_string(r.outcome)];
+    if (r.outcome == priorlab::Outcome::success) {
+      double t = steps * env.spec().step_seconds;
+      success_time += t, success_time2 += t * t;
+    }
+  }
+  int successes = outcomes["success"];
+  double mean = successes ? success_time / successes : 0;
+  double sd = successes > 1 ? std::sqrt(std::max(0.0, (success_time2 - successes * mean * mean) / (successes - 1))) : 0;
+  std::printf("%s %s policy %s, %d flows: success %d, collision %d, off_road %d, timeout %d; "
+              "success %.0f%%, duration %.2f +- %.2f s; traffic vehicles mean %.1f max %ld\n",
+              scenario.c_str(), split.c_str(), policy.c_str(), flows, successes, outcomes["collision"],
+              outcomes["off_road"], outcomes["timeout"], 100.0 * successes / flows, mean, sd,
+              vehicle_steps ? vehicles / vehicle_steps : 0.0, vehicles_max);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -123,10 +186,13 @@ int main(int argc, char** argv) {
     };
     if (cmd == "bench" && argc >= 3)
       return bench(argv[2], argc > 3 ? std::stoi(argv[3]) : 20000, config(4));
+    if (cmd == "evaluate" && argc >= 4)
+      return evaluate(argv[2], argv[3], config(4), argc > 5 ? argv[5] : "test");
     if (cmd == "render" && argc >= 4)
       return render(argv[2], argv[3], config(4), argc > 5 ? std::stoull(argv[5]) : 3);
     std::cerr << "usage: env_sumo_tool bench SCENARIO [STEPS [CONFIG_JSON]] | "
-                 "render SCENARIO OUT_DIR [CONFIG_JSON [SEED]]\n";
+                 "render SCENARIO OUT_DIR [CONFIG_JSON [SEED]] | "
+                 "evaluate SCENARIO POLICY [CONFIG_JSON [SPLIT]]\n";
     return 2;
   } catch (const std::exception& e) {
     std::cerr << e.what() << "\n";

@@ -1,10 +1,12 @@
-// env_sumo against real SUMO (libsumo, no mocks): determinism, outcomes, the bird's-eye view,
-// flows and config errors.
+// env_sumo against real SUMO (libsumo, no mocks): determinism, outcomes, the reference
+// population (it never drains, arrivals re-enter, periodic releases), the ego's lane control,
+// the bird's-eye view, flows and config errors.
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cstdint>
 #include <fstream>
+#include <map>
 #include <set>
 #include <sstream>
 #include <vector>
@@ -50,7 +52,8 @@ Trace run_episode(SumoEnv& env, const ResetOptions& options, int max_steps) {
   return t;
 }
 
-nlohmann::json busy() { return {{"traffic_scale", 4.0}}; }
+// The default: the reference's endless heavy traffic.
+nlohmann::json busy() { return nlohmann::json::object(); }
 nlohmann::json empty_roads() { return {{"traffic_scale", 0.0}}; }
 
 // Pixel (row, col) of channel block k (0 oldest .. 2 newest) of an observation.
@@ -141,10 +144,10 @@ TEST(EnvSumo, ResetPicksTheRequestedFlow) {
   EXPECT_GT(flows.size(), 3u);
 }
 
-// The ego waits at the stop line until an eastbound car approaches, then accelerates straight
-// into its path, ignoring right of way.
+// The ego waits at its start until an eastbound car approaches, then accelerates straight into
+// its path, ignoring right of way.
 TEST(EnvSumo, DrivingIntoCrossingTrafficIsACollision) {
-  SumoEnv env("left_turn", nlohmann::json{{"traffic_scale", 6.0}});
+  SumoEnv env("left_turn", busy());
   Obs obs(env.spec().obs_bytes());
   int collisions = 0;
   for (std::uint64_t seed = 0; seed < 8 && collisions < 2; ++seed) {
@@ -154,7 +157,7 @@ TEST(EnvSumo, DrivingIntoCrossingTrafficIsACollision) {
     bool go = false;
     for (int i = 0; i < 300; ++i) {
       for (const auto& v : env.scene().others) {
-        // WC ends at x = -10.4 (the junction); go when a car is 30-45 m from the crossing.
+        // WC ends at x = -4.0 (the junction); go when a car is 25-40 m from the crossing.
         if (v.road == "WC" && v.x > -45 && v.x < -30 && v.speed > 5) go = true;
       }
       float action[2] = {go ? 1.0f : -1.0f, 0.0f};
@@ -178,8 +181,10 @@ TEST(EnvSumo, EmptyRoadLeftTurnReachesTheGoal) {
   Obs obs(env.spec().obs_bytes());
   env.reset({}, obs.data());
   EXPECT_TRUE(env.scene().others.empty());
-  EXPECT_NEAR(env.scene().distance_to_conflict, 13.6, 0.5);
-  EXPECT_NEAR(env.scene().distance_to_goal, 97.6, 1.0);
+  // The reference's mission: 40 m into the 54.23 m approach; goal 17.5 m of turn and 64 m of CW
+  // further on.
+  EXPECT_NEAR(env.scene().distance_to_conflict, 14.23, 0.05);
+  EXPECT_NEAR(env.scene().distance_to_goal, 14.23 + 17.50 + 64.0, 0.1);
   float action[2] = {1.0f, 0.0f};  // 10 m/s, keep lane
   StepResult r;
   int steps = 0;
@@ -196,7 +201,7 @@ TEST(EnvSumo, EmptyRoadLeftTurnReachesTheGoal) {
   EXPECT_DOUBLE_EQ(r.reward, 1.0);
   EXPECT_LE(env.scene().distance_to_goal, 1.0);
   EXPECT_EQ(env.scene().ego.road, "CW");
-  EXPECT_LT(steps, 200);  // 98 m at up to 10 m/s
+  EXPECT_LT(steps, 200);  // 96 m at up to 10 m/s
   EXPECT_NEAR(max_accel, 2.6, 0.05);  // the passenger-car limit
   EXPECT_GT(r.dynamics.speed, 9.0);
   auto prof = env.profile();
@@ -255,6 +260,177 @@ TEST(EnvSumo, LaneChangeNeedsTheCommandHeld) {
   EXPECT_GE(steps, 3);
 }
 
+// Traffic vehicles in the network over an episode in which the ego stands at its start.
+struct Census {
+  std::vector<std::size_t> counts;  // per step
+  long reinserted = 0;
+};
+Census stand_still(SumoEnv& env, const ResetOptions& options) {
+  Obs obs(env.spec().obs_bytes());
+  env.reset(options, obs.data());
+  Census c;
+  float stop[2] = {-1.0f, 0.0f};
+  StepResult r;
+  while (!r.done()) {
+    r = env.step(stop, obs.data());
+    c.counts.push_back(env.scene().others.size());
+  }
+  EXPECT_EQ(r.outcome, Outcome::timeout);
+  c.reinserted = env.reinserted();
+  return c;
+}
+double mean_of(const std::vector<std::size_t>& v, std::size_t from, std::size_t to) {
+  double sum = 0;
+  for (std::size_t i = from; i < to; ++i) sum += static_cast<double>(v[i]);
+  return sum / static_cast<double>(to - from);
+}
+
+// FACTS "Traffic population": the left turn releases 20 vehicles at t = 0 and the roundabout
+// 60 (of which about half fit on its short arms); re-insertion keeps them circulating. Without
+// it the left turn's population would fall to a few vehicles within the 40 s window (its
+// edges take 5-10 s to drive), so floors of 15 and 20 near the start and near the cap fail on
+// any drain. Both floors are the targets for the mean.
+TEST(EnvSumo, ReferencePopulationDoesNotDrain) {
+  for (const std::string name : {"left_turn", "roundabout"}) {
+    SumoEnv env(name, busy());
+    const double floor = name == "left_turn" ? 15.0 : 20.0;
+    for (std::uint64_t seed : {1u, 2u}) {
+      ResetOptions options;
+      options.split = Split::test;
+      options.flow = static_cast<int>(seed) * 7;
+      options.seed = seed;
+      Census c = stand_still(env, options);
+      const std::size_t n = c.counts.size(), window = 50;
+      EXPECT_GE(mean_of(c.counts, 0, window), floor) << name << " seed " << seed << " at the start";
+      EXPECT_GE(mean_of(c.counts, n - window, n), floor) << name << " seed " << seed << " near the cap";
+      // Vehicles did arrive in that time and came back.
+      EXPECT_GT(c.reinserted, 5) << name;
+    }
+  }
+  // The light flows, for contrast, hold a few vehicles.
+  SumoEnv light("left_turn", nlohmann::json{{"traffic", "bernoulli"}});
+  Census c = stand_still(light, {});
+  EXPECT_LT(mean_of(c.counts, 0, c.counts.size()), 6.0);
+  EXPECT_EQ(c.reinserted, 0);
+}
+
+// An arrived vehicle re-enters at the start of its route (position 0 of the first edge) with
+// the same id, as SMARTS's endless traffic re-inserts it.
+TEST(EnvSumo, ArrivedVehicleReappearsAtItsRouteStart) {
+  SumoEnv env("left_turn", busy());
+  Obs obs(env.spec().obs_bytes());
+  ResetOptions options;
+  options.seed = 4;
+  env.reset(options, obs.data());
+  float stop[2] = {-1.0f, 0.0f};
+  std::map<std::string, std::string> last_road;  // id -> last road seen
+  std::set<std::string> gone;                    // seen on a last edge, then missing
+  int reappeared = 0;
+  for (int step = 0; step < 400 && reappeared < 3; ++step) {
+    env.step(stop, obs.data());
+    std::set<std::string> now;
+    for (const auto& v : env.scene().others) {
+      now.insert(v.id);
+      if (gone.count(v.id)) {
+        // Back on the first edge of its route (westbound traffic starts on EC, eastbound on
+        // WC, the right-turners on SC), near its start.
+        const bool first_edge = v.road == "EC" || v.road == "WC" || v.road == "SC";
+        EXPECT_TRUE(first_edge) << v.id << " reappeared on " << v.road;
+        double from_start = v.road == "EC" ? 60.4 - v.x : (v.road == "WC" ? v.x + 69.0 : v.y + 64.63);
+        EXPECT_LT(from_start, 15.0) << v.id;
+        gone.erase(v.id);
+        ++reappeared;
+      }
+      last_road[v.id] = v.road;
+    }
+    for (const auto& [id, road] : last_road) {
+      if (!now.count(id) && (road == "CE" || road == "CW")) gone.insert(id);
+    }
+    for (const auto& id : gone) last_road.erase(id);
+  }
+  EXPECT_GE(reappeared, 3);
+}
+
+// The route files release every (route, type) again after 144 s: with a longer time limit the
+// second release's vehicles (ids ending ".1") enter, and none before it.
+TEST(EnvSumo, PeriodicReleasesEnterAfterTheirPeriod) {
+  SumoEnv env("left_turn", nlohmann::json{{"time_limit_s", 150.0}});
+  Obs obs(env.spec().obs_bytes());
+  ResetOptions options;
+  options.seed = 6;
+  env.reset(options, obs.data());
+  float stop[2] = {-1.0f, 0.0f};
+  std::size_t before = 0, after = 0;
+  StepResult r;
+  while (!r.done()) {
+    r = env.step(stop, obs.data());
+    const double sim_time = env.scene().time + 15.0;
+    std::size_t second = 0;
+    for (const auto& v : env.scene().others) second += v.id.size() > 2 && v.id.compare(v.id.size() - 2, 2, ".1") == 0;
+    if (sim_time < 143.9) before = std::max(before, second);
+    else after = std::max(after, second);
+  }
+  EXPECT_EQ(before, 0u);
+  EXPECT_GE(after, 5u);
+}
+
+// The ego changes lanes only when told. Moved onto SC's right lane (which only turns right,
+// off its route) and left there, it stays, where SUMO's strategic lane changes would have taken
+// it back; at the end of that lane the episode ends off_road, at once rather than in a hang.
+TEST(EnvSumo, EgoKeepsItsLaneAndADeadEndIsOffRoad) {
+  SumoEnv env("left_turn", empty_roads());
+  Obs obs(env.spec().obs_bytes());
+  env.reset({}, obs.data());
+  ASSERT_EQ(env.scene().ego.lane_index, 1);
+  float right[2] = {-0.6f, 1.0f};  // 2 m/s, change to the right
+  int steps = 0;
+  while (env.scene().ego.lane_index == 1 && steps < 30) {
+    env.step(right, obs.data());
+    ++steps;
+  }
+  ASSERT_EQ(env.scene().ego.lane_index, 0);
+  float keep[2] = {0.0f, 0.0f};  // 5 m/s, keep the lane
+  StepResult r;
+  while (!r.done() && steps < 300) {
+    r = env.step(keep, obs.data());
+    ++steps;
+    if (!r.done()) {
+      ASSERT_EQ(env.scene().ego.lane, "SC_0") << "step " << steps;
+    }
+  }
+  EXPECT_EQ(r.outcome, Outcome::off_road);
+  EXPECT_TRUE(r.terminated);
+  EXPECT_DOUBLE_EQ(r.reward, -1.0);
+  EXPECT_LT(steps, 100);  // 14 m at 2-5 m/s, not a timeout
+  EXPECT_NEAR(env.scene().distance_to_conflict, 0.0, 1.5);  // at the stop line
+}
+
+// In the roundabout both ring lanes lead out (the reference's network), so no exit can be
+// missed: an ego that moves to the inner lane and never back leaves from there.
+TEST(EnvSumo, RoundaboutExitsFromTheInnerLaneToo) {
+  SumoEnv env("roundabout", empty_roads());
+  Obs obs(env.spec().obs_bytes());
+  env.reset({}, obs.data());
+  float go[2] = {0.6f, 0.0f};
+  while (env.scene().ego.road != "RE_RN") env.step(go, obs.data());
+  float left[2] = {0.6f, -1.0f};
+  int steps = 0;
+  while (env.scene().ego.lane_index != 1 && steps < 40) {
+    env.step(left, obs.data());
+    ++steps;
+  }
+  ASSERT_EQ(env.scene().ego.lane_index, 1);
+  StepResult r;
+  bool inner_to_the_end = true;
+  while (!r.done() && steps < 600) {
+    r = env.step(go, obs.data());
+    ++steps;
+    if (!r.done() && env.scene().ego.road == "RW_RS") inner_to_the_end &= env.scene().ego.lane_index == 1;
+  }
+  EXPECT_TRUE(inner_to_the_end);
+  EXPECT_EQ(r.outcome, Outcome::success);
+}
+
 TEST(EnvSumo, TimeoutIsATruncation) {
   SumoEnv env("left_turn", nlohmann::json{{"traffic_scale", 0.0}, {"time_limit_s", 3.0}});
   EXPECT_EQ(env.spec().max_episode_steps, 30);
@@ -281,10 +457,10 @@ TEST(EnvSumo, BirdsEyeViewIsEgoCentredHeadingUp) {
   Obs obs(env.spec().obs_bytes());
   env.reset({}, obs.data());
   const cv::Vec3b red(210, 30, 30), white(192, 192, 192), road(80, 80, 80);
-  // Reset fills the stack with the first frame.
+  // Reset: the two older frames are zeros (FACTS: the reference's stack starts so).
   for (int k = 0; k < 2; ++k)
     for (int r = 0; r < 80; ++r)
-      for (int c = 0; c < 80; ++c) ASSERT_EQ(pixel(obs, r, c, k), pixel(obs, r, c, 2));
+      for (int c = 0; c < 80; ++c) ASSERT_EQ(pixel(obs, r, c, k), cv::Vec3b(0, 0, 0));
   // The ego, 5 x 1.8 m, heading north: 12.5 rows tall, 4.5 columns wide, centred at 39.5.
   Extent ego = extent_of(obs, 2, red);
   EXPECT_NEAR(0.5 * (ego.rmin + ego.rmax), 39.5, 0.6);
@@ -310,10 +486,10 @@ TEST(EnvSumo, BirdsEyeViewIsEgoCentredHeadingUp) {
   EXPECT_NEAR(0.5 * (car.rmin + car.rmax), 39.5 - 12.5, 0.6);
   EXPECT_NEAR(0.5 * (car.cmin + car.cmax), 39.5 + 8.0, 0.6);
   EXPECT_EQ(pixel(obs, 27, 47, 2), white);
-  // Oldest first: the car is only in the newest frame.
-  EXPECT_EQ(extent_of(obs, 0, white).count, 0);
+  // Oldest first: zeros, then the reset's frame (the ego, no car), then the car.
+  EXPECT_EQ(extent_of(obs, 0, red).count, 0);
   EXPECT_EQ(extent_of(obs, 1, white).count, 0);
-  EXPECT_EQ(extent_of(obs, 2, red).count, extent_of(obs, 0, red).count);
+  EXPECT_EQ(extent_of(obs, 2, red).count, extent_of(obs, 1, red).count);
 
   // The wide top view draws roads, the car and the ego.
   std::vector<std::uint8_t> top(320 * 240 * 3);
@@ -350,25 +526,47 @@ std::string read(const std::string& path) {
   return ss.str();
 }
 
+// The driver types of a route file: its vType lines, without the distribution's weights.
+std::string driver_types(const std::string& text) {
+  std::string out;
+  for (std::size_t p = text.find("<vType "); p != std::string::npos; p = text.find("<vType ", p + 1)) {
+    std::string line = text.substr(p, text.find('\n', p) - p);
+    auto w = line.find(" probability=\"1\"");
+    if (w != std::string::npos) line.erase(w, std::string(" probability=\"1\"").size());
+    out += line + "\n";
+  }
+  return out;
+}
+
 TEST(EnvSumo, TrainAndTestFlowsDiffer) {
   for (const std::string name : {"left_turn", "roundabout"}) {
     const Scenario& s = *find_scenario(name);
     std::set<std::string> seen;
     for (int split = 0; split < 2; ++split) {
       for (int i = 0; i < (split ? kTestFlows : kTrainFlows); ++i) {
-        std::string text = read(flow_path(default_data_dir(), name, split == 1, i));
+        std::string text = read(flow_path(default_data_dir(), name, Population::reference, split == 1, i));
+        std::string light = read(flow_path(default_data_dir(), name, Population::bernoulli, split == 1, i));
         ASSERT_FALSE(text.empty()) << name << " " << split << " " << i;
-        // The shipped file is what the generator makes.
-        EXPECT_EQ(text, flow_xml(s, split == 1, i));
-        // Every flow's drivers differ (compare the vType block only).
-        seen.insert(text.substr(text.find("<vTypeDistribution"), text.find("</vTypeDistribution>") - text.find("<vTypeDistribution")));
+        // The shipped files are what the generator makes.
+        EXPECT_EQ(text, flow_xml(s, Population::reference, split == 1, i));
+        EXPECT_EQ(light, flow_xml(s, Population::bernoulli, split == 1, i));
+        // Both populations of a flow have the same drivers; every flow's drivers differ.
+        EXPECT_EQ(driver_types(text), driver_types(light));
+        seen.insert(driver_types(text));
       }
     }
     EXPECT_EQ(seen.size(), static_cast<std::size_t>(kTrainFlows + kTestFlows)) << name;
-    std::string one = flow_xml(s, false, 0);
-    std::size_t types = 0;
+    std::string one = flow_xml(s, Population::reference, false, 0);
+    std::size_t types = 0, at_zero = 0;
     for (std::size_t p = one.find("<vType "); p != std::string::npos; p = one.find("<vType ", p + 1)) ++types;
     EXPECT_EQ(types, static_cast<std::size_t>(s.driver_types));
+    // The reference's release: one vehicle per (route, driver type) at t = 0 (20 and 60).
+    for (std::size_t p = one.find("depart=\"0.0000\""); p != std::string::npos; p = one.find("depart=\"0.0000\"", p + 1)) ++at_zero;
+    EXPECT_EQ(at_zero, s.routes.size() * s.driver_types);
+    EXPECT_EQ(at_zero, name == "left_turn" ? 20u : 60u);
+    char next[64];
+    std::snprintf(next, sizeof next, "depart=\"%.4f\"", s.release_period_s);
+    EXPECT_NE(one.find(next), std::string::npos);
   }
 }
 
