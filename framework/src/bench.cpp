@@ -40,18 +40,24 @@ json bench_env(PluginRegistry& registry, const json& env_block, long steps, std:
   long episodes = 0;
   env->reset({mix_seed(seed, 0), Split::train, -1}, obs.data());
   env->reset_profile();
+  // Resets (a new simulation and its warm-up) are timed apart from the episodes' steps.
+  double reset_s = 0;
   double start = monotonic_seconds();
   for (long i = 0; i < steps; ++i) {
     for (auto& a : action) a = uniform(rng);
     StepResult r = env->step(action.data(), obs.data());
     if (r.done()) {
       ++episodes;
+      double t = monotonic_seconds();
       env->reset({mix_seed(seed, episodes), Split::train, -1}, obs.data());
+      reset_s += monotonic_seconds() - t;
     }
   }
   double elapsed = monotonic_seconds() - start;
   json out = {{"env", spec.name}, {"steps", steps}, {"episodes", episodes},
-              {"steps_per_s", steps / elapsed}, {"step_us", 1e6 * elapsed / steps}};
+              {"steps_per_s", steps / elapsed}, {"step_us", 1e6 * elapsed / steps},
+              {"episode_step_us", 1e6 * (elapsed - reset_s) / steps},
+              {"reset_ms", episodes ? 1e3 * reset_s / episodes : 0.0}};
   for (const auto& [k, v] : env->profile()) out[k] = v;
   env->close();
   return out;

@@ -7,7 +7,9 @@
 namespace priorlab {
 
 // Steps an environment with uniformly random actions (observations built), resetting at episode
-// ends: {"steps_per_s", "step_us", ...the environment's profile()}.
+// ends: {"steps_per_s" and "step_us" (resets included), "episode_step_us" (one step of an
+// episode, resets excluded), "reset_ms" (one reset with its warm-up), ...the environment's
+// profile() (env_sumo: sumo_step_us, render_us, vehicles_mean, vehicles_max)}.
 json bench_env(PluginRegistry& registry, const json& env_block, long steps, std::uint64_t seed);
 
 // Fills an agent with random transitions from the environment until it updates, then times

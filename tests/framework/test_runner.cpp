@@ -155,6 +155,28 @@ TEST_F(RunnerTest, BenchUpdatePrintsTimesAndTheEncoderItRan) {
   EXPECT_NE(bad.output.find("--encoder"), std::string::npos) << bad.output;
 }
 
+// The environment bench reports the traffic population and a reset's cost apart from a step's.
+TEST_F(RunnerTest, BenchEnvReportsThePopulationAndResetsApart) {
+  json j = json::parse(run("plugins --json").output);
+  bool sumo = false;
+  for (const auto& c : j["components"]) sumo |= c["name"] == "left_turn";
+  if (!sumo) GTEST_SKIP() << "needs env_sumo";
+  Result r = run("bench env --env left_turn --steps 1500 --json");
+  ASSERT_EQ(r.code, 0) << r.output;
+  json out = json::parse(r.output.substr(r.output.rfind('{')));
+  for (const char* key : {"steps_per_s", "episode_step_us", "reset_ms", "sumo_step_us", "render_us",
+                          "vehicles_mean", "vehicles_max"})
+    ASSERT_TRUE(out.contains(key)) << key << " missing from " << out.dump();
+  EXPECT_GT(out["episodes"].get<long>(), 0);
+  EXPECT_GT(out["reset_ms"].get<double>(), 0.0);
+  // A step of an episode costs at least SUMO's own step; resets make the average step dearer.
+  EXPECT_GE(out["episode_step_us"].get<double>(), out["sumo_step_us"].get<double>());
+  EXPECT_GE(out["step_us"].get<double>(), out["episode_step_us"].get<double>());
+  // The reference population (FACTS: about 19 vehicles, 20 at most).
+  EXPECT_GE(out["vehicles_mean"].get<double>(), 15.0);
+  EXPECT_LE(out["vehicles_max"].get<double>(), 20.0);
+}
+
 TEST_F(RunnerTest, EveryShippedManifestValidates) {
   int checked = 0;
   for (const auto& e : fs::recursive_directory_iterator(fs::path(PRIORLAB_TEST_SOURCE_DIR) / "experiments")) {

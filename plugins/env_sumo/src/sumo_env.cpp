@@ -346,7 +346,9 @@ void SumoEnv::reinsert(const std::string& id, const std::string& route, const st
 
 void SumoEnv::advance() {
   using namespace libsumo;
+  auto t0 = std::chrono::steady_clock::now();
   Simulation::step();
+  last_sumo_us_ = micros_since(t0);
   if (Simulation::getDepartedNumber() > 0 && endless_) {
     for (const std::string& id : Simulation::getDepartedIDList()) {
       if (id == kEgo || std::find(standing_.begin(), standing_.end(), id) != standing_.end())
@@ -582,7 +584,6 @@ StepResult SumoEnv::step(const float* action, void* obs) {
   lane_held_ = (command != 0 && command == lane_command_) ? lane_held_ + 1 : (command != 0);
   lane_command_ = command;
 
-  auto t0 = std::chrono::steady_clock::now();
   Vehicle::setSpeed(kEgo, target_speed_);
   if (lane_held_ >= config_.lane_change_hold_steps) {
     int lanes = Edge::getLaneNumber(scene_.ego.road);
@@ -599,7 +600,7 @@ StepResult SumoEnv::step(const float* action, void* obs) {
   if (ego_present_ && Simulation::getCollidingVehiclesNumber() > 0) {
     for (const std::string& id : Simulation::getCollidingVehiclesIDList()) collided |= id == kEgo;
   }
-  sumo_us_ += micros_since(t0);
+  sumo_us_ += last_sumo_us_;
   if (ego_present_ && !collided && config_.box_collision_check) {
     for (const Box& b : other_boxes_) {
       if (boxes_overlap(ego_box_, b)) {

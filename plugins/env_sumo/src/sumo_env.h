@@ -160,7 +160,8 @@ class SumoEnv final : public Environment {
   double prev_speed_ = 0, prev_accel_ = 0, prev_heading_ = 0, accel_ = 0;
 
   // Profile (microseconds summed over profiled steps; traffic vehicles in the network).
-  double sumo_us_ = 0, render_us_ = 0, vehicles_sum_ = 0;
+  // sumo_us_: SUMO's own simulationStep; render_us_: the BEV and the observation's copy.
+  double sumo_us_ = 0, render_us_ = 0, vehicles_sum_ = 0, last_sumo_us_ = 0;
   long profiled_steps_ = 0, vehicles_max_ = 0;
 };
 

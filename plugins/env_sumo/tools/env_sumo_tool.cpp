@@ -1,6 +1,6 @@
 // env_sumo_tool: a timing loop and PNG frames for people (the host's `priorlab bench env` and
 // `priorlab env render` are the supported commands; this works without the host).
-//   env_sumo_tool bench SCENARIO [STEPS [CONFIG_JSON]]   steps/s with the BEV, bare SUMO stepping
+//   env_sumo_tool bench SCENARIO [STEPS [CONFIG_JSON]]   steps/s with the BEV at a constant 5 m/s
 //   env_sumo_tool render SCENARIO OUT_DIR [CONFIG_JSON [SEED]]   BEV frames, top views as PNG
 //   env_sumo_tool evaluate SCENARIO POLICY [CONFIG_JSON [SPLIT]]   a reference policy on every flow
 //     of a split (default test): outcome counts, mean duration of the successes, traffic counts.
@@ -16,7 +16,6 @@
 #include <string>
 #include <vector>
 
-#include <libsumo/libsumo.h>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -57,31 +56,13 @@ int bench(const std::string& scenario, int steps, const nlohmann::json& config) 
   double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   auto prof = env.profile();
   double step_s = total - reset_s;
-  // Bare SUMO: the same episodes (same seeds, same lengths), libsumo's simulationStep alone,
-  // without the ego's commands, the getters or the drawing.
-  const int length = episodes ? done_steps / episodes : steps;
-  double bare = 0;
-  int vehicles = 0, samples = 0;
-  options.seed -= episodes;
-  for (int done = 0; done < steps; done += length) {
-    env.reset(options, obs.data());
-    options.seed++;
-    auto t1 = std::chrono::steady_clock::now();
-    for (int i = 0; i < length; ++i) libsumo::Simulation::step();
-    bare += std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
-    vehicles += libsumo::Vehicle::getIDCount(), ++samples;
-  }
-  std::printf("%s: %d steps, %d episodes\n", scenario.c_str(), steps, episodes);
-  std::printf("  env steps/s (BEV, excl. resets): %.0f\n", done_steps / step_s);
+  std::printf("%s: %d steps at 5 m/s, %d episodes\n", scenario.c_str(), steps, episodes);
+  std::printf("  env steps/s (BEV, excl. resets): %.0f  (episode_step_us %.1f)\n", done_steps / step_s,
+              1e6 * step_s / done_steps);
   std::printf("  env steps/s (incl. resets):      %.0f  (mean reset %.1f ms)\n",
               done_steps / total, episodes ? 1e3 * reset_s / episodes : 0.0);
-  std::printf("  sumo_step_us %.1f  render_us %.1f  -> 1e6/sumo_step_us = %.0f\n",
-              prof["sumo_step_us"], prof["render_us"], 1e6 / prof["sumo_step_us"]);
-  std::printf("  bare libsumo simulationStep: %.0f steps/s (about %.0f vehicles)\n",
-              steps / bare, double(vehicles) / samples);
-  std::printf("  env vs bare SUMO stepping: %.2fx slower; vs 1e6/sumo_step_us: %.2fx\n",
-              (steps / bare) / (done_steps / step_s),
-              (1e6 / prof["sumo_step_us"]) / (done_steps / step_s));
+  std::printf("  sumo_step_us %.1f  render_us %.1f  traffic vehicles mean %.1f max %.0f\n",
+              prof["sumo_step_us"], prof["render_us"], prof["vehicles_mean"], prof["vehicles_max"]);
   return 0;
 }
 
