@@ -68,7 +68,8 @@ void DrivingDemonstrator::locate(const Scene& scene, const Path& path, double* s
 }
 
 double DrivingDemonstrator::follow_speed(const Scene& scene, const Path& path, double s_front,
-                                         double d_ego, double lane_tolerance) const {
+                                         double d_ego, double lane_tolerance,
+                                         const std::function<bool(const VehicleState&, double)>& ignore) const {
   double best = std::numeric_limits<double>::infinity();
   for (const VehicleState& v : scene.others) {
     double s = 0, d = 0;
@@ -79,6 +80,7 @@ double DrivingDemonstrator::follow_speed(const Scene& scene, const Path& path, d
     // Moving roughly along the path (not crossing it).
     double along = std::cos(v.heading - path.at(s).heading);
     if (along < 0.5 && v.speed > 1.0) continue;
+    if (ignore && ignore(v, along)) continue;
     double lead_speed = std::max(0.0, v.speed * along);
     double gap = rear - s_front - 4.0;  // keep 4 m standing gap
     double safe = gap <= 0 ? 0.0 : std::sqrt(lead_speed * lead_speed + 2.0 * 3.0 * gap);

@@ -60,8 +60,11 @@ class DrivingDemonstrator : public Demonstrator {
   void key_towards(double desired);
   // The highest speed (m/s) that keeps a safe distance to the nearest vehicle ahead on the
   // path within `lane_tolerance` m of lateral offset `d_ego`; +inf when there is none.
+  // `ignore(v, along)` (optional) drops vehicles the driver knows will not pull in front of it
+  // (along: cosine between the vehicle's heading and the path's).
   double follow_speed(const Scene& scene, const Path& path, double s_front, double d_ego,
-                      double lane_tolerance) const;
+                      double lane_tolerance,
+                      const std::function<bool(const VehicleState&, double)>& ignore = nullptr) const;
   // Speed (m/s) that brings the ego to a stop `distance` m ahead at a comfortable deceleration.
   static double stopping_speed(double distance, double decel = 2.5);
   Conflict predict_conflict(const Scene& scene, const Path& path, double s_front,

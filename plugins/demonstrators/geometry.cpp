@@ -17,6 +17,12 @@ std::vector<Vec2> ring_arc(double radius, double from_deg, double to_deg, double
   return out;
 }
 
+double left_turn_s_of(const Vec2& p) {
+  double s = 0, d = 0;
+  left_turn_path().project(p.x, p.y, &s, &d);
+  return s;
+}
+
 double roundabout_s_of(const Vec2& p) {
   double s = 0, d = 0;
   roundabout_path().project(p.x, p.y, &s, &d);
@@ -95,34 +101,48 @@ bool boxes_overlap(const Box& a, const Box& b) {
 }
 
 const Path& left_turn_path() {
-  static const Path path({{1.60, -64.00}, {1.60, -10.40}, {0.85, -3.75}, {-1.40, 1.00},
-                          {-5.15, 3.85}, {-10.40, 4.80}, {-76.00, 4.80}});
+  // SC_1, :C_3_0 (the ego's connection to CW lane 0), CW_0.
+  static const Path path({{1.60, -64.63}, {1.60, -10.40}, {1.25, -3.75}, {0.20, 1.00},
+                          {-1.55, 3.85}, {-4.00, 4.80}, {-69.00, 4.80}});
   return path;
 }
 
 const Path& roundabout_path() {
   static const Path path = [] {
-    std::vector<Vec2> p = {{107.00, 1.60}, {57.09, 1.60}, {54.82, 1.93}, {53.09, 2.93}, {51.91, 4.60}};
-    // Ring lane 0 from the entry (51.29, 6.94) at 7.7 degrees to the exit (-6.94, -51.29) at
-    // 262.3 degrees, counter-clockwise.
-    for (const Vec2& q : ring_arc(kRingOuterRadius, 7.7, 262.3, 2.5)) p.push_back(q);
-    for (const Vec2& q : std::vector<Vec2>{{-4.60, -51.91}, {-2.93, -53.09}, {-1.93, -54.82}, {-1.60, -57.09}, {-1.60, -107.00}})
+    // E_in_0, then :RE_0_0 (the entry onto ring lane 0).
+    std::vector<Vec2> p = {{73.62, 1.60}, {57.29, 1.60}, {55.02, 1.93}, {53.29, 2.93}, {52.12, 4.60}};
+    // Ring lane 0 from the entry (51.49, 6.94) at 7.68 degrees to the exit (-6.94, -51.49) at
+    // 262.32 degrees, counter-clockwise.
+    for (const Vec2& q : ring_arc(kRingOuterRadius, 7.68, 262.32, 2.5)) p.push_back(q);
+    // :RS_2_0 (the outer lane's exit), S_out_0.
+    for (const Vec2& q : std::vector<Vec2>{{-4.60, -52.12}, {-2.93, -53.29}, {-1.93, -55.02}, {-1.60, -57.29}, {-1.60, -71.34}})
       p.push_back(q);
     return Path(std::move(p));
   }();
   return path;
 }
 
-const double kRoundaboutRingStart = roundabout_s_of({51.29, 6.94});
-const double kRoundaboutExit = roundabout_s_of({-6.94, -51.29});
+const double kLeftTurnMergeEnd = left_turn_s_of({-4.00, 4.80});
+const double kRoundaboutRingStart = roundabout_s_of({51.49, 6.94});
+const double kRoundaboutExit = roundabout_s_of({-6.94, -51.49});
 
 bool on_ring(const VehicleState& v) {
   const std::string& r = v.road;
   if (r.size() >= 5 && r[0] == 'R' && r[2] == '_' && r[3] == 'R') return true;  // RE_RN ...
-  if (r.size() >= 5 && r[0] == ':' && r[1] == 'R' && r.substr(r.size() - 2) == "_2") return true;
+  // The ring junctions' through lanes (roundabout.net.xml): outer and inner lane.
+  static const char* const through[] = {":RE_3", ":RE_5", ":RN_3", ":RN_5", ":RS_3", ":RS_5", ":RW_1", ":RW_3"};
+  for (const char* t : through)
+    if (r == t) return true;
   // Fallback on position: within the ring's annulus.
   double rad = std::hypot(v.x, v.y);
   return r.empty() && rad > kRingInnerRadius - 2.5 && rad < kRingOuterRadius + 2.5;
+}
+
+bool is_entering(const VehicleState& v) {
+  const std::string& r = v.road;
+  if (r.size() > 3 && r.compare(r.size() - 3, 3, "_in") == 0) return true;
+  // The ring junctions' entry lanes (onto both ring lanes).
+  return r == ":RE_0" || r == ":RN_0" || r == ":RS_0" || r == ":RW_4";
 }
 
 Box box_of(const VehicleState& v) { return {v.x, v.y, v.heading, v.length, v.width}; }

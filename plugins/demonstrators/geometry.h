@@ -3,7 +3,7 @@
 // predictions of the other vehicles (straight on, or round the ring in the roundabout).
 // Units: m, s, rad (counter-clockwise from +x), world frame of the SUMO network.
 //
-// The paths are those of plugins/env_sumo's networks (left_turn SC_1 -> :C_4_0 -> CW_0;
+// The paths are those of plugins/env_sumo's networks (left_turn SC_1 -> :C_3_0 -> CW_0;
 // roundabout E_in -> ring lane 0 -> S_out); tests/plugins/demonstrators checks that an ego
 // driven by env_sumo on empty roads stays on them.
 #pragma once
@@ -44,19 +44,23 @@ struct Box {
 };
 bool boxes_overlap(const Box& a, const Box& b);
 
-// left_turn: from the start of SC's left-turn lane (1.6, -64) to the end of CW's lane 0.
-// Stop line (end of SC, the conflict zone's edge) at s = 53.6; CW starts at s = 75.59.
+// left_turn: from the start of SC's left-turn lane (1.6, -64.63) to the end of CW's lane 0
+// (-69, 4.8). Stop line (end of SC, the conflict zone's edge) at s = 54.23; CW starts at
+// s = kLeftTurnMergeEnd (about 71.7).
 const Path& left_turn_path();
-inline constexpr double kLeftTurnStopLine = 53.6;
-inline constexpr double kLeftTurnMergeEnd = 75.59;
-// roundabout: from the start of E_in (107, 1.6) round the ring's outer lane to S_out's end.
-// Entry (end of E_in) at s = 49.91; the exit junction :RS_1_0 starts at s = kRoundaboutExit.
+inline constexpr double kLeftTurnStopLine = 54.23;
+extern const double kLeftTurnMergeEnd;  // s where the path joins CW (-4, 4.8)
+// roundabout: from the start of E_in (73.62, 1.6) round the ring's outer lane to S_out's end
+// (-1.6, -71.34). Entry (end of E_in) at s = 16.33; the exit junction :RS_2_0 starts at
+// s = kRoundaboutExit.
 const Path& roundabout_path();
-inline constexpr double kRoundaboutEntry = 49.91;
-extern const double kRoundaboutRingStart;  // s where the path joins the ring (51.29, 6.94)
-extern const double kRoundaboutExit;       // s where it leaves the ring (-6.94, -51.29)
-inline constexpr double kRingOuterRadius = 51.8, kRingInnerRadius = 48.6, kLaneWidth = 3.2;
+inline constexpr double kRoundaboutEntry = 16.33;
+extern const double kRoundaboutRingStart;  // s where the path joins the ring (51.49, 6.94)
+extern const double kRoundaboutExit;       // s where it leaves the ring (-6.94, -51.49)
+// Lane centre radii of the ring (lane 0 outer, lane 1 inner).
+inline constexpr double kRingOuterRadius = 52.0, kRingInnerRadius = 48.8, kLaneWidth = 3.2;
 bool on_ring(const VehicleState& v);  // on a ring edge or a ring junction's through lane
+bool is_entering(const VehicleState& v);  // on an arm towards the ring or an entry lane
 
 // Where a vehicle will be after driving `distance` m (negative: where it was): straight on
 // along its heading, or, on the ring, round the centre (0, 0) at its radius (counter-clockwise).

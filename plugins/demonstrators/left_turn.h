@@ -11,6 +11,8 @@
 //   goes as soon as the (short) gap allows; main-road traffic has to brake for it.
 // - conservative: brakes to a full stop `stop_margin_m` before the stop line, looks at least
 //   `min_wait_s`, and goes only with a long gap in both directions, at a lower `cruise` speed.
+//   After `patience_s` more without one (heavy traffic) it edges forward as the aggressive
+//   driver creeps and takes `edge_gap_s` gaps, counting braking traffic as yielding.
 // Once across the stop line and going it does not stop in the junction; car following keeps
 // a safe distance to vehicles ahead on its path throughout.
 #pragma once
@@ -32,6 +34,12 @@ struct LeftTurnConfig {
   double creep_distance_m = 2.5;  // m past the stop line (aggressive)
   double stop_margin_m = 1.0;    // m before the stop line (conservative)
   double min_wait_s = 0.0;       // s standing at the line before going (conservative)
+  // Conservative: after min_wait_s + patience_s at the line without an acceptable gap it edges
+  // forward like the aggressive driver (creep_speed to creep_distance_m past the line) and
+  // then takes edge_gap_s / edge_gap_behind_s gaps, trusting braking traffic (0: never edges).
+  double patience_s = 0.0;
+  double edge_gap_s = 1.5;
+  double edge_gap_behind_s = 0.5;
   double clear_after_m = 8.0;    // m into CW the gap check covers
   int key_interval_steps = 3;
 
@@ -51,10 +59,12 @@ class LeftTurnDemonstrator final : public DrivingDemonstrator {
   std::string debug() const;
 
  private:
-  enum class Phase { approach, wait, go };
+  enum class Phase { approach, wait, edge, go };
   LeftTurnConfig config_;
   Phase phase_ = Phase::approach;
-  int waited_steps_ = 0;
+  int waited_steps_ = 0;       // since the last stop
+  int total_wait_steps_ = 0;   // over the episode (patience)
+  bool edged_ = false;         // has edged over the line
   Conflict last_conflict_;
 };
 

@@ -76,9 +76,7 @@ bool RoundaboutDemonstrator::lane_gap_ok(const Scene& scene, const Path& path, d
   const double v_ego = scene.ego.speed, s_rear = s_front - scene.ego.length;
   for (const VehicleState& v : scene.others) {
     // Traffic entering from an arm joins the outer lane: none may be close by.
-    const bool entering = (v.road.size() > 3 && v.road.compare(v.road.size() - 3, 3, "_in") == 0) ||
-                          (v.road.size() > 3 && v.road[0] == ':' && v.road[1] == 'R' &&
-                           v.road.compare(v.road.size() - 2, 2, "_0") == 0);
+    const bool entering = is_entering(v);
     if (target_d < 0.5 * kLaneWidth && entering &&
         std::hypot(v.x - scene.ego.x, v.y - scene.ego.y) < config_.lane_gap_m + 20.0)
       return false;
@@ -151,7 +149,10 @@ bool RoundaboutDemonstrator::act(const void*, const Scene& scene, float* action)
       driver_.release_lane();
     }
   }
-  desired = std::min(desired, follow_speed(scene, path, s, lane_d, 1.8));
+  // A vehicle waiting on an entry lane (still at an angle to the ring) yields to the ring
+  // traffic: following it would stop the ego on the ring and both would wait for ever.
+  auto yielding = [](const VehicleState& v, double along) { return is_entering(v) && along < 0.8; };
+  desired = std::min(desired, follow_speed(scene, path, s, lane_d, 1.8, yielding));
   key_towards(desired);
   driver_.action(action);
   return true;

@@ -2,6 +2,10 @@
 // without the host (the host's `priorlab demos evaluate` does the same through plugins).
 //   demonstrators_eval ENV DEMONSTRATOR [--split train|test] [--flows N] [--env-config JSON]
 //                      [--config JSON] [--seed S] [--trace FLOW] [--json]
+//                      [--others | --all-others] [--render DIR [--every N]]
+// --trace prints every step of one flow (--others: vehicles within 40 m every second,
+// --all-others: all of them); --render DIR writes, for the traced flow (or every flow), the
+// agent's BEV (scaled x6) beside the top view every N steps as DIR/flowF_tTTT.png.
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -9,6 +13,9 @@
 #include <memory>
 #include <string>
 #include <vector>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "catalog.h"
 #include "pendulum.h"
@@ -26,6 +33,9 @@ int main(int argc, char** argv) {
   int flows = -1, trace = -2;
   std::uint64_t seed = 0;
   bool as_json = false, show_others = false;
+  double others_radius = 40;
+  std::string render_dir;
+  int render_every = 10;
   for (int i = 3; i < argc; ++i) {
     std::string a = argv[i];
     auto next = [&] { return std::string(i + 1 < argc ? argv[++i] : ""); };
@@ -36,7 +46,10 @@ int main(int argc, char** argv) {
     else if (a == "--seed") seed = std::stoull(next());
     else if (a == "--trace") trace = std::stoi(next());
     else if (a == "--json") as_json = true;
+    else if (a == "--render") render_dir = next();
+    else if (a == "--every") render_every = std::max(1, std::stoi(next()));
     else if (a == "--others") show_others = true;
+    else if (a == "--all-others") show_others = true, others_radius = 1e9;
     else {
       std::fprintf(stderr, "unknown option %s\n", a.c_str());
       return 2;
@@ -70,6 +83,20 @@ int main(int argc, char** argv) {
       r = env->step(action.data(), obs.data());
       ret += r.reward;
       ++steps;
+      auto* sumo = dynamic_cast<env_sumo::SumoEnv*>(env.get());
+      if (!render_dir.empty() && sumo && (steps % render_every == 0 || r.done())) {
+        // The agent's BEV (newest frame, 80 x 80, scaled to 480) beside a 640 x 480 top view.
+        cv::Mat bev;
+        cv::resize(sumo->last_frame(), bev, {480, 480}, 0, 0, cv::INTER_NEAREST);
+        std::vector<std::uint8_t> top(640 * 480 * 3);
+        sumo->render_top_view(640, 480, top.data());
+        cv::Mat both;
+        cv::hconcat(bev, cv::Mat(480, 640, CV_8UC3, top.data()), both);
+        cv::cvtColor(both, both, cv::COLOR_RGB2BGR);
+        char name[64];
+        std::snprintf(name, sizeof name, "/flow%d_t%04.1f.png", k, env->scene().time);
+        cv::imwrite(render_dir + name, both);
+      }
       if (trace >= -1) {
         const Scene& s = env->scene();
         std::printf("t=%5.1f a=(%+.2f,%+.2f) v=%5.2f tgt=%4.1f pos=(%6.1f,%6.1f) lane=%s dconf=%6.1f dgoal=%6.1f %s\n", s.time,
@@ -77,7 +104,7 @@ int main(int argc, char** argv) {
                     s.distance_to_conflict, s.distance_to_goal, demonstrators::debug_state(*demo).c_str());
         if (show_others && (steps % 10 == 0 || r.done()))
           for (const auto& v : s.others)
-            if (std::hypot(v.x - s.ego.x, v.y - s.ego.y) < 40)
+            if (std::hypot(v.x - s.ego.x, v.y - s.ego.y) < others_radius)
               std::printf("    %-10s (%6.1f,%6.1f) h=%5.2f v=%5.2f %s\n", v.id.c_str(), v.x, v.y, v.heading, v.speed, v.lane.c_str());
       }
     } while (!r.done());

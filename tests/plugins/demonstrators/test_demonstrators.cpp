@@ -1,13 +1,15 @@
 // The demonstrators against real SUMO (libsumo, no mocks) and the pendulum: the keyboard model
-// by hand-worked key sequences, determinism, the paths against env_sumo's roads, the paper's
-// acceptance numbers (success on the training flows, conservative slower than aggressive,
-// pendulum return), and loading through the host without warnings.
+// by hand-worked key sequences, determinism, the paths against env_sumo's roads, the left-turn
+// styles on the 20 training flows of the reference (heavy) traffic, the roundabout driver's lane
+// use, pendulum return, and loading through the host without warnings. The acceptance numbers on
+// the 50 test flows are in test_demonstrators_slow.cpp (ctest label "slow").
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <vector>
 
 #include "catalog.h"
+#include "demo_eval.h"
 #include "geometry.h"
 #include "host_fixture.h"
 #include "keyboard_demonstrator.h"
@@ -115,64 +117,10 @@ TEST(KeyboardDemonstrator, ArrowKeyCodesAndEscape) {
   EXPECT_FALSE(is_give_up_code(65362));
 }
 
-struct Episode {
-  std::vector<float> actions;
-  Outcome outcome = Outcome::running;
-  double duration = 0;
-  double ret = 0;
-};
-
-Episode run(Environment& env, Demonstrator& demo, const ResetOptions& options) {
-  std::vector<unsigned char> obs(env.spec().obs_bytes());
-  std::vector<float> action(env.spec().action_dim);
-  env.reset(options, obs.data());
-  demo.begin_episode(env.scene());
-  Episode e;
-  StepResult r;
-  int steps = 0;
-  do {
-    EXPECT_TRUE(demo.act(obs.data(), env.scene(), action.data()));
-    for (float a : action) {
-      EXPECT_GE(a, -1.0f);
-      EXPECT_LE(a, 1.0f);
-    }
-    e.actions.insert(e.actions.end(), action.begin(), action.end());
-    r = env.step(action.data(), obs.data());
-    e.ret += r.reward;
-    ++steps;
-  } while (!r.done());
-  e.outcome = r.outcome;
-  e.duration = steps * (env.spec().step_seconds > 0 ? env.spec().step_seconds : 1.0);
-  return e;
-}
-
-struct Stats {
-  int episodes = 0, successes = 0;
-  double mean_duration = 0;
-};
-
-Stats evaluate(const std::string& scenario, const std::string& demonstrator, int flows,
-               const nlohmann::json& env_config = nlohmann::json::object()) {
-  env_sumo::SumoEnv env(scenario, env_config);
-  auto demo = make_demonstrator(demonstrator, nlohmann::json::object());
-  Stats s;
-  double total = 0;
-  for (int f = 0; f < flows; ++f) {
-    Episode e = run(env, *demo, {static_cast<std::uint64_t>(f), Split::train, f});
-    ++s.episodes;
-    if (e.outcome == Outcome::success) {
-      ++s.successes;
-      total += e.duration;
-    }
-  }
-  s.mean_duration = s.successes ? total / s.successes : 0;
-  return s;
-}
-
 TEST(Demonstrators, SameSeedAndFlowGiveTheSameActions) {
   for (const char* name : {"left_turn_aggressive", "left_turn_conservative", "roundabout"}) {
     std::string scenario = std::string(name) == "roundabout" ? "roundabout" : "left_turn";
-    env_sumo::SumoEnv env(scenario, nlohmann::json{{"traffic_scale", 2.0}});
+    env_sumo::SumoEnv env(scenario, nlohmann::json::object());  // the reference traffic
     auto demo = make_demonstrator(name, nlohmann::json::object());
     Episode a = run(env, *demo, {7, Split::train, 3});
     Episode b = run(env, *demo, {7, Split::train, 3});
@@ -188,7 +136,7 @@ TEST(Demonstrators, SameSeedAndFlowGiveTheSameActions) {
 }
 
 TEST(Demonstrators, SpeedKeysComeAtMostOneEveryThreeSteps) {
-  env_sumo::SumoEnv env("left_turn", nlohmann::json{{"traffic_scale", 2.0}});
+  env_sumo::SumoEnv env("left_turn", nlohmann::json::object());
   auto demo = make_demonstrator("left_turn_conservative", nlohmann::json::object());
   Episode e = run(env, *demo, {1, Split::train, 5});
   int last_change = -100;
@@ -213,7 +161,7 @@ TEST(Demonstrators, PathsFollowTheRoads) {
   };
   for (const Case& c : {Case{"left_turn", "left_turn_aggressive", &left_turn_path()},
                         Case{"roundabout", "roundabout", &roundabout_path()}}) {
-    env_sumo::SumoEnv env(c.scenario, nlohmann::json{{"traffic_scale", 0.0}});
+    env_sumo::SumoEnv env(c.scenario, nlohmann::json{{"traffic", "bernoulli"}, {"traffic_scale", 0.0}});
     auto demo = make_demonstrator(c.demonstrator, nlohmann::json{{"use_inner_lane", false}});
     std::vector<unsigned char> obs(env.spec().obs_bytes());
     float action[2];
@@ -234,35 +182,90 @@ TEST(Demonstrators, PathsFollowTheRoads) {
   double s = 0, d = 0;
   left_turn_path().project(1.6, -10.4, &s, &d);
   EXPECT_NEAR(s, kLeftTurnStopLine, 1e-6);
-  roundabout_path().project(57.09, 1.6, &s, &d);
+  roundabout_path().project(57.29, 1.6, &s, &d);
   EXPECT_NEAR(s, kRoundaboutEntry, 1e-6);
+  // The ring's lanes and the junction lanes the drivers tell apart (roundabout.net.xml).
+  VehicleState v;
+  v.road = ":RW_1";  // outer lane through the west junction
+  EXPECT_TRUE(on_ring(v));
+  v.road = ":RW_4";  // the west arm's entry
+  EXPECT_FALSE(on_ring(v));
+  EXPECT_TRUE(is_entering(v));
+  v.road = "RW_RS";
+  EXPECT_TRUE(on_ring(v));
+  EXPECT_NEAR(kLeftTurnMergeEnd, kLeftTurnStopLine + 17.5, 0.2);  // :C_3_0 is 17.50 m
 }
 
+// The reference traffic (about 19 vehicles on the left turn for the whole episode): both styles
+// get through, the conservative one stops, waits and is slower (paper: 4-5 s).
 TEST(Demonstrators, LeftTurnStylesSucceedOnTheTrainingFlows) {
-  Stats aggressive = evaluate("left_turn", "left_turn_aggressive", 20);
-  Stats conservative = evaluate("left_turn", "left_turn_conservative", 20);
+  Stats aggressive = evaluate("left_turn", "left_turn_aggressive", Split::train, 20);
+  Stats conservative = evaluate("left_turn", "left_turn_conservative", Split::train, 20);
   EXPECT_GE(aggressive.successes, 18) << "of " << aggressive.episodes;
   EXPECT_GE(conservative.successes, 18) << "of " << conservative.episodes;
-  // Paper: conservative left turns take 4-5 s longer; successful ones take about 10-20 s.
   EXPECT_GE(conservative.mean_duration, aggressive.mean_duration + 3.0)
       << aggressive.mean_duration << " vs " << conservative.mean_duration;
+  EXPECT_LE(conservative.mean_duration, aggressive.mean_duration + 6.0)
+      << aggressive.mean_duration << " vs " << conservative.mean_duration;
   EXPECT_GT(aggressive.mean_duration, 8.0);
-  EXPECT_LT(conservative.mean_duration, 25.0);
+  EXPECT_LT(conservative.mean_duration, 30.0);
 }
 
-TEST(Demonstrators, LeftTurnStylesStaySafeInDenseTraffic) {
-  nlohmann::json dense = {{"traffic_scale", 3.0}};
-  Stats aggressive = evaluate("left_turn", "left_turn_aggressive", 20, dense);
-  Stats conservative = evaluate("left_turn", "left_turn_conservative", 20, dense);
-  EXPECT_GE(aggressive.successes, 16);
-  EXPECT_GE(conservative.successes, 16);
-  EXPECT_GE(conservative.mean_duration, aggressive.mean_duration + 3.0);
+// The styles' decisive moments: the aggressive driver never comes to a stop before the stop
+// line and stands (if at all) past it; the conservative one stands still before it.
+TEST(Demonstrators, AggressiveNudgesInConservativeStopsBeforeTheLine) {
+  env_sumo::SumoEnv env("left_turn", nlohmann::json::object());
+  for (const char* name : {"left_turn_aggressive", "left_turn_conservative"}) {
+    auto demo = make_demonstrator(name, nlohmann::json::object());
+    int stood_before = 0, stood_past = 0;
+    for (int flow = 0; flow < 5; ++flow) {
+      Trace t = trace(env, *demo, {static_cast<std::uint64_t>(flow), Split::train, flow});
+      for (const Scene& s : t.scenes) {
+        if (s.ego.speed > 0.1) continue;
+        double along = 0, d = 0;
+        left_turn_path().project(s.ego.x, s.ego.y, &along, &d);
+        double front = along + 0.5 * s.ego.length;
+        if (front > kLeftTurnStopLine - 4.0 && front <= kLeftTurnStopLine) ++stood_before;
+        if (front > kLeftTurnStopLine && front < kLeftTurnStopLine + 4.0) ++stood_past;
+      }
+    }
+    if (std::string(name) == "left_turn_aggressive") {
+      EXPECT_EQ(stood_before, 0) << name;
+    } else {
+      EXPECT_GE(stood_before, 5 * 15) << name;  // at least 1.5 s per episode
+    }
+    (void)stood_past;
+  }
 }
 
-TEST(Demonstrators, RoundaboutSucceedsOnTheTrainingFlows) {
-  Stats s = evaluate("roundabout", "roundabout", 20);
-  EXPECT_GE(s.successes, 18) << "of " << s.episodes;
-  EXPECT_LT(s.mean_duration, 60.0);
+// On the ring the driver moves to the inner lane and is back on the outer (exit) lane before
+// the south exit (the paper's human did).
+TEST(Demonstrators, RoundaboutUsesTheInnerLaneAndLeavesFromTheOuterOne) {
+  env_sumo::SumoEnv env("roundabout", nlohmann::json::object());
+  auto demo = make_demonstrator("roundabout", nlohmann::json::object());
+  int inner_episodes = 0, exits = 0, outer_exits = 0;
+  for (int flow = 0; flow < 6; ++flow) {
+    Trace t = trace(env, *demo, {static_cast<std::uint64_t>(flow), Split::train, flow});
+    bool inner = false;
+    for (std::size_t i = 0; i < t.scenes.size(); ++i) {
+      const Scene& s = t.scenes[i];
+      inner |= s.ego.road.rfind("R", 0) == 0 && s.ego.lane_index == 1;
+      if (s.ego.road == "S_out") {
+        ++exits;
+        // The last ring lane it was on before the exit.
+        for (std::size_t j = i; j-- > 0;)
+          if (t.scenes[j].ego.road == "RW_RS") {
+            outer_exits += t.scenes[j].ego.lane_index == 0;
+            break;
+          }
+        break;
+      }
+    }
+    inner_episodes += inner;
+  }
+  EXPECT_GE(inner_episodes, 3);
+  EXPECT_GE(exits, 1);
+  EXPECT_EQ(outer_exits, exits);
 }
 
 TEST(Demonstrators, PendulumSwingUpBeatsMinus250) {

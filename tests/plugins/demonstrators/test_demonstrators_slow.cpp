@@ -1,0 +1,29 @@
+// The demonstrators' acceptance numbers on the 50 test flows of the reference (heavy) traffic
+// (issue "Demonstrators recalibrated for heavy traffic"; docs/demonstrators.md): each driving
+// style succeeds on at least 80 %, and conservative left turns are 3-6 s slower than aggressive
+// ones (paper: 4-5 s). Real SUMO; about 15 s, hence the "slow" label.
+#include <gtest/gtest.h>
+
+#include "demo_eval.h"
+
+namespace priorlab::demonstrators {
+namespace {
+
+TEST(DemonstratorsSlow, LeftTurnStylesOnTheTestFlows) {
+  Stats aggressive = evaluate("left_turn", "left_turn_aggressive", Split::test, 50);
+  Stats conservative = evaluate("left_turn", "left_turn_conservative", Split::test, 50);
+  EXPECT_GE(aggressive.successes, 40) << "of " << aggressive.episodes;
+  EXPECT_GE(conservative.successes, 40) << "of " << conservative.episodes;
+  EXPECT_GE(conservative.mean_duration, aggressive.mean_duration + 3.0)
+      << aggressive.mean_duration << " vs " << conservative.mean_duration;
+  EXPECT_LE(conservative.mean_duration, aggressive.mean_duration + 6.0)
+      << aggressive.mean_duration << " vs " << conservative.mean_duration;
+}
+
+TEST(DemonstratorsSlow, RoundaboutOnTheTestFlows) {
+  Stats s = evaluate("roundabout", "roundabout", Split::test, 50);
+  EXPECT_GE(s.successes, 40) << "of " << s.episodes;
+}
+
+}  // namespace
+}  // namespace priorlab::demonstrators
