@@ -39,7 +39,7 @@ const char* ActorCritic::schema() {
     "gamma": {"type": "number", "minimum": 0, "maximum": 1, "default": 0.99, "description": "Discount factor"},
     "tau": {"type": "number", "exclusiveMinimum": 0, "maximum": 1, "default": 0.005, "description": "Polyak rate of the target V"},
     "lr": {"type": "number", "exclusiveMinimum": 0, "default": 0.0003, "description": "Adam learning rate of every network"},
-    "beta1": {"type": "number", "minimum": 0, "maximum": 1, "default": 0.5, "description": "Adam beta1 (the reference code's 0.5)"},
+    "beta1": {"type": "number", "minimum": 0, "maximum": 1, "default": 0.9, "description": "Adam beta1 of every network (Keras' 0.9, as the reference code has it; its log multiplier/temperature use 0.5)"},
     "batch_size": {"type": "integer", "minimum": 1, "default": 32, "description": "Transitions per gradient update"},
     "replay_capacity": {"type": "integer", "minimum": 1, "default": 20000, "description": "Transitions the replay holds"},
     "warmup_steps": {"type": "integer", "minimum": 0, "default": 5000, "description": "Transitions with uniform random actions before the first update"},
@@ -90,7 +90,7 @@ ActorCritic::ActorCritic(const nlohmann::json& config, const Context& context,
   nn::polyak_update(*v_target_, *v_, 1.0);
   for (auto& p : v_target_->parameters()) p.set_requires_grad(false);
 
-  const double lr = config.value("lr", 3e-4), beta1 = config.value("beta1", 0.5);
+  const double lr = config.value("lr", 3e-4), beta1 = config.value("beta1", 0.9);
   policy_opt_ = make_adam(policy_->parameters(), lr, beta1);
   auto q_params = q1_->parameters();
   for (auto& p : q2_->parameters()) q_params.push_back(p);

@@ -11,8 +11,7 @@
 namespace priorlab::agents {
 
 std::unique_ptr<torch::optim::Adam> make_adam(const std::vector<torch::Tensor>& params, double lr, double beta1) {
-  // LibTorch's default lr is 1e-3 and beta1 0.9: both are set explicitly (FACTS.md).
-  return std::make_unique<nn::FusedAdam>(params, torch::optim::AdamOptions(lr).betas({beta1, 0.999}));
+  return std::make_unique<nn::FusedAdam>(params, nn::keras_adam(lr, beta1));
 }
 
 void clear_grads(torch::optim::Optimizer& optimiser) {

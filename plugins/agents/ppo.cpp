@@ -54,7 +54,7 @@ const char* Ppo::schema() {
     "horizon": {"type": "integer", "minimum": 1, "default": 512, "description": "Transitions per rollout (per update)"},
     "entropy_coef": {"type": "number", "minimum": 0, "default": 0.01, "description": "Weight c_H of the entropy bonus (entropy of the pre-squash Gaussian)"},
     "lr": {"type": "number", "exclusiveMinimum": 0, "default": 0.0003, "description": "Adam learning rate of actor and critic"},
-    "beta1": {"type": "number", "minimum": 0, "maximum": 1, "default": 0.9, "description": "Adam beta1 (FACTS fixes 0.5 only for the actor-critic; Adam's usual 0.9 here)"},
+    "beta1": {"type": "number", "minimum": 0, "maximum": 1, "default": 0.9, "description": "Adam beta1 of actor and critic (Keras' 0.9, as the reference code has it)"},
     "max_grad_norm": {"type": "number", "exclusiveMinimum": 0, "default": 5.0, "description": "Gradient-norm clip of actor and critic"},
     "normalise_advantages": {"type": "boolean", "default": true, "description": "Advantages to zero mean and unit std per rollout"}
   }

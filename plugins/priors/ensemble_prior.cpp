@@ -54,8 +54,8 @@ json common_properties() {
                                 "initialisation and data order."}}},
       {"epochs", {{"type", "integer"}, {"minimum", 1}, {"default", 100}, {"description", "Passes over the training demonstrations per member."}}},
       {"lr", {{"type", "number"}, {"exclusiveMinimum", 0}, {"default", 3e-4}, {"description", "Adam learning rate (LibTorch's default would be 1e-3)."}}},
-      {"adam_beta1", {{"type", "number"}, {"minimum", 0}, {"exclusiveMaximum", 1}, {"default", 0.5},
-                      {"description", "Adam beta1; 0.5 as in the reference code (beta2 0.999)."}}},
+      {"adam_beta1", {{"type", "number"}, {"minimum", 0}, {"exclusiveMaximum", 1}, {"default", 0.9},
+                      {"description", "Adam beta1; Keras' 0.9 as in the reference code (beta2 0.999, epsilon 1e-7)."}}},
       {"batch_size", {{"type", "integer"}, {"minimum", 1}, {"default", 32}, {"description", "Minibatch size (frames)."}}},
       {"action_noise", {{"type", "number"}, {"minimum", 0}, {"default", 0.1},
                         {"description", "Std of N(0, noise^2) added once to each demonstrated action, in raw units "
@@ -303,7 +303,7 @@ PriorFitReport EnsemblePrior::fit(const std::string& demonstrations, const std::
     nn::GaussianPolicy net = nets->members[m];
     net->train();
     nn::FusedAdam adam(net->parameters(),
-                       torch::optim::AdamOptions(config_.lr).betas(std::make_tuple(config_.adam_beta1, 0.999)));
+                       nn::keras_adam(config_.lr, config_.adam_beta1));
     std::mt19937_64 order_rng(member_seed(seed_, m) ^ 0xD47A0DE5ULL);
     std::vector<std::int64_t> order(n);
     std::iota(order.begin(), order.end(), 0);

@@ -34,7 +34,7 @@ const char* to_string(PriorRule rule);
 struct PriorConfig {
   int epochs = 100;
   double lr = 3e-4;  // LibTorch's Adam default is 1e-3: set explicitly
-  double adam_beta1 = 0.5;
+  double adam_beta1 = 0.9;
   int batch_size = 32;
   double action_noise = 0.1;
   int demo_count = 0;

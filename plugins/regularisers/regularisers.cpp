@@ -2,6 +2,7 @@
 
 #include <stdexcept>
 
+#include "fused_adam.h"
 #include "gaussian.h"
 
 namespace priorlab::regularisers {
@@ -29,7 +30,7 @@ std::string file_of(const std::string& dir, const char* name) { return dir + "/"
 LogScalar::LogScalar(double initial, double lr, double beta1, const torch::Device& device) {
   log_ = torch::full({1}, std::log(initial), torch::TensorOptions().device(device)).requires_grad_(true);
   optimiser_ = std::make_unique<torch::optim::Adam>(
-      std::vector<torch::Tensor>{log_}, torch::optim::AdamOptions(lr).betas({beta1, 0.999}));
+      std::vector<torch::Tensor>{log_}, nn::keras_adam(lr, beta1));
 }
 
 torch::Tensor LogScalar::value() const { return log_.detach().exp(); }

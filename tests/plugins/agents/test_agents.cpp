@@ -8,6 +8,7 @@
 
 #include "actor_critic.h"
 #include "demo_file.h"
+#include "fused_adam.h"
 #include "gail.h"
 #include "gaussian.h"
 #include "host_fixture.h"
@@ -246,6 +247,41 @@ TEST(Gail, ReadsDemonstrationsAndResumesExactly) {
   Context no_demos = w.ctx;
   no_demos.demonstrations.clear();
   EXPECT_THROW(Gail(config, no_demos), std::runtime_error);
+}
+
+// FACTS "Optimisers" (corrected after reading the reference code): every network's Adam is
+// Keras' (beta1 0.9, beta2 0.999, epsilon 1e-7, lr 3e-4); only the log multiplier / log
+// temperature use beta1 0.5; PPO and GAIL clip gradient norms at 5, the actor-critic and the
+// prior do not.
+TEST(Agents, OptimisersAsTheReferenceCodeHasThem) {
+  auto options = nn::keras_adam(3e-4, 0.9);
+  EXPECT_DOUBLE_EQ(options.lr(), 3e-4);
+  EXPECT_DOUBLE_EQ(std::get<0>(options.betas()), 0.9);
+  EXPECT_DOUBLE_EQ(std::get<1>(options.betas()), 0.999);
+  EXPECT_DOUBLE_EQ(options.eps(), 1e-7);
+  PluginRegistry registry;
+  testkit::load_build_plugins(registry);
+  auto defaults = [&](ComponentKind kind, const char* name) {
+    std::vector<SchemaError> errors;
+    auto resolved = registry.resolve(kind, nlohmann::json(name), &errors);
+    EXPECT_TRUE(errors.empty()) << name;
+    return resolved.config;
+  };
+  nlohmann::json ac = defaults(ComponentKind::agent, "actor_critic");
+  EXPECT_EQ(ac["beta1"], 0.9);
+  EXPECT_EQ(ac["lr"], 3e-4);
+  EXPECT_FALSE(ac.contains("max_grad_norm"));
+  EXPECT_EQ(defaults(ComponentKind::regulariser, "policy_constraint")["beta1"], 0.5);
+  EXPECT_EQ(defaults(ComponentKind::regulariser, "entropy")["beta1"], 0.5);
+  nlohmann::json ppo = defaults(ComponentKind::agent, "ppo");
+  EXPECT_EQ(ppo["beta1"], 0.9);
+  EXPECT_EQ(ppo["max_grad_norm"], 5.0);
+  nlohmann::json gail = defaults(ComponentKind::agent, "gail");
+  EXPECT_EQ(gail["disc_beta1"], 0.9);
+  EXPECT_EQ(gail["disc_max_grad_norm"], 5.0);
+  nlohmann::json prior = defaults(ComponentKind::prior, "ensemble");
+  EXPECT_EQ(prior["adam_beta1"], 0.9);
+  EXPECT_FALSE(prior.contains("max_grad_norm"));
 }
 
 TEST(Agents, LoadThroughTheHostWithoutWarnings) {

@@ -251,22 +251,32 @@ TEST(GaussianPrior, RecoversAKnownMeanAndStd) {
   EXPECT_EQ(rows, 8);
 }
 
+// The ensemble's std (moment-matched: the members' disagreement included) grows far from the
+// demonstrated states, where a single Gaussian's does not. With the reference's optimiser
+// (Keras' Adam, beta1 0.9) the growth on this small linear task varies with the seed (far/near
+// ratio 1.0-2.2 over seeds 4-8, against 2.0-4.3 with beta1 0.5), so it is asserted on the mean
+// of three seeds and, per seed, against the single Gaussian of the same fit.
 TEST(EnsemblePrior, StdGrowsFarFromTheDemonstrations) {
   auto dir = testkit::scratch_dir("ood");
   EnvSpec spec = vector_spec();
   auto path = write_linear_demos(dir, spec, 10, 100, 12);
-  EnsemblePrior ensemble(PriorRule::ensemble, fast_config(15, {{"members", 5}}), make_context(4, nullptr, &spec));
-  ensemble.fit(path, dir.string());
   const int n = 64;
   auto near = random_vectors(n, 8, -1.0f, 1.0f, 5);
   auto far = random_vectors(n, 8, 6.0f, 10.0f, 6);
-  double ratio = mean_of(ask(ensemble, far, n, 1).std) / mean_of(ask(ensemble, near, n, 1).std);
-  // The single Gaussian of the same seed is member 0 (with its std offset).
-  double single = mean_of(ask_member(ensemble, 0, far, n, 1).std) / mean_of(ask_member(ensemble, 0, near, n, 1).std);
-  std::cout << "OOD std ratio (far / demonstration states): ensemble " << ratio << ", single gaussian " << single << "\n";
-  ::testing::Test::RecordProperty("ensemble_ood_ratio", std::to_string(ratio));
-  ::testing::Test::RecordProperty("gaussian_ood_ratio", std::to_string(single));
-  EXPECT_GE(ratio, 1.5);
+  double sum = 0;
+  for (std::uint64_t seed : {4u, 5u, 6u}) {
+    EnsemblePrior ensemble(PriorRule::ensemble, fast_config(15, {{"members", 5}}), make_context(seed, nullptr, &spec));
+    ensemble.fit(path, dir.string());
+    double ratio = mean_of(ask(ensemble, far, n, 1).std) / mean_of(ask(ensemble, near, n, 1).std);
+    // The single Gaussian of the same seed is member 0 (with its std offset).
+    double single = mean_of(ask_member(ensemble, 0, far, n, 1).std) / mean_of(ask_member(ensemble, 0, near, n, 1).std);
+    std::cout << "seed " << seed << ": OOD std ratio (far / demonstration states): ensemble " << ratio
+              << ", single gaussian " << single << "\n";
+    EXPECT_GE(ratio, 2.0 * single) << "seed " << seed;
+    sum += ratio;
+  }
+  ::testing::Test::RecordProperty("ensemble_ood_ratio_mean", std::to_string(sum / 3));
+  EXPECT_GE(sum / 3, 1.3);
 }
 
 TEST(EnsemblePrior, GaussianIsMemberZeroAndFixedSigmaIsItsMean) {
