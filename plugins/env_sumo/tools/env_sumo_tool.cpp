@@ -2,6 +2,8 @@
 // `priorlab env render` are the supported commands; this works without the host).
 //   env_sumo_tool bench SCENARIO [STEPS [CONFIG_JSON]]   steps/s with the BEV at a constant 5 m/s
 //   env_sumo_tool render SCENARIO OUT_DIR [CONFIG_JSON [SEED]]   BEV frames, top views as PNG
+//   env_sumo_tool census SCENARIO [CONFIG_JSON [SPLIT]]   the traffic alone, the ego standing
+//     at its start: per flow the mean count and whether the traffic stands still at the cap.
 //   env_sumo_tool evaluate SCENARIO POLICY [CONFIG_JSON [SPLIT]]   a reference policy on every flow
 //     of a split (default test): outcome counts, mean duration of the successes, traffic counts.
 //     POLICY: random (both action dimensions uniform), random_speed (target speed uniform in
@@ -157,6 +159,42 @@ int evaluate(const std::string& scenario, const std::string& policy, const nlohm
   return 0;
 }
 
+// The traffic on its own: the ego stands at its start for the whole episode on every flow of a
+// split; per flow the mean traffic count and the mean speed of the traffic in the last 10 s
+// (a standing population there is a jam that nothing will clear: SUMO never teleports here).
+int census(const std::string& scenario, const nlohmann::json& config, const std::string& split) {
+  SumoEnv env(scenario, config);
+  std::vector<std::uint8_t> obs(env.spec().obs_bytes());
+  const bool test = split == "test";
+  const int flows = test ? env.spec().test_flows : env.spec().train_flows;
+  int jammed = 0;
+  for (int flow = 0; flow < flows; ++flow) {
+    priorlab::ResetOptions options;
+    options.split = test ? priorlab::Split::test : priorlab::Split::train;
+    options.flow = flow;
+    options.seed = 1000 + flow;
+    env.reset(options, obs.data());
+    const float stop[2] = {-1.0f, 0.0f};
+    priorlab::StepResult r;
+    double count = 0, late_speed = 0;
+    int steps = 0, late = 0;
+    while (!r.done()) {
+      r = env.step(stop, obs.data());
+      ++steps;
+      count += env.scene().others.size();
+      if (steps > env.spec().max_episode_steps - 100) {
+        for (const auto& v : env.scene().others) late_speed += v.speed, ++late;
+      }
+    }
+    double mean_speed = late ? late_speed / late : 0;
+    jammed += mean_speed < 1.0;
+    std::printf("flow %2d: vehicles %.1f, mean speed in the last 10 s %.1f m/s%s\n", flow, count / steps,
+                mean_speed, mean_speed < 1.0 ? "  (jammed)" : "");
+  }
+  std::printf("%s %s: %d of %d flows jammed at the cap\n", scenario.c_str(), split.c_str(), jammed, flows);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -167,13 +205,14 @@ int main(int argc, char** argv) {
     };
     if (cmd == "bench" && argc >= 3)
       return bench(argv[2], argc > 3 ? std::stoi(argv[3]) : 20000, config(4));
+    if (cmd == "census" && argc >= 3) return census(argv[2], config(3), argc > 4 ? argv[4] : "test");
     if (cmd == "evaluate" && argc >= 4)
       return evaluate(argv[2], argv[3], config(4), argc > 5 ? argv[5] : "test");
     if (cmd == "render" && argc >= 4)
       return render(argv[2], argv[3], config(4), argc > 5 ? std::stoull(argv[5]) : 3);
     std::cerr << "usage: env_sumo_tool bench SCENARIO [STEPS [CONFIG_JSON]] | "
                  "render SCENARIO OUT_DIR [CONFIG_JSON [SEED]] | "
-                 "evaluate SCENARIO POLICY [CONFIG_JSON [SPLIT]]\n";
+                 "evaluate SCENARIO POLICY [CONFIG_JSON [SPLIT]] | census SCENARIO [CONFIG_JSON [SPLIT]]\n";
     return 2;
   } catch (const std::exception& e) {
     std::cerr << e.what() << "\n";
