@@ -104,6 +104,15 @@ int render(const std::string& scenario, const std::string& out, const nlohmann::
   return 0;
 }
 
+// One episode per flow of a split, episode seed 1000 + flow.
+void reset_to_flow(SumoEnv& env, std::vector<std::uint8_t>& obs, bool test, int flow) {
+  priorlab::ResetOptions options;
+  options.split = test ? priorlab::Split::test : priorlab::Split::train;
+  options.flow = flow;
+  options.seed = 1000 + flow;
+  env.reset(options, obs.data());
+}
+
 int evaluate(const std::string& scenario, const std::string& policy, const nlohmann::json& config,
              const std::string& split) {
   SumoEnv env(scenario, config);
@@ -124,11 +133,7 @@ int evaluate(const std::string& scenario, const std::string& policy, const nlohm
   double success_time = 0, success_time2 = 0, vehicles = 0;
   long vehicle_steps = 0, vehicles_max = 0;
   for (int flow = 0; flow < flows; ++flow) {
-    priorlab::ResetOptions options;
-    options.split = test ? priorlab::Split::test : priorlab::Split::train;
-    options.flow = flow;
-    options.seed = 1000 + flow;
-    env.reset(options, obs.data());
+    reset_to_flow(env, obs, test, flow);
     env.reset_profile();
     priorlab::StepResult r;
     int steps = 0;
@@ -169,11 +174,7 @@ int census(const std::string& scenario, const nlohmann::json& config, const std:
   const int flows = test ? env.spec().test_flows : env.spec().train_flows;
   int jammed = 0;
   for (int flow = 0; flow < flows; ++flow) {
-    priorlab::ResetOptions options;
-    options.split = test ? priorlab::Split::test : priorlab::Split::train;
-    options.flow = flow;
-    options.seed = 1000 + flow;
-    env.reset(options, obs.data());
+    reset_to_flow(env, obs, test, flow);
     const float stop[2] = {-1.0f, 0.0f};
     priorlab::StepResult r;
     double count = 0, late_speed = 0;

@@ -17,12 +17,14 @@ namespace priorlab::demonstrators {
 
 struct Episode {
   std::vector<float> actions;
+  std::vector<Scene> scenes;  // every step's scene (after the step), when asked for
   Outcome outcome = Outcome::running;
   double duration = 0;
   double ret = 0;
 };
 
-inline Episode run(Environment& env, Demonstrator& demo, const ResetOptions& options) {
+inline Episode run(Environment& env, Demonstrator& demo, const ResetOptions& options,
+                   bool keep_scenes = false) {
   std::vector<unsigned char> obs(env.spec().obs_bytes());
   std::vector<float> action(env.spec().action_dim);
   env.reset(options, obs.data());
@@ -38,6 +40,7 @@ inline Episode run(Environment& env, Demonstrator& demo, const ResetOptions& opt
     }
     e.actions.insert(e.actions.end(), action.begin(), action.end());
     r = env.step(action.data(), obs.data());
+    if (keep_scenes) e.scenes.push_back(env.scene());
     e.ret += r.reward;
     ++steps;
   } while (!r.done());
@@ -69,26 +72,20 @@ inline Stats evaluate(const std::string& scenario, const std::string& demonstrat
   return s;
 }
 
-// Every step's scene (after the step) of one episode.
-struct Trace {
-  std::vector<Scene> scenes;
-  Outcome outcome = Outcome::running;
-};
-
-inline Trace trace(Environment& env, Demonstrator& demo, const ResetOptions& options) {
-  std::vector<unsigned char> obs(env.spec().obs_bytes());
-  std::vector<float> action(env.spec().action_dim);
-  env.reset(options, obs.data());
-  demo.begin_episode(env.scene());
-  Trace t;
-  StepResult r;
-  do {
-    demo.act(obs.data(), env.scene(), action.data());
-    r = env.step(action.data(), obs.data());
-    t.scenes.push_back(env.scene());
-  } while (!r.done());
-  t.outcome = r.outcome;
-  return t;
+// Both left-turn styles on `flows` flows of a split: each succeeds at least min_successes
+// times, and the conservative one is 3-6 s slower (paper: 4-5 s).
+inline void expect_left_turn_styles(Split split, int flows, int min_successes) {
+  Stats aggressive = evaluate("left_turn", "left_turn_aggressive", split, flows);
+  Stats conservative = evaluate("left_turn", "left_turn_conservative", split, flows);
+  EXPECT_GE(aggressive.successes, min_successes) << "of " << aggressive.episodes;
+  EXPECT_GE(conservative.successes, min_successes) << "of " << conservative.episodes;
+  EXPECT_GE(conservative.mean_duration, aggressive.mean_duration + 3.0)
+      << aggressive.mean_duration << " vs " << conservative.mean_duration;
+  EXPECT_LE(conservative.mean_duration, aggressive.mean_duration + 6.0)
+      << aggressive.mean_duration << " vs " << conservative.mean_duration;
+  EXPECT_GT(aggressive.mean_duration, 8.0);
+  EXPECT_LT(conservative.mean_duration, 30.0);
 }
+
 
 }  // namespace priorlab::demonstrators

@@ -199,16 +199,7 @@ TEST(Demonstrators, PathsFollowTheRoads) {
 // The reference traffic (about 19 vehicles on the left turn for the whole episode): both styles
 // get through, the conservative one stops, waits and is slower (paper: 4-5 s).
 TEST(Demonstrators, LeftTurnStylesSucceedOnTheTrainingFlows) {
-  Stats aggressive = evaluate("left_turn", "left_turn_aggressive", Split::train, 20);
-  Stats conservative = evaluate("left_turn", "left_turn_conservative", Split::train, 20);
-  EXPECT_GE(aggressive.successes, 18) << "of " << aggressive.episodes;
-  EXPECT_GE(conservative.successes, 18) << "of " << conservative.episodes;
-  EXPECT_GE(conservative.mean_duration, aggressive.mean_duration + 3.0)
-      << aggressive.mean_duration << " vs " << conservative.mean_duration;
-  EXPECT_LE(conservative.mean_duration, aggressive.mean_duration + 6.0)
-      << aggressive.mean_duration << " vs " << conservative.mean_duration;
-  EXPECT_GT(aggressive.mean_duration, 8.0);
-  EXPECT_LT(conservative.mean_duration, 30.0);
+  expect_left_turn_styles(Split::train, 20, 18);
 }
 
 // The styles' decisive moments: the aggressive driver never comes to a stop before the stop
@@ -219,7 +210,7 @@ TEST(Demonstrators, AggressiveNudgesInConservativeStopsBeforeTheLine) {
     auto demo = make_demonstrator(name, nlohmann::json::object());
     int stood_before = 0, stood_past = 0;
     for (int flow = 0; flow < 5; ++flow) {
-      Trace t = trace(env, *demo, {static_cast<std::uint64_t>(flow), Split::train, flow});
+      Episode t = run(env, *demo, {static_cast<std::uint64_t>(flow), Split::train, flow}, true);
       for (const Scene& s : t.scenes) {
         if (s.ego.speed > 0.1) continue;
         double along = 0, d = 0;
@@ -245,7 +236,7 @@ TEST(Demonstrators, RoundaboutUsesTheInnerLaneAndLeavesFromTheOuterOne) {
   auto demo = make_demonstrator("roundabout", nlohmann::json::object());
   int inner_episodes = 0, exits = 0, outer_exits = 0;
   for (int flow = 0; flow < 6; ++flow) {
-    Trace t = trace(env, *demo, {static_cast<std::uint64_t>(flow), Split::train, flow});
+    Episode t = run(env, *demo, {static_cast<std::uint64_t>(flow), Split::train, flow}, true);
     bool inner = false;
     for (std::size_t i = 0; i < t.scenes.size(); ++i) {
       const Scene& s = t.scenes[i];

@@ -10,14 +10,7 @@ namespace priorlab::demonstrators {
 namespace {
 
 TEST(DemonstratorsSlow, LeftTurnStylesOnTheTestFlows) {
-  Stats aggressive = evaluate("left_turn", "left_turn_aggressive", Split::test, 50);
-  Stats conservative = evaluate("left_turn", "left_turn_conservative", Split::test, 50);
-  EXPECT_GE(aggressive.successes, 40) << "of " << aggressive.episodes;
-  EXPECT_GE(conservative.successes, 40) << "of " << conservative.episodes;
-  EXPECT_GE(conservative.mean_duration, aggressive.mean_duration + 3.0)
-      << aggressive.mean_duration << " vs " << conservative.mean_duration;
-  EXPECT_LE(conservative.mean_duration, aggressive.mean_duration + 6.0)
-      << aggressive.mean_duration << " vs " << conservative.mean_duration;
+  expect_left_turn_styles(Split::test, 50, 40);
 }
 
 TEST(DemonstratorsSlow, RoundaboutOnTheTestFlows) {
