@@ -1,6 +1,5 @@
 #include "flows.h"
 
-#include <cmath>
 #include <cstdio>
 #include <random>
 #include <sstream>
@@ -93,17 +92,17 @@ std::string flow_xml(const Scenario& scenario, Population population, bool test_
   }
   if (reference) {
     // One vehicle per (route, driver type) and release, driver type by driver type as the
-    // reference's files list them; SUMO inserts those that do not fit as space frees.
-    const int releases = static_cast<int>(std::ceil(kReleaseHorizonS / scenario.release_period_s));
-    for (int k = 0; k < releases; ++k) {
-      const double depart = k * scenario.release_period_s;
-      for (int t = 0; t < scenario.driver_types; ++t) {
-        for (const auto& r : scenario.routes) {
-          os << "    <vehicle id=\"" << r.id << ".d" << t << "." << k << "\" type=\"driver" << t
-             << "\" route=\"r_" << r.id << "\" depart=\"" << fmt(depart) << "\" departLane=\""
-             << r.depart_lane << "\" departPos=\"random\" departSpeed=\"max\" arrivalLane=\""
-             << r.arrival_lane << "\" arrivalPos=\"" << r.arrival_pos << "\"/>\n";
-        }
+    // reference's files list them: a flow per (route, type) with the release period, which
+    // departs its vehicles k at t = k * period exactly (ids "<flow>.<k>"). Written as 500-1000
+    // <vehicle> elements instead, the file took SUMO about 4 ms more to load on every reset.
+    // SUMO inserts the vehicles that do not fit as space frees.
+    for (int t = 0; t < scenario.driver_types; ++t) {
+      for (const auto& r : scenario.routes) {
+        os << "    <flow id=\"" << r.id << ".d" << t << "\" type=\"driver" << t << "\" route=\"r_"
+           << r.id << "\" begin=\"0\" end=\"" << fmt(kReleaseHorizonS) << "\" period=\""
+           << fmt(scenario.release_period_s) << "\" departLane=\"" << r.depart_lane
+           << "\" departPos=\"random\" departSpeed=\"max\" arrivalLane=\"" << r.arrival_lane
+           << "\" arrivalPos=\"" << r.arrival_pos << "\"/>\n";
       }
     }
   } else {

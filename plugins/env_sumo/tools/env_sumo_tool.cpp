@@ -4,8 +4,9 @@
 //   env_sumo_tool render SCENARIO OUT_DIR [CONFIG_JSON [SEED]]   BEV frames, top views as PNG
 //   env_sumo_tool census SCENARIO [CONFIG_JSON [SPLIT]]   the traffic alone, the ego standing
 //     at its start: per flow the mean count and whether the traffic stands still at the cap.
-//   env_sumo_tool evaluate SCENARIO POLICY [CONFIG_JSON [SPLIT]]   a reference policy on every flow
-//     of a split (default test): outcome counts, mean duration of the successes, traffic counts.
+//   env_sumo_tool evaluate SCENARIO POLICY [CONFIG_JSON [SPLIT [REPEATS]]]   a reference policy on
+//     every flow of a split (default test), REPEATS episodes each (default 1, seeds 1000 + flow +
+//     1000 x repeat): outcome counts, mean duration of the successes, traffic counts.
 //     POLICY: random (both action dimensions uniform), random_speed (target speed uniform in
 //     [0, 10] m/s each step, lane kept), or a constant target speed in m/s with the lane kept.
 #include <chrono>
@@ -104,17 +105,17 @@ int render(const std::string& scenario, const std::string& out, const nlohmann::
   return 0;
 }
 
-// One episode per flow of a split, episode seed 1000 + flow.
-void reset_to_flow(SumoEnv& env, std::vector<std::uint8_t>& obs, bool test, int flow) {
+// Episode `repeat` of a flow of a split: episode seed 1000 + flow + 1000 x repeat.
+void reset_to_flow(SumoEnv& env, std::vector<std::uint8_t>& obs, bool test, int flow, int repeat = 0) {
   priorlab::ResetOptions options;
   options.split = test ? priorlab::Split::test : priorlab::Split::train;
   options.flow = flow;
-  options.seed = 1000 + flow;
+  options.seed = 1000 + flow + 1000 * static_cast<std::uint64_t>(repeat);
   env.reset(options, obs.data());
 }
 
 int evaluate(const std::string& scenario, const std::string& policy, const nlohmann::json& config,
-             const std::string& split) {
+             const std::string& split, int repeats) {
   SumoEnv env(scenario, config);
   std::vector<std::uint8_t> obs(env.spec().obs_bytes());
   const bool test = split == "test";
@@ -132,8 +133,8 @@ int evaluate(const std::string& scenario, const std::string& policy, const nlohm
   std::map<std::string, int> outcomes;
   double success_time = 0, success_time2 = 0, vehicles = 0;
   long vehicle_steps = 0, vehicles_max = 0;
-  for (int flow = 0; flow < flows; ++flow) {
-    reset_to_flow(env, obs, test, flow);
+  for (int episode = 0; episode < flows * repeats; ++episode) {
+    reset_to_flow(env, obs, test, episode % flows, episode / flows);
     env.reset_profile();
     priorlab::StepResult r;
     int steps = 0;
@@ -156,10 +157,11 @@ int evaluate(const std::string& scenario, const std::string& policy, const nlohm
   int successes = outcomes["success"];
   double mean = successes ? success_time / successes : 0;
   double sd = successes > 1 ? std::sqrt(std::max(0.0, (success_time2 - successes * mean * mean) / (successes - 1))) : 0;
-  std::printf("%s %s policy %s, %d flows: success %d, collision %d, off_road %d, timeout %d; "
+  const int episodes = flows * repeats;
+  std::printf("%s %s policy %s, %d episodes: success %d, collision %d, off_road %d, timeout %d; "
               "success %.0f%%, duration %.2f +- %.2f s; traffic vehicles mean %.1f max %ld\n",
-              scenario.c_str(), split.c_str(), policy.c_str(), flows, successes, outcomes["collision"],
-              outcomes["off_road"], outcomes["timeout"], 100.0 * successes / flows, mean, sd,
+              scenario.c_str(), split.c_str(), policy.c_str(), episodes, successes, outcomes["collision"],
+              outcomes["off_road"], outcomes["timeout"], 100.0 * successes / episodes, mean, sd,
               vehicle_steps ? vehicles / vehicle_steps : 0.0, vehicles_max);
   return 0;
 }
@@ -208,12 +210,12 @@ int main(int argc, char** argv) {
       return bench(argv[2], argc > 3 ? std::stoi(argv[3]) : 20000, config(4));
     if (cmd == "census" && argc >= 3) return census(argv[2], config(3), argc > 4 ? argv[4] : "test");
     if (cmd == "evaluate" && argc >= 4)
-      return evaluate(argv[2], argv[3], config(4), argc > 5 ? argv[5] : "test");
+      return evaluate(argv[2], argv[3], config(4), argc > 5 ? argv[5] : "test", argc > 6 ? std::stoi(argv[6]) : 1);
     if (cmd == "render" && argc >= 4)
       return render(argv[2], argv[3], config(4), argc > 5 ? std::stoull(argv[5]) : 3);
     std::cerr << "usage: env_sumo_tool bench SCENARIO [STEPS [CONFIG_JSON]] | "
                  "render SCENARIO OUT_DIR [CONFIG_JSON [SEED]] | "
-                 "evaluate SCENARIO POLICY [CONFIG_JSON [SPLIT]] | census SCENARIO [CONFIG_JSON [SPLIT]]\n";
+                 "evaluate SCENARIO POLICY [CONFIG_JSON [SPLIT [REPEATS]]] | census SCENARIO [CONFIG_JSON [SPLIT]]\n";
     return 2;
   } catch (const std::exception& e) {
     std::cerr << e.what() << "\n";

@@ -560,13 +560,13 @@ TEST(EnvSumo, TrainAndTestFlowsDiffer) {
     std::size_t types = 0, at_zero = 0;
     for (std::size_t p = one.find("<vType "); p != std::string::npos; p = one.find("<vType ", p + 1)) ++types;
     EXPECT_EQ(types, static_cast<std::size_t>(s.driver_types));
-    // The reference's release: one vehicle per (route, driver type) at t = 0 (20 and 60).
-    for (std::size_t p = one.find("depart=\"0.0000\""); p != std::string::npos; p = one.find("depart=\"0.0000\"", p + 1)) ++at_zero;
+    // The reference's release: one vehicle per (route, driver type) at t = 0 (20 and 60) and
+    // again every release period: one periodic flow per (route, type) from t = 0.
+    char period[64];
+    std::snprintf(period, sizeof period, "begin=\"0\" end=\"3600.0000\" period=\"%.4f\"", s.release_period_s);
+    for (std::size_t p = one.find(period); p != std::string::npos; p = one.find(period, p + 1)) ++at_zero;
     EXPECT_EQ(at_zero, s.routes.size() * s.driver_types);
     EXPECT_EQ(at_zero, name == "left_turn" ? 20u : 60u);
-    char next[64];
-    std::snprintf(next, sizeof next, "depart=\"%.4f\"", s.release_period_s);
-    EXPECT_NE(one.find(next), std::string::npos);
   }
 }
 
