@@ -18,6 +18,14 @@ target_link_libraries(env_sumo_make_flows PRIVATE priorlab_env_sumo_scenarios)
 set(ENV_SUMO_DATA_FILES)
 foreach(scenario left_turn roundabout)
   set(src ${CMAKE_CURRENT_SOURCE_DIR}/networks/${scenario})
+  # The roundabout's inner-lane exits get the reference network's right of way (see the script).
+  set(post_process)
+  set(post_depends)
+  if(scenario STREQUAL "roundabout")
+    set(post_script ${CMAKE_CURRENT_SOURCE_DIR}/networks/reference_junctions.cmake)
+    set(post_process COMMAND ${CMAKE_COMMAND} -DNET=${ENV_SUMO_DATA_DIR}/${scenario}.net.xml -P ${post_script})
+    set(post_depends ${post_script})
+  endif()
   add_custom_command(
     OUTPUT ${ENV_SUMO_DATA_DIR}/${scenario}.net.xml
     COMMAND ${CMAKE_COMMAND} -E make_directory ${ENV_SUMO_DATA_DIR}
@@ -26,7 +34,8 @@ foreach(scenario left_turn roundabout)
             --connection-files ${src}.con.xml --output-file ${ENV_SUMO_DATA_DIR}/${scenario}.net.xml
             --offset.disable-normalization true --no-turnarounds true
             --junctions.corner-detail 5 --no-warnings true --xml-validation never
-    DEPENDS ${src}.nod.xml ${src}.edg.xml ${src}.con.xml
+    ${post_process}
+    DEPENDS ${src}.nod.xml ${src}.edg.xml ${src}.con.xml ${post_depends}
     COMMENT "netconvert ${scenario}.net.xml"
     VERBATIM)
   add_custom_command(

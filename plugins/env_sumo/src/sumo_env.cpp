@@ -23,7 +23,9 @@ namespace {
 constexpr const char* kEgo = "ego";
 constexpr const char* kEgoType = "priorlab_ego";
 constexpr const char* kEgoRoute = "priorlab_ego_route";
-constexpr double kEgoLength = 5.0, kEgoWidth = 1.8;
+// The ego's size: SMARTS's passenger box (its VEHICLE_CONFIGS), or SUMO's passenger car.
+constexpr double kSmartsLength = 3.68, kSmartsWidth = 1.47;
+constexpr double kSumoLength = 5.0, kSumoWidth = 1.8;
 constexpr double kMaxTarget = 10.0;
 // Speed mode bits: 2 max accel, 4 max decel, 32 disregard right of way inside junctions; safe
 // speed (1) and right of way (8) off, so the ego does what it is told and can collide.
@@ -108,6 +110,7 @@ SumoEnvConfig SumoEnvConfig::from_json(const nlohmann::json& j) {
     c.traffic_lane_change_duration_s =
         j.value("traffic_lane_change_duration_s", c.traffic_lane_change_duration_s);
     c.box_collision_check = j.value("box_collision_check", c.box_collision_check);
+    c.vehicle_boxes = j.value("vehicle_boxes", c.vehicle_boxes);
   } catch (const nlohmann::json::exception& e) {
     throw std::runtime_error(std::string("env_sumo: bad config: ") + e.what());
   }
@@ -118,6 +121,9 @@ SumoEnvConfig SumoEnvConfig::from_json(const nlohmann::json& j) {
   if (c.traffic_scale < 0) throw std::runtime_error("env_sumo: traffic_scale must be >= 0");
   if (c.lane_change_duration_s < 0 || c.traffic_lane_change_duration_s < 0)
     throw std::runtime_error("env_sumo: lane change durations must be >= 0");
+  if (c.vehicle_boxes != "smarts" && c.vehicle_boxes != "sumo")
+    throw std::runtime_error("env_sumo: vehicle_boxes must be \"smarts\" or \"sumo\", not \"" +
+                             c.vehicle_boxes + "\"");
   if (c.lane_change_hold_steps < 1)
     throw std::runtime_error("env_sumo: lane_change_hold_steps must be >= 1");
   return c;
@@ -164,6 +170,13 @@ std::string config_schema(const Scenario& s) {
         {"traffic_lane_change_duration_s",
          {{"type", "number"}, {"minimum", 0}, {"default", 3.0},
           {"description", "SUMO --lanechange.duration for the traffic (SMARTS sets 3 s)"}}},
+        {"vehicle_boxes",
+         {{"enum", {"smarts", "sumo"}},
+          {"default", "smarts"},
+          {"description",
+           "smarts: every vehicle drawn and collision-tested as SMARTS's 3.68 x 1.47 m passenger "
+           "box, collisions by the boxes alone (the ego is that size in SUMO too); sumo: SUMO's "
+           "5 x 1.8 m cars and SUMO's collision list beside the box test"}}},
         {"box_collision_check",
          {{"type", "boolean"}, {"default", true},
           {"description", "second collision check: ego box against neighbour boxes"}}}}}};
@@ -406,8 +419,8 @@ void SumoEnv::reset(const ResetOptions& options, void* obs) {
   VehicleType::copy("DEFAULT_VEHTYPE", kEgoType);
   VehicleType::setAccel(kEgoType, 2.6);
   VehicleType::setDecel(kEgoType, 4.5);
-  VehicleType::setLength(kEgoType, kEgoLength);
-  VehicleType::setWidth(kEgoType, kEgoWidth);
+  VehicleType::setLength(kEgoType, smarts_boxes() ? kSmartsLength : kSumoLength);
+  VehicleType::setWidth(kEgoType, smarts_boxes() ? kSmartsWidth : kSumoWidth);
   VehicleType::setMaxSpeed(kEgoType, kMaxTarget);
   VehicleType::setColor(kEgoType, TraCIColor(210, 30, 30));
   // The ego's own lane-change duration: SUMO's continuous lane changes move a vehicle across at
@@ -491,8 +504,8 @@ void SumoEnv::refresh_vehicle_list() {
       next.push_back(std::move(*known));
     } else {
       Tracked t;
-      t.length = Vehicle::getLength(id);
-      t.width = Vehicle::getWidth(id);
+      t.length = smarts_boxes() ? kSmartsLength : Vehicle::getLength(id);
+      t.width = smarts_boxes() ? kSmartsWidth : Vehicle::getWidth(id);
       t.id = std::move(id);
       next.push_back(std::move(t));
     }
@@ -531,7 +544,8 @@ void SumoEnv::read_state() {
   if (!ego_present_) return;
   VehicleState& e = scene_.ego;
   e.id = kEgo;
-  e.length = kEgoLength, e.width = kEgoWidth;
+  e.length = smarts_boxes() ? kSmartsLength : kSumoLength;
+  e.width = smarts_boxes() ? kSmartsWidth : kSumoWidth;
   TraCIPosition front = Vehicle::getPosition(kEgo);
   e.heading = heading_of(Vehicle::getAngle(kEgo));
   e.x = front.x - 0.5 * e.length * std::cos(e.heading);
@@ -597,11 +611,12 @@ StepResult SumoEnv::step(const float* action, void* obs) {
   advance();
   read_state();
   bool collided = false;
-  if (ego_present_ && Simulation::getCollidingVehiclesNumber() > 0) {
+  // SMARTS judges collisions by its boxes alone; SUMO's list sees its own 5 m cars.
+  if (ego_present_ && !smarts_boxes() && Simulation::getCollidingVehiclesNumber() > 0) {
     for (const std::string& id : Simulation::getCollidingVehiclesIDList()) collided |= id == kEgo;
   }
   sumo_us_ += last_sumo_us_;
-  if (ego_present_ && !collided && config_.box_collision_check) {
+  if (ego_present_ && !collided && (config_.box_collision_check || smarts_boxes())) {
     for (const Box& b : other_boxes_) {
       if (boxes_overlap(ego_box_, b)) {
         collided = true;

@@ -51,6 +51,12 @@ struct SumoEnvConfig {
   double lane_change_duration_s = 1.0;  // the ego's lane change takes this long (its maxSpeedLat)
   double traffic_lane_change_duration_s = 3.0;  // SUMO --lanechange.duration (SMARTS's 3 s)
   bool box_collision_check = true;  // also test the ego's box against its neighbours
+  // "smarts": every vehicle is SMARTS's passenger box (3.68 x 1.47 m) for the BEV and the
+  // collision test, and only the boxes decide collisions, as SMARTS judges them; SUMO still
+  // drives its traffic as 5 m cars, and the ego is 3.68 x 1.47 m in SUMO too (SMARTS pushes
+  // its agents in with their own size). "sumo": SUMO's vehicle sizes (5 x 1.8 m) and SUMO's
+  // collision list beside the box test.
+  std::string vehicle_boxes = "smarts";
 
   // Reads a config block; missing keys keep the defaults above. Throws std::runtime_error.
   static SumoEnvConfig from_json(const nlohmann::json& config);
@@ -91,8 +97,9 @@ class SumoEnv final : public Environment {
  private:
   struct Tracked {
     std::string id;
-    double length = 5, width = 1.8;
+    double length = 5, width = 1.8;  // the box (see vehicle_boxes)
   };
+  bool smarts_boxes() const { return config_.vehicle_boxes == "smarts"; }
 
   void load_simulation(const ResetOptions& options);
   // One SUMO step with the population's bookkeeping: arrived traffic re-inserted at the start

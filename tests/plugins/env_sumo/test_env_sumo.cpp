@@ -157,8 +157,9 @@ TEST(EnvSumo, DrivingIntoCrossingTrafficIsACollision) {
     bool go = false;
     for (int i = 0; i < 300; ++i) {
       for (const auto& v : env.scene().others) {
-        // WC ends at x = -4.0 (the junction); go when a car is 25-40 m from the crossing.
-        if (v.road == "WC" && v.x > -45 && v.x < -30 && v.speed > 5) go = true;
+        // The ego needs about 3.8 s from standstill to the eastbound lanes (19 m at 2.6 m/s^2);
+        // a car at 11-13 m/s covers 42-50 m in that time: go when one is that far from them.
+        if (v.road == "WC" && v.x > -50 && v.x < -40 && v.speed > 8) go = true;
       }
       float action[2] = {go ? 1.0f : -1.0f, 0.0f};
       StepResult r = env.step(action, obs.data());
@@ -461,12 +462,13 @@ TEST(EnvSumo, BirdsEyeViewIsEgoCentredHeadingUp) {
   for (int k = 0; k < 2; ++k)
     for (int r = 0; r < 80; ++r)
       for (int c = 0; c < 80; ++c) ASSERT_EQ(pixel(obs, r, c, k), cv::Vec3b(0, 0, 0));
-  // The ego, 5 x 1.8 m, heading north: 12.5 rows tall, 4.5 columns wide, centred at 39.5.
+  // The ego, SMARTS's 3.68 x 1.47 m box, heading north: 9.2 rows tall, 3.7 columns wide,
+  // centred at 39.5.
   Extent ego = extent_of(obs, 2, red);
   EXPECT_NEAR(0.5 * (ego.rmin + ego.rmax), 39.5, 0.6);
   EXPECT_NEAR(0.5 * (ego.cmin + ego.cmax), 39.5, 0.6);
-  EXPECT_NEAR(ego.rmax - ego.rmin + 1, 12.5, 1.0);
-  EXPECT_NEAR(ego.cmax - ego.cmin + 1, 4.5, 1.0);
+  EXPECT_NEAR(ego.rmax - ego.rmin + 1, 9.2, 1.0);
+  EXPECT_NEAR(ego.cmax - ego.cmin + 1, 3.7, 1.0);
   EXPECT_EQ(pixel(obs, 39, 40, 2), red);
   // The road: the ego's lane ahead and behind; the approach's right edge is 4.8 m to the right
   // of the ego's centre (it drives in the left of two 3.2 m lanes): road 0.6 m inside it,
@@ -503,6 +505,32 @@ TEST(EnvSumo, BirdsEyeViewIsEgoCentredHeadingUp) {
   EXPECT_GT(white_px, 5);
 }
 
+// vehicle_boxes: SMARTS's 3.68 x 1.47 m passenger box for every vehicle (the default, as the
+// reference's observations and collisions use it) while SUMO drives its 5 m cars, or SUMO's
+// own 5 x 1.8 m.
+TEST(EnvSumo, VehicleBoxesAreSmartsOrSumo) {
+  for (const std::string mode : {"smarts", "sumo"}) {
+    SumoEnv env("left_turn", nlohmann::json{{"traffic_scale", 0.0}, {"vehicle_boxes", mode}});
+    Obs obs(env.spec().obs_bytes());
+    env.reset({}, obs.data());
+    env.add_standing_vehicle("probe", "SC_0", 45.0);
+    float stop[2] = {-1.0f, 0.0f};
+    env.step(stop, obs.data());
+    const double length = mode == "smarts" ? 3.68 : 5.0, width = mode == "smarts" ? 1.47 : 1.8;
+    ASSERT_EQ(env.scene().others.size(), 1u);
+    EXPECT_DOUBLE_EQ(env.scene().ego.length, length);
+    EXPECT_DOUBLE_EQ(env.scene().others[0].length, length) << mode;
+    EXPECT_DOUBLE_EQ(env.scene().others[0].width, width) << mode;
+    Extent ego = extent_of(obs, 2, cv::Vec3b(210, 30, 30));
+    Extent car = extent_of(obs, 2, cv::Vec3b(192, 192, 192));
+    EXPECT_NEAR(ego.rmax - ego.rmin + 1, length / 0.4, 1.0) << mode;
+    EXPECT_NEAR(car.rmax - car.rmin + 1, length / 0.4, 1.0) << mode;
+    EXPECT_NEAR(car.cmax - car.cmin + 1, width / 0.4, 1.0) << mode;
+    // Both boxes' fronts are SUMO's front bumpers: 5 m apart, whatever their length.
+    EXPECT_NEAR(car.rmin, ego.rmin - 12.5, 1.0) << mode;
+  }
+}
+
 TEST(EnvSumo, BirdsEyeViewTurnsWithTheEgo) {
   SumoEnv env("roundabout", empty_roads());
   Obs obs(env.spec().obs_bytes());
@@ -515,8 +543,8 @@ TEST(EnvSumo, BirdsEyeViewTurnsWithTheEgo) {
   Extent ego = extent_of(obs, 2, cv::Vec3b(210, 30, 30));
   EXPECT_NEAR(0.5 * (ego.rmin + ego.rmax), 39.5, 0.6);
   EXPECT_NEAR(0.5 * (ego.cmin + ego.cmax), 39.5, 0.6);
-  EXPECT_NEAR(ego.rmax - ego.rmin + 1, 12.5, 1.0);
-  EXPECT_NEAR(ego.cmax - ego.cmin + 1, 4.5, 1.0);
+  EXPECT_NEAR(ego.rmax - ego.rmin + 1, 9.2, 1.0);
+  EXPECT_NEAR(ego.cmax - ego.cmin + 1, 3.7, 1.0);
 }
 
 std::string read(const std::string& path) {
@@ -568,6 +596,38 @@ TEST(EnvSumo, TrainAndTestFlowsDiffer) {
     EXPECT_EQ(at_zero, s.routes.size() * s.driver_types);
     EXPECT_EQ(at_zero, name == "left_turn" ? 20u : 60u);
   }
+}
+
+// The roundabout's inner-lane exits wait, at their internal junction, for the outer lane's
+// through traffic only, as in the reference's network (networks/reference_junctions.cmake: SUMO
+// 1.15's netconvert adds the outer lane's exit as a second foe, which stalls the ring).
+TEST(EnvSumo, RoundaboutInnerExitsYieldToTheOuterThroughLaneOnly) {
+  std::string net = read(default_data_dir() + "/roundabout.net.xml");
+  const std::set<std::string> ring = {"RE_RN", "RN_RW", "RW_RS", "RS_RE"};
+  // Internal lanes of ring -> ring connections (the through lanes).
+  std::set<std::string> through;
+  for (std::size_t p = net.find("<connection from=\""); p != std::string::npos; p = net.find("<connection from=\"", p + 1)) {
+    std::string line = net.substr(p, net.find('>', p) - p);
+    auto attr = [&](const std::string& name) {
+      auto a = line.find(" " + name + "=\"");
+      if (a == std::string::npos) return std::string();
+      a += name.size() + 3;
+      return line.substr(a, line.find('"', a) - a);
+    };
+    if (ring.count(attr("from")) && ring.count(attr("to")) && !attr("via").empty()) through.insert(attr("via"));
+  }
+  EXPECT_EQ(through.size(), 8u);  // two lanes at each of four nodes
+  int internal = 0;
+  for (std::size_t p = net.find("type=\"internal\""); p != std::string::npos; p = net.find("type=\"internal\"", p + 1)) {
+    std::size_t start = net.rfind('<', p);
+    std::string line = net.substr(start, net.find('>', p) - start);
+    auto a = line.find("intLanes=\"") + 10;
+    std::string foes = line.substr(a, line.find('"', a) - a);
+    EXPECT_EQ(foes.find(' '), std::string::npos) << line;
+    EXPECT_TRUE(through.count(foes)) << line;
+    ++internal;
+  }
+  EXPECT_EQ(internal, 4);
 }
 
 TEST(EnvSumo, BadConfigGetsAClearError) {
