@@ -19,6 +19,10 @@ RoundaboutConfig RoundaboutConfig::from_json(const nlohmann::json& j) {
   c.lane_gap_s = config_number(j, "lane_gap_s", c.lane_gap_s);
   c.exit_prepare_m = config_number(j, "exit_prepare_m", c.exit_prepare_m);
   c.exit_slow_m = config_number(j, "exit_slow_m", c.exit_slow_m);
+  c.entry_patience_s = config_number(j, "entry_patience_s", c.entry_patience_s);
+  c.entry_edge_gap_s = config_number(j, "entry_edge_gap_s", c.entry_edge_gap_s);
+  c.exit_slow_speed = config_number(j, "exit_slow_speed", c.exit_slow_speed);
+  c.inner_exit_gap_s = config_number(j, "inner_exit_gap_s", c.inner_exit_gap_s);
   if (j.is_object() && j.contains("use_inner_lane") && j["use_inner_lane"].is_boolean())
     c.use_inner_lane = j["use_inner_lane"].get<bool>();
   c.key_interval_steps = static_cast<int>(config_number(j, "key_interval_steps", c.key_interval_steps));
@@ -48,7 +52,11 @@ std::string RoundaboutConfig::schema() {
         {"lane_gap_m", number(c.lane_gap_m, 0, 50, "m of free lane needed ahead and behind for a lane change")},
         {"lane_gap_s", number(c.lane_gap_s, 0, 10, "s x closing speed added to lane_gap_m")},
         {"exit_prepare_m", number(c.exit_prepare_m, 10, 200, "m before the exit where the ego asks for the outer lane")},
+        {"entry_patience_s", number(c.entry_patience_s, 0, 60, "s standing at the entry line without a gap before it accepts entry_edge_gap_s (0: at once)")},
+        {"entry_edge_gap_s", number(c.entry_edge_gap_s, 0, 10, "entry gap once its patience ran out; braking ring vehicles count as yielding")},
         {"exit_slow_m", number(c.exit_slow_m, 0, 100, "m before the exit where it slows down if still inside")},
+        {"exit_slow_speed", number(c.exit_slow_speed, 2, 10, "m/s it slows to there")},
+        {"inner_exit_gap_s", number(c.inner_exit_gap_s, 0, 10, "s an outer-lane vehicle must reach the exit before or after an ego leaving from the inner lane")},
         {"use_inner_lane", {{"type", "boolean"}, {"default", c.use_inner_lane},
                             {"description", "move to the inner lane on the ring"}}},
         {"key_interval_steps",
@@ -63,6 +71,8 @@ RoundaboutDemonstrator::RoundaboutDemonstrator(const RoundaboutConfig& config)
 void RoundaboutDemonstrator::begin_episode(const Scene& scene) {
   DrivingDemonstrator::begin_episode(scene);
   phase_ = Phase::approach;
+  entry_wait_steps_ = 0;
+  exit_wait_steps_ = 0;
 }
 
 std::string RoundaboutDemonstrator::debug() const {
@@ -75,8 +85,10 @@ bool RoundaboutDemonstrator::lane_gap_ok(const Scene& scene, const Path& path, d
                                          double target_d) const {
   const double v_ego = scene.ego.speed, s_rear = s_front - scene.ego.length;
   for (const VehicleState& v : scene.others) {
-    // Traffic entering from an arm joins the outer lane: none may be close by.
-    const bool entering = is_entering(v);
+    // Traffic entering from an arm joins the outer lane: none may be close by. One standing at
+    // its entry line waits for the ring (the reference's short arms hold a queue at every
+    // entry, which would otherwise forbid the change for good).
+    const bool entering = is_entering(v) && v.speed > 1.0;
     if (target_d < 0.5 * kLaneWidth && entering &&
         std::hypot(v.x - scene.ego.x, v.y - scene.ego.y) < config_.lane_gap_m + 20.0)
       return false;
@@ -96,6 +108,30 @@ bool RoundaboutDemonstrator::lane_gap_ok(const Scene& scene, const Path& path, d
   return true;
 }
 
+bool RoundaboutDemonstrator::inner_exit_clear(const Scene& scene, const Path& path, double s,
+                                              bool impatient) const {
+  // Impatient (standing there for entry_patience_s), it takes the entry's shorter gap and only
+  // a vehicle within 3 m of the crossing, not 6 m, stops it.
+  const double gap_s = impatient ? config_.entry_edge_gap_s : config_.inner_exit_gap_s;
+  const double crossing_m = impatient ? 3.0 : 6.0;
+  const double t_ego = std::max(0.0, kRoundaboutExit - s) / std::max(scene.ego.speed, 1.0);
+  for (const VehicleState& v : scene.others) {
+    // Traffic on an arm or entering from it yields to the ring (the ego included).
+    const bool on_arm = v.road.size() > 3 && (v.road.compare(v.road.size() - 3, 3, "_in") == 0 ||
+                                              v.road.compare(v.road.size() - 4, 4, "_out") == 0);
+    if (on_arm || is_entering(v)) continue;
+    double sv = 0, dv = 0;
+    path.project(v.x, v.y, &sv, &dv);
+    if (std::fabs(dv) > 0.5 * kLaneWidth) continue;  // not on the outer lane
+    const double to_exit = kRoundaboutExit - sv;
+    if (to_exit < -4.0 || to_exit > 60.0) continue;  // past the crossing, or far
+    if (to_exit < crossing_m) return false;          // in or at the crossing
+    if (v.speed < 0.5) continue;                     // queued before it: the ego crosses in front
+    if (std::fabs(to_exit / v.speed - t_ego) < gap_s) return false;
+  }
+  return true;
+}
+
 bool RoundaboutDemonstrator::act(const void*, const Scene& scene, float* action) {
   observe(scene);
   const Path& path = roundabout_path();
@@ -111,7 +147,12 @@ bool RoundaboutDemonstrator::act(const void*, const Scene& scene, float* action)
     } else {
       GoCheck check;
       check.cruise = config_.cruise;
-      check.gap_front_s = config_.entry_gap_s;
+      // Standing at the line: after entry_patience_s it accepts a shorter gap and counts on
+      // ring traffic that brakes for it.
+      if (scene.ego.speed < 0.3 && kRoundaboutEntry - s < 3.0) ++entry_wait_steps_;
+      const bool impatient = entry_wait_steps_ * 0.1 >= config_.entry_patience_s;
+      check.gap_front_s = impatient ? config_.entry_edge_gap_s : config_.entry_gap_s;
+      check.trust_braking = impatient;
       check.gap_back_s = config_.gap_behind_s;
       check.s_end = kRoundaboutRingStart + config_.merge_clear_m;
       check.ring = true;
@@ -144,7 +185,15 @@ bool RoundaboutDemonstrator::act(const void*, const Scene& scene, float* action)
       bool ok = lane_gap_ok(scene, path, s, 0.0);
       if (driver_.lane_request() == 0 && ok) driver_.press(Key::right);
       if (driver_.lane_request() != 0 && !ok) driver_.release_lane();
-      if (to_exit < config_.exit_slow_m) desired = std::min(desired, 4.0);
+      if (to_exit < config_.exit_slow_m) {
+        desired = std::min(desired, config_.exit_slow_speed);
+        // Still inside near the exit: leave from the inner lane when the outer lane is clear
+        // at the crossing, else stop short of it.
+        if (scene.ego.speed < 0.3 && to_exit < 8.0) ++exit_wait_steps_;
+        const bool impatient = exit_wait_steps_ * 0.1 >= config_.entry_patience_s;
+        if (!inner_exit_clear(scene, path, s, impatient))
+          desired = std::min(desired, stopping_speed(to_exit - 3.0, 2.0));
+      }
     } else if (driver_.lane_request() > 0 && (inner || to_exit < config_.exit_prepare_m + 10.0)) {
       driver_.release_lane();
     }

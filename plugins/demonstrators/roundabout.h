@@ -5,12 +5,20 @@
 //   conflict predictor (driving.h, ring vehicles predicted round the ring) finds every ring
 //   vehicle arriving at least `entry_gap_s` after the ego has merged (`merge_clear_m` into the
 //   ring) and the ego `gap_behind_s` behind those that passed.
+//   After `entry_patience_s` standing at the line without such a gap (the reference's ring
+//   carries about 28 vehicles) it takes `entry_edge_gap_s` and counts ring vehicles seen braking
+//   as yielding to it, as a human edging in does.
 // - On the ring: moves to the inner lane (left key, held until the lane index changes) once
 //   the inner lane has a gap: `lane_gap_m` plus `lane_gap_s` x closing speed each way, and the
 //   ego is past the entry. Car following keeps the speed below that of a safe distance.
 // - Exit: from `exit_prepare_m` before the south exit it asks for the outer lane (right key)
-//   when the outer lane has a gap; within `exit_slow_m` it slows down to let outer traffic by
-//   and drops in behind it. Then it leaves at cruise speed.
+//   whenever the outer lane has a gap, as the paper's human returned to the exit lane. Both ring
+//   lanes lead out in the reference's network, so when no gap came it leaves from the inner
+//   lane: within `exit_slow_m` it slows to `exit_slow_speed` and crosses the outer lane only
+//   when no outer-lane vehicle reaches the exit within `inner_exit_gap_s` of it (a queue
+//   standing before the exit does not); after `entry_patience_s` standing there it takes
+//   `entry_edge_gap_s` instead, as at the entry, and only a vehicle within 3 m of the crossing
+//   (not 6 m) stops it. Then it leaves at cruise speed.
 #pragma once
 
 #include <nlohmann/json.hpp>
@@ -21,6 +29,8 @@ namespace priorlab::demonstrators {
 
 struct RoundaboutConfig {
   double entry_gap_s = 1.5;
+  double entry_patience_s = 3.0;
+  double entry_edge_gap_s = 0.8;
   double gap_behind_s = 0.5;
   double merge_clear_m = 8.0;
   double approach_speed = 6.0;
@@ -31,7 +41,9 @@ struct RoundaboutConfig {
   double lane_gap_m = 6.0;
   double lane_gap_s = 2.5;
   double exit_prepare_m = 140.0;
-  double exit_slow_m = 100.0;
+  double exit_slow_m = 30.0;
+  double exit_slow_speed = 6.0;
+  double inner_exit_gap_s = 1.5;
   bool use_inner_lane = true;
   int key_interval_steps = 3;
 
@@ -51,9 +63,12 @@ class RoundaboutDemonstrator final : public DrivingDemonstrator {
   enum class Phase { approach, ring, exit };
   // Whether the lane at lateral offset target_d has room for the ego at arc length s.
   bool lane_gap_ok(const Scene& scene, const Path& path, double s_front, double target_d) const;
+  // Whether an ego on the inner lane at arc length s may cross the outer lane at the exit.
+  bool inner_exit_clear(const Scene& scene, const Path& path, double s, bool impatient) const;
 
   RoundaboutConfig config_;
   Phase phase_ = Phase::approach;
+  int entry_wait_steps_ = 0, exit_wait_steps_ = 0;
   Conflict last_conflict_;
 };
 

@@ -230,9 +230,11 @@ TEST(Demonstrators, AggressiveNudgesInConservativeStopsBeforeTheLine) {
 }
 
 // On the ring the driver moves to the inner lane and is back on the outer (exit) lane before
-// the south exit (the paper's human did).
+// the south exit (the paper's human did). In light traffic the outer lane always has a gap for
+// it; in the reference's traffic it often has none, and the driver leaves from the inner lane
+// (both lanes exit there): 36 of its 57 exits over the 70 flows were from the outer lane.
 TEST(Demonstrators, RoundaboutUsesTheInnerLaneAndLeavesFromTheOuterOne) {
-  env_sumo::SumoEnv env("roundabout", nlohmann::json::object());
+  env_sumo::SumoEnv env("roundabout", nlohmann::json{{"traffic", "bernoulli"}});
   auto demo = make_demonstrator("roundabout", nlohmann::json::object());
   int inner_episodes = 0, exits = 0, outer_exits = 0;
   for (int flow = 0; flow < 6; ++flow) {
@@ -254,8 +256,8 @@ TEST(Demonstrators, RoundaboutUsesTheInnerLaneAndLeavesFromTheOuterOne) {
     }
     inner_episodes += inner;
   }
-  EXPECT_GE(inner_episodes, 3);
-  EXPECT_GE(exits, 1);
+  EXPECT_GE(inner_episodes, 5);
+  EXPECT_GE(exits, 5);
   EXPECT_EQ(outer_exits, exits);
 }
 
