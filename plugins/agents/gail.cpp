@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <stdexcept>
 
+#include "demo_dataset.h"
 #include "demo_file.h"
 #include "observations.h"
 
@@ -25,7 +26,8 @@ const char* Gail::schema() {
     "disc_beta1": {"type": "number", "minimum": 0, "maximum": 1, "default": 0.9, "description": "Discriminator Adam beta1"},
     "disc_max_grad_norm": {"type": "number", "exclusiveMinimum": 0, "default": 5.0, "description": "Discriminator gradient-norm clip"},
     "disc_minibatches": {"type": "integer", "minimum": 0, "default": 16, "description": "Discriminator steps after each PPO update"},
-    "disc_batch": {"type": "integer", "minimum": 1, "default": 32, "description": "Expert and policy samples per discriminator step (each)"}
+    "disc_batch": {"type": "integer", "minimum": 1, "default": 32, "description": "Expert and policy samples per discriminator step (each)"},
+    "expert_action_noise": {"type": "number", "minimum": 0, "default": 0.1, "description": "Std of the N(0, s^2) noise added once to the raw expert actions before they are clipped and normalised (the prior's treatment; 0: the raw grid)"}
   }
 })json";
 }
@@ -38,28 +40,23 @@ Gail::Gail(const nlohmann::json& config, const Context& context)
   if (context.demonstrations.empty())
     throw std::runtime_error("gail needs demonstrations (Context::demonstrations is empty: add a demos stage)");
   const EnvSpec& spec = *context.env_spec;
-  DemoReader reader(context.demonstrations);
-  const DemoFileInfo& info = reader.info();
+  // Every demonstration, none held out, through the prior's loader (noise, clip, normalise).
+  DemoDataOptions options;
+  options.heldout_fraction = 0.0;
+  options.action_noise = config.value("expert_action_noise", 0.1);
+  options.seed = context.seed;
+  DemoData data = load_demo_data(context.demonstrations, options);
+  const DemoFileInfo& info = data.info;
   if (info.obs_shape != spec.obs_shape || info.obs_dtype != spec.obs_dtype || info.action_dim() != spec.action_dim)
     throw std::runtime_error(context.demonstrations + ": observations or actions do not match the environment " + spec.name);
-  std::int64_t total = 0;
-  for (int e = 0; e < info.episodes; ++e) total += reader.episode_header(e).length;
+  const std::int64_t total = data.train.samples;
   if (total == 0) throw std::runtime_error(context.demonstrations + ": no demonstrated steps");
   std::vector<std::int64_t> shape{total};
   shape.insert(shape.end(), spec.obs_shape.begin(), spec.obs_shape.end());
   expert_obs_raw_ = torch::empty(shape, spec.obs_dtype == DType::uint8 ? torch::kUInt8 : torch::kFloat32);
   expert_action_ = torch::empty({total, static_cast<std::int64_t>(spec.action_dim)});
-  const std::size_t bytes = spec.obs_bytes();
-  std::int64_t row = 0;
-  for (int e = 0; e < info.episodes; ++e) {
-    DemoEpisode ep = reader.episode(e);
-    std::memcpy(static_cast<unsigned char*>(expert_obs_raw_.data_ptr()) + row * bytes, ep.obs.data(), ep.length * bytes);
-    float* a = expert_action_.data_ptr<float>() + row * spec.action_dim;
-    for (long t = 0; t < ep.length; ++t)
-      for (int i = 0; i < spec.action_dim; ++i)
-        a[t * spec.action_dim + i] = normalise_action(ep.actions[t * spec.action_dim + i], info.action_low[i], info.action_high[i]);
-    row += ep.length;
-  }
+  std::memcpy(expert_obs_raw_.data_ptr(), data.train.obs.data(), data.train.obs.size());
+  std::memcpy(expert_action_.data_ptr<float>(), data.train.actions.data(), data.train.actions.size() * sizeof(float));
 
   generator_ = std::make_unique<Ppo>(config.value("generator", nlohmann::json::object()), context, &hooks_);
   torch::manual_seed(context.seed + 1);
@@ -96,7 +93,7 @@ Metrics Gail::train_discriminator(const Rollout& rollout) {
   std::vector<std::int64_t> pi(disc_batch_), ex(disc_batch_);
   auto ones = torch::ones({disc_batch_}, torch::TensorOptions().device(device));
   auto zeros = torch::zeros({disc_batch_}, torch::TensorOptions().device(device));
-  double loss_sum = 0, d_expert = 0, d_policy = 0;
+  double loss_sum = 0, d_expert = 0, d_policy = 0, acc_expert = 0, acc_policy = 0;
   for (int step = 0; step < disc_minibatches_; ++step) {
     for (auto& i : pi) i = pick_policy(rng);
     for (auto& i : ex) i = pick_expert(rng);
@@ -113,9 +110,14 @@ Metrics Gail::train_discriminator(const Rollout& rollout) {
     loss_sum += loss.item<double>();
     d_expert += de.mean().item<double>();
     d_policy += dp.mean().item<double>();
+    // Accuracy as the discriminator stood for this step's samples (before its update).
+    acc_expert += (de > 0.5).to(torch::kFloat32).mean().item<double>();
+    acc_policy += (dp < 0.5).to(torch::kFloat32).mean().item<double>();
   }
   const double k = std::max(1, disc_minibatches_);
-  return {{"disc_loss", loss_sum / k}, {"d_expert", d_expert / k}, {"d_policy", d_policy / k}};
+  return {{"disc_loss", loss_sum / k},        {"d_expert", d_expert / k},
+          {"d_policy", d_policy / k},         {"disc_accuracy_expert", acc_expert / k},
+          {"disc_accuracy_policy", acc_policy / k}};
 }
 
 void Gail::save_discriminator(const std::string& dir) const {

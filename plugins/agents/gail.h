@@ -4,8 +4,11 @@
 //   rewards    r_t = log(D(s_t, a_t) + 1e-8)                       (before GAE)
 //   then `disc_minibatches` steps of BCE with expert samples labelled 1, policy samples 0:
 //              L_D = -mean log D(s_E, a_E) - mean log(1 - D(s, a))
-// Expert (s, a) come from Context::demonstrations (HDF5), actions normalised to [-1, 1] with the
-// file's bounds.
+// Expert (s, a) come from Context::demonstrations (HDF5) through the prior's loader, as the
+// reference loads them (FACTS "PPO and GAIL baselines"): N(0, expert_action_noise^2) added once
+// to the raw actions, clipped to the file's bounds, mapped to [-1, 1], so that the discriminator
+// cannot tell expert from policy by the keyboard's grid. Each discriminator step also reports
+// its accuracy on the expert (D > 0.5) and policy (D < 0.5) samples.
 #pragma once
 
 #include <memory>
@@ -28,6 +31,7 @@ class Gail : public Agent {
   void load(const std::string& dir) override { generator_->load(dir); }
 
   long expert_samples() const { return expert_obs_raw_.size(0); }
+  const torch::Tensor& expert_actions() const { return expert_action_; }  // normalised, noised
   // D(s, a) for network inputs.
   torch::Tensor discriminate(const torch::Tensor& obs, const torch::Tensor& action);
   Ppo& generator() { return *generator_; }

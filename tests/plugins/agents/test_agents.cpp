@@ -7,6 +7,7 @@
 #include <filesystem>
 
 #include "actor_critic.h"
+#include "demo_dataset.h"
 #include "demo_file.h"
 #include "fused_adam.h"
 #include "gail.h"
@@ -247,6 +248,50 @@ TEST(Gail, ReadsDemonstrationsAndResumesExactly) {
   Context no_demos = w.ctx;
   no_demos.demonstrations.clear();
   EXPECT_THROW(Gail(config, no_demos), std::runtime_error);
+}
+
+// GAIL's expert actions are the prior's training targets (FACTS: the reference loads them through
+// the same function): raw + N(0, 0.1^2) once, clipped to the bounds, mapped to [-1, 1]; and its
+// discriminator steps report their accuracy on expert and policy samples.
+TEST(Gail, ExpertActionsAreThePriorsTargetsAndTheDiscriminatorReportsItsAccuracy) {
+  auto dir = testkit::scratch_dir("gail_expert");
+  World w(5);
+  w.ctx.demonstrations = write_demos(dir);
+  nlohmann::json config{{"generator", small_ppo()}, {"disc_minibatches", 4}, {"disc_batch", 16}};
+  Gail gail(config, w.ctx);
+  DemoDataOptions options;
+  options.heldout_fraction = 0.0;
+  options.action_noise = 0.1;
+  options.seed = w.ctx.seed;
+  DemoData data = load_demo_data(w.ctx.demonstrations, options);
+  ASSERT_EQ(gail.expert_actions().numel(), static_cast<std::int64_t>(data.train.actions.size()));
+  const float* a = gail.expert_actions().data_ptr<float>();
+  EXPECT_TRUE(std::equal(a, a + data.train.actions.size(), data.train.actions.begin()));
+  // Without noise: the normalised raw actions, which the noise really moved.
+  Gail plain(nlohmann::json{{"generator", small_ppo()}, {"expert_action_noise", 0.0}}, w.ctx);
+  const float* p = plain.expert_actions().data_ptr<float>();
+  DemoReader reader(w.ctx.demonstrations);
+  DemoEpisode first = reader.episode(0);
+  const float low = reader.info().action_low[0], high = reader.info().action_high[0];
+  EXPECT_FLOAT_EQ(p[0], std::clamp(2.0f * (first.actions[0] - low) / (high - low) - 1.0f, -1.0f, 1.0f));
+  EXPECT_FALSE(std::equal(a, a + data.train.actions.size(), p));
+  // Run until the generator has updated (horizon 32) and the discriminator with it.
+  Pendulum env(pendulum_config());
+  float obs[3], next[3], act[1];
+  Metrics seen;
+  env.reset({1, Split::train, -1}, obs);
+  for (int i = 0; i < 200 && !seen.count("disc_accuracy_expert"); ++i) {
+    gail.act(obs, ActMode::explore, act);
+    StepResult r = env.step(act, next);
+    Metrics m = gail.observe(Transition{obs, act, r.reward, next, r.terminated, r.truncated, i == 0});
+    seen.insert(m.begin(), m.end());
+    std::copy(next, next + 3, obs);
+  }
+  ASSERT_TRUE(seen.count("disc_accuracy_expert") && seen.count("disc_accuracy_policy"));
+  for (const char* k : {"disc_accuracy_expert", "disc_accuracy_policy"}) {
+    EXPECT_GE(seen[k], 0.0) << k;
+    EXPECT_LE(seen[k], 1.0) << k;
+  }
 }
 
 // FACTS "Optimisers" (corrected after reading the reference code): every network's Adam is

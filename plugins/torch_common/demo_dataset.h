@@ -1,4 +1,6 @@
-// The demonstrations as the prior's training set (FACTS.md "Expert prior"; paper Sec. III-B).
+// The demonstrations as training data: the prior's training set (FACTS.md "Expert prior"; paper
+// Sec. III-B) and GAIL's expert samples, which the reference loads through the same function
+// (FACTS "PPO and GAIL baselines").
 //
 // Demonstrated actions are discrete (keyboard target speeds, lane-change requests), so a
 // Gaussian fitted to them would collapse onto the grid. As in the reference code, N(0, noise^2)
@@ -16,7 +18,7 @@
 
 #include "demo_file.h"
 
-namespace priorlab::priors {
+namespace priorlab {
 
 struct DemoDataOptions {
   int demo_count = 0;             // first N demonstrations of the file; 0: all
@@ -44,4 +46,4 @@ DemoData load_demo_data(const std::string& path, const DemoDataOptions& options)
 // Raw action -> noised, clipped and normalised target (one dimension); exposed for tests.
 float prepare_action(float raw, float noise, float low, float high);
 
-}  // namespace priorlab::priors
+}  // namespace priorlab

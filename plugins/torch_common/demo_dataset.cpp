@@ -7,7 +7,7 @@
 #include <random>
 #include <stdexcept>
 
-namespace priorlab::priors {
+namespace priorlab {
 
 namespace {
 std::uint64_t splitmix64(std::uint64_t x) {
@@ -73,4 +73,4 @@ DemoData load_demo_data(const std::string& path, const DemoDataOptions& options)
   return data;
 }
 
-}  // namespace priorlab::priors
+}  // namespace priorlab
