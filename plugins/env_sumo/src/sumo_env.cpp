@@ -179,7 +179,7 @@ std::string config_schema(const Scenario& s) {
            "5 x 1.8 m cars and SUMO's collision list beside the box test"}}},
         {"box_collision_check",
          {{"type", "boolean"}, {"default", true},
-          {"description", "second collision check: ego box against neighbour boxes"}}}}}};
+          {"description", "with vehicle_boxes sumo: also test the ego box against neighbour boxes (with smarts the boxes always decide)"}}}}}};
   return schema.dump();
 }
 

@@ -50,7 +50,7 @@ struct SumoEnvConfig {
   int lane_change_hold_steps = 3;  // consecutive steps a lane-change command must be held
   double lane_change_duration_s = 1.0;  // the ego's lane change takes this long (its maxSpeedLat)
   double traffic_lane_change_duration_s = 3.0;  // SUMO --lanechange.duration (SMARTS's 3 s)
-  bool box_collision_check = true;  // also test the ego's box against its neighbours
+  bool box_collision_check = true;  // "sumo" boxes: also test the ego's box (always with "smarts")
   // "smarts": every vehicle is SMARTS's passenger box (3.68 x 1.47 m) for the BEV and the
   // collision test, and only the boxes decide collisions, as SMARTS judges them; SUMO still
   // drives its traffic as 5 m cars, and the ego is 3.68 x 1.47 m in SUMO too (SMARTS pushes
