@@ -1,7 +1,9 @@
 #include "records.h"
 
+#include <algorithm>
 #include <array>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <ctime>
 #include <filesystem>
@@ -169,6 +171,96 @@ void MetricsWriter::append(long step, long episode, double episode_return, bool 
                     outcome + "\n";
   std::fputs(row.c_str(), file_);
   std::fflush(file_);  // the kernel has it: a SIGKILL of this process loses nothing
+}
+
+namespace {
+double seconds_now() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+}  // namespace
+
+UpdatesWriter::UpdatesWriter(const std::string& path, long keep_until_step, long every)
+    : path_(path), every_(std::max(1L, every)) {
+  std::string content;
+  {
+    std::ifstream in(path);
+    std::string line;
+    bool first = true;
+    while (std::getline(in, line)) {
+      if (first) {
+        first = false;
+        // The header fixes the columns of a resumed run.
+        std::stringstream names(line);
+        std::string name;
+        int index = 0;
+        while (std::getline(names, name, ','))
+          if (index++ >= 4) columns_.push_back(name);
+        content = line + "\n";
+        continue;
+      }
+      const std::size_t fields = static_cast<std::size_t>(std::count(line.begin(), line.end(), ',')) + 1;
+      // Rows past the checkpoint are written again; a row cut short by a kill is dropped.
+      if (fields != 4 + columns_.size() || std::stol(line.substr(0, line.find(','))) > keep_until_step) break;
+      content += line + "\n";
+    }
+  }
+  write_text_file(path, content);
+  file_ = std::fopen(path.c_str(), "a");
+  if (!file_) throw UserError(path + ": cannot append");
+  last_step_ = keep_until_step;
+  last_time_ = seconds_now();
+}
+
+UpdatesWriter::~UpdatesWriter() {
+  if (file_) std::fclose(file_);
+}
+
+void UpdatesWriter::add(long step, const std::map<std::string, double>& metrics) {
+  if (metrics.empty()) return;
+  for (const auto& [name, value] : metrics) {
+    // The fixed columns are the writer's own ("updates": the updates this run averaged).
+    if (!std::isfinite(value) || name == "step" || name == "updates") continue;
+    sums_[name] += value;
+    ++counts_[name];
+  }
+  ++updates_;
+  if (++count_ >= every_) write_row(step);
+}
+
+void UpdatesWriter::write_row(long step) {
+  if (columns_.empty()) {
+    for (const auto& [name, sum] : sums_) columns_.push_back(name);
+    std::string header = kFixedColumns;
+    for (const auto& name : columns_) header += "," + name;
+    std::fputs((header + "\n").c_str(), file_);
+  }
+  const double now = seconds_now(), dt = now - last_time_;
+  std::string row = std::to_string(step) + "," + std::to_string(updates_) + "," + format_number(dt) + "," +
+                    format_number(dt > 0 ? static_cast<double>(step - last_step_) / dt : 0.0);
+  for (const auto& name : columns_) {
+    auto n = counts_.find(name);
+    row += ",";
+    if (n != counts_.end() && n->second > 0) row += format_number(sums_[name] / static_cast<double>(n->second));
+  }
+  std::fputs((row + "\n").c_str(), file_);
+  std::fflush(file_);
+  sums_.clear();
+  counts_.clear();
+  count_ = 0;
+  last_step_ = step;
+  last_time_ = now;
+}
+
+json UpdatesWriter::window_json() const {
+  return {{"updates", updates_}, {"count", count_}, {"sums", sums_}, {"counts", counts_}};
+}
+
+void UpdatesWriter::restore_window(const json& window) {
+  if (window.is_null()) return;
+  updates_ = window.at("updates").get<long>();
+  count_ = window.at("count").get<long>();
+  sums_ = window.at("sums").get<std::map<std::string, double>>();
+  counts_ = window.at("counts").get<std::map<std::string, long>>();
 }
 
 std::vector<MetricsRow> read_metrics(const std::string& path) {

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstdio>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -38,6 +39,37 @@ class MetricsWriter {
 
  private:
   std::FILE* file_ = nullptr;
+};
+
+// updates.csv: the training diagnostics an agent reports from its updates (Agent::observe's
+// Metrics: losses, KL to the prior, lambda or temperature, Q mean, policy std, discriminator
+// accuracy, ...), averaged over every `every` updates. Columns: step, updates (in this run),
+// wall_s and steps_per_s (since the previous row: timing, not reproducible), then the metric
+// names in alphabetical order as the first row had them (a metric named step or updates is
+// dropped: those columns are the writer's); a name the header lacks is not written,
+// one missing from a row is left empty. Numbers as in metrics.csv. The partial window is part of
+// the loop's checkpoint (window_json), so a resumed run writes the rows the uninterrupted one
+// would have (timing columns aside).
+class UpdatesWriter {
+ public:
+  static constexpr const char* kFixedColumns = "step,updates,wall_s,steps_per_s";
+  // Opens run_dir/updates.csv, keeping the rows up to step keep_until_step (the checkpoint's).
+  UpdatesWriter(const std::string& path, long keep_until_step, long every);
+  ~UpdatesWriter();
+  // One update's metrics at environment step `step`; writes a row once `every` are summed.
+  void add(long step, const std::map<std::string, double>& metrics);
+  json window_json() const;
+  void restore_window(const json& window);
+
+ private:
+  void write_row(long step);
+  std::string path_;
+  std::FILE* file_ = nullptr;
+  long every_ = 100, updates_ = 0, count_ = 0, last_step_ = 0;
+  std::vector<std::string> columns_;  // metric names of the header; empty until the first row
+  std::map<std::string, double> sums_;
+  std::map<std::string, long> counts_;
+  double last_time_ = 0;
 };
 
 struct MetricsRow {

@@ -20,10 +20,11 @@ struct LoopState {
   long episode = 0;            // finished episodes
   long last_checkpoint = 0;    // step of the last checkpoint
   std::deque<int> recent;      // successes of the last rolling_window episodes
+  json updates_window;         // updates.csv's partial average (UpdatesWriter::window_json)
 
   json to_json() const {
     return {{"step", step}, {"episode", episode}, {"last_checkpoint", last_checkpoint},
-            {"recent", std::vector<int>(recent.begin(), recent.end())}};
+            {"recent", std::vector<int>(recent.begin(), recent.end())}, {"updates_window", updates_window}};
   }
   static LoopState from_json(const json& j) {
     LoopState s;
@@ -31,6 +32,7 @@ struct LoopState {
     s.episode = j.at("episode").get<long>();
     s.last_checkpoint = j.at("last_checkpoint").get<long>();
     for (int v : j.at("recent").get<std::vector<int>>()) s.recent.push_back(v);
+    s.updates_window = j.value("updates_window", json(nullptr));
     return s;
   }
   double rolling_rate() const {
@@ -98,6 +100,9 @@ int run_train_stage(StageRun& stage) {
                                 std::to_string(state.episode));
   }
   MetricsWriter metrics((fs::path(stage.dir) / "metrics.csv").string(), state.episode);
+  UpdatesWriter updates((fs::path(stage.dir) / "updates.csv").string(), state.step,
+                        train.value("updates_every", 100L));
+  updates.restore_window(state.updates_window);
   ProgressFile progress(stage.dir, "train", steps);
 
   std::vector<unsigned char> obs(spec.obs_bytes()), next_obs(spec.obs_bytes());
@@ -114,7 +119,7 @@ int run_train_stage(StageRun& stage) {
       result = env->step(action.data(), next_obs.data());
       Transition t{obs.data(), action.data(), result.reward, next_obs.data(),
                    result.terminated, result.truncated, first};
-      agent->observe(t);
+      updates.add(state.step + 1, agent->observe(t));
       first = false;
       episode_return += result.reward;
       ++length;
@@ -139,6 +144,7 @@ int run_train_stage(StageRun& stage) {
     bool stopping = stop_level() >= 1;
     if (stopping || state.step - state.last_checkpoint >= checkpoint_every) {
       state.last_checkpoint = state.step;
+      state.updates_window = updates.window_json();
       write_checkpoint(stage.dir, *agent, state, key);
     }
     if (stopping) {
@@ -152,6 +158,7 @@ int run_train_stage(StageRun& stage) {
     return kStageInterrupted;
   }
   state.last_checkpoint = state.step;
+  state.updates_window = updates.window_json();
   write_checkpoint(stage.dir, *agent, state, key);
   progress.update(state.step, {{"episode", state.episode}, {"rolling_success", state.rolling_rate()}}, true);
   env->close();

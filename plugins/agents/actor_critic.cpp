@@ -252,6 +252,8 @@ Metrics ActorCritic::update() {
   m["q_loss"] = q_loss.item<double>();
   m["v_loss"] = v_loss.item<double>();
   m["actor_loss"] = actor_loss.item<double>();
+  m["q_mean"] = torch::min(q1_data, q2_data).mean().item<double>();
+  m["policy_std"] = pi.dist.std.mean().item<double>();
   m["updates"] = static_cast<double>(updates_);
   return m;
 }

@@ -3,6 +3,8 @@
 
 #include <cmath>
 #include <fstream>
+#include <sstream>
+#include <vector>
 
 #include "host_fixture.h"
 #include "records.h"
@@ -118,4 +120,60 @@ TEST(Report, PlotsAreWrittenAsPngAndSvg) {
   auto files = write_plots(find_runs({dir.string()}), (dir / "plots").string());
   ASSERT_EQ(files.size(), 2u);
   for (const auto& f : files) EXPECT_GT(std::filesystem::file_size(f), 1000u) << f;
+}
+
+// updates.csv: means over every `every` updates by hand, the header from the first row, and a
+// resume that keeps the rows up to the checkpoint and continues the partial window.
+TEST(Records, UpdatesCsvAveragesWindowsAndResumesThePartialOne) {
+  auto dir = testkit::scratch_dir("updates_csv");
+  const std::string path = (dir / "updates.csv").string();
+  auto read_lines = [&] {
+    std::ifstream in(path);
+    std::vector<std::string> lines;
+    for (std::string l; std::getline(in, l);) lines.push_back(l);
+    return lines;
+  };
+  auto fields = [](const std::string& line) {
+    std::vector<std::string> f;
+    std::stringstream ss(line);
+    for (std::string part; std::getline(ss, part, ',');) f.push_back(part);
+    return f;
+  };
+  json window;
+  {
+    UpdatesWriter w(path, 0, 2);
+    w.add(1, {{"kl", 1.0}, {"lambda", 0.5}, {"updates", 1}});
+    w.add(2, {{"kl", 3.0}, {"lambda", 1.5}});
+    w.add(3, {});  // no update this step
+    w.add(4, {{"kl", 10.0}});
+    window = w.window_json();  // one update of the next window, as a checkpoint at step 4 saves it
+    w.add(5, {{"kl", 20.0}, {"lambda", 7.0}});  // past the checkpoint: lost with the kill
+  }
+  auto lines = read_lines();
+  ASSERT_EQ(lines.size(), 3u);
+  EXPECT_EQ(lines[0], "step,updates,wall_s,steps_per_s,kl,lambda");
+  auto row = fields(lines[1]);
+  ASSERT_EQ(row.size(), 6u);
+  EXPECT_EQ(row[0], "2");
+  EXPECT_EQ(row[1], "2");
+  EXPECT_DOUBLE_EQ(std::stod(row[4]), 2.0);  // (1 + 3) / 2
+  EXPECT_DOUBLE_EQ(std::stod(row[5]), 1.0);  // (0.5 + 1.5) / 2
+  row = fields(lines[2]);
+  EXPECT_EQ(row[0], "5");
+  EXPECT_DOUBLE_EQ(std::stod(row[4]), 15.0);  // (10 + 20) / 2
+  EXPECT_DOUBLE_EQ(std::stod(row[5]), 7.0);   // lambda only once in that window
+  // Resume from the checkpoint at step 4: the row at step 5 goes, the window comes back.
+  {
+    UpdatesWriter w(path, 4, 2);
+    w.restore_window(window);
+    w.add(5, {{"kl", 30.0}, {"new_metric", 1.0}});
+  }
+  lines = read_lines();
+  ASSERT_EQ(lines.size(), 3u);
+  EXPECT_EQ(lines[0], "step,updates,wall_s,steps_per_s,kl,lambda");  // the header stays
+  row = fields(lines[2]);
+  ASSERT_EQ(row.size(), 5u);  // lambda empty at the end of the line
+  EXPECT_EQ(row[0], "5");
+  EXPECT_EQ(row[1], "4");
+  EXPECT_DOUBLE_EQ(std::stod(row[4]), 20.0);  // (10 + 30) / 2
 }

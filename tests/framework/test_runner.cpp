@@ -284,6 +284,20 @@ TEST_F(RunnerTest, DemosPriorTrainEvalWithTheValuePenaltyEndToEnd) {
     EXPECT_EQ(eval["episodes"].size(), 1u);
     EXPECT_EQ(eval["method"], "value_penalty");
     EXPECT_EQ(eval["task"], "pendulum_swing_up");
+    // The training diagnostics: one update per step from step 150 (the 150th transition ends the
+    // warm-up) to 399, averaged every 100: rows at the 100th and 200th update, steps 249 and 349.
+    std::ifstream updates(e.path() / "updates.csv");
+    std::string header, row;
+    ASSERT_TRUE(std::getline(updates, header)) << e.path();
+    for (const char* column : {"step,updates,wall_s,steps_per_s", "actor_loss", "kl", "policy_std", "q_loss",
+                               "q_mean", "v_loss"})
+      EXPECT_NE(header.find(column), std::string::npos) << column << " not in " << header;
+    int rows = 0;
+    while (std::getline(updates, row)) {
+      ++rows;
+      EXPECT_EQ(row.substr(0, row.find(',')), rows == 1 ? "249" : "349") << row;
+    }
+    EXPECT_EQ(rows, 2);
   }
 }
 
