@@ -123,7 +123,7 @@ int main(int argc, char** argv) {
   report_cmd->add_option("dirs", report_dirs, "Run folders or folders holding them")->required();
   report_cmd->add_option("--format", report_format, "markdown, latex, csv or json")
       ->check(CLI::IsMember({"markdown", "latex", "csv", "json"}));
-  report_cmd->add_option("--plots", plots_dir, "Write training curves (PNG and SVG) into this folder");
+  report_cmd->add_option("--plots", plots_dir, "Write training curves per task (PNG and SVG) into this folder: curves_TASK, and from updates.csv kl_TASK (KL to the prior) and multiplier_TASK (lambda or temperature)");
   report_cmd->add_option("--smooth-steps", smooth_steps, "EMA span of the curves in environment steps");
   std::string curve = "success";
   report_cmd->add_option("--curve", curve, "success (rolling success rate) or return")->check(CLI::IsMember({"success", "return"}));

@@ -120,6 +120,27 @@ TEST(Report, PlotsAreWrittenAsPngAndSvg) {
   auto files = write_plots(find_runs({dir.string()}), (dir / "plots").string());
   ASSERT_EQ(files.size(), 2u);
   for (const auto& f : files) EXPECT_GT(std::filesystem::file_size(f), 1000u) << f;
+  // With updates.csv, the KL to the prior and the multiplier are drawn beside the curves; the
+  // data file holds the mean of the two runs' KL (1 and 3 at every step: 2).
+  for (const char* run : {"a", "b"}) {
+    std::ofstream(dir / run / "updates.csv") << "step,updates,wall_s,steps_per_s,kl,lambda\n"
+                                             << "5,100,0.1,50," << (run[0] == 'a' ? 1 : 3) << ",0.01\n"
+                                             << "10,200,0.1,50," << (run[0] == 'a' ? 1 : 3) << ",0.02\n";
+  }
+  files = write_plots(find_runs({dir.string()}), (dir / "plots").string(), 0.0);
+  ASSERT_EQ(files.size(), 6u);
+  for (const auto& f : files) EXPECT_GT(std::filesystem::file_size(f), 1000u) << f;
+  EXPECT_TRUE(std::filesystem::exists(dir / "plots" / "kl_pendulum.png"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "plots" / "multiplier_pendulum.svg"));
+  std::ifstream data(dir / "plots" / "kl_pendulum.dat");
+  std::string line;
+  std::getline(data, line);  // "# random (2 runs): ..."
+  EXPECT_NE(line.find("2 runs"), std::string::npos) << line;
+  std::getline(data, line);
+  std::stringstream fields(line);
+  double step = 0, mean = 0;
+  fields >> step >> mean;
+  EXPECT_DOUBLE_EQ(mean, 2.0);
 }
 
 // updates.csv: means over every `every` updates by hand, the header from the first row, and a
