@@ -63,7 +63,22 @@ int run_eval_stage(StageRun& stage) {
   auto agent = stage.make_agent(spec);
   fs::path checkpoint = fs::path(stage.dir) / "checkpoint" / "agent";
   if (!fs::exists(checkpoint)) throw UserError(stage.dir + ": no trained agent to evaluate (checkpoint/agent)");
-  agent->load(checkpoint.string());
+  // eval.policy: "final" (the last checkpoint) or "best" (the best training return, the paper's
+  // protocol). A run too short to have a best (at most 20 episodes) is tested with its final
+  // policy, and eval.json says so.
+  std::string policy = eval.value("policy", std::string("final"));
+  json policy_info;
+  if (policy == "best" && fs::exists(fs::path(stage.dir) / "best" / "best.json")) {
+    policy_info = read_json_file((fs::path(stage.dir) / "best" / "best.json").string());
+    agent->load_policy((fs::path(stage.dir) / "best" / "agent").string());
+  } else {
+    if (policy == "best")
+      stage.log.write(LogLevel::warning, "eval", "no best policy (fewer than 21 training episodes): testing the final one");
+    policy = "final";
+    agent->load(checkpoint.string());
+    json state = read_json_file((fs::path(stage.dir) / "checkpoint" / "state.json").string());
+    policy_info = {{"step", state.value("step", 0L)}, {"episode", state.value("episode", 0L)}};
+  }
 
   const int flows = split == Split::test ? spec.test_flows : spec.train_flows;
   std::vector<unsigned char> obs(spec.obs_bytes());
@@ -102,6 +117,8 @@ int run_eval_stage(StageRun& stage) {
   json out = {{"key", stage.spec["key"]}, {"split", to_string(split)}, {"deterministic", deterministic},
               {"method", stage.run.value("method", "")}, {"task", stage.run.value("task", "")},
               {"seed", seed}, {"step_seconds", spec.step_seconds},
+              {"policy", policy}, {"policy_step", policy_info.value("step", 0L)},
+              {"policy_episode", policy_info.value("episode", 0L)},
               {"aggregate", summarise_episodes(results)}, {"episodes", results}};
   write_json_file((fs::path(stage.dir) / "eval.json").string(), out, -1);
   env->close();

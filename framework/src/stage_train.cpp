@@ -1,6 +1,10 @@
 // The train stage: the environment loop that feeds an agent, with metrics.csv, checkpoints at
 // episode boundaries and exact resume. Episodes are seeded from (run seed, episode index), so a
 // run resumed from a checkpoint replays the very episodes the uninterrupted run would have.
+// Beside the checkpoint it keeps the policy with the best training return, as the reference's
+// trainer does (FACTS "Best training return"): once more than 20 episodes have finished,
+// whenever the mean return of the last 20 is at least the best so far (ties go to the later
+// one), the policy is saved to best/ with best.json (step, episode, score).
 #include <deque>
 #include <filesystem>
 #include <numeric>
@@ -15,16 +19,22 @@ namespace fs = std::filesystem;
 
 namespace {
 
+constexpr std::size_t kBestWindow = 20;
+
 struct LoopState {
   long step = 0;
   long episode = 0;            // finished episodes
   long last_checkpoint = 0;    // step of the last checkpoint
   std::deque<int> recent;      // successes of the last rolling_window episodes
   json updates_window;         // updates.csv's partial average (UpdatesWriter::window_json)
+  std::deque<double> recent_returns;  // returns of the last kBestWindow episodes
+  json best;                   // best.json of the best policy so far; null before the first
 
   json to_json() const {
     return {{"step", step}, {"episode", episode}, {"last_checkpoint", last_checkpoint},
-            {"recent", std::vector<int>(recent.begin(), recent.end())}, {"updates_window", updates_window}};
+            {"recent", std::vector<int>(recent.begin(), recent.end())}, {"updates_window", updates_window},
+            {"recent_returns", std::vector<double>(recent_returns.begin(), recent_returns.end())},
+            {"best", best}};
   }
   static LoopState from_json(const json& j) {
     LoopState s;
@@ -33,6 +43,8 @@ struct LoopState {
     s.last_checkpoint = j.at("last_checkpoint").get<long>();
     for (int v : j.at("recent").get<std::vector<int>>()) s.recent.push_back(v);
     s.updates_window = j.value("updates_window", json(nullptr));
+    for (double v : j.value("recent_returns", std::vector<double>())) s.recent_returns.push_back(v);
+    s.best = j.value("best", json(nullptr));
     return s;
   }
   double rolling_rate() const {
@@ -57,6 +69,18 @@ void write_checkpoint(const std::string& dir, const Agent& agent, const LoopStat
   if (fs::exists(cur)) fs::rename(cur, old);
   fs::rename(tmp, cur);
   fs::remove_all(old);
+}
+
+// The best policy so far: saved beside, then swapped in, like the checkpoint.
+void write_best_policy(const std::string& dir, const Agent& agent, const json& best) {
+  fs::path root = dir;
+  fs::path tmp = root / "best.tmp", cur = root / "best";
+  fs::remove_all(tmp);
+  fs::create_directories(tmp / "agent");
+  agent.save_policy((tmp / "agent").string());
+  write_json_file((tmp / "best.json").string(), best);
+  fs::remove_all(cur);
+  fs::rename(tmp, cur);
 }
 
 // A checkpoint interrupted half-way through its swap is recovered from checkpoint.old.
@@ -140,6 +164,17 @@ int run_train_stage(StageRun& stage) {
     while (state.recent.size() > window) state.recent.pop_front();
     metrics.append(state.step, state.episode, episode_return, success, length,
                    state.rolling_rate(), to_string(result.outcome));
+    state.recent_returns.push_back(episode_return);
+    while (state.recent_returns.size() > kBestWindow) state.recent_returns.pop_front();
+    if (state.episode > static_cast<long>(kBestWindow)) {
+      double score = std::accumulate(state.recent_returns.begin(), state.recent_returns.end(), 0.0) /
+                     static_cast<double>(state.recent_returns.size());
+      if (state.best.is_null() || score >= state.best["score"].get<double>()) {
+        state.best = {{"step", state.step}, {"episode", state.episode}, {"score", score},
+                      {"window", kBestWindow}};
+        write_best_policy(stage.dir, *agent, state.best);
+      }
+    }
     progress.update(state.step, {{"episode", state.episode}, {"rolling_success", state.rolling_rate()}});
     bool stopping = stop_level() >= 1;
     if (stopping || state.step - state.last_checkpoint >= checkpoint_every) {

@@ -29,6 +29,8 @@ class Gail : public Agent {
   Metrics observe(const Transition& transition) override { return generator_->observe(transition); }
   void save(const std::string& dir) const override { generator_->save(dir); }
   void load(const std::string& dir) override { generator_->load(dir); }
+  void save_policy(const std::string& dir) const override { generator_->save_policy(dir); }
+  void load_policy(const std::string& dir) override { generator_->load_policy(dir); }
 
   long expert_samples() const { return expert_obs_raw_.size(0); }
   const torch::Tensor& expert_actions() const { return expert_action_; }  // normalised, noised

@@ -59,6 +59,9 @@ class Ppo : public Agent {
   void act(const void* obs, ActMode mode, float* action) override;
   Metrics observe(const Transition& transition) override;
   void save(const std::string& dir) const override;
+  // The policy network alone (policy.pt).
+  void save_policy(const std::string& dir) const override;
+  void load_policy(const std::string& dir) override;
   void load(const std::string& dir) override;
 
   std::vector<torch::Tensor> all_parameters() const;

@@ -6,6 +6,7 @@
 #include <csignal>
 #include <cstdio>
 #include <fstream>
+#include <sstream>
 #include <thread>
 
 #include <sys/wait.h>
@@ -298,6 +299,54 @@ TEST_F(RunnerTest, DemosPriorTrainEvalWithTheValuePenaltyEndToEnd) {
       EXPECT_EQ(row.substr(0, row.find(',')), rows == 1 ? "249" : "349") << row;
     }
     EXPECT_EQ(rows, 2);
+  }
+}
+
+// The train stage keeps the policy with the best training return (FACTS: once more than 20
+// episodes have finished, the mean return of the last 20, ties to the later one), computed
+// here by hand from metrics.csv; eval tests the policy asked for and says which in eval.json.
+TEST_F(RunnerTest, BestReturnPolicyIsKeptAndEvalTestsTheOneAskedFor) {
+  // Random actions on pendulum: 200-step episodes whose returns wander, so the best 20-episode
+  // window falls before the end (checked below).
+  for (const std::string policy : {"best", "final"}) {
+    std::string m = manifest("best_" + policy, R"({"name": "best", "env": "pendulum", "threads": 1,
+      "train": {"agent": "random", "steps": 9000}, "eval": {"episodes": 1, "deterministic": false, "policy": ")" +
+                                                   policy + R"("}})");
+    fs::path out = dir_ / ("best_" + policy);
+    Result r = run("run " + m + " --out " + out.string());
+    ASSERT_EQ(r.code, 0) << r.output;
+    fs::path run_dir = only_run_dir(out);
+    // By hand: the last window of 20 returns with the largest mean, after episode 20.
+    std::ifstream csv(run_dir / "metrics.csv");
+    std::string line;
+    std::getline(csv, line);
+    std::vector<std::pair<long, double>> rows;  // (step, return)
+    while (std::getline(csv, line)) {
+      std::stringstream f(line);
+      std::string step, episode, ret;
+      std::getline(f, step, ',');
+      std::getline(f, episode, ',');
+      std::getline(f, ret, ',');
+      rows.push_back({std::stol(step), std::stod(ret)});
+    }
+    ASSERT_EQ(rows.size(), 45u);
+    double best = -1e300;
+    long best_step = -1, best_episode = -1;
+    for (std::size_t e = 20; e < rows.size(); ++e) {  // e + 1 = episodes finished > 20
+      double sum = 0;
+      for (std::size_t k = e - 19; k <= e; ++k) sum += rows[k].second;
+      if (sum / 20 >= best) best = sum / 20, best_step = rows[e].first, best_episode = static_cast<long>(e + 1);
+    }
+    json saved = read_json_file((run_dir / "best" / "best.json").string());
+    EXPECT_EQ(saved["step"].get<long>(), best_step);
+    EXPECT_EQ(saved["episode"].get<long>(), best_episode);
+    EXPECT_NEAR(saved["score"].get<double>(), best, 1e-9);
+    EXPECT_LT(best_step, 9000) << "the best window should not be the last one on this seed";
+    EXPECT_TRUE(fs::exists(run_dir / "best" / "agent"));
+    json eval = read_json_file((run_dir / "eval.json").string());
+    EXPECT_EQ(eval["policy"], policy);
+    EXPECT_EQ(eval["policy_step"].get<long>(), policy == "best" ? best_step : 9000L);
+    expect_valid("eval.schema.json", run_dir / "eval.json");
   }
 }
 

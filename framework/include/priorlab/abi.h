@@ -18,7 +18,7 @@
 
 namespace priorlab {
 
-inline constexpr std::uint32_t kAbiVersion = 1;
+inline constexpr std::uint32_t kAbiVersion = 2;  // 2: Agent::save_policy/load_policy
 
 enum class ComponentKind { environment, demonstrator, prior, regulariser, agent };
 

@@ -35,6 +35,11 @@ class Agent {
   // Everything needed to continue exactly: networks, optimisers, buffers, RNG, counters.
   virtual void save(const std::string& dir) const = 0;
   virtual void load(const std::string& dir) = 0;
+  // The acting policy alone, what act() needs (the train stage keeps the policy with the best
+  // training return this way, the eval stage can test it): no replay, optimisers or counters.
+  // The default is the whole state; agents with large state override both.
+  virtual void save_policy(const std::string& dir) const { save(dir); }
+  virtual void load_policy(const std::string& dir) { load(dir); }
 };
 
 }  // namespace priorlab

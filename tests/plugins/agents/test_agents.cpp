@@ -223,6 +223,34 @@ TEST(Ppo, HalfSaveLoadHalfEqualsStraightMidRollout) {
   expect_same_parameters(straight.all_parameters(), resumed.all_parameters());
 }
 
+// save_policy keeps only what act() needs: a fresh agent that loads it acts as the trained one,
+// and its files are a small part of a checkpoint's (no replay, optimisers).
+TEST(ActorCritic, SavedPolicyActsAsTheTrainedOne) {
+  auto dir = testkit::scratch_dir("policy_only");
+  World w(21);
+  nlohmann::json config = small_ac();
+  ActorCritic trained(config, w.ctx, make_regulariser("entropy", w.ctx));
+  run_episodes(trained, 0, 1);  // 200 steps: 150 updates
+  trained.save_policy((dir / "policy").string());
+  trained.save((dir / "full").string());
+  ActorCritic fresh(config, w.ctx, make_regulariser("entropy", w.ctx));
+  fresh.load_policy((dir / "policy").string());
+  ActorCritic untrained(config, w.ctx, make_regulariser("entropy", w.ctx));
+  float obs[3] = {0.3f, -0.8f, 1.2f}, a[1], b[1], c[1];
+  trained.act(obs, ActMode::deterministic, a);
+  fresh.act(obs, ActMode::deterministic, b);
+  untrained.act(obs, ActMode::deterministic, c);
+  EXPECT_EQ(a[0], b[0]);
+  EXPECT_NE(a[0], c[0]);
+  auto size_of = [](const std::filesystem::path& p) {
+    std::uintmax_t total = 0;
+    for (const auto& e : std::filesystem::recursive_directory_iterator(p))
+      if (e.is_regular_file()) total += e.file_size();
+    return total;
+  };
+  EXPECT_LT(size_of(dir / "policy") * 4, size_of(dir / "full"));
+}
+
 TEST(Gail, ReadsDemonstrationsAndResumesExactly) {
   auto dir = testkit::scratch_dir("gail");
   World w(9);
