@@ -135,28 +135,42 @@ const char* MetricsWriter::header() {
   return "step,episode,return,success,length,rolling_success_rate,outcome\n";
 }
 
-MetricsWriter::MetricsWriter(const std::string& path, long keep_episodes) {
-  std::vector<std::string> lines;
-  {
-    std::ifstream in(path);
-    std::string line;
-    bool first = true;
-    while (std::getline(in, line)) {
-      if (first) {
-        first = false;
-        continue;  // header
-      }
-      if (static_cast<long>(lines.size()) >= keep_episodes) break;
-      // A row cut short by a kill has no newline and fewer fields: drop it.
-      if (std::count(line.begin(), line.end(), ',') != 6) break;
-      lines.push_back(line);
-    }
-  }
-  std::string content = header();
-  for (const auto& l : lines) content += l + "\n";
+namespace {
+// A resumable CSV: its header and rows as they are on disk (none when the file is missing).
+struct CsvLines {
+  std::string header;
+  std::vector<std::string> rows;
+};
+CsvLines read_csv_lines(const std::string& path) {
+  CsvLines out;
+  std::ifstream in(path);
+  std::string line;
+  if (std::getline(in, line)) out.header = line;
+  while (std::getline(in, line)) out.rows.push_back(line);
+  return out;
+}
+std::size_t fields_of(const std::string& row) {
+  return static_cast<std::size_t>(std::count(row.begin(), row.end(), ',')) + 1;
+}
+// Rewrites path as content (the rows a resumed run keeps) and opens it for appending.
+std::FILE* rewrite_for_append(const std::string& path, const std::string& content) {
   write_text_file(path, content);
-  file_ = std::fopen(path.c_str(), "a");
-  if (!file_) throw UserError(path + ": cannot append");
+  std::FILE* file = std::fopen(path.c_str(), "a");
+  if (!file) throw UserError(path + ": cannot append");
+  return file;
+}
+}  // namespace
+
+MetricsWriter::MetricsWriter(const std::string& path, long keep_episodes) {
+  std::string content = header();
+  long kept = 0;
+  for (const auto& row : read_csv_lines(path).rows) {
+    // A row cut short by a kill has no newline and fewer fields: drop it.
+    if (kept >= keep_episodes || fields_of(row) != 7) break;
+    content += row + "\n";
+    ++kept;
+  }
+  file_ = rewrite_for_append(path, content);
 }
 
 MetricsWriter::~MetricsWriter() {
@@ -181,32 +195,22 @@ double seconds_now() {
 
 UpdatesWriter::UpdatesWriter(const std::string& path, long keep_until_step, long every)
     : path_(path), every_(std::max(1L, every)) {
+  CsvLines csv = read_csv_lines(path);
   std::string content;
-  {
-    std::ifstream in(path);
-    std::string line;
-    bool first = true;
-    while (std::getline(in, line)) {
-      if (first) {
-        first = false;
-        // The header fixes the columns of a resumed run.
-        std::stringstream names(line);
-        std::string name;
-        int index = 0;
-        while (std::getline(names, name, ','))
-          if (index++ >= 4) columns_.push_back(name);
-        content = line + "\n";
-        continue;
-      }
-      const std::size_t fields = static_cast<std::size_t>(std::count(line.begin(), line.end(), ',')) + 1;
-      // Rows past the checkpoint are written again; a row cut short by a kill is dropped.
-      if (fields != 4 + columns_.size() || std::stol(line.substr(0, line.find(','))) > keep_until_step) break;
-      content += line + "\n";
-    }
+  if (!csv.header.empty()) {
+    // The header fixes the columns of a resumed run.
+    std::stringstream names(csv.header);
+    std::string name;
+    for (int index = 0; std::getline(names, name, ','); ++index)
+      if (index >= 4) columns_.push_back(name);
+    content = csv.header + "\n";
   }
-  write_text_file(path, content);
-  file_ = std::fopen(path.c_str(), "a");
-  if (!file_) throw UserError(path + ": cannot append");
+  for (const auto& row : csv.rows) {
+    // Rows past the checkpoint are written again; a row cut short by a kill is dropped.
+    if (fields_of(row) != 4 + columns_.size() || std::stol(row.substr(0, row.find(','))) > keep_until_step) break;
+    content += row + "\n";
+  }
+  file_ = rewrite_for_append(path, content);
   last_step_ = keep_until_step;
   last_time_ = seconds_now();
 }

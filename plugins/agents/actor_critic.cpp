@@ -277,18 +277,9 @@ void ActorCritic::save(const std::string& dir) const {
              {{"transitions", transitions_}, {"updates", updates_}, {"std_rng", rng_.save_std()}, {"config", config_}});
 }
 
-void ActorCritic::save_policy(const std::string& dir) const {
-  fs::create_directories(dir);
-  torch::serialize::OutputArchive archive;
-  save_module(archive, "policy", *policy_);
-  archive.save_to((fs::path(dir) / "policy.pt").string());
-}
+void ActorCritic::save_policy(const std::string& dir) const { save_policy_file(dir, *policy_); }
 
-void ActorCritic::load_policy(const std::string& dir) {
-  torch::serialize::InputArchive archive;
-  archive.load_from((fs::path(dir) / "policy.pt").string(), device_);
-  load_module(archive, "policy", *policy_);
-}
+void ActorCritic::load_policy(const std::string& dir) { load_policy_file(dir, *policy_, device_); }
 
 void ActorCritic::load(const std::string& dir) {
   nlohmann::json state = read_json((fs::path(dir) / "actor_critic.json").string());

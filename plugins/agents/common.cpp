@@ -4,6 +4,7 @@
 
 #include "fused_adam.h"
 
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -12,6 +13,19 @@ namespace priorlab::agents {
 
 std::unique_ptr<torch::optim::Adam> make_adam(const std::vector<torch::Tensor>& params, double lr, double beta1) {
   return std::make_unique<nn::FusedAdam>(params, nn::keras_adam(lr, beta1));
+}
+
+void save_policy_file(const std::string& dir, const torch::nn::Module& policy) {
+  std::filesystem::create_directories(dir);
+  torch::serialize::OutputArchive archive;
+  save_module(archive, "policy", policy);
+  archive.save_to(dir + "/policy.pt");
+}
+
+void load_policy_file(const std::string& dir, torch::nn::Module& policy, const torch::Device& device) {
+  torch::serialize::InputArchive archive;
+  archive.load_from(dir + "/policy.pt", device);
+  load_module(archive, "policy", policy);
 }
 
 void clear_grads(torch::optim::Optimizer& optimiser) {

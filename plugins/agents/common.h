@@ -44,6 +44,9 @@ nlohmann::json read_json(const std::string& file);
 // Module and optimiser into a sub-archive of `archive` under `name`.
 void save_module(torch::serialize::OutputArchive& archive, const std::string& name, const torch::nn::Module& m);
 void load_module(torch::serialize::InputArchive& archive, const std::string& name, torch::nn::Module& m);
+// Agent::save_policy / load_policy for agents whose acting is one policy network: dir/policy.pt.
+void save_policy_file(const std::string& dir, const torch::nn::Module& policy);
+void load_policy_file(const std::string& dir, torch::nn::Module& policy, const torch::Device& device);
 void save_optimiser(torch::serialize::OutputArchive& archive, const std::string& name, const torch::optim::Optimizer& o);
 void load_optimiser(torch::serialize::InputArchive& archive, const std::string& name, torch::optim::Optimizer& o);
 

@@ -265,18 +265,9 @@ void Ppo::save(const std::string& dir) const {
   if (hooks_) hooks_->save(dir);
 }
 
-void Ppo::save_policy(const std::string& dir) const {
-  fs::create_directories(dir);
-  torch::serialize::OutputArchive archive;
-  save_module(archive, "policy", *policy_);
-  archive.save_to((fs::path(dir) / "policy.pt").string());
-}
+void Ppo::save_policy(const std::string& dir) const { save_policy_file(dir, *policy_); }
 
-void Ppo::load_policy(const std::string& dir) {
-  torch::serialize::InputArchive archive;
-  archive.load_from((fs::path(dir) / "policy.pt").string(), device_);
-  load_module(archive, "policy", *policy_);
-}
+void Ppo::load_policy(const std::string& dir) { load_policy_file(dir, *policy_, device_); }
 
 void Ppo::load(const std::string& dir) {
   nlohmann::json state = read_json((fs::path(dir) / "ppo.json").string());
