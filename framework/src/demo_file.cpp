@@ -63,6 +63,19 @@ std::vector<T> read_vector_attr(const H5::H5Object& obj, const std::string& name
   return values;
 }
 
+// Objects are created without modification times, so the same demonstrations give the same bytes
+// (the results ledger checks regenerated files by their hash).
+H5::Group create_group(H5::Group& parent, const std::string& name) {
+  hid_t gcpl = H5Pcreate(H5P_GROUP_CREATE);
+  H5Pset_obj_track_times(gcpl, false);
+  hid_t id = H5Gcreate2(parent.getId(), name.c_str(), H5P_DEFAULT, gcpl, H5P_DEFAULT);
+  H5Pclose(gcpl);
+  if (id < 0) throw H5::GroupIException("create_group", "cannot create group " + name);
+  H5::Group group(id);
+  H5Gclose(id);  // the C++ object took its own reference
+  return group;
+}
+
 const H5::PredType& obs_type(DType t) {
   return t == DType::uint8 ? H5::PredType::NATIVE_UINT8 : H5::PredType::NATIVE_FLOAT;
 }
@@ -109,7 +122,8 @@ DemoWriter::DemoWriter(const std::string& path, const EnvSpec& spec, const std::
   if (reopened) return;
   try {
     impl_->file = std::make_unique<H5::H5File>(path, H5F_ACC_TRUNC);
-    impl_->data = std::make_unique<H5::Group>(impl_->file->createGroup("/data"));
+    H5::Group root = impl_->file->openGroup("/");
+    impl_->data = std::make_unique<H5::Group>(create_group(root, "data"));
     std::vector<float> low = spec.action_low, high = spec.action_high;
     if (low.empty()) low.assign(spec.action_dim, -1.0f);
     if (high.empty()) high.assign(spec.action_dim, 1.0f);
@@ -134,7 +148,7 @@ DemoWriter::DemoWriter(const std::string& path, const EnvSpec& spec, const std::
 DemoWriter::~DemoWriter() = default;
 
 void DemoWriter::add(const DemoEpisode& e) {
-  H5::Group g = impl_->data->createGroup("demo_" + std::to_string(episodes_));
+  H5::Group g = create_group(*impl_->data, "demo_" + std::to_string(episodes_));
   std::vector<hsize_t> obs_dims{static_cast<hsize_t>(e.length)};
   for (auto d : spec_.obs_shape) obs_dims.push_back(static_cast<hsize_t>(d));
   H5::DataSpace obs_space(static_cast<int>(obs_dims.size()), obs_dims.data());
@@ -144,10 +158,13 @@ void DemoWriter::add(const DemoEpisode& e) {
   chunk[0] = std::min<hsize_t>(16, std::max<hsize_t>(1, obs_dims[0]));
   props.setChunk(static_cast<int>(chunk.size()), chunk.data());
   props.setDeflate(4);
+  H5Pset_obj_track_times(props.getId(), false);
   H5::DataSet obs = g.createDataSet("obs", obs_type(spec_.obs_dtype), obs_space, props);
   obs.write(e.obs.data(), obs_type(spec_.obs_dtype));
   hsize_t act_dims[2] = {static_cast<hsize_t>(e.length), static_cast<hsize_t>(spec_.action_dim)};
-  H5::DataSet act = g.createDataSet("actions", H5::PredType::NATIVE_FLOAT, H5::DataSpace(2, act_dims));
+  H5::DSetCreatPropList act_props;
+  H5Pset_obj_track_times(act_props.getId(), false);
+  H5::DataSet act = g.createDataSet("actions", H5::PredType::NATIVE_FLOAT, H5::DataSpace(2, act_dims), act_props);
   act.write(e.actions.data(), H5::PredType::NATIVE_FLOAT);
   write_string_attr(g, "scenario", e.scenario);
   write_string_attr(g, "style", e.style);

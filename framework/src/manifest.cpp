@@ -185,6 +185,15 @@ Manifest load_manifest(const std::string& file, const std::vector<std::string>& 
     resolve_block(registry, ComponentKind::agent, config, "train.agent", file, note, problems);
     if (config.contains("prior") && !config.contains("demos"))
       problems->push_back({file, "/prior", "a prior is fitted on demonstrations: add a \"demos\" block" + note});
+    // What the agent needs decides which stages the run has: no prior fitted for SAC, PPO or GAIL,
+    // no demonstrations collected for SAC or PPO (the paper did neither).
+    ComponentNeeds needs = registry.needs(ComponentKind::agent, config["train"]["agent"]);
+    std::string agent_name = block_name(config["train"]["agent"]);
+    if (needs.prior && !config.contains("prior"))
+      problems->push_back({file, "/prior", "agent '" + agent_name + "' needs an expert prior: add a \"prior\" block" + note});
+    if (needs.demos && !config.contains("demos"))
+      problems->push_back({file, "/demos", "agent '" + agent_name + "' needs demonstrations: add a \"demos\" block" + note});
+    run.seeded = needs.seeded;
     if (config.contains("demos") && config["demos"].contains("file")) {
       fs::path demo_file = config["demos"]["file"].get<std::string>();
       if (demo_file.is_relative()) demo_file = fs::path(m.directory) / demo_file;
@@ -204,6 +213,8 @@ Manifest load_manifest(const std::string& file, const std::vector<std::string>& 
         task = block_name(config["demos"]["demonstrator"]);
       config["task"] = task;
     }
+    if (!needs.prior) config.erase("prior");
+    if (!needs.demos) config.erase("demos");
     if (!labels.insert(run.label).second) {
       problems->push_back({file, "/sweep", "two runs have the same overrides '" + run.label + "'"});
       continue;

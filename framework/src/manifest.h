@@ -23,6 +23,9 @@ struct RunSpec {
   std::string label;   // "seed=0,train.agent.regulariser=value_penalty" ("" without a sweep)
   json overrides = json::object();  // dotted path -> value
   json config;         // resolved: defaults filled, component blocks completed, labels set
+  // False when no component of the run draws random numbers: its seed then changes nothing, and
+  // runs that differ only in it share one train stage.
+  bool seeded = true;
 };
 
 struct Manifest {

@@ -1,5 +1,6 @@
 #include "plan.h"
 
+#include <cctype>
 #include <filesystem>
 #include <map>
 
@@ -68,9 +69,13 @@ Plan make_plan(const Manifest& manifest, const std::string& out_dir_in) {
   Plan plan;
   plan.manifest = manifest.file;
   std::string name = manifest.document.value("name", std::string("experiment"));
-  plan.out_dir = fs::absolute(out_dir_in.empty() ? fs::path("runs") / name : fs::path(out_dir_in))
-                     .lexically_normal()
-                     .string();
+  plan.name = name;
+  // --out, else the manifest's out_dir (manifests that share stages name the same one), else
+  // runs/<name>; relative to the working directory.
+  fs::path out = out_dir_in;
+  if (out.empty()) out = manifest.document.value("out_dir", std::string());
+  if (out.empty()) out = fs::path("runs") / name;
+  plan.out_dir = fs::absolute(out).lexically_normal().string();
   plan.runs = manifest.runs;
   std::map<std::string, int> by_key;
   for (std::size_t r = 0; r < manifest.runs.size(); ++r) {
@@ -101,7 +106,9 @@ Plan make_plan(const Manifest& manifest, const std::string& out_dir_in) {
     }
     Stage train;
     train.kind = StageKind::train;
-    train.config = {{"env", c["env"]}, {"train", c["train"]}, {"seed", c["seed"]},
+    // An unseeded run (BC on the prior's mean) is the same run for every seed of a sweep.
+    train.config = {{"env", c["env"]}, {"train", c["train"]},
+                    {"seed", manifest.runs[r].seeded ? c["seed"] : json(nullptr)},
                     {"device", c["device"]}, {"inputs", train_inputs}};
     train.key = stable_hash(train.config);
     std::string run_dir =
@@ -127,6 +134,16 @@ Plan make_plan(const Manifest& manifest, const std::string& out_dir_in) {
   return plan;
 }
 
+void write_plan(const Plan& plan) {
+  fs::path out = plan.out_dir;
+  fs::create_directories(out / "plans");
+  json doc = plan.to_json();
+  write_json_file((out / "plan.json").string(), doc);
+  std::string name;
+  for (char c : plan.name) name += (std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.') ? c : '_';
+  write_json_file((out / "plans" / ((name.empty() ? "experiment" : name) + ".json")).string(), doc);
+}
+
 bool stage_finished(const Stage& stage) {
   json p = read_stage_status(stage.dir, to_string(stage.kind));
   return p.value("status", std::string()) == "complete" && p.value("key", std::string()) == stage.key;
@@ -147,13 +164,16 @@ void refresh_states(Plan& plan) {
 json Plan::to_json() const {
   json out;
   out["manifest"] = manifest;
+  out["name"] = name;
   out["out_dir"] = out_dir;
   out["runs"] = json::array();
   for (std::size_t r = 0; r < runs.size(); ++r) {
     json run = {{"index", runs[r].index}, {"label", runs[r].label}, {"dir", run_dirs[r]},
                 {"method", runs[r].config.value("method", "")},
                 {"task", runs[r].config.value("task", "")},
-                {"seed", runs[r].config.value("seed", 0)}, {"overrides", runs[r].overrides},
+                {"seed", runs[r].config.value("seed", 0)}, {"seeded", runs[r].seeded},
+                {"report", runs[r].config.value("report", json::object())},
+                {"overrides", runs[r].overrides},
                 {"stages", json::array()}};
     for (std::size_t i = 0; i < stages.size(); ++i)
       for (int user : stages[i].runs)

@@ -29,6 +29,7 @@ struct Stage {
 
 struct Plan {
   std::string manifest;
+  std::string name;  // the manifest's name: its plan is kept as plans/<name>.json in out_dir
   std::string out_dir;
   std::vector<RunSpec> runs;
   std::vector<std::string> run_dirs;  // per run: its run folder (train and eval outputs)
@@ -40,6 +41,10 @@ struct Plan {
 Plan make_plan(const Manifest& manifest, const std::string& out_dir);
 // Looks at the out folder to mark stages cached or partial.
 void refresh_states(Plan& plan);
+
+// Writes plan.json (the latest plan) and plans/<name>.json (this manifest's plan, so that a
+// report over a folder that several manifests share finds every manifest's runs and labels).
+void write_plan(const Plan& plan);
 
 // A stage is finished when its folder says so (status complete with the same key).
 bool stage_finished(const Stage& stage);

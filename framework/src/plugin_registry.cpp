@@ -197,6 +197,38 @@ ResolvedBlock PluginRegistry::resolve(ComponentKind kind, const json& block,
   return out;
 }
 
+ComponentNeeds PluginRegistry::needs(ComponentKind kind, const json& block) const {
+  ComponentNeeds out;
+  std::string name = block.is_string() ? block.get<std::string>() : block.value("name", std::string());
+  const LoadedComponent* component = find(kind, name);
+  if (!component) return out;
+  const json& doc = component->schema.document();
+  for (const auto& need : doc.value("x-priorlab-needs", json::array())) {
+    if (need == "prior") out.prior = out.demos = true;
+    if (need == "demos") out.demos = true;
+  }
+  json config = block.is_object() ? block : json::object();
+  config.erase("name");
+  const json seeded = doc.value("x-priorlab-seeded", json(true));
+  if (seeded.is_boolean()) {
+    out.seeded = seeded.get<bool>();
+  } else {
+    out.seeded = Schema::from_json(seeded, component->name + " x-priorlab-seeded").validate(config).empty();
+  }
+  const json& props = doc.value("properties", json::object());
+  for (auto it = props.begin(); it != props.end(); ++it) {
+    if (!it.value().is_object() || !it.value().contains("x-priorlab-component")) continue;
+    if (!config.contains(it.key()) || config[it.key()].is_null()) continue;
+    ComponentKind nested_kind;
+    if (!parse_component_kind(it.value()["x-priorlab-component"].get<std::string>(), &nested_kind)) continue;
+    ComponentNeeds nested = needs(nested_kind, config[it.key()]);
+    out.prior = out.prior || nested.prior;
+    out.demos = out.demos || nested.demos;
+    out.seeded = out.seeded || nested.seeded;
+  }
+  return out;
+}
+
 std::shared_ptr<void> PluginRegistry::create(ComponentKind kind, const json& block,
                                              const Context& context) {
   std::vector<SchemaError> problems;

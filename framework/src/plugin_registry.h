@@ -28,6 +28,19 @@ struct LoadedComponent {
   Factory factory;
 };
 
+// What a component block asks of the stages before it, from its schema's annotations (and those
+// of the component blocks nested in it):
+//   "x-priorlab-needs": ["prior"] or ["demos"]: the inputs it cannot run without (a prior implies
+//     the demonstrations it is fitted on);
+//   "x-priorlab-seeded": false, or a JSON schema its config matches exactly when it draws random
+//     numbers: runs that differ only in their seed are then one run (BC acting on the prior's mean).
+// Absent annotations mean no needs and seeded.
+struct ComponentNeeds {
+  bool prior = false;
+  bool demos = false;
+  bool seeded = false;
+};
+
 // A component block after resolution: its name and its config with every default filled in.
 struct ResolvedBlock {
   std::string name;
@@ -60,6 +73,9 @@ class PluginRegistry : public ComponentFactory {
   // Errors carry pointers relative to the block.
   ResolvedBlock resolve(ComponentKind kind, const json& block,
                         std::vector<SchemaError>* errors) const;
+
+  // The needs of a resolved block (see ComponentNeeds); an unknown component needs nothing.
+  ComponentNeeds needs(ComponentKind kind, const json& resolved_block) const;
 
   std::shared_ptr<void> create(ComponentKind kind, const json& block,
                                const Context& context) override;

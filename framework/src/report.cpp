@@ -7,26 +7,31 @@
 #include <map>
 #include <set>
 #include <sstream>
+#include <tuple>
 
 namespace priorlab {
 namespace fs = std::filesystem;
 
 std::vector<RunRecord> find_runs(const std::vector<std::string>& paths) {
   std::vector<RunRecord> runs;
-  std::set<std::string> seen;
-  auto consider = [&](const fs::path& dir) {
+  std::set<std::tuple<std::string, std::string, std::string>> seen;
+  // `labels`: the plan's entry for the run (method, task, report) when it came from a plan: a run
+  // folder two manifests share (SAC in both left turns) is reported under each one's labels.
+  auto consider = [&](const fs::path& dir, const json& labels) {
     fs::path config = dir / "config.json", prov = dir / "provenance.json";
     std::error_code ec;
     if (!fs::exists(config, ec) || !fs::exists(prov, ec)) return;
-    std::string canonical = fs::weakly_canonical(dir, ec).string();
-    if (!seen.insert(canonical).second) return;
     json p = read_json_file(prov.string());
     if (!p.contains("stages") || !p["stages"].contains("train")) return;
     RunRecord r;
     r.dir = dir.string();
     r.config = read_json_file(config.string());
+    for (const char* key : {"method", "task", "report"})
+      if (labels.contains(key)) r.config[key] = labels[key];
     r.method = r.config.value("method", "");
     r.task = r.config.value("task", "");
+    // An unseeded run (BC) stands for every seed of its sweep once.
+    if (!seen.insert({fs::weakly_canonical(dir, ec).string(), r.task, r.method}).second) return;
     r.seed = r.config.value("seed", 0);
     r.status = p.value("status", "");
     json rep = r.config.value("report", json::object());
@@ -39,15 +44,23 @@ std::vector<RunRecord> find_runs(const std::vector<std::string>& paths) {
   for (const auto& path : paths) {
     std::error_code ec;
     if (!fs::is_directory(path, ec)) throw UserError(path + ": not a folder");
-    // An output folder of `priorlab run`: the runs of its latest plan, not folders left behind by
-    // earlier versions of the manifest.
-    fs::path plan = fs::path(path) / "plan.json";
-    if (fs::exists(plan, ec)) {
-      for (const auto& run : read_json_file(plan.string()).value("runs", json::array()))
-        consider(run.value("dir", std::string()));
+    // An output folder of `priorlab run`: the runs of each manifest's latest plan (plans/), not
+    // folders left behind by earlier versions of the manifests.
+    std::vector<fs::path> plans;
+    if (fs::is_directory(fs::path(path) / "plans", ec)) {
+      for (const auto& entry : fs::directory_iterator(fs::path(path) / "plans"))
+        if (entry.path().extension() == ".json") plans.push_back(entry.path());
+      std::sort(plans.begin(), plans.end());
+    } else if (fs::exists(fs::path(path) / "plan.json", ec)) {
+      plans.push_back(fs::path(path) / "plan.json");
+    }
+    if (!plans.empty()) {
+      for (const auto& plan : plans)
+        for (const auto& run : read_json_file(plan.string()).value("runs", json::array()))
+          consider(run.value("dir", std::string()), run);
       continue;
     }
-    consider(path);
+    consider(path, json::object());
     for (auto it = fs::recursive_directory_iterator(path, ec); it != fs::recursive_directory_iterator(); ++it) {
       if (!it->is_directory()) continue;
       std::string name = it->path().filename().string();
@@ -55,7 +68,7 @@ std::vector<RunRecord> find_runs(const std::vector<std::string>& paths) {
         it.disable_recursion_pending();
         continue;
       }
-      consider(it->path());
+      consider(it->path(), json::object());
     }
   }
   std::sort(runs.begin(), runs.end(), [](const RunRecord& a, const RunRecord& b) {

@@ -88,8 +88,7 @@ pid_t launch(const std::string& executable, const std::string& spec_file, const 
 
 int run_plan(Plan& plan, const Manifest& manifest, const RunOptions& options) {
   if (options.backend == "slurm") return submit_slurm(plan, manifest, options);
-  fs::create_directories(plan.out_dir);
-  write_json_file((fs::path(plan.out_dir) / "plan.json").string(), plan.to_json());
+  write_plan(plan);
   const int threads = threads_per_job(manifest.runs.empty() ? 0 : manifest.runs[0].config.value("threads", 0),
                                       options.jobs, options.cores);
   enum class St { pending, running, done, failed, skipped };
@@ -191,7 +190,7 @@ int run_plan(Plan& plan, const Manifest& manifest, const RunOptions& options) {
   }
   display.finish();
   refresh_states(plan);
-  write_json_file((fs::path(plan.out_dir) / "plan.json").string(), plan.to_json());
+  write_plan(plan);
   if (interrupted || stop_level() > 0) return kStageInterrupted;
   return any_failed ? 1 : 0;
 }

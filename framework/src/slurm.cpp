@@ -28,7 +28,7 @@ std::string shell_quote(const std::string& s) {
 int submit_slurm(Plan& plan, const Manifest& manifest, const RunOptions& options) {
   fs::path root = fs::path(plan.out_dir) / "slurm";
   fs::create_directories(root / "logs");
-  write_json_file((fs::path(plan.out_dir) / "plan.json").string(), plan.to_json());
+  write_plan(plan);
   const int threads = threads_per_job(manifest.runs.empty() ? 0 : manifest.runs[0].config.value("threads", 0),
                                       1, options.cores > 0 ? options.cores : 1);
   const char* sbatch_env = std::getenv("PRIORLAB_SBATCH");

@@ -18,6 +18,8 @@ const char* BcAgent::schema() {
     "$schema": "http://json-schema.org/draft-07/schema#",
     "type": "object",
     "additionalProperties": false,
+    "x-priorlab-needs": ["prior"],
+    "x-priorlab-seeded": {"properties": {"explore": {"const": "sample"}}},
     "properties": {
       "explore": {"type": "string", "enum": ["mean", "sample"], "default": "mean",
                   "description": "Action when exploring (training stage): the prior's mean, as at test time, or a draw from the prior's Gaussian. Deterministic acting always uses the mean."}

@@ -66,6 +66,7 @@ const char* ValuePenalty::schema() {
   return R"json({
   "$schema": "http://json-schema.org/draft-07/schema#",
   "title": "value_penalty",
+  "x-priorlab-needs": ["prior"],
   "description": "alpha KL(pi || pi_E) subtracted from the V target and added to the actor loss (paper Sec. IV-A, Eq. 7-8). Needs an expert prior.",
   "type": "object", "additionalProperties": false,
   "properties": {
@@ -97,6 +98,7 @@ const char* PolicyConstraint::schema() {
   return R"json({
   "$schema": "http://json-schema.org/draft-07/schema#",
   "title": "policy_constraint",
+  "x-priorlab-needs": ["prior"],
   "description": "KL(pi || pi_E) <= eps as a Lagrangian with a learned multiplier (paper Sec. IV-B, Eq. 9-11): actor loss mean(lambda (KL - eps) - minQ); lambda by dual gradient descent on log lambda with loss lambda * stopgrad(eps - KL). Needs an expert prior.",
   "type": "object", "additionalProperties": false,
   "properties": {

@@ -2,6 +2,8 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <map>
+#include <set>
 
 #include "host_fixture.h"
 #include "plan.h"
@@ -92,4 +94,98 @@ TEST(Plan, DemosAndPriorAreSharedAcrossASeedSweep) {
       EXPECT_EQ(s.inputs, (std::vector<int>{0, 1}));
     }
   }
+}
+
+namespace {
+Plan paper_plan(PluginRegistry& registry, const std::string& manifest, const std::filesystem::path& out,
+                const std::vector<std::string>& sets = {}) {
+  std::string file = std::string(PRIORLAB_TEST_SOURCE_DIR) + "/experiments/paper/" + manifest + ".json";
+  std::vector<ManifestProblem> problems;
+  Manifest m = load_manifest(file, sets, registry, &problems);
+  for (const auto& p : problems) ADD_FAILURE() << p.line();
+  return make_plan(m, out.string());
+}
+// The train stage of each run, by (method, seed).
+std::map<std::pair<std::string, int>, const Stage*> train_stages(const Plan& p) {
+  std::map<std::pair<std::string, int>, const Stage*> out;
+  for (const auto& s : p.stages)
+    if (s.kind == StageKind::train)
+      for (int r : s.runs) out[{p.runs[r].config["method"], p.runs[r].config["seed"]}] = &s;
+  return out;
+}
+bool reads(const Plan& p, const Stage& s, StageKind kind) {
+  for (int in : s.inputs)
+    if (p.stages[in].kind == kind) return true;
+  return false;
+}
+}  // namespace
+
+TEST(Plan, PaperManifestsDoOnlyTheWorkThePaperDid) {
+  PluginRegistry r;
+  testkit::load_build_plugins(r);
+  auto out = testkit::scratch_dir("p") / "paper";
+  for (const char* manifest : {"main_left_turn_aggressive", "main_left_turn_conservative", "main_roundabout"}) {
+    SCOPED_TRACE(manifest);
+    Plan p = paper_plan(r, manifest, out);
+    auto trains = train_stages(p);
+    ASSERT_EQ(trains.size(), 60u);
+    // One ensemble fitted (on the 40 demonstrations), read by ours and BC only.
+    EXPECT_EQ(count(p, StageKind::prior), 1);
+    for (const auto& [run, s] : trains) {
+      bool prior_user = run.first == "value_penalty" || run.first == "policy_constraint" || run.first == "bc";
+      EXPECT_EQ(reads(p, *s, StageKind::prior), prior_user) << run.first;
+      // GAIL reads demonstrations (its expert samples), SAC and PPO nothing.
+      EXPECT_EQ(reads(p, *s, StageKind::demos), prior_user || run.first == "gail") << run.first;
+    }
+    // BC is one policy per task: the prior's mean does not depend on the seed.
+    EXPECT_EQ(trains.at({"bc", 0}), trains.at({"bc", 9}));
+    EXPECT_EQ(trains.at({"bc", 0})->runs.size(), 10u);
+    EXPECT_NE(trains.at({"sac", 0}), trains.at({"sac", 1}));
+    EXPECT_EQ(count(p, StageKind::train), 51);
+    EXPECT_EQ(p.out_dir, std::filesystem::absolute(out).lexically_normal().string());
+  }
+  // SAC and PPO are one experiment for both left turns: the same train keys, so the shared
+  // output folder computes them once; ours, GAIL and BC differ by their demonstrations.
+  Plan plan_a = paper_plan(r, "main_left_turn_aggressive", out);
+  Plan plan_c = paper_plan(r, "main_left_turn_conservative", out);
+  auto aggressive = train_stages(plan_a), conservative = train_stages(plan_c);
+  for (int seed : {0, 5}) {
+    for (const char* method : {"sac", "ppo"})
+      EXPECT_EQ(aggressive.at({method, seed})->dir, conservative.at({method, seed})->dir) << method;
+    for (const char* method : {"value_penalty", "policy_constraint", "gail", "bc"})
+      EXPECT_NE(aggressive.at({method, seed})->key, conservative.at({method, seed})->key) << method;
+  }
+}
+
+TEST(Plan, PaperManifestsShareOneOutputFolderByDefault) {
+  PluginRegistry r;
+  testkit::load_build_plugins(r);
+  Plan a = paper_plan(r, "main_left_turn_aggressive", "");
+  Plan t = paper_plan(r, "table5_left_turn_aggressive", "");
+  EXPECT_EQ(a.out_dir, (std::filesystem::current_path() / "runs" / "paper").string());
+  EXPECT_EQ(a.out_dir, t.out_dir);
+  // Table 5's 40-demonstration ensemble is Table 2's.
+  std::set<std::string> priors_a, priors_t;
+  for (const auto& s : a.stages)
+    if (s.kind == StageKind::prior) priors_a.insert(s.key);
+  for (const auto& s : t.stages)
+    if (s.kind == StageKind::prior) priors_t.insert(s.key);
+  EXPECT_EQ(priors_t.size(), 3u);
+  EXPECT_EQ(priors_t.count(*priors_a.begin()), 1u);
+  // And its value-penalty runs are Table 2's.
+  auto main_runs = train_stages(a), table5 = train_stages(t);
+  EXPECT_EQ(main_runs.at({"value_penalty", 3})->key, table5.at({"demos_40", 3})->key);
+}
+
+TEST(Plan, AnAgentThatNeedsAPriorWithoutOneIsAManifestError) {
+  PluginRegistry r;
+  testkit::load_build_plugins(r);
+  auto dir = testkit::scratch_dir("p");
+  std::string file = (dir / "m.json").string();
+  std::ofstream(file) << R"({"name": "t", "env": "pendulum", "train": {"agent": "bc"}})";
+  std::vector<ManifestProblem> problems;
+  load_manifest(file, {}, r, &problems);
+  ASSERT_FALSE(problems.empty());
+  EXPECT_EQ(problems[0].pointer, "/prior");
+  EXPECT_NE(problems[0].message.find("agent 'bc' needs an expert prior"), std::string::npos) << problems[0].line();
 }

@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <vector>
 
@@ -111,6 +112,35 @@ TEST(Report, CellsAgainstHandComputedValuesWithThePaperBeside) {
   EXPECT_NE(tex.find("left\\_turn\\_aggressive & value\\_penalty & 2 & 50.0"), std::string::npos) << tex;
   EXPECT_NE(tex.find("\\end{tabular}"), std::string::npos);
   EXPECT_EQ(json::parse(render_report(report, "json")), report);
+}
+
+TEST(Report, ARunTwoManifestsShareIsReportedUnderEachOnesLabels) {
+  // One output folder, two manifests (the two left turns): SAC's run folder is in both plans,
+  // written once with the aggressive task in its config.json; BC is one run for three seeds.
+  auto dir = testkit::scratch_dir("r");
+  write_run(dir / "runs" / "sac", "sac", "left_turn_aggressive", 0, {{true, 10}, {false, 3}});
+  write_run(dir / "runs" / "bc_a", "bc", "left_turn_aggressive", 0, {{true, 10}});
+  write_run(dir / "runs" / "bc_c", "bc", "left_turn_conservative", 0, {{false, 10}});
+  write_run(dir / "runs" / "stale", "sac", "left_turn_aggressive", 7, {{true, 10}});  // in no plan
+  auto plan = [&](const std::string& task, const std::string& bc) {
+    json runs = json::array();
+    runs.push_back({{"dir", (dir / "runs" / "sac").string()}, {"method", "sac"}, {"task", task}, {"seed", 0}});
+    for (int seed = 0; seed < 3; ++seed)
+      runs.push_back({{"dir", (dir / "runs" / bc).string()}, {"method", "bc"}, {"task", task}, {"seed", seed}});
+    return json{{"runs", runs}};
+  };
+  std::filesystem::create_directories(dir / "plans");
+  write_json_file((dir / "plans" / "aggressive.json").string(), plan("left_turn_aggressive", "bc_a"));
+  write_json_file((dir / "plans" / "conservative.json").string(), plan("left_turn_conservative", "bc_c"));
+  write_json_file((dir / "plan.json").string(), plan("left_turn_conservative", "bc_c"));  // the latest
+  auto runs = find_runs({dir.string()});
+  ASSERT_EQ(runs.size(), 4u);
+  json report = build_report(runs, json::object());
+  std::map<std::pair<std::string, std::string>, int> cells;
+  for (const auto& c : report["cells"]) cells[{c["task"], c["method"]}] = c["runs"];
+  EXPECT_EQ(cells, (std::map<std::pair<std::string, std::string>, int>{
+                       {{"left_turn_aggressive", "bc"}, 1}, {{"left_turn_aggressive", "sac"}, 1},
+                       {{"left_turn_conservative", "bc"}, 1}, {{"left_turn_conservative", "sac"}, 1}}));
 }
 
 TEST(Report, PlotsAreWrittenAsPngAndSvg) {
