@@ -44,7 +44,8 @@ void expect_q_loss(const ActorCriticLosses& l) {
   // y = (0.1 + 0.99 * 1.0, -0.5) = (1.09, -0.5): the second transition is terminal.
   EXPECT_NEAR(l.q_target[0].item<double>(), 1.09, 1e-6);
   EXPECT_NEAR(l.q_target[1].item<double>(), -0.5, 1e-6);
-  double q = 0.5 * (sq(1.0 - 1.09) + sq(2.0 + 0.5)) / 2 + 0.5 * (sq(1.5 - 1.09) + sq(1.0 + 0.5)) / 2;
+  // Plain means of squared errors (no 1/2 factor), one per Q network, summed.
+  double q = (sq(1.0 - 1.09) + sq(2.0 + 0.5)) / 2 + (sq(1.5 - 1.09) + sq(1.0 + 0.5)) / 2;
   EXPECT_NEAR(l.q_loss.item<double>(), q, 1e-5);
 }
 
@@ -59,7 +60,7 @@ TEST(ActorCriticLoss, ValuePenaltyVTargetAndActorLossByHand) {
   // V_hat = min(Q1, Q2)(s, a~) - alpha KL = (0.5 - 0.002 * 0.08, 2.0 - 0.002 * 2)
   EXPECT_NEAR(l.v_target[0].item<double>(), 0.5 - 0.00016, 1e-6);
   EXPECT_NEAR(l.v_target[1].item<double>(), 2.0 - 0.004, 1e-6);
-  EXPECT_NEAR(l.v_loss.item<double>(), 0.5 * (sq(0.2 - 0.49984) + sq(0.4 - 1.996)) / 2, 1e-6);
+  EXPECT_NEAR(l.v_loss.item<double>(), (sq(0.2 - 0.49984) + sq(0.4 - 1.996)) / 2, 1e-6);
   // L_pi = mean(alpha KL - minQ) = ((0.00016 - 0.5) + (0.004 - 2.0)) / 2
   EXPECT_NEAR(l.actor_loss.item<double>(), ((0.00016 - 0.5) + (0.004 - 2.0)) / 2, 1e-6);
 }
