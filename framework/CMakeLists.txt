@@ -40,6 +40,8 @@ add_library(priorlab_core STATIC
   src/runner.cpp
   src/slurm.cpp
   src/records.cpp
+  src/ledger.cpp
+  src/sha256.cpp
   src/report.cpp
   src/plots.cpp
   src/bench.cpp

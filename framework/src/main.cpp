@@ -13,6 +13,7 @@
 #include "demo_file.h"
 #include "demos.h"
 #include "docs.h"
+#include "ledger.h"
 #include "manifest.h"
 #include "plan.h"
 #include "plugin_registry.h"
@@ -101,7 +102,9 @@ int main(int argc, char** argv) {
   bool plan_json = false;
   plan_cmd->add_option("manifest", manifest_file, "Manifest file")->required();
   plan_cmd->add_option("--set", sets, "Override a dotted path (repeatable)");
-  plan_cmd->add_option("--out", out_dir, "Output folder (default runs/<manifest name>)");
+  std::string ledger_dir;
+  plan_cmd->add_option("--out", out_dir, "Output folder (default: the manifest's out_dir, else runs/<manifest name>)");
+  plan_cmd->add_option("--ledger", ledger_dir, "Results ledger to consult (default: the manifest's ledger; none: no ledger)");
   plan_cmd->add_flag("--json", plan_json, "JSON output");
 
   // run
@@ -109,11 +112,24 @@ int main(int argc, char** argv) {
   RunOptions run_options;
   run_cmd->add_option("manifest", manifest_file, "Manifest file")->required();
   run_cmd->add_option("--set", sets, "Override a dotted path (repeatable)");
-  run_cmd->add_option("--out", out_dir, "Output folder (default runs/<manifest name>)");
+  run_cmd->add_option("--out", out_dir, "Output folder (default: the manifest's out_dir, else runs/<manifest name>)");
+  run_cmd->add_option("--ledger", ledger_dir, "Results ledger: runs recorded there are not rerun (default: the manifest's ledger; none: no ledger)");
   run_cmd->add_option("--jobs,-j", run_options.jobs, "Stages run in parallel (local backend)")->check(CLI::PositiveNumber);
   run_cmd->add_option("--backend", run_options.backend, "local or slurm")->check(CLI::IsMember({"local", "slurm"}));
   run_cmd->add_option("--cores", run_options.cores, "Cores shared by the jobs (default: this machine's)");
   run_cmd->add_flag("--quiet,-q", run_options.quiet, "No progress output");
+
+  // ledger
+  auto* ledger_cmd = app.add_subcommand("ledger", "The results ledger: compact records of finished runs, kept in git");
+  ledger_cmd->require_subcommand(1);
+  auto* ledger_add_cmd = ledger_cmd->add_subcommand(
+      "add", "Record every finished run of an output folder (config, provenance, metrics, updates, eval, best.json; "
+             "content hashes of the demonstrations and priors they read) into a ledger folder");
+  std::string ledger_out;
+  bool ledger_policy = false;
+  ledger_add_cmd->add_option("out", ledger_out, "Output folder of priorlab run")->required();
+  ledger_add_cmd->add_option("ledger", ledger_dir, "Ledger folder, e.g. results/paper")->required();
+  ledger_add_cmd->add_flag("--with-policy", ledger_policy, "Keep the tested policy's weights too (best/agent, else the final one)");
 
   // report
   auto* report_cmd = app.add_subcommand("report", "Results tables (and training curves) from run folders, with the paper's numbers beside ours");
@@ -264,13 +280,14 @@ int main(int argc, char** argv) {
       load_plugins(registry, plugin_paths, true);
       Manifest m;
       if (!load_checked(manifest_file, sets, registry, &m)) return 2;
-      Plan plan = make_plan(m, out_dir);
+      Plan plan = make_plan(m, out_dir, ledger_dir);
       if (*plan_cmd) {
         if (plan_json) {
           std::cout << plan.to_json().dump(2) << "\n";
           return 0;
         }
         std::printf("%s: %zu run(s) in %s\n", manifest_file.c_str(), plan.runs.size(), plan.out_dir.c_str());
+        if (!plan.ledger_dir.empty()) std::printf("ledger: %s\n", plan.ledger_dir.c_str());
         for (std::size_t r = 0; r < plan.runs.size(); ++r)
           std::printf("  run %zu %s [%s / %s, seed %d] -> %s\n", r,
                       plan.runs[r].label.empty() ? "(no sweep)" : plan.runs[r].label.c_str(),
@@ -289,6 +306,14 @@ int main(int argc, char** argv) {
       }
       run_options.executable = self_executable(argv[0]);
       return run_plan(plan, m, run_options);
+    }
+    if (*ledger_add_cmd) {
+      LedgerAddResult r = ledger_add(ledger_out, ledger_dir, ledger_policy);
+      for (const auto& name : r.added) std::printf("recorded %s\n", name.c_str());
+      for (const auto& why : r.skipped) std::printf("not recorded %s\n", why.c_str());
+      std::printf("%s: %zu run(s) recorded, %zu already there, %zu not finished; %d demos/prior record(s) added\n",
+                  ledger_dir.c_str(), r.added.size(), r.already.size(), r.skipped.size(), r.stages);
+      return 0;
     }
     if (*report_cmd) {
       auto runs = find_runs(report_dirs);

@@ -1,9 +1,11 @@
 #include "plan.h"
 
+#include <algorithm>
 #include <cctype>
 #include <filesystem>
 #include <map>
 
+#include "ledger.h"
 #include "records.h"
 
 namespace priorlab {
@@ -33,6 +35,7 @@ const char* to_string(StageState state) {
     case StageState::todo: return "todo";
     case StageState::partial: return "partial";
     case StageState::cached: return "cached";
+    case StageState::recorded: return "recorded";
   }
   return "unknown";
 }
@@ -65,7 +68,7 @@ int add_stage(Plan& plan, std::map<std::string, int>& by_key, Stage stage, int r
 
 }  // namespace
 
-Plan make_plan(const Manifest& manifest, const std::string& out_dir_in) {
+Plan make_plan(const Manifest& manifest, const std::string& out_dir_in, const std::string& ledger_in) {
   Plan plan;
   plan.manifest = manifest.file;
   std::string name = manifest.document.value("name", std::string("experiment"));
@@ -76,6 +79,12 @@ Plan make_plan(const Manifest& manifest, const std::string& out_dir_in) {
   if (out.empty()) out = manifest.document.value("out_dir", std::string());
   if (out.empty()) out = fs::path("runs") / name;
   plan.out_dir = fs::absolute(out).lexically_normal().string();
+  fs::path ledger = ledger_in;
+  if (ledger.empty()) {
+    std::string named = manifest.document.value("ledger", std::string());
+    if (!named.empty()) ledger = fs::path(manifest.directory) / named;
+  }
+  if (!ledger.empty() && ledger != "none") plan.ledger_dir = fs::absolute(ledger).lexically_normal().string();
   plan.runs = manifest.runs;
   std::map<std::string, int> by_key;
   for (std::size_t r = 0; r < manifest.runs.size(); ++r) {
@@ -159,6 +168,33 @@ void refresh_states(Plan& plan) {
       s.state = StageState::todo;
     }
   }
+  if (plan.ledger_dir.empty()) return;
+  // Readers come after their inputs: walk backwards so that a stage sees its readers' states.
+  auto done = [](const Stage& s) { return s.state == StageState::cached || s.state == StageState::recorded; };
+  for (std::size_t i = plan.stages.size(); i-- > 0;) {
+    Stage& s = plan.stages[i];
+    if (s.state == StageState::cached) continue;
+    bool all_readers_done = true, a_reader_recorded = false;
+    for (std::size_t j = i + 1; j < plan.stages.size(); ++j) {
+      const auto& in = plan.stages[j].inputs;
+      if (std::find(in.begin(), in.end(), static_cast<int>(i)) == in.end()) continue;
+      all_readers_done = all_readers_done && done(plan.stages[j]);
+      a_reader_recorded = a_reader_recorded || plan.stages[j].state == StageState::recorded;
+    }
+    switch (s.kind) {
+      case StageKind::eval:
+        if (!ledger_stage_record(plan.ledger_dir, s).is_null()) s.state = StageState::recorded;
+        break;
+      case StageKind::train:
+        // Its policy is not in the ledger: an eval still to run needs the stage itself.
+        if (all_readers_done && !ledger_stage_record(plan.ledger_dir, s).is_null()) s.state = StageState::recorded;
+        break;
+      case StageKind::demos:
+      case StageKind::prior:
+        if (all_readers_done && a_reader_recorded) s.state = StageState::recorded;
+        break;
+    }
+  }
 }
 
 json Plan::to_json() const {
@@ -166,6 +202,7 @@ json Plan::to_json() const {
   out["manifest"] = manifest;
   out["name"] = name;
   out["out_dir"] = out_dir;
+  out["ledger"] = ledger_dir.empty() ? json(nullptr) : json(ledger_dir);
   out["runs"] = json::array();
   for (std::size_t r = 0; r < runs.size(); ++r) {
     json run = {{"index", runs[r].index}, {"label", runs[r].label}, {"dir", run_dirs[r]},

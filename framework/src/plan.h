@@ -14,7 +14,10 @@ enum class StageKind { demos, prior, train, eval };
 const char* to_string(StageKind kind);
 bool parse_stage_kind(const std::string& text, StageKind* kind);
 
-enum class StageState { todo, partial, cached };  // partial: a train stage with a checkpoint
+// partial: a train stage with a checkpoint. recorded: done in the results ledger and not run: a
+// train or eval stage whose run the ledger holds (a train stage only when every eval of it is
+// done too), a demos or prior stage whose every reader is done, one of them recorded.
+enum class StageState { todo, partial, cached, recorded };
 const char* to_string(StageState state);
 
 struct Stage {
@@ -31,15 +34,18 @@ struct Plan {
   std::string manifest;
   std::string name;  // the manifest's name: its plan is kept as plans/<name>.json in out_dir
   std::string out_dir;
+  std::string ledger_dir;  // the results ledger consulted (absolute), "" for none
   std::vector<RunSpec> runs;
   std::vector<std::string> run_dirs;  // per run: its run folder (train and eval outputs)
   std::vector<Stage> stages;          // inputs before their readers
   json to_json() const;
 };
 
-// out_dir defaults to runs/<manifest name> relative to the working directory.
-Plan make_plan(const Manifest& manifest, const std::string& out_dir);
-// Looks at the out folder to mark stages cached or partial.
+// out_dir defaults to the manifest's out_dir, else runs/<manifest name>, relative to the working
+// directory; ledger_dir to the manifest's "ledger" (relative to the manifest's folder); "none"
+// consults no ledger.
+Plan make_plan(const Manifest& manifest, const std::string& out_dir, const std::string& ledger_dir = "");
+// Looks at the out folder (and the ledger) to mark stages cached, partial or recorded.
 void refresh_states(Plan& plan);
 
 // Writes plan.json (the latest plan) and plans/<name>.json (this manifest's plan, so that a

@@ -11,6 +11,7 @@
 #include <map>
 #include <sstream>
 
+#include "plots.h"
 #include "records.h"
 #include "report.h"
 
@@ -54,6 +55,18 @@ std::string sanitise(const std::string& s) {
   for (char c : s) out += std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' ? c : '_';
   return out.empty() ? "task" : out;
 }
+// The same colour for a method in every figure (the paper's methods first).
+std::string colour_of(const std::string& method, int fallback) {
+  static const std::map<std::string, std::string> known = {
+      {"value_penalty", "#d62728"}, {"policy_constraint", "#1f77b4"}, {"sac", "#2ca02c"}, {"ppo", "#ff7f0e"},
+      {"gail", "#9467bd"},          {"bc", "#8c564b"},                {"ensemble", "#d62728"}, {"gaussian", "#1f77b4"},
+      {"fixed_sigma", "#2ca02c"},   {"demos_40", "#d62728"},          {"demos_20", "#1f77b4"}, {"demos_10", "#2ca02c"}};
+  const char* cycle[] = {"#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f"};
+  auto it = known.find(method);
+  return it != known.end() ? it->second : cycle[fallback % 8];
+}
+}  // namespace
+
 std::string gp_quote(const std::string& s) {
   std::string out = "\"";
   for (char c : s) {
@@ -63,74 +76,86 @@ std::string gp_quote(const std::string& s) {
   }
   return out + "\"";
 }
-// One figure: per method, the mean over its runs of each run's curve (points on a common
-// 200-step grid, EMA-smoothed) with a 95% band (cut to [0, 1] for rates, at 0 for quantities
-// that cannot be negative); PNG and SVG as base.png/.svg. Empty: nothing to draw (no run has a
-// point).
-using RunPoints = std::map<std::string, std::vector<std::vector<std::pair<double, double>>>>;
-std::vector<std::string> write_curve_figure(const std::string& base, const std::string& title,
-                                            const std::string& ylabel, bool unit_range, bool nonnegative,
-                                            const RunPoints& by_method, double smooth_steps) {
-  double max_step = 0;
-  for (const auto& [method, runs] : by_method)
-    for (const auto& points : runs)
-      for (const auto& p : points) max_step = std::max(max_step, p.first);
-  if (max_step <= 0) return {};
-  const int n = 200;
-  std::vector<double> grid(n);
-  for (int i = 0; i < n; ++i) grid[i] = max_step * i / (n - 1);
+
+void run_gnuplot(const std::string& script, const std::string& base) {
+  std::string command = "gnuplot '" + script + "' 2>'" + base + ".gnuplot.log'";
+  if (std::system(command.c_str()) != 0)
+    throw UserError("gnuplot failed on " + script + " (see " + base + ".gnuplot.log)");
+}
+
+std::vector<std::string> write_curve_panels(const std::string& base, const std::vector<CurvePanel>& panels,
+                                            double smooth_steps) {
+  // Per panel and method, the mean over its runs of each run's curve (points on a common grid,
+  // EMA-smoothed) and a 95% percentile-bootstrap band over runs (cut to [0, 1] for rates, at 0
+  // for quantities that cannot be negative).
   std::ofstream data(base + ".dat");
-  std::string plot_cmd;
+  std::vector<std::string> plots;
   int block = 0;
-  const char* colours[] = {"#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f"};
-  for (const auto& [method, runs] : by_method) {
-    std::vector<std::vector<double>> curves;
-    for (const auto& points : runs)
-      if (!points.empty()) curves.push_back(ema_smooth(grid, curve_on_grid(points, grid), smooth_steps));
-    if (curves.empty()) continue;
-    data << "# " << method << " (" << curves.size() << " runs): step mean low high\n";
-    for (int i = 0; i < n; ++i) {
-      std::vector<double> v;
-      for (const auto& c : curves)
-        if (!std::isnan(c[i])) v.push_back(c[i]);
-      if (v.empty()) continue;  // no run has a point yet
-      double m = 0;
-      for (double x : v) m += x;
-      m /= static_cast<double>(v.size());
-      double half = v.size() > 1 ? 1.96 * sample_sd(v) / std::sqrt(static_cast<double>(v.size())) : 0.0;
-      double lo = m - half, hi = m + half;
-      if (unit_range || nonnegative) lo = std::max(0.0, lo);
-      if (unit_range) hi = std::min(1.0, hi);
-      data << grid[i] << " " << m << " " << lo << " " << hi << "\n";
+  bool any = false;
+  for (std::size_t p = 0; p < panels.size(); ++p) {
+    const CurvePanel& panel = panels[p];
+    double max_step = panel.max_step;
+    if (max_step <= 0)
+      for (const auto& [method, runs] : panel.by_method)
+        for (const auto& points : runs)
+          for (const auto& pt : points) max_step = std::max(max_step, pt.first);
+    std::string plot_cmd;
+    int index = 0;
+    if (max_step > 0) {
+      const int n = 201;
+      std::vector<double> grid(n);
+      for (int i = 0; i < n; ++i) grid[i] = max_step * i / (n - 1);
+      for (const auto& [method, runs] : panel.by_method) {
+        std::vector<std::vector<double>> curves;
+        for (const auto& points : runs)
+          if (!points.empty()) curves.push_back(ema_smooth(grid, curve_on_grid(points, grid), smooth_steps));
+        if (curves.empty()) continue;
+        CurveBand band = bootstrap_band(curves);
+        data << "# panel " << p << ", " << method << " (" << curves.size() << " runs): step mean low high\n";
+        for (int i = 0; i < n; ++i) {
+          if (std::isnan(band.mean[i])) continue;  // no run has a point yet
+          double lo = band.low[i], hi = band.high[i];
+          if (panel.unit_range || panel.nonnegative) lo = std::max(0.0, lo);
+          if (panel.unit_range) hi = std::min(1.0, hi);
+          data << grid[i] << " " << band.mean[i] << " " << lo << " " << hi << "\n";
+        }
+        data << "\n\n";
+        std::string colour = colour_of(method, index++);
+        std::string label = method + " (" + std::to_string(curves.size()) + (curves.size() == 1 ? " run)" : " runs)");
+        if (!plot_cmd.empty()) plot_cmd += ", \\\n     ";
+        plot_cmd += "'" + base + ".dat' index " + std::to_string(block) +
+                    " using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '" + colour +
+                    "' notitle, '" + base + ".dat' index " + std::to_string(block) +
+                    " using 1:2 with lines lw 2 lc rgb '" + colour + "' title " + gp_quote(label);
+        ++block;
+        any = true;
+      }
     }
-    data << "\n\n";
-    std::string colour = colours[block % 8];
-    std::string label = method + " (" + std::to_string(curves.size()) + " runs)";
-    if (!plot_cmd.empty()) plot_cmd += ", \\\n     ";
-    plot_cmd += "'" + base + ".dat' index " + std::to_string(block) +
-                " using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '" + colour +
-                "' notitle, '" + base + ".dat' index " + std::to_string(block) +
-                " using 1:2 with lines lw 2 lc rgb '" + colour + "' title " + gp_quote(label);
-    ++block;
+    std::string head = "set xlabel 'environment steps'\nset ylabel " + gp_quote(panel.ylabel) + "\n" +
+                       (panel.unit_range ? "set yrange [0:1]\n" : "set autoscale y\n") +
+                       "set grid\nset key left top\nset title " + gp_quote(panel.title) + "\n";
+    if (max_step > 0) head += "set xrange [0:" + format_number(max_step) + "]\n";
+    // An empty panel keeps its place in a row of panels, saying so.
+    plots.push_back(head + (plot_cmd.empty() ? "set label 1 'no runs yet' at graph 0.4, graph 0.5\nplot [0:1] [0:1] NaN notitle\nunset label 1\n"
+                                             : "plot " + plot_cmd + "\n"));
   }
   data.close();
-  if (plot_cmd.empty()) return {};
-  std::string script = "set xlabel 'environment steps'\nset ylabel " + gp_quote(ylabel) + "\n" +
-                       (unit_range ? "set yrange [0:1]\n" : "") + "set grid\nset key left top\nset title " +
-                       gp_quote(title) + "\n";
+  if (!any) return {};
+  const int width = 900 * static_cast<int>(panels.size()) - 200 * static_cast<int>(panels.size() - 1);
   std::string gp = base + ".gp";
   std::ofstream out(gp);
-  out << "set terminal pngcairo size 900,560 font 'sans,11'\nset output '" << base << ".png'\n"
-      << script << "plot " << plot_cmd << "\n"
-      << "set terminal svg size 900,560 font 'sans,11'\nset output '" << base << ".svg'\nreplot\n";
+  for (const char* terminal : {"png", "svg"}) {
+    out << (std::string(terminal) == "png" ? "set terminal pngcairo" : "set terminal svg") << " size " << width
+        << ",560 font 'sans,11'\nset output '" << base << "." << terminal << "'\n";
+    if (panels.size() > 1) out << "set multiplot layout 1," << panels.size() << "\n";
+    for (const auto& p : plots) out << p;
+    if (panels.size() > 1) out << "unset multiplot\n";
+  }
   out.close();
-  std::string command = "gnuplot '" + gp + "' 2>'" + base + ".gnuplot.log'";
-  if (std::system(command.c_str()) != 0)
-    throw UserError("gnuplot failed on " + gp + " (see " + base + ".gnuplot.log)");
+  run_gnuplot(gp, base);
   return {base + ".png", base + ".svg"};
 }
 
-// (step, value) of one column of a run's updates.csv; empty when the file or column is missing.
 std::vector<std::pair<double, double>> updates_column(const std::string& dir, const std::string& column) {
   std::vector<std::pair<double, double>> out;
   std::ifstream in(fs::path(dir) / "updates.csv");
@@ -154,7 +179,14 @@ std::vector<std::pair<double, double>> updates_column(const std::string& dir, co
   return out;
 }
 
-}  // namespace
+std::vector<std::pair<double, double>> metrics_points(const std::string& dir, bool success) {
+  std::vector<std::pair<double, double>> points;
+  fs::path csv = fs::path(dir) / "metrics.csv";
+  if (!fs::exists(csv)) return points;
+  for (const auto& row : read_metrics(csv.string()))
+    points.push_back({static_cast<double>(row.step), success ? row.rolling_success_rate : row.episode_return});
+  return points;
+}
 
 std::vector<std::string> write_plots(const std::vector<RunRecord>& runs, const std::string& dir,
                                      double smooth_steps, const std::string& curve) {
@@ -170,13 +202,8 @@ std::vector<std::string> write_plots(const std::vector<RunRecord>& runs, const s
     RunPoints curves, kl, multiplier;
     for (const auto& [method, group] : methods)
       for (const RunRecord* r : group) {
-        fs::path csv = fs::path(r->dir) / "metrics.csv";
-        if (fs::exists(csv)) {
-          std::vector<std::pair<double, double>> points;
-          for (const auto& row : read_metrics(csv.string()))
-            points.push_back({static_cast<double>(row.step), success_curve ? row.rolling_success_rate : row.episode_return});
-          curves[method].push_back(points);
-        }
+        auto points = metrics_points(r->dir, success_curve);
+        if (!points.empty()) curves[method].push_back(points);
         // The training diagnostics (updates.csv): the KL to the prior, and the policy
         // constraint's multiplier or SAC's temperature, each where the agent reports it.
         auto k = updates_column(r->dir, "kl");
@@ -186,14 +213,17 @@ std::vector<std::string> write_plots(const std::vector<RunRecord>& runs, const s
         if (!m.empty()) multiplier[method].push_back(m);
       }
     const std::string name = sanitise(task);
-    add(write_curve_figure((fs::path(dir) / ("curves_" + name)).string(), task,
-                           success_curve ? "success rate (last 20 episodes)" : "episode return", success_curve,
-                           false, curves, smooth_steps));
-    add(write_curve_figure((fs::path(dir) / ("kl_" + name)).string(), task + ": KL(agent || prior)",
-                           "KL to the expert prior (batch mean)", false, true, kl, smooth_steps));
-    add(write_curve_figure((fs::path(dir) / ("multiplier_" + name)).string(),
-                           task + ": policy constraint's lambda, SAC's temperature", "lambda / temperature", false,
-                           true, multiplier, smooth_steps));
+    add(write_curve_panels((fs::path(dir) / ("curves_" + name)).string(),
+                           {{task, success_curve ? "success rate (last 20 episodes)" : "episode return", success_curve,
+                             false, curves}},
+                           smooth_steps));
+    add(write_curve_panels((fs::path(dir) / ("kl_" + name)).string(),
+                           {{task + ": KL(agent || prior)", "KL to the expert prior (batch mean)", false, true, kl}},
+                           smooth_steps));
+    add(write_curve_panels((fs::path(dir) / ("multiplier_" + name)).string(),
+                           {{task + ": policy constraint's lambda, SAC's temperature", "lambda / temperature", false,
+                             true, multiplier}},
+                           smooth_steps));
   }
   return written;
 }

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <set>
 #include <sstream>
@@ -55,9 +56,12 @@ std::vector<RunRecord> find_runs(const std::vector<std::string>& paths) {
       plans.push_back(fs::path(path) / "plan.json");
     }
     if (!plans.empty()) {
+      // A ledger's plans name their run folders relative to the ledger.
       for (const auto& plan : plans)
-        for (const auto& run : read_json_file(plan.string()).value("runs", json::array()))
-          consider(run.value("dir", std::string()), run);
+        for (const auto& run : read_json_file(plan.string()).value("runs", json::array())) {
+          fs::path dir = run.value("dir", std::string());
+          consider(dir.is_relative() ? fs::path(path) / dir : dir, run);
+        }
       continue;
     }
     consider(path, json::object());
@@ -102,6 +106,9 @@ double quantile(const std::vector<double>& sorted, double q) {
   double pos = q * static_cast<double>(sorted.size() - 1);
   std::size_t lo = static_cast<std::size_t>(std::floor(pos));
   std::size_t hi = std::min(lo + 1, sorted.size() - 1);
+  // Exact positions and equal neighbours first: the interpolation below is NaN at infinities.
+  if (pos == static_cast<double>(lo) || sorted[hi] == sorted[lo]) return sorted[lo];
+  if (std::isinf(sorted[hi])) return sorted[hi];
   return sorted[lo] + (pos - static_cast<double>(lo)) * (sorted[hi] - sorted[lo]);
 }
 double mean_of(const std::vector<double>& v) {
@@ -131,6 +138,158 @@ std::pair<double, double> stratified_bootstrap_ci(const std::vector<std::vector<
   std::sort(stats.begin(), stats.end());
   double alpha = (1.0 - level) / 2.0;
   return {quantile(stats, alpha), quantile(stats, 1.0 - alpha)};
+}
+
+std::pair<double, double> wilson_interval(int k, int n, double z) {
+  if (n <= 0) return {std::nan(""), std::nan("")};
+  const double p = static_cast<double>(k) / n, z2 = z * z, nn = static_cast<double>(n);
+  const double centre = (p + z2 / (2 * nn)) / (1 + z2 / nn);
+  const double half = z * std::sqrt(p * (1 - p) / nn + z2 / (4 * nn * nn)) / (1 + z2 / nn);
+  return {std::max(0.0, centre - half), std::min(1.0, centre + half)};
+}
+
+namespace {
+double improvement_share(const std::vector<double>& x, const std::vector<double>& y) {
+  double s = 0;
+  for (double a : x)
+    for (double b : y) s += a > b ? 1.0 : (a == b ? 0.5 : 0.0);
+  return s / static_cast<double>(x.size() * y.size());
+}
+std::vector<double> resample(const std::vector<double>& v, std::mt19937_64& rng) {
+  std::vector<double> out(v.size());
+  for (auto& x : out) x = v[rng() % v.size()];
+  return out;
+}
+}  // namespace
+
+double probability_of_improvement(const std::vector<std::vector<double>>& x, const std::vector<std::vector<double>>& y) {
+  double total = 0;
+  int tasks = 0;
+  for (std::size_t t = 0; t < std::min(x.size(), y.size()); ++t) {
+    if (x[t].empty() || y[t].empty()) continue;
+    total += improvement_share(x[t], y[t]);
+    ++tasks;
+  }
+  return tasks ? total / tasks : std::nan("");
+}
+
+std::pair<double, double> probability_of_improvement_ci(const std::vector<std::vector<double>>& x,
+                                                        const std::vector<std::vector<double>>& y, int resamples,
+                                                        std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::vector<double> stats;
+  for (int b = 0; b < resamples; ++b) {
+    std::vector<std::vector<double>> rx, ry;
+    for (std::size_t t = 0; t < std::min(x.size(), y.size()); ++t) {
+      if (x[t].empty() || y[t].empty()) continue;
+      rx.push_back(resample(x[t], rng));
+      ry.push_back(resample(y[t], rng));
+    }
+    if (rx.empty()) return {std::nan(""), std::nan("")};
+    stats.push_back(probability_of_improvement(rx, ry));
+  }
+  std::sort(stats.begin(), stats.end());
+  return {quantile(stats, 0.025), quantile(stats, 0.975)};
+}
+
+std::pair<double, double> interquartile_mean_ci(const std::vector<std::vector<double>>& strata, int resamples,
+                                                std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::vector<double> stats;
+  for (int b = 0; b < resamples; ++b) {
+    std::vector<double> pooled;
+    for (const auto& s : strata)
+      if (!s.empty())
+        for (double v : resample(s, rng)) pooled.push_back(v);
+    if (pooled.empty()) return {std::nan(""), std::nan("")};
+    stats.push_back(interquartile_mean(pooled));
+  }
+  std::sort(stats.begin(), stats.end());
+  return {quantile(stats, 0.025), quantile(stats, 0.975)};
+}
+
+namespace {
+// Mean over the curves at each grid point, skipping those without a value there yet.
+std::vector<double> mean_curve(const std::vector<const std::vector<double>*>& curves, std::size_t n) {
+  std::vector<double> out(n, std::nan(""));
+  for (std::size_t i = 0; i < n; ++i) {
+    double sum = 0;
+    int used = 0;
+    for (const auto* c : curves)
+      if (!std::isnan((*c)[i])) {
+        sum += (*c)[i];
+        ++used;
+      }
+    if (used) out[i] = sum / used;
+  }
+  return out;
+}
+std::vector<const std::vector<double>*> pick(const std::vector<std::vector<double>>& curves, std::mt19937_64* rng) {
+  std::vector<const std::vector<double>*> out;
+  for (std::size_t i = 0; i < curves.size(); ++i) out.push_back(&curves[rng ? (*rng)() % curves.size() : i]);
+  return out;
+}
+}  // namespace
+
+CurveBand bootstrap_band(const std::vector<std::vector<double>>& curves, int resamples, std::uint64_t seed,
+                         double level) {
+  CurveBand band;
+  if (curves.empty()) return band;
+  const std::size_t n = curves.front().size();
+  band.mean = mean_curve(pick(curves, nullptr), n);
+  std::mt19937_64 rng(seed);
+  std::vector<std::vector<double>> at(n);
+  for (int b = 0; b < resamples; ++b) {
+    auto m = mean_curve(pick(curves, &rng), n);
+    for (std::size_t i = 0; i < n; ++i)
+      if (!std::isnan(m[i])) at[i].push_back(m[i]);
+  }
+  const double alpha = (1.0 - level) / 2.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    std::sort(at[i].begin(), at[i].end());
+    band.low.push_back(quantile(at[i], alpha));
+    band.high.push_back(quantile(at[i], 1.0 - alpha));
+  }
+  return band;
+}
+
+namespace {
+// The first grid step at which `curve` reaches `target` (+infinity: never).
+double first_reach(const std::vector<double>& grid, const std::vector<double>& curve, double target) {
+  for (std::size_t i = 0; i < grid.size(); ++i)
+    if (!std::isnan(curve[i]) && curve[i] >= target) return grid[i];
+  return std::numeric_limits<double>::infinity();
+}
+}  // namespace
+
+SampleEfficiency sample_efficiency(const std::vector<double>& grid, const std::vector<std::vector<double>>& sac,
+                                   const std::vector<std::vector<double>>& ours, int resamples, std::uint64_t seed) {
+  SampleEfficiency out;
+  if (grid.empty() || sac.empty() || ours.empty()) {
+    out.target = out.step = out.fraction = out.low = out.high = std::nan("");
+    return out;
+  }
+  const std::size_t n = grid.size();
+  const double budget = grid.back();
+  out.target = mean_curve(pick(sac, nullptr), n).back();
+  out.step = first_reach(grid, mean_curve(pick(ours, nullptr), n), out.target);
+  out.reached = std::isfinite(out.step);
+  out.fraction = out.step / budget;
+  if (!out.reached) out.step = out.fraction = std::nan("");
+  std::mt19937_64 rng(seed);
+  std::vector<double> stats;
+  int reached = 0;
+  for (int b = 0; b < resamples; ++b) {
+    double target = mean_curve(pick(sac, &rng), n).back();
+    double step = first_reach(grid, mean_curve(pick(ours, &rng), n), target);
+    reached += std::isfinite(step);
+    stats.push_back(step / budget);
+  }
+  std::sort(stats.begin(), stats.end());
+  out.reached_share = static_cast<double>(reached) / resamples;
+  out.low = quantile(stats, 0.025);
+  out.high = quantile(stats, 0.975);
+  return out;
 }
 
 namespace {

@@ -48,6 +48,46 @@ json load_paper_results(const std::string& explicit_file);
 std::vector<std::string> write_plots(const std::vector<RunRecord>& runs, const std::string& dir,
                                      double smooth_steps = 3000.0, const std::string& curve = "success");
 
+// Wilson score interval of a binomial proportion k/n, in [0, 1] (the paper protocol's interval:
+// one policy's 50 test episodes).
+std::pair<double, double> wilson_interval(int successes, int trials, double z = 1.959963984540054);
+
+// rliable's probability of improvement P(X > Y): per task, the share of run pairs (x_i, y_j) with
+// x_i > y_j, counting ties half; averaged over the tasks both have runs on. Strata: per task.
+double probability_of_improvement(const std::vector<std::vector<double>>& x,
+                                  const std::vector<std::vector<double>>& y);
+// Percentile interval of a statistic of (x strata, y strata) over stratified resamples: each
+// task's runs of x and of y resampled with replacement, independently.
+std::pair<double, double> probability_of_improvement_ci(const std::vector<std::vector<double>>& x,
+                                                        const std::vector<std::vector<double>>& y,
+                                                        int resamples = 2000, std::uint64_t seed = 0);
+// The IQM of all runs of all tasks pooled, and its stratified-bootstrap percentile interval.
+std::pair<double, double> interquartile_mean_ci(const std::vector<std::vector<double>>& strata,
+                                                int resamples = 2000, std::uint64_t seed = 0);
+
+// Mean over runs of curves on one grid (NaN where no run has a value yet) and its 95% percentile
+// bootstrap band: runs resampled with replacement, the same resample for every grid point.
+struct CurveBand {
+  std::vector<double> mean, low, high;
+};
+CurveBand bootstrap_band(const std::vector<std::vector<double>>& curves, int resamples = 1000,
+                         std::uint64_t seed = 0, double level = 0.95);
+
+// The headline claim's number. SAC's final training success is its mean curve's value at the
+// last grid point; `step` is the first grid step at which ours' mean curve reaches it (NaN when
+// it never does) and `fraction` that step over SAC's steps (the grid's last). The interval
+// resamples both methods' runs; a resample in which ours never reaches SAC's final value counts
+// as +infinity, so `high` is null (reported "not reached") when more than 2.5% of them do;
+// `reached_share` is the share of resamples in which ours reaches it.
+struct SampleEfficiency {
+  double target = 0, step = 0, fraction = 0, low = 0, high = 0, reached_share = 0;
+  bool reached = false;
+};
+SampleEfficiency sample_efficiency(const std::vector<double>& grid,
+                                   const std::vector<std::vector<double>>& sac_curves,
+                                   const std::vector<std::vector<double>>& ours_curves, int resamples = 2000,
+                                   std::uint64_t seed = 0);
+
 // Curve helpers, exposed for tests.
 std::vector<double> curve_on_grid(const std::vector<std::pair<double, double>>& points,
                                   const std::vector<double>& grid);

@@ -11,6 +11,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "ledger.h"
 #include "progress.h"
 #include "records.h"
 #include "stage.h"
@@ -94,14 +95,18 @@ int run_plan(Plan& plan, const Manifest& manifest, const RunOptions& options) {
   enum class St { pending, running, done, failed, skipped };
   std::vector<St> state(plan.stages.size(), St::pending);
   for (std::size_t i = 0; i < plan.stages.size(); ++i)
-    if (plan.stages[i].state == StageState::cached) state[i] = St::done;
+    if (plan.stages[i].state == StageState::cached || plan.stages[i].state == StageState::recorded)
+      state[i] = St::done;
 
   ProgressDisplay display(options.quiet);
-  int cached = 0;
-  for (auto s : state) cached += s == St::done;
+  int cached = 0, recorded = 0;
+  for (const auto& s : plan.stages) {
+    cached += s.state == StageState::cached;
+    recorded += s.state == StageState::recorded;
+  }
   display.message("priorlab: " + std::to_string(plan.runs.size()) + " run(s), " +
                   std::to_string(plan.stages.size()) + " stage(s), " + std::to_string(cached) +
-                  " cached; " + std::to_string(options.jobs) + " job(s) x " + std::to_string(threads) +
+                  " cached" + (recorded > 0 ? ", " + std::to_string(recorded) + " in the ledger" : std::string()) + "; " + std::to_string(options.jobs) + " job(s) x " + std::to_string(threads) +
                   " thread(s); output in " + plan.out_dir);
   install_stop_handlers();
   int forwarded = 0;
@@ -160,7 +165,21 @@ int run_plan(Plan& plan, const Manifest& manifest, const RunOptions& options) {
       running.erase(it);
       const Stage& s = plan.stages[i];
       std::string label = stage_label(plan, i);
+      std::string drift;
       if (WIFEXITED(status) && WEXITSTATUS(status) == kStageOk && stage_finished(s)) {
+        try {
+          drift = ledger_check_regenerated(plan.ledger_dir, s);
+        } catch (const std::exception& e) {
+          drift = e.what();
+        }
+      }
+      if (!drift.empty()) {
+        // Regenerated demonstrations or a prior that differ from what the ledger's runs read.
+        state[i] = St::failed;
+        any_failed = true;
+        update_stage_status(s.dir, to_string(s.kind), {{"status", "failed"}, {"error", drift}});
+        display.message("FAILED " + label + ": " + drift);
+      } else if (WIFEXITED(status) && WEXITSTATUS(status) == kStageOk && stage_finished(s)) {
         state[i] = St::done;
         display.message("finished " + label);
       } else if (WIFEXITED(status) && WEXITSTATUS(status) == kStageInterrupted) {

@@ -1,6 +1,10 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <string>
+
 #include "json_util.h"
+#include "sha256.h"
 
 using namespace priorlab;
 
@@ -61,4 +65,23 @@ TEST(JsonUtil, MixSeedSeparatesStreams) {
   EXPECT_NE(mix_seed(0, 1), mix_seed(0, 2));
   EXPECT_NE(mix_seed(1, 1), mix_seed(0, 1));
   EXPECT_EQ(mix_seed(7, 3), mix_seed(7, 3));
+}
+
+// FIPS 180-4's examples: the ledger's content hashes must be the SHA-256 everyone else computes
+// (sha256sum), so that a record can be checked by hand.
+TEST(Sha256, KnownVectors) {
+  EXPECT_EQ(sha256_hex(""), "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
+  EXPECT_EQ(sha256_hex("abc"), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+  EXPECT_EQ(sha256_hex("abcdbcdecdefdefgefghfghighijhijkijkljklmklmnlmnomnopnopq"),
+            "248d6a61d20638b8e5c026930c3e6039a33ce45964ff2167f6ecedd419db06c1");
+  // A million 'a', fed in uneven pieces across block boundaries.
+  Sha256 s;
+  std::string piece(997, 'a');
+  std::size_t left = 1000000;
+  while (left > 0) {
+    std::size_t n = std::min(left, piece.size());
+    s.update(piece.data(), n);
+    left -= n;
+  }
+  EXPECT_EQ(s.hex(), "cdc76e5c9914fb9281a1c7e284d73e67f1809a48a497200e046d39ccc7112cd0");
 }

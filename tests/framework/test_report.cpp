@@ -42,6 +42,84 @@ TEST(Report, BootstrapIntervalBracketsTheMeanAndCollapsesWithoutSpread) {
   EXPECT_EQ(stratified_bootstrap_ci({{1, 5, 9}}, 500, 0.95, 7), stratified_bootstrap_ci({{1, 5, 9}}, 500, 0.95, 7));
 }
 
+TEST(Report, WilsonIntervalByHand) {
+  // 48/50: p = 0.96, z^2 = 3.841459: centre (0.96 + 0.038415) / 1.076829 = 0.927180,
+  // half 1.96 sqrt(0.96 * 0.04 / 50 + 3.841459 / 10000) / 1.076829 = 0.061781.
+  auto ci = wilson_interval(48, 50);
+  EXPECT_NEAR(ci.first, 0.865399, 1e-5);
+  EXPECT_NEAR(ci.second, 0.988961, 1e-5);
+  // No successes: the lower end is 0 and the upper z^2 / (n + z^2).
+  ci = wilson_interval(0, 50);
+  EXPECT_NEAR(ci.first, 0.0, 1e-12);
+  EXPECT_NEAR(ci.second, 3.841459 / (50 + 3.841459), 1e-6);
+  EXPECT_TRUE(std::isnan(wilson_interval(0, 0).first));
+}
+
+TEST(Report, ProbabilityOfImprovementByHand) {
+  // Task 1: x = {90, 80}, y = {80, 70}: pairs 90>80, 90>70, 80=80 (half), 80>70 -> 3.5 / 4.
+  // Task 2: x = {50}, y = {60, 40}: 0 + 1 -> 1 / 2. Mean over tasks: (0.875 + 0.5) / 2.
+  std::vector<std::vector<double>> x{{90, 80}, {50}}, y{{80, 70}, {60, 40}};
+  EXPECT_DOUBLE_EQ(probability_of_improvement(x, y), 0.6875);
+  EXPECT_DOUBLE_EQ(probability_of_improvement(y, x), 1 - 0.6875);
+  // A task only one method has does not count.
+  EXPECT_DOUBLE_EQ(probability_of_improvement({{1}, {5}}, {{0}, {}}), 1.0);
+  auto ci = probability_of_improvement_ci(x, y, 2000, 3);
+  EXPECT_LE(ci.first, 0.6875);
+  EXPECT_GE(ci.second, 0.6875);
+  EXPECT_GE(ci.first, 0.25);  // task 1 resamples give 0.5..1, task 2 0..1: the mean is at least 0.25
+  // No spread: the interval collapses.
+  ci = probability_of_improvement_ci({{2, 2}}, {{1, 1}}, 200, 0);
+  EXPECT_DOUBLE_EQ(ci.first, 1.0);
+  EXPECT_DOUBLE_EQ(ci.second, 1.0);
+  auto iqm = interquartile_mean_ci({{4, 4, 4}, {4}}, 100, 0);
+  EXPECT_DOUBLE_EQ(iqm.first, 4.0);
+  EXPECT_DOUBLE_EQ(iqm.second, 4.0);
+}
+
+TEST(Report, BootstrapBandByHand) {
+  // Two runs that differ at the second point only: resampled means there are 0, 0.5 or 1 with
+  // probabilities 1/4, 1/2, 1/4, so the 95% band is [0, 1]; at the first point both are 0.2.
+  CurveBand band = bootstrap_band({{0.2, 0.0, std::nan("")}, {0.2, 1.0, 0.4}}, 4000, 1);
+  EXPECT_DOUBLE_EQ(band.mean[0], 0.2);
+  EXPECT_DOUBLE_EQ(band.low[0], 0.2);
+  EXPECT_DOUBLE_EQ(band.high[0], 0.2);
+  EXPECT_DOUBLE_EQ(band.mean[1], 0.5);
+  EXPECT_DOUBLE_EQ(band.low[1], 0.0);
+  EXPECT_DOUBLE_EQ(band.high[1], 1.0);
+  // Where one run has no value yet, the mean is over the runs that have one.
+  EXPECT_DOUBLE_EQ(band.mean[2], 0.4);
+  EXPECT_DOUBLE_EQ(band.low[2], 0.4);
+  // Three runs {0, 0, 1}: means 0, 1/3, 2/3, 1 with probabilities 8, 12, 6, 1 in 27: the 2.5%
+  // point is 0 and the 97.5% point 1 (P(mean <= 2/3) = 26/27 < 0.975).
+  band = bootstrap_band({{0.0}, {0.0}, {1.0}}, 20000, 2);
+  EXPECT_NEAR(band.mean[0], 1.0 / 3.0, 1e-12);
+  EXPECT_DOUBLE_EQ(band.low[0], 0.0);
+  EXPECT_DOUBLE_EQ(band.high[0], 1.0);
+}
+
+TEST(Report, SampleEfficiencyByHand) {
+  std::vector<double> grid{0, 25, 50, 75, 100};
+  // SAC's mean curve ends at 0.6; ours' mean is (0.1, 0.5, 0.7, 0.8, 0.9): first >= 0.6 at step 50.
+  std::vector<std::vector<double>> sac{{0, 0.1, 0.3, 0.5, 0.4}, {0, 0.2, 0.5, 0.7, 0.8}};
+  std::vector<std::vector<double>> ours{{0.1, 0.4, 0.6, 0.8, 0.9}, {0.1, 0.6, 0.8, 0.8, 0.9}};
+  SampleEfficiency e = sample_efficiency(grid, sac, ours, 4000, 5);
+  EXPECT_DOUBLE_EQ(e.target, 0.6);
+  EXPECT_TRUE(e.reached);
+  EXPECT_DOUBLE_EQ(e.step, 50);
+  EXPECT_DOUBLE_EQ(e.fraction, 0.5);
+  // Resamples: SAC's final is 0.4, 0.6 or 0.8; ours' mean curve reaches 0.4 at 25 in 3 of 4
+  // resamples (50 in the other), 0.6 at 25 (1/4) or 50, 0.8 at 50 (1/4) or 75: the interval
+  // spans [0.25, 0.75] and ours always gets there.
+  EXPECT_DOUBLE_EQ(e.low, 0.25);
+  EXPECT_DOUBLE_EQ(e.high, 0.75);
+  EXPECT_DOUBLE_EQ(e.reached_share, 1.0);
+  // Ours never reaching SAC's final value: no step, and a statement rather than a number.
+  e = sample_efficiency(grid, sac, {{0, 0.1, 0.2, 0.2, 0.3}}, 500, 5);
+  EXPECT_FALSE(e.reached);
+  EXPECT_TRUE(std::isnan(e.fraction));
+  EXPECT_TRUE(std::isinf(e.high));
+}
+
 TEST(Report, CurvesOnAGridAreStepFunctionsAndTheEmaFollows) {
   std::vector<double> grid{0, 10, 20, 30};
   auto v = curve_on_grid({{5, 0.5}, {20, 1.0}}, grid);

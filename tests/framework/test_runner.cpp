@@ -451,3 +451,73 @@ TEST_F(RunnerTest, AFailedRunIsRecordedWithItsLogAndTheOthersFinish) {
   EXPECT_EQ(complete, 1);
   EXPECT_EQ(failed, 2);
 }
+
+// The results ledger: finished runs recorded compactly, treated as done by plan and run on a
+// fresh machine (a new output folder); a run that is not recorded regenerates the demonstrations
+// and the prior, which must match the ledger's content hashes; the report reads the ledger.
+TEST_F(RunnerTest, LedgerRecordsAreDoneElsewhereAndRegeneratedInputsMatchTheirHashes) {
+  if (!have_torch_plugins()) GTEST_SKIP() << "needs the torch plugins";
+  std::string m = manifest("ledgered", R"({"name": "ledgered", "env": "pendulum", "ledger": "results",
+    "demos": {"demonstrator": "pendulum_swing_up", "count": 2, "keep": "all"},
+    "prior": {"name": "ensemble", "members": 2, "epochs": 2},
+    "train": {"agent": {"name": "actor_critic", "regulariser": "value_penalty", "warmup_steps": 100},
+              "steps": 250, "checkpoint_every": 200},
+    "eval": {"episodes": 1}, "sweep": {"grid": {"seed": [0, 1]}}})");
+  fs::path out = dir_ / "out", ledger = dir_ / "results";
+  Result r = run("run " + m + " --out " + out.string() + " -q");
+  ASSERT_EQ(r.code, 0) << r.output;
+  r = run("ledger add " + out.string() + " " + ledger.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("2 run(s) recorded"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("2 demos/prior record(s)"), std::string::npos) << r.output;
+  // Compact: the records, not the checkpoints, replay or demonstrations.
+  std::uintmax_t bytes = 0;
+  for (auto it = fs::recursive_directory_iterator(ledger); it != fs::recursive_directory_iterator(); ++it) {
+    if (!it->is_regular_file()) continue;
+    bytes += it->file_size();
+    std::string name = it->path().filename().string();
+    EXPECT_TRUE(name.size() > 5 && (name.substr(name.size() - 5) == ".json" || name.substr(name.size() - 4) == ".csv"))
+        << it->path();
+  }
+  EXPECT_LT(bytes, 64u * 1024u);
+  // Recording again changes nothing.
+  r = run("ledger add " + out.string() + " " + ledger.string());
+  EXPECT_NE(r.output.find("0 run(s) recorded, 2 already there"), std::string::npos) << r.output;
+
+  // A fresh machine: no output folder; the manifest's ledger makes every stage recorded.
+  fs::path fresh = dir_ / "fresh";
+  r = run("plan " + m + " --out " + fresh.string() + " --json");
+  ASSERT_EQ(r.code, 0) << r.output;
+  for (const auto& s : json::parse(r.output)["stages"]) EXPECT_EQ(s["state"], "recorded") << s.dump();
+  r = run("run " + m + " --out " + fresh.string() + " -q");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_FALSE(fs::exists(fresh / "stages")) << "nothing may run";
+  EXPECT_FALSE(fs::exists(fresh / "runs"));
+  // The report from the ledger is the report from the run folders.
+  EXPECT_EQ(run("report " + ledger.string() + " --format csv").output, run("report " + out.string() + " --format csv").output);
+
+  // A third seed is not recorded: demonstrations and prior are regenerated, byte for byte.
+  r = run("run " + m + " --out " + fresh.string() + " -q --set 'sweep.grid.seed=[0,1,2]'");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_TRUE(fs::exists(fresh / "stages"));
+  EXPECT_EQ(fs::directory_iterator(fresh / "runs") != fs::directory_iterator(), true);
+  int runs_there = 0;
+  for (const auto& e : fs::directory_iterator(fresh / "runs")) runs_there += e.is_directory();
+  EXPECT_EQ(runs_there, 1);  // only seed 2 ran
+  // A ledger whose prior differs (another machine's): the regenerated prior fails the check, and
+  // the runs that would read it do not start.
+  for (const auto& e : fs::directory_iterator(ledger / "stages")) {
+    if (e.path().filename().string().rfind("prior-", 0) != 0) continue;
+    json rec = read_json_file((e.path() / "record.json").string());
+    rec["content_sha256"] = std::string(64, '0');
+    write_json_file((e.path() / "record.json").string(), rec);
+  }
+  r = run("run " + m + " --out " + (dir_ / "other").string() + " --set 'sweep.grid.seed=[3]'");
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.output.find("regenerated output has SHA-256"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("skipped train seed=3"), std::string::npos) << r.output;
+  // The ledger also refuses to record runs trained on a different prior than its own.
+  r = run("ledger add " + out.string() + " " + ledger.string());
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.output.find("trained on different inputs"), std::string::npos) << r.output;
+}

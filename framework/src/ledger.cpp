@@ -1,0 +1,232 @@
+#include "ledger.h"
+
+#include <algorithm>
+#include <filesystem>
+#include <map>
+#include <set>
+
+#include "records.h"
+#include "sha256.h"
+
+namespace priorlab {
+namespace fs = std::filesystem;
+
+namespace {
+
+// What of prior.json is not the prior: how long the fit took and where the demonstrations were.
+void drop_volatile(json& value) {
+  if (!value.is_object()) return;
+  for (auto it = value.begin(); it != value.end();) {
+    const std::string& k = it.key();
+    if (k == "demonstrations" || k.find("seconds") != std::string::npos) {
+      it = value.erase(it);
+    } else {
+      drop_volatile(it.value());
+      ++it;
+    }
+  }
+}
+
+std::vector<fs::path> plans_in(const fs::path& out) {
+  std::vector<fs::path> plans;
+  std::error_code ec;
+  if (fs::is_directory(out / "plans", ec)) {
+    for (const auto& e : fs::directory_iterator(out / "plans"))
+      if (e.path().extension() == ".json") plans.push_back(e.path());
+    std::sort(plans.begin(), plans.end());
+  } else if (fs::exists(out / "plan.json", ec)) {
+    plans.push_back(out / "plan.json");
+  }
+  return plans;
+}
+
+void copy_if_there(const fs::path& from, const fs::path& to) {
+  std::error_code ec;
+  if (fs::exists(from, ec)) fs::copy_file(from, to, fs::copy_options::overwrite_existing);
+}
+
+// eval.json with per-step dynamics kept for the first successful episode only: the vehicle-
+// dynamics figure draws one, and fifty would make a Table 2 of 180 runs hundreds of MB.
+json compact_eval(json eval) {
+  bool kept = false;
+  for (auto& e : eval["episodes"]) {
+    if (!e.contains("dynamics")) continue;
+    if (!kept && e.value("success", false)) {
+      kept = true;
+      continue;
+    }
+    e.erase("dynamics");
+  }
+  return eval;
+}
+
+bool stage_complete(const json& provenance, const std::string& kind, const std::string& key) {
+  const json st = provenance.value("stages", json::object()).value(kind, json::object());
+  return st.value("status", std::string()) == "complete" && st.value("key", std::string()) == key;
+}
+
+}  // namespace
+
+std::string stage_content_hash(StageKind kind, const std::string& dir) {
+  if (kind == StageKind::demos) return sha256_file((fs::path(dir) / "demos.h5").string());
+  if (kind != StageKind::prior) throw UserError(std::string("no content hash for a ") + to_string(kind) + " stage");
+  fs::path root = fs::path(dir) / "prior";
+  std::error_code ec;
+  if (!fs::is_directory(root, ec)) throw UserError(root.string() + ": no fitted prior");
+  std::vector<std::string> files;
+  for (auto it = fs::recursive_directory_iterator(root); it != fs::recursive_directory_iterator(); ++it)
+    if (it->is_regular_file()) files.push_back(fs::relative(it->path(), root).generic_string());
+  std::sort(files.begin(), files.end());
+  Sha256 all;
+  for (const auto& f : files) {
+    std::string digest;
+    if (f == "prior.json") {
+      json doc = read_json_file((root / f).string());
+      drop_volatile(doc);
+      digest = sha256_hex(doc.dump());
+    } else {
+      digest = sha256_file((root / f).string());
+    }
+    all.update(f + " " + digest + "\n");
+  }
+  return all.hex();
+}
+
+json ledger_stage_record(const std::string& ledger_dir, const Stage& stage) {
+  if (ledger_dir.empty()) return nullptr;
+  std::error_code ec;
+  if (stage.kind == StageKind::train || stage.kind == StageKind::eval) {
+    fs::path prov = fs::path(ledger_dir) / "runs" / fs::path(stage.dir).filename() / "provenance.json";
+    if (!fs::exists(prov, ec)) return nullptr;
+    json p = read_json_file(prov.string());
+    if (!stage_complete(p, to_string(stage.kind), stage.key)) return nullptr;
+    return p["stages"][to_string(stage.kind)];
+  }
+  fs::path record = fs::path(ledger_dir) / "stages" / (std::string(to_string(stage.kind)) + "-" + stage.key) / "record.json";
+  if (!fs::exists(record, ec)) return nullptr;
+  return read_json_file(record.string());
+}
+
+std::string ledger_check_regenerated(const std::string& ledger_dir, const Stage& stage) {
+  if (stage.kind != StageKind::demos && stage.kind != StageKind::prior) return "";
+  json record = ledger_stage_record(ledger_dir, stage);
+  if (record.is_null()) return "";
+  std::string want = record.value("content_sha256", std::string());
+  std::string got = stage_content_hash(stage.kind, stage.dir);
+  if (want.empty() || want == got) return "";
+  return std::string(to_string(stage.kind)) + " " + stage.key + ": regenerated output has SHA-256 " + got.substr(0, 16) +
+         "..., the ledger's runs read " + want.substr(0, 16) + "... (" + ledger_dir + "/stages/" + to_string(stage.kind) +
+         "-" + stage.key + "/record.json): another kind of machine or another build; runs trained on it would not "
+         "be comparable with the recorded ones";
+}
+
+LedgerAddResult ledger_add(const std::string& out_dir, const std::string& ledger_dir, bool with_policy) {
+  LedgerAddResult result;
+  auto plans = plans_in(out_dir);
+  if (plans.empty()) throw UserError(out_dir + ": no plans/ or plan.json (not an output folder of priorlab run)");
+  fs::path ledger = ledger_dir;
+  fs::create_directories(ledger / "plans");
+  std::set<std::string> seen_runs, seen_stages;
+  for (const auto& plan_file : plans) {
+    json plan = read_json_file(plan_file.string());
+    const json& stages = plan.value("stages", json::array());
+    json recorded_runs = json::array();
+    for (const auto& run : plan.value("runs", json::array())) {
+      fs::path dir = run.value("dir", std::string());
+      std::string name = dir.filename().string();
+      json entry = run;
+      entry["dir"] = "runs/" + name;
+      entry.erase("stages");
+      std::error_code ec;
+      fs::path prov_file = dir / "provenance.json";
+      if (!fs::exists(prov_file, ec)) {
+        if (fs::exists(ledger / "runs" / name / "provenance.json", ec)) recorded_runs.push_back(entry);
+        else if (seen_runs.insert(name).second) result.skipped.push_back(name + ": not started");
+        continue;
+      }
+      json prov = read_json_file(prov_file.string());
+      // Finished: every stage of the run complete with the plan's key.
+      bool finished = true;
+      std::vector<const json*> inputs;
+      for (const auto& index : run.value("stages", json::array())) {
+        const json& s = stages.at(index.get<std::size_t>());
+        std::string kind = s.value("kind", std::string());
+        if (kind == "train" || kind == "eval") {
+          if (!stage_complete(prov, kind, s.value("key", std::string()))) finished = false;
+        } else {
+          inputs.push_back(&s);
+        }
+      }
+      if (!finished) {
+        if (fs::exists(ledger / "runs" / name / "provenance.json", ec)) recorded_runs.push_back(entry);
+        else if (seen_runs.insert(name).second) result.skipped.push_back(name + ": not finished");
+        continue;
+      }
+      recorded_runs.push_back(entry);
+      if (!seen_runs.insert(name).second) continue;
+      // Demonstrations and priors: a record with the content hash, checked against an older one.
+      for (const json* s : inputs) {
+        StageKind kind;
+        if (!parse_stage_kind(s->value("kind", std::string()), &kind)) continue;
+        std::string id = std::string(to_string(kind)) + "-" + s->value("key", std::string());
+        if (!seen_stages.insert(id).second) continue;
+        std::string sdir = s->value("dir", std::string());
+        json sprov = read_json_file((fs::path(sdir) / "provenance.json").string());
+        json record = {{"kind", to_string(kind)},
+                       {"key", s->value("key", std::string())},
+                       {"content_sha256", stage_content_hash(kind, sdir)},
+                       {"provenance", sprov}};
+        fs::path spec = fs::path(sdir) / (std::string("stage-") + to_string(kind) + ".json");
+        if (fs::exists(spec, ec)) record["config"] = read_json_file(spec.string()).value("run", json::object());
+        fs::path rec_file = ledger / "stages" / id / "record.json";
+        if (fs::exists(rec_file, ec)) {
+          std::string before = read_json_file(rec_file.string()).value("content_sha256", std::string());
+          if (before != record["content_sha256"])
+            throw UserError(rec_file.string() + ": the ledger's " + id + " has SHA-256 " + before.substr(0, 16) +
+                            "..., " + sdir + " has " + record["content_sha256"].get<std::string>().substr(0, 16) +
+                            "...: its runs were trained on different inputs; record them in another ledger");
+          continue;
+        }
+        fs::create_directories(rec_file.parent_path());
+        write_json_file(rec_file.string(), record);
+        ++result.stages;
+      }
+      fs::path to = ledger / "runs" / name;
+      if (fs::exists(to / "provenance.json", ec) &&
+          read_json_file((to / "provenance.json").string()).value("stages", json::object()) == prov.value("stages", json::object())) {
+        result.already.push_back(name);
+        continue;
+      }
+      fs::create_directories(to);
+      for (const char* f : {"config.json", "provenance.json", "metrics.csv", "updates.csv"})
+        copy_if_there(dir / f, to / f);
+      copy_if_there(dir / "best" / "best.json", to / "best.json");
+      if (fs::exists(dir / "eval.json", ec))
+        write_json_file((to / "eval.json").string(), compact_eval(read_json_file((dir / "eval.json").string())), -1);
+      if (with_policy) {
+        fs::path policy = fs::exists(dir / "best" / "agent", ec) ? dir / "best" / "agent" : dir / "checkpoint" / "agent";
+        fs::remove_all(to / "policy");
+        if (fs::exists(policy, ec)) fs::copy(policy, to / "policy", fs::copy_options::recursive);
+      }
+      result.added.push_back(name);
+    }
+    // The manifest's plan, merged with what the ledger had: a smaller sweep (three seeds of ten)
+    // never drops the labels of runs recorded before.
+    fs::path ledger_plan = ledger / "plans" / plan_file.filename();
+    if (plan_file.filename() == "plan.json")
+      ledger_plan = ledger / "plans" / (plan.value("name", std::string("experiment")) + ".json");
+    std::map<std::string, json> by_dir;
+    std::error_code ec;
+    if (fs::exists(ledger_plan, ec))
+      for (const auto& r : read_json_file(ledger_plan.string()).value("runs", json::array())) by_dir[r["dir"]] = r;
+    for (const auto& r : recorded_runs) by_dir[r["dir"]] = r;
+    json runs = json::array();
+    for (auto& [dir, r] : by_dir) runs.push_back(r);
+    write_json_file(ledger_plan.string(), {{"name", plan.value("name", std::string())},
+                                           {"manifest", fs::path(plan.value("manifest", std::string())).filename().string()},
+                                           {"runs", runs}});
+  }
+  return result;
+}
+
+}  // namespace priorlab

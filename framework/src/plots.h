@@ -1,0 +1,37 @@
+// Figure helpers shared by `report --plots` and the results site (gnuplot, PNG and SVG).
+#pragma once
+
+#include <map>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace priorlab {
+
+// Per method, one (step, value) series per run.
+using RunPoints = std::map<std::string, std::vector<std::vector<std::pair<double, double>>>>;
+
+struct CurvePanel {
+  std::string title, ylabel;
+  bool unit_range = false;   // a rate: y in [0, 1]
+  bool nonnegative = false;  // the band is cut at 0
+  RunPoints by_method;
+  double max_step = 0;  // x range; 0: the last point of any run
+};
+
+// One figure of panels side by side (base.png, base.svg, with base.dat and base.gp beside them):
+// per method, the mean of its runs' EMA-smoothed curves and a 95% bootstrap band over runs.
+// Empty when no panel has a point.
+std::vector<std::string> write_curve_panels(const std::string& base, const std::vector<CurvePanel>& panels,
+                                            double smooth_steps);
+
+// (step, value) of one column of a run's updates.csv; empty when the file or column is missing.
+std::vector<std::pair<double, double>> updates_column(const std::string& dir, const std::string& column);
+// (step, rolling success rate or episode return) from a run's metrics.csv; empty without one.
+std::vector<std::pair<double, double>> metrics_points(const std::string& dir, bool success);
+
+std::string gp_quote(const std::string& s);
+// Runs gnuplot on a script; throws UserError pointing at base.gnuplot.log when it fails.
+void run_gnuplot(const std::string& script, const std::string& base);
+
+}  // namespace priorlab
