@@ -44,6 +44,7 @@ add_library(priorlab_core STATIC
   src/sha256.cpp
   src/report.cpp
   src/plots.cpp
+  src/report_site.cpp
   src/bench.cpp
   src/progress.cpp
   src/docs.cpp

@@ -19,6 +19,7 @@
 #include "plugin_registry.h"
 #include "priorlab/demonstrator.h"
 #include "render.h"
+#include "report_site.h"
 #include "report.h"
 #include "runner.h"
 #include "stage.h"
@@ -144,6 +145,11 @@ int main(int argc, char** argv) {
   std::string curve = "success";
   report_cmd->add_option("--curve", curve, "success (rolling success rate) or return")->check(CLI::IsMember({"success", "return"}));
   report_cmd->add_option("--paper", paper_file, "paper_results.json (default: the shared reference copy)");
+  std::string site_dir;
+  report_cmd->add_option("--site", site_dir,
+                         "Write the results site into this folder (docs/results): README.md with Tables 2-5 in the "
+                         "paper's layout, Figs. 4-7, sample efficiency against SAC, probability of improvement, IQM, "
+                         "diagnostics, and results.json");
   report_cmd->add_option("--output,-o", report_output, "Write the table to this file instead of stdout");
 
   // bench
@@ -317,7 +323,8 @@ int main(int argc, char** argv) {
     }
     if (*report_cmd) {
       auto runs = find_runs(report_dirs);
-      if (runs.empty()) throw UserError("no run folders under " + report_dirs.front());
+      // A results site may be drawn before any run is recorded (every cell "not run").
+      if (runs.empty() && site_dir.empty()) throw UserError("no run folders under " + report_dirs.front());
       json report = build_report(runs, load_paper_results(paper_file));
       std::string text = render_report(report, report_format);
       if (report_output.empty()) {
@@ -327,6 +334,21 @@ int main(int argc, char** argv) {
       }
       if (!plots_dir.empty())
         for (const auto& f : write_plots(runs, plots_dir, smooth_steps, curve)) std::fprintf(stderr, "wrote %s\n", f.c_str());
+      if (!site_dir.empty()) {
+        SiteOptions site;
+        site.dir = site_dir;
+        site.smooth_steps = smooth_steps;
+        site.command = "priorlab report";
+        for (const auto& d : report_dirs) {
+          site.command += " " + d;
+          site.stage_record_dirs.push_back((std::filesystem::path(d) / "stages").string());
+        }
+        site.command += " --site " + site_dir;
+        site.appendix = results_site_appendix();
+        json written = write_results_site(runs, load_paper_results(paper_file), site);
+        std::fprintf(stderr, "wrote %s/README.md, results.json and %zu figure(s)\n", site_dir.c_str(),
+                     written["figures"].size());
+      }
       return 0;
     }
     if (*bench_env_cmd) {

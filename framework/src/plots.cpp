@@ -81,6 +81,8 @@ void run_gnuplot(const std::string& script, const std::string& base) {
   std::string command = "gnuplot '" + script + "' 2>'" + base + ".gnuplot.log'";
   if (std::system(command.c_str()) != 0)
     throw UserError("gnuplot failed on " + script + " (see " + base + ".gnuplot.log)");
+  std::error_code ec;
+  if (fs::file_size(base + ".gnuplot.log", ec) == 0) fs::remove(base + ".gnuplot.log", ec);
 }
 
 std::vector<std::string> write_curve_panels(const std::string& base, const std::vector<CurvePanel>& panels,
@@ -133,14 +135,19 @@ std::vector<std::string> write_curve_panels(const std::string& base, const std::
     }
     std::string head = "set xlabel 'environment steps'\nset ylabel " + gp_quote(panel.ylabel) + "\n" +
                        (panel.unit_range ? "set yrange [0:1]\n" : "set autoscale y\n") +
-                       "set grid\nset key left top\nset title " + gp_quote(panel.title) + "\n";
+                       "set grid\nset key " + (panels.size() > 1 ? "below" : "left top") + "\nset title " +
+                       gp_quote(panel.title) + "\n";
     if (max_step > 0) head += "set xrange [0:" + format_number(max_step) + "]\n";
     // An empty panel keeps its place in a row of panels, saying so.
     plots.push_back(head + (plot_cmd.empty() ? "set label 1 'no runs yet' at graph 0.4, graph 0.5\nplot [0:1] [0:1] NaN notitle\nunset label 1\n"
                                              : "plot " + plot_cmd + "\n"));
   }
   data.close();
-  if (!any) return {};
+  if (!any) {
+    std::error_code ec;
+    fs::remove(base + ".dat", ec);
+    return {};
+  }
   const int width = 900 * static_cast<int>(panels.size()) - 200 * static_cast<int>(panels.size() - 1);
   std::string gp = base + ".gp";
   std::ofstream out(gp);

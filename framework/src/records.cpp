@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <ctime>
 #include <filesystem>
+#include <thread>
 #include <fstream>
 #include <sstream>
 
@@ -53,6 +54,10 @@ json provenance_base() {
     char host[256] = {0};
     ::gethostname(host, sizeof host - 1);
     p["host"] = host;
+    // The machine, for the CPU-hours and timings a report states.
+    std::string cpu = run_command("sed -n 's/^model name[[:space:]]*: //p' /proc/cpuinfo 2>/dev/null | head -n 1");
+    p["machine"] = {{"cpu", cpu.empty() ? "unknown" : cpu},
+                    {"cores", static_cast<int>(std::thread::hardware_concurrency())}};
     unsigned maj = 0, min = 0, rel = 0;
     H5get_libversion(&maj, &min, &rel);
     p["versions"] = {{"priorlab", PRIORLAB_VERSION},

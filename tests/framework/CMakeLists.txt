@@ -17,3 +17,10 @@ add_test(NAME SlurmBackend.JobArraysRunAndRerunIsCached
 set_tests_properties(SlurmBackend.JobArraysRunAndRerunIsCached PROPERTIES
   LABELS "unit;slurm" SKIP_RETURN_CODE 77 TIMEOUT 300 RESOURCE_LOCK slurm
   ENVIRONMENT "PRIORLAB_PLUGIN_PATH=;OPENBLAS_NUM_THREADS=1")
+
+# Every paper manifest at a tiny budget, the ledger and the results site (slow: about 30 min).
+add_test(NAME PaperManifests.TinyBudgetEndToEndWithTheResultsSite
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/paper_smoke.sh $<TARGET_FILE:priorlab> ${PROJECT_SOURCE_DIR})
+set_tests_properties(PaperManifests.TinyBudgetEndToEndWithTheResultsSite PROPERTIES
+  LABELS "slow" TIMEOUT 5400
+  ENVIRONMENT "PRIORLAB_PLUGIN_PATH=;OPENBLAS_NUM_THREADS=1;OMP_NUM_THREADS=1")

@@ -1,0 +1,663 @@
+// The results site: docs/results/README.md and its figures, every table and figure of the paper
+// from a ledger (or run folders), with the paper's numbers beside ours. Each cell reports the
+// paper's protocol (the best-return policy of the run with the best training score, its test
+// episodes, a Wilson interval) and the robust one (every seed's policy, a bootstrap interval
+// over seeds).
+#include "report_site.h"
+
+#include <algorithm>
+#include <cmath>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include "plots.h"
+#include "records.h"
+
+namespace priorlab {
+namespace fs = std::filesystem;
+
+namespace {
+
+const std::vector<std::pair<std::string, std::string>> kTasks = {
+    {"left_turn_aggressive", "Left turn (A)"}, {"left_turn_conservative", "Left turn (C)"}, {"roundabout", "Roundabout"}};
+
+struct TableSpec {
+  std::string key, title, figure;
+  std::vector<std::pair<std::string, std::string>> rows;  // paper_row, printed name
+};
+const std::vector<TableSpec>& table_specs() {
+  static const std::vector<TableSpec> specs = {
+      {"table2_success_rate_percent", "Table 2: testing success rate (%)", "Fig. 4",
+       {{"bc", "BC"}, {"gail", "GAIL"}, {"ppo", "PPO"}, {"sac", "SAC"}, {"policy_constraint", "Ours (policy constraint)"},
+        {"value_penalty", "Ours (value penalty)"}}},
+      {"table4_prior_uncertainty_success_percent", "Table 4: testing success rate (%) by the prior's uncertainty",
+       "Fig. 6",
+       {{"fixed_sigma", "Fixed uncertainty"}, {"gaussian", "Policy uncertainty"}, {"ensemble", "Policy+model uncertainty"}}},
+      {"table5_demo_count_success_percent", "Table 5: testing success rate (%) by the number of demonstrations",
+       "Fig. 7", {{"10", "Sample size = 10"}, {"20", "Sample size = 20"}, {"40", "Sample size = 40"}}}};
+  return specs;
+}
+
+std::string fmt(double v, int decimals) {
+  if (std::isnan(v)) return "–";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
+  return buf;
+}
+
+double json_number(const json& v) { return v.is_number() ? v.get<double>() : std::nan(""); }
+
+long parse_time(const std::string& iso) {
+  std::tm tm{};
+  if (iso.size() < 19 || !strptime(iso.c_str(), "%Y-%m-%dT%H:%M:%S", &tm)) return -1;
+  return static_cast<long>(timegm(&tm));
+}
+
+// CPU-seconds of a provenance's stages: wall time times the threads each ran with.
+double cpu_seconds(const json& provenance) {
+  double total = 0;
+  auto text = [](const json& st, const char* key) {
+    return st.contains(key) && st[key].is_string() ? st[key].get<std::string>() : std::string();
+  };
+  const json stages = provenance.value("stages", json::object());  // items() of a temporary would dangle
+  for (const auto& [kind, st] : stages.items()) {
+    long a = parse_time(text(st, "started")), b = parse_time(text(st, "ended"));
+    int threads = st.contains("threads") && st["threads"].is_number_integer() ? st["threads"].get<int>() : 1;
+    if (a >= 0 && b >= a) total += static_cast<double>(b - a) * std::max(1, threads);
+  }
+  return total;
+}
+
+// What the site needs of a run beyond its RunRecord.
+struct RunInfo {
+  const RunRecord* record = nullptr;
+  double train_score = std::nan("");  // best.json's score, else the last 20 training returns' mean
+  long best_step = -1;
+  int successes = 0, episodes = 0;
+  bool evaluated = false;
+  double success_percent = std::nan("");
+  std::vector<double> durations;  // of successful test episodes
+  json provenance;
+};
+
+RunInfo info_of(const RunRecord& r) {
+  RunInfo info;
+  info.record = &r;
+  std::error_code ec;
+  for (const fs::path& f : {fs::path(r.dir) / "best.json", fs::path(r.dir) / "best" / "best.json"})
+    if (fs::exists(f, ec)) {
+      json best = read_json_file(f.string());
+      info.train_score = json_number(best.value("score", json()));
+      info.best_step = best.value("step", -1L);
+      break;
+    }
+  if (std::isnan(info.train_score)) {
+    auto points = metrics_points(r.dir, false);
+    if (!points.empty()) {
+      double sum = 0;
+      std::size_t n = std::min<std::size_t>(20, points.size());
+      for (std::size_t i = points.size() - n; i < points.size(); ++i) sum += points[i].second;
+      info.train_score = sum / static_cast<double>(n);
+    }
+  }
+  if (r.eval.contains("aggregate")) {
+    info.evaluated = true;
+    const json episodes = r.eval.value("episodes", json::array());
+    for (const auto& e : episodes)
+      if (e.value("success", false)) info.durations.push_back(e.value("duration_s", 0.0));
+    info.episodes = r.eval["aggregate"].value("episodes", static_cast<int>(episodes.size()));
+    info.successes = r.eval["aggregate"].value("successes", static_cast<int>(info.durations.size()));
+    info.success_percent = 100.0 * r.eval["aggregate"].value("success_rate", 0.0);
+  }
+  if (fs::exists(fs::path(r.dir) / "provenance.json", ec)) info.provenance = read_json_file((fs::path(r.dir) / "provenance.json").string());
+  return info;
+}
+
+// The paper's protocol: of the evaluated runs, the one whose training score is best (never a
+// test number); ties to the lower seed.
+const RunInfo* protocol_run(const std::vector<const RunInfo*>& runs) {
+  const RunInfo* best = nullptr;
+  for (const RunInfo* r : runs) {
+    if (!r->evaluated) continue;
+    double s = std::isnan(r->train_score) ? -INFINITY : r->train_score;
+    double b = best ? (std::isnan(best->train_score) ? -INFINITY : best->train_score) : 0;
+    if (!best || s > b || (s == b && r->record->seed < best->record->seed)) best = r;
+  }
+  return best;
+}
+
+double mean(const std::vector<double>& v) {
+  if (v.empty()) return std::nan("");
+  double s = 0;
+  for (double x : v) s += x;
+  return s / static_cast<double>(v.size());
+}
+
+struct Cell {
+  std::vector<const RunInfo*> runs;
+};
+using Cells = std::map<std::tuple<std::string, std::string, std::string>, Cell>;  // table, row, task
+
+json cell_json(const Cell& cell, const json& paper, const std::string& table, const std::string& row,
+               const std::string& task) {
+  json out = {{"table", table}, {"row", row}, {"task", task}, {"runs", cell.runs.size()}};
+  std::vector<double> per_seed, durations;
+  std::vector<int> seeds;
+  for (const RunInfo* r : cell.runs) {
+    if (!r->evaluated) continue;
+    per_seed.push_back(r->success_percent);
+    seeds.push_back(r->record->seed);
+    durations.insert(durations.end(), r->durations.begin(), r->durations.end());
+  }
+  out["seeds"] = seeds;
+  out["success_per_seed"] = per_seed;
+  out["seeds_mean"] = per_seed.empty() ? json(nullptr) : json(mean(per_seed));
+  if (!per_seed.empty()) {
+    auto ci = stratified_bootstrap_ci({per_seed});
+    out["seeds_ci95"] = {ci.first, ci.second};
+  }
+  out["seeds_duration_mean_s"] = durations.empty() ? json(nullptr) : json(mean(durations));
+  out["seeds_duration_sd_s"] = durations.size() < 2 ? json(nullptr) : json(sample_sd(durations));
+  if (const RunInfo* best = protocol_run(cell.runs)) {
+    auto w = wilson_interval(best->successes, best->episodes);
+    out["protocol"] = {{"seed", best->record->seed},
+                       {"run", fs::path(best->record->dir).filename().string()},
+                       {"train_score", std::isnan(best->train_score) ? json(nullptr) : json(best->train_score)},
+                       {"policy", best->record->eval.value("policy", std::string("final"))},
+                       {"policy_step", best->record->eval.value("policy_step", 0L)},
+                       {"successes", best->successes},
+                       {"episodes", best->episodes},
+                       {"success", 100.0 * best->successes / std::max(1, best->episodes)},
+                       {"wilson95", {100.0 * w.first, 100.0 * w.second}},
+                       {"duration_mean_s", best->durations.empty() ? json(nullptr) : json(mean(best->durations))},
+                       {"duration_sd_s", best->durations.size() < 2 ? json(nullptr) : json(sample_sd(best->durations))}};
+  }
+  const json* p = nullptr;
+  if (paper.contains(table) && paper[table].contains(row) && paper[table][row].contains(task)) p = &paper[table][row][task];
+  out["paper"] = p ? *p : json(nullptr);
+  if (table == "table2_success_rate_percent" && paper.contains("table3_duration_seconds_mean_sd") &&
+      paper["table3_duration_seconds_mean_sd"].contains(row))
+    out["paper_duration_s"] = paper["table3_duration_seconds_mean_sd"][row].value(task, json(nullptr));
+  return out;
+}
+
+std::string success_cell(const json& c) {
+  std::string s;
+  if (c.contains("protocol")) {
+    const json& p = c["protocol"];
+    s += fmt(p["success"].get<double>(), 0) + " [" + fmt(p["wilson95"][0].get<double>(), 0) + ", " +
+         fmt(p["wilson95"][1].get<double>(), 0) + "]";
+  } else {
+    s += "–";
+  }
+  s += " · ";
+  if (!c["seeds_mean"].is_null())
+    s += fmt(c["seeds_mean"].get<double>(), 1) + " [" + fmt(c["seeds_ci95"][0].get<double>(), 1) + ", " +
+         fmt(c["seeds_ci95"][1].get<double>(), 1) + "] n=" + std::to_string(c["success_per_seed"].size());
+  else
+    s += "–";
+  s += " · **" + (c["paper"].is_number() ? fmt(c["paper"].get<double>(), 0) : std::string("–")) + "**";
+  return s;
+}
+
+std::string duration_cell(const json& c) {
+  auto pm = [](const json& m, const json& sd) {
+    if (m.is_null()) return std::string("–");
+    return fmt(m.get<double>(), 2) + " ± " + (sd.is_null() ? std::string("–") : fmt(sd.get<double>(), 2));
+  };
+  std::string s = c.contains("protocol") ? pm(c["protocol"]["duration_mean_s"], c["protocol"]["duration_sd_s"]) : "–";
+  s += " · " + pm(c["seeds_duration_mean_s"], c["seeds_duration_sd_s"]);
+  const json pd = c.value("paper_duration_s", json(nullptr));
+  s += " · **" + (pd.is_array() ? pm(pd[0], pd[1]) : std::string("–")) + "**";
+  return s;
+}
+
+// Fig. 5: speed, acceleration and curvature of one successful test episode, three rows.
+std::vector<std::string> write_dynamics_figure(const std::string& base, const std::string& title, const json& episode,
+                                               double step_seconds) {
+  const json& d = episode["dynamics"];
+  std::ofstream data(base + ".dat");
+  const std::size_t n = d["speed"].size();
+  for (std::size_t i = 0; i < n; ++i)
+    data << format_number(static_cast<double>(i + 1) * step_seconds) << " " << format_number(d["speed"][i].get<double>())
+         << " " << format_number(d["accel"][i].get<double>()) << " " << format_number(d["curvature"][i].get<double>())
+         << "\n";
+  data.close();
+  std::ofstream gp(base + ".gp");
+  for (const char* terminal : {"png", "svg"}) {
+    gp << (std::string(terminal) == "png" ? "set terminal pngcairo" : "set terminal svg")
+       << " size 700,760 font 'sans,11'\nset output '" << base << "." << terminal << "'\n"
+       << "set multiplot layout 3,1 title " << gp_quote(title) << "\nset grid\nset xlabel 'time (s)'\n";
+    const char* columns[] = {"2", "3", "4"};
+    const char* labels[] = {"speed (m/s)", "acceleration (m/s^2)", "curvature (1/m)"};
+    const char* colours[] = {"#1f77b4", "#d62728", "#2ca02c"};
+    for (int k = 0; k < 3; ++k)
+      gp << "set ylabel '" << labels[k] << "'\nplot '" << base << ".dat' using 1:" << columns[k]
+         << " with lines lw 2 lc rgb '" << colours[k] << "' notitle\n";
+    gp << "unset multiplot\n";
+  }
+  gp.close();
+  run_gnuplot(base + ".gp", base);
+  return {base + ".png", base + ".svg"};
+}
+
+// The rule for the paper's claims, fixed before the runs: "A > B" is supported when A's 95%
+// interval lies wholly above B's, contradicted when wholly below, inconclusive otherwise; "A >= B"
+// (the paper: "perform equally well") is contradicted only when A's lies wholly below B's.
+std::string verdict(std::pair<double, double> a, std::pair<double, double> b, bool or_equal) {
+  if (std::isnan(a.first) || std::isnan(b.first)) return "not run";
+  if (a.second < b.first) return "**contradicted**";
+  if (or_equal) return "supported (not contradicted)";
+  if (a.first > b.second) return "**supported**";
+  return "inconclusive";
+}
+
+std::string interval(double lo, double hi, int decimals) {
+  return "[" + fmt(lo, decimals) + ", " + (std::isinf(hi) ? std::string("not reached") : fmt(hi, decimals)) + "]";
+}
+
+}  // namespace
+
+std::string results_site_appendix() {
+  return R"(## How this page is made
+
+Runs live outside the checkout (a reproduction's folders hold checkpoints, replay and
+demonstrations: hundreds of MB per run) and resume from their checkpoints; what they measured is
+kept in git, in the results ledger `results/paper/` (docs/run_folder.md, "The results ledger"):
+
+```
+# from a fixed commit's build (a worktree outside the checkout), in the background:
+nice priorlab run experiments/paper/main_left_turn_aggressive.json --out /work/runs/paper --jobs 1
+# as runs finish (any build): record them, commit the ledger
+priorlab ledger add /work/runs/paper results/paper && git add results/paper
+# regenerate this page
+priorlab report results/paper --site docs/results
+```
+
+`plan` and `run` treat a run recorded in the ledger as done (the paper manifests name it), so a
+new machine starts from the repository alone and runs only what is missing; the demonstrations
+and priors it regenerates are checked against the SHA-256 the ledger recorded. The paper
+manifests share one output folder and one ledger: SAC and PPO, which do not depend on the
+demonstrator, are one run for both left turns and appear in both columns; BC is one policy per
+task.
+)";
+}
+
+json write_results_site(const std::vector<RunRecord>& records, const json& paper, const SiteOptions& options) {
+  fs::create_directories(fs::path(options.dir) / "figures");
+  std::vector<RunInfo> infos;
+  infos.reserve(records.size());
+  for (const auto& r : records) infos.push_back(info_of(r));
+  Cells cells;
+  for (const auto& info : infos)
+    cells[{info.record->paper_table, info.record->paper_row, info.record->paper_task}].runs.push_back(&info);
+
+  json site = {{"tables", json::object()}, {"figures", json::array()}};
+  std::ostringstream md;
+  md << "# Results\n\n"
+     << "Generated by `" << options.command << "` from the results ledger; do not edit by hand. "
+     << "The ledger and the workflow that fills it are described at the end of this page.\n\n";
+
+  // Budget, seeds, machines, CPU-hours.
+  std::set<std::string> hosts, commits;
+  std::set<long> budgets;
+  std::set<std::string> distinct_dirs;
+  double cpu = 0;
+  for (const auto& info : infos) {
+    if (!distinct_dirs.insert(fs::weakly_canonical(info.record->dir).string()).second) continue;
+    long steps = info.record->config.value("train", json::object()).value("steps", 0L);
+    if (steps > 1) budgets.insert(steps);  // BC trains no steps
+    if (info.provenance.is_object()) {
+      std::string host = info.provenance.value("host", std::string());
+      if (info.provenance.contains("machine"))
+        host += " (" + info.provenance["machine"].value("cpu", std::string()) + ", " +
+                std::to_string(info.provenance["machine"].value("cores", 0)) + " cores)";
+      hosts.insert(host);
+      commits.insert(info.provenance.value("git", json::object()).value("commit", std::string()).substr(0, 10));
+      cpu += cpu_seconds(info.provenance);
+    }
+  }
+  for (const auto& dir : options.stage_record_dirs) {
+    std::error_code ec;
+    if (!fs::is_directory(dir, ec)) continue;
+    for (const auto& e : fs::directory_iterator(dir)) {
+      fs::path rec = e.path() / "record.json";
+      if (fs::exists(rec, ec)) cpu += cpu_seconds(read_json_file(rec.string()).value("provenance", json::object()));
+    }
+  }
+  auto join = [](const auto& set) {
+    std::string s;
+    for (const auto& x : set) s += (s.empty() ? "" : ", ") + std::string(x);
+    return s;
+  };
+  std::set<std::string> budget_text;
+  for (long b : budgets) budget_text.insert(std::to_string(b));
+  md << "**" << distinct_dirs.size() << " runs** (" << infos.size() << " table entries: a run two manifests share is "
+     << "counted in each); training budget " << join(budget_text) << " environment steps per run; machines: "
+     << join(hosts) << "; built from commit(s) " << join(commits) << "; **" << fmt(cpu / 3600.0, 1)
+     << " CPU-hours** (stage wall time x threads, demonstrations and priors included).\n\n";
+  site["runs"] = distinct_dirs.size();
+  site["cpu_hours"] = cpu / 3600.0;
+
+  md << "How to read a cell: **paper protocol** (the policy with the best training return of the run with the best "
+        "training score, tested on the 50 test flows; its success rate with a Wilson 95% interval) · **robust** "
+        "(every seed's best-return policy tested; the mean over seeds with a 95% bootstrap interval, n seeds) · "
+        "**the paper's number** in bold. The paper tested one policy per method and task, so its number is "
+        "comparable with the first figure; the second says how much that figure depends on the seed.\n\n";
+
+  for (const auto& spec : table_specs()) {
+    bool any = false;
+    for (const auto& [key, cell] : cells) any = any || std::get<0>(key) == spec.key;
+    if (!any) continue;
+    md << "## " << spec.title << "\n\n| method |";
+    for (const auto& t : kTasks) md << " " << t.second << " |";
+    md << "\n|---|";
+    for (std::size_t i = 0; i < kTasks.size(); ++i) md << "---|";
+    md << "\n";
+    json table = json::array();
+    for (const auto& [row, name] : spec.rows) {
+      md << "| " << name << " |";
+      for (const auto& [task, tname] : kTasks) {
+        auto it = cells.find({spec.key, row, task});
+        if (it == cells.end()) {
+          const json* p = nullptr;
+          if (paper.contains(spec.key) && paper[spec.key].contains(row) && paper[spec.key][row].contains(task))
+            p = &paper[spec.key][row][task];
+          md << " not run · **" << (p && p->is_number() ? fmt(p->get<double>(), 0) : "–") << "** |";
+          continue;
+        }
+        json c = cell_json(it->second, paper, spec.key, row, task);
+        table.push_back(c);
+        md << " " << success_cell(c) << " |";
+      }
+      md << "\n";
+    }
+    site["tables"][spec.key] = table;
+    md << "\n";
+    if (spec.key == "table2_success_rate_percent") {
+      md << "## Table 3: duration of the successful test episodes (s)\n\n"
+         << "Mean ± sd over the successful test episodes: of the paper-protocol policy · of every seed's policy · "
+            "**the paper's**.\n\n| method |";
+      for (const auto& t : kTasks) md << " " << t.second << " |";
+      md << "\n|---|---|---|---|\n";
+      for (const auto& [row, name] : spec.rows) {
+        md << "| " << name << " |";
+        for (const auto& [task, tname] : kTasks) {
+          auto it = cells.find({spec.key, row, task});
+          md << " " << (it == cells.end() ? std::string("not run") : duration_cell(cell_json(it->second, paper, spec.key, row, task)))
+             << " |";
+        }
+        md << "\n";
+      }
+      md << "\n";
+    }
+
+    // The learning curves of this table: one panel per task.
+    std::vector<CurvePanel> panels;
+    double budget = budgets.empty() ? 0 : static_cast<double>(*budgets.rbegin());
+    for (const auto& [task, tname] : kTasks) {
+      CurvePanel panel{tname, "success rate (last 20 episodes)", true, false, {}, budget};
+      for (const auto& [row, name] : spec.rows) {
+        auto it = cells.find({spec.key, row, task});
+        if (it == cells.end()) continue;
+        for (const RunInfo* r : it->second.runs) {
+          auto points = metrics_points(r->record->dir, true);
+          if (!points.empty() && r->record->config.value("train", json::object()).value("steps", 0) > 1)
+            panel.by_method[r->record->method].push_back(points);
+        }
+      }
+      panels.push_back(panel);
+    }
+    std::string figure = spec.figure == "Fig. 4" ? "fig4_learning_curves" : spec.figure == "Fig. 6" ? "fig6_prior_uncertainty" : "fig7_demo_count";
+    auto files = write_curve_panels((fs::path(options.dir) / "figures" / figure).string(), panels, options.smooth_steps);
+    if (!files.empty()) {
+      md << "### " << spec.figure << ": learning curves\n\n![" << spec.figure << "](figures/" << figure << ".png)\n\n"
+         << "Success over the last 20 training episodes, EMA over " << fmt(options.smooth_steps, 0)
+         << " steps, mean over seeds with a 95% bootstrap band (runs resampled).\n\n";
+      site["figures"].push_back("figures/" + figure + ".png");
+    }
+  }
+
+  // Fig. 5: vehicle dynamics of one successful test episode of the paper-protocol policy.
+  struct Panel {
+    std::string letter, method, task, caption;
+  };
+  const std::vector<Panel> fig5 = {
+      {"a", "value_penalty", "left_turn_aggressive", "value penalty, aggressive expert, left turn"},
+      {"b", "value_penalty", "left_turn_conservative", "value penalty, conservative expert, left turn"},
+      {"c", "sac", "left_turn_aggressive", "SAC, left turn"},
+      {"d", "value_penalty", "roundabout", "value penalty, roundabout"},
+      {"e", "sac", "roundabout", "SAC, roundabout"}};
+  md << "## Fig. 5: vehicle dynamics\n\nSpeed, acceleration and curvature over one successful test episode (the first) "
+        "of the paper-protocol policy.\n\n";
+  for (const auto& panel : fig5) {
+    auto it = cells.find({"table2_success_rate_percent", panel.method, panel.task});
+    const RunInfo* best = it == cells.end() ? nullptr : protocol_run(it->second.runs);
+    const json* episode = nullptr;
+    if (best)
+      for (const auto& e : best->record->eval["episodes"])
+        if (e.value("success", false) && e.contains("dynamics")) {
+          episode = &e;
+          break;
+        }
+    if (!episode) {
+      md << "- (" << panel.letter << ") " << panel.caption << ": "
+         << (best ? "no successful test episode with dynamics" : "not run") << "\n";
+      continue;
+    }
+    std::string base = (fs::path(options.dir) / "figures" / ("fig5" + panel.letter + "_dynamics")).string();
+    write_dynamics_figure(base, "(" + panel.letter + ") " + panel.caption + ", seed " + std::to_string(best->record->seed) +
+                                    ", test flow " + std::to_string(episode->value("flow", -1)),
+                          *episode, best->record->eval.value("step_seconds", 0.1));
+    md << "- (" << panel.letter << ") " << panel.caption << " (seed " << best->record->seed << ", test flow "
+       << episode->value("flow", -1) << ", " << fmt(episode->value("duration_s", 0.0), 1) << " s): ![fig5"
+       << panel.letter << "](figures/fig5" << panel.letter << "_dynamics.png)\n";
+    site["figures"].push_back("figures/fig5" + panel.letter + "_dynamics.png");
+  }
+  md << "\n";
+
+  // The headline claim: the share of SAC's steps ours needs to reach SAC's final training success.
+  md << "## Sample efficiency against SAC\n\nSAC's final training success is its mean curve (as drawn in Fig. 4) at the "
+        "last step; the number is the first step at which ours' mean curve reaches it, as a fraction of SAC's steps, "
+        "with a 95% bootstrap interval (runs of both resampled). The paper: about 30% in the left turn; \"60% better\" "
+        "in the roundabout.\n\n| task | ours | SAC's final success | first step ours reaches it | fraction of SAC's steps | 95% CI |\n"
+        "|---|---|---:|---:|---:|---|\n";
+  json efficiency = json::array();
+  for (const auto& [task, tname] : kTasks) {
+    auto sac_it = cells.find({"table2_success_rate_percent", "sac", task});
+    if (sac_it == cells.end()) continue;
+    double budget = 0;
+    for (const RunInfo* r : sac_it->second.runs)
+      budget = std::max(budget, static_cast<double>(r->record->config.value("train", json::object()).value("steps", 0L)));
+    if (budget <= 0) continue;
+    const int n = 501;
+    std::vector<double> grid(n);
+    for (int i = 0; i < n; ++i) grid[i] = budget * i / (n - 1);
+    auto curves_of = [&](const Cell& cell) {
+      std::vector<std::vector<double>> out;
+      for (const RunInfo* r : cell.runs) {
+        auto points = metrics_points(r->record->dir, true);
+        if (!points.empty()) out.push_back(ema_smooth(grid, curve_on_grid(points, grid), options.smooth_steps));
+      }
+      return out;
+    };
+    auto sac = curves_of(sac_it->second);
+    for (const char* ours : {"value_penalty", "policy_constraint"}) {
+      auto it = cells.find({"table2_success_rate_percent", ours, task});
+      if (it == cells.end() || sac.empty()) continue;
+      SampleEfficiency e = sample_efficiency(grid, sac, curves_of(it->second), options.resamples);
+      md << "| " << tname << " | " << ours << " | " << fmt(e.target, 2) << " | "
+         << (e.reached ? fmt(e.step, 0) : std::string("never (within the budget)")) << " | "
+         << (e.reached ? fmt(100 * e.fraction, 0) + "%" : std::string("–")) << " | "
+         << (std::isinf(e.low) ? std::string("not reached") : interval(100 * e.low, 100 * e.high, 0) + " %")
+         << (e.reached_share < 1 ? " (reached in " + fmt(100 * e.reached_share, 0) + "% of resamples)" : std::string())
+         << " |\n";
+      efficiency.push_back({{"task", task}, {"ours", ours}, {"sac_final", e.target}, {"reached", e.reached},
+                            {"step", e.reached ? json(e.step) : json(nullptr)},
+                            {"fraction", e.reached ? json(e.fraction) : json(nullptr)},
+                            {"ci95", {std::isinf(e.low) ? json(nullptr) : json(e.low), std::isinf(e.high) ? json(nullptr) : json(e.high)}},
+                            {"reached_share", e.reached_share}});
+    }
+  }
+  site["sample_efficiency"] = efficiency;
+  md << "\n";
+
+  // rliable's aggregates over the tasks of Table 2: probability of improvement and IQM.
+  std::map<std::string, std::vector<std::vector<double>>> by_method;
+  for (const auto& [row, name] : table_specs()[0].rows)
+    for (const auto& [task, tname] : kTasks) {
+      auto it = cells.find({"table2_success_rate_percent", row, task});
+      std::vector<double> scores;
+      if (it != cells.end())
+        for (const RunInfo* r : it->second.runs)
+          if (r->evaluated) scores.push_back(r->success_percent);
+      by_method[row].push_back(scores);
+    }
+  md << "## Probability of improvement and IQM\n\nOver the tasks each pair has runs on, from every seed's test success "
+        "(rliable's definitions; 95% stratified-bootstrap intervals, runs resampled within each task).\n\n"
+        "| ours | baseline | P(ours > baseline) | 95% CI |\n|---|---|---:|---|\n";
+  json poi = json::array();
+  for (const char* ours : {"value_penalty", "policy_constraint"})
+    for (const char* base : {"sac", "ppo", "gail", "bc"}) {
+      double p = probability_of_improvement(by_method[ours], by_method[base]);
+      if (std::isnan(p)) continue;
+      auto ci = probability_of_improvement_ci(by_method[ours], by_method[base], options.resamples);
+      md << "| " << ours << " | " << base << " | " << fmt(p, 2) << " | " << interval(ci.first, ci.second, 2) << " |\n";
+      poi.push_back({{"ours", ours}, {"baseline", base}, {"probability", p}, {"ci95", {ci.first, ci.second}}});
+    }
+  md << "\n| method | tasks | IQM of test success (%) | 95% CI |\n|---|---:|---:|---|\n";
+  json iqm = json::array();
+  for (const auto& [row, name] : table_specs()[0].rows) {
+    std::vector<double> pooled;
+    int tasks = 0;
+    for (const auto& s : by_method[row]) {
+      pooled.insert(pooled.end(), s.begin(), s.end());
+      tasks += !s.empty();
+    }
+    if (pooled.empty()) continue;
+    auto ci = interquartile_mean_ci(by_method[row], options.resamples);
+    double value = interquartile_mean(pooled);
+    md << "| " << name << " | " << tasks << " | " << fmt(value, 1) << " | " << interval(ci.first, ci.second, 1) << " |\n";
+    iqm.push_back({{"method", row}, {"tasks", tasks}, {"iqm", value}, {"ci95", {ci.first, ci.second}}});
+  }
+  site["probability_of_improvement"] = poi;
+  site["iqm"] = iqm;
+  md << "\n";
+
+  // The paper's claims, judged by the rule above from the numbers on this page.
+  md << "## The paper's claims against these runs\n\n"
+     << "Rule (fixed before the runs): \"A > B\" is **supported** when A's 95% interval lies wholly above B's, "
+        "**contradicted** when wholly below, inconclusive otherwise; \"A >= B\" is contradicted only when A's lies "
+        "wholly below. Success: the robust intervals (bootstrap over seeds) and, beside, the paper protocol's "
+        "(Wilson, the best run's 50 test episodes). Durations: bootstrap over the seeds' mean durations.\n\n"
+     << "| claim | task | A | B | verdict (seeds) | verdict (paper protocol) |\n|---|---|---|---|---|---|\n";
+  json claims = json::array();
+  auto cell_of = [&](const std::string& row, const std::string& task) -> json {
+    auto it = cells.find({"table2_success_rate_percent", row, task});
+    return it == cells.end() ? json(nullptr) : cell_json(it->second, paper, "table2_success_rate_percent", row, task);
+  };
+  auto seeds_ci = [](const json& c) {
+    if (c.is_null() || !c.contains("seeds_ci95")) return std::pair<double, double>{std::nan(""), std::nan("")};
+    return std::pair<double, double>{c["seeds_ci95"][0].get<double>(), c["seeds_ci95"][1].get<double>()};
+  };
+  auto protocol_ci = [](const json& c) {
+    if (c.is_null() || !c.contains("protocol")) return std::pair<double, double>{std::nan(""), std::nan("")};
+    return std::pair<double, double>{c["protocol"]["wilson95"][0].get<double>(), c["protocol"]["wilson95"][1].get<double>()};
+  };
+  const std::vector<std::tuple<std::string, std::string, bool>> order = {
+      {"value_penalty", "policy_constraint", true}, {"policy_constraint", "sac", false}, {"sac", "bc", false},
+      {"bc", "ppo", false}, {"ppo", "gail", false}};
+  for (const auto& [task, tname] : kTasks)
+    for (const auto& [a, b, or_equal] : order) {
+      json ca = cell_of(a, task), cb = cell_of(b, task);
+      if (ca.is_null() && cb.is_null()) continue;
+      std::string v1 = verdict(seeds_ci(ca), seeds_ci(cb), or_equal), v2 = verdict(protocol_ci(ca), protocol_ci(cb), or_equal);
+      auto show = [&](const std::string& m, std::pair<double, double> ci) {
+        return m + " " + (std::isnan(ci.first) ? std::string("not run") : interval(ci.first, ci.second, 1));
+      };
+      md << "| test success " << a << (or_equal ? " >= " : " > ") << b << " | " << tname << " | "
+         << show(a, seeds_ci(ca)) << " | " << show(b, seeds_ci(cb)) << " | " << v1 << " | " << v2 << " |\n";
+      claims.push_back({{"claim", a + (or_equal ? " >= " : " > ") + b}, {"task", task}, {"verdict_seeds", v1}, {"verdict_protocol", v2}});
+    }
+  // SAC's successful episodes are shorter than ours' (Table 3).
+  for (const auto& [task, tname] : kTasks) {
+    auto seed_durations = [&](const std::string& row) {
+      std::vector<double> v;
+      auto it = cells.find({"table2_success_rate_percent", row, task});
+      if (it != cells.end())
+        for (const RunInfo* r : it->second.runs)
+          if (!r->durations.empty()) v.push_back(mean(r->durations));
+      return v;
+    };
+    auto sac = seed_durations("sac"), vp = seed_durations("value_penalty");
+    if (sac.empty() && vp.empty()) continue;
+    auto ci_of = [](const std::vector<double>& v) {
+      return v.empty() ? std::pair<double, double>{std::nan(""), std::nan("")} : stratified_bootstrap_ci({v});
+    };
+    // "SAC shorter" is "value penalty's duration > SAC's".
+    std::string v = verdict(ci_of(vp), ci_of(sac), false);
+    md << "| successful episodes: value_penalty's longer than SAC's (Table 3) | " << tname << " | value_penalty "
+       << (vp.empty() ? std::string("not run") : interval(ci_of(vp).first, ci_of(vp).second, 2) + " s") << " | sac "
+       << (sac.empty() ? std::string("not run") : interval(ci_of(sac).first, ci_of(sac).second, 2) + " s") << " | " << v
+       << " | – |\n";
+    claims.push_back({{"claim", "duration value_penalty > sac"}, {"task", task}, {"verdict_seeds", v}});
+  }
+  for (const auto& e : efficiency) {
+    // Supported when ours reaches SAC's final success in fewer steps in 97.5% of resamples.
+    std::string v = e["ci95"][1].is_number() && e["ci95"][1].get<double>() < 1.0 ? "**supported**"
+                     : e["ci95"][0].is_null()                                     ? "**contradicted**"
+                                                                                  : "inconclusive";
+    std::string task = e["task"];
+    md << "| " << e["ours"].get<std::string>() << " reaches SAC's final training success in fewer steps (paper: ~30% "
+       << "left turn) | " << task << " | fraction " << (e["reached"].get<bool>() ? fmt(100 * e["fraction"].get<double>(), 0) + "%" : std::string("never"))
+       << " | – | " << v << " | – |\n";
+    claims.push_back({{"claim", e["ours"].get<std::string>() + " sample efficiency"}, {"task", task}, {"verdict_seeds", v}});
+  }
+  site["claims"] = claims;
+  md << "\n";
+
+  // Training diagnostics of Table 2's runs: KL to the prior and the multiplier / temperature.
+  std::vector<CurvePanel> kl, multiplier;
+  for (const auto& [task, tname] : kTasks) {
+    CurvePanel k{tname + ": KL(agent || prior)", "KL (batch mean)", false, true, {}, 0};
+    CurvePanel m{tname + ": lambda / temperature", "lambda (PC), temperature (SAC)", false, true, {}, 0};
+    for (const auto& [row, name] : table_specs()[0].rows) {
+      auto it = cells.find({"table2_success_rate_percent", row, task});
+      if (it == cells.end()) continue;
+      for (const RunInfo* r : it->second.runs) {
+        auto kv = updates_column(r->record->dir, "kl");
+        if (!kv.empty()) k.by_method[row].push_back(kv);
+        auto mv = updates_column(r->record->dir, "lambda");
+        if (mv.empty()) mv = updates_column(r->record->dir, "temperature");
+        if (!mv.empty()) m.by_method[row].push_back(mv);
+      }
+    }
+    kl.push_back(k);
+    multiplier.push_back(m);
+  }
+  md << "## Training diagnostics\n\n";
+  for (auto& [name, panels, caption] :
+       std::vector<std::tuple<std::string, std::vector<CurvePanel>, std::string>>{
+           {"diagnostics_kl", kl, "KL divergence of the agent's policy from the expert prior on its training batches"},
+           {"diagnostics_multiplier", multiplier,
+            "the policy constraint's Lagrange multiplier lambda and SAC's entropy temperature"}}) {
+    auto files = write_curve_panels((fs::path(options.dir) / "figures" / name).string(), panels, options.smooth_steps);
+    if (files.empty()) {
+      md << "- " << caption << ": no runs report it yet\n";
+      continue;
+    }
+    md << caption << " (updates.csv, averaged every 100 updates; EMA and band as in Fig. 4):\n\n![" << name
+       << "](figures/" << name << ".png)\n\n";
+    site["figures"].push_back("figures/" + name + ".png");
+  }
+  md << options.appendix;
+  write_text_file((fs::path(options.dir) / "README.md").string(), md.str());
+  write_json_file((fs::path(options.dir) / "results.json").string(), site);
+  return site;
+}
+
+}  // namespace priorlab
