@@ -611,9 +611,11 @@ json write_results_site(const std::vector<RunRecord>& records, const json& paper
     std::string v = e["ci95"][1].is_number() && e["ci95"][1].get<double>() < 1.0 ? "**supported**"
                      : e["ci95"][0].is_null()                                     ? "**contradicted**"
                                                                                   : "inconclusive";
-    std::string task = e["task"];
+    std::string task = e["task"], tname = task;
+    for (const auto& t : kTasks)
+      if (t.first == task) tname = t.second;
     md << "| " << e["ours"].get<std::string>() << " reaches SAC's final training success in fewer steps (paper: ~30% "
-       << "left turn) | " << task << " | fraction " << (e["reached"].get<bool>() ? fmt(100 * e["fraction"].get<double>(), 0) + "%" : std::string("never"))
+       << "left turn) | " << tname << " | fraction " << (e["reached"].get<bool>() ? fmt(100 * e["fraction"].get<double>(), 0) + "%" : std::string("never"))
        << " | – | " << v << " | – |\n";
     claims.push_back({{"claim", e["ours"].get<std::string>() + " sample efficiency"}, {"task", task}, {"verdict_seeds", v}});
   }
