@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <fstream>
 #include <map>
+#include <sstream>
 #include <set>
 
 #include "records.h"
@@ -45,6 +47,38 @@ void copy_if_there(const fs::path& from, const fs::path& to) {
   if (fs::exists(from, ec)) fs::copy_file(from, to, fs::copy_options::overwrite_existing);
 }
 
+// Six significant digits: the ledger's diagnostics and dynamics feed figures, and the shortest
+// round-trip form of a double (up to 17 digits) would double a Table 2's ledger for nothing.
+std::string six_digits(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.6g", v);
+  return buf;
+}
+
+// updates.csv with its metric columns rounded (step, updates: integers, kept).
+void copy_updates_compact(const fs::path& from, const fs::path& to) {
+  std::error_code ec;
+  if (!fs::exists(from, ec)) return;
+  std::ifstream in(from);
+  std::ofstream out(to);
+  std::string line;
+  if (std::getline(in, line)) out << line << "\n";
+  while (std::getline(in, line)) {
+    std::stringstream ss(line);
+    std::string field, row;
+    for (int column = 0; std::getline(ss, field, ','); ++column) {
+      if (column >= 2 && !field.empty()) {
+        try {
+          field = six_digits(std::stod(field));
+        } catch (const std::exception&) {
+        }
+      }
+      row += (column ? "," : "") + field;
+    }
+    out << row << "\n";
+  }
+}
+
 // eval.json with per-step dynamics kept for the first successful episode only: the vehicle-
 // dynamics figure draws one, and fifty would make a Table 2 of 180 runs hundreds of MB.
 json compact_eval(json eval) {
@@ -53,6 +87,9 @@ json compact_eval(json eval) {
     if (!e.contains("dynamics")) continue;
     if (!kept && e.value("success", false)) {
       kept = true;
+      for (auto& [name, series] : e["dynamics"].items())
+        for (auto& v : series)
+          if (v.is_number_float()) v = std::stod(six_digits(v.get<double>()));
       continue;
     }
     e.erase("dynamics");
@@ -198,8 +235,8 @@ LedgerAddResult ledger_add(const std::string& out_dir, const std::string& ledger
         continue;
       }
       fs::create_directories(to);
-      for (const char* f : {"config.json", "provenance.json", "metrics.csv", "updates.csv"})
-        copy_if_there(dir / f, to / f);
+      for (const char* f : {"config.json", "provenance.json", "metrics.csv"}) copy_if_there(dir / f, to / f);
+      copy_updates_compact(dir / "updates.csv", to / "updates.csv");
       copy_if_there(dir / "best" / "best.json", to / "best.json");
       if (fs::exists(dir / "eval.json", ec))
         write_json_file((to / "eval.json").string(), compact_eval(read_json_file((dir / "eval.json").string())), -1);
