@@ -24,8 +24,15 @@ if(PRIORLAB_WERROR)
   add_compile_options(-Werror)
 endif()
 
-# Every plugin library lands here; the host searches it first.
-set(PRIORLAB_PLUGIN_DIR ${CMAKE_BINARY_DIR}/plugins)
+include(GNUInstallDirs)
+# The build tree is laid out as an install is (bin/, lib/priorlab/plugins/, share/priorlab/), so
+# that the binary finds its plugins and data relative to itself in both.
+set(PRIORLAB_PLUGIN_DIR ${CMAKE_BINARY_DIR}/lib/priorlab/plugins)
+set(PRIORLAB_SHARE_DIR ${CMAKE_BINARY_DIR}/share/priorlab)
+set(PRIORLAB_INSTALL_PLUGIN_DIR ${CMAKE_INSTALL_LIBDIR}/priorlab/plugins)
+set(PRIORLAB_INSTALL_SHARE_DIR ${CMAKE_INSTALL_DATADIR}/priorlab)
+# The paper's numbers, for reports beside ours.
+configure_file(docs/paper_results.json ${PRIORLAB_SHARE_DIR}/paper_results.json COPYONLY)
 set(PRIORLAB_TEST_PLUGIN_DIR ${CMAKE_BINARY_DIR}/test_plugins)
 
 include(cmake/priorlab.cmake)
@@ -39,3 +46,4 @@ enable_testing()
 add_subdirectory(framework)
 add_subdirectory(plugins)
 add_subdirectory(tests)
+include(cmake/install.cmake)

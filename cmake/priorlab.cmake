@@ -12,6 +12,7 @@ function(priorlab_add_plugin name)
     CXX_VISIBILITY_PRESET hidden
     VISIBILITY_INLINES_HIDDEN ON)
   add_dependencies(priorlab_plugins priorlab_${name})
+  install(TARGETS priorlab_${name} LIBRARY DESTINATION ${PRIORLAB_INSTALL_PLUGIN_DIR})
 endfunction()
 
 # priorlab_add_plugin_core(NAME SOURCES src... [LIBS libs...]): the plugin's components as a

@@ -6,8 +6,10 @@ find_package(Threads REQUIRED)
 
 # The headers a plugin includes: the ABI and the component interfaces. Header-only and light.
 add_library(priorlab_abi INTERFACE)
-target_include_directories(priorlab_abi INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(priorlab_abi INTERFACE $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+                                                  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(priorlab_abi INTERFACE nlohmann_json::nlohmann_json Boost::headers)
+set_target_properties(priorlab_abi PROPERTIES EXPORT_NAME sdk)
 
 add_custom_target(priorlab_plugins)
 
@@ -19,11 +21,13 @@ file(READ ${PRIORLAB_MANIFEST_SCHEMA} PRIORLAB_MANIFEST_SCHEMA_TEXT)
 configure_file(src/schemas_embedded.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/schemas_embedded.cpp @ONLY)
 
 # Demonstration files (HDF5), also linked into plugins that read them (priors, GAIL).
+# Its header is public (include/priorlab/demo_file.h); HDF5's headers stay its own.
 add_library(priorlab_demo_io STATIC src/demo_file.cpp src/json_util.cpp)
-target_include_directories(priorlab_demo_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src ${HDF5_INCLUDE_DIRS})
-target_link_libraries(priorlab_demo_io PUBLIC priorlab_abi ${HDF5_LIBRARIES})
-target_compile_definitions(priorlab_demo_io PUBLIC ${HDF5_DEFINITIONS})
-set_target_properties(priorlab_demo_io PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+target_include_directories(priorlab_demo_io PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src ${HDF5_INCLUDE_DIRS})
+target_link_libraries(priorlab_demo_io PUBLIC priorlab_abi PRIVATE ${HDF5_LIBRARIES})
+target_compile_definitions(priorlab_demo_io PRIVATE ${HDF5_DEFINITIONS})
+set_target_properties(priorlab_demo_io PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON
+                                                  EXPORT_NAME demo_io)
 
 add_library(priorlab_core STATIC
   ${CMAKE_CURRENT_BINARY_DIR}/schemas_embedded.cpp
@@ -57,6 +61,8 @@ target_link_libraries(priorlab_core PUBLIC priorlab_abi priorlab_demo_io Boost::
 target_compile_definitions(priorlab_core PUBLIC
   PRIORLAB_VERSION="${PROJECT_VERSION}"
   PRIORLAB_BUILD_PLUGIN_DIR="${PRIORLAB_PLUGIN_DIR}"
+  PRIORLAB_INSTALL_PLUGIN_DIR="${PRIORLAB_INSTALL_PLUGIN_DIR}"
+  PRIORLAB_INSTALL_SHARE_DIR="${PRIORLAB_INSTALL_SHARE_DIR}"
   PRIORLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   ${HDF5_DEFINITIONS})
 

@@ -24,3 +24,13 @@ endfunction()
 
 add_subdirectory(framework)
 add_subdirectory(plugins)
+
+# The installed SDK as a third party uses it: install, build tests/sdk against it, run a manifest
+# of its plugins through the installed binary (tests/sdk/run_sdk_test.sh).
+if(PRIORLAB_WITH_TORCH AND PRIORLAB_WITH_SUMO)
+  add_test(NAME Sdk.InstalledPriorlabBuildsAndRunsAnOutOfTreePlugin
+           COMMAND ${PROJECT_SOURCE_DIR}/tests/sdk/run_sdk_test.sh ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+  set_tests_properties(Sdk.InstalledPriorlabBuildsAndRunsAnOutOfTreePlugin PROPERTIES
+    LABELS "unit;sdk" TIMEOUT 900
+    ENVIRONMENT "PRIORLAB_PLUGIN_PATH=;OPENBLAS_NUM_THREADS=1;OMP_NUM_THREADS=1")
+endif()

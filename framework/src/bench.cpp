@@ -12,7 +12,7 @@
 #include "priorlab/agent.h"
 #include "priorlab/environment.h"
 #include "priorlab/prior.h"
-#include "demo_file.h"
+#include "priorlab/demo_file.h"
 #include "stage.h"
 
 namespace priorlab {

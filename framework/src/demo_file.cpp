@@ -1,4 +1,4 @@
-#include "demo_file.h"
+#include "priorlab/demo_file.h"
 
 #include <filesystem>
 

@@ -2,7 +2,7 @@
 
 #include <algorithm>
 
-#include "demo_file.h"
+#include "priorlab/demo_file.h"
 #include "stage.h"
 
 namespace priorlab {

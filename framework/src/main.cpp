@@ -10,7 +10,7 @@
 #include <unistd.h>
 
 #include "bench.h"
-#include "demo_file.h"
+#include "priorlab/demo_file.h"
 #include "demos.h"
 #include "docs.h"
 #include "ledger.h"

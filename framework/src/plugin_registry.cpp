@@ -19,10 +19,24 @@ json ResolvedBlock::as_block() const {
 PluginRegistry::PluginRegistry() = default;
 PluginRegistry::~PluginRegistry() = default;
 
+std::string installation_prefix() {
+  std::error_code ec;
+  fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (ec) return "";
+  return exe.parent_path().parent_path().string();
+}
+
 std::vector<std::string> PluginRegistry::default_search_paths() {
   std::vector<std::string> paths;
   std::error_code ec;
-  if (fs::is_directory(PRIORLAB_BUILD_PLUGIN_DIR, ec)) paths.push_back(PRIORLAB_BUILD_PLUGIN_DIR);
+  // Relative to the executable (bin/priorlab -> lib/priorlab/plugins), in an install as in the
+  // build tree; the build's folder only for executables elsewhere (the tests).
+  fs::path relative = fs::path(installation_prefix()) / PRIORLAB_INSTALL_PLUGIN_DIR;
+  if (fs::is_directory(relative, ec)) {
+    paths.push_back(relative.string());
+  } else if (fs::is_directory(PRIORLAB_BUILD_PLUGIN_DIR, ec)) {
+    paths.push_back(PRIORLAB_BUILD_PLUGIN_DIR);
+  }
   if (const char* env = std::getenv("PRIORLAB_PLUGIN_PATH")) {
     std::stringstream parts(env);
     std::string part;

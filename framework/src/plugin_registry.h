@@ -48,6 +48,9 @@ struct ResolvedBlock {
   json as_block() const;  // {"name": name, ...config}
 };
 
+// The folder above the running executable's bin/: an install's prefix or the build folder.
+std::string installation_prefix();
+
 class PluginRegistry : public ComponentFactory {
  public:
   PluginRegistry();

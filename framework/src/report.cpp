@@ -1,5 +1,7 @@
 #include "report.h"
 
+#include "plugin_registry.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
@@ -459,8 +461,9 @@ json load_paper_results(const std::string& explicit_file) {
   std::vector<std::string> candidates;
   if (!explicit_file.empty()) return read_json_file(explicit_file);
   if (const char* env = std::getenv("PRIORLAB_PAPER_RESULTS")) candidates.push_back(env);
-  candidates.push_back(std::string(PRIORLAB_SOURCE_DIR) + "/../shared/reference/paper_results.json");
-  candidates.push_back(std::string(PRIORLAB_SOURCE_DIR) + "/docs/paper_results.json");
+  // Beside the executable (share/priorlab in an install and in the build tree), then the build's.
+  candidates.push_back((fs::path(installation_prefix()) / PRIORLAB_INSTALL_SHARE_DIR / "paper_results.json").string());
+  candidates.push_back(std::string(PRIORLAB_BUILD_PLUGIN_DIR) + "/../../../share/priorlab/paper_results.json");
   for (const auto& c : candidates) {
     std::error_code ec;
     if (fs::exists(c, ec)) return read_json_file(c);

@@ -2,7 +2,7 @@
 // demos.h5 as they finish (flushed), so an interrupted collection keeps them and resumes.
 #include <filesystem>
 
-#include "demo_file.h"
+#include "priorlab/demo_file.h"
 #include "demos.h"
 #include "priorlab/demonstrator.h"
 #include "stage.h"

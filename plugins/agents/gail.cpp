@@ -5,7 +5,7 @@
 #include <stdexcept>
 
 #include "demo_dataset.h"
-#include "demo_file.h"
+#include "priorlab/demo_file.h"
 #include "observations.h"
 
 namespace priorlab::agents {

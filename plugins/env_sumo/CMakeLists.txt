@@ -3,10 +3,12 @@ find_package(SUMO CONFIG REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc)
 find_program(NETCONVERT netconvert REQUIRED)
 
-# Generated data: <build>/plugins/env_sumo/data/{left_turn,roundabout}.net.xml and the flows
-# <scenario>/{train_00..19,test_00..49}.rou.xml. Found at run time through
-# PRIORLAB_ENV_SUMO_DATA_DIR, overridable with the config key data_dir.
-set(ENV_SUMO_DATA_DIR ${CMAKE_CURRENT_BINARY_DIR}/data)
+# Generated data: <build>/share/priorlab/env_sumo/{left_turn,roundabout}.net.xml and the flows
+# <scenario>/{train_00..19,test_00..49}.rou.xml, installed to <prefix>/share/priorlab/env_sumo.
+# The plugin finds them relative to its own library (lib/priorlab/plugins -> share/priorlab);
+# PRIORLAB_ENV_SUMO_DATA_DIR serves code linked statically (the tests); config key data_dir
+# overrides both.
+set(ENV_SUMO_DATA_DIR ${PRIORLAB_SHARE_DIR}/env_sumo)
 
 # The flow generator shares the scenario definitions with the environment.
 add_library(priorlab_env_sumo_scenarios STATIC src/scenario.cpp src/flows.cpp)

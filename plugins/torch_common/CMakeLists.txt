@@ -9,6 +9,11 @@ priorlab_add_plugin_core(priorlab_torch_common
           demo_dataset.cpp
   LIBS ${TORCH_LIBRARIES} ${DNNL_LIBRARY} ${CMAKE_DL_LIBS} priorlab_demo_io)
 target_include_directories(priorlab_torch_common PRIVATE ${DNNL_INCLUDE_DIR})
+# Exported as priorlab::torch: the networks, Gaussian algebra and demonstration loading a
+# third-party prior, regulariser or agent plugin builds on; its headers install under
+# include/priorlab/torch_common.
+set_target_properties(priorlab_torch_common PROPERTIES EXPORT_NAME torch INTERFACE_INCLUDE_DIRECTORIES
+  "$<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>;$<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/priorlab/torch_common>")
 target_compile_options(priorlab_torch_common PUBLIC ${TORCH_CXX_FLAGS})
 # The fused Adam loop vectorises only with -O3 and without errno on sqrt; FP contraction stays
 # off so its results do not depend on whether the compiler found an FMA instruction.

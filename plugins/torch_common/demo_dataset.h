@@ -16,7 +16,7 @@
 #include <string>
 #include <vector>
 
-#include "demo_file.h"
+#include "priorlab/demo_file.h"
 
 namespace priorlab {
 

@@ -5,7 +5,7 @@
 #include <cstdlib>
 #include <fstream>
 
-#include "demo_file.h"
+#include "priorlab/demo_file.h"
 #include "host_fixture.h"
 #include "json_util.h"
 #include "schema.h"

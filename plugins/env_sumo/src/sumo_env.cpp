@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <stdexcept>
 
+#include <dlfcn.h>
 #include <libsumo/libsumo.h>
 #include <opencv2/imgproc.hpp>
 
@@ -90,7 +91,17 @@ double micros_since(std::chrono::steady_clock::time_point t0) {
 
 }  // namespace
 
-std::string default_data_dir() { return PRIORLAB_ENV_SUMO_DATA_DIR; }
+std::string default_data_dir() {
+  // The library this code is in: lib/priorlab/plugins/libpriorlab_env_sumo.so in a build tree
+  // and in an install alike, with the data at share/priorlab/env_sumo beside lib/.
+  Dl_info info{};
+  if (::dladdr(reinterpret_cast<void*>(&default_data_dir), &info) && info.dli_fname) {
+    std::error_code ec;
+    auto dir = std::filesystem::path(info.dli_fname).parent_path() / ".." / ".." / ".." / "share" / "priorlab" / "env_sumo";
+    if (std::filesystem::exists(dir / "left_turn.net.xml", ec)) return dir.lexically_normal().string();
+  }
+  return PRIORLAB_ENV_SUMO_DATA_DIR;  // linked into a test executable
+}
 
 SumoEnvConfig SumoEnvConfig::from_json(const nlohmann::json& j) {
   if (!j.is_null() && !j.is_object()) throw std::runtime_error("env_sumo: config must be an object");

@@ -8,7 +8,7 @@
 
 #include "actor_critic.h"
 #include "demo_dataset.h"
-#include "demo_file.h"
+#include "priorlab/demo_file.h"
 #include "fused_adam.h"
 #include "gail.h"
 #include "gaussian.h"

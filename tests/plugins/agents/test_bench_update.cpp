@@ -11,7 +11,7 @@
 #include <filesystem>
 
 #include "actor_critic.h"
-#include "demo_file.h"
+#include "priorlab/demo_file.h"
 #include "host_fixture.h"
 #include "threads.h"
 

@@ -13,7 +13,7 @@
 #include <numeric>
 
 #include "actor_critic.h"
-#include "demo_file.h"
+#include "priorlab/demo_file.h"
 #include "gail.h"
 #include "host_fixture.h"
 #include "pendulum.h"

@@ -15,7 +15,7 @@
 
 #include "bc_agent.h"
 #include "demo_dataset.h"
-#include "demo_file.h"
+#include "priorlab/demo_file.h"
 #include "ensemble_prior.h"
 #include "gaussian.h"
 #include "host_fixture.h"
