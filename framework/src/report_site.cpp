@@ -349,10 +349,10 @@ json write_results_site(const std::vector<RunRecord>& records, const json& paper
         "**the paper's number** in bold. The paper tested one policy per method and task, so its number is "
         "comparable with the first figure; the second says how much that figure depends on the seed.\n\n";
 
+  if (distinct_dirs.empty())
+    md << "**No run is recorded in the ledger yet**: every cell below says \"not run\" beside the paper's number.\n\n";
+  // Every table of the paper, whether or not its runs exist yet: what is missing shows.
   for (const auto& spec : table_specs()) {
-    bool any = false;
-    for (const auto& [key, cell] : cells) any = any || std::get<0>(key) == spec.key;
-    if (!any) continue;
     md << "## " << spec.title << "\n\n| method |";
     for (const auto& t : kTasks) md << " " << t.second << " |";
     md << "\n|---|";
@@ -388,8 +388,15 @@ json write_results_site(const std::vector<RunRecord>& records, const json& paper
         md << "| " << name << " |";
         for (const auto& [task, tname] : kTasks) {
           auto it = cells.find({spec.key, row, task});
-          md << " " << (it == cells.end() ? std::string("not run") : duration_cell(cell_json(it->second, paper, spec.key, row, task)))
-             << " |";
+          if (it != cells.end()) {
+            md << " " << duration_cell(cell_json(it->second, paper, spec.key, row, task)) << " |";
+            continue;
+          }
+          json pd = nullptr;
+          if (paper.contains("table3_duration_seconds_mean_sd") && paper["table3_duration_seconds_mean_sd"].contains(row))
+            pd = paper["table3_duration_seconds_mean_sd"][row].value(task, json(nullptr));
+          md << " not run · **" << (pd.is_array() ? fmt(pd[0].get<double>(), 2) + " ± " + fmt(pd[1].get<double>(), 2) : std::string("–"))
+             << "** |";
         }
         md << "\n";
       }
