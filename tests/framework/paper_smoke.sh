@@ -7,7 +7,8 @@ priorlab=$1
 src=$2
 work=$(mktemp -d /tmp/priorlab-paper-smoke.XXXXXX)
 trap 'rm -rf "$work"' EXIT
-tiny=(--set train.steps=300 --set train.checkpoint_every=300 --set demos.count=3 --set prior.epochs=1
+# 20 demonstrations: Table 5 fits priors on the first 10 and 20.
+tiny=(--set train.steps=300 --set train.checkpoint_every=300 --set demos.count=20 --set prior.epochs=1
       --set eval.episodes=2 --set 'sweep.grid.seed=[0,1]' --ledger none -q)
 for m in "$src"/experiments/paper/main_*.json "$src"/experiments/paper/table4_*.json "$src"/experiments/paper/table5_*.json; do
   echo "== $(basename "$m")"
