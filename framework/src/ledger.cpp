@@ -29,19 +29,6 @@ void drop_volatile(json& value) {
   }
 }
 
-std::vector<fs::path> plans_in(const fs::path& out) {
-  std::vector<fs::path> plans;
-  std::error_code ec;
-  if (fs::is_directory(out / "plans", ec)) {
-    for (const auto& e : fs::directory_iterator(out / "plans"))
-      if (e.path().extension() == ".json") plans.push_back(e.path());
-    std::sort(plans.begin(), plans.end());
-  } else if (fs::exists(out / "plan.json", ec)) {
-    plans.push_back(out / "plan.json");
-  }
-  return plans;
-}
-
 void copy_if_there(const fs::path& from, const fs::path& to) {
   std::error_code ec;
   if (fs::exists(from, ec)) fs::copy_file(from, to, fs::copy_options::overwrite_existing);
@@ -159,13 +146,14 @@ std::string ledger_check_regenerated(const std::string& ledger_dir, const Stage&
 
 LedgerAddResult ledger_add(const std::string& out_dir, const std::string& ledger_dir, bool with_policy) {
   LedgerAddResult result;
-  auto plans = plans_in(out_dir);
+  auto plans = plan_files(out_dir);
   if (plans.empty()) throw UserError(out_dir + ": no plans/ or plan.json (not an output folder of priorlab run)");
   fs::path ledger = ledger_dir;
   fs::create_directories(ledger / "plans");
   std::set<std::string> seen_runs, seen_stages;
-  for (const auto& plan_file : plans) {
-    json plan = read_json_file(plan_file.string());
+  for (const auto& plan_path : plans) {
+    const fs::path plan_file = plan_path;
+    json plan = read_json_file(plan_path);
     const json& stages = plan.value("stages", json::array());
     json recorded_runs = json::array();
     for (const auto& run : plan.value("runs", json::array())) {
@@ -175,10 +163,14 @@ LedgerAddResult ledger_add(const std::string& out_dir, const std::string& ledger
       entry["dir"] = "runs/" + name;
       entry.erase("stages");
       std::error_code ec;
+      // A run not finished here keeps its label when the ledger recorded it before.
+      auto not_finished = [&](const char* why) {
+        if (fs::exists(ledger / "runs" / name / "provenance.json", ec)) recorded_runs.push_back(entry);
+        else if (seen_runs.insert(name).second) result.skipped.push_back(name + ": " + why);
+      };
       fs::path prov_file = dir / "provenance.json";
       if (!fs::exists(prov_file, ec)) {
-        if (fs::exists(ledger / "runs" / name / "provenance.json", ec)) recorded_runs.push_back(entry);
-        else if (seen_runs.insert(name).second) result.skipped.push_back(name + ": not started");
+        not_finished("not started");
         continue;
       }
       json prov = read_json_file(prov_file.string());
@@ -195,8 +187,7 @@ LedgerAddResult ledger_add(const std::string& out_dir, const std::string& ledger
         }
       }
       if (!finished) {
-        if (fs::exists(ledger / "runs" / name / "provenance.json", ec)) recorded_runs.push_back(entry);
-        else if (seen_runs.insert(name).second) result.skipped.push_back(name + ": not finished");
+        not_finished("not finished");
         continue;
       }
       recorded_runs.push_back(entry);

@@ -153,6 +153,20 @@ void write_plan(const Plan& plan) {
   write_json_file((out / "plans" / ((name.empty() ? "experiment" : name) + ".json")).string(), doc);
 }
 
+std::vector<std::string> plan_files(const std::string& out_dir) {
+  std::vector<std::string> plans;
+  std::error_code ec;
+  fs::path out = out_dir;
+  if (fs::is_directory(out / "plans", ec)) {
+    for (const auto& e : fs::directory_iterator(out / "plans"))
+      if (e.path().extension() == ".json") plans.push_back(e.path().string());
+    std::sort(plans.begin(), plans.end());
+  } else if (fs::exists(out / "plan.json", ec)) {
+    plans.push_back((out / "plan.json").string());
+  }
+  return plans;
+}
+
 bool stage_finished(const Stage& stage) {
   json p = read_stage_status(stage.dir, to_string(stage.kind));
   return p.value("status", std::string()) == "complete" && p.value("key", std::string()) == stage.key;

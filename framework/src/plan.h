@@ -52,6 +52,10 @@ void refresh_states(Plan& plan);
 // report over a folder that several manifests share finds every manifest's runs and labels).
 void write_plan(const Plan& plan);
 
+// The plan files of an output folder (or a ledger): plans/*.json sorted, else the older single
+// plan.json; empty for a folder that is neither.
+std::vector<std::string> plan_files(const std::string& out_dir);
+
 // A stage is finished when its folder says so (status complete with the same key).
 bool stage_finished(const Stage& stage);
 

@@ -186,6 +186,11 @@ std::vector<std::pair<double, double>> updates_column(const std::string& dir, co
   return out;
 }
 
+std::vector<std::pair<double, double>> multiplier_points(const std::string& dir) {
+  auto m = updates_column(dir, "lambda");
+  return m.empty() ? updates_column(dir, "temperature") : m;
+}
+
 std::vector<std::pair<double, double>> metrics_points(const std::string& dir, bool success) {
   std::vector<std::pair<double, double>> points;
   fs::path csv = fs::path(dir) / "metrics.csv";
@@ -215,8 +220,7 @@ std::vector<std::string> write_plots(const std::vector<RunRecord>& runs, const s
         // constraint's multiplier or SAC's temperature, each where the agent reports it.
         auto k = updates_column(r->dir, "kl");
         if (!k.empty()) kl[method].push_back(k);
-        auto m = updates_column(r->dir, "lambda");
-        if (m.empty()) m = updates_column(r->dir, "temperature");
+        auto m = multiplier_points(r->dir);
         if (!m.empty()) multiplier[method].push_back(m);
       }
     const std::string name = sanitise(task);

@@ -27,6 +27,9 @@ std::vector<std::string> write_curve_panels(const std::string& base, const std::
 
 // (step, value) of one column of a run's updates.csv; empty when the file or column is missing.
 std::vector<std::pair<double, double>> updates_column(const std::string& dir, const std::string& column);
+// (step, value) of the multiplier an agent reports: the policy constraint's lambda, else SAC's
+// temperature; empty when it reports neither.
+std::vector<std::pair<double, double>> multiplier_points(const std::string& dir);
 // (step, rolling success rate or episode return) from a run's metrics.csv; empty without one.
 std::vector<std::pair<double, double>> metrics_points(const std::string& dir, bool success);
 

@@ -1,5 +1,6 @@
 #include "report.h"
 
+#include "plan.h"
 #include "plugin_registry.h"
 
 #include <algorithm>
@@ -49,18 +50,11 @@ std::vector<RunRecord> find_runs(const std::vector<std::string>& paths) {
     if (!fs::is_directory(path, ec)) throw UserError(path + ": not a folder");
     // An output folder of `priorlab run`: the runs of each manifest's latest plan (plans/), not
     // folders left behind by earlier versions of the manifests.
-    std::vector<fs::path> plans;
-    if (fs::is_directory(fs::path(path) / "plans", ec)) {
-      for (const auto& entry : fs::directory_iterator(fs::path(path) / "plans"))
-        if (entry.path().extension() == ".json") plans.push_back(entry.path());
-      std::sort(plans.begin(), plans.end());
-    } else if (fs::exists(fs::path(path) / "plan.json", ec)) {
-      plans.push_back(fs::path(path) / "plan.json");
-    }
+    std::vector<std::string> plans = plan_files(path);
     if (!plans.empty()) {
       // A ledger's plans name their run folders relative to the ledger.
       for (const auto& plan : plans)
-        for (const auto& run : read_json_file(plan.string()).value("runs", json::array())) {
+        for (const auto& run : read_json_file(plan).value("runs", json::array())) {
           fs::path dir = run.value("dir", std::string());
           consider(dir.is_relative() ? fs::path(path) / dir : dir, run);
         }
@@ -113,12 +107,13 @@ double quantile(const std::vector<double>& sorted, double q) {
   if (std::isinf(sorted[hi])) return sorted[hi];
   return sorted[lo] + (pos - static_cast<double>(lo)) * (sorted[hi] - sorted[lo]);
 }
+}  // namespace
+
 double mean_of(const std::vector<double>& v) {
   double s = 0;
   for (double x : v) s += x;
   return v.empty() ? std::nan("") : s / static_cast<double>(v.size());
 }
-}  // namespace
 
 std::pair<double, double> stratified_bootstrap_ci(const std::vector<std::vector<double>>& strata,
                                                   int resamples, double level, std::uint64_t seed) {
@@ -294,13 +289,14 @@ SampleEfficiency sample_efficiency(const std::vector<double>& grid, const std::v
   return out;
 }
 
-namespace {
 json paper_cell(const json& paper, const std::string& table, const std::string& row, const std::string& task) {
   if (!paper.is_object() || !paper.contains(table)) return nullptr;
   const json& t = paper[table];
   if (!t.contains(row) || !t[row].contains(task)) return nullptr;
   return t[row][task];
 }
+
+namespace {
 json number_or_null(double v) { return std::isnan(v) ? json(nullptr) : json(v); }
 }  // namespace
 

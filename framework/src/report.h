@@ -32,6 +32,10 @@ std::pair<double, double> stratified_bootstrap_ci(const std::vector<std::vector<
                                                   int resamples = 2000, double level = 0.95,
                                                   std::uint64_t seed = 0);
 double sample_sd(const std::vector<double>& values);
+// NaN for no values.
+double mean_of(const std::vector<double>& values);
+// paper_results.json's cell table/row/task; null when it has none.
+json paper_cell(const json& paper, const std::string& table, const std::string& row, const std::string& task);
 
 // The report as JSON: {"cells": [...per task and method...], "overall": [...per method...]}.
 json build_report(const std::vector<RunRecord>& runs, const json& paper);

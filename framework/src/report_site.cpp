@@ -130,13 +130,6 @@ const RunInfo* protocol_run(const std::vector<const RunInfo*>& runs) {
   return best;
 }
 
-double mean(const std::vector<double>& v) {
-  if (v.empty()) return std::nan("");
-  double s = 0;
-  for (double x : v) s += x;
-  return s / static_cast<double>(v.size());
-}
-
 struct Cell {
   std::vector<const RunInfo*> runs;
 };
@@ -155,12 +148,12 @@ json cell_json(const Cell& cell, const json& paper, const std::string& table, co
   }
   out["seeds"] = seeds;
   out["success_per_seed"] = per_seed;
-  out["seeds_mean"] = per_seed.empty() ? json(nullptr) : json(mean(per_seed));
+  out["seeds_mean"] = per_seed.empty() ? json(nullptr) : json(mean_of(per_seed));
   if (!per_seed.empty()) {
     auto ci = stratified_bootstrap_ci({per_seed});
     out["seeds_ci95"] = {ci.first, ci.second};
   }
-  out["seeds_duration_mean_s"] = durations.empty() ? json(nullptr) : json(mean(durations));
+  out["seeds_duration_mean_s"] = durations.empty() ? json(nullptr) : json(mean_of(durations));
   out["seeds_duration_sd_s"] = durations.size() < 2 ? json(nullptr) : json(sample_sd(durations));
   if (const RunInfo* best = protocol_run(cell.runs)) {
     auto w = wilson_interval(best->successes, best->episodes);
@@ -173,15 +166,12 @@ json cell_json(const Cell& cell, const json& paper, const std::string& table, co
                        {"episodes", best->episodes},
                        {"success", 100.0 * best->successes / std::max(1, best->episodes)},
                        {"wilson95", {100.0 * w.first, 100.0 * w.second}},
-                       {"duration_mean_s", best->durations.empty() ? json(nullptr) : json(mean(best->durations))},
+                       {"duration_mean_s", best->durations.empty() ? json(nullptr) : json(mean_of(best->durations))},
                        {"duration_sd_s", best->durations.size() < 2 ? json(nullptr) : json(sample_sd(best->durations))}};
   }
-  const json* p = nullptr;
-  if (paper.contains(table) && paper[table].contains(row) && paper[table][row].contains(task)) p = &paper[table][row][task];
-  out["paper"] = p ? *p : json(nullptr);
-  if (table == "table2_success_rate_percent" && paper.contains("table3_duration_seconds_mean_sd") &&
-      paper["table3_duration_seconds_mean_sd"].contains(row))
-    out["paper_duration_s"] = paper["table3_duration_seconds_mean_sd"][row].value(task, json(nullptr));
+  out["paper"] = paper_cell(paper, table, row, task);
+  if (table == "table2_success_rate_percent")
+    out["paper_duration_s"] = paper_cell(paper, "table3_duration_seconds_mean_sd", row, task);
   return out;
 }
 
@@ -351,6 +341,15 @@ json write_results_site(const std::vector<RunRecord>& records, const json& paper
 
   if (distinct_dirs.empty())
     md << "**No run is recorded in the ledger yet**: every cell below says \"not run\" beside the paper's number.\n\n";
+  // Each cell's numbers once (a bootstrap each): the tables, Table 3 and the claims read them.
+  std::map<std::tuple<std::string, std::string, std::string>, json> cell_numbers;
+  for (const auto& [key, cell] : cells)
+    cell_numbers[key] = cell_json(cell, paper, std::get<0>(key), std::get<1>(key), std::get<2>(key));
+  auto numbers_of = [&](const std::string& table, const std::string& row, const std::string& task) {
+    auto it = cell_numbers.find({table, row, task});
+    return it == cell_numbers.end() ? json(nullptr) : it->second;
+  };
+
   // Every table of the paper, whether or not its runs exist yet: what is missing shows.
   for (const auto& spec : table_specs()) {
     md << "## " << spec.title << "\n\n| method |";
@@ -362,15 +361,12 @@ json write_results_site(const std::vector<RunRecord>& records, const json& paper
     for (const auto& [row, name] : spec.rows) {
       md << "| " << name << " |";
       for (const auto& [task, tname] : kTasks) {
-        auto it = cells.find({spec.key, row, task});
-        if (it == cells.end()) {
-          const json* p = nullptr;
-          if (paper.contains(spec.key) && paper[spec.key].contains(row) && paper[spec.key][row].contains(task))
-            p = &paper[spec.key][row][task];
-          md << " not run · **" << (p && p->is_number() ? fmt(p->get<double>(), 0) : "–") << "** |";
+        json c = numbers_of(spec.key, row, task);
+        if (c.is_null()) {
+          json p = paper_cell(paper, spec.key, row, task);
+          md << " not run · **" << (p.is_number() ? fmt(p.get<double>(), 0) : "–") << "** |";
           continue;
         }
-        json c = cell_json(it->second, paper, spec.key, row, task);
         table.push_back(c);
         md << " " << success_cell(c) << " |";
       }
@@ -387,14 +383,12 @@ json write_results_site(const std::vector<RunRecord>& records, const json& paper
       for (const auto& [row, name] : spec.rows) {
         md << "| " << name << " |";
         for (const auto& [task, tname] : kTasks) {
-          auto it = cells.find({spec.key, row, task});
-          if (it != cells.end()) {
-            md << " " << duration_cell(cell_json(it->second, paper, spec.key, row, task)) << " |";
+          json c = numbers_of(spec.key, row, task);
+          if (!c.is_null()) {
+            md << " " << duration_cell(c) << " |";
             continue;
           }
-          json pd = nullptr;
-          if (paper.contains("table3_duration_seconds_mean_sd") && paper["table3_duration_seconds_mean_sd"].contains(row))
-            pd = paper["table3_duration_seconds_mean_sd"][row].value(task, json(nullptr));
+          json pd = paper_cell(paper, "table3_duration_seconds_mean_sd", row, task);
           md << " not run · **" << (pd.is_array() ? fmt(pd[0].get<double>(), 2) + " ± " + fmt(pd[1].get<double>(), 2) : std::string("–"))
              << "** |";
         }
@@ -563,9 +557,8 @@ json write_results_site(const std::vector<RunRecord>& records, const json& paper
         "(Wilson, the best run's 50 test episodes). Durations: bootstrap over the seeds' mean durations.\n\n"
      << "| claim | task | A | B | verdict (seeds) | verdict (paper protocol) |\n|---|---|---|---|---|---|\n";
   json claims = json::array();
-  auto cell_of = [&](const std::string& row, const std::string& task) -> json {
-    auto it = cells.find({"table2_success_rate_percent", row, task});
-    return it == cells.end() ? json(nullptr) : cell_json(it->second, paper, "table2_success_rate_percent", row, task);
+  auto cell_of = [&](const std::string& row, const std::string& task) {
+    return numbers_of("table2_success_rate_percent", row, task);
   };
   auto seeds_ci = [](const json& c) {
     if (c.is_null() || !c.contains("seeds_ci95")) return std::pair<double, double>{std::nan(""), std::nan("")};
@@ -597,7 +590,7 @@ json write_results_site(const std::vector<RunRecord>& records, const json& paper
       auto it = cells.find({"table2_success_rate_percent", row, task});
       if (it != cells.end())
         for (const RunInfo* r : it->second.runs)
-          if (!r->durations.empty()) v.push_back(mean(r->durations));
+          if (!r->durations.empty()) v.push_back(mean_of(r->durations));
       return v;
     };
     auto sac = seed_durations("sac"), vp = seed_durations("value_penalty");
@@ -640,8 +633,7 @@ json write_results_site(const std::vector<RunRecord>& records, const json& paper
       for (const RunInfo* r : it->second.runs) {
         auto kv = updates_column(r->record->dir, "kl");
         if (!kv.empty()) k.by_method[row].push_back(kv);
-        auto mv = updates_column(r->record->dir, "lambda");
-        if (mv.empty()) mv = updates_column(r->record->dir, "temperature");
+        auto mv = multiplier_points(r->record->dir);
         if (!mv.empty()) m.by_method[row].push_back(mv);
       }
     }

@@ -46,6 +46,8 @@ nlohmann::json small_ac() {
           {"cache_prior", true}};
 }
 nlohmann::json small_ppo() { return {{"horizon", 64}, {"minibatch", 16}, {"epochs", 2}}; }
+// GAIL with that generator and a small discriminator schedule.
+nlohmann::json small_gail() { return {{"generator", small_ppo()}, {"disc_minibatches", 4}, {"disc_batch", 16}}; }
 
 std::shared_ptr<Regulariser> make_regulariser(const std::string& name, const Context& ctx) {
   if (name == "value_penalty") return std::make_shared<regularisers::ValuePenalty>(nlohmann::json::object(), ctx);
@@ -255,7 +257,7 @@ TEST(Gail, ReadsDemonstrationsAndResumesExactly) {
   auto dir = testkit::scratch_dir("gail");
   World w(9);
   w.ctx.demonstrations = write_demos(dir);
-  nlohmann::json config{{"generator", small_ppo()}, {"disc_minibatches", 4}, {"disc_batch", 16}};
+  nlohmann::json config = small_gail();
   Gail straight(config, w.ctx);
   EXPECT_EQ(straight.expert_samples(), 150);
   auto all = run_episodes(straight, 0, 4);
@@ -285,7 +287,7 @@ TEST(Gail, ExpertActionsAreThePriorsTargetsAndTheDiscriminatorReportsItsAccuracy
   auto dir = testkit::scratch_dir("gail_expert");
   World w(5);
   w.ctx.demonstrations = write_demos(dir);
-  nlohmann::json config{{"generator", small_ppo()}, {"disc_minibatches", 4}, {"disc_batch", 16}};
+  nlohmann::json config = small_gail();
   Gail gail(config, w.ctx);
   DemoDataOptions options;
   options.heldout_fraction = 0.0;
