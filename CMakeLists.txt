@@ -44,6 +44,10 @@ endif()
 
 enable_testing()
 add_subdirectory(framework)
+# The shared torch library of the prior and agent plugins (not a plugin itself).
+if(PRIORLAB_WITH_TORCH)
+  add_subdirectory(framework/torch_common)
+endif()
 add_subdirectory(plugins)
 add_subdirectory(tests)
 include(cmake/install.cmake)

@@ -12,10 +12,10 @@ install(DIRECTORY ${PROJECT_SOURCE_DIR}/framework/include/priorlab DESTINATION $
 install(DIRECTORY ${PRIORLAB_SHARE_DIR}/ DESTINATION ${PRIORLAB_INSTALL_SHARE_DIR})
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/schemas/ DESTINATION ${PRIORLAB_INSTALL_SHARE_DIR}/schemas)
 
-set(priorlab_exported priorlab_abi priorlab_demo_io)
+set(priorlab_exported priorlab_abi priorlab_geometry priorlab_demo_io)
 if(PRIORLAB_WITH_TORCH)
   list(APPEND priorlab_exported priorlab_torch_common)
-  install(DIRECTORY ${PROJECT_SOURCE_DIR}/plugins/torch_common/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/priorlab/torch_common
+  install(DIRECTORY ${PROJECT_SOURCE_DIR}/framework/torch_common/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/priorlab/torch_common
           FILES_MATCHING PATTERN "*.h")
 endif()
 install(TARGETS ${priorlab_exported} EXPORT priorlabTargets

@@ -11,6 +11,12 @@ target_include_directories(priorlab_abi INTERFACE $<BUILD_INTERFACE:${CMAKE_CURR
 target_link_libraries(priorlab_abi INTERFACE nlohmann_json::nlohmann_json Boost::headers)
 set_target_properties(priorlab_abi PROPERTIES EXPORT_NAME sdk)
 
+# Plane geometry on Eigen (include/priorlab/geometry.h) for driving plugins: priorlab::geometry.
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+add_library(priorlab_geometry INTERFACE)
+target_link_libraries(priorlab_geometry INTERFACE priorlab_abi Eigen3::Eigen)
+set_target_properties(priorlab_geometry PROPERTIES EXPORT_NAME geometry)
+
 add_custom_target(priorlab_plugins)
 
 # The host library: everything the executable does, so that tests can call it directly.
@@ -39,6 +45,7 @@ add_library(priorlab_core STATIC
   src/stage_eval.cpp
   src/stage_demos.cpp
   src/demos.cpp
+  src/episodes.cpp
   src/stage_prior.cpp
   src/stage.cpp
   src/runner.cpp
@@ -67,7 +74,10 @@ target_compile_definitions(priorlab_core PUBLIC
   ${HDF5_DEFINITIONS})
 
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs videoio)
-add_executable(priorlab src/main.cpp src/render.cpp)
+add_executable(priorlab src/main.cpp src/render.cpp
+  src/cli/cli.cpp src/cli/plugins_command.cpp src/cli/validate_command.cpp src/cli/plan_command.cpp
+  src/cli/run_command.cpp src/cli/ledger_command.cpp src/cli/report_command.cpp src/cli/bench_command.cpp
+  src/cli/env_command.cpp src/cli/demos_command.cpp src/cli/docs_command.cpp src/cli/stage_command.cpp)
 target_link_libraries(priorlab PRIVATE priorlab_core CLI11::CLI11 ${OpenCV_LIBS})
 target_include_directories(priorlab PRIVATE ${OpenCV_INCLUDE_DIRS})
 set_target_properties(priorlab PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

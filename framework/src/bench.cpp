@@ -3,14 +3,13 @@
 #include <algorithm>
 #include <cstdlib>
 #include <filesystem>
-#include <random>
 #include <string>
 
 #include <unistd.h>
 #include <vector>
 
 #include "priorlab/agent.h"
-#include "priorlab/environment.h"
+#include "episodes.h"
 #include "priorlab/prior.h"
 #include "priorlab/demo_file.h"
 #include "stage.h"
@@ -33,77 +32,83 @@ json bench_env(PluginRegistry& registry, const json& env_block, long steps, std:
   ctx.log = &log;
   auto env = registry.create_as<Environment>(ComponentKind::environment, env_block, ctx);
   const EnvSpec& spec = env->spec();
-  std::vector<unsigned char> obs(spec.obs_bytes());
-  std::vector<float> action(spec.action_dim);
-  std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<float> uniform(-1.0f, 1.0f);
-  long episodes = 0;
-  env->reset({mix_seed(seed, 0), Split::train, -1}, obs.data());
-  env->reset_profile();
-  // Resets (a new simulation and its warm-up) are timed apart from the episodes' steps.
-  double reset_s = 0;
-  double start = monotonic_seconds();
-  for (long i = 0; i < steps; ++i) {
-    for (auto& a : action) a = uniform(rng);
-    StepResult r = env->step(action.data(), obs.data());
-    if (r.done()) {
-      ++episodes;
-      double t = monotonic_seconds();
-      env->reset({mix_seed(seed, episodes), Split::train, -1}, obs.data());
-      reset_s += monotonic_seconds() - t;
+  // Resets (a new simulation and its warm-up) are timed apart from the episodes' steps: the time
+  // from one episode's end to the next one's first observation. The first reset is not timed.
+  struct Clock : EpisodeObserver {
+    Environment& env;
+    double start = -1, ended = 0, reset_s = 0;
+    long resets = 0;
+    explicit Clock(Environment& e) : env(e) {}
+    void on_begin(const Environment&, const void*) override {
+      double now = monotonic_seconds();
+      if (start < 0) {
+        env.reset_profile();
+        start = monotonic_seconds();
+      } else {
+        reset_s += now - ended;
+        ++resets;
+      }
     }
+    void on_end(const Environment&, const EpisodeEnd&) override { ended = monotonic_seconds(); }
+  } clock(*env);
+  EpisodeDriver driver(*env);
+  UniformRandomPolicy random(seed, spec.action_dim);
+  long episodes = 0, taken = 0;
+  while (taken < steps) {
+    EpisodeLimits limits;
+    limits.max_steps = steps - taken;
+    EpisodeEnd end = driver.run(random, {seeds::bench_episode(seed, episodes), Split::train, -1}, {&clock}, limits);
+    taken += end.length;
+    if (end.done()) ++episodes;
   }
-  double elapsed = monotonic_seconds() - start;
+  double elapsed = clock.ended - clock.start;
   json out = {{"env", spec.name}, {"steps", steps}, {"episodes", episodes},
               {"steps_per_s", steps / elapsed}, {"step_us", 1e6 * elapsed / steps},
-              {"episode_step_us", 1e6 * (elapsed - reset_s) / steps},
-              {"reset_ms", episodes ? 1e3 * reset_s / episodes : 0.0}};
+              {"episode_step_us", 1e6 * (elapsed - clock.reset_s) / steps},
+              {"reset_ms", clock.resets ? 1e3 * clock.reset_s / static_cast<double>(clock.resets) : 0.0}};
   for (const auto& [k, v] : env->profile()) out[k] = v;
   env->close();
   return out;
 }
 
 namespace {
-// A prior fitted just enough to answer queries: on ten short episodes of random driving, for one
-// epoch when the prior has an "epochs" parameter. Its query cost does not depend on its fit.
-std::shared_ptr<Prior> fitted_for_bench(PluginRegistry& registry, Environment& env, const json& prior_block,
-                                        const Context& ctx) {
-  json block = prior_block.is_string() ? json{{"name", prior_block.get<std::string>()}} : prior_block;
-  if (const LoadedComponent* c = registry.find(ComponentKind::prior, block.value("name", std::string()))) {
-    const json& props = c->schema.document().value("properties", json::object());
-    if (props.contains("epochs") && !block.contains("epochs")) block["epochs"] = 1;
-  }
-  auto prior = registry.create_as<Prior>(ComponentKind::prior, block, ctx);
-  fs::path dir = fs::temp_directory_path() / ("priorlab-bench-" + std::to_string(::getpid()));
-  fs::create_directories(dir);
+// Demonstrations and a prior fitted just enough to answer queries, in `dir` as the demos and
+// prior stages leave them: ten short episodes of random driving, and the prior fitted on them
+// for one epoch when it has an "epochs" parameter (its query cost does not depend on its fit).
+void fit_for_bench(PluginRegistry& registry, Environment& env, const json& prior_block, const Context& ctx,
+                   const fs::path& dir) {
   const EnvSpec& spec = env.spec();
+  fs::create_directories(dir / "demos");
   {
-    DemoWriter writer((dir / "demos.h5").string(), spec, "random", "bench");
-    std::vector<unsigned char> obs(spec.obs_bytes());
-    std::vector<float> action(spec.action_dim);
-    std::mt19937_64 rng(ctx.seed);
-    std::uniform_real_distribution<float> uniform(-1.0f, 1.0f);
+    DemoWriter writer((dir / "demos" / "demos.h5").string(), spec, "random", "bench");
+    EpisodeDriver driver(env);
+    UniformRandomPolicy random(ctx.seed, spec.action_dim);
+    EpisodeLimits limits;
+    limits.max_steps = 20;
     for (int e = 0; e < 10; ++e) {
       DemoEpisode episode;
       episode.scenario = spec.name;
       episode.style = "bench";
       episode.success = true;
-      env.reset({mix_seed(ctx.seed, 100 + e), Split::train, -1}, obs.data());
-      for (int t = 0; t < 20; ++t) {
-        for (auto& a : action) a = uniform(rng);
-        episode.obs.insert(episode.obs.end(), obs.begin(), obs.end());
-        for (int d = 0; d < spec.action_dim; ++d)
-          episode.actions.push_back(raw_action(action[d], spec.action_low.empty() ? -1.0f : spec.action_low[d],
-                                               spec.action_high.empty() ? 1.0f : spec.action_high[d]));
-        ++episode.length;
-        if (env.step(action.data(), obs.data()).done()) break;
-      }
+      DemoRecorder recorder(episode);
+      driver.run(random, {seeds::bench_fit_episode(ctx.seed, e), Split::train, -1}, {&recorder}, limits);
       writer.add(episode);
     }
   }
-  prior->fit((dir / "demos.h5").string(), dir.string());
-  fs::remove_all(dir);
-  return prior;
+  if (prior_block.is_null()) return;
+  json block = prior_block;
+  if (const LoadedComponent* c = registry.find(ComponentKind::prior, block.value("name", std::string()))) {
+    const json& props = c->schema.document().value("properties", json::object());
+    if (props.contains("epochs") && !block.contains("epochs")) block["epochs"] = 1;
+  }
+  Context c = ctx;
+  c.seed = mix_seed(block.value("seed", 0ULL), seeds::prior);
+  c.env_spec = &spec;
+  c.work_dir = (dir / "prior").string();
+  auto prior = registry.create_as<Prior>(ComponentKind::prior, block, c);
+  prior->fit((dir / "demos" / "demos.h5").string(), (dir / "prior").string());
+  fs::create_directories(dir / "prior" / "prior");
+  prior->save((dir / "prior" / "prior").string());
 }
 }  // namespace
 
@@ -124,46 +129,62 @@ json bench_update(PluginRegistry& registry, const json& env_block, const json& a
   ctx.seed = seed;
   ctx.threads = threads;
   ctx.log = &log;
+  ctx.factory = &registry;
   auto env = registry.create_as<Environment>(ComponentKind::environment, env_block, ctx);
   const EnvSpec& spec = env->spec();
-  ctx.env_spec = &spec;
-  if (!prior_block.is_null()) ctx.prior = fitted_for_bench(registry, *env, prior_block, ctx);
-  auto agent = registry.create_as<Agent>(ComponentKind::agent, agent_block, ctx);
-  std::vector<unsigned char> obs(spec.obs_bytes()), next(spec.obs_bytes());
-  std::vector<float> action(spec.action_dim);
-  long transitions = 0, episodes = 0;
-  bool first = true;
-  env->reset({mix_seed(seed, 0), Split::train, -1}, obs.data());
-  // One environment step and one observe(); returns whether the agent updated and how long
-  // observe() took.
-  auto feed = [&](double* seconds) {
-    agent->act(obs.data(), ActMode::explore, action.data());
-    StepResult r = env->step(action.data(), next.data());
-    Transition t{obs.data(), action.data(), r.reward, next.data(), r.terminated, r.truncated, first};
-    double start = monotonic_seconds();
-    bool did = !agent->observe(t).empty();
-    *seconds = monotonic_seconds() - start;
-    first = false;
-    std::swap(obs, next);
-    if (r.done()) {
-      env->reset({mix_seed(seed, ++episodes), Split::train, -1}, obs.data());
-      first = true;
+  // The agent assembled as a run's is, from a stage spec whose inputs are the bench's own
+  // demonstrations and prior.
+  fs::path dir = fs::temp_directory_path() / ("priorlab-bench-" + std::to_string(::getpid()));
+  json prior = prior_block.is_string() ? json{{"name", prior_block.get<std::string>()}} : prior_block;
+  fit_for_bench(registry, *env, prior, ctx, dir);
+  json stage_spec = {{"run", {{"seed", seed}, {"train", {{"agent", agent_block}}}}},
+                     {"inputs", {{"demos", (dir / "demos").string()}}}};
+  if (!prior.is_null()) {
+    stage_spec["run"]["prior"] = prior;
+    stage_spec["inputs"]["prior"] = (dir / "prior").string();
+  }
+  std::shared_ptr<Agent> agent;
+  try {
+    agent = assemble_run_agent(registry, stage_spec, spec, ctx);
+  } catch (...) {
+    fs::remove_all(dir);
+    throw;
+  }
+  fs::remove_all(dir);
+
+  // Timing observe() alone, in three phases: fill until the first update (at most max_warmup
+  // transitions), five updates untimed (the allocator's and the kernels' first touches), then
+  // `updates` timed ones.
+  struct Timer : EpisodeObserver {
+    Agent& agent;
+    long transitions = 0, warmup = -1;
+    int skipped = 0;
+    std::vector<double> times;
+    explicit Timer(Agent& a) : agent(a) {}
+    void on_step(const Environment&, const StepView& v) override {
+      Transition t{v.obs, v.action, v.result.reward, v.next_obs, v.result.terminated, v.result.truncated, v.first};
+      double start = monotonic_seconds();
+      bool did = !agent.observe(t).empty();
+      double dt = monotonic_seconds() - start;
+      ++transitions;
+      if (!did) return;
+      if (warmup < 0) warmup = transitions;
+      else if (skipped < 5) ++skipped;
+      else times.push_back(1e3 * dt);
     }
-    ++transitions;
-    return did;
+  } timer(*agent);
+  EpisodeDriver driver(*env);
+  AgentPolicy explore(*agent, ActMode::explore);
+  EpisodeLimits limits;
+  limits.stop = [&] {
+    return static_cast<int>(timer.times.size()) >= updates || (timer.warmup < 0 && timer.transitions >= max_warmup);
   };
-  double dt = 0;
-  bool updated = false;
-  while (!updated && transitions < max_warmup) updated = feed(&dt);
-  if (!updated)
+  for (long episode = 0; !limits.stop(); ++episode)
+    driver.run(explore, {seeds::bench_episode(seed, episode), Split::train, -1}, {&timer}, limits);
+  if (timer.warmup < 0)
     throw UserError("agent " + agent_block.dump() + " made no update in " + std::to_string(max_warmup) +
                     " transitions (--max-warmup)");
-  long warmup = transitions;
-  // The first updates pay for the allocator's and the kernels' first touches: not timed.
-  for (int skipped = 0; skipped < 5;) skipped += feed(&dt) ? 1 : 0;
-  std::vector<double> times;
-  while (static_cast<int>(times.size()) < updates)
-    if (feed(&dt)) times.push_back(1e3 * dt);
+  std::vector<double>& times = timer.times;
   double total = 0;
   for (double t : times) total += t;
   // The mean is the figure the targets use; the median says how much of it is the machine's
@@ -172,7 +193,7 @@ json bench_update(PluginRegistry& registry, const json& env_block, const json& a
   const double median = times.size() % 2 ? times[times.size() / 2]
                                          : 0.5 * (times[times.size() / 2 - 1] + times[times.size() / 2]);
   return {{"update_ms", total / static_cast<double>(times.size())}, {"update_ms_median", median},
-          {"update_ms_min", times.front()}, {"updates", times.size()}, {"warmup_transitions", warmup},
+          {"update_ms_min", times.front()}, {"updates", times.size()}, {"warmup_transitions", timer.warmup},
           {"threads", threads}, {"encoder", bench_encoder_name()}};
 }
 

@@ -12,10 +12,11 @@ namespace priorlab {
 // profile() (env_sumo: sumo_step_us, render_us, vehicles_mean, vehicles_max)}.
 json bench_env(PluginRegistry& registry, const json& env_block, long steps, std::uint64_t seed);
 
-// Fills an agent with random transitions from the environment until it updates, then times
-// `updates` calls of observe() that update: {"update_ms", "updates", "warmup_transitions"}.
-// `prior_block` (null for none): a prior of that kind, unfitted, is handed to the agent; the cost
-// of querying it is the same as a fitted one's.
+// Fills an agent with transitions from the environment (its own exploring actions) until it
+// updates, then times `updates` calls of observe() that update: {"update_ms", "updates",
+// "warmup_transitions", ...}. The agent is assembled as a run's is (assemble_run_agent), with ten
+// short random episodes as its demonstrations and, when `prior_block` is not null, a prior of that
+// kind fitted on them for one epoch (querying it costs the same as a well-fitted one).
 json bench_update(PluginRegistry& registry, const json& env_block, const json& agent_block,
                   const json& prior_block, int updates, std::uint64_t seed, int threads,
                   long max_warmup);

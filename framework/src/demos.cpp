@@ -1,43 +1,25 @@
 #include "demos.h"
 
-#include <algorithm>
+#include <optional>
 
+#include "episodes.h"
 #include "priorlab/demo_file.h"
 #include "stage.h"
 
 namespace priorlab {
 
 namespace {
-// One demonstrator episode; `record` keeps its frames and raw actions.
-StepResult drive(Environment& env, Demonstrator& demonstrator, const ResetOptions& reset,
-                 DemoEpisode* record, bool* gave_up) {
-  const EnvSpec& spec = env.spec();
-  std::vector<unsigned char> obs(spec.obs_bytes());
-  std::vector<float> action(spec.action_dim);
-  env.reset(reset, obs.data());
-  demonstrator.begin_episode(env.scene());
-  StepResult r;
-  *gave_up = false;
-  long length = 0;
-  do {
-    if (!demonstrator.act(obs.data(), env.scene(), action.data())) {
-      *gave_up = true;
-      break;
-    }
-    if (record) {
-      record->obs.insert(record->obs.end(), obs.begin(), obs.end());
-      for (int d = 0; d < spec.action_dim; ++d) {
-        float a = std::clamp(action[d], -1.0f, 1.0f);
-        float low = spec.action_low.empty() ? -1.0f : spec.action_low[d];
-        float high = spec.action_high.empty() ? 1.0f : spec.action_high[d];
-        record->actions.push_back(raw_action(a, low, high));
-      }
-    }
-    r = env.step(action.data(), obs.data());
-    ++length;
-  } while (!r.done() && stop_level() < 2);
-  if (record) record->length = length;
-  return r;
+// One demonstrator episode; `record` (when given) keeps its frames and raw actions. Stops at
+// once (the episode unfinished) on a hard stop request.
+EpisodeEnd drive(EpisodeDriver& driver, Demonstrator& demonstrator, const ResetOptions& reset,
+                 DemoEpisode* record) {
+  DemonstratorPolicy policy(demonstrator);
+  EpisodeLimits limits;
+  limits.stop = [] { return stop_level() >= 2; };
+  std::vector<EpisodeObserver*> observers;
+  std::optional<DemoRecorder> recorder;
+  if (record) observers.push_back(&recorder.emplace(*record));
+  return driver.run(policy, reset, observers, limits);
 }
 }  // namespace
 
@@ -48,16 +30,18 @@ json collect_demonstrations(Environment& env, Demonstrator& demonstrator, const 
   DemoWriter writer(file, spec, name, demonstrator.style());
   const int flows = o.split == Split::test ? spec.test_flows : spec.train_flows;
   long attempt = writer.attempts();
+  EpisodeDriver driver(env);
   while (writer.episodes() < o.count && attempt < o.max_attempts && stop_level() == 0) {
     int flow = flows > 0 ? static_cast<int>(attempt % flows) : -1;
-    std::uint64_t episode_seed = mix_seed(o.seed, 3000000 + attempt);
+    std::uint64_t episode_seed = seeds::demo_episode(o.seed, attempt);
     DemoEpisode e;
     e.scenario = spec.name;
     e.style = demonstrator.style();
     e.flow = flow;
     e.seed = episode_seed;
-    bool gave_up = false;
-    StepResult r = drive(env, demonstrator, {episode_seed, o.split, flow}, &e, &gave_up);
+    EpisodeEnd end = drive(driver, demonstrator, {episode_seed, o.split, flow}, &e);
+    const StepResult& r = end.result;
+    const bool gave_up = end.gave_up;
     if (!r.done() && !gave_up) break;  // stopped at once: the episode is not finished
     ++attempt;
     e.success = !gave_up && r.outcome == Outcome::success;
@@ -80,17 +64,18 @@ json evaluate_demonstrator(Environment& env, Demonstrator& demonstrator, Split s
   const int flows = split == Split::test ? spec.test_flows : spec.train_flows;
   if (episodes <= 0) episodes = flows > 0 ? flows : 20;
   json results = json::array();
+  EpisodeDriver driver(env);
   for (int i = 0; i < episodes && stop_level() == 0; ++i) {
     int flow = flows > 0 ? i % flows : -1;
-    std::uint64_t episode_seed = mix_seed(seed, 4000000 + i);
-    DemoEpisode e;
-    bool gave_up = false;
-    StepResult r = drive(env, demonstrator, {episode_seed, split, flow}, nullptr, &gave_up);
+    std::uint64_t episode_seed = seeds::demo_evaluation_episode(seed, i);
+    EpisodeEnd end = drive(driver, demonstrator, {episode_seed, split, flow}, nullptr);
+    const StepResult& r = end.result;
+    const bool gave_up = end.gave_up;
     double duration = env.scene().time;
     results.push_back({{"index", i}, {"flow", flow}, {"seed", episode_seed},
                        {"outcome", gave_up ? "given_up" : to_string(r.outcome)},
                        {"success", !gave_up && r.outcome == Outcome::success},
-                       {"duration_s", duration}, {"return", 0.0}});
+                       {"duration_s", duration}, {"return", end.episode_return}});
   }
   return {{"split", to_string(split)}, {"episodes", results}, {"aggregate", summarise_episodes(results)}};
 }

@@ -33,7 +33,4 @@ json collect_demonstrations(Environment& env, Demonstrator& demonstrator, const 
 json evaluate_demonstrator(Environment& env, Demonstrator& demonstrator, Split split, int episodes,
                            std::uint64_t seed);
 
-// eval.json's aggregate over a list of episode records (success, duration_s, outcome, return).
-json summarise_episodes(const json& episodes);
-
 }  // namespace priorlab

@@ -1,6 +1,7 @@
 // Small JSON helpers shared by the host: files, dotted paths, merging, hashing.
 #pragma once
 
+#include "priorlab/seeds.h"
 #include <cstdint>
 #include <stdexcept>
 #include <string>
@@ -42,8 +43,6 @@ json parse_cli_value(const std::string& text);
 // Stable content hash of a JSON value (keys are sorted by nlohmann::json): 16 hex digits.
 std::string stable_hash(const json& value);
 std::uint64_t fnv1a64(const std::string& bytes, std::uint64_t seed = 0xcbf29ce484222325ULL);
-// A well-mixed 64-bit value from a seed and a stream index (SplitMix64 finaliser).
-std::uint64_t mix_seed(std::uint64_t seed, std::uint64_t stream);
 
 // Number formatting that is identical on every run and machine: shortest round-trip form.
 std::string format_number(double value);

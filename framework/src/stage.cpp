@@ -64,11 +64,12 @@ Context StageRun::context(std::uint64_t stream) const {
   return c;
 }
 
-std::shared_ptr<Prior> StageRun::load_prior(const EnvSpec* env_spec) {
-  std::string prior_dir = spec["inputs"].value("prior", std::string());
+std::shared_ptr<Prior> load_run_prior(PluginRegistry& registry, const json& stage_spec, const EnvSpec* env_spec,
+                                      Context c) {
+  const std::string prior_dir = stage_spec.value("inputs", json::object()).value("prior", std::string());
   if (prior_dir.empty()) return nullptr;
-  Context c = context(31);
-  c.seed = mix_seed(run["prior"].value("seed", 0ULL), 31);  // as when it was fitted
+  const json& run = stage_spec.at("run");
+  c.seed = mix_seed(run["prior"].value("seed", 0ULL), seeds::prior);  // as when it was fitted
   c.work_dir = prior_dir;
   c.env_spec = env_spec;
   auto prior = registry.create_as<Prior>(ComponentKind::prior, run["prior"], c);
@@ -76,12 +77,23 @@ std::shared_ptr<Prior> StageRun::load_prior(const EnvSpec* env_spec) {
   return prior;
 }
 
-std::shared_ptr<Agent> StageRun::make_agent(const EnvSpec& spec) {
-  Context c = context(2);
-  c.env_spec = &spec;
-  c.prior = load_prior(&spec);
-  c.demonstrations = demonstrations_file();
+std::shared_ptr<Agent> assemble_run_agent(PluginRegistry& registry, const json& stage_spec, const EnvSpec& env_spec,
+                                          Context c) {
+  const json& run = stage_spec.at("run");
+  c.seed = mix_seed(run.value("seed", 0ULL), seeds::agent);
+  c.env_spec = &env_spec;
+  c.prior = load_run_prior(registry, stage_spec, &env_spec, c);
+  const std::string demos_dir = stage_spec.value("inputs", json::object()).value("demos", std::string());
+  c.demonstrations = demos_dir.empty() ? "" : (fs::path(demos_dir) / "demos.h5").string();
   return registry.create_as<Agent>(ComponentKind::agent, run["train"]["agent"], c);
+}
+
+std::shared_ptr<Prior> StageRun::load_prior(const EnvSpec* env_spec) {
+  return load_run_prior(registry, spec, env_spec, context(seeds::prior));
+}
+
+std::shared_ptr<Agent> StageRun::make_agent(const EnvSpec& env_spec) {
+  return assemble_run_agent(registry, spec, env_spec, context(seeds::agent));
 }
 
 std::string StageRun::demonstrations_file() const {

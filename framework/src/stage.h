@@ -36,6 +36,17 @@ class StageLog : public Log {
   int errors_ = 0;
 };
 
+// The one way a run's agent is assembled (train, eval, `priorlab env render`, `priorlab bench`):
+// the agent block of the run config in `stage_spec` ({"run", "inputs"}, as the runner writes
+// stage-*.json), the prior fitted for it (inputs.prior, on the seed stream it was fitted with)
+// and its demonstrations (inputs.demos), on the agent's seed stream of the run seed. `context`
+// brings the rest (threads, device, log, factory).
+std::shared_ptr<Agent> assemble_run_agent(PluginRegistry& registry, const json& stage_spec, const EnvSpec& spec,
+                                          Context context);
+// The run's prior (inputs.prior), or null when the run has none.
+std::shared_ptr<Prior> load_run_prior(PluginRegistry& registry, const json& stage_spec, const EnvSpec* spec,
+                                      Context context);
+
 // Everything a stage function gets: the spec written by the runner, the plugins, a log.
 struct StageRun {
   json spec;              // {kind, key, dir, run, inputs, threads, plugin_paths, provenance}
@@ -45,7 +56,7 @@ struct StageRun {
   PluginRegistry registry;
   StageLog log;
 
-  Context context(std::uint64_t stream) const;  // seed mixed from the run seed and a stream
+  Context context(std::uint64_t stream) const;  // seed: mix_seed(run seed, stream), a seeds:: stream
   std::shared_ptr<Prior> load_prior(const EnvSpec* spec);  // from inputs.prior, or null
   std::string demonstrations_file() const;        // inputs.demos/demos.h5 or demos.file, or ""
   // The run's agent for an environment of this spec, with its prior and demonstrations; the same
@@ -76,13 +87,5 @@ class ProgressFile {
 };
 
 double monotonic_seconds();
-
-// Episode seeds: distinct streams for training, evaluation and demonstrations.
-inline std::uint64_t train_episode_seed(std::uint64_t seed, long episode) {
-  return mix_seed(seed, 1000000 + static_cast<std::uint64_t>(episode));
-}
-inline std::uint64_t eval_episode_seed(std::uint64_t seed, long episode) {
-  return mix_seed(seed ^ 0x5eed5eedULL, 2000000 + static_cast<std::uint64_t>(episode));
-}
 
 }  // namespace priorlab

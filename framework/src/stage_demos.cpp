@@ -22,8 +22,8 @@ int run_demos_stage(StageRun& stage) {
     stage.status({{"result", {{"episodes", reader.info().episodes}, {"source", file}}}});
     return kStageOk;
   }
-  Context ctx = stage.context(21);
-  ctx.seed = mix_seed(demos["seed"].get<std::uint64_t>(), 21);  // the demos' own seed, not the run's
+  Context ctx = stage.context(seeds::demos);
+  ctx.seed = mix_seed(demos["seed"].get<std::uint64_t>(), seeds::demos);  // the demos' own seed, not the run's
   auto env = stage.registry.create_as<Environment>(ComponentKind::environment, stage.run["env"], ctx);
   auto demonstrator = stage.registry.create_as<Demonstrator>(ComponentKind::demonstrator,
                                                              demos["demonstrator"], ctx);

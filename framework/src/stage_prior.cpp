@@ -10,8 +10,8 @@ namespace fs = std::filesystem;
 int run_prior_stage(StageRun& stage) {
   std::string demos = stage.demonstrations_file();
   if (demos.empty()) throw UserError("the prior stage has no demonstrations as input");
-  Context ctx = stage.context(31);
-  ctx.seed = mix_seed(stage.run["prior"].value("seed", 0ULL), 31);  // shared across run seeds
+  Context ctx = stage.context(seeds::prior);
+  ctx.seed = mix_seed(stage.run["prior"].value("seed", 0ULL), seeds::prior);  // shared across run seeds
   auto env = stage.registry.create_as<Environment>(ComponentKind::environment, stage.run["env"], ctx);
   ctx.env_spec = &env->spec();
   auto prior = stage.registry.create_as<Prior>(ComponentKind::prior, stage.run["prior"], ctx);

@@ -10,7 +10,7 @@
 #include <numeric>
 #include <vector>
 
-#include "priorlab/environment.h"
+#include "priorlab/episode.h"
 #include "records.h"
 #include "stage.h"
 
@@ -108,7 +108,7 @@ int run_train_stage(StageRun& stage) {
 
   write_json_file((fs::path(stage.dir) / "config.json").string(), stage.run);
   auto env = stage.registry.create_as<Environment>(ComponentKind::environment, stage.run["env"],
-                                                   stage.context(1));
+                                                   stage.context(seeds::train_env));
   const EnvSpec& spec = env->spec();
   auto agent = stage.make_agent(spec);
 
@@ -129,34 +129,33 @@ int run_train_stage(StageRun& stage) {
   updates.restore_window(state.updates_window);
   ProgressFile progress(stage.dir, "train", steps);
 
-  std::vector<unsigned char> obs(spec.obs_bytes()), next_obs(spec.obs_bytes());
-  std::vector<float> action(static_cast<std::size_t>(spec.action_dim));
-  bool hard_stop = false;
-  while (state.step < steps && !hard_stop) {
-    env->reset({train_episode_seed(seed, state.episode), split, -1}, obs.data());
-    double episode_return = 0;
-    long length = 0;
-    StepResult result;
-    bool first = true;
-    while (state.step < steps) {
-      agent->act(obs.data(), ActMode::explore, action.data());
-      result = env->step(action.data(), next_obs.data());
-      Transition t{obs.data(), action.data(), result.reward, next_obs.data(),
-                   result.terminated, result.truncated, first};
-      updates.add(state.step + 1, agent->observe(t));
-      first = false;
-      episode_return += result.reward;
-      ++length;
+  // Per step: the transition to the agent (its update metrics to updates.csv) and progress.
+  struct Feed : EpisodeObserver {
+    Agent& agent;
+    LoopState& state;
+    UpdatesWriter& updates;
+    ProgressFile& progress;
+    Feed(Agent& a, LoopState& s, UpdatesWriter& u, ProgressFile& p) : agent(a), state(s), updates(u), progress(p) {}
+    void on_step(const Environment&, const StepView& v) override {
+      Transition t{v.obs, v.action, v.result.reward, v.next_obs, v.result.terminated, v.result.truncated, v.first};
+      updates.add(state.step + 1, agent.observe(t));
       ++state.step;
-      std::swap(obs, next_obs);
       // Rate-limited inside (one clock read per step): long episodes show progress too.
       progress.update(state.step, {{"episode", state.episode}, {"rolling_success", state.rolling_rate()}});
-      if (result.done()) break;
-      if (stop_level() >= 2) {
-        hard_stop = true;
-        break;
-      }
     }
+  } feed(*agent, state, updates, progress);
+  EpisodeDriver driver(*env);
+  AgentPolicy explore(*agent, ActMode::explore);
+  EpisodeLimits limits;
+  limits.stop = [] { return stop_level() >= 2; };
+  bool hard_stop = false;
+  while (state.step < steps) {
+    limits.max_steps = steps - state.step;
+    EpisodeEnd end = driver.run(explore, {seeds::train_episode(seed, state.episode), split, -1}, {&feed}, limits);
+    const StepResult& result = end.result;
+    const double episode_return = end.episode_return;
+    const long length = end.length;
+    hard_stop = end.stopped;
     if (!result.done()) break;  // the step budget (or a hard stop) cut the episode: not recorded
     ++state.episode;
     bool success = result.outcome == Outcome::success;

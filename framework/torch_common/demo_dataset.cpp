@@ -6,17 +6,9 @@
 #include <numeric>
 #include <random>
 #include <stdexcept>
+#include "priorlab/seeds.h"
 
 namespace priorlab {
-
-namespace {
-std::uint64_t splitmix64(std::uint64_t x) {
-  x += 0x9E3779B97F4A7C15ULL;
-  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ULL;
-  x = (x ^ (x >> 27)) * 0x94D049BB133111EBULL;
-  return x ^ (x >> 31);
-}
-}  // namespace
 
 float prepare_action(float raw, float noise, float low, float high) {
   float a = raw + noise;
@@ -41,14 +33,14 @@ DemoData load_demo_data(const std::string& path, const DemoDataOptions& options)
     heldout = std::clamp(static_cast<int>(std::lround(options.heldout_fraction * selected)), 1, selected - 1);
   std::vector<int> order(selected);
   std::iota(order.begin(), order.end(), 0);
-  std::mt19937_64 split_rng(splitmix64(options.seed ^ 0x5EED5B1175ULL));
+  std::mt19937_64 split_rng(seeds::demo_heldout_split(options.seed));
   std::shuffle(order.begin(), order.end(), split_rng);
   std::vector<bool> is_heldout(selected, false);
   for (int i = 0; i < heldout; ++i) is_heldout[order[i]] = true;
 
   // One noise stream over the demonstrations in file order: the same file and seed give the
   // same targets whatever is held out.
-  std::mt19937_64 noise_rng(splitmix64(options.seed ^ 0xA55A0015EULL));
+  std::mt19937_64 noise_rng(seeds::demo_action_noise(options.seed));
   std::normal_distribution<float> normal(0.0f, 1.0f);
   const int dim = info.action_dim();
   const std::size_t obs_bytes = info.obs_bytes();

@@ -10,7 +10,7 @@
 // last 11 rows and columns of the image never reach the features), and the first layer's patches
 // are shared by every network that reads the same observation tensor. Same arithmetic, other
 // summation order: forward and every gradient agree with the torch path run in double precision
-// to 5e-5 (tests/plugins/torch_common), closer than the torch path in float does.
+// to 5e-5 (tests/framework/torch_common), closer than the torch path in float does.
 #pragma once
 
 #include <cstdint>

@@ -8,6 +8,7 @@
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
+#include "priorlab/seeds.h"
 
 namespace priorlab::agents {
 
@@ -34,7 +35,7 @@ void clear_grads(torch::optim::Optimizer& optimiser) {
 }
 
 RandomStreams::RandomStreams(std::uint64_t seed)
-    : std_rng(seed), torch_gen(at::make_generator<at::CPUGeneratorImpl>(seed ^ 0x9e3779b97f4a7c15ULL)) {}
+    : std_rng(seed), torch_gen(at::make_generator<at::CPUGeneratorImpl>(seeds::agent_torch_sampling(seed))) {}
 
 void RandomStreams::normal_(torch::Tensor& cpu) {
   // No lock here: ATen's normal_ kernel takes the generator's (non-recursive) mutex itself for

@@ -7,6 +7,7 @@
 #include "demo_dataset.h"
 #include "priorlab/demo_file.h"
 #include "observations.h"
+#include "priorlab/seeds.h"
 
 namespace priorlab::agents {
 
@@ -60,7 +61,7 @@ Gail::Gail(const nlohmann::json& config, const Context& context)
   std::memcpy(expert_action_.data_ptr<float>(), data.train.actions.data(), data.train.actions.size() * sizeof(float));
 
   generator_ = std::make_unique<Ppo>(config.value("generator", nlohmann::json::object()), context, &hooks_);
-  torch::manual_seed(context.seed + 1);
+  torch::manual_seed(seeds::gail_initialisation(context.seed));
   disc_ = nn::QNetwork(generator_->layout(), spec.action_dim, /*sigmoid=*/true);
   disc_->to(generator_->device());
   disc_opt_ = make_adam(disc_->parameters(), config.value("disc_lr", 3e-4), config.value("disc_beta1", 0.9));

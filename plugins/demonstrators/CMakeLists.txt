@@ -5,7 +5,7 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc highgui)
 priorlab_add_plugin_core(priorlab_demonstrators_core
   SOURCES keyboard_driver.cpp geometry.cpp driving.cpp left_turn.cpp roundabout.cpp
           pendulum_swing_up.cpp keyboard_demonstrator.cpp catalog.cpp
-  LIBS ${OpenCV_LIBS})
+  LIBS priorlab_geometry ${OpenCV_LIBS})
 target_include_directories(priorlab_demonstrators_core PUBLIC ${OpenCV_INCLUDE_DIRS})
 
 priorlab_add_plugin(demonstrators SOURCES plugin.cpp LIBS priorlab_demonstrators_core)

@@ -63,7 +63,7 @@ double DrivingDemonstrator::stopping_speed(double distance, double decel) {
 
 void DrivingDemonstrator::locate(const Scene& scene, const Path& path, double* s_front, double* d) const {
   double s = 0;
-  path.project(scene.ego.x, scene.ego.y, &s, d);
+  path.project({scene.ego.x, scene.ego.y}, &s, d);
   *s_front = s + 0.5 * scene.ego.length;
 }
 
@@ -73,7 +73,7 @@ double DrivingDemonstrator::follow_speed(const Scene& scene, const Path& path, d
   double best = std::numeric_limits<double>::infinity();
   for (const VehicleState& v : scene.others) {
     double s = 0, d = 0;
-    path.project(v.x, v.y, &s, &d);
+    path.project({v.x, v.y}, &s, &d);
     if (std::fabs(d - d_ego) > lane_tolerance) continue;
     double rear = s - 0.5 * v.length;
     if (s < s_front - 0.5 * scene.ego.length || rear > s_front + 80) continue;
@@ -148,8 +148,8 @@ Conflict DrivingDemonstrator::predict_conflict(const Scene& scene, const Path& p
   int since_press = driver_.can_press_longitudinal() ? interval : 0;
   for (double t = 0; t <= check.horizon_s && s - ego_len < check.s_end; t += kDt) {
     Pose p = path.at(s - 0.5 * scene.ego.length);
-    const Box ego_margin{p.x, p.y, p.heading, ego_len, ego_wid};
-    const Box ego_exact{p.x, p.y, p.heading, scene.ego.length + 0.2, scene.ego.width + 0.2};
+    const Box ego_margin{p.position.x(), p.position.y(), p.heading, ego_len, ego_wid};
+    const Box ego_exact{p.position.x(), p.position.y(), p.heading, scene.ego.length + 0.2, scene.ego.width + 0.2};
     for (const Motion& m : near) {
       const VehicleState& v = *m.v;
       // A standing vehicle (SUMO stops yielding traffic just short of the ego's path) only
@@ -166,19 +166,19 @@ Conflict DrivingDemonstrator::predict_conflict(const Scene& scene, const Path& p
         for (double dist = back; dist <= front + 1e-9 && !hit; dist += step) {
           Box o = predict(v, dist, true);
           o.length += 1.0;
-          hit = boxes_overlap(ego, o);
+          hit = geometry::overlap(ego, o);
           const bool now = dist >= m.travel(t - 0.5) && dist <= m.travel(t + 0.5);
           if (!hit && inner && check.inner_lane_may_change && now) {
             double k = kRingOuterRadius / std::max(1.0, r);
-            o.x *= k, o.y *= k;
-            hit = boxes_overlap(ego, o);
+            o.centre *= k;
+            hit = geometry::overlap(ego, o);
           }
           if (front - dist < step && front - dist > 1e-9) step = front - dist;
         }
       } else {
         Box o = predict(v, 0.5 * (back + front), false);
         o.length += (front - back) + 1.0;
-        hit = boxes_overlap(ego, o);
+        hit = geometry::overlap(ego, o);
       }
       if (hit) {
         result.found = true;

@@ -12,20 +12,20 @@ std::vector<Vec2> ring_arc(double radius, double from_deg, double to_deg, double
   int n = static_cast<int>(std::ceil((to_deg - from_deg) / step_deg));
   for (int i = 0; i <= n; ++i) {
     double a = (from_deg + (to_deg - from_deg) * i / n) * M_PI / 180.0;
-    out.push_back({radius * std::cos(a), radius * std::sin(a)});
+    out.emplace_back(radius * std::cos(a), radius * std::sin(a));
   }
   return out;
 }
 
 double left_turn_s_of(const Vec2& p) {
   double s = 0, d = 0;
-  left_turn_path().project(p.x, p.y, &s, &d);
+  left_turn_path().project(p, &s, &d);
   return s;
 }
 
 double roundabout_s_of(const Vec2& p) {
   double s = 0, d = 0;
-  roundabout_path().project(p.x, p.y, &s, &d);
+  roundabout_path().project(p, &s, &d);
   return s;
 }
 
@@ -33,8 +33,12 @@ double roundabout_s_of(const Vec2& p) {
 
 Path::Path(std::vector<Vec2> points) : points_(std::move(points)) {
   s_.assign(points_.size(), 0.0);
-  for (std::size_t i = 1; i < points_.size(); ++i)
-    s_[i] = s_[i - 1] + std::hypot(points_[i].x - points_[i - 1].x, points_[i].y - points_[i - 1].y);
+  // std::hypot rather than Eigen's norm(): the arc lengths stay those the scripted drivers were
+  // tuned on, bit for bit.
+  for (std::size_t i = 1; i < points_.size(); ++i) {
+    const Vec2 step = points_[i] - points_[i - 1];
+    s_[i] = s_[i - 1] + std::hypot(step.x(), step.y());
+  }
 }
 
 Pose Path::at(double s) const {
@@ -45,59 +49,31 @@ Pose Path::at(double s) const {
   const Vec2 &a = points_[i - 1], &b = points_[i];
   double len = std::max(1e-9, s_[i] - s_[i - 1]);
   double t = (s - s_[i - 1]) / len;
-  return {a.x + t * (b.x - a.x), a.y + t * (b.y - a.y), std::atan2(b.y - a.y, b.x - a.x)};
+  const Vec2 u = b - a;
+  return {a + t * u, std::atan2(u.y(), u.x())};
 }
 
-void Path::project(double x, double y, double* s_out, double* d_out) const {
+void Path::project(const Vec2& point, double* s_out, double* d_out) const {
   double best = std::numeric_limits<double>::infinity(), best_s = 0, best_d = 0;
   for (std::size_t i = 1; i < points_.size(); ++i) {
     const Vec2 &a = points_[i - 1], &b = points_[i];
-    double ux = b.x - a.x, uy = b.y - a.y;
-    double len2 = ux * ux + uy * uy;
+    const Vec2 u = b - a, w = point - a;
+    double len2 = u.squaredNorm();
     if (len2 < 1e-12) continue;
-    double t = ((x - a.x) * ux + (y - a.y) * uy) / len2;
+    double t = w.dot(u) / len2;
     // The ends extend straight on, so that points before the start or past the end project too.
     double tc = (i == 1) ? std::min(t, 1.0) : (i + 1 == points_.size() ? std::max(t, 0.0) : std::clamp(t, 0.0, 1.0));
-    double px = a.x + tc * ux, py = a.y + tc * uy;
-    double dist = std::hypot(x - px, y - py);
+    const Vec2 off = point - (a + tc * u);
+    double dist = std::hypot(off.x(), off.y());
     if (dist < best) {
       best = dist;
       double len = std::sqrt(len2);
       best_s = s_[i - 1] + tc * len;
-      best_d = (ux * (y - a.y) - uy * (x - a.x)) / len;
+      best_d = geometry::cross(u, w) / len;
     }
   }
   *s_out = best_s;
   *d_out = best_d;
-}
-
-bool boxes_overlap(const Box& a, const Box& b) {
-  // Separating axis test on the four edge normals.
-  auto corners = [](const Box& q, double cx[4], double cy[4]) {
-    double c = std::cos(q.heading), s = std::sin(q.heading);
-    double hl = 0.5 * q.length, hw = 0.5 * q.width;
-    const double lx[4] = {hl, hl, -hl, -hl}, ly[4] = {hw, -hw, -hw, hw};
-    for (int k = 0; k < 4; ++k) {
-      cx[k] = q.x + lx[k] * c - ly[k] * s;
-      cy[k] = q.y + lx[k] * s + ly[k] * c;
-    }
-  };
-  double ax[4], ay[4], bx[4], by[4];
-  corners(a, ax, ay);
-  corners(b, bx, by);
-  for (const Box* q : {&a, &b}) {
-    for (double angle : {q->heading, q->heading + M_PI / 2}) {
-      double nx = std::cos(angle), ny = std::sin(angle);
-      double amin = 1e300, amax = -1e300, bmin = 1e300, bmax = -1e300;
-      for (int k = 0; k < 4; ++k) {
-        double pa = ax[k] * nx + ay[k] * ny, pb = bx[k] * nx + by[k] * ny;
-        amin = std::min(amin, pa), amax = std::max(amax, pa);
-        bmin = std::min(bmin, pb), bmax = std::max(bmax, pb);
-      }
-      if (amax < bmin || bmax < amin) return false;
-    }
-  }
-  return true;
 }
 
 const Path& left_turn_path() {
@@ -152,11 +128,10 @@ Box predict(const VehicleState& v, double distance, bool ring_model) {
   if (ring_model) {
     double r = std::max(1.0, std::hypot(v.x, v.y));
     double a = std::atan2(v.y, v.x) + distance / r;
-    b.x = r * std::cos(a), b.y = r * std::sin(a);
+    b.centre = r * geometry::forward_of(a);
     b.heading = a + M_PI / 2;
   } else {
-    b.x += distance * std::cos(v.heading);
-    b.y += distance * std::sin(v.heading);
+    b.centre += distance * geometry::forward_of(v.heading);
   }
   return b;
 }

@@ -12,15 +12,18 @@
 #include <vector>
 
 #include "priorlab/environment.h"
+#include "priorlab/geometry.h"
 
 namespace priorlab::demonstrators {
 
-struct Vec2 {
-  double x = 0, y = 0;
-};
+using Vec2 = geometry::Vec2;
+// An oriented box: centre, heading, length along the heading, width across (env_sumo's
+// collision box and test, priorlab/geometry.h).
+using Box = geometry::OrientedBox;
 
 struct Pose {
-  double x = 0, y = 0, heading = 0;
+  Vec2 position = Vec2::Zero();
+  double heading = 0;
 };
 
 class Path {
@@ -30,7 +33,7 @@ class Path {
   double length() const { return s_.empty() ? 0.0 : s_.back(); }
   Pose at(double s) const;  // clamped to the ends
   // Projection of a point: arc length of the nearest point and the signed lateral offset.
-  void project(double x, double y, double* s, double* d) const;
+  void project(const Vec2& point, double* s, double* d) const;
   const std::vector<Vec2>& points() const { return points_; }
 
  private:
@@ -38,11 +41,6 @@ class Path {
   std::vector<double> s_;
 };
 
-// An oriented box: centre, heading, length along the heading, width across.
-struct Box {
-  double x = 0, y = 0, heading = 0, length = 5, width = 1.8;
-};
-bool boxes_overlap(const Box& a, const Box& b);
 
 // left_turn: from the start of SC's left-turn lane (1.6, -64.63) to the end of CW's lane 0
 // (-69, 4.8). Stop line (end of SC, the conflict zone's edge) at s = 54.23; CW starts at

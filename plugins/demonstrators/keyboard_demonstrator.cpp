@@ -115,14 +115,12 @@ void KeyboardDemonstrator::show(const void* obs, const Scene& scene) {
   if (!scene.ego_route.empty() && scene.ego_route.front() == "E_in") route = &roundabout_path();
   if (route) {
     std::vector<cv::Point> line;
-    for (const Vec2& p : route->points()) line.push_back(to_px(p.x, p.y));
+    for (const Vec2& p : route->points()) line.push_back(to_px(p.x(), p.y()));
     cv::polylines(top, line, false, cv::Scalar(60, 120, 60), std::max(2, int(3.2 / res)), cv::LINE_AA);
   }
   auto draw = [&](const VehicleState& v, cv::Scalar colour) {
-    double c = std::cos(v.heading), s = std::sin(v.heading), hl = v.length / 2, hw = v.width / 2;
     std::vector<cv::Point> pts;
-    for (auto [lx, ly] : {std::pair{hl, hw}, {hl, -hw}, {-hl, -hw}, {-hl, hw}})
-      pts.push_back(to_px(v.x + lx * c - ly * s, v.y + lx * s + ly * c));
+    for (const Vec2& corner : box_of(v).corners()) pts.push_back(to_px(corner.x(), corner.y()));
     cv::fillConvexPoly(top, pts, colour, cv::LINE_AA);
   };
   for (const auto& v : scene.others) draw(v, cv::Scalar(192, 192, 192));

@@ -93,7 +93,7 @@ bool RoundaboutDemonstrator::lane_gap_ok(const Scene& scene, const Path& path, d
         std::hypot(v.x - scene.ego.x, v.y - scene.ego.y) < config_.lane_gap_m + 20.0)
       return false;
     double s = 0, d = 0;
-    path.project(v.x, v.y, &s, &d);
+    path.project({v.x, v.y}, &s, &d);
     if (std::fabs(d - target_d) > 1.8) continue;
     double half = 0.5 * v.length;
     if (s >= s_front - 0.5 * scene.ego.length) {
@@ -121,7 +121,7 @@ bool RoundaboutDemonstrator::inner_exit_clear(const Scene& scene, const Path& pa
                                               v.road.compare(v.road.size() - 4, 4, "_out") == 0);
     if (on_arm || is_entering(v)) continue;
     double sv = 0, dv = 0;
-    path.project(v.x, v.y, &sv, &dv);
+    path.project({v.x, v.y}, &sv, &dv);
     if (std::fabs(dv) > 0.5 * kLaneWidth) continue;  // not on the outer lane
     const double to_exit = kRoundaboutExit - sv;
     if (to_exit < -4.0 || to_exit > 60.0) continue;  // past the crossing, or far

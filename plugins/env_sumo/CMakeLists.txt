@@ -11,9 +11,10 @@ find_program(NETCONVERT netconvert REQUIRED)
 set(ENV_SUMO_DATA_DIR ${PRIORLAB_SHARE_DIR}/env_sumo)
 
 # The flow generator shares the scenario definitions with the environment.
-add_library(priorlab_env_sumo_scenarios STATIC src/scenario.cpp src/flows.cpp)
-target_include_directories(priorlab_env_sumo_scenarios PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
+add_library(priorlab_env_sumo_scenarios STATIC scenario.cpp flows.cpp)
+target_include_directories(priorlab_env_sumo_scenarios PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 set_target_properties(priorlab_env_sumo_scenarios PROPERTIES CXX_VISIBILITY_PRESET hidden)
+target_link_libraries(priorlab_env_sumo_scenarios PUBLIC priorlab_abi)
 add_executable(env_sumo_make_flows tools/make_flows.cpp)
 target_link_libraries(env_sumo_make_flows PRIVATE priorlab_env_sumo_scenarios)
 
@@ -52,9 +53,9 @@ endforeach()
 add_custom_target(priorlab_env_sumo_data DEPENDS ${ENV_SUMO_DATA_FILES})
 
 priorlab_add_plugin_core(priorlab_env_sumo_core
-  SOURCES src/sumo_env.cpp src/bev.cpp
-  LIBS priorlab_env_sumo_scenarios SUMO::libsumocpp ${OpenCV_LIBS})
-target_include_directories(priorlab_env_sumo_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src
+  SOURCES sumo_env.cpp bev.cpp
+  LIBS priorlab_env_sumo_scenarios priorlab_geometry SUMO::libsumocpp ${OpenCV_LIBS})
+target_include_directories(priorlab_env_sumo_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
                                                          ${OpenCV_INCLUDE_DIRS})
 target_compile_definitions(priorlab_env_sumo_core PRIVATE
   PRIORLAB_ENV_SUMO_DATA_DIR="${ENV_SUMO_DATA_DIR}")

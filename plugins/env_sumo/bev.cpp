@@ -6,41 +6,12 @@
 
 namespace priorlab::env_sumo {
 
-std::array<Point2, 4> box_corners(const Box& b) {
-  double c = std::cos(b.heading), s = std::sin(b.heading);
-  double hl = 0.5 * b.length, hw = 0.5 * b.width;
-  // forward (c, s), left (-s, c)
-  return {{{b.x + hl * c - hw * s, b.y + hl * s + hw * c},
-           {b.x - hl * c - hw * s, b.y - hl * s + hw * c},
-           {b.x - hl * c + hw * s, b.y - hl * s - hw * c},
-           {b.x + hl * c + hw * s, b.y + hl * s - hw * c}}};
-}
-
-bool boxes_overlap(const Box& a, const Box& b) {
-  double dx = b.x - a.x, dy = b.y - a.y;
-  double reach = 0.5 * std::hypot(a.length, a.width) + 0.5 * std::hypot(b.length, b.width);
-  if (dx * dx + dy * dy > reach * reach) return false;
-  auto ca = box_corners(a), cb = box_corners(b);
-  const double axes[4] = {a.heading, a.heading + M_PI / 2, b.heading, b.heading + M_PI / 2};
-  for (double angle : axes) {
-    double ux = std::cos(angle), uy = std::sin(angle);
-    double amin = 1e300, amax = -1e300, bmin = 1e300, bmax = -1e300;
-    for (int i = 0; i < 4; ++i) {
-      double pa = ca[i].x * ux + ca[i].y * uy, pb = cb[i].x * ux + cb[i].y * uy;
-      amin = std::min(amin, pa), amax = std::max(amax, pa);
-      bmin = std::min(bmin, pb), bmax = std::max(bmax, pb);
-    }
-    if (amax < bmin || bmax < amin) return false;
-  }
-  return true;
-}
-
 void draw_roads(const RoadGeometry& roads, cv::Mat& image, double x0, double y0, double res,
                 const cv::Scalar& colour) {
   constexpr int kShift = 4;
   auto px = [&](const Point2& p) {
-    return cv::Point(static_cast<int>(std::lround((p.x - x0) / res * (1 << kShift))),
-                     static_cast<int>(std::lround((y0 - p.y) / res * (1 << kShift))));
+    return cv::Point(static_cast<int>(std::lround((p.x() - x0) / res * (1 << kShift))),
+                     static_cast<int>(std::lround((y0 - p.y()) / res * (1 << kShift))));
   };
   for (const auto& junction : roads.junctions) {
     if (junction.size() < 3) continue;
@@ -54,11 +25,11 @@ void draw_roads(const RoadGeometry& roads, cv::Mat& image, double x0, double y0,
     for (std::size_t i = 0; i + 1 < lane.shape.size(); ++i) {
       const Point2& a = lane.shape[i];
       const Point2& b = lane.shape[i + 1];
-      double len = std::hypot(b.x - a.x, b.y - a.y);
+      double len = std::hypot(b.x() - a.x(), b.y() - a.y());
       if (len < 1e-6) continue;
-      double nx = -(b.y - a.y) / len * hw, ny = (b.x - a.x) / len * hw;
-      cv::Point quad[4] = {px({a.x + nx, a.y + ny}), px({b.x + nx, b.y + ny}),
-                           px({b.x - nx, b.y - ny}), px({a.x - nx, a.y - ny})};
+      // The segment's normal scaled to half the lane's width.
+      const Point2 n(-(b.y() - a.y()) / len * hw, (b.x() - a.x()) / len * hw);
+      cv::Point quad[4] = {px(a + n), px(b + n), px(b - n), px(a - n)};
       cv::fillConvexPoly(image, quad, 4, colour, cv::LINE_8, kShift);
       if (i > 0) {
         cv::circle(image, px(a), static_cast<int>(std::lround(hw / res * (1 << kShift))),
@@ -88,8 +59,8 @@ void BevRenderer::draw(const Box& ego, const std::vector<Box>& others, cv::Mat& 
   // world = ego + f (c, s) + l (-s, c); world -> layer pixel ((x - x0) / lr, (y0 - y) / lr).
   const double k = res / kLayerMetresPerPixel;
   const double du_col = k * s, dv_col = -k * c, du_row = k * c, dv_row = k * s;
-  const double col0 = (ego.x + res * centre * (c - s) - x0_) / kLayerMetresPerPixel;
-  const double row0 = (y0_ - ego.y - res * centre * (s + c)) / kLayerMetresPerPixel;
+  const double col0 = (ego.centre.x() + res * centre * (c - s) - x0_) / kLayerMetresPerPixel;
+  const double row0 = (y0_ - ego.centre.y() - res * centre * (s + c)) / kLayerMetresPerPixel;
   const unsigned cols = static_cast<unsigned>(layer_.cols), rows = static_cast<unsigned>(layer_.rows);
   for (int v = 0; v < kSize; ++v) {
     // +0.5: round to the nearest layer pixel (coordinates are positive inside the layer).
@@ -105,13 +76,13 @@ void BevRenderer::draw(const Box& ego, const std::vector<Box>& others, cv::Mat& 
     }
   }
   auto to_pixel = [&](const Point2& p) {
-    double dx = p.x - ego.x, dy = p.y - ego.y;
+    double dx = p.x() - ego.centre.x(), dy = p.y() - ego.centre.y();
     double f = dx * c + dy * s, l = -dx * s + dy * c;
-    return Point2{centre - l / res, centre - f / res};
+    return Point2(centre - l / res, centre - f / res);
   };
   const double cull = 0.75 * kSize * res;  // beyond this a vehicle cannot touch the frame
   for (const Box& b : others) {
-    if (std::abs(b.x - ego.x) > cull || std::abs(b.y - ego.y) > cull) continue;
+    if (std::abs(b.centre.x() - ego.centre.x()) > cull || std::abs(b.centre.y() - ego.centre.y()) > cull) continue;
     fill_box(frame, b, cv::Scalar(kVehicleColour[0], kVehicleColour[1], kVehicleColour[2]),
              to_pixel);
   }

@@ -14,21 +14,13 @@
 
 #include <opencv2/core.hpp>
 
+#include "priorlab/geometry.h"
+
 namespace priorlab::env_sumo {
 
-struct Point2 {
-  double x = 0, y = 0;
-};
-
-// A vehicle box in the world frame: centre, heading (rad, CCW from +x), size.
-struct Box {
-  double x = 0, y = 0, heading = 0, length = 0, width = 0;
-};
-
-// Corners of a box, counter-clockwise starting front-left.
-std::array<Point2, 4> box_corners(const Box& box);
-// Separating-axis test of two oriented boxes.
-bool boxes_overlap(const Box& a, const Box& b);
+// Points and vehicle boxes in the world frame (priorlab/geometry.h: Eigen, the shared box test).
+using Point2 = geometry::Vec2;
+using Box = geometry::OrientedBox;
 
 struct RoadGeometry {
   struct Lane {
@@ -81,18 +73,18 @@ void fill_box(cv::Mat& image, const Box& box, const cv::Scalar& colour, ToPixel 
   constexpr int kShift = 4;  // sub-pixel precision: coordinates in 1/16 px
   // OpenCV fills every pixel an edge touches; shrinking by half a pixel makes the fill cover the
   // pixels whose centres lie inside the box.
-  Point2 origin = to_pixel(Point2{box.x, box.y});
-  Point2 ahead = to_pixel(Point2{box.x + std::cos(box.heading), box.y + std::sin(box.heading)});
-  double px_per_m = std::hypot(ahead.x - origin.x, ahead.y - origin.y);
+  Point2 origin = to_pixel(box.centre);
+  Point2 ahead = to_pixel(Point2(box.centre.x() + std::cos(box.heading), box.centre.y() + std::sin(box.heading)));
+  double px_per_m = std::hypot(ahead.x() - origin.x(), ahead.y() - origin.y());
   Box inner = box;
   inner.length = std::max(box.length - 1.0 / px_per_m, 0.5 / px_per_m);
   inner.width = std::max(box.width - 1.0 / px_per_m, 0.5 / px_per_m);
-  auto corners = box_corners(inner);
+  auto corners = inner.corners();
   cv::Point pts[4];
   for (int i = 0; i < 4; ++i) {
     Point2 p = to_pixel(corners[i]);
-    pts[i] = cv::Point(static_cast<int>(std::lround(p.x * (1 << kShift))),
-                       static_cast<int>(std::lround(p.y * (1 << kShift))));
+    pts[i] = cv::Point(static_cast<int>(std::lround(p.x() * (1 << kShift))),
+                       static_cast<int>(std::lround(p.y() * (1 << kShift))));
   }
   cv::fillConvexPoly(image, pts, 4, colour, cv::LINE_8, kShift);
 }

@@ -4,6 +4,7 @@
 #include <random>
 #include <sstream>
 #include <stdexcept>
+#include "priorlab/seeds.h"
 
 namespace priorlab::env_sumo {
 namespace {
@@ -21,15 +22,6 @@ class Uniform {
  private:
   std::mt19937_64 engine_;
 };
-
-std::uint64_t flow_seed(const std::string& scenario, bool test_split, int index,
-                        std::uint64_t seed) {
-  std::uint64_t h = seed;
-  for (char c : scenario) h = h * 1099511628211ull ^ static_cast<unsigned char>(c);
-  h = h * 1099511628211ull ^ (test_split ? 2u : 1u);
-  h = h * 1099511628211ull ^ static_cast<std::uint64_t>(index);
-  return h;
-}
 
 std::string fmt(double v) {
   char buf[32];
@@ -52,7 +44,7 @@ const char* to_string(Population population) {
 
 std::string flow_xml(const Scenario& scenario, Population population, bool test_split, int index,
                      std::uint64_t seed) {
-  Uniform u(flow_seed(scenario.name, test_split, index, seed));
+  Uniform u(seeds::sumo_flow_file(scenario.name, test_split, index, seed));
   const bool reference = population == Population::reference;
   std::ostringstream os;
   os << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"

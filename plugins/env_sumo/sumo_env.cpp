@@ -13,6 +13,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "flows.h"
+#include "priorlab/seeds.h"
 
 #ifndef PRIORLAB_ENV_SUMO_DATA_DIR
 #define PRIORLAB_ENV_SUMO_DATA_DIR ""
@@ -58,13 +59,6 @@ double wrap_angle(double a) {
   while (a > M_PI) a -= 2 * M_PI;
   while (a < -M_PI) a += 2 * M_PI;
   return a;
-}
-
-std::uint64_t splitmix64(std::uint64_t x) {
-  x += 0x9e3779b97f4a7c15ull;
-  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ull;
-  x = (x ^ (x >> 27)) * 0x94d049bb133111ebull;
-  return x ^ (x >> 31);
 }
 
 std::string edge_of_lane(const std::string& lane) {
@@ -266,7 +260,7 @@ void SumoEnv::load_simulation(const ResetOptions& options) {
     throw std::runtime_error("env_sumo: flow " + std::to_string(options.flow) + " out of range: " +
                              to_string(options.split) + " has " + std::to_string(n));
   }
-  flow_ = options.flow >= 0 ? options.flow : static_cast<int>(splitmix64(options.seed) % n);
+  flow_ = options.flow >= 0 ? options.flow : static_cast<int>(seeds::sumo_flow_choice(options.seed) % n);
 
   std::vector<std::string> args = {"-n", net_file_};
   if (config_.traffic_scale > 0) {
@@ -323,7 +317,7 @@ void SumoEnv::read_road_geometry() {
     lane.edge = edge_of_lane(id);
     lane.width = libsumo::Lane::getWidth(id);
     for (const auto& p : libsumo::Lane::getShape(id).value) {
-      lane.shape.push_back({p.x, p.y});
+      lane.shape.emplace_back(p.x, p.y);
       extend(p.x, p.y);
     }
     roads_.lanes.push_back(std::move(lane));
@@ -331,7 +325,7 @@ void SumoEnv::read_road_geometry() {
   for (const std::string& id : libsumo::Junction::getIDList()) {
     std::vector<Point2> outline;
     for (const auto& p : libsumo::Junction::getShape(id).value) {
-      outline.push_back({p.x, p.y});
+      outline.emplace_back(p.x, p.y);
       extend(p.x, p.y);
     }
     roads_.junctions.push_back(std::move(outline));
@@ -426,7 +420,7 @@ void SumoEnv::reset(const ResetOptions& options, void* obs) {
   looping_.clear();
   standing_.clear();
   reinserted_ = 0;
-  traffic_rng_ = splitmix64(options.seed ^ 0x5deece66dull);
+  traffic_rng_ = seeds::sumo_traffic(options.seed);
   ego_arrived_ = false;
 
   const Scenario& s = *scenario_;
@@ -632,7 +626,7 @@ StepResult SumoEnv::step(const float* action, void* obs) {
   sumo_us_ += last_sumo_us_;
   if (ego_present_ && !collided && (config_.box_collision_check || smarts_boxes())) {
     for (const Box& b : other_boxes_) {
-      if (boxes_overlap(ego_box_, b)) {
+      if (geometry::overlap(ego_box_, b)) {
         collided = true;
         break;
       }
@@ -730,20 +724,18 @@ bool SumoEnv::render_top_view(int width, int height, std::uint8_t* rgb) const {
       route.lanes.push_back(lane);
   }
   draw_roads(route, image, x0, y0, res, cv::Scalar(50, 110, 50));
-  auto to_pixel = [&](const Point2& p) { return Point2{(p.x - x0) / res, (y0 - p.y) / res}; };
+  auto to_pixel = [&](const Point2& p) { return Point2((p.x() - x0) / res, (y0 - p.y()) / res); };
   // Goal marker.
   for (const auto& lane : roads_.lanes) {
     if (lane.edge != scenario_->goal_edge || lane.id != scenario_->goal_edge + "_0") continue;
     double left = scenario_->goal_pos;
     for (std::size_t i = 0; i + 1 < lane.shape.size(); ++i) {
-      double len = std::hypot(lane.shape[i + 1].x - lane.shape[i].x,
-                              lane.shape[i + 1].y - lane.shape[i].y);
+      const Point2 segment = lane.shape[i + 1] - lane.shape[i];
+      double len = std::hypot(segment.x(), segment.y());
       if (left <= len || i + 2 == lane.shape.size()) {
         double t = std::min(1.0, left / std::max(len, 1e-9));
-        Point2 g{lane.shape[i].x + t * (lane.shape[i + 1].x - lane.shape[i].x),
-                 lane.shape[i].y + t * (lane.shape[i + 1].y - lane.shape[i].y)};
-        Point2 p = to_pixel(g);
-        cv::circle(image, cv::Point(int(p.x), int(p.y)), std::max(3, int(2.0 / res)),
+        Point2 p = to_pixel(lane.shape[i] + t * segment);
+        cv::circle(image, cv::Point(int(p.x()), int(p.y())), std::max(3, int(2.0 / res)),
                    cv::Scalar(60, 220, 60), cv::FILLED, cv::LINE_AA);
         break;
       }
@@ -753,12 +745,13 @@ bool SumoEnv::render_top_view(int width, int height, std::uint8_t* rgb) const {
   for (const Box& b : other_boxes_) fill_box(image, b, cv::Scalar(192, 192, 192), to_pixel);
   if (ego_present_ || !done_) fill_box(image, ego_box_, cv::Scalar(210, 30, 30), to_pixel);
   // The agent's 32 x 32 m field of view.
-  Box view{ego_box_.x, ego_box_.y, ego_box_.heading, 32.0, 32.0};
-  auto corners = box_corners(view);
+  Box view = ego_box_;
+  view.length = view.width = 32.0;
+  auto corners = view.corners();
   std::vector<cv::Point> outline;
   for (const auto& c : corners) {
     Point2 p = to_pixel(c);
-    outline.emplace_back(int(std::lround(p.x)), int(std::lround(p.y)));
+    outline.emplace_back(int(std::lround(p.x())), int(std::lround(p.y())));
   }
   cv::polylines(image, outline, true, cv::Scalar(230, 200, 40), 1, cv::LINE_AA);
   return true;

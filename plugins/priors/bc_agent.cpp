@@ -5,6 +5,7 @@
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
+#include "priorlab/seeds.h"
 
 namespace priorlab::priors {
 namespace fs = std::filesystem;
@@ -31,7 +32,7 @@ BcAgent::BcAgent(const nlohmann::json& config, const Context& context)
     : prior_(context.prior),
       action_dim_(0),
       sample_when_exploring_(config.value("explore", std::string("mean")) == "sample"),
-      rng_(context.seed ^ 0xBC0A6E47ULL) {
+      rng_(seeds::bc_sampling(context.seed)) {
   if (!prior_)
     throw std::runtime_error(
         "bc agent: no fitted prior (Context::prior is null); the manifest needs a prior stage whose output is "

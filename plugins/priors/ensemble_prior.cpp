@@ -21,6 +21,7 @@
 #include "observations.h"
 #include "onednn_encoder.h"
 #include "threads.h"
+#include "priorlab/seeds.h"
 
 namespace priorlab::priors {
 namespace fs = std::filesystem;
@@ -32,13 +33,6 @@ constexpr const char* kSidecar = "prior.json";
 constexpr const char* kFormat = "priorlab.prior";
 constexpr int kFormatVersion = 1;
 constexpr std::int64_t kQueryChunk = 512;  // frames per forward pass in query and evaluation
-
-std::uint64_t splitmix64(std::uint64_t x) {
-  x += 0x9E3779B97F4A7C15ULL;
-  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ULL;
-  x = (x ^ (x >> 27)) * 0x94D049BB133111EBULL;
-  return x ^ (x >> 31);
-}
 
 std::string shape_text(const std::vector<std::int64_t>& shape) {
   std::string s = "[";
@@ -127,9 +121,7 @@ PriorConfig PriorConfig::from_json(PriorRule rule, const json& c) {
   return p;
 }
 
-std::uint64_t EnsemblePrior::member_seed(std::uint64_t seed, int member) {
-  return splitmix64(splitmix64(seed) + 0x632BE59BD9B4E019ULL * static_cast<std::uint64_t>(member + 1));
-}
+std::uint64_t EnsemblePrior::member_seed(std::uint64_t seed, int member) { return seeds::ensemble_member(seed, member); }
 
 struct EnsemblePrior::Networks {
   nn::ObsLayout layout;
@@ -304,7 +296,7 @@ PriorFitReport EnsemblePrior::fit(const std::string& demonstrations, const std::
     net->train();
     nn::FusedAdam adam(net->parameters(),
                        nn::keras_adam(config_.lr, config_.adam_beta1));
-    std::mt19937_64 order_rng(member_seed(seed_, m) ^ 0xD47A0DE5ULL);
+    std::mt19937_64 order_rng(seeds::ensemble_data_order(seed_, m));
     std::vector<std::int64_t> order(n);
     std::iota(order.begin(), order.end(), 0);
     double train_nll = 0, heldout_nll = 0;

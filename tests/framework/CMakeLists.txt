@@ -1,9 +1,12 @@
 add_subdirectory(test_plugins)
+if(PRIORLAB_WITH_TORCH)
+  add_subdirectory(torch_common)
+endif()
 
 priorlab_add_test(test_framework
   SOURCES test_json_util.cpp test_schema.cpp test_plugin_registry.cpp test_manifest.cpp
-          test_plan.cpp test_report.cpp test_demo_file.cpp test_docs.cpp
-  LIBS priorlab_core)
+          test_plan.cpp test_report.cpp test_demo_file.cpp test_docs.cpp test_geometry.cpp
+  LIBS priorlab_core priorlab_geometry)
 add_dependencies(test_framework priorlab_test_plugins priorlab_plugins)
 
 # End-to-end: the priorlab executable as a user runs it (processes, signals, files).
@@ -23,4 +26,12 @@ add_test(NAME PaperManifests.TinyBudgetEndToEndWithTheResultsSite
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/paper_smoke.sh $<TARGET_FILE:priorlab> ${PROJECT_SOURCE_DIR})
 set_tests_properties(PaperManifests.TinyBudgetEndToEndWithTheResultsSite PROPERTIES
   LABELS "slow" TIMEOUT 5400
+  ENVIRONMENT "PRIORLAB_PLUGIN_PATH=;OPENBLAS_NUM_THREADS=1;OMP_NUM_THREADS=1")
+
+# The golden runs: every agent kind byte-identical to the committed outputs (a refactor's proof
+# that nothing changed), and each run rendered through `env render --policy agent:RUN`.
+add_test(NAME Golden.EveryAgentKindByteIdenticalAndRendered
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/golden/golden.sh $<TARGET_FILE:priorlab> ${PROJECT_SOURCE_DIR})
+set_tests_properties(Golden.EveryAgentKindByteIdenticalAndRendered PROPERTIES
+  LABELS "unit" SKIP_RETURN_CODE 77 TIMEOUT 900
   ENVIRONMENT "PRIORLAB_PLUGIN_PATH=;OPENBLAS_NUM_THREADS=1;OMP_NUM_THREADS=1")

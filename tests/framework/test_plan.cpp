@@ -157,6 +157,23 @@ TEST(Plan, PaperManifestsDoOnlyTheWorkThePaperDid) {
   }
 }
 
+// The stage keys of the paper's left turn (aggressive) as the reproduction sweep computed them
+// (issue 12, /work/runs/paper and results/paper): a change to the planner, the schemas' defaults
+// or the manifests that moves one of these orphans every recorded run of the ledger, so it must
+// come with a migration of the ledger (and this test changes with it, on purpose).
+TEST(Plan, PaperStageKeysOfTheReproductionStayFixed) {
+  PluginRegistry r;
+  testkit::load_build_plugins(r);
+  Plan p = paper_plan(r, "main_left_turn_aggressive", testkit::scratch_dir("keys") / "paper");
+  std::set<std::string> keys;
+  for (const auto& s : p.stages) keys.insert(std::string(to_string(s.kind)) + "-" + s.key);
+  for (const char* key : {"demos-a79b627cb9556a6a", "prior-e68f5a7220cd5844", "demos-5c640dc9c1a33fa1",
+                          "train-d444de5e6950d275", "train-7e5fa09d4393fde4", "train-07e35968e3d5d0f8",
+                          "train-6367ad3189674694", "train-ae5c0683cd0c31d5", "train-9fcf02e8a4ae470c",
+                          "train-e6e002cd73feb6cf", "train-651a2df5586291f6"})
+    EXPECT_TRUE(keys.count(key)) << key << " is no longer planned";
+}
+
 TEST(Plan, PaperManifestsShareOneOutputFolderByDefault) {
   PluginRegistry r;
   testkit::load_build_plugins(r);

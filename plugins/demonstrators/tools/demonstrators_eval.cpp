@@ -18,6 +18,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "catalog.h"
+#include "priorlab/episode.h"
 #include "pendulum.h"
 #include "sumo_env.h"
 
@@ -64,27 +65,19 @@ int main(int argc, char** argv) {
   int n = flows > 0 ? flows : (split == Split::test ? spec.test_flows : spec.train_flows);
   if (n <= 0) n = 20;
   const bool flowed = (split == Split::test ? spec.test_flows : spec.train_flows) > 0;
-  std::vector<unsigned char> obs(spec.obs_bytes());
-  std::vector<float> action(spec.action_dim);
   int successes = 0;
   double sum_d = 0, sum_d2 = 0, sum_return = 0;
   std::vector<std::string> outcomes;
-  auto t0 = std::chrono::steady_clock::now();
-  for (int k = 0; k < n; ++k) {
-    int flow = flowed ? k : -1;
-    if (trace >= -1 && flowed && trace != k) continue;
-    env->reset({seed + static_cast<std::uint64_t>(k), split, flow}, obs.data());
-    demo->begin_episode(env->scene());
-    StepResult r;
-    double ret = 0;
-    int steps = 0;
-    do {
-      if (!demo->act(obs.data(), env->scene(), action.data())) break;
-      r = env->step(action.data(), obs.data());
-      ret += r.reward;
-      ++steps;
-      auto* sumo = dynamic_cast<env_sumo::SumoEnv*>(env.get());
-      if (!render_dir.empty() && sumo && (steps % render_every == 0 || r.done())) {
+  // Per step of a traced or rendered flow: the trace line and the picture.
+  struct Watch : EpisodeObserver {
+    int flow = 0, every = 10;
+    bool trace = false, others = false;
+    double radius = 40;
+    std::string render_dir;
+    Demonstrator* demo = nullptr;
+    void on_step(const Environment& env, const StepView& v) override {
+      const auto* sumo = dynamic_cast<const env_sumo::SumoEnv*>(&env);
+      if (!render_dir.empty() && sumo && (v.index % every == 0 || v.result.done())) {
         // The agent's BEV (newest frame, 80 x 80, scaled to 480) beside a 640 x 480 top view.
         cv::Mat bev;
         cv::resize(sumo->last_frame(), bev, {480, 480}, 0, 0, cv::INTER_NEAREST);
@@ -94,20 +87,37 @@ int main(int argc, char** argv) {
         cv::hconcat(bev, cv::Mat(480, 640, CV_8UC3, top.data()), both);
         cv::cvtColor(both, both, cv::COLOR_RGB2BGR);
         char name[64];
-        std::snprintf(name, sizeof name, "/flow%d_t%04.1f.png", k, env->scene().time);
+        std::snprintf(name, sizeof name, "/flow%d_t%04.1f.png", flow, env.scene().time);
         cv::imwrite(render_dir + name, both);
       }
-      if (trace >= -1) {
-        const Scene& s = env->scene();
-        std::printf("t=%5.1f a=(%+.2f,%+.2f) v=%5.2f tgt=%4.1f pos=(%6.1f,%6.1f) lane=%s dconf=%6.1f dgoal=%6.1f %s\n", s.time,
-                    action[0], action[1], s.ego.speed, s.target_speed, s.ego.x, s.ego.y, s.ego.lane.c_str(),
-                    s.distance_to_conflict, s.distance_to_goal, demonstrators::debug_state(*demo).c_str());
-        if (show_others && (steps % 10 == 0 || r.done()))
-          for (const auto& v : s.others)
-            if (std::hypot(v.x - s.ego.x, v.y - s.ego.y) < others_radius)
-              std::printf("    %-10s (%6.1f,%6.1f) h=%5.2f v=%5.2f %s\n", v.id.c_str(), v.x, v.y, v.heading, v.speed, v.lane.c_str());
-      }
-    } while (!r.done());
+      if (!trace) return;
+      const Scene& s = env.scene();
+      std::printf("t=%5.1f a=(%+.2f,%+.2f) v=%5.2f tgt=%4.1f pos=(%6.1f,%6.1f) lane=%s dconf=%6.1f dgoal=%6.1f %s\n", s.time,
+                  v.action[0], v.action[1], s.ego.speed, s.target_speed, s.ego.x, s.ego.y, s.ego.lane.c_str(),
+                  s.distance_to_conflict, s.distance_to_goal, demonstrators::debug_state(*demo).c_str());
+      if (others && (v.index % 10 == 0 || v.result.done()))
+        for (const auto& o : s.others)
+          if (std::hypot(o.x - s.ego.x, o.y - s.ego.y) < radius)
+            std::printf("    %-10s (%6.1f,%6.1f) h=%5.2f v=%5.2f %s\n", o.id.c_str(), o.x, o.y, o.heading, o.speed, o.lane.c_str());
+    }
+  } watch;
+  watch.every = render_every;
+  watch.trace = trace >= -1;
+  watch.others = show_others;
+  watch.radius = others_radius;
+  watch.render_dir = render_dir;
+  watch.demo = demo.get();
+  EpisodeDriver driver(*env);
+  DemonstratorPolicy policy(*demo);
+  auto t0 = std::chrono::steady_clock::now();
+  for (int k = 0; k < n; ++k) {
+    int flow = flowed ? k : -1;
+    if (trace >= -1 && flowed && trace != k) continue;
+    watch.flow = k;
+    EpisodeEnd end = driver.run(policy, {seed + static_cast<std::uint64_t>(k), split, flow}, {&watch});
+    const StepResult& r = end.result;
+    const double ret = end.episode_return;
+    const long steps = end.length;
     double duration = steps * (spec.step_seconds > 0 ? spec.step_seconds : 1.0);
     bool ok = r.outcome == Outcome::success;
     sum_return += ret;

@@ -22,6 +22,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "priorlab/episode.h"
 #include "sumo_env.h"
 
 using priorlab::env_sumo::SumoEnv;
@@ -37,87 +38,106 @@ void save_rgb(const std::string& path, const cv::Mat& rgb, int scale = 1) {
 
 int bench(const std::string& scenario, int steps, const nlohmann::json& config) {
   SumoEnv env(scenario, config);
-  std::vector<std::uint8_t> obs(env.spec().obs_bytes());
-  const float action[2] = {0.0f, 0.0f};  // 5 m/s, keep lane
-  priorlab::ResetOptions options;
-  int done_steps = 0, episodes = 0;
-  double reset_s = 0;
-  env.reset(options, obs.data());
-  env.reset_profile();
-  auto t0 = std::chrono::steady_clock::now();
-  while (done_steps < steps) {
-    auto r = env.step(action, obs.data());
-    ++done_steps;
-    if (r.done()) {
-      auto tr = std::chrono::steady_clock::now();
-      options.seed++;
-      env.reset(options, obs.data());
-      reset_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - tr).count();
-      ++episodes;
+  priorlab::EpisodeDriver driver(env);
+  priorlab::ConstantPolicy cruise({0.0f, 0.0f});  // 5 m/s, keep lane
+  // Resets are timed apart: from one episode's end to the next one's first observation.
+  struct Clock : priorlab::EpisodeObserver {
+    SumoEnv& env;
+    std::chrono::steady_clock::time_point start, ended;
+    bool started = false;
+    double reset_s = 0;
+    explicit Clock(SumoEnv& e) : env(e) {}
+    void on_begin(const priorlab::Environment&, const void*) override {
+      auto now = std::chrono::steady_clock::now();
+      if (!started) {
+        env.reset_profile();
+        start = std::chrono::steady_clock::now();
+        started = true;
+      } else {
+        reset_s += std::chrono::duration<double>(now - ended).count();
+      }
     }
+    void on_end(const priorlab::Environment&, const priorlab::EpisodeEnd&) override {
+      ended = std::chrono::steady_clock::now();
+    }
+  } clock(env);
+  int done_steps = 0, episodes = 0;
+  while (done_steps < steps) {
+    priorlab::EpisodeLimits limits;
+    limits.max_steps = steps - done_steps;
+    priorlab::ResetOptions options;
+    options.seed = static_cast<std::uint64_t>(episodes);
+    auto end = driver.run(cruise, options, {&clock}, limits);
+    done_steps += static_cast<int>(end.length);
+    if (end.done()) ++episodes;
   }
-  double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  double total = std::chrono::duration<double>(clock.ended - clock.start).count();
   auto prof = env.profile();
-  double step_s = total - reset_s;
+  double step_s = total - clock.reset_s;
   std::printf("%s: %d steps at 5 m/s, %d episodes\n", scenario.c_str(), steps, episodes);
   std::printf("  env steps/s (BEV, excl. resets): %.0f  (episode_step_us %.1f)\n", done_steps / step_s,
               1e6 * step_s / done_steps);
   std::printf("  env steps/s (incl. resets):      %.0f  (mean reset %.1f ms)\n",
-              done_steps / total, episodes ? 1e3 * reset_s / episodes : 0.0);
+              done_steps / total, episodes > 1 ? 1e3 * clock.reset_s / (episodes - 1) : 0.0);
   std::printf("  sumo_step_us %.1f  render_us %.1f  traffic vehicles mean %.1f max %.0f\n",
               prof["sumo_step_us"], prof["render_us"], prof["vehicles_mean"], prof["vehicles_max"]);
   return 0;
 }
 
+// BEV frames (scaled x4) and top views at fixed steps, and at the episode's end.
 int render(const std::string& scenario, const std::string& out, const nlohmann::json& config,
            std::uint64_t seed) {
   SumoEnv env(scenario, config);
-  std::vector<std::uint8_t> obs(env.spec().obs_bytes());
-  priorlab::ResetOptions options;
-  options.seed = seed;
-  env.reset(options, obs.data());
-  const float action[2] = {0.2f, 0.0f};  // 6 m/s, keep lane
-  std::vector<std::uint8_t> top(800 * 600 * 3);
-  int shots[] = {0, 40, 80, 120, 200, 300};
-  int step = 0;
-  for (int shot : shots) {
-    while (step < shot) {
-      auto r = env.step(action, obs.data());
-      ++step;
-      if (r.done()) {
-        std::printf("episode ended at step %d: %s\n", step, priorlab::to_string(r.outcome));
-        char name[64];
-        std::snprintf(name, sizeof name, "/%s_top_end.png", scenario.c_str());
-        env.render_top_view(800, 600, top.data());
-        save_rgb(out + name, cv::Mat(600, 800, CV_8UC3, top.data()));
-        std::snprintf(name, sizeof name, "/%s_bev_end.png", scenario.c_str());
-        save_rgb(out + name, env.last_frame(), 4);
-        return 0;
+  struct Shots : priorlab::EpisodeObserver {
+    SumoEnv& env;
+    std::string out, scenario;
+    std::vector<std::uint8_t> top = std::vector<std::uint8_t>(800 * 600 * 3);
+    Shots(SumoEnv& e, std::string o, std::string s) : env(e), out(std::move(o)), scenario(std::move(s)) {}
+    void shoot(const std::string& tag) {
+      char name[64];
+      std::snprintf(name, sizeof name, "/%s_bev_%s.png", scenario.c_str(), tag.c_str());
+      save_rgb(out + name, env.last_frame(), 4);
+      env.render_top_view(800, 600, top.data());
+      std::snprintf(name, sizeof name, "/%s_top_%s.png", scenario.c_str(), tag.c_str());
+      save_rgb(out + name, cv::Mat(600, 800, CV_8UC3, top.data()));
+    }
+    static std::string step_tag(long step) {
+      char tag[8];
+      std::snprintf(tag, sizeof tag, "%03ld", step);
+      return tag;
+    }
+    void on_begin(const priorlab::Environment&, const void*) override { shoot(step_tag(0)); }
+    void on_step(const priorlab::Environment&, const priorlab::StepView& v) override {
+      if (v.result.done()) {
+        std::printf("episode ended at step %ld: %s\n", v.index, priorlab::to_string(v.result.outcome));
+        shoot("end");
+      } else if (v.index == 40 || v.index == 80 || v.index == 120 || v.index == 200 || v.index == 300) {
+        shoot(step_tag(v.index));
       }
     }
-    char name[64];
-    std::snprintf(name, sizeof name, "/%s_bev_%03d.png", scenario.c_str(), step);
-    save_rgb(out + name, env.last_frame(), 4);
-    env.render_top_view(800, 600, top.data());
-    std::snprintf(name, sizeof name, "/%s_top_%03d.png", scenario.c_str(), step);
-    save_rgb(out + name, cv::Mat(600, 800, CV_8UC3, top.data()));
-  }
+  } shots(env, out, scenario);
+  priorlab::EpisodeDriver driver(env);
+  priorlab::ConstantPolicy cruise({0.2f, 0.0f});  // 6 m/s, keep lane
+  priorlab::ResetOptions options;
+  options.seed = seed;
+  priorlab::EpisodeLimits limits;
+  limits.max_steps = 300;
+  driver.run(cruise, options, {&shots}, limits);
   return 0;
 }
 
 // Episode `repeat` of a flow of a split: episode seed 1000 + flow + 1000 x repeat.
-void reset_to_flow(SumoEnv& env, std::vector<std::uint8_t>& obs, bool test, int flow, int repeat = 0) {
+priorlab::ResetOptions flow_episode(bool test, int flow, int repeat = 0) {
   priorlab::ResetOptions options;
   options.split = test ? priorlab::Split::test : priorlab::Split::train;
   options.flow = flow;
   options.seed = 1000 + flow + 1000 * static_cast<std::uint64_t>(repeat);
-  env.reset(options, obs.data());
+  return options;
 }
 
 int evaluate(const std::string& scenario, const std::string& policy, const nlohmann::json& config,
              const std::string& split, int repeats) {
   SumoEnv env(scenario, config);
-  std::vector<std::uint8_t> obs(env.spec().obs_bytes());
   const bool test = split == "test";
   const int flows = test ? env.spec().test_flows : env.spec().train_flows;
   const bool random = policy == "random", random_speed = policy == "random_speed";
@@ -130,27 +150,31 @@ int evaluate(const std::string& scenario, const std::string& policy, const nlohm
   }
   std::mt19937_64 rng(12345);
   std::uniform_real_distribution<float> uniform(-1.0f, 1.0f);
+  priorlab::FunctionPolicy reference([&](const void*, const priorlab::Environment&, float* action) {
+    action[0] = static_cast<float>(speed / 5.0 - 1.0);
+    action[1] = 0.0f;
+    if (random || random_speed) action[0] = uniform(rng);
+    if (random) action[1] = uniform(rng);
+    return true;
+  });
+  // The traffic profile is per episode: reset after the ego's reset.
+  struct Profile : priorlab::EpisodeObserver {
+    SumoEnv& env;
+    explicit Profile(SumoEnv& e) : env(e) {}
+    void on_begin(const priorlab::Environment&, const void*) override { env.reset_profile(); }
+  } profile(env);
+  priorlab::EpisodeDriver driver(env);
   std::map<std::string, int> outcomes;
   double success_time = 0, success_time2 = 0, vehicles = 0;
   long vehicle_steps = 0, vehicles_max = 0;
   for (int episode = 0; episode < flows * repeats; ++episode) {
-    reset_to_flow(env, obs, test, episode % flows, episode / flows);
-    env.reset_profile();
-    priorlab::StepResult r;
-    int steps = 0;
-    while (!r.done()) {
-      float action[2] = {static_cast<float>(speed / 5.0 - 1.0), 0.0f};
-      if (random || random_speed) action[0] = uniform(rng);
-      if (random) action[1] = uniform(rng);
-      r = env.step(action, obs.data());
-      ++steps;
-    }
+    auto end = driver.run(reference, flow_episode(test, episode % flows, episode / flows), {&profile});
     auto prof = env.profile();
-    vehicles += prof["vehicles_mean"] * steps, vehicle_steps += steps;
+    vehicles += prof["vehicles_mean"] * end.length, vehicle_steps += end.length;
     vehicles_max = std::max(vehicles_max, static_cast<long>(prof["vehicles_max"]));
-    ++outcomes[priorlab::to_string(r.outcome)];
-    if (r.outcome == priorlab::Outcome::success) {
-      double t = steps * env.spec().step_seconds;
+    ++outcomes[priorlab::to_string(end.result.outcome)];
+    if (end.result.outcome == priorlab::Outcome::success) {
+      double t = end.length * env.spec().step_seconds;
       success_time += t, success_time2 += t * t;
     }
   }
@@ -171,28 +195,29 @@ int evaluate(const std::string& scenario, const std::string& policy, const nlohm
 // (a standing population there is a jam that nothing will clear: SUMO never teleports here).
 int census(const std::string& scenario, const nlohmann::json& config, const std::string& split) {
   SumoEnv env(scenario, config);
-  std::vector<std::uint8_t> obs(env.spec().obs_bytes());
   const bool test = split == "test";
   const int flows = test ? env.spec().test_flows : env.spec().train_flows;
+  struct Count : priorlab::EpisodeObserver {
+    long late_after = 0;
+    double count = 0, late_speed = 0;
+    int late = 0;
+    void on_begin(const priorlab::Environment&, const void*) override { count = 0, late_speed = 0, late = 0; }
+    void on_step(const priorlab::Environment& env, const priorlab::StepView& v) override {
+      count += env.scene().others.size();
+      if (v.index > late_after)
+        for (const auto& o : env.scene().others) late_speed += o.speed, ++late;
+    }
+  } counter;
+  counter.late_after = env.spec().max_episode_steps - 100;
+  priorlab::EpisodeDriver driver(env);
+  priorlab::ConstantPolicy stand({-1.0f, 0.0f});
   int jammed = 0;
   for (int flow = 0; flow < flows; ++flow) {
-    reset_to_flow(env, obs, test, flow);
-    const float stop[2] = {-1.0f, 0.0f};
-    priorlab::StepResult r;
-    double count = 0, late_speed = 0;
-    int steps = 0, late = 0;
-    while (!r.done()) {
-      r = env.step(stop, obs.data());
-      ++steps;
-      count += env.scene().others.size();
-      if (steps > env.spec().max_episode_steps - 100) {
-        for (const auto& v : env.scene().others) late_speed += v.speed, ++late;
-      }
-    }
-    double mean_speed = late ? late_speed / late : 0;
+    auto end = driver.run(stand, flow_episode(test, flow), {&counter});
+    double mean_speed = counter.late ? counter.late_speed / counter.late : 0;
     jammed += mean_speed < 1.0;
-    std::printf("flow %2d: vehicles %.1f, mean speed in the last 10 s %.1f m/s%s\n", flow, count / steps,
-                mean_speed, mean_speed < 1.0 ? "  (jammed)" : "");
+    std::printf("flow %2d: vehicles %.1f, mean speed in the last 10 s %.1f m/s%s\n", flow,
+                counter.count / static_cast<double>(end.length), mean_speed, mean_speed < 1.0 ? "  (jammed)" : "");
   }
   std::printf("%s %s: %d of %d flows jammed at the cap\n", scenario.c_str(), split.c_str(), jammed, flows);
   return 0;

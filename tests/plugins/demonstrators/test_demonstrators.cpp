@@ -173,16 +173,16 @@ TEST(Demonstrators, PathsFollowTheRoads) {
       demo->act(obs.data(), env.scene(), action);
       r = env.step(action, obs.data());
       double s = 0, d = 0;
-      c.path->project(env.scene().ego.x, env.scene().ego.y, &s, &d);
+      c.path->project({env.scene().ego.x, env.scene().ego.y}, &s, &d);
       worst = std::max(worst, std::fabs(d));
     } while (!r.done());
     EXPECT_EQ(r.outcome, Outcome::success) << c.scenario;
     EXPECT_LT(worst, 0.8) << c.scenario;  // junction shapes vs the sampled arc
   }
   double s = 0, d = 0;
-  left_turn_path().project(1.6, -10.4, &s, &d);
+  left_turn_path().project({1.6, -10.4}, &s, &d);
   EXPECT_NEAR(s, kLeftTurnStopLine, 1e-6);
-  roundabout_path().project(57.29, 1.6, &s, &d);
+  roundabout_path().project({57.29, 1.6}, &s, &d);
   EXPECT_NEAR(s, kRoundaboutEntry, 1e-6);
   // The ring's lanes and the junction lanes the drivers tell apart (roundabout.net.xml).
   VehicleState v;
@@ -214,7 +214,7 @@ TEST(Demonstrators, AggressiveNudgesInConservativeStopsBeforeTheLine) {
       for (const Scene& s : t.scenes) {
         if (s.ego.speed > 0.1) continue;
         double along = 0, d = 0;
-        left_turn_path().project(s.ego.x, s.ego.y, &along, &d);
+        left_turn_path().project({s.ego.x, s.ego.y}, &along, &d);
         double front = along + 0.5 * s.ego.length;
         if (front > kLeftTurnStopLine - 4.0 && front <= kLeftTurnStopLine) ++stood_before;
         if (front > kLeftTurnStopLine && front < kLeftTurnStopLine + 4.0) ++stood_past;

@@ -1,0 +1,181 @@
+// The episode loop: one driver runs every episode priorlab runs (training, evaluation,
+// demonstrations, benchmarks, rendering, the plugins' own tools). A caller brings a Policy (who
+// acts) and observers (what it keeps: transitions for an agent, metrics rows, dynamics series,
+// demonstration frames, progress, video frames); the driver owns the reset-act-step order and the
+// observation buffers, so that order is written once.
+//
+// Per episode: reset -> on_begin -> repeat { act (false: give up, no step) -> step -> on_step }
+// until the episode is done, `max_steps` steps were taken, or `stop()` says so -> on_end.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <random>
+#include <utility>
+#include <vector>
+
+#include "priorlab/agent.h"
+#include "priorlab/demonstrator.h"
+#include "priorlab/environment.h"
+
+namespace priorlab {
+
+// Who acts in an episode.
+class Policy {
+ public:
+  virtual ~Policy() = default;
+  virtual void begin_episode(const Environment& env) { (void)env; }
+  // Writes spec().action_dim values in [-1, 1] for `obs`; false: give up (the episode ends
+  // without a step, e.g. a person pressed Escape).
+  virtual bool act(const void* obs, const Environment& env, float* action) = 0;
+};
+
+// An agent's policy, exploring (training) or deterministic (testing).
+class AgentPolicy : public Policy {
+ public:
+  AgentPolicy(Agent& agent, ActMode mode) : agent_(agent), mode_(mode) {}
+  bool act(const void* obs, const Environment&, float* action) override {
+    agent_.act(obs, mode_, action);
+    return true;
+  }
+
+ private:
+  Agent& agent_;
+  ActMode mode_;
+};
+
+// A demonstrator: it sees the privileged scene.
+class DemonstratorPolicy : public Policy {
+ public:
+  explicit DemonstratorPolicy(Demonstrator& demonstrator) : demonstrator_(demonstrator) {}
+  void begin_episode(const Environment& env) override { demonstrator_.begin_episode(env.scene()); }
+  bool act(const void* obs, const Environment& env, float* action) override {
+    return demonstrator_.act(obs, env.scene(), action);
+  }
+
+ private:
+  Demonstrator& demonstrator_;
+};
+
+// The same action every step.
+class ConstantPolicy : public Policy {
+ public:
+  explicit ConstantPolicy(std::vector<float> action) : action_(std::move(action)) {}
+  bool act(const void*, const Environment&, float* action) override {
+    for (std::size_t d = 0; d < action_.size(); ++d) action[d] = action_[d];
+    return true;
+  }
+
+ private:
+  std::vector<float> action_;
+};
+
+// Every dimension uniform in [-1, 1], drawn in dimension order from one mt19937_64 stream that
+// lives across episodes.
+class UniformRandomPolicy : public Policy {
+ public:
+  UniformRandomPolicy(std::uint64_t seed, int action_dim) : rng_(seed), dim_(action_dim) {}
+  bool act(const void*, const Environment&, float* action) override {
+    for (int d = 0; d < dim_; ++d) action[d] = uniform_(rng_);
+    return true;
+  }
+
+ private:
+  std::mt19937_64 rng_;
+  std::uniform_real_distribution<float> uniform_{-1.0f, 1.0f};
+  int dim_;
+};
+
+// A policy written as a function (the tools' scripted speeds, a test's sequence).
+class FunctionPolicy : public Policy {
+ public:
+  using Act = std::function<bool(const void* obs, const Environment& env, float* action)>;
+  explicit FunctionPolicy(Act act) : act_(std::move(act)) {}
+  bool act(const void* obs, const Environment& env, float* action) override { return act_(obs, env, action); }
+
+ private:
+  Act act_;
+};
+
+// One step as observers see it: the observation acted on, the action, what the step returned and
+// the observation after it. `index` counts steps within the episode from 1; `first` is the first.
+struct StepView {
+  const void* obs;
+  const float* action;
+  const StepResult& result;
+  const void* next_obs;
+  long index;
+  bool first;
+};
+
+// How an episode ended. `result` is the last step's (outcome running when no step finished it).
+struct EpisodeEnd {
+  StepResult result;
+  double episode_return = 0;  // the sum of the step rewards, in step order
+  long length = 0;            // steps taken
+  bool gave_up = false;       // the policy gave up
+  bool stopped = false;       // stop() ended it before the environment did
+  bool done() const { return result.done(); }
+};
+
+class EpisodeObserver {
+ public:
+  virtual ~EpisodeObserver() = default;
+  virtual void on_begin(const Environment& env, const void* obs) { (void)env, (void)obs; }
+  virtual void on_step(const Environment& env, const StepView& step) { (void)env, (void)step; }
+  virtual void on_end(const Environment& env, const EpisodeEnd& end) { (void)env, (void)end; }
+};
+
+struct EpisodeLimits {
+  long max_steps = -1;          // steps at most (< 0: the environment's own end)
+  std::function<bool()> stop;   // asked after every step that did not end the episode
+};
+
+class EpisodeDriver {
+ public:
+  explicit EpisodeDriver(Environment& env)
+      : env_(env),
+        obs_(env.spec().obs_bytes()),
+        next_(env.spec().obs_bytes()),
+        action_(static_cast<std::size_t>(env.spec().action_dim)) {}
+
+  Environment& env() { return env_; }
+
+  EpisodeEnd run(Policy& policy, const ResetOptions& reset, const std::vector<EpisodeObserver*>& observers = {},
+                 const EpisodeLimits& limits = {}) {
+    EpisodeEnd end;
+    env_.reset(reset, obs_.data());
+    policy.begin_episode(env_);
+    for (auto* o : observers) o->on_begin(env_, obs_.data());
+    while (limits.max_steps < 0 || end.length < limits.max_steps) {
+      if (!policy.act(obs_.data(), env_, action_.data())) {
+        end.gave_up = true;
+        break;
+      }
+      end.result = env_.step(action_.data(), next_.data());
+      end.episode_return += end.result.reward;
+      ++end.length;
+      const StepView view{obs_.data(), action_.data(), end.result, next_.data(), end.length, end.length == 1};
+      for (auto* o : observers) o->on_step(env_, view);
+      std::swap(obs_, next_);
+      if (end.result.done()) break;
+      if (limits.stop && limits.stop()) {
+        end.stopped = true;
+        break;
+      }
+    }
+    for (auto* o : observers) o->on_end(env_, end);
+    return end;
+  }
+
+  // The observation after the last reset or step.
+  const std::vector<unsigned char>& observation() const { return obs_; }
+
+ private:
+  Environment& env_;
+  std::vector<unsigned char> obs_, next_;
+  std::vector<float> action_;
+};
+
+}  // namespace priorlab

@@ -1,0 +1,62 @@
+// priorlab report: results tables, training curves and the results site from run folders.
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+
+#include "cli.h"
+#include "docs.h"
+#include "report.h"
+#include "report_site.h"
+
+namespace priorlab::cli {
+
+void add_report_command(CLI::App& app, Host&) {
+  auto* cmd = app.add_subcommand("report", "Results tables (and training curves) from run folders, with the paper's numbers beside ours");
+  struct Options {
+    std::vector<std::string> dirs;
+    std::string format = "markdown", plots_dir, paper_file, output, curve = "success", site_dir;
+    double smooth_steps = 3000;
+  };
+  auto o = std::make_shared<Options>();
+  cmd->add_option("dirs", o->dirs, "Run folders or folders holding them")->required();
+  cmd->add_option("--format", o->format, "markdown, latex, csv or json")
+      ->check(CLI::IsMember({"markdown", "latex", "csv", "json"}));
+  cmd->add_option("--plots", o->plots_dir, "Write training curves per task (PNG and SVG) into this folder: curves_TASK, and from updates.csv kl_TASK (KL to the prior) and multiplier_TASK (lambda or temperature)");
+  cmd->add_option("--smooth-steps", o->smooth_steps, "EMA span of the curves in environment steps");
+  cmd->add_option("--curve", o->curve, "success (rolling success rate) or return")->check(CLI::IsMember({"success", "return"}));
+  cmd->add_option("--paper", o->paper_file, "paper_results.json (default: the shared reference copy)");
+  cmd->add_option("--site", o->site_dir,
+                  "Write the results site into this folder (docs/results): README.md with Tables 2-5 in the "
+                  "paper's layout, Figs. 4-7, sample efficiency against SAC, probability of improvement, IQM, "
+                  "diagnostics, and results.json");
+  cmd->add_option("--output,-o", o->output, "Write the table to this file instead of stdout");
+  cmd->callback([o] {
+    auto runs = find_runs(o->dirs);
+    // A results site may be drawn before any run is recorded (every cell "not run").
+    if (runs.empty() && o->site_dir.empty()) throw UserError("no run folders under " + o->dirs.front());
+    json report = build_report(runs, load_paper_results(o->paper_file));
+    std::string text = render_report(report, o->format);
+    if (o->output.empty()) std::cout << text;
+    else write_text_file(o->output, text);
+    if (!o->plots_dir.empty())
+      for (const auto& f : write_plots(runs, o->plots_dir, o->smooth_steps, o->curve))
+        std::fprintf(stderr, "wrote %s\n", f.c_str());
+    if (o->site_dir.empty()) return;
+    SiteOptions site;
+    site.dir = o->site_dir;
+    site.smooth_steps = o->smooth_steps;
+    site.command = "priorlab report";
+    for (const auto& d : o->dirs) {
+      site.command += " " + d;
+      site.stage_record_dirs.push_back((std::filesystem::path(d) / "stages").string());
+    }
+    site.command += " --site " + o->site_dir;
+    site.appendix = results_site_appendix();
+    json written = write_results_site(runs, load_paper_results(o->paper_file), site);
+    std::fprintf(stderr, "wrote %s/README.md, results.json and %zu figure(s)\n", o->site_dir.c_str(),
+                 written["figures"].size());
+  });
+}
+
+}  // namespace priorlab::cli

@@ -1,0 +1,17 @@
+// priorlab _stage --spec FILE: one stage in this process (hidden; the runner starts these).
+#include <memory>
+
+#include "cli.h"
+#include "stage.h"
+
+namespace priorlab::cli {
+
+void add_stage_command(CLI::App& app, Host& host) {
+  auto* cmd = app.add_subcommand("_stage", "");
+  cmd->group("");  // hidden: the runner's
+  auto spec_file = std::make_shared<std::string>();
+  cmd->add_option("--spec", *spec_file)->required();
+  cmd->callback([spec_file, &host] { host.exit_code = run_stage_file(*spec_file); });
+}
+
+}  // namespace priorlab::cli
