@@ -75,7 +75,8 @@ namespace {
 // Demonstrations and a prior fitted just enough to answer queries, in `dir` as the demos and
 // prior stages leave them: ten short episodes of random driving, and the prior fitted on them
 // for one epoch when it has an "epochs" parameter (its query cost does not depend on its fit).
-void fit_for_bench(PluginRegistry& registry, Environment& env, const json& prior_block, const Context& ctx,
+// Returns the prior's block as it was fitted (completed with its schema's defaults).
+json fit_for_bench(PluginRegistry& registry, Environment& env, const json& prior_block, const Context& ctx,
                    const fs::path& dir) {
   const EnvSpec& spec = env.spec();
   fs::create_directories(dir / "demos");
@@ -95,20 +96,23 @@ void fit_for_bench(PluginRegistry& registry, Environment& env, const json& prior
       writer.add(episode);
     }
   }
-  if (prior_block.is_null()) return;
+  if (prior_block.is_null()) return prior_block;
   json block = prior_block;
-  if (const LoadedComponent* c = registry.find(ComponentKind::prior, block.value("name", std::string()))) {
-    const json& props = c->schema.document().value("properties", json::object());
-    if (props.contains("epochs") && !block.contains("epochs")) block["epochs"] = 1;
-  }
+  const std::string name = block.value("name", std::string());
+  const LoadedComponent* component = registry.find(ComponentKind::prior, name);
+  if (!component) throw UserError("--prior: no prior named '" + name + "'");
+  const json& props = component->schema.document().value("properties", json::object());
+  if (props.contains("epochs") && !block.contains("epochs")) block["epochs"] = 1;
+  block = component->schema.with_defaults(block);
   Context c = ctx;
-  c.seed = mix_seed(block.value("seed", 0ULL), seeds::prior);
+  c.seed = mix_seed(block.at("seed").get<std::uint64_t>(), seeds::prior);
   c.env_spec = &spec;
   c.work_dir = (dir / "prior").string();
   auto prior = registry.create_as<Prior>(ComponentKind::prior, block, c);
   prior->fit((dir / "demos" / "demos.h5").string(), (dir / "prior").string());
   fs::create_directories(dir / "prior" / "prior");
   prior->save((dir / "prior" / "prior").string());
+  return block;
 }
 }  // namespace
 
@@ -135,16 +139,16 @@ json bench_update(PluginRegistry& registry, const json& env_block, const json& a
   // The agent assembled as a run's is, from a stage spec whose inputs are the bench's own
   // demonstrations and prior.
   fs::path dir = fs::temp_directory_path() / ("priorlab-bench-" + std::to_string(::getpid()));
-  json prior = prior_block.is_string() ? json{{"name", prior_block.get<std::string>()}} : prior_block;
-  fit_for_bench(registry, *env, prior, ctx, dir);
-  json stage_spec = {{"run", {{"seed", seed}, {"train", {{"agent", agent_block}}}}},
-                     {"inputs", {{"demos", (dir / "demos").string()}}}};
-  if (!prior.is_null()) {
-    stage_spec["run"]["prior"] = prior;
-    stage_spec["inputs"]["prior"] = (dir / "prior").string();
-  }
   std::shared_ptr<Agent> agent;
   try {
+    json prior = prior_block.is_string() ? json{{"name", prior_block.get<std::string>()}} : prior_block;
+    prior = fit_for_bench(registry, *env, prior, ctx, dir);
+    json stage_spec = {{"run", {{"seed", seed}, {"train", {{"agent", agent_block}}}}},
+                       {"inputs", {{"demos", (dir / "demos").string()}}}};
+    if (!prior.is_null()) {
+      stage_spec["run"]["prior"] = prior;
+      stage_spec["inputs"]["prior"] = (dir / "prior").string();
+    }
     agent = assemble_run_agent(registry, stage_spec, spec, ctx);
   } catch (...) {
     fs::remove_all(dir);

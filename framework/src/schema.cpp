@@ -1,5 +1,7 @@
 #include "schema.h"
 
+#include "priorlab/schema_defaults.h"
+
 #include <algorithm>
 #include <regex>
 
@@ -219,35 +221,8 @@ std::vector<SchemaError> Schema::validate(const json& value) const {
   return out;
 }
 
-namespace {
-void fill_defaults(const json& schema, json& value) {
-  if (!schema.is_object() || !value.is_object()) return;
-  auto props = schema.find("properties");
-  if (props == schema.end() || !props->is_object()) return;
-  for (auto it = props->begin(); it != props->end(); ++it) {
-    const json& sub = it.value();
-    if (!value.contains(it.key())) {
-      if (sub.is_object() && sub.contains("default")) {
-        value[it.key()] = sub["default"];
-      } else if (sub.is_object() && sub.value("type", json()) == "object" &&
-                 sub.contains("properties") && !sub.contains("required")) {
-        // An absent object with defaults inside is created so that its defaults appear, unless
-        // it has required fields (an optional block such as "demos" stays absent).
-        json nested = json::object();
-        fill_defaults(sub, nested);
-        if (!nested.empty()) value[it.key()] = nested;
-      }
-    } else {
-      fill_defaults(sub, value[it.key()]);
-    }
-  }
-}
-}  // namespace
-
 json Schema::with_defaults(const json& value) const {
-  json out = value;
-  fill_defaults(*document_, out);
-  return out;
+  return with_schema_defaults(*document_, value);
 }
 
 std::vector<SchemaError> prefixed(std::vector<SchemaError> errors, const std::string& prefix) {

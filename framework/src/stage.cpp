@@ -23,7 +23,6 @@ extern "C" void on_stop_signal(int) {
 }  // namespace
 
 int stop_level() { return g_stop.load(); }
-void request_stop(int level) { g_stop.store(level); }
 
 void install_stop_handlers() {
   struct sigaction action {};
@@ -55,9 +54,9 @@ void StageLog::write(LogLevel level, const std::string& source, const std::strin
 
 Context StageRun::context(std::uint64_t stream) const {
   Context c;
-  c.seed = mix_seed(run.value("seed", 0ULL), stream);
+  c.seed = mix_seed(run.at("seed").get<std::uint64_t>(), stream);
   c.threads = threads;
-  c.device = run.value("device", std::string("cpu"));
+  c.device = run.at("device").get<std::string>();
   c.work_dir = dir;
   c.log = const_cast<StageLog*>(&log);
   c.factory = const_cast<PluginRegistry*>(&registry);
@@ -69,7 +68,7 @@ std::shared_ptr<Prior> load_run_prior(PluginRegistry& registry, const json& stag
   const std::string prior_dir = stage_spec.value("inputs", json::object()).value("prior", std::string());
   if (prior_dir.empty()) return nullptr;
   const json& run = stage_spec.at("run");
-  c.seed = mix_seed(run["prior"].value("seed", 0ULL), seeds::prior);  // as when it was fitted
+  c.seed = mix_seed(run["prior"].at("seed").get<std::uint64_t>(), seeds::prior);  // as when it was fitted
   c.work_dir = prior_dir;
   c.env_spec = env_spec;
   auto prior = registry.create_as<Prior>(ComponentKind::prior, run["prior"], c);
@@ -80,16 +79,12 @@ std::shared_ptr<Prior> load_run_prior(PluginRegistry& registry, const json& stag
 std::shared_ptr<Agent> assemble_run_agent(PluginRegistry& registry, const json& stage_spec, const EnvSpec& env_spec,
                                           Context c) {
   const json& run = stage_spec.at("run");
-  c.seed = mix_seed(run.value("seed", 0ULL), seeds::agent);
+  c.seed = mix_seed(run.at("seed").get<std::uint64_t>(), seeds::agent);
   c.env_spec = &env_spec;
   c.prior = load_run_prior(registry, stage_spec, &env_spec, c);
   const std::string demos_dir = stage_spec.value("inputs", json::object()).value("demos", std::string());
   c.demonstrations = demos_dir.empty() ? "" : (fs::path(demos_dir) / "demos.h5").string();
   return registry.create_as<Agent>(ComponentKind::agent, run["train"]["agent"], c);
-}
-
-std::shared_ptr<Prior> StageRun::load_prior(const EnvSpec* env_spec) {
-  return load_run_prior(registry, spec, env_spec, context(seeds::prior));
 }
 
 std::shared_ptr<Agent> StageRun::make_agent(const EnvSpec& env_spec) {
@@ -104,7 +99,7 @@ std::string StageRun::demonstrations_file() const {
 
 void StageRun::status(const json& fields) {
   json base = spec.value("provenance", json::object());
-  base["seed"] = run.value("seed", 0);
+  base["seed"] = run.at("seed");
   update_stage_status(dir, spec["kind"].get<std::string>(), fields, base);
 }
 

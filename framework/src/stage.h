@@ -19,7 +19,6 @@ inline constexpr int kStageInterrupted = 130;
 
 // 0: run on; 1: finish the current episode, checkpoint and stop; 2: stop now.
 int stop_level();
-void request_stop(int level);
 // SIGINT/SIGTERM raise the stop level by one each time.
 void install_stop_handlers();
 
@@ -57,7 +56,6 @@ struct StageRun {
   StageLog log;
 
   Context context(std::uint64_t stream) const;  // seed: mix_seed(run seed, stream), a seeds:: stream
-  std::shared_ptr<Prior> load_prior(const EnvSpec* spec);  // from inputs.prior, or null
   std::string demonstrations_file() const;        // inputs.demos/demos.h5 or demos.file, or ""
   // The run's agent for an environment of this spec, with its prior and demonstrations; the same
   // seed stream for training and evaluation, so both build the same agent.

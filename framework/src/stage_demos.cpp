@@ -31,8 +31,8 @@ int run_demos_stage(StageRun& stage) {
   options.count = demos["count"].get<int>();
   options.max_attempts = demos["max_attempts"].get<long>();
   options.seed = demos["seed"].get<std::uint64_t>();
-  options.split = demos.value("split", "train") == "test" ? Split::test : Split::train;
-  options.keep_all = demos.value("keep", "success") == "all";
+  options.split = demos.at("split").get<std::string>() == "test" ? Split::test : Split::train;
+  options.keep_all = demos.at("keep").get<std::string>() == "all";
   ProgressFile progress(stage.dir, "demos", options.count);
   json result = collect_demonstrations(*env, *demonstrator, demos["demonstrator"].value("name", std::string()),
                                        (fs::path(stage.dir) / "demos.h5").string(), options, &stage.log, &progress);

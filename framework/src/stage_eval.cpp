@@ -14,10 +14,10 @@ namespace fs = std::filesystem;
 int run_eval_stage(StageRun& stage) {
   const json& eval = stage.run["eval"];
   const int episodes = eval["episodes"].get<int>();
-  const Split split = eval.value("split", "test") == "train" ? Split::train : Split::test;
-  const bool deterministic = eval.value("deterministic", true);
-  const bool record = eval.value("record_dynamics", true);
-  const std::uint64_t seed = stage.run.value("seed", 0ULL);
+  const Split split = eval.at("split").get<std::string>() == "train" ? Split::train : Split::test;
+  const bool deterministic = eval.at("deterministic").get<bool>();
+  const bool record = eval.at("record_dynamics").get<bool>();
+  const std::uint64_t seed = stage.run.at("seed").get<std::uint64_t>();
 
   auto env = stage.registry.create_as<Environment>(ComponentKind::environment, stage.run["env"],
                                                    stage.context(seeds::eval_env));
@@ -28,7 +28,7 @@ int run_eval_stage(StageRun& stage) {
   // eval.policy: "final" (the last checkpoint) or "best" (the best training return, the paper's
   // protocol). A run too short to have a best (at most 20 episodes) is tested with its final
   // policy, and eval.json says so.
-  std::string policy = eval.value("policy", std::string("final"));
+  std::string policy = eval.at("policy").get<std::string>();
   json policy_info;
   if (policy == "best" && fs::exists(fs::path(stage.dir) / "best" / "best.json")) {
     policy_info = read_json_file((fs::path(stage.dir) / "best" / "best.json").string());

@@ -11,7 +11,7 @@ int run_prior_stage(StageRun& stage) {
   std::string demos = stage.demonstrations_file();
   if (demos.empty()) throw UserError("the prior stage has no demonstrations as input");
   Context ctx = stage.context(seeds::prior);
-  ctx.seed = mix_seed(stage.run["prior"].value("seed", 0ULL), seeds::prior);  // shared across run seeds
+  ctx.seed = mix_seed(stage.run["prior"].at("seed").get<std::uint64_t>(), seeds::prior);  // shared across run seeds
   auto env = stage.registry.create_as<Environment>(ComponentKind::environment, stage.run["env"], ctx);
   ctx.env_spec = &env->spec();
   auto prior = stage.registry.create_as<Prior>(ComponentKind::prior, stage.run["prior"], ctx);

@@ -102,8 +102,8 @@ int run_train_stage(StageRun& stage) {
   const long steps = train["steps"].get<long>();
   const long checkpoint_every = train["checkpoint_every"].get<long>();
   const std::size_t window = train["rolling_window"].get<std::size_t>();
-  const Split split = train.value("split", "train") == "test" ? Split::test : Split::train;
-  const std::uint64_t seed = stage.run.value("seed", 0ULL);
+  const Split split = train.at("split").get<std::string>() == "test" ? Split::test : Split::train;
+  const std::uint64_t seed = stage.run.at("seed").get<std::uint64_t>();
   const std::string key = stage.spec["key"].get<std::string>();
 
   write_json_file((fs::path(stage.dir) / "config.json").string(), stage.run);
@@ -125,7 +125,7 @@ int run_train_stage(StageRun& stage) {
   }
   MetricsWriter metrics((fs::path(stage.dir) / "metrics.csv").string(), state.episode);
   UpdatesWriter updates((fs::path(stage.dir) / "updates.csv").string(), state.step,
-                        train.value("updates_every", 100L));
+                        train.at("updates_every").get<long>());
   updates.restore_window(state.updates_window);
   ProgressFile progress(stage.dir, "train", steps);
 

@@ -28,10 +28,6 @@ torch::Tensor tanh_log_prob(const torch::Tensor& u, const torch::Tensor& mean, c
   return gaussian_log_prob(u, mean, std) - torch::log(1.0 - a * a + eps).sum(-1);
 }
 
-torch::Tensor reparameterised_sample(const torch::Tensor& mean, const torch::Tensor& std) {
-  return mean + std * torch::randn_like(mean);
-}
-
 torch::Tensor gaussian_nll(const torch::Tensor& mean, const torch::Tensor& std, const torch::Tensor& y) {
   auto var = std * std + 1e-6;
   return 0.5 * (torch::log(var) + (y - mean) * (y - mean) / var).mean();

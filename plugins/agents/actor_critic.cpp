@@ -61,23 +61,23 @@ ActorCritic::ActorCritic(const nlohmann::json& config, const Context& context,
       layout_(nn::layout_of(*context.env_spec)),
       regulariser_(std::move(regulariser)),
       prior_(context.prior),
-      gamma_(config.value("gamma", 0.99)),
-      tau_(config.value("tau", 0.005)),
-      batch_size_(config.value("batch_size", 32)),
-      warmup_(config.value("warmup_steps", 5000L)),
-      update_every_(config.value("update_every", 1L)),
+      gamma_(config.at("gamma").get<double>()),
+      tau_(config.at("tau").get<double>()),
+      batch_size_(config.at("batch_size").get<int>()),
+      warmup_(config.at("warmup_steps").get<long>()),
+      update_every_(config.at("update_every").get<long>()),
       rng_(context.seed) {
   nn::configure_threads(context.threads);
   if (!regulariser_) {
     if (!context.factory) throw std::runtime_error("actor_critic: no component factory to build the regulariser with");
-    nlohmann::json block = config.value("regulariser", nlohmann::json("entropy"));
+    nlohmann::json block = config.at("regulariser");
     regulariser_ = std::static_pointer_cast<Regulariser>(context.factory->create(ComponentKind::regulariser, block, context));
   }
   if (regulariser_->needs_prior() && !prior_)
     throw std::runtime_error("actor_critic: the regulariser needs an expert prior and Context::prior is empty");
   squashed_ = regulariser_->squashed_policy();
-  shared_encoder_ = config.value("shared_encoder", true);
-  cache_prior_ = config.value("cache_prior", true) && prior_ != nullptr;
+  shared_encoder_ = config.at("shared_encoder").get<bool>();
+  cache_prior_ = config.at("cache_prior").get<bool>() && prior_ != nullptr;
 
   torch::manual_seed(context.seed);  // network initialisation only; sampling uses rng_
   const std::int64_t a = spec_.action_dim;
@@ -91,15 +91,15 @@ ActorCritic::ActorCritic(const nlohmann::json& config, const Context& context,
   nn::polyak_update(*v_target_, *v_, 1.0);
   for (auto& p : v_target_->parameters()) p.set_requires_grad(false);
 
-  const double lr = config.value("lr", 3e-4), beta1 = config.value("beta1", 0.9);
+  const double lr = config.at("lr").get<double>(), beta1 = config.at("beta1").get<double>();
   policy_opt_ = make_adam(policy_->parameters(), lr, beta1);
   auto q_params = q1_->parameters();
   for (auto& p : q2_->parameters()) q_params.push_back(p);
   q_opt_ = make_adam(q_params, lr, beta1);  // Adam is per parameter: one optimiser = two
   v_opt_ = make_adam(v_->parameters(), lr, beta1);
 
-  replay_ = std::make_unique<ReplayBuffer>(spec_, config.value("replay_capacity", 20000L),
-                                           config.value("frame_channels", 3), cache_prior_);
+  replay_ = std::make_unique<ReplayBuffer>(spec_, config.at("replay_capacity").get<long>(),
+                                           config.at("frame_channels").get<int>(), cache_prior_);
   batch_ = replay_->make_batch(batch_size_);
   if (!batch_.prior_mean.defined() && prior_) {
     batch_.prior_mean = torch::empty({batch_size_, a});

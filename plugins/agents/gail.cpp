@@ -8,6 +8,7 @@
 #include "priorlab/demo_file.h"
 #include "observations.h"
 #include "priorlab/seeds.h"
+#include "priorlab/schema_defaults.h"
 
 namespace priorlab::agents {
 
@@ -36,16 +37,16 @@ const char* Gail::schema() {
 
 Gail::Gail(const nlohmann::json& config, const Context& context)
     : config_(config),
-      disc_minibatches_(config.value("disc_minibatches", 16)),
-      disc_batch_(config.value("disc_batch", 32)),
-      max_grad_norm_(config.value("disc_max_grad_norm", 5.0)) {
+      disc_minibatches_(config.at("disc_minibatches").get<int>()),
+      disc_batch_(config.at("disc_batch").get<int>()),
+      max_grad_norm_(config.at("disc_max_grad_norm").get<double>()) {
   if (context.demonstrations.empty())
     throw std::runtime_error("gail needs demonstrations (Context::demonstrations is empty: add a demos stage)");
   const EnvSpec& spec = *context.env_spec;
   // Every demonstration, none held out, through the prior's loader (noise, clip, normalise).
   DemoDataOptions options;
   options.heldout_fraction = 0.0;
-  options.action_noise = config.value("expert_action_noise", 0.1);
+  options.action_noise = config.at("expert_action_noise").get<double>();
   options.seed = context.seed;
   DemoData data = load_demo_data(context.demonstrations, options);
   const DemoFileInfo& info = data.info;
@@ -60,11 +61,14 @@ Gail::Gail(const nlohmann::json& config, const Context& context)
   std::memcpy(expert_obs_raw_.data_ptr(), data.train.obs.data(), data.train.obs.size());
   std::memcpy(expert_action_.data_ptr<float>(), data.train.actions.data(), data.train.actions.size() * sizeof(float));
 
-  generator_ = std::make_unique<Ppo>(config.value("generator", nlohmann::json::object()), context, &hooks_);
+  // The generator is built here rather than by the host, so its block gets the ppo schema's
+  // defaults here (the host completed only gail's own).
+  generator_ = std::make_unique<Ppo>(with_schema_defaults(std::string(Ppo::schema()), config.at("generator")), context,
+                                     &hooks_);
   torch::manual_seed(seeds::gail_initialisation(context.seed));
   disc_ = nn::QNetwork(generator_->layout(), spec.action_dim, /*sigmoid=*/true);
   disc_->to(generator_->device());
-  disc_opt_ = make_adam(disc_->parameters(), config.value("disc_lr", 3e-4), config.value("disc_beta1", 0.9));
+  disc_opt_ = make_adam(disc_->parameters(), config.at("disc_lr").get<double>(), config.at("disc_beta1").get<double>());
   context.info("gail", "expert data: " + std::to_string(info.episodes) + " episodes, " + std::to_string(total) + " steps");
 }
 
@@ -74,7 +78,6 @@ std::vector<torch::Tensor> Gail::all_parameters() const {
   return out;
 }
 
-torch::Tensor Gail::discriminate(const torch::Tensor& obs, const torch::Tensor& action) { return disc_->forward(obs, action); }
 
 void Gail::relabel(Rollout& rollout) {
   torch::NoGradGuard no_grad;

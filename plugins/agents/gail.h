@@ -35,7 +35,6 @@ class Gail : public Agent {
   long expert_samples() const { return expert_obs_raw_.size(0); }
   const torch::Tensor& expert_actions() const { return expert_action_; }  // normalised, noised
   // D(s, a) for network inputs.
-  torch::Tensor discriminate(const torch::Tensor& obs, const torch::Tensor& action);
   Ppo& generator() { return *generator_; }
   std::vector<torch::Tensor> all_parameters() const;
 

@@ -67,14 +67,14 @@ Ppo::Ppo(const nlohmann::json& config, const Context& context, RolloutHooks* hoo
       device_(device_of(context)),
       layout_(nn::layout_of(*context.env_spec)),
       hooks_(hooks),
-      gamma_(config.value("gamma", 0.99)),
-      lambda_(config.value("gae_lambda", 0.95)),
-      clip_(config.value("clip", 0.2)),
-      entropy_coef_(config.value("entropy_coef", 0.01)),
-      max_grad_norm_(config.value("max_grad_norm", 5.0)),
-      epochs_(config.value("epochs", 10)),
-      minibatch_(config.value("minibatch", 32)),
-      horizon_(config.value("horizon", 512L)),
+      gamma_(config.at("gamma").get<double>()),
+      lambda_(config.at("gae_lambda").get<double>()),
+      clip_(config.at("clip").get<double>()),
+      entropy_coef_(config.at("entropy_coef").get<double>()),
+      max_grad_norm_(config.at("max_grad_norm").get<double>()),
+      epochs_(config.at("epochs").get<int>()),
+      minibatch_(config.at("minibatch").get<int>()),
+      horizon_(config.at("horizon").get<long>()),
       rng_(context.seed) {
   nn::configure_threads(context.threads);
   torch::manual_seed(context.seed);
@@ -82,7 +82,7 @@ Ppo::Ppo(const nlohmann::json& config, const Context& context, RolloutHooks* hoo
   v_ = nn::VNetwork(layout_);
   policy_->to(device_);
   v_->to(device_);
-  const double lr = config.value("lr", 3e-4), beta1 = config.value("beta1", 0.9);
+  const double lr = config.at("lr").get<double>(), beta1 = config.at("beta1").get<double>();
   policy_opt_ = make_adam(policy_->parameters(), lr, beta1);
   v_opt_ = make_adam(v_->parameters(), lr, beta1);
 
@@ -201,7 +201,7 @@ Metrics Ppo::update() {
   auto done = torch::clamp(terminated_ + truncated_, 0, 1);
   auto adv = generalised_advantages(rollout.reward, value, next_value, terminated_, done, gamma_, lambda_);
   auto returns = (adv + value).to(device_);
-  if (config_.value("normalise_advantages", true)) adv = (adv - adv.mean()) / (adv.std() + 1e-8);
+  if (config_.at("normalise_advantages").get<bool>()) adv = (adv - adv.mean()) / (adv.std() + 1e-8);
   adv = adv.to(device_);
   auto u = u_.to(device_), old_logp = log_prob_.to(device_);
 

@@ -21,7 +21,7 @@ const char* Pendulum::schema() {
   })";
 }
 
-Pendulum::Pendulum(const nlohmann::json& config) : g_(config.value("g", 10.0)) {
+Pendulum::Pendulum(const nlohmann::json& config) : g_(config.at("g").get<double>()) {
   spec_.name = "pendulum";
   spec_.obs_shape = {3};
   spec_.obs_dtype = DType::float32;
@@ -29,7 +29,7 @@ Pendulum::Pendulum(const nlohmann::json& config) : g_(config.value("g", 10.0)) {
   spec_.action_low = {-static_cast<float>(max_torque_)};
   spec_.action_high = {static_cast<float>(max_torque_)};
   spec_.action_names = {"torque_Nm"};
-  spec_.max_episode_steps = config.value("max_episode_steps", 200);
+  spec_.max_episode_steps = config.at("max_episode_steps").get<int>();
   spec_.step_seconds = dt_;
 }
 

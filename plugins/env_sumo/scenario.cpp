@@ -81,6 +81,5 @@ const Scenario* find_scenario(const std::string& name) {
   return nullptr;
 }
 
-std::vector<std::string> scenario_names() { return {"left_turn", "roundabout"}; }
 
 }  // namespace priorlab::env_sumo

@@ -38,7 +38,6 @@ struct Scenario {
 
 // nullptr when the name is unknown.
 const Scenario* find_scenario(const std::string& name);
-std::vector<std::string> scenario_names();
 
 inline constexpr int kTrainFlows = 20;
 inline constexpr int kTestFlows = 50;

@@ -31,7 +31,7 @@ const char* BcAgent::schema() {
 BcAgent::BcAgent(const nlohmann::json& config, const Context& context)
     : prior_(context.prior),
       action_dim_(0),
-      sample_when_exploring_(config.value("explore", std::string("mean")) == "sample"),
+      sample_when_exploring_(config.at("explore").get<std::string>() == "sample"),
       rng_(seeds::bc_sampling(context.seed)) {
   if (!prior_)
     throw std::runtime_error(

@@ -105,17 +105,18 @@ std::string EnsemblePrior::schema(PriorRule rule) {
 }
 
 PriorConfig PriorConfig::from_json(PriorRule rule, const json& c) {
+  // The validated block, completed with the rule's schema defaults (the only place they live).
   PriorConfig p;
-  p.epochs = c.value("epochs", p.epochs);
-  p.lr = c.value("lr", p.lr);
-  p.adam_beta1 = c.value("adam_beta1", p.adam_beta1);
-  p.batch_size = c.value("batch_size", p.batch_size);
-  p.action_noise = c.value("action_noise", p.action_noise);
-  p.demo_count = c.value("demo_count", p.demo_count);
-  p.heldout_fraction = c.value("heldout_fraction", p.heldout_fraction);
-  p.std_offset = rule == PriorRule::fixed_sigma ? 0.0 : c.value("std_offset", p.std_offset);
-  p.sigma = c.value("sigma", p.sigma);
-  p.members = rule == PriorRule::ensemble ? c.value("members", p.members) : 1;
+  p.epochs = c.at("epochs").get<int>();
+  p.lr = c.at("lr").get<double>();
+  p.adam_beta1 = c.at("adam_beta1").get<double>();
+  p.batch_size = c.at("batch_size").get<int>();
+  p.action_noise = c.at("action_noise").get<double>();
+  p.demo_count = c.at("demo_count").get<int>();
+  p.heldout_fraction = c.at("heldout_fraction").get<double>();
+  p.std_offset = rule == PriorRule::fixed_sigma ? 0.0 : c.at("std_offset").get<double>();
+  p.sigma = rule == PriorRule::fixed_sigma ? c.at("sigma").get<double>() : 1.0;  // unused by the others
+  p.members = rule == PriorRule::ensemble ? c.at("members").get<int>() : 1;
   if (p.epochs < 1 || p.batch_size < 1 || p.members < 1 || p.lr <= 0 || p.sigma <= 0)
     throw std::invalid_argument(std::string(to_string(rule)) + " prior: epochs, batch_size, members, lr and sigma must be positive");
   return p;

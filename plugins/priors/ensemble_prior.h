@@ -31,17 +31,18 @@ namespace priorlab::priors {
 enum class PriorRule { gaussian, fixed_sigma, ensemble };
 const char* to_string(PriorRule rule);
 
+// The fit's settings, read from the validated config (their defaults are the schema's, below).
 struct PriorConfig {
-  int epochs = 100;
-  double lr = 3e-4;  // LibTorch's Adam default is 1e-3: set explicitly
-  double adam_beta1 = 0.9;
-  int batch_size = 32;
-  double action_noise = 0.1;
+  int epochs = 0;
+  double lr = 0;  // the schema's 3e-4 (LibTorch's Adam default would be 1e-3)
+  double adam_beta1 = 0;
+  int batch_size = 0;
+  double action_noise = 0;
   int demo_count = 0;
-  double heldout_fraction = 0.1;
-  double std_offset = 0.1;  // ensemble and gaussian
-  double sigma = 0.2;       // fixed_sigma
-  int members = 5;          // ensemble (1 for the others)
+  double heldout_fraction = 0;
+  double std_offset = 0;  // ensemble and gaussian
+  double sigma = 0;       // fixed_sigma
+  int members = 1;        // ensemble (1 for the others)
   static PriorConfig from_json(PriorRule rule, const nlohmann::json& config);
 };
 

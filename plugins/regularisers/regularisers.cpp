@@ -77,7 +77,7 @@ const char* ValuePenalty::schema() {
 }
 
 ValuePenalty::ValuePenalty(const nlohmann::json& config, const Context& context)
-    : alpha_(config.value("alpha", 0.002)) {
+    : alpha_(config.at("alpha").get<double>()) {
   require_prior("value_penalty", context);
 }
 
@@ -112,8 +112,8 @@ const char* PolicyConstraint::schema() {
 }
 
 PolicyConstraint::PolicyConstraint(const nlohmann::json& config, const Context& context)
-    : epsilon_(config.value("epsilon", 0.8)),
-      lambda_(config.value("initial_multiplier", 0.01), config.value("lr", 3e-4), config.value("beta1", 0.5),
+    : epsilon_(config.at("epsilon").get<double>()),
+      lambda_(config.at("initial_multiplier").get<double>(), config.at("lr").get<double>(), config.at("beta1").get<double>(),
               device_of(context)) {
   require_prior("policy_constraint", context);
 }
@@ -163,12 +163,12 @@ const char* Entropy::schema() {
 }
 
 Entropy::Entropy(const nlohmann::json& config, const Context& context)
-    : learn_(config.value("learn_temperature", true)),
-      squashed_(config.value("squashed", true)),
+    : learn_(config.at("learn_temperature").get<bool>()),
+      squashed_(config.at("squashed").get<bool>()),
       target_entropy_(config.contains("target_entropy") && !config["target_entropy"].is_null()
                           ? config["target_entropy"].get<double>()
                           : -static_cast<double>(context.env_spec ? context.env_spec->action_dim : 1)),
-      temperature_(config.value("initial_temperature", 0.2), config.value("lr", 3e-4), config.value("beta1", 0.5),
+      temperature_(config.at("initial_temperature").get<double>(), config.at("lr").get<double>(), config.at("beta1").get<double>(),
                    device_of(context)) {}
 
 RegulariserTerms Entropy::terms(const PolicyBatch& batch) {

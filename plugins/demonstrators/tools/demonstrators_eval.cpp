@@ -19,6 +19,7 @@
 
 #include "catalog.h"
 #include "priorlab/episode.h"
+#include "priorlab/schema_defaults.h"
 #include "pendulum.h"
 #include "sumo_env.h"
 
@@ -57,7 +58,9 @@ int main(int argc, char** argv) {
     }
   }
   std::unique_ptr<Environment> env;
-  if (env_name == "pendulum") env = std::make_unique<classic::Pendulum>(env_config);
+  // The config as the host would hand it over: completed with the schema's defaults.
+  if (env_name == "pendulum")
+    env = std::make_unique<classic::Pendulum>(with_schema_defaults(std::string(classic::Pendulum::schema()), env_config));
   else env = std::make_unique<env_sumo::SumoEnv>(env_name, env_config);
   auto demo = demonstrators::make_demonstrator(demo_name, demo_config);
   const EnvSpec& spec = env->spec();

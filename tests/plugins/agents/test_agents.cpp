@@ -12,6 +12,7 @@
 #include "fused_adam.h"
 #include "gail.h"
 #include "gaussian.h"
+#include "configured.h"
 #include "host_fixture.h"
 #include "pendulum.h"
 #include "ppo.h"
@@ -41,18 +42,22 @@ struct World {
 };
 
 nlohmann::json small_ac() {
-  return {{"warmup_steps", 30}, {"batch_size", 8}, {"replay_capacity", 120}, {"gamma", 0.99}, {"tau", 0.005},
-          {"lr", 3e-4}, {"beta1", 0.5}, {"update_every", 1}, {"frame_channels", 3}, {"shared_encoder", true},
-          {"cache_prior", true}};
+  return testkit::configured<ActorCritic>({{"warmup_steps", 30}, {"batch_size", 8}, {"replay_capacity", 120},
+                                           {"gamma", 0.99}, {"tau", 0.005}, {"lr", 3e-4}, {"beta1", 0.5},
+                                           {"update_every", 1}, {"frame_channels", 3}, {"shared_encoder", true},
+                                           {"cache_prior", true}});
 }
-nlohmann::json small_ppo() { return {{"horizon", 64}, {"minibatch", 16}, {"epochs", 2}}; }
+nlohmann::json small_ppo() { return testkit::configured<Ppo>({{"horizon", 64}, {"minibatch", 16}, {"epochs", 2}}); }
 // GAIL with that generator and a small discriminator schedule.
-nlohmann::json small_gail() { return {{"generator", small_ppo()}, {"disc_minibatches", 4}, {"disc_batch", 16}}; }
+nlohmann::json small_gail() {
+  return testkit::configured<Gail>({{"generator", small_ppo()}, {"disc_minibatches", 4}, {"disc_batch", 16}});
+}
 
 std::shared_ptr<Regulariser> make_regulariser(const std::string& name, const Context& ctx) {
-  if (name == "value_penalty") return std::make_shared<regularisers::ValuePenalty>(nlohmann::json::object(), ctx);
-  if (name == "policy_constraint") return std::make_shared<regularisers::PolicyConstraint>(nlohmann::json::object(), ctx);
-  return std::make_shared<regularisers::Entropy>(nlohmann::json::object(), ctx);
+  using namespace regularisers;
+  if (name == "value_penalty") return std::make_shared<ValuePenalty>(testkit::configured<ValuePenalty>(), ctx);
+  if (name == "policy_constraint") return std::make_shared<PolicyConstraint>(testkit::configured<PolicyConstraint>(), ctx);
+  return std::make_shared<Entropy>(testkit::configured<Entropy>(), ctx);
 }
 
 // Episodes [from, from + count) of the host's loop (episode seeds from the index); returns the
@@ -298,7 +303,7 @@ TEST(Gail, ExpertActionsAreThePriorsTargetsAndTheDiscriminatorReportsItsAccuracy
   const float* a = gail.expert_actions().data_ptr<float>();
   EXPECT_TRUE(std::equal(a, a + data.train.actions.size(), data.train.actions.begin()));
   // Without noise: the normalised raw actions, which the noise really moved.
-  Gail plain(nlohmann::json{{"generator", small_ppo()}, {"expert_action_noise", 0.0}}, w.ctx);
+  Gail plain(testkit::configured<Gail>({{"generator", small_ppo()}, {"expert_action_noise", 0.0}}), w.ctx);
   const float* p = plain.expert_actions().data_ptr<float>();
   DemoReader reader(w.ctx.demonstrations);
   DemoEpisode first = reader.episode(0);

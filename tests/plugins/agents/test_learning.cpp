@@ -15,6 +15,7 @@
 #include "actor_critic.h"
 #include "priorlab/demo_file.h"
 #include "gail.h"
+#include "configured.h"
 #include "host_fixture.h"
 #include "pendulum.h"
 #include "ppo.h"
@@ -116,7 +117,7 @@ struct World {
 };
 
 // FACTS defaults except the warm-up (pendulum needs 1000 random steps, not 5000).
-nlohmann::json sac_config() { return {{"warmup_steps", 1000}}; }
+nlohmann::json sac_config() { return testkit::configured<ActorCritic>({{"warmup_steps", 1000}}); }
 
 std::filesystem::path shared_dir() {
   auto dir = std::filesystem::path(PRIORLAB_TEST_BINARY_DIR) / "test_scratch" / "learning";
@@ -130,7 +131,7 @@ std::string expert_demos(double* expert_return) {
   static double ret = 0;
   if (file.empty()) {
     World w(100);
-    ActorCritic sac(sac_config(), w.ctx, std::make_shared<regularisers::Entropy>(nlohmann::json::object(), w.ctx));
+    ActorCritic sac(sac_config(), w.ctx, std::make_shared<regularisers::Entropy>(testkit::configured<regularisers::Entropy>(), w.ctx));
     train(sac, 20000, 100);
     file = (shared_dir() / "sac_expert.h5").string();
     std::filesystem::remove(file);
@@ -148,7 +149,7 @@ TEST(Learning, SacSolvesPendulumWithin20kStepsOnThreeSeeds) {
   int passed = 0;
   for (std::uint64_t seed : {0, 1, 2}) {
     World w(seed);
-    ActorCritic sac(sac_config(), w.ctx, std::make_shared<regularisers::Entropy>(nlohmann::json::object(), w.ctx));
+    ActorCritic sac(sac_config(), w.ctx, std::make_shared<regularisers::Entropy>(testkit::configured<regularisers::Entropy>(), w.ctx));
     auto returns = train(sac, 20000, seed);
     const double last = last_mean(returns);
     std::printf("[learning] SAC seed %llu: mean return of the last 10 episodes %.1f (first 10: %.1f)\n",
@@ -161,7 +162,7 @@ TEST(Learning, SacSolvesPendulumWithin20kStepsOnThreeSeeds) {
 
 TEST(Learning, PpoImprovesFromRandomToMinus600Within300kSteps) {
   World w(0);
-  Ppo ppo(nlohmann::json::object(), w.ctx);
+  Ppo ppo(testkit::configured<Ppo>(), w.ctx);
   auto returns = train(ppo, 300000, 0);
   const double first = mean_of(returns, 0, 10), last = last_mean(returns);
   std::printf("[learning] PPO: first 10 episodes %.1f, last 10 %.1f (%zu episodes)\n", first, last, returns.size());
@@ -177,7 +178,7 @@ TEST(Learning, GailReachesHalfTheExpertsImprovementOverRandom) {
   const std::uint64_t seed = seed_env ? std::stoull(seed_env) : 0;
   World w(seed);
   w.ctx.demonstrations = demos;
-  Gail gail(nlohmann::json::object(), w.ctx);
+  Gail gail(testkit::configured<Gail>(), w.ctx);
   auto returns = train(gail, 300000, seed);
   const double last = last_mean(returns), eval = evaluate(gail, 20);
   const double needed = random + 0.5 * (expert - random);
@@ -209,9 +210,9 @@ TEST(Learning, AnExpertPriorMakesTheActorCriticLearnFaster) {
     a.ctx.prior = prior;
     c.ctx.prior = prior;
     ActorCritic pc(sac_config(), a.ctx,
-                   std::make_shared<regularisers::PolicyConstraint>(nlohmann::json::object(), a.ctx));
-    ActorCritic vp(sac_config(), c.ctx, std::make_shared<regularisers::ValuePenalty>(nlohmann::json::object(), c.ctx));
-    ActorCritic sac(sac_config(), b.ctx, std::make_shared<regularisers::Entropy>(nlohmann::json::object(), b.ctx));
+                   std::make_shared<regularisers::PolicyConstraint>(testkit::configured<regularisers::PolicyConstraint>(), a.ctx));
+    ActorCritic vp(sac_config(), c.ctx, std::make_shared<regularisers::ValuePenalty>(testkit::configured<regularisers::ValuePenalty>(), c.ctx));
+    ActorCritic sac(sac_config(), b.ctx, std::make_shared<regularisers::Entropy>(testkit::configured<regularisers::Entropy>(), b.ctx));
     auto rp = train(pc, steps, seed), rv = train(vp, steps, seed), rs = train(sac, steps, seed);
     // Mean return of the episodes after the warm-up (episodes 6..30).
     with.push_back(mean_of(rp, 5, rp.size()));

@@ -4,6 +4,7 @@
 
 #include <cmath>
 
+#include "configured.h"
 #include "actor_critic.h"
 #include "gail.h"
 #include "ppo.h"
@@ -53,7 +54,7 @@ void expect_q_loss(const ActorCriticLosses& l) {
 
 TEST(ActorCriticLoss, ValuePenaltyVTargetAndActorLossByHand) {
   Tiny t;
-  regularisers::ValuePenalty vp(nlohmann::json{{"alpha", 0.002}}, t.ctx);
+  regularisers::ValuePenalty vp(testkit::configured<regularisers::ValuePenalty>(nlohmann::json{{"alpha", 0.002}}), t.ctx);
   auto l = actor_critic_losses(t.q1_data, t.q2_data, t.q1_pi, t.q2_pi, t.v, t.v_next, t.reward, t.terminated,
                                vp.terms(t.batch()), 0.99);
   expect_q_loss(l);
@@ -67,7 +68,7 @@ TEST(ActorCriticLoss, ValuePenaltyVTargetAndActorLossByHand) {
 
 TEST(ActorCriticLoss, PolicyConstraintActorLossByHand) {
   Tiny t;
-  regularisers::PolicyConstraint pc(nlohmann::json{{"epsilon", 0.8}, {"initial_multiplier", 0.01}}, t.ctx);
+  regularisers::PolicyConstraint pc(testkit::configured<regularisers::PolicyConstraint>(nlohmann::json{{"epsilon", 0.8}, {"initial_multiplier", 0.01}}), t.ctx);
   auto l = actor_critic_losses(t.q1_data, t.q2_data, t.q1_pi, t.q2_pi, t.v, t.v_next, t.reward, t.terminated,
                                pc.terms(t.batch()), 0.99);
   expect_q_loss(l);
@@ -79,7 +80,7 @@ TEST(ActorCriticLoss, PolicyConstraintActorLossByHand) {
 
 TEST(ActorCriticLoss, SacVTargetAndActorLossByHand) {
   Tiny t;
-  regularisers::Entropy e(nlohmann::json{{"initial_temperature", 0.2}}, t.ctx);
+  regularisers::Entropy e(testkit::configured<regularisers::Entropy>(nlohmann::json{{"initial_temperature", 0.2}}), t.ctx);
   auto l = actor_critic_losses(t.q1_data, t.q2_data, t.q1_pi, t.q2_pi, t.v, t.v_next, t.reward, t.terminated,
                                e.terms(t.batch()), 0.99);
   // V_hat = minQ - T log pi = (0.5 + 0.2, 2.0 - 0.1); L_pi = mean(T log pi - minQ)

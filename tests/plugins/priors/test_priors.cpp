@@ -18,6 +18,7 @@
 #include "priorlab/demo_file.h"
 #include "ensemble_prior.h"
 #include "gaussian.h"
+#include "configured.h"
 #include "host_fixture.h"
 #include "mixture.h"
 #include "threads.h"
@@ -121,6 +122,11 @@ Context make_context(std::uint64_t seed, Log* log = nullptr, const EnvSpec* spec
   return c;
 }
 
+// A prior's config as the host completes it: the rule's schema defaults filled in.
+nlohmann::json completed(PriorRule rule, nlohmann::json config) {
+  return priorlab::with_schema_defaults(EnsemblePrior::schema(rule), std::move(config));
+}
+
 nlohmann::json fast_config(int epochs, nlohmann::json extra = nlohmann::json::object()) {
   nlohmann::json c = {{"epochs", epochs}, {"batch_size", 32}, {"action_noise", 0.0}, {"heldout_fraction", 0.1}};
   for (auto& [k, v] : extra.items()) c[k] = v;
@@ -222,7 +228,7 @@ TEST(GaussianPrior, RecoversAKnownMeanAndStd) {
   EnvSpec spec = vector_spec();
   auto path = write_linear_demos(dir, spec, 40, 100, 11);
   testkit::FailOnWarningLog log;
-  EnsemblePrior prior(PriorRule::gaussian, fast_config(8, {{"std_offset", 0.0}, {"lr", 1e-3}}), make_context(0, &log, &spec));
+  EnsemblePrior prior(PriorRule::gaussian, completed(PriorRule::gaussian, fast_config(8, {{"std_offset", 0.0}, {"lr", 1e-3}})), make_context(0, &log, &spec));
   PriorFitReport report = prior.fit(path, dir.string());
   // States drawn as the demonstrations were (the std is state-dependent: query where it was fitted).
   const int n = 64;
@@ -265,7 +271,7 @@ TEST(EnsemblePrior, StdGrowsFarFromTheDemonstrations) {
   auto far = random_vectors(n, 8, 6.0f, 10.0f, 6);
   double sum = 0;
   for (std::uint64_t seed : {4u, 5u, 6u}) {
-    EnsemblePrior ensemble(PriorRule::ensemble, fast_config(15, {{"members", 5}}), make_context(seed, nullptr, &spec));
+    EnsemblePrior ensemble(PriorRule::ensemble, completed(PriorRule::ensemble, fast_config(15, {{"members", 5}})), make_context(seed, nullptr, &spec));
     ensemble.fit(path, dir.string());
     double ratio = mean_of(ask(ensemble, far, n, 1).std) / mean_of(ask(ensemble, near, n, 1).std);
     // The single Gaussian of the same seed is member 0 (with its std offset).
@@ -288,9 +294,9 @@ TEST(EnsemblePrior, GaussianIsMemberZeroAndFixedSigmaIsItsMean) {
   ecfg["members"] = 3;
   auto fcfg = cfg;
   fcfg["sigma"] = 0.35;
-  EnsemblePrior ensemble(PriorRule::ensemble, ecfg, make_context(9, nullptr, &spec));
-  EnsemblePrior gaussian(PriorRule::gaussian, cfg, make_context(9, nullptr, &spec));
-  EnsemblePrior fixed(PriorRule::fixed_sigma, fcfg, make_context(9, nullptr, &spec));
+  EnsemblePrior ensemble(PriorRule::ensemble, completed(PriorRule::ensemble, ecfg), make_context(9, nullptr, &spec));
+  EnsemblePrior gaussian(PriorRule::gaussian, completed(PriorRule::gaussian, cfg), make_context(9, nullptr, &spec));
+  EnsemblePrior fixed(PriorRule::fixed_sigma, completed(PriorRule::fixed_sigma, fcfg), make_context(9, nullptr, &spec));
   ensemble.fit(path, (dir / "e").string());
   gaussian.fit(path, (dir / "g").string());
   fixed.fit(path, (dir / "f").string());
@@ -311,7 +317,7 @@ TEST(EnsemblePrior, FitIsReproducibleFromItsSeed) {
   auto path = write_linear_demos(dir, spec, 6, 50, 14);
   auto cfg = fast_config(3, {{"members", 2}, {"action_noise", 0.1}});
   auto fit = [&](std::uint64_t seed, const std::string& name) {
-    EnsemblePrior p(PriorRule::ensemble, cfg, make_context(seed, nullptr, &spec));
+    EnsemblePrior p(PriorRule::ensemble, completed(PriorRule::ensemble, cfg), make_context(seed, nullptr, &spec));
     p.fit(path, (dir / name).string());
     return ask(p, random_vectors(8, 8, -1.0f, 1.0f, 3), 8, 1);
   };
@@ -328,7 +334,7 @@ TEST(EnsemblePrior, SaveLoadRoundTripOnImages) {
   EnvSpec spec = image_spec();
   testkit::FailOnWarningLog log;
   auto cfg = fast_config(2, {{"members", 2}, {"action_noise", 0.1}, {"heldout_fraction", 0.25}});
-  EnsemblePrior fitted(PriorRule::ensemble, cfg, make_context(5, &log, &spec));
+  EnsemblePrior fitted(PriorRule::ensemble, completed(PriorRule::ensemble, cfg), make_context(5, &log, &spec));
   PriorFitReport report = fitted.fit(path, dir.string());
   EXPECT_EQ(report.final.at("heldout_demos"), 1.0);
   EXPECT_TRUE(std::isfinite(report.final.at("heldout_nll")));
@@ -345,7 +351,7 @@ TEST(EnsemblePrior, SaveLoadRoundTripOnImages) {
     p.query(frames.data(), 5, a.mean.data(), a.std.data());
     return a;
   };
-  EnsemblePrior loaded(PriorRule::ensemble, cfg, make_context(999, &log, &spec));
+  EnsemblePrior loaded(PriorRule::ensemble, completed(PriorRule::ensemble, cfg), make_context(999, &log, &spec));
   loaded.load((dir / "prior").string());
   Answer x = query(fitted), y = query(loaded);
   EXPECT_EQ(x.mean, y.mean);
@@ -353,7 +359,7 @@ TEST(EnsemblePrior, SaveLoadRoundTripOnImages) {
   for (float s : x.std) EXPECT_GT(s, 0.1f);  // at least the offset
 
   auto load_error = [&](PriorRule rule, const nlohmann::json& config, const EnvSpec* env) {
-    EnsemblePrior p(rule, config, make_context(0, nullptr, env));
+    EnsemblePrior p(rule, completed(rule, config), make_context(0, nullptr, env));
     try {
       p.load((dir / "prior").string());
     } catch (const std::runtime_error& err) {
@@ -368,7 +374,7 @@ TEST(EnsemblePrior, SaveLoadRoundTripOnImages) {
   EnvSpec other = spec;
   other.obs_shape = {64, 64, 9};
   EXPECT_NE(load_error(PriorRule::ensemble, cfg, &other).find("observation shape [80,80,9]"), std::string::npos);
-  EnsemblePrior empty(PriorRule::ensemble, cfg, make_context(0));
+  EnsemblePrior empty(PriorRule::ensemble, completed(PriorRule::ensemble, cfg), make_context(0));
   EXPECT_THROW(empty.load((dir / "nothing").string()), std::runtime_error);
   EXPECT_THROW(query(empty), std::logic_error);
 }
@@ -389,7 +395,7 @@ TEST(BcAgent, ActsWithThePriorsMeanClipped) {
   EnvSpec spec = image_spec();
   Context ctx = make_context(0, nullptr, &spec);
   ctx.prior = std::make_shared<ConstantPrior>();
-  BcAgent bc(nlohmann::json::object(), ctx);
+  BcAgent bc(testkit::configured<BcAgent>(), ctx);
   std::vector<unsigned char> obs(spec.obs_bytes(), 0);
   float a[2];
   for (ActMode mode : {ActMode::deterministic, ActMode::explore}) {
@@ -398,7 +404,7 @@ TEST(BcAgent, ActsWithThePriorsMeanClipped) {
     EXPECT_EQ(a[1], -0.25f);
   }
   EXPECT_TRUE(bc.observe(Transition{}).empty());
-  BcAgent sampler(nlohmann::json{{"explore", "sample"}}, ctx);
+  BcAgent sampler(testkit::configured<BcAgent>({{"explore", "sample"}}), ctx);
   sampler.act(obs.data(), ActMode::explore, a);
   EXPECT_NE(a[1], -0.25f);
   auto dir = testkit::scratch_dir("bc");
@@ -411,7 +417,7 @@ TEST(BcAgent, ActsWithThePriorsMeanClipped) {
   EXPECT_THROW(sampler.load((dir / "missing").string()), std::runtime_error);
   Context none = make_context(0, nullptr, &spec);
   try {
-    BcAgent orphan(nlohmann::json::object(), none);
+    BcAgent orphan(testkit::configured<BcAgent>(), none);
     ADD_FAILURE() << "bc without a prior must not construct";
   } catch (const std::runtime_error& err) {
     EXPECT_NE(std::string(err.what()).find("Context::prior is null"), std::string::npos);
@@ -482,7 +488,7 @@ TEST(PriorTiming, FitEpochOnARealisticFile) {
   Context ctx = make_context(0, nullptr, &spec);
   ctx.threads = t ? std::max(1, std::atoi(t)) : 1;
   if (const char* d = std::getenv("PRIORLAB_PRIOR_TIMING_DEVICE")) ctx.device = d;
-  EnsemblePrior prior(PriorRule::ensemble, nlohmann::json{{"epochs", epochs}, {"members", members}}, ctx);
+  EnsemblePrior prior(PriorRule::ensemble, completed(PriorRule::ensemble, nlohmann::json{{"epochs", epochs}, {"members", members}}), ctx);
   t0 = std::chrono::steady_clock::now();
   PriorFitReport r = prior.fit(path, dir.string());
   double fit_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

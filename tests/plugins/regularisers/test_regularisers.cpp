@@ -5,6 +5,7 @@
 
 #include <cmath>
 
+#include "configured.h"
 #include "host_fixture.h"
 #include "regularisers.h"
 #include "stand_in_prior.h"
@@ -50,7 +51,7 @@ double kl_by_hand() {
 
 TEST(ValuePenalty, TermsAreAlphaTimesKl) {
   Fixture f;
-  ValuePenalty vp(nlohmann::json{{"alpha", 0.002}}, f.ctx);
+  ValuePenalty vp(testkit::configured<ValuePenalty>(nlohmann::json{{"alpha", 0.002}}), f.ctx);
   auto b = batch();
   auto t = vp.terms(b);
   EXPECT_NEAR(t.value.item<double>(), 0.002 * kl_by_hand(), 1e-7);
@@ -65,7 +66,7 @@ TEST(ValuePenalty, TermsAreAlphaTimesKl) {
 
 TEST(PolicyConstraint, ActorTermAndOneMultiplierStepByHand) {
   Fixture f;
-  PolicyConstraint pc(nlohmann::json{{"epsilon", 0.8}, {"initial_multiplier", 0.01}, {"lr", 3e-4}, {"beta1", 0.5}}, f.ctx);
+  PolicyConstraint pc(testkit::configured<PolicyConstraint>(nlohmann::json{{"epsilon", 0.8}, {"initial_multiplier", 0.01}, {"lr", 3e-4}, {"beta1", 0.5}}), f.ctx);
   auto t = pc.terms(batch());
   const double kl = kl_by_hand();
   EXPECT_NEAR(t.actor.item<double>(), 0.01 * (kl - 0.8), 1e-7);
@@ -79,7 +80,7 @@ TEST(PolicyConstraint, ActorTermAndOneMultiplierStepByHand) {
 
 TEST(PolicyConstraint, MultiplierRisesWhileKlAboveEpsAndFallsOtherwise) {
   Fixture f;
-  PolicyConstraint pc(nlohmann::json{{"epsilon", 0.8}, {"initial_multiplier", 0.01}, {"lr", 0.01}, {"beta1", 0.5}}, f.ctx);
+  PolicyConstraint pc(testkit::configured<PolicyConstraint>(nlohmann::json{{"epsilon", 0.8}, {"initial_multiplier", 0.01}, {"lr", 0.01}, {"beta1", 0.5}}), f.ctx);
   RegulariserTerms above{torch::zeros({4}), torch::zeros({4}), torch::full({4}, 1.5f)};
   RegulariserTerms below{torch::zeros({4}), torch::zeros({4}), torch::full({4}, 0.2f)};
   double last = pc.multiplier();
@@ -127,7 +128,7 @@ TEST(Entropy, TermsAndTemperatureStepByHand) {
 TEST(Regularisers, StateSurvivesSaveAndLoad) {
   Fixture f;
   auto dir = testkit::scratch_dir("state");
-  PolicyConstraint a(nlohmann::json::object(), f.ctx), b(nlohmann::json::object(), f.ctx);
+  PolicyConstraint a(testkit::configured<PolicyConstraint>(nlohmann::json::object()), f.ctx), b(testkit::configured<PolicyConstraint>(), f.ctx);
   RegulariserTerms above{torch::zeros({2}), torch::zeros({2}), torch::full({2}, 2.0f)};
   for (int i = 0; i < 5; ++i) a.update(above);
   a.save(dir.string());
@@ -136,7 +137,7 @@ TEST(Regularisers, StateSurvivesSaveAndLoad) {
   a.update(above);
   b.update(above);  // the Adam moments came along too
   EXPECT_DOUBLE_EQ(a.multiplier(), b.multiplier());
-  Entropy e1(nlohmann::json::object(), f.ctx), e2(nlohmann::json::object(), f.ctx);
+  Entropy e1(testkit::configured<Entropy>(nlohmann::json::object()), f.ctx), e2(testkit::configured<Entropy>(), f.ctx);
   RegulariserTerms t{torch::zeros({2}), torch::zeros({2}), torch::full({2}, 0.5f)};
   for (int i = 0; i < 3; ++i) e1.update(t);
   e1.save(dir.string());
@@ -150,13 +151,13 @@ TEST(Regularisers, PriorRegularisersFailClearlyWithoutAPrior) {
   Fixture f;
   f.ctx.prior.reset();
   try {
-    ValuePenalty vp(nlohmann::json::object(), f.ctx);
+    ValuePenalty vp(testkit::configured<ValuePenalty>(nlohmann::json::object()), f.ctx);
     FAIL() << "value_penalty started without a prior";
   } catch (const std::exception& e) {
     EXPECT_NE(std::string(e.what()).find("needs an expert prior"), std::string::npos) << e.what();
   }
-  EXPECT_THROW(PolicyConstraint(nlohmann::json::object(), f.ctx), std::runtime_error);
-  EXPECT_NO_THROW(Entropy(nlohmann::json::object(), f.ctx));
+  EXPECT_THROW(PolicyConstraint(testkit::configured<PolicyConstraint>(nlohmann::json::object()), f.ctx), std::runtime_error);
+  EXPECT_NO_THROW(Entropy(testkit::configured<Entropy>(nlohmann::json::object()), f.ctx));
 }
 
 TEST(Regularisers, LoadThroughTheHostWithoutWarnings) {
