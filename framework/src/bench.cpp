@@ -166,9 +166,8 @@ json bench_update(PluginRegistry& registry, const json& env_block, const json& a
     std::vector<double> times;
     explicit Timer(Agent& a) : agent(a) {}
     void on_step(const Environment&, const StepView& v) override {
-      Transition t{v.obs, v.action, v.result.reward, v.next_obs, v.result.terminated, v.result.truncated, v.first};
       double start = monotonic_seconds();
-      bool did = !agent.observe(t).empty();
+      bool did = !agent.observe(v.transition()).empty();
       double dt = monotonic_seconds() - start;
       ++transitions;
       if (!did) return;

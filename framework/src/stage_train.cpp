@@ -129,21 +129,22 @@ int run_train_stage(StageRun& stage) {
   updates.restore_window(state.updates_window);
   ProgressFile progress(stage.dir, "train", steps);
 
-  // Per step: the transition to the agent (its update metrics to updates.csv) and progress.
-  struct Feed : EpisodeObserver {
-    Agent& agent;
+  // Per step, after the agent has learnt from it: its update metrics to updates.csv, progress.
+  AgentFeed feed(*agent);
+  struct Bookkeeping : EpisodeObserver {
+    const AgentFeed& feed;
     LoopState& state;
     UpdatesWriter& updates;
     ProgressFile& progress;
-    Feed(Agent& a, LoopState& s, UpdatesWriter& u, ProgressFile& p) : agent(a), state(s), updates(u), progress(p) {}
-    void on_step(const Environment&, const StepView& v) override {
-      Transition t{v.obs, v.action, v.result.reward, v.next_obs, v.result.terminated, v.result.truncated, v.first};
-      updates.add(state.step + 1, agent.observe(t));
+    Bookkeeping(const AgentFeed& f, LoopState& s, UpdatesWriter& u, ProgressFile& p)
+        : feed(f), state(s), updates(u), progress(p) {}
+    void on_step(const Environment&, const StepView&) override {
+      updates.add(state.step + 1, feed.metrics());
       ++state.step;
       // Rate-limited inside (one clock read per step): long episodes show progress too.
       progress.update(state.step, {{"episode", state.episode}, {"rolling_success", state.rolling_rate()}});
     }
-  } feed(*agent, state, updates, progress);
+  } bookkeeping(feed, state, updates, progress);
   EpisodeDriver driver(*env);
   AgentPolicy explore(*agent, ActMode::explore);
   EpisodeLimits limits;
@@ -151,7 +152,7 @@ int run_train_stage(StageRun& stage) {
   bool hard_stop = false;
   while (state.step < steps) {
     limits.max_steps = steps - state.step;
-    EpisodeEnd end = driver.run(explore, {seeds::train_episode(seed, state.episode), split, -1}, {&feed}, limits);
+    EpisodeEnd end = driver.run(explore, {seeds::train_episode(seed, state.episode), split, -1}, {&feed, &bookkeeping}, limits);
     const StepResult& result = end.result;
     const double episode_return = end.episode_return;
     const long length = end.length;

@@ -107,6 +107,10 @@ struct StepView {
   const void* next_obs;
   long index;
   bool first;
+  // The step as an agent learns from it.
+  Transition transition() const {
+    return {obs, action, result.reward, next_obs, result.terminated, result.truncated, first};
+  }
 };
 
 // How an episode ended. `result` is the last step's (outcome running when no step finished it).
@@ -125,6 +129,19 @@ class EpisodeObserver {
   virtual void on_begin(const Environment& env, const void* obs) { (void)env, (void)obs; }
   virtual void on_step(const Environment& env, const StepView& step) { (void)env, (void)step; }
   virtual void on_end(const Environment& env, const EpisodeEnd& end) { (void)env, (void)end; }
+};
+
+// Training: every step goes to the agent as a transition; the metrics of the update it made, if
+// any, are there for the observers after this one.
+class AgentFeed : public EpisodeObserver {
+ public:
+  explicit AgentFeed(Agent& agent) : agent_(agent) {}
+  void on_step(const Environment&, const StepView& step) override { metrics_ = agent_.observe(step.transition()); }
+  const Metrics& metrics() const { return metrics_; }
+
+ private:
+  Agent& agent_;
+  Metrics metrics_;
 };
 
 struct EpisodeLimits {

@@ -9,6 +9,7 @@
 #include "actor_critic.h"
 #include "demo_dataset.h"
 #include "priorlab/demo_file.h"
+#include "priorlab/episode.h"
 #include "fused_adam.h"
 #include "gail.h"
 #include "gaussian.h"
@@ -64,22 +65,16 @@ std::shared_ptr<Regulariser> make_regulariser(const std::string& name, const Con
 // actions taken.
 std::vector<float> run_episodes(Agent& agent, long from, long count) {
   Pendulum env(pendulum_config());
-  std::vector<float> actions;
-  float obs[3], next[3], a[1];
-  for (long e = from; e < from + count; ++e) {
-    env.reset({static_cast<std::uint64_t>(1000 + e), Split::train, -1}, obs);
-    bool first = true;
-    while (true) {
-      agent.act(obs, ActMode::explore, a);
-      StepResult r = env.step(a, next);
-      agent.observe(Transition{obs, a, r.reward, next, r.terminated, r.truncated, first});
-      first = false;
-      actions.push_back(a[0]);
-      std::copy(next, next + 3, obs);
-      if (r.done()) break;
-    }
-  }
-  return actions;
+  struct Actions : EpisodeObserver {
+    std::vector<float> taken;
+    void on_step(const Environment&, const StepView& step) override { taken.push_back(step.action[0]); }
+  } actions;
+  EpisodeDriver driver(env);
+  AgentPolicy explore(agent, ActMode::explore);
+  AgentFeed feed(agent);
+  for (long e = from; e < from + count; ++e)
+    driver.run(explore, {static_cast<std::uint64_t>(1000 + e), Split::train, -1}, {&feed, &actions});
+  return actions.taken;
 }
 
 std::size_t first_difference(const std::vector<float>& a, const std::vector<float>& b) {

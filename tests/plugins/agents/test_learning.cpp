@@ -13,6 +13,7 @@
 #include <numeric>
 
 #include "actor_critic.h"
+#include "episodes.h"
 #include "priorlab/demo_file.h"
 #include "gail.h"
 #include "configured.h"
@@ -30,27 +31,18 @@ namespace {
 
 Pendulum make_env() { return Pendulum(nlohmann::json{{"g", 10.0}, {"max_episode_steps", 200}}); }
 
-// The host's loop for `steps` steps; returns per-episode returns.
+// The host's loop for `steps` steps (the last episode finished past them); returns per-episode
+// returns.
 std::vector<double> train(Agent& agent, long steps, std::uint64_t seed) {
   Pendulum env = make_env();
+  EpisodeDriver driver(env);
+  AgentPolicy explore(agent, ActMode::explore);
+  AgentFeed feed(agent);
   std::vector<double> returns;
-  float obs[3], next[3], a[1];
-  long step = 0;
-  for (long e = 0; step < steps; ++e) {
-    env.reset({seed * 100000 + static_cast<std::uint64_t>(e), Split::train, -1}, obs);
-    double ret = 0;
-    bool first = true;
-    while (true) {
-      agent.act(obs, ActMode::explore, a);
-      StepResult r = env.step(a, next);
-      agent.observe(Transition{obs, a, r.reward, next, r.terminated, r.truncated, first});
-      first = false;
-      ret += r.reward;
-      ++step;
-      std::copy(next, next + 3, obs);
-      if (r.done()) break;
-    }
-    returns.push_back(ret);
+  for (long e = 0, step = 0; step < steps; ++e) {
+    EpisodeEnd end = driver.run(explore, {seed * 100000 + static_cast<std::uint64_t>(e), Split::train, -1}, {&feed});
+    step += end.length;
+    returns.push_back(end.episode_return);
   }
   return returns;
 }
@@ -61,49 +53,31 @@ double mean_of(const std::vector<double>& v, std::size_t from, std::size_t to) {
 }
 double last_mean(const std::vector<double>& v, std::size_t n = 10) { return mean_of(v, v.size() - n, v.size()); }
 
-// Deterministic evaluation; optionally records the episodes as demonstrations.
-double evaluate(Agent& agent, int episodes, DemoWriter* writer = nullptr) {
+// The mean return of a policy over the test episodes; `writer` keeps them as demonstrations (in
+// the environment's raw units, as the demos stage records them).
+double evaluate(Policy& policy, int episodes, DemoWriter* writer = nullptr) {
   Pendulum env = make_env();
+  EpisodeDriver driver(env);
   double total = 0;
-  float obs[3], a[1];
   for (int e = 0; e < episodes; ++e) {
-    env.reset({777000 + static_cast<std::uint64_t>(e), Split::test, -1}, obs);
     DemoEpisode ep;
     ep.scenario = "pendulum";
     ep.style = "sac";
     ep.success = true;
-    while (true) {
-      agent.act(obs, ActMode::deterministic, a);
-      ep.obs.insert(ep.obs.end(), reinterpret_cast<unsigned char*>(obs), reinterpret_cast<unsigned char*>(obs) + 12);
-      // Demonstration files hold actions in the environment's raw units (the demos stage writes
-      // raw_action of what the demonstrator chose); the agent's are normalised to [-1, 1].
-      ep.actions.push_back(raw_action(std::clamp(a[0], -1.0f, 1.0f), env.spec().action_low[0], env.spec().action_high[0]));
-      ++ep.length;
-      StepResult r = env.step(a, obs);
-      total += r.reward;
-      if (r.done()) break;
-    }
+    DemoRecorder recorder(ep);
+    total += driver.run(policy, {777000 + static_cast<std::uint64_t>(e), Split::test, -1}, {&recorder}).episode_return;
     if (writer) writer->add(ep);
   }
   return total / episodes;
 }
+double evaluate(Agent& agent, int episodes, DemoWriter* writer = nullptr) {
+  AgentPolicy deterministic(agent, ActMode::deterministic);
+  return evaluate(deterministic, episodes, writer);
+}
 
 double random_return(int episodes) {
-  Pendulum env = make_env();
-  std::mt19937_64 rng(5);
-  std::uniform_real_distribution<float> u(-1, 1);
-  double total = 0;
-  float obs[3], a[1];
-  for (int e = 0; e < episodes; ++e) {
-    env.reset({777000 + static_cast<std::uint64_t>(e), Split::test, -1}, obs);
-    while (true) {
-      a[0] = u(rng);
-      StepResult r = env.step(a, obs);
-      total += r.reward;
-      if (r.done()) break;
-    }
-  }
-  return total / episodes;
+  UniformRandomPolicy random(5, 1);
+  return evaluate(random, episodes);
 }
 
 struct World {
