@@ -11,6 +11,7 @@
 #include "catalog.h"
 #include "priorlab/demonstrator.h"
 #include "priorlab/environment.h"
+#include "priorlab/episode.h"
 #include "sumo_env.h"
 
 namespace priorlab::demonstrators {
@@ -25,27 +26,29 @@ struct Episode {
 
 inline Episode run(Environment& env, Demonstrator& demo, const ResetOptions& options,
                    bool keep_scenes = false) {
-  std::vector<unsigned char> obs(env.spec().obs_bytes());
-  std::vector<float> action(env.spec().action_dim);
-  env.reset(options, obs.data());
-  demo.begin_episode(env.scene());
-  Episode e;
-  StepResult r;
-  int steps = 0;
-  do {
-    EXPECT_TRUE(demo.act(obs.data(), env.scene(), action.data()));
-    for (float a : action) {
-      EXPECT_GE(a, -1.0f);
-      EXPECT_LE(a, 1.0f);
+  // What the tests look at per step: each action in range, and the scene after it when asked.
+  struct Record : EpisodeObserver {
+    Episode& e;
+    bool keep_scenes;
+    Record(Episode& episode, bool keep) : e(episode), keep_scenes(keep) {}
+    void on_step(const Environment& env, const StepView& step) override {
+      for (int d = 0; d < env.spec().action_dim; ++d) {
+        EXPECT_GE(step.action[d], -1.0f);
+        EXPECT_LE(step.action[d], 1.0f);
+        e.actions.push_back(step.action[d]);
+      }
+      if (keep_scenes) e.scenes.push_back(env.scene());
     }
-    e.actions.insert(e.actions.end(), action.begin(), action.end());
-    r = env.step(action.data(), obs.data());
-    if (keep_scenes) e.scenes.push_back(env.scene());
-    e.ret += r.reward;
-    ++steps;
-  } while (!r.done());
-  e.outcome = r.outcome;
-  e.duration = steps * (env.spec().step_seconds > 0 ? env.spec().step_seconds : 1.0);
+  };
+  Episode e;
+  Record record(e, keep_scenes);
+  EpisodeDriver driver(env);
+  DemonstratorPolicy policy(demo);
+  EpisodeEnd end = driver.run(policy, options, {&record});
+  EXPECT_FALSE(end.gave_up);
+  e.ret = end.episode_return;
+  e.outcome = end.result.outcome;
+  e.duration = end.length * (env.spec().step_seconds > 0 ? env.spec().step_seconds : 1.0);
   return e;
 }
 

@@ -163,20 +163,14 @@ TEST(Demonstrators, PathsFollowTheRoads) {
                         Case{"roundabout", "roundabout", &roundabout_path()}}) {
     env_sumo::SumoEnv env(c.scenario, nlohmann::json{{"traffic", "bernoulli"}, {"traffic_scale", 0.0}});
     auto demo = make_demonstrator(c.demonstrator, nlohmann::json{{"use_inner_lane", false}});
-    std::vector<unsigned char> obs(env.spec().obs_bytes());
-    float action[2];
-    env.reset({0, Split::train, 0}, obs.data());
-    demo->begin_episode(env.scene());
-    StepResult r;
+    Episode e = run(env, *demo, {0, Split::train, 0}, /*keep_scenes=*/true);
     double worst = 0;
-    do {
-      demo->act(obs.data(), env.scene(), action);
-      r = env.step(action, obs.data());
+    for (const Scene& scene : e.scenes) {
       double s = 0, d = 0;
-      c.path->project({env.scene().ego.x, env.scene().ego.y}, &s, &d);
+      c.path->project({scene.ego.x, scene.ego.y}, &s, &d);
       worst = std::max(worst, std::fabs(d));
-    } while (!r.done());
-    EXPECT_EQ(r.outcome, Outcome::success) << c.scenario;
+    }
+    EXPECT_EQ(e.outcome, Outcome::success) << c.scenario;
     EXPECT_LT(worst, 0.8) << c.scenario;  // junction shapes vs the sampled arc
   }
   double s = 0, d = 0;
