@@ -7,7 +7,8 @@
 # and names the change in its commit. The numbers are those of one CPU model (expected/cpu.txt;
 # another model's floating point may differ in the last bit): on another the comparison is
 # skipped, and every run is still rendered through `priorlab env render --policy agent:RUN`,
-# which must assemble each agent kind with its prior and demonstrations.
+# which must assemble each agent kind with its prior and demonstrations; then the runs go through
+# `ledger add` and `report --site`.
 set -euo pipefail
 priorlab=$1
 src=$2
@@ -45,6 +46,15 @@ for run in "$work"/out/runs/*/; do
   [ "$failed" = 1 ] || [ -s "$work/render/$method/frame_0003.png" ] ||
     { echo "golden: render of the $method run wrote no frame_0003.png"; ls "$work/render/$method"; failed=1; }
 done
+# The runs through the command line's ledger and results site, as the paper's are reported.
+"$priorlab" ledger add "$work/out" "$work/ledger" > "$work/ledger.log" ||
+  { echo "golden: ledger add failed:"; cat "$work/ledger.log"; failed=1; }
+"$priorlab" report "$work/ledger" --site "$work/site" > "$work/report.log" 2>&1 ||
+  { echo "golden: report --site failed:"; cat "$work/report.log"; failed=1; }
+# Table 2's value-penalty cell for the left turn (aggressive) holds this run, not "not run".
+grep -m1 "^| Ours (value penalty) |" "$work/site/README.md" 2>/dev/null | grep -vq "^| Ours (value penalty) | not run" &&
+  [ -s "$work/site/results.json" ] ||
+  { echo "golden: the results site does not show the value-penalty run"; head -40 "$work/site/README.md" 2>/dev/null; failed=1; }
 if [ "$update" = "--update" ]; then
   echo "$cpu" > "$here/expected/cpu.txt"
   echo "golden: expected/ regenerated on $cpu"
