@@ -79,6 +79,20 @@ void split_lane_id(VehicleState& v) {
   v.lane_index = std::atoi(v.lane.c_str() + pos + 1);
 }
 
+// A vehicle's pose (SUMO's position is the middle of the front bumper; v.length must be set),
+// speed and lane from SUMO; returns its box.
+Box read_vehicle(const std::string& id, VehicleState& v) {
+  using libsumo::Vehicle;
+  libsumo::TraCIPosition front = Vehicle::getPosition(id);
+  v.heading = heading_of(Vehicle::getAngle(id));
+  v.x = front.x - 0.5 * v.length * std::cos(v.heading);
+  v.y = front.y - 0.5 * v.length * std::sin(v.heading);
+  v.speed = Vehicle::getSpeed(id);
+  v.lane = Vehicle::getLaneID(id);
+  split_lane_id(v);
+  return {v.x, v.y, v.heading, v.length, v.width};
+}
+
 double micros_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
 }
@@ -536,17 +550,7 @@ void SumoEnv::read_state() {
     refresh_vehicle_list();
   }
   for (std::size_t i = 0; i < tracked_.size(); ++i) {
-    VehicleState& v = scene_.others[i];
-    const std::string& id = tracked_[i].id;
-    TraCIPosition front = Vehicle::getPosition(id);
-    v.heading = heading_of(Vehicle::getAngle(id));
-    // SUMO's position is the middle of the front bumper.
-    v.x = front.x - 0.5 * v.length * std::cos(v.heading);
-    v.y = front.y - 0.5 * v.length * std::sin(v.heading);
-    v.speed = Vehicle::getSpeed(id);
-    v.lane = Vehicle::getLaneID(id);
-    split_lane_id(v);
-    other_boxes_[i] = {v.x, v.y, v.heading, v.length, v.width};
+    other_boxes_[i] = read_vehicle(tracked_[i].id, scene_.others[i]);
   }
   scene_.target_speed = target_speed_;
   if (!ego_present_) return;
@@ -554,17 +558,10 @@ void SumoEnv::read_state() {
   e.id = kEgo;
   e.length = smarts_boxes() ? kSmartsLength : kSumoLength;
   e.width = smarts_boxes() ? kSmartsWidth : kSumoWidth;
-  TraCIPosition front = Vehicle::getPosition(kEgo);
-  e.heading = heading_of(Vehicle::getAngle(kEgo));
-  e.x = front.x - 0.5 * e.length * std::cos(e.heading);
-  e.y = front.y - 0.5 * e.length * std::sin(e.heading);
-  e.speed = Vehicle::getSpeed(kEgo);
-  e.lane = Vehicle::getLaneID(kEgo);
-  split_lane_id(e);
+  ego_box_ = read_vehicle(kEgo, e);
   accel_ = Vehicle::getAcceleration(kEgo);
   ego_lane_pos_ = Vehicle::getLanePosition(kEgo);
   ego_odometer_ = Vehicle::getDistance(kEgo);
-  ego_box_ = {e.x, e.y, e.heading, e.length, e.width};
   double s = route_s0_ + ego_odometer_;
   scene_.time = Simulation::getTime() - ego_t0_;
   scene_.distance_to_conflict = conflict_s_ - s;

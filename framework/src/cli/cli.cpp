@@ -1,5 +1,7 @@
 #include "cli.h"
 
+#include "plan.h"
+
 #include <cstdio>
 #include <iostream>
 
@@ -28,6 +30,12 @@ bool load_checked(const std::string& file, const std::vector<std::string>& sets,
   *manifest = load_manifest(file, sets, registry, &problems);
   for (const auto& p : problems) std::fprintf(stderr, "%s\n", p.line().c_str());
   return problems.empty();
+}
+
+bool load_plan(Host& host, const ManifestOptions& o, Manifest* manifest, Plan* plan) {
+  if (!load_checked(o.manifest, o.sets, host.plugins(), manifest)) return false;
+  *plan = make_plan(*manifest, o.out_dir, o.ledger_dir);
+  return true;
 }
 
 json parse_json_option(const std::string& text, const std::string& option) {

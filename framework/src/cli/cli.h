@@ -10,6 +10,7 @@
 
 #include "json_util.h"
 #include "manifest.h"
+#include "plan.h"
 #include "plugin_registry.h"
 
 namespace priorlab::cli {
@@ -32,6 +33,10 @@ struct ManifestOptions {
   std::vector<std::string> sets;
 };
 void add_manifest_options(CLI::App* cmd, ManifestOptions& options, const char* ledger_help = nullptr);
+
+// The manifest of `options` loaded, checked and planned; false (its problems printed) when it is
+// not valid.
+bool load_plan(Host& host, const ManifestOptions& options, Manifest* manifest, Plan* plan);
 
 // Loads and checks a manifest; prints each problem as FILE:/pointer: reason.
 bool load_checked(const std::string& file, const std::vector<std::string>& sets, PluginRegistry& registry,

@@ -18,11 +18,11 @@ void add_plan_command(CLI::App& app, Host& host) {
   cmd->add_flag("--json", o->json, "JSON output");
   cmd->callback([o, &host] {
     Manifest m;
-    if (!load_checked(o->manifest, o->sets, host.plugins(), &m)) {
+    Plan plan;
+    if (!load_plan(host, *o, &m, &plan)) {
       host.exit_code = 2;
       return;
     }
-    Plan plan = make_plan(m, o->out_dir, o->ledger_dir);
     if (o->json) {
       std::cout << plan.to_json().dump(2) << "\n";
       return;

@@ -20,11 +20,11 @@ void add_run_command(CLI::App& app, Host& host) {
   cmd->add_flag("--quiet,-q", o->run.quiet, "No progress output");
   cmd->callback([o, &host] {
     Manifest m;
-    if (!load_checked(o->manifest, o->sets, host.plugins(), &m)) {
+    Plan plan;
+    if (!load_plan(host, *o, &m, &plan)) {
       host.exit_code = 2;
       return;
     }
-    Plan plan = make_plan(m, o->out_dir, o->ledger_dir);
     o->run.executable = host.executable;
     host.exit_code = run_plan(plan, m, o->run);
   });
