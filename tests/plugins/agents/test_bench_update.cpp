@@ -1,7 +1,6 @@
 // The update benchmark of issue #5 in one process (ctest -L bench): the matmul FLOP rate, one
 // value-penalty update at batch 32 of the paper's networks with a real ensemble prior (fitted for
-// one epoch on synthetic demonstrations, because `priorlab bench update --prior ensemble` hands
-// over an unfitted prior, which the priors plugin refuses to query), the same update done "plain"
+// one epoch on synthetic demonstrations), the same update done "plain"
 // (prior on every batch, separate encoder passes), and environment step + update per second.
 // Prints one JSON line; docs/agents.md quotes it.
 #include <gtest/gtest.h>
@@ -12,6 +11,7 @@
 
 #include "actor_critic.h"
 #include "priorlab/demo_file.h"
+#include "priorlab/episode.h"
 #include "host_fixture.h"
 #include "threads.h"
 
@@ -85,32 +85,33 @@ TEST(Bench, ValuePenaltyUpdateOnTheDrivingTask) {
     nlohmann::json config{{"name", "actor_critic"}, {"regulariser", "value_penalty"}, {"warmup_steps", 200},
                           {"cache_prior", !plain}, {"shared_encoder", !plain}};
     auto agent = registry.create_as<Agent>(ComponentKind::agent, config, ctx);
-    std::vector<unsigned char> obs(spec.obs_bytes()), next(spec.obs_bytes());
-    std::vector<float> action(spec.action_dim);
-    long episode = 0;
-    bool first = true;
-    env->reset({1, Split::train, -1}, obs.data());
-    double update_s = 0, total_s = 0;
-    int updates = 0, steps = 0;
-    while (updates < 30) {
-      double t0 = now();
-      agent->act(obs.data(), ActMode::explore, action.data());
-      StepResult r = env->step(action.data(), next.data());
-      double t1 = now();
-      bool did = !agent->observe(Transition{obs.data(), action.data(), r.reward, next.data(), r.terminated, r.truncated, first}).empty();
-      double t2 = now();
-      first = false;
-      std::swap(obs, next);
-      if (r.done()) {
-        env->reset({static_cast<std::uint64_t>(++episode + 1), Split::train, -1}, obs.data());
-        first = true;
+    // Per step: act + step (from the end of the previous step, resets excluded) and observe.
+    struct Clock : EpisodeObserver {
+      Agent& agent;
+      double last = 0, update_s = 0, total_s = 0;
+      int updates = 0, steps = 0;
+      explicit Clock(Agent& a) : agent(a) {}
+      void on_begin(const Environment&, const void*) override { last = now(); }
+      void on_step(const Environment&, const StepView& v) override {
+        double t1 = now();
+        bool did = !agent.observe(v.transition()).empty();
+        double t2 = now();
+        if (did && ++updates > 5) {  // the first updates warm the allocator up
+          update_s += t2 - t1;
+          total_s += t2 - last;
+          ++steps;
+        }
+        last = now();
       }
-      if (did && ++updates > 5) {  // the first updates warm the allocator up
-        update_s += t2 - t1;
-        total_s += now() - t0;
-        ++steps;
-      }
-    }
+    } clock(*agent);
+    EpisodeDriver driver(*env);
+    AgentPolicy explore(*agent, ActMode::explore);
+    EpisodeLimits limits;
+    limits.stop = [&] { return clock.updates >= 30; };
+    for (long episode = 0; clock.updates < 30; ++episode)
+      driver.run(explore, {static_cast<std::uint64_t>(episode + 1), Split::train, -1}, {&clock}, limits);
+    const double update_s = clock.update_s, total_s = clock.total_s;
+    const int steps = clock.steps;
     const std::string key = plain ? "plain_" : "";
     out[key + "update_ms"] = 1e3 * update_s / steps;
     out[key + "steps_per_s"] = steps / total_s;
