@@ -32,25 +32,8 @@ json bench_env(PluginRegistry& registry, const json& env_block, long steps, std:
   ctx.log = &log;
   auto env = registry.create_as<Environment>(ComponentKind::environment, env_block, ctx);
   const EnvSpec& spec = env->spec();
-  // Resets (a new simulation and its warm-up) are timed apart from the episodes' steps: the time
-  // from one episode's end to the next one's first observation. The first reset is not timed.
-  struct Clock : EpisodeObserver {
-    Environment& env;
-    double start = -1, ended = 0, reset_s = 0;
-    long resets = 0;
-    explicit Clock(Environment& e) : env(e) {}
-    void on_begin(const Environment&, const void*) override {
-      double now = monotonic_seconds();
-      if (start < 0) {
-        env.reset_profile();
-        start = monotonic_seconds();
-      } else {
-        reset_s += now - ended;
-        ++resets;
-      }
-    }
-    void on_end(const Environment&, const EpisodeEnd&) override { ended = monotonic_seconds(); }
-  } clock(*env);
+  // Resets (a new simulation and its warm-up) are timed apart from the episodes' steps.
+  ResetTimer clock(*env);
   EpisodeDriver driver(*env);
   UniformRandomPolicy random(seed, spec.action_dim);
   long episodes = 0, taken = 0;
@@ -61,11 +44,11 @@ json bench_env(PluginRegistry& registry, const json& env_block, long steps, std:
     taken += end.length;
     if (end.done()) ++episodes;
   }
-  double elapsed = clock.ended - clock.start;
+  const double elapsed = clock.elapsed_s();
   json out = {{"env", spec.name}, {"steps", steps}, {"episodes", episodes},
               {"steps_per_s", steps / elapsed}, {"step_us", 1e6 * elapsed / steps},
-              {"episode_step_us", 1e6 * (elapsed - clock.reset_s) / steps},
-              {"reset_ms", clock.resets ? 1e3 * clock.reset_s / static_cast<double>(clock.resets) : 0.0}};
+              {"episode_step_us", 1e6 * (elapsed - clock.reset_s()) / steps},
+              {"reset_ms", clock.resets() ? 1e3 * clock.reset_s() / static_cast<double>(clock.resets()) : 0.0}};
   for (const auto& [k, v] : env->profile()) out[k] = v;
   env->close();
   return out;

@@ -76,14 +76,18 @@ std::shared_ptr<Prior> load_run_prior(PluginRegistry& registry, const json& stag
   return prior;
 }
 
+std::string run_demonstrations_file(const json& stage_spec) {
+  const std::string demos_dir = stage_spec.value("inputs", json::object()).value("demos", std::string());
+  return demos_dir.empty() ? "" : (fs::path(demos_dir) / "demos.h5").string();
+}
+
 std::shared_ptr<Agent> assemble_run_agent(PluginRegistry& registry, const json& stage_spec, const EnvSpec& env_spec,
                                           Context c) {
   const json& run = stage_spec.at("run");
   c.seed = mix_seed(run.at("seed").get<std::uint64_t>(), seeds::agent);
   c.env_spec = &env_spec;
   c.prior = load_run_prior(registry, stage_spec, &env_spec, c);
-  const std::string demos_dir = stage_spec.value("inputs", json::object()).value("demos", std::string());
-  c.demonstrations = demos_dir.empty() ? "" : (fs::path(demos_dir) / "demos.h5").string();
+  c.demonstrations = run_demonstrations_file(stage_spec);
   return registry.create_as<Agent>(ComponentKind::agent, run["train"]["agent"], c);
 }
 
@@ -91,11 +95,7 @@ std::shared_ptr<Agent> StageRun::make_agent(const EnvSpec& env_spec) {
   return assemble_run_agent(registry, spec, env_spec, context(seeds::agent));
 }
 
-std::string StageRun::demonstrations_file() const {
-  std::string demos_dir = spec["inputs"].value("demos", std::string());
-  if (!demos_dir.empty()) return (fs::path(demos_dir) / "demos.h5").string();
-  return "";
-}
+std::string StageRun::demonstrations_file() const { return run_demonstrations_file(spec); }
 
 void StageRun::status(const json& fields) {
   json base = spec.value("provenance", json::object());

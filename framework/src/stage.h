@@ -42,6 +42,8 @@ class StageLog : public Log {
 // brings the rest (threads, device, log, factory).
 std::shared_ptr<Agent> assemble_run_agent(PluginRegistry& registry, const json& stage_spec, const EnvSpec& spec,
                                           Context context);
+// The run's demonstrations file (inputs.demos/demos.h5), or "" when the run has none.
+std::string run_demonstrations_file(const json& stage_spec);
 // The run's prior (inputs.prior), or null when the run has none.
 std::shared_ptr<Prior> load_run_prior(PluginRegistry& registry, const json& stage_spec, const EnvSpec* spec,
                                       Context context);

@@ -8,6 +8,7 @@
 // until the episode is done, `max_steps` steps were taken, or `stop()` says so -> on_end.
 #pragma once
 
+#include <chrono>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -142,6 +143,38 @@ class AgentFeed : public EpisodeObserver {
  private:
   Agent& agent_;
   Metrics metrics_;
+};
+
+// Throughput loops: the wall time from the first episode's first observation to the last
+// episode's end, and within it the resets (a new simulation and its warm-up: from one episode's
+// end to the next one's first observation), so that steps are timed apart from resets. The
+// environment's profile() is reset at the first observation too.
+class ResetTimer : public EpisodeObserver {
+ public:
+  explicit ResetTimer(Environment& env) : env_(env) {}
+  void on_begin(const Environment&, const void*) override {
+    const auto now = Clock::now();
+    if (!started_) {
+      env_.reset_profile();
+      start_ = Clock::now();
+      started_ = true;
+    } else {
+      reset_s_ += std::chrono::duration<double>(now - ended_).count();
+      ++resets_;
+    }
+  }
+  void on_end(const Environment&, const EpisodeEnd&) override { ended_ = Clock::now(); }
+  double elapsed_s() const { return std::chrono::duration<double>(ended_ - start_).count(); }
+  double reset_s() const { return reset_s_; }
+  long resets() const { return resets_; }  // the timed ones: every reset after the first
+
+ private:
+  using Clock = std::chrono::steady_clock;
+  Environment& env_;
+  Clock::time_point start_, ended_;
+  bool started_ = false;
+  double reset_s_ = 0;
+  long resets_ = 0;
 };
 
 struct EpisodeLimits {

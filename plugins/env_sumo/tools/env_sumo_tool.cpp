@@ -41,26 +41,7 @@ int bench(const std::string& scenario, int steps, const nlohmann::json& config) 
   priorlab::EpisodeDriver driver(env);
   priorlab::ConstantPolicy cruise({0.0f, 0.0f});  // 5 m/s, keep lane
   // Resets are timed apart: from one episode's end to the next one's first observation.
-  struct Clock : priorlab::EpisodeObserver {
-    SumoEnv& env;
-    std::chrono::steady_clock::time_point start, ended;
-    bool started = false;
-    double reset_s = 0;
-    explicit Clock(SumoEnv& e) : env(e) {}
-    void on_begin(const priorlab::Environment&, const void*) override {
-      auto now = std::chrono::steady_clock::now();
-      if (!started) {
-        env.reset_profile();
-        start = std::chrono::steady_clock::now();
-        started = true;
-      } else {
-        reset_s += std::chrono::duration<double>(now - ended).count();
-      }
-    }
-    void on_end(const priorlab::Environment&, const priorlab::EpisodeEnd&) override {
-      ended = std::chrono::steady_clock::now();
-    }
-  } clock(env);
+  priorlab::ResetTimer clock(env);
   int done_steps = 0, episodes = 0;
   while (done_steps < steps) {
     priorlab::EpisodeLimits limits;
@@ -71,14 +52,14 @@ int bench(const std::string& scenario, int steps, const nlohmann::json& config) 
     done_steps += static_cast<int>(end.length);
     if (end.done()) ++episodes;
   }
-  double total = std::chrono::duration<double>(clock.ended - clock.start).count();
+  const double total = clock.elapsed_s();
   auto prof = env.profile();
-  double step_s = total - clock.reset_s;
+  double step_s = total - clock.reset_s();
   std::printf("%s: %d steps at 5 m/s, %d episodes\n", scenario.c_str(), steps, episodes);
   std::printf("  env steps/s (BEV, excl. resets): %.0f  (episode_step_us %.1f)\n", done_steps / step_s,
               1e6 * step_s / done_steps);
   std::printf("  env steps/s (incl. resets):      %.0f  (mean reset %.1f ms)\n",
-              done_steps / total, episodes > 1 ? 1e3 * clock.reset_s / (episodes - 1) : 0.0);
+              done_steps / total, clock.resets() ? 1e3 * clock.reset_s() / static_cast<double>(clock.resets()) : 0.0);
   std::printf("  sumo_step_us %.1f  render_us %.1f  traffic vehicles mean %.1f max %.0f\n",
               prof["sumo_step_us"], prof["render_us"], prof["vehicles_mean"], prof["vehicles_max"]);
   return 0;
