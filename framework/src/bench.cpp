@@ -55,56 +55,67 @@ json bench_env(PluginRegistry& registry, const json& env_block, long steps, std:
 }
 
 namespace {
+void write_random_demos(Environment& env, const Context& ctx, const fs::path& file, int episodes) {
+  const EnvSpec& spec = env.spec();
+  DemoWriter writer(file.string(), spec, "random", "bench");
+  EpisodeDriver driver(env);
+  UniformRandomPolicy random(ctx.seed, spec.action_dim);
+  EpisodeLimits limits;
+  limits.max_steps = 20;
+  for (int e = 0; e < episodes; ++e) {
+    DemoEpisode episode;
+    episode.scenario = spec.name;
+    episode.style = "bench";
+    episode.success = true;
+    DemoRecorder recorder(episode);
+    driver.run(random, {seeds::bench_fit_episode(ctx.seed, e), Split::train, -1}, {&recorder}, limits);
+    writer.add(episode);
+  }
+}
+
 // Demonstrations and a prior fitted just enough to answer queries, in `dir` as the demos and
-// prior stages leave them: ten short episodes of random driving, and the prior fitted on them
-// for one epoch when it has an "epochs" parameter (its query cost does not depend on its fit).
+// prior stages leave them: ten short episodes of random driving for the agent (GAIL's expert
+// samples, the input of BC and of ours) and the prior fitted, with its block as given (the bench
+// sets none of a plugin's keys), on the first two of them, so that any prior's full fit takes
+// seconds; what a query costs does not depend on what it learnt.
 // Returns the prior's block as it was fitted (completed with its schema's defaults).
 json fit_for_bench(PluginRegistry& registry, Environment& env, const json& prior_block, const Context& ctx,
                    const fs::path& dir) {
-  const EnvSpec& spec = env.spec();
   fs::create_directories(dir / "demos");
-  {
-    DemoWriter writer((dir / "demos" / "demos.h5").string(), spec, "random", "bench");
-    EpisodeDriver driver(env);
-    UniformRandomPolicy random(ctx.seed, spec.action_dim);
-    EpisodeLimits limits;
-    limits.max_steps = 20;
-    for (int e = 0; e < 10; ++e) {
-      DemoEpisode episode;
-      episode.scenario = spec.name;
-      episode.style = "bench";
-      episode.success = true;
-      DemoRecorder recorder(episode);
-      driver.run(random, {seeds::bench_fit_episode(ctx.seed, e), Split::train, -1}, {&recorder}, limits);
-      writer.add(episode);
-    }
-  }
+  write_random_demos(env, ctx, dir / "demos" / "demos.h5", 10);
   if (prior_block.is_null()) return prior_block;
-  json block = prior_block;
+  fs::create_directories(dir / "prior_fit");
+  write_random_demos(env, ctx, dir / "prior_fit" / "demos.h5", 2);
+  json block = prior_plugin_block(prior_block);
   const std::string name = block.value("name", std::string());
   const LoadedComponent* component = registry.find(ComponentKind::prior, name);
   if (!component) throw UserError("--prior: no prior named '" + name + "'");
-  const json& props = component->schema.document().value("properties", json::object());
-  if (props.contains("epochs") && !block.contains("epochs")) block["epochs"] = 1;
-  block = component->schema.with_defaults(block);
   Context c = ctx;
-  c.seed = mix_seed(block.at("seed").get<std::uint64_t>(), seeds::prior);
-  c.env_spec = &spec;
+  c.seed = prior_fit_seed(prior_block);
+  c.env_spec = &env.spec();
   c.work_dir = (dir / "prior").string();
   auto prior = registry.create_as<Prior>(ComponentKind::prior, block, c);
-  prior->fit((dir / "demos" / "demos.h5").string(), (dir / "prior").string());
+  prior->fit((dir / "prior_fit" / "demos.h5").string(), (dir / "prior").string());
   fs::create_directories(dir / "prior" / "prior");
   prior->save((dir / "prior" / "prior").string());
+  block = component->schema.with_defaults(block);
+  block["seed"] = prior_block.value("seed", 0);
   return block;
 }
-}  // namespace
 
-namespace {
-// The image encoder's implementation as the torch plugins will read it (torch_common's
-// onednn_encoder.h): "default" unless PRIORLAB_ENCODER_BACKEND names one.
-std::string bench_encoder_name() {
-  const char* env = std::getenv("PRIORLAB_ENCODER_BACKEND");
-  return env && *env ? env : "default";
+// The settings that tune the kernels and the allocator, as the process had them: every variable
+// of these families that is set (the bench compares configurations, so the figures carry theirs).
+json tuning_environment() {
+  json out = json::object();
+  for (char** e = environ; e && *e; ++e) {
+    std::string entry = *e;
+    auto eq = entry.find('=');
+    if (eq == std::string::npos) continue;
+    std::string name = entry.substr(0, eq);
+    for (const char* family : {"PRIORLAB_", "OMP_", "OPENBLAS_", "MKL_", "MALLOC_", "DNNL_", "ONEDNN_", "GOMP_"})
+      if (name.rfind(family, 0) == 0) out[name] = entry.substr(eq + 1);
+  }
+  return out;
 }
 }  // namespace
 
@@ -180,7 +191,7 @@ json bench_update(PluginRegistry& registry, const json& env_block, const json& a
                                          : 0.5 * (times[times.size() / 2 - 1] + times[times.size() / 2]);
   return {{"update_ms", total / static_cast<double>(times.size())}, {"update_ms_median", median},
           {"update_ms_min", times.front()}, {"updates", times.size()}, {"warmup_transitions", timer.warmup},
-          {"threads", threads}, {"encoder", bench_encoder_name()}};
+          {"threads", threads}, {"environment", tuning_environment()}};
 }
 
 }  // namespace priorlab

@@ -16,7 +16,7 @@ json bench_env(PluginRegistry& registry, const json& env_block, long steps, std:
 // updates, then times `updates` calls of observe() that update: {"update_ms", "updates",
 // "warmup_transitions", ...}. The agent is assembled as a run's is (assemble_run_agent), with ten
 // short random episodes as its demonstrations and, when `prior_block` is not null, a prior of that
-// kind fitted on them for one epoch (querying it costs the same as a well-fitted one).
+// kind fitted, with its block as given, on two of them (querying it costs the same as a well-fitted one).
 json bench_update(PluginRegistry& registry, const json& env_block, const json& agent_block,
                   const json& prior_block, int updates, std::uint64_t seed, int threads,
                   long max_warmup);

@@ -65,6 +65,24 @@ void resolve_block(PluginRegistry& registry, ComponentKind kind, json& doc, cons
   if (errors.empty()) *block = resolved.as_block();
 }
 
+// The prior block's "seed" is the host's (the manifest schema's; stage.h, prior_fit_seed): the
+// rest goes through the plugin's schema, and the seed is kept beside it, 0 when not given. The
+// resolved block is the one it was when the plugins declared the key themselves, so stage keys
+// stay as they were.
+void resolve_prior_block(PluginRegistry& registry, json& doc, const std::string& file, const std::string& run_note,
+                         std::vector<ManifestProblem>* problems) {
+  json* block = const_cast<json*>(find_dotted(doc, "prior"));
+  if (!block) return;
+  json seed = 0;
+  if (block->is_object() && block->contains("seed")) {
+    seed = (*block)["seed"];
+    block->erase("seed");
+  }
+  const std::size_t before = problems->size();
+  resolve_block(registry, ComponentKind::prior, doc, "prior", file, run_note, problems);
+  if (problems->size() == before && block->is_object()) (*block)["seed"] = seed;
+}
+
 }  // namespace
 
 std::vector<json> expand_sweep(const json& sweep) {
@@ -181,7 +199,7 @@ Manifest load_manifest(const std::string& file, const std::vector<std::string>& 
     config = manifest_schema.with_defaults(config);
     resolve_block(registry, ComponentKind::environment, config, "env", file, note, problems);
     resolve_block(registry, ComponentKind::demonstrator, config, "demos.demonstrator", file, note, problems);
-    resolve_block(registry, ComponentKind::prior, config, "prior", file, note, problems);
+    resolve_prior_block(registry, config, file, note, problems);
     resolve_block(registry, ComponentKind::agent, config, "train.agent", file, note, problems);
     if (config.contains("prior") && !config.contains("demos"))
       problems->push_back({file, "/prior", "a prior is fitted on demonstrations: add a \"demos\" block" + note});

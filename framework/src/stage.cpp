@@ -63,15 +63,25 @@ Context StageRun::context(std::uint64_t stream) const {
   return c;
 }
 
+std::uint64_t prior_fit_seed(const json& prior_block) {
+  return mix_seed(prior_block.is_object() ? prior_block.value("seed", std::uint64_t{0}) : 0, seeds::prior);
+}
+
+json prior_plugin_block(const json& prior_block) {
+  json block = prior_block;
+  if (block.is_object()) block.erase("seed");
+  return block;
+}
+
 std::shared_ptr<Prior> load_run_prior(PluginRegistry& registry, const json& stage_spec, const EnvSpec* env_spec,
                                       Context c) {
   const std::string prior_dir = stage_spec.value("inputs", json::object()).value("prior", std::string());
   if (prior_dir.empty()) return nullptr;
   const json& run = stage_spec.at("run");
-  c.seed = mix_seed(run["prior"].at("seed").get<std::uint64_t>(), seeds::prior);  // as when it was fitted
+  c.seed = prior_fit_seed(run.at("prior"));  // as when it was fitted
   c.work_dir = prior_dir;
   c.env_spec = env_spec;
-  auto prior = registry.create_as<Prior>(ComponentKind::prior, run["prior"], c);
+  auto prior = registry.create_as<Prior>(ComponentKind::prior, prior_plugin_block(run.at("prior")), c);
   prior->load((fs::path(prior_dir) / "prior").string());
   return prior;
 }

@@ -44,6 +44,11 @@ std::shared_ptr<Agent> assemble_run_agent(PluginRegistry& registry, const json& 
                                           Context context);
 // The run's demonstrations file (inputs.demos/demos.h5), or "" when the run has none.
 std::string run_demonstrations_file(const json& stage_spec);
+// A prior block of a resolved run config holds one host-level key beside its plugin's own:
+// "seed", the seed of the fit, shared by every run seed of a sweep (the manifest schema declares
+// it, default 0). The plugin never sees it: it gets Context::seed derived from it.
+std::uint64_t prior_fit_seed(const json& prior_block);  // mix_seed(seed, seeds::prior)
+json prior_plugin_block(const json& prior_block);       // the block less the host's keys
 // The run's prior (inputs.prior), or null when the run has none.
 std::shared_ptr<Prior> load_run_prior(PluginRegistry& registry, const json& stage_spec, const EnvSpec* spec,
                                       Context context);

@@ -11,10 +11,10 @@ int run_prior_stage(StageRun& stage) {
   std::string demos = stage.demonstrations_file();
   if (demos.empty()) throw UserError("the prior stage has no demonstrations as input");
   Context ctx = stage.context(seeds::prior);
-  ctx.seed = mix_seed(stage.run["prior"].at("seed").get<std::uint64_t>(), seeds::prior);  // shared across run seeds
+  ctx.seed = prior_fit_seed(stage.run.at("prior"));  // shared across run seeds
   auto env = stage.registry.create_as<Environment>(ComponentKind::environment, stage.run["env"], ctx);
   ctx.env_spec = &env->spec();
-  auto prior = stage.registry.create_as<Prior>(ComponentKind::prior, stage.run["prior"], ctx);
+  auto prior = stage.registry.create_as<Prior>(ComponentKind::prior, prior_plugin_block(stage.run.at("prior")), ctx);
   PriorFitReport report = prior->fit(demos, stage.dir);
   fs::path out = fs::path(stage.dir) / "prior";
   fs::create_directories(out);

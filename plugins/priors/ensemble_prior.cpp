@@ -42,10 +42,6 @@ std::string shape_text(const std::vector<std::int64_t>& shape) {
 
 json common_properties() {
   return {
-      {"seed", {{"type", "integer"}, {"minimum", 0}, {"default", 0},
-                {"description", "Seed of the fit; the host derives Context::seed from it (shared by every run seed). "
-                                "It fixes the action noise, the held-out demonstrations and each member's "
-                                "initialisation and data order."}}},
       {"epochs", {{"type", "integer"}, {"minimum", 1}, {"default", 100}, {"description", "Passes over the training demonstrations per member."}}},
       {"lr", {{"type", "number"}, {"exclusiveMinimum", 0}, {"default", 3e-4}, {"description", "Adam learning rate (LibTorch's default would be 1e-3)."}}},
       {"adam_beta1", {{"type", "number"}, {"minimum", 0}, {"exclusiveMaximum", 1}, {"default", 0.9},

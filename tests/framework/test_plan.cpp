@@ -7,6 +7,8 @@
 
 #include "host_fixture.h"
 #include "plan.h"
+#include "stage.h"
+#include "priorlab/seeds.h"
 
 using namespace priorlab;
 
@@ -172,6 +174,36 @@ TEST(Plan, PaperStageKeysOfTheReproductionStayFixed) {
                           "train-6367ad3189674694", "train-ae5c0683cd0c31d5", "train-9fcf02e8a4ae470c",
                           "train-e6e002cd73feb6cf", "train-651a2df5586291f6"})
     EXPECT_TRUE(keys.count(key)) << key << " is no longer planned";
+}
+
+// The prior's seed is a host key (the manifest schema's, not the prior plugin's): the resolved
+// block keeps it beside the plugin's keys (0 when not given, so the pinned keys above hold), a
+// new seed is a new prior stage, the plugin is built without it, and a bad one is a manifest error.
+TEST(Plan, ThePriorSeedIsTheHostsKey) {
+  PluginRegistry r;
+  testkit::load_build_plugins(r);
+  const LoadedComponent* ensemble = r.find(ComponentKind::prior, "ensemble");
+  ASSERT_NE(ensemble, nullptr);
+  EXPECT_FALSE(ensemble->schema.document().at("properties").contains("seed"));
+  auto out = testkit::scratch_dir("seedkey") / "paper";
+  Plan plain = paper_plan(r, "main_left_turn_aggressive", out);
+  Plan three = paper_plan(r, "main_left_turn_aggressive", out, {"prior.seed=3"});
+  auto prior_of = [](const Plan& p) {
+    for (const auto& s : p.stages)
+      if (s.kind == StageKind::prior) return s;
+    return Stage{};
+  };
+  EXPECT_EQ(prior_of(plain).config["prior"]["seed"], 0);
+  EXPECT_EQ(prior_of(three).config["prior"]["seed"], 3);
+  EXPECT_EQ(prior_of(three).config["prior"]["members"], 5);
+  EXPECT_NE(prior_of(plain).key, prior_of(three).key);
+  EXPECT_EQ(prior_plugin_block(prior_of(three).config["prior"]).count("seed"), 0u);
+  EXPECT_EQ(prior_fit_seed(prior_of(three).config["prior"]), mix_seed(3, seeds::prior));
+  std::string file = std::string(PRIORLAB_TEST_SOURCE_DIR) + "/experiments/paper/main_left_turn_aggressive.json";
+  std::vector<ManifestProblem> problems;
+  load_manifest(file, {"prior.seed=-1"}, r, &problems);
+  ASSERT_FALSE(problems.empty());
+  EXPECT_EQ(problems[0].pointer, "/prior/seed") << problems[0].line();
 }
 
 TEST(Plan, PaperManifestsShareOneOutputFolderByDefault) {

@@ -39,6 +39,18 @@ Result run(const std::string& args) {
 
 // Whether the host finds the LibTorch plugins (actor_critic): the tests that need them skip
 // without.
+std::string last_line(std::string text) {
+  while (!text.empty() && text.back() == '\n') text.pop_back();
+  return text.substr(text.rfind('\n') + 1);
+}
+
+bool have_sumo_plugin() {
+  json j = json::parse(run("plugins --json").output);
+  for (const auto& c : j["components"])
+    if (c["name"] == "left_turn") return true;
+  return false;
+}
+
 bool have_torch_plugins() {
   json j = json::parse(run("plugins --json").output);
   for (const auto& c : j["components"])
@@ -140,20 +152,40 @@ TEST_F(RunnerTest, QuickstartManifestValidatesAndPluginsAreListed) {
   EXPECT_TRUE(j["errors"].empty()) << j["errors"].dump();
 }
 
-TEST_F(RunnerTest, BenchUpdatePrintsTimesAndTheEncoderItRan) {
+TEST_F(RunnerTest, BenchUpdatePrintsTimesAndTheTuningItRanWith) {
   if (!have_torch_plugins()) GTEST_SKIP() << "needs the torch plugins";
+  ::setenv("PRIORLAB_ENCODER_BACKEND", "torch", 1);
   Result r = run(R"(bench update --agent actor_critic --agent-config '{"warmup_steps": 40}' --env pendulum )"
-                 "--updates 4 --encoder torch --json");
+                 "--updates 4 --json");
   ASSERT_EQ(r.code, 0) << r.output;
-  json out = json::parse(r.output.substr(r.output.rfind('{')));
-  EXPECT_EQ(out["encoder"], "torch");
+  json out = json::parse(last_line(r.output));
+  EXPECT_EQ(out["environment"]["PRIORLAB_ENCODER_BACKEND"], "torch");
   EXPECT_EQ(out["updates"], 4);
   EXPECT_GT(out["update_ms_min"].get<double>(), 0.0);
   EXPECT_LE(out["update_ms_min"].get<double>(), out["update_ms_median"].get<double>());
   EXPECT_LE(out["update_ms_min"].get<double>(), out["update_ms"].get<double>());
-  Result bad = run("bench update --agent actor_critic --env pendulum --encoder cudnn");
+  // The variable is torch_common's: a value it does not know stops the bench with its name (on a
+  // task whose observations are images, which only then go through the image encoder).
+  if (!have_sumo_plugin()) return;
+  ::setenv("PRIORLAB_ENCODER_BACKEND", "cudnn", 1);
+  Result bad = run(R"(bench update --agent actor_critic --agent-config '{"warmup_steps": 40}' --env left_turn --updates 1)");
+  ::unsetenv("PRIORLAB_ENCODER_BACKEND");
   EXPECT_NE(bad.code, 0);
-  EXPECT_NE(bad.output.find("--encoder"), std::string::npos) << bad.output;
+  EXPECT_NE(bad.output.find("PRIORLAB_ENCODER_BACKEND: 'cudnn'"), std::string::npos) << bad.output;
+}
+
+// A prior for the update bench is fitted with its block as given, on a little random driving.
+TEST_F(RunnerTest, BenchUpdateFitsThePriorItIsGiven) {
+  if (!have_torch_plugins()) GTEST_SKIP() << "needs the torch plugins";
+  Result r = run(R"(bench update --agent actor_critic --regulariser value_penalty --prior ensemble )"
+                 R"(--prior-config '{"members": 2, "epochs": 2}' --agent-config '{"warmup_steps": 40}' --env pendulum )"
+                 "--updates 2 --json");
+  ASSERT_EQ(r.code, 0) << r.output;
+  json out = json::parse(last_line(r.output));
+  EXPECT_EQ(out["updates"], 2);
+  Result bad = run(R"(bench update --agent actor_critic --prior ensemble --prior-config '{"members": 0}' --env pendulum)");
+  EXPECT_NE(bad.code, 0);
+  EXPECT_NE(bad.output.find("members"), std::string::npos) << bad.output;
 }
 
 // The environment bench reports the traffic population and a reset's cost apart from a step's.

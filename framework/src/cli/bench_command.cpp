@@ -11,7 +11,7 @@ void add_bench_command(CLI::App& app, Host& host) {
   auto* bench = app.add_subcommand("bench", "Throughput figures");
   bench->require_subcommand(1);
   struct Options {
-    std::string env_name, env_config, agent_name, agent_config, regulariser, prior_name, encoder;
+    std::string env_name, env_config, agent_name, agent_config, regulariser, prior_name, prior_config;
     long steps = 20000, max_warmup = 100000;
     int updates = 20, threads = 1;
     std::uint64_t seed = 0;
@@ -33,25 +33,26 @@ void add_bench_command(CLI::App& app, Host& host) {
   update->add_option("--agent", o->agent_name, "Agent name")->required();
   update->add_option("--agent-config", o->agent_config, "Agent config as JSON");
   update->add_option("--regulariser", o->regulariser, "Regulariser name (sets the agent's regulariser)");
-  update->add_option("--prior", o->prior_name, "Prior name (a prior of this kind, fitted for one epoch on random driving, is given to the agent)");
+  update->add_option("--prior", o->prior_name,
+                     "Prior name: a prior of this kind, fitted on two short episodes of random driving, is given to the agent");
+  update->add_option("--prior-config", o->prior_config, "Prior config as JSON (as a manifest's prior block, less the name)");
   update->add_option("--env", o->env_name, "Environment whose observations fill the agent (default left_turn, else pendulum)");
   update->add_option("--config", o->env_config, "Environment config as JSON");
   update->add_option("--updates", o->updates, "Updates to time")->check(CLI::PositiveNumber);
   update->add_option("--threads", o->threads, "Torch threads")->check(CLI::PositiveNumber);
   update->add_option("--max-warmup", o->max_warmup, "Give up when no update came after this many transitions");
   update->add_option("--seed", o->seed, "Seed");
-  update->add_option("--encoder", o->encoder,
-                     "Image encoder on the CPU: onednn (default) or torch (sets PRIORLAB_ENCODER_BACKEND)")
-      ->check(CLI::IsMember({"onednn", "torch"}));
   update->add_flag("--json", o->json, "JSON output");
+  update->footer("The torch plugins' image encoder runs on oneDNN unless PRIORLAB_ENCODER_BACKEND=torch is set (an "
+                 "environment variable of torch_common); the figures list the kernel and allocator variables "
+                 "(PRIORLAB_*, OMP_*, OPENBLAS_*, MALLOC_*, ...) the process had, under \"environment\".");
   update->callback([o, &host] {
-    if (!o->encoder.empty()) ::setenv("PRIORLAB_ENCODER_BACKEND", o->encoder.c_str(), 1);
     PluginRegistry& registry = host.plugins();
     json agent = block_from(o->agent_name, o->agent_config, "--agent-config");
     if (!o->regulariser.empty()) agent["regulariser"] = o->regulariser;
     std::string env_name = o->env_name;
     if (env_name.empty()) env_name = registry.find(ComponentKind::environment, "left_turn") ? "left_turn" : "pendulum";
-    json prior = o->prior_name.empty() ? json(nullptr) : json(o->prior_name);
+    json prior = o->prior_name.empty() ? json(nullptr) : block_from(o->prior_name, o->prior_config, "--prior-config");
     print_fields(bench_update(registry, block_from(env_name, o->env_config, "--config"), agent, prior, o->updates,
                               o->seed, o->threads, o->max_warmup),
                  o->json);
