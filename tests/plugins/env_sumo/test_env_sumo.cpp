@@ -1,6 +1,8 @@
 // env_sumo against real SUMO (libsumo, no mocks): determinism, outcomes, the reference
 // population (it never drains, arrivals re-enter, periodic releases), the ego's lane control,
-// the bird's-eye view, flows and config errors.
+// the bird's-eye view, flows and config errors. Episodes run through the one episode driver
+// (priorlab/episode.h) as every caller's do: a test brings the policy, often written from the
+// scene, and an observer that looks at each step; single steps after a reset test step() itself.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -12,6 +14,7 @@
 #include <vector>
 
 #include "flows.h"
+#include "priorlab/episode.h"
 #include "sumo_env.h"
 
 namespace priorlab::env_sumo {
@@ -31,25 +34,62 @@ struct Trace {
   int steps = 0;
 };
 
+// Calls a function on every step (a test's checks and counts).
+struct EachStep : EpisodeObserver {
+  std::function<void(const StepView&)> f;
+  explicit EachStep(std::function<void(const StepView&)> fn) : f(std::move(fn)) {}
+  void on_step(const Environment&, const StepView& step) override { f(step); }
+};
+
+// One episode through the driver: `act` writes the action (it may read the scene), `each` sees
+// every step, `stop` (asked after each step that did not end it) ends it early.
+EpisodeEnd drive(SumoEnv& env, const ResetOptions& options, const std::function<void(float*)>& act,
+                 const std::function<void(const StepView&)>& each = nullptr, long max_steps = -1,
+                 std::function<bool()> stop = nullptr) {
+  EpisodeDriver driver(env);
+  FunctionPolicy policy([&](const void*, const Environment&, float* action) {
+    act(action);
+    return true;
+  });
+  EachStep observer(each ? each : [](const StepView&) {});
+  EpisodeLimits limits;
+  limits.max_steps = max_steps;
+  limits.stop = std::move(stop);
+  return driver.run(policy, options, {&observer}, limits);
+}
+std::function<void(float*)> constant(float speed, float lane) {
+  return [speed, lane](float* a) { a[0] = speed, a[1] = lane; };
+}
+
 // A fixed, deterministic action sequence.
 Trace run_episode(SumoEnv& env, const ResetOptions& options, int max_steps) {
-  Obs obs(env.spec().obs_bytes());
-  env.reset(options, obs.data());
-  Trace t;
-  t.obs_hash = fnv(obs);
-  for (int i = 0; i < max_steps; ++i) {
-    float action[2] = {static_cast<float>(std::sin(0.05 * i)), 0.0f};
-    StepResult r = env.step(action, obs.data());
-    t.obs_hash = fnv(obs, t.obs_hash);
-    t.ego_x.push_back(env.scene().ego.x);
-    for (const auto& v : env.scene().others) t.ego_x.push_back(v.x);
-    ++t.steps;
-    if (r.done()) {
-      t.outcome = r.outcome;
-      break;
+  struct Tracer : EpisodeObserver {
+    SumoEnv& env;
+    Trace t;
+    explicit Tracer(SumoEnv& e) : env(e) {}
+    void on_begin(const Environment& e, const void* obs) override {
+      const auto* p = static_cast<const std::uint8_t*>(obs);
+      t.obs_hash = fnv(Obs(p, p + e.spec().obs_bytes()));
     }
-  }
-  return t;
+    void on_step(const Environment& e, const StepView& v) override {
+      const auto* p = static_cast<const std::uint8_t*>(v.next_obs);
+      t.obs_hash = fnv(Obs(p, p + e.spec().obs_bytes()), t.obs_hash);
+      t.ego_x.push_back(env.scene().ego.x);
+      for (const auto& o : env.scene().others) t.ego_x.push_back(o.x);
+      ++t.steps;
+      if (v.result.done()) t.outcome = v.result.outcome;
+    }
+  } tracer(env);
+  EpisodeDriver driver(env);
+  int i = 0;
+  FunctionPolicy sine([&](const void*, const Environment&, float* action) {
+    action[0] = static_cast<float>(std::sin(0.05 * i++)), action[1] = 0.0f;
+    return true;
+  });
+  EpisodeLimits limits;
+  limits.max_steps = max_steps;
+  driver.run(sine, options, {&tracer}, limits);
+  return tracer.t;
 }
 
 // The default: the reference's endless heavy traffic.
@@ -153,26 +193,23 @@ TEST(EnvSumo, DrivingIntoCrossingTrafficIsACollision) {
   for (std::uint64_t seed = 0; seed < 8 && collisions < 2; ++seed) {
     ResetOptions options;
     options.seed = seed;
-    env.reset(options, obs.data());
     bool go = false;
-    for (int i = 0; i < 300; ++i) {
+    auto wait_then_go = [&](float* action) {
       for (const auto& v : env.scene().others) {
         // The ego needs about 3.8 s from standstill to the eastbound lanes (19 m at 2.6 m/s^2);
         // a car at 11-13 m/s covers 42-50 m in that time: go when one is that far from them.
         if (v.road == "WC" && v.x > -50 && v.x < -40 && v.speed > 8) go = true;
       }
-      float action[2] = {go ? 1.0f : -1.0f, 0.0f};
-      StepResult r = env.step(action, obs.data());
-      if (!r.done()) continue;
-      if (r.outcome == Outcome::collision) {
-        ++collisions;
-        EXPECT_TRUE(r.terminated);
-        EXPECT_FALSE(r.truncated);
-        EXPECT_DOUBLE_EQ(r.reward, -1.0);
-        EXPECT_THROW(env.step(action, obs.data()), std::runtime_error);
-      }
-      break;
-    }
+      action[0] = go ? 1.0f : -1.0f, action[1] = 0.0f;
+    };
+    EpisodeEnd end = drive(env, options, wait_then_go, nullptr, 300);
+    if (end.result.outcome != Outcome::collision) continue;
+    ++collisions;
+    EXPECT_TRUE(end.result.terminated);
+    EXPECT_FALSE(end.result.truncated);
+    EXPECT_DOUBLE_EQ(end.result.reward, -1.0);
+    float action[2] = {1.0f, 0.0f};
+    EXPECT_THROW(env.step(action, obs.data()), std::runtime_error);  // no step after the end
   }
   EXPECT_GE(collisions, 1);
 }
@@ -186,16 +223,15 @@ TEST(EnvSumo, EmptyRoadLeftTurnReachesTheGoal) {
   // further on.
   EXPECT_NEAR(env.scene().distance_to_conflict, 14.23, 0.05);
   EXPECT_NEAR(env.scene().distance_to_goal, 14.23 + 17.50 + 64.0, 0.1);
-  float action[2] = {1.0f, 0.0f};  // 10 m/s, keep lane
-  StepResult r;
-  int steps = 0;
   double max_accel = 0;
-  while (!r.done() && steps < 400) {
-    r = env.step(action, obs.data());
-    ++steps;
-    ASSERT_TRUE(r.dynamics.valid);
-    max_accel = std::max(max_accel, r.dynamics.accel);
-  }
+  bool valid = true;
+  EpisodeEnd end = drive(env, {}, constant(1.0f, 0.0f) /* 10 m/s, keep lane */, [&](const StepView& v) {
+    valid &= v.result.dynamics.valid;
+    max_accel = std::max(max_accel, v.result.dynamics.accel);
+  }, 400);
+  const StepResult& r = end.result;
+  const long steps = end.length;
+  EXPECT_TRUE(valid);
   EXPECT_EQ(r.outcome, Outcome::success);
   EXPECT_TRUE(r.terminated);
   EXPECT_FALSE(r.truncated);
@@ -214,20 +250,14 @@ TEST(EnvSumo, EmptyRoadLeftTurnReachesTheGoal) {
 
 TEST(EnvSumo, EmptyRoadRoundaboutReachesTheGoalAndShapedRewardPaysSpeed) {
   SumoEnv env("roundabout", nlohmann::json{{"traffic_scale", 0.0}, {"reward", "shaped"}});
-  Obs obs(env.spec().obs_bytes());
-  env.reset({}, obs.data());
-  float action[2] = {1.0f, 0.0f};
-  StepResult r;
-  int steps = 0;
   double turned = 0;
-  while (!r.done() && steps < 600) {
-    r = env.step(action, obs.data());
-    ++steps;
-    turned += r.dynamics.yaw_rate * 0.1;
-    if (!r.done()) {
-      EXPECT_NEAR(r.reward, 0.001 * r.dynamics.speed, 1e-12);
+  EpisodeEnd end = drive(env, {}, constant(1.0f, 0.0f), [&](const StepView& v) {
+    turned += v.result.dynamics.yaw_rate * 0.1;
+    if (!v.result.done()) {
+      EXPECT_NEAR(v.result.reward, 0.001 * v.result.dynamics.speed, 1e-12);
     }
-  }
+  }, 600);
+  const StepResult& r = end.result;
   EXPECT_EQ(r.outcome, Outcome::success);
   EXPECT_NEAR(r.reward, 1.0 + 0.001 * r.dynamics.speed, 1e-12);
   EXPECT_EQ(env.scene().ego.road, "S_out");
@@ -236,29 +266,28 @@ TEST(EnvSumo, EmptyRoadRoundaboutReachesTheGoalAndShapedRewardPaysSpeed) {
   EXPECT_NEAR(turned, M_PI / 2, 0.3);
 }
 
+// On the ring (ten steps after entering RE_RN, at 5 m/s): 30 steps of lane-change commands
+// interrupted every third step, then the command held.
 TEST(EnvSumo, LaneChangeNeedsTheCommandHeld) {
   SumoEnv env("roundabout", nlohmann::json{{"traffic_scale", 0.0}, {"lane_change_hold_steps", 3}});
-  Obs obs(env.spec().obs_bytes());
-  env.reset({}, obs.data());
-  float go[2] = {0.0f, 0.0f};
-  while (env.scene().ego.road != "RE_RN") env.step(go, obs.data());
-  for (int i = 0; i < 10; ++i) env.step(go, obs.data());
-  ASSERT_EQ(env.scene().ego.lane_index, 0);
-  // Interrupted commands never complete a lane change.
-  for (int i = 0; i < 30; ++i) {
-    float a[2] = {0.0f, i % 3 == 2 ? 0.0f : -1.0f};
-    env.step(a, obs.data());
-    ASSERT_EQ(env.scene().ego.lane_index, 0) << "step " << i;
-  }
-  // Held, it does (to the left: the inner lane).
-  int steps = 0;
-  float left[2] = {0.0f, -1.0f};
-  while (env.scene().ego.lane_index == 0 && steps < 40) {
-    env.step(left, obs.data());
-    ++steps;
-  }
+  int on_ring = -1;  // steps since the ring was reached, -1 before
+  auto command = [&](float* a) {
+    if (on_ring < 0 && env.scene().ego.road == "RE_RN") on_ring = 0;
+    const int i = on_ring < 0 ? -1 : on_ring++ - 10;  // i: the command's step, < 0 before them
+    a[0] = 0.0f;
+    a[1] = i < 0 ? 0.0f : (i < 30 ? (i % 3 == 2 ? 0.0f : -1.0f) : -1.0f);
+  };
+  int held = 0;  // steps of the held command taken while still on the outer lane
+  bool interrupted_kept_lane = true;
+  drive(env, {}, command, [&](const StepView&) {
+    const int i = on_ring - 11;  // the step just taken
+    if (i < 30) interrupted_kept_lane &= i < 0 || env.scene().ego.lane_index == 0;
+    else if (env.scene().ego.lane_index == 0) ++held;
+  }, -1, [&] { return on_ring >= 41 && (env.scene().ego.lane_index == 1 || held >= 40); });
+  // Interrupted commands never complete a lane change; held, it does (to the left: the inner lane).
+  EXPECT_TRUE(interrupted_kept_lane);
   EXPECT_EQ(env.scene().ego.lane_index, 1);
-  EXPECT_GE(steps, 3);
+  EXPECT_GE(held + 1, 3);
 }
 
 // Traffic vehicles in the network over an episode in which the ego stands at its start.
@@ -267,16 +296,11 @@ struct Census {
   long reinserted = 0;
 };
 Census stand_still(SumoEnv& env, const ResetOptions& options) {
-  Obs obs(env.spec().obs_bytes());
-  env.reset(options, obs.data());
   Census c;
-  float stop[2] = {-1.0f, 0.0f};
-  StepResult r;
-  while (!r.done()) {
-    r = env.step(stop, obs.data());
+  EpisodeEnd end = drive(env, options, constant(-1.0f, 0.0f), [&](const StepView&) {
     c.counts.push_back(env.scene().others.size());
-  }
-  EXPECT_EQ(r.outcome, Outcome::timeout);
+  });
+  EXPECT_EQ(end.result.outcome, Outcome::timeout);
   c.reinserted = env.reinserted();
   return c;
 }
@@ -319,16 +343,12 @@ TEST(EnvSumo, ReferencePopulationDoesNotDrain) {
 // the same id, as SMARTS's endless traffic re-inserts it.
 TEST(EnvSumo, ArrivedVehicleReappearsAtItsRouteStart) {
   SumoEnv env("left_turn", busy());
-  Obs obs(env.spec().obs_bytes());
   ResetOptions options;
   options.seed = 4;
-  env.reset(options, obs.data());
-  float stop[2] = {-1.0f, 0.0f};
   std::map<std::string, std::string> last_road;  // id -> last road seen
   std::set<std::string> gone;                    // seen on a last edge, then missing
   int reappeared = 0;
-  for (int step = 0; step < 400 && reappeared < 3; ++step) {
-    env.step(stop, obs.data());
+  drive(env, options, constant(-1.0f, 0.0f), [&](const StepView&) {
     std::set<std::string> now;
     for (const auto& v : env.scene().others) {
       now.insert(v.id);
@@ -348,7 +368,7 @@ TEST(EnvSumo, ArrivedVehicleReappearsAtItsRouteStart) {
       if (!now.count(id) && (road == "CE" || road == "CW")) gone.insert(id);
     }
     for (const auto& id : gone) last_road.erase(id);
-  }
+  }, 400, [&] { return reappeared >= 3; });
   EXPECT_GE(reappeared, 3);
 }
 
@@ -356,21 +376,16 @@ TEST(EnvSumo, ArrivedVehicleReappearsAtItsRouteStart) {
 // second release's vehicles (ids ending ".1") enter, and none before it.
 TEST(EnvSumo, PeriodicReleasesEnterAfterTheirPeriod) {
   SumoEnv env("left_turn", nlohmann::json{{"time_limit_s", 150.0}});
-  Obs obs(env.spec().obs_bytes());
   ResetOptions options;
   options.seed = 6;
-  env.reset(options, obs.data());
-  float stop[2] = {-1.0f, 0.0f};
   std::size_t before = 0, after = 0;
-  StepResult r;
-  while (!r.done()) {
-    r = env.step(stop, obs.data());
+  drive(env, options, constant(-1.0f, 0.0f), [&](const StepView&) {
     const double sim_time = env.scene().time + 15.0;
     std::size_t second = 0;
     for (const auto& v : env.scene().others) second += v.id.size() > 2 && v.id.compare(v.id.size() - 2, 2, ".1") == 0;
     if (sim_time < 143.9) before = std::max(before, second);
     else after = std::max(after, second);
-  }
+  });
   EXPECT_EQ(before, 0u);
   EXPECT_GE(after, 5u);
 }
@@ -380,25 +395,23 @@ TEST(EnvSumo, PeriodicReleasesEnterAfterTheirPeriod) {
 // it back; at the end of that lane the episode ends off_road, at once rather than in a hang.
 TEST(EnvSumo, EgoKeepsItsLaneAndADeadEndIsOffRoad) {
   SumoEnv env("left_turn", empty_roads());
-  Obs obs(env.spec().obs_bytes());
-  env.reset({}, obs.data());
-  ASSERT_EQ(env.scene().ego.lane_index, 1);
-  float right[2] = {-0.6f, 1.0f};  // 2 m/s, change to the right
-  int steps = 0;
-  while (env.scene().ego.lane_index == 1 && steps < 30) {
-    env.step(right, obs.data());
-    ++steps;
-  }
-  ASSERT_EQ(env.scene().ego.lane_index, 0);
-  float keep[2] = {0.0f, 0.0f};  // 5 m/s, keep the lane
-  StepResult r;
-  while (!r.done() && steps < 300) {
-    r = env.step(keep, obs.data());
-    ++steps;
-    if (!r.done()) {
-      ASSERT_EQ(env.scene().ego.lane, "SC_0") << "step " << steps;
-    }
-  }
+  bool changed = false, kept = true;
+  long changed_at = -1;
+  // 2 m/s with the command to change to the right until it is on the right lane, then 5 m/s
+  // keeping the lane.
+  auto right_then_keep = [&](float* a) {
+    if (!changed && env.scene().ego.lane_index == 0) changed = true;
+    a[0] = changed ? 0.0f : -0.6f, a[1] = changed ? 0.0f : 1.0f;
+  };
+  EpisodeEnd end = drive(env, {}, right_then_keep, [&](const StepView& v) {
+    if (changed && changed_at < 0) changed_at = v.index;
+    if (changed && !v.result.done()) kept &= env.scene().ego.lane == "SC_0";
+  }, 300);
+  const StepResult& r = end.result;
+  const long steps = end.length;
+  EXPECT_TRUE(changed);
+  EXPECT_LE(changed_at, 31);
+  EXPECT_TRUE(kept);
   EXPECT_EQ(r.outcome, Outcome::off_road);
   EXPECT_TRUE(r.terminated);
   EXPECT_DOUBLE_EQ(r.reward, -1.0);
@@ -410,41 +423,28 @@ TEST(EnvSumo, EgoKeepsItsLaneAndADeadEndIsOffRoad) {
 // missed: an ego that moves to the inner lane and never back leaves from there.
 TEST(EnvSumo, RoundaboutExitsFromTheInnerLaneToo) {
   SumoEnv env("roundabout", empty_roads());
-  Obs obs(env.spec().obs_bytes());
-  env.reset({}, obs.data());
-  float go[2] = {0.6f, 0.0f};
-  while (env.scene().ego.road != "RE_RN") env.step(go, obs.data());
-  float left[2] = {0.6f, -1.0f};
-  int steps = 0;
-  while (env.scene().ego.lane_index != 1 && steps < 40) {
-    env.step(left, obs.data());
-    ++steps;
-  }
-  ASSERT_EQ(env.scene().ego.lane_index, 1);
-  StepResult r;
+  // 8 m/s; on the ring the command to the inner lane until it is there, then straight on.
+  bool on_ring = false, inner = false;
+  auto to_the_inner_lane = [&](float* a) {
+    on_ring |= env.scene().ego.road == "RE_RN";
+    inner |= on_ring && env.scene().ego.lane_index == 1;
+    a[0] = 0.6f, a[1] = on_ring && !inner ? -1.0f : 0.0f;
+  };
   bool inner_to_the_end = true;
-  while (!r.done() && steps < 600) {
-    r = env.step(go, obs.data());
-    ++steps;
-    if (!r.done() && env.scene().ego.road == "RW_RS") inner_to_the_end &= env.scene().ego.lane_index == 1;
-  }
+  EpisodeEnd end = drive(env, {}, to_the_inner_lane, [&](const StepView& v) {
+    if (!v.result.done() && env.scene().ego.road == "RW_RS") inner_to_the_end &= env.scene().ego.lane_index == 1;
+  }, 600);
+  EXPECT_TRUE(inner);
   EXPECT_TRUE(inner_to_the_end);
-  EXPECT_EQ(r.outcome, Outcome::success);
+  EXPECT_EQ(end.result.outcome, Outcome::success);
 }
 
 TEST(EnvSumo, TimeoutIsATruncation) {
   SumoEnv env("left_turn", nlohmann::json{{"traffic_scale", 0.0}, {"time_limit_s", 3.0}});
   EXPECT_EQ(env.spec().max_episode_steps, 30);
-  Obs obs(env.spec().obs_bytes());
-  env.reset({}, obs.data());
-  float stop[2] = {-1.0f, 0.0f};
-  StepResult r;
-  int steps = 0;
-  while (!r.done()) {
-    r = env.step(stop, obs.data());
-    ++steps;
-  }
-  EXPECT_EQ(steps, 30);
+  EpisodeEnd end = drive(env, {}, constant(-1.0f, 0.0f));
+  const StepResult& r = end.result;
+  EXPECT_EQ(end.length, 30);
   EXPECT_TRUE(r.truncated);
   EXPECT_FALSE(r.terminated);
   EXPECT_EQ(r.outcome, Outcome::timeout);
@@ -533,10 +533,11 @@ TEST(EnvSumo, VehicleBoxesAreSmartsOrSumo) {
 
 TEST(EnvSumo, BirdsEyeViewTurnsWithTheEgo) {
   SumoEnv env("roundabout", empty_roads());
-  Obs obs(env.spec().obs_bytes());
-  env.reset({}, obs.data());
-  float go[2] = {0.0f, 0.0f};
-  for (int i = 0; i < 120; ++i) env.step(go, obs.data());
+  Obs obs;
+  drive(env, {}, constant(0.0f, 0.0f), [&](const StepView& v) {
+    const auto* p = static_cast<const std::uint8_t*>(v.next_obs);
+    obs.assign(p, p + env.spec().obs_bytes());
+  }, 120);
   double heading = env.scene().ego.heading;
   ASSERT_GT(std::abs(std::sin(heading)) * std::abs(std::cos(heading)), 0.1)
       << "the ego should be on the ring, heading diagonally";
