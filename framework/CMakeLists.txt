@@ -35,6 +35,8 @@ target_compile_definitions(priorlab_demo_io PRIVATE ${HDF5_DEFINITIONS})
 set_target_properties(priorlab_demo_io PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON
                                                   EXPORT_NAME demo_io)
 
+# Pictures (frames.cpp: env render, the eval stage's videos).
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs videoio)
 add_library(priorlab_core STATIC
   ${CMAKE_CURRENT_BINARY_DIR}/schemas_embedded.cpp
   src/plugin_registry.cpp
@@ -59,10 +61,13 @@ add_library(priorlab_core STATIC
   src/bench.cpp
   src/progress.cpp
   src/docs.cpp
+  src/frames.cpp
 )
 target_include_directories(priorlab_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                                 ${CMAKE_CURRENT_SOURCE_DIR}/src
                                                 ${HDF5_INCLUDE_DIRS})
+target_include_directories(priorlab_core SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+target_link_libraries(priorlab_core PRIVATE ${OpenCV_LIBS})
 target_link_libraries(priorlab_core PUBLIC priorlab_abi priorlab_demo_io Boost::filesystem ${HDF5_LIBRARIES}
                                             Threads::Threads ${CMAKE_DL_LIBS})
 target_compile_definitions(priorlab_core PUBLIC
@@ -73,7 +78,6 @@ target_compile_definitions(priorlab_core PUBLIC
   PRIORLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   ${HDF5_DEFINITIONS})
 
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs videoio)
 add_executable(priorlab src/main.cpp src/render.cpp
   src/cli/cli.cpp src/cli/plugins_command.cpp src/cli/validate_command.cpp src/cli/plan_command.cpp
   src/cli/run_command.cpp src/cli/ledger_command.cpp src/cli/report_command.cpp src/cli/bench_command.cpp

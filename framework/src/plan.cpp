@@ -130,7 +130,10 @@ Plan make_plan(const Manifest& manifest, const std::string& out_dir_in, const st
     if (c["eval"].value("episodes", 0) > 0) {
       Stage eval;
       eval.kind = StageKind::eval;
-      eval.config = {{"eval", c["eval"]}, {"train_key", plan.stages[t].key}};
+      // Videos are pictures of the same episodes: they change no number, so not the key either.
+      json eval_settings = c["eval"];
+      eval_settings.erase("videos");
+      eval.config = {{"eval", eval_settings}, {"train_key", plan.stages[t].key}};
       eval.key = stable_hash(eval.config);
       eval.dir = plan.stages[t].dir;
       // The agent is rebuilt for evaluation: it needs the train stage and what the train stage read.

@@ -3,12 +3,9 @@
 #include <filesystem>
 #include <sstream>
 
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
-#include <opencv2/videoio.hpp>
-
 #include "priorlab/agent.h"
 #include "priorlab/demonstrator.h"
+#include "frames.h"
 #include "priorlab/episode.h"
 #include "stage.h"
 
@@ -21,74 +18,6 @@ struct PrintLog : Log {
   void write(LogLevel level, const std::string& source, const std::string& message) override {
     if (level >= LogLevel::info) std::fprintf(stderr, "%s: %s\n", source.c_str(), message.c_str());
   }
-};
-
-// The newest RGB frame of an HWC uint8 stack (oldest first), or an empty image.
-cv::Mat newest_frame(const EnvSpec& spec, const std::vector<unsigned char>& obs) {
-  if (spec.obs_dtype != DType::uint8 || spec.obs_shape.size() != 3 || spec.obs_shape[2] % 3 != 0) return {};
-  int h = static_cast<int>(spec.obs_shape[0]), w = static_cast<int>(spec.obs_shape[1]);
-  int c = static_cast<int>(spec.obs_shape[2]);
-  cv::Mat rgb(h, w, CV_8UC3);
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x)
-      for (int k = 0; k < 3; ++k) rgb.at<cv::Vec3b>(y, x)[2 - k] = obs[(y * w + x) * c + (c - 3) + k];  // to BGR
-  return rgb;
-}
-
-// Writes the picture every `every` steps (and the first and last) as frame_NNNN.png, and to
-// episode.mp4 when asked: the agent's view (the newest frame of its stack, scaled up) beside the
-// environment's top view, with a caption.
-class FrameWriter : public EpisodeObserver {
- public:
-  FrameWriter(const RenderOptions& o, const EnvSpec& spec) : o_(o), spec_(spec), top_rgb_(kTop * kTop * 3) {}
-  void on_begin(const Environment& env, const void* obs) override { write(env, obs, 0, StepResult{}); }
-  void on_step(const Environment& env, const StepView& step) override {
-    if (step.index % o_.every == 0 || step.result.done()) write(env, step.next_obs, step.index, step.result);
-  }
-  int written() const { return written_; }
-
- private:
-  static constexpr int kTop = 480;
-  void write(const Environment& env, const void* obs_bytes, long step, const StepResult& r) {
-    const auto* bytes = static_cast<const unsigned char*>(obs_bytes);
-    cv::Mat bev = newest_frame(spec_, std::vector<unsigned char>(bytes, bytes + spec_.obs_bytes()));
-    bool has_top = env.render_top_view(kTop, kTop, top_rgb_.data());
-    if (bev.empty() && !has_top) throw UserError("environment '" + o_.env + "' has no picture to render");
-    cv::Mat canvas(kTop + 40, (bev.empty() ? 0 : kTop) + (has_top ? kTop : 0), CV_8UC3, cv::Scalar(30, 30, 30));
-    int x = 0;
-    if (!bev.empty()) {
-      cv::Mat big;
-      cv::resize(bev, big, cv::Size(kTop, kTop), 0, 0, cv::INTER_NEAREST);
-      big.copyTo(canvas(cv::Rect(0, 0, kTop, kTop)));
-      x = kTop;
-    }
-    if (has_top) {
-      cv::Mat rgb(kTop, kTop, CV_8UC3, top_rgb_.data()), bgr;
-      cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
-      bgr.copyTo(canvas(cv::Rect(x, 0, kTop, kTop)));
-    }
-    const Scene& scene = env.scene();
-    char text[200];
-    std::snprintf(text, sizeof text, "t=%.1fs step %ld  speed %.1f m/s  target %.1f  %s", scene.time, step,
-                  scene.ego.speed, scene.target_speed, to_string(r.outcome));
-    cv::putText(canvas, text, cv::Point(8, kTop + 27), cv::FONT_HERSHEY_SIMPLEX, 0.6, cv::Scalar(230, 230, 230), 1,
-                cv::LINE_AA);
-    char name[64];
-    std::snprintf(name, sizeof name, "frame_%04ld.png", step);
-    cv::imwrite((fs::path(o_.out_dir) / name).string(), canvas);
-    if (o_.video) {
-      if (!video_.isOpened())
-        video_.open((fs::path(o_.out_dir) / "episode.mp4").string(), cv::VideoWriter::fourcc('m', 'p', '4', 'v'),
-                    spec_.step_seconds > 0 ? 1.0 / (spec_.step_seconds * o_.every) : 10.0, canvas.size());
-      if (video_.isOpened()) video_.write(canvas);
-    }
-    ++written_;
-  }
-  const RenderOptions& o_;
-  const EnvSpec& spec_;
-  std::vector<unsigned char> top_rgb_;
-  cv::VideoWriter video_;
-  int written_ = 0;
 };
 
 }  // namespace
@@ -140,7 +69,12 @@ int render_episode(PluginRegistry& registry, const RenderOptions& o) {
   }
 
   fs::create_directories(o.out_dir);
-  FrameWriter frames(o, spec);
+  FrameOptions frame_options;
+  frame_options.png_dir = o.out_dir;
+  if (o.video) frame_options.video_file = (fs::path(o.out_dir) / "episode.mp4").string();
+  frame_options.every = o.every;
+  frame_options.env_name = o.env;
+  FrameWriter frames(frame_options, spec);
   EpisodeDriver driver(*env);
   EpisodeLimits limits;
   limits.max_steps = o.max_steps;

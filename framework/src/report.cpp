@@ -300,6 +300,49 @@ namespace {
 json number_or_null(double v) { return std::isnan(v) ? json(nullptr) : json(v); }
 }  // namespace
 
+json score_matrices(const std::vector<RunRecord>& runs, const std::string& score) {
+  std::set<std::string> tasks;
+  std::map<std::string, std::map<int, std::map<std::string, double>>> by_method;  // method -> seed -> task
+  for (const auto& r : runs) {
+    if (!r.eval.contains("aggregate")) continue;
+    const json& value = r.eval["aggregate"].value(score, json());
+    if (!value.is_number()) throw UserError(r.dir + "/eval.json: no number at /aggregate/" + score);
+    tasks.insert(r.task);
+    by_method[r.method][r.seed][r.task] = value.get<double>();
+  }
+  json out = {{"score", score}, {"tasks", std::vector<std::string>(tasks.begin(), tasks.end())},
+              {"methods", json::object()}};
+  for (const auto& [method, seeds] : by_method) {
+    json matrix = json::array(), seed_list = json::array();
+    for (const auto& [seed, per_task] : seeds) {
+      json row = json::array();
+      for (const auto& task : tasks) {
+        auto it = per_task.find(task);
+        row.push_back(it == per_task.end() ? json(nullptr) : json(it->second));
+      }
+      matrix.push_back(row);
+      seed_list.push_back(seed);
+    }
+    out["methods"][method] = {{"seeds", seed_list}, {"matrix", matrix}};
+  }
+  return out;
+}
+
+std::string score_matrices_csv(const json& scores) {
+  std::string text = "method,seed";
+  for (const auto& t : scores["tasks"]) text += "," + t.get<std::string>();
+  text += "\n";
+  for (auto it = scores["methods"].begin(); it != scores["methods"].end(); ++it) {
+    const json& m = it.value();
+    for (std::size_t r = 0; r < m["matrix"].size(); ++r) {
+      text += it.key() + "," + std::to_string(m["seeds"][r].get<int>());
+      for (const auto& v : m["matrix"][r]) text += "," + (v.is_null() ? std::string() : format_number(v.get<double>()));
+      text += "\n";
+    }
+  }
+  return text;
+}
+
 json build_report(const std::vector<RunRecord>& runs, const json& paper) {
   std::map<std::pair<std::string, std::string>, std::vector<const RunRecord*>> cells;
   for (const auto& r : runs) cells[{r.task, r.method}].push_back(&r);
@@ -354,6 +397,15 @@ json build_report(const std::vector<RunRecord>& runs, const json& paper) {
                                  {"success_rate_ci95", {ci.first, ci.second}},
                                  {"success_rate_iqm", interquartile_mean(all)}});
   }
+  // The test episodes recorded as MP4 (eval.videos), for the report to link.
+  json videos = json::array();
+  for (const auto& r : runs)
+    for (const auto& e : r.eval.value("episodes", json::array()))
+      if (e.contains("video"))
+        videos.push_back({{"task", r.task}, {"method", r.method}, {"seed", r.seed}, {"episode", e["index"]},
+                          {"flow", e["flow"]}, {"outcome", e["outcome"]},
+                          {"file", (std::filesystem::path(r.dir) / e["video"].get<std::string>()).string()}});
+  if (!videos.empty()) report["videos"] = videos;
   return report;
 }
 
@@ -449,6 +501,13 @@ std::string render_report(const json& report, const std::string& format) {
       out << "| " << o["method"].get<std::string>() << " | " << o["tasks"].get<int>() << " | "
           << fmt(o["success_rate_mean"], 1) << " | " << fmt_ci(o["success_rate_ci95"]) << " | "
           << fmt(o["success_rate_iqm"], 1) << " |\n";
+  }
+  if (report.contains("videos")) {
+    out << "\nTest videos (eval.videos):\n\n";
+    for (const auto& v : report["videos"])
+      out << "- " << v["task"].get<std::string>() << " / " << v["method"].get<std::string>() << ", seed "
+          << v["seed"].get<int>() << ": [episode " << v["episode"].get<int>() << " (flow " << v["flow"].get<int>()
+          << ", " << v["outcome"].get<std::string>() << ")](" << v["file"].get<std::string>() << ")\n";
   }
   return out.str();
 }

@@ -42,6 +42,14 @@ json build_report(const std::vector<RunRecord>& runs, const json& paper);
 
 std::string render_report(const json& report, const std::string& format);
 
+// rliable's input: per method, a runs x tasks matrix of one score per run (`score`: an eval.json
+// aggregate field, "success_rate" in 0..1 or "return_mean"). Row r of every task is the method's
+// r-th seed in ascending order (rliable's runs), columns the tasks in name order; null where a
+// method has no evaluated run for that seed and task. {"score", "tasks", "methods": {M: {"seeds",
+// "matrix"}}}. score_matrices_csv: the same as rows method,seed,TASK...
+json score_matrices(const std::vector<RunRecord>& runs, const std::string& score);
+std::string score_matrices_csv(const json& scores);
+
 // The paper's numbers: --paper FILE, PRIORLAB_PAPER_RESULTS, or the shared reference copy.
 json load_paper_results(const std::string& explicit_file);
 

@@ -1,8 +1,11 @@
 // The eval stage: the trained agent on the evaluation flows with its deterministic action
 // (paper Sec. V-B: 50 test episodes), writing eval.json with outcomes and vehicle dynamics.
+#include <cstdio>
 #include <filesystem>
+#include <memory>
 #include <vector>
 
+#include "frames.h"
 #include "priorlab/episode.h"
 #include "episodes.h"
 #include "records.h"
@@ -17,6 +20,7 @@ int run_eval_stage(StageRun& stage) {
   const Split split = eval.at("split").get<std::string>() == "train" ? Split::train : Split::test;
   const bool deterministic = eval.at("deterministic").get<bool>();
   const bool record = eval.at("record_dynamics").get<bool>();
+  int videos = eval.value("videos", 0);
   const std::uint64_t seed = stage.run.at("seed").get<std::uint64_t>();
 
   auto env = stage.registry.create_as<Environment>(ComponentKind::environment, stage.run["env"],
@@ -42,6 +46,11 @@ int run_eval_stage(StageRun& stage) {
     policy_info = {{"step", state.value("step", 0L)}, {"episode", state.value("episode", 0L)}};
   }
 
+  if (videos > 0 && !has_agent_view(spec)) {
+    stage.log.write(LogLevel::warning, "eval", "eval.videos: the observations of '" + spec.name +
+                                               "' are not images; no videos recorded");
+    videos = 0;
+  }
   const int flows = split == Split::test ? spec.test_flows : spec.train_flows;
   EpisodeDriver driver(*env);
   AgentPolicy policy_acting(*agent, deterministic ? ActMode::deterministic : ActMode::explore);
@@ -55,10 +64,22 @@ int run_eval_stage(StageRun& stage) {
     std::uint64_t episode_seed = seeds::eval_episode(seed, i);
     std::vector<EpisodeObserver*> observers;
     if (record) observers.push_back(&dynamics);
+    std::unique_ptr<FrameWriter> video;
+    char video_name[64];
+    std::snprintf(video_name, sizeof video_name, "videos/episode_%02d_flow_%02d.mp4", i, flow);
+    if (i < videos) {
+      fs::create_directories(fs::path(stage.dir) / "videos");
+      FrameOptions o;
+      o.video_file = (fs::path(stage.dir) / video_name).string();
+      o.env_name = spec.name;
+      video = std::make_unique<FrameWriter>(o, spec);
+      observers.push_back(video.get());
+    }
     EpisodeEnd end = driver.run(policy_acting, {episode_seed, split, flow}, observers, limits);
     if (!end.done()) return kStageInterrupted;
     json e = episode_record(i, flow, episode_seed, end, spec);
     if (record && !dynamics.series().empty()) e["dynamics"] = dynamics.series();
+    if (video) e["video"] = video_name;
     results.push_back(e);
     progress.update(i + 1, {{"successes", summarise_episodes(results)["successes"]}});
   }

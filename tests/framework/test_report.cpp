@@ -193,6 +193,28 @@ TEST(Report, CellsAgainstHandComputedValuesWithThePaperBeside) {
   EXPECT_EQ(json::parse(render_report(report, "json")), report);
 }
 
+// rliable's input: per method a runs x tasks matrix, rows by seed, columns by task name, null
+// where a seed has no run on a task.
+TEST(Report, ScoreMatricesAreRunsByTasksPerMethod) {
+  auto dir = testkit::scratch_dir("scores");
+  write_run(dir / "a", "value_penalty", "left_turn_aggressive", 0, {{true, 10}, {true, 12}, {true, 14}, {false, 40}});
+  write_run(dir / "b", "value_penalty", "left_turn_aggressive", 1, {{true, 20}, {false, 3}, {false, 3}, {false, 3}});
+  write_run(dir / "c", "value_penalty", "roundabout", 1, {{true, 40}, {false, 5}});
+  write_run(dir / "d", "sac", "roundabout", 0, {{true, 40}, {true, 50}});
+  json scores = score_matrices(find_runs({dir.string()}), "success_rate");
+  EXPECT_EQ(scores["score"], "success_rate");
+  EXPECT_EQ(scores["tasks"], json({"left_turn_aggressive", "roundabout"}));
+  EXPECT_EQ(scores["methods"]["value_penalty"]["seeds"], json({0, 1}));
+  EXPECT_EQ(scores["methods"]["value_penalty"]["matrix"], json::parse("[[0.75, null], [0.25, 0.5]]"));
+  EXPECT_EQ(scores["methods"]["sac"]["matrix"], json::parse("[[null, 1.0]]"));
+  EXPECT_EQ(score_matrices_csv(scores),
+            "method,seed,left_turn_aggressive,roundabout\n"
+            "sac,0,,1\n"
+            "value_penalty,0,0.75,\n"
+            "value_penalty,1,0.25,0.5\n");
+  EXPECT_THROW(score_matrices(find_runs({dir.string()}), "no_such_field"), UserError);
+}
+
 TEST(Report, ARunTwoManifestsShareIsReportedUnderEachOnesLabels) {
   // One output folder, two manifests (the two left turns): SAC's run folder is in both plans,
   // written once with the aggressive task in its config.json; BC is one run for three seeds.

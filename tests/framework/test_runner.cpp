@@ -382,6 +382,51 @@ TEST_F(RunnerTest, BestReturnPolicyIsKeptAndEvalTestsTheOneAskedFor) {
   }
 }
 
+// eval.videos: the first N test episodes as MP4 in videos/, named in eval.json, linked by the
+// report; the stage key and the numbers are those of a run without videos.
+TEST_F(RunnerTest, EvalVideosRecordTheFirstTestEpisodes) {
+  if (!have_sumo_plugin()) GTEST_SKIP() << "needs the SUMO plugin";
+  auto manifest_with = [&](const std::string& name, int videos) {
+    return manifest(name, R"({"name": ")" + name + R"(", "env": "left_turn",
+      "train": {"agent": "random", "steps": 30, "checkpoint_every": 30},
+      "eval": {"episodes": 3, "videos": )" + std::to_string(videos) + "}}");
+  };
+  fs::path out = dir_ / "out", plain = dir_ / "plain";
+  Result r = run("run " + manifest_with("videos", 2) + " --out " + out.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  ASSERT_EQ(run("run " + manifest_with("plain", 0) + " --out " + plain.string()).code, 0);
+  fs::path run_dir = fs::directory_iterator(out / "runs")->path();
+  json eval = read_json_file((run_dir / "eval.json").string());
+  ASSERT_EQ(eval["episodes"].size(), 3u);
+  for (int i = 0; i < 3; ++i) {
+    const json& e = eval["episodes"][i];
+    if (i >= 2) {
+      EXPECT_FALSE(e.contains("video"));
+      continue;
+    }
+    ASSERT_TRUE(e.contains("video")) << e.dump();
+    fs::path file = run_dir / e["video"].get<std::string>();
+    EXPECT_EQ(e["video"], "videos/episode_0" + std::to_string(i) + "_flow_0" + std::to_string(i) + ".mp4");
+    ASSERT_TRUE(fs::exists(file));
+    // An MP4 (ISO base media: "ftyp" at byte 4), a frame per step and one for the reset.
+    std::ifstream in(file, std::ios::binary);
+    char head[8];
+    in.read(head, 8);
+    EXPECT_EQ(std::string(head + 4, 4), "ftyp");
+    EXPECT_GT(fs::file_size(file), 1000u * (e["length"].get<std::uintmax_t>() + 1) / 10);
+  }
+  EXPECT_FALSE(fs::exists(run_dir / "videos" / "episode_02_flow_02.mp4"));
+  // The same numbers and key as without videos.
+  json plain_eval = read_json_file((fs::directory_iterator(plain / "runs")->path() / "eval.json").string());
+  EXPECT_EQ(eval["key"], plain_eval["key"]);
+  EXPECT_EQ(eval["aggregate"], plain_eval["aggregate"]);
+  Result report = run("report " + out.string() + " --format markdown");
+  ASSERT_EQ(report.code, 0) << report.output;
+  EXPECT_NE(report.output.find("Test videos"), std::string::npos) << report.output;
+  EXPECT_NE(report.output.find((run_dir / "videos" / "episode_01_flow_01.mp4").string()), std::string::npos)
+      << report.output;
+}
+
 TEST_F(RunnerTest, SameSeedSameMetricsByteForByteOtherSeedDiffers) {
   std::string m = manifest("det", R"({"name": "det", "env": "pendulum", "threads": 1,
     "train": {"agent": "random", "steps": 2000}, "eval": {"episodes": 0}})");
