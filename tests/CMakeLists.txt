@@ -24,6 +24,9 @@ endfunction()
 
 add_subdirectory(framework)
 add_subdirectory(plugins)
+if(PRIORLAB_WITH_PYTHON)
+  add_subdirectory(python)
+endif()
 
 # The installed SDK as a third party uses it: install, build tests/sdk against it, run a manifest
 # of its plugins through the installed binary (tests/sdk/run_sdk_test.sh).
