@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The SDK as a third party uses it (default test run): install priorlab into a fresh prefix,
 # build this folder's plugin project against the install alone, and run a manifest that uses
-# both of its components through the installed binary: validate, plan, run, report.
+# both of its components through the installed binary: validate, plan, run, report; then the
+# installed Python package with the same plugin.
 # Usage: run_sdk_test.sh BUILD_DIR SOURCE_DIR
 set -euo pipefail
 build=$1
@@ -39,4 +40,21 @@ grep -q "^line_world,action_l2,2," "$work/report.csv"
 # The installed binary found its own plugins and the scenario data (nothing from the build).
 "$priorlab" plugins | grep -q "^environment  *left_turn"
 PREFIX="$work/prefix" "$priorlab" plugins --json | PREFIX="$work/prefix" python3 -c 'import json,sys,os; d=json.load(sys.stdin); f=[c["file"] for c in d["components"] if c["name"]=="left_turn"][0]; assert f.startswith(os.environ["PREFIX"]), f' 
+# The installed Python package: ours and the third party's environments through priorlab.make.
+if [ -d "$work/prefix/lib/python3/dist-packages/priorlab" ]; then
+  PYTHONPATH="$work/prefix/lib/python3/dist-packages" PRIORLAB_PLUGIN_PATH="$work/build/plugins" PREFIX="$work/prefix" \
+    /usr/bin/python3 - <<'PY'
+import os
+import priorlab
+assert priorlab.__file__.startswith(os.environ["PREFIX"]), priorlab.__file__
+assert priorlab.plugin_folders()[0].startswith(os.environ["PREFIX"]), priorlab.plugin_folders()
+env = priorlab.make("line_world")
+obs, info = env.reset(seed=1)
+obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+assert obs.shape == env.observation_space.shape, (obs.shape, env.observation_space)
+left = priorlab.make("left_turn")
+assert left.reset(seed=0)[0].shape == (80, 80, 9)
+print("python: ok")
+PY
+fi
 echo "sdk: ok"
