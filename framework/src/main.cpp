@@ -30,6 +30,7 @@ int main(int argc, char** argv) {
   cli::add_validate_command(app, host);
   cli::add_plan_command(app, host);
   cli::add_run_command(app, host);
+  cli::add_status_command(app, host);
   cli::add_ledger_command(app, host);
   cli::add_report_command(app, host);
   cli::add_bench_command(app, host);

@@ -15,6 +15,7 @@ struct RunOptions {
   std::string executable;         // this priorlab binary (re-executed for each stage)
   int cores = 0;                  // 0: the machine's
   bool quiet = false;
+  std::vector<std::string> sbatch_args;  // Slurm: extra #SBATCH lines (--sbatch), after the manifest's
 };
 
 // Exit code: 0 when every stage finished, 1 when any failed, 130 when interrupted.
@@ -26,6 +27,13 @@ int threads_per_job(int requested, int jobs, int cores);
 // The spec file a stage process reads (also used by the Slurm backend).
 json stage_spec(const Plan& plan, const Manifest& manifest, int stage_index, int threads);
 
+// One job per stage, after the jobs of the stages it reads (slurm.cpp).
 int submit_slurm(Plan& plan, const Manifest& manifest, const RunOptions& options);
+
+// `priorlab status OUT`: every run of OUT's plans with each stage's state (done, running with
+// its progress, queued with Slurm's reason, interrupted, failed with the reason, todo), from the
+// run folders and, for submitted jobs (OUT/slurm/jobs.json), the queue.
+json run_status(const std::string& out_dir);
+std::string format_status(const json& status);
 
 }  // namespace priorlab

@@ -1,10 +1,17 @@
-// The Slurm backend: one job array per stage kind (demos, prior, train, eval), each depending on
-// the previous array (afterok, with --kill-on-invalid-dep so a failed input cancels its
-// readers). Every array task runs `priorlab _stage --spec FILE`, exactly as the local runner.
-#include <array>
+// The Slurm backend: one job per stage, depending (afterok, --kill-on-invalid-dep) on the jobs of
+// exactly the stages it reads, so a failed stage cancels only what needs its output and every
+// other run goes on. Each job runs `priorlab _stage --spec FILE`, exactly as the local runner.
+// Train jobs are requeueable: Slurm signals the batch script (USR1) signal_grace_s before the
+// time limit, the script passes SIGTERM on to the stage (which finishes its episode, checkpoints
+// and exits 130) and requeues the job, which resumes from that checkpoint; pre-emption's SIGTERM
+// takes the same path. sbatch settings come from the manifest's "slurm" block (every stage, then
+// per stage kind) and `--sbatch ARG` (docs/slurm.md).
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <map>
+#include <set>
+#include <sstream>
 
 #include "records.h"
 #include "runner.h"
@@ -23,62 +30,228 @@ std::string shell_quote(const std::string& s) {
   return out + "'";
 }
 
+// The #SBATCH lines of one settings object (the manifest's slurm block or one of its per-kind
+// blocks); later lines override earlier ones, as sbatch reads them.
+std::string sbatch_lines(const json& s) {
+  std::string out;
+  static const std::map<std::string, std::string> options = {
+      {"partition", "--partition"}, {"time", "--time"},      {"mem", "--mem"},
+      {"account", "--account"},     {"gres", "--gres"},      {"qos", "--qos"},
+      {"cpus_per_task", "--cpus-per-task"}};
+  for (const auto& [key, flag] : options)
+    if (s.contains(key)) out += "#SBATCH " + flag + "=" + (s[key].is_string() ? s[key].get<std::string>() : s[key].dump()) + "\n";
+  for (const auto& e : s.value("extra", json::array())) out += "#SBATCH " + e.get<std::string>() + "\n";
+  return out;
+}
+
+// squeue's view of these jobs: id -> {state, reason}; ids it no longer lists are finished.
+std::map<std::string, std::pair<std::string, std::string>> queue_states(const std::vector<std::string>& jobs) {
+  std::map<std::string, std::pair<std::string, std::string>> out;
+  if (jobs.empty()) return out;
+  std::string ids;
+  for (const auto& j : jobs) ids += (ids.empty() ? "" : ",") + j;
+  const char* squeue_env = std::getenv("PRIORLAB_SQUEUE");
+  int code = 0;
+  std::string text = run_command(std::string(squeue_env ? squeue_env : "squeue") + " -h -o '%i|%T|%r' -j " + ids + " 2>/dev/null", &code);
+  std::stringstream lines(text);
+  std::string line;
+  while (std::getline(lines, line)) {
+    auto a = line.find('|'), b = line.rfind('|');
+    if (a == std::string::npos || a == b) continue;
+    out[line.substr(0, a)] = {line.substr(a + 1, b - a - 1), line.substr(b + 1)};
+  }
+  return out;
+}
+
+json read_jobs(const fs::path& root) {
+  std::error_code ec;
+  fs::path file = root / "jobs.json";
+  if (!fs::exists(file, ec)) return json::object();
+  json j = read_json_file(file.string());
+  return j.is_object() ? j : json::object();  // stage dir -> {job, kind, key, submitted}
+}
 }  // namespace
 
 int submit_slurm(Plan& plan, const Manifest& manifest, const RunOptions& options) {
   fs::path root = fs::path(plan.out_dir) / "slurm";
   fs::create_directories(root / "logs");
   write_plan(plan);
-  const int threads = threads_per_job(manifest.runs.empty() ? 0 : manifest.runs[0].config.value("threads", 0),
-                                      1, options.cores > 0 ? options.cores : 1);
+  const json settings = manifest.runs.empty() ? json::object() : manifest.runs[0].config.value("slurm", json::object());
+  const int cpus = settings.value("cpus_per_task", options.cores > 0 ? options.cores : 1);
+  const int threads = threads_per_job(manifest.runs.empty() ? 0 : manifest.runs[0].config.value("threads", 0), 1, cpus);
+  const int grace = settings.value("signal_grace_s", 300);
   const char* sbatch_env = std::getenv("PRIORLAB_SBATCH");
-  std::string sbatch = sbatch_env ? sbatch_env : "sbatch";
-  std::string previous_job;
-  json submitted = json::array();
-  for (StageKind kind : {StageKind::demos, StageKind::prior, StageKind::train, StageKind::eval}) {
-    std::vector<int> todo;
-    for (std::size_t i = 0; i < plan.stages.size(); ++i)
-      if (plan.stages[i].kind == kind && plan.stages[i].state != StageState::cached)
-        todo.push_back(static_cast<int>(i));
-    if (todo.empty()) continue;
-    std::string script = "#!/bin/bash\n";
-    script += "#SBATCH --job-name=priorlab-" + manifest.document.value("name", std::string("x")) + "-" + to_string(kind) + "\n";
-    script += "#SBATCH --array=0-" + std::to_string(todo.size() - 1) + "%" + std::to_string(std::max(1, options.jobs)) + "\n";
-    script += "#SBATCH --cpus-per-task=" + std::to_string(threads) + "\n";
-    script += "#SBATCH --output=" + (root / "logs").string() + "/" + to_string(kind) + "-%a.out\n";
-    script += "export OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=" + std::to_string(threads) + "\n";
-    script += "specs=(\n";
-    for (int i : todo) {
-      const Stage& s = plan.stages[i];
-      fs::create_directories(s.dir);
-      std::string spec_file = (fs::path(s.dir) / (std::string("stage-") + to_string(kind) + ".json")).string();
-      write_json_file(spec_file, stage_spec(plan, manifest, i, threads));
-      script += "  " + shell_quote(spec_file) + "\n";
+  const std::string sbatch = sbatch_env ? sbatch_env : "sbatch";
+  const std::string name = manifest.document.value("name", std::string("x"));
+
+  // Jobs of an earlier submission still in the queue are reused (as dependencies), not doubled.
+  json jobs = read_jobs(root);
+  std::vector<std::string> known;
+  for (auto it = jobs.begin(); it != jobs.end(); ++it) known.push_back(it.value()["job"].get<std::string>());
+  auto queued = queue_states(known);
+
+  std::map<int, std::string> job_of;  // stage index -> job id (this submission or a queued one)
+  int submitted = 0, reused = 0;
+  for (std::size_t i = 0; i < plan.stages.size(); ++i) {
+    const Stage& s = plan.stages[i];
+    if (s.state == StageState::cached) continue;
+    if (jobs.contains(s.dir + "#" + to_string(s.kind))) {
+      const json& j = jobs[s.dir + "#" + to_string(s.kind)];
+      if (j.value("key", "") == s.key && queued.count(j["job"].get<std::string>())) {
+        job_of[static_cast<int>(i)] = j["job"].get<std::string>();
+        ++reused;
+        continue;
+      }
     }
-    script += ")\n";
-    script += "spec=\"${specs[$SLURM_ARRAY_TASK_ID]}\"\n";
-    script += "dir=$(dirname \"$spec\")\n";
-    script += "exec " + shell_quote(options.executable) + " _stage --spec \"$spec\" >>\"$dir/log.txt\" 2>&1\n";
-    fs::path script_file = root / (std::string(to_string(kind)) + ".sbatch");
+    fs::create_directories(s.dir);
+    const std::string kind = to_string(s.kind);
+    std::string spec_file = (fs::path(s.dir) / ("stage-" + kind + ".json")).string();
+    write_json_file(spec_file, stage_spec(plan, manifest, static_cast<int>(i), threads));
+    const bool requeueable = s.kind == StageKind::train;
+    std::string script = "#!/bin/bash\n";
+    script += "#SBATCH --job-name=priorlab-" + name + "-" + kind + "-" + s.key.substr(0, 8) + "\n";
+    script += "#SBATCH --output=" + (root / "logs").string() + "/" + kind + "-" + s.key + ".out\n";
+    script += "#SBATCH --cpus-per-task=" + std::to_string(cpus) + "\n";
+    if (requeueable) {
+      script += "#SBATCH --requeue\n";
+      script += "#SBATCH --signal=B:USR1@" + std::to_string(grace) + "\n";
+    }
+    script += sbatch_lines(settings);
+    script += sbatch_lines(settings.value(kind, json::object()));
+    for (const auto& a : options.sbatch_args) script += "#SBATCH " + a + "\n";
+    script += "export OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=" + std::to_string(threads) + "\n";
+    script += "spec=" + shell_quote(spec_file) + "\n";
+    script += "dir=" + shell_quote(s.dir) + "\n";
+    script += shell_quote(options.executable) + " _stage --spec \"$spec\" >>\"$dir/log.txt\" 2>&1 &\n";
+    script += "child=$!\n";
+    script += "requeue=0\n";
+    // USR1: the time limit is near; TERM: pre-emption or scancel. Either way the stage
+    // checkpoints and stops; a train job then goes back to the queue and resumes.
+    script += "trap 'requeue=1; kill -TERM \"$child\" 2>/dev/null' USR1 TERM\n";
+    script += "code=0\n";
+    script += "while :; do wait \"$child\"; code=$?; kill -0 \"$child\" 2>/dev/null || break; done\n";
+    if (requeueable) {
+      script += "if [ \"$requeue\" = 1 ] && [ \"$code\" -eq 130 ]; then\n";
+      script += "  echo \"$(date -u +%FT%TZ) [slurm] checkpointed before the time limit or pre-emption: requeued as job $SLURM_JOB_ID\" >>\"$dir/log.txt\"\n";
+      script += "  scontrol requeue \"$SLURM_JOB_ID\" >>\"$dir/log.txt\" 2>&1\n";
+      script += "  exit 0\n";
+      script += "fi\n";
+    }
+    script += "exit \"$code\"\n";
+    fs::path script_file = root / (kind + "-" + s.key + ".sbatch");
     write_text_file(script_file.string(), script);
+    std::string deps;
+    for (int in : s.inputs)
+      if (job_of.count(in)) deps += ":" + job_of[in];
     std::string command = sbatch + " --parsable";
-    if (!previous_job.empty()) command += " --dependency=afterok:" + previous_job + " --kill-on-invalid-dep=yes";
+    if (!deps.empty()) command += " --dependency=afterok" + deps + " --kill-on-invalid-dep=yes";
     command += " " + shell_quote(script_file.string()) + " 2>&1";
     int code = 0;
     std::string out = run_command(command, &code);
     if (code != 0) {
       std::fprintf(stderr, "priorlab: sbatch failed for %s: %s\n", script_file.c_str(), out.c_str());
+      write_json_file((root / "jobs.json").string(), jobs);
       return 1;
     }
-    std::string job = out.substr(0, out.find(';'));
-    previous_job = job;
-    submitted.push_back({{"kind", to_string(kind)}, {"job", job}, {"tasks", todo.size()},
-                         {"script", script_file.string()}});
-    std::printf("submitted %s: job %s (%zu task(s))\n", to_string(kind), job.c_str(), todo.size());
+    std::string job = out.substr(0, out.find_first_of(";\n"));
+    job_of[static_cast<int>(i)] = job;
+    jobs[s.dir + "#" + kind] = {{"job", job}, {"kind", kind}, {"key", s.key}, {"script", script_file.string()},
+                                {"submitted", now_iso8601()}};
+    ++submitted;
+    if (!options.quiet)
+      std::printf("submitted %s %s: job %s%s\n", kind.c_str(), fs::path(s.dir).filename().c_str(), job.c_str(),
+                  deps.empty() ? "" : (" after" + deps).c_str());
   }
-  write_json_file((root / "jobs.json").string(), submitted);
-  if (submitted.empty()) std::printf("nothing to submit: every stage is cached\n");
+  write_json_file((root / "jobs.json").string(), jobs);
+  if (submitted == 0 && reused == 0) std::printf("nothing to submit: every stage is cached\n");
+  else std::printf("submitted %d job(s)%s\n", submitted, reused ? (", " + std::to_string(reused) + " already queued").c_str() : "");
   return 0;
+}
+
+json run_status(const std::string& out_dir) {
+  const std::vector<std::string> plans = plan_files(out_dir);
+  if (plans.empty()) throw UserError(out_dir + ": no plan.json or plans/ (not an output folder of priorlab run)");
+  json jobs = read_jobs(fs::path(out_dir) / "slurm");
+  std::vector<std::string> ids;
+  for (auto it = jobs.begin(); it != jobs.end(); ++it) ids.push_back(it.value()["job"].get<std::string>());
+  auto queued = queue_states(ids);
+  json runs = json::array();
+  std::set<std::string> seen;
+  for (const auto& file : plans) {
+    json plan = read_json_file(file);
+    for (const auto& run : plan["runs"]) {
+      if (!seen.insert(run["dir"].get<std::string>() + "|" + run["label"].get<std::string>()).second) continue;
+      json stages = json::array();
+      for (const auto& index : run["stages"]) {
+        const json& s = plan["stages"][index.get<std::size_t>()];
+        const std::string kind = s["kind"], dir = s["dir"];
+        json st = read_stage_status(dir, kind);
+        json entry = {{"kind", kind}, {"key", s["key"]}};
+        std::string state = "todo";
+        if (st.value("key", "") == s["key"]) {
+          const std::string status = st.value("status", "");
+          if (status == "complete") state = "done";
+          else if (status == "failed") state = "failed", entry["reason"] = st.value("error", std::string("(no reason recorded)"));
+          else if (status == "interrupted") state = "interrupted";
+          else if (status == "running") state = "running";
+        }
+        const std::string job_key = dir + "#" + kind;
+        if (jobs.contains(job_key) && jobs[job_key].value("key", "") == s["key"]) {
+          const std::string job = jobs[job_key]["job"];
+          entry["job"] = job;
+          auto q = queued.find(job);
+          if (q != queued.end() && state != "done" && state != "failed") {
+            state = q->second.first == "RUNNING" ? "running" : "queued";
+            entry["queue"] = q->second.first;
+            if (q->second.second != "None") entry["queue_reason"] = q->second.second;
+          } else if (q == queued.end() && (state == "todo" || state == "running")) {
+            // Gone from the queue without finishing: cancelled (a failed input) or killed.
+            entry["reason"] = state == "todo" ? "never ran: its job left the queue (a failed input cancels its readers)"
+                                              : "its job left the queue while the stage was running";
+            state = "failed";
+          }
+        }
+        if (state == "running") {
+          std::error_code ec;
+          fs::path progress = fs::path(dir) / "progress.json";
+          if (fs::exists(progress, ec)) {
+            try {
+              json p = read_json_file(progress.string());
+              entry["progress"] = {{"done", p.value("done", 0L)}, {"total", p.value("total", 0L)}};
+            } catch (const UserError&) {
+            }
+          }
+        }
+        entry["state"] = state;
+        stages.push_back(entry);
+      }
+      runs.push_back({{"label", run["label"]}, {"dir", run["dir"]}, {"method", run.value("method", "")},
+                      {"task", run.value("task", "")}, {"seed", run.value("seed", 0)}, {"stages", stages}});
+    }
+  }
+  return {{"out_dir", out_dir}, {"runs", runs}};
+}
+
+std::string format_status(const json& status) {
+  std::string out;
+  std::map<std::string, int> totals;
+  for (const auto& run : status["runs"]) {
+    out += run["label"].get<std::string>().empty() ? std::string("run") : run["label"].get<std::string>();
+    out += "\n";
+    for (const auto& s : run["stages"]) {
+      std::string line = "  " + s["kind"].get<std::string>() + " " + s["state"].get<std::string>();
+      if (s.contains("progress"))
+        line += " (" + std::to_string(s["progress"]["done"].get<long>()) + "/" + std::to_string(s["progress"]["total"].get<long>()) + ")";
+      if (s.contains("job")) line += " job " + s["job"].get<std::string>();
+      if (s.contains("queue_reason")) line += " [" + s["queue_reason"].get<std::string>() + "]";
+      if (s.contains("reason")) line += ": " + s["reason"].get<std::string>();
+      out += line + "\n";
+      ++totals[s["state"].get<std::string>()];
+    }
+  }
+  std::string summary;
+  for (const auto& [state, n] : totals) summary += (summary.empty() ? "" : ", ") + std::to_string(n) + " " + state;
+  return out + "stages: " + (summary.empty() ? "none" : summary) + "\n";
 }
 
 }  // namespace priorlab

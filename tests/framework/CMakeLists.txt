@@ -15,10 +15,17 @@ add_dependencies(test_runner priorlab priorlab_test_plugins priorlab_plugins)
 target_compile_definitions(test_runner PRIVATE PRIORLAB_EXE="$<TARGET_FILE:priorlab>")
 
 # The Slurm backend against a real local cluster (skipped, exit 77, without root or slurm).
-add_test(NAME SlurmBackend.JobArraysRunAndRerunIsCached
-         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm/test_slurm_backend.sh $<TARGET_FILE:priorlab>)
-set_tests_properties(SlurmBackend.JobArraysRunAndRerunIsCached PROPERTIES
+add_test(NAME SlurmBackend.PerRunDependenciesSettingsAndStatus
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm/test_slurm_backend.sh $<TARGET_FILE:priorlab> ${PRIORLAB_TEST_PLUGIN_DIR})
+set_tests_properties(SlurmBackend.PerRunDependenciesSettingsAndStatus PROPERTIES
   LABELS "unit;slurm" SKIP_RETURN_CODE 77 TIMEOUT 300 RESOURCE_LOCK slurm
+  ENVIRONMENT "PRIORLAB_PLUGIN_PATH=;OPENBLAS_NUM_THREADS=1")
+
+# A train job past its time limit checkpoints, requeues itself and finishes (slow: minutes).
+add_test(NAME SlurmBackend.ATimeLimitedTrainJobRequeuesAndFinishes
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm/test_slurm_requeue.sh $<TARGET_FILE:priorlab> ${PRIORLAB_TEST_PLUGIN_DIR})
+set_tests_properties(SlurmBackend.ATimeLimitedTrainJobRequeuesAndFinishes PROPERTIES
+  LABELS "slow;slurm" SKIP_RETURN_CODE 77 TIMEOUT 900 RESOURCE_LOCK slurm
   ENVIRONMENT "PRIORLAB_PLUGIN_PATH=;OPENBLAS_NUM_THREADS=1")
 
 # Every paper manifest at a tiny budget, the ledger and the results site (slow: about 30 min).

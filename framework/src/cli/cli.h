@@ -52,6 +52,7 @@ void add_plugins_command(CLI::App& app, Host& host);
 void add_validate_command(CLI::App& app, Host& host);
 void add_plan_command(CLI::App& app, Host& host);
 void add_run_command(CLI::App& app, Host& host);
+void add_status_command(CLI::App& app, Host& host);
 void add_ledger_command(CLI::App& app, Host& host);
 void add_report_command(CLI::App& app, Host& host);
 void add_bench_command(CLI::App& app, Host& host);

@@ -1,4 +1,5 @@
 // priorlab run: a manifest executed; rerunning skips finished stages and resumes the others.
+#include <iostream>
 #include <memory>
 
 #include "cli.h"
@@ -18,6 +19,9 @@ void add_run_command(CLI::App& app, Host& host) {
   cmd->add_option("--backend", o->run.backend, "local or slurm")->check(CLI::IsMember({"local", "slurm"}));
   cmd->add_option("--cores", o->run.cores, "Cores shared by the jobs (default: this machine's)");
   cmd->add_flag("--quiet,-q", o->run.quiet, "No progress output");
+  cmd->add_option("--sbatch", o->run.sbatch_args,
+                  "Slurm: an extra sbatch option for every job, e.g. --sbatch=--constraint=avx512 (repeatable; after "
+                  "the manifest's slurm block, see docs/slurm.md)");
   cmd->callback([o, &host] {
     Manifest m;
     Plan plan;
@@ -27,6 +31,22 @@ void add_run_command(CLI::App& app, Host& host) {
     }
     o->run.executable = host.executable;
     host.exit_code = run_plan(plan, m, o->run);
+  });
+}
+
+void add_status_command(CLI::App& app, Host&) {
+  auto* cmd = app.add_subcommand("status", "Each run's stages in an output folder: done, running, queued (Slurm), failed with the reason");
+  struct Options {
+    std::string out;
+    bool json = false;
+  };
+  auto o = std::make_shared<Options>();
+  cmd->add_option("out", o->out, "Output folder of priorlab run")->required();
+  cmd->add_flag("--json", o->json, "JSON output");
+  cmd->callback([o] {
+    json status = run_status(o->out);
+    if (o->json) std::cout << status.dump(2) << "\n";
+    else std::cout << format_status(status);
   });
 }
 
