@@ -182,7 +182,8 @@ int run_train_stage(StageRun& stage) {
       state.updates_window = updates.window_json();
       write_checkpoint(stage.dir, *agent, state, key);
     }
-    if (stopping) {
+    // A stop asked for during the last episode finds the budget spent: finish, not interrupt.
+    if (stopping && state.step < steps) {
       stage.log.info("train", "stopped at step " + std::to_string(state.step) + " after a checkpoint");
       return kStageInterrupted;
     }
