@@ -9,11 +9,7 @@ set -euo pipefail
 priorlab=$1
 plugins=$2
 here=$(cd "$(dirname "$0")" && pwd)
-[ "$(id -u)" -eq 0 ] && command -v slurmctld >/dev/null && command -v munged >/dev/null || { echo "needs root, slurm-wlm, munge"; exit 77; }
-work=$(mktemp -d /tmp/priorlab-slurm.XXXXXX)
-trap '"$here/slurm_cluster.sh" stop "$work/cluster" >/dev/null 2>&1 || true; rm -rf "$work"' EXIT
-"$here/slurm_cluster.sh" start "$work/cluster"
-source "$work/cluster/env"
+source "$here/cluster_fixture.sh"
 cat > "$work/m.json" <<JSON
 {"name": "slurm", "plugin_paths": ["$plugins/good"], "env": "pendulum",
  "train": {"agent": {"name": "test_agent"}, "steps": 600}, "eval": {"episodes": 2},

@@ -7,11 +7,7 @@ set -euo pipefail
 priorlab=$1
 plugins=$2
 here=$(cd "$(dirname "$0")" && pwd)
-[ "$(id -u)" -eq 0 ] && command -v slurmctld >/dev/null && command -v munged >/dev/null || { echo "needs root, slurm-wlm, munge"; exit 77; }
-work=$(mktemp -d /tmp/priorlab-requeue.XXXXXX)
-trap '"$here/slurm_cluster.sh" stop "$work/cluster" >/dev/null 2>&1 || true; rm -rf "$work"' EXIT
-"$here/slurm_cluster.sh" start "$work/cluster"
-source "$work/cluster/env"
+source "$here/cluster_fixture.sh"
 # 1,200 steps at 50 ms each: a minute of work, more than one job's 60 s less the 30 s grace.
 cat > "$work/m.json" <<JSON
 {"name": "requeue", "plugin_paths": ["$plugins/good"], "env": "pendulum",
