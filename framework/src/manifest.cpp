@@ -219,9 +219,20 @@ Manifest load_manifest(const std::string& file, const std::vector<std::string>& 
     }
     // Report labels: defaults derived from the components unless the manifest names them.
     if (!config.contains("method")) {
-      std::string method = block_name(config["train"]["agent"]);
-      const json* reg = find_dotted(config, "train.agent.regulariser");
-      if (reg && !block_name(*reg).empty()) method = block_name(*reg);
+      // The agent's name, or the name of the component it is assembled with (a nested block
+      // its schema declares, as actor_critic's regulariser): the host reads no agent's keys.
+      const json& agent = config["train"]["agent"];
+      std::string method = block_name(agent);
+      if (const LoadedComponent* c = registry.find(ComponentKind::agent, method)) {
+        const json& props = c->schema.document().value("properties", json::object());
+        for (auto it = props.begin(); it != props.end(); ++it) {
+          if (!it.value().is_object() || !it.value().contains("x-priorlab-component")) continue;
+          if (agent.is_object() && agent.contains(it.key()) && !block_name(agent[it.key()]).empty()) {
+            method = block_name(agent[it.key()]);
+            break;
+          }
+        }
+      }
       config["method"] = method;
     }
     if (!config.contains("task")) {
