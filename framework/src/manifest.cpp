@@ -223,14 +223,10 @@ Manifest load_manifest(const std::string& file, const std::vector<std::string>& 
       // its schema declares, as actor_critic's regulariser): the host reads no agent's keys.
       const json& agent = config["train"]["agent"];
       std::string method = block_name(agent);
-      if (const LoadedComponent* c = registry.find(ComponentKind::agent, method)) {
-        const json& props = c->schema.document().value("properties", json::object());
-        for (auto it = props.begin(); it != props.end(); ++it) {
-          if (!it.value().is_object() || !it.value().contains("x-priorlab-component")) continue;
-          if (agent.is_object() && agent.contains(it.key()) && !block_name(agent[it.key()]).empty()) {
-            method = block_name(agent[it.key()]);
-            break;
-          }
+      for (const auto& nested : registry.nested_components(ComponentKind::agent, method)) {
+        if (agent.is_object() && agent.contains(nested.first) && !block_name(agent[nested.first]).empty()) {
+          method = block_name(agent[nested.first]);
+          break;
         }
       }
       config["method"] = method;

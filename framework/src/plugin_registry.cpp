@@ -195,19 +195,29 @@ ResolvedBlock PluginRegistry::resolve(ComponentKind kind, const json& block,
   if (!problems.empty()) return out;
   config = component->schema.with_defaults(config);
   // Nested component blocks (an agent's regulariser) are resolved by their own schemas.
+  for (const auto& [key, nested_kind] : nested_components(kind, out.name)) {
+    if (!config.contains(key) || config[key].is_null()) continue;
+    std::vector<SchemaError> nested_errors;
+    ResolvedBlock nested = resolve(nested_kind, config[key], &nested_errors);
+    for (auto& e : prefixed(nested_errors, "/" + key)) errors->push_back(e);
+    if (nested_errors.empty()) config[key] = nested.as_block();
+  }
+  out.config = config;
+  return out;
+}
+
+std::vector<std::pair<std::string, ComponentKind>> PluginRegistry::nested_components(ComponentKind kind,
+                                                                                     const std::string& name) const {
+  std::vector<std::pair<std::string, ComponentKind>> out;
+  const LoadedComponent* component = find(kind, name);
+  if (!component) return out;
   const json& props = component->schema.document().value("properties", json::object());
   for (auto it = props.begin(); it != props.end(); ++it) {
     if (!it.value().is_object() || !it.value().contains("x-priorlab-component")) continue;
-    if (!config.contains(it.key()) || config[it.key()].is_null()) continue;
     ComponentKind nested_kind;
-    if (!parse_component_kind(it.value()["x-priorlab-component"].get<std::string>(), &nested_kind))
-      continue;
-    std::vector<SchemaError> nested_errors;
-    ResolvedBlock nested = resolve(nested_kind, config[it.key()], &nested_errors);
-    for (auto& e : prefixed(nested_errors, "/" + it.key())) errors->push_back(e);
-    if (nested_errors.empty()) config[it.key()] = nested.as_block();
+    if (parse_component_kind(it.value()["x-priorlab-component"].get<std::string>(), &nested_kind))
+      out.emplace_back(it.key(), nested_kind);
   }
-  out.config = config;
   return out;
 }
 
@@ -229,13 +239,9 @@ ComponentNeeds PluginRegistry::needs(ComponentKind kind, const json& block) cons
   } else {
     out.seeded = Schema::from_json(seeded, component->name + " x-priorlab-seeded").validate(config).empty();
   }
-  const json& props = doc.value("properties", json::object());
-  for (auto it = props.begin(); it != props.end(); ++it) {
-    if (!it.value().is_object() || !it.value().contains("x-priorlab-component")) continue;
-    if (!config.contains(it.key()) || config[it.key()].is_null()) continue;
-    ComponentKind nested_kind;
-    if (!parse_component_kind(it.value()["x-priorlab-component"].get<std::string>(), &nested_kind)) continue;
-    ComponentNeeds nested = needs(nested_kind, config[it.key()]);
+  for (const auto& [key, nested_kind] : nested_components(kind, name)) {
+    if (!config.contains(key) || config[key].is_null()) continue;
+    ComponentNeeds nested = needs(nested_kind, config[key]);
     out.prior = out.prior || nested.prior;
     out.demos = out.demos || nested.demos;
     out.seeded = out.seeded || nested.seeded;

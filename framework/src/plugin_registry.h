@@ -77,6 +77,11 @@ class PluginRegistry : public ComponentFactory {
   ResolvedBlock resolve(ComponentKind kind, const json& block,
                         std::vector<SchemaError>* errors) const;
 
+  // The component's nested component blocks, as its schema declares them ("x-priorlab-component":
+  // "<kind>" on a property): property name -> kind, in the schema's order. Empty when unknown.
+  std::vector<std::pair<std::string, ComponentKind>> nested_components(ComponentKind kind,
+                                                                       const std::string& name) const;
+
   // The needs of a resolved block (see ComponentNeeds); an unknown component needs nothing.
   ComponentNeeds needs(ComponentKind kind, const json& resolved_block) const;
 

@@ -63,6 +63,9 @@ std::map<std::string, std::pair<std::string, std::string>> queue_states(const st
   return out;
 }
 
+// A stage's entry in jobs.json: its folder and kind (a run folder holds both train and eval).
+std::string job_key(const std::string& dir, const std::string& kind) { return dir + "#" + kind; }
+
 json read_jobs(const fs::path& root) {
   std::error_code ec;
   fs::path file = root / "jobs.json";
@@ -95,8 +98,8 @@ int submit_slurm(Plan& plan, const Manifest& manifest, const RunOptions& options
   for (std::size_t i = 0; i < plan.stages.size(); ++i) {
     const Stage& s = plan.stages[i];
     if (s.state == StageState::cached) continue;
-    if (jobs.contains(s.dir + "#" + to_string(s.kind))) {
-      const json& j = jobs[s.dir + "#" + to_string(s.kind)];
+    if (jobs.contains(job_key(s.dir, to_string(s.kind)))) {
+      const json& j = jobs[job_key(s.dir, to_string(s.kind))];
       if (j.value("key", "") == s.key && queued.count(j["job"].get<std::string>())) {
         job_of[static_cast<int>(i)] = j["job"].get<std::string>();
         ++reused;
@@ -155,7 +158,7 @@ int submit_slurm(Plan& plan, const Manifest& manifest, const RunOptions& options
     }
     std::string job = out.substr(0, out.find_first_of(";\n"));
     job_of[static_cast<int>(i)] = job;
-    jobs[s.dir + "#" + kind] = {{"job", job}, {"kind", kind}, {"key", s.key}, {"script", script_file.string()},
+    jobs[job_key(s.dir, kind)] = {{"job", job}, {"kind", kind}, {"key", s.key}, {"script", script_file.string()},
                                 {"submitted", now_iso8601()}};
     ++submitted;
     if (!options.quiet)
@@ -195,9 +198,9 @@ json run_status(const std::string& out_dir) {
           else if (status == "interrupted") state = "interrupted";
           else if (status == "running") state = "running";
         }
-        const std::string job_key = dir + "#" + kind;
-        if (jobs.contains(job_key) && jobs[job_key].value("key", "") == s["key"]) {
-          const std::string job = jobs[job_key]["job"];
+        const std::string entry_key = job_key(dir, kind);
+        if (jobs.contains(entry_key) && jobs[entry_key].value("key", "") == s["key"]) {
+          const std::string job = jobs[entry_key]["job"];
           entry["job"] = job;
           auto q = queued.find(job);
           if (q != queued.end() && state != "done" && state != "failed") {
