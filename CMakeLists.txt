@@ -14,6 +14,10 @@ option(PRIORLAB_WERROR "Treat warnings as errors" OFF)
 option(PRIORLAB_WITH_TORCH "Build the LibTorch plugins (priors, agents)" ON)
 option(PRIORLAB_WITH_SUMO "Build the SUMO driving environments" ON)
 option(PRIORLAB_WITH_PYTHON "Build the Python package (pybind11)" ON)
+# AddressSanitizer + UndefinedBehaviorSanitizer over everything of ours (tools/test --sanitize;
+# docs/testing.md). Third-party libraries stay uninstrumented; tools/sanitizer.supp says which
+# of their reports are suppressed and why.
+option(PRIORLAB_SANITIZE "Build with -fsanitize=address,undefined" OFF)
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
@@ -23,6 +27,18 @@ endif()
 add_compile_options(-Wall -Wextra)
 if(PRIORLAB_WERROR)
   add_compile_options(-Werror)
+endif()
+if(PRIORLAB_SANITIZE)
+  # -fno-sanitize-recover: a UBSan finding fails the test that provoked it instead of scrolling by.
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
+  # Debian's python3 is not instrumented: its tests preload the runtime before our module.
+  execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libasan.so
+                  OUTPUT_VARIABLE PRIORLAB_ASAN_RUNTIME OUTPUT_STRIP_TRAILING_WHITESPACE)
+  execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libubsan.so
+                  OUTPUT_VARIABLE PRIORLAB_UBSAN_RUNTIME OUTPUT_STRIP_TRAILING_WHITESPACE)
+  set(PRIORLAB_SANITIZER_PRELOAD "LD_PRELOAD=${PRIORLAB_ASAN_RUNTIME}:${PRIORLAB_UBSAN_RUNTIME}")
 endif()
 
 include(GNUInstallDirs)

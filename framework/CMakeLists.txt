@@ -55,6 +55,8 @@ add_library(priorlab_core STATIC
   src/records.cpp
   src/ledger.cpp
   src/sha256.cpp
+  src/checksums.cpp
+  src/folder_lock.cpp
   src/report.cpp
   src/plots.cpp
   src/report_site.cpp

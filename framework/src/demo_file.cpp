@@ -101,11 +101,13 @@ float raw_action(float normalised, float low, float high) {
 struct DemoWriter::Impl {
   std::unique_ptr<H5::H5File> file;
   std::unique_ptr<H5::Group> data;
+  std::string path;
 };
 
 DemoWriter::DemoWriter(const std::string& path, const EnvSpec& spec, const std::string& demonstrator,
                        const std::string& style)
     : impl_(std::make_unique<Impl>()), spec_(spec) {
+  impl_->path = path;
   H5::Exception::dontPrint();
   bool reopened = false;
   if (fs::exists(path)) {
@@ -148,6 +150,17 @@ DemoWriter::DemoWriter(const std::string& path, const EnvSpec& spec, const std::
 DemoWriter::~DemoWriter() = default;
 
 void DemoWriter::add(const DemoEpisode& e) {
+  // HDF5's exceptions are not std::exceptions: a write the disk refuses becomes one line here.
+  // The episodes flushed before it stay readable (the file is flushed after each one).
+  try {
+    write_episode(e);
+  } catch (const H5::Exception& ex) {
+    throw UserError(impl_->path + ": cannot write demonstration " + std::to_string(episodes_) + ": " +
+                    ex.getDetailMsg() + " (is the disk full?)");
+  }
+}
+
+void DemoWriter::write_episode(const DemoEpisode& e) {
   H5::Group g = create_group(*impl_->data, "demo_" + std::to_string(episodes_));
   std::vector<hsize_t> obs_dims{static_cast<hsize_t>(e.length)};
   for (auto d : spec_.obs_shape) obs_dims.push_back(static_cast<hsize_t>(d));
@@ -178,8 +191,12 @@ void DemoWriter::add(const DemoEpisode& e) {
 
 void DemoWriter::set_attempts(long attempts) {
   attempts_ = attempts;
-  write_scalar_attr<long>(*impl_->data, "attempts", H5::PredType::NATIVE_LONG, attempts);
-  impl_->file->flush(H5F_SCOPE_GLOBAL);
+  try {
+    write_scalar_attr<long>(*impl_->data, "attempts", H5::PredType::NATIVE_LONG, attempts);
+    impl_->file->flush(H5F_SCOPE_GLOBAL);
+  } catch (const H5::Exception& ex) {
+    throw UserError(impl_->path + ": cannot write the attempt count: " + ex.getDetailMsg());
+  }
 }
 
 struct DemoReader::Impl {

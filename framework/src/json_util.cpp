@@ -49,7 +49,13 @@ void write_text_file(const std::string& path, const std::string& text) {
     if (!out) throw UserError(path + ": cannot write: " + std::strerror(errno));
     out << text;
     out.flush();
-    if (!out) throw UserError(path + ": write failed");
+    if (!out) {
+      // A full disk or a file-size limit: say so, and leave the old file as it was.
+      const int error = errno;
+      out.close();
+      std::remove(tmp.c_str());
+      throw UserError(path + ": write failed: " + std::strerror(error));
+    }
   }
   if (std::rename(tmp.c_str(), path.c_str()) != 0)
     throw UserError(path + ": cannot rename into place: " + std::strerror(errno));

@@ -8,6 +8,7 @@
 #include <set>
 
 #include "records.h"
+#include "folder_lock.h"
 #include "sha256.h"
 
 namespace priorlab {
@@ -150,6 +151,8 @@ LedgerAddResult ledger_add(const std::string& out_dir, const std::string& ledger
   if (plans.empty()) throw UserError(out_dir + ": no plans/ or plan.json (not an output folder of priorlab run)");
   fs::path ledger = ledger_dir;
   fs::create_directories(ledger / "plans");
+  // Two `ledger add`s into one ledger at once would interleave their records.
+  auto lock = FolderLock::acquire(ledger.string(), ".priorlab.lock", "priorlab ledger add");
   std::set<std::string> seen_runs, seen_stages;
   for (const auto& plan_path : plans) {
     const fs::path plan_file = plan_path;

@@ -3,8 +3,10 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <ctime>
 #include <filesystem>
 #include <thread>
@@ -157,6 +159,15 @@ CsvLines read_csv_lines(const std::string& path) {
 std::size_t fields_of(const std::string& row) {
   return static_cast<std::size_t>(std::count(row.begin(), row.end(), ',')) + 1;
 }
+// Appends and flushes a row; a write the kernel refused (a full disk, a file-size limit, an
+// unwritable folder) stops the stage naming the file. A half-written row is dropped on resume.
+void append_row(std::FILE* file, const std::string& path, const std::string& text) {
+  if (std::fputs(text.c_str(), file) == EOF || std::fflush(file) == EOF) {
+    const int error = errno;
+    std::clearerr(file);
+    throw UserError(path + ": write failed: " + std::strerror(error));
+  }
+}
 // Rewrites path as content (the rows a resumed run keeps) and opens it for appending.
 std::FILE* rewrite_for_append(const std::string& path, const std::string& content) {
   write_text_file(path, content);
@@ -166,7 +177,7 @@ std::FILE* rewrite_for_append(const std::string& path, const std::string& conten
 }
 }  // namespace
 
-MetricsWriter::MetricsWriter(const std::string& path, long keep_episodes) {
+MetricsWriter::MetricsWriter(const std::string& path, long keep_episodes) : path_(path) {
   std::string content = header();
   long kept = 0;
   for (const auto& row : read_csv_lines(path).rows) {
@@ -188,8 +199,7 @@ void MetricsWriter::append(long step, long episode, double episode_return, bool 
                     format_number(episode_return) + "," + (success ? "1" : "0") + "," +
                     std::to_string(length) + "," + format_number(rolling_success_rate) + "," +
                     outcome + "\n";
-  std::fputs(row.c_str(), file_);
-  std::fflush(file_);  // the kernel has it: a SIGKILL of this process loses nothing
+  append_row(file_, path_, row);  // flushed: the kernel has it, a SIGKILL of this process loses nothing
 }
 
 namespace {
@@ -241,7 +251,7 @@ void UpdatesWriter::write_row(long step) {
     for (const auto& [name, sum] : sums_) columns_.push_back(name);
     std::string header = kFixedColumns;
     for (const auto& name : columns_) header += "," + name;
-    std::fputs((header + "\n").c_str(), file_);
+    append_row(file_, path_, header + "\n");
   }
   const double now = seconds_now(), dt = now - last_time_;
   std::string row = std::to_string(step) + "," + std::to_string(updates_) + "," + format_number(dt) + "," +
@@ -251,8 +261,7 @@ void UpdatesWriter::write_row(long step) {
     row += ",";
     if (n != counts_.end() && n->second > 0) row += format_number(sums_[name] / static_cast<double>(n->second));
   }
-  std::fputs((row + "\n").c_str(), file_);
-  std::fflush(file_);
+  append_row(file_, path_, row + "\n");
   sums_.clear();
   counts_.clear();
   count_ = 0;

@@ -38,6 +38,7 @@ class MetricsWriter {
               double rolling_success_rate, const std::string& outcome);
 
  private:
+  std::string path_;
   std::FILE* file_ = nullptr;
 };
 

@@ -5,6 +5,7 @@
 
 #include "priorlab/agent.h"
 #include "priorlab/demonstrator.h"
+#include "checksums.h"
 #include "frames.h"
 #include "priorlab/episode.h"
 #include "stage.h"
@@ -50,6 +51,7 @@ int render_episode(PluginRegistry& registry, const RenderOptions& o) {
     fs::path spec_file = run / "stage-train.json";
     if (!fs::exists(spec_file)) throw UserError(run.string() + ": not a run folder (no stage-train.json)");
     agent = assemble_run_agent(registry, read_json_file(spec_file.string()), spec, ctx);
+    verify_checksums((run / "checkpoint").string(), "checkpoint");
     agent->load((run / "checkpoint" / "agent").string());
     policy = std::make_unique<AgentPolicy>(*agent, ActMode::deterministic);
   } else if (name.rfind("constant:", 0) == 0) {

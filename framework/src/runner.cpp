@@ -11,6 +11,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "folder_lock.h"
 #include "ledger.h"
 #include "progress.h"
 #include "records.h"
@@ -45,7 +46,22 @@ namespace {
 struct Running {
   pid_t pid;
   int stage;
+  int reason_fd;  // read end of the stage's reason pipe (-1: none)
 };
+
+// What a failed stage said on its reason pipe (kStageReasonFd): the one line it could not write
+// to its provenance or log, e.g. on a full disk. Empty when it said nothing.
+std::string read_reason(int fd) {
+  if (fd < 0) return "";
+  std::string text;
+  char buf[1024];
+  ssize_t n;
+  while ((n = ::read(fd, buf, sizeof buf)) > 0) text.append(buf, static_cast<std::size_t>(n));
+  ::close(fd);
+  while (!text.empty() && text.back() == '\n') text.pop_back();
+  auto last = text.rfind('\n');
+  return last == std::string::npos ? text : text.substr(last + 1);
+}
 
 std::string stage_label(const Plan& plan, int index) {
   const Stage& s = plan.stages[index];
@@ -60,9 +76,20 @@ std::string stage_label(const Plan& plan, int index) {
 }
 
 pid_t launch(const std::string& executable, const std::string& spec_file, const std::string& log_file,
-             int threads) {
+             int threads, int* reason_fd) {
+  int fds[2] = {-1, -1};
+  if (::pipe2(fds, O_CLOEXEC) != 0) fds[0] = fds[1] = -1;
   pid_t pid = ::fork();
-  if (pid != 0) return pid;
+  if (pid != 0) {
+    if (fds[1] >= 0) ::close(fds[1]);
+    *reason_fd = pid > 0 ? fds[0] : (fds[0] >= 0 ? (::close(fds[0]), -1) : -1);
+    return pid;
+  }
+  // The reason pipe: where the stage says why it failed when it cannot write it down.
+  if (fds[1] >= 0) {
+    ::dup2(fds[1], kStageReasonFd);
+    ::setenv("PRIORLAB_REASON_FD", std::to_string(kStageReasonFd).c_str(), 1);
+  }
   // The child: its own process group, so a terminal's Ctrl-C reaches only the runner, which
   // forwards it once per press; and a signal when the runner dies, so it checkpoints then.
   ::setpgid(0, 0);
@@ -85,15 +112,29 @@ pid_t launch(const std::string& executable, const std::string& spec_file, const 
   ::_exit(127);
 }
 
+// Records a failure in the stage's provenance; a disk that refuses that too only loses the record
+// (the runner still prints the reason).
+void record_failure(const Stage& s, const std::string& why) {
+  try {
+    update_stage_status(s.dir, to_string(s.kind), {{"status", "failed"}, {"ended", now_iso8601()}, {"error", why}});
+  } catch (const std::exception&) {
+  }
+}
+
 }  // namespace
 
 int run_plan(Plan& plan, const Manifest& manifest, const RunOptions& options) {
+  // One runner per output folder (a second one would start the same stages again).
+  auto lock = FolderLock::acquire(plan.out_dir, ".priorlab-run.lock",
+                                  "priorlab run " + fs::path(manifest.file).filename().string());
   if (options.backend == "slurm") return submit_slurm(plan, manifest, options);
   write_plan(plan);
   const int threads = threads_per_job(manifest.runs.empty() ? 0 : manifest.runs[0].config.value("threads", 0),
                                       options.jobs, options.cores);
   enum class St { pending, running, done, failed, skipped };
   std::vector<St> state(plan.stages.size(), St::pending);
+  // A stage another process is computing (kStageBusy) is tried again after this time.
+  std::vector<double> retry_at(plan.stages.size(), 0.0);
   for (std::size_t i = 0; i < plan.stages.size(); ++i)
     if (plan.stages[i].state == StageState::cached || plan.stages[i].state == StageState::recorded)
       state[i] = St::done;
@@ -134,18 +175,24 @@ int run_plan(Plan& plan, const Manifest& manifest, const RunOptions& options) {
         display.message("skipped " + stage_label(plan, static_cast<int>(i)) + ": an input stage failed");
         continue;
       }
-      if (!ready) continue;
+      if (!ready || monotonic_seconds() < retry_at[i]) continue;
       const Stage& s = plan.stages[i];
+      if (retry_at[i] > 0 && stage_finished(s)) {  // the other process finished it
+        state[i] = St::done;
+        display.message("finished " + stage_label(plan, static_cast<int>(i)) + " (computed by another runner)");
+        continue;
+      }
       fs::create_directories(s.dir);
       std::string spec_file = (fs::path(s.dir) / (std::string("stage-") + to_string(s.kind) + ".json")).string();
       write_json_file(spec_file, stage_spec(plan, manifest, static_cast<int>(i), threads));
-      pid_t pid = launch(options.executable, spec_file, (fs::path(s.dir) / "log.txt").string(), threads);
+      int reason_fd = -1;
+      pid_t pid = launch(options.executable, spec_file, (fs::path(s.dir) / "log.txt").string(), threads, &reason_fd);
       if (pid < 0) {
         state[i] = St::failed;
         any_failed = true;
         continue;
       }
-      running.push_back({pid, static_cast<int>(i)});
+      running.push_back({pid, static_cast<int>(i), reason_fd});
       state[i] = St::running;
       display.message("started " + stage_label(plan, static_cast<int>(i)) +
                       (s.state == StageState::partial ? " (resuming from its checkpoint)" : "") + " -> " + s.dir);
@@ -162,6 +209,7 @@ int run_plan(Plan& plan, const Manifest& manifest, const RunOptions& options) {
       auto it = std::find_if(running.begin(), running.end(), [&](const Running& r) { return r.pid == pid; });
       if (it == running.end()) continue;
       int i = it->stage;
+      const std::string reason = read_reason(it->reason_fd);
       running.erase(it);
       const Stage& s = plan.stages[i];
       std::string label = stage_label(plan, i);
@@ -177,11 +225,15 @@ int run_plan(Plan& plan, const Manifest& manifest, const RunOptions& options) {
         // Regenerated demonstrations or a prior that differ from what the ledger's runs read.
         state[i] = St::failed;
         any_failed = true;
-        update_stage_status(s.dir, to_string(s.kind), {{"status", "failed"}, {"error", drift}});
+        record_failure(s, drift);
         display.message("FAILED " + label + ": " + drift);
       } else if (WIFEXITED(status) && WEXITSTATUS(status) == kStageOk && stage_finished(s)) {
         state[i] = St::done;
         display.message("finished " + label);
+      } else if (WIFEXITED(status) && WEXITSTATUS(status) == kStageBusy) {
+        if (retry_at[i] == 0) display.message("waiting for " + label + ": another runner is computing it");
+        state[i] = St::pending;
+        retry_at[i] = monotonic_seconds() + 2.0;
       } else if (WIFEXITED(status) && WEXITSTATUS(status) == kStageInterrupted) {
         state[i] = St::pending;
         interrupted = true;
@@ -189,14 +241,21 @@ int run_plan(Plan& plan, const Manifest& manifest, const RunOptions& options) {
       } else {
         state[i] = St::failed;
         any_failed = true;
-        std::string why = WIFSIGNALED(status) ? "killed by signal " + std::to_string(WTERMSIG(status))
-                                              : "exit code " + std::to_string(WEXITSTATUS(status));
-        // A stage that died without a word gets its end recorded by the runner.
-        json st = read_stage_status(s.dir, to_string(s.kind));
-        if (st.value("status", std::string()) != "failed")
-          update_stage_status(s.dir, to_string(s.kind),
-                              {{"status", "failed"}, {"ended", now_iso8601()}, {"error", why}});
-        std::string error = read_stage_status(s.dir, to_string(s.kind)).value("error", why);
+        std::string why = WIFSIGNALED(status) ? "killed by signal " + std::to_string(WTERMSIG(status)) +
+                                                    (reason.empty() ? std::string() : ": " + reason)
+                                              : !reason.empty() ? reason
+                                                                : "exit code " + std::to_string(WEXITSTATUS(status));
+        // A stage that died without a word (or could not write it: a full disk) gets its end
+        // recorded by the runner, if the disk lets it.
+        std::string error = why;
+        try {
+          json st = read_stage_status(s.dir, to_string(s.kind));
+          if (st.value("status", std::string()) == "failed" && st["error"].is_string())
+            error = st["error"].get<std::string>();
+          else
+            record_failure(s, why);
+        } catch (const std::exception&) {
+        }
         display.message("FAILED " + label + ": " + error + " (log: " + s.dir + "/log.txt)");
       }
       continue;
@@ -209,7 +268,13 @@ int run_plan(Plan& plan, const Manifest& manifest, const RunOptions& options) {
   }
   display.finish();
   refresh_states(plan);
-  write_plan(plan);
+  try {
+    write_plan(plan);
+  } catch (const UserError& e) {
+    // Every stage has ended already; only the plan's summary is missing (a full disk).
+    std::fprintf(stderr, "priorlab: %s\n", e.what());
+    any_failed = true;
+  }
   if (interrupted || stop_level() > 0) return kStageInterrupted;
   return any_failed ? 1 : 0;
 }

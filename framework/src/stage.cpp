@@ -1,14 +1,23 @@
 #include "stage.h"
 
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <ctime>
 #include <filesystem>
 #include <iostream>
 
+#include <cstring>
+
+#include <dlfcn.h>
+#include <execinfo.h>
 #include <unistd.h>
 
+#include "priorlab/episode.h"
+#include "checksums.h"
+#include "folder_lock.h"
 #include "records.h"
 
 namespace priorlab {
@@ -20,6 +29,59 @@ extern "C" void on_stop_signal(int) {
   int level = g_stop.load();
   g_stop.store(level < 2 ? level + 1 : 2);
 }
+// A crash (SIGSEGV, SIGBUS, SIGFPE, SIGILL, SIGABRT) inside a plugin is reported naming the
+// plugin library the faulting code belongs to: the handler walks the stack, finds the first
+// frame in one of the loaded plugin libraries, writes one line to the log and the reason pipe,
+// then dies of the same signal. Only fixed buffers are touched here: no allocation.
+struct CrashLibrary {
+  char file[512];
+  char name[128];
+};
+CrashLibrary g_crash_libraries[64];
+std::atomic<int> g_crash_library_count{0};
+
+void crash_write(const char* text) {
+  std::size_t n = std::strlen(text);
+  ssize_t w = ::write(2, text, n);
+  if (const char* fd = std::getenv("PRIORLAB_REASON_FD")) w = ::write(std::atoi(fd), text, n);
+  (void)w;
+}
+
+extern "C" void on_crash_signal(int signal) {
+  void* frames[64];
+  int depth = ::backtrace(frames, 64);
+  const char* library = nullptr;
+  for (int f = 0; f < depth && library == nullptr; ++f) {
+    Dl_info info;
+    if (::dladdr(frames[f], &info) == 0 || info.dli_fname == nullptr) continue;
+    for (int i = 0; i < g_crash_library_count.load(); ++i)
+      if (std::strcmp(info.dli_fname, g_crash_libraries[i].file) == 0) library = g_crash_libraries[i].name;
+  }
+  char line[1024];
+  std::snprintf(line, sizeof line, "crashed with signal %d (%s) in %s\n", signal, strsignal(signal),
+                library ? library : "priorlab or a library it uses (no plugin on the stack)");
+  crash_write(line);
+  std::signal(signal, SIG_DFL);
+  std::raise(signal);
+}
+
+void install_crash_handlers(const PluginRegistry& registry) {
+  int n = 0;
+  for (const auto* c : registry.components()) {
+    bool seen = false;
+    for (int i = 0; i < n; ++i) seen = seen || c->file == g_crash_libraries[i].file;
+    if (seen || n >= 64) continue;
+    std::snprintf(g_crash_libraries[n].file, sizeof g_crash_libraries[n].file, "%s", c->file.c_str());
+    std::snprintf(g_crash_libraries[n].name, sizeof g_crash_libraries[n].name, "plugin library '%s' (%s)",
+                  c->library.c_str(), fs::path(c->file).filename().c_str());
+    ++n;
+  }
+  g_crash_library_count.store(n);
+  void* warm[1];
+  ::backtrace(warm, 1);  // loads libgcc's unwinder now, not inside the handler
+  for (int signal : {SIGSEGV, SIGBUS, SIGFPE, SIGILL, SIGABRT}) std::signal(signal, on_crash_signal);
+}
+
 }  // namespace
 
 int stop_level() { return g_stop.load(); }
@@ -31,6 +93,9 @@ void install_stop_handlers() {
   action.sa_flags = 0;
   sigaction(SIGINT, &action, nullptr);
   sigaction(SIGTERM, &action, nullptr);
+  // Past a file-size limit (RLIMIT_FSIZE) a write fails with EFBIG, which the writers report
+  // naming the file, instead of the signal killing the process without a word.
+  std::signal(SIGXFSZ, SIG_IGN);
 }
 
 double monotonic_seconds() {
@@ -73,6 +138,40 @@ json prior_plugin_block(const json& prior_block) {
   return block;
 }
 
+namespace {
+
+// The run's prior as agents see it: every answer is checked, so a prior that answers NaN, an
+// infinity or a std that is not positive stops the run at the query, naming the prior, instead
+// of turning into a NaN loss many updates later (or into nothing, if a loss clips it away).
+class CheckedPrior : public Prior {
+ public:
+  CheckedPrior(std::shared_ptr<Prior> inner, std::string name, int action_dim)
+      : inner_(std::move(inner)), name_(std::move(name)), dim_(action_dim) {}
+  PriorFitReport fit(const std::string& demonstrations, const std::string& work_dir) override {
+    return inner_->fit(demonstrations, work_dir);
+  }
+  void query(const void* obs, int n, float* mean, float* std) const override {
+    inner_->query(obs, n, mean, std);
+    const std::size_t count = static_cast<std::size_t>(n) * static_cast<std::size_t>(dim_);
+    for (std::size_t i = 0; i < count; ++i) {
+      if (!std::isfinite(mean[i]) || !std::isfinite(std[i]) || !(std[i] > 0.0f))
+        throw NonFiniteError("prior '" + name_ + "' answered mean " + describe(mean[i]) + ", std " +
+                             describe(std[i]) + " for action[" + std::to_string(i % dim_) + "] of observation " +
+                             std::to_string(i / dim_) + " of " + std::to_string(n));
+    }
+  }
+  void save(const std::string& dir) const override { inner_->save(dir); }
+  void load(const std::string& dir) override { inner_->load(dir); }
+
+ private:
+  static std::string describe(float v) { return std::isfinite(v) ? std::to_string(v) : non_finite_name(v); }
+  std::shared_ptr<Prior> inner_;
+  std::string name_;
+  int dim_;
+};
+
+}  // namespace
+
 std::shared_ptr<Prior> load_run_prior(PluginRegistry& registry, const json& stage_spec, const EnvSpec* env_spec,
                                       Context c) {
   const std::string prior_dir = stage_spec.value("inputs", json::object()).value("prior", std::string());
@@ -82,13 +181,19 @@ std::shared_ptr<Prior> load_run_prior(PluginRegistry& registry, const json& stag
   c.work_dir = prior_dir;
   c.env_spec = env_spec;
   auto prior = registry.create_as<Prior>(ComponentKind::prior, prior_plugin_block(run.at("prior")), c);
+  verify_checksums(prior_dir, "prior");
   prior->load((fs::path(prior_dir) / "prior").string());
-  return prior;
+  if (env_spec == nullptr) return prior;
+  const json& block = run.at("prior");
+  const std::string name = block.is_string() ? block.get<std::string>() : block.value("name", std::string("?"));
+  return std::make_shared<CheckedPrior>(std::move(prior), name, env_spec->action_dim);
 }
 
 std::string run_demonstrations_file(const json& stage_spec) {
   const std::string demos_dir = stage_spec.value("inputs", json::object()).value("demos", std::string());
-  return demos_dir.empty() ? "" : (fs::path(demos_dir) / "demos.h5").string();
+  if (demos_dir.empty()) return "";
+  verify_checksums(demos_dir, "demonstrations");
+  return (fs::path(demos_dir) / "demos.h5").string();
 }
 
 std::shared_ptr<Agent> assemble_run_agent(PluginRegistry& registry, const json& stage_spec, const EnvSpec& env_spec,
@@ -158,6 +263,34 @@ int run_stage_file(const std::string& spec_file) {
     return kStageFailed;
   }
   install_stop_handlers();
+  std::unique_ptr<FolderLock> lock;
+  auto fail = [&](const std::string& why) {
+    std::fprintf(stderr, "%s error [%s] %s\n", now_iso8601().c_str(), kind.c_str(), why.c_str());
+    if (const char* fd = std::getenv("PRIORLAB_REASON_FD")) {
+      const std::string line = why + "\n";
+      ssize_t written = ::write(std::atoi(fd), line.data(), line.size());
+      (void)written;  // best effort: the runner falls back to the exit code
+    }
+    try {
+      stage.status({{"status", "failed"}, {"ended", now_iso8601()}, {"error", why}});
+    } catch (...) {
+      // The status could not be written (a full disk): the runner records the failure itself.
+    }
+    return kStageFailed;
+  };
+  try {
+    // One process per stage folder: the lock dies with its holder, so no crash leaves it stuck.
+    std::string holder;
+    lock = FolderLock::try_acquire(stage.dir, ".lock-" + kind, "stage " + kind + " " + stage.spec.value("key", std::string()), &holder);
+    if (!lock) {
+      std::fprintf(stderr, "%s info [stage] %s: %s is computing this stage; not computing it twice\n",
+                   now_iso8601().c_str(), stage.dir.c_str(), holder.c_str());
+      return kStageBusy;
+    }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s error [%s] %s\n", now_iso8601().c_str(), kind.c_str(), e.what());
+    return kStageFailed;
+  }
   try {
     fs::create_directories(stage.dir);
     stage.status({{"status", "running"}, {"key", stage.spec["key"]}, {"pid", ::getpid()},
@@ -166,6 +299,10 @@ int run_stage_file(const std::string& spec_file) {
     for (const auto& p : stage.spec.value("plugin_paths", json::array())) paths.push_back(p);
     stage.registry.load_directories(paths);
     for (const auto& e : stage.registry.errors()) stage.log.write(LogLevel::warning, "plugins", e);
+    // Not under the sanitizers: their own reports say more than this handler would.
+#if !defined(__SANITIZE_ADDRESS__)
+    install_crash_handlers(stage.registry);
+#endif
     json plugins = json::object();
     for (const auto* c : stage.registry.components())
       plugins[std::string(to_string(c->kind)) + "/" + c->name] = c->library + " " + c->library_version;
@@ -181,12 +318,10 @@ int run_stage_file(const std::string& spec_file) {
     stage.status({{"status", status}, {"ended", now_iso8601()}});
     return code;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "%s error [%s] %s\n", now_iso8601().c_str(), kind.c_str(), e.what());
-    try {
-      stage.status({{"status", "failed"}, {"ended", now_iso8601()}, {"error", e.what()}});
-    } catch (...) {
-    }
-    return kStageFailed;
+    return fail(e.what());
+  } catch (...) {
+    // A plugin threw something that is not a std::exception.
+    return fail("a component threw a non-standard exception");
   }
 }
 

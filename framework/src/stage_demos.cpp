@@ -5,6 +5,7 @@
 #include "priorlab/demo_file.h"
 #include "demos.h"
 #include "priorlab/demonstrator.h"
+#include "checksums.h"
 #include "stage.h"
 
 namespace priorlab {
@@ -19,6 +20,7 @@ int run_demos_stage(StageRun& stage) {
     fs::path target = fs::path(stage.dir) / "demos.h5";
     fs::remove(target);
     fs::create_symlink(fs::absolute(file), target);
+    write_checksums(stage.dir, {"demos.h5"});  // a later change of the linked file is refused
     stage.status({{"result", {{"episodes", reader.info().episodes}, {"source", file}}}});
     return kStageOk;
   }
@@ -43,6 +45,7 @@ int run_demos_stage(StageRun& stage) {
     throw UserError("only " + result["episodes"].dump() + " of " + std::to_string(options.count) +
                     " demonstrations kept in " + result["attempts"].dump() +
                     " attempts (raise demos.max_attempts)");
+  write_checksums(stage.dir, {"demos.h5"});
   return kStageOk;
 }
 

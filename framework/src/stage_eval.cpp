@@ -9,6 +9,7 @@
 #include "priorlab/episode.h"
 #include "episodes.h"
 #include "records.h"
+#include "checksums.h"
 #include "stage.h"
 
 namespace priorlab {
@@ -35,12 +36,14 @@ int run_eval_stage(StageRun& stage) {
   std::string policy = eval.at("policy").get<std::string>();
   json policy_info;
   if (policy == "best" && fs::exists(fs::path(stage.dir) / "best" / "best.json")) {
+    verify_checksums((fs::path(stage.dir) / "best").string(), "best policy");
     policy_info = read_json_file((fs::path(stage.dir) / "best" / "best.json").string());
     agent->load_policy((fs::path(stage.dir) / "best" / "agent").string());
   } else {
     if (policy == "best")
       stage.log.write(LogLevel::warning, "eval", "no best policy (fewer than 21 training episodes): testing the final one");
     policy = "final";
+    verify_checksums((fs::path(stage.dir) / "checkpoint").string(), "checkpoint");
     agent->load(checkpoint.string());
     json state = read_json_file((fs::path(stage.dir) / "checkpoint" / "state.json").string());
     policy_info = {{"step", state.value("step", 0L)}, {"episode", state.value("episode", 0L)}};

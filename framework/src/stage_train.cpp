@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "priorlab/episode.h"
+#include "checksums.h"
 #include "records.h"
 #include "stage.h"
 
@@ -20,6 +21,9 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr std::size_t kBestWindow = 20;
+// The layout of checkpoint/ (state.json's fields, agent/ beside it, checksums.json over both).
+// Resume refuses another version rather than guess at it.
+constexpr int kCheckpointFormat = 1;
 
 struct LoopState {
   long step = 0;
@@ -64,7 +68,9 @@ void write_checkpoint(const std::string& dir, const Agent& agent, const LoopStat
   agent.save((tmp / "agent").string());
   json state_json = state.to_json();
   state_json["key"] = key;
+  state_json["checkpoint_format"] = kCheckpointFormat;
   write_json_file((tmp / "state.json").string(), state_json);
+  write_checksums(tmp.string());  // last: a checkpoint with its checksums is a complete one
   fs::remove_all(old);
   if (fs::exists(cur)) fs::rename(cur, old);
   fs::rename(tmp, cur);
@@ -79,6 +85,7 @@ void write_best_policy(const std::string& dir, const Agent& agent, const json& b
   fs::create_directories(tmp / "agent");
   agent.save_policy((tmp / "agent").string());
   write_json_file((tmp / "best.json").string(), best);
+  write_checksums(tmp.string());
   fs::remove_all(cur);
   fs::rename(tmp, cur);
 }
@@ -114,7 +121,13 @@ int run_train_stage(StageRun& stage) {
 
   LoopState state;
   if (find_checkpoint(stage.dir)) {
-    json saved = read_json_file((fs::path(stage.dir) / "checkpoint" / "state.json").string());
+    const fs::path checkpoint = fs::path(stage.dir) / "checkpoint";
+    if (!verify_checksums(checkpoint.string(), "checkpoint"))
+      stage.log.write(LogLevel::warning, "train", checkpoint.string() + " has no checksums (written before they were): resuming unchecked");
+    json saved = read_json_file((checkpoint / "state.json").string());
+    if (saved.value("checkpoint_format", kCheckpointFormat) != kCheckpointFormat)
+      throw UserError(checkpoint.string() + ": checkpoint format " + saved["checkpoint_format"].dump() +
+                      ", this priorlab resumes format " + std::to_string(kCheckpointFormat));
     if (saved.value("key", std::string()) != key)
       throw UserError(stage.dir + "/checkpoint: belongs to another configuration (key " +
                       saved.value("key", std::string("?")) + ", expected " + key + ")");
@@ -149,7 +162,23 @@ int run_train_stage(StageRun& stage) {
   AgentPolicy explore(*agent, ActMode::explore);
   EpisodeLimits limits;
   limits.stop = [] { return stop_level() >= 2; };
+  // A checkpoint that could not be written (a full disk) leaves the previous one, and says so.
+  auto checkpoint_now = [&] {
+    const long previous = state.last_checkpoint;
+    state.last_checkpoint = state.step;
+    state.updates_window = updates.window_json();
+    try {
+      write_checkpoint(stage.dir, *agent, state, key);
+    } catch (...) {
+      state.last_checkpoint = previous;
+      throw;
+    }
+  };
   bool hard_stop = false;
+  // Whatever stops the loop on a fault (a NaN, a plugin that throws or writes out of its
+  // buffers, a write that fails) is reported with where the run was and what is left of it:
+  // the last checkpoint is never touched after it was written, so a fix and a rerun resume there.
+  try {
   while (state.step < steps) {
     limits.max_steps = steps - state.step;
     EpisodeEnd end = driver.run(explore, {seeds::train_episode(seed, state.episode), split, -1}, {&feed, &bookkeeping}, limits);
@@ -177,25 +206,28 @@ int run_train_stage(StageRun& stage) {
     }
     progress.update(state.step, {{"episode", state.episode}, {"rolling_success", state.rolling_rate()}});
     bool stopping = stop_level() >= 1;
-    if (stopping || state.step - state.last_checkpoint >= checkpoint_every) {
-      state.last_checkpoint = state.step;
-      state.updates_window = updates.window_json();
-      write_checkpoint(stage.dir, *agent, state, key);
-    }
+    if (stopping || state.step - state.last_checkpoint >= checkpoint_every) checkpoint_now();
     // A stop asked for during the last episode finds the budget spent: finish, not interrupt.
     if (stopping && state.step < steps) {
       stage.log.info("train", "stopped at step " + std::to_string(state.step) + " after a checkpoint");
       return kStageInterrupted;
     }
   }
+  } catch (const std::exception& e) {
+    const fs::path checkpoint = fs::path(stage.dir) / "checkpoint";
+    std::string kept = fs::exists(checkpoint / "state.json")
+                           ? "the last good checkpoint, at step " + std::to_string(state.last_checkpoint) + " (" +
+                                 checkpoint.string() + "), is kept"
+                           : "no checkpoint had been written yet";
+    throw std::runtime_error("train stopped at step " + std::to_string(state.step + 1) + " (episode " +
+                             std::to_string(state.episode + 1) + "): " + e.what() + "; " + kept);
+  }
   if (hard_stop) {
     stage.log.info("train", "stopped at once; the last checkpoint is at step " +
                                 std::to_string(state.last_checkpoint));
     return kStageInterrupted;
   }
-  state.last_checkpoint = state.step;
-  state.updates_window = updates.window_json();
-  write_checkpoint(stage.dir, *agent, state, key);
+  checkpoint_now();
   progress.update(state.step, {{"episode", state.episode}, {"rolling_success", state.rolling_rate()}}, true);
   env->close();
   return kStageOk;

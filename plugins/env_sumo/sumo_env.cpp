@@ -595,9 +595,12 @@ StepResult SumoEnv::step(const float* action, void* obs) {
   if (done_) throw std::runtime_error("env_sumo: step after the episode ended; reset first");
   StepResult result;
 
-  // Action -> target speed and lane-change command.
-  float a0 = std::isfinite(action[0]) ? action[0] : -1.0f;
-  float a1 = std::isfinite(action[1]) ? action[1] : 0.0f;
+  // Action -> target speed and lane-change command. A NaN is a broken policy, never a command:
+  // it is refused here as the host's episode loop refuses it (a silent default would hide it).
+  for (int d = 0; d < 2; ++d)
+    if (!std::isfinite(action[d]))
+      throw std::invalid_argument("env_sumo: action[" + std::to_string(d) + "] is not finite");
+  const float a0 = action[0], a1 = action[1];
   target_speed_ = std::clamp((static_cast<double>(a0) + 1.0) * 5.0, 0.0, kMaxTarget);
   int command = a1 < -1.0f / 3 ? +1 : (a1 > 1.0f / 3 ? -1 : 0);  // +1: left (higher index)
   lane_held_ = (command != 0 && command == lane_command_) ? lane_held_ + 1 : (command != 0);

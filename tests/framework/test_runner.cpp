@@ -6,6 +6,7 @@
 #include <csignal>
 #include <cstdio>
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <thread>
 
@@ -16,6 +17,7 @@
 #include "json_util.h"
 #include "records.h"
 #include "schema.h"
+#include "checksums.h"
 
 using namespace priorlab;
 namespace fs = std::filesystem;
@@ -597,4 +599,188 @@ TEST_F(RunnerTest, LedgerRecordsAreDoneElsewhereAndRegeneratedInputsMatchTheirHa
   r = run("ledger add " + out.string() + " " + ledger.string());
   EXPECT_NE(r.code, 0);
   EXPECT_NE(r.output.find("trained on different inputs"), std::string::npos) << r.output;
+}
+
+// ---- Faults in the middle of a run (issue 15; docs/testing.md, "Faults the suite provokes") ----
+
+namespace {
+
+std::string faulty_plugins() {
+  return R"("plugin_paths": [")" + std::string(PRIORLAB_TEST_PLUGIN_DIR) + R"(/faulty", ")" +
+         std::string(PRIORLAB_TEST_PLUGIN_DIR) + R"(/good"])";
+}
+
+// Each run folder's train error by the value of `key` in its config (e.g. env.fault).
+std::map<std::string, json> train_stages_by(const fs::path& out, const std::string& pointer) {
+  std::map<std::string, json> by;
+  for (const auto& e : fs::directory_iterator(out / "runs")) {
+    json config = read_json_file((e.path() / "config.json").string());
+    json p = read_json_file((e.path() / "provenance.json").string());
+    json stage = p["stages"]["train"];
+    stage["dir"] = e.path().string();
+    by[config.value(json::json_pointer(pointer), std::string("?"))] = stage;
+  }
+  return by;
+}
+
+// The checkpoint a fault left: complete (its checksums hold) and at the step the error names.
+void expect_checkpoint_kept(const json& stage, long step) {
+  const fs::path checkpoint = fs::path(stage["dir"].get<std::string>()) / "checkpoint";
+  EXPECT_TRUE(verify_checksums(checkpoint.string(), "checkpoint", true)) << checkpoint;
+  EXPECT_EQ(read_json_file((checkpoint / "state.json").string())["step"].get<long>(), step) << checkpoint;
+  EXPECT_NE(stage["error"].get<std::string>().find("checkpoint, at step " + std::to_string(step)), std::string::npos)
+      << stage["error"];
+}
+
+}  // namespace
+
+// A plugin that throws, writes past its observation, answers NaN or crashes in the middle of a
+// run fails that run, naming the plugin, the step and the checkpoint it kept; the other runs of
+// the sweep finish.
+TEST_F(RunnerTest, AFaultyPluginFailsItsRunNamingItAndTheOthersFinish) {
+  std::string m = manifest("faults", R"({"name": "faults", )" + faulty_plugins() + R"(,
+    "env": {"name": "faulty_env"}, "train": {"agent": "random", "steps": 400, "checkpoint_every": 100},
+    "eval": {"episodes": 1},
+    "sweep": {"list": [{"env.fault": "none"}, {"env.fault": "throw", "env.at_step": 130},
+      {"env.fault": "overflow", "env.at_step": 160}, {"env.fault": "segfault", "env.at_step": 190},
+      {"env.fault": "nan_reward", "env.at_step": 120}, {"env.fault": "nan_obs", "env.at_step": 175}]}})");
+  fs::path out = dir_ / "out";
+  Result r = run("run " + m + " --out " + out.string());
+  EXPECT_EQ(r.code, 1) << r.output;
+  auto by = train_stages_by(out, "/env/fault");
+  ASSERT_EQ(by.size(), 6u);
+  EXPECT_EQ(by["none"]["status"], "complete");
+  struct Expected {
+    const char* fault;
+    const char* says;
+    long at;  // the run's step the fault struck at; 0: a crash, no message of the stage's own
+  };
+  for (const Expected& x : {Expected{"throw", "environment 'faulty_env' failed in step at step 30: the simulator lost its connection", 130},
+                            Expected{"overflow", "environment 'faulty_env' wrote past its observation of 12 bytes in step at step 10", 160},
+                            Expected{"nan_reward", "environment 'faulty_env' returned reward nan at step 20", 120},
+                            Expected{"nan_obs", "environment 'faulty_env' wrote observation[1] = inf in step at step 25", 175},
+                            Expected{"segfault", "killed by signal 11: crashed with signal 11 (Segmentation fault) in plugin library 'test_faulty'", 0}}) {
+    const json& stage = by[x.fault];
+    EXPECT_EQ(stage["status"], "failed") << x.fault;
+    const std::string error = stage["error"].get<std::string>();
+    EXPECT_NE(error.find(x.says), std::string::npos) << x.fault << ": " << error;
+    EXPECT_NE(r.output.find(x.says), std::string::npos) << x.fault << " not shown:\n" << r.output;
+    if (x.at > 0) {
+      EXPECT_NE(error.find("train stopped at step " + std::to_string(x.at)), std::string::npos) << error;
+      expect_checkpoint_kept(stage, 100);  // episodes of 50 steps: the checkpoint after step 100
+    }
+  }
+  EXPECT_TRUE(fs::exists(fs::path(by["none"]["dir"].get<std::string>()) / "eval.json"));
+}
+
+TEST_F(RunnerTest, ANonFiniteLossStopsTheRunNamingTheTermAndKeepsTheLastCheckpoint) {
+  std::string m = manifest("nan", R"({"name": "nan", )" + faulty_plugins() + R"(, "env": "pendulum",
+    "train": {"agent": {"name": "test_agent", "fail_at_step": 250, "how": "nan_loss"}, "steps": 600,
+              "checkpoint_every": 100}, "eval": {"episodes": 1}})");
+  fs::path out = dir_ / "out";
+  Result r = run("run " + m + " --out " + out.string());
+  EXPECT_EQ(r.code, 1) << r.output;
+  const json stage = read_json_file((only_run_dir(out) / "provenance.json").string())["stages"]["train"];
+  EXPECT_EQ(stage["status"], "failed") << stage;
+  json with_dir = stage;
+  with_dir["dir"] = only_run_dir(out).string();
+  EXPECT_NE(stage["error"].get<std::string>().find("train stopped at step 250 (episode 2): the agent's update gave loss = nan"),
+            std::string::npos) << stage["error"];
+  expect_checkpoint_kept(with_dir, 200);
+  // Every finished episode is on disk: pendulum's 200-step episode 1.
+  EXPECT_EQ(metrics_rows(only_run_dir(out) / "metrics.csv"), 1);
+}
+
+// The paper's own agent: an absurd learning rate turns the actor's output NaN; a prior that
+// answers NaN stops the value penalty at the query, naming the prior.
+TEST_F(RunnerTest, AnAbsurdLearningRateOrANanPriorStopsTheActorCriticNamingIt) {
+  if (!have_torch_plugins()) GTEST_SKIP() << "needs the torch plugins";
+  std::string m = manifest("nan_ac", R"({"name": "nan_ac", )" + faulty_plugins() + R"(, "env": "pendulum",
+    "demos": {"demonstrator": "pendulum_swing_up", "count": 2, "keep": "all"},
+    "prior": {"name": "nan_prior", "good_queries": 260},
+    "train": {"agent": {"name": "actor_critic", "regulariser": "value_penalty", "warmup_steps": 250},
+              "steps": 600, "checkpoint_every": 100},
+    "eval": {"episodes": 1},
+    "sweep": {"list": [{"method": "lr", "train.agent": {"name": "actor_critic", "regulariser": "entropy", "warmup_steps": 250, "lr": 1e30}},
+                       {"method": "nan_prior"}]}})");
+  fs::path out = dir_ / "out";
+  Result r = run("run " + m + " --out " + out.string());
+  EXPECT_EQ(r.code, 1) << r.output;
+  auto by = train_stages_by(out, "/method");
+  ASSERT_EQ(by.size(), 2u) << r.output;
+  EXPECT_NE(by["lr"]["error"].get<std::string>().find("the policy's action[0] is nan at step 51 of an episode of 'pendulum'"),
+            std::string::npos) << by["lr"]["error"];
+  expect_checkpoint_kept(by["lr"], 200);
+  EXPECT_NE(by["nan_prior"]["error"].get<std::string>().find("prior 'nan_prior' answered mean nan, std 1.000000 for action[0]"),
+            std::string::npos) << by["nan_prior"]["error"];
+  expect_checkpoint_kept(by["nan_prior"], 200);
+}
+
+// One runner per output folder; a crashed (kill -9) runner leaves no lock behind; two runners
+// whose output folders share their stages compute each stage once.
+TEST_F(RunnerTest, OneRunnerPerFolderAndASharedStageIsComputedOnce) {
+  std::string m = slow_manifest(3000, 1000, 400);
+  fs::path out = dir_ / "out";
+  pid_t first = spawn({"run", m, "--out", out.string()}, (dir_ / "first.log").string());
+  ASSERT_TRUE(wait_for([&] { return fs::exists(out / "runs") && !fs::is_empty(out / "runs"); }, 60));
+  Result second = run("run " + m + " --out " + out.string());
+  EXPECT_EQ(second.code, 2) << second.output;
+  EXPECT_NE(second.output.find(out.string() + ": already in use by priorlab run slow.json, pid " + std::to_string(first)),
+            std::string::npos) << second.output;
+  EXPECT_EQ(std::count(second.output.begin(), second.output.end(), '\n'), 1) << second.output;
+  ::kill(first, SIGKILL);
+  wait_exit(first);
+  Result third = run("run " + m + " --out " + out.string());  // the orphaned stage may still be checkpointing
+  EXPECT_EQ(third.code, 0) << third.output;
+
+  // Two runners, two output folders, one set of stages (runs/ and stages/ are links to a shared
+  // cache): the train stage runs in one of them; the other waits and reads its result.
+  fs::path shared = dir_ / "shared", a = dir_ / "a", b = dir_ / "b";
+  for (const auto& o : {a, b}) {
+    fs::create_directories(o);
+    fs::create_directories(shared / "runs");
+    fs::create_directories(shared / "stages");
+    fs::create_directory_symlink(shared / "runs", o / "runs");
+    fs::create_directory_symlink(shared / "stages", o / "stages");
+  }
+  pid_t runner_a = spawn({"run", m, "--out", a.string()}, (dir_ / "a.log").string());
+  ASSERT_TRUE(wait_for([&] { return !fs::is_empty(shared / "runs"); }, 60));
+  Result runner_b = run("run " + m + " --out " + b.string());
+  EXPECT_EQ(wait_exit(runner_a), 0) << slurp(dir_ / "a.log");
+  EXPECT_EQ(runner_b.code, 0) << runner_b.output;
+  EXPECT_NE(runner_b.output.find("waiting for train run: another runner is computing it"), std::string::npos) << runner_b.output;
+  EXPECT_NE(runner_b.output.find("finished train run (computed by another runner)"), std::string::npos) << runner_b.output;
+  const std::string log = slurp(only_run_dir(shared) / "log.txt");
+  std::size_t starts = 0;
+  for (std::size_t at = log.find("[stage] train "); at != std::string::npos; at = log.find("[stage] train ", at + 1)) ++starts;
+  EXPECT_EQ(starts, 1u) << log;
+  EXPECT_EQ(metrics_rows(only_run_dir(shared) / "metrics.csv"), 15);
+}
+
+// A checkpoint changed on disk is refused on resume, naming the file; a prior or demonstrations
+// changed on disk are refused by whatever reads them.
+TEST_F(RunnerTest, ACorruptCheckpointIsRefusedOnResumeNamingTheFile) {
+  std::string m = slow_manifest(3000, 400, 400);
+  fs::path out = dir_ / "out";
+  pid_t runner = spawn({"run", m, "--out", out.string()}, (dir_ / "int.log").string());
+  fs::path run_dir;
+  ASSERT_TRUE(wait_for([&] {
+    if (!fs::exists(out / "runs")) return false;
+    for (const auto& e : fs::directory_iterator(out / "runs")) run_dir = e.path();
+    return !run_dir.empty() && has_checkpoint(run_dir.string());
+  }, 60));
+  ::kill(runner, SIGINT);
+  EXPECT_EQ(wait_exit(runner), 130);
+  const fs::path state = run_dir / "checkpoint" / "agent" / "state.txt";
+  const std::string good = slurp(state);
+  std::string bad = good;
+  bad[0] = bad[0] == '9' ? '8' : '9';  // another step count: a silently different run, if loaded
+  std::ofstream(state, std::ios::binary) << bad;
+  Result r = run("run " + m + " --out " + out.string());
+  EXPECT_EQ(r.code, 1) << r.output;
+  EXPECT_NE(r.output.find(state.string() + ": content differs from its SHA-256 in checksums.json"), std::string::npos)
+      << r.output;
+  std::ofstream(state, std::ios::binary) << good;
+  r = run("run " + m + " --out " + out.string());
+  EXPECT_EQ(r.code, 0) << r.output;
 }

@@ -55,6 +55,7 @@ class DemoWriter {
   void set_attempts(long attempts);
 
  private:
+  void write_episode(const DemoEpisode& episode);
   struct Impl;
   std::unique_ptr<Impl> impl_;
   EnvSpec spec_;

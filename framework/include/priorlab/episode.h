@@ -6,13 +6,22 @@
 //
 // Per episode: reset -> on_begin -> repeat { act (false: give up, no step) -> step -> on_step }
 // until the episode is done, `max_steps` steps were taken, or `stop()` says so -> on_end.
+//
+// The driver is also where a faulty component is caught, whoever runs the loop: an action or a
+// reward that is not finite, a float observation with a NaN or infinity, an environment that
+// writes past its observation buffer (guard bytes after it), and an exception from the
+// environment, each become one exception naming the component, the step and what was wrong.
 #pragma once
 
 #include <chrono>
+#include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <functional>
 #include <memory>
 #include <random>
+#include <stdexcept>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -21,6 +30,31 @@
 #include "priorlab/environment.h"
 
 namespace priorlab {
+
+// A number that has to be finite was not (an action, a reward, an observation, an agent's loss,
+// a prior's answer). The message names which and where; the train stage adds the run's step and
+// its last good checkpoint.
+class NonFiniteError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// A component broke its contract at run time (threw, wrote out of its buffers). The message
+// names the component.
+class ComponentFault : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// "nan", "inf" or "-inf", for messages.
+inline std::string non_finite_name(double v) { return std::isnan(v) ? "nan" : v > 0 ? "inf" : "-inf"; }
+
+// The first non-finite value of n floats (its index), or -1 when all are finite.
+inline long first_non_finite(const float* values, std::size_t n) {
+  for (std::size_t i = 0; i < n; ++i)
+    if (!std::isfinite(values[i])) return static_cast<long>(i);
+  return -1;
+}
 
 // Who acts in an episode.
 class Policy {
@@ -137,7 +171,14 @@ class EpisodeObserver {
 class AgentFeed : public EpisodeObserver {
  public:
   explicit AgentFeed(Agent& agent) : agent_(agent) {}
-  void on_step(const Environment&, const StepView& step) override { metrics_ = agent_.observe(step.transition()); }
+  // An update whose loss, gradient norm or any other metric is not finite stops the loop here,
+  // before the next checkpoint could save what it did to the networks.
+  void on_step(const Environment&, const StepView& step) override {
+    metrics_ = agent_.observe(step.transition());
+    for (const auto& [name, value] : metrics_)
+      if (!std::isfinite(value))
+        throw NonFiniteError("the agent's update gave " + name + " = " + non_finite_name(value));
+  }
   const Metrics& metrics() const { return metrics_; }
 
  private:
@@ -186,24 +227,37 @@ class EpisodeDriver {
  public:
   explicit EpisodeDriver(Environment& env)
       : env_(env),
-        obs_(env.spec().obs_bytes()),
-        next_(env.spec().obs_bytes()),
-        action_(static_cast<std::size_t>(env.spec().action_dim)) {}
+        bytes_(env.spec().obs_bytes()),
+        obs_(bytes_ + kGuardBytes),
+        next_(bytes_ + kGuardBytes),
+        action_(static_cast<std::size_t>(env.spec().action_dim)) {
+    for (auto* buffer : {&obs_, &next_}) std::memset(buffer->data() + bytes_, kGuardByte, kGuardBytes);
+  }
 
   Environment& env() { return env_; }
 
   EpisodeEnd run(Policy& policy, const ResetOptions& reset, const std::vector<EpisodeObserver*>& observers = {},
                  const EpisodeLimits& limits = {}) {
     EpisodeEnd end;
-    env_.reset(reset, obs_.data());
+    guarded("reset", 0, [&] { env_.reset(reset, obs_.data()); });
+    check_observation(obs_, "reset", 0);
     policy.begin_episode(env_);
     for (auto* o : observers) o->on_begin(env_, obs_.data());
+    const std::size_t dims = action_.size();
     while (limits.max_steps < 0 || end.length < limits.max_steps) {
       if (!policy.act(obs_.data(), env_, action_.data())) {
         end.gave_up = true;
         break;
       }
-      end.result = env_.step(action_.data(), next_.data());
+      const long step = end.length + 1;
+      if (long d = first_non_finite(action_.data(), dims); d >= 0)
+        throw NonFiniteError("the policy's action[" + std::to_string(d) + "] is " + non_finite_name(action_[d]) +
+                             " at step " + std::to_string(step) + " of an episode of '" + env_.spec().name + "'");
+      guarded("step", step, [&] { end.result = env_.step(action_.data(), next_.data()); });
+      check_observation(next_, "step", step);
+      if (!std::isfinite(end.result.reward))
+        throw NonFiniteError("environment '" + env_.spec().name + "' returned reward " +
+                             non_finite_name(end.result.reward) + " at step " + std::to_string(step));
       end.episode_return += end.result.reward;
       ++end.length;
       const StepView view{obs_.data(), action_.data(), end.result, next_.data(), end.length, end.length == 1};
@@ -219,11 +273,47 @@ class EpisodeDriver {
     return end;
   }
 
-  // The observation after the last reset or step.
-  const std::vector<unsigned char>& observation() const { return obs_; }
+  // The observation after the last reset or step (spec().obs_bytes() bytes; the guard after it
+  // is not part of it).
+  const unsigned char* observation() const { return obs_.data(); }
+  std::size_t observation_bytes() const { return bytes_; }
 
  private:
+  // Bytes after each observation buffer that no environment may touch: an environment that
+  // writes more than its spec says is caught at the step it did so, not by a crash later.
+  static constexpr std::size_t kGuardBytes = 64;
+  static constexpr unsigned char kGuardByte = 0xA5;
+
+  // Runs the environment's reset or step; what it throws comes back naming it and the step.
+  template <class F>
+  void guarded(const char* what, long step, F&& call) {
+    try {
+      call();
+    } catch (const NonFiniteError&) {
+      throw;
+    } catch (const std::exception& e) {
+      throw ComponentFault("environment '" + env_.spec().name + "' failed in " + what +
+                           (step > 0 ? " at step " + std::to_string(step) : std::string()) + ": " + e.what());
+    }
+  }
+
+  void check_observation(const std::vector<unsigned char>& buffer, const char* what, long step) const {
+    for (std::size_t i = 0; i < kGuardBytes; ++i)
+      if (buffer[bytes_ + i] != kGuardByte)
+        throw ComponentFault("environment '" + env_.spec().name + "' wrote past its observation of " +
+                             std::to_string(bytes_) + " bytes in " + what +
+                             (step > 0 ? " at step " + std::to_string(step) : std::string()) +
+                             " (its spec's obs_shape and obs_dtype disagree with what it writes)");
+    if (env_.spec().obs_dtype != DType::float32) return;
+    const float* values = reinterpret_cast<const float*>(buffer.data());
+    if (long i = first_non_finite(values, env_.spec().obs_elements()); i >= 0)
+      throw NonFiniteError("environment '" + env_.spec().name + "' wrote observation[" + std::to_string(i) +
+                           "] = " + non_finite_name(values[i]) + " in " + what +
+                           (step > 0 ? " at step " + std::to_string(step) : std::string()));
+  }
+
   Environment& env_;
+  std::size_t bytes_;
   std::vector<unsigned char> obs_, next_;
   std::vector<float> action_;
 };

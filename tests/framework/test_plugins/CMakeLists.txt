@@ -1,5 +1,5 @@
 # Plugins for the host's tests: bad ones (each failure the loader must name) in bad/, a good
-# one outside the build's plugin folder in good/.
+# one outside the build's plugin folder in good/, components that break at run time in faulty/.
 function(priorlab_test_plugin name folder)
   add_library(${name} MODULE ${name}.cpp)
   target_link_libraries(${name} PRIVATE priorlab_abi)
@@ -12,4 +12,5 @@ priorlab_test_plugin(no_entry bad)
 priorlab_test_plugin(throwing_descriptor bad)
 priorlab_test_plugin(bad_components bad)
 priorlab_test_plugin(good_extra good)
-add_custom_target(priorlab_test_plugins DEPENDS bad_abi no_entry throwing_descriptor bad_components good_extra)
+priorlab_test_plugin(faulty faulty)
+add_custom_target(priorlab_test_plugins DEPENDS bad_abi no_entry throwing_descriptor bad_components good_extra faulty)

@@ -1,8 +1,9 @@
 // A plugin that lives outside the build's plugin folder (found through plugin_paths or
 // PRIORLAB_PLUGIN_PATH): a random agent that can be slowed down (so that tests can interrupt a
 // running stage) and that can fail on purpose at a given step (so that tests can check that a
-// failed run is recorded and the other runs carry on).
+// failed run is recorded and the other runs carry on, or that a NaN loss stops the run).
 #include <chrono>
+#include <cmath>
 #include <cstdlib>
 #include <fstream>
 #include <random>
@@ -28,6 +29,7 @@ class FailingAgent : public priorlab::Agent {
     if (sleep_us_ > 0) std::this_thread::sleep_for(std::chrono::microseconds(sleep_us_));
     if (++steps_ == fail_at_) {
       if (how_ == "abort") std::abort();
+      if (how_ == "nan_loss") return {{"loss", std::nan("")}};
       throw std::runtime_error("failing agent failed at step " + std::to_string(steps_) + " as asked");
     }
     return {};
@@ -57,7 +59,7 @@ const priorlab::LibraryDescriptor* describe() {
         R"({"type": "object", "additionalProperties": false, "properties": {
              "fail_at_step": {"type": "integer", "minimum": 0, "default": 0, "description": "0: never"},
              "sleep_us": {"type": "integer", "minimum": 0, "default": 0},
-             "how": {"type": "string", "enum": ["throw", "abort"], "default": "throw"}}})",
+             "how": {"type": "string", "enum": ["throw", "abort", "nan_loss"], "default": "throw"}}})",
         [](const nlohmann::json& config, const priorlab::Context& context) {
           return priorlab::make_component<priorlab::Agent, FailingAgent>(config, context);
         }}}};
