@@ -18,9 +18,10 @@ std::unique_ptr<FolderLock> FolderLock::try_acquire(const std::string& dir, cons
                                                     const std::string& what, std::string* holder) {
   std::error_code ec;
   fs::create_directories(dir, ec);
-  const std::string path = (fs::path(dir) / name).string();
+  const std::string path = name.empty() ? dir : (fs::path(dir) / name).string();
   // O_CLOEXEC: the stage processes a runner starts must not inherit (and so keep) its lock.
-  int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  int fd = name.empty() ? ::open(path.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC)
+                        : ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
   if (fd < 0) throw UserError(path + ": cannot open the lock file: " + std::strerror(errno));
   if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
     const int error = errno;
@@ -28,7 +29,9 @@ std::unique_ptr<FolderLock> FolderLock::try_acquire(const std::string& dir, cons
       ::close(fd);
       throw UserError(path + ": cannot lock: " + std::strerror(error));
     }
-    if (holder != nullptr) {
+    if (holder != nullptr && name.empty()) {
+      *holder = what + " in another process";
+    } else if (holder != nullptr) {
       char text[512] = {0};
       ssize_t n = ::pread(fd, text, sizeof text - 1, 0);
       *holder = n > 0 ? std::string(text, static_cast<std::size_t>(n)) : std::string("another process");
@@ -37,6 +40,7 @@ std::unique_ptr<FolderLock> FolderLock::try_acquire(const std::string& dir, cons
     ::close(fd);
     return nullptr;
   }
+  if (name.empty()) return std::unique_ptr<FolderLock>(new FolderLock(fd));
   // Who holds it, for the message a second process prints.
   char host[256] = {0};
   ::gethostname(host, sizeof host - 1);

@@ -8,6 +8,7 @@
 #include <set>
 
 #include "records.h"
+#include "checksums.h"
 #include "folder_lock.h"
 #include "sha256.h"
 
@@ -123,12 +124,14 @@ json ledger_stage_record(const std::string& ledger_dir, const Stage& stage) {
   if (stage.kind == StageKind::train || stage.kind == StageKind::eval) {
     fs::path prov = fs::path(ledger_dir) / "runs" / fs::path(stage.dir).filename() / "provenance.json";
     if (!fs::exists(prov, ec)) return nullptr;
+    verify_checksums(prov.parent_path().string(), "ledger record");
     json p = read_json_file(prov.string());
     if (!stage_complete(p, to_string(stage.kind), stage.key)) return nullptr;
     return p["stages"][to_string(stage.kind)];
   }
   fs::path record = fs::path(ledger_dir) / "stages" / (std::string(to_string(stage.kind)) + "-" + stage.key) / "record.json";
   if (!fs::exists(record, ec)) return nullptr;
+  verify_checksums(record.parent_path().string(), "ledger record");
   return read_json_file(record.string());
 }
 
@@ -152,7 +155,7 @@ LedgerAddResult ledger_add(const std::string& out_dir, const std::string& ledger
   fs::path ledger = ledger_dir;
   fs::create_directories(ledger / "plans");
   // Two `ledger add`s into one ledger at once would interleave their records.
-  auto lock = FolderLock::acquire(ledger.string(), ".priorlab.lock", "priorlab ledger add");
+  auto lock = FolderLock::acquire(ledger.string(), "", "priorlab ledger add");
   std::set<std::string> seen_runs, seen_stages;
   for (const auto& plan_path : plans) {
     const fs::path plan_file = plan_path;
@@ -211,20 +214,26 @@ LedgerAddResult ledger_add(const std::string& out_dir, const std::string& ledger
         if (fs::exists(spec, ec)) record["config"] = read_json_file(spec.string()).value("run", json::object());
         fs::path rec_file = ledger / "stages" / id / "record.json";
         if (fs::exists(rec_file, ec)) {
+          verify_checksums(rec_file.parent_path().string(), "ledger record");
           std::string before = read_json_file(rec_file.string()).value("content_sha256", std::string());
           if (before != record["content_sha256"])
             throw UserError(rec_file.string() + ": the ledger's " + id + " has SHA-256 " + before.substr(0, 16) +
                             "..., " + sdir + " has " + record["content_sha256"].get<std::string>().substr(0, 16) +
                             "...: its runs were trained on different inputs; record them in another ledger");
+          if (!fs::exists(rec_file.parent_path() / kChecksumsFile, ec)) write_checksums(rec_file.parent_path().string());
           continue;
         }
         fs::create_directories(rec_file.parent_path());
         write_json_file(rec_file.string(), record);
+        // A record edited or damaged later is refused by plan and report, naming the file.
+        write_checksums(rec_file.parent_path().string());
         ++result.stages;
       }
       fs::path to = ledger / "runs" / name;
       if (fs::exists(to / "provenance.json", ec) &&
           read_json_file((to / "provenance.json").string()).value("stages", json::object()) == prov.value("stages", json::object())) {
+        verify_checksums(to.string(), "ledger record");
+        if (!fs::exists(to / kChecksumsFile, ec)) write_checksums(to.string());  // recorded before checksums
         result.already.push_back(name);
         continue;
       }
@@ -239,6 +248,8 @@ LedgerAddResult ledger_add(const std::string& out_dir, const std::string& ledger
         fs::remove_all(to / "policy");
         if (fs::exists(policy, ec)) fs::copy(policy, to / "policy", fs::copy_options::recursive);
       }
+      fs::remove(to / kChecksumsFile, ec);
+      write_checksums(to.string());
       result.added.push_back(name);
     }
     // The manifest's plan, merged with what the ledger had: a smaller sweep (three seeds of ten)

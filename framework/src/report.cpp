@@ -1,5 +1,6 @@
 #include "report.h"
 
+#include "checksums.h"
 #include "plan.h"
 #include "plugin_registry.h"
 
@@ -25,6 +26,7 @@ std::vector<RunRecord> find_runs(const std::vector<std::string>& paths) {
     fs::path config = dir / "config.json", prov = dir / "provenance.json";
     std::error_code ec;
     if (!fs::exists(config, ec) || !fs::exists(prov, ec)) return;
+    verify_checksums(dir.string(), "run record");  // a ledger's records carry checksums
     json p = read_json_file(prov.string());
     if (!p.contains("stages") || !p["stages"].contains("train")) return;
     RunRecord r;

@@ -175,17 +175,20 @@ int run_train_stage(StageRun& stage) {
     }
   };
   bool hard_stop = false;
+  bool in_episode = false;  // for the message: a fault during a step, or in the records after one
   // Whatever stops the loop on a fault (a NaN, a plugin that throws or writes out of its
   // buffers, a write that fails) is reported with where the run was and what is left of it:
   // the last checkpoint is never touched after it was written, so a fix and a rerun resume there.
   try {
   while (state.step < steps) {
     limits.max_steps = steps - state.step;
+    in_episode = true;
     EpisodeEnd end = driver.run(explore, {seeds::train_episode(seed, state.episode), split, -1}, {&feed, &bookkeeping}, limits);
     const StepResult& result = end.result;
     const double episode_return = end.episode_return;
     const long length = end.length;
     hard_stop = end.stopped;
+    in_episode = false;
     if (!result.done()) break;  // the step budget (or a hard stop) cut the episode: not recorded
     ++state.episode;
     bool success = result.outcome == Outcome::success;
@@ -219,8 +222,11 @@ int run_train_stage(StageRun& stage) {
                            ? "the last good checkpoint, at step " + std::to_string(state.last_checkpoint) + " (" +
                                  checkpoint.string() + "), is kept"
                            : "no checkpoint had been written yet";
-    throw std::runtime_error("train stopped at step " + std::to_string(state.step + 1) + " (episode " +
-                             std::to_string(state.episode + 1) + "): " + e.what() + "; " + kept);
+    const std::string where = in_episode ? "at step " + std::to_string(state.step + 1) + " (episode " +
+                                               std::to_string(state.episode + 1) + ")"
+                                         : "after step " + std::to_string(state.step) + " (the end of episode " +
+                                               std::to_string(state.episode) + ")";
+    throw std::runtime_error("train stopped " + where + ": " + e.what() + "; " + kept);
   }
   if (hard_stop) {
     stage.log.info("train", "stopped at once; the last checkpoint is at step " +

@@ -43,3 +43,11 @@ add_test(NAME Golden.EveryAgentKindByteIdenticalAndRendered
 set_tests_properties(Golden.EveryAgentKindByteIdenticalAndRendered PROPERTIES
   LABELS "unit" SKIP_RETURN_CODE 77 TIMEOUT 900
   ENVIRONMENT "PRIORLAB_PLUGIN_PATH=;OPENBLAS_NUM_THREADS=1;OMP_NUM_THREADS=1")
+
+# A full disk in the middle of a run and a read-only output folder (skipped, exit 77, without root
+# to mount the small tmpfs it needs).
+add_test(NAME Faults.AFullDiskOrAReadOnlyFolderLosesNothing
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/faults/full_disk.sh $<TARGET_FILE:priorlab> ${PRIORLAB_TEST_PLUGIN_DIR})
+set_tests_properties(Faults.AFullDiskOrAReadOnlyFolderLosesNothing PROPERTIES
+  LABELS "unit" SKIP_RETURN_CODE 77 TIMEOUT 300
+  ENVIRONMENT "PRIORLAB_PLUGIN_PATH=;OPENBLAS_NUM_THREADS=1")

@@ -590,6 +590,7 @@ TEST_F(RunnerTest, LedgerRecordsAreDoneElsewhereAndRegeneratedInputsMatchTheirHa
     json rec = read_json_file((e.path() / "record.json").string());
     rec["content_sha256"] = std::string(64, '0');
     write_json_file((e.path() / "record.json").string(), rec);
+    write_checksums(e.path().string());  // another machine's ledger, not a damaged one
   }
   r = run("run " + m + " --out " + (dir_ / "other").string() + " --set 'sweep.grid.seed=[3]'");
   EXPECT_NE(r.code, 0);
@@ -599,6 +600,20 @@ TEST_F(RunnerTest, LedgerRecordsAreDoneElsewhereAndRegeneratedInputsMatchTheirHa
   r = run("ledger add " + out.string() + " " + ledger.string());
   EXPECT_NE(r.code, 0);
   EXPECT_NE(r.output.find("trained on different inputs"), std::string::npos) << r.output;
+  // A record changed on disk (one digit of a test result) is refused by the report, naming it.
+  for (const auto& e : fs::directory_iterator(ledger / "runs")) {
+    const fs::path eval = e.path() / "eval.json";
+    std::string text = slurp(eval);
+    const auto digit = text.find_first_of("0123456789");
+    text[digit] = text[digit] == '1' ? '2' : '1';
+    std::ofstream(eval, std::ios::binary) << text;
+    r = run("report " + ledger.string());
+    EXPECT_NE(r.code, 0) << r.output;
+    EXPECT_EQ(last_line(r.output), "priorlab: " + eval.string() +
+                                       ": content differs from its SHA-256 in checksums.json (the file or the list is "
+                                       "corrupt or was changed); the run record is corrupt");
+    break;
+  }
 }
 
 // ---- Faults in the middle of a run (issue 15; docs/testing.md, "Faults the suite provokes") ----
