@@ -629,6 +629,7 @@ std::string faulty_plugins() {
 std::map<std::string, json> train_stages_by(const fs::path& out, const std::string& pointer) {
   std::map<std::string, json> by;
   for (const auto& e : fs::directory_iterator(out / "runs")) {
+    if (!fs::exists(e.path() / "config.json")) continue;  // a run that never started
     json config = read_json_file((e.path() / "config.json").string());
     json p = read_json_file((e.path() / "provenance.json").string());
     json stage = p["stages"]["train"];
@@ -717,10 +718,13 @@ TEST_F(RunnerTest, AnAbsurdLearningRateOrANanPriorStopsTheActorCriticNamingIt) {
               "steps": 600, "checkpoint_every": 100},
     "eval": {"episodes": 1},
     "sweep": {"list": [{"method": "lr", "train.agent": {"name": "actor_critic", "regulariser": "entropy", "warmup_steps": 250, "lr": 1e30}},
-                       {"method": "nan_prior"}]}})");
+                       {"method": "nan_prior"}, {"method": "diverged", "prior.diverge": true}]}})");
   fs::path out = dir_ / "out";
   Result r = run("run " + m + " --out " + out.string());
   EXPECT_EQ(r.code, 1) << r.output;
+  // A prior fit that diverges is not saved, and the run that would read it does not start.
+  EXPECT_NE(r.output.find("prior fit: train_nll = nan; the prior was not saved"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("skipped train method=diverged"), std::string::npos) << r.output;
   auto by = train_stages_by(out, "/method");
   ASSERT_EQ(by.size(), 2u) << r.output;
   EXPECT_NE(by["lr"]["error"].get<std::string>().find("the policy's action[0] is nan at step 51 of an episode of 'pendulum'"),

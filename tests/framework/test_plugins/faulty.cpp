@@ -72,13 +72,16 @@ class FaultyEnv : public priorlab::Environment {
 };
 
 // Answers mean 0, std 1 for the first `good_queries` queries, then `answer` (nan, inf or a std of
-// zero). Fitting it does nothing but write a file.
+// zero). Fitting it does nothing (`diverge`: its fit reports a NaN loss).
 class NanPrior : public priorlab::Prior {
  public:
   NanPrior(const nlohmann::json& config, const priorlab::Context& context)
       : good_(config.value("good_queries", 0L)), answer_(config.value("answer", std::string("nan"))),
+        diverge_(config.value("diverge", false)),
         dim_(context.env_spec ? context.env_spec->action_dim : 1) {}
-  priorlab::PriorFitReport fit(const std::string&, const std::string&) override { return {{{"train_nll", 0.0}}, ""}; }
+  priorlab::PriorFitReport fit(const std::string&, const std::string&) override {
+    return {{{"train_nll", diverge_ ? std::numeric_limits<double>::quiet_NaN() : 0.0}}, ""};
+  }
   void query(const void*, int n, float* mean, float* std) const override {
     const bool bad = ++queries_ > good_;
     for (int i = 0; i < n * dim_; ++i) {
@@ -95,6 +98,7 @@ class NanPrior : public priorlab::Prior {
  private:
   long good_;
   std::string answer_;
+  bool diverge_;
   int dim_;
   mutable long queries_ = 0;
 };
@@ -114,7 +118,8 @@ const priorlab::LibraryDescriptor* describe() {
        {priorlab::ComponentKind::prior, "nan_prior", "answers NaN after a number of queries (tests)",
         R"({"type": "object", "additionalProperties": false, "properties": {
              "good_queries": {"type": "integer", "minimum": 0, "default": 0},
-             "answer": {"type": "string", "enum": ["nan", "inf", "zero_std"], "default": "nan"}}})",
+             "answer": {"type": "string", "enum": ["nan", "inf", "zero_std"], "default": "nan"},
+             "diverge": {"type": "boolean", "default": false, "description": "the fit reports train_nll = NaN"}}})",
         [](const nlohmann::json& config, const priorlab::Context& context) {
           return priorlab::make_component<priorlab::Prior, NanPrior>(config, context);
         }}}};
