@@ -177,7 +177,7 @@ int run_plan(Plan& plan, const Manifest& manifest, const RunOptions& options) {
       }
       if (!ready || monotonic_seconds() < retry_at[i]) continue;
       const Stage& s = plan.stages[i];
-      if (retry_at[i] > 0 && stage_finished(s)) {  // the other process finished it
+      if (stage_finished(s)) {  // another runner sharing its folder finished it since the plan was made
         state[i] = St::done;
         display.message("finished " + stage_label(plan, static_cast<int>(i)) + " (computed by another runner)");
         continue;

@@ -287,6 +287,13 @@ int run_stage_file(const std::string& spec_file) {
                    now_iso8601().c_str(), stage.dir.c_str(), holder.c_str());
       return kStageBusy;
     }
+    // Finished by another process between the runner's look and this lock: nothing to do.
+    json done = read_stage_status(stage.dir, kind);
+    if (done.value("status", std::string()) == "complete" && done.value("key", std::string()) == stage.spec.value("key", std::string())) {
+      std::fprintf(stderr, "%s info [stage] %s: this stage was completed by another process\n", now_iso8601().c_str(),
+                   stage.dir.c_str());
+      return kStageBusy;
+    }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "%s error [%s] %s\n", now_iso8601().c_str(), kind.c_str(), e.what());
     return kStageFailed;

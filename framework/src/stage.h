@@ -16,8 +16,9 @@ namespace priorlab {
 inline constexpr int kStageOk = 0;
 inline constexpr int kStageFailed = 1;
 inline constexpr int kStageInterrupted = 130;
-// Another live process is computing the same stage (a second runner whose output folder shares
-// this one's stages): nothing was done; the runner waits for the other and reads its result.
+// Another live process is computing the same stage, or has just completed it (a second runner
+// whose output folder shares this one's stages): nothing was done; the runner waits for the other
+// and reads its result.
 inline constexpr int kStageBusy = 75;
 // The file descriptor on which a stage started by the local runner writes the one-line reason it
 // failed (PRIORLAB_REASON_FD names it), so that the runner can print it even when the disk took

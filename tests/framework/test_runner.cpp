@@ -763,16 +763,27 @@ TEST_F(RunnerTest, OneRunnerPerFolderAndASharedStageIsComputedOnce) {
     fs::create_directory_symlink(shared / "stages", o / "stages");
   }
   pid_t runner_a = spawn({"run", m, "--out", a.string()}, (dir_ / "a.log").string());
-  ASSERT_TRUE(wait_for([&] { return !fs::is_empty(shared / "runs"); }, 60));
+  // Until A's stage holds the stage (its provenance says running, which it writes once locked).
+  ASSERT_TRUE(wait_for([&] {
+    if (fs::is_empty(shared / "runs")) return false;
+    const fs::path prov = fs::directory_iterator(shared / "runs")->path() / "provenance.json";
+    try {
+      return fs::exists(prov) && read_json_file(prov.string())["stages"]["train"]["status"] == "running";
+    } catch (const UserError&) {
+      return false;  // caught between its write and its rename
+    }
+  }, 60));
   Result runner_b = run("run " + m + " --out " + b.string());
   EXPECT_EQ(wait_exit(runner_a), 0) << slurp(dir_ / "a.log");
   EXPECT_EQ(runner_b.code, 0) << runner_b.output;
   EXPECT_NE(runner_b.output.find("waiting for train run: another runner is computing it"), std::string::npos) << runner_b.output;
   EXPECT_NE(runner_b.output.find("finished train run (computed by another runner)"), std::string::npos) << runner_b.output;
   const std::string log = slurp(only_run_dir(shared) / "log.txt");
-  std::size_t starts = 0;
-  for (std::size_t at = log.find("[stage] train "); at != std::string::npos; at = log.find("[stage] train ", at + 1)) ++starts;
-  EXPECT_EQ(starts, 1u) << log;
+  for (const std::string start : {"[stage] train ", "[stage] eval "}) {
+    std::size_t starts = 0;
+    for (std::size_t at = log.find(start); at != std::string::npos; at = log.find(start, at + 1)) ++starts;
+    EXPECT_EQ(starts, 1u) << start << "\n" << log;
+  }
   EXPECT_EQ(metrics_rows(only_run_dir(shared) / "metrics.csv"), 15);
 }
 
