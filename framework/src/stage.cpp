@@ -192,7 +192,7 @@ std::shared_ptr<Prior> load_run_prior(PluginRegistry& registry, const json& stag
 std::string run_demonstrations_file(const json& stage_spec) {
   const std::string demos_dir = stage_spec.value("inputs", json::object()).value("demos", std::string());
   if (demos_dir.empty()) return "";
-  verify_checksums(demos_dir, "demonstrations");
+  verify_checksums(demos_dir, "demonstration file");
   return (fs::path(demos_dir) / "demos.h5").string();
 }
 

@@ -109,6 +109,19 @@ bool wait_for(F predicate, double seconds) {
   return predicate();
 }
 
+// Waits (at most 60 s) for the run folder of a runner started on `out` to satisfy `ready`; returns
+// it, or an empty path when it never did.
+template <class F>
+fs::path wait_for_run(const fs::path& out, F ready) {
+  fs::path run_dir;
+  bool ok = wait_for([&] {
+    if (!fs::exists(out / "runs")) return false;
+    for (const auto& e : fs::directory_iterator(out / "runs")) run_dir = e.path();
+    return !run_dir.empty() && ready(run_dir);
+  }, 60);
+  return ok ? run_dir : fs::path();
+}
+
 fs::path only_run_dir(const fs::path& out) {
   std::vector<fs::path> dirs;
   for (const auto& e : fs::directory_iterator(out / "runs")) dirs.push_back(e.path());
@@ -334,6 +347,22 @@ TEST_F(RunnerTest, DemosPriorTrainEvalWithTheValuePenaltyEndToEnd) {
     }
     EXPECT_EQ(rows, 2);
   }
+  // The prior and the demonstrations changed on disk: whatever reads them again (here `env
+  // render`, which assembles the run's agent as its stages do) refuses them, naming the file.
+  const fs::path run_dir = fs::directory_iterator(out / "runs")->path();
+  auto render = [&] { return run("env render --env pendulum --policy agent:" + run_dir.string() + " --out " + (dir_ / "frames").string()); };
+  EXPECT_EQ(last_line(render().output), "priorlab: environment 'pendulum' has no picture to render");  // loaded fine
+  for (const auto& e : fs::directory_iterator(out / "stages")) {
+    const fs::path file = e.path().filename().string().rfind("prior-", 0) == 0 ? e.path() / "prior" / "prior.json"
+                                                                                : e.path() / "demos.h5";
+    const std::string good = slurp(file);
+    std::ofstream(file, std::ios::binary) << good.substr(0, good.size() - 1);
+    Result r = render();
+    EXPECT_NE(r.code, 0);
+    EXPECT_EQ(last_line(r.output).rfind("priorlab: " + file.string() + ": ", 0), 0u) << r.output;
+    EXPECT_NE(r.output.find("(truncated or changed)"), std::string::npos) << r.output;
+    std::ofstream(file, std::ios::binary) << good;
+  }
 }
 
 // The train stage keeps the policy with the best training return (FACTS: once more than 20
@@ -449,12 +478,10 @@ TEST_F(RunnerTest, SigkillOfATrainStageLosesNoFinishedEpisodeAndResumesExactly) 
 
   fs::path out = dir_ / "killed";
   pid_t runner = spawn({"run", m, "--out", out.string()}, (dir_ / "killed.log").string());
-  fs::path run_dir;
-  ASSERT_TRUE(wait_for([&] {
-    if (!fs::exists(out / "runs")) return false;
-    for (const auto& e : fs::directory_iterator(out / "runs")) run_dir = e.path();
-    return !run_dir.empty() && metrics_rows(run_dir / "metrics.csv") >= 5 && has_checkpoint(run_dir.string());
-  }, 60));
+  const fs::path run_dir = wait_for_run(out, [](const fs::path& d) {
+    return metrics_rows(d / "metrics.csv") >= 5 && has_checkpoint(d.string());
+  });
+  ASSERT_FALSE(run_dir.empty());
   json p = read_json_file((run_dir / "provenance.json").string());
   pid_t stage = p["stages"]["train"]["pid"].get<int>();
   ASSERT_EQ(::kill(stage, SIGKILL), 0);
@@ -478,12 +505,8 @@ TEST_F(RunnerTest, CtrlCCheckpointsStopsCleanlyAndResumes) {
   std::string reference = slurp(only_run_dir(dir_ / "reference") / "metrics.csv");
   fs::path out = dir_ / "interrupted";
   pid_t runner = spawn({"run", m, "--out", out.string()}, (dir_ / "int.log").string());
-  fs::path run_dir;
-  ASSERT_TRUE(wait_for([&] {
-    if (!fs::exists(out / "runs")) return false;
-    for (const auto& e : fs::directory_iterator(out / "runs")) run_dir = e.path();
-    return !run_dir.empty() && metrics_rows(run_dir / "metrics.csv") >= 2;
-  }, 60));
+  const fs::path run_dir = wait_for_run(out, [](const fs::path& d) { return metrics_rows(d / "metrics.csv") >= 2; });
+  ASSERT_FALSE(run_dir.empty());
   ::kill(runner, SIGINT);
   EXPECT_EQ(wait_exit(runner), 130);
   json p = read_json_file((run_dir / "provenance.json").string());
@@ -787,18 +810,14 @@ TEST_F(RunnerTest, OneRunnerPerFolderAndASharedStageIsComputedOnce) {
   EXPECT_EQ(metrics_rows(only_run_dir(shared) / "metrics.csv"), 15);
 }
 
-// A checkpoint changed on disk is refused on resume, naming the file; a prior or demonstrations
-// changed on disk are refused by whatever reads them.
+// A checkpoint changed on disk is refused on resume, naming the file (a changed prior or
+// demonstration file: DemosPriorTrainEvalWithTheValuePenaltyEndToEnd).
 TEST_F(RunnerTest, ACorruptCheckpointIsRefusedOnResumeNamingTheFile) {
   std::string m = slow_manifest(3000, 400, 400);
   fs::path out = dir_ / "out";
   pid_t runner = spawn({"run", m, "--out", out.string()}, (dir_ / "int.log").string());
-  fs::path run_dir;
-  ASSERT_TRUE(wait_for([&] {
-    if (!fs::exists(out / "runs")) return false;
-    for (const auto& e : fs::directory_iterator(out / "runs")) run_dir = e.path();
-    return !run_dir.empty() && has_checkpoint(run_dir.string());
-  }, 60));
+  const fs::path run_dir = wait_for_run(out, [](const fs::path& d) { return has_checkpoint(d.string()); });
+  ASSERT_FALSE(run_dir.empty());
   ::kill(runner, SIGINT);
   EXPECT_EQ(wait_exit(runner), 130);
   const fs::path state = run_dir / "checkpoint" / "agent" / "state.txt";
