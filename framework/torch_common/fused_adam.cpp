@@ -2,6 +2,9 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstring>
+#include <stdexcept>
+#include <string>
 
 #include "vector_clones.h"
 
@@ -26,9 +29,11 @@ bool fusable(const torch::optim::OptimizerParamGroup& group) {
 // tensor kernels use them:
 //   m = m * b1 + (1 - b1) * g;  v = v * b2 + (1 - b2) * g * g;
 //   p = p - lr / (1 - b1^t) * m / (sqrt(v) / sqrt(1 - b2^t) + eps)
+// Returns nonzero when a new parameter value is NaN or infinite (exponent bits all set).
 PRIORLAB_VECTOR_CLONES
-void adam_update(float* p, const float* g, float* m, float* v, std::int64_t n, float b1, float one_minus_b1,
-                 float b2, float one_minus_b2, float inv_sqrt_bc2, float eps, float neg_step) {
+std::uint32_t adam_update(float* p, const float* g, float* m, float* v, std::int64_t n, float b1, float one_minus_b1,
+                          float b2, float one_minus_b2, float inv_sqrt_bc2, float eps, float neg_step) {
+  std::uint32_t non_finite = 0;
   for (std::int64_t i = 0; i < n; ++i) {
     const float gi = g[i];
     const float mi = m[i] * b1 + one_minus_b1 * gi;
@@ -36,8 +41,13 @@ void adam_update(float* p, const float* g, float* m, float* v, std::int64_t n, f
     m[i] = mi;
     v[i] = vi;
     const float denom = std::sqrt(vi) * inv_sqrt_bc2 + eps;
-    p[i] = p[i] + neg_step * (mi / denom);
+    const float pi = p[i] + neg_step * (mi / denom);
+    p[i] = pi;
+    std::uint32_t bits;
+    std::memcpy(&bits, &pi, sizeof bits);
+    non_finite |= static_cast<std::uint32_t>((bits & 0x7f800000u) == 0x7f800000u);
   }
+  return non_finite;
 }
 
 }  // namespace
@@ -72,10 +82,14 @@ torch::Tensor FusedAdam::step(LossClosure closure) {
       auto& m = state.exp_avg();
       auto& v = state.exp_avg_sq();
       TORCH_CHECK(m.is_contiguous() && v.is_contiguous(), "FusedAdam: optimiser state is not contiguous");
-      adam_update(p.data_ptr<float>(), p.grad().data_ptr<float>(), m.data_ptr<float>(), v.data_ptr<float>(), p.numel(),
+      const std::uint32_t non_finite = adam_update(p.data_ptr<float>(), p.grad().data_ptr<float>(), m.data_ptr<float>(), v.data_ptr<float>(), p.numel(),
                   static_cast<float>(beta1), static_cast<float>(1 - beta1), static_cast<float>(beta2),
                   static_cast<float>(1 - beta2), static_cast<float>(1.0 / std::sqrt(bias_correction2)),
                   static_cast<float>(options.eps()), static_cast<float>(-options.lr() / bias_correction1));
+      if (non_finite != 0)
+        throw std::runtime_error("Adam step of " + name_ + " (lr " + std::to_string(options.lr()) +
+                                 ") made a parameter of " + std::to_string(p.numel()) +
+                                 " values nan or inf: its gradient or the learning rate is not finite or too large");
     }
   }
   return loss;

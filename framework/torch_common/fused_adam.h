@@ -17,10 +17,19 @@ inline torch::optim::AdamOptions keras_adam(double lr, double beta1) {
   return torch::optim::AdamOptions(lr).betas({beta1, kKerasAdamBeta2}).eps(kKerasAdamEpsilon);
 }
 
+// A step that makes any parameter NaN or infinite (a non-finite gradient, an absurd learning
+// rate) throws std::runtime_error naming `name`: the stage stops at that update, before a
+// checkpoint could save the broken network (the check rides in the update loop: one integer OR
+// per element, no extra pass over memory).
 class FusedAdam : public torch::optim::Adam {
  public:
   using torch::optim::Adam::Adam;
+  FusedAdam(const std::vector<torch::Tensor>& params, torch::optim::AdamOptions options, std::string name)
+      : torch::optim::Adam(params, std::move(options)), name_(std::move(name)) {}
   torch::Tensor step(LossClosure closure = nullptr) override;
+
+ private:
+  std::string name_ = "a network";
 };
 
 }  // namespace priorlab::nn

@@ -92,11 +92,11 @@ ActorCritic::ActorCritic(const nlohmann::json& config, const Context& context,
   for (auto& p : v_target_->parameters()) p.set_requires_grad(false);
 
   const double lr = config.at("lr").get<double>(), beta1 = config.at("beta1").get<double>();
-  policy_opt_ = make_adam(policy_->parameters(), lr, beta1);
+  policy_opt_ = make_adam(policy_->parameters(), lr, beta1, "actor_critic's policy network");
   auto q_params = q1_->parameters();
   for (auto& p : q2_->parameters()) q_params.push_back(p);
-  q_opt_ = make_adam(q_params, lr, beta1);  // Adam is per parameter: one optimiser = two
-  v_opt_ = make_adam(v_->parameters(), lr, beta1);
+  q_opt_ = make_adam(q_params, lr, beta1, "actor_critic's Q networks");  // Adam is per parameter: one optimiser = two
+  v_opt_ = make_adam(v_->parameters(), lr, beta1, "actor_critic's V network");
 
   replay_ = std::make_unique<ReplayBuffer>(spec_, config.at("replay_capacity").get<long>(),
                                            config.at("frame_channels").get<int>(), cache_prior_);

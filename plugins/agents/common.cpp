@@ -12,8 +12,9 @@
 
 namespace priorlab::agents {
 
-std::unique_ptr<torch::optim::Adam> make_adam(const std::vector<torch::Tensor>& params, double lr, double beta1) {
-  return std::make_unique<nn::FusedAdam>(params, nn::keras_adam(lr, beta1));
+std::unique_ptr<torch::optim::Adam> make_adam(const std::vector<torch::Tensor>& params, double lr, double beta1,
+                                              const std::string& name) {
+  return std::make_unique<nn::FusedAdam>(params, nn::keras_adam(lr, beta1), name);
 }
 
 void save_policy_file(const std::string& dir, const torch::nn::Module& policy) {

@@ -15,7 +15,10 @@
 
 namespace priorlab::agents {
 
-std::unique_ptr<torch::optim::Adam> make_adam(const std::vector<torch::Tensor>& params, double lr, double beta1);
+// The reference's Adam (Keras defaults) as the fused optimiser; `name` names the network in the
+// error of a step that turns it non-finite.
+std::unique_ptr<torch::optim::Adam> make_adam(const std::vector<torch::Tensor>& params, double lr, double beta1,
+                                              const std::string& name);
 
 // zero_grad that leaves no gradient at all rather than zeros: backward then hands its gradient
 // tensors over instead of adding them into zeroed ones (two passes over every parameter saved).

@@ -68,7 +68,8 @@ Gail::Gail(const nlohmann::json& config, const Context& context)
   torch::manual_seed(seeds::gail_initialisation(context.seed));
   disc_ = nn::QNetwork(generator_->layout(), spec.action_dim, /*sigmoid=*/true);
   disc_->to(generator_->device());
-  disc_opt_ = make_adam(disc_->parameters(), config.at("disc_lr").get<double>(), config.at("disc_beta1").get<double>());
+  disc_opt_ = make_adam(disc_->parameters(), config.at("disc_lr").get<double>(), config.at("disc_beta1").get<double>(),
+                        "gail's discriminator");
   context.info("gail", "expert data: " + std::to_string(info.episodes) + " episodes, " + std::to_string(total) + " steps");
 }
 

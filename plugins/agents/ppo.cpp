@@ -83,8 +83,8 @@ Ppo::Ppo(const nlohmann::json& config, const Context& context, RolloutHooks* hoo
   policy_->to(device_);
   v_->to(device_);
   const double lr = config.at("lr").get<double>(), beta1 = config.at("beta1").get<double>();
-  policy_opt_ = make_adam(policy_->parameters(), lr, beta1);
-  v_opt_ = make_adam(v_->parameters(), lr, beta1);
+  policy_opt_ = make_adam(policy_->parameters(), lr, beta1, "ppo's policy network");
+  v_opt_ = make_adam(v_->parameters(), lr, beta1, "ppo's value network");
 
   std::vector<std::int64_t> shape{horizon_};
   shape.insert(shape.end(), spec_.obs_shape.begin(), spec_.obs_shape.end());

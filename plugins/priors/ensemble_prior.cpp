@@ -291,8 +291,8 @@ PriorFitReport EnsemblePrior::fit(const std::string& demonstrations, const std::
   for (int m = 0; m < members_; ++m) {
     nn::GaussianPolicy net = nets->members[m];
     net->train();
-    nn::FusedAdam adam(net->parameters(),
-                       nn::keras_adam(config_.lr, config_.adam_beta1));
+    nn::FusedAdam adam(net->parameters(), nn::keras_adam(config_.lr, config_.adam_beta1),
+                       "ensemble member " + std::to_string(m));
     std::mt19937_64 order_rng(seeds::ensemble_data_order(seed_, m));
     std::vector<std::int64_t> order(n);
     std::iota(order.begin(), order.end(), 0);

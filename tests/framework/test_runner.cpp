@@ -730,8 +730,9 @@ TEST_F(RunnerTest, ANonFiniteLossStopsTheRunNamingTheTermAndKeepsTheLastCheckpoi
   EXPECT_EQ(metrics_rows(only_run_dir(out) / "metrics.csv"), 1);
 }
 
-// The paper's own agent: an absurd learning rate turns the actor's output NaN; a prior that
-// answers NaN stops the value penalty at the query, naming the prior.
+// The paper's own agent: an absurd learning rate turns the actor's output NaN (1e30: the weights
+// stay finite, their products do not) or its Adam step non-finite (1e39, infinite in float); a
+// prior that answers NaN stops the value penalty at the query, naming the prior.
 TEST_F(RunnerTest, AnAbsurdLearningRateOrANanPriorStopsTheActorCriticNamingIt) {
   if (!have_torch_plugins()) GTEST_SKIP() << "needs the torch plugins";
   std::string m = manifest("nan_ac", R"({"name": "nan_ac", )" + faulty_plugins() + R"(, "env": "pendulum",
@@ -741,6 +742,7 @@ TEST_F(RunnerTest, AnAbsurdLearningRateOrANanPriorStopsTheActorCriticNamingIt) {
               "steps": 600, "checkpoint_every": 100},
     "eval": {"episodes": 1},
     "sweep": {"list": [{"method": "lr", "train.agent": {"name": "actor_critic", "regulariser": "entropy", "warmup_steps": 250, "lr": 1e30}},
+                       {"method": "lr_inf", "train.agent": {"name": "actor_critic", "regulariser": "entropy", "warmup_steps": 250, "lr": 1e39}},
                        {"method": "nan_prior"}, {"method": "diverged", "prior.diverge": true}]}})");
   fs::path out = dir_ / "out";
   Result r = run("run " + m + " --out " + out.string());
@@ -749,7 +751,12 @@ TEST_F(RunnerTest, AnAbsurdLearningRateOrANanPriorStopsTheActorCriticNamingIt) {
   EXPECT_NE(r.output.find("prior fit: train_nll = nan; the prior was not saved"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("skipped train method=diverged"), std::string::npos) << r.output;
   auto by = train_stages_by(out, "/method");
-  ASSERT_EQ(by.size(), 2u) << r.output;
+  ASSERT_EQ(by.size(), 3u) << r.output;
+  // A learning rate that is infinite in float: the first update's Adam step makes the network
+  // non-finite, and the step is refused at that update, naming the network.
+  EXPECT_NE(by["lr_inf"]["error"].get<std::string>().find("train stopped at step 250 (episode 2): Adam step of actor_critic's"),
+            std::string::npos) << by["lr_inf"]["error"];
+  expect_checkpoint_kept(by["lr_inf"], 200);
   EXPECT_NE(by["lr"]["error"].get<std::string>().find("the policy's action[0] is nan at step 51 of an episode of 'pendulum'"),
             std::string::npos) << by["lr"]["error"];
   expect_checkpoint_kept(by["lr"], 200);

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include "fused_adam.h"
@@ -277,4 +278,27 @@ TEST(FusedAdam, StepsLikeLibTorchsAdamAndSharesItsState) {
   restored.step();
   fused.step();
   EXPECT_LT((a - b).abs().max().item<double>(), tolerance);
+}
+
+// A step that turns a parameter NaN or infinite throws, naming the network, at that step; finite
+// steps (even large ones) do not.
+TEST(FusedAdam, AStepThatMakesAParameterNonFiniteThrowsNamingTheNetwork) {
+  auto w = torch::ones({64, 33}).requires_grad_();
+  FusedAdam adam({w}, torch::optim::AdamOptions(1e-3), "the test network");
+  w.mutable_grad() = torch::full({64, 33}, 1e30f);
+  EXPECT_NO_THROW(adam.step());
+  auto g = torch::ones({64, 33});
+  g[17][5] = std::numeric_limits<float>::quiet_NaN();
+  w.mutable_grad() = g;
+  try {
+    adam.step();
+    ADD_FAILURE() << "a NaN gradient went through";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("Adam step of the test network (lr 0.001000) made a parameter of 2112 values nan or inf"),
+              std::string::npos) << e.what();
+  }
+  auto u = torch::ones({8}).requires_grad_();
+  FusedAdam absurd({u}, torch::optim::AdamOptions(1e39), "another network");  // lr inf in float
+  u.mutable_grad() = torch::ones({8});
+  EXPECT_THROW(absurd.step(), std::runtime_error);
 }
