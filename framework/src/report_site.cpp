@@ -246,6 +246,11 @@ std::string verdict(std::pair<double, double> a, std::pair<double, double> b, bo
   return "inconclusive";
 }
 
+// A bootstrap over one seed is that seed's number: an interval of width zero that "separates"
+// from anything. The seeds verdict needs at least this many seeds on each side (BC, one policy
+// per task, is judged by the paper-protocol verdict alone).
+constexpr std::size_t kMinSeedsForAVerdict = 2;
+
 std::string interval(double lo, double hi, int decimals) {
   return "[" + fmt(lo, decimals) + ", " + (std::isinf(hi) ? std::string("not reached") : fmt(hi, decimals)) + "]";
 }
@@ -554,7 +559,11 @@ json write_results_site(const std::vector<RunRecord>& records, const json& paper
      << "Rule (fixed before the runs): \"A > B\" is **supported** when A's 95% interval lies wholly above B's, "
         "**contradicted** when wholly below, inconclusive otherwise; \"A >= B\" is contradicted only when A's lies "
         "wholly below. Success: the robust intervals (bootstrap over seeds) and, beside, the paper protocol's "
-        "(Wilson, the best run's 50 test episodes). Durations: bootstrap over the seeds' mean durations.\n\n"
+        "(Wilson, the best run's 50 test episodes). Durations: bootstrap over the seeds' mean durations. A verdict "
+        "over seeds needs at least "
+     << kMinSeedsForAVerdict
+     << " seeds on each side (a bootstrap over one seed is an interval of width zero); BC, one policy per task, "
+        "is judged by the paper-protocol verdict alone.\n\n"
      << "| claim | task | A | B | verdict (seeds) | verdict (paper protocol) |\n|---|---|---|---|---|---|\n";
   json claims = json::array();
   auto cell_of = [&](const std::string& row, const std::string& task) {
@@ -575,7 +584,11 @@ json write_results_site(const std::vector<RunRecord>& records, const json& paper
     for (const auto& [a, b, or_equal] : order) {
       json ca = cell_of(a, task), cb = cell_of(b, task);
       if (ca.is_null() && cb.is_null()) continue;
+      auto seeds_of = [](const json& c) { return c.is_null() ? std::size_t{0} : c.value("success_per_seed", json::array()).size(); };
+      const std::size_t na = seeds_of(ca), nb = seeds_of(cb);
       std::string v1 = verdict(seeds_ci(ca), seeds_ci(cb), or_equal), v2 = verdict(protocol_ci(ca), protocol_ci(cb), or_equal);
+      if (v1 != "not run" && std::min(na, nb) < kMinSeedsForAVerdict)
+        v1 = "too few seeds (n=" + std::to_string(na) + " vs " + std::to_string(nb) + ")";
       auto show = [&](const std::string& m, std::pair<double, double> ci) {
         return m + " " + (std::isnan(ci.first) ? std::string("not run") : interval(ci.first, ci.second, 1));
       };
@@ -600,6 +613,8 @@ json write_results_site(const std::vector<RunRecord>& records, const json& paper
     };
     // "SAC shorter" is "value penalty's duration > SAC's".
     std::string v = verdict(ci_of(vp), ci_of(sac), false);
+    if (v != "not run" && std::min(vp.size(), sac.size()) < kMinSeedsForAVerdict)
+      v = "too few seeds (n=" + std::to_string(vp.size()) + " vs " + std::to_string(sac.size()) + ")";
     md << "| successful episodes: value_penalty's longer than SAC's (Table 3) | " << tname << " | value_penalty "
        << (vp.empty() ? std::string("not run") : interval(ci_of(vp).first, ci_of(vp).second, 2) + " s") << " | sac "
        << (sac.empty() ? std::string("not run") : interval(ci_of(sac).first, ci_of(sac).second, 2) + " s") << " | " << v

@@ -373,3 +373,27 @@ TEST(Records, UpdatesCsvAveragesWindowsAndResumesThePartialOne) {
   EXPECT_EQ(row[1], "4");
   EXPECT_DOUBLE_EQ(std::stod(row[4]), 20.0);  // (10 + 30) / 2
 }
+
+// One seed a side is no interval: the seeds verdict says so instead of "supported" from two
+// zero-width intervals; with two seeds a side that separate, the claim is supported.
+TEST(Report, ASeedsVerdictNeedsTwoSeedsASide) {
+  auto dir = testkit::scratch_dir("r");
+  const std::vector<std::pair<bool, double>> good{{true, 10}, {true, 11}, {true, 12}, {true, 13}};
+  const std::vector<std::pair<bool, double>> bad{{false, 40}, {false, 40}, {false, 40}, {true, 30}};
+  write_run(dir / "pc0", "policy_constraint", "left_turn_aggressive", 0, good);
+  write_run(dir / "sac0", "sac", "left_turn_aggressive", 0, bad);
+  SiteOptions options;
+  options.dir = (dir / "site").string();
+  options.command = "priorlab report X --site Y";
+  options.resamples = 200;
+  write_results_site(find_runs({dir.string()}), json::object(), options);
+  std::string md = read_text_file((dir / "site" / "README.md").string());
+  EXPECT_NE(md.find("| test success policy_constraint > sac | Left turn (A) | policy_constraint [100.0, 100.0] | sac [25.0, 25.0] | "
+                    "too few seeds (n=1 vs 1) |"),
+            std::string::npos) << md;
+  write_run(dir / "pc1", "policy_constraint", "left_turn_aggressive", 1, good);
+  write_run(dir / "sac1", "sac", "left_turn_aggressive", 1, bad);
+  write_results_site(find_runs({dir.string()}), json::object(), options);
+  md = read_text_file((dir / "site" / "README.md").string());
+  EXPECT_NE(md.find("| sac [25.0, 25.0] | **supported** |"), std::string::npos) << md;
+}
