@@ -292,7 +292,9 @@ TEST_F(RunnerTest, SweepRunsWritesTheRunFolderAndARerunIsCached) {
   EXPECT_EQ(again.output.find("started"), std::string::npos) << again.output;
   Result plan = run("plan " + m + " --out " + out.string() + " --json");
   ASSERT_EQ(plan.code, 0);
-  for (const auto& s : json::parse(plan.output)["stages"]) EXPECT_EQ(s["state"], "cached");
+  // Named: a range-for over json::parse(...)["stages"] would walk a destroyed temporary (ASan).
+  const json plan_doc = json::parse(plan.output);
+  for (const auto& s : plan_doc["stages"]) EXPECT_EQ(s["state"], "cached");
   // A changed eval setting re-evaluates without retraining.
   Result more = run("run " + m + " --out " + out.string() + " --set eval.episodes=4");
   ASSERT_EQ(more.code, 0) << more.output;
@@ -590,7 +592,8 @@ TEST_F(RunnerTest, LedgerRecordsAreDoneElsewhereAndRegeneratedInputsMatchTheirHa
   fs::path fresh = dir_ / "fresh";
   r = run("plan " + m + " --out " + fresh.string() + " --json");
   ASSERT_EQ(r.code, 0) << r.output;
-  for (const auto& s : json::parse(r.output)["stages"]) EXPECT_EQ(s["state"], "recorded") << s.dump();
+  const json recorded_plan = json::parse(r.output);
+  for (const auto& s : recorded_plan["stages"]) EXPECT_EQ(s["state"], "recorded") << s.dump();
   r = run("run " + m + " --out " + fresh.string() + " -q");
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_FALSE(fs::exists(fresh / "stages")) << "nothing may run";
@@ -698,7 +701,12 @@ TEST_F(RunnerTest, AFaultyPluginFailsItsRunNamingItAndTheOthersFinish) {
                             Expected{"overflow", "environment 'faulty_env' wrote past its observation of 12 bytes in step at step 10", 160},
                             Expected{"nan_reward", "environment 'faulty_env' returned reward nan at step 20", 120},
                             Expected{"nan_obs", "environment 'faulty_env' wrote observation[1] = inf in step at step 25", 175},
+#if defined(__SANITIZE_ADDRESS__)
+                            // AddressSanitizer's own SEGV report replaces the stage's handler (and aborts).
+                            Expected{"segfault", "killed by signal 6", 0}}) {
+#else
                             Expected{"segfault", "killed by signal 11: crashed with signal 11 (Segmentation fault) in plugin library 'test_faulty'", 0}}) {
+#endif
     const json& stage = by[x.fault];
     EXPECT_EQ(stage["status"], "failed") << x.fault;
     const std::string error = stage["error"].get<std::string>();

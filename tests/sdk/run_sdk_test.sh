@@ -42,7 +42,8 @@ grep -q "^line_world,action_l2,2," "$work/report.csv"
 PREFIX="$work/prefix" "$priorlab" plugins --json | PREFIX="$work/prefix" python3 -c 'import json,sys,os; d=json.load(sys.stdin); f=[c["file"] for c in d["components"] if c["name"]=="left_turn"][0]; assert f.startswith(os.environ["PREFIX"]), f' 
 # The installed Python package: ours and the third party's environments through priorlab.make.
 if [ -d "$work/prefix/lib/python3/dist-packages/priorlab" ]; then
-  PYTHONPATH="$work/prefix/lib/python3/dist-packages" PRIORLAB_PLUGIN_PATH="$work/build/plugins" PREFIX="$work/prefix" \
+  # PRIORLAB_PYTHON_PRELOAD: the sanitizer runtime, for a sanitizer build (tools/test --sanitize).
+  env ${PRIORLAB_PYTHON_PRELOAD:-} PYTHONPATH="$work/prefix/lib/python3/dist-packages" PRIORLAB_PLUGIN_PATH="$work/build/plugins" PREFIX="$work/prefix" \
     /usr/bin/python3 - <<'PY'
 import os
 import priorlab
