@@ -87,8 +87,7 @@ json compact_eval(json eval) {
 }
 
 bool stage_complete(const json& provenance, const std::string& kind, const std::string& key) {
-  const json st = provenance.value("stages", json::object()).value(kind, json::object());
-  return st.value("status", std::string()) == "complete" && st.value("key", std::string()) == key;
+  return stage_status_complete(provenance.value("stages", json::object()).value(kind, json::object()), key);
 }
 
 }  // namespace

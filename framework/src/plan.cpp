@@ -171,8 +171,7 @@ std::vector<std::string> plan_files(const std::string& out_dir) {
 }
 
 bool stage_finished(const Stage& stage) {
-  json p = read_stage_status(stage.dir, to_string(stage.kind));
-  return p.value("status", std::string()) == "complete" && p.value("key", std::string()) == stage.key;
+  return stage_status_complete(read_stage_status(stage.dir, to_string(stage.kind)), stage.key);
 }
 
 void refresh_states(Plan& plan) {

@@ -19,6 +19,11 @@ std::string run_command(const std::string& command, int* exit_status = nullptr);
 
 // provenance.json's "stages"/<kind> entry ({} when absent).
 json read_stage_status(const std::string& dir, const std::string& kind);
+// Whether a stage's entry (read_stage_status, or provenance.json's stages.KIND) says it finished
+// with this key: the one test of "done" for the plan, the stage process and the ledger.
+inline bool stage_status_complete(const json& status, const std::string& key) {
+  return status.value("status", std::string()) == "complete" && status.value("key", std::string()) == key;
+}
 // Merges `fields` into provenance.json's "stages"/<kind> and recomputes the folder's overall
 // status; creates the file from `base` when missing.
 void update_stage_status(const std::string& dir, const std::string& kind, const json& fields,

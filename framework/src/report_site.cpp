@@ -251,6 +251,15 @@ std::string verdict(std::pair<double, double> a, std::pair<double, double> b, bo
 // per task, is judged by the paper-protocol verdict alone).
 constexpr std::size_t kMinSeedsForAVerdict = 2;
 
+// verdict() over seeds' intervals, or "too few seeds" when a side has fewer than the minimum.
+std::string seeds_verdict(std::pair<double, double> a, std::pair<double, double> b, bool or_equal, std::size_t na,
+                          std::size_t nb) {
+  std::string v = verdict(a, b, or_equal);
+  if (v != "not run" && std::min(na, nb) < kMinSeedsForAVerdict)
+    v = "too few seeds (n=" + std::to_string(na) + " vs " + std::to_string(nb) + ")";
+  return v;
+}
+
 std::string interval(double lo, double hi, int decimals) {
   return "[" + fmt(lo, decimals) + ", " + (std::isinf(hi) ? std::string("not reached") : fmt(hi, decimals)) + "]";
 }
@@ -586,9 +595,8 @@ json write_results_site(const std::vector<RunRecord>& records, const json& paper
       if (ca.is_null() && cb.is_null()) continue;
       auto seeds_of = [](const json& c) { return c.is_null() ? std::size_t{0} : c.value("success_per_seed", json::array()).size(); };
       const std::size_t na = seeds_of(ca), nb = seeds_of(cb);
-      std::string v1 = verdict(seeds_ci(ca), seeds_ci(cb), or_equal), v2 = verdict(protocol_ci(ca), protocol_ci(cb), or_equal);
-      if (v1 != "not run" && std::min(na, nb) < kMinSeedsForAVerdict)
-        v1 = "too few seeds (n=" + std::to_string(na) + " vs " + std::to_string(nb) + ")";
+      std::string v1 = seeds_verdict(seeds_ci(ca), seeds_ci(cb), or_equal, na, nb),
+                  v2 = verdict(protocol_ci(ca), protocol_ci(cb), or_equal);
       auto show = [&](const std::string& m, std::pair<double, double> ci) {
         return m + " " + (std::isnan(ci.first) ? std::string("not run") : interval(ci.first, ci.second, 1));
       };
@@ -612,9 +620,7 @@ json write_results_site(const std::vector<RunRecord>& records, const json& paper
       return v.empty() ? std::pair<double, double>{std::nan(""), std::nan("")} : stratified_bootstrap_ci({v});
     };
     // "SAC shorter" is "value penalty's duration > SAC's".
-    std::string v = verdict(ci_of(vp), ci_of(sac), false);
-    if (v != "not run" && std::min(vp.size(), sac.size()) < kMinSeedsForAVerdict)
-      v = "too few seeds (n=" + std::to_string(vp.size()) + " vs " + std::to_string(sac.size()) + ")";
+    std::string v = seeds_verdict(ci_of(vp), ci_of(sac), false, vp.size(), sac.size());
     md << "| successful episodes: value_penalty's longer than SAC's (Table 3) | " << tname << " | value_penalty "
        << (vp.empty() ? std::string("not run") : interval(ci_of(vp).first, ci_of(vp).second, 2) + " s") << " | sac "
        << (sac.empty() ? std::string("not run") : interval(ci_of(sac).first, ci_of(sac).second, 2) + " s") << " | " << v

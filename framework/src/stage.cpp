@@ -40,11 +40,20 @@ struct CrashLibrary {
 CrashLibrary g_crash_libraries[64];
 std::atomic<int> g_crash_library_count{0};
 
+// Writes a line to the runner's reason pipe (PRIORLAB_REASON_FD, set by the local runner), if
+// any: best effort, the runner falls back to the exit code. Safe in the crash handler (write).
+void write_reason(const char* text, std::size_t n) {
+  if (const char* fd = std::getenv("PRIORLAB_REASON_FD")) {
+    ssize_t w = ::write(std::atoi(fd), text, n);
+    (void)w;
+  }
+}
+
 void crash_write(const char* text) {
   std::size_t n = std::strlen(text);
   ssize_t w = ::write(2, text, n);
-  if (const char* fd = std::getenv("PRIORLAB_REASON_FD")) w = ::write(std::atoi(fd), text, n);
   (void)w;
+  write_reason(text, n);
 }
 
 extern "C" void on_crash_signal(int signal) {
@@ -266,11 +275,8 @@ int run_stage_file(const std::string& spec_file) {
   std::unique_ptr<FolderLock> lock;
   auto fail = [&](const std::string& why) {
     std::fprintf(stderr, "%s error [%s] %s\n", now_iso8601().c_str(), kind.c_str(), why.c_str());
-    if (const char* fd = std::getenv("PRIORLAB_REASON_FD")) {
-      const std::string line = why + "\n";
-      ssize_t written = ::write(std::atoi(fd), line.data(), line.size());
-      (void)written;  // best effort: the runner falls back to the exit code
-    }
+    const std::string line = why + "\n";
+    write_reason(line.data(), line.size());
     try {
       stage.status({{"status", "failed"}, {"ended", now_iso8601()}, {"error", why}});
     } catch (...) {
@@ -288,8 +294,7 @@ int run_stage_file(const std::string& spec_file) {
       return kStageBusy;
     }
     // Finished by another process between the runner's look and this lock: nothing to do.
-    json done = read_stage_status(stage.dir, kind);
-    if (done.value("status", std::string()) == "complete" && done.value("key", std::string()) == stage.spec.value("key", std::string())) {
+    if (stage_status_complete(read_stage_status(stage.dir, kind), stage.spec.value("key", std::string()))) {
       std::fprintf(stderr, "%s info [stage] %s: this stage was completed by another process\n", now_iso8601().c_str(),
                    stage.dir.c_str());
       return kStageBusy;
