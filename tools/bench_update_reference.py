@@ -1,14 +1,25 @@
 #!/usr/bin/python3
-"""The plain PyTorch reference for the update-speed target (docs/agents.md, issue #5).
+"""The plain PyTorch reference for the update-speed target (docs/agents.md, issues #5 and #16).
 
 One value-penalty update of the paper's networks at batch 32, written the way the reference code
 does it: the ensemble prior (5 policy networks) queried on every batch, separate encoder passes
 for Q(s, a) and Q(s, a~), the batch converted from a uint8 replay. One thread, like `priorlab
-bench update --threads 1`. In the same run: the FLOP rate of a large single-precision matmul,
-the FLOPs of the (optimised) update counted layer by layer, and -- when --priorlab is given --
-our own `priorlab bench update` for the same update, so that every ratio comes from one run.
+bench update --threads 1`.
 
-  python3 tools/bench_update_reference.py [--updates 20] [--priorlab build/bin/priorlab] [--json]
+A fair comparison gives the reference the tuning priorlab has, and then some: each configuration
+below runs in its own process (the allocator and the kernel dispatch are read at start-up), and
+the ratio is taken against the fastest.
+  allocator  default glibc, or tuned as priorlab tunes its own (MALLOC_MMAP_THRESHOLD_=268435456
+             MALLOC_TRIM_THRESHOLD_=1073741824: the batch's blocks stay on the heap)
+  isa        ATen's own choice (AVX2 in Debian's build) or ATEN_CPU_CAPABILITY=avx512
+  blas       OPENBLAS_CORETYPE as the environment has it, or unset (OpenBLAS picks its kernels)
+  conv       oneDNN (mkldnn) convolutions or ATen's own (torch.backends.mkldnn.enabled)
+  layout     NCHW or channels_last activations
+priorlab runs under the fastest configuration's environment variables (it sets its own allocator
+options either way). In the same run: the FLOP rate of a large single-precision matmul and the
+FLOPs of the (optimised) update counted layer by layer.
+
+  python3 tools/bench_update_reference.py [--updates 20] [--priorlab build/bin/priorlab] [--quick] [--json]
 """
 import argparse
 import json
@@ -86,7 +97,7 @@ def log_prob(x, m, s):
     return (-0.5 * ((x - m) / s) ** 2 - torch.log(s) - 0.5 * np.log(2 * np.pi)).sum(-1)
 
 
-def reference_update_ms(updates):
+def reference_update_ms(updates, channels_last=False):
     torch.manual_seed(0)
     rng = np.random.default_rng(0)
     replay_obs = rng.integers(0, 256, size=(1000, 80, 80, 9), dtype=np.uint8)
@@ -97,14 +108,17 @@ def reference_update_ms(updates):
     policy, q1, q2, v, v_targ = Policy(), QNet(), QNet(), VNet(), VNet()
     v_targ.load_state_dict(v.state_dict())
     prior = [Policy() for _ in range(5)]
+    fmt = torch.channels_last if channels_last else torch.contiguous_format
+    for net in [policy, q1, q2, v, v_targ] + prior:
+        net.to(memory_format=fmt)
     opt = lambda m: torch.optim.Adam(m.parameters(), lr=3e-4, betas=(0.5, 0.999))  # noqa: E731
     opt_pi, opt_q1, opt_q2, opt_v = opt(policy), opt(q1), opt(q2), opt(v)
     alpha, gamma, tau = 0.002, 0.99, 0.005
 
     def update():
         idx = rng.integers(0, 1000, size=BATCH)
-        s = torch.from_numpy(replay_obs[idx]).permute(0, 3, 1, 2).float() / 255.0
-        s2 = torch.from_numpy(replay_next[idx]).permute(0, 3, 1, 2).float() / 255.0
+        s = (torch.from_numpy(replay_obs[idx]).permute(0, 3, 1, 2).float() / 255.0).contiguous(memory_format=fmt)
+        s2 = (torch.from_numpy(replay_next[idx]).permute(0, 3, 1, 2).float() / 255.0).contiguous(memory_format=fmt)
         a = torch.from_numpy(replay_act[idx])
         r = torch.from_numpy(replay_rew[idx])
         d = torch.from_numpy(replay_done[idx])
@@ -172,38 +186,106 @@ def update_flops(cropped=True):
     return 2 * BATCH * (fwd + bwd)
 
 
+TUNED_MALLOC = {"MALLOC_MMAP_THRESHOLD_": "268435456", "MALLOC_TRIM_THRESHOLD_": "1073741824"}
+AXES = ("allocator", "isa", "blas", "conv", "layout")
+
+
+def configurations(quick):
+    """Every combination of the axes (the untuned one first); --quick: the untuned one and the
+    tuned allocator with each other axis at its setting found fastest on this machine."""
+    import itertools
+    values = {"allocator": ["default", "tuned"], "isa": ["default", "avx512"], "blas": ["as_set", "unset"],
+              "conv": ["mkldnn", "aten"], "layout": ["nchw", "channels_last"]}
+    all_configs = [dict(zip(AXES, v)) for v in itertools.product(*(values[a] for a in AXES))]
+    if not quick:
+        return all_configs
+    base = dict(zip(AXES, ("default", "default", "as_set", "mkldnn", "nchw")))
+    picks = [base, dict(base, allocator="tuned")]
+    for axis in AXES[1:]:
+        picks.append(dict(base, allocator="tuned", **{axis: values[axis][1]}))
+    return picks
+
+
+def environment_of(config):
+    env = dict(os.environ, OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1")
+    for k in list(TUNED_MALLOC) + ["ATEN_CPU_CAPABILITY"]:
+        env.pop(k, None)
+    if config["allocator"] == "tuned":
+        env.update(TUNED_MALLOC)
+    if config["isa"] == "avx512":
+        env["ATEN_CPU_CAPABILITY"] = "avx512"
+    if config["blas"] == "unset":
+        env.pop("OPENBLAS_CORETYPE", None)
+    return env
+
+
+def worker(config, updates):
+    """One configuration in this process (the parent set its environment)."""
+    torch.set_num_threads(1)
+    torch.backends.mkldnn.enabled = config["conv"] == "mkldnn"
+    ms = reference_update_ms(updates, channels_last=config["layout"] == "channels_last")
+    print(json.dumps({"config": config, "update_ms": ms, "matmul_gflops": matmul_gflops()}))
+
+
+def run_worker(config, updates):
+    res = subprocess.run([sys.executable, os.path.abspath(__file__), "--worker", json.dumps(config),
+                          "--updates", str(updates)], capture_output=True, text=True, env=environment_of(config))
+    if res.returncode != 0:
+        sys.exit("reference configuration %s failed: %s" % (config, res.stderr.strip()))
+    return json.loads(res.stdout.strip().splitlines()[-1])
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--updates", type=int, default=20)
     ap.add_argument("--priorlab", help="path of the priorlab binary: also time our update in this run")
     ap.add_argument("--prior", default="ensemble")
     ap.add_argument("--env", default="left_turn")
+    ap.add_argument("--quick", action="store_true", help="one axis at a time from the tuned allocator (7 runs, not 32)")
     ap.add_argument("--json", action="store_true")
+    ap.add_argument("--worker", help=argparse.SUPPRESS)
     args = ap.parse_args()
-    torch.set_num_threads(1)
-    out = {"torch": torch.__version__, "threads": torch.get_num_threads(), "batch": BATCH}
-    out["matmul_gflops"] = matmul_gflops()
-    out["reference_update_ms"] = reference_update_ms(args.updates)
+    if args.worker:
+        worker(json.loads(args.worker), args.updates)
+        return
+    out = {"torch": torch.__version__, "threads": 1, "batch": BATCH}
+    results = [run_worker(c, args.updates) for c in configurations(args.quick)]
+    out["reference_configurations"] = results
+    untuned, best = results[0], min(results, key=lambda r: r["update_ms"])
+    out["reference_untuned_ms"] = untuned["update_ms"]
+    out["reference_update_ms"] = best["update_ms"]  # the fair reference: its best configuration
+    out["reference_best_config"] = best["config"]
+    out["matmul_gflops"] = best["matmul_gflops"]
     out["update_gflop"] = update_flops() / 1e9  # what our update executes
     out["update_gflop_uncropped"] = update_flops(cropped=False) / 1e9
     if args.priorlab:
         cmd = [args.priorlab, "bench", "update", "--agent", "actor_critic", "--regulariser", "value_penalty",
                "--prior", args.prior, "--env", args.env, "--updates", str(args.updates), "--json"]
-        res = subprocess.run(cmd, capture_output=True, text=True, env=dict(os.environ, OPENBLAS_NUM_THREADS="1"))
-        if res.returncode != 0:
-            sys.exit("priorlab bench failed: " + res.stderr.strip())
-        ours = json.loads(res.stdout.strip().splitlines()[-1])
+        runs = {}
+        for name, config in (("best", best["config"]), ("untuned", untuned["config"])):
+            res = subprocess.run(cmd, capture_output=True, text=True, env=environment_of(config))
+            if res.returncode != 0:
+                sys.exit("priorlab bench failed: " + res.stderr.strip())
+            runs[name] = json.loads(res.stdout.strip().splitlines()[-1])
+        ours = runs["best"]
         out["priorlab_update_ms"] = ours["update_ms"]
+        out["priorlab_update_ms_median"] = ours["update_ms_median"]
+        out["priorlab_update_ms_untuned_environment"] = runs["untuned"]["update_ms"]
+        out["priorlab_environment"] = ours["environment"]
         out["priorlab_command"] = " ".join(cmd)
-        out["speedup_vs_reference"] = out["reference_update_ms"] / ours["update_ms"]
+        out["ratio_to_reference"] = ours["update_ms"] / out["reference_update_ms"]  # the target: at most 0.25
+        out["ratio_to_untuned_reference"] = ours["update_ms"] / out["reference_untuned_ms"]
         out["priorlab_gflops"] = out["update_gflop"] / (ours["update_ms"] / 1e3)
         out["fraction_of_matmul_rate"] = out["priorlab_gflops"] / out["matmul_gflops"]
-        out["matmul_gflops_after"] = matmul_gflops()
     if args.json:
         print(json.dumps(out))
     else:
         for k, v in out.items():
-            print(f"{k:28s} {v:.3f}" if isinstance(v, float) else f"{k:28s} {v}")
+            if k == "reference_configurations":
+                for r in v:
+                    print("  %-70s %8.1f ms" % (" ".join("%s=%s" % (a, r["config"][a]) for a in AXES), r["update_ms"]))
+                continue
+            print(f"{k:40s} {v:.3f}" if isinstance(v, float) else f"{k:40s} {v}")
 
 
 if __name__ == "__main__":

@@ -55,22 +55,27 @@ json bench_env(PluginRegistry& registry, const json& env_block, long steps, std:
 }
 
 namespace {
-void write_random_demos(Environment& env, const Context& ctx, const fs::path& file, int episodes) {
+// Episodes of random driving of at most `length` steps each, written as demonstrations: `episodes`
+// of them, and more until `frames` frames are written. Returns the frames written.
+long write_random_demos(Environment& env, const Context& ctx, const fs::path& file, int episodes, long length = 20,
+                        long frames_wanted = 0) {
   const EnvSpec& spec = env.spec();
   DemoWriter writer(file.string(), spec, "random", "bench");
   EpisodeDriver driver(env);
   UniformRandomPolicy random(ctx.seed, spec.action_dim);
   EpisodeLimits limits;
-  limits.max_steps = 20;
-  for (int e = 0; e < episodes; ++e) {
+  limits.max_steps = length;
+  long frames = 0;
+  for (int e = 0; e < episodes || frames < frames_wanted; ++e) {
     DemoEpisode episode;
     episode.scenario = spec.name;
     episode.style = "bench";
     episode.success = true;
     DemoRecorder recorder(episode);
-    driver.run(random, {seeds::bench_fit_episode(ctx.seed, e), Split::train, -1}, {&recorder}, limits);
+    frames += driver.run(random, {seeds::bench_fit_episode(ctx.seed, e), Split::train, -1}, {&recorder}, limits).length;
     writer.add(episode);
   }
+  return frames;
 }
 
 // Demonstrations and a prior fitted just enough to answer queries, in `dir` as the demos and
@@ -192,6 +197,55 @@ json bench_update(PluginRegistry& registry, const json& env_block, const json& a
   return {{"update_ms", total / static_cast<double>(times.size())}, {"update_ms_median", median},
           {"update_ms_min", times.front()}, {"updates", times.size()}, {"warmup_transitions", timer.warmup},
           {"threads", threads}, {"environment", tuning_environment()}};
+}
+
+json bench_prior(PluginRegistry& registry, const json& env_block, const json& prior_block, const std::string& demos,
+                 long frames, long length, std::uint64_t seed, int threads) {
+  NullLog log;
+  Context ctx;
+  ctx.seed = seed;
+  ctx.threads = threads;
+  ctx.log = &log;
+  ctx.factory = &registry;
+  auto env = registry.create_as<Environment>(ComponentKind::environment, env_block, ctx);
+  fs::path dir = fs::temp_directory_path() / ("priorlab-bench-prior-" + std::to_string(::getpid()));
+  json out;
+  try {
+    fs::create_directories(dir);
+    std::string file = demos;
+    if (file.empty()) {
+      // What a frame shows does not change what fitting on it costs: random driving stands in
+      // for the demonstrations (by default about as many frames as the paper's 40).
+      file = (dir / "demos.h5").string();
+      write_random_demos(*env, ctx, file, 0, length, frames);
+    }
+    json block = prior_plugin_block(prior_block);
+    const std::string name = block.value("name", std::string());
+    const LoadedComponent* component = registry.find(ComponentKind::prior, name);
+    if (!component) throw UserError("--prior: no prior named '" + name + "'");
+    Context c = ctx;
+    c.seed = prior_fit_seed(prior_block);
+    c.env_spec = &env->spec();
+    c.work_dir = (dir / "prior").string();
+    auto prior = registry.create_as<Prior>(ComponentKind::prior, block, c);
+    const json completed = component->schema.with_defaults(block);
+    const double start = monotonic_seconds();
+    PriorFitReport report = prior->fit(file, (dir / "prior").string());
+    const double seconds = monotonic_seconds() - start;
+    const int members = completed.value("members", 1), epochs = completed.value("epochs", 1);
+    out = {{"prior", name}, {"members", members}, {"epochs", epochs},
+           {"frames", report.final.count("train_frames") ? report.final.at("train_frames") : 0.0},
+           {"heldout_frames", report.final.count("heldout_frames") ? report.final.at("heldout_frames") : 0.0},
+           {"fit_s", seconds}, {"seconds_per_epoch_member", seconds / (static_cast<double>(members) * epochs)},
+           {"threads", threads}, {"environment", tuning_environment()}};
+    if (completed.contains("fit")) out["fit"] = completed.at("fit");
+  } catch (...) {
+    fs::remove_all(dir);
+    throw;
+  }
+  fs::remove_all(dir);
+  env->close();
+  return out;
 }
 
 }  // namespace priorlab

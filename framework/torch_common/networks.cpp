@@ -36,7 +36,8 @@ torch::Tensor EncoderImpl::forward(const torch::Tensor& x) {
                                    c4_->weight, c4_->bias},
                                {stride(c1_), stride(c2_), stride(c3_), stride(c4_)});
   // uint8 as value / 255, as observations_to_tensor converts.
-  auto h = torch::relu(c1_(bytes ? x.to(c1_->weight.scalar_type()).div_(255.0) : x));
+  // Bytes in channels-last memory (observations_to_tensor) become NCHW floats, as they always were.
+  auto h = torch::relu(c1_(bytes ? x.to(c1_->weight.scalar_type()).contiguous().div_(255.0) : x));
   h = torch::relu(c2_(h));
   h = torch::relu(c3_(h));
   h = torch::relu(c4_(h));

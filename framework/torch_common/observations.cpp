@@ -10,9 +10,11 @@ ObsLayout layout_of(const EnvSpec& spec) {
 }
 
 torch::Tensor to_network_input(const ObsLayout& layout, const torch::Tensor& raw) {
-  // Images stay bytes, transposed to NCHW (a quarter of the floats' size): the encoders read uint8
-  // as value / 255, and the oneDNN one builds its first-layer patches from the bytes directly.
-  if (layout.image) return raw.permute({0, 3, 1, 2}).contiguous();
+  // Images stay bytes (a quarter of the floats' size), as (N, C, H, W) in channels-last memory:
+  // the HWC bytes copied once, not transposed. The encoders read uint8 as value / 255; the oneDNN
+  // one builds its first-layer patches from these bytes directly, the torch one converts them to
+  // NCHW floats.
+  if (layout.image) return (raw.is_contiguous() ? raw.clone() : raw.contiguous()).permute({0, 3, 1, 2});
   return raw.to(torch::kFloat32).reshape({raw.size(0), layout.features()});
 }
 

@@ -5,7 +5,6 @@
 #include <cstring>
 #include <map>
 #include <memory>
-#include <mutex>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -116,17 +115,18 @@ struct MatmulPlan {
 };
 
 struct Plans {
-  std::mutex mutex;
   std::map<decltype(std::declval<Layer>().key()), std::shared_ptr<MatmulPlan>> matmul;
 };
 
+// Per thread: in oneDNN's default build all primitives share one scratchpad, so a primitive may
+// only run in the thread that created it (two ensemble members fitted side by side on one
+// shared plan computed NaNs).
 Plans& plans() {
-  static Plans p;
+  thread_local Plans p;
   return p;
 }
 
 std::shared_ptr<MatmulPlan> plan_for(const Layer& l, bool backward) {
-  std::lock_guard<std::mutex> lock(plans().mutex);
   auto& slot = plans().matmul[l.key()];
   if (!slot) slot = std::make_shared<MatmulPlan>(l);
   if (backward) slot->make_backward();
@@ -191,12 +191,38 @@ void byte_patches(const std::uint8_t* const* rows, std::int64_t runs, std::int64
   }
 }
 
-torch::Tensor im2col_bytes(const torch::Tensor& x, const Layer& l) {
+const std::array<float, 256>& unit_table() {
   static const std::array<float, 256> unit = [] {
     std::array<float, 256> t{};
     for (int i = 0; i < 256; ++i) t[i] = static_cast<float>(i) / 255.0f;
     return t;
   }();
+  return unit;
+}
+
+// The same patches (columns in the weight's (c, kh, kw) order) from channels-last bytes, the
+// layout the demonstrations and the environment give: a window row is k * ic contiguous bytes,
+// so a prior's minibatch needs no transposed copy of its frames.
+torch::Tensor im2col_bytes_nhwc(const torch::Tensor& x, const Layer& l) {
+  const float* unit = unit_table().data();
+  auto patches = torch::empty({l.rows(), l.patch()});
+  const std::uint8_t* a = x.data_ptr<std::uint8_t>();
+  float* p = patches.data_ptr<float>();
+  const std::int64_t kk = l.k * l.k, ic = l.ic;
+  for (std::int64_t n = 0; n < l.n; ++n)
+    for (std::int64_t oy = 0; oy < l.oh; ++oy)
+      for (std::int64_t ox = 0; ox < l.ow; ++ox, p += l.patch())
+        for (std::int64_t kh = 0; kh < l.k; ++kh) {
+          const std::uint8_t* row = a + ((n * l.ih + oy * l.stride + kh) * l.iw + ox * l.stride) * ic;
+          for (std::int64_t kw = 0; kw < l.k; ++kw)
+            for (std::int64_t c = 0; c < ic; ++c) p[c * kk + kh * l.k + kw] = unit[row[kw * ic + c]];
+        }
+  return patches;
+}
+
+torch::Tensor im2col_bytes(const torch::Tensor& x, const Layer& l) {
+  if (!x.is_contiguous() && x.is_contiguous(at::MemoryFormat::ChannelsLast)) return im2col_bytes_nhwc(x, l);
+  const auto& unit = unit_table();
   auto patches = torch::empty({l.rows(), l.patch()});
   const std::uint8_t* a = x.data_ptr<std::uint8_t>();
   float* p = patches.data_ptr<float>();
@@ -319,7 +345,10 @@ FirstLayerSharing& sharing() {
 torch::Tensor first_layer_patches(const torch::Tensor& x, const Layer& l) {
   auto make = [&] {
     // Floats are read NHWC: a channels-last tensor already is; anything else is copied once.
-    return l.bytes ? im2col_bytes(x.contiguous(), l) : im2col(x.contiguous(at::MemoryFormat::ChannelsLast), l);
+    // Bytes are read as they come when NCHW or channels-last, and copied to NCHW otherwise.
+    if (l.bytes)
+      return im2col_bytes(x.is_contiguous() || x.is_contiguous(at::MemoryFormat::ChannelsLast) ? x : x.contiguous(), l);
+    return im2col(x.contiguous(at::MemoryFormat::ChannelsLast), l);
   };
   FirstLayerSharing& state = sharing();
   if (state.scopes == 0) return make();

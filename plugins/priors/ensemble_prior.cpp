@@ -8,8 +8,10 @@
 #include <fstream>
 #include <numeric>
 #include <random>
+#include <mutex>
 #include <sstream>
 #include <stdexcept>
+#include <thread>
 
 #include <torch/torch.h>
 
@@ -179,6 +181,7 @@ EnsemblePrior::EnsemblePrior(PriorRule rule, const json& config, const Context& 
       members_(config_.members),
       seed_(context.seed),
       device_("cpu"),
+      threads_(std::max(1, context.threads)),
       log_(context.log),
       env_spec_(context.env_spec) {
   nn::configure_threads(context.threads);
@@ -281,14 +284,30 @@ PriorFitReport EnsemblePrior::fit(const std::string& demonstrations, const std::
   std::ofstream csv(fs::path(work_dir) / csv_name);
   if (!csv) throw std::runtime_error((fs::path(work_dir) / csv_name).string() + ": cannot write");
   csv << "epoch,member,train_nll,heldout_nll\n";
+  // Side by side, one thread per member in flight, each running its ops on one thread: members
+  // share nothing, so this is the same arithmetic as one after the other (the oneDNN plans are
+  // shared under a lock, the streams are per thread), and on two cores about twice as fast as
+  // one member at a time with two threads inside each op (whose small minibatch ops do not
+  // divide well).
+  const int workers = nets->device.is_cpu() ? std::min(threads_, members_) : 1;
   info("fitting " + std::to_string(members_) + " member(s) on " + std::to_string(data.train.demos.size()) +
        " demonstrations (" + std::to_string(data.train.samples) + " frames), " + std::to_string(data.heldout.demos.size()) +
-       " held out (" + std::to_string(data.heldout.samples) + " frames), device " + device_);
+       " held out (" + std::to_string(data.heldout.samples) + " frames), device " + device_ +
+       (workers > 1 ? ", " + std::to_string(workers) + " members at a time" : ""));
 
   nets->build(members_, seed_, /*seeded=*/true);
   const std::int64_t n = data.train.samples;
-  double final_train = 0, final_heldout = 0;
-  for (int m = 0; m < members_; ++m) {
+  // Image minibatches are gathered from the file's HWC bytes and handed to the networks as they
+  // are (channels-last): the gather is the one copy.
+  auto batch_input = [&](const torch::Tensor& gathered) {
+    return nets->layout.image ? gathered.permute({0, 3, 1, 2}).to(nets->device) : input(gathered);
+  };
+  struct Curve {
+    std::vector<double> train, heldout;
+  };
+  std::vector<Curve> curves(static_cast<std::size_t>(members_));
+  std::mutex log_mutex;
+  auto fit_member = [&](int m) {
     nn::GaussianPolicy net = nets->members[m];
     net->train();
     nn::FusedAdam adam(net->parameters(), nn::keras_adam(config_.lr, config_.adam_beta1),
@@ -296,39 +315,67 @@ PriorFitReport EnsemblePrior::fit(const std::string& demonstrations, const std::
     std::mt19937_64 order_rng(seeds::ensemble_data_order(seed_, m));
     std::vector<std::int64_t> order(n);
     std::iota(order.begin(), order.end(), 0);
-    double train_nll = 0, heldout_nll = 0;
+    Curve& curve = curves[static_cast<std::size_t>(m)];
     for (int epoch = 1; epoch <= config_.epochs; ++epoch) {
       std::shuffle(order.begin(), order.end(), order_rng);
       double sum = 0;
       for (std::int64_t b = 0; b < n; b += config_.batch_size) {
         std::int64_t e = std::min(n, b + config_.batch_size);
         auto idx = torch::from_blob(order.data() + b, {e - b}, torch::TensorOptions().dtype(torch::kInt64));
-        auto out = net->forward(input(train_obs.index_select(0, idx)));
+        auto out = net->forward(batch_input(train_obs.index_select(0, idx)));
         auto loss = nn::gaussian_nll(out.mean, out.std, train_act.index_select(0, idx).to(nets->device));
         adam.zero_grad();
         loss.backward();
         adam.step();
         sum += loss.item<double>() * static_cast<double>(e - b);
       }
-      train_nll = sum / static_cast<double>(n);  // running mean over the epoch's minibatches
-      csv << epoch << ',' << m << ',' << train_nll << ',';
-      if (has_heldout) {
-        heldout_nll = mean_nll(net, held_obs, held_act, input, nets->device);
-        csv << heldout_nll;
-      }
-      csv << '\n';
+      curve.train.push_back(sum / static_cast<double>(n));  // running mean over the epoch's minibatches
+      if (has_heldout) curve.heldout.push_back(mean_nll(net, held_obs, held_act, input, nets->device));
       if (epoch % 10 == 0 || epoch == config_.epochs) {
-        csv.flush();
         std::ostringstream line;
-        line << "member " << m + 1 << "/" << members_ << " epoch " << epoch << "/" << config_.epochs << " train_nll " << train_nll;
-        if (has_heldout) line << " heldout_nll " << heldout_nll;
+        line << "member " << m + 1 << "/" << members_ << " epoch " << epoch << "/" << config_.epochs << " train_nll "
+             << curve.train.back();
+        if (has_heldout) line << " heldout_nll " << curve.heldout.back();
+        std::lock_guard<std::mutex> lock(log_mutex);
         info(line.str());
       }
     }
     net->eval();
-    final_train += train_nll / members_;
-    final_heldout += heldout_nll / members_;
+  };
+  if (workers <= 1) {
+    for (int m = 0; m < members_; ++m) fit_member(m);
+  } else {
+    const int outer = at::get_num_threads();
+    std::vector<std::exception_ptr> errors(static_cast<std::size_t>(workers));
+    std::vector<std::thread> pool;
+    for (int w = 0; w < workers; ++w)
+      pool.emplace_back([&, w] {
+        try {
+          at::set_num_threads(1);  // this thread's ops (torch's count is per OpenMP thread)
+          for (int m = w; m < members_; m += workers) fit_member(m);
+        } catch (...) {
+          errors[static_cast<std::size_t>(w)] = std::current_exception();
+        }
+      });
+    for (auto& t : pool) t.join();
+    at::set_num_threads(outer);
+    for (auto& e : errors)
+      if (e) std::rethrow_exception(e);
   }
+  // The curves in member order, as one member after the other writes them.
+  double final_train = 0, final_heldout = 0;
+  for (int m = 0; m < members_; ++m) {
+    const Curve& curve = curves[static_cast<std::size_t>(m)];
+    for (int epoch = 1; epoch <= config_.epochs; ++epoch) {
+      csv << epoch << ',' << m << ',' << curve.train[epoch - 1] << ',';
+      if (has_heldout) csv << curve.heldout[epoch - 1];
+      csv << '\n';
+    }
+    final_train += curve.train.back() / members_;
+    if (has_heldout) final_heldout += curve.heldout.back() / members_;
+  }
+  csv.flush();
+  if (!csv) throw std::runtime_error((fs::path(work_dir) / csv_name).string() + ": write failed");
   nets_ = std::move(nets);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
 

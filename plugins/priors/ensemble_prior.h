@@ -56,7 +56,9 @@ class EnsemblePrior : public Prior {
   EnsemblePrior(PriorRule rule, const nlohmann::json& config, const Context& context);
   ~EnsemblePrior() override;
 
-  // Writes prior_metrics.csv (epoch, member, train_nll, heldout_nll) into work_dir.
+  // Writes prior_metrics.csv (epoch, member, train_nll, heldout_nll) into work_dir. With
+  // Context::threads > 1 the members are fitted side by side, one thread each (every member's
+  // arithmetic is its own, so each comes out bit for bit as it does alone).
   PriorFitReport fit(const std::string& demonstrations, const std::string& work_dir) override;
   void query(const void* obs, int n, float* mean, float* std) const override;
   // dir/prior.json (sidecar) and dir/member_<i>.pt (LibTorch archives).
@@ -82,6 +84,7 @@ class EnsemblePrior : public Prior {
   int members_;
   std::uint64_t seed_;
   std::string device_;
+  int threads_;
   Log* log_;
   const EnvSpec* env_spec_;
   std::unique_ptr<Networks> nets_;

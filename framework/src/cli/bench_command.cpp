@@ -1,4 +1,4 @@
-// priorlab bench env|update: throughput figures for docs and benchmarks.
+// priorlab bench env|update|prior: throughput figures for docs and benchmarks.
 #include <cstdlib>
 #include <memory>
 
@@ -13,7 +13,9 @@ void add_bench_command(CLI::App& app, Host& host) {
   struct Options {
     std::string env_name, env_config, agent_name, agent_config, regulariser, prior_name, prior_config;
     long steps = 20000, max_warmup = 100000;
-    int updates = 20, threads = 1;
+    int updates = 20, threads = 1, epochs = 2;
+    long length = 150, frames = 6600;
+    std::string demos;
     std::uint64_t seed = 0;
     bool json = false;
   };
@@ -55,6 +57,35 @@ void add_bench_command(CLI::App& app, Host& host) {
     json prior = o->prior_name.empty() ? json(nullptr) : block_from(o->prior_name, o->prior_config, "--prior-config");
     print_fields(bench_update(registry, block_from(env_name, o->env_config, "--config"), agent, prior, o->updates,
                               o->seed, o->threads, o->max_warmup),
+                 o->json);
+  });
+
+  auto* prior = bench->add_subcommand("prior", "Seconds per epoch and member of a prior's fit");
+  prior->add_option("--prior", o->prior_name, "Prior name (default ensemble)");
+  prior->add_option("--prior-config", o->prior_config, "Prior config as JSON (as a manifest's prior block, less the name)");
+  auto* epochs = prior->add_option("--epochs", o->epochs, "Epochs to fit (default 2, unless --prior-config sets them)")
+                     ->check(CLI::PositiveNumber);
+  prior->add_option("--demos", o->demos, "Demonstration file to fit on (default: random driving in --env)")->check(CLI::ExistingFile);
+  prior->add_option("--frames", o->frames, "Frames of random driving to fit on (default 6600, about the paper's 40 "
+                                           "demonstrations; 10% of the episodes are held out)")
+      ->check(CLI::PositiveNumber);
+  prior->add_option("--length", o->length, "Steps per episode of random driving, at most (default 150)")->check(CLI::PositiveNumber);
+  prior->add_option("--env", o->env_name, "Environment of the demonstrations (default left_turn, else pendulum)");
+  prior->add_option("--config", o->env_config, "Environment config as JSON");
+  prior->add_option("--threads", o->threads, "Torch threads")->check(CLI::PositiveNumber);
+  prior->add_option("--seed", o->seed, "Seed");
+  prior->add_flag("--json", o->json, "JSON output");
+  prior->footer("The figure is the fit's wall time over members x epochs, as the prior stage would spend it: "
+                "loading the file, the epochs and each epoch's held-out NLL. The frames' content does not change "
+                "what a fit costs, so random driving stands in for demonstrations unless --demos is given.");
+  prior->callback([o, &host, epochs] {
+    PluginRegistry& registry = host.plugins();
+    std::string env_name = o->env_name;
+    if (env_name.empty()) env_name = registry.find(ComponentKind::environment, "left_turn") ? "left_turn" : "pendulum";
+    json block = block_from(o->prior_name.empty() ? "ensemble" : o->prior_name, o->prior_config, "--prior-config");
+    if (epochs->count() > 0 || !block.contains("epochs")) block["epochs"] = o->epochs;
+    print_fields(bench_prior(registry, block_from(env_name, o->env_config, "--config"), block, o->demos, o->frames,
+                             o->length, o->seed, o->threads),
                  o->json);
   });
 }

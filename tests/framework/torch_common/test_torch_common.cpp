@@ -192,6 +192,31 @@ TEST(OneDnnEncoder, ReadsUint8BatchesAsValueOver255) {
   }
 }
 
+// Demonstrations and environment observations are HWC bytes: observations_to_tensor hands them
+// over in channels-last memory (copied, not transposed). Both backends must give exactly the
+// bits of the same bytes in NCHW, so that a prior's fit and an agent's act are unchanged by it.
+TEST(OneDnnEncoder, ChannelsLastBytesGiveExactlyTheNchwResult) {
+  configure_threads(1);
+  torch::manual_seed(8);
+  Encoder encoder(image_layout());
+  for (std::int64_t n : {1, 5, 32}) {
+    auto hwc = torch::randint(0, 256, {n, 80, 80, 9}, torch::TensorOptions().dtype(torch::kUInt8));
+    ObsLayout layout = image_layout();
+    auto channels_last = observations_to_tensor(layout, hwc.data_ptr(), n);
+    EXPECT_TRUE(channels_last.is_contiguous(at::MemoryFormat::ChannelsLast));
+    EXPECT_NE(channels_last.data_ptr(), hwc.data_ptr());  // a copy: the caller's buffer may go away
+    auto nchw = channels_last.contiguous();
+    ASSERT_TRUE(torch::equal(nchw, hwc.permute({0, 3, 1, 2})));
+    SCOPED_TRACE("batch " + std::to_string(n));
+    for (EncoderBackend backend : {EncoderBackend::onednn, EncoderBackend::torch}) {
+      auto a = run_encoder(encoder, channels_last, backend), b = run_encoder(encoder, nchw, backend);
+      EXPECT_TRUE(torch::equal(a.features, b.features)) << encoder_backend_name(backend);
+      for (std::size_t i = 0; i < a.grads.size(); ++i)
+        EXPECT_TRUE(torch::equal(a.grads[i], b.grads[i])) << encoder_backend_name(backend) << " parameter " << i;
+    }
+  }
+}
+
 TEST(OneDnnEncoder, IsDeterministicAndWorksWithoutGradients) {
   configure_threads(1);
   torch::manual_seed(4);

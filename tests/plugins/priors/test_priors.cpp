@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <iterator>
 #include <random>
 
 #include "bc_agent.h"
@@ -326,6 +327,51 @@ TEST(EnsemblePrior, FitIsReproducibleFromItsSeed) {
   EXPECT_EQ(a.std, b.std);
   EXPECT_NE(a.mean, c.mean);
   EXPECT_NE(a.std, c.std);
+}
+
+// With threads > 1 the members are fitted side by side, one per thread: each must come out bit
+// for bit as it does one after the other, and member 0 as a one-member fit of the same seed (the
+// image networks, whose oneDNN primitives are per thread, and the metrics file included).
+TEST(EnsemblePrior, MembersFittedSideBySideAreBitForBitTheMembersFittedAlone) {
+  auto dir = testkit::scratch_dir("side_by_side");
+  auto path = write_image_demos(dir, 6, 40, 4);
+  EnvSpec spec = image_spec();
+  DemoReader reader(path);
+  DemoEpisode e = reader.episode(1);
+  std::vector<unsigned char> frames(e.obs.begin(), e.obs.begin() + 6 * spec.obs_bytes());
+  struct Fitted {
+    std::vector<Answer> members;
+    std::string metrics;
+  };
+  auto fit = [&](int members, int threads) {
+    auto cfg = fast_config(2, {{"members", members}, {"action_noise", 0.1}, {"heldout_fraction", 0.2}});
+    Context ctx = make_context(17, nullptr, &spec);
+    ctx.threads = threads;
+    EnsemblePrior p(PriorRule::ensemble, completed(PriorRule::ensemble, cfg), ctx);
+    const fs::path work = dir / ("m" + std::to_string(members) + "t" + std::to_string(threads));
+    p.fit(path, work.string());
+    Fitted f;
+    for (int m = 0; m < members; ++m) {
+      Answer a{std::vector<float>(12), std::vector<float>(12)};
+      p.query_member(m, frames.data(), 6, a.mean.data(), a.std.data());
+      f.members.push_back(a);
+    }
+    std::ifstream in(work / "prior_metrics.csv");
+    f.metrics.assign(std::istreambuf_iterator<char>(in), {});
+    return f;
+  };
+  Fitted alone = fit(3, 1), paired = fit(3, 2), each = fit(3, 3), single = fit(1, 1);
+  for (const Fitted* other : {&paired, &each})
+    for (int m = 0; m < 3; ++m) {
+      EXPECT_EQ(other->members[m].mean, alone.members[m].mean) << "member " << m;
+      EXPECT_EQ(other->members[m].std, alone.members[m].std) << "member " << m;
+    }
+  EXPECT_EQ(paired.metrics, alone.metrics);
+  EXPECT_EQ(each.metrics, alone.metrics);
+  EXPECT_EQ(std::count(alone.metrics.begin(), alone.metrics.end(), '\n'), 1 + 2 * 3);
+  EXPECT_EQ(single.members[0].mean, alone.members[0].mean);
+  EXPECT_EQ(single.members[0].std, alone.members[0].std);
+  EXPECT_NE(alone.members[1].mean, alone.members[0].mean);  // the members differ from each other
 }
 
 TEST(EnsemblePrior, SaveLoadRoundTripOnImages) {
