@@ -1,10 +1,14 @@
 #include "fused_adam.h"
 
+#include <atomic>
+
 #include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <stdexcept>
 #include <string>
+
+#include <ATen/Parallel.h>
 
 #include "vector_clones.h"
 
@@ -82,11 +86,21 @@ torch::Tensor FusedAdam::step(LossClosure closure) {
       auto& m = state.exp_avg();
       auto& v = state.exp_avg_sq();
       TORCH_CHECK(m.is_contiguous() && v.is_contiguous(), "FusedAdam: optimiser state is not contiguous");
-      const std::uint32_t non_finite = adam_update(p.data_ptr<float>(), p.grad().data_ptr<float>(), m.data_ptr<float>(), v.data_ptr<float>(), p.numel(),
-                  static_cast<float>(beta1), static_cast<float>(1 - beta1), static_cast<float>(beta2),
-                  static_cast<float>(1 - beta2), static_cast<float>(1.0 / std::sqrt(bias_correction2)),
-                  static_cast<float>(options.eps()), static_cast<float>(-options.lr() / bias_correction1));
-      if (non_finite != 0)
+      // Element-wise, so a parameter split between torch's threads gets the same bits.
+      float* pp = p.data_ptr<float>();
+      const float* gp = p.grad().data_ptr<float>();
+      float* mp = m.data_ptr<float>();
+      float* vp = v.data_ptr<float>();
+      const float b1 = static_cast<float>(beta1), b2 = static_cast<float>(beta2);
+      const float inv_sqrt_bc2 = static_cast<float>(1.0 / std::sqrt(bias_correction2));
+      const float eps = static_cast<float>(options.eps()), neg_step = static_cast<float>(-options.lr() / bias_correction1);
+      std::atomic<std::uint32_t> non_finite{0};
+      at::parallel_for(0, p.numel(), 32768, [&](std::int64_t begin, std::int64_t end) {
+        non_finite.fetch_or(adam_update(pp + begin, gp + begin, mp + begin, vp + begin, end - begin, b1,
+                                        static_cast<float>(1 - beta1), b2, static_cast<float>(1 - beta2),
+                                        inv_sqrt_bc2, eps, neg_step));
+      });
+      if (non_finite.load() != 0)
         throw std::runtime_error("Adam step of " + name_ + " (lr " + std::to_string(options.lr()) +
                                  ") made a parameter of " + std::to_string(p.numel()) +
                                  " values nan or inf: its gradient or the learning rate is not finite or too large");

@@ -11,6 +11,7 @@
 #include <tuple>
 #include <vector>
 
+#include <ATen/Parallel.h>
 #include <oneapi/dnnl/dnnl.hpp>
 
 #include "vector_clones.h"
@@ -133,18 +134,32 @@ std::shared_ptr<MatmulPlan> plan_for(const Layer& l, bool backward) {
   return slot;
 }
 
+// Images are independent (their patches and their input pixels are their own), so with more than
+// one torch thread they are split between the threads; each element is still computed as alone.
+template <class F>
+void for_each_image(const Layer& l, F f) {
+  if (l.n < 2) {
+    for (std::int64_t n = 0; n < l.n; ++n) f(n);
+    return;
+  }
+  at::parallel_for(0, l.n, 1, [&](std::int64_t begin, std::int64_t end) {
+    for (std::int64_t n = begin; n < end; ++n) f(n);
+  });
+}
+
 // Every window row (patch, kh) of a layer: f(at, pixel, kh) with `at` the row's offset in a
 // (kh, kw, c)-ordered patch matrix (the patch's start + kh * k * ic) and `pixel` the offset of its
 // first input pixel's channel 0 in the NHWC input. The row is k * ic consecutive values in both.
 template <class F>
 void for_each_window_row(const Layer& l, F f) {
-  std::int64_t at = 0;
   const std::int64_t run = l.k * l.ic;
-  for (std::int64_t n = 0; n < l.n; ++n)
+  for_each_image(l, [&](std::int64_t n) {
+    std::int64_t at = n * l.oh * l.ow * l.k * run;
     for (std::int64_t oy = 0; oy < l.oh; ++oy)
       for (std::int64_t ox = 0; ox < l.ow; ++ox)
         for (std::int64_t kh = 0; kh < l.k; ++kh, at += run)
           f(at, ((n * l.ih + oy * l.stride + kh) * l.iw + ox * l.stride) * l.ic, kh);
+  });
 }
 
 // Where entry (kh, kw, c) of a patch row lands in the weights' (c, kh, kw) column order.
@@ -209,14 +224,16 @@ torch::Tensor im2col_bytes_nhwc(const torch::Tensor& x, const Layer& l) {
   const std::uint8_t* a = x.data_ptr<std::uint8_t>();
   float* p = patches.data_ptr<float>();
   const std::int64_t kk = l.k * l.k, ic = l.ic;
-  for (std::int64_t n = 0; n < l.n; ++n)
+  for_each_image(l, [&](std::int64_t n) {
+    float* q = p + n * l.oh * l.ow * l.patch();
     for (std::int64_t oy = 0; oy < l.oh; ++oy)
-      for (std::int64_t ox = 0; ox < l.ow; ++ox, p += l.patch())
+      for (std::int64_t ox = 0; ox < l.ow; ++ox, q += l.patch())
         for (std::int64_t kh = 0; kh < l.k; ++kh) {
           const std::uint8_t* row = a + ((n * l.ih + oy * l.stride + kh) * l.iw + ox * l.stride) * ic;
           for (std::int64_t kw = 0; kw < l.k; ++kw)
-            for (std::int64_t c = 0; c < ic; ++c) p[c * kk + kh * l.k + kw] = unit[row[kw * ic + c]];
+            for (std::int64_t c = 0; c < ic; ++c) q[c * kk + kh * l.k + kw] = unit[row[kw * ic + c]];
         }
+  });
   return patches;
 }
 
@@ -227,27 +244,28 @@ torch::Tensor im2col_bytes(const torch::Tensor& x, const Layer& l) {
   const std::uint8_t* a = x.data_ptr<std::uint8_t>();
   float* p = patches.data_ptr<float>();
   const std::int64_t runs = l.ic * l.k;
-  std::vector<const std::uint8_t*> rows(static_cast<std::size_t>(runs));
-  for (std::int64_t n = 0; n < l.n; ++n)
+  for_each_image(l, [&](std::int64_t n) {
+    std::vector<const std::uint8_t*> rows(static_cast<std::size_t>(runs));
+    float* q = p + n * l.oh * l.ow * l.patch();
     for (std::int64_t oy = 0; oy < l.oh; ++oy) {
       for (std::int64_t c = 0; c < l.ic; ++c)
         for (std::int64_t kh = 0; kh < l.k; ++kh)
           rows[c * l.k + kh] = a + ((n * l.ic + c) * l.ih + oy * l.stride + kh) * l.iw;
-      for (std::int64_t ox = 0; ox < l.ow; ++ox, p += l.patch()) {
+      for (std::int64_t ox = 0; ox < l.ow; ++ox, q += l.patch()) {
         if (l.k == 3)
-          byte_patches<3>(rows.data(), runs, l.k, ox * l.stride, p, unit.data());
+          byte_patches<3>(rows.data(), runs, l.k, ox * l.stride, q, unit.data());
         else
-          byte_patches<0>(rows.data(), runs, l.k, ox * l.stride, p, unit.data());
+          byte_patches<0>(rows.data(), runs, l.k, ox * l.stride, q, unit.data());
       }
     }
+  });
   return patches;
 }
 
 // col2im: every patch entry adds into the input pixel it was read from (windows overlap when the
 // stride is below the kernel size).
 torch::Tensor col2im(const torch::Tensor& grad_patches, const Layer& l) {
-  auto grad = torch::empty({l.n, l.ih, l.iw, l.ic});
-  std::memset(grad.data_ptr<float>(), 0, sizeof(float) * grad.numel());
+  auto grad = torch::zeros({l.n, l.ih, l.iw, l.ic});
   const float* p = grad_patches.data_ptr<float>();
   float* g = grad.data_ptr<float>();
   const std::int64_t run = l.k * l.ic;

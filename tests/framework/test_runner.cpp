@@ -203,6 +203,32 @@ TEST_F(RunnerTest, BenchUpdateFitsThePriorItIsGiven) {
   EXPECT_NE(bad.output.find("members"), std::string::npos) << bad.output;
 }
 
+// The prior bench fits as the prior stage does, on random driving, and reports per epoch and
+// member; the members side by side (--threads 2) fit the same frames.
+TEST_F(RunnerTest, BenchPriorTimesAFitPerEpochAndMember) {
+  if (!have_torch_plugins()) GTEST_SKIP() << "needs the torch plugins";
+  for (int threads : {1, 2}) {
+    Result r = run(R"(bench prior --prior-config '{"members": 2}' --epochs 1 --env pendulum --frames 300 --length 100 )"
+                   "--threads " + std::to_string(threads) + " --json");
+    ASSERT_EQ(r.code, 0) << r.output;
+    json out = json::parse(last_line(r.output));
+    EXPECT_EQ(out["members"], 2);
+    EXPECT_EQ(out["epochs"], 1);
+    EXPECT_EQ(out["threads"], threads);
+    // 300 frames of 100-step episodes: 3 episodes, one held out.
+    EXPECT_EQ(out["frames"].get<double>() + out["heldout_frames"].get<double>(), 300.0);
+    EXPECT_GT(out["heldout_frames"].get<double>(), 0.0);
+    EXPECT_GT(out["seconds_per_epoch_member"].get<double>(), 0.0);
+    EXPECT_NEAR(out["seconds_per_epoch_member"].get<double>() * 2, out["fit_s"].get<double>(), 1e-9);
+  }
+  Result bad = run(R"(bench prior --prior ensemble --prior-config '{"members": 0}' --env pendulum --frames 50)");
+  EXPECT_NE(bad.code, 0);
+  EXPECT_NE(bad.output.find("members"), std::string::npos) << bad.output;
+  Result unknown = run("bench prior --prior no_such_prior --env pendulum --frames 50");
+  EXPECT_NE(unknown.code, 0);
+  EXPECT_NE(unknown.output.find("no_such_prior"), std::string::npos) << unknown.output;
+}
+
 // The environment bench reports the traffic population and a reset's cost apart from a step's.
 TEST_F(RunnerTest, BenchEnvReportsThePopulationAndResetsApart) {
   json j = json::parse(run("plugins --json").output);
