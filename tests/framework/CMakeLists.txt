@@ -51,3 +51,14 @@ add_test(NAME Faults.AFullDiskOrAReadOnlyFolderLosesNothing
 set_tests_properties(Faults.AFullDiskOrAReadOnlyFolderLosesNothing PROPERTIES
   LABELS "unit" SKIP_RETURN_CODE 77 TIMEOUT 300
   ENVIRONMENT "PRIORLAB_PLUGIN_PATH=;OPENBLAS_NUM_THREADS=1")
+
+# The fair update reference (tools/bench_update_reference.py) in each of its quick configurations
+# and priorlab's own bench beside it, two updates each (label bench: a timing tool, not a test of
+# speed; skipped without Debian's python3-torch).
+add_test(NAME Bench.UpdateReferenceRunsEveryConfigurationAndOurs
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/bench_update_reference.py --updates 2 --quick
+                 --priorlab $<TARGET_FILE:priorlab> --json)
+set_tests_properties(Bench.UpdateReferenceRunsEveryConfigurationAndOurs PROPERTIES
+  LABELS "bench" TIMEOUT 900
+  PASS_REGULAR_EXPRESSION "\"ratio_to_reference\""
+  ENVIRONMENT "PRIORLAB_PLUGIN_PATH=;OPENBLAS_NUM_THREADS=1")
