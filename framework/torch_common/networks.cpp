@@ -53,8 +53,12 @@ GaussianPolicyImpl::GaussianPolicyImpl(const ObsLayout& layout, std::int64_t act
   scale_ = register_module("scale", torch::nn::Linear(32, action_dim));
 }
 
-GaussianOut GaussianPolicyImpl::forward(const torch::Tensor& obs) {
-  auto h = torch::relu(h2_(torch::relu(h1_(encoder_(obs)))));
+GaussianOut GaussianPolicyImpl::forward(const torch::Tensor& obs) { return head(encode(obs)); }
+
+torch::Tensor GaussianPolicyImpl::encode(const torch::Tensor& obs) { return encoder_(obs); }
+
+GaussianOut GaussianPolicyImpl::head(const torch::Tensor& features) {
+  auto h = torch::relu(h2_(torch::relu(h1_(features))));
   GaussianOut out;
   out.mean = mean_(h);
   if (squashed_) {
@@ -95,8 +99,12 @@ VNetworkImpl::VNetworkImpl(const ObsLayout& layout) {
   out_ = register_module("out", torch::nn::Linear(32, 1));
 }
 
-torch::Tensor VNetworkImpl::forward(const torch::Tensor& obs) {
-  return out_(torch::relu(h2_(torch::relu(h1_(encoder_(obs)))))).squeeze(1);
+torch::Tensor VNetworkImpl::forward(const torch::Tensor& obs) { return head(encode(obs)); }
+
+torch::Tensor VNetworkImpl::encode(const torch::Tensor& obs) { return encoder_(obs); }
+
+torch::Tensor VNetworkImpl::head(const torch::Tensor& features) {
+  return out_(torch::relu(h2_(torch::relu(h1_(features))))).squeeze(1);
 }
 
 void polyak_update(torch::nn::Module& target, const torch::nn::Module& source, double tau) {

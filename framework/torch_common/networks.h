@@ -52,6 +52,9 @@ class GaussianPolicyImpl : public torch::nn::Module {
  public:
   GaussianPolicyImpl(const ObsLayout& layout, std::int64_t action_dim, bool squashed);
   GaussianOut forward(const torch::Tensor& obs);
+  // forward() in two parts: the encoder's features, and the heads on them.
+  torch::Tensor encode(const torch::Tensor& obs);
+  GaussianOut head(const torch::Tensor& features);
   bool squashed() const { return squashed_; }
 
  private:
@@ -80,6 +83,8 @@ class VNetworkImpl : public torch::nn::Module {
  public:
   explicit VNetworkImpl(const ObsLayout& layout);
   torch::Tensor forward(const torch::Tensor& obs);
+  torch::Tensor encode(const torch::Tensor& obs);
+  torch::Tensor head(const torch::Tensor& features);
 
  private:
   Encoder encoder_{nullptr};

@@ -115,8 +115,11 @@ struct MatmulPlan {
   std::optional<dnnl::matmul> bwd_weights, bwd_data;
 };
 
+// Keyed by the geometry and the thread count the primitive was made for: oneDNN fixes a
+// primitive's threads when it makes it, and a pass run side by side with another
+// (run_side_by_side) must not split itself again.
 struct Plans {
-  std::map<decltype(std::declval<Layer>().key()), std::shared_ptr<MatmulPlan>> matmul;
+  std::map<std::pair<decltype(std::declval<Layer>().key()), int>, std::shared_ptr<MatmulPlan>> matmul;
 };
 
 // Per thread: in oneDNN's default build all primitives share one scratchpad, so a primitive may
@@ -128,7 +131,7 @@ Plans& plans() {
 }
 
 std::shared_ptr<MatmulPlan> plan_for(const Layer& l, bool backward) {
-  auto& slot = plans().matmul[l.key()];
+  auto& slot = plans().matmul[{l.key(), at::get_num_threads()}];
   if (!slot) slot = std::make_shared<MatmulPlan>(l);
   if (backward) slot->make_backward();
   return slot;

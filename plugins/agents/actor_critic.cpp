@@ -6,6 +6,7 @@
 #include "gaussian.h"
 #include "observations.h"
 #include "onednn_encoder.h"
+#include "task_pair.h"
 #include "threads.h"
 
 namespace priorlab::agents {
@@ -78,6 +79,13 @@ ActorCritic::ActorCritic(const nlohmann::json& config, const Context& context,
   squashed_ = regulariser_->squashed_policy();
   shared_encoder_ = config.at("shared_encoder").get<bool>();
   cache_prior_ = config.at("cache_prior").get<bool>() && prior_ != nullptr;
+  // With two threads the image networks' encoder passes run two at a time, each on one thread
+  // (its small matmuls split poorly between two); every pass computes what it computes alone.
+  side_by_side_ = context.threads >= 2 && shared_encoder_ && device_.is_cpu() && layout_.image;
+  // ... and then the helper thread is the second thread: torch's ops on this thread stay on one.
+  // An OpenMP team of two would spin after each of its regions (libgomp's default wait policy)
+  // on the core the helper needs: the update took 47 ms instead of 24.
+  if (side_by_side_) at::set_num_threads(1);
 
   torch::manual_seed(context.seed);  // network initialisation only; sampling uses rng_
   const std::int64_t a = spec_.action_dim;
@@ -131,9 +139,12 @@ std::vector<torch::Tensor> ActorCritic::all_parameters() const {
 }
 
 ActorCritic::Sample ActorCritic::sample_policy(const torch::Tensor& obs) {
+  return sample_from(policy_->forward(obs), obs.size(0));
+}
+
+ActorCritic::Sample ActorCritic::sample_from(nn::GaussianOut dist, std::int64_t n) {
   Sample s;
-  s.dist = policy_->forward(obs);
-  const std::int64_t n = obs.size(0);
+  s.dist = std::move(dist);
   torch::Tensor noise;
   if (n == batch_size_) {
     rng_.normal_(noise_cpu_);
@@ -211,6 +222,7 @@ Metrics ActorCritic::update() {
   // The policy, Q1, Q2 and V all read b.obs: one first-layer im2col serves them. Nothing writes
   // the batch before the next update's gather.
   nn::SharedFirstLayer shared_first_layer;
+  if (side_by_side_) return update_side_by_side(b);
   torch::Tensor v_next;
   {
     torch::NoGradGuard no_grad;
@@ -247,16 +259,81 @@ Metrics ActorCritic::update() {
   policy_opt_->step();
   q_opt_->step();
   v_opt_->step();
+  return finish_update(terms, l, q1_data, q2_data, pi);
+}
+
+Metrics ActorCritic::finish_update(const RegulariserTerms& terms, const ActorCriticLosses& l,
+                                   const torch::Tensor& q1_data, const torch::Tensor& q2_data, const Sample& pi) {
   nn::polyak_update(*v_target_, *v_, tau_);
   Metrics m = regulariser_->update(terms);
   ++updates_;
-  m["q_loss"] = q_loss.item<double>();
-  m["v_loss"] = v_loss.item<double>();
-  m["actor_loss"] = actor_loss.item<double>();
+  m["q_loss"] = l.q_loss.item<double>();
+  m["v_loss"] = l.v_loss.item<double>();
+  m["actor_loss"] = l.actor_loss.item<double>();
   m["q_mean"] = torch::min(q1_data, q2_data).mean().item<double>();
   m["policy_std"] = pi.dist.std.mean().item<double>();
   m["updates"] = static_cast<double>(updates_);
   return m;
+}
+
+// update() with the five encoder passes (the policy, Q1, Q2 and V on s, the target V on s') and
+// the four encoder backward passes two at a time, one per thread, and the heads, losses and
+// regulariser between them on this thread. The encoders' features enter the heads as leaves, so
+// the heads' backward stops at them; each encoder's backward then runs from its leaf's gradient,
+// which is exactly the gradient that reached its features in update() (every feature tensor has
+// one consumer that is not detached). The arithmetic of every pass is the one-thread update's:
+// one and two threads learn the same (a test compares them).
+Metrics ActorCritic::update_side_by_side(ReplayBatch& b) {
+  torch::Tensor v_next, f_pi, f1, f2, f_v;
+  nn::run_side_by_side(
+      [&] {
+        nn::SharedFirstLayer shared;  // per thread: the patches of s, made once on each
+        {
+          torch::NoGradGuard no_grad;
+          v_next = v_target_->forward(b.next_obs);
+        }
+        f_pi = policy_->encode(b.obs);
+        f1 = q1_->encode(b.obs);
+      },
+      [&] {
+        nn::SharedFirstLayer shared;
+        f2 = q2_->encode(b.obs);
+        f_v = v_->encode(b.obs);
+      });
+  auto leaf = [](const torch::Tensor& f) { return f.detach().requires_grad_(true); };
+  torch::Tensor l_pi = leaf(f_pi), l1 = leaf(f1), l2 = leaf(f2), l_v = leaf(f_v);
+  Sample pi = sample_from(policy_->head(l_pi), b.obs.size(0));
+  torch::Tensor q1_data = q1_->head(l1, b.action), q2_data = q2_->head(l2, b.action);
+  torch::Tensor q1_pi = q1_->head(l1.detach(), pi.action), q2_pi = q2_->head(l2.detach(), pi.action);
+  PolicyBatch pb{pi.dist.mean, pi.dist.std, pi.log_prob, b.prior_mean, b.prior_std};
+  RegulariserTerms terms = regulariser_->terms(pb);
+  auto v = v_->head(l_v);
+  ActorCriticLosses l = actor_critic_losses(q1_data, q2_data, q1_pi, q2_pi, v, v_next, b.reward, b.terminated, terms, gamma_);
+
+  clear_grads(*policy_opt_);
+  l.actor_loss.backward();
+  clear_grads(*q_opt_);  // drops what the actor's backward left in the Q heads
+  clear_grads(*v_opt_);
+  (l.q_loss + l.v_loss).backward();
+  auto encoder_backward = [](const torch::Tensor& features, const torch::Tensor& leaf_of_it) {
+    torch::autograd::backward({features}, {leaf_of_it.grad()});
+  };
+  nn::run_side_by_side(
+      [&] {
+        encoder_backward(f_pi, l_pi);
+        encoder_backward(f1, l1);
+      },
+      [&] {
+        encoder_backward(f2, l2);
+        encoder_backward(f_v, l_v);
+      });
+  nn::run_side_by_side(
+      [&] {
+        policy_opt_->step();
+        v_opt_->step();
+      },
+      [&] { q_opt_->step(); });
+  return finish_update(terms, l, q1_data, q2_data, pi);
 }
 
 void ActorCritic::save(const std::string& dir) const {

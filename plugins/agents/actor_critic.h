@@ -71,6 +71,13 @@ class ActorCritic : public Agent {
     nn::GaussianOut dist;
   };
   Sample sample_policy(const torch::Tensor& obs);
+  // The reparameterised sample from the policy's output for n states (draws the noise).
+  Sample sample_from(nn::GaussianOut dist, std::int64_t n);
+
+ private:
+  Metrics update_side_by_side(ReplayBatch& b);
+  Metrics finish_update(const RegulariserTerms& terms, const ActorCriticLosses& l, const torch::Tensor& q1_data,
+                        const torch::Tensor& q2_data, const Sample& pi);
 
  private:
   nlohmann::json config_;
@@ -81,6 +88,7 @@ class ActorCritic : public Agent {
   std::shared_ptr<Regulariser> regulariser_;
   std::shared_ptr<Prior> prior_;
   bool squashed_, shared_encoder_, cache_prior_;
+  bool side_by_side_ = false;  // the update's encoder passes on two threads (update_side_by_side)
   double gamma_, tau_;
   int batch_size_;
   long warmup_, update_every_;

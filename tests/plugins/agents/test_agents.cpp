@@ -3,6 +3,8 @@
 // agent + N/2), determinism, cached prior answers, and loading through the host.
 #include <gtest/gtest.h>
 
+#include <random>
+
 #include <cmath>
 #include <filesystem>
 
@@ -185,6 +187,72 @@ TEST(ActorCritic, SameSeedSameActionsOtherSeedOther) {
   auto a = trace(3);
   EXPECT_EQ(a, trace(3));
   EXPECT_NE(a, trace(4));
+}
+
+// With two threads the image networks' update runs its encoder passes side by side, one per
+// thread (update_side_by_side): it must learn exactly what one thread learns, bit for bit, for
+// every regulariser, and stay deterministic.
+TEST(ActorCritic, TwoThreadsSideBySideLearnExactlyWhatOneThreadLearns) {
+  EnvSpec spec;
+  spec.name = "bird's-eye stand-in";
+  spec.obs_shape = {80, 80, 9};
+  spec.obs_dtype = DType::uint8;
+  spec.action_dim = 2;
+  const std::size_t bytes = spec.obs_bytes(), pixels = 80 * 80;
+  // One episode of 44 stacked frames (3 frames of 3 channels, the newest last), each a bright
+  // box moving over noise, so that the encoders see structure.
+  std::mt19937 rng(11);
+  const int steps = 44;
+  std::vector<std::vector<unsigned char>> frames(steps + 3, std::vector<unsigned char>(pixels * 3));
+  for (std::size_t f = 0; f < frames.size(); ++f)
+    for (std::size_t p = 0; p < pixels; ++p)
+      for (int c = 0; c < 3; ++c) {
+        const bool box = (p / 80 + f) % 80 < 12 && p % 80 > 30 && p % 80 < 44;
+        frames[f][p * 3 + c] = box ? 220 : static_cast<unsigned char>(rng() % 60);
+      }
+  auto stack = [&](int t) {
+    std::vector<unsigned char> obs(bytes);
+    for (std::size_t p = 0; p < pixels; ++p)
+      for (int k = 0; k < 3; ++k)
+        for (int c = 0; c < 3; ++c) obs[p * 9 + k * 3 + c] = frames[t + k][p * 3 + c];
+    return obs;
+  };
+  std::vector<float> actions(2 * steps);
+  for (auto& a : actions) a = std::uniform_real_distribution<float>(-1.0f, 1.0f)(rng);
+  auto train = [&](const std::string& reg, int threads) {
+    nn::configure_threads(1);
+    Context ctx;
+    ctx.seed = 5;
+    ctx.threads = threads;
+    ctx.env_spec = &spec;
+    ctx.prior = std::make_shared<testkit::StandInPrior>(bytes, true, 2);
+    auto config = small_ac();
+    config["warmup_steps"] = 36;
+    config["batch_size"] = 4;
+    ActorCritic agent(config, ctx, make_regulariser(reg, ctx));
+    std::vector<double> losses;
+    for (int t = 0; t < steps; ++t) {
+      auto obs = stack(t), next = stack(t + 1);
+      Transition tr;
+      tr.obs = obs.data();
+      tr.next_obs = next.data();
+      tr.action = &actions[2 * t];
+      tr.reward = t % 7 == 0 ? 1.0 : 0.0;
+      tr.episode_start = t == 0;
+      for (const auto& [k, v] : agent.observe(tr))
+        if (k.find("loss") != std::string::npos) losses.push_back(v);
+    }
+    EXPECT_EQ(agent.updates(), steps - 36 + 1);
+    return std::make_pair(agent.all_parameters(), losses);
+  };
+  for (const std::string reg : {"entropy", "value_penalty", "policy_constraint"}) {
+    SCOPED_TRACE(reg);
+    auto one = train(reg, 1), two = train(reg, 2), again = train(reg, 2);
+    ASSERT_FALSE(one.second.empty());
+    EXPECT_EQ(one.second, two.second);
+    EXPECT_EQ(two.second, again.second);
+    expect_same_parameters(one.first, two.first);
+  }
 }
 
 TEST(ActorCritic, PriorIsQueriedOncePerStoredTransition) {
