@@ -23,6 +23,31 @@ struct NullLog : Log {
     if (level >= LogLevel::warning) std::fprintf(stderr, "%s: %s\n", source.c_str(), message.c_str());
   }
 };
+
+Context bench_context(PluginRegistry& registry, Log& log, std::uint64_t seed, int threads) {
+  Context ctx;
+  ctx.seed = seed;
+  ctx.threads = threads;
+  ctx.log = &log;
+  ctx.factory = &registry;
+  return ctx;
+}
+
+// The prior of a manifest's prior block, made as the prior stage makes it (seed, environment,
+// work folder), and its block completed with its schema's defaults.
+std::pair<std::shared_ptr<Prior>, json> make_prior(PluginRegistry& registry, const json& prior_block,
+                                                   const Context& ctx, const EnvSpec& spec, const fs::path& work_dir) {
+  json block = prior_plugin_block(prior_block);
+  const std::string name = block.value("name", std::string());
+  const LoadedComponent* component = registry.find(ComponentKind::prior, name);
+  if (!component) throw UserError("--prior: no prior named '" + name + "'");
+  Context c = ctx;
+  c.seed = prior_fit_seed(prior_block);
+  c.env_spec = &spec;
+  c.work_dir = work_dir.string();
+  auto prior = registry.create_as<Prior>(ComponentKind::prior, block, c);
+  return {std::move(prior), component->schema.with_defaults(block)};
+}
 }  // namespace
 
 json bench_env(PluginRegistry& registry, const json& env_block, long steps, std::uint64_t seed) {
@@ -91,19 +116,10 @@ json fit_for_bench(PluginRegistry& registry, Environment& env, const json& prior
   if (prior_block.is_null()) return prior_block;
   fs::create_directories(dir / "prior_fit");
   write_random_demos(env, ctx, dir / "prior_fit" / "demos.h5", 2);
-  json block = prior_plugin_block(prior_block);
-  const std::string name = block.value("name", std::string());
-  const LoadedComponent* component = registry.find(ComponentKind::prior, name);
-  if (!component) throw UserError("--prior: no prior named '" + name + "'");
-  Context c = ctx;
-  c.seed = prior_fit_seed(prior_block);
-  c.env_spec = &env.spec();
-  c.work_dir = (dir / "prior").string();
-  auto prior = registry.create_as<Prior>(ComponentKind::prior, block, c);
+  auto [prior, block] = make_prior(registry, prior_block, ctx, env.spec(), dir / "prior");
   prior->fit((dir / "prior_fit" / "demos.h5").string(), (dir / "prior").string());
   fs::create_directories(dir / "prior" / "prior");
   prior->save((dir / "prior" / "prior").string());
-  block = component->schema.with_defaults(block);
   block["seed"] = prior_block.value("seed", 0);
   return block;
 }
@@ -128,11 +144,7 @@ json bench_update(PluginRegistry& registry, const json& env_block, const json& a
                   const json& prior_block, int updates, std::uint64_t seed, int threads,
                   long max_warmup) {
   NullLog log;
-  Context ctx;
-  ctx.seed = seed;
-  ctx.threads = threads;
-  ctx.log = &log;
-  ctx.factory = &registry;
+  const Context ctx = bench_context(registry, log, seed, threads);
   auto env = registry.create_as<Environment>(ComponentKind::environment, env_block, ctx);
   const EnvSpec& spec = env->spec();
   // The agent assembled as a run's is, from a stage spec whose inputs are the bench's own
@@ -202,11 +214,7 @@ json bench_update(PluginRegistry& registry, const json& env_block, const json& a
 json bench_prior(PluginRegistry& registry, const json& env_block, const json& prior_block, const std::string& demos,
                  long frames, long length, std::uint64_t seed, int threads) {
   NullLog log;
-  Context ctx;
-  ctx.seed = seed;
-  ctx.threads = threads;
-  ctx.log = &log;
-  ctx.factory = &registry;
+  const Context ctx = bench_context(registry, log, seed, threads);
   auto env = registry.create_as<Environment>(ComponentKind::environment, env_block, ctx);
   fs::path dir = fs::temp_directory_path() / ("priorlab-bench-prior-" + std::to_string(::getpid()));
   json out;
@@ -219,21 +227,12 @@ json bench_prior(PluginRegistry& registry, const json& env_block, const json& pr
       file = (dir / "demos.h5").string();
       write_random_demos(*env, ctx, file, 0, length, frames);
     }
-    json block = prior_plugin_block(prior_block);
-    const std::string name = block.value("name", std::string());
-    const LoadedComponent* component = registry.find(ComponentKind::prior, name);
-    if (!component) throw UserError("--prior: no prior named '" + name + "'");
-    Context c = ctx;
-    c.seed = prior_fit_seed(prior_block);
-    c.env_spec = &env->spec();
-    c.work_dir = (dir / "prior").string();
-    auto prior = registry.create_as<Prior>(ComponentKind::prior, block, c);
-    const json completed = component->schema.with_defaults(block);
+    auto [prior, completed] = make_prior(registry, prior_block, ctx, env->spec(), dir / "prior");
     const double start = monotonic_seconds();
     PriorFitReport report = prior->fit(file, (dir / "prior").string());
     const double seconds = monotonic_seconds() - start;
     const int members = completed.value("members", 1), epochs = completed.value("epochs", 1);
-    out = {{"prior", name}, {"members", members}, {"epochs", epochs},
+    out = {{"prior", completed.value("name", std::string())}, {"members", members}, {"epochs", epochs},
            {"frames", report.final.count("train_frames") ? report.final.at("train_frames") : 0.0},
            {"heldout_frames", report.final.count("heldout_frames") ? report.final.at("heldout_frames") : 0.0},
            {"fit_s", seconds}, {"seconds_per_epoch_member", seconds / (static_cast<double>(members) * epochs)},
