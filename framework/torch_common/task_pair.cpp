@@ -75,6 +75,15 @@ Helper& helper() {
 }  // namespace
 
 void run_side_by_side(const std::function<void()>& here, const std::function<void()>& there) {
+  // One helper: a second caller while it is busy (another thread, or a call from inside `there`)
+  // runs both pieces itself, one after the other, rather than wait for it.
+  static std::mutex in_use;
+  std::unique_lock<std::mutex> mine(in_use, std::try_to_lock);
+  if (!mine.owns_lock()) {
+    here();
+    there();
+    return;
+  }
   Helper& h = helper();
   const int threads = at::get_num_threads();
   at::set_num_threads(1);

@@ -11,7 +11,8 @@ namespace priorlab::nn {
 
 // Runs `here` on the calling thread and `there` on the helper thread, both with one torch
 // thread, and returns when both are done (the calling thread's torch thread count restored).
-// An exception from either is rethrown here (the first of here's, then there's).
+// An exception from either is rethrown here (the first of here's, then there's). While the helper
+// is busy with another caller's piece, both run here, one after the other.
 void run_side_by_side(const std::function<void()>& here, const std::function<void()>& there);
 
 }  // namespace priorlab::nn

@@ -22,6 +22,7 @@
 #include "networks.h"
 #include "observations.h"
 #include "onednn_encoder.h"
+#include "task_pair.h"
 #include "threads.h"
 #include "priorlab/seeds.h"
 
@@ -130,6 +131,7 @@ struct EnsemblePrior::Networks {
   std::vector<std::string> action_names;
   std::vector<nn::GaussianPolicy> members;  // forward() is not const: query() calls it on copies of the holders
   torch::Device device{torch::kCPU};
+  int threads = 1;  // Context::threads: with 2 or more, queries split the members between two threads
 
   void build(int count, std::uint64_t seed, bool seeded) {
     members.clear();
@@ -154,16 +156,26 @@ struct EnsemblePrior::Networks {
     // Chunk by chunk, every member on the same input tensor: converted once, and the members'
     // encoders share its first-layer patches (on the prior's per-step query of one state, the
     // conversion and im2col were done five times).
+    // With two threads or more the members are split between this thread and the helper
+    // (run_side_by_side), each pass on one torch thread, as it computes alone.
     std::vector<std::vector<torch::Tensor>> m(static_cast<std::size_t>(last - first)), s(m.size());
     for (std::int64_t b = 0; b < n; b += kQueryChunk) {
       auto x = input(raw.slice(0, b, std::min(n, b + kQueryChunk)));
-      nn::SharedFirstLayer shared_first_layer;
-      for (int i = first; i < last; ++i) {
-        nn::GaussianPolicy net = members[i];
-        auto out = net->forward(x);
-        m[i - first].push_back(out.mean);
-        s[i - first].push_back(out.std);
-      }
+      auto run = [&](int from, int to) {
+        torch::NoGradGuard no_grad_here;  // grad mode is per thread
+        nn::SharedFirstLayer shared_first_layer;
+        for (int i = from; i < to; ++i) {
+          nn::GaussianPolicy net = members[i];
+          auto out = net->forward(x);
+          m[i - first].push_back(out.mean);
+          s[i - first].push_back(out.std);
+        }
+      };
+      const int middle = first + (last - first + 1) / 2;
+      if (threads >= 2 && last - first >= 2 && device.is_cpu())
+        nn::run_side_by_side([&] { run(first, middle); }, [&] { run(middle, last); });
+      else
+        run(first, last);
     }
     std::vector<torch::Tensor> means, stds;
     for (std::size_t i = 0; i < m.size(); ++i) {
@@ -263,6 +275,7 @@ PriorFitReport EnsemblePrior::fit(const std::string& demonstrations, const std::
   nets->high = fi.action_high;
   nets->action_names = fi.action_names;
   nets->device = torch::Device(device_ == "cuda" ? torch::kCUDA : torch::kCPU);
+  nets->threads = threads_;
 
   auto to_tensors = [&](DemoSplit& split) {
     std::vector<std::int64_t> shape{split.samples};
@@ -502,6 +515,7 @@ void EnsemblePrior::load(const std::string& dir) {
     nets->high = s.at("action_high").get<std::vector<float>>();
     nets->action_names = s.value("action_names", std::vector<std::string>{});
     nets->device = torch::Device(device_ == "cuda" ? torch::kCUDA : torch::kCPU);
+    nets->threads = threads_;
     check_against_env(where, nets->layout.shape, nets->obs_dtype, nets->action_dim, nets->low, nets->high);
     const auto files = s.at("member_files").get<std::vector<std::string>>();
     if (static_cast<int>(files.size()) != members) fail("member_files lists " + std::to_string(files.size()) + " files for " + std::to_string(members) + " members");

@@ -341,6 +341,7 @@ TEST(EnsemblePrior, MembersFittedSideBySideAreBitForBitTheMembersFittedAlone) {
   std::vector<unsigned char> frames(e.obs.begin(), e.obs.begin() + 6 * spec.obs_bytes());
   struct Fitted {
     std::vector<Answer> members;
+    Answer mixture;  // with threads > 1 a query splits the members between two threads
     std::string metrics;
   };
   auto fit = [&](int members, int threads) {
@@ -356,6 +357,8 @@ TEST(EnsemblePrior, MembersFittedSideBySideAreBitForBitTheMembersFittedAlone) {
       p.query_member(m, frames.data(), 6, a.mean.data(), a.std.data());
       f.members.push_back(a);
     }
+    f.mixture = Answer{std::vector<float>(12), std::vector<float>(12)};
+    p.query(frames.data(), 6, f.mixture.mean.data(), f.mixture.std.data());
     std::ifstream in(work / "prior_metrics.csv");
     f.metrics.assign(std::istreambuf_iterator<char>(in), {});
     return f;
@@ -366,6 +369,10 @@ TEST(EnsemblePrior, MembersFittedSideBySideAreBitForBitTheMembersFittedAlone) {
       EXPECT_EQ(other->members[m].mean, alone.members[m].mean) << "member " << m;
       EXPECT_EQ(other->members[m].std, alone.members[m].std) << "member " << m;
     }
+  for (const Fitted* other : {&paired, &each}) {
+    EXPECT_EQ(other->mixture.mean, alone.mixture.mean);
+    EXPECT_EQ(other->mixture.std, alone.mixture.std);
+  }
   EXPECT_EQ(paired.metrics, alone.metrics);
   EXPECT_EQ(each.metrics, alone.metrics);
   EXPECT_EQ(std::count(alone.metrics.begin(), alone.metrics.end(), '\n'), 1 + 2 * 3);
