@@ -276,38 +276,47 @@ Metrics ActorCritic::finish_update(const RegulariserTerms& terms, const ActorCri
   return m;
 }
 
-// update() with the five encoder passes (the policy, Q1, Q2 and V on s, the target V on s') and
-// the four encoder backward passes two at a time, one per thread, and the heads, losses and
-// regulariser between them on this thread. The encoders' features enter the heads as leaves, so
+// update() with its five encoder passes and their heads two at a time, one per thread (this one:
+// the policy, its sample and Q1; the helper: the target V on s', Q2 and V), then the losses and
+// the heads' backward here, then the four encoder backward passes and the three Adam steps two
+// at a time again. The encoders' features enter the heads as leaves, so
 // the heads' backward stops at them; each encoder's backward then runs from its leaf's gradient,
 // which is exactly the gradient that reached its features in update() (every feature tensor has
 // one consumer that is not detached). The arithmetic of every pass is the one-thread update's:
 // one and two threads learn the same (a test compares them).
 Metrics ActorCritic::update_side_by_side(ReplayBatch& b) {
-  torch::Tensor v_next, f_pi, f1, f2, f_v;
+  auto leaf = [](const torch::Tensor& f) { return f.detach().requires_grad_(true); };
+  torch::Tensor v_next, f_pi, f1, f2, f_v, l_pi, l1, l2, l_v, q1_data, q2_data, q1_pi, v;
+  Sample pi;
+  // Each side also runs the heads of its own networks (the policy's sample draws the only
+  // random numbers, on this thread as before).
   nn::run_side_by_side(
       [&] {
         nn::SharedFirstLayer shared;  // per thread: the patches of s, made once on each
+        f_pi = policy_->encode(b.obs);
+        l_pi = leaf(f_pi);
+        pi = sample_from(policy_->head(l_pi), b.obs.size(0));
+        f1 = q1_->encode(b.obs);
+        l1 = leaf(f1);
+        q1_data = q1_->head(l1, b.action);
+        q1_pi = q1_->head(l1.detach(), pi.action);
+      },
+      [&] {
         {
           torch::NoGradGuard no_grad;
           v_next = v_target_->forward(b.next_obs);
         }
-        f_pi = policy_->encode(b.obs);
-        f1 = q1_->encode(b.obs);
-      },
-      [&] {
         nn::SharedFirstLayer shared;
         f2 = q2_->encode(b.obs);
+        l2 = leaf(f2);
+        q2_data = q2_->head(l2, b.action);
         f_v = v_->encode(b.obs);
+        l_v = leaf(f_v);
+        v = v_->head(l_v);
       });
-  auto leaf = [](const torch::Tensor& f) { return f.detach().requires_grad_(true); };
-  torch::Tensor l_pi = leaf(f_pi), l1 = leaf(f1), l2 = leaf(f2), l_v = leaf(f_v);
-  Sample pi = sample_from(policy_->head(l_pi), b.obs.size(0));
-  torch::Tensor q1_data = q1_->head(l1, b.action), q2_data = q2_->head(l2, b.action);
-  torch::Tensor q1_pi = q1_->head(l1.detach(), pi.action), q2_pi = q2_->head(l2.detach(), pi.action);
+  torch::Tensor q2_pi = q2_->head(l2.detach(), pi.action);
   PolicyBatch pb{pi.dist.mean, pi.dist.std, pi.log_prob, b.prior_mean, b.prior_std};
   RegulariserTerms terms = regulariser_->terms(pb);
-  auto v = v_->head(l_v);
   ActorCriticLosses l = actor_critic_losses(q1_data, q2_data, q1_pi, q2_pi, v, v_next, b.reward, b.terminated, terms, gamma_);
 
   clear_grads(*policy_opt_);
