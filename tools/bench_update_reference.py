@@ -22,6 +22,7 @@ FLOPs of the (optimised) update counted layer by layer.
   python3 tools/bench_update_reference.py [--updates 20] [--priorlab build/bin/priorlab] [--quick] [--json]
 """
 import argparse
+import itertools
 import json
 import os
 import subprocess
@@ -193,7 +194,6 @@ AXES = ("allocator", "isa", "blas", "conv", "layout")
 def configurations(quick):
     """Every combination of the axes (the untuned one first); --quick: the untuned one and the
     tuned allocator with each other axis at its setting found fastest on this machine."""
-    import itertools
     values = {"allocator": ["default", "tuned"], "isa": ["default", "avx512"], "blas": ["as_set", "unset"],
               "conv": ["mkldnn", "aten"], "layout": ["nchw", "channels_last"]}
     all_configs = [dict(zip(AXES, v)) for v in itertools.product(*(values[a] for a in AXES))]

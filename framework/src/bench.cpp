@@ -81,8 +81,8 @@ json bench_env(PluginRegistry& registry, const json& env_block, long steps, std:
 
 namespace {
 // Episodes of random driving of at most `length` steps each, written as demonstrations: `episodes`
-// of them, and more until `frames` frames are written. Returns the frames written.
-long write_random_demos(Environment& env, const Context& ctx, const fs::path& file, int episodes, long length = 20,
+// of them, and more until `frames_wanted` frames are written.
+void write_random_demos(Environment& env, const Context& ctx, const fs::path& file, int episodes, long length = 20,
                         long frames_wanted = 0) {
   const EnvSpec& spec = env.spec();
   DemoWriter writer(file.string(), spec, "random", "bench");
@@ -100,7 +100,6 @@ long write_random_demos(Environment& env, const Context& ctx, const fs::path& fi
     frames += driver.run(random, {seeds::bench_fit_episode(ctx.seed, e), Split::train, -1}, {&recorder}, limits).length;
     writer.add(episode);
   }
-  return frames;
 }
 
 // Demonstrations and a prior fitted just enough to answer queries, in `dir` as the demos and
@@ -237,7 +236,6 @@ json bench_prior(PluginRegistry& registry, const json& env_block, const json& pr
            {"heldout_frames", report.final.count("heldout_frames") ? report.final.at("heldout_frames") : 0.0},
            {"fit_s", seconds}, {"seconds_per_epoch_member", seconds / (static_cast<double>(members) * epochs)},
            {"threads", threads}, {"environment", tuning_environment()}};
-    if (completed.contains("fit")) out["fit"] = completed.at("fit");
   } catch (...) {
     fs::remove_all(dir);
     throw;

@@ -1,7 +1,6 @@
 #include "fused_adam.h"
 
 #include <atomic>
-
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -92,13 +91,13 @@ torch::Tensor FusedAdam::step(LossClosure closure) {
       float* mp = m.data_ptr<float>();
       float* vp = v.data_ptr<float>();
       const float b1 = static_cast<float>(beta1), b2 = static_cast<float>(beta2);
+      const float one_minus_b1 = static_cast<float>(1 - beta1), one_minus_b2 = static_cast<float>(1 - beta2);
       const float inv_sqrt_bc2 = static_cast<float>(1.0 / std::sqrt(bias_correction2));
       const float eps = static_cast<float>(options.eps()), neg_step = static_cast<float>(-options.lr() / bias_correction1);
       std::atomic<std::uint32_t> non_finite{0};
       at::parallel_for(0, p.numel(), 32768, [&](std::int64_t begin, std::int64_t end) {
-        non_finite.fetch_or(adam_update(pp + begin, gp + begin, mp + begin, vp + begin, end - begin, b1,
-                                        static_cast<float>(1 - beta1), b2, static_cast<float>(1 - beta2),
-                                        inv_sqrt_bc2, eps, neg_step));
+        non_finite.fetch_or(adam_update(pp + begin, gp + begin, mp + begin, vp + begin, end - begin, b1, one_minus_b1,
+                                        b2, one_minus_b2, inv_sqrt_bc2, eps, neg_step));
       });
       if (non_finite.load() != 0)
         throw std::runtime_error("Adam step of " + name_ + " (lr " + std::to_string(options.lr()) +

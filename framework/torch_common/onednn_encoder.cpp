@@ -241,7 +241,6 @@ torch::Tensor im2col_bytes_nhwc(const torch::Tensor& x, const Layer& l) {
 }
 
 torch::Tensor im2col_bytes(const torch::Tensor& x, const Layer& l) {
-  if (!x.is_contiguous() && x.is_contiguous(at::MemoryFormat::ChannelsLast)) return im2col_bytes_nhwc(x, l);
   const auto& unit = unit_table();
   auto patches = torch::empty({l.rows(), l.patch()});
   const std::uint8_t* a = x.data_ptr<std::uint8_t>();
@@ -366,9 +365,10 @@ FirstLayerSharing& sharing() {
 torch::Tensor first_layer_patches(const torch::Tensor& x, const Layer& l) {
   auto make = [&] {
     // Floats are read NHWC: a channels-last tensor already is; anything else is copied once.
-    // Bytes are read as they come when NCHW or channels-last, and copied to NCHW otherwise.
+    // Bytes are read in place when channels-last, else as NCHW (copied to it if need be).
     if (l.bytes)
-      return im2col_bytes(x.is_contiguous() || x.is_contiguous(at::MemoryFormat::ChannelsLast) ? x : x.contiguous(), l);
+      return !x.is_contiguous() && x.is_contiguous(at::MemoryFormat::ChannelsLast) ? im2col_bytes_nhwc(x, l)
+                                                                                   : im2col_bytes(x.contiguous(), l);
     return im2col(x.contiguous(at::MemoryFormat::ChannelsLast), l);
   };
   FirstLayerSharing& state = sharing();

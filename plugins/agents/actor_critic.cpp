@@ -219,10 +219,10 @@ Metrics ActorCritic::update() {
     }
   }
 
+  if (side_by_side_) return update_side_by_side(b);
   // The policy, Q1, Q2 and V all read b.obs: one first-layer im2col serves them. Nothing writes
   // the batch before the next update's gather.
   nn::SharedFirstLayer shared_first_layer;
-  if (side_by_side_) return update_side_by_side(b);
   torch::Tensor v_next;
   {
     torch::NoGradGuard no_grad;
@@ -247,19 +247,19 @@ Metrics ActorCritic::update() {
   RegulariserTerms terms = regulariser_->terms(pb);
   auto v = v_->forward(b.obs);
   ActorCriticLosses l = actor_critic_losses(q1_data, q2_data, q1_pi, q2_pi, v, v_next, b.reward, b.terminated, terms, gamma_);
-  auto& q_loss = l.q_loss;
-  auto& v_loss = l.v_loss;
-  auto& actor_loss = l.actor_loss;
-
-  clear_grads(*policy_opt_);
-  actor_loss.backward();
-  clear_grads(*q_opt_);  // drops what the actor's backward left in the Q heads
-  clear_grads(*v_opt_);
-  (q_loss + v_loss).backward();
+  backward_losses(l);
   policy_opt_->step();
   q_opt_->step();
   v_opt_->step();
   return finish_update(terms, l, q1_data, q2_data, pi);
+}
+
+void ActorCritic::backward_losses(const ActorCriticLosses& l) {
+  clear_grads(*policy_opt_);
+  l.actor_loss.backward();
+  clear_grads(*q_opt_);  // drops what the actor's backward left in the Q heads
+  clear_grads(*v_opt_);
+  (l.q_loss + l.v_loss).backward();
 }
 
 Metrics ActorCritic::finish_update(const RegulariserTerms& terms, const ActorCriticLosses& l,
@@ -319,11 +319,7 @@ Metrics ActorCritic::update_side_by_side(ReplayBatch& b) {
   RegulariserTerms terms = regulariser_->terms(pb);
   ActorCriticLosses l = actor_critic_losses(q1_data, q2_data, q1_pi, q2_pi, v, v_next, b.reward, b.terminated, terms, gamma_);
 
-  clear_grads(*policy_opt_);
-  l.actor_loss.backward();
-  clear_grads(*q_opt_);  // drops what the actor's backward left in the Q heads
-  clear_grads(*v_opt_);
-  (l.q_loss + l.v_loss).backward();
+  backward_losses(l);  // down to the features' leaves
   auto encoder_backward = [](const torch::Tensor& features, const torch::Tensor& leaf_of_it) {
     torch::autograd::backward({features}, {leaf_of_it.grad()});
   };

@@ -76,6 +76,8 @@ class ActorCritic : public Agent {
 
  private:
   Metrics update_side_by_side(ReplayBatch& b);
+  // The gradients of the three losses, in the order both updates take them (the bits depend on it).
+  void backward_losses(const ActorCriticLosses& l);
   Metrics finish_update(const RegulariserTerms& terms, const ActorCriticLosses& l, const torch::Tensor& q1_data,
                         const torch::Tensor& q2_data, const Sample& pi);
 

@@ -7,8 +7,8 @@
 #include <filesystem>
 #include <fstream>
 #include <numeric>
-#include <random>
 #include <mutex>
+#include <random>
 #include <sstream>
 #include <stdexcept>
 #include <thread>
@@ -298,10 +298,10 @@ PriorFitReport EnsemblePrior::fit(const std::string& demonstrations, const std::
   if (!csv) throw std::runtime_error((fs::path(work_dir) / csv_name).string() + ": cannot write");
   csv << "epoch,member,train_nll,heldout_nll\n";
   // Side by side, one thread per member in flight, each running its ops on one thread: members
-  // share nothing, so this is the same arithmetic as one after the other (the oneDNN plans are
-  // shared under a lock, the streams are per thread), and on two cores about twice as fast as
-  // one member at a time with two threads inside each op (whose small minibatch ops do not
-  // divide well).
+  // share nothing (the oneDNN plans and streams are per thread), so this is the same arithmetic
+  // as one after the other. On two cores it beats one member at a time with two threads inside
+  // each op (whose small minibatch ops do not divide well), though by less than two: five
+  // members are three after two, and two fits share the cache (docs/priors.md).
   const int workers = nets->device.is_cpu() ? std::min(threads_, members_) : 1;
   info("fitting " + std::to_string(members_) + " member(s) on " + std::to_string(data.train.demos.size()) +
        " demonstrations (" + std::to_string(data.train.samples) + " frames), " + std::to_string(data.heldout.demos.size()) +
