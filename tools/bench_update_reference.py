@@ -19,7 +19,12 @@ priorlab runs under the fastest configuration's environment variables (it sets i
 options either way). In the same run: the FLOP rate of a large single-precision matmul and the
 FLOPs of the (optimised) update counted layer by layer.
 
-  python3 tools/bench_update_reference.py [--updates 20] [--priorlab build/bin/priorlab] [--quick] [--json]
+bf16, where the CPU has AVX512_BF16: the reference's best configuration once more under CPU
+autocast to bfloat16 (reference_bf16_update_ms), and priorlab with its opt-in
+encoder_precision bf16 (priorlab_bf16_update_ms), each against the fp32 reference and against
+the bf16 one.
+
+  python3 tools/bench_update_reference.py [--updates 20] [--priorlab build/bin/priorlab] [--quick] [--no-bf16] [--json]
 """
 import argparse
 import itertools
@@ -220,10 +225,12 @@ def environment_of(config):
 
 
 def worker(config, updates):
-    """One configuration in this process (the parent set its environment)."""
+    """One configuration in this process (the parent set its environment). precision bf16: the
+    update under CPU autocast to bfloat16, PyTorch's own way to the bf16 matmuls."""
     torch.set_num_threads(1)
     torch.backends.mkldnn.enabled = config["conv"] == "mkldnn"
-    ms = reference_update_ms(updates, channels_last=config["layout"] == "channels_last")
+    with torch.autocast("cpu", dtype=torch.bfloat16, enabled=config.get("precision") == "bf16"):
+        ms = reference_update_ms(updates, channels_last=config["layout"] == "channels_last")
     print(json.dumps({"config": config, "update_ms": ms, "matmul_gflops": matmul_gflops()}))
 
 
@@ -243,6 +250,7 @@ def main():
     ap.add_argument("--env", default="left_turn")
     ap.add_argument("--quick", action="store_true", help="one axis at a time from the tuned allocator (7 runs, not 32)")
     ap.add_argument("--json", action="store_true")
+    ap.add_argument("--no-bf16", action="store_true", help="skip the bf16 runs (otherwise made where the CPU has AVX512_BF16)")
     ap.add_argument("--worker", help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.worker:
@@ -258,12 +266,20 @@ def main():
     out["matmul_gflops"] = best["matmul_gflops"]
     out["update_gflop"] = update_flops() / 1e9  # what our update executes
     out["update_gflop_uncropped"] = update_flops(cropped=False) / 1e9
+    # bf16 (priorlab's opt-in encoder_precision) only where the CPU has it natively.
+    bf16 = not args.no_bf16 and "avx512_bf16" in open("/proc/cpuinfo").read().split()
+    if bf16:
+        out["reference_bf16_update_ms"] = run_worker(dict(best["config"], precision="bf16"), args.updates)["update_ms"]
     if args.priorlab:
         cmd = [args.priorlab, "bench", "update", "--agent", "actor_critic", "--regulariser", "value_penalty",
                "--prior", args.prior, "--env", args.env, "--updates", str(args.updates), "--json"]
+        bf16_cmd = cmd + ["--agent-config", '{"encoder_precision": "bf16"}']
         runs = {}
-        for name, config in (("best", best["config"]), ("untuned", untuned["config"])):
-            res = subprocess.run(cmd, capture_output=True, text=True, env=environment_of(config))
+        for name, config, c in (("best", best["config"], cmd), ("untuned", untuned["config"], cmd),
+                                ("bf16", best["config"], bf16_cmd)):
+            if name == "bf16" and not bf16:
+                continue
+            res = subprocess.run(c, capture_output=True, text=True, env=environment_of(config))
             if res.returncode != 0:
                 sys.exit("priorlab bench failed: " + res.stderr.strip())
             runs[name] = json.loads(res.stdout.strip().splitlines()[-1])
@@ -277,6 +293,11 @@ def main():
         out["ratio_to_untuned_reference"] = ours["update_ms"] / out["reference_untuned_ms"]
         out["priorlab_gflops"] = out["update_gflop"] / (ours["update_ms"] / 1e3)
         out["fraction_of_matmul_rate"] = out["priorlab_gflops"] / out["matmul_gflops"]
+        if bf16:
+            out["priorlab_bf16_update_ms"] = runs["bf16"]["update_ms"]
+            out["priorlab_bf16_command"] = " ".join(bf16_cmd)
+            out["ratio_bf16_to_reference"] = runs["bf16"]["update_ms"] / out["reference_update_ms"]
+            out["ratio_bf16_to_bf16_reference"] = runs["bf16"]["update_ms"] / out["reference_bf16_update_ms"]
     if args.json:
         print(json.dumps(out))
     else:

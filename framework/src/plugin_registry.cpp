@@ -194,6 +194,14 @@ ResolvedBlock PluginRegistry::resolve(ComponentKind kind, const json& block,
   for (auto& p : problems) errors->push_back({p.pointer, p.message + " [" + to_string(kind) + " '" + out.name + "']"});
   if (!problems.empty()) return out;
   config = component->schema.with_defaults(config);
+  // A property added after runs were recorded ("x-priorlab-keyed-when-set": true) is left out of
+  // the block while it holds its default, so that the stage keys of those runs (hashes of these
+  // blocks) stay valid; the component reads it with its default when absent.
+  const json& declared = component->schema.document().value("properties", json::object());
+  for (auto it = declared.begin(); it != declared.end(); ++it)
+    if (it.value().is_object() && it.value().value("x-priorlab-keyed-when-set", false) && it.value().contains("default") &&
+        config.contains(it.key()) && config[it.key()] == it.value()["default"])
+      config.erase(it.key());
   // Nested component blocks (an agent's regulariser) are resolved by their own schemas.
   for (const auto& [key, nested_kind] : nested_components(kind, out.name)) {
     if (!config.contains(key) || config[key].is_null()) continue;

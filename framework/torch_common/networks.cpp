@@ -1,6 +1,6 @@
 #include "networks.h"
 
-#include "onednn_encoder.h"
+#include <stdexcept>
 
 namespace priorlab::nn {
 
@@ -27,14 +27,30 @@ namespace {
 std::int64_t stride(const torch::nn::Conv2d& conv) { return (*conv->options.stride())[0]; }
 }  // namespace
 
+void EncoderImpl::set_precision(Precision precision) {
+  if (precision == Precision::bf16 && !image_)
+    throw std::runtime_error("encoder precision bf16: only image encoders have a bf16 path (these observations are vectors)");
+  precision_ = precision;
+}
+
+void set_encoder_precision(torch::nn::Module& module, Precision precision) {
+  for (const auto& m : module.modules())
+    if (auto encoder = std::dynamic_pointer_cast<EncoderImpl>(m)) encoder->set_precision(precision);
+}
+
 torch::Tensor EncoderImpl::forward(const torch::Tensor& x) {
   if (!image_) return torch::relu(l2_(torch::relu(l1_(x))));
   const bool bytes = x.scalar_type() == torch::kUInt8;
-  if (x.device().is_cpu() && (bytes || x.scalar_type() == torch::kFloat) && !x.requires_grad() &&
-      encoder_backend() == EncoderBackend::onednn)
+  const bool onednn = x.device().is_cpu() && (bytes || x.scalar_type() == torch::kFloat) && !x.requires_grad() &&
+                      encoder_backend() == EncoderBackend::onednn;
+  // bf16 is the oneDNN path's alone: silently running fp32 instead would misreport what ran.
+  TORCH_CHECK(onednn || precision_ == Precision::fp32,
+              "encoder precision bf16 needs the onednn backend on the CPU with a float or uint8 input that needs no "
+              "gradient");
+  if (onednn)
     return onednn_conv_encoder(x, {c1_->weight, c1_->bias, c2_->weight, c2_->bias, c3_->weight, c3_->bias,
                                    c4_->weight, c4_->bias},
-                               {stride(c1_), stride(c2_), stride(c3_), stride(c4_)});
+                               {stride(c1_), stride(c2_), stride(c3_), stride(c4_)}, precision_);
   // uint8 as value / 255, as observations_to_tensor converts.
   // Bytes in channels-last memory (observations_to_tensor) become NCHW floats, as they always were.
   auto h = torch::relu(c1_(bytes ? x.to(c1_->weight.scalar_type()).contiguous().div_(255.0) : x));

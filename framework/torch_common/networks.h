@@ -18,6 +18,8 @@
 
 #include <torch/torch.h>
 
+#include "onednn_encoder.h"
+
 namespace priorlab::nn {
 
 // Observation layout as the environment writes it.
@@ -34,13 +36,21 @@ class EncoderImpl : public torch::nn::Module {
   // Vectors: float (N, d).
   torch::Tensor forward(const torch::Tensor& x);
   static constexpr std::int64_t kFeatures = 256;
+  // The image encoder's matmul arithmetic (fp32 by default); bf16 needs require_bf16's conditions
+  // when it runs, and a vector encoder has no bf16 path (throws).
+  void set_precision(Precision precision);
+  Precision precision() const { return precision_; }
 
  private:
   bool image_;
+  Precision precision_ = Precision::fp32;
   torch::nn::Conv2d c1_{nullptr}, c2_{nullptr}, c3_{nullptr}, c4_{nullptr};
   torch::nn::Linear l1_{nullptr}, l2_{nullptr};
 };
 TORCH_MODULE(Encoder);
+
+// Sets the precision of every encoder inside `module` (a network, or a module holding networks).
+void set_encoder_precision(torch::nn::Module& module, Precision precision);
 
 struct GaussianOut {
   torch::Tensor mean;  // (N, A)

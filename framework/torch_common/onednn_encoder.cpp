@@ -9,6 +9,7 @@
 #include <stdexcept>
 #include <string>
 #include <tuple>
+#include <type_traits>
 #include <vector>
 
 #include <ATen/Parallel.h>
@@ -57,6 +58,7 @@ struct Layer {
   std::int64_t n, ic, oc, k, stride, ih, iw, oh, ow;
   bool input_grad;     // the layer below needs d/d(input): false for the first layer
   bool bytes = false;  // the input is a uint8 NCHW batch read as value / 255 (first layer only)
+  bool bf16 = false;   // patches, weights and output gradients enter the matmuls as bfloat16
   std::int64_t rows() const { return n * oh * ow; }
   std::int64_t patch() const { return k * k * ic; }
   // Patch columns in the weights' own (c, kh, kw) order, so the OIHW weight is the matmul's
@@ -66,7 +68,9 @@ struct Layer {
   // A uint8 NCHW input is read in the weights' order too: there one window row of one channel
   // is k consecutive bytes.
   bool weight_order() const { return bytes || rows() < oc; }
-  auto key() const { return std::make_tuple(n, ic, oc, k, stride, ih, iw, oh, ow, input_grad, bytes); }
+  auto key() const { return std::make_tuple(n, ic, oc, k, stride, ih, iw, oh, ow, input_grad, bytes, bf16); }
+  dt operand() const { return bf16 ? dt::bf16 : dt::f32; }
+  torch::ScalarType operand_type() const { return bf16 ? torch::kBFloat16 : torch::kFloat; }
 };
 
 dnnl::memory memory_of(const dnnl::memory::desc& md, const torch::Tensor& t) {
@@ -85,12 +89,14 @@ dnnl::primitive_attr relu_attr() {
 // the same order. Forward Y = relu(P W^T + b); backward dW = dY^T P, dP = dY W. oneDNN's direct
 // convolutions on these shapes ran at 45-190 GFLOP/s against 150-200 for the same arithmetic as
 // matmuls (batch 32, one thread), and im2col/col2im in (kh, kw, c) order are a few contiguous
-// copies (0.04-0.2 ms a layer).
+// copies (0.04-0.2 ms a layer). In bf16 the operands (P, W, dY) are bfloat16 and every result
+// (Y, dW, dP) float: oneDNN accumulates in float either way.
 struct MatmulPlan {
   explicit MatmulPlan(const Layer& l) : layer(l) {
     const std::int64_t m = l.rows(), kd = l.patch(), oc = l.oc;
-    patches = dnnl::memory::desc({m, kd}, dt::f32, tag::ab);
-    weights_t = dnnl::memory::desc({kd, oc}, dt::f32, dims{1, kd});  // W seen transposed
+    const dt in = l.operand();
+    patches = dnnl::memory::desc({m, kd}, in, tag::ab);
+    weights_t = dnnl::memory::desc({kd, oc}, in, dims{1, kd});  // W seen transposed
     bias = dnnl::memory::desc({1, oc}, dt::f32, tag::ab);
     out = dnnl::memory::desc({m, oc}, dt::f32, tag::ab);
     fwd = dnnl::matmul(dnnl::matmul::primitive_desc(dnnl::matmul::desc(patches, weights_t, bias, out), relu_attr(),
@@ -100,17 +106,20 @@ struct MatmulPlan {
     if (bwd_weights) return;
     const Layer& l = layer;
     const std::int64_t m = l.rows(), kd = l.patch(), oc = l.oc;
-    grad_t = dnnl::memory::desc({oc, m}, dt::f32, dims{1, oc});  // dY seen transposed
-    grad = dnnl::memory::desc({m, oc}, dt::f32, tag::ab);
-    weights = dnnl::memory::desc({oc, kd}, dt::f32, tag::ab);
+    const dt in = l.operand();
+    grad_t = dnnl::memory::desc({oc, m}, in, dims{1, oc});  // dY seen transposed
+    grad = dnnl::memory::desc({m, oc}, in, tag::ab);
+    weights = dnnl::memory::desc({oc, kd}, in, tag::ab);
     grad_weights = dnnl::memory::desc({oc, kd}, dt::f32, tag::ab);
+    grad_patches = dnnl::memory::desc({m, kd}, dt::f32, tag::ab);
     bwd_weights = dnnl::matmul(dnnl::matmul::primitive_desc(dnnl::matmul::desc(grad_t, patches, grad_weights),
                                                             cpu_engine()));
     if (l.input_grad)
-      bwd_data = dnnl::matmul(dnnl::matmul::primitive_desc(dnnl::matmul::desc(grad, weights, patches), cpu_engine()));
+      bwd_data =
+          dnnl::matmul(dnnl::matmul::primitive_desc(dnnl::matmul::desc(grad, weights, grad_patches), cpu_engine()));
   }
   Layer layer;
-  dnnl::memory::desc patches, weights_t, bias, out, grad_t, grad, weights, grad_weights;
+  dnnl::memory::desc patches, weights_t, bias, out, grad_t, grad, weights, grad_weights, grad_patches;
   dnnl::matmul fwd;
   std::optional<dnnl::matmul> bwd_weights, bwd_data;
 };
@@ -170,23 +179,41 @@ std::int64_t weight_column(const Layer& l, std::int64_t kh, std::int64_t kw, std
   return (c * l.k + kh) * l.k + kw;
 }
 
-torch::Tensor im2col(const torch::Tensor& act, const Layer& l) {
-  auto patches = torch::empty({l.rows(), l.patch()});
+// A patch entry as the matmul reads it: the float itself, or rounded to bfloat16 (nearest even).
+template <class T>
+T operand(float v) {
+  if constexpr (std::is_same_v<T, float>) return v;
+  else return T(v);
+}
+
+PRIORLAB_VECTOR_CLONES
+void to_bf16(c10::BFloat16* __restrict to, const float* __restrict from, std::int64_t n) {
+  for (std::int64_t j = 0; j < n; ++j) to[j] = c10::BFloat16(from[j]);
+}
+
+template <class T>
+torch::Tensor im2col_as(const torch::Tensor& act, const Layer& l) {
+  auto patches = torch::empty({l.rows(), l.patch()}, l.operand_type());
   const float* a = act.data_ptr<float>();
-  float* p = patches.data_ptr<float>();
+  T* p = patches.data_ptr<T>();
   const std::int64_t run = l.k * l.ic;
   if (!l.weight_order()) {
     for_each_window_row(l, [&](std::int64_t at, std::int64_t pixel, std::int64_t) {
-      std::memcpy(p + at, a + pixel, sizeof(float) * run);
+      if constexpr (std::is_same_v<T, float>) std::memcpy(p + at, a + pixel, sizeof(float) * run);
+      else to_bf16(p + at, a + pixel, run);
     });
     return patches;
   }
   for_each_window_row(l, [&](std::int64_t at, std::int64_t pixel, std::int64_t kh) {
-    float* row = p + (at - kh * run);  // the patch's first column
+    T* row = p + (at - kh * run);  // the patch's first column
     for (std::int64_t kw = 0; kw < l.k; ++kw)
-      for (std::int64_t c = 0; c < l.ic; ++c) row[weight_column(l, kh, kw, c)] = a[pixel + kw * l.ic + c];
+      for (std::int64_t c = 0; c < l.ic; ++c) row[weight_column(l, kh, kw, c)] = operand<T>(a[pixel + kw * l.ic + c]);
   });
   return patches;
+}
+
+torch::Tensor im2col(const torch::Tensor& act, const Layer& l) {
+  return l.bf16 ? im2col_as<c10::BFloat16>(act, l) : im2col_as<float>(act, l);
 }
 
 PRIORLAB_VECTOR_CLONES
@@ -199,9 +226,9 @@ void add_into(float* __restrict to, const float* __restrict from, std::int64_t n
 // runs of k consecutive bytes, one per (channel, window row). The rows' starts are worked out
 // once per output row, and the paper's k = 3 gets an unrolled copy (the generic loop spent more
 // time on its own bookkeeping than on the bytes).
-template <int K>
-void byte_patches(const std::uint8_t* const* rows, std::int64_t runs, std::int64_t k, std::int64_t offset, float* p,
-                  const float* unit) {
+template <int K, class T>
+void byte_patches(const std::uint8_t* const* rows, std::int64_t runs, std::int64_t k, std::int64_t offset, T* p,
+                  const T* unit) {
   const std::int64_t width = K > 0 ? K : k;
   for (std::int64_t r = 0; r < runs; ++r, p += width) {
     const std::uint8_t* src = rows[r] + offset;
@@ -209,10 +236,12 @@ void byte_patches(const std::uint8_t* const* rows, std::int64_t runs, std::int64
   }
 }
 
-const std::array<float, 256>& unit_table() {
-  static const std::array<float, 256> unit = [] {
-    std::array<float, 256> t{};
-    for (int i = 0; i < 256; ++i) t[i] = static_cast<float>(i) / 255.0f;
+// byte / 255 as the matmul reads it (in bf16: the float rounded, as the float path's patch would be).
+template <class T>
+const std::array<T, 256>& unit_table() {
+  static const std::array<T, 256> unit = [] {
+    std::array<T, 256> t{};
+    for (int i = 0; i < 256; ++i) t[i] = operand<T>(static_cast<float>(i) / 255.0f);
     return t;
   }();
   return unit;
@@ -221,14 +250,15 @@ const std::array<float, 256>& unit_table() {
 // The same patches (columns in the weight's (c, kh, kw) order) from channels-last bytes, the
 // layout the demonstrations and the environment give: a window row is k * ic contiguous bytes,
 // so a prior's minibatch needs no transposed copy of its frames.
+template <class T>
 torch::Tensor im2col_bytes_nhwc(const torch::Tensor& x, const Layer& l) {
-  const float* unit = unit_table().data();
-  auto patches = torch::empty({l.rows(), l.patch()});
+  const T* unit = unit_table<T>().data();
+  auto patches = torch::empty({l.rows(), l.patch()}, l.operand_type());
   const std::uint8_t* a = x.data_ptr<std::uint8_t>();
-  float* p = patches.data_ptr<float>();
+  T* p = patches.data_ptr<T>();
   const std::int64_t kk = l.k * l.k, ic = l.ic;
   for_each_image(l, [&](std::int64_t n) {
-    float* q = p + n * l.oh * l.ow * l.patch();
+    T* q = p + n * l.oh * l.ow * l.patch();
     for (std::int64_t oy = 0; oy < l.oh; ++oy)
       for (std::int64_t ox = 0; ox < l.ow; ++ox, q += l.patch())
         for (std::int64_t kh = 0; kh < l.k; ++kh) {
@@ -240,24 +270,25 @@ torch::Tensor im2col_bytes_nhwc(const torch::Tensor& x, const Layer& l) {
   return patches;
 }
 
+template <class T>
 torch::Tensor im2col_bytes(const torch::Tensor& x, const Layer& l) {
-  const auto& unit = unit_table();
-  auto patches = torch::empty({l.rows(), l.patch()});
+  const auto& unit = unit_table<T>();
+  auto patches = torch::empty({l.rows(), l.patch()}, l.operand_type());
   const std::uint8_t* a = x.data_ptr<std::uint8_t>();
-  float* p = patches.data_ptr<float>();
+  T* p = patches.data_ptr<T>();
   const std::int64_t runs = l.ic * l.k;
   for_each_image(l, [&](std::int64_t n) {
     std::vector<const std::uint8_t*> rows(static_cast<std::size_t>(runs));
-    float* q = p + n * l.oh * l.ow * l.patch();
+    T* q = p + n * l.oh * l.ow * l.patch();
     for (std::int64_t oy = 0; oy < l.oh; ++oy) {
       for (std::int64_t c = 0; c < l.ic; ++c)
         for (std::int64_t kh = 0; kh < l.k; ++kh)
           rows[c * l.k + kh] = a + ((n * l.ic + c) * l.ih + oy * l.stride + kh) * l.iw;
       for (std::int64_t ox = 0; ox < l.ow; ++ox, q += l.patch()) {
         if (l.k == 3)
-          byte_patches<3>(rows.data(), runs, l.k, ox * l.stride, q, unit.data());
+          byte_patches<3, T>(rows.data(), runs, l.k, ox * l.stride, q, unit.data());
         else
-          byte_patches<0>(rows.data(), runs, l.k, ox * l.stride, q, unit.data());
+          byte_patches<0, T>(rows.data(), runs, l.k, ox * l.stride, q, unit.data());
       }
     }
   });
@@ -293,14 +324,22 @@ void transpose_blocks(const float* from, float* to, std::int64_t blocks, std::in
       for (std::int64_t j = 0; j < b; ++j) to[j * a + i] = from[i * b + j];
 }
 
-// The weight as the (oc, k*k*ic) matrix whose columns match the layer's patch order, and the
-// gradient of that matrix back in the OIHW shape of the parameter.
+// The weight as the (oc, k*k*ic) matrix whose columns match the layer's patch order (in bf16
+// rounded from the float parameter, which stays the master copy), and the gradient of that
+// matrix back in the OIHW shape of the parameter.
 torch::Tensor weight_matrix(const torch::Tensor& weight, const Layer& l) {
   auto w = weight.contiguous();
-  if (l.weight_order()) return w.view({l.oc, l.patch()});
-  auto m = torch::empty({l.oc, l.patch()});
-  transpose_blocks(w.data_ptr<float>(), m.data_ptr<float>(), l.oc, l.ic, l.k * l.k);
-  return m;
+  torch::Tensor m;
+  if (l.weight_order()) {
+    m = w.view({l.oc, l.patch()});
+  } else {
+    m = torch::empty({l.oc, l.patch()});
+    transpose_blocks(w.data_ptr<float>(), m.data_ptr<float>(), l.oc, l.ic, l.k * l.k);
+  }
+  if (!l.bf16) return m;
+  auto b = torch::empty({l.oc, l.patch()}, torch::kBFloat16);
+  to_bf16(b.data_ptr<c10::BFloat16>(), m.data_ptr<float>(), m.numel());
+  return b;
 }
 
 torch::Tensor weight_gradient(const torch::Tensor& grad_matrix, const Layer& l) {
@@ -366,9 +405,12 @@ torch::Tensor first_layer_patches(const torch::Tensor& x, const Layer& l) {
   auto make = [&] {
     // Floats are read NHWC: a channels-last tensor already is; anything else is copied once.
     // Bytes are read in place when channels-last, else as NCHW (copied to it if need be).
-    if (l.bytes)
-      return !x.is_contiguous() && x.is_contiguous(at::MemoryFormat::ChannelsLast) ? im2col_bytes_nhwc(x, l)
-                                                                                   : im2col_bytes(x.contiguous(), l);
+    if (l.bytes) {
+      const bool nhwc = !x.is_contiguous() && x.is_contiguous(at::MemoryFormat::ChannelsLast);
+      if (l.bf16)
+        return nhwc ? im2col_bytes_nhwc<c10::BFloat16>(x, l) : im2col_bytes<c10::BFloat16>(x.contiguous(), l);
+      return nhwc ? im2col_bytes_nhwc<float>(x, l) : im2col_bytes<float>(x.contiguous(), l);
+    }
     return im2col(x.contiguous(at::MemoryFormat::ChannelsLast), l);
   };
   FirstLayerSharing& state = sharing();
@@ -401,20 +443,25 @@ torch::Tensor backward_layer(const Layer& l, const torch::Tensor& patches, const
                              const torch::Tensor& grad, torch::Tensor* grad_weight) {
   auto& stream = cpu_stream();
   auto plan = plan_for(l, true);
+  torch::Tensor grad_in = grad;  // dY as the matmuls read it
+  if (l.bf16) {
+    grad_in = torch::empty({l.rows(), l.oc}, torch::kBFloat16);
+    to_bf16(grad_in.data_ptr<c10::BFloat16>(), grad.data_ptr<float>(), grad.numel());
+  }
   auto gw = torch::empty({l.oc, l.patch()});
-  plan->bwd_weights->execute(stream, {{DNNL_ARG_SRC, memory_of(plan->grad_t, grad)},
+  plan->bwd_weights->execute(stream, {{DNNL_ARG_SRC, memory_of(plan->grad_t, grad_in)},
                                       {DNNL_ARG_WEIGHTS, memory_of(plan->patches, patches)},
                                       {DNNL_ARG_DST, memory_of(plan->grad_weights, gw)}});
   *grad_weight = weight_gradient(gw, l);
   if (!l.input_grad) return {};
   auto gp = torch::empty({l.rows(), l.patch()});
-  plan->bwd_data->execute(stream, {{DNNL_ARG_SRC, memory_of(plan->grad, grad)},
+  plan->bwd_data->execute(stream, {{DNNL_ARG_SRC, memory_of(plan->grad, grad_in)},
                                    {DNNL_ARG_WEIGHTS, memory_of(plan->weights, w)},
-                                   {DNNL_ARG_DST, memory_of(plan->patches, gp)}});
+                                   {DNNL_ARG_DST, memory_of(plan->grad_patches, gp)}});
   return col2im(gp, l);
 }
 
-std::vector<Layer> layers_of(c10::IntArrayRef x_sizes, bool bytes, const std::vector<torch::Tensor>& params,
+std::vector<Layer> layers_of(c10::IntArrayRef x_sizes, bool bytes, bool bf16, const std::vector<torch::Tensor>& params,
                              const std::vector<std::int64_t>& strides) {
   std::vector<Layer> layers;
   std::int64_t c = x_sizes[1], h = x_sizes[2], w = x_sizes[3];
@@ -423,6 +470,7 @@ std::vector<Layer> layers_of(c10::IntArrayRef x_sizes, bool bytes, const std::ve
     TORCH_CHECK(weight.dim() == 4 && weight.size(1) == c && weight.size(2) == weight.size(3),
                 "onednn_conv_encoder: weight ", i, " has shape ", weight.sizes(), " for ", c, " input channels");
     Layer l{x_sizes[0], c, weight.size(0), weight.size(2), strides[i], h, w, 0, 0, i > 0};
+    l.bf16 = bf16;
     TORCH_CHECK(h >= l.k && w >= l.k && l.stride > 0, "onednn_conv_encoder: layer ", i, " has no output for a ", h, "x",
                 w, " input");
     l.oh = (h - l.k) / l.stride + 1;
@@ -472,9 +520,9 @@ torch::Tensor relu_backward_(torch::Tensor& grad, const torch::Tensor& output) {
 struct ConvEncoderFunction : public torch::autograd::Function<ConvEncoderFunction> {
   // params as a TensorList: that is how the autograd machinery sees each one as an input.
   static torch::Tensor forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& x, at::TensorList param_list,
-                               const std::vector<std::int64_t>& strides) {
+                               const std::vector<std::int64_t>& strides, bool bf16) {
     const std::vector<torch::Tensor> params = param_list.vec();
-    const auto layers = layers_of(x.sizes(), x.scalar_type() == torch::kUInt8, params, strides);
+    const auto layers = layers_of(x.sizes(), x.scalar_type() == torch::kUInt8, bf16, params, strides);
     // Layer i's patch matrix, weight matrix and output (after the ReLU, NHWC).
     std::vector<torch::Tensor> patches, weights, outputs;
     for (std::size_t i = 0; i < layers.size(); ++i) {
@@ -491,6 +539,7 @@ struct ConvEncoderFunction : public torch::autograd::Function<ConvEncoderFunctio
     ctx->saved_data["strides"] = strides;
     ctx->saved_data["x_sizes"] = x.sizes().vec();
     ctx->saved_data["x_bytes"] = layers[0].bytes;
+    ctx->saved_data["bf16"] = bf16;
     return average_pool(act, last);
   }
 
@@ -502,7 +551,8 @@ struct ConvEncoderFunction : public torch::autograd::Function<ConvEncoderFunctio
     const auto weights = ctx->saved_data["weights"].toTensorVector();
     const auto strides = ctx->saved_data["strides"].toIntVector();
     const auto x_sizes = ctx->saved_data["x_sizes"].toIntVector();
-    const auto layers = layers_of(x_sizes, ctx->saved_data["x_bytes"].toBool(), params, strides);
+    const auto layers =
+        layers_of(x_sizes, ctx->saved_data["x_bytes"].toBool(), ctx->saved_data["bf16"].toBool(), params, strides);
     const Layer& last = layers.back();
     torch::Tensor grad = average_pool_backward(grad_outputs[0], last);
     torch::autograd::variable_list grads(params.size());
@@ -517,6 +567,7 @@ struct ConvEncoderFunction : public torch::autograd::Function<ConvEncoderFunctio
     torch::autograd::variable_list out{torch::Tensor()};
     out.insert(out.end(), grads.begin(), grads.end());
     out.push_back(torch::Tensor());  // strides
+    out.push_back(torch::Tensor());  // bf16
     return out;
   }
 };
@@ -539,15 +590,36 @@ const char* encoder_backend_name(EncoderBackend backend) {
   return backend == EncoderBackend::onednn ? "onednn" : "torch";
 }
 
+const char* precision_name(Precision precision) { return precision == Precision::bf16 ? "bf16" : "fp32"; }
+
+Precision parse_precision(const std::string& name, const std::string& what) {
+  if (name == "fp32") return Precision::fp32;
+  if (name == "bf16") return Precision::bf16;
+  throw std::runtime_error(what + ": '" + name + "' is not one of fp32, bf16");
+}
+
+bool bf16_supported() {
+  const auto isa = static_cast<unsigned>(dnnl::get_effective_cpu_isa());
+  const auto bf16 = static_cast<unsigned>(dnnl::cpu_isa::avx512_core_bf16);
+  return (isa & bf16) == bf16;
+}
+
+void require_bf16(const std::string& what) {
+  if (!bf16_supported())
+    throw std::runtime_error(what + ": bf16 needs a CPU with AVX512_BF16 (oneDNN finds none on this one); use fp32");
+  if (encoder_backend() != EncoderBackend::onednn)
+    throw std::runtime_error(what + ": bf16 needs the onednn encoder backend (PRIORLAB_ENCODER_BACKEND is torch)");
+}
+
 torch::Tensor onednn_conv_encoder(const torch::Tensor& x, const std::vector<torch::Tensor>& params,
-                                  const std::vector<std::int64_t>& strides) {
+                                  const std::vector<std::int64_t>& strides, Precision precision) {
   TORCH_CHECK(x.device().is_cpu() && (x.scalar_type() == torch::kFloat || x.scalar_type() == torch::kUInt8) &&
                   x.dim() == 4,
               "onednn_conv_encoder: needs a float or uint8 (N, C, H, W) CPU tensor");
   TORCH_CHECK(!x.requires_grad(), "onednn_conv_encoder: does not differentiate its input");
   TORCH_CHECK(params.size() == 2 * strides.size() && !strides.empty(),
               "onednn_conv_encoder: one (weight, bias) pair per stride");
-  return ConvEncoderFunction::apply(x, at::TensorList(params), strides);
+  return ConvEncoderFunction::apply(x, at::TensorList(params), strides, precision == Precision::bf16);
 }
 
 }  // namespace priorlab::nn

@@ -14,6 +14,7 @@
 #pragma once
 
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include <torch/torch.h>
@@ -21,6 +22,21 @@
 namespace priorlab::nn {
 
 enum class EncoderBackend { torch, onednn };
+
+// The arithmetic of the encoder's matmuls. bf16 (opt-in, the onednn backend only): patches,
+// weights and gradients enter each matmul rounded to bfloat16 (nearest even), the products are
+// accumulated and written in float, and everything outside the matmuls (the parameters, Adam,
+// the ReLU masks, pooling, col2im, the bias sums) stays float. About twice the matmul rate on a
+// CPU with AVX512_BF16; it changes the learning's bits (docs/agents.md: how much it changes what
+// is learned).
+enum class Precision { fp32, bf16 };
+const char* precision_name(Precision precision);
+// "fp32" or "bf16"; anything else throws naming `what` (a config field).
+Precision parse_precision(const std::string& name, const std::string& what);
+// Whether this CPU runs bf16 matmuls natively (oneDNN's effective ISA includes AVX512_BF16).
+bool bf16_supported();
+// Throws naming `what` unless bf16 can run here (CPU and backend).
+void require_bf16(const std::string& what);
 
 // The implementation image encoders use on the CPU: PRIORLAB_ENCODER_BACKEND=torch|onednn at
 // start-up (default onednn), or set_encoder_backend. CUDA tensors always take the torch path.
@@ -44,8 +60,8 @@ class SharedFirstLayer {
 // conv (valid padding, square kernel, the given stride) -> ReLU, for each (weight, bias) pair of
 // `params`, then global average pooling: (N, C, H, W) CPU tensor -> (N, C_out). x is float in any
 // memory format, or uint8 (read as value / 255, NCHW). Differentiable in the parameters, not in
-// x (x must not require grad).
+// x (x must not require grad). `precision` as above.
 torch::Tensor onednn_conv_encoder(const torch::Tensor& x, const std::vector<torch::Tensor>& params,
-                                  const std::vector<std::int64_t>& strides);
+                                  const std::vector<std::int64_t>& strides, Precision precision = Precision::fp32);
 
 }  // namespace priorlab::nn

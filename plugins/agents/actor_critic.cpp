@@ -48,7 +48,8 @@ const char* ActorCritic::schema() {
     "update_every": {"type": "integer", "minimum": 1, "default": 1, "description": "Environment steps per gradient update"},
     "frame_channels": {"type": "integer", "minimum": 1, "default": 3, "description": "Channels per frame of an image stack (RGB: 3); the replay stores each frame once"},
     "shared_encoder": {"type": "boolean", "default": true, "description": "One encoder pass per Q network serves Q(s,a) and Q(s,a~) (same result, less work)"},
-    "cache_prior": {"type": "boolean", "default": true, "description": "Query the prior once per stored state and cache its answer (same result as querying every batch)"}
+    "cache_prior": {"type": "boolean", "default": true, "description": "Query the prior once per stored state and cache its answer (same result as querying every batch)"},
+    "encoder_precision": {"enum": ["fp32", "bf16"], "default": "fp32", "x-priorlab-keyed-when-set": true, "description": "Arithmetic of the image encoders' matmuls: fp32, or bf16 operands with float accumulation and float master weights (opt-in: needs AVX512_BF16 and the onednn backend; changes the learning's bits, docs/agents.md)"}
   }
 })json";
 }
@@ -96,6 +97,17 @@ ActorCritic::ActorCritic(const nlohmann::json& config, const Context& context,
   v_target_ = nn::VNetwork(layout_);
   for (torch::nn::Module* m : std::initializer_list<torch::nn::Module*>{policy_.get(), q1_.get(), q2_.get(), v_.get(), v_target_.get()})
     m->to(device_);
+  const nn::Precision precision =
+      nn::parse_precision(config.value("encoder_precision", "fp32"), "actor_critic: encoder_precision");
+  if (precision == nn::Precision::bf16) {
+    if (!layout_.image)
+      throw std::runtime_error("actor_critic: encoder_precision bf16: only image encoders have a bf16 path (this "
+                               "environment's observations are vectors)");
+    if (!device_.is_cpu()) throw std::runtime_error("actor_critic: encoder_precision bf16: a CPU path only");
+    nn::require_bf16("actor_critic: encoder_precision");
+    for (torch::nn::Module* m : std::initializer_list<torch::nn::Module*>{policy_.get(), q1_.get(), q2_.get(), v_.get(), v_target_.get()})
+      nn::set_encoder_precision(*m, precision);
+  }
   nn::polyak_update(*v_target_, *v_, 1.0);
   for (auto& p : v_target_->parameters()) p.set_requires_grad(false);
 

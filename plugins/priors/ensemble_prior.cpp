@@ -56,6 +56,10 @@ json common_properties() {
                                         "the raw action bounds and mapping to [-1, 1]."}}},
       {"demo_count", {{"type", "integer"}, {"minimum", 0}, {"default", 0},
                       {"description", "Use the first N demonstrations of the file (the paper's Table 5: 10/20/40); 0: all."}}},
+      {"encoder_precision", {{"enum", {"fp32", "bf16"}}, {"default", "fp32"}, {"x-priorlab-keyed-when-set", true},
+                             {"description", "Arithmetic of the image encoder's matmuls in the fit and the queries: fp32, "
+                                             "or bf16 operands with float accumulation and float master weights (opt-in: "
+                                             "needs AVX512_BF16; docs/priors.md)."}}},
       {"heldout_fraction", {{"type", "number"}, {"minimum", 0}, {"maximum", 0.9}, {"default", 0.1},
                             {"description", "Fraction of the selected demonstrations (whole trajectories, at least one "
                                             "when > 0) held out to report the held-out NLL; 0 trains on all."}}}};
@@ -116,6 +120,8 @@ PriorConfig PriorConfig::from_json(PriorRule rule, const json& c) {
   p.std_offset = rule == PriorRule::fixed_sigma ? 0.0 : c.at("std_offset").get<double>();
   p.sigma = rule == PriorRule::fixed_sigma ? c.at("sigma").get<double>() : 1.0;  // unused by the others
   p.members = rule == PriorRule::ensemble ? c.at("members").get<int>() : 1;
+  p.bf16 = nn::parse_precision(c.value("encoder_precision", "fp32"),
+                               std::string(to_string(rule)) + " prior: encoder_precision") == nn::Precision::bf16;
   if (p.epochs < 1 || p.batch_size < 1 || p.members < 1 || p.lr <= 0 || p.sigma <= 0)
     throw std::invalid_argument(std::string(to_string(rule)) + " prior: epochs, batch_size, members, lr and sigma must be positive");
   return p;
@@ -132,13 +138,21 @@ struct EnsemblePrior::Networks {
   std::vector<nn::GaussianPolicy> members;  // forward() is not const: query() calls it on copies of the holders
   torch::Device device{torch::kCPU};
   int threads = 1;  // Context::threads: with 2 or more, queries split the members between two threads
+  bool bf16 = false;  // PriorConfig::bf16
 
   void build(int count, std::uint64_t seed, bool seeded) {
     members.clear();
+    if (bf16) {
+      const std::string what = "prior: encoder_precision bf16";
+      if (!layout.image) throw std::runtime_error(what + ": only image encoders have a bf16 path (these observations are vectors)");
+      if (!device.is_cpu()) throw std::runtime_error(what + ": a CPU path only");
+      nn::require_bf16(what);
+    }
     for (int i = 0; i < count; ++i) {
       if (seeded) torch::manual_seed(EnsemblePrior::member_seed(seed, i));
       nn::GaussianPolicy net(layout, action_dim, /*squashed=*/false);
       net->to(device);
+      if (bf16) nn::set_encoder_precision(*net, nn::Precision::bf16);
       members.push_back(net);
     }
   }
@@ -276,6 +290,7 @@ PriorFitReport EnsemblePrior::fit(const std::string& demonstrations, const std::
   nets->action_names = fi.action_names;
   nets->device = torch::Device(device_ == "cuda" ? torch::kCUDA : torch::kCPU);
   nets->threads = threads_;
+  nets->bf16 = config_.bf16;
 
   auto to_tensors = [&](DemoSplit& split) {
     std::vector<std::int64_t> shape{split.samples};
@@ -516,6 +531,7 @@ void EnsemblePrior::load(const std::string& dir) {
     nets->action_names = s.value("action_names", std::vector<std::string>{});
     nets->device = torch::Device(device_ == "cuda" ? torch::kCUDA : torch::kCPU);
     nets->threads = threads_;
+    nets->bf16 = config_.bf16;
     check_against_env(where, nets->layout.shape, nets->obs_dtype, nets->action_dim, nets->low, nets->high);
     const auto files = s.at("member_files").get<std::vector<std::string>>();
     if (static_cast<int>(files.size()) != members) fail("member_files lists " + std::to_string(files.size()) + " files for " + std::to_string(members) + " members");

@@ -43,6 +43,7 @@ struct PriorConfig {
   double std_offset = 0;  // ensemble and gaussian
   double sigma = 0;       // fixed_sigma
   int members = 1;        // ensemble (1 for the others)
+  bool bf16 = false;      // encoder_precision: the image encoder's matmuls in bf16 (opt-in)
   static PriorConfig from_json(PriorRule rule, const nlohmann::json& config);
 };
 

@@ -87,6 +87,26 @@ TEST(PluginRegistry, ResolveFillsDefaultsAndChecksTheSchema) {
   EXPECT_EQ(errors[0].pointer, "/g");
 }
 
+// A property marked x-priorlab-keyed-when-set stays out of the resolved block (whose hash is a
+// stage key) while it holds its default, and is kept once set otherwise: adding actor_critic's
+// encoder_precision left the keys of every recorded run as they were.
+TEST(PluginRegistry, AKeyedWhenSetPropertyIsLeftOutAtItsDefault) {
+  PluginRegistry r;
+  testkit::load_build_plugins(r);
+  if (!r.find(ComponentKind::agent, "actor_critic")) GTEST_SKIP() << "built without the torch plugins";
+  std::vector<SchemaError> errors;
+  auto block = [&](const char* text) { return r.resolve(ComponentKind::agent, json::parse(text), &errors).config; };
+  const json plain = block(R"({"name": "actor_critic"})");
+  EXPECT_TRUE(plain.contains("gamma"));  // the other defaults are filled in
+  EXPECT_FALSE(plain.contains("encoder_precision"));
+  EXPECT_EQ(block(R"({"name": "actor_critic", "encoder_precision": "fp32"})"), plain);
+  EXPECT_EQ(block(R"({"name": "actor_critic", "encoder_precision": "bf16"})")["encoder_precision"], "bf16");
+  EXPECT_TRUE(errors.empty());
+  const json prior = r.resolve(ComponentKind::prior, json::parse(R"({"name": "ensemble"})"), &errors).config;
+  EXPECT_TRUE(prior.contains("members"));
+  EXPECT_FALSE(prior.contains("encoder_precision"));
+}
+
 TEST(PluginRegistry, ObjectsKeepTheirLibraryLoaded) {
   std::shared_ptr<Environment> env;
   {

@@ -273,6 +273,130 @@ TEST(OneDnnEncoder, RejectsWhatItCannotDo) {
   EXPECT_THROW(onednn_conv_encoder(torch::rand({1, 9, 80, 80}), {w}, {3}), c10::Error);
 }
 
+namespace {
+
+// x or a parameter as the bf16 matmuls read it: rounded to bfloat16, back in double.
+torch::Tensor rounded(const torch::Tensor& t) { return t.to(torch::kBFloat16).to(torch::kDouble); }
+
+double max_abs(const torch::Tensor& t) { return t.abs().max().item<double>(); }
+
+}  // namespace
+
+// One layer in bf16 is exactly the convolution of the bf16-rounded input and weight, summed in
+// float (the products of two bfloat16 numbers are exact in float): the double reference on the
+// rounded operands agrees to float summation error, the unrounded one only to bf16's 2^-8.
+TEST(OneDnnEncoderBf16, OneLayerIsTheConvolutionOfTheRoundedOperandsSummedInFloat) {
+  if (!bf16_supported()) GTEST_SKIP() << "no AVX512_BF16 on this CPU";
+  configure_threads(1);
+  torch::manual_seed(11);
+  auto x = torch::rand({4, 9, 80, 80}).contiguous(at::MemoryFormat::ChannelsLast);
+  auto w = torch::randn({16, 9, 3, 3}) * 0.2, b = torch::randn({16}) * 0.1;
+  auto ours = onednn_conv_encoder(x, {w, b}, {3}, Precision::bf16).to(torch::kDouble);
+  auto reference = [&](const torch::Tensor& xd, const torch::Tensor& wd) {
+    auto y = torch::relu(torch::conv2d(xd, wd, b.to(torch::kDouble), 3));
+    return y.mean({2, 3});
+  };
+  auto exact = reference(rounded(x), rounded(w));
+  auto unrounded = reference(x.to(torch::kDouble), w.to(torch::kDouble));
+  const double scale = max_abs(exact);
+  EXPECT_GT(scale, 1e-2);
+  EXPECT_LT(max_abs(ours - exact), 2e-6 * scale);
+  // ... and it is bf16: off the float operands' result by far more than float's rounding.
+  EXPECT_GT(max_abs(ours - unrounded), 1e-4 * scale);
+  auto fp32 = onednn_conv_encoder(x, {w, b}, {3}, Precision::fp32).to(torch::kDouble);
+  EXPECT_LT(max_abs(fp32 - unrounded), 2e-6 * scale);
+  // The weight gradient: dW = dY^T P with dY (after the ReLU mask) rounded too (measured: 6e-7).
+  auto wv = w.clone().requires_grad_(), bv = b.clone().requires_grad_();
+  auto f = onednn_conv_encoder(x, {wv, bv}, {3}, Precision::bf16);
+  auto upstream = torch::linspace(-1.0, 1.0, f.numel()).view(f.sizes());
+  (f * upstream).sum().backward();
+  auto xr = rounded(x), wr = rounded(w).requires_grad_();
+  auto y = torch::conv2d(xr, wr, b.to(torch::kDouble), 3);
+  const double positions = static_cast<double>(y.size(2) * y.size(3));
+  auto dy = rounded((upstream.to(torch::kDouble) / positions).view({4, 16, 1, 1}).expand_as(y) * (y > 0));
+  (y * dy).sum().backward();
+  const double gscale = max_abs(wr.grad());
+  EXPECT_LT(max_abs(wv.grad().to(torch::kDouble) - wr.grad()), 2e-6 * gscale);
+}
+
+// The paper's four-layer encoder in bf16 on a replay-like uint8 batch: features and every
+// gradient within bf16's rounding (2^-8 per operand, through four layers) of the double
+// reference, and closer to it than PyTorch's own bf16 (which rounds every activation and
+// gradient too); deterministic; channels-last bytes give exactly the NCHW bytes' bits.
+TEST(OneDnnEncoderBf16, StaysWithinBf16RoundingOfTheDoubleReferenceInEveryGradient) {
+  if (!bf16_supported()) GTEST_SKIP() << "no AVX512_BF16 on this CPU";
+  configure_threads(1);
+  torch::manual_seed(12);
+  Encoder encoder(image_layout());
+  auto bytes = torch::randint(0, 256, {32, 9, 80, 80}, torch::TensorOptions().dtype(torch::kUInt8));
+  encoder->to(torch::kDouble);
+  auto ref = run_encoder(encoder, bytes.to(torch::kDouble) / 255.0, EncoderBackend::torch);
+  encoder->to(torch::kFloat);
+  auto fp32 = run_encoder(encoder, bytes, EncoderBackend::onednn);
+  set_encoder_precision(*encoder, Precision::bf16);
+  EXPECT_EQ(encoder->precision(), Precision::bf16);
+  auto ours = run_encoder(encoder, bytes, EncoderBackend::onednn);
+  auto again = run_encoder(encoder, bytes, EncoderBackend::onednn);
+  auto nhwc = run_encoder(encoder, bytes.contiguous(at::MemoryFormat::ChannelsLast), EncoderBackend::onednn);
+  const double fscale = max_abs(ref.features);
+  const double ferr = max_abs(ours.features.to(torch::kDouble) - ref.features) / fscale;
+  EXPECT_LT(ferr, 2e-2);
+  EXPECT_GT(ferr, 10 * max_abs(fp32.features.to(torch::kDouble) - ref.features) / fscale);  // bf16 ran
+  EXPECT_TRUE(torch::equal(ours.features, again.features));
+  EXPECT_TRUE(torch::equal(ours.features, nhwc.features));
+  ASSERT_EQ(ours.grads.size(), ref.grads.size());
+  // PyTorch's own bf16 (the whole network and its input in bf16, as autocast would run it) as a
+  // yardstick of what bf16 costs in accuracy.
+  Encoder torch_bf16(image_layout());
+  {
+    torch::NoGradGuard no_grad;
+    for (std::size_t i = 0; i < encoder->parameters().size(); ++i) torch_bf16->parameters()[i].copy_(encoder->parameters()[i]);
+  }
+  torch_bf16->to(torch::kBFloat16);
+  auto yard = run_encoder(torch_bf16, (bytes.to(torch::kFloat) / 255.0).to(torch::kBFloat16), EncoderBackend::torch);
+  for (std::size_t i = 0; i < ref.grads.size(); ++i) {
+    const double scale = max_abs(ref.grads[i]);
+    EXPECT_GT(scale, 0.0) << "parameter " << i;
+    const auto gy = yard.grads[i].to(torch::kDouble).flatten(), go = ours.grads[i].to(torch::kDouble).flatten(),
+               gr = ref.grads[i].flatten();
+    auto cosine = [&](const torch::Tensor& g) { return (g.dot(gr) / (g.norm() * gr.norm())).item<double>(); };
+    std::printf("parameter %zu: bf16 matmuls off by %.3g of the gradient's size (cosine %.5f); torch in bf16 %.3g (%.5f)\n",
+                i, max_abs(go - gr) / scale, cosine(go), max_abs(gy - gr) / scale, cosine(gy));
+    // Measured: 0.10-0.14 and cosines 0.994-0.998 (torch in bf16: 0.11-0.18, 0.992-0.996). The
+    // loss's weights sum to zero, so the gradients are sums with much cancellation.
+    EXPECT_LT(max_abs(go - gr), 0.2 * scale) << "parameter " << i;
+    EXPECT_GT(cosine(go), 0.99) << "parameter " << i;
+    EXPECT_GT(cosine(go), cosine(gy)) << "parameter " << i;  // closer than bf16 throughout
+    EXPECT_TRUE(torch::equal(ours.grads[i], again.grads[i])) << "parameter " << i;
+    EXPECT_TRUE(torch::equal(ours.grads[i], nhwc.grads[i])) << "parameter " << i;
+  }
+  // Float input (its patches in the other column order) within the same bounds.
+  auto from_float = run_encoder(encoder, bytes.to(torch::kFloat) / 255.0, EncoderBackend::onednn);
+  EXPECT_LT(max_abs(from_float.features.to(torch::kDouble) - ref.features), 2e-2 * fscale);
+}
+
+TEST(OneDnnEncoderBf16, RefusedWhereThereIsNoBf16Path) {
+  EnvSpec vectors;
+  vectors.obs_shape = {3};
+  Encoder vector_encoder(layout_of(vectors));
+  EXPECT_THROW(vector_encoder->set_precision(Precision::bf16), std::runtime_error);
+  EXPECT_THROW(parse_precision("fp16", "agent: encoder_precision"), std::runtime_error);
+  try {
+    parse_precision("fp16", "agent: encoder_precision");
+  } catch (const std::runtime_error& e) {
+    EXPECT_STREQ(e.what(), "agent: encoder_precision: 'fp16' is not one of fp32, bf16");
+  }
+  Encoder encoder(image_layout());
+  set_encoder_precision(*encoder, Precision::bf16);
+  set_encoder_backend(EncoderBackend::torch);
+  EXPECT_THROW(encoder->forward(torch::rand({1, 9, 80, 80})), c10::Error);  // not silently fp32
+  EXPECT_THROW(require_bf16("agent: encoder_precision"), std::runtime_error);
+  set_encoder_backend(EncoderBackend::onednn);
+  if (bf16_supported()) {
+    EXPECT_NO_THROW(require_bf16("agent: encoder_precision"));
+  }
+}
+
 TEST(FusedAdam, StepsLikeLibTorchsAdamAndSharesItsState) {
   torch::manual_seed(5);
   auto init = torch::randn({300, 7});

@@ -13,3 +13,11 @@ add_dependencies(test_agents_learning priorlab_plugins)
 priorlab_add_test(test_agents_bench SOURCES test_bench_update.cpp
   LIBS priorlab_agents_core priorlab_core LABELS bench)
 add_dependencies(test_agents_bench priorlab_plugins)
+
+# fp32 against bf16 encoder matmuls, learning on the left turn, three seeds (slow: about 15 min;
+# skipped, exit 77, without AVX512_BF16).
+add_test(NAME Learning.Bf16EncodersLearnWhatFp32EncodersLearn
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/bf16_learning.sh $<TARGET_FILE:priorlab> ${PROJECT_SOURCE_DIR})
+set_tests_properties(Learning.Bf16EncodersLearnWhatFp32EncodersLearn PROPERTIES
+  LABELS "slow" SKIP_RETURN_CODE 77 TIMEOUT 5400
+  ENVIRONMENT "PRIORLAB_PLUGIN_PATH=;OPENBLAS_NUM_THREADS=1;OMP_NUM_THREADS=1")

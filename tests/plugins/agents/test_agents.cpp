@@ -150,6 +150,20 @@ TEST(ActorCritic, DeterministicActionIsTheMeanSquashedForSac) {
   }
 }
 
+// bf16 is the image encoders' option: a vector observation's agent refuses it in one line.
+TEST(ActorCritic, Bf16EncodersAreRefusedWhereThereAreNone) {
+  World w(2);
+  auto config = small_ac();
+  config["encoder_precision"] = "bf16";
+  try {
+    ActorCritic agent(config, w.ctx, make_regulariser("entropy", w.ctx));
+    ADD_FAILURE() << "a pendulum agent accepted bf16 encoders";
+  } catch (const std::runtime_error& e) {
+    EXPECT_STREQ(e.what(), "actor_critic: encoder_precision bf16: only image encoders have a bf16 path (this "
+                           "environment's observations are vectors)");
+  }
+}
+
 class ActorCriticResume : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(ActorCriticResume, HalfSaveLoadHalfEqualsStraight) {
@@ -219,7 +233,7 @@ TEST(ActorCritic, TwoThreadsSideBySideLearnExactlyWhatOneThreadLearns) {
   };
   std::vector<float> actions(2 * steps);
   for (auto& a : actions) a = std::uniform_real_distribution<float>(-1.0f, 1.0f)(rng);
-  auto train = [&](const std::string& reg, int threads) {
+  auto train = [&](const std::string& reg, int threads, const std::string& precision = "fp32") {
     nn::configure_threads(1);
     Context ctx;
     ctx.seed = 5;
@@ -229,6 +243,7 @@ TEST(ActorCritic, TwoThreadsSideBySideLearnExactlyWhatOneThreadLearns) {
     auto config = small_ac();
     config["warmup_steps"] = 36;
     config["batch_size"] = 4;
+    config["encoder_precision"] = precision;
     ActorCritic agent(config, ctx, make_regulariser(reg, ctx));
     std::vector<double> losses;
     for (int t = 0; t < steps; ++t) {
@@ -252,6 +267,15 @@ TEST(ActorCritic, TwoThreadsSideBySideLearnExactlyWhatOneThreadLearns) {
     EXPECT_EQ(one.second, two.second);
     EXPECT_EQ(two.second, again.second);
     expect_same_parameters(one.first, two.first);
+  }
+  // bf16 encoders (opt-in): their own bits, the same on one thread and two; not fp32's.
+  if (nn::bf16_supported()) {
+    auto fp32 = train("value_penalty", 1), one = train("value_penalty", 1, "bf16"), two = train("value_penalty", 2, "bf16");
+    EXPECT_EQ(one.second, two.second);
+    expect_same_parameters(one.first, two.first);
+    ASSERT_EQ(one.second.size(), fp32.second.size());
+    EXPECT_NE(one.second, fp32.second);
+    for (std::size_t i = 0; i < one.second.size(); ++i) EXPECT_TRUE(std::isfinite(one.second[i])) << i;
   }
 }
 

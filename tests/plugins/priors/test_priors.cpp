@@ -22,6 +22,7 @@
 #include "configured.h"
 #include "host_fixture.h"
 #include "mixture.h"
+#include "onednn_encoder.h"
 #include "threads.h"
 
 using namespace priorlab;
@@ -379,6 +380,61 @@ TEST(EnsemblePrior, MembersFittedSideBySideAreBitForBitTheMembersFittedAlone) {
   EXPECT_EQ(single.members[0].mean, alone.members[0].mean);
   EXPECT_EQ(single.members[0].std, alone.members[0].std);
   EXPECT_NE(alone.members[1].mean, alone.members[0].mean);  // the members differ from each other
+}
+
+// encoder_precision bf16 (opt-in): the fit and the queries run the encoder's matmuls in bf16, on
+// any thread count bit for bit the same, a saved and loaded bf16 prior answers as the fitted one,
+// and the answers are near fp32's but not fp32's; vector observations refuse it in one line.
+TEST(EnsemblePrior, Bf16EncodersFitDeterministicallyNearFp32AndLoadAsFitted) {
+  if (!nn::bf16_supported()) GTEST_SKIP() << "no AVX512_BF16 on this CPU";
+  auto dir = testkit::scratch_dir("bf16");
+  auto path = write_image_demos(dir, 6, 40, 4);
+  EnvSpec spec = image_spec();
+  DemoReader reader(path);
+  DemoEpisode e = reader.episode(1);
+  std::vector<unsigned char> frames(e.obs.begin(), e.obs.begin() + 6 * spec.obs_bytes());
+  auto config = [](const std::string& precision) {
+    return completed(PriorRule::ensemble, fast_config(2, {{"members", 2}, {"encoder_precision", precision}}));
+  };
+  auto fit = [&](const std::string& precision, int threads, const std::string& name) {
+    Context ctx = make_context(17, nullptr, &spec);
+    ctx.threads = threads;
+    auto p = std::make_unique<EnsemblePrior>(PriorRule::ensemble, config(precision), ctx);
+    p->fit(path, (dir / name).string());
+    p->save((dir / name / "prior").string());
+    return p;
+  };
+  auto answer = [&](const Prior& p) {
+    Answer a{std::vector<float>(12), std::vector<float>(12)};
+    p.query(frames.data(), 6, a.mean.data(), a.std.data());
+    return a;
+  };
+  Answer fp32 = answer(*fit("fp32", 1, "fp32")), one = answer(*fit("bf16", 1, "bf16_1")),
+         two = answer(*fit("bf16", 2, "bf16_2"));
+  EXPECT_EQ(one.mean, two.mean);
+  EXPECT_EQ(one.std, two.std);
+  EXPECT_NE(one.mean, fp32.mean);
+  for (std::size_t i = 0; i < one.mean.size(); ++i) {
+    EXPECT_NEAR(one.mean[i], fp32.mean[i], 0.05) << i;  // two epochs from the same initialisation
+    EXPECT_NEAR(one.std[i], fp32.std[i], 0.05) << i;
+  }
+  EnsemblePrior loaded(PriorRule::ensemble, config("bf16"), make_context(999, nullptr, &spec));
+  loaded.load((dir / "bf16_1" / "prior").string());
+  Answer again = answer(loaded);
+  EXPECT_EQ(again.mean, one.mean);
+  EXPECT_EQ(again.std, one.std);
+
+  EnvSpec vectors = vector_spec();
+  auto vector_dir = dir / "vectors";
+  fs::create_directories(vector_dir);
+  auto vector_demos = write_linear_demos(vector_dir, vectors, 2, 10, 1);
+  EnsemblePrior refused(PriorRule::ensemble, config("bf16"), make_context(1, nullptr, &vectors));
+  try {
+    refused.fit(vector_demos, vector_dir.string());
+    ADD_FAILURE() << "a vector prior accepted bf16 encoders";
+  } catch (const std::runtime_error& err) {
+    EXPECT_STREQ(err.what(), "prior: encoder_precision bf16: only image encoders have a bf16 path (these observations are vectors)");
+  }
 }
 
 TEST(EnsemblePrior, SaveLoadRoundTripOnImages) {
