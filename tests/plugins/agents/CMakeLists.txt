@@ -14,7 +14,7 @@ priorlab_add_test(test_agents_bench SOURCES test_bench_update.cpp
   LIBS priorlab_agents_core priorlab_core LABELS bench)
 add_dependencies(test_agents_bench priorlab_plugins)
 
-# fp32 against bf16 encoder matmuls, learning on the left turn, three seeds (slow: about 15 min;
+# fp32 against bf16 encoder matmuls, learning on the left turn, three seeds (slow: about 20 min;
 # skipped, exit 77, without AVX512_BF16).
 add_test(NAME Learning.Bf16EncodersLearnWhatFp32EncodersLearn
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/bf16_learning.sh $<TARGET_FILE:priorlab> ${PROJECT_SOURCE_DIR})

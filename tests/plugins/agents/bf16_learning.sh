@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
-# fp32 against bf16 encoder matmuls, learning (slow suite; about 15 minutes on 2 cores):
+# fp32 against bf16 encoder matmuls, learning (slow suite; about 20 minutes on 2 cores):
 # experiments/learning/bf16_left_turn.json runs the paper's method on the left turn in the
 # reference traffic with both precisions (the agent's and the prior's encoders), three seeds
 # each, paired by seed (same demonstrations, same warm-up transitions: the runs part at the
-# first update). Tolerances, fixed before the runs (docs/agents.md, "bf16"):
+# first update). Tolerances (the agent's fixed before the first run; the prior's revised, below):
 #   - both precisions learn: the success rate over training episodes ending after step 3,500
 #     is at least 0.15 above the warm-up's (episodes ending by step 1,000), averaged over seeds;
 #   - their late success rates differ by at most 0.20 (mean over seeds), their test success
@@ -11,9 +11,9 @@
 #   - the prior's five members (paired by their seeds) end their fit alike: the bf16 members'
 #     mean final training NLL, and held-out NLL, within max(0.10, the fp32 members' standard
 #     deviation) of the fp32 members' mean, and the bf16 curves fall at least half as far.
-#     (A first version asked each member pair to end within 0.15 nats, with 2 members of 5
-#     epochs; it failed on one pair at 0.21 while the two fp32 members themselves ended 0.30
-#     apart: a member's last epochs move by more than bf16 does. docs/agents.md, "bf16".)
+#     The prior is fitted for 40 epochs: at 5 and at 10 epochs the fits had not converged and
+#     a member's final NLL mostly told when it left its plateau (docs/agents.md, "bf16, opt-in",
+#     gives both earlier versions of this check and how they failed).
 # Usage: bf16_learning.sh PRIORLAB SOURCE_DIR [OUT [RUN-OPTIONS...]]  (exit 77 without AVX512_BF16;
 # OUT keeps the runs, resumed when run again; RUN-OPTIONS go to `priorlab run`, e.g. --set ...)
 set -euo pipefail
@@ -29,13 +29,14 @@ fi
 jobs=${PRIORLAB_TEST_JOBS:-2}
 "$priorlab" run "$src/experiments/learning/bf16_left_turn.json" --out "$work/out" --jobs "$jobs" --ledger none -q "$@"
 python3 - "$work/out" <<'PY'
-import csv, glob, json, os, sys
+import csv, json, os, sys
 out = sys.argv[1]
+plan = json.load(open(os.path.join(out, "plan.json")))  # this manifest's runs and stages (OUT may hold others)
 runs = {}
-for d in sorted(glob.glob(os.path.join(out, "runs", "*"))):
-    name = os.path.basename(d)
-    precision = "bf16" if "train.agent.encoder_precision=bf16" in name else "fp32"
-    seed = int(name.split("seed=")[1].split(",")[0])
+for run in plan["runs"]:
+    d = run["dir"]
+    precision = run["overrides"]["train.agent.encoder_precision"]
+    seed = run["overrides"]["seed"]
     rows = list(csv.DictReader(open(os.path.join(d, "metrics.csv"))))
     warm = [int(r["success"]) for r in rows if int(r["step"]) <= 1000]
     late = [int(r["success"]) for r in rows if int(r["step"]) > 3500]
@@ -58,9 +59,11 @@ if not abs(summary["bf16"][1] - summary["fp32"][1]) <= 0.20: fail.append("late t
 if abs(summary["bf16"][2] - summary["fp32"][2]) > 0.30: fail.append("test success differs by more than 0.30")
 # The priors: one per precision, shared by the seeds; members paired by their seeds.
 curves = {}
-for d in glob.glob(os.path.join(out, "stages", "prior-*")):
-    spec = json.load(open(os.path.join(d, "stage-prior.json")))
-    precision = "bf16" if '"encoder_precision":"bf16"' in json.dumps(spec, separators=(",", ":")) else "fp32"
+for stage in plan["stages"]:
+    if stage["kind"] != "prior":
+        continue
+    d = stage["dir"]
+    precision = plan["runs"][stage["runs"][0]]["overrides"]["prior.encoder_precision"]
     for r in csv.DictReader(open(os.path.join(d, "prior_metrics.csv"))):
         curves.setdefault(precision, {}).setdefault(int(r["member"]), []).append(
             (float(r["train_nll"]), float(r["heldout_nll"]) if r["heldout_nll"] else None))
@@ -70,7 +73,9 @@ def finals(p, i): return [curves[p][m][-1][i] for m in sorted(curves[p])]
 assert sorted(curves["fp32"]) == sorted(curves["bf16"]) and len(curves["fp32"]) >= 2
 for m in sorted(curves["fp32"]):
     a, b = curves["fp32"][m], curves["bf16"][m]
-    print(f"prior member {m}: train NLL fp32 " + " ".join(f"{x[0]:.3f}" for x in a) + " | bf16 " + " ".join(f"{x[0]:.3f}" for x in b)
+    shown = sorted({0, len(a) - 1} | set(range(len(a) // 8 - 1, len(a), max(1, len(a) // 8))))  # about 8 epochs
+    print(f"prior member {m}: train NLL at epochs {[e + 1 for e in shown]}: fp32 " + " ".join(f"{a[e][0]:.3f}" for e in shown)
+          + " | bf16 " + " ".join(f"{b[e][0]:.3f}" for e in shown)
           + f"; held-out {a[-1][1]} | {b[-1][1]}")
 for i, what in ((0, "training"), (1, "held-out")):
     if None in finals("fp32", i) + finals("bf16", i): continue
