@@ -515,7 +515,8 @@ json write_results_site(const std::vector<RunRecord>& records, const json& paper
                             {"step", e.reached ? json(e.step) : json(nullptr)},
                             {"fraction", e.reached ? json(e.fraction) : json(nullptr)},
                             {"ci95", {std::isinf(e.low) ? json(nullptr) : json(e.low), std::isinf(e.high) ? json(nullptr) : json(e.high)}},
-                            {"reached_share", e.reached_share}});
+                            {"reached_share", e.reached_share},
+                            {"seeds", {{"sac", sac.size()}, {"ours", curves_of(it->second).size()}}}});
     }
   }
   site["sample_efficiency"] = efficiency;
@@ -628,10 +629,15 @@ json write_results_site(const std::vector<RunRecord>& records, const json& paper
     claims.push_back({{"claim", "duration value_penalty > sac"}, {"task", task}, {"verdict_seeds", v}});
   }
   for (const auto& e : efficiency) {
-    // Supported when ours reaches SAC's final success in fewer steps in 97.5% of resamples.
+    // Supported when ours reaches SAC's final success in fewer steps in 97.5% of resamples; like
+    // every verdict over seeds, only with at least kMinSeedsForAVerdict on each side (one seed
+    // each resamples to an interval of width zero).
     std::string v = e["ci95"][1].is_number() && e["ci95"][1].get<double>() < 1.0 ? "**supported**"
                      : e["ci95"][0].is_null()                                     ? "**contradicted**"
                                                                                   : "inconclusive";
+    const std::size_t n_sac = e["seeds"]["sac"], n_ours = e["seeds"]["ours"];
+    if (std::min(n_sac, n_ours) < kMinSeedsForAVerdict)
+      v = "too few seeds (n=" + std::to_string(n_ours) + " vs " + std::to_string(n_sac) + ")";
     std::string task = e["task"], tname = task;
     for (const auto& t : kTasks)
       if (t.first == task) tname = t.second;

@@ -380,8 +380,23 @@ TEST(Report, ASeedsVerdictNeedsTwoSeedsASide) {
   auto dir = testkit::scratch_dir("r");
   const std::vector<std::pair<bool, double>> good{{true, 10}, {true, 11}, {true, 12}, {true, 13}};
   const std::vector<std::pair<bool, double>> bad{{false, 40}, {false, 40}, {false, 40}, {true, 30}};
-  write_run(dir / "pc0", "policy_constraint", "left_turn_aggressive", 0, good);
-  write_run(dir / "sac0", "sac", "left_turn_aggressive", 0, bad);
+  // Training curves for the sample-efficiency claim: ours succeeds from step 2,000, SAC from 6,000.
+  auto curve = [](const std::filesystem::path& run, int from) {
+    json config = read_json_file((run / "config.json").string());
+    config["train"] = {{"steps", 10000}};  // the budget the curves are drawn over
+    write_json_file((run / "config.json").string(), config);
+    std::ofstream out(run / "metrics.csv");
+    out << MetricsWriter::header();
+    for (int step = 1000, e = 1; step <= 10000; step += 1000, ++e)
+      out << step << "," << e << ",1," << (step >= from) << ",100,1," << (step >= from ? "success" : "collision") << "\n";
+  };
+  auto pair = [&](int seed) {
+    write_run(dir / ("pc" + std::to_string(seed)), "policy_constraint", "left_turn_aggressive", seed, good);
+    write_run(dir / ("sac" + std::to_string(seed)), "sac", "left_turn_aggressive", seed, bad);
+    curve(dir / ("pc" + std::to_string(seed)), 2000);
+    curve(dir / ("sac" + std::to_string(seed)), 6000);
+  };
+  pair(0);
   SiteOptions options;
   options.dir = (dir / "site").string();
   options.command = "priorlab report X --site Y";
@@ -391,9 +406,15 @@ TEST(Report, ASeedsVerdictNeedsTwoSeedsASide) {
   EXPECT_NE(md.find("| test success policy_constraint > sac | Left turn (A) | policy_constraint [100.0, 100.0] | sac [25.0, 25.0] | "
                     "too few seeds (n=1 vs 1) |"),
             std::string::npos) << md;
-  write_run(dir / "pc1", "policy_constraint", "left_turn_aggressive", 1, good);
-  write_run(dir / "sac1", "sac", "left_turn_aggressive", 1, bad);
+  // The sample-efficiency claim too (its bootstrap over one seed a side is an interval of width 0).
+  auto claim_line = [&](const std::string& text) {
+    auto at = md.find("| policy_constraint reaches SAC's final training success");
+    return at == std::string::npos ? std::string("(no line)") : text.substr(at, text.find('\n', at) - at);
+  };
+  EXPECT_NE(claim_line(md).find("too few seeds (n=1 vs 1)"), std::string::npos) << claim_line(md);
+  pair(1);
   write_results_site(find_runs({dir.string()}), json::object(), options);
   md = read_text_file((dir / "site" / "README.md").string());
   EXPECT_NE(md.find("| sac [25.0, 25.0] | **supported** |"), std::string::npos) << md;
+  EXPECT_EQ(claim_line(md).find("too few seeds"), std::string::npos) << claim_line(md);
 }
