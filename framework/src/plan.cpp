@@ -146,6 +146,61 @@ Plan make_plan(const Manifest& manifest, const std::string& out_dir_in, const st
   return plan;
 }
 
+json merge_plan_documents(const json& earlier, const json& latest) {
+  json out = latest;
+  if (!earlier.is_object()) return out;
+  std::map<std::string, int> stage_at, run_at;  // dir -> index in out
+  for (std::size_t i = 0; i < out["stages"].size(); ++i) stage_at[out["stages"][i].value("dir", "")] = static_cast<int>(i);
+  for (std::size_t i = 0; i < out["runs"].size(); ++i) run_at[out["runs"][i].value("dir", "")] = static_cast<int>(i);
+  const json old_stages = earlier.value("stages", json::array()), old_runs = earlier.value("runs", json::array());
+  // Index maps from the earlier document's numbering to the merged one's: a stage or run the
+  // latest plan has too is the latest's; the others are appended.
+  std::vector<int> stage_map(old_stages.size()), run_map(old_runs.size());
+  std::vector<bool> appended_stage(old_stages.size()), appended_run(old_runs.size());
+  int next = static_cast<int>(out["stages"].size());  // appended stages: consecutive, in their earlier order
+  for (std::size_t i = 0; i < old_stages.size(); ++i) {
+    auto it = stage_at.find(old_stages[i].value("dir", ""));
+    appended_stage[i] = it == stage_at.end();
+    stage_map[i] = appended_stage[i] ? next++ : it->second;
+  }
+  int next_run = static_cast<int>(out["runs"].size());
+  for (std::size_t i = 0; i < old_runs.size(); ++i) {
+    auto it = run_at.find(old_runs[i].value("dir", ""));
+    appended_run[i] = it == run_at.end();
+    run_map[i] = appended_run[i] ? next_run++ : it->second;
+  }
+  auto remap = [](const json& indices, const std::vector<int>& map) {
+    json r = json::array();
+    for (const auto& i : indices)
+      if (i.is_number_integer() && i.get<std::size_t>() < map.size()) r.push_back(map[i.get<std::size_t>()]);
+    return r;
+  };
+  for (std::size_t i = 0; i < old_stages.size(); ++i) {
+    if (!appended_stage[i]) continue;
+    json st = old_stages[i];
+    st["inputs"] = remap(st.value("inputs", json::array()), stage_map);
+    json users = json::array();
+    for (const auto& u : st.value("runs", json::array()))
+      if (u.is_number_integer() && u.get<std::size_t>() < old_runs.size() && appended_run[u.get<std::size_t>()])
+        users.push_back(run_map[u.get<std::size_t>()]);
+    st["runs"] = users;
+    out["stages"].push_back(st);
+  }
+  for (std::size_t i = 0; i < old_runs.size(); ++i) {
+    if (!appended_run[i]) continue;
+    json run = old_runs[i];
+    run["index"] = run_map[i];
+    run["stages"] = remap(run.value("stages", json::array()), stage_map);
+    // A stage the latest plan shares with this earlier run lists it among its users too.
+    for (const auto& st : run["stages"]) {
+      json& users = out["stages"][st.get<std::size_t>()]["runs"];
+      if (std::find(users.begin(), users.end(), json(run_map[i])) == users.end()) users.push_back(run_map[i]);
+    }
+    out["runs"].push_back(run);
+  }
+  return out;
+}
+
 void write_plan(const Plan& plan) {
   fs::path out = plan.out_dir;
   fs::create_directories(out / "plans");
@@ -153,7 +208,20 @@ void write_plan(const Plan& plan) {
   write_json_file((out / "plan.json").string(), doc);
   std::string name;
   for (char c : plan.name) name += (std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.') ? c : '_';
-  write_json_file((out / "plans" / ((name.empty() ? "experiment" : name) + ".json")).string(), doc);
+  // The manifest's plan in this folder is the union of its runs so far: runners of disjoint parts
+  // of one sweep (--set sweep.grid.seed=[1], one method each) into one folder all stay listed,
+  // so that report OUT and ledger add OUT see every run of the manifest, not the last runner's.
+  const fs::path kept = out / "plans" / ((name.empty() ? "experiment" : name) + ".json");
+  json earlier;
+  std::error_code ec;
+  if (fs::exists(kept, ec)) {
+    try {
+      earlier = read_json_file(kept.string());
+    } catch (const std::exception&) {
+      earlier = json();  // unreadable: the latest plan alone, as before
+    }
+  }
+  write_json_file(kept.string(), merge_plan_documents(earlier, doc));
 }
 
 std::vector<std::string> plan_files(const std::string& out_dir) {

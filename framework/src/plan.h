@@ -47,6 +47,10 @@ struct Plan {
 Plan make_plan(const Manifest& manifest, const std::string& out_dir, const std::string& ledger_dir = "");
 // Looks at the out folder (and the ledger) to mark stages cached, partial or recorded.
 void refresh_states(Plan& plan);
+// plans/<name>.json: `latest` (a plan's to_json) with the runs and stages of `earlier` (the file
+// as it was) that `latest` does not have, by folder, renumbered; `latest` alone when `earlier` is
+// not an object.
+json merge_plan_documents(const json& earlier, const json& latest);
 
 // Writes plan.json (the latest plan) and plans/<name>.json (this manifest's plan, so that a
 // report over a folder that several manifests share finds every manifest's runs and labels).

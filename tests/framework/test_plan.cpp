@@ -238,3 +238,71 @@ TEST(Plan, AnAgentThatNeedsAPriorWithoutOneIsAManifestError) {
   EXPECT_EQ(problems[0].pointer, "/prior");
   EXPECT_NE(problems[0].message.find("agent 'bc' needs an expert prior"), std::string::npos) << problems[0].line();
 }
+
+// Runners of disjoint parts of one sweep into one folder (the reproduction's way: one runner per
+// method and seed) each write plans/<name>.json: it keeps the union of their runs, renumbered,
+// so that `report OUT` and `ledger add OUT` see every run, not the last runner's alone.
+TEST(Plan, PlansOfDisjointPartsOfASweepAreKeptTogether) {
+  auto plan_for = [](const std::vector<int>& seeds, const std::filesystem::path& out) {
+    Manifest m;
+    m.file = "x.json";
+    m.document = {{"name", "parts"}};
+    for (int seed : seeds) {
+      RunSpec run;
+      run.index = static_cast<int>(m.runs.size());
+      run.label = "seed=" + std::to_string(seed);
+      run.config = {{"seed", seed}, {"device", "cpu"}, {"env", {{"name", "left_turn"}}},
+                    {"demos", {{"demonstrator", {{"name", "scripted"}}}, {"count", 40}}},
+                    {"prior", {{"name", "ensemble"}}},
+                    {"train", {{"agent", {{"name", "actor_critic"}}}, {"steps", 10}}},
+                    {"eval", {{"episodes", 5}}}};
+      m.runs.push_back(run);
+    }
+    return make_plan(m, out.string());
+  };
+  auto dir = testkit::scratch_dir("parts");
+  const auto out = dir / "out";
+  Plan first = plan_for({0}, out), second = plan_for({1, 2}, out), whole = plan_for({0, 1, 2}, out);
+  write_plan(first);
+  write_plan(second);
+  const json kept = read_json_file((out / "plans" / "parts.json").string());
+  // Every run of both, each with the stage folders its own plan gave it; indices consistent.
+  auto stage_dirs_of = [](const json& doc, const json& run) {
+    std::set<std::string> dirs;
+    for (const auto& i : run["stages"]) dirs.insert(doc["stages"][i.get<std::size_t>()]["dir"].get<std::string>());
+    return dirs;
+  };
+  ASSERT_EQ(kept["runs"].size(), 3u);
+  std::map<std::string, std::set<std::string>> expected;
+  for (const Plan* p : {&first, &second}) {
+    const json doc = p->to_json();
+    for (const auto& run : doc["runs"]) expected[run["dir"]] = stage_dirs_of(doc, run);
+  }
+  for (std::size_t r = 0; r < kept["runs"].size(); ++r) {
+    const json& run = kept["runs"][r];
+    EXPECT_EQ(run["index"], r);
+    EXPECT_EQ(stage_dirs_of(kept, run), expected[run["dir"]]) << run["dir"];
+    for (const auto& i : run["stages"]) {
+      const json& users = kept["stages"][i.get<std::size_t>()]["runs"];
+      EXPECT_NE(std::find(users.begin(), users.end(), json(r)), users.end()) << "stage " << i << " run " << r;
+    }
+  }
+  // The shared demonstrations and prior once, used by all three runs; 3 trains and evals.
+  std::map<std::string, int> kinds;
+  for (const auto& st : kept["stages"]) {
+    ++kinds[st["kind"].get<std::string>()];
+    for (const auto& i : st["inputs"]) EXPECT_LT(i.get<std::size_t>(), kept["stages"].size());
+    if (st["kind"] == "demos") {
+      EXPECT_EQ(st["runs"].size(), 3u);
+    }
+  }
+  EXPECT_EQ(kinds, (std::map<std::string, int>{{"demos", 1}, {"prior", 1}, {"train", 3}, {"eval", 3}}));
+  // The whole sweep afterwards is the whole sweep: nothing listed twice.
+  write_plan(whole);
+  const json again = read_json_file((out / "plans" / "parts.json").string());
+  EXPECT_EQ(again["runs"].size(), 3u);
+  EXPECT_EQ(again["stages"].size(), 8u);
+  EXPECT_EQ(again, whole.to_json());
+  // plan.json stays the latest runner's own plan.
+  EXPECT_EQ(read_json_file((out / "plan.json").string()), whole.to_json());
+}
