@@ -22,6 +22,19 @@ Plan plan_of(PluginRegistry& registry, const std::string& text, const std::files
   for (const auto& p : problems) ADD_FAILURE() << p.line();
   return make_plan(m, (dir / "out").string());
 }
+// A run of the paper's shape (demonstrations, a prior, an actor-critic) for the stage graph alone:
+// make_plan creates no components, so these need no plugins.
+RunSpec shared_stage_run(int index, int seed) {
+  RunSpec run;
+  run.index = index;
+  run.label = "seed=" + std::to_string(seed);
+  run.config = {{"seed", seed}, {"device", "cpu"}, {"env", {{"name", "left_turn"}}},
+                {"demos", {{"demonstrator", {{"name", "scripted"}}}, {"count", 40}}},
+                {"prior", {{"name", "ensemble"}}},
+                {"train", {{"agent", {{"name", "actor_critic"}}}, {"steps", 10}}},
+                {"eval", {{"episodes", 5}}}};
+  return run;
+}
 int count(const Plan& p, StageKind k) {
   int n = 0;
   for (const auto& s : p.stages) n += s.kind == k;
@@ -71,17 +84,7 @@ TEST(Plan, DemosAndPriorAreSharedAcrossASeedSweep) {
   Manifest m;
   m.file = "x.json";
   m.document = {{"name", "shared"}};
-  for (int seed = 0; seed < 3; ++seed) {
-    RunSpec run;
-    run.index = seed;
-    run.label = "seed=" + std::to_string(seed);
-    run.config = {{"seed", seed}, {"device", "cpu"}, {"env", {{"name", "left_turn"}}},
-                  {"demos", {{"demonstrator", {{"name", "scripted"}}}, {"count", 40}}},
-                  {"prior", {{"name", "ensemble"}}},
-                  {"train", {{"agent", {{"name", "actor_critic"}}}, {"steps", 10}}},
-                  {"eval", {{"episodes", 5}}}};
-    m.runs.push_back(run);
-  }
+  for (int seed = 0; seed < 3; ++seed) m.runs.push_back(shared_stage_run(seed, seed));
   auto dir = testkit::scratch_dir("p");
   Plan p = make_plan(m, (dir / "out").string());
   EXPECT_EQ(count(p, StageKind::demos), 1);
@@ -247,17 +250,7 @@ TEST(Plan, PlansOfDisjointPartsOfASweepAreKeptTogether) {
     Manifest m;
     m.file = "x.json";
     m.document = {{"name", "parts"}};
-    for (int seed : seeds) {
-      RunSpec run;
-      run.index = static_cast<int>(m.runs.size());
-      run.label = "seed=" + std::to_string(seed);
-      run.config = {{"seed", seed}, {"device", "cpu"}, {"env", {{"name", "left_turn"}}},
-                    {"demos", {{"demonstrator", {{"name", "scripted"}}}, {"count", 40}}},
-                    {"prior", {{"name", "ensemble"}}},
-                    {"train", {{"agent", {{"name", "actor_critic"}}}, {"steps", 10}}},
-                    {"eval", {{"episodes", 5}}}};
-      m.runs.push_back(run);
-    }
+    for (int seed : seeds) m.runs.push_back(shared_stage_run(static_cast<int>(m.runs.size()), seed));
     return make_plan(m, out.string());
   };
   auto dir = testkit::scratch_dir("parts");

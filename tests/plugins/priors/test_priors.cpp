@@ -330,6 +330,12 @@ TEST(EnsemblePrior, FitIsReproducibleFromItsSeed) {
   EXPECT_NE(a.std, c.std);
 }
 
+// The first `n` frames of episode `episode` of a demonstration file, to query priors with.
+std::vector<unsigned char> first_frames(const std::string& path, int episode, int n, const EnvSpec& spec) {
+  DemoEpisode e = DemoReader(path).episode(episode);
+  return {e.obs.begin(), e.obs.begin() + n * static_cast<std::ptrdiff_t>(spec.obs_bytes())};
+}
+
 // With threads > 1 the members are fitted side by side, one per thread: each must come out bit
 // for bit as it does one after the other, and member 0 as a one-member fit of the same seed (the
 // image networks, whose oneDNN primitives are per thread, and the metrics file included).
@@ -337,9 +343,7 @@ TEST(EnsemblePrior, MembersFittedSideBySideAreBitForBitTheMembersFittedAlone) {
   auto dir = testkit::scratch_dir("side_by_side");
   auto path = write_image_demos(dir, 6, 40, 4);
   EnvSpec spec = image_spec();
-  DemoReader reader(path);
-  DemoEpisode e = reader.episode(1);
-  std::vector<unsigned char> frames(e.obs.begin(), e.obs.begin() + 6 * spec.obs_bytes());
+  const std::vector<unsigned char> frames = first_frames(path, 1, 6, spec);
   struct Fitted {
     std::vector<Answer> members;
     Answer mixture;  // with threads > 1 a query splits the members between two threads
@@ -390,9 +394,7 @@ TEST(EnsemblePrior, Bf16EncodersFitDeterministicallyNearFp32AndLoadAsFitted) {
   auto dir = testkit::scratch_dir("bf16");
   auto path = write_image_demos(dir, 6, 40, 4);
   EnvSpec spec = image_spec();
-  DemoReader reader(path);
-  DemoEpisode e = reader.episode(1);
-  std::vector<unsigned char> frames(e.obs.begin(), e.obs.begin() + 6 * spec.obs_bytes());
+  const std::vector<unsigned char> frames = first_frames(path, 1, 6, spec);
   auto config = [](const std::string& precision) {
     return completed(PriorRule::ensemble, fast_config(2, {{"members", 2}, {"encoder_precision", precision}}));
   };
