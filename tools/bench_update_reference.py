@@ -275,10 +275,10 @@ def main():
                "--prior", args.prior, "--env", args.env, "--updates", str(args.updates), "--json"]
         bf16_cmd = cmd + ["--agent-config", '{"encoder_precision": "bf16"}']
         runs = {}
-        for name, config, c in (("best", best["config"], cmd), ("untuned", untuned["config"], cmd),
-                                ("bf16", best["config"], bf16_cmd)):
-            if name == "bf16" and not bf16:
-                continue
+        timed = [("best", best["config"], cmd), ("untuned", untuned["config"], cmd)]
+        if bf16:
+            timed.append(("bf16", best["config"], bf16_cmd))
+        for name, config, c in timed:
             res = subprocess.run(c, capture_output=True, text=True, env=environment_of(config))
             if res.returncode != 0:
                 sys.exit("priorlab bench failed: " + res.stderr.strip())

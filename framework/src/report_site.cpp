@@ -504,7 +504,8 @@ json write_results_site(const std::vector<RunRecord>& records, const json& paper
     for (const char* ours : {"value_penalty", "policy_constraint"}) {
       auto it = cells.find({"table2_success_rate_percent", ours, task});
       if (it == cells.end() || sac.empty()) continue;
-      SampleEfficiency e = sample_efficiency(grid, sac, curves_of(it->second), options.resamples);
+      const auto ours_curves = curves_of(it->second);
+      SampleEfficiency e = sample_efficiency(grid, sac, ours_curves, options.resamples);
       md << "| " << tname << " | " << ours << " | " << fmt(e.target, 2) << " | "
          << (e.reached ? fmt(e.step, 0) : std::string("never (within the budget)")) << " | "
          << (e.reached ? fmt(100 * e.fraction, 0) + "%" : std::string("–")) << " | "
@@ -516,7 +517,7 @@ json write_results_site(const std::vector<RunRecord>& records, const json& paper
                             {"fraction", e.reached ? json(e.fraction) : json(nullptr)},
                             {"ci95", {std::isinf(e.low) ? json(nullptr) : json(e.low), std::isinf(e.high) ? json(nullptr) : json(e.high)}},
                             {"reached_share", e.reached_share},
-                            {"seeds", {{"sac", sac.size()}, {"ours", curves_of(it->second).size()}}}});
+                            {"seeds", {{"sac", sac.size()}, {"ours", ours_curves.size()}}}});
     }
   }
   site["sample_efficiency"] = efficiency;

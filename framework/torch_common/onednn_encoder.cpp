@@ -295,6 +295,14 @@ torch::Tensor im2col_bytes(const torch::Tensor& x, const Layer& l) {
   return patches;
 }
 
+// The first layer's patches from bytes: read in place when channels-last, else as NCHW (copied
+// to it if need be).
+template <class T>
+torch::Tensor byte_patches_of(const torch::Tensor& x, const Layer& l) {
+  if (!x.is_contiguous() && x.is_contiguous(at::MemoryFormat::ChannelsLast)) return im2col_bytes_nhwc<T>(x, l);
+  return im2col_bytes<T>(x.contiguous(), l);
+}
+
 // col2im: every patch entry adds into the input pixel it was read from (windows overlap when the
 // stride is below the kernel size).
 torch::Tensor col2im(const torch::Tensor& grad_patches, const Layer& l) {
@@ -404,13 +412,7 @@ FirstLayerSharing& sharing() {
 torch::Tensor first_layer_patches(const torch::Tensor& x, const Layer& l) {
   auto make = [&] {
     // Floats are read NHWC: a channels-last tensor already is; anything else is copied once.
-    // Bytes are read in place when channels-last, else as NCHW (copied to it if need be).
-    if (l.bytes) {
-      const bool nhwc = !x.is_contiguous() && x.is_contiguous(at::MemoryFormat::ChannelsLast);
-      if (l.bf16)
-        return nhwc ? im2col_bytes_nhwc<c10::BFloat16>(x, l) : im2col_bytes<c10::BFloat16>(x.contiguous(), l);
-      return nhwc ? im2col_bytes_nhwc<float>(x, l) : im2col_bytes<float>(x.contiguous(), l);
-    }
+    if (l.bytes) return l.bf16 ? byte_patches_of<c10::BFloat16>(x, l) : byte_patches_of<float>(x, l);
     return im2col(x.contiguous(at::MemoryFormat::ChannelsLast), l);
   };
   FirstLayerSharing& state = sharing();
@@ -589,8 +591,6 @@ void set_encoder_backend(EncoderBackend backend) { backend_setting() = backend; 
 const char* encoder_backend_name(EncoderBackend backend) {
   return backend == EncoderBackend::onednn ? "onednn" : "torch";
 }
-
-const char* precision_name(Precision precision) { return precision == Precision::bf16 ? "bf16" : "fp32"; }
 
 Precision parse_precision(const std::string& name, const std::string& what) {
   if (name == "fp32") return Precision::fp32;

@@ -30,7 +30,6 @@ enum class EncoderBackend { torch, onednn };
 // CPU with AVX512_BF16; it changes the learning's bits (docs/agents.md: how much it changes what
 // is learned).
 enum class Precision { fp32, bf16 };
-const char* precision_name(Precision precision);
 // "fp32" or "bf16"; anything else throws naming `what` (a config field).
 Precision parse_precision(const std::string& name, const std::string& what);
 // Whether this CPU runs bf16 matmuls natively (oneDNN's effective ISA includes AVX512_BF16).

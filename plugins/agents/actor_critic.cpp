@@ -88,15 +88,6 @@ ActorCritic::ActorCritic(const nlohmann::json& config, const Context& context,
   // on the core the helper needs: the update took 47 ms instead of 24.
   if (side_by_side_) at::set_num_threads(1);
 
-  torch::manual_seed(context.seed);  // network initialisation only; sampling uses rng_
-  const std::int64_t a = spec_.action_dim;
-  policy_ = nn::GaussianPolicy(layout_, a, squashed_);
-  q1_ = nn::QNetwork(layout_, a);
-  q2_ = nn::QNetwork(layout_, a);
-  v_ = nn::VNetwork(layout_);
-  v_target_ = nn::VNetwork(layout_);
-  for (torch::nn::Module* m : std::initializer_list<torch::nn::Module*>{policy_.get(), q1_.get(), q2_.get(), v_.get(), v_target_.get()})
-    m->to(device_);
   const nn::Precision precision =
       nn::parse_precision(config.value("encoder_precision", "fp32"), "actor_critic: encoder_precision");
   if (precision == nn::Precision::bf16) {
@@ -105,8 +96,18 @@ ActorCritic::ActorCritic(const nlohmann::json& config, const Context& context,
                                "environment's observations are vectors)");
     if (!device_.is_cpu()) throw std::runtime_error("actor_critic: encoder_precision bf16: a CPU path only");
     nn::require_bf16("actor_critic: encoder_precision");
-    for (torch::nn::Module* m : std::initializer_list<torch::nn::Module*>{policy_.get(), q1_.get(), q2_.get(), v_.get(), v_target_.get()})
-      nn::set_encoder_precision(*m, precision);
+  }
+
+  torch::manual_seed(context.seed);  // network initialisation only; sampling uses rng_
+  const std::int64_t a = spec_.action_dim;
+  policy_ = nn::GaussianPolicy(layout_, a, squashed_);
+  q1_ = nn::QNetwork(layout_, a);
+  q2_ = nn::QNetwork(layout_, a);
+  v_ = nn::VNetwork(layout_);
+  v_target_ = nn::VNetwork(layout_);
+  for (torch::nn::Module* m : std::initializer_list<torch::nn::Module*>{policy_.get(), q1_.get(), q2_.get(), v_.get(), v_target_.get()}) {
+    m->to(device_);
+    nn::set_encoder_precision(*m, precision);
   }
   nn::polyak_update(*v_target_, *v_, 1.0);
   for (auto& p : v_target_->parameters()) p.set_requires_grad(false);
