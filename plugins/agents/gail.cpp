@@ -14,14 +14,23 @@ namespace priorlab::agents {
 
 namespace fs = std::filesystem;
 
-torch::Tensor gail_reward(const torch::Tensor& d) { return torch::log(d + 1e-8); }
+GailReward parse_gail_reward(const std::string& name) {
+  if (name == "log_d") return GailReward::log_d;
+  if (name == "minus_log_one_minus_d") return GailReward::minus_log_one_minus_d;
+  throw std::runtime_error("gail: reward '" + name + "' is not one of log_d, minus_log_one_minus_d");
+}
+
+torch::Tensor gail_reward(const torch::Tensor& d, GailReward form) {
+  if (form == GailReward::minus_log_one_minus_d) return -torch::log(1.0 - d + 1e-8);
+  return torch::log(d + 1e-8);
+}
 
 const char* Gail::schema() {
   return R"json({
   "$schema": "http://json-schema.org/draft-07/schema#",
   "title": "gail",
   "x-priorlab-needs": ["demos"],
-  "description": "GAIL: the ppo agent as generator, rewarded log(D(s,a) + 1e-8) by a discriminator of the Q network's shape with a sigmoid; needs demonstrations.",
+  "description": "GAIL: the ppo agent as generator, rewarded log(D(s,a) + 1e-8) (or -log(1 - D(s,a) + 1e-8)) by a discriminator of the Q network's shape with a sigmoid; needs demonstrations.",
   "type": "object", "additionalProperties": false,
   "properties": {
     "generator": {"type": "object", "default": {}, "description": "Config of the ppo generator (the ppo schema; its defaults apply)"},
@@ -30,6 +39,7 @@ const char* Gail::schema() {
     "disc_max_grad_norm": {"type": "number", "exclusiveMinimum": 0, "default": 5.0, "description": "Discriminator gradient-norm clip"},
     "disc_minibatches": {"type": "integer", "minimum": 0, "default": 16, "description": "Discriminator steps after each PPO update"},
     "disc_batch": {"type": "integer", "minimum": 1, "default": 32, "description": "Expert and policy samples per discriminator step (each)"},
+    "reward": {"enum": ["log_d", "minus_log_one_minus_d"], "default": "log_d", "x-priorlab-keyed-when-set": true, "description": "The generator's reward from D: log(D + 1e-8), the reference's (always negative, so ending an episode early pays), or -log(1 - D + 1e-8) (always positive, so surviving pays); docs/agents.md"},
     "expert_action_noise": {"type": "number", "minimum": 0, "default": 0.1, "description": "Std of the N(0, s^2) noise added once to the raw expert actions before they are clipped and normalised (the prior's treatment; 0: the raw grid)"}
   }
 })json";
@@ -39,7 +49,8 @@ Gail::Gail(const nlohmann::json& config, const Context& context)
     : config_(config),
       disc_minibatches_(config.at("disc_minibatches").get<int>()),
       disc_batch_(config.at("disc_batch").get<int>()),
-      max_grad_norm_(config.at("disc_max_grad_norm").get<double>()) {
+      max_grad_norm_(config.at("disc_max_grad_norm").get<double>()),
+      reward_(parse_gail_reward(config.value("reward", std::string("log_d")))) {
   if (context.demonstrations.empty())
     throw std::runtime_error("gail needs demonstrations (Context::demonstrations is empty: add a demos stage)");
   const EnvSpec& spec = *context.env_spec;
@@ -86,7 +97,7 @@ void Gail::relabel(Rollout& rollout) {
   const std::int64_t n = rollout.obs.size(0);
   for (std::int64_t i = 0; i < n; i += 256) {
     const std::int64_t j = std::min(i + 256, n);
-    parts.push_back(gail_reward(disc_->forward(rollout.obs.slice(0, i, j), rollout.action.slice(0, i, j))));
+    parts.push_back(gail_reward(disc_->forward(rollout.obs.slice(0, i, j), rollout.action.slice(0, i, j)), reward_));
   }
   rollout.reward = torch::cat(parts).cpu();
 }

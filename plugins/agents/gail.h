@@ -2,6 +2,7 @@
 // agent itself (composition: this class owns a Ppo and hooks into its rollouts); the
 // discriminator D(s, a) has the Q network's shape with a sigmoid output. Per PPO update:
 //   rewards    r_t = log(D(s_t, a_t) + 1e-8)                       (before GAE)
+//              or, with "reward": "minus_log_one_minus_d", r_t = -log(1 - D(s_t, a_t) + 1e-8)
 //   then `disc_minibatches` steps of BCE with expert samples labelled 1, policy samples 0:
 //              L_D = -mean log D(s_E, a_E) - mean log(1 - D(s, a))
 // Expert (s, a) come from Context::demonstrations (HDF5) through the prior's loader, as the
@@ -17,8 +18,13 @@
 
 namespace priorlab::agents {
 
-// log(D + 1e-8): the generator's reward.
-torch::Tensor gail_reward(const torch::Tensor& d);
+// The generator's reward from D. log_d is the reference's and the default. It is negative at
+// every step, so an episode that ends early (a collision) collects less penalty than one that
+// drives on: a survival bias against the task. minus_log_one_minus_d is positive at every step,
+// the opposite bias; offered to test that cause (docs/agents.md, docs/results).
+enum class GailReward { log_d, minus_log_one_minus_d };
+GailReward parse_gail_reward(const std::string& name);
+torch::Tensor gail_reward(const torch::Tensor& d, GailReward form = GailReward::log_d);
 
 class Gail : public Agent {
  public:
@@ -64,6 +70,7 @@ class Gail : public Agent {
   torch::Tensor expert_obs_raw_, expert_action_;  // CPU: environment layout / normalised
   int disc_minibatches_, disc_batch_;
   double max_grad_norm_;
+  GailReward reward_;
   std::unique_ptr<Ppo> generator_;
 };
 

@@ -416,6 +416,36 @@ TEST(Gail, ExpertActionsAreThePriorsTargetsAndTheDiscriminatorReportsItsAccuracy
   }
 }
 
+// The reward option reaches the rollouts: the same agent and episode with the reference's
+// log(D) rewards are all negative, with -log(1 - D) all positive.
+TEST(Gail, TheRewardOptionSetsTheSignOfTheGeneratorsRewards) {
+  auto dir = testkit::scratch_dir("gail_reward_form");
+  World w(5);
+  w.ctx.demonstrations = write_demos(dir);
+  for (const std::string form : {"log_d", "minus_log_one_minus_d"}) {
+    nlohmann::json config = small_gail();
+    config["reward"] = form;
+    Gail gail(config, w.ctx);
+    Pendulum env(pendulum_config());
+    float obs[3], next[3], act[1];
+    Metrics seen;
+    env.reset({1, Split::train, -1}, obs);
+    for (int i = 0; i < 200 && !seen.count("rollout_reward"); ++i) {
+      gail.act(obs, ActMode::explore, act);
+      StepResult r = env.step(act, next);
+      Metrics m = gail.observe(Transition{obs, act, r.reward, next, r.terminated, r.truncated, i == 0});
+      seen.insert(m.begin(), m.end());
+      std::copy(next, next + 3, obs);
+    }
+    ASSERT_TRUE(seen.count("rollout_reward")) << form;
+    if (form == "log_d") EXPECT_LT(seen["rollout_reward"], 0.0);
+    else EXPECT_GT(seen["rollout_reward"], 0.0);
+  }
+  nlohmann::json bad = small_gail();
+  bad["reward"] = "log";
+  EXPECT_THROW(Gail(bad, w.ctx), std::runtime_error);
+}
+
 // FACTS "Optimisers" (corrected after reading the reference code): every network's Adam is
 // Keras' (beta1 0.9, beta2 0.999, epsilon 1e-7, lr 3e-4); only the log multiplier / log
 // temperature use beta1 0.5; PPO and GAIL clip gradient norms at 5, the actor-critic and the

@@ -122,3 +122,13 @@ TEST(GailLoss, RewardIsLogOfDPlusEpsilon) {
   EXPECT_NEAR(r[1].item<double>(), std::log(1e-8), 1e-4);
   EXPECT_NEAR(r[2].item<double>(), 0.0, 1e-6);
 }
+
+TEST(GailLoss, TheOtherRewardIsMinusLogOfOneMinusD) {
+  auto r = gail_reward(torch::tensor({0.5f, 0.0f, 0.9f, 1.0f}), GailReward::minus_log_one_minus_d);
+  EXPECT_NEAR(r[0].item<double>(), -std::log(0.5 + 1e-8), 1e-6);
+  EXPECT_NEAR(r[1].item<double>(), 0.0, 1e-6);
+  EXPECT_NEAR(r[2].item<double>(), -std::log(0.1 + 1e-8), 1e-5);
+  EXPECT_NEAR(r[3].item<double>(), -std::log(1e-8), 1e-4);
+  EXPECT_EQ(parse_gail_reward("log_d"), GailReward::log_d);
+  EXPECT_THROW(parse_gail_reward("log"), std::runtime_error);
+}
