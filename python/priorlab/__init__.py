@@ -8,13 +8,15 @@ the files priorlab writes (demonstrations, run folders) as pandas frames.
 
 libsumo holds one simulation per process: one live SUMO environment per process (a second one
 takes the simulation over). For several, use priorlab.vector.SubprocVectorEnv, which runs one
-environment per subprocess. docs/python.md has the rest.
+environment per subprocess. With gymnasium importable, every environment plugin is also
+registered as gymnasium id "priorlab/<name>-v<major>" (priorlab.register_envs). docs/python.md has
+the rest.
 """
 import os as _os
 
 from . import _priorlab
 
-__all__ = ["make", "components", "plugin_folders", "Env", "demos", "runs", "vector"]
+__all__ = ["make", "components", "plugin_folders", "Env", "demos", "runs", "vector", "register_envs"]
 
 
 def plugin_folders():
@@ -46,7 +48,7 @@ def _ensure_plugins():
 
 
 def components(kind=None):
-    """The loaded components (kind, name, description, library, schema), as `priorlab plugins` lists them."""
+    """The loaded components (kind, name, description, library, library_version, schema), as `priorlab plugins` lists them."""
     import json
     _ensure_plugins()
     out = []
@@ -60,9 +62,19 @@ def components(kind=None):
 
 from .env import Env  # noqa: E402  (needs _ensure_plugins)
 from . import demos, runs, vector  # noqa: E402
+from .registration import register_envs  # noqa: E402
+from .spaces import HAVE_GYMNASIUM as _HAVE_GYMNASIUM  # noqa: E402
 
 
 def make(name, config=None, render_size=(640, 480)):
     """An environment plugin's environment with the Gymnasium API (priorlab.Env). `config` is its
     config block without the name (defaults from its schema; a bad key is a ValueError naming it)."""
     return Env(name, config, render_size=render_size)
+
+
+if _HAVE_GYMNASIUM:  # pragma: no cover - depends on the machine
+    try:
+        register_envs()
+    except Exception as _e:  # a broken plugin folder must not break the import
+        import warnings
+        warnings.warn("priorlab: gymnasium ids not registered: %s" % _e)

@@ -59,6 +59,7 @@ py::list components() {
     d["name"] = c->name;
     d["description"] = c->description;
     d["library"] = c->library;
+    d["library_version"] = c->library_version;
     d["schema"] = c->schema.document().dump();
     out.append(d);
   }
@@ -263,7 +264,7 @@ PYBIND11_MODULE(_priorlab, m) {
   py::register_exception<priorlab::UserError>(m, "UserError", PyExc_ValueError);
   m.def("load_plugins", &load_plugins, py::arg("folders"),
         "Loads every plugin library in these folders; returns the load errors so far");
-  m.def("components", &components, "The loaded components: kind, name, description, library, schema (JSON)");
+  m.def("components", &components, "The loaded components: kind, name, description, library, library_version, schema (JSON)");
   m.def("read_demos", &read_demos, py::arg("path"), py::arg("with_obs") = true,
         "A demonstration file: its attributes and each episode's (with obs and actions unless with_obs=False)");
   py::class_<NativeEnv>(m, "NativeEnv")

@@ -1,7 +1,7 @@
 # The Python package's tests, run by ctest with Debian's interpreter and the build tree's package.
 add_executable(env_trace env_trace.cpp)
 target_link_libraries(env_trace PRIVATE priorlab_core)
-foreach(t env files)
+foreach(t env files gymnasium)
   add_test(NAME Python.${t} COMMAND ${PRIORLAB_PYTHON_EXECUTABLE} -m unittest -v test_${t}
            WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
   set_tests_properties(Python.${t} PROPERTIES LABELS "unit;python" TIMEOUT 600
