@@ -611,6 +611,13 @@ void require_bf16(const std::string& what) {
     throw std::runtime_error(what + ": bf16 needs the onednn encoder backend (PRIORLAB_ENCODER_BACKEND is torch)");
 }
 
+void require_bf16_encoders(const std::string& what, bool image, bool on_cpu) {
+  if (!image)
+    throw std::runtime_error(what + " bf16: only image encoders have a bf16 path (these observations are vectors)");
+  if (!on_cpu) throw std::runtime_error(what + " bf16: a CPU path only");
+  require_bf16(what);
+}
+
 torch::Tensor onednn_conv_encoder(const torch::Tensor& x, const std::vector<torch::Tensor>& params,
                                   const std::vector<std::int64_t>& strides, Precision precision) {
   TORCH_CHECK(x.device().is_cpu() && (x.scalar_type() == torch::kFloat || x.scalar_type() == torch::kUInt8) &&

@@ -36,6 +36,10 @@ Precision parse_precision(const std::string& name, const std::string& what);
 bool bf16_supported();
 // Throws naming `what` unless bf16 can run here (CPU and backend).
 void require_bf16(const std::string& what);
+// What a component that offers bf16 encoders checks before it builds them: image observations
+// (vector ones have no encoder to round), a CPU device, and require_bf16. `what` names the
+// config field ("actor_critic: encoder_precision").
+void require_bf16_encoders(const std::string& what, bool image, bool on_cpu);
 
 // The implementation image encoders use on the CPU: PRIORLAB_ENCODER_BACKEND=torch|onednn at
 // start-up (default onednn), or set_encoder_backend. CUDA tensors always take the torch path.

@@ -90,13 +90,8 @@ ActorCritic::ActorCritic(const nlohmann::json& config, const Context& context,
 
   const nn::Precision precision =
       nn::parse_precision(config.value("encoder_precision", "fp32"), "actor_critic: encoder_precision");
-  if (precision == nn::Precision::bf16) {
-    if (!layout_.image)
-      throw std::runtime_error("actor_critic: encoder_precision bf16: only image encoders have a bf16 path (this "
-                               "environment's observations are vectors)");
-    if (!device_.is_cpu()) throw std::runtime_error("actor_critic: encoder_precision bf16: a CPU path only");
-    nn::require_bf16("actor_critic: encoder_precision");
-  }
+  if (precision == nn::Precision::bf16)
+    nn::require_bf16_encoders("actor_critic: encoder_precision", layout_.image, device_.is_cpu());
 
   torch::manual_seed(context.seed);  // network initialisation only; sampling uses rng_
   const std::int64_t a = spec_.action_dim;

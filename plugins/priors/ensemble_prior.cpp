@@ -142,12 +142,7 @@ struct EnsemblePrior::Networks {
 
   void build(int count, std::uint64_t seed, bool seeded) {
     members.clear();
-    if (bf16) {
-      const std::string what = "prior: encoder_precision bf16";
-      if (!layout.image) throw std::runtime_error(what + ": only image encoders have a bf16 path (these observations are vectors)");
-      if (!device.is_cpu()) throw std::runtime_error(what + ": a CPU path only");
-      nn::require_bf16(what);
-    }
+    if (bf16) nn::require_bf16_encoders("prior: encoder_precision", layout.image, device.is_cpu());
     for (int i = 0; i < count; ++i) {
       if (seeded) torch::manual_seed(EnsemblePrior::member_seed(seed, i));
       nn::GaussianPolicy net(layout, action_dim, /*squashed=*/false);

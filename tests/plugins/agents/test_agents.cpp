@@ -159,8 +159,8 @@ TEST(ActorCritic, Bf16EncodersAreRefusedWhereThereAreNone) {
     ActorCritic agent(config, w.ctx, make_regulariser("entropy", w.ctx));
     ADD_FAILURE() << "a pendulum agent accepted bf16 encoders";
   } catch (const std::runtime_error& e) {
-    EXPECT_STREQ(e.what(), "actor_critic: encoder_precision bf16: only image encoders have a bf16 path (this "
-                           "environment's observations are vectors)");
+    EXPECT_STREQ(e.what(), "actor_critic: encoder_precision bf16: only image encoders have a bf16 path (these "
+                           "observations are vectors)");
   }
 }
 
