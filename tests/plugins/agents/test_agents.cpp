@@ -375,6 +375,23 @@ TEST(Gail, ReadsDemonstrationsAndResumesExactly) {
 // GAIL's expert actions are the prior's training targets (FACTS: the reference loads them through
 // the same function): raw + N(0, 0.1^2) once, clipped to the bounds, mapped to [-1, 1]; and its
 // discriminator steps report their accuracy on expert and policy samples.
+// Drives `agent` on the pendulum (episode seed 1) until one of its updates reports `key`, at most
+// 200 steps; returns every metric seen.
+Metrics drive_pendulum_until(Agent& agent, const std::string& key) {
+  Pendulum env(pendulum_config());
+  float obs[3], next[3], act[1];
+  Metrics seen;
+  env.reset({1, Split::train, -1}, obs);
+  for (int i = 0; i < 200 && !seen.count(key); ++i) {
+    agent.act(obs, ActMode::explore, act);
+    StepResult r = env.step(act, next);
+    Metrics m = agent.observe(Transition{obs, act, r.reward, next, r.terminated, r.truncated, i == 0});
+    seen.insert(m.begin(), m.end());
+    std::copy(next, next + 3, obs);
+  }
+  return seen;
+}
+
 TEST(Gail, ExpertActionsAreThePriorsTargetsAndTheDiscriminatorReportsItsAccuracy) {
   auto dir = testkit::scratch_dir("gail_expert");
   World w(5);
@@ -398,17 +415,7 @@ TEST(Gail, ExpertActionsAreThePriorsTargetsAndTheDiscriminatorReportsItsAccuracy
   EXPECT_FLOAT_EQ(p[0], std::clamp(2.0f * (first.actions[0] - low) / (high - low) - 1.0f, -1.0f, 1.0f));
   EXPECT_FALSE(std::equal(a, a + data.train.actions.size(), p));
   // Run until the generator has updated (horizon 32) and the discriminator with it.
-  Pendulum env(pendulum_config());
-  float obs[3], next[3], act[1];
-  Metrics seen;
-  env.reset({1, Split::train, -1}, obs);
-  for (int i = 0; i < 200 && !seen.count("disc_accuracy_expert"); ++i) {
-    gail.act(obs, ActMode::explore, act);
-    StepResult r = env.step(act, next);
-    Metrics m = gail.observe(Transition{obs, act, r.reward, next, r.terminated, r.truncated, i == 0});
-    seen.insert(m.begin(), m.end());
-    std::copy(next, next + 3, obs);
-  }
+  Metrics seen = drive_pendulum_until(gail, "disc_accuracy_expert");
   ASSERT_TRUE(seen.count("disc_accuracy_expert") && seen.count("disc_accuracy_policy"));
   for (const char* k : {"disc_accuracy_expert", "disc_accuracy_policy"}) {
     EXPECT_GE(seen[k], 0.0) << k;
@@ -426,17 +433,7 @@ TEST(Gail, TheRewardOptionSetsTheSignOfTheGeneratorsRewards) {
     nlohmann::json config = small_gail();
     config["reward"] = form;
     Gail gail(config, w.ctx);
-    Pendulum env(pendulum_config());
-    float obs[3], next[3], act[1];
-    Metrics seen;
-    env.reset({1, Split::train, -1}, obs);
-    for (int i = 0; i < 200 && !seen.count("rollout_reward"); ++i) {
-      gail.act(obs, ActMode::explore, act);
-      StepResult r = env.step(act, next);
-      Metrics m = gail.observe(Transition{obs, act, r.reward, next, r.terminated, r.truncated, i == 0});
-      seen.insert(m.begin(), m.end());
-      std::copy(next, next + 3, obs);
-    }
+    Metrics seen = drive_pendulum_until(gail, "rollout_reward");
     ASSERT_TRUE(seen.count("rollout_reward")) << form;
     if (form == "log_d") EXPECT_LT(seen["rollout_reward"], 0.0);
     else EXPECT_GT(seen["rollout_reward"], 0.0);
