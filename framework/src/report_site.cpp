@@ -13,6 +13,7 @@
 #include <map>
 #include <set>
 #include <sstream>
+#include <tuple>
 
 #include "plots.h"
 #include "records.h"
@@ -57,19 +58,60 @@ long parse_time(const std::string& iso) {
   return static_cast<long>(timegm(&tm));
 }
 
-// CPU-seconds of a provenance's stages: wall time times the threads each ran with.
-double cpu_seconds(const json& provenance) {
+std::string stage_text(const json& st, const char* key) {
+  return st.contains(key) && st[key].is_string() ? st[key].get<std::string>() : std::string();
+}
+
+int stage_threads(const json& st) {
+  return st.contains("threads") && st["threads"].is_number_integer() ? std::max(1, st["threads"].get<int>()) : 1;
+}
+
+// A run's training as updates.csv saw it: the last row's step and the sum of the rows' wall_s
+// (each row's time since the one before). Unlike the train stage's provenance, whose "started"
+// is its last resume's, the rows span every segment of a resumed run. Zeros without rows.
+struct TrainingTime {
+  double steps = 0, seconds = 0;
+};
+
+TrainingTime training_time(const std::string& run_dir) {
+  TrainingTime t;
+  for (const auto& [step, wall] : updates_column(run_dir, "wall_s")) {
+    t.steps = step;
+    t.seconds += wall;
+  }
+  return t;
+}
+
+// CPU-seconds of a provenance's stages: wall time times the threads each ran with. The train
+// stage counts at least `train_seconds` (training_time's, which a resume does not cut short).
+double cpu_seconds(const json& provenance, double train_seconds = 0) {
   double total = 0;
-  auto text = [](const json& st, const char* key) {
-    return st.contains(key) && st[key].is_string() ? st[key].get<std::string>() : std::string();
-  };
   const json stages = provenance.value("stages", json::object());  // items() of a temporary would dangle
   for (const auto& [kind, st] : stages.items()) {
-    long a = parse_time(text(st, "started")), b = parse_time(text(st, "ended"));
-    int threads = st.contains("threads") && st["threads"].is_number_integer() ? st["threads"].get<int>() : 1;
-    if (a >= 0 && b >= a) total += static_cast<double>(b - a) * std::max(1, threads);
+    long a = parse_time(stage_text(st, "started")), b = parse_time(stage_text(st, "ended"));
+    double seconds = a >= 0 && b >= a ? static_cast<double>(b - a) : 0.0;
+    if (kind == "train") seconds = std::max(seconds, train_seconds);
+    total += seconds * stage_threads(st);
   }
   return total;
+}
+
+// Calendar bounds of a provenance's stages ([earliest start, latest end], -1 when unknown).
+void widen_span(const json& provenance, long& first, long& last) {
+  const json stages = provenance.value("stages", json::object());
+  for (const auto& [kind, st] : stages.items()) {
+    long a = parse_time(stage_text(st, "started")), b = parse_time(stage_text(st, "ended"));
+    if (a >= 0 && (first < 0 || a < first)) first = a;
+    if (b >= 0 && b > last) last = b;
+  }
+}
+
+std::string machine_of(const json& provenance) {
+  std::string host = provenance.value("host", std::string());
+  if (provenance.contains("machine"))
+    host += " (" + provenance["machine"].value("cpu", std::string()) + ", " +
+            std::to_string(provenance["machine"].value("cores", 0)) + " cores)";
+  return host;
 }
 
 // What the site needs of a run beyond its RunRecord.
@@ -291,6 +333,118 @@ task.
 )";
 }
 
+std::string utc_text(long t) {
+  if (t < 0) return "–";
+  std::time_t tt = static_cast<std::time_t>(t);
+  std::tm tm{};
+  gmtime_r(&tt, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%d %H:%M", &tm);
+  return buf;
+}
+
+// "Speed of these runs" (issue 12's item 4): each run's training time and steps per second from
+// its updates.csv, the same per machine, the prior fits from the ledger's stage records, and the
+// sweep's calendar span.
+void write_speed_section(std::ostringstream& md, json& site, const std::vector<RunInfo>& infos,
+                         const SiteOptions& options) {
+  struct Row {
+    std::string method, task, machine;
+    int seed, threads;
+    TrainingTime time;
+  };
+  std::vector<Row> rows;
+  std::set<std::string> seen;
+  long first = -1, last = -1;
+  for (const auto& info : infos) {
+    if (!seen.insert(fs::weakly_canonical(info.record->dir).string()).second) continue;
+    if (info.provenance.is_object()) widen_span(info.provenance, first, last);
+    TrainingTime t = training_time(info.record->dir);
+    if (t.seconds <= 0) continue;  // BC and runs without updates.csv rows train no steps here
+    const json stages = info.provenance.is_object() ? info.provenance.value("stages", json::object()) : json::object();
+    rows.push_back({info.record->method, info.record->task, machine_of(info.provenance), info.record->seed,
+                    stage_threads(stages.value("train", json::object())), t});
+  }
+  std::sort(rows.begin(), rows.end(), [](const Row& a, const Row& b) {
+    return std::tie(a.task, a.method, a.seed) < std::tie(b.task, b.method, b.seed);
+  });
+  md << "## Speed of these runs\n\n";
+  json speed = {{"runs", json::array()}, {"machines", json::array()}, {"priors", json::array()}};
+  if (rows.empty()) {
+    md << "No run has training rows in updates.csv yet.\n\n";
+  } else {
+    md << "Training time and environment steps per second of each run, from its updates.csv (the sum of its rows' "
+       << "wall_s: every segment of a resumed run, in wall time, with whatever else the machine ran meanwhile), and "
+       << "the threads its train stage ran with:\n\n| method | task | seed | machine | threads | training (h) | "
+       << "steps/s |\n|---|---|---|---|---|---|---|\n";
+    std::map<std::string, std::pair<int, TrainingTime>> machines;
+    for (const auto& r : rows) {
+      md << "| " << r.method << " | " << r.task << " | " << r.seed << " | " << r.machine << " | " << r.threads << " | "
+         << fmt(r.time.seconds / 3600.0, 2) << " | " << fmt(r.time.steps / r.time.seconds, 1) << " |\n";
+      speed["runs"].push_back({{"method", r.method}, {"task", r.task}, {"seed", r.seed}, {"machine", r.machine},
+                               {"threads", r.threads}, {"training_s", r.time.seconds}, {"steps", r.time.steps},
+                               {"steps_per_s", r.time.steps / r.time.seconds}});
+      auto& m = machines[r.machine];
+      ++m.first;
+      m.second.steps += r.time.steps;
+      m.second.seconds += r.time.seconds;
+    }
+    md << "\nPer machine (all its runs' steps over all their training hours):\n\n| machine | runs | training (h) | "
+       << "steps/s |\n|---|---|---|---|\n";
+    for (const auto& [name, m] : machines) {
+      md << "| " << name << " | " << m.first << " | " << fmt(m.second.seconds / 3600.0, 2) << " | "
+         << fmt(m.second.steps / m.second.seconds, 1) << " |\n";
+      speed["machines"].push_back({{"machine", name}, {"runs", m.first}, {"training_s", m.second.seconds},
+                                   {"steps_per_s", m.second.steps / m.second.seconds}});
+    }
+    md << "\n";
+  }
+  std::vector<json> priors;
+  for (const auto& dir : options.stage_record_dirs) {
+    std::error_code ec;
+    if (!fs::is_directory(dir, ec)) continue;
+    for (const auto& e : fs::directory_iterator(dir)) {
+      fs::path rec = e.path() / "record.json";
+      if (!fs::exists(rec, ec)) continue;
+      json record = read_json_file(rec.string());
+      const json provenance = record.value("provenance", json::object());
+      widen_span(provenance, first, last);
+      if (record.value("kind", std::string()) != "prior") continue;
+      const json st = provenance.value("stages", json::object()).value("prior", json::object());
+      const json result = st.value("result", json::object());
+      const json prior = record.value("config", json::object()).value("prior", json::object());
+      const int members = std::max(1, prior.value("members", 1));
+      priors.push_back({{"key", record.value("key", std::string())}, {"name", prior.value("name", std::string())},
+                        {"members", members}, {"epochs", prior.value("epochs", 0)},
+                        {"frames", json_number(result.value("train_frames", json()))},
+                        {"fit_s", json_number(result.value("fit_seconds", json()))},
+                        {"s_per_epoch_and_member", json_number(result.value("seconds_per_epoch", json())) / static_cast<double>(members)},
+                        {"threads", stage_threads(st)}, {"machine", machine_of(provenance)}});
+    }
+  }
+  if (!priors.empty()) {
+    md << "Prior fits (the ledger's prior stages; their own `fit_seconds` and `seconds_per_epoch`):\n\n| prior | "
+       << "members | epochs | frames | fit (min) | s per epoch and member | threads | machine |\n"
+       << "|---|---|---|---|---|---|---|---|\n";
+    for (const auto& p : priors) {
+      md << "| " << p["name"].get<std::string>() << " " << p["key"].get<std::string>() << " | " << p["members"] << " | "
+         << p["epochs"] << " | " << fmt(p["frames"].get<double>(), 0) << " | " << fmt(p["fit_s"].get<double>() / 60.0, 1)
+         << " | " << fmt(p["s_per_epoch_and_member"].get<double>(), 2) << " | " << p["threads"] << " | "
+         << p["machine"].get<std::string>() << " |\n";
+      speed["priors"].push_back(p);
+    }
+    md << "\n";
+  }
+  md << "The whole sweep so far: the recorded stage starts and ends span " << utc_text(first) << " to "
+     << utc_text(last) << " UTC, " << fmt(first >= 0 && last >= first ? (last - first) / 3600.0 : std::nan(""), 1)
+     << " h of calendar time (a resumed stage records only its last start, so the sweep began earlier if its first "
+     << "stage was resumed; the machine did other work meanwhile). Its CPU time is the CPU-hours at the top of this "
+     << "page, where each run's training counts the hours above.\n\n";
+  speed["first_stage_start"] = utc_text(first);
+  speed["last_stage_end"] = utc_text(last);
+  site["speed"] = speed;
+}
+
 json write_results_site(const std::vector<RunRecord>& records, const json& paper, const SiteOptions& options) {
   fs::create_directories(fs::path(options.dir) / "figures");
   std::vector<RunInfo> infos;
@@ -316,13 +470,9 @@ json write_results_site(const std::vector<RunRecord>& records, const json& paper
     long steps = info.record->config.value("train", json::object()).value("steps", 0L);
     if (steps > 1) budgets.insert(steps);  // BC trains no steps
     if (info.provenance.is_object()) {
-      std::string host = info.provenance.value("host", std::string());
-      if (info.provenance.contains("machine"))
-        host += " (" + info.provenance["machine"].value("cpu", std::string()) + ", " +
-                std::to_string(info.provenance["machine"].value("cores", 0)) + " cores)";
-      hosts.insert(host);
+      hosts.insert(machine_of(info.provenance));
       commits.insert(info.provenance.value("git", json::object()).value("commit", std::string()).substr(0, 10));
-      cpu += cpu_seconds(info.provenance);
+      cpu += cpu_seconds(info.provenance, training_time(info.record->dir).seconds);
     }
   }
   for (const auto& dir : options.stage_record_dirs) {
@@ -683,6 +833,7 @@ json write_results_site(const std::vector<RunRecord>& records, const json& paper
        << "](figures/" << name << ".png)\n\n";
     site["figures"].push_back("figures/" + name + ".png");
   }
+  write_speed_section(md, site, infos, options);
   md << options.appendix;
   write_text_file((fs::path(options.dir) / "README.md").string(), md.str());
   write_json_file((fs::path(options.dir) / "results.json").string(), site);

@@ -418,3 +418,50 @@ TEST(Report, ASeedsVerdictNeedsTwoSeedsASide) {
   EXPECT_NE(md.find("| sac [25.0, 25.0] | **supported** |"), std::string::npos) << md;
   EXPECT_EQ(claim_line(md).find("too few seeds"), std::string::npos) << claim_line(md);
 }
+
+// A resumed run's train stage records only its last segment's start; its training time comes
+// from updates.csv (the sum of the rows' wall_s), in the speed table and in the CPU-hours.
+TEST(Report, SpeedAndCpuHoursCountEverySegmentOfAResumedRun) {
+  auto dir = testkit::scratch_dir("r");
+  write_run(dir / "runs" / "vp", "value_penalty", "left_turn_aggressive", 0, {{true, 10}});
+  json provenance = read_json_file((dir / "runs" / "vp" / "provenance.json").string());
+  provenance["host"] = "box";
+  provenance["machine"] = {{"cpu", "Test CPU"}, {"cores", 4}};
+  // The last segment: 100 s, two threads.
+  provenance["stages"]["train"].update(
+      {{"started", "2026-01-01T10:00:00Z"}, {"ended", "2026-01-01T10:01:40Z"}, {"threads", 2}});
+  write_json_file((dir / "runs" / "vp" / "provenance.json").string(), provenance);
+  // Three rows of 600, 1,200 and 1,800 s: 3,600 s for 7,200 steps, 2 steps/s.
+  std::ofstream(dir / "runs" / "vp" / "updates.csv") << "step,updates,wall_s,steps_per_s\n"
+                                                       << "2400,100,600,4\n4800,200,1200,2\n7200,300,1800,1.33\n";
+  // A prior stage record: 5 members, 10 s an epoch for all of them.
+  json record = {{"kind", "prior"},
+                 {"key", "abc"},
+                 {"config", {{"prior", {{"name", "ensemble"}, {"members", 5}, {"epochs", 100}}}}},
+                 {"provenance",
+                  {{"host", "box"},
+                   {"stages",
+                    {{"prior",
+                      {{"started", "2026-01-01T09:00:00Z"}, {"ended", "2026-01-01T09:16:40Z"}, {"threads", 1},
+                       {"result", {{"fit_seconds", 1000.0}, {"seconds_per_epoch", 10.0}, {"train_frames", 6000}}}}}}}}}};
+  std::filesystem::create_directories(dir / "stages" / "prior-abc");
+  write_json_file((dir / "stages" / "prior-abc" / "record.json").string(), record);
+  SiteOptions options;
+  options.dir = (dir / "site").string();
+  options.command = "priorlab report X --site Y";
+  options.resamples = 100;
+  options.stage_record_dirs = {(dir / "stages").string()};
+  json site = write_results_site(find_runs({(dir / "runs").string()}), json::object(), options);
+  ASSERT_EQ(site["speed"]["runs"].size(), 1u);
+  EXPECT_DOUBLE_EQ(site["speed"]["runs"][0]["training_s"].get<double>(), 3600.0);
+  EXPECT_DOUBLE_EQ(site["speed"]["runs"][0]["steps_per_s"].get<double>(), 2.0);
+  EXPECT_DOUBLE_EQ(site["speed"]["priors"][0]["s_per_epoch_and_member"].get<double>(), 2.0);
+  std::string md = read_text_file((dir / "site" / "README.md").string());
+  EXPECT_NE(md.find("| value_penalty | left_turn_aggressive | 0 | box (Test CPU, 4 cores) | 2 | 1.00 | 2.0 |"),
+            std::string::npos)
+      << md;
+  EXPECT_NE(md.find("| ensemble abc | 5 | 100 | 6000 | 16.7 | 2.00 | 1 | box |"), std::string::npos) << md;
+  // CPU-hours: 3,600 s x 2 threads of training (not the segment's 100 s) + 1,000 s of the prior.
+  EXPECT_NE(md.find("**2.3 CPU-hours**"), std::string::npos) << md;
+  EXPECT_NE(md.find("span 2026-01-01 09:00 to 2026-01-01 10:01 UTC"), std::string::npos) << md;
+}
