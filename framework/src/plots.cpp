@@ -191,13 +191,21 @@ std::vector<std::pair<double, double>> multiplier_points(const std::string& dir)
   return m.empty() ? updates_column(dir, "temperature") : m;
 }
 
-std::vector<std::pair<double, double>> metrics_points(const std::string& dir, bool success) {
+std::vector<std::pair<double, double>> metrics_points(const std::string& dir, bool success, int full_window) {
   std::vector<std::pair<double, double>> points;
   fs::path csv = fs::path(dir) / "metrics.csv";
   if (!fs::exists(csv)) return points;
-  for (const auto& row : read_metrics(csv.string()))
+  for (const auto& row : read_metrics(csv.string())) {
+    if (success && row.episode < full_window) continue;
     points.push_back({static_cast<double>(row.step), success ? row.rolling_success_rate : row.episode_return});
+  }
   return points;
+}
+
+int rolling_window_of(const nlohmann::json& config) {
+  const auto train = config.is_object() ? config.value("train", nlohmann::json::object()) : nlohmann::json::object();
+  const auto w = train.value("rolling_window", nlohmann::json());
+  return w.is_number_integer() ? std::max(1, w.get<int>()) : 1;
 }
 
 std::vector<std::string> write_plots(const std::vector<RunRecord>& runs, const std::string& dir,
@@ -214,7 +222,7 @@ std::vector<std::string> write_plots(const std::vector<RunRecord>& runs, const s
     RunPoints curves, kl, multiplier;
     for (const auto& [method, group] : methods)
       for (const RunRecord* r : group) {
-        auto points = metrics_points(r->dir, success_curve);
+        auto points = metrics_points(r->dir, success_curve, rolling_window_of(r->config));
         if (!points.empty()) curves[method].push_back(points);
         // The training diagnostics (updates.csv): the KL to the prior, and the policy
         // constraint's multiplier or SAC's temperature, each where the agent reports it.

@@ -6,6 +6,8 @@
 #include <utility>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 namespace priorlab {
 
 // Per method, one (step, value) series per run.
@@ -31,7 +33,11 @@ std::vector<std::pair<double, double>> updates_column(const std::string& dir, co
 // temperature; empty when it reports neither.
 std::vector<std::pair<double, double>> multiplier_points(const std::string& dir);
 // (step, rolling success rate or episode return) from a run's metrics.csv; empty without one.
-std::vector<std::pair<double, double>> metrics_points(const std::string& dir, bool success);
+// The success rate starts at episode `full_window`, the first whose rolling window is full:
+// before it the rate is over fewer episodes (a lucky first episode reads as 100%).
+std::vector<std::pair<double, double>> metrics_points(const std::string& dir, bool success, int full_window = 1);
+// A run config's train.rolling_window, 1 where it has none.
+int rolling_window_of(const nlohmann::json& config);
 
 std::string gp_quote(const std::string& s);
 // Runs gnuplot on a script; throws UserError pointing at base.gnuplot.log when it fails.

@@ -570,7 +570,7 @@ json write_results_site(const std::vector<RunRecord>& records, const json& paper
         auto it = cells.find({spec.key, row, task});
         if (it == cells.end()) continue;
         for (const RunInfo* r : it->second.runs) {
-          auto points = metrics_points(r->record->dir, true);
+          auto points = metrics_points(r->record->dir, true, rolling_window_of(r->record->config));
           if (!points.empty() && r->record->config.value("train", json::object()).value("steps", 0) > 1)
             panel.by_method[r->record->method].push_back(points);
         }
@@ -581,8 +581,9 @@ json write_results_site(const std::vector<RunRecord>& records, const json& paper
     auto files = write_curve_panels((fs::path(options.dir) / "figures" / figure).string(), panels, options.smooth_steps);
     if (!files.empty()) {
       md << "### " << spec.figure << ": learning curves\n\n![" << spec.figure << "](figures/" << figure << ".png)\n\n"
-         << "Success over the last 20 training episodes, EMA over " << fmt(options.smooth_steps, 0)
-         << " steps, mean over seeds with a 95% bootstrap band (runs resampled).\n\n";
+         << "Success over the last 20 training episodes, from the episode that fills the first window (before it "
+         << "the rate is over fewer episodes: a lucky first episode reads as 100%), EMA over "
+         << fmt(options.smooth_steps, 0) << " steps, mean over seeds with a 95% bootstrap band (runs resampled).\n\n";
       site["figures"].push_back("figures/" + figure + ".png");
     }
   }
@@ -645,7 +646,7 @@ json write_results_site(const std::vector<RunRecord>& records, const json& paper
     auto curves_of = [&](const Cell& cell) {
       std::vector<std::vector<double>> out;
       for (const RunInfo* r : cell.runs) {
-        auto points = metrics_points(r->record->dir, true);
+        auto points = metrics_points(r->record->dir, true, rolling_window_of(r->record->config));
         if (!points.empty()) out.push_back(ema_smooth(grid, curve_on_grid(points, grid), options.smooth_steps));
       }
       return out;

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "host_fixture.h"
+#include "plots.h"
 #include "records.h"
 #include "report.h"
 #include "report_site.h"
@@ -464,4 +465,22 @@ TEST(Report, SpeedAndCpuHoursCountEverySegmentOfAResumedRun) {
   // CPU-hours: 3,600 s x 2 threads of training (not the segment's 100 s) + 1,000 s of the prior.
   EXPECT_NE(md.find("**2.3 CPU-hours**"), std::string::npos) << md;
   EXPECT_NE(md.find("span 2026-01-01 09:00 to 2026-01-01 10:01 UTC"), std::string::npos) << md;
+}
+
+// A success curve starts where its rolling window is full: a first episode that succeeds reads
+// as a 100% rate, which made a bootstrap resample "reach" SAC's final success at step 0.
+TEST(Report, SuccessCurvesStartWhereTheRollingWindowIsFull) {
+  auto dir = testkit::scratch_dir("r");
+  std::ofstream(dir / "metrics.csv") << MetricsWriter::header() << "100,1,1,1,100,1,success\n"
+                                     << "150,2,-1,0,50,0.5,collision\n"
+                                     << "200,3,-1,0,50,0.333,collision\n"
+                                     << "260,4,1,1,60,0.333,success\n";
+  auto full = metrics_points(dir.string(), true, 3);
+  ASSERT_EQ(full.size(), 2u);
+  EXPECT_DOUBLE_EQ(full[0].first, 200.0);
+  EXPECT_DOUBLE_EQ(full[0].second, 0.333);
+  EXPECT_EQ(metrics_points(dir.string(), true).size(), 4u);
+  EXPECT_EQ(metrics_points(dir.string(), false, 3).size(), 4u);  // returns are per episode: all kept
+  EXPECT_EQ(rolling_window_of({{"train", {{"rolling_window", 20}}}}), 20);
+  EXPECT_EQ(rolling_window_of(json::object()), 1);
 }
