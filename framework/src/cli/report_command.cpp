@@ -33,7 +33,7 @@ void add_report_command(CLI::App& app, Host&) {
   cmd->add_option("--site", o->site_dir,
                   "Write the results site into this folder (docs/results): README.md with Tables 2-5 in the "
                   "paper's layout, Figs. 4-7, sample efficiency against SAC, probability of improvement, IQM, "
-                  "diagnostics, and results.json");
+                  "diagnostics, the runs' speed and CPU-hours, and results.json");
   cmd->add_option("--output,-o", o->output, "Write the table to this file instead of stdout");
   cmd->callback([o] {
     auto runs = find_runs(o->dirs);
