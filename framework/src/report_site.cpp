@@ -329,7 +329,8 @@ new machine starts from the repository alone and runs only what is missing; the 
 and priors it regenerates are checked against the SHA-256 the ledger recorded. The paper
 manifests share one output folder and one ledger: SAC and PPO, which do not depend on the
 demonstrator, are one run for both left turns and appear in both columns; BC is one policy per
-task.
+task. What was found out about why a result differs from the paper's is written by hand in
+`results/paper/notes.md`, which the page shows after the claims.
 )";
 }
 
@@ -818,6 +819,17 @@ json write_results_site(const std::vector<RunRecord>& records, const json& paper
     }
     kl.push_back(k);
     multiplier.push_back(m);
+  }
+  bool notes_title = false;
+  for (const auto& file : options.notes_files) {
+    std::error_code ec;
+    if (!fs::exists(file, ec)) continue;
+    if (!notes_title)
+      md << "## Why: where these runs and the paper differ\n\nWritten by hand in " << file
+         << " (kept with the ledger and shown here as it is); its numbers are quoted from this page and from the "
+         << "recorded runs' files.\n\n";
+    notes_title = true;
+    md << read_text_file(file) << "\n";
   }
   md << "## Training diagnostics\n\n";
   for (auto& [name, panels, caption] :

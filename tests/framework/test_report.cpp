@@ -484,3 +484,29 @@ TEST(Report, SuccessCurvesStartWhereTheRollingWindowIsFull) {
   EXPECT_EQ(rolling_window_of({{"train", {{"rolling_window", 20}}}}), 20);
   EXPECT_EQ(rolling_window_of(json::object()), 1);
 }
+
+// The ledger's hand-written notes appear after the claims, as they are.
+TEST(Report, TheLedgersNotesFollowTheClaims) {
+  auto dir = testkit::scratch_dir("r");
+  write_run(dir / "runs" / "a", "value_penalty", "left_turn_aggressive", 0, {{true, 10}});
+  write_text_file((dir / "notes.md").string(), "### GAIL\n\nThe discriminator wins: D(policy) = 0.03.\n");
+  SiteOptions options;
+  options.dir = (dir / "site").string();
+  options.command = "priorlab report X --site Y";
+  options.resamples = 100;
+  options.notes_files = {(dir / "nothere.md").string(), (dir / "notes.md").string()};
+  write_results_site(find_runs({(dir / "runs").string()}), json::object(), options);
+  std::string md = read_text_file((dir / "site" / "README.md").string());
+  const auto claims = md.find("## The paper's claims"), why = md.find("## Why: where these runs and the paper differ"),
+             text = md.find("### GAIL\n\nThe discriminator wins: D(policy) = 0.03."),
+             diagnostics = md.find("## Training diagnostics");
+  ASSERT_NE(why, std::string::npos) << md;
+  ASSERT_NE(text, std::string::npos) << md;
+  EXPECT_LT(claims, why);
+  EXPECT_LT(why, text);
+  EXPECT_LT(text, diagnostics);
+  // Without notes, no such section.
+  options.notes_files.clear();
+  write_results_site(find_runs({(dir / "runs").string()}), json::object(), options);
+  EXPECT_EQ(read_text_file((dir / "site" / "README.md").string()).find("## Why:"), std::string::npos);
+}

@@ -68,6 +68,7 @@ void add_report_command(CLI::App& app, Host&) {
     for (const auto& d : o->dirs) {
       site.command += " " + d;
       site.stage_record_dirs.push_back((std::filesystem::path(d) / "stages").string());
+      site.notes_files.push_back((std::filesystem::path(d) / "notes.md").string());
     }
     site.command += " --site " + o->site_dir;
     site.appendix = results_site_appendix();
