@@ -195,8 +195,11 @@ std::vector<std::pair<double, double>> metrics_points(const std::string& dir, bo
   std::vector<std::pair<double, double>> points;
   fs::path csv = fs::path(dir) / "metrics.csv";
   if (!fs::exists(csv)) return points;
-  for (const auto& row : read_metrics(csv.string())) {
-    if (success && row.episode < full_window) continue;
+  const auto rows = read_metrics(csv.string());
+  // A run that never fills its window (a short test run) keeps every point: there is nothing better to draw.
+  const bool fills = !rows.empty() && rows.back().episode >= full_window;
+  for (const auto& row : rows) {
+    if (success && fills && row.episode < full_window) continue;
     points.push_back({static_cast<double>(row.step), success ? row.rolling_success_rate : row.episode_return});
   }
   return points;

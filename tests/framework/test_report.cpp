@@ -480,6 +480,7 @@ TEST(Report, SuccessCurvesStartWhereTheRollingWindowIsFull) {
   EXPECT_DOUBLE_EQ(full[0].first, 200.0);
   EXPECT_DOUBLE_EQ(full[0].second, 0.333);
   EXPECT_EQ(metrics_points(dir.string(), true).size(), 4u);
+  EXPECT_EQ(metrics_points(dir.string(), true, 10).size(), 4u);  // never full: every point
   EXPECT_EQ(metrics_points(dir.string(), false, 3).size(), 4u);  // returns are per episode: all kept
   EXPECT_EQ(rolling_window_of({{"train", {{"rolling_window", 20}}}}), 20);
   EXPECT_EQ(rolling_window_of(json::object()), 1);
