@@ -124,6 +124,7 @@ struct RunInfo {
   double success_percent = std::nan("");
   std::vector<double> durations;  // of successful test episodes
   json provenance;
+  TrainingTime training;  // from updates.csv
 };
 
 RunInfo info_of(const RunRecord& r) {
@@ -156,7 +157,22 @@ RunInfo info_of(const RunRecord& r) {
     info.success_percent = 100.0 * r.eval["aggregate"].value("success_rate", 0.0);
   }
   if (fs::exists(fs::path(r.dir) / "provenance.json", ec)) info.provenance = read_json_file((fs::path(r.dir) / "provenance.json").string());
+  info.training = training_time(r.dir);
   return info;
+}
+
+// Every record.json under the ledgers' stages folders (demonstrations and priors).
+std::vector<json> read_stage_records(const std::vector<std::string>& dirs) {
+  std::vector<json> records;
+  for (const auto& dir : dirs) {
+    std::error_code ec;
+    if (!fs::is_directory(dir, ec)) continue;
+    for (const auto& e : fs::directory_iterator(dir)) {
+      fs::path rec = e.path() / "record.json";
+      if (fs::exists(rec, ec)) records.push_back(read_json_file(rec.string()));
+    }
+  }
+  return records;
 }
 
 // The paper's protocol: of the evaluated runs, the one whose training score is best (never a
@@ -347,24 +363,22 @@ std::string utc_text(long t) {
 // "Speed of these runs" (issue 12's item 4): each run's training time and steps per second from
 // its updates.csv, the same per machine, the prior fits from the ledger's stage records, and the
 // sweep's calendar span.
-void write_speed_section(std::ostringstream& md, json& site, const std::vector<RunInfo>& infos,
-                         const SiteOptions& options) {
+// `runs`: each run folder once; `stage_records`: read_stage_records'.
+void write_speed_section(std::ostringstream& md, json& site, const std::vector<const RunInfo*>& runs,
+                         const std::vector<json>& stage_records) {
   struct Row {
     std::string method, task, machine;
     int seed, threads;
     TrainingTime time;
   };
   std::vector<Row> rows;
-  std::set<std::string> seen;
   long first = -1, last = -1;
-  for (const auto& info : infos) {
-    if (!seen.insert(fs::weakly_canonical(info.record->dir).string()).second) continue;
-    if (info.provenance.is_object()) widen_span(info.provenance, first, last);
-    TrainingTime t = training_time(info.record->dir);
-    if (t.seconds <= 0) continue;  // BC and runs without updates.csv rows train no steps here
-    const json stages = info.provenance.is_object() ? info.provenance.value("stages", json::object()) : json::object();
-    rows.push_back({info.record->method, info.record->task, machine_of(info.provenance), info.record->seed,
-                    stage_threads(stages.value("train", json::object())), t});
+  for (const RunInfo* info : runs) {
+    if (info->provenance.is_object()) widen_span(info->provenance, first, last);
+    if (info->training.seconds <= 0) continue;  // BC and runs without updates.csv rows train no steps here
+    const json stages = info->provenance.is_object() ? info->provenance.value("stages", json::object()) : json::object();
+    rows.push_back({info->record->method, info->record->task, machine_of(info->provenance), info->record->seed,
+                    stage_threads(stages.value("train", json::object())), info->training});
   }
   std::sort(rows.begin(), rows.end(), [](const Row& a, const Row& b) {
     return std::tie(a.task, a.method, a.seed) < std::tie(b.task, b.method, b.seed);
@@ -401,27 +415,21 @@ void write_speed_section(std::ostringstream& md, json& site, const std::vector<R
     md << "\n";
   }
   std::vector<json> priors;
-  for (const auto& dir : options.stage_record_dirs) {
-    std::error_code ec;
-    if (!fs::is_directory(dir, ec)) continue;
-    for (const auto& e : fs::directory_iterator(dir)) {
-      fs::path rec = e.path() / "record.json";
-      if (!fs::exists(rec, ec)) continue;
-      json record = read_json_file(rec.string());
-      const json provenance = record.value("provenance", json::object());
-      widen_span(provenance, first, last);
-      if (record.value("kind", std::string()) != "prior") continue;
-      const json st = provenance.value("stages", json::object()).value("prior", json::object());
-      const json result = st.value("result", json::object());
-      const json prior = record.value("config", json::object()).value("prior", json::object());
-      const int members = std::max(1, prior.value("members", 1));
-      priors.push_back({{"key", record.value("key", std::string())}, {"name", prior.value("name", std::string())},
-                        {"members", members}, {"epochs", prior.value("epochs", 0)},
-                        {"frames", json_number(result.value("train_frames", json()))},
-                        {"fit_s", json_number(result.value("fit_seconds", json()))},
-                        {"s_per_epoch_and_member", json_number(result.value("seconds_per_epoch", json())) / static_cast<double>(members)},
-                        {"threads", stage_threads(st)}, {"machine", machine_of(provenance)}});
-    }
+  for (const json& record : stage_records) {
+    const json provenance = record.value("provenance", json::object());
+    widen_span(provenance, first, last);
+    if (record.value("kind", std::string()) != "prior") continue;
+    const json st = provenance.value("stages", json::object()).value("prior", json::object());
+    const json result = st.value("result", json::object());
+    const json prior = record.value("config", json::object()).value("prior", json::object());
+    const int members = std::max(1, prior.value("members", 1));
+    priors.push_back({{"key", record.value("key", std::string())}, {"name", prior.value("name", std::string())},
+                      {"members", members}, {"epochs", prior.value("epochs", 0)},
+                      {"frames", json_number(result.value("train_frames", json()))},
+                      {"fit_s", json_number(result.value("fit_seconds", json()))},
+                      {"s_per_epoch_and_member",
+                       json_number(result.value("seconds_per_epoch", json())) / static_cast<double>(members)},
+                      {"threads", stage_threads(st)}, {"machine", machine_of(provenance)}});
   }
   if (!priors.empty()) {
     md << "Prior fits (the ledger's prior stages; their own `fit_seconds` and `seconds_per_epoch`):\n\n| prior | "
@@ -465,25 +473,21 @@ json write_results_site(const std::vector<RunRecord>& records, const json& paper
   std::set<std::string> hosts, commits;
   std::set<long> budgets;
   std::set<std::string> distinct_dirs;
+  std::vector<const RunInfo*> distinct_runs;  // each run folder once
   double cpu = 0;
   for (const auto& info : infos) {
     if (!distinct_dirs.insert(fs::weakly_canonical(info.record->dir).string()).second) continue;
+    distinct_runs.push_back(&info);
     long steps = info.record->config.value("train", json::object()).value("steps", 0L);
     if (steps > 1) budgets.insert(steps);  // BC trains no steps
     if (info.provenance.is_object()) {
       hosts.insert(machine_of(info.provenance));
       commits.insert(info.provenance.value("git", json::object()).value("commit", std::string()).substr(0, 10));
-      cpu += cpu_seconds(info.provenance, training_time(info.record->dir).seconds);
+      cpu += cpu_seconds(info.provenance, info.training.seconds);
     }
   }
-  for (const auto& dir : options.stage_record_dirs) {
-    std::error_code ec;
-    if (!fs::is_directory(dir, ec)) continue;
-    for (const auto& e : fs::directory_iterator(dir)) {
-      fs::path rec = e.path() / "record.json";
-      if (fs::exists(rec, ec)) cpu += cpu_seconds(read_json_file(rec.string()).value("provenance", json::object()));
-    }
-  }
+  const std::vector<json> stage_records = read_stage_records(options.stage_record_dirs);
+  for (const json& record : stage_records) cpu += cpu_seconds(record.value("provenance", json::object()));
   auto join = [](const auto& set) {
     std::string s;
     for (const auto& x : set) s += (s.empty() ? "" : ", ") + std::string(x);
@@ -846,7 +850,7 @@ json write_results_site(const std::vector<RunRecord>& records, const json& paper
        << "](figures/" << name << ".png)\n\n";
     site["figures"].push_back("figures/" + name + ".png");
   }
-  write_speed_section(md, site, infos, options);
+  write_speed_section(md, site, distinct_runs, stage_records);
   md << options.appendix;
   write_text_file((fs::path(options.dir) / "README.md").string(), md.str());
   write_json_file((fs::path(options.dir) / "results.json").string(), site);
