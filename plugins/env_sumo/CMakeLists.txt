@@ -1,6 +1,8 @@
 # env_sumo: the paper's urban driving scenarios (left_turn, roundabout) on SUMO via libsumo.
 find_package(SUMO CONFIG REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc)
+# SUMO's XML parser: the environment holds one Xerces initialisation for the process (sumo_env.cpp).
+find_package(XercesC REQUIRED)
 find_program(NETCONVERT netconvert REQUIRED)
 
 # Generated data: <build>/share/priorlab/env_sumo/{left_turn,roundabout}.net.xml and the flows
@@ -54,7 +56,7 @@ add_custom_target(priorlab_env_sumo_data DEPENDS ${ENV_SUMO_DATA_FILES})
 
 priorlab_add_plugin_core(priorlab_env_sumo_core
   SOURCES sumo_env.cpp bev.cpp
-  LIBS priorlab_env_sumo_scenarios priorlab_geometry SUMO::libsumocpp ${OpenCV_LIBS})
+  LIBS priorlab_env_sumo_scenarios priorlab_geometry SUMO::libsumocpp XercesC::XercesC ${OpenCV_LIBS})
 target_include_directories(priorlab_env_sumo_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
                                                          ${OpenCV_INCLUDE_DIRS})
 target_compile_definitions(priorlab_env_sumo_core PRIVATE

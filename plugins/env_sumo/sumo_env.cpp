@@ -11,6 +11,7 @@
 #include <dlfcn.h>
 #include <libsumo/libsumo.h>
 #include <opencv2/imgproc.hpp>
+#include <xercesc/util/PlatformUtils.hpp>
 
 #include "flows.h"
 #include "priorlab/seeds.h"
@@ -95,6 +96,19 @@ Box read_vehicle(const std::string& id, VehicleState& v) {
 
 double micros_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// SUMO initialises Xerces (XMLPlatformUtils::Initialize) when it loads a simulation and
+// terminates it when it closes one, so every reset rebuilt Xerces' static tables: a third of
+// Simulation::load, 2 ms of the left turn's 11 ms reset. Xerces counts its initialisations and
+// builds the tables only on the first, so one reference held for the process's lifetime leaves
+// SUMO's own calls as counter increments. The parse itself is unchanged (same episodes).
+void hold_xml_parser() {
+  static const bool held = [] {
+    xercesc::XMLPlatformUtils::Initialize();
+    return true;
+  }();
+  (void)held;
 }
 
 }  // namespace
@@ -304,6 +318,7 @@ void SumoEnv::load_simulation(const ResetOptions& options) {
     args.insert(args.end(), {"--start", "true", "--quit-on-end", "true", "--delay",
                              std::to_string(config_.gui_delay_ms)});
   }
+  hold_xml_parser();
   try {
     if (libsumo::Simulation::isLoaded()) {
       libsumo::Simulation::load(args);
