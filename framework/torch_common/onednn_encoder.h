@@ -47,6 +47,13 @@ EncoderBackend encoder_backend();
 void set_encoder_backend(EncoderBackend backend);
 const char* encoder_backend_name(EncoderBackend backend);
 
+// Whether the first layer's patches from bytes take the AVX-512 kernels where the CPU has them
+// (AVX-512 VBMI; a 3x3 kernel of at most 10 channels): the default. The same bits either way;
+// PRIORLAB_BYTE_PATCHES=scalar at start-up (or set_vectorised_byte_patches(false)) keeps the
+// scalar loops, for comparisons.
+bool vectorised_byte_patches();
+void set_vectorised_byte_patches(bool on);
+
 // While one of these lives on a thread, image encoders there that read the same input tensor
 // share its first-layer patches (ActorCritic::update holds one: the policy, Q1, Q2 and V read
 // the same batch s). The holder promises not to write to those tensors meanwhile: writes through

@@ -46,7 +46,8 @@ void add_bench_command(CLI::App& app, Host& host) {
   update->add_option("--seed", o->seed, "Seed");
   update->add_flag("--json", o->json, "JSON output");
   update->footer("The torch plugins' image encoder runs on oneDNN unless PRIORLAB_ENCODER_BACKEND=torch is set (an "
-                 "environment variable of torch_common); the figures list the kernel and allocator variables "
+                 "environment variable of torch_common), and its first layer's patches from bytes take AVX-512 kernels "
+                 "where the CPU has them unless PRIORLAB_BYTE_PATCHES=scalar (the same bits); the figures list the kernel and allocator variables "
                  "(PRIORLAB_*, OMP_*, OPENBLAS_*, MALLOC_*, ...) the process had, under \"environment\".");
   update->callback([o, &host] {
     PluginRegistry& registry = host.plugins();

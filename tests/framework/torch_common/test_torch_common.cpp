@@ -217,6 +217,37 @@ TEST(OneDnnEncoder, ChannelsLastBytesGiveExactlyTheNchwResult) {
   }
 }
 
+// The AVX-512 kernels for the first layer's patches from bytes (where this CPU has them) give
+// the scalar loops' bits exactly, NCHW and channels-last, fp32 and bf16, for the paper's 9
+// channels and for 3 (one frame: a single register gather in NCHW).
+TEST(OneDnnEncoder, VectorisedBytePatchesGiveTheScalarLoopsBits) {
+  configure_threads(1);
+  torch::manual_seed(13);
+  for (std::int64_t channels : {9, 3}) {
+    EnvSpec spec;
+    spec.obs_shape = {80, 80, channels};
+    spec.obs_dtype = DType::uint8;
+    Encoder encoder(layout_of(spec));
+    auto bytes = torch::randint(0, 256, {32, channels, 80, 80}, torch::TensorOptions().dtype(torch::kUInt8));
+    for (Precision precision : {Precision::fp32, Precision::bf16}) {
+      if (precision == Precision::bf16 && !bf16_supported()) continue;
+      set_encoder_precision(*encoder, precision);
+      for (bool channels_last : {false, true}) {
+        SCOPED_TRACE(std::to_string(channels) + " channels, " + (precision == Precision::bf16 ? "bf16" : "fp32") +
+                     (channels_last ? ", channels-last" : ", NCHW"));
+        auto x = channels_last ? bytes.contiguous(at::MemoryFormat::ChannelsLast) : bytes;
+        set_vectorised_byte_patches(false);
+        auto scalar = run_encoder(encoder, x, EncoderBackend::onednn);
+        set_vectorised_byte_patches(true);
+        auto vectorised = run_encoder(encoder, x, EncoderBackend::onednn);
+        EXPECT_TRUE(torch::equal(scalar.features, vectorised.features));
+        for (std::size_t i = 0; i < scalar.grads.size(); ++i)
+          EXPECT_TRUE(torch::equal(scalar.grads[i], vectorised.grads[i])) << "parameter " << i;
+      }
+    }
+  }
+}
+
 TEST(OneDnnEncoder, IsDeterministicAndWorksWithoutGradients) {
   configure_threads(1);
   torch::manual_seed(4);
