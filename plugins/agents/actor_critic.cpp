@@ -285,34 +285,48 @@ Metrics ActorCritic::finish_update(const RegulariserTerms& terms, const ActorCri
 }
 
 // update() with its five encoder passes and their heads two at a time, one per thread (this one:
-// the policy, its sample and Q1; the helper: the target V on s', Q2 and V), then the losses and
+// the policy, its sample, Q1 and the target V on the first half of s'; the helper: Q2, V and the
+// target V on the other half), then the losses and
 // the heads' backward here, then the four encoder backward passes and the three Adam steps two
 // at a time again. The encoders' features enter the heads as leaves, so
 // the heads' backward stops at them; each encoder's backward then runs from its leaf's gradient,
 // which is exactly the gradient that reached its features in update() (every feature tensor has
 // one consumer that is not detached). The arithmetic of every pass is the one-thread update's:
-// one and two threads learn the same (a test compares them).
+// one and two threads learn the same (a test compares them). The target V's encoder is split by
+// image, half a batch on each side, because it has no backward pass: each image's features are
+// the ones the whole batch gives (oneDNN sums every output along k alone; the test checks it),
+// while splitting a network with a weight gradient would split that gradient's sum over the
+// batch. Its head runs on the whole batch after the phase: OpenBLAS's Linear on half a batch did
+// not give the same bits. Two and a half passes a side instead of two and three.
 Metrics ActorCritic::update_side_by_side(ReplayBatch& b) {
   auto leaf = [](const torch::Tensor& f) { return f.detach().requires_grad_(true); };
   torch::Tensor v_next, f_pi, f1, f2, f_v, l_pi, l1, l2, l_v, q1_data, q2_data, q1_pi, v;
   Sample pi;
   // Each side also runs the heads of its own networks (the policy's sample draws the only
   // random numbers, on this thread as before).
+  const std::int64_t images = b.next_obs.size(0), half = images / 2;
+  torch::Tensor v_next_first;
   nn::run_side_by_side(
       [&] {
-        nn::SharedFirstLayer shared;  // per thread: the patches of s, made once on each
-        f_pi = policy_->encode(b.obs);
-        l_pi = leaf(f_pi);
-        pi = sample_from(policy_->head(l_pi), b.obs.size(0));
-        f1 = q1_->encode(b.obs);
-        l1 = leaf(f1);
-        q1_data = q1_->head(l1, b.action);
-        q1_pi = q1_->head(l1.detach(), pi.action);
+        {
+          nn::SharedFirstLayer shared;  // per thread: the patches of s, made once on each
+          f_pi = policy_->encode(b.obs);
+          l_pi = leaf(f_pi);
+          pi = sample_from(policy_->head(l_pi), b.obs.size(0));
+          f1 = q1_->encode(b.obs);
+          l1 = leaf(f1);
+          q1_data = q1_->head(l1, b.action);
+          q1_pi = q1_->head(l1.detach(), pi.action);
+        }
+        if (half > 0) {
+          torch::NoGradGuard no_grad;
+          v_next_first = v_target_->encode(b.next_obs.narrow(0, 0, half));
+        }
       },
       [&] {
         {
           torch::NoGradGuard no_grad;
-          v_next = v_target_->forward(b.next_obs);
+          v_next = v_target_->encode(b.next_obs.narrow(0, half, images - half));
         }
         nn::SharedFirstLayer shared;
         f2 = q2_->encode(b.obs);
@@ -322,6 +336,10 @@ Metrics ActorCritic::update_side_by_side(ReplayBatch& b) {
         l_v = leaf(f_v);
         v = v_->head(l_v);
       });
+  {
+    torch::NoGradGuard no_grad;  // the target's head on the whole batch, as in update()
+    v_next = v_target_->head(half > 0 ? torch::cat({v_next_first, v_next}) : v_next);
+  }
   torch::Tensor q2_pi = q2_->head(l2.detach(), pi.action);
   PolicyBatch pb{pi.dist.mean, pi.dist.std, pi.log_prob, b.prior_mean, b.prior_std};
   RegulariserTerms terms = regulariser_->terms(pb);
