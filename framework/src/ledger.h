@@ -36,7 +36,8 @@ LedgerAddResult ledger_add(const std::string& out_dir, const std::string& ledger
 
 // The content hash of a finished demos or prior stage folder: SHA-256 of demos.h5; for a prior,
 // of every file under prior/ (names and bytes, sorted), prior.json without what is not content
-// (timings, the demonstration file's path).
+// (timings, the demonstration file's path), with its config block's "seed" as priors wrote it
+// before the seed became the host's (restored from stage-prior.json when absent).
 std::string stage_content_hash(StageKind kind, const std::string& dir);
 
 // The ledger's record of a stage: for train and eval, runs/<run folder>/provenance.json's stage

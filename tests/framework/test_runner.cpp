@@ -18,6 +18,8 @@
 #include "records.h"
 #include "schema.h"
 #include "checksums.h"
+#include "ledger.h"
+#include "sha256.h"
 
 using namespace priorlab;
 namespace fs = std::filesystem;
@@ -675,6 +677,37 @@ namespace {
 std::string faulty_plugins() {
   return R"("plugin_paths": [")" + std::string(PRIORLAB_TEST_PLUGIN_DIR) + R"(/faulty", ")" +
          std::string(PRIORLAB_TEST_PLUGIN_DIR) + R"(/good"])";
+}
+
+// A prior saved before the seed became the host's (c603d2b and earlier: its config block has
+// "seed") and the same prior saved since (no "seed" there) have one content hash, so the ledger's
+// records of then hold for the same bits regenerated now; a different seed is a different hash.
+TEST_F(RunnerTest, PriorContentHashIsTheSameWithTheSeedInTheConfigBlockOrInTheHostsRunSpec) {
+  const fs::path stage = dir_ / "prior-stage";
+  fs::create_directories(stage / "prior");
+  std::ofstream(stage / "prior" / "member_0.pt", std::ios::binary) << "weights";
+  write_json_file((stage / "stage-prior.json").string(), {{"run", {{"prior", {{"name", "ensemble"}, {"seed", 7}}}}}});
+  json doc = {{"config", {{"epochs", 100}, {"members", 5}}},
+              {"demonstrations", (stage / "demos.h5").string()},
+              {"fit", {{"seconds", 12.5}, {"train_nll", -2.4}}}};
+  write_json_file((stage / "prior" / "prior.json").string(), doc);
+  const std::string now = stage_content_hash(StageKind::prior, stage.string());
+  // By hand: one line per file, sorted, of its name and SHA-256 (prior.json's in the old form).
+  json old_form = {{"config", {{"epochs", 100}, {"members", 5}, {"seed", 7}}}, {"fit", {{"train_nll", -2.4}}}};
+  EXPECT_EQ(now, sha256_hex("member_0.pt " + sha256_hex("weights") + "\nprior.json " + sha256_hex(old_form.dump()) + "\n"));
+  doc["config"]["seed"] = 7;
+  write_json_file((stage / "prior" / "prior.json").string(), doc);
+  EXPECT_EQ(stage_content_hash(StageKind::prior, stage.string()), now);
+  doc["config"]["seed"] = 8;
+  write_json_file((stage / "prior" / "prior.json").string(), doc);
+  EXPECT_NE(stage_content_hash(StageKind::prior, stage.string()), now);
+  // Without a run spec the seed is the default, 0, as the fit read it.
+  doc["config"].erase("seed");
+  write_json_file((stage / "prior" / "prior.json").string(), doc);
+  fs::remove(stage / "stage-prior.json");
+  old_form["config"]["seed"] = 0;
+  EXPECT_EQ(stage_content_hash(StageKind::prior, stage.string()),
+            sha256_hex("member_0.pt " + sha256_hex("weights") + "\nprior.json " + sha256_hex(old_form.dump()) + "\n"));
 }
 
 // Each run folder's train error by the value of `key` in its config (e.g. env.fault).
