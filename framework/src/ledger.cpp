@@ -11,6 +11,7 @@
 #include "checksums.h"
 #include "folder_lock.h"
 #include "sha256.h"
+#include "stage.h"
 
 namespace priorlab {
 namespace fs = std::filesystem;
@@ -33,19 +34,15 @@ void drop_volatile(json& value) {
 
 // Before fae16c1 the prior's "seed" was a key of the plugins' schemas, so a prior saved its
 // config block with it; now the host keeps it and the plugin's block has none. The hash is of the
-// old form (the seed put back, from the stage's run spec, 0 when not given as prior_fit_seed
-// reads it), so that a prior fitted before and after that change to the same bits hashes the same
+// old form (the seed put back, as the fit read it from the stage's run spec), so that a prior fitted before and after that change to the same bits hashes the same
 // and every ledger record made before stays valid.
 void restore_config_seed(json& doc, const fs::path& stage_dir) {
   if (!doc.is_object() || !doc.contains("config") || !doc["config"].is_object() || doc["config"].contains("seed")) return;
-  json seed = 0;
   std::error_code ec;
   const fs::path spec = stage_dir / "stage-prior.json";
-  if (fs::exists(spec, ec)) {
-    const json prior = read_json_file(spec.string()).value("run", json::object()).value("prior", json::object());
-    if (prior.is_object() && prior.contains("seed")) seed = prior["seed"];
-  }
-  doc["config"]["seed"] = seed;
+  const json prior = fs::exists(spec, ec) ? read_json_file(spec.string()).value("run", json::object()).value("prior", json::object())
+                                          : json::object();
+  doc["config"]["seed"] = prior_block_seed(prior);
 }
 
 void copy_if_there(const fs::path& from, const fs::path& to) {

@@ -137,9 +137,11 @@ Context StageRun::context(std::uint64_t stream) const {
   return c;
 }
 
-std::uint64_t prior_fit_seed(const json& prior_block) {
-  return mix_seed(prior_block.is_object() ? prior_block.value("seed", std::uint64_t{0}) : 0, seeds::prior);
+std::uint64_t prior_block_seed(const json& prior_block) {
+  return prior_block.is_object() ? prior_block.value("seed", std::uint64_t{0}) : 0;
 }
+
+std::uint64_t prior_fit_seed(const json& prior_block) { return mix_seed(prior_block_seed(prior_block), seeds::prior); }
 
 json prior_plugin_block(const json& prior_block) {
   json block = prior_block;

@@ -55,7 +55,8 @@ std::string run_demonstrations_file(const json& stage_spec);
 // A prior block of a resolved run config holds one host-level key beside its plugin's own:
 // "seed", the seed of the fit, shared by every run seed of a sweep (the manifest schema declares
 // it, default 0). The plugin never sees it: it gets Context::seed derived from it.
-std::uint64_t prior_fit_seed(const json& prior_block);  // mix_seed(seed, seeds::prior)
+std::uint64_t prior_block_seed(const json& prior_block);  // that seed as given, 0 when not
+std::uint64_t prior_fit_seed(const json& prior_block);    // mix_seed(prior_block_seed, seeds::prior)
 json prior_plugin_block(const json& prior_block);       // the block less the host's keys
 // The run's prior (inputs.prior), or null when the run has none.
 std::shared_ptr<Prior> load_run_prior(PluginRegistry& registry, const json& stage_spec, const EnvSpec* spec,
