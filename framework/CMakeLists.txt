@@ -66,6 +66,7 @@ add_library(priorlab_core STATIC
   src/progress.cpp
   src/docs.cpp
   src/frames.cpp
+  src/kernels.cpp
 )
 target_include_directories(priorlab_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                                 ${CMAKE_CURRENT_SOURCE_DIR}/src

@@ -11,10 +11,17 @@ below runs in its own process (the allocator and the kernel dispatch are read at
 the ratio is taken against the fastest.
   allocator  default glibc, or tuned as priorlab tunes its own (MALLOC_MMAP_THRESHOLD_=268435456
              MALLOC_TRIM_THRESHOLD_=1073741824: the batch's blocks stay on the heap)
-  isa        ATen's own choice (AVX2 in Debian's build) or ATEN_CPU_CAPABILITY=avx512
+  isa        ATen's own choice (AVX2 in Debian's build, where the CPU has avx2 and fma) or
+             ATEN_CPU_CAPABILITY=avx512 (needs avx512f, avx512bw, avx512vl and avx512dq)
   blas       OPENBLAS_CORETYPE as the environment has it, or unset (OpenBLAS picks its kernels)
   conv       oneDNN (mkldnn) convolutions or ATen's own (torch.backends.mkldnn.enabled)
   layout     NCHW or channels_last activations
+Configurations this CPU cannot run (read from /proc/cpuinfo's flags before the sweep) are skipped,
+one line on stderr per axis value; one that fails for another reason is skipped too, with the last
+line of its stderr; both are listed under "skipped" in the output, and the run fails only when no
+configuration could be measured. Each measured configuration reports the kernels it actually ran
+(kernel_path: ATen's CPU capability, OpenBLAS's core, oneDNN convolutions on or off); the fastest
+one's is printed as reference_best_kernel_path.
 priorlab runs under the fastest configuration's environment variables (it sets its own allocator
 options either way). In the same run: the FLOP rate of a large single-precision matmul and the
 FLOPs of the (optimised) update counted layer by layer.
@@ -27,9 +34,12 @@ the bf16 one.
   python3 tools/bench_update_reference.py [--updates 20] [--priorlab build/bin/priorlab] [--quick] [--no-bf16] [--json]
 """
 import argparse
+import ctypes
+import importlib
 import itertools
 import json
 import os
+import signal
 import subprocess
 import sys
 import time
@@ -211,6 +221,36 @@ def configurations(quick):
     return picks
 
 
+# The CPU flags each isa value needs beyond what ATen's own choice falls back to (ATen believes
+# ATEN_CPU_CAPABILITY=avx512 without asking the CPU: without these the process dies of SIGILL).
+ISA_NEEDS = {"avx512": ("avx512f", "avx512bw", "avx512vl", "avx512dq")}
+
+
+def cpu_flags():
+    """The CPU's feature flags from /proc/cpuinfo, or None where it cannot be read."""
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("flags"):
+                    return set(line.split(":", 1)[1].split())
+    except OSError:
+        return None
+    return None
+
+
+def unrunnable_isas():
+    """isa value -> why this CPU cannot run it (nothing is ruled out where the flags are unknown)."""
+    flags = cpu_flags()
+    if flags is None:
+        return {}
+    out = {}
+    for isa, needs in ISA_NEEDS.items():
+        missing = [f for f in needs if f not in flags]
+        if missing:
+            out[isa] = "this CPU has no " + "/".join(missing)
+    return out
+
+
 def environment_of(config):
     env = dict(os.environ, OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1")
     for k in list(TUNED_MALLOC) + ["ATEN_CPU_CAPABILITY"]:
@@ -224,6 +264,47 @@ def environment_of(config):
     return env
 
 
+def aten_capability():
+    """The CPU capability ATen's kernels dispatch to in this process."""
+    try:
+        return importlib.import_module("torch.backends.cpu").get_cpu_capability()  # torch >= 2.0
+    except (ImportError, AttributeError):
+        pass
+    if hasattr(torch._C, "_get_cpu_capability"):
+        return torch._C._get_cpu_capability()
+    for line in torch.__config__.show().splitlines():  # torch 1.13: the same value, in words
+        if "CPU capability usage:" in line:
+            return line.split(":", 1)[1].strip()
+    return os.environ.get("ATEN_CPU_CAPABILITY", "default")
+
+
+def openblas_corename():
+    """OpenBLAS's kernel core in this process (None where no loaded library is OpenBLAS)."""
+    try:
+        with open("/proc/self/maps") as f:
+            libs = list(dict.fromkeys(line.split()[-1] for line in f if "blas" in line.rsplit("/", 1)[-1]))
+    except OSError:
+        return None
+    for path in sorted(libs, key=lambda p: "openblas" not in p):
+        try:
+            get = ctypes.CDLL(path).openblas_get_corename
+        except (OSError, AttributeError):
+            continue
+        get.restype = ctypes.c_char_p
+        name = get()
+        return name.decode() if name else None
+    return None
+
+
+def kernel_path():
+    return {"aten": aten_capability(), "openblas": openblas_corename(),
+            "mkldnn_conv": torch.backends.mkldnn.enabled and torch.backends.mkldnn.is_available()}
+
+
+def describe_kernel_path(k):
+    return "aten=%s openblas=%s mkldnn_conv=%s" % (k["aten"], k["openblas"], "on" if k["mkldnn_conv"] else "off")
+
+
 def worker(config, updates):
     """One configuration in this process (the parent set its environment). precision bf16: the
     update under CPU autocast to bfloat16, PyTorch's own way to the bf16 matmuls."""
@@ -231,15 +312,48 @@ def worker(config, updates):
     torch.backends.mkldnn.enabled = config["conv"] == "mkldnn"
     with torch.autocast("cpu", dtype=torch.bfloat16, enabled=config.get("precision") == "bf16"):
         ms = reference_update_ms(updates, channels_last=config["layout"] == "channels_last")
-    print(json.dumps({"config": config, "update_ms": ms, "matmul_gflops": matmul_gflops()}))
+    gflops = matmul_gflops()
+    print(json.dumps({"config": config, "update_ms": ms, "matmul_gflops": gflops, "kernel_path": kernel_path()}))
 
 
 def run_worker(config, updates):
+    """The configuration's result, or (None, why it failed: the last line of its stderr)."""
     res = subprocess.run([sys.executable, os.path.abspath(__file__), "--worker", json.dumps(config),
                           "--updates", str(updates)], capture_output=True, text=True, env=environment_of(config))
-    if res.returncode != 0:
-        sys.exit("reference configuration %s failed: %s" % (config, res.stderr.strip()))
-    return json.loads(res.stdout.strip().splitlines()[-1])
+    lines = res.stderr.strip().splitlines()
+    if res.returncode == 0:
+        try:
+            return json.loads(res.stdout.strip().splitlines()[-1]), None
+        except (IndexError, ValueError):
+            return None, "no result on stdout" + (": " + lines[-1] if lines else "")
+    if res.returncode < 0:
+        try:
+            why = "killed by " + signal.Signals(-res.returncode).name
+        except ValueError:
+            why = "killed by signal %d" % -res.returncode
+    else:
+        why = "exit status %d" % res.returncode
+    return None, (lines[-1] + " (" + why + ")") if lines else why
+
+
+def sweep(configs, updates):
+    """The measured configurations and the skipped ones ({"config", "reason"}), saying each skip on stderr."""
+    cannot = unrunnable_isas()
+    for isa, reason in cannot.items():
+        if any(c["isa"] == isa for c in configs):
+            print("bench_update_reference: skipping isa=%s: %s" % (isa, reason), file=sys.stderr)
+    results, skipped = [], []
+    for config in configs:
+        if config["isa"] in cannot:
+            skipped.append({"config": config, "reason": cannot[config["isa"]]})
+            continue
+        result, reason = run_worker(config, updates)
+        if result is None:
+            print("bench_update_reference: skipping %s: failed: %s" % (json.dumps(config), reason), file=sys.stderr)
+            skipped.append({"config": config, "reason": reason})
+        else:
+            results.append(result)
+    return results, skipped
 
 
 def main():
@@ -257,25 +371,40 @@ def main():
         worker(json.loads(args.worker), args.updates)
         return
     out = {"torch": torch.__version__, "threads": 1, "batch": BATCH}
-    results = [run_worker(c, args.updates) for c in configurations(args.quick)]
+    configs = configurations(args.quick)
+    results, skipped = sweep(configs, args.updates)
+    if not results:
+        sys.exit("bench_update_reference: every reference configuration failed or was skipped (last: %s)"
+                 % (skipped[-1]["reason"] if skipped else "none to run"))
     out["reference_configurations"] = results
-    untuned, best = results[0], min(results, key=lambda r: r["update_ms"])
-    out["reference_untuned_ms"] = untuned["update_ms"]
+    out["skipped"] = skipped
+    untuned_config = configs[0]  # the untuned one, measured unless it failed
+    untuned = next((r for r in results if r["config"] == untuned_config), None)
+    best = min(results, key=lambda r: r["update_ms"])
+    if untuned is not None:
+        out["reference_untuned_ms"] = untuned["update_ms"]
     out["reference_update_ms"] = best["update_ms"]  # the fair reference: its best configuration
     out["reference_best_config"] = best["config"]
+    out["reference_best_kernel_path"] = best["kernel_path"]
     out["matmul_gflops"] = best["matmul_gflops"]
     out["update_gflop"] = update_flops() / 1e9  # what our update executes
     out["update_gflop_uncropped"] = update_flops(cropped=False) / 1e9
     # bf16 (priorlab's opt-in encoder_precision) only where the CPU has it natively.
     bf16 = not args.no_bf16 and "avx512_bf16" in open("/proc/cpuinfo").read().split()
     if bf16:
-        out["reference_bf16_update_ms"] = run_worker(dict(best["config"], precision="bf16"), args.updates)["update_ms"]
+        bf16_config = dict(best["config"], precision="bf16")
+        result, reason = run_worker(bf16_config, args.updates)
+        if result is None:
+            print("bench_update_reference: skipping %s: failed: %s" % (json.dumps(bf16_config), reason), file=sys.stderr)
+            skipped.append({"config": bf16_config, "reason": reason})
+        else:
+            out["reference_bf16_update_ms"] = result["update_ms"]
     if args.priorlab:
         cmd = [args.priorlab, "bench", "update", "--agent", "actor_critic", "--regulariser", "value_penalty",
                "--prior", args.prior, "--env", args.env, "--updates", str(args.updates), "--json"]
         bf16_cmd = cmd + ["--agent-config", '{"encoder_precision": "bf16"}']
         runs = {}
-        timed = [("best", best["config"], cmd), ("untuned", untuned["config"], cmd)]
+        timed = [("best", best["config"], cmd), ("untuned", untuned_config, cmd)]
         if bf16:
             timed.append(("bf16", best["config"], bf16_cmd))
         for name, config, c in timed:
@@ -290,21 +419,31 @@ def main():
         out["priorlab_environment"] = ours["environment"]
         out["priorlab_command"] = " ".join(cmd)
         out["ratio_to_reference"] = ours["update_ms"] / out["reference_update_ms"]  # the target: at most 0.25
-        out["ratio_to_untuned_reference"] = ours["update_ms"] / out["reference_untuned_ms"]
+        if "reference_untuned_ms" in out:
+            out["ratio_to_untuned_reference"] = ours["update_ms"] / out["reference_untuned_ms"]
         out["priorlab_gflops"] = out["update_gflop"] / (ours["update_ms"] / 1e3)
         out["fraction_of_matmul_rate"] = out["priorlab_gflops"] / out["matmul_gflops"]
         if bf16:
             out["priorlab_bf16_update_ms"] = runs["bf16"]["update_ms"]
             out["priorlab_bf16_command"] = " ".join(bf16_cmd)
             out["ratio_bf16_to_reference"] = runs["bf16"]["update_ms"] / out["reference_update_ms"]
-            out["ratio_bf16_to_bf16_reference"] = runs["bf16"]["update_ms"] / out["reference_bf16_update_ms"]
+            if "reference_bf16_update_ms" in out:
+                out["ratio_bf16_to_bf16_reference"] = runs["bf16"]["update_ms"] / out["reference_bf16_update_ms"]
     if args.json:
         print(json.dumps(out))
     else:
         for k, v in out.items():
             if k == "reference_configurations":
                 for r in v:
-                    print("  %-70s %8.1f ms" % (" ".join("%s=%s" % (a, r["config"][a]) for a in AXES), r["update_ms"]))
+                    print("  %-70s %8.1f ms  %s" % (" ".join("%s=%s" % (a, r["config"][a]) for a in AXES), r["update_ms"],
+                                                   describe_kernel_path(r["kernel_path"])))
+                continue
+            if k == "skipped":
+                for r in v:
+                    print("  %-70s skipped: %s" % (" ".join("%s=%s" % item for item in r["config"].items()), r["reason"]))
+                continue
+            if k == "reference_best_kernel_path":
+                print(f"{k:40s} {describe_kernel_path(v)}")
                 continue
             print(f"{k:40s} {v:.3f}" if isinstance(v, float) else f"{k:40s} {v}")
 

@@ -1,4 +1,5 @@
 #include "bench.h"
+#include "kernels.h"
 
 #include <algorithm>
 #include <cstdlib>
@@ -132,7 +133,7 @@ json tuning_environment() {
     auto eq = entry.find('=');
     if (eq == std::string::npos) continue;
     std::string name = entry.substr(0, eq);
-    for (const char* family : {"PRIORLAB_", "OMP_", "OPENBLAS_", "MKL_", "MALLOC_", "DNNL_", "ONEDNN_", "GOMP_"})
+    for (const char* family : {"PRIORLAB_", "OMP_", "OPENBLAS_", "MKL_", "MALLOC_", "DNNL_", "ONEDNN_", "GOMP_", "ATEN_"})
       if (name.rfind(family, 0) == 0) out[name] = entry.substr(eq + 1);
   }
   return out;
@@ -207,7 +208,7 @@ json bench_update(PluginRegistry& registry, const json& env_block, const json& a
                                          : 0.5 * (times[times.size() / 2 - 1] + times[times.size() / 2]);
   return {{"update_ms", total / static_cast<double>(times.size())}, {"update_ms_median", median},
           {"update_ms_min", times.front()}, {"updates", times.size()}, {"warmup_transitions", timer.warmup},
-          {"threads", threads}, {"environment", tuning_environment()}};
+          {"threads", threads}, {"environment", tuning_environment()}, {"kernel_path", kernel_path()}};
 }
 
 json bench_prior(PluginRegistry& registry, const json& env_block, const json& prior_block, const std::string& demos,
@@ -235,7 +236,7 @@ json bench_prior(PluginRegistry& registry, const json& env_block, const json& pr
            {"frames", report.final.count("train_frames") ? report.final.at("train_frames") : 0.0},
            {"heldout_frames", report.final.count("heldout_frames") ? report.final.at("heldout_frames") : 0.0},
            {"fit_s", seconds}, {"seconds_per_epoch_member", seconds / (static_cast<double>(members) * epochs)},
-           {"threads", threads}, {"environment", tuning_environment()}};
+           {"threads", threads}, {"environment", tuning_environment()}, {"kernel_path", kernel_path()}};
   } catch (...) {
     fs::remove_all(dir);
     throw;

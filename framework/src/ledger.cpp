@@ -149,6 +149,15 @@ json ledger_stage_record(const std::string& ledger_dir, const Stage& stage) {
   return read_json_file(record.string());
 }
 
+std::string ledger_carried_prior(const std::string& ledger_dir, const Stage& stage) {
+  if (ledger_dir.empty() || stage.kind != StageKind::prior) return "";
+  const fs::path dir = fs::path(ledger_dir) / "stages" / ("prior-" + stage.key);
+  std::error_code ec;
+  if (!fs::is_directory(dir / "prior", ec) || !fs::exists(dir / "record.json", ec)) return "";
+  verify_checksums(dir.string(), "ledger's carried prior");
+  return fs::absolute(dir).lexically_normal().string();
+}
+
 std::string ledger_check_regenerated(const std::string& ledger_dir, const Stage& stage) {
   if (stage.kind != StageKind::demos && stage.kind != StageKind::prior) return "";
   json record = ledger_stage_record(ledger_dir, stage);
@@ -162,12 +171,85 @@ std::string ledger_check_regenerated(const std::string& ledger_dir, const Stage&
          "be comparable with the recorded ones";
 }
 
+int ledger_format(const std::string& ledger_dir) {
+  std::error_code ec;
+  const fs::path file = fs::path(ledger_dir) / "ledger.json";
+  if (fs::exists(file, ec)) return read_json_file(file.string()).value("format", 1);
+  // A folder with records and no ledger.json was written before formats were numbered.
+  return fs::exists(fs::path(ledger_dir) / "runs", ec) ? 1 : kLedgerFormat;
+}
+
+void require_current_ledger(const std::string& ledger_dir) {
+  std::error_code ec;
+  if (ledger_dir.empty() || !fs::exists(ledger_dir, ec)) return;
+  const int format = ledger_format(ledger_dir);
+  if (format == kLedgerFormat) return;
+  if (format > kLedgerFormat)
+    throw UserError(ledger_dir + "/ledger.json: ledger format " + std::to_string(format) + " is newer than this priorlab's (" +
+                    std::to_string(kLedgerFormat) + ")");
+  throw UserError(ledger_dir + ": ledger format " + std::to_string(format) + ", this priorlab's is " +
+                  std::to_string(kLedgerFormat) + " (stage keys changed): run `priorlab ledger migrate " + ledger_dir + "` first");
+}
+
+namespace {
+void write_ledger_format(const fs::path& ledger) {
+  write_json_file((ledger / "ledger.json").string(),
+                  {{"format", kLedgerFormat},
+                   {"about", "priorlab results ledger (docs/results/README.md); `priorlab ledger migrate` brings an older one up"}});
+}
+}  // namespace
+
+LedgerMigration ledger_migrate(const std::string& ledger_dir, const std::function<bool(const json&)>& seeded) {
+  LedgerMigration m;
+  fs::path ledger = ledger_dir;
+  std::error_code ec;
+  if (!fs::is_directory(ledger / "runs", ec)) throw UserError(ledger_dir + ": not a results ledger (no runs/)");
+  m.from = ledger_format(ledger_dir);
+  if (m.from > kLedgerFormat) require_current_ledger(ledger_dir);
+  if (m.from == kLedgerFormat) return m;
+  auto lock = FolderLock::acquire(ledger.string(), "", "priorlab ledger migrate");
+  std::vector<fs::path> runs;
+  for (const auto& e : fs::directory_iterator(ledger / "runs"))
+    if (e.is_directory()) runs.push_back(e.path());
+  std::sort(runs.begin(), runs.end());
+  for (const auto& dir : runs) {
+    verify_checksums(dir.string(), "ledger record");
+    const json config = read_json_file((dir / "config.json").string());
+    if (seeded(config)) continue;
+    json prov = read_json_file((dir / "provenance.json").string());
+    json& stages = prov["stages"];
+    if (!stages.contains("eval") || !stages.contains("train")) continue;
+    const std::string train_key = stages["train"].value("key", std::string());
+    const std::string old_key = stages["eval"].value("key", std::string());
+    const std::string new_key = stable_hash(eval_stage_config(config, train_key, false));
+    if (old_key == new_key) continue;
+    stages["eval"]["key"] = new_key;
+    write_json_file((dir / "provenance.json").string(), prov);
+    if (fs::exists(dir / "eval.json", ec)) {
+      json eval = read_json_file((dir / "eval.json").string());
+      eval["key"] = new_key;
+      write_json_file((dir / "eval.json").string(), eval, -1);
+    }
+    fs::remove(dir / kChecksumsFile, ec);
+    write_checksums(dir.string());
+    m.changed.push_back(dir.filename().string() + ": eval key " + old_key + " -> " + new_key);
+  }
+  write_ledger_format(ledger);
+  m.to = kLedgerFormat;
+  return m;
+}
+
 LedgerAddResult ledger_add(const std::string& out_dir, const std::string& ledger_dir, bool with_policy) {
   LedgerAddResult result;
   auto plans = plan_files(out_dir);
   if (plans.empty()) throw UserError(out_dir + ": no plans/ or plan.json (not an output folder of priorlab run)");
   fs::path ledger = ledger_dir;
+  require_current_ledger(ledger_dir);
   fs::create_directories(ledger / "plans");
+  {
+    std::error_code ec;
+    if (!fs::exists(ledger / "ledger.json", ec)) write_ledger_format(ledger);
+  }
   // Two `ledger add`s into one ledger at once would interleave their records.
   auto lock = FolderLock::acquire(ledger.string(), "", "priorlab ledger add");
   std::set<std::string> seen_runs, seen_stages;
@@ -219,14 +301,31 @@ LedgerAddResult ledger_add(const std::string& out_dir, const std::string& ledger
         std::string id = std::string(to_string(kind)) + "-" + s->value("key", std::string());
         if (!seen_stages.insert(id).second) continue;
         std::string sdir = s->value("dir", std::string());
-        json sprov = read_json_file((fs::path(sdir) / "provenance.json").string());
+        // A prior read from this ledger's own carried copy is recorded already, with these bits.
+        std::error_code same_ec;
+        if (fs::equivalent(sdir, ledger / "stages" / id, same_ec)) continue;
+        // Another ledger's carried prior has its record there instead of a stage's provenance.
+        const bool from_record = !fs::exists(fs::path(sdir) / "provenance.json", ec) && fs::exists(fs::path(sdir) / "record.json", ec);
+        json sprov = from_record ? read_json_file((fs::path(sdir) / "record.json").string()).value("provenance", json::object())
+                                 : read_json_file((fs::path(sdir) / "provenance.json").string());
         json record = {{"kind", to_string(kind)},
                        {"key", s->value("key", std::string())},
                        {"content_sha256", stage_content_hash(kind, sdir)},
                        {"provenance", sprov}};
         fs::path spec = fs::path(sdir) / (std::string("stage-") + to_string(kind) + ".json");
         if (fs::exists(spec, ec)) record["config"] = read_json_file(spec.string()).value("run", json::object());
+        else if (from_record) record["config"] = read_json_file((fs::path(sdir) / "record.json").string()).value("config", json());
         fs::path rec_file = ledger / "stages" / id / "record.json";
+        // A prior's files travel with its record (ledger.h); the carried folder is its own source.
+        const bool carry = kind == StageKind::prior && fs::is_directory(fs::path(sdir) / "prior", ec) &&
+                           fs::absolute(sdir).lexically_normal() != fs::absolute(rec_file.parent_path()).lexically_normal();
+        auto carry_files = [&] {
+          const fs::path to = rec_file.parent_path() / "prior";
+          fs::remove_all(to);
+          fs::copy(fs::path(sdir) / "prior", to, fs::copy_options::recursive);
+          // The run spec it was fitted from: its content hash reads the prior block's seed there.
+          copy_if_there(fs::path(sdir) / "stage-prior.json", rec_file.parent_path() / "stage-prior.json");
+        };
         if (fs::exists(rec_file, ec)) {
           verify_checksums(rec_file.parent_path().string(), "ledger record");
           std::string before = read_json_file(rec_file.string()).value("content_sha256", std::string());
@@ -234,11 +333,15 @@ LedgerAddResult ledger_add(const std::string& out_dir, const std::string& ledger
             throw UserError(rec_file.string() + ": the ledger's " + id + " has SHA-256 " + before.substr(0, 16) +
                             "..., " + sdir + " has " + record["content_sha256"].get<std::string>().substr(0, 16) +
                             "...: its runs were trained on different inputs; record them in another ledger");
-          if (!fs::exists(rec_file.parent_path() / kChecksumsFile, ec)) write_checksums(rec_file.parent_path().string());
+          // A record made before priors were carried gets the files now that the same bits are here.
+          const bool add_files = carry && !fs::is_directory(rec_file.parent_path() / "prior", ec);
+          if (add_files) carry_files();
+          if (add_files || !fs::exists(rec_file.parent_path() / kChecksumsFile, ec)) write_checksums(rec_file.parent_path().string());
           continue;
         }
         fs::create_directories(rec_file.parent_path());
         write_json_file(rec_file.string(), record);
+        if (carry) carry_files();
         // A record edited or damaged later is refused by plan and report, naming the file.
         write_checksums(rec_file.parent_path().string());
         ++result.stages;

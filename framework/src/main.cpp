@@ -6,6 +6,7 @@
 #include <malloc.h>
 
 #include "cli/cli.h"
+#include "kernels.h"
 
 namespace fs = std::filesystem;
 using namespace priorlab;
@@ -16,6 +17,7 @@ int main(int argc, char** argv) {
   // pays page faults on the next, which doubled the update time (docs/agents.md).
   ::mallopt(M_MMAP_THRESHOLD, 256 << 20);
   ::mallopt(M_TRIM_THRESHOLD, 1 << 30);
+  set_program_arguments(argc, argv);  // a stage in portable mode may execute itself again
   CLI::App app{"priorlab: deep RL with imitative expert priors for autonomous driving.\n"
                "Runs JSON experiment manifests through plugins (environments, demonstrators, priors,\n"
                "regularisers, agents). See docs/ for the manifest reference and run-folder format."};

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <map>
 
+#include "kernels.h"
 #include "ledger.h"
 #include "records.h"
 
@@ -51,10 +52,21 @@ std::string run_folder_name(const RunSpec& run, const std::string& train_key) {
   return (label.empty() ? "run" : label) + "-" + train_key.substr(0, 16);
 }
 
+json eval_stage_config(const json& run_config, const std::string& train_key, bool seeded) {
+  // Videos are pictures of the same episodes: they change no number, so not the key either.
+  json eval_settings = run_config.at("eval");
+  eval_settings.erase("videos");
+  json config = {{"eval", eval_settings}, {"train_key", train_key}};
+  // The seed draws the test episodes (seeds::eval_episode) and the evaluation's traffic: a seeded
+  // run's train key holds it already, an unseeded run's does not.
+  if (!seeded) config["seed"] = run_config.at("seed");
+  return config;
+}
+
 namespace {
 
-int add_stage(Plan& plan, std::map<std::string, int>& by_key, Stage stage, int run) {
-  std::string id = std::string(to_string(stage.kind)) + stage.key;
+int add_stage(Plan& plan, std::map<std::string, int>& by_key, Stage stage, int run, const std::string& folder = "") {
+  std::string id = std::string(to_string(stage.kind)) + stage.key + (folder.empty() ? "" : " " + folder);
   auto it = by_key.find(id);
   if (it != by_key.end()) {
     plan.stages[it->second].runs.push_back(run);
@@ -85,12 +97,16 @@ Plan make_plan(const Manifest& manifest, const std::string& out_dir_in, const st
     if (!named.empty()) ledger = fs::path(manifest.directory) / named;
   }
   if (!ledger.empty() && ledger != "none") plan.ledger_dir = fs::absolute(ledger).lexically_normal().string();
+  require_current_ledger(plan.ledger_dir);
   plan.runs = manifest.runs;
   std::map<std::string, int> by_key;
   for (std::size_t r = 0; r < manifest.runs.size(); ++r) {
     const json& c = manifest.runs[r].config;
     int run = static_cast<int>(r);
     int demos = -1, prior = -1;
+    // The kernels and the encoder backend change a prior's and a training's bits (not the
+    // demonstrations', which are the demonstrator's driving): in their keys, where not the default.
+    const json compute = compute_key_fields(compute_settings_of(c));
     json train_inputs = json::object();
     if (c.contains("demos")) {
       Stage s;
@@ -107,6 +123,7 @@ Plan make_plan(const Manifest& manifest, const std::string& out_dir_in, const st
       // Not the run seed: a seed sweep shares one prior (its own seed is in its config).
       s.config = {{"prior", c["prior"]}, {"env", c["env"]}, {"device", c["device"]}};
       s.config["demos_key"] = plan.stages[demos].key;
+      s.config.update(compute);
       s.key = stable_hash(s.config);
       s.dir = (fs::path(plan.out_dir) / "stages" / ("prior-" + s.key)).string();
       s.inputs = {demos};
@@ -119,21 +136,22 @@ Plan make_plan(const Manifest& manifest, const std::string& out_dir_in, const st
     train.config = {{"env", c["env"]}, {"train", c["train"]},
                     {"seed", manifest.runs[r].seeded ? c["seed"] : json(nullptr)},
                     {"device", c["device"]}, {"inputs", train_inputs}};
+    train.config.update(compute);
     train.key = stable_hash(train.config);
     std::string run_dir =
         (fs::path(plan.out_dir) / "runs" / run_folder_name(manifest.runs[r], train.key)).string();
     train.dir = run_dir;
     if (demos >= 0) train.inputs.push_back(demos);
     if (prior >= 0) train.inputs.push_back(prior);
-    int t = add_stage(plan, by_key, train, run);
+    // An unseeded training (BC: the prior's mean) is one policy for every seed of a sweep, but
+    // each seed's run draws its own test episodes into its own folder: one train stage per run
+    // folder, with the same key (the same bits), and eval keys that differ by the seed.
+    int t = add_stage(plan, by_key, train, run, manifest.runs[r].seeded ? std::string() : run_dir);
     plan.run_dirs.push_back(plan.stages[t].dir);
     if (c["eval"].value("episodes", 0) > 0) {
       Stage eval;
       eval.kind = StageKind::eval;
-      // Videos are pictures of the same episodes: they change no number, so not the key either.
-      json eval_settings = c["eval"];
-      eval_settings.erase("videos");
-      eval.config = {{"eval", eval_settings}, {"train_key", plan.stages[t].key}};
+      eval.config = eval_stage_config(c, plan.stages[t].key, manifest.runs[r].seeded);
       eval.key = stable_hash(eval.config);
       eval.dir = plan.stages[t].dir;
       // The agent is rebuilt for evaluation: it needs the train stage and what the train stage read.
@@ -278,6 +296,17 @@ void refresh_states(Plan& plan) {
         if (all_readers_done && a_reader_recorded) s.state = StageState::recorded;
         break;
     }
+  }
+  // A prior the ledger carries (its files beside its record) is read from there by the stages
+  // still to run, instead of being fitted again: on a machine of another kernel class a refit
+  // would differ in the last bits and every run on it be refused. Demonstrations are the
+  // demonstrator's driving and regenerate bit for bit anywhere: they are not carried.
+  for (auto& s : plan.stages) {
+    if (s.kind != StageKind::prior || s.state == StageState::cached || s.state == StageState::recorded) continue;
+    const std::string carried = ledger_carried_prior(plan.ledger_dir, s);
+    if (carried.empty()) continue;
+    s.dir = carried;
+    s.state = StageState::recorded;
   }
 }
 

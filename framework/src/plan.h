@@ -63,6 +63,11 @@ std::vector<std::string> plan_files(const std::string& out_dir);
 // A stage is finished when its folder says so (status complete with the same key).
 bool stage_finished(const Stage& stage);
 
+// What an eval stage's key hashes: the eval settings (less videos, pictures of the same episodes),
+// the train stage's key, and for an unseeded run (whose train key has no seed) the run seed that
+// draws the test episodes.
+json eval_stage_config(const json& run_config, const std::string& train_key, bool seeded);
+
 // The folder name of a run: a readable label and the train key, e.g. "seed=1-3fa9c2d0e1b2a4c5".
 std::string run_folder_name(const RunSpec& run, const std::string& train_key);
 

@@ -1,4 +1,5 @@
 #include "records.h"
+#include "kernels.h"
 
 #include <algorithm>
 #include <array>
@@ -58,8 +59,11 @@ json provenance_base() {
     p["host"] = host;
     // The machine, for the CPU-hours and timings a report states.
     std::string cpu = run_command("sed -n 's/^model name[[:space:]]*: //p' /proc/cpuinfo 2>/dev/null | head -n 1");
+    // The model name does not decide the bits (AVX-512 and AVX2-only machines both read "AMD
+    // EPYC"): the flags the kernel dispatchers test do; each stage records the kernels they chose.
     p["machine"] = {{"cpu", cpu.empty() ? "unknown" : cpu},
-                    {"cores", static_cast<int>(std::thread::hardware_concurrency())}};
+                    {"cores", static_cast<int>(std::thread::hardware_concurrency())},
+                    {"cpu_flags", dispatch_cpu_flags()}};
     unsigned maj = 0, min = 0, rel = 0;
     H5get_libversion(&maj, &min, &rel);
     p["versions"] = {{"priorlab", PRIORLAB_VERSION},

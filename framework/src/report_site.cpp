@@ -114,6 +114,27 @@ std::string machine_of(const json& provenance) {
   return host;
 }
 
+// The machine class a run's numbers and speed belong to: the CPU's vector extensions (from the
+// flags provenance records since issue 28) and the kernels its train stage dispatched to
+// (docs/portability.md). Records made before either was kept say so.
+std::string machine_class_of(const json& provenance) {
+  std::string hardware = "not recorded";
+  const json machine = provenance.value("machine", json::object());
+  if (machine.contains("cpu_flags") && machine["cpu_flags"].is_array()) {
+    auto has = [&](const char* f) {
+      for (const auto& x : machine["cpu_flags"])
+        if (x.is_string() && x.get<std::string>() == f) return true;
+      return false;
+    };
+    hardware = has("avx512f") ? (has("avx512_bf16") ? "AVX-512 BF16" : "AVX-512") : has("avx2") ? "AVX2" : "no AVX2";
+  }
+  const json train = provenance.value("stages", json::object()).value("train", json::object());
+  const json kernels = train.value("kernels", json::object());
+  const std::string mode = train.value("compute", json::object()).value("kernels", std::string("native"));
+  std::string path = kernels.value("class", std::string("not recorded"));
+  return hardware + ", " + mode + " kernels " + path;
+}
+
 // What the site needs of a run beyond its RunRecord.
 struct RunInfo {
   const RunRecord* record = nullptr;
@@ -367,7 +388,7 @@ std::string utc_text(long t) {
 void write_speed_section(std::ostringstream& md, json& site, const std::vector<const RunInfo*>& runs,
                          const std::vector<json>& stage_records) {
   struct Row {
-    std::string method, task, machine;
+    std::string method, task, machine, machine_class;
     int seed, threads;
     TrainingTime time;
   };
@@ -377,7 +398,8 @@ void write_speed_section(std::ostringstream& md, json& site, const std::vector<c
     if (info->provenance.is_object()) widen_span(info->provenance, first, last);
     if (info->training.seconds <= 0) continue;  // BC and runs without updates.csv rows train no steps here
     const json stages = info->provenance.is_object() ? info->provenance.value("stages", json::object()) : json::object();
-    rows.push_back({info->record->method, info->record->task, machine_of(info->provenance), info->record->seed,
+    rows.push_back({info->record->method, info->record->task, machine_of(info->provenance),
+                    machine_class_of(info->provenance), info->record->seed,
                     stage_threads(stages.value("train", json::object())), info->training});
   }
   std::sort(rows.begin(), rows.end(), [](const Row& a, const Row& b) {
@@ -392,25 +414,31 @@ void write_speed_section(std::ostringstream& md, json& site, const std::vector<c
        << "wall_s: every segment of a resumed run, in wall time, with whatever else the machine ran meanwhile), and "
        << "the threads its train stage ran with:\n\n| method | task | seed | machine | threads | training (h) | "
        << "steps/s |\n|---|---|---|---|---|---|---|\n";
-    std::map<std::string, std::pair<int, TrainingTime>> machines;
+    // By machine class (the CPU's vector extensions and the kernels that ran: docs/portability.md),
+    // then by machine within it: the model name alone does not tell an AVX-512 machine from another.
+    std::map<std::string, std::map<std::string, std::pair<int, TrainingTime>>> classes;
     for (const auto& r : rows) {
       md << "| " << r.method << " | " << r.task << " | " << r.seed << " | " << r.machine << " | " << r.threads << " | "
          << fmt(r.time.seconds / 3600.0, 2) << " | " << fmt(r.time.steps / r.time.seconds, 1) << " |\n";
       speed["runs"].push_back({{"method", r.method}, {"task", r.task}, {"seed", r.seed}, {"machine", r.machine},
-                               {"threads", r.threads}, {"training_s", r.time.seconds}, {"steps", r.time.steps},
+                               {"machine_class", r.machine_class}, {"threads", r.threads},
+                               {"training_s", r.time.seconds}, {"steps", r.time.steps},
                                {"steps_per_s", r.time.steps / r.time.seconds}});
-      auto& m = machines[r.machine];
+      auto& m = classes[r.machine_class][r.machine];
       ++m.first;
       m.second.steps += r.time.steps;
       m.second.seconds += r.time.seconds;
     }
-    md << "\nPer machine (all its runs' steps over all their training hours):\n\n| machine | runs | training (h) | "
-       << "steps/s |\n|---|---|---|---|\n";
-    for (const auto& [name, m] : machines) {
-      md << "| " << name << " | " << m.first << " | " << fmt(m.second.seconds / 3600.0, 2) << " | "
-         << fmt(m.second.steps / m.second.seconds, 1) << " |\n";
-      speed["machines"].push_back({{"machine", name}, {"runs", m.first}, {"training_s", m.second.seconds},
-                                   {"steps_per_s", m.second.steps / m.second.seconds}});
+    md << "\nPer machine class and machine (all their runs' steps over all their training hours; the class is the "
+       << "CPU's vector extensions and the kernels the train stage ran, recorded since 2026-12-21):\n\n"
+       << "| machine class | machine | runs | training (h) | steps/s |\n|---|---|---|---|---|\n";
+    for (const auto& [machine_class, machines] : classes) {
+      for (const auto& [name, m] : machines) {
+        md << "| " << machine_class << " | " << name << " | " << m.first << " | " << fmt(m.second.seconds / 3600.0, 2)
+           << " | " << fmt(m.second.steps / m.second.seconds, 1) << " |\n";
+        speed["machines"].push_back({{"machine_class", machine_class}, {"machine", name}, {"runs", m.first},
+                                     {"training_s", m.second.seconds}, {"steps_per_s", m.second.steps / m.second.seconds}});
+      }
     }
     md << "\n";
   }

@@ -1,6 +1,7 @@
 #include "runner.h"
 
 #include <csignal>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <map>
@@ -12,6 +13,7 @@
 #include <unistd.h>
 
 #include "folder_lock.h"
+#include "kernels.h"
 #include "ledger.h"
 #include "progress.h"
 #include "records.h"
@@ -140,6 +142,12 @@ int run_plan(Plan& plan, const Manifest& manifest, const RunOptions& options) {
       state[i] = St::done;
 
   ProgressDisplay display(options.quiet);
+  // A run's encoder backend and byte patches are its manifest's (config.json records them): the
+  // variables that chose them before these keys existed no longer reach a stage.
+  for (const char* name : {"PRIORLAB_ENCODER_BACKEND", "PRIORLAB_BYTE_PATCHES"})
+    if (const char* v = std::getenv(name); v && *v)
+      std::fprintf(stderr, "priorlab: warning: %s=%s is ignored by runs: set the manifest's %s (or --set) instead\n", name, v,
+                   std::string(name) == "PRIORLAB_ENCODER_BACKEND" ? "encoder_backend" : "byte_patches");
   int cached = 0, recorded = 0;
   for (const auto& s : plan.stages) {
     cached += s.state == StageState::cached;
@@ -149,6 +157,9 @@ int run_plan(Plan& plan, const Manifest& manifest, const RunOptions& options) {
                   std::to_string(plan.stages.size()) + " stage(s), " + std::to_string(cached) +
                   " cached" + (recorded > 0 ? ", " + std::to_string(recorded) + " in the ledger" : std::string()) + "; " + std::to_string(options.jobs) + " job(s) x " + std::to_string(threads) +
                   " thread(s); output in " + plan.out_dir);
+  if (!manifest.runs.empty() && compute_settings_of(manifest.runs[0].config).portable() && threads > 1)
+    std::fprintf(stderr, "priorlab: note: portable kernels compute on one thread a stage: --jobs %d would keep the cores busy\n",
+                 options.jobs * threads);
   install_stop_handlers();
   int forwarded = 0;
   std::vector<Running> running;

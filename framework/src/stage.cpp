@@ -18,6 +18,7 @@
 #include "priorlab/episode.h"
 #include "checksums.h"
 #include "folder_lock.h"
+#include "kernels.h"
 #include "records.h"
 
 namespace priorlab {
@@ -273,6 +274,17 @@ int run_stage_file(const std::string& spec_file) {
     std::fprintf(stderr, "priorlab: %s: not a stage spec: %s\n", spec_file.c_str(), e.what());
     return kStageFailed;
   }
+  // The run's kernels before anything loads a torch plugin: portable mode may execute this
+  // process again (OpenBLAS reads its core type at load), with the same arguments.
+  const ComputeSettings compute = compute_settings_of(stage.run);
+  try {
+    apply_compute_settings(compute);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "priorlab: %s: %s\n", spec_file.c_str(), e.what());
+    return kStageFailed;
+  }
+  // Portable bits are one thread's: on some CPU classes the thread count changes the last bits.
+  if (compute.portable()) stage.threads = 1;
   install_stop_handlers();
   std::unique_ptr<FolderLock> lock;
   auto fail = [&](const std::string& why) {
@@ -320,7 +332,9 @@ int run_stage_file(const std::string& spec_file) {
     json plugins = json::object();
     for (const auto* c : stage.registry.components())
       plugins[std::string(to_string(c->kind)) + "/" + c->name] = c->library + " " + c->library_version;
-    stage.status({{"plugins", plugins}});
+    stage.status({{"plugins", plugins}, {"kernels", kernel_path()},
+                  {"compute", {{"kernels", compute.kernels}, {"encoder_backend", compute.encoder_backend},
+                               {"byte_patches", compute.portable() ? std::string("scalar") : compute.byte_patches}}}});
     stage.log.info("stage", kind + " " + stage.spec["key"].get<std::string>() + " in " + stage.dir);
     int code = kStageFailed;
     if (kind == "train") code = run_train_stage(stage);

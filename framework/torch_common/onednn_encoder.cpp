@@ -729,6 +729,14 @@ SharedFirstLayer::~SharedFirstLayer() {
 
 std::int64_t SharedFirstLayer::hits() { return sharing().hits; }
 
+bool rows_independent_of_batch() {
+  // dnnl_cpu_isa_t values are bit sets of the ISA levels they include: avx512_core's bits are in
+  // every later AVX-512 ISA and in no AVX2 one (avx2_vnni included).
+  const unsigned isa = static_cast<unsigned>(dnnl_get_effective_cpu_isa());
+  const unsigned avx512_core = static_cast<unsigned>(dnnl_cpu_isa_avx512_core);
+  return (isa & avx512_core) == avx512_core;
+}
+
 bool vectorised_byte_patches() { return vectorised_byte_patches_setting(); }
 
 void set_vectorised_byte_patches(bool on) { vectorised_byte_patches_setting() = on; }

@@ -42,17 +42,26 @@ void require_bf16(const std::string& what);
 void require_bf16_encoders(const std::string& what, bool image, bool on_cpu);
 
 // The implementation image encoders use on the CPU: PRIORLAB_ENCODER_BACKEND=torch|onednn at
-// start-up (default onednn), or set_encoder_backend. CUDA tensors always take the torch path.
+// start-up (default onednn; a run's stage sets it from the manifest's encoder_backend), or
+// set_encoder_backend. CUDA tensors always take the torch path.
 EncoderBackend encoder_backend();
 void set_encoder_backend(EncoderBackend backend);
 const char* encoder_backend_name(EncoderBackend backend);
 
 // Whether the first layer's patches from bytes take the AVX-512 kernels where the CPU has them
 // (AVX-512 VBMI; a 3x3 kernel of at most 10 channels): the default. The same bits either way;
-// PRIORLAB_BYTE_PATCHES=scalar at start-up (or set_vectorised_byte_patches(false)) keeps the
-// scalar loops, for comparisons.
+// PRIORLAB_BYTE_PATCHES=scalar at start-up (a run's stage sets it from the manifest's
+// byte_patches, and portable kernels always do), or set_vectorised_byte_patches(false), keeps the
+// scalar loops.
 bool vectorised_byte_patches();
 void set_vectorised_byte_patches(bool on);
+
+// Whether a batch's rows come out of the encoder with the same bits when the batch is split in two
+// (each half through its own matmuls) as when it goes whole: true where oneDNN's matmuls run its
+// AVX-512 kernels, which sum every output along k alone whatever the rows; not on its AVX2
+// kernels, whose results for a row depend on the batch around it (the two-thread test showed it
+// on an AVX2-only EPYC). The side-by-side update splits the target's encoder only where true.
+bool rows_independent_of_batch();
 
 // While one of these lives on a thread, image encoders there that read the same input tensor
 // share its first-layer patches (ActorCritic::update holds one: the policy, Q1, Q2 and V read

@@ -304,7 +304,9 @@ Metrics ActorCritic::update_side_by_side(ReplayBatch& b) {
   Sample pi;
   // Each side also runs the heads of its own networks (the policy's sample draws the only
   // random numbers, on this thread as before).
-  const std::int64_t images = b.next_obs.size(0), half = images / 2;
+  // The target's encoder split by image only where that gives each image its bits of the whole
+  // batch (oneDNN's AVX-512 kernels); elsewhere it runs whole on the second side.
+  const std::int64_t images = b.next_obs.size(0), half = nn::rows_independent_of_batch() ? images / 2 : 0;
   torch::Tensor v_next_first;
   nn::run_side_by_side(
       [&] {

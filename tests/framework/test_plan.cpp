@@ -1,11 +1,16 @@
 // Stages and their keys: shared stages appear once; keys follow the config that matters.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <filesystem>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <set>
 
+#include "checksums.h"
 #include "host_fixture.h"
+#include "ledger.h"
 #include "plan.h"
 #include "stage.h"
 #include "priorlab/seeds.h"
@@ -142,11 +147,17 @@ TEST(Plan, PaperManifestsDoOnlyTheWorkThePaperDid) {
       // GAIL reads demonstrations (its expert samples), SAC and PPO nothing.
       EXPECT_EQ(reads(p, *s, StageKind::demos), prior_user || run.first == "gail") << run.first;
     }
-    // BC is one policy per task: the prior's mean does not depend on the seed.
-    EXPECT_EQ(trains.at({"bc", 0}), trains.at({"bc", 9}));
-    EXPECT_EQ(trains.at({"bc", 0})->runs.size(), 10u);
+    // BC is one policy per task: the prior's mean does not depend on the seed, so every seed's
+    // train stage has one key; each seed's run draws its own test episodes in its own folder.
+    EXPECT_EQ(trains.at({"bc", 0})->key, trains.at({"bc", 9})->key);
+    EXPECT_NE(trains.at({"bc", 0})->dir, trains.at({"bc", 9})->dir);
+    EXPECT_EQ(trains.at({"bc", 0})->runs.size(), 1u);
     EXPECT_NE(trains.at({"sac", 0}), trains.at({"sac", 1}));
-    EXPECT_EQ(count(p, StageKind::train), 51);
+    EXPECT_EQ(count(p, StageKind::train), 60);
+    std::set<std::string> bc_evals;
+    for (const auto& st : p.stages)
+      if (st.kind == StageKind::eval && p.runs[st.runs.front()].config["method"] == "bc") bc_evals.insert(st.key);
+    EXPECT_EQ(bc_evals.size(), 10u) << "one test draw per seed";
     EXPECT_EQ(p.out_dir, std::filesystem::absolute(out).lexically_normal().string());
   }
   // SAC and PPO are one experiment for both left turns: the same train keys, so the shared
@@ -177,6 +188,68 @@ TEST(Plan, PaperStageKeysOfTheReproductionStayFixed) {
                           "train-6367ad3189674694", "train-ae5c0683cd0c31d5", "train-9fcf02e8a4ae470c",
                           "train-e6e002cd73feb6cf", "train-651a2df5586291f6"})
     EXPECT_TRUE(keys.count(key)) << key << " is no longer planned";
+}
+
+// Stage keys cover every input that changes a stage's bytes (issue 28): the kernels, the encoder
+// backend, and the seed that draws an unseeded run's test episodes; not what changes no byte
+// (the byte-patch kernels, the thread count in native mode, videos). Perturbed one at a time.
+TEST(Plan, KeysCoverTheKernelsTheBackendAndTheTestDrawsSeed) {
+  Manifest m;
+  m.file = "x.json";
+  m.document = {{"name", "keys"}};
+  auto plan_with = [&](const std::function<void(RunSpec&)>& change) {
+    Manifest one = m;
+    RunSpec run = shared_stage_run(0, 0);
+    change(run);
+    one.runs = {run};
+    return make_plan(one, (testkit::scratch_dir("keys") / "out").string(), "none");
+  };
+  auto key = [](const Plan& p, StageKind k) {
+    for (const auto& s : p.stages)
+      if (s.kind == k) return s.key;
+    return std::string();
+  };
+  const Plan base = plan_with([](RunSpec&) {});
+  // The defaults are the keys of before (no field for them): the recorded runs keep their keys.
+  const Plan defaults = plan_with([](RunSpec& r) {
+    r.config["kernels"] = "native";
+    r.config["encoder_backend"] = "onednn";
+    r.config["byte_patches"] = "vectorised";
+  });
+  for (StageKind k : {StageKind::demos, StageKind::prior, StageKind::train, StageKind::eval})
+    EXPECT_EQ(key(base, k), key(defaults, k)) << to_string(k);
+  for (const char* setting : {"kernels=portable", "encoder_backend=torch"}) {
+    SCOPED_TRACE(setting);
+    const std::string name = std::string(setting).substr(0, std::string(setting).find('='));
+    const std::string value = std::string(setting).substr(name.size() + 1);
+    const Plan changed = plan_with([&](RunSpec& r) { r.config[name] = value; });
+    EXPECT_EQ(key(base, StageKind::demos), key(changed, StageKind::demos));  // the demonstrator's driving
+    EXPECT_NE(key(base, StageKind::prior), key(changed, StageKind::prior));
+    EXPECT_NE(key(base, StageKind::train), key(changed, StageKind::train));
+    EXPECT_NE(key(base, StageKind::eval), key(changed, StageKind::eval));
+  }
+  for (const std::function<void(RunSpec&)>& same : std::vector<std::function<void(RunSpec&)>>{
+           [](RunSpec& r) { r.config["byte_patches"] = "scalar"; },
+           [](RunSpec& r) { r.config["threads"] = 2; },
+           [](RunSpec& r) { r.config["eval"]["videos"] = 2; }}) {
+    const Plan p = plan_with(same);
+    for (StageKind k : {StageKind::prior, StageKind::train, StageKind::eval}) EXPECT_EQ(key(base, k), key(p, k)) << to_string(k);
+  }
+  // An unseeded run (BC): the seed is in no train key, so the eval key holds it.
+  auto unseeded = [&](int seed) {
+    return plan_with([&](RunSpec& r) {
+      r.seeded = false;
+      r.config["seed"] = seed;
+    });
+  };
+  EXPECT_EQ(key(unseeded(0), StageKind::train), key(unseeded(3), StageKind::train));
+  EXPECT_NE(key(unseeded(0), StageKind::eval), key(unseeded(3), StageKind::eval));
+  EXPECT_EQ(key(unseeded(0), StageKind::eval), stable_hash(eval_stage_config(unseeded(0).runs[0].config,
+                                                                            key(unseeded(0), StageKind::train), false)));
+  // A seeded run's eval key is what it was: the seed reaches it through the train key.
+  EXPECT_NE(key(base, StageKind::eval), key(plan_with([](RunSpec& r) { r.config["seed"] = 1; }), StageKind::eval));
+  EXPECT_EQ(key(base, StageKind::eval), stable_hash(json{{"eval", base.runs[0].config["eval"]},
+                                                         {"train_key", key(base, StageKind::train)}}));
 }
 
 // The prior's seed is a host key (the manifest schema's, not the prior plugin's): the resolved
@@ -298,4 +371,78 @@ TEST(Plan, PlansOfDisjointPartsOfASweepAreKeptTogether) {
   EXPECT_EQ(again, whole.to_json());
   // plan.json stays the latest runner's own plan.
   EXPECT_EQ(read_json_file((out / "plan.json").string()), whole.to_json());
+}
+
+// The results ledger of the reproduction under the keys of now: every recorded run of the left
+// turn (aggressive) is planned as done, none to run again (issue 28). Its two BC records are one
+// policy (one train key) with two test draws (eval keys that differ by the seed), which format 2
+// keys; a copy put back to format 1 (their eval keys of before, one for both, and no ledger.json)
+// is refused by plan, naming the migration, and `ledger_migrate` brings it back to the committed
+// records byte for byte.
+TEST(Plan, TheReproductionLedgerIsDoneUnderTheKeysOfNowAndItsMigrationIsExact) {
+  PluginRegistry r;
+  testkit::load_build_plugins(r);
+  namespace fs = std::filesystem;
+  const fs::path committed = fs::path(PRIORLAB_TEST_SOURCE_DIR) / "results" / "paper";
+  auto recorded_done = [&](const fs::path& ledger) {
+    std::string file = std::string(PRIORLAB_TEST_SOURCE_DIR) + "/experiments/paper/main_left_turn_aggressive.json";
+    std::vector<ManifestProblem> problems;
+    Manifest m = load_manifest(file, {}, r, &problems);
+    for (const auto& p : problems) ADD_FAILURE() << p.line();
+    Plan p = make_plan(m, (testkit::scratch_dir("ledger-plan") / "out").string(), ledger.string());
+    int done_runs = 0;
+    for (std::size_t run = 0; run < p.runs.size(); ++run) {
+      const std::string folder = fs::path(p.run_dirs[run]).filename().string();
+      if (!fs::exists(ledger / "runs" / folder)) continue;
+      bool all = true;
+      // Its train and eval stages (demonstrations and the prior are shared with seeds not run yet).
+      for (const auto& s : p.stages)
+        if ((s.kind == StageKind::train || s.kind == StageKind::eval) &&
+            std::find(s.runs.begin(), s.runs.end(), static_cast<int>(run)) != s.runs.end())
+          all = all && s.state == StageState::recorded;
+      EXPECT_TRUE(all) << folder << " would run again";
+      done_runs += all;
+    }
+    return done_runs;
+  };
+  int recorded = 0;
+  for (const auto& e : fs::directory_iterator(committed / "runs")) recorded += e.is_directory();
+  EXPECT_EQ(recorded, 21);
+  EXPECT_EQ(ledger_format(committed.string()), kLedgerFormat);
+  EXPECT_EQ(recorded_done(committed), recorded);
+
+  // Format 1, as the ledger was before: both BC records with the eval key of before.
+  const fs::path old = testkit::scratch_dir("ledger-v1") / "paper";
+  fs::copy(committed, old, fs::copy_options::recursive);
+  fs::remove(old / "ledger.json");
+  std::map<std::string, std::string> before;
+  for (const auto& e : fs::directory_iterator(old / "runs")) {
+    if (e.path().filename().string().rfind("method=bc,", 0) != 0) continue;
+    for (const char* f : {"provenance.json", "eval.json", "checksums.json"}) before[e.path().filename().string() + "/" + f] = read_text_file((e.path() / f).string());
+    json prov = read_json_file((e.path() / "provenance.json").string());
+    prov["stages"]["eval"]["key"] = "06cf570a52a34e8b";
+    write_json_file((e.path() / "provenance.json").string(), prov);
+    json eval = read_json_file((e.path() / "eval.json").string());
+    eval["key"] = "06cf570a52a34e8b";
+    write_json_file((e.path() / "eval.json").string(), eval, -1);
+    write_checksums(e.path().string());
+  }
+  ASSERT_EQ(before.size(), 6u);
+  EXPECT_EQ(ledger_format(old.string()), 1);
+  try {
+    recorded_done(old);
+    ADD_FAILURE() << "a format-1 ledger was planned with";
+  } catch (const UserError& e) {
+    EXPECT_NE(std::string(e.what()).find("run `priorlab ledger migrate " + old.string() + "` first"), std::string::npos) << e.what();
+  }
+  LedgerMigration mig = ledger_migrate(old.string(), [&](const json& config) {
+    return r.needs(ComponentKind::agent, config["train"]["agent"]).seeded;
+  });
+  EXPECT_EQ(mig.from, 1);
+  EXPECT_EQ(mig.to, kLedgerFormat);
+  EXPECT_EQ(mig.changed.size(), 2u);
+  for (const auto& [file, text] : before) EXPECT_EQ(read_text_file((old / "runs" / file).string()), text) << file;
+  EXPECT_EQ(recorded_done(old), recorded);
+  // A second migration changes nothing.
+  EXPECT_TRUE(ledger_migrate(old.string(), [](const json&) { return true; }).changed.empty());
 }

@@ -15,6 +15,7 @@
 
 #include "host_fixture.h"
 #include "json_util.h"
+#include "plan.h"
 #include "records.h"
 #include "schema.h"
 #include "checksums.h"
@@ -128,6 +129,15 @@ fs::path only_run_dir(const fs::path& out) {
   std::vector<fs::path> dirs;
   for (const auto& e : fs::directory_iterator(out / "runs")) dirs.push_back(e.path());
   EXPECT_EQ(dirs.size(), 1u);
+  return dirs.empty() ? fs::path() : dirs[0];
+}
+
+// The one stage folder of a kind in an output folder (stages/KIND-KEY).
+fs::path only_stage_dir(const fs::path& out, const std::string& kind) {
+  std::vector<fs::path> dirs;
+  for (const auto& e : fs::directory_iterator(out / "stages"))
+    if (e.path().filename().string().rfind(kind + "-", 0) == 0) dirs.push_back(e.path());
+  EXPECT_EQ(dirs.size(), 1u) << kind;
   return dirs.empty() ? fs::path() : dirs[0];
 }
 
@@ -602,16 +612,27 @@ TEST_F(RunnerTest, LedgerRecordsAreDoneElsewhereAndRegeneratedInputsMatchTheirHa
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("2 run(s) recorded"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("2 demos/prior record(s)"), std::string::npos) << r.output;
-  // Compact: the records, not the checkpoints, replay or demonstrations.
+  // Compact: the records, not the checkpoints, replay or demonstrations; and the fitted prior's
+  // files, carried beside its record (issue 28), as the stage wrote them.
   std::uintmax_t bytes = 0;
+  int carried = 0;
   for (auto it = fs::recursive_directory_iterator(ledger); it != fs::recursive_directory_iterator(); ++it) {
     if (!it->is_regular_file()) continue;
+    const std::string rel = fs::relative(it->path(), ledger).generic_string();
+    if (rel.rfind("stages/prior-", 0) == 0 && rel.find("/prior/") != std::string::npos) {
+      ++carried;
+      const std::string stage = rel.substr(0, rel.find("/prior/"));
+      const fs::path fitted = only_stage_dir(out, "prior") / fs::relative(it->path(), ledger / stage);
+      EXPECT_EQ(slurp(it->path()), slurp(fitted)) << rel;
+      continue;
+    }
     bytes += it->file_size();
     std::string name = it->path().filename().string();
     EXPECT_TRUE(name.size() > 5 && (name.substr(name.size() - 5) == ".json" || name.substr(name.size() - 4) == ".csv"))
         << it->path();
   }
   EXPECT_LT(bytes, 64u * 1024u);
+  EXPECT_GE(carried, 3) << "the prior's members and prior.json";
   // Recording again changes nothing.
   r = run("ledger add " + out.string() + " " + ledger.string());
   EXPECT_NE(r.output.find("0 run(s) recorded, 2 already there"), std::string::npos) << r.output;
@@ -629,22 +650,76 @@ TEST_F(RunnerTest, LedgerRecordsAreDoneElsewhereAndRegeneratedInputsMatchTheirHa
   // The report from the ledger is the report from the run folders.
   EXPECT_EQ(run("report " + ledger.string() + " --format csv").output, run("report " + out.string() + " --format csv").output);
 
-  // A third seed is not recorded: demonstrations and prior are regenerated, byte for byte.
+  // A third seed is not recorded: the demonstrations are regenerated, byte for byte, and the
+  // prior is read from the ledger's carried copy, not fitted again.
   r = run("run " + m + " --out " + fresh.string() + " -q --set 'sweep.grid.seed=[0,1,2]'");
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_TRUE(fs::exists(fresh / "stages"));
-  EXPECT_EQ(fs::directory_iterator(fresh / "runs") != fs::directory_iterator(), true);
+  int demos_there = 0, priors_there = 0;
+  for (const auto& e : fs::directory_iterator(fresh / "stages")) {
+    demos_there += e.path().filename().string().rfind("demos-", 0) == 0;
+    priors_there += e.path().filename().string().rfind("prior-", 0) == 0;
+  }
+  EXPECT_EQ(demos_there, 1);
+  EXPECT_EQ(priors_there, 0) << "the carried prior was fitted again";
   int runs_there = 0;
   for (const auto& e : fs::directory_iterator(fresh / "runs")) runs_there += e.is_directory();
   EXPECT_EQ(runs_there, 1);  // only seed 2 ran
-  // A ledger whose prior differs (another machine's): the regenerated prior fails the check, and
-  // the runs that would read it do not start.
-  for (const auto& e : fs::directory_iterator(ledger / "stages")) {
-    if (e.path().filename().string().rfind("prior-", 0) != 0) continue;
-    json rec = read_json_file((e.path() / "record.json").string());
+  fs::path prior_record;
+  for (const auto& e : fs::directory_iterator(ledger / "stages"))
+    if (e.path().filename().string().rfind("prior-", 0) == 0) prior_record = e.path();
+  ASSERT_FALSE(prior_record.empty());
+  EXPECT_NE(slurp(only_run_dir(fresh) / "stage-train.json").find(prior_record.string()), std::string::npos)
+      << "seed 2 did not read the ledger's prior";
+  // Its record goes into the ledger beside the others, reading the same prior.
+  r = run("ledger add " + fresh.string() + " " + ledger.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("1 run(s) recorded"), std::string::npos) << r.output;
+
+  // Another machine's prior (another kernel class: other last bits under the same key), carried:
+  // a fresh folder on this machine trains a new seed on it, which a refit here would not match,
+  // and the ledger accepts the run.
+  {
+    json doc = read_json_file((prior_record / "prior" / "prior.json").string());
+    doc["fitted_on"] = "another kernel class";  // content the load ignores, the hash does not
+    write_json_file((prior_record / "prior" / "prior.json").string(), doc);
+    json rec = read_json_file((prior_record / "record.json").string());
+    rec["content_sha256"] = stage_content_hash(StageKind::prior, prior_record.string());
+    write_json_file((prior_record / "record.json").string(), rec);
+    write_checksums(prior_record.string());
+  }
+  const fs::path elsewhere = dir_ / "elsewhere";
+  r = run("run " + m + " --out " + elsewhere.string() + " -q --set 'sweep.grid.seed=[4]'");
+  ASSERT_EQ(r.code, 0) << r.output;
+  r = run("ledger add " + elsewhere.string() + " " + ledger.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("1 run(s) recorded"), std::string::npos) << r.output;
+  // A carried file changed on disk is refused before any stage reads it, naming the file.
+  {
+    const fs::path member = prior_record / "prior" / "prior.json";
+    const std::string text = slurp(member);
+    std::string damaged = text;
+    const auto digit = damaged.find_first_of("0123456789");
+    damaged[digit] = damaged[digit] == '1' ? '2' : '1';
+    std::ofstream(member, std::ios::binary) << damaged;
+    r = run("run " + m + " --out " + (dir_ / "damaged").string() + " -q --set 'sweep.grid.seed=[5]'");
+    EXPECT_NE(r.code, 0);
+    EXPECT_EQ(last_line(r.output), "priorlab: " + member.string() + ": content differs from its SHA-256 in checksums.json "
+                                   "(the file or the list is corrupt or was changed); the ledger's carried prior is corrupt");
+    EXPECT_FALSE(fs::exists(dir_ / "damaged" / "runs")) << "a stage ran";
+    std::ofstream(member, std::ios::binary) << text;
+  }
+
+  // A record of a prior made before priors were carried (no files) and a different hash (another
+  // machine's): the prior is fitted again here, fails the check, and the runs that would read it
+  // do not start.
+  fs::remove_all(prior_record / "prior");
+  fs::remove(prior_record / "stage-prior.json");
+  {
+    json rec = read_json_file((prior_record / "record.json").string());
     rec["content_sha256"] = std::string(64, '0');
-    write_json_file((e.path() / "record.json").string(), rec);
-    write_checksums(e.path().string());  // another machine's ledger, not a damaged one
+    write_json_file((prior_record / "record.json").string(), rec);
+    write_checksums(prior_record.string());  // another machine's ledger, not a damaged one
   }
   r = run("run " + m + " --out " + (dir_ / "other").string() + " --set 'sweep.grid.seed=[3]'");
   EXPECT_NE(r.code, 0);
@@ -668,6 +743,71 @@ TEST_F(RunnerTest, LedgerRecordsAreDoneElsewhereAndRegeneratedInputsMatchTheirHa
                                        "corrupt or was changed); the run record is corrupt");
     break;
   }
+}
+
+// Portable kernels (issue 28, docs/portability.md): config.json and every stage's provenance
+// record them, the stage computes on one thread whatever --cores gives it, and oneDNN, ATen and
+// OpenBLAS run their AVX2 (Haswell) kernels. A stage process that finds OpenBLAS loaded before it
+// could set the core type (here: preloaded) executes itself again and learns the same bits.
+TEST_F(RunnerTest, PortableKernelsAreRecordedAndCapEveryLibrary) {
+  if (!have_torch_plugins()) GTEST_SKIP() << "needs the torch plugins";
+  const std::string body = R"({"name": "portable", "env": "pendulum", "kernels": "portable",
+    "train": {"agent": {"name": "actor_critic", "warmup_steps": 60}, "steps": 120, "checkpoint_every": 100},
+    "eval": {"episodes": 1}})";
+  const std::string m = manifest("portable", body);
+  Result r = run("run " + m + " --out " + (dir_ / "a").string() + " -q --jobs 1 --cores 2 --ledger none");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("portable kernels compute on one thread a stage"), std::string::npos) << r.output;
+  const fs::path a = only_run_dir(dir_ / "a");
+  EXPECT_EQ(read_json_file((a / "config.json").string()).value("kernels", ""), "portable");
+  const json prov = read_json_file((a / "provenance.json").string());
+  for (const char* kind : {"train", "eval"}) {
+    SCOPED_TRACE(kind);
+    const json st = prov["stages"][kind];
+    EXPECT_EQ(st["threads"], 1);
+    EXPECT_EQ(st["compute"]["kernels"], "portable");
+    EXPECT_EQ(st["compute"]["byte_patches"], "scalar");
+    EXPECT_EQ(st["kernels"]["onednn"], "avx2");
+    EXPECT_EQ(st["kernels"]["aten"], "AVX2");
+    EXPECT_EQ(st["kernels"]["openblas"], "Haswell");
+  }
+  EXPECT_TRUE(prov["machine"]["cpu_flags"].is_array());
+  // OpenBLAS loaded before main: the stage executes itself again, with the same result.
+  const char* openblas = "/usr/lib/x86_64-linux-gnu/libopenblas.so.0";
+  if (fs::exists(openblas)) {
+    ::setenv("LD_PRELOAD", openblas, 1);
+    r = run("run " + m + " --out " + (dir_ / "b").string() + " -q --jobs 1 --ledger none");
+    ::unsetenv("LD_PRELOAD");
+    ASSERT_EQ(r.code, 0) << r.output;
+    const fs::path b = only_run_dir(dir_ / "b");
+    EXPECT_EQ(read_json_file((b / "provenance.json").string())["stages"]["train"]["kernels"]["openblas"], "Haswell");
+    EXPECT_EQ(slurp(a / "metrics.csv"), slurp(b / "metrics.csv"));
+    EXPECT_EQ(slurp(a / "eval.json"), slurp(b / "eval.json"));
+  }
+  // The bench takes the same setting and says what ran.
+  r = run(R"(bench update --agent actor_critic --agent-config '{"warmup_steps": 40}' --env pendulum --updates 2 )"
+          "--kernels portable --json");
+  ASSERT_EQ(r.code, 0) << r.output;
+  const json bench = json::parse(last_line(r.output));
+  EXPECT_EQ(bench["kernel_path"]["onednn"], "avx2");
+  EXPECT_EQ(bench["kernel_path"]["openblas"], "Haswell");
+  EXPECT_EQ(bench["environment"]["DNNL_MAX_CPU_ISA"], "AVX2");
+}
+
+// A run's encoder backend is its manifest's: the variable that chose it before is ignored by
+// runs (with a warning), so no environment variable changes a result's bits unrecorded.
+TEST_F(RunnerTest, TheEncoderVariablesNoLongerReachARunsStages) {
+  if (!have_torch_plugins()) GTEST_SKIP() << "needs the torch plugins";
+  const std::string m = manifest("backend", R"({"name": "backend", "env": "pendulum",
+    "train": {"agent": {"name": "actor_critic", "warmup_steps": 60}, "steps": 80}, "eval": {"episodes": 1}})");
+  ::setenv("PRIORLAB_ENCODER_BACKEND", "torch", 1);
+  Result r = run("run " + m + " --out " + (dir_ / "out").string() + " -q --ledger none");
+  ::unsetenv("PRIORLAB_ENCODER_BACKEND");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("PRIORLAB_ENCODER_BACKEND=torch is ignored by runs: set the manifest's encoder_backend"),
+            std::string::npos) << r.output;
+  const json prov = read_json_file((only_run_dir(dir_ / "out") / "provenance.json").string());
+  EXPECT_EQ(prov["stages"]["train"]["compute"]["encoder_backend"], "onednn");
 }
 
 // ---- Faults in the middle of a run (issue 15; docs/testing.md, "Faults the suite provokes") ----

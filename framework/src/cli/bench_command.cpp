@@ -4,6 +4,7 @@
 
 #include "bench.h"
 #include "cli.h"
+#include "kernels.h"
 
 namespace priorlab::cli {
 
@@ -15,11 +16,32 @@ void add_bench_command(CLI::App& app, Host& host) {
     long steps = 20000, max_warmup = 100000;
     int updates = 20, threads = 1, epochs = 2;
     long length = 150, frames = 6600;
-    std::string demos;
+    std::string demos, kernels, encoder_backend, byte_patches;
     std::uint64_t seed = 0;
     bool json = false;
   };
   auto o = std::make_shared<Options>();
+  // The compute settings a manifest's runs take (docs/portability.md); unset, the environment's
+  // PRIORLAB_ENCODER_BACKEND and PRIORLAB_BYTE_PATCHES (torch_common reads them) and kernel caps
+  // stand. Applied before the torch plugins load; the figures say what ran under "kernel_path".
+  auto compute_options = [o](CLI::App* cmd) {
+    cmd->add_option("--kernels", o->kernels, "native or portable (the AVX2 kernels every machine has), as a manifest's kernels")
+        ->check(CLI::IsMember({"native", "portable"}));
+    cmd->add_option("--encoder-backend", o->encoder_backend, "onednn or torch, as a manifest's encoder_backend")
+        ->check(CLI::IsMember({"onednn", "torch"}));
+    cmd->add_option("--byte-patches", o->byte_patches, "vectorised or scalar, as a manifest's byte_patches")
+        ->check(CLI::IsMember({"vectorised", "scalar"}));
+  };
+  auto apply_compute = [o] {
+    if (o->kernels.empty() && o->encoder_backend.empty() && o->byte_patches.empty()) return;
+    ComputeSettings s;
+    if (!o->kernels.empty()) s.kernels = o->kernels;
+    const char* backend = std::getenv("PRIORLAB_ENCODER_BACKEND");
+    const char* patches = std::getenv("PRIORLAB_BYTE_PATCHES");
+    s.encoder_backend = !o->encoder_backend.empty() ? o->encoder_backend : backend && *backend ? backend : s.encoder_backend;
+    s.byte_patches = !o->byte_patches.empty() ? o->byte_patches : patches && *patches ? patches : s.byte_patches;
+    apply_compute_settings(s);
+  };
   auto* env = bench->add_subcommand("env", "Environment steps per second with random actions, observations built");
   env->add_option("--env", o->env_name, "Environment name")->required();
   env->add_option("--config", o->env_config, "Environment config as JSON");
@@ -45,11 +67,15 @@ void add_bench_command(CLI::App& app, Host& host) {
   update->add_option("--max-warmup", o->max_warmup, "Give up when no update came after this many transitions");
   update->add_option("--seed", o->seed, "Seed");
   update->add_flag("--json", o->json, "JSON output");
-  update->footer("The torch plugins' image encoder runs on oneDNN unless PRIORLAB_ENCODER_BACKEND=torch is set (an "
-                 "environment variable of torch_common), and its first layer's patches from bytes take AVX-512 kernels "
-                 "where the CPU has them unless PRIORLAB_BYTE_PATCHES=scalar (the same bits); the figures list the kernel and allocator variables "
-                 "(PRIORLAB_*, OMP_*, OPENBLAS_*, MALLOC_*, ...) the process had, under \"environment\".");
-  update->callback([o, &host] {
+  compute_options(update);
+  update->footer("The torch plugins' image encoder runs on oneDNN unless --encoder-backend torch (or "
+                 "PRIORLAB_ENCODER_BACKEND=torch, torch_common's variable) is given, and its first layer's patches from "
+                 "bytes take AVX-512 kernels where the CPU has them unless --byte-patches scalar (the same bits); "
+                 "--kernels portable caps oneDNN, ATen and OpenBLAS to their AVX2 kernels. The figures give the kernels "
+                 "that ran under \"kernel_path\" and the kernel and allocator variables (PRIORLAB_*, OMP_*, OPENBLAS_*, "
+                 "MALLOC_*, DNNL_*, ATEN_*, ...) the process had under \"environment\".");
+  update->callback([o, &host, apply_compute] {
+    apply_compute();
     PluginRegistry& registry = host.plugins();
     json agent = block_from(o->agent_name, o->agent_config, "--agent-config");
     if (!o->regulariser.empty()) agent["regulariser"] = o->regulariser;
@@ -76,10 +102,12 @@ void add_bench_command(CLI::App& app, Host& host) {
   prior->add_option("--threads", o->threads, "Torch threads")->check(CLI::PositiveNumber);
   prior->add_option("--seed", o->seed, "Seed");
   prior->add_flag("--json", o->json, "JSON output");
+  compute_options(prior);
   prior->footer("The figure is the fit's wall time over members x epochs, as the prior stage would spend it: "
                 "loading the file, the epochs and each epoch's held-out NLL. The frames' content does not change "
                 "what a fit costs, so random driving stands in for demonstrations unless --demos is given.");
-  prior->callback([o, &host, epochs] {
+  prior->callback([o, &host, epochs, apply_compute] {
+    apply_compute();
     PluginRegistry& registry = host.plugins();
     std::string env_name = o->env_name;
     if (env_name.empty()) env_name = registry.find(ComponentKind::environment, "left_turn") ? "left_turn" : "pendulum";

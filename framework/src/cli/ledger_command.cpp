@@ -4,10 +4,11 @@
 
 #include "cli.h"
 #include "ledger.h"
+#include "plugin_registry.h"
 
 namespace priorlab::cli {
 
-void add_ledger_command(CLI::App& app, Host&) {
+void add_ledger_command(CLI::App& app, Host& host) {
   auto* cmd = app.add_subcommand("ledger", "The results ledger: compact records of finished runs, kept in git");
   cmd->require_subcommand(1);
   auto* add = cmd->add_subcommand(
@@ -27,6 +28,22 @@ void add_ledger_command(CLI::App& app, Host&) {
     for (const auto& why : r.skipped) std::printf("not recorded %s\n", why.c_str());
     std::printf("%s: %zu run(s) recorded, %zu already there, %zu not finished; %d demos/prior record(s) added\n",
                 o->ledger.c_str(), r.added.size(), r.already.size(), r.skipped.size(), r.stages);
+  });
+
+  auto* migrate = cmd->add_subcommand(
+      "migrate", "Bring a ledger of an older format to this priorlab's: recorded keys recomputed where a key's "
+                 "definition changed (format 2: the eval keys of unseeded runs hold the run seed)");
+  auto dir = std::make_shared<std::string>();
+  migrate->add_option("ledger", *dir, "Ledger folder, e.g. results/paper")->required();
+  migrate->callback([dir, &host] {
+    PluginRegistry& registry = host.plugins();
+    LedgerMigration m = ledger_migrate(*dir, [&](const json& config) {
+      const json agent = config.value("train", json::object()).value("agent", json());
+      if (agent.is_null()) throw UserError(*dir + ": a recorded config.json has no train.agent");
+      return registry.needs(ComponentKind::agent, agent).seeded;
+    });
+    for (const auto& c : m.changed) std::printf("migrated %s\n", c.c_str());
+    std::printf("%s: ledger format %d -> %d, %zu record(s) changed\n", dir->c_str(), m.from, m.to, m.changed.size());
   });
 }
 

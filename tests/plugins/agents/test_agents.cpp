@@ -6,6 +6,7 @@
 #include <random>
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 
 #include "actor_critic.h"
@@ -15,6 +16,7 @@
 #include "fused_adam.h"
 #include "gail.h"
 #include "gaussian.h"
+#include "networks.h"
 #include "configured.h"
 #include "host_fixture.h"
 #include "pendulum.h"
@@ -205,7 +207,10 @@ TEST(ActorCritic, SameSeedSameActionsOtherSeedOther) {
 
 // With two threads the image networks' update runs its encoder passes side by side, one per
 // thread (update_side_by_side): it must learn exactly what one thread learns, bit for bit, for
-// every regulariser, and stay deterministic.
+// every regulariser, and stay deterministic, on every CPU class. What differs by class is how:
+// on oneDNN's AVX-512 kernels the target's encoder is split by image between the threads (each
+// image's features are the whole batch's: checked below); on its AVX2 kernels a half batch gives
+// other last bits (at 64c8b30 this test failed there for that reason), so the target runs whole.
 TEST(ActorCritic, TwoThreadsSideBySideLearnExactlyWhatOneThreadLearns) {
   EnvSpec spec;
   spec.name = "bird's-eye stand-in";
@@ -260,6 +265,32 @@ TEST(ActorCritic, TwoThreadsSideBySideLearnExactlyWhatOneThreadLearns) {
     EXPECT_EQ(agent.updates(), steps - 36 + 1);
     return std::make_pair(agent.all_parameters(), losses);
   };
+  // Where the update splits the target's encoder, a half batch gives each image the bits the
+  // whole batch gives it.
+  {
+    nn::configure_threads(1);
+    torch::manual_seed(3);
+    nn::ObsLayout layout;
+    layout.shape = {80, 80, 9};
+    layout.image = true;
+    nn::Encoder encoder(layout);
+    std::vector<unsigned char> batch;
+    for (int t = 0; t < 32; ++t) {
+      auto obs = stack(t % steps);
+      batch.insert(batch.end(), obs.begin(), obs.end());
+    }
+    torch::NoGradGuard no_grad;
+    // The replay's layout: uint8 NCHW.
+    const torch::Tensor x = torch::from_blob(batch.data(), {32, 80, 80, 9}, torch::kUInt8).permute({0, 3, 1, 2}).contiguous();
+    const torch::Tensor whole = encoder->forward(x);
+    const torch::Tensor halves = torch::cat({encoder->forward(x.narrow(0, 0, 16)), encoder->forward(x.narrow(0, 16, 16))});
+    if (nn::rows_independent_of_batch()) {
+      EXPECT_TRUE(torch::equal(whole, halves)) << "the target's encoder would be split where a half batch differs";
+    } else {
+      std::printf("[ info ] oneDNN's kernels here are not AVX-512: the target's encoder runs whole (half batches %s)\n",
+                  torch::equal(whole, halves) ? "agreed on this batch" : "differ in the last bits");
+    }
+  }
   for (const std::string reg : {"entropy", "value_penalty", "policy_constraint"}) {
     SCOPED_TRACE(reg);
     auto one = train(reg, 1), two = train(reg, 2), again = train(reg, 2);
