@@ -407,7 +407,7 @@ TEST(Plan, TheReproductionLedgerIsDoneUnderTheKeysOfNowAndItsMigrationIsExact) {
   };
   int recorded = 0;
   for (const auto& e : fs::directory_iterator(committed / "runs")) recorded += e.is_directory();
-  EXPECT_EQ(recorded, 21);
+  EXPECT_GE(recorded, 21);  // 21 when the format changed; more since
   EXPECT_EQ(ledger_format(committed.string()), kLedgerFormat);
   EXPECT_EQ(recorded_done(committed), recorded);
 
