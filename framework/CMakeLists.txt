@@ -55,6 +55,7 @@ add_library(priorlab_core STATIC
   src/runner.cpp
   src/slurm.cpp
   src/records.cpp
+  src/process.cpp
   src/ledger.cpp
   src/sha256.cpp
   src/checksums.cpp

@@ -60,7 +60,9 @@ std::string limits(const json& node) {
     std::string name = k;
     std::string sym = name == "minimum" ? ">= " : name == "exclusiveMinimum" ? "> " : name == "maximum" ? "<= "
                     : name == "exclusiveMaximum" ? "< " : name == "minItems" ? "items >= " : "pattern ";
-    out += (out.empty() ? "" : ", ") + sym + node[k].dump();
+    // A pattern the schema also says in words is shown in the words.
+    const bool words = name == "pattern" && node.contains("x-priorlab-pattern-says") && node["x-priorlab-pattern-says"].is_string();
+    out += (out.empty() ? "" : ", ") + (words ? node["x-priorlab-pattern-says"].get<std::string>() : sym + node[k].dump());
   }
   return out;
 }

@@ -7,6 +7,7 @@
 
 #include "cli/cli.h"
 #include "kernels.h"
+#include "process.h"
 
 namespace fs = std::filesystem;
 using namespace priorlab;
@@ -46,10 +47,11 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   } catch (const UserError& e) {
-    std::fprintf(stderr, "priorlab: %s\n", e.what());
+    // One line, whatever a manifest's or ledger's strings quoted in the message hold.
+    std::fprintf(stderr, "priorlab: %s\n", one_line(e.what(), 100000).c_str());
     return 2;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "priorlab: error: %s\n", e.what());
+    std::fprintf(stderr, "priorlab: error: %s\n", one_line(e.what(), 100000).c_str());
     return 1;
   }
   return host.exit_code;

@@ -7,6 +7,7 @@
 
 #include "json_util.h"
 #include "plugin_registry.h"
+#include "process.h"
 
 namespace priorlab {
 
@@ -14,7 +15,8 @@ struct ManifestProblem {
   std::string file;
   std::string pointer;
   std::string message;
-  std::string line() const { return file + ":" + pointer + ": " + message; }
+  // One line, whatever the manifest's strings quoted in it hold.
+  std::string line() const { return one_line(file + ":" + pointer + ": " + message, 100000); }
 };
 
 // One point of the sweep: a fully resolved configuration.

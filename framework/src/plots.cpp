@@ -10,8 +10,10 @@
 #include <fstream>
 #include <map>
 #include <sstream>
+#include <string_view>
 
 #include "plots.h"
+#include "process.h"
 #include "records.h"
 #include "report.h"
 
@@ -67,22 +69,53 @@ std::string colour_of(const std::string& method, int fallback) {
 }
 }  // namespace
 
-std::string gp_quote(const std::string& s) {
-  std::string out = "\"";
+namespace {
+// A gnuplot string literal holding exactly `s`, whatever it holds. Single quotes: gnuplot runs
+// backquoted text (`...`) inside double-quoted strings and expands @macros outside quotes, but a
+// single-quoted string is taken as it is, with '' standing for one quote. A line break would end
+// the command and start another, so control characters become spaces.
+std::string gp_literal(const std::string& s, bool enhanced_text) {
+  std::string out = "'";
   for (char c : s) {
-    if (c == '"' || c == '\\') out += '\\';
-    if (c == '_') out += "\\\\";  // gnuplot's enhanced text would subscript after '_'
+    const auto u = static_cast<unsigned char>(c);
+    if (u < 0x20 || u == 0x7f) {
+      out += ' ';
+      continue;
+    }
+    if (c == '\'') out += '\'';
+    // In a title, gnuplot's enhanced text reads _ ^ @ & ~ { } and \ as markup (a subscript after
+    // '_'); a backslash before one prints it as it is. '&' as its octal code: the SVG terminal
+    // writes an escaped '&' raw, which no SVG reader takes, but the code as "&amp;".
+    if (enhanced_text && c == '&') {
+      out += "\\046";
+      continue;
+    }
+    if (enhanced_text && std::string_view("_^@~{}\\").find(c) != std::string_view::npos) out += '\\';
     out += c;
   }
-  return out + "\"";
+  return out + "'";
+}
+}  // namespace
+
+std::string gp_quote(const std::string& s) { return gp_literal(s, true); }
+std::string gp_path(const std::string& s) {
+  // A file name must reach gnuplot exactly: one it cannot be given is refused, not changed.
+  for (char c : s)
+    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f)
+      throw UserError(one_line(s) + ": a file name with control characters cannot be given to gnuplot");
+  return gp_literal(s, false);
 }
 
 void run_gnuplot(const std::string& script, const std::string& base) {
-  std::string command = "gnuplot '" + script + "' 2>'" + base + ".gnuplot.log'";
-  if (std::system(command.c_str()) != 0)
-    throw UserError("gnuplot failed on " + script + " (see " + base + ".gnuplot.log)");
+  const std::string gnuplot = find_program("gnuplot");
+  if (gnuplot.empty()) throw UserError("--plots needs gnuplot (Debian package gnuplot-nox): run tools/bootstrap");
+  const std::string log = base + ".gnuplot.log";
+  // An absolute script path: a relative one starting with '-' would read as an option.
+  ProcessResult r = run_process({gnuplot, fs::absolute(script).string()}, {StderrTo::file, log});
+  if (!r.ok())
+    throw UserError("gnuplot failed on " + script + " (" + (r.failure.empty() ? "see " + log : r.failure) + ")");
   std::error_code ec;
-  if (fs::file_size(base + ".gnuplot.log", ec) == 0) fs::remove(base + ".gnuplot.log", ec);
+  if (fs::file_size(log, ec) == 0) fs::remove(log, ec);
 }
 
 std::vector<std::string> write_curve_panels(const std::string& base, const std::vector<CurvePanel>& panels,
@@ -113,7 +146,8 @@ std::vector<std::string> write_curve_panels(const std::string& base, const std::
           if (!points.empty()) curves.push_back(ema_smooth(grid, curve_on_grid(points, grid), smooth_steps));
         if (curves.empty()) continue;
         CurveBand band = bootstrap_band(curves);
-        data << "# panel " << p << ", " << method << " (" << curves.size() << " runs): step mean low high\n";
+        // A comment line of the data file: a line break in the name would start a data line.
+        data << "# panel " << p << ", " << one_line(method, 1000) << " (" << curves.size() << " runs): step mean low high\n";
         for (int i = 0; i < n; ++i) {
           if (std::isnan(band.mean[i])) continue;  // no run has a point yet
           double lo = band.low[i], hi = band.high[i];
@@ -125,9 +159,9 @@ std::vector<std::string> write_curve_panels(const std::string& base, const std::
         std::string colour = colour_of(method, index++);
         std::string label = method + " (" + std::to_string(curves.size()) + (curves.size() == 1 ? " run)" : " runs)");
         if (!plot_cmd.empty()) plot_cmd += ", \\\n     ";
-        plot_cmd += "'" + base + ".dat' index " + std::to_string(block) +
+        plot_cmd += gp_path(base + ".dat") + " index " + std::to_string(block) +
                     " using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '" + colour +
-                    "' notitle, '" + base + ".dat' index " + std::to_string(block) +
+                    "' notitle, " + gp_path(base + ".dat") + " index " + std::to_string(block) +
                     " using 1:2 with lines lw 2 lc rgb '" + colour + "' title " + gp_quote(label);
         ++block;
         any = true;
@@ -153,7 +187,7 @@ std::vector<std::string> write_curve_panels(const std::string& base, const std::
   std::ofstream out(gp);
   for (const char* terminal : {"png", "svg"}) {
     out << (std::string(terminal) == "png" ? "set terminal pngcairo" : "set terminal svg") << " size " << width
-        << ",560 font 'sans,11'\nset output '" << base << "." << terminal << "'\n";
+        << ",560 font 'sans,11'\nset output " << gp_path(base + "." + terminal) << "\n";
     if (panels.size() > 1) out << "set multiplot layout 1," << panels.size() << "\n";
     for (const auto& p : plots) out << p;
     if (panels.size() > 1) out << "unset multiplot\n";
@@ -214,7 +248,7 @@ int rolling_window_of(const nlohmann::json& config) {
 std::vector<std::string> write_plots(const std::vector<RunRecord>& runs, const std::string& dir,
                                      double smooth_steps, const std::string& curve) {
   const bool success_curve = curve != "return";
-  if (std::system("command -v gnuplot >/dev/null 2>&1") != 0)
+  if (find_program("gnuplot").empty())
     throw UserError("--plots needs gnuplot (Debian package gnuplot-nox): run tools/bootstrap");
   fs::create_directories(dir);
   std::map<std::string, std::map<std::string, std::vector<const RunRecord*>>> by_task;

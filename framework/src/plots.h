@@ -40,8 +40,13 @@ std::vector<std::pair<double, double>> metrics_points(const std::string& dir, bo
 // A run config's train.rolling_window, 1 where it has none.
 int rolling_window_of(const nlohmann::json& config);
 
+// gnuplot string literals that hold exactly a string and run nothing, whatever it holds (a method
+// or task name from someone's ledger): single-quoted, control characters as spaces. gp_quote is
+// for titles and labels (enhanced-text markup characters printed as they are: value_penalty, not
+// value with a subscript); gp_path for file names.
 std::string gp_quote(const std::string& s);
-// Runs gnuplot on a script; throws UserError pointing at base.gnuplot.log when it fails.
+std::string gp_path(const std::string& s);
+// Runs gnuplot on a script (no shell); throws UserError pointing at base.gnuplot.log when it fails.
 void run_gnuplot(const std::string& script, const std::string& base);
 
 }  // namespace priorlab

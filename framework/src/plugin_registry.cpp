@@ -46,6 +46,15 @@ std::vector<std::string> PluginRegistry::default_search_paths() {
   return paths;
 }
 
+std::vector<std::string> PluginRegistry::libraries_in(const std::string& directory) {
+  std::vector<std::string> files;
+  std::error_code ec;
+  for (const auto& entry : fs::directory_iterator(directory, ec))
+    if (entry.is_regular_file() && entry.path().extension() == ".so") files.push_back(entry.path().string());
+  std::sort(files.begin(), files.end());  // a stable order decides who wins a duplicate
+  return files;
+}
+
 void PluginRegistry::load_directories(const std::vector<std::string>& directories) {
   for (const auto& dir : directories) {
     std::error_code ec;
@@ -53,12 +62,7 @@ void PluginRegistry::load_directories(const std::vector<std::string>& directorie
       errors_.push_back(dir + ": plugin folder does not exist");
       continue;
     }
-    std::vector<std::string> files;
-    for (const auto& entry : fs::directory_iterator(dir, ec))
-      if (entry.is_regular_file() && entry.path().extension() == ".so")
-        files.push_back(entry.path().string());
-    std::sort(files.begin(), files.end());  // a stable order decides who wins a duplicate
-    for (const auto& file : files) load_library(file);
+    for (const auto& file : libraries_in(dir)) load_library(file);
   }
 }
 

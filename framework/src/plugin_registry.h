@@ -59,6 +59,8 @@ class PluginRegistry : public ComponentFactory {
   // The build's plugin folder (when it exists) and PRIORLAB_PLUGIN_PATH, in that order.
   static std::vector<std::string> default_search_paths();
 
+  // The libraries load_directories loads from one folder: its *.so files (not recursively), sorted.
+  static std::vector<std::string> libraries_in(const std::string& directory);
   // Loads every *.so in each folder (not recursively). Problems are collected in errors(); the
   // registry keeps what loaded.
   void load_directories(const std::vector<std::string>& directories);

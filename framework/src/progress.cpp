@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include "json_util.h"
+#include "process.h"
 #include "stage.h"
 
 namespace priorlab {
@@ -25,7 +26,7 @@ ProgressDisplay::ProgressDisplay(bool quiet) : tty_(::isatty(2) != 0), quiet_(qu
 }
 
 std::string ProgressDisplay::describe(const ProgressLine& line) const {
-  std::string text = line.label;
+  std::string text = one_line(line.label, 100000);
   std::error_code ec;
   if (!std::filesystem::exists(line.progress_file, ec)) return text + ": running";
   try {
@@ -52,7 +53,8 @@ void ProgressDisplay::message(const std::string& text) {
     std::fprintf(stderr, "\x1b[%dA\x1b[J", drawn_);
     drawn_ = 0;
   }
-  std::fprintf(stderr, "%s\n", text.c_str());
+  // Labels are a manifest's strings: one line each, whatever they hold (no cursor movement).
+  std::fprintf(stderr, "%s\n", one_line(text, 100000).c_str());
   std::fflush(stderr);
 }
 

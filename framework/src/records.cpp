@@ -1,5 +1,6 @@
 #include "records.h"
 #include "kernels.h"
+#include "process.h"
 
 #include <algorithm>
 #include <array>
@@ -21,20 +22,31 @@
 namespace priorlab {
 namespace fs = std::filesystem;
 
-std::string run_command(const std::string& command, int* exit_status) {
-  std::string out;
-  std::FILE* pipe = ::popen(command.c_str(), "r");
-  if (!pipe) {
-    if (exit_status) *exit_status = -1;
-    return out;
-  }
-  std::array<char, 256> buffer{};
-  while (std::fgets(buffer.data(), buffer.size(), pipe)) out += buffer.data();
-  int status = ::pclose(pipe);
-  if (exit_status) *exit_status = status;
+std::string run_command(const std::vector<std::string>& argv, int* exit_status) {
+  ProcessResult r = run_process(argv);
+  if (exit_status) *exit_status = r.exit_code;
+  std::string out = std::move(r.out);
   while (!out.empty() && (out.back() == '\n' || out.back() == '\r' || out.back() == ' ')) out.pop_back();
   return out;
 }
+
+namespace {
+// /proc/cpuinfo's first "model name", read here rather than through a shell pipeline.
+std::string cpu_model_name() {
+  std::ifstream in("/proc/cpuinfo");
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.rfind("model name", 0) != 0) continue;
+    auto colon = line.find(':');
+    if (colon == std::string::npos) continue;
+    std::string name = line.substr(colon + 1);
+    name.erase(0, name.find_first_not_of(" \t"));
+    while (!name.empty() && (name.back() == ' ' || name.back() == '\r')) name.pop_back();
+    return name;
+  }
+  return "";
+}
+}  // namespace
 
 std::string now_iso8601() {
   auto now = std::chrono::system_clock::now();
@@ -50,15 +62,15 @@ json provenance_base() {
   static json cached = [] {
     json p;
     std::string src = PRIORLAB_SOURCE_DIR;
-    std::string commit = run_command("git -C '" + src + "' rev-parse HEAD 2>/dev/null");
-    std::string dirty = run_command("git -C '" + src + "' status --porcelain --untracked-files=no 2>/dev/null");
+    std::string commit = run_command({"git", "-C", src, "rev-parse", "HEAD"});
+    std::string dirty = run_command({"git", "-C", src, "status", "--porcelain", "--untracked-files=no"});
     p["git"] = {{"commit", commit.empty() ? "unknown" : commit}, {"dirty", !dirty.empty()},
                 {"source_dir", src}};
     char host[256] = {0};
     ::gethostname(host, sizeof host - 1);
     p["host"] = host;
     // The machine, for the CPU-hours and timings a report states.
-    std::string cpu = run_command("sed -n 's/^model name[[:space:]]*: //p' /proc/cpuinfo 2>/dev/null | head -n 1");
+    std::string cpu = cpu_model_name();
     // The model name does not decide the bits (AVX-512 and AVX2-only machines both read "AMD
     // EPYC"): the flags the kernel dispatchers test do; each stage records the kernels they chose.
     p["machine"] = {{"cpu", cpu.empty() ? "unknown" : cpu},

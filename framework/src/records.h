@@ -13,9 +13,10 @@ namespace priorlab {
 // What every record carries: git commit and dirty flag of the priorlab sources, host, versions.
 json provenance_base();
 std::string now_iso8601();
-// Runs a shell command and returns its standard output without trailing blanks; the exit status
-// (as pclose returns it) goes to *exit_status when given.
-std::string run_command(const std::string& command, int* exit_status = nullptr);
+// Runs a program with these arguments (no shell: process.h) and returns its standard output
+// without trailing blanks, its standard error discarded; the exit status (128 + N after signal N,
+// -1 when it did not start) goes to *exit_status when given.
+std::string run_command(const std::vector<std::string>& argv, int* exit_status = nullptr);
 
 // provenance.json's "stages"/<kind> entry ({} when absent).
 json read_stage_status(const std::string& dir, const std::string& kind);

@@ -3,6 +3,7 @@
 #include "checksums.h"
 #include "plan.h"
 #include "plugin_registry.h"
+#include "process.h"
 
 #include <algorithm>
 #include <cmath>
@@ -12,6 +13,7 @@
 #include <map>
 #include <set>
 #include <sstream>
+#include <string_view>
 #include <tuple>
 
 namespace priorlab {
@@ -430,16 +432,31 @@ std::string fmt_paper_duration(const json& d) {
   if (!d.is_array()) return "–";
   return fmt(d[0], 2) + " ± " + fmt(d[1], 2);
 }
+// Task and method names come from manifests and from other people's ledgers: in a LaTeX table
+// they are text, never commands (\input, \write18), and in a markdown table one cell on one line.
 std::string latex_escape(const std::string& s) {
   std::string out;
-  for (char c : s) {
-    if (c == '_' || c == '%' || c == '&' || c == '#') out += '\\';
-    out += c;
+  for (char c : one_line(s, 1000)) {
+    if (c == '\\') out += "\\textbackslash{}";
+    else if (c == '^') out += "\\textasciicircum{}";
+    else if (c == '~') out += "\\textasciitilde{}";
+    else if (std::string_view("_%&#{}$").find(c) != std::string_view::npos) out += std::string("\\") + c;
+    else out += c;
   }
   return out;
 }
-std::string csv_field(const std::string& s) {
-  if (s.find_first_of(",\"\n") == std::string::npos) return s;
+std::string md_cell(const std::string& s) {
+  std::string out;
+  for (char c : one_line(s, 1000)) {
+    if (c == '|') out += "\\|";
+    else if (c == '<') out += "&lt;";
+    else out += c;
+  }
+  return out;
+}
+std::string csv_field(const std::string& text) {
+  const std::string s = one_line(text, 1000);
+  if (s.find_first_of(",\"") == std::string::npos) return s;
   std::string out = "\"";
   for (char c : s) out += c == '"' ? std::string("\"\"") : std::string(1, c);
   return out + "\"";
@@ -492,7 +509,7 @@ std::string render_report(const json& report, const std::string& format) {
     std::string runs = std::to_string(c["runs"].get<int>());
     if (c["runs_without_eval"].get<int>() > 0)
       runs += " (" + std::to_string(c["runs_without_eval"].get<int>()) + " not evaluated)";
-    out << "| " << c["task"].get<std::string>() << " | " << c["method"].get<std::string>() << " | " << runs
+    out << "| " << md_cell(c["task"]) << " | " << md_cell(c["method"]) << " | " << runs
         << " | " << fmt(c["success_rate_mean"], 1) << " | " << fmt_ci(c["success_rate_ci95"]) << " | "
         << fmt(c["success_rate_iqm"], 1) << " | " << fmt_duration(c["duration_mean_s"], c["duration_sd_s"])
         << " | " << fmt(c["return_mean"], 2) << " | " << fmt(c["paper_success_rate"], 0) << " | " << fmt_paper_duration(c["paper_duration_s"]) << " |\n";
@@ -500,16 +517,16 @@ std::string render_report(const json& report, const std::string& format) {
   if (!report["overall"].empty()) {
     out << "\n| method | tasks | mean success % over tasks | 95% stratified-bootstrap CI | IQM |\n|---|---:|---:|---|---:|\n";
     for (const auto& o : report["overall"])
-      out << "| " << o["method"].get<std::string>() << " | " << o["tasks"].get<int>() << " | "
+      out << "| " << md_cell(o["method"]) << " | " << o["tasks"].get<int>() << " | "
           << fmt(o["success_rate_mean"], 1) << " | " << fmt_ci(o["success_rate_ci95"]) << " | "
           << fmt(o["success_rate_iqm"], 1) << " |\n";
   }
   if (report.contains("videos")) {
     out << "\nTest videos (eval.videos):\n\n";
     for (const auto& v : report["videos"])
-      out << "- " << v["task"].get<std::string>() << " / " << v["method"].get<std::string>() << ", seed "
+      out << "- " << md_cell(v["task"]) << " / " << md_cell(v["method"]) << ", seed "
           << v["seed"].get<int>() << ": [episode " << v["episode"].get<int>() << " (flow " << v["flow"].get<int>()
-          << ", " << v["outcome"].get<std::string>() << ")](" << v["file"].get<std::string>() << ")\n";
+          << ", " << md_cell(v["outcome"]) << ")](" << one_line(v["file"], 4096) << ")\n";
   }
   return out.str();
 }

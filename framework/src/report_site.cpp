@@ -131,8 +131,8 @@ std::string machine_class_of(const json& provenance) {
   const json train = provenance.value("stages", json::object()).value("train", json::object());
   const json kernels = train.value("kernels", json::object());
   const std::string mode = train.value("compute", json::object()).value("kernels", std::string("native"));
-  std::string path = kernels.value("class", std::string("not recorded"));
-  return hardware + ", " + mode + " kernels " + path;
+  if (!kernels.contains("class") && hardware == "not recorded") return "not recorded (runs before 2026-12-21)";
+  return hardware + ", " + mode + " kernels " + kernels.value("class", std::string("not recorded"));
 }
 
 // What the site needs of a run beyond its RunRecord.
@@ -299,13 +299,13 @@ std::vector<std::string> write_dynamics_figure(const std::string& base, const st
   std::ofstream gp(base + ".gp");
   for (const char* terminal : {"png", "svg"}) {
     gp << (std::string(terminal) == "png" ? "set terminal pngcairo" : "set terminal svg")
-       << " size 700,760 font 'sans,11'\nset output '" << base << "." << terminal << "'\n"
+       << " size 700,760 font 'sans,11'\nset output " << gp_path(base + "." + terminal) << "\n"
        << "set multiplot layout 3,1 title " << gp_quote(title) << "\nset grid\nset xlabel 'time (s)'\n";
     const char* columns[] = {"2", "3", "4"};
     const char* labels[] = {"speed (m/s)", "acceleration (m/s^2)", "curvature (1/m)"};
     const char* colours[] = {"#1f77b4", "#d62728", "#2ca02c"};
     for (int k = 0; k < 3; ++k)
-      gp << "set ylabel '" << labels[k] << "'\nplot '" << base << ".dat' using 1:" << columns[k]
+      gp << "set ylabel '" << labels[k] << "'\nplot " << gp_path(base + ".dat") << " using 1:" << columns[k]
          << " with lines lw 2 lc rgb '" << colours[k] << "' notitle\n";
     gp << "unset multiplot\n";
   }

@@ -148,7 +148,13 @@ SchemaError describe(const json& schema, const json& value, std::vector<std::str
              sub->contains("enum")) {
     message = (val ? val->dump() + " is not one of " : "must be one of ") + (*sub)["enum"].dump();
   } else if (message.rfind("Failed to match regex", 0) == 0 && sub && sub->contains("pattern")) {
-    message = "does not match the pattern " + (*sub)["pattern"].dump();
+    // A schema may say in words what its pattern asks; the value is quoted as JSON, so a line
+    // break in it stays on the message's one line.
+    if (sub->contains("x-priorlab-pattern-says") && (*sub)["x-priorlab-pattern-says"].is_string())
+      message = "must be " + (*sub)["x-priorlab-pattern-says"].get<std::string>() +
+                (val && val->is_string() ? ", got " + val->dump(-1, ' ', false, json::error_handler_t::replace).substr(0, 120) : "");
+    else
+      message = "does not match the pattern " + (*sub)["pattern"].dump();
   } else {
     message = std::regex_replace(message, trailing_zeros, "$1");
     if (!message.empty() && message.back() == '.') message.pop_back();

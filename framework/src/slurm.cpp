@@ -10,9 +10,11 @@
 #include <cstdlib>
 #include <filesystem>
 #include <map>
+#include <regex>
 #include <set>
 #include <sstream>
 
+#include "process.h"
 #include "records.h"
 #include "runner.h"
 #include "stage.h"
@@ -28,6 +30,55 @@ std::string shell_quote(const std::string& s) {
     else out += c;
   }
   return out + "'";
+}
+
+bool has_control_character(const std::string& s) {
+  for (char c : s)
+    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) return true;
+  return false;
+}
+
+// A value bound for an #SBATCH line. The batch script is a shell script: a line break in a value
+// would end its #SBATCH line and start a command, so every value is one line without control
+// characters; a named setting (partition, time, ...) is one word, not further options; an extra
+// entry is an option. The manifest schema says the same; this is the check at the script, for
+// what reaches it by other ways. Empty when the value is fine.
+std::string sbatch_value_problem(const std::string& value, bool option) {
+  if (has_control_character(value)) return "has a control character (a line break would start a command in the batch script)";
+  if (!option && value.find(' ') != std::string::npos) return "has a blank (one value; further sbatch options go in \"extra\")";
+  if (option && value.rfind("--", 0) != 0) return "is not an sbatch option (it must start with --)";
+  return {};
+}
+
+// Every string of a slurm block (and of its per-kind blocks) checked; throws a one-line UserError
+// naming the manifest and the JSON pointer.
+void check_sbatch_settings(const json& settings, const std::string& pointer, const std::string& file) {
+  auto refuse = [&](const std::string& at, const std::string& problem, const json& value) {
+    throw UserError(file + ":" + at + ": " + problem + ": " +
+                    one_line(value.dump(-1, ' ', false, json::error_handler_t::replace), 80));
+  };
+  for (auto it = settings.begin(); it != settings.end(); ++it) {
+    const std::string at = pointer + "/" + it.key();
+    if (it.key() == "extra" && it.value().is_array()) {
+      for (std::size_t i = 0; i < it.value().size(); ++i) {
+        const json& e = it.value()[i];
+        const std::string problem = e.is_string() ? sbatch_value_problem(e.get<std::string>(), true) : "is not a string";
+        if (!problem.empty()) refuse(at + "/" + std::to_string(i), problem, e);
+      }
+    } else if (it.value().is_object()) {
+      check_sbatch_settings(it.value(), at, file);
+    } else if (it.value().is_string()) {
+      const std::string problem = sbatch_value_problem(it.value().get<std::string>(), false);
+      if (!problem.empty()) refuse(at, problem, it.value());
+    }
+  }
+}
+
+// What sbatch --parsable prints: "<job id>" or "<job id>;<cluster>". Anything else (a warning, a
+// wrapper's sentence) is no job id, and nothing of it is used as one.
+bool parsable_job_id(const std::string& text) {
+  static const std::regex form("^[0-9]+(;[A-Za-z0-9_.-]+)?$");
+  return std::regex_match(text, form);
 }
 
 // The #SBATCH lines of one settings object (the manifest's slurm block or one of its per-kind
@@ -47,12 +98,13 @@ std::string sbatch_lines(const json& s) {
 // squeue's view of these jobs: id -> {state, reason}; ids it no longer lists are finished.
 std::map<std::string, std::pair<std::string, std::string>> queue_states(const std::vector<std::string>& jobs) {
   std::map<std::string, std::pair<std::string, std::string>> out;
-  if (jobs.empty()) return out;
   std::string ids;
-  for (const auto& j : jobs) ids += (ids.empty() ? "" : ",") + j;
-  const char* squeue_env = std::getenv("PRIORLAB_SQUEUE");
+  for (const auto& j : jobs)
+    if (parsable_job_id(j)) ids += (ids.empty() ? "" : ",") + j;  // jobs.json is a file: an odd id is no id
+  if (ids.empty()) return out;
+  const char* squeue_env = std::getenv("PRIORLAB_SQUEUE");  // a stand-in squeue (a program, not a command line)
   int code = 0;
-  std::string text = run_command(std::string(squeue_env ? squeue_env : "squeue") + " -h -o '%i|%T|%r' -j " + ids + " 2>/dev/null", &code);
+  std::string text = run_command({squeue_env && *squeue_env ? squeue_env : "squeue", "-h", "-o", "%i|%T|%r", "-j", ids}, &code);
   std::stringstream lines(text);
   std::string line;
   while (std::getline(lines, line)) {
@@ -77,14 +129,23 @@ json read_jobs(const fs::path& root) {
 
 int submit_slurm(Plan& plan, const Manifest& manifest, const RunOptions& options) {
   fs::path root = fs::path(plan.out_dir) / "slurm";
+  const json settings = manifest.runs.empty() ? json::object() : manifest.runs[0].config.value("slurm", json::object());
+  check_sbatch_settings(settings, "/slurm", manifest.file);
+  for (const auto& a : options.sbatch_args) {
+    const std::string problem = has_control_character(a) ? sbatch_value_problem(a, true)
+                                : a.empty() || a[0] != '-' ? "is not an sbatch option (it must start with -)" : "";
+    if (!problem.empty()) throw UserError("--sbatch " + one_line(a, 80) + ": " + problem);
+  }
+  // The folder is named on #SBATCH lines (the job logs) and in the script's commands.
+  if (has_control_character(fs::absolute(root).string()))
+    throw UserError(one_line(plan.out_dir, 120) + ": an output folder whose path has control characters cannot be named in a batch script");
   fs::create_directories(root / "logs");
   write_plan(plan);
-  const json settings = manifest.runs.empty() ? json::object() : manifest.runs[0].config.value("slurm", json::object());
   const int cpus = settings.value("cpus_per_task", options.cores > 0 ? options.cores : 1);
   const int threads = threads_per_job(manifest.runs.empty() ? 0 : manifest.runs[0].config.value("threads", 0), 1, cpus);
   const int grace = settings.value("signal_grace_s", 300);
-  const char* sbatch_env = std::getenv("PRIORLAB_SBATCH");
-  const std::string sbatch = sbatch_env ? sbatch_env : "sbatch";
+  const char* sbatch_env = std::getenv("PRIORLAB_SBATCH");  // a stand-in sbatch (a program, not a command line)
+  const std::string sbatch = sbatch_env && *sbatch_env ? sbatch_env : "sbatch";
   const std::string name = manifest.document.value("name", std::string("x"));
 
   // Jobs of an earlier submission still in the queue are reused (as dependencies), not doubled.
@@ -146,17 +207,25 @@ int submit_slurm(Plan& plan, const Manifest& manifest, const RunOptions& options
     std::string deps;
     for (int in : s.inputs)
       if (job_of.count(in)) deps += ":" + job_of[in];
-    std::string command = sbatch + " --parsable";
-    if (!deps.empty()) command += " --dependency=afterok" + deps + " --kill-on-invalid-dep=yes";
-    command += " " + shell_quote(script_file.string()) + " 2>&1";
-    int code = 0;
-    std::string out = run_command(command, &code);
-    if (code != 0) {
-      std::fprintf(stderr, "priorlab: sbatch failed for %s: %s\n", script_file.c_str(), out.c_str());
+    std::vector<std::string> command = {sbatch, "--parsable"};
+    if (!deps.empty()) {
+      command.push_back("--dependency=afterok" + deps);
+      command.push_back("--kill-on-invalid-dep=yes");
+    }
+    command.push_back(script_file.string());
+    ProcessResult r = run_process(command, {StderrTo::capture, ""});
+    std::string out = r.out;
+    while (!out.empty() && (out.back() == '\n' || out.back() == '\r' || out.back() == ' ')) out.pop_back();
+    std::string failure;
+    if (!r.failure.empty()) failure = "sbatch did not start: " + r.failure;
+    else if (r.exit_code != 0) failure = "sbatch failed (exit " + std::to_string(r.exit_code) + "): " + one_line(r.err + " " + r.out);
+    else if (!parsable_job_id(out)) failure = "sbatch --parsable printed no job id (<digits>[;cluster]): '" + one_line(out) + "'";
+    if (!failure.empty()) {
+      std::fprintf(stderr, "priorlab: %s: %s\n", script_file.c_str(), failure.c_str());
       write_json_file((root / "jobs.json").string(), jobs);
       return 1;
     }
-    std::string job = out.substr(0, out.find_first_of(";\n"));
+    std::string job = out.substr(0, out.find(';'));
     job_of[static_cast<int>(i)] = job;
     jobs[job_key(s.dir, kind)] = {{"job", job}, {"kind", kind}, {"key", s.key}, {"script", script_file.string()},
                                 {"submitted", now_iso8601()}};

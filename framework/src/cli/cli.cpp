@@ -1,6 +1,7 @@
 #include "cli.h"
 
 #include "plan.h"
+#include "process.h"
 
 #include <cstdio>
 #include <iostream>
@@ -36,6 +37,19 @@ bool load_plan(Host& host, const ManifestOptions& o, Manifest* manifest, Plan* p
   if (!load_checked(o.manifest, o.sets, host.plugins(), manifest)) return false;
   *plan = make_plan(*manifest, o.out_dir, o.ledger_dir);
   return true;
+}
+
+std::vector<std::string> manifest_plugin_libraries(const Manifest& manifest) {
+  std::vector<std::string> files;
+  for (const auto& dir : manifest.plugin_paths)
+    for (const auto& file : PluginRegistry::libraries_in(dir)) files.push_back(file);
+  return files;
+}
+
+void print_manifest_plugin_libraries(const Manifest& manifest) {
+  // A manifest is data, except for this: its plugin folders' libraries are loaded and run.
+  for (const auto& file : manifest_plugin_libraries(manifest))
+    std::printf("plugins: loads code from %s (plugin_paths; it runs with your rights)\n", one_line(file, 4096).c_str());
 }
 
 json parse_json_option(const std::string& text, const std::string& option) {

@@ -41,6 +41,10 @@ bool load_plan(Host& host, const ManifestOptions& options, Manifest* manifest, P
 // Loads and checks a manifest; prints each problem as FILE:/pointer: reason.
 bool load_checked(const std::string& file, const std::vector<std::string>& sets, PluginRegistry& registry,
                   Manifest* manifest);
+// The plugin libraries a manifest's plugin_paths load: code that runs with the user's rights, so
+// validate and plan name each one ("plugins: loads code from FILE (plugin_paths)").
+std::vector<std::string> manifest_plugin_libraries(const Manifest& manifest);
+void print_manifest_plugin_libraries(const Manifest& manifest);
 // A JSON option's value ({} when empty), or a UserError naming the option.
 json parse_json_option(const std::string& text, const std::string& option);
 // A component block {"name": name, ...config}.

@@ -5,6 +5,7 @@
 
 #include "cli.h"
 #include "plan.h"
+#include "process.h"
 
 namespace priorlab::cli {
 
@@ -24,16 +25,23 @@ void add_plan_command(CLI::App& app, Host& host) {
       return;
     }
     if (o->json) {
-      std::cout << plan.to_json().dump(2) << "\n";
+      json doc = plan.to_json();
+      const auto libraries = manifest_plugin_libraries(m);
+      if (!libraries.empty()) doc["plugin_libraries"] = libraries;  // code, not data: docs/security.md
+      std::cout << doc.dump(2, ' ', false, json::error_handler_t::replace) << "\n";
       return;
     }
-    std::printf("%s: %zu run(s) in %s\n", o->manifest.c_str(), plan.runs.size(), plan.out_dir.c_str());
-    if (!plan.ledger_dir.empty()) std::printf("ledger: %s\n", plan.ledger_dir.c_str());
+    std::printf("%s: %zu run(s) in %s\n", o->manifest.c_str(), plan.runs.size(), one_line(plan.out_dir, 4096).c_str());
+    print_manifest_plugin_libraries(m);
+    if (!plan.ledger_dir.empty()) std::printf("ledger: %s\n", one_line(plan.ledger_dir, 4096).c_str());
+    // Labels and report names are a manifest's strings: printed on one line each, so that none
+    // can move the terminal's cursor or fake a line of this output.
     for (std::size_t r = 0; r < plan.runs.size(); ++r)
       std::printf("  run %zu %s [%s / %s, seed %d] -> %s\n", r,
-                  plan.runs[r].label.empty() ? "(no sweep)" : plan.runs[r].label.c_str(),
-                  plan.runs[r].config.value("method", "").c_str(), plan.runs[r].config.value("task", "").c_str(),
-                  plan.runs[r].config.value("seed", 0), plan.run_dirs[r].c_str());
+                  plan.runs[r].label.empty() ? "(no sweep)" : one_line(plan.runs[r].label, 400).c_str(),
+                  one_line(plan.runs[r].config.value("method", ""), 200).c_str(),
+                  one_line(plan.runs[r].config.value("task", ""), 200).c_str(), plan.runs[r].config.value("seed", 0),
+                  one_line(plan.run_dirs[r], 4096).c_str());
     std::printf("stages:\n");
     for (std::size_t i = 0; i < plan.stages.size(); ++i) {
       const Stage& s = plan.stages[i];

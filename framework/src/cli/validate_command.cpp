@@ -17,6 +17,7 @@ void add_validate_command(CLI::App& app, Host& host) {
       return;
     }
     std::printf("%s: valid (%zu run%s)\n", o->manifest.c_str(), m.runs.size(), m.runs.size() == 1 ? "" : "s");
+    print_manifest_plugin_libraries(m);
   });
 }
 
