@@ -33,18 +33,23 @@ std::string env_or(const char* name, const std::string& otherwise) {
 }
 
 std::set<std::string> cpu_flags() {
-  std::ifstream in("/proc/cpuinfo");
-  std::string line;
+  std::istringstream words(cpuinfo_field("flags"));
   std::set<std::string> flags;
-  while (std::getline(in, line)) {
-    if (line.rfind("flags", 0) != 0) continue;
-    auto colon = line.find(':');
-    std::istringstream words(line.substr(colon == std::string::npos ? line.size() : colon + 1));
-    std::string w;
-    while (words >> w) flags.insert(w);
-    break;
-  }
+  std::string w;
+  while (words >> w) flags.insert(w);
   return flags;
+}
+
+json deciding_flags(const std::set<std::string>& flags) {
+  // The flags the three libraries' dispatchers test (oneDNN's ISA levels, OpenBLAS's core
+  // detection, ATen's capability, the byte-patch kernels).
+  static const char* deciding[] = {"sse4_1", "sse4_2", "avx", "f16c", "fma", "avx2", "avx512f", "avx512dq",
+                                   "avx512cd", "avx512bw", "avx512vl", "avx512_vnni", "avx512_bf16",
+                                   "avx512_fp16", "avx_vnni", "amx_tile", "amx_bf16", "amx_int8"};
+  json out = json::array();
+  for (const char* f : deciding)
+    if (flags.count(f)) out.push_back(f);
+  return out;
 }
 
 // The paths of the shared objects this process has loaded.
@@ -60,8 +65,7 @@ std::vector<std::string> loaded_objects() {
 }
 
 // A symbol of an already loaded library whose file name contains `part`; null when none is.
-void* loaded_symbol(const std::vector<std::string>& objects, const std::string& part, const char* symbol,
-                    std::string* which = nullptr) {
+void* loaded_symbol(const std::vector<std::string>& objects, const std::string& part, const char* symbol) {
   for (const auto& path : objects) {
     auto slash = path.rfind('/');
     std::string file = slash == std::string::npos ? path : path.substr(slash + 1);
@@ -70,10 +74,7 @@ void* loaded_symbol(const std::vector<std::string>& objects, const std::string& 
     if (!handle) continue;
     void* s = ::dlsym(handle, symbol);
     ::dlclose(handle);
-    if (s) {
-      if (which) *which = file;
-      return s;
-    }
+    if (s) return s;
   }
   return nullptr;
 }
@@ -97,6 +98,21 @@ std::string onednn_isa_name(int isa) {
 }
 
 }  // namespace
+
+std::string cpuinfo_field(const std::string& key) {
+  std::ifstream in("/proc/cpuinfo");
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.rfind(key, 0) != 0) continue;
+    const auto colon = line.find(':');
+    if (colon == std::string::npos) continue;
+    std::string value = line.substr(colon + 1);
+    value.erase(0, value.find_first_not_of(" \t"));
+    while (!value.empty() && (value.back() == ' ' || value.back() == '\r')) value.pop_back();
+    return value;
+  }
+  return "";
+}
 
 ComputeSettings compute_settings_of(const json& run_config) {
   ComputeSettings s;
@@ -168,21 +184,17 @@ void apply_compute_settings(const ComputeSettings& s) {
   throw UserError("kernels " + s.kernels + ": cannot execute priorlab again: " + std::strerror(errno));
 }
 
-json dispatch_cpu_flags() {
-  // The flags the three libraries' dispatchers test (oneDNN's ISA levels, OpenBLAS's core
-  // detection, ATen's capability, the byte-patch kernels).
-  static const char* deciding[] = {"sse4_1", "sse4_2", "avx", "f16c", "fma", "avx2", "avx512f", "avx512dq",
-                                   "avx512cd", "avx512bw", "avx512vl", "avx512_vnni", "avx512_bf16",
-                                   "avx512_fp16", "avx_vnni", "amx_tile", "amx_bf16", "amx_int8"};
-  const auto flags = cpu_flags();
-  json out = json::array();
-  for (const char* f : deciding)
-    if (flags.count(f)) out.push_back(f);
-  return out;
+json dispatch_cpu_flags() { return deciding_flags(cpu_flags()); }
+
+json compute_record(const ComputeSettings& s) {
+  const json env = compute_environment(s);
+  return {{"kernels", s.kernels}, {"encoder_backend", env["PRIORLAB_ENCODER_BACKEND"]},
+          {"byte_patches", env["PRIORLAB_BYTE_PATCHES"]}};
 }
 
 json kernel_path() {
   const auto objects = loaded_objects();
+  const auto flags = cpu_flags();
   json out;
   std::string onednn = "none";
   if (void* f = loaded_symbol(objects, "libdnnl", "dnnl_get_effective_cpu_isa"))
@@ -193,7 +205,6 @@ json kernel_path() {
   bool torch = false;
   for (const auto& o : objects) torch = torch || o.find("libtorch_cpu") != std::string::npos;
   if (torch) {
-    const auto flags = cpu_flags();
     std::string cap = env_or("ATEN_CPU_CAPABILITY", "");
     for (auto& c : cap) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
     aten = !cap.empty() ? cap : (flags.count("avx2") && flags.count("fma") ? "AVX2" : "DEFAULT");
@@ -212,7 +223,7 @@ json kernel_path() {
   out["aten"] = aten;
   out["openblas"] = openblas;
   out["class"] = onednn + "." + aten + "." + openblas;
-  out["cpu_flags"] = dispatch_cpu_flags();
+  out["cpu_flags"] = deciding_flags(flags);
   return out;
 }
 

@@ -53,6 +53,14 @@ void set_program_arguments(int argc, char** argv);
 // A library that is not loaded is "none".
 json kernel_path();
 
+// The settings as the stage applies them, for provenance's "compute" (portable kernels take the
+// scalar byte patches whatever byte_patches says).
+json compute_record(const ComputeSettings& s);
+
+// The value of /proc/cpuinfo's first line that starts with `key` ("model name", "flags"), trimmed;
+// "" when there is none.
+std::string cpuinfo_field(const std::string& key);
+
 // The CPU flags that decide a dispatch, as /proc/cpuinfo lists them (sse4_2 ... avx512_bf16, amx_*).
 json dispatch_cpu_flags();
 

@@ -30,23 +30,6 @@ std::string run_command(const std::vector<std::string>& argv, int* exit_status) 
   return out;
 }
 
-namespace {
-// /proc/cpuinfo's first "model name", read here rather than through a shell pipeline.
-std::string cpu_model_name() {
-  std::ifstream in("/proc/cpuinfo");
-  std::string line;
-  while (std::getline(in, line)) {
-    if (line.rfind("model name", 0) != 0) continue;
-    auto colon = line.find(':');
-    if (colon == std::string::npos) continue;
-    std::string name = line.substr(colon + 1);
-    name.erase(0, name.find_first_not_of(" \t"));
-    while (!name.empty() && (name.back() == ' ' || name.back() == '\r')) name.pop_back();
-    return name;
-  }
-  return "";
-}
-}  // namespace
 
 std::string now_iso8601() {
   auto now = std::chrono::system_clock::now();
@@ -70,7 +53,7 @@ json provenance_base() {
     ::gethostname(host, sizeof host - 1);
     p["host"] = host;
     // The machine, for the CPU-hours and timings a report states.
-    std::string cpu = cpu_model_name();
+    std::string cpu = cpuinfo_field("model name");
     // The model name does not decide the bits (AVX-512 and AVX2-only machines both read "AMD
     // EPYC"): the flags the kernel dispatchers test do; each stage records the kernels they chose.
     p["machine"] = {{"cpu", cpu.empty() ? "unknown" : cpu},

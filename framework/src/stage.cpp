@@ -332,9 +332,7 @@ int run_stage_file(const std::string& spec_file) {
     json plugins = json::object();
     for (const auto* c : stage.registry.components())
       plugins[std::string(to_string(c->kind)) + "/" + c->name] = c->library + " " + c->library_version;
-    stage.status({{"plugins", plugins}, {"kernels", kernel_path()},
-                  {"compute", {{"kernels", compute.kernels}, {"encoder_backend", compute.encoder_backend},
-                               {"byte_patches", compute.portable() ? std::string("scalar") : compute.byte_patches}}}});
+    stage.status({{"plugins", plugins}, {"kernels", kernel_path()}, {"compute", compute_record(compute)}});
     stage.log.info("stage", kind + " " + stage.spec["key"].get<std::string>() + " in " + stage.dir);
     int code = kStageFailed;
     if (kind == "train") code = run_train_stage(stage);
