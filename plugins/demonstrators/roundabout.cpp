@@ -23,6 +23,8 @@ RoundaboutConfig RoundaboutConfig::from_json(const nlohmann::json& j) {
   c.entry_edge_gap_s = config_number(j, "entry_edge_gap_s", c.entry_edge_gap_s);
   c.exit_slow_speed = config_number(j, "exit_slow_speed", c.exit_slow_speed);
   c.inner_exit_gap_s = config_number(j, "inner_exit_gap_s", c.inner_exit_gap_s);
+  c.exit_patience_s = config_number(j, "exit_patience_s", c.exit_patience_s);
+  c.exit_edge_gap_s = config_number(j, "exit_edge_gap_s", c.exit_edge_gap_s);
   if (j.is_object() && j.contains("use_inner_lane") && j["use_inner_lane"].is_boolean())
     c.use_inner_lane = j["use_inner_lane"].get<bool>();
   c.key_interval_steps = static_cast<int>(config_number(j, "key_interval_steps", c.key_interval_steps));
@@ -57,6 +59,8 @@ std::string RoundaboutConfig::schema() {
         {"exit_slow_m", number(c.exit_slow_m, 0, 100, "m before the exit where it slows down if still inside")},
         {"exit_slow_speed", number(c.exit_slow_speed, 2, 10, "m/s it slows to there")},
         {"inner_exit_gap_s", number(c.inner_exit_gap_s, 0, 10, "s an outer-lane vehicle must reach the exit before or after an ego leaving from the inner lane")},
+        {"exit_patience_s", number(c.exit_patience_s, 0, 60, "s standing before the inner-lane exit without a gap before it accepts exit_edge_gap_s (0: at once)")},
+        {"exit_edge_gap_s", number(c.exit_edge_gap_s, 0, 10, "inner-lane exit gap once its patience ran out; then only a vehicle within 3 m of the crossing stops it")},
         {"use_inner_lane", {{"type", "boolean"}, {"default", c.use_inner_lane},
                             {"description", "move to the inner lane on the ring"}}},
         {"key_interval_steps",
@@ -110,9 +114,9 @@ bool RoundaboutDemonstrator::lane_gap_ok(const Scene& scene, const Path& path, d
 
 bool RoundaboutDemonstrator::inner_exit_clear(const Scene& scene, const Path& path, double s,
                                               bool impatient) const {
-  // Impatient (standing there for entry_patience_s), it takes the entry's shorter gap and only
-  // a vehicle within 3 m of the crossing, not 6 m, stops it.
-  const double gap_s = impatient ? config_.entry_edge_gap_s : config_.inner_exit_gap_s;
+  // Impatient (standing there for exit_patience_s), it takes the shorter exit_edge_gap_s and
+  // only a vehicle within 3 m of the crossing, not 6 m, stops it.
+  const double gap_s = impatient ? config_.exit_edge_gap_s : config_.inner_exit_gap_s;
   const double crossing_m = impatient ? 3.0 : 6.0;
   const double t_ego = std::max(0.0, kRoundaboutExit - s) / std::max(scene.ego.speed, 1.0);
   for (const VehicleState& v : scene.others) {
@@ -190,7 +194,7 @@ bool RoundaboutDemonstrator::act(const void*, const Scene& scene, float* action)
         // Still inside near the exit: leave from the inner lane when the outer lane is clear
         // at the crossing, else stop short of it.
         if (scene.ego.speed < 0.3 && to_exit < 8.0) ++exit_wait_steps_;
-        const bool impatient = exit_wait_steps_ * 0.1 >= config_.entry_patience_s;
+        const bool impatient = exit_wait_steps_ * 0.1 >= config_.exit_patience_s;
         if (!inner_exit_clear(scene, path, s, impatient))
           desired = std::min(desired, stopping_speed(to_exit - 3.0, 2.0));
       }

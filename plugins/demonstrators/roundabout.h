@@ -16,8 +16,8 @@
 //   lanes lead out in the reference's network, so when no gap came it leaves from the inner
 //   lane: within `exit_slow_m` it slows to `exit_slow_speed` and crosses the outer lane only
 //   when no outer-lane vehicle reaches the exit within `inner_exit_gap_s` of it (a queue
-//   standing before the exit does not); after `entry_patience_s` standing there it takes
-//   `entry_edge_gap_s` instead, as at the entry, and only a vehicle within 3 m of the crossing
+//   standing before the exit does not); after `exit_patience_s` standing there it takes
+//   `exit_edge_gap_s` instead, as at the entry, and only a vehicle within 3 m of the crossing
 //   (not 6 m) stops it. Then it leaves at cruise speed.
 #pragma once
 
@@ -44,6 +44,10 @@ struct RoundaboutConfig {
   double exit_slow_m = 30.0;
   double exit_slow_speed = 6.0;
   double inner_exit_gap_s = 1.5;
+  // The exit's own patience: how long a driver waits at the entry says nothing about how long
+  // it waits to cross the outer lane at its exit, so the two are separate settings.
+  double exit_patience_s = 3.0;
+  double exit_edge_gap_s = 0.8;
   bool use_inner_lane = true;
   int key_interval_steps = 3;
 
