@@ -39,6 +39,8 @@ set_target_properties(priorlab_demo_io PROPERTIES CXX_VISIBILITY_PRESET hidden V
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs videoio)
 # SHA-256 (sha256.cpp: ledger hashes, checksums of checkpoints) from libcrypto.
 find_package(OpenSSL REQUIRED COMPONENTS Crypto)
+# The ledger keeps every test episode's dynamics gzip-compressed (ledger.cpp).
+find_package(ZLIB REQUIRED)
 add_library(priorlab_core STATIC
   ${CMAKE_CURRENT_BINARY_DIR}/schemas_embedded.cpp
   src/plugin_registry.cpp
@@ -73,7 +75,7 @@ target_include_directories(priorlab_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/incl
                                                 ${CMAKE_CURRENT_SOURCE_DIR}/src
                                                 ${HDF5_INCLUDE_DIRS})
 target_include_directories(priorlab_core SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
-target_link_libraries(priorlab_core PRIVATE ${OpenCV_LIBS} OpenSSL::Crypto)
+target_link_libraries(priorlab_core PRIVATE ${OpenCV_LIBS} OpenSSL::Crypto ZLIB::ZLIB)
 target_link_libraries(priorlab_core PUBLIC priorlab_abi priorlab_demo_io Boost::filesystem ${HDF5_LIBRARIES}
                                             Threads::Threads ${CMAKE_DL_LIBS})
 target_compile_definitions(priorlab_core PUBLIC

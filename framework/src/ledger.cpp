@@ -7,6 +7,8 @@
 #include <sstream>
 #include <set>
 
+#include <zlib.h>
+
 #include "records.h"
 #include "checksums.h"
 #include "folder_lock.h"
@@ -99,6 +101,48 @@ json compact_eval(json eval) {
   }
   return eval;
 }
+
+// Every test episode's per-step dynamics, which compact_eval drops from eval.json, as one
+// gzip-compressed CSV (episode, flow, step, then each series at six significant digits): what a
+// claim about the test episodes' speeds (standing times, say) is computed from. zlib writes a
+// fixed header (no time stamp), so the same eval.json gives the same bytes.
+}  // namespace
+
+void write_ledger_dynamics(const json& eval, const std::string& to_file) {
+  const fs::path to(to_file);
+  std::vector<std::string> names;
+  for (const auto& e : eval.value("episodes", json::array()))
+    if (e.contains("dynamics")) {
+      for (const auto& [name, series] : e["dynamics"].items()) names.push_back(name);
+      break;
+    }
+  if (names.empty()) return;
+  std::string csv = "episode,flow,step";
+  for (const auto& n : names) csv += "," + n;
+  csv += "\n";
+  for (const auto& e : eval["episodes"]) {
+    if (!e.contains("dynamics")) continue;
+    const json& d = e["dynamics"];
+    std::size_t steps = 0;
+    for (const auto& n : names) steps = std::max(steps, d.value(n, json::array()).size());
+    const std::string prefix = std::to_string(e.value("index", 0)) + "," + std::to_string(e.value("flow", -1)) + ",";
+    for (std::size_t i = 0; i < steps; ++i) {
+      csv += prefix + std::to_string(i + 1);
+      for (const auto& n : names) {
+        const json& series = d.value(n, json::array());
+        csv += ",";
+        if (i < series.size() && series[i].is_number()) csv += six_digits(series[i].get<double>());
+      }
+      csv += "\n";
+    }
+  }
+  gzFile gz = gzopen(to.string().c_str(), "wb9");
+  if (!gz) throw UserError(to.string() + ": cannot write");
+  const bool ok = gzwrite(gz, csv.data(), static_cast<unsigned>(csv.size())) == static_cast<int>(csv.size());
+  if (gzclose(gz) != Z_OK || !ok) throw UserError(to.string() + ": cannot write");
+}
+
+namespace {
 
 bool stage_complete(const json& provenance, const std::string& kind, const std::string& key) {
   return stage_status_complete(provenance.value("stages", json::object()).value(kind, json::object()), key);
@@ -358,8 +402,11 @@ LedgerAddResult ledger_add(const std::string& out_dir, const std::string& ledger
       for (const char* f : {"config.json", "provenance.json", "metrics.csv"}) copy_if_there(dir / f, to / f);
       copy_updates_compact(dir / "updates.csv", to / "updates.csv");
       copy_if_there(dir / "best" / "best.json", to / "best.json");
-      if (fs::exists(dir / "eval.json", ec))
-        write_json_file((to / "eval.json").string(), compact_eval(read_json_file((dir / "eval.json").string())), -1);
+      if (fs::exists(dir / "eval.json", ec)) {
+        const json eval = read_json_file((dir / "eval.json").string());
+        write_json_file((to / "eval.json").string(), compact_eval(eval), -1);
+        write_ledger_dynamics(eval, (to / kDynamicsFile).string());
+      }
       if (with_policy) {
         fs::path policy = fs::exists(dir / "best" / "agent", ec) ? dir / "best" / "agent" : dir / "checkpoint" / "agent";
         fs::remove_all(to / "policy");
@@ -386,6 +433,42 @@ LedgerAddResult ledger_add(const std::string& out_dir, const std::string& ledger
                                            {"runs", runs}});
   }
   return result;
+}
+
+json read_ledger_dynamics(const std::string& run_dir) {
+  const fs::path file = fs::path(run_dir) / kDynamicsFile;
+  gzFile gz = gzopen(file.string().c_str(), "rb");
+  if (!gz) throw UserError(file.string() + ": cannot read");
+  std::string text;
+  char buf[1 << 16];
+  int n = 0;
+  while ((n = gzread(gz, buf, sizeof buf)) > 0) text.append(buf, static_cast<std::size_t>(n));
+  const bool ok = n == 0;
+  gzclose(gz);
+  if (!ok) throw UserError(file.string() + ": not a gzip file");
+  std::istringstream in(text);
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::string> columns;
+  {
+    std::stringstream ss(line);
+    for (std::string c; std::getline(ss, c, ',');) columns.push_back(c);
+  }
+  if (columns.size() < 3 || columns[0] != "episode") throw UserError(file.string() + ": no episode,flow,step header");
+  std::map<int, json> episodes;
+  while (std::getline(in, line)) {
+    std::stringstream ss(line);
+    std::vector<std::string> f;
+    for (std::string c; std::getline(ss, c, ',');) f.push_back(c);
+    if (f.size() < 3) continue;
+    json& e = episodes[std::stoi(f[0])];
+    if (e.is_null()) e = {{"index", std::stoi(f[0])}, {"flow", std::stoi(f[1])}, {"dynamics", json::object()}};
+    for (std::size_t k = 3; k < columns.size(); ++k)
+      e["dynamics"][columns[k]].push_back(k < f.size() && !f[k].empty() ? json(std::stod(f[k])) : json(nullptr));
+  }
+  json out = json::array();
+  for (auto& [i, e] : episodes) out.push_back(std::move(e));
+  return out;
 }
 
 }  // namespace priorlab

@@ -78,4 +78,12 @@ struct LedgerMigration {
 // and rewrites that record's checksums. A ledger of the current format is left as it is.
 LedgerMigration ledger_migrate(const std::string& ledger_dir, const std::function<bool(const json&)>& seeded);
 
+// A ledger run record's every test episode with its per-step dynamics (speed, accel, ... at six
+// significant digits), read back from the record's dynamics.csv.gz, which `ledger add` writes
+// beside eval.json (whose dynamics it keeps for one episode). Records added before 2026-12-23
+// have none: UserError naming the file.
+inline constexpr const char* kDynamicsFile = "dynamics.csv.gz";
+void write_ledger_dynamics(const json& eval, const std::string& file);  // nothing when no episode has dynamics
+json read_ledger_dynamics(const std::string& run_dir);
+
 }  // namespace priorlab

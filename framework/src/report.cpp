@@ -255,10 +255,12 @@ CurveBand bootstrap_band(const std::vector<std::vector<double>>& curves, int res
 }
 
 namespace {
-// The first grid step at which `curve` reaches `target` (+infinity: never).
+// The first grid step at which `curve` reaches `target` (+infinity: never). "Reaches" allows for
+// the last bits of a mean's summation order: SAC's curve on its own final plateau reaches it.
 double first_reach(const std::vector<double>& grid, const std::vector<double>& curve, double target) {
+  const double slack = 1e-12 * std::max(1.0, std::fabs(target));
   for (std::size_t i = 0; i < grid.size(); ++i)
-    if (!std::isnan(curve[i]) && curve[i] >= target) return grid[i];
+    if (!std::isnan(curve[i]) && curve[i] >= target - slack) return grid[i];
   return std::numeric_limits<double>::infinity();
 }
 }  // namespace
@@ -276,20 +278,34 @@ SampleEfficiency sample_efficiency(const std::vector<double>& grid, const std::v
   out.step = first_reach(grid, mean_curve(pick(ours, nullptr), n), out.target);
   out.reached = std::isfinite(out.step);
   out.fraction = out.step / budget;
-  if (!out.reached) out.step = out.fraction = std::nan("");
+  // SAC's own first step at its final value (its smoothed curve may pass it before the end).
+  auto of_sac = [&](double ours_step, const std::vector<double>& sac_mean, double target) {
+    const double sac_step = first_reach(grid, sac_mean, target);
+    return sac_step > 0 && std::isfinite(sac_step) ? ours_step / sac_step : std::nan("");
+  };
+  const std::vector<double> sac_mean = mean_curve(pick(sac, nullptr), n);
+  out.sac_step = first_reach(grid, sac_mean, out.target);
+  out.of_sac_step = of_sac(out.step, sac_mean, out.target);
+  if (!out.reached) out.step = out.fraction = out.of_sac_step = std::nan("");
   std::mt19937_64 rng(seed);
-  std::vector<double> stats;
+  std::vector<double> stats, stats_of_sac;
   int reached = 0;
   for (int b = 0; b < resamples; ++b) {
-    double target = mean_curve(pick(sac, &rng), n).back();
+    const std::vector<double> sac_b = mean_curve(pick(sac, &rng), n);
+    double target = sac_b.back();
     double step = first_reach(grid, mean_curve(pick(ours, &rng), n), target);
     reached += std::isfinite(step);
     stats.push_back(step / budget);
+    const double r = of_sac(step, sac_b, target);
+    if (!std::isnan(r)) stats_of_sac.push_back(r);
   }
   std::sort(stats.begin(), stats.end());
+  std::sort(stats_of_sac.begin(), stats_of_sac.end());
   out.reached_share = static_cast<double>(reached) / resamples;
   out.low = quantile(stats, 0.025);
   out.high = quantile(stats, 0.975);
+  out.of_sac_low = stats_of_sac.empty() ? std::nan("") : quantile(stats_of_sac, 0.025);
+  out.of_sac_high = stats_of_sac.empty() ? std::nan("") : quantile(stats_of_sac, 0.975);
   return out;
 }
 

@@ -91,8 +91,15 @@ CurveBand bootstrap_band(const std::vector<std::vector<double>>& curves, int res
 // resamples both methods' runs; a resample in which ours never reaches SAC's final value counts
 // as +infinity, so `high` is null (reported "not reached") when more than 2.5% of them do;
 // `reached_share` is the share of resamples in which ours reaches it.
+// The paper's "about 30% of SAC's steps", read two ways from the same mean curves (Fig. 4):
+// target = SAC's final success (its mean curve at the last step); step = the first step ours'
+// mean curve reaches it. Reading 1: fraction = step / SAC's budget. Reading 2: of_sac_step =
+// step / sac_step, the first step at which SAC's own mean curve reaches its final value. Both
+// come with 95% bootstrap intervals (the runs of both methods resampled; a resample where ours
+// never gets there counts as +infinity).
 struct SampleEfficiency {
   double target = 0, step = 0, fraction = 0, low = 0, high = 0, reached_share = 0;
+  double sac_step = 0, of_sac_step = 0, of_sac_low = 0, of_sac_high = 0;
   bool reached = false;
 };
 SampleEfficiency sample_efficiency(const std::vector<double>& grid,

@@ -198,6 +198,24 @@ std::vector<json> read_stage_records(const std::vector<std::string>& dirs) {
 
 // The paper's protocol: of the evaluated runs, the one whose training score is best (never a
 // test number); ties to the lower seed.
+// The run's train stage key (provenance.json), else its folder: runs sharing one trained one policy.
+std::string train_key_of(const RunInfo& r) {
+  const json stages = r.provenance.is_object() ? r.provenance.value("stages", json::object()) : json::object();
+  const json train = stages.is_object() ? stages.value("train", json::object()) : json::object();
+  const std::string key = train.is_object() ? train.value("key", std::string()) : std::string();
+  return key.empty() ? r.record->dir : key;
+}
+
+// A cell whose runs are test draws of fewer policies than it has runs, or of a policy fitted
+// without environment steps, whose seed draws only the test traffic (BC, even with one draw): no
+// seeds verdict.
+bool draws_of_one_policy(const json& c) {
+  if (c.is_null() || !c.contains("policies")) return false;
+  return c.value("stepless", false) ||
+         c["policies"].get<std::size_t>() < c.value("success_per_seed", json::array()).size();
+}
+
+// The paper protocol's run: the best training score; among equal scores the lowest seed.
 const RunInfo* protocol_run(const std::vector<const RunInfo*>& runs) {
   const RunInfo* best = nullptr;
   for (const RunInfo* r : runs) {
@@ -219,13 +237,22 @@ json cell_json(const Cell& cell, const json& paper, const std::string& table, co
   json out = {{"table", table}, {"row", row}, {"task", task}, {"runs", cell.runs.size()}};
   std::vector<double> per_seed, durations;
   std::vector<int> seeds;
+  // Runs that share a train key are test draws of one policy (BC: the prior's mean, whatever
+  // the seed), not seeds of a method: the page counts both.
+  std::set<std::string> train_keys;
+  bool stepless = !cell.runs.empty();  // every run fitted without environment steps (BC)
   for (const RunInfo* r : cell.runs) {
     if (!r->evaluated) continue;
+    train_keys.insert(train_key_of(*r));
+    const json train = r->record->config.value("train", json::object());
+    stepless = stepless && train.contains("steps") && train["steps"].is_number() && train["steps"].get<double>() <= 1;
     per_seed.push_back(r->success_percent);
     seeds.push_back(r->record->seed);
     durations.insert(durations.end(), r->durations.begin(), r->durations.end());
   }
   out["seeds"] = seeds;
+  out["policies"] = train_keys.size();
+  out["stepless"] = stepless && !per_seed.empty();
   out["success_per_seed"] = per_seed;
   out["seeds_mean"] = per_seed.empty() ? json(nullptr) : json(mean_of(per_seed));
   if (!per_seed.empty()) {
@@ -266,7 +293,11 @@ std::string success_cell(const json& c) {
   s += " · ";
   if (!c["seeds_mean"].is_null())
     s += fmt(c["seeds_mean"].get<double>(), 1) + " [" + fmt(c["seeds_ci95"][0].get<double>(), 1) + ", " +
-         fmt(c["seeds_ci95"][1].get<double>(), 1) + "] n=" + std::to_string(c["success_per_seed"].size());
+         fmt(c["seeds_ci95"][1].get<double>(), 1) + "] n=" + std::to_string(c["success_per_seed"].size()) +
+         (draws_of_one_policy(c) ? std::string(c["success_per_seed"].size() == 1 ? " test draw" : " test draws") + " of " +
+                                       std::to_string(c["policies"].get<std::size_t>()) + " policy" +
+                                       (c["policies"].get<std::size_t>() == 1 ? "" : "ies")
+                                 : std::string());
   else
     s += "–";
   s += " · **" + (c["paper"].is_number() ? fmt(c["paper"].get<double>(), 0) : std::string("–")) + "**";
@@ -354,7 +385,7 @@ kept in git, in the results ledger `results/paper/` (docs/run_folder.md, "The re
 
 ```
 # from a fixed commit's build (a worktree outside the checkout), in the background:
-nice priorlab run experiments/paper/main_left_turn_aggressive.json --out /work/runs/paper --jobs 1
+nice priorlab run experiments/paper/main_roundabout.json --out /work/runs/paper   # one one-thread job per core
 # as runs finish (any build): record them, commit the ledger
 priorlab ledger add /work/runs/paper results/paper && git add results/paper
 # regenerate this page
@@ -498,8 +529,9 @@ json write_results_site(const std::vector<RunRecord>& records, const json& paper
      << "The ledger and the workflow that fills it are described at the end of this page.\n\n";
 
   // Budget, seeds, machines, CPU-hours.
-  std::set<std::string> hosts, commits;
+  std::set<std::string> hosts, commits, classes;
   std::set<long> budgets;
+  bool stepless = false;  // BC: the prior's mean, no environment steps
   std::set<std::string> distinct_dirs;
   std::vector<const RunInfo*> distinct_runs;  // each run folder once
   double cpu = 0;
@@ -508,8 +540,10 @@ json write_results_site(const std::vector<RunRecord>& records, const json& paper
     distinct_runs.push_back(&info);
     long steps = info.record->config.value("train", json::object()).value("steps", 0L);
     if (steps > 1) budgets.insert(steps);  // BC trains no steps
+    else stepless = true;
     if (info.provenance.is_object()) {
       hosts.insert(machine_of(info.provenance));
+      classes.insert(machine_class_of(info.provenance));
       commits.insert(info.provenance.value("git", json::object()).value("commit", std::string()).substr(0, 10));
       cpu += cpu_seconds(info.provenance, info.training.seconds);
     }
@@ -524,15 +558,25 @@ json write_results_site(const std::vector<RunRecord>& records, const json& paper
   std::set<std::string> budget_text;
   for (long b : budgets) budget_text.insert(std::to_string(b));
   md << "**" << distinct_dirs.size() << " runs** (" << infos.size() << " table entries: a run two manifests share is "
-     << "counted in each); training budget " << join(budget_text) << " environment steps per run; machines: "
-     << join(hosts) << "; built from commit(s) " << join(commits) << "; **" << fmt(cpu / 3600.0, 1)
+     << "counted in each); training budget " << join(budget_text) << " environment steps per run"
+     << (stepless ? " (BC excepted: its policy is the prior's mean, fitted on the demonstrations, and takes none)" : "")
+     << "; machines: "
+     << join(hosts) << "; machine classes (CPU extensions, kernels): " << [&] {
+          std::string out;
+          for (const auto& c : classes) out += (out.empty() ? "" : " / ") + c;
+          return out;
+        }() << "; built from commit(s) "
+     << join(commits) << "; **" << fmt(cpu / 3600.0, 1)
      << " CPU-hours** (stage wall time x threads, demonstrations and priors included).\n\n";
   site["runs"] = distinct_dirs.size();
   site["cpu_hours"] = cpu / 3600.0;
 
   md << "How to read a cell: **paper protocol** (the policy with the best training return of the run with the best "
-        "training score, tested on the 50 test flows; its success rate with a Wilson 95% interval) · **robust** "
-        "(every seed's best-return policy tested; the mean over seeds with a 95% bootstrap interval, n seeds) · "
+        "training score, tested on the 50 test flows; its success rate with a Wilson 95% interval; when several "
+        "seeds share the best training score, the lowest seed) · **robust** "
+        "(every seed's best-return policy tested; the mean over seeds with a 95% bootstrap interval, n seeds; "
+        "\"n test draws of 1 policy\" where the runs share one train key, as BC's do: the seed then only draws the "
+        "test traffic) · "
         "**the paper's number** in bold. The paper tested one policy per method and task, so its number is "
         "comparable with the first figure; the second says how much that figure depends on the seed.\n\n";
 
@@ -660,11 +704,18 @@ json write_results_site(const std::vector<RunRecord>& records, const json& paper
   md << "\n";
 
   // The headline claim: the share of SAC's steps ours needs to reach SAC's final training success.
-  md << "## Sample efficiency against SAC\n\nSAC's final training success is its mean curve (as drawn in Fig. 4) at the "
-        "last step; the number is the first step at which ours' mean curve reaches it, as a fraction of SAC's steps, "
-        "with a 95% bootstrap interval (runs of both resampled). The paper: about 30% in the left turn; \"60% better\" "
-        "in the roundabout.\n\n| task | ours | SAC's final success | first step ours reaches it | fraction of SAC's steps | 95% CI |\n"
-        "|---|---|---:|---:|---:|---|\n";
+  md << "## Sample efficiency against SAC\n\nRule: SAC's final training success is its mean curve (as drawn in "
+        "Fig. 4) at the last step; ours' step is the first step at which ours' mean curve reaches it. The paper's "
+        "sentence (\"about 30% of SAC's steps\" in the left turn; \"a 60% improvement\" in the roundabout) reads "
+        "two ways, both shown: (1) ours' step as a fraction of SAC's budget, and (2) as a fraction of the step at "
+        "which SAC's own mean curve first reaches its final success, from the same curves. Each has a 95% "
+        "bootstrap interval (the runs of both methods resampled, 2,000 times; a resample in which ours never "
+        "reaches the target counts as never). The claim \"ours needs fewer steps\" is **supported** under a "
+        "reading when its interval lies wholly below 100%, **contradicted** when ours' mean curve never reaches "
+        "the target, inconclusive otherwise; reading (1) is the rule fixed before the runs, reading (2) was added "
+        "after them.\n\n| task | ours | SAC's final success | first step ours reaches it | (1) of SAC's budget | "
+        "95% CI | SAC first reaches it | (2) of SAC's own step | 95% CI |\n"
+        "|---|---|---:|---:|---:|---|---:|---:|---|\n";
   json efficiency = json::array();
   for (const auto& [task, tname] : kTasks) {
     auto sac_it = cells.find({"table2_success_rate_percent", "sac", task});
@@ -695,12 +746,21 @@ json write_results_site(const std::vector<RunRecord>& records, const json& paper
          << (e.reached ? fmt(100 * e.fraction, 0) + "%" : std::string("–")) << " | "
          << (std::isinf(e.low) ? std::string("not reached") : interval(100 * e.low, 100 * e.high, 0) + " %")
          << (e.reached_share < 1 ? " (reached in " + fmt(100 * e.reached_share, 0) + "% of resamples)" : std::string())
+         << " | " << (std::isfinite(e.sac_step) ? fmt(e.sac_step, 0) : std::string("–")) << " | "
+         << (std::isnan(e.of_sac_step) ? std::string("–") : fmt(100 * e.of_sac_step, 0) + "%") << " | "
+         << (std::isnan(e.of_sac_low) ? std::string("–")
+                                      : (std::isinf(e.of_sac_low) ? std::string("not reached")
+                                                                  : interval(100 * e.of_sac_low, 100 * e.of_sac_high, 0) + " %"))
          << " |\n";
       efficiency.push_back({{"task", task}, {"ours", ours}, {"sac_final", e.target}, {"reached", e.reached},
                             {"step", e.reached ? json(e.step) : json(nullptr)},
                             {"fraction", e.reached ? json(e.fraction) : json(nullptr)},
                             {"ci95", {std::isinf(e.low) ? json(nullptr) : json(e.low), std::isinf(e.high) ? json(nullptr) : json(e.high)}},
                             {"reached_share", e.reached_share},
+                            {"sac_step", std::isfinite(e.sac_step) ? json(e.sac_step) : json(nullptr)},
+                            {"of_sac_step", std::isnan(e.of_sac_step) ? json(nullptr) : json(e.of_sac_step)},
+                            {"of_sac_step_ci95", {std::isnan(e.of_sac_low) || std::isinf(e.of_sac_low) ? json(nullptr) : json(e.of_sac_low),
+                                                  std::isnan(e.of_sac_high) || std::isinf(e.of_sac_high) ? json(nullptr) : json(e.of_sac_high)}},
                             {"seeds", {{"sac", sac.size()}, {"ours", ours_curves.size()}}}});
     }
   }
@@ -751,14 +811,18 @@ json write_results_site(const std::vector<RunRecord>& records, const json& paper
 
   // The paper's claims, judged by the rule above from the numbers on this page.
   md << "## The paper's claims against these runs\n\n"
-     << "Rule (fixed before the runs): \"A > B\" is **supported** when A's 95% interval lies wholly above B's, "
+     << "Rule: \"A > B\" is **supported** when A's 95% interval lies wholly above B's, "
         "**contradicted** when wholly below, inconclusive otherwise; \"A >= B\" is contradicted only when A's lies "
         "wholly below. Success: the robust intervals (bootstrap over seeds) and, beside, the paper protocol's "
         "(Wilson, the best run's 50 test episodes). Durations: bootstrap over the seeds' mean durations. A verdict "
         "over seeds needs at least "
      << kMinSeedsForAVerdict
-     << " seeds on each side (a bootstrap over one seed is an interval of width zero); BC, one policy per task, "
-        "is judged by the paper-protocol verdict alone.\n\n"
+     << " seeds on each side (a bootstrap over one seed is an interval of width zero); BC, one policy per task "
+        "whose runs are test draws of it, is judged by the paper-protocol verdict alone (no seeds verdict). "
+        "When it was fixed: the interval rule, the \"A >= B\" reading and the sample-efficiency rule came with "
+        "the results site (2454bf9, 2026-12-15), before the first run was recorded (2026-12-17); the two-seeds "
+        "clause came with the first results (cb440c2, 2026-12-17), after a one-seed comparison had \"separated\"; "
+        "the BC clause's wording and the second sample-efficiency reading on 2026-12-23, after them.\n\n"
      << "| claim | task | A | B | verdict (seeds) | verdict (paper protocol) |\n|---|---|---|---|---|---|\n";
   json claims = json::array();
   auto cell_of = [&](const std::string& row, const std::string& task) {
@@ -783,6 +847,11 @@ json write_results_site(const std::vector<RunRecord>& records, const json& paper
       const std::size_t na = seeds_of(ca), nb = seeds_of(cb);
       std::string v1 = seeds_verdict(seeds_ci(ca), seeds_ci(cb), or_equal, na, nb),
                   v2 = verdict(protocol_ci(ca), protocol_ci(cb), or_equal);
+      // BC's runs are test draws of one policy: the rule judges it by the paper protocol alone.
+      for (const auto& [c, m] : {std::pair<const json&, const std::string&>{ca, a}, {cb, b}})
+        if (v1 != "not run" && draws_of_one_policy(c))
+          v1 = "– (" + m + ": " + std::to_string(c["success_per_seed"].size()) + " test draw" +
+               (c["success_per_seed"].size() == 1 ? "" : "s") + " of one policy; judged by the paper protocol)";
       auto show = [&](const std::string& m, std::pair<double, double> ci) {
         return m + " " + (std::isnan(ci.first) ? std::string("not run") : interval(ci.first, ci.second, 1));
       };
@@ -826,10 +895,20 @@ json write_results_site(const std::vector<RunRecord>& records, const json& paper
     std::string task = e["task"], tname = task;
     for (const auto& t : kTasks)
       if (t.first == task) tname = t.second;
-    md << "| " << e["ours"].get<std::string>() << " reaches SAC's final training success in fewer steps (paper: ~30% "
+    md << "| " << e["ours"].get<std::string>() << " reaches SAC's final training success in fewer steps (reading 1; paper: ~30% "
        << "left turn) | " << tname << " | fraction " << (e["reached"].get<bool>() ? fmt(100 * e["fraction"].get<double>(), 0) + "%" : std::string("never"))
        << " | – | " << v << " | – |\n";
     claims.push_back({{"claim", e["ours"].get<std::string>() + " sample efficiency"}, {"task", task}, {"verdict_seeds", v}});
+    // Reading (2): against the step at which SAC itself first reaches its final success.
+    std::string v2 = e["of_sac_step_ci95"][1].is_number() && e["of_sac_step_ci95"][1].get<double>() < 1.0 ? "**supported**"
+                     : !e["reached"].get<bool>()                                                        ? "**contradicted**"
+                                                                                                         : "inconclusive";
+    if (std::min(n_sac, n_ours) < kMinSeedsForAVerdict)
+      v2 = "too few seeds (n=" + std::to_string(n_ours) + " vs " + std::to_string(n_sac) + ")";
+    md << "| " << e["ours"].get<std::string>() << " reaches it in fewer steps than SAC itself first did (reading 2) | "
+       << tname << " | fraction " << (e["of_sac_step"].is_number() ? fmt(100 * e["of_sac_step"].get<double>(), 0) + "%" : std::string("never"))
+       << " | – | " << v2 << " | – |\n";
+    claims.push_back({{"claim", e["ours"].get<std::string>() + " sample efficiency (reading 2)"}, {"task", task}, {"verdict_seeds", v2}});
   }
   site["claims"] = claims;
   md << "\n";

@@ -28,6 +28,11 @@ int threads_per_job(int requested, int jobs, int cores) {
   return std::max(1, cores / std::max(1, jobs));
 }
 
+int default_jobs(std::size_t runs, int cores) {
+  if (cores <= 0) cores = static_cast<int>(std::thread::hardware_concurrency());
+  return runs > 1 ? std::max(1, cores) : 1;
+}
+
 json stage_spec(const Plan& plan, const Manifest& manifest, int index, int threads) {
   const Stage& s = plan.stages[index];
   const RunSpec& run = plan.runs[s.runs.front()];
@@ -125,7 +130,9 @@ void record_failure(const Stage& s, const std::string& why) {
 
 }  // namespace
 
-int run_plan(Plan& plan, const Manifest& manifest, const RunOptions& options) {
+int run_plan(Plan& plan, const Manifest& manifest, const RunOptions& given) {
+  RunOptions options = given;
+  if (options.jobs <= 0) options.jobs = default_jobs(plan.runs.size(), options.cores);
   // One runner per output folder (a second one would start the same stages again).
   auto lock = FolderLock::acquire(plan.out_dir, ".priorlab-run.lock",
                                   "priorlab run " + fs::path(manifest.file).filename().string());

@@ -10,7 +10,7 @@
 namespace priorlab {
 
 struct RunOptions {
-  int jobs = 1;
+  int jobs = 0;                   // 0 (--jobs not given): default_jobs
   std::string backend = "local";  // local | slurm
   std::string executable;         // this priorlab binary (re-executed for each stage)
   int cores = 0;                  // 0: the machine's
@@ -23,6 +23,12 @@ int run_plan(Plan& plan, const Manifest& manifest, const RunOptions& options);
 
 // Threads per job so that `jobs` processes do not oversubscribe `cores`.
 int threads_per_job(int requested, int jobs, int cores);
+
+// Jobs when --jobs is not given: a sweep (more than one run) runs one one-thread job per core,
+// which goes through it faster than one job with every core (docs/agents.md, "A sweep on
+// 2 cores": two one-thread training jobs side by side against one two-thread job); a single run
+// gets one job and the cores as its threads.
+int default_jobs(std::size_t runs, int cores);
 
 // The spec file a stage process reads (also used by the Slurm backend).
 json stage_spec(const Plan& plan, const Manifest& manifest, int stage_index, int threads);

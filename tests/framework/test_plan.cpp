@@ -2,11 +2,14 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <functional>
 #include <map>
 #include <set>
+
+#include <unistd.h>
 
 #include "checksums.h"
 #include "host_fixture.h"
@@ -371,6 +374,59 @@ TEST(Plan, PlansOfDisjointPartsOfASweepAreKeptTogether) {
   EXPECT_EQ(again, whole.to_json());
   // plan.json stays the latest runner's own plan.
   EXPECT_EQ(read_json_file((out / "plan.json").string()), whole.to_json());
+}
+
+// Every test episode's dynamics survive `ledger add`'s compaction of eval.json (issue 30, 4f): the
+// gzip CSV reads back each episode's series at six significant digits, whatever its length, and
+// the same eval.json gives the same bytes (zlib's header has no time stamp).
+TEST(Ledger, EveryTestEpisodesDynamicsAreKeptCompressedAndReadBack) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("priorlab_dyn_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir / "a");
+  fs::create_directories(dir / "b");
+  json eval = {{"episodes", json::array()}};
+  for (int i = 0; i < 3; ++i) {
+    json speed = json::array(), accel = json::array();
+    for (int t = 0; t <= 10 * i + 4; ++t) {
+      speed.push_back(0.1 * t + 1.0 / 3.0 + i);
+      accel.push_back(-2.0 * t / 7.0);
+    }
+    eval["episodes"].push_back({{"index", i}, {"flow", 10 + i}, {"success", i != 1},
+                                {"dynamics", {{"speed", speed}, {"accel", accel}}}});
+  }
+  eval["episodes"].push_back({{"index", 3}, {"flow", 13}, {"success", false}});  // none recorded
+  write_ledger_dynamics(eval, (dir / "a" / kDynamicsFile).string());
+  write_ledger_dynamics(eval, (dir / "b" / kDynamicsFile).string());
+  auto bytes = [](const fs::path& f) {
+    std::ifstream in(f, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  };
+  EXPECT_EQ(bytes(dir / "a" / kDynamicsFile), bytes(dir / "b" / kDynamicsFile));
+  EXPECT_EQ(bytes(dir / "a" / kDynamicsFile).substr(0, 2), std::string("\x1f\x8b")) << "gzip";
+  const json back = read_ledger_dynamics((dir / "a").string());
+  ASSERT_EQ(back.size(), 3u);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_EQ(back[i]["index"], i);
+    EXPECT_EQ(back[i]["flow"], 10 + i);
+    for (const char* name : {"speed", "accel"}) {
+      const json& want = eval["episodes"][i]["dynamics"][name];
+      const json& got = back[i]["dynamics"][name];
+      ASSERT_EQ(got.size(), want.size()) << name;
+      for (std::size_t t = 0; t < want.size(); ++t)
+        EXPECT_NEAR(got[t].get<double>(), want[t].get<double>(), 1e-5 * std::max(1.0, std::fabs(want[t].get<double>())));
+    }
+  }
+  // Nothing recorded: no file, and reading one that is not there names it.
+  write_ledger_dynamics({{"episodes", {{{"index", 0}}}}}, (dir / "none.csv.gz").string());
+  EXPECT_FALSE(fs::exists(dir / "none.csv.gz"));
+  try {
+    read_ledger_dynamics((dir / "nowhere").string());
+    ADD_FAILURE() << "no error";
+  } catch (const UserError& e) {
+    EXPECT_NE(std::string(e.what()).find(kDynamicsFile), std::string::npos) << e.what();
+  }
+  fs::remove_all(dir);
 }
 
 // The results ledger of the reproduction under the keys of now: every recorded run of the left

@@ -115,6 +115,13 @@ TEST(Report, SampleEfficiencyByHand) {
   EXPECT_DOUBLE_EQ(e.low, 0.25);
   EXPECT_DOUBLE_EQ(e.high, 0.75);
   EXPECT_DOUBLE_EQ(e.reached_share, 1.0);
+  // Reading 2: SAC's own mean curve (0, 0.15, 0.4, 0.6, 0.6) first reaches its final 0.6 at 75,
+  // so ours' 50 is 2/3 of SAC's own step. Resampled: SAC {0}x2 gives target 0.4 first reached
+  // at 75 (ours: 25 or 50), {1}x2 gives 0.8 at 100 (ours: 50 or 75), mixed gives 0.6 at 75.
+  EXPECT_DOUBLE_EQ(e.sac_step, 75);
+  EXPECT_DOUBLE_EQ(e.of_sac_step, 50.0 / 75.0);
+  EXPECT_DOUBLE_EQ(e.of_sac_low, 25.0 / 75.0);
+  EXPECT_DOUBLE_EQ(e.of_sac_high, 75.0 / 100.0);
   // Ours never reaching SAC's final value: no step, and a statement rather than a number.
   e = sample_efficiency(grid, sac, {{0, 0.1, 0.2, 0.2, 0.3}}, 500, 5);
   EXPECT_FALSE(e.reached);
@@ -140,7 +147,9 @@ void write_run(const std::filesystem::path& dir, const std::string& method, cons
                const std::vector<std::pair<bool, double>>& episodes) {
   std::filesystem::create_directories(dir);
   write_json_file((dir / "config.json").string(), {{"method", method}, {"task", task}, {"seed", seed}});
-  update_stage_status(dir.string(), "train", {{"status", "complete"}, {"key", "k"}});
+  // One train key per run folder: each is a policy of its own (BC's runs, which share one, are
+  // written with write_draw_of below).
+  update_stage_status(dir.string(), "train", {{"status", "complete"}, {"key", "k-" + dir.filename().string()}});
   json eps = json::array();
   int successes = 0;
   for (const auto& [ok, d] : episodes) {
@@ -418,6 +427,47 @@ TEST(Report, ASeedsVerdictNeedsTwoSeedsASide) {
   md = read_text_file((dir / "site" / "README.md").string());
   EXPECT_NE(md.find("| sac [25.0, 25.0] | **supported** |"), std::string::npos) << md;
   EXPECT_EQ(claim_line(md).find("too few seeds"), std::string::npos) << claim_line(md);
+  // Reading 2 of the sample-efficiency claim: these runs' rolling success column is 1 from their
+  // first episode on, so SAC's curve is at its final value from its first point (step 1,000), as
+  // ours is. Against SAC's budget ours needs 10%; against SAC's own first reach, 100%: not fewer
+  // steps, so not supported (SampleEfficiencyByHand computes one where SAC gets there late).
+  auto at2 = md.find("| policy_constraint reaches it in fewer steps than SAC itself first did (reading 2)");
+  ASSERT_NE(at2, std::string::npos) << md;
+  EXPECT_NE(claim_line(md).find("fraction 10% | – | **supported** |"), std::string::npos) << claim_line(md);
+  EXPECT_NE(md.substr(at2, md.find('\n', at2) - at2).find("fraction 100% | – | inconclusive |"), std::string::npos)
+      << md.substr(at2, md.find('\n', at2) - at2);
+
+  // BC: two runs of one policy (one train key; the seeds only draw the test traffic) are test
+  // draws, labelled so, and get no seeds verdict however their interval falls (issue 30, 4a).
+  for (int seed : {0, 1}) {
+    const auto run = dir / ("bc" + std::to_string(seed));
+    write_run(run, "bc", "left_turn_aggressive", seed, bad);
+    update_stage_status(run.string(), "train", {{"status", "complete"}, {"key", "one-policy"}});
+  }
+  write_results_site(find_runs({dir.string()}), json::object(), options);
+  md = read_text_file((dir / "site" / "README.md").string());
+  EXPECT_NE(md.find("25.0 [25.0, 25.0] n=2 test draws of 1 policy"), std::string::npos) << md;
+  EXPECT_NE(md.find("| test success sac > bc | Left turn (A) | sac [25.0, 25.0] | bc [25.0, 25.0] | "
+                    "– (bc: 2 test draws of one policy; judged by the paper protocol) | inconclusive |"),
+            std::string::npos)
+      << md;
+  EXPECT_EQ(md.find("sac > bc | Left turn (A) | sac [25.0, 25.0] | bc [25.0, 25.0] | inconclusive"), std::string::npos);
+  // One draw of a policy fitted without environment steps (train.steps 1, as BC's config says) is
+  // a draw too, not a seed: no "too few seeds", no seeds verdict.
+  const auto lone = dir / "bc_roundabout";
+  write_run(lone, "bc", "roundabout", 0, bad);
+  json config = read_json_file((lone / "config.json").string());
+  config["train"] = {{"steps", 1}};
+  write_json_file((lone / "config.json").string(), config);
+  write_run(dir / "sac_r0", "sac", "roundabout", 0, good);
+  write_run(dir / "sac_r1", "sac", "roundabout", 1, good);
+  write_results_site(find_runs({dir.string()}), json::object(), options);
+  md = read_text_file((dir / "site" / "README.md").string());
+  EXPECT_NE(md.find("25.0 [25.0, 25.0] n=1 test draw of 1 policy"), std::string::npos) << md;
+  EXPECT_NE(md.find("| test success sac > bc | Roundabout | sac [100.0, 100.0] | bc [25.0, 25.0] | "
+                    "– (bc: 1 test draw of one policy; judged by the paper protocol) |"),
+            std::string::npos)
+      << md;
 }
 
 // A resumed run's train stage records only its last segment's start; its training time comes

@@ -17,6 +17,7 @@
 #include "json_util.h"
 #include "plan.h"
 #include "records.h"
+#include "runner.h"
 #include "schema.h"
 #include "checksums.h"
 #include "ledger.h"
@@ -161,6 +162,18 @@ class RunnerTest : public ::testing::Test {
 };
 
 }  // namespace
+
+// Without --jobs a sweep runs one one-thread job per core (the faster way through it on 2 cores,
+// issue 30) and a single run one job with every core; --jobs and a manifest's threads still rule.
+TEST(Runner, ASweepDefaultsToOneOneThreadJobPerCore) {
+  EXPECT_EQ(default_jobs(6, 2), 2);
+  EXPECT_EQ(threads_per_job(0, default_jobs(6, 2), 2), 1);
+  EXPECT_EQ(default_jobs(1, 2), 1);
+  EXPECT_EQ(threads_per_job(0, default_jobs(1, 2), 2), 2);
+  EXPECT_EQ(default_jobs(6, 16), 16);
+  EXPECT_EQ(threads_per_job(4, default_jobs(6, 2), 2), 4) << "a manifest's threads";
+  EXPECT_GE(default_jobs(2, 0), 1) << "0 cores: the machine's";
+}
 
 TEST_F(RunnerTest, QuickstartManifestValidatesAndPluginsAreListed) {
   Result v = run("validate " + std::string(PRIORLAB_TEST_SOURCE_DIR) + "/experiments/quickstart.json");
@@ -628,7 +641,8 @@ TEST_F(RunnerTest, LedgerRecordsAreDoneElsewhereAndRegeneratedInputsMatchTheirHa
     }
     bytes += it->file_size();
     std::string name = it->path().filename().string();
-    EXPECT_TRUE(name.size() > 5 && (name.substr(name.size() - 5) == ".json" || name.substr(name.size() - 4) == ".csv"))
+    EXPECT_TRUE(name.size() > 5 && (name.substr(name.size() - 5) == ".json" || name.substr(name.size() - 4) == ".csv" ||
+                                    name == kDynamicsFile))
         << it->path();
   }
   EXPECT_LT(bytes, 64u * 1024u);

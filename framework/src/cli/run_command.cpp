@@ -15,7 +15,10 @@ void add_run_command(CLI::App& app, Host& host) {
   };
   auto o = std::make_shared<Options>();
   add_manifest_options(cmd, *o, "Results ledger: runs recorded there are not rerun (default: the manifest's ledger; none: no ledger)");
-  cmd->add_option("--jobs,-j", o->run.jobs, "Stages run in parallel (local backend)")->check(CLI::PositiveNumber);
+  cmd->add_option("--jobs,-j", o->run.jobs,
+                  "Stages run in parallel (local backend; default: one one-thread job per core for a sweep of "
+                  "several runs, one job for a single run)")
+      ->check(CLI::PositiveNumber);
   cmd->add_option("--backend", o->run.backend, "local or slurm")->check(CLI::IsMember({"local", "slurm"}));
   cmd->add_option("--cores", o->run.cores, "Cores shared by the jobs (default: this machine's)");
   cmd->add_flag("--quiet,-q", o->run.quiet, "No progress output");
