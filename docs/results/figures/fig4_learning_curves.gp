@@ -30,9 +30,7 @@ set grid
 set key below
 set title 'Roundabout'
 set xrange [0:100000]
-set label 1 'no runs yet' at graph 0.4, graph 0.5
-plot [0:1] [0:1] NaN notitle
-unset label 1
+plot 'docs/results/figures/fig4_learning_curves.dat' index 5 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#2ca02c' notitle, 'docs/results/figures/fig4_learning_curves.dat' index 5 using 1:2 with lines lw 2 lc rgb '#2ca02c' title 'sac (1 run)'
 unset multiplot
 set terminal svg size 2300,560 font 'sans,11'
 set output 'docs/results/figures/fig4_learning_curves.svg'
@@ -66,7 +64,5 @@ set grid
 set key below
 set title 'Roundabout'
 set xrange [0:100000]
-set label 1 'no runs yet' at graph 0.4, graph 0.5
-plot [0:1] [0:1] NaN notitle
-unset label 1
+plot 'docs/results/figures/fig4_learning_curves.dat' index 5 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#2ca02c' notitle, 'docs/results/figures/fig4_learning_curves.dat' index 5 using 1:2 with lines lw 2 lc rgb '#2ca02c' title 'sac (1 run)'
 unset multiplot
