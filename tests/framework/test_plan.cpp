@@ -440,26 +440,30 @@ TEST(Plan, TheReproductionLedgerIsDoneUnderTheKeysOfNowAndItsMigrationIsExact) {
   testkit::load_build_plugins(r);
   namespace fs = std::filesystem;
   const fs::path committed = fs::path(PRIORLAB_TEST_SOURCE_DIR) / "results" / "paper";
+  // The ledger's run folders that a main manifest's plan (any of the three columns; SAC and PPO
+  // are shared by the two left turns) holds as done.
   auto recorded_done = [&](const fs::path& ledger) {
-    std::string file = std::string(PRIORLAB_TEST_SOURCE_DIR) + "/experiments/paper/main_left_turn_aggressive.json";
-    std::vector<ManifestProblem> problems;
-    Manifest m = load_manifest(file, {}, r, &problems);
-    for (const auto& p : problems) ADD_FAILURE() << p.line();
-    Plan p = make_plan(m, (testkit::scratch_dir("ledger-plan") / "out").string(), ledger.string());
-    int done_runs = 0;
-    for (std::size_t run = 0; run < p.runs.size(); ++run) {
-      const std::string folder = fs::path(p.run_dirs[run]).filename().string();
-      if (!fs::exists(ledger / "runs" / folder)) continue;
-      bool all = true;
-      // Its train and eval stages (demonstrations and the prior are shared with seeds not run yet).
-      for (const auto& s : p.stages)
-        if ((s.kind == StageKind::train || s.kind == StageKind::eval) &&
-            std::find(s.runs.begin(), s.runs.end(), static_cast<int>(run)) != s.runs.end())
-          all = all && s.state == StageState::recorded;
-      EXPECT_TRUE(all) << folder << " would run again";
-      done_runs += all;
+    std::set<std::string> done;
+    for (const char* task : {"left_turn_aggressive", "left_turn_conservative", "roundabout"}) {
+      std::string file = std::string(PRIORLAB_TEST_SOURCE_DIR) + "/experiments/paper/main_" + task + ".json";
+      std::vector<ManifestProblem> problems;
+      Manifest m = load_manifest(file, {}, r, &problems);
+      for (const auto& p : problems) ADD_FAILURE() << p.line();
+      Plan p = make_plan(m, (testkit::scratch_dir("ledger-plan") / "out").string(), ledger.string());
+      for (std::size_t run = 0; run < p.runs.size(); ++run) {
+        const std::string folder = fs::path(p.run_dirs[run]).filename().string();
+        if (!fs::exists(ledger / "runs" / folder)) continue;
+        bool all = true;
+        // Its train and eval stages (demonstrations and the prior are shared with seeds not run yet).
+        for (const auto& s : p.stages)
+          if ((s.kind == StageKind::train || s.kind == StageKind::eval) &&
+              std::find(s.runs.begin(), s.runs.end(), static_cast<int>(run)) != s.runs.end())
+            all = all && s.state == StageState::recorded;
+        EXPECT_TRUE(all) << folder << " would run again";
+        if (all) done.insert(folder);
+      }
     }
-    return done_runs;
+    return static_cast<int>(done.size());
   };
   int recorded = 0;
   for (const auto& e : fs::directory_iterator(committed / "runs")) recorded += e.is_directory();
@@ -474,6 +478,8 @@ TEST(Plan, TheReproductionLedgerIsDoneUnderTheKeysOfNowAndItsMigrationIsExact) {
   std::map<std::string, std::string> before;
   for (const auto& e : fs::directory_iterator(old / "runs")) {
     if (e.path().filename().string().rfind("method=bc,", 0) != 0) continue;
+    // The left turn's two draws were keyed alike before format 2; later BC records never were.
+    if (read_json_file((e.path() / "config.json").string()).value("task", std::string()) != "left_turn_aggressive") continue;
     for (const char* f : {"provenance.json", "eval.json", "checksums.json"}) before[e.path().filename().string() + "/" + f] = read_text_file((e.path() / f).string());
     json prov = read_json_file((e.path() / "provenance.json").string());
     prov["stages"]["eval"]["key"] = "06cf570a52a34e8b";
