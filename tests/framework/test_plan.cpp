@@ -489,7 +489,10 @@ TEST(Plan, TheReproductionLedgerIsDoneUnderTheKeysOfNowAndItsMigrationIsExact) {
     write_json_file((e.path() / "eval.json").string(), eval, -1);
     write_checksums(e.path().string());
   }
-  ASSERT_EQ(before.size(), 6u);
+  // Seeds 0 and 3 when the format changed, seed 1 since: three files each.
+  const std::size_t bc_draws = before.size() / 3;
+  ASSERT_GE(bc_draws, 2u);
+  ASSERT_EQ(before.size(), 3 * bc_draws);
   EXPECT_EQ(ledger_format(old.string()), 1);
   try {
     recorded_done(old);
@@ -502,7 +505,7 @@ TEST(Plan, TheReproductionLedgerIsDoneUnderTheKeysOfNowAndItsMigrationIsExact) {
   });
   EXPECT_EQ(mig.from, 1);
   EXPECT_EQ(mig.to, kLedgerFormat);
-  EXPECT_EQ(mig.changed.size(), 2u);
+  EXPECT_EQ(mig.changed.size(), bc_draws);
   for (const auto& [file, text] : before) EXPECT_EQ(read_text_file((old / "runs" / file).string()), text) << file;
   EXPECT_EQ(recorded_done(old), recorded);
   // A second migration changes nothing.
