@@ -25,9 +25,8 @@ set autoscale y
 set grid
 set key below
 set title 'Roundabout: KL(agent || prior)'
-set label 1 'no runs yet' at graph 0.4, graph 0.5
-plot [0:1] [0:1] NaN notitle
-unset label 1
+set xrange [0:99999]
+plot 'docs/results/figures/diagnostics_kl.dat' index 2 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#d62728' notitle, 'docs/results/figures/diagnostics_kl.dat' index 2 using 1:2 with lines lw 2 lc rgb '#d62728' title 'value\_penalty (1 run)'
 unset multiplot
 set terminal svg size 2300,560 font 'sans,11'
 set output 'docs/results/figures/diagnostics_kl.svg'
@@ -56,7 +55,6 @@ set autoscale y
 set grid
 set key below
 set title 'Roundabout: KL(agent || prior)'
-set label 1 'no runs yet' at graph 0.4, graph 0.5
-plot [0:1] [0:1] NaN notitle
-unset label 1
+set xrange [0:99999]
+plot 'docs/results/figures/diagnostics_kl.dat' index 2 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#d62728' notitle, 'docs/results/figures/diagnostics_kl.dat' index 2 using 1:2 with lines lw 2 lc rgb '#d62728' title 'value\_penalty (1 run)'
 unset multiplot
