@@ -102,12 +102,12 @@ json compact_eval(json eval) {
   return eval;
 }
 
+}  // namespace
+
 // Every test episode's per-step dynamics, which compact_eval drops from eval.json, as one
 // gzip-compressed CSV (episode, flow, step, then each series at six significant digits): what a
 // claim about the test episodes' speeds (standing times, say) is computed from. zlib writes a
 // fixed header (no time stamp), so the same eval.json gives the same bytes.
-}  // namespace
-
 void write_ledger_dynamics(const json& eval, const std::string& to_file) {
   const fs::path to(to_file);
   std::vector<std::string> names;

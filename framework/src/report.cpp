@@ -274,18 +274,18 @@ SampleEfficiency sample_efficiency(const std::vector<double>& grid, const std::v
   }
   const std::size_t n = grid.size();
   const double budget = grid.back();
-  out.target = mean_curve(pick(sac, nullptr), n).back();
+  const std::vector<double> sac_mean = mean_curve(pick(sac, nullptr), n);
+  out.target = sac_mean.back();
   out.step = first_reach(grid, mean_curve(pick(ours, nullptr), n), out.target);
   out.reached = std::isfinite(out.step);
   out.fraction = out.step / budget;
-  // SAC's own first step at its final value (its smoothed curve may pass it before the end).
-  auto of_sac = [&](double ours_step, const std::vector<double>& sac_mean, double target) {
-    const double sac_step = first_reach(grid, sac_mean, target);
+  // Reading 2 divides by SAC's own first step at its final value (its smoothed curve may pass
+  // it before the end); undefined when SAC is there from step 0 or never.
+  auto of_sac = [](double ours_step, double sac_step) {
     return sac_step > 0 && std::isfinite(sac_step) ? ours_step / sac_step : std::nan("");
   };
-  const std::vector<double> sac_mean = mean_curve(pick(sac, nullptr), n);
   out.sac_step = first_reach(grid, sac_mean, out.target);
-  out.of_sac_step = of_sac(out.step, sac_mean, out.target);
+  out.of_sac_step = of_sac(out.step, out.sac_step);
   if (!out.reached) out.step = out.fraction = out.of_sac_step = std::nan("");
   std::mt19937_64 rng(seed);
   std::vector<double> stats, stats_of_sac;
@@ -296,7 +296,7 @@ SampleEfficiency sample_efficiency(const std::vector<double>& grid, const std::v
     double step = first_reach(grid, mean_curve(pick(ours, &rng), n), target);
     reached += std::isfinite(step);
     stats.push_back(step / budget);
-    const double r = of_sac(step, sac_b, target);
+    const double r = of_sac(step, first_reach(grid, sac_b, target));
     if (!std::isnan(r)) stats_of_sac.push_back(r);
   }
   std::sort(stats.begin(), stats.end());

@@ -196,8 +196,12 @@ std::vector<json> read_stage_records(const std::vector<std::string>& dirs) {
   return records;
 }
 
-// The paper's protocol: of the evaluated runs, the one whose training score is best (never a
-// test number); ties to the lower seed.
+// A run whose policy took no environment steps (BC: the prior's mean; its config says train.steps 1).
+bool takes_no_environment_steps(const json& config) {
+  const json train = config.value("train", json::object());
+  return train.contains("steps") && train["steps"].is_number() && train["steps"].get<double>() <= 1;
+}
+
 // The run's train stage key (provenance.json), else its folder: runs sharing one trained one policy.
 std::string train_key_of(const RunInfo& r) {
   const json stages = r.provenance.is_object() ? r.provenance.value("stages", json::object()) : json::object();
@@ -215,7 +219,8 @@ bool draws_of_one_policy(const json& c) {
          c["policies"].get<std::size_t>() < c.value("success_per_seed", json::array()).size();
 }
 
-// The paper protocol's run: the best training score; among equal scores the lowest seed.
+// The paper's protocol: of the evaluated runs, the one whose training score is best (never a
+// test number); ties to the lower seed.
 const RunInfo* protocol_run(const std::vector<const RunInfo*>& runs) {
   const RunInfo* best = nullptr;
   for (const RunInfo* r : runs) {
@@ -244,8 +249,7 @@ json cell_json(const Cell& cell, const json& paper, const std::string& table, co
   for (const RunInfo* r : cell.runs) {
     if (!r->evaluated) continue;
     train_keys.insert(train_key_of(*r));
-    const json train = r->record->config.value("train", json::object());
-    stepless = stepless && train.contains("steps") && train["steps"].is_number() && train["steps"].get<double>() <= 1;
+    stepless = stepless && takes_no_environment_steps(r->record->config);
     per_seed.push_back(r->success_percent);
     seeds.push_back(r->record->seed);
     durations.insert(durations.end(), r->durations.begin(), r->durations.end());
@@ -538,9 +542,9 @@ json write_results_site(const std::vector<RunRecord>& records, const json& paper
   for (const auto& info : infos) {
     if (!distinct_dirs.insert(fs::weakly_canonical(info.record->dir).string()).second) continue;
     distinct_runs.push_back(&info);
-    long steps = info.record->config.value("train", json::object()).value("steps", 0L);
-    if (steps > 1) budgets.insert(steps);  // BC trains no steps
-    else stepless = true;
+    const long steps = info.record->config.value("train", json::object()).value("steps", 0L);
+    if (steps > 1) budgets.insert(steps);
+    stepless = stepless || takes_no_environment_steps(info.record->config);
     if (info.provenance.is_object()) {
       hosts.insert(machine_of(info.provenance));
       classes.insert(machine_class_of(info.provenance));
@@ -550,9 +554,9 @@ json write_results_site(const std::vector<RunRecord>& records, const json& paper
   }
   const std::vector<json> stage_records = read_stage_records(options.stage_record_dirs);
   for (const json& record : stage_records) cpu += cpu_seconds(record.value("provenance", json::object()));
-  auto join = [](const auto& set) {
+  auto join = [](const auto& set, const char* separator = ", ") {
     std::string s;
-    for (const auto& x : set) s += (s.empty() ? "" : ", ") + std::string(x);
+    for (const auto& x : set) s += (s.empty() ? "" : separator) + std::string(x);
     return s;
   };
   std::set<std::string> budget_text;
@@ -561,11 +565,7 @@ json write_results_site(const std::vector<RunRecord>& records, const json& paper
      << "counted in each); training budget " << join(budget_text) << " environment steps per run"
      << (stepless ? " (BC excepted: its policy is the prior's mean, fitted on the demonstrations, and takes none)" : "")
      << "; machines: "
-     << join(hosts) << "; machine classes (CPU extensions, kernels): " << [&] {
-          std::string out;
-          for (const auto& c : classes) out += (out.empty() ? "" : " / ") + c;
-          return out;
-        }() << "; built from commit(s) "
+     << join(hosts) << "; machine classes (CPU extensions, kernels): " << join(classes, " / ") << "; built from commit(s) "
      << join(commits) << "; **" << fmt(cpu / 3600.0, 1)
      << " CPU-hours** (stage wall time x threads, demonstrations and priors included).\n\n";
   site["runs"] = distinct_dirs.size();
@@ -711,8 +711,8 @@ json write_results_site(const std::vector<RunRecord>& records, const json& paper
         "which SAC's own mean curve first reaches its final success, from the same curves. Each has a 95% "
         "bootstrap interval (the runs of both methods resampled, 2,000 times; a resample in which ours never "
         "reaches the target counts as never). The claim \"ours needs fewer steps\" is **supported** under a "
-        "reading when its interval lies wholly below 100%, **contradicted** when ours' mean curve never reaches "
-        "the target, inconclusive otherwise; reading (1) is the rule fixed before the runs, reading (2) was added "
+        "reading when its interval lies wholly below 100%, **contradicted** when its lower end is \"not "
+        "reached\" (ours does not get there in 97.5% of resamples), inconclusive otherwise; reading (1) is the rule fixed before the runs, reading (2) was added "
         "after them.\n\n| task | ours | SAC's final success | first step ours reaches it | (1) of SAC's budget | "
         "95% CI | SAC first reaches it | (2) of SAC's own step | 95% CI |\n"
         "|---|---|---:|---:|---:|---|---:|---:|---|\n";
@@ -883,15 +883,18 @@ json write_results_site(const std::vector<RunRecord>& records, const json& paper
     claims.push_back({{"claim", "duration value_penalty > sac"}, {"task", task}, {"verdict_seeds", v}});
   }
   for (const auto& e : efficiency) {
-    // Supported when ours reaches SAC's final success in fewer steps in 97.5% of resamples; like
-    // every verdict over seeds, only with at least kMinSeedsForAVerdict on each side (one seed
-    // each resamples to an interval of width zero).
-    std::string v = e["ci95"][1].is_number() && e["ci95"][1].get<double>() < 1.0 ? "**supported**"
-                     : e["ci95"][0].is_null()                                     ? "**contradicted**"
-                                                                                  : "inconclusive";
+    // Either reading: supported when ours gets there in fewer steps in 97.5% of resamples (the
+    // interval's upper end below 1), contradicted when it does not get there at all in 97.5% of
+    // them (the lower end "not reached"); like every verdict over seeds, only with at least
+    // kMinSeedsForAVerdict on each side (one seed each resamples to an interval of width zero).
     const std::size_t n_sac = e["seeds"]["sac"], n_ours = e["seeds"]["ours"];
-    if (std::min(n_sac, n_ours) < kMinSeedsForAVerdict)
-      v = "too few seeds (n=" + std::to_string(n_ours) + " vs " + std::to_string(n_sac) + ")";
+    auto efficiency_verdict = [&](const json& ci) -> std::string {
+      if (std::min(n_sac, n_ours) < kMinSeedsForAVerdict)
+        return "too few seeds (n=" + std::to_string(n_ours) + " vs " + std::to_string(n_sac) + ")";
+      if (ci[1].is_number() && ci[1].get<double>() < 1.0) return "**supported**";
+      return ci[0].is_null() ? "**contradicted**" : "inconclusive";
+    };
+    const std::string v = efficiency_verdict(e["ci95"]);
     std::string task = e["task"], tname = task;
     for (const auto& t : kTasks)
       if (t.first == task) tname = t.second;
@@ -900,11 +903,7 @@ json write_results_site(const std::vector<RunRecord>& records, const json& paper
        << " | – | " << v << " | – |\n";
     claims.push_back({{"claim", e["ours"].get<std::string>() + " sample efficiency"}, {"task", task}, {"verdict_seeds", v}});
     // Reading (2): against the step at which SAC itself first reaches its final success.
-    std::string v2 = e["of_sac_step_ci95"][1].is_number() && e["of_sac_step_ci95"][1].get<double>() < 1.0 ? "**supported**"
-                     : !e["reached"].get<bool>()                                                        ? "**contradicted**"
-                                                                                                         : "inconclusive";
-    if (std::min(n_sac, n_ours) < kMinSeedsForAVerdict)
-      v2 = "too few seeds (n=" + std::to_string(n_ours) + " vs " + std::to_string(n_sac) + ")";
+    const std::string v2 = efficiency_verdict(e["of_sac_step_ci95"]);
     md << "| " << e["ours"].get<std::string>() << " reaches it in fewer steps than SAC itself first did (reading 2) | "
        << tname << " | fraction " << (e["of_sac_step"].is_number() ? fmt(100 * e["of_sac_step"].get<double>(), 0) + "%" : std::string("never"))
        << " | – | " << v2 << " | – |\n";
