@@ -9,6 +9,7 @@
 
 #include <zlib.h>
 
+#include "priorlab/demo_file.h"
 #include "records.h"
 #include "checksums.h"
 #include "folder_lock.h"
@@ -146,6 +147,23 @@ namespace {
 
 bool stage_complete(const json& provenance, const std::string& kind, const std::string& key) {
   return stage_status_complete(provenance.value("stages", json::object()).value(kind, json::object()), key);
+}
+
+// What the results page sets the agents' durations against (Table 3, "in about the expert's
+// time"): each kept demonstration's flow, length in steps and outcome, read from demos.h5's
+// attributes without its frames. Null when the stage folder has no file (a record copied from
+// another ledger).
+json demo_episodes_of(const fs::path& stage_dir) {
+  const fs::path file = stage_dir / "demos.h5";
+  std::error_code ec;
+  if (!fs::exists(file, ec)) return nullptr;
+  DemoReader reader(file.string());
+  json out = json::array();
+  for (int i = 0; i < reader.info().episodes; ++i) {
+    const DemoEpisode e = reader.episode_header(i);
+    out.push_back({{"flow", e.flow}, {"length", e.length}, {"success", e.success}});
+  }
+  return out;
 }
 
 }  // namespace
@@ -356,6 +374,8 @@ LedgerAddResult ledger_add(const std::string& out_dir, const std::string& ledger
                        {"key", s->value("key", std::string())},
                        {"content_sha256", stage_content_hash(kind, sdir)},
                        {"provenance", sprov}};
+        if (kind == StageKind::demos)
+          if (json episodes = demo_episodes_of(sdir); !episodes.is_null()) record["episodes"] = episodes;
         fs::path spec = fs::path(sdir) / (std::string("stage-") + to_string(kind) + ".json");
         if (fs::exists(spec, ec)) record["config"] = read_json_file(spec.string()).value("run", json::object());
         else if (from_record) record["config"] = read_json_file((fs::path(sdir) / "record.json").string()).value("config", json());
@@ -380,7 +400,17 @@ LedgerAddResult ledger_add(const std::string& out_dir, const std::string& ledger
           // A record made before priors were carried gets the files now that the same bits are here.
           const bool add_files = carry && !fs::is_directory(rec_file.parent_path() / "prior", ec);
           if (add_files) carry_files();
-          if (add_files || !fs::exists(rec_file.parent_path() / kChecksumsFile, ec)) write_checksums(rec_file.parent_path().string());
+          // So does a demonstrations record made before it kept their episodes.
+          json kept = read_json_file(rec_file.string());
+          const bool add_episodes = record.contains("episodes") && !kept.contains("episodes");
+          if (add_episodes) {
+            kept["episodes"] = record["episodes"];
+            write_json_file(rec_file.string(), kept);
+          }
+          if (add_files || add_episodes || !fs::exists(rec_file.parent_path() / kChecksumsFile, ec)) {
+            fs::remove(rec_file.parent_path() / kChecksumsFile, ec);
+            write_checksums(rec_file.parent_path().string());
+          }
           continue;
         }
         fs::create_directories(rec_file.parent_path());

@@ -141,6 +141,26 @@ std::pair<double, double> stratified_bootstrap_ci(const std::vector<std::vector<
   return {quantile(stats, alpha), quantile(stats, 1.0 - alpha)};
 }
 
+std::pair<double, double> two_sample_ci(const std::vector<double>& a, const std::vector<double>& b,
+                                        const std::function<double(double, double)>& f, int resamples,
+                                        std::uint64_t seed) {
+  if (a.empty() || b.empty()) return {std::nan(""), std::nan("")};
+  std::mt19937_64 rng(seed);
+  auto resampled_mean = [&](const std::vector<double>& v) {
+    double sum = 0;
+    for (std::size_t i = 0; i < v.size(); ++i) sum += v[rng() % v.size()];
+    return sum / static_cast<double>(v.size());
+  };
+  std::vector<double> stats;
+  stats.reserve(resamples);
+  for (int i = 0; i < resamples; ++i) {
+    const double ma = resampled_mean(a);  // a before b: the order of the draws is the seed's
+    stats.push_back(f(ma, resampled_mean(b)));
+  }
+  std::sort(stats.begin(), stats.end());
+  return {quantile(stats, 0.025), quantile(stats, 0.975)};
+}
+
 std::pair<double, double> wilson_interval(int k, int n, double z) {
   if (n <= 0) return {std::nan(""), std::nan("")};
   const double p = static_cast<double>(k) / n, z2 = z * z, nn = static_cast<double>(n);

@@ -3,6 +3,7 @@
 // aggregates), the duration of successful episodes, and the paper's number beside ours.
 #pragma once
 
+#include <functional>
 #include <ostream>
 #include <random>
 #include <string>
@@ -31,6 +32,12 @@ double interquartile_mean(std::vector<double> values);
 std::pair<double, double> stratified_bootstrap_ci(const std::vector<std::vector<double>>& strata,
                                                   int resamples = 2000, double level = 0.95,
                                                   std::uint64_t seed = 0);
+// A 95% percentile interval of f(mean of a resample of `a`, mean of a resample of `b`), the two
+// samples resampled independently (`resamples` times, seeded): the difference or the ratio of two
+// methods' mean durations. NaNs when either sample is empty.
+std::pair<double, double> two_sample_ci(const std::vector<double>& a, const std::vector<double>& b,
+                                        const std::function<double(double, double)>& f, int resamples = 2000,
+                                        std::uint64_t seed = 0);
 double sample_sd(const std::vector<double>& values);
 // NaN for no values.
 double mean_of(const std::vector<double>& values);

@@ -144,6 +144,9 @@ struct RunInfo {
   bool evaluated = false;
   double success_percent = std::nan("");
   std::vector<double> durations;  // of successful test episodes
+  int collisions = 0;             // test episodes that ended in a collision
+  std::map<std::string, int> outcomes;  // test episodes by how they ended
+  std::vector<double> collision_times;  // seconds into the episode of each collision
   json provenance;
   TrainingTime training;  // from updates.csv
 };
@@ -171,8 +174,15 @@ RunInfo info_of(const RunRecord& r) {
   if (r.eval.contains("aggregate")) {
     info.evaluated = true;
     const json episodes = r.eval.value("episodes", json::array());
-    for (const auto& e : episodes)
+    for (const auto& e : episodes) {
       if (e.value("success", false)) info.durations.push_back(e.value("duration_s", 0.0));
+      const std::string outcome = e.value("outcome", std::string(e.value("success", false) ? "success" : "failure"));
+      ++info.outcomes[outcome];
+      if (outcome == "collision") {
+        ++info.collisions;
+        info.collision_times.push_back(e.value("duration_s", 0.0));
+      }
+    }
     info.episodes = r.eval["aggregate"].value("episodes", static_cast<int>(episodes.size()));
     info.successes = r.eval["aggregate"].value("successes", static_cast<int>(info.durations.size()));
     info.success_percent = 100.0 * r.eval["aggregate"].value("success_rate", 0.0);
@@ -378,6 +388,39 @@ std::string interval(double lo, double hi, int decimals) {
   return "[" + fmt(lo, decimals) + ", " + (std::isinf(hi) ? std::string("not reached") : fmt(hi, decimals)) + "]";
 }
 
+// The expert's own time per task: the successful demonstrations' lengths (the ledger's demos
+// records keep them since 2026-12-23) times the step the task's test episodes record, from the
+// record with the most episodes when a task has several (they are the same 40 under two keys).
+std::map<std::string, std::vector<double>> demonstration_durations(const std::vector<json>& stage_records,
+                                                                   const std::vector<RunInfo>& infos) {
+  std::map<std::string, double> step_of;
+  for (const auto& info : infos)
+    if (info.evaluated && info.record->eval.contains("step_seconds"))
+      step_of.emplace(info.record->paper_task.empty() ? info.record->task : info.record->paper_task,
+                      info.record->eval["step_seconds"].get<double>());
+  std::map<std::string, std::vector<double>> out;
+  for (const json& record : stage_records) {
+    if (record.value("kind", std::string()) != "demos" || !record.contains("episodes")) continue;
+    const std::string task = record.value("config", json::object()).value("task", std::string());
+    const double step = step_of.count(task) ? step_of[task] : 0.1;
+    std::vector<double> seconds;
+    for (const auto& e : record["episodes"])
+      if (e.value("success", true)) seconds.push_back(step * e.value("length", 0.0));
+    if (seconds.size() > out[task].size()) out[task] = seconds;
+  }
+  return out;
+}
+
+// A claim that a number lies in a band (the paper's "four to five seconds longer", "in about the
+// expert's time"): supported when its interval lies wholly inside, contradicted when wholly
+// outside, inconclusive when it straddles an end.
+std::string band_verdict(std::pair<double, double> ci, double low, double high) {
+  if (std::isnan(ci.first)) return "not run";
+  if (ci.first >= low && ci.second <= high) return "**supported**";
+  if (ci.second < low || ci.first > high) return "**contradicted**";
+  return "inconclusive";
+}
+
 }  // namespace
 
 std::string results_site_appendix() {
@@ -554,6 +597,7 @@ json write_results_site(const std::vector<RunRecord>& records, const json& paper
   }
   const std::vector<json> stage_records = read_stage_records(options.stage_record_dirs);
   for (const json& record : stage_records) cpu += cpu_seconds(record.value("provenance", json::object()));
+  const std::map<std::string, std::vector<double>> demo_durations = demonstration_durations(stage_records, infos);
   auto join = [](const auto& set, const char* separator = ", ") {
     std::string s;
     for (const auto& x : set) s += (s.empty() ? "" : separator) + std::string(x);
@@ -635,6 +679,55 @@ json write_results_site(const std::vector<RunRecord>& records, const json& paper
         }
         md << "\n";
       }
+      md << "\n";
+      // The expert the agents learn from, on the same clock (its train flows, the runs' test flows).
+      std::vector<std::string> demo_parts;
+      json demos_json = json::object();
+      for (const auto& [task, tname] : kTasks) {
+        auto it = demo_durations.find(task);
+        if (it == demo_durations.end() || it->second.empty()) {
+          demo_parts.push_back(tname + " not recorded");
+          continue;
+        }
+        demo_parts.push_back(tname + " " + fmt(mean_of(it->second), 2) + " ± " + fmt(sample_sd(it->second), 2) + " s (n=" +
+                             std::to_string(it->second.size()) + ")");
+        demos_json[task] = {{"episodes", it->second.size()}, {"duration_mean_s", mean_of(it->second)},
+                            {"duration_sd_s", sample_sd(it->second)}};
+      }
+      md << "The demonstrations (the demonstrator's kept episodes on the train flows; ours' \"expert's time\" claim "
+            "below is judged against them): "
+         << join(demo_parts, "; ") << ".\n\n";
+      site["demonstration_durations"] = demos_json;
+
+      // How the test episodes end: Table 3's claims about collisions read this.
+      md << "### How the test episodes end\n\nEvery seed's test episodes (50 a policy) by outcome; the time into "
+            "the episode of its collisions (median [quartiles]).\n\n| task | method | episodes | success | "
+            "collision | timeout | off road | collision at (s) |\n|---|---|---:|---:|---:|---:|---:|---|\n";
+      json outcome_rows = json::array();
+      for (const auto& [task, tname] : kTasks)
+        for (const auto& [row, name] : spec.rows) {
+          auto it = cells.find({spec.key, row, task});
+          if (it == cells.end()) continue;
+          std::map<std::string, int> counts;
+          std::vector<double> times;
+          int episodes = 0;
+          for (const RunInfo* r : it->second.runs) {
+            if (!r->evaluated) continue;
+            for (const auto& [k, n] : r->outcomes) counts[k] += n;
+            times.insert(times.end(), r->collision_times.begin(), r->collision_times.end());
+            episodes += r->episodes;
+          }
+          if (episodes == 0) continue;
+          std::sort(times.begin(), times.end());
+          auto at = [&](double q) { return times[static_cast<std::size_t>(q * static_cast<double>(times.size() - 1) + 0.5)]; };
+          md << "| " << tname << " | " << name << " | " << episodes << " | " << counts["success"] << " | "
+             << counts["collision"] << " | " << counts["timeout"] << " | " << counts["off_road"] << " | "
+             << (times.empty() ? std::string("–") : fmt(at(0.5), 1) + " [" + fmt(at(0.25), 1) + ", " + fmt(at(0.75), 1) + "]")
+             << " |\n";
+          outcome_rows.push_back({{"task", task}, {"method", row}, {"episodes", episodes}, {"outcomes", counts},
+                                  {"collision_median_s", times.empty() ? json(nullptr) : json(at(0.5))}});
+        }
+      site["outcomes"] = outcome_rows;
       md << "\n";
     }
 
@@ -814,7 +907,10 @@ json write_results_site(const std::vector<RunRecord>& records, const json& paper
      << "Rule: \"A > B\" is **supported** when A's 95% interval lies wholly above B's, "
         "**contradicted** when wholly below, inconclusive otherwise; \"A >= B\" is contradicted only when A's lies "
         "wholly below. Success: the robust intervals (bootstrap over seeds) and, beside, the paper protocol's "
-        "(Wilson, the best run's 50 test episodes). Durations: bootstrap over the seeds' mean durations. A verdict "
+        "(Wilson, the best run's 50 test episodes). Durations: bootstrap over the seeds' mean durations and, beside, "
+        "over the paper-protocol policy's successful episodes. A claim that a number lies in a band (\"four to five "
+        "seconds longer\"; \"within 15% of the demonstrations' time\", the tolerance issue 30 set the demonstrator) "
+        "is supported when its interval lies wholly inside the band, contradicted when wholly outside. A verdict "
         "over seeds needs at least "
      << kMinSeedsForAVerdict
      << " seeds on each side (a bootstrap over one seed is an interval of width zero); BC, one policy per task "
@@ -822,7 +918,12 @@ json write_results_site(const std::vector<RunRecord>& records, const json& paper
         "When it was fixed: the interval rule, the \"A >= B\" reading and the sample-efficiency rule came with "
         "the results site (2454bf9, 2026-12-15), before the first run was recorded (2026-12-17); the two-seeds "
         "clause came with the first results (cb440c2, 2026-12-17), after a one-seed comparison had \"separated\"; "
-        "the BC clause's wording and the second sample-efficiency reading on 2026-12-23, after them.\n\n"
+        "the BC clause's wording and the second sample-efficiency reading on 2026-12-23, after them. The claims per "
+        "task in the paper's words (value penalty above policy constraint in the roundabout, above SAC everywhere; BC "
+        "above GAIL; Table 3's durations, bands and collisions, with a paper-protocol verdict on durations) came on "
+        "2026-12-23, after the roundabout's first seed and before any run of ours in the conservative left turn; "
+        "they replaced a duration claim that read the roundabout the wrong way round (the paper has SAC slower than "
+        "ours there).\n\n"
      << "| claim | task | A | B | verdict (seeds) | verdict (paper protocol) |\n|---|---|---|---|---|---|\n";
   json claims = json::array();
   auto cell_of = [&](const std::string& row, const std::string& task) {
@@ -836,22 +937,47 @@ json write_results_site(const std::vector<RunRecord>& records, const json& paper
     if (c.is_null() || !c.contains("protocol")) return std::pair<double, double>{std::nan(""), std::nan("")};
     return std::pair<double, double>{c["protocol"]["wilson95"][0].get<double>(), c["protocol"]["wilson95"][1].get<double>()};
   };
-  const std::vector<std::tuple<std::string, std::string, bool>> order = {
-      {"value_penalty", "policy_constraint", true}, {"policy_constraint", "sac", false}, {"sac", "bc", false},
-      {"bc", "ppo", false}, {"ppo", "gail", false}};
+  // The paper's claims per task, in its words (Section V.B-C): "value penalty and policy
+  // constraint perform equally well" in the left turn, "the value penalty method is more
+  // favorable" in the roundabout, ours "the highest testing success rate in all three", "the
+  // simple behavioral cloning method can outperform GAIL and PPO"; sac > bc and ppo > gail are
+  // Table 2's order. An empty task list is every task.
+  const std::vector<std::string> left_turns = {"left_turn_aggressive", "left_turn_conservative"};
+  struct SuccessClaim {
+    std::string a, b;
+    bool or_equal;
+    std::vector<std::string> tasks;
+  };
+  const std::vector<SuccessClaim> success_claims = {
+      {"value_penalty", "policy_constraint", true, left_turns}, {"value_penalty", "policy_constraint", false, {"roundabout"}},
+      {"value_penalty", "sac", false, {}},  {"policy_constraint", "sac", false, {}}, {"sac", "bc", false, {}},
+      {"bc", "ppo", false, {}},             {"bc", "gail", false, {}},               {"ppo", "gail", false, {}}};
+  auto applies = [](const std::vector<std::string>& tasks, const std::string& task) {
+    return tasks.empty() || std::find(tasks.begin(), tasks.end(), task) != tasks.end();
+  };
+  auto task_name = [&](const std::string& task) {
+    for (const auto& t : kTasks)
+      if (t.first == task) return t.second;
+    return task;
+  };
+  auto seeds_of = [](const json& c) { return c.is_null() ? std::size_t{0} : c.value("success_per_seed", json::array()).size(); };
+  // BC's runs are test draws of one policy: the rule judges it by the paper protocol alone.
+  auto unless_draws = [](std::string v, const std::vector<std::pair<json, std::string>>& sides) {
+    for (const auto& [c, m] : sides)
+      if (v != "not run" && draws_of_one_policy(c))
+        v = "– (" + m + ": " + std::to_string(c["success_per_seed"].size()) + " test draw" +
+            (c["success_per_seed"].size() == 1 ? "" : "s") + " of one policy; judged by the paper protocol)";
+    return v;
+  };
   for (const auto& [task, tname] : kTasks)
-    for (const auto& [a, b, or_equal] : order) {
+    for (const auto& claim : success_claims) {
+      if (!applies(claim.tasks, task)) continue;
+      const std::string &a = claim.a, &b = claim.b;
+      const bool or_equal = claim.or_equal;
       json ca = cell_of(a, task), cb = cell_of(b, task);
-      if (ca.is_null() && cb.is_null()) continue;
-      auto seeds_of = [](const json& c) { return c.is_null() ? std::size_t{0} : c.value("success_per_seed", json::array()).size(); };
       const std::size_t na = seeds_of(ca), nb = seeds_of(cb);
-      std::string v1 = seeds_verdict(seeds_ci(ca), seeds_ci(cb), or_equal, na, nb),
+      std::string v1 = unless_draws(seeds_verdict(seeds_ci(ca), seeds_ci(cb), or_equal, na, nb), {{ca, a}, {cb, b}}),
                   v2 = verdict(protocol_ci(ca), protocol_ci(cb), or_equal);
-      // BC's runs are test draws of one policy: the rule judges it by the paper protocol alone.
-      for (const auto& [c, m] : {std::pair<const json&, const std::string&>{ca, a}, {cb, b}})
-        if (v1 != "not run" && draws_of_one_policy(c))
-          v1 = "– (" + m + ": " + std::to_string(c["success_per_seed"].size()) + " test draw" +
-               (c["success_per_seed"].size() == 1 ? "" : "s") + " of one policy; judged by the paper protocol)";
       auto show = [&](const std::string& m, std::pair<double, double> ci) {
         return m + " " + (std::isnan(ci.first) ? std::string("not run") : interval(ci.first, ci.second, 1));
       };
@@ -859,29 +985,142 @@ json write_results_site(const std::vector<RunRecord>& records, const json& paper
          << show(a, seeds_ci(ca)) << " | " << show(b, seeds_ci(cb)) << " | " << v1 << " | " << v2 << " |\n";
       claims.push_back({{"claim", a + (or_equal ? " >= " : " > ") + b}, {"task", task}, {"verdict_seeds", v1}, {"verdict_protocol", v2}});
     }
-  // SAC's successful episodes are shorter than ours' (Table 3).
-  for (const auto& [task, tname] : kTasks) {
-    auto seed_durations = [&](const std::string& row) {
-      std::vector<double> v;
-      auto it = cells.find({"table2_success_rate_percent", row, task});
-      if (it != cells.end())
-        for (const RunInfo* r : it->second.runs)
-          if (!r->durations.empty()) v.push_back(mean_of(r->durations));
-      return v;
-    };
-    auto sac = seed_durations("sac"), vp = seed_durations("value_penalty");
-    if (sac.empty() && vp.empty()) continue;
-    auto ci_of = [](const std::vector<double>& v) {
-      return v.empty() ? std::pair<double, double>{std::nan(""), std::nan("")} : stratified_bootstrap_ci({v});
-    };
-    // "SAC shorter" is "value penalty's duration > SAC's".
-    std::string v = seeds_verdict(ci_of(vp), ci_of(sac), false, vp.size(), sac.size());
-    md << "| successful episodes: value_penalty's longer than SAC's (Table 3) | " << tname << " | value_penalty "
-       << (vp.empty() ? std::string("not run") : interval(ci_of(vp).first, ci_of(vp).second, 2) + " s") << " | sac "
-       << (sac.empty() ? std::string("not run") : interval(ci_of(sac).first, ci_of(sac).second, 2) + " s") << " | " << v
-       << " | – |\n";
-    claims.push_back({{"claim", "duration value_penalty > sac"}, {"task", task}, {"verdict_seeds", v}});
+
+  // Table 3's claims. Over seeds: a bootstrap over the seeds' mean durations; by the paper
+  // protocol: a bootstrap over its policy's successful test episodes (the paper's Table 3 is that).
+  auto runs_of = [&](const std::string& row, const std::string& task) {
+    auto it = cells.find({"table2_success_rate_percent", row, task});
+    return it == cells.end() ? std::vector<const RunInfo*>{} : it->second.runs;
+  };
+  auto seed_durations = [&](const std::string& row, const std::string& task) {
+    std::vector<double> v;
+    for (const RunInfo* r : runs_of(row, task))
+      if (!r->durations.empty()) v.push_back(mean_of(r->durations));
+    return v;
+  };
+  auto protocol_durations = [&](const std::string& row, const std::string& task) {
+    const RunInfo* best = protocol_run(runs_of(row, task));
+    return best ? best->durations : std::vector<double>{};
+  };
+  auto ci_of = [&](const std::vector<double>& v) {
+    return v.empty() ? std::pair<double, double>{std::nan(""), std::nan("")} : stratified_bootstrap_ci({v}, options.resamples);
+  };
+  auto seconds = [](std::pair<double, double> ci) {
+    return std::isnan(ci.first) ? std::string("not run") : interval(ci.first, ci.second, 2) + " s";
+  };
+  auto where = [&](const std::string& a_task, const std::string& b_task) {
+    return a_task == b_task ? task_name(a_task) : task_name(a_task) + " vs " + task_name(b_task);
+  };
+  // "A's successful episodes are longer than B's": SAC's are "significantly shorter than other
+  // methods" in the left turn; in the roundabout GAIL's and PPO's are "much longer than SAC and
+  // our proposed method", and SAC "requires a longer time to finish compared to our proposed
+  // method"; "the duration of the driving policies with conservative driving behavior is four to
+  // five seconds longer than that of aggressive behavior" (ours and BC, which copy the expert).
+  struct DurationClaim {
+    std::string a, a_task, b, b_task;
+  };
+  std::vector<DurationClaim> longer;
+  for (const char* m : {"value_penalty", "policy_constraint", "bc", "ppo", "gail"})
+    longer.push_back({m, "left_turn_aggressive", "sac", "left_turn_aggressive"});
+  // The conservative column's SAC and PPO are the aggressive column's runs: PPO is not asked twice.
+  for (const char* m : {"value_penalty", "policy_constraint", "bc", "gail"})
+    longer.push_back({m, "left_turn_conservative", "sac", "left_turn_conservative"});
+  for (const char* m : {"value_penalty", "policy_constraint", "bc"})
+    longer.push_back({m, "left_turn_conservative", m, "left_turn_aggressive"});
+  for (const auto& [a, b] : std::vector<std::pair<std::string, std::string>>{
+           {"ppo", "sac"}, {"gail", "sac"}, {"ppo", "value_penalty"}, {"gail", "value_penalty"}, {"sac", "value_penalty"},
+           {"sac", "policy_constraint"}})
+    longer.push_back({a, "roundabout", b, "roundabout"});
+  for (const auto& c : longer) {
+    const json ca = cell_of(c.a, c.a_task), cb = cell_of(c.b, c.b_task);
+    const auto sa = seed_durations(c.a, c.a_task), sb = seed_durations(c.b, c.b_task);
+    const std::string v1 = unless_draws(seeds_verdict(ci_of(sa), ci_of(sb), false, sa.size(), sb.size()), {{ca, c.a}, {cb, c.b}});
+    const std::string v2 = verdict(ci_of(protocol_durations(c.a, c.a_task)), ci_of(protocol_durations(c.b, c.b_task)), false);
+    const std::string text = c.a_task == c.b_task ? c.a + "'s longer than " + c.b + "'s"
+                                                  : c.a + "'s in " + task_name(c.a_task) + " longer than in " + task_name(c.b_task);
+    md << "| successful episodes: " << text << " (Table 3) | " << where(c.a_task, c.b_task) << " | " << c.a << " "
+       << seconds(ci_of(sa)) << " | " << c.b << " " << seconds(ci_of(sb)) << " | " << v1 << " | " << v2 << " |\n";
+    claims.push_back({{"claim", "duration " + c.a + " > " + c.b}, {"task", c.a_task}, {"against_task", c.b_task},
+                      {"verdict_seeds", v1}, {"verdict_protocol", v2}});
   }
+  // "Four to five seconds longer": the difference of the two columns' mean durations in [4, 5] s.
+  auto minus = [](double x, double y) { return x - y; };
+  auto paper_difference = [&](const std::string& m) {
+    const json c = paper_cell(paper, "table3_duration_seconds_mean_sd", m, "left_turn_conservative"),
+               a = paper_cell(paper, "table3_duration_seconds_mean_sd", m, "left_turn_aggressive");
+    return c.is_array() && a.is_array() ? fmt(c[0].get<double>() - a[0].get<double>(), 2) + " s" : std::string("–");
+  };
+  for (const char* m : {"value_penalty", "policy_constraint", "bc"}) {
+    const json ca = cell_of(m, "left_turn_conservative"), cb = cell_of(m, "left_turn_aggressive");
+    const auto sa = seed_durations(m, "left_turn_conservative"), sb = seed_durations(m, "left_turn_aggressive");
+    const auto d1 = two_sample_ci(sa, sb, minus, options.resamples);
+    const auto d2 = two_sample_ci(protocol_durations(m, "left_turn_conservative"), protocol_durations(m, "left_turn_aggressive"),
+                                  minus, options.resamples);
+    std::string v1 = band_verdict(d1, 4.0, 5.0);
+    if (v1 != "not run" && std::min(sa.size(), sb.size()) < kMinSeedsForAVerdict)
+      v1 = "too few seeds (n=" + std::to_string(sa.size()) + " vs " + std::to_string(sb.size()) + ")";
+    v1 = unless_draws(v1, {{ca, m}, {cb, m}});
+    const std::string v2 = band_verdict(d2, 4.0, 5.0);
+    md << "| successful episodes: " << m << "'s in Left turn (C) longer than in Left turn (A) by 4-5 s (Table 3) | "
+       << where("left_turn_conservative", "left_turn_aggressive") << " | "
+       << (std::isnan(d1.first) && std::isnan(d2.first) ? std::string("not run")
+                                                         : "difference " + seconds(d1) + " (paper protocol " + seconds(d2) + ")")
+       << " | paper " << paper_difference(m) << " | " << v1 << " | " << v2 << " |\n";
+    claims.push_back({{"claim", std::string("duration ") + m + " (C) - (A) in [4, 5] s"}, {"task", "left_turn_conservative"},
+                      {"verdict_seeds", v1}, {"verdict_protocol", v2}});
+  }
+  // "Our method can learn from a human expert": ours' successful episodes within 15% of the
+  // demonstrations' mean time (the ratio of the means, both resampled).
+  auto ratio = [](double x, double y) { return x / y; };
+  for (const auto& [task, tname] : kTasks)
+    for (const char* m : {"value_penalty", "policy_constraint"}) {
+      auto found = demo_durations.find(task);
+      const std::vector<double> demos = found == demo_durations.end() ? std::vector<double>{} : found->second;
+      const auto sa = seed_durations(m, task);
+      const auto r1 = two_sample_ci(sa, demos, ratio, options.resamples);
+      const auto r2 = two_sample_ci(protocol_durations(m, task), demos, ratio, options.resamples);
+      std::string v1 = band_verdict(r1, 0.85, 1.15);
+      if (v1 != "not run" && sa.size() < kMinSeedsForAVerdict) v1 = "too few seeds (n=" + std::to_string(sa.size()) + ")";
+      const std::string v2 = band_verdict(r2, 0.85, 1.15);
+      auto pct = [](std::pair<double, double> ci) {
+        return std::isnan(ci.first) ? std::string("–") : interval(100 * ci.first, 100 * ci.second, 0) + " %";
+      };
+      md << "| successful episodes: " << m << "'s within 15% of the demonstrations' time (Table 3) | " << tname
+         << " | " << (std::isnan(r1.first) && std::isnan(r2.first) ? std::string("not run") : "ratio " + pct(r1) + " (paper protocol " + pct(r2) + ")")
+         << " | demonstrations " << (demos.empty() ? std::string("not recorded") : fmt(mean_of(demos), 2) + " s") << " | " << v1
+         << " | " << v2 << " |\n";
+      claims.push_back({{"claim", std::string("duration ") + m + " within 15% of the demonstrations'"}, {"task", task},
+                        {"verdict_seeds", v1}, {"verdict_protocol", v2}});
+    }
+  // "The behavior of SAC is much more aggressive ... more collisions happen in the intersection":
+  // the share of test episodes that end in a collision, SAC's above ours' (left turns; where in
+  // the junction is not recorded: the table of outcomes gives when).
+  for (const auto& task : left_turns)
+    for (const char* m : {"value_penalty", "policy_constraint"}) {
+      const auto sac_runs = runs_of("sac", task), our_runs = runs_of(m, task);
+      auto per_seed = [](const std::vector<const RunInfo*>& runs) {
+        std::vector<double> v;
+        for (const RunInfo* r : runs)
+          if (r->evaluated && r->episodes > 0) v.push_back(100.0 * r->collisions / r->episodes);
+        return v;
+      };
+      auto protocol = [](const std::vector<const RunInfo*>& runs) {
+        const RunInfo* best = protocol_run(runs);
+        if (!best) return std::pair<double, double>{std::nan(""), std::nan("")};
+        auto w = wilson_interval(best->collisions, best->episodes);
+        return std::pair<double, double>{100 * w.first, 100 * w.second};
+      };
+      const auto sa = per_seed(sac_runs), sb = per_seed(our_runs);
+      const std::string v1 = seeds_verdict(ci_of(sa), ci_of(sb), false, sa.size(), sb.size());
+      const std::string v2 = verdict(protocol(sac_runs), protocol(our_runs), false);
+      auto show = [&](const std::string& who, const std::vector<double>& v) {
+        return who + " " + (v.empty() ? std::string("not run") : interval(ci_of(v).first, ci_of(v).second, 1) + " %");
+      };
+      md << "| test episodes ending in a collision: sac's share above " << m << "'s | " << task_name(task) << " | "
+         << show("sac", sa) << " | " << show(m, sb) << " | " << v1 << " | " << v2 << " |\n";
+      claims.push_back({{"claim", std::string("collisions sac > ") + m}, {"task", task}, {"verdict_seeds", v1},
+                        {"verdict_protocol", v2}});
+    }
   for (const auto& e : efficiency) {
     // Either reading: supported when ours gets there in fewer steps in 97.5% of resamples (the
     // interval's upper end below 1), contradicted when it does not get there at all in 97.5% of

@@ -561,3 +561,83 @@ TEST(Report, TheLedgersNotesFollowTheClaims) {
   write_results_site(find_runs({(dir / "runs").string()}), json::object(), options);
   EXPECT_EQ(read_text_file((dir / "site" / "README.md").string()).find("## Why:"), std::string::npos);
 }
+
+// Two samples resampled apart: a = {1, 3} resamples to a mean of 1, 2 or 3 (1/4, 1/2, 1/4), so
+// the difference from b = {0} spans [1, 3] and the ratio of {2, 4} to {2} spans [1, 2].
+TEST(Report, TwoSampleIntervalByHand) {
+  auto minus = [](double x, double y) { return x - y; };
+  auto d = two_sample_ci({1, 3}, {0}, minus, 4000, 1);
+  EXPECT_DOUBLE_EQ(d.first, 1.0);
+  EXPECT_DOUBLE_EQ(d.second, 3.0);
+  auto r = two_sample_ci({2, 4}, {2}, [](double x, double y) { return x / y; }, 4000, 1);
+  EXPECT_DOUBLE_EQ(r.first, 1.0);
+  EXPECT_DOUBLE_EQ(r.second, 2.0);
+  EXPECT_EQ(two_sample_ci({1, 3}, {0}, minus, 300, 5), two_sample_ci({1, 3}, {0}, minus, 300, 5));
+  EXPECT_TRUE(std::isnan(two_sample_ci({}, {1}, minus).first));
+}
+
+// Table 3's claims per task (issue 30, item 3) against runs built so that each verdict is known:
+// durations without spread make every interval a point.
+TEST(Report, Table3ClaimsJudgeDurationsBandsCollisionsAndTheExpertsTime) {
+  auto dir = testkit::scratch_dir("r");
+  auto runs = [&](const std::string& method, const std::string& task, const std::vector<std::pair<bool, double>>& episodes) {
+    for (int seed : {0, 1})
+      write_run(dir / "runs" / (method + "_" + task + std::to_string(seed)), method, task, seed, episodes);
+  };
+  runs("value_penalty", "left_turn_aggressive", {{true, 10}, {true, 10}, {true, 10}, {true, 10}});
+  runs("value_penalty", "left_turn_conservative", {{true, 14.5}, {true, 14.5}});  // 4.5 s longer: in the band
+  runs("policy_constraint", "left_turn_aggressive", {{true, 10}, {true, 10}});
+  runs("policy_constraint", "left_turn_conservative", {{true, 18}, {true, 18}});  // 8 s longer: outside it
+  runs("sac", "left_turn_aggressive", {{true, 8}, {true, 8}, {false, 3}, {false, 3}});  // half collide at 3 s
+  runs("sac", "roundabout", {{true, 40}, {true, 40}});
+  runs("value_penalty", "roundabout", {{true, 30}, {true, 30}});
+  // The demonstrations of the aggressive left turn: two of 100 steps (10 s at the 0.1 s step).
+  json record = {{"kind", "demos"},
+                 {"key", "d1"},
+                 {"config", {{"task", "left_turn_aggressive"}}},
+                 {"episodes", {{{"flow", 0}, {"length", 100}, {"success", true}}, {{"flow", 1}, {"length", 100}, {"success", true}}}}};
+  std::filesystem::create_directories(dir / "stages" / "demos-d1");
+  write_json_file((dir / "stages" / "demos-d1" / "record.json").string(), record);
+  SiteOptions options;
+  options.dir = (dir / "site").string();
+  options.command = "priorlab report X --site Y";
+  options.resamples = 200;
+  options.stage_record_dirs = {(dir / "stages").string()};
+  json paper = json::parse(R"({"table3_duration_seconds_mean_sd": {
+      "value_penalty": {"left_turn_aggressive": [14.26, 1.24], "left_turn_conservative": [19.62, 2.05]}}})");
+  write_results_site(find_runs({(dir / "runs").string()}), paper, options);
+  const std::string md = read_text_file((dir / "site" / "README.md").string());
+  auto line = [&](const std::string& start) {
+    auto at = md.find(start);
+    return at == std::string::npos ? std::string("(no line: " + start + ")") : md.substr(at, md.find('\n', at) - at);
+  };
+  EXPECT_EQ(line("| successful episodes: value_penalty's longer than sac's (Table 3) | Left turn (A)"),
+            "| successful episodes: value_penalty's longer than sac's (Table 3) | Left turn (A) | value_penalty [10.00, 10.00] s | "
+            "sac [8.00, 8.00] s | **supported** | **supported** |");
+  EXPECT_EQ(line("| successful episodes: value_penalty's in Left turn (C) longer than in Left turn (A) by 4-5 s"),
+            "| successful episodes: value_penalty's in Left turn (C) longer than in Left turn (A) by 4-5 s (Table 3) | "
+            "Left turn (C) vs Left turn (A) | difference [4.50, 4.50] s (paper protocol [4.50, 4.50] s) | paper 5.36 s | "
+            "**supported** | **supported** |");
+  EXPECT_NE(line("| successful episodes: policy_constraint's in Left turn (C) longer than in Left turn (A) by 4-5 s")
+                .find("difference [8.00, 8.00] s (paper protocol [8.00, 8.00] s) | paper – | **contradicted** | **contradicted** |"),
+            std::string::npos)
+      << md;
+  // In the roundabout the paper has SAC slower than ours.
+  EXPECT_NE(line("| successful episodes: sac's longer than value_penalty's (Table 3) | Roundabout").find("| **supported** | **supported** |"),
+            std::string::npos)
+      << md;
+  // Ours in the expert's time: 10 s against the demonstrations' 10 s.
+  EXPECT_EQ(line("| successful episodes: value_penalty's within 15% of the demonstrations' time (Table 3) | Left turn (A)"),
+            "| successful episodes: value_penalty's within 15% of the demonstrations' time (Table 3) | Left turn (A) | "
+            "ratio [100, 100] % (paper protocol [100, 100] %) | demonstrations 10.00 s | **supported** | **supported** |");
+  EXPECT_NE(md.find("Left turn (A) 10.00 ± 0.00 s (n=2); Left turn (C) not recorded; Roundabout not recorded."), std::string::npos) << md;
+  // SAC's test episodes collide (half of them), ours' do not.
+  EXPECT_NE(line("| test episodes ending in a collision: sac's share above value_penalty's | Left turn (A)")
+                .find("| sac [50.0, 50.0] % | value_penalty [0.0, 0.0] % | **supported** |"),
+            std::string::npos)
+      << md;
+  EXPECT_NE(md.find("| Left turn (A) | SAC | 8 | 4 | 4 | 0 | 0 | 3.0 [3.0, 3.0] |"), std::string::npos) << md;
+  // A claim with no runs on either side shows as not run rather than going missing.
+  EXPECT_NE(md.find("| test success bc > gail | Roundabout | bc not run | gail not run | not run | not run |"), std::string::npos)
+      << md;
+}

@@ -21,6 +21,7 @@
 #include "schema.h"
 #include "checksums.h"
 #include "ledger.h"
+#include "priorlab/demo_file.h"
 #include "sha256.h"
 
 using namespace priorlab;
@@ -625,6 +626,18 @@ TEST_F(RunnerTest, LedgerRecordsAreDoneElsewhereAndRegeneratedInputsMatchTheirHa
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("2 run(s) recorded"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("2 demos/prior record(s)"), std::string::npos) << r.output;
+  // The demonstrations' record keeps each episode's length (the results page sets the agents'
+  // durations against the expert's), as the file has them.
+  {
+    const fs::path demos_dir = only_stage_dir(out, "demos");
+    const json record = read_json_file((ledger / "stages" / demos_dir.filename() / "record.json").string());
+    DemoReader reader((demos_dir / "demos.h5").string());
+    ASSERT_EQ(record.value("episodes", json::array()).size(), 2u) << record.dump();
+    for (int i = 0; i < 2; ++i) {
+      EXPECT_EQ(record["episodes"][i]["length"].get<long>(), reader.episode_header(i).length);
+      EXPECT_GT(record["episodes"][i]["length"].get<long>(), 0);
+    }
+  }
   // Compact: the records, not the checkpoints, replay or demonstrations; and the fitted prior's
   // files, carried beside its record (issue 28), as the stage wrote them.
   std::uintmax_t bytes = 0;
