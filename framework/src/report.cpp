@@ -141,24 +141,31 @@ std::pair<double, double> stratified_bootstrap_ci(const std::vector<std::vector<
   return {quantile(stats, alpha), quantile(stats, 1.0 - alpha)};
 }
 
-std::pair<double, double> two_sample_ci(const std::vector<double>& a, const std::vector<double>& b,
-                                        const std::function<double(double, double)>& f, int resamples,
-                                        std::uint64_t seed) {
-  if (a.empty() || b.empty()) return {std::nan(""), std::nan("")};
+std::pair<double, double> resampled_means_ci(const std::vector<std::vector<double>>& samples,
+                                             const std::function<double(const std::vector<double>&)>& f,
+                                             int resamples, std::uint64_t seed) {
+  for (const auto& s : samples)
+    if (s.empty()) return {std::nan(""), std::nan("")};
   std::mt19937_64 rng(seed);
-  auto resampled_mean = [&](const std::vector<double>& v) {
-    double sum = 0;
-    for (std::size_t i = 0; i < v.size(); ++i) sum += v[rng() % v.size()];
-    return sum / static_cast<double>(v.size());
-  };
-  std::vector<double> stats;
+  std::vector<double> stats, means(samples.size());
   stats.reserve(resamples);
   for (int i = 0; i < resamples; ++i) {
-    const double ma = resampled_mean(a);  // a before b: the order of the draws is the seed's
-    stats.push_back(f(ma, resampled_mean(b)));
+    for (std::size_t k = 0; k < samples.size(); ++k) {  // in order: the order of the draws is the seed's
+      const auto& v = samples[k];
+      double sum = 0;
+      for (std::size_t j = 0; j < v.size(); ++j) sum += v[rng() % v.size()];
+      means[k] = sum / static_cast<double>(v.size());
+    }
+    stats.push_back(f(means));
   }
   std::sort(stats.begin(), stats.end());
   return {quantile(stats, 0.025), quantile(stats, 0.975)};
+}
+
+std::pair<double, double> two_sample_ci(const std::vector<double>& a, const std::vector<double>& b,
+                                        const std::function<double(double, double)>& f, int resamples,
+                                        std::uint64_t seed) {
+  return resampled_means_ci({a, b}, [&](const std::vector<double>& m) { return f(m[0], m[1]); }, resamples, seed);
 }
 
 std::pair<double, double> wilson_interval(int k, int n, double z) {

@@ -38,6 +38,11 @@ std::pair<double, double> stratified_bootstrap_ci(const std::vector<std::vector<
 std::pair<double, double> two_sample_ci(const std::vector<double>& a, const std::vector<double>& b,
                                         const std::function<double(double, double)>& f, int resamples = 2000,
                                         std::uint64_t seed = 0);
+// The same over any number of samples: f of their resampled means (the difference of two
+// differences, Tables 4-5's "grows with difficulty").
+std::pair<double, double> resampled_means_ci(const std::vector<std::vector<double>>& samples,
+                                             const std::function<double(const std::vector<double>&)>& f,
+                                             int resamples = 2000, std::uint64_t seed = 0);
 double sample_sd(const std::vector<double>& values);
 // NaN for no values.
 double mean_of(const std::vector<double>& values);

@@ -901,6 +901,42 @@ json write_results_site(const std::vector<RunRecord>& records, const json& paper
   site["probability_of_improvement"] = poi;
   site["iqm"] = iqm;
   md << "\n";
+  // Beyond the paper: each ablation pair of Tables 4 and 5 over the tasks it has runs on.
+  md << "Tables 4 and 5's pairs, over the tasks each pair has runs on (the same definitions):\n\n| table | row | "
+        "against | tasks | P(row > against) | 95% CI |\n|---|---|---|---:|---:|---|\n";
+  json ablation_poi = json::array();
+  for (std::size_t t = 1; t < table_specs().size(); ++t) {
+    const TableSpec& spec = table_specs()[t];
+    const std::string table = spec.title.substr(0, spec.title.find(':'));
+    std::map<std::string, std::vector<std::vector<double>>> by_row;
+    for (const auto& [row, name] : spec.rows)
+      for (const auto& [task, tname] : kTasks) {
+        auto it = cells.find({spec.key, row, task});
+        std::vector<double> scores;
+        if (it != cells.end())
+          for (const RunInfo* r : it->second.runs)
+            if (r->evaluated) scores.push_back(r->success_percent);
+        by_row[row].push_back(scores);
+      }
+    for (std::size_t i = spec.rows.size(); i-- > 1;)
+      for (std::size_t j = i; j-- > 0;) {
+        const std::string a = spec.rows[i].first, b = spec.rows[j].first;
+        int tasks = 0;
+        for (std::size_t k = 0; k < kTasks.size(); ++k) tasks += !by_row[a][k].empty() && !by_row[b][k].empty();
+        const double prob = probability_of_improvement(by_row[a], by_row[b]);
+        if (std::isnan(prob)) {
+          md << "| " << table << " | " << a << " | " << b << " | 0 | not run | – |\n";
+          continue;
+        }
+        auto ci = probability_of_improvement_ci(by_row[a], by_row[b], options.resamples);
+        md << "| " << table << " | " << a << " | " << b << " | " << tasks << " | " << fmt(prob, 2) << " | "
+           << interval(ci.first, ci.second, 2) << " |\n";
+        ablation_poi.push_back({{"table", spec.key}, {"row", a}, {"against", b}, {"tasks", tasks}, {"probability", prob},
+                                {"ci95", {ci.first, ci.second}}});
+      }
+  }
+  site["ablation_probability_of_improvement"] = ablation_poi;
+  md << "\n";
 
   // The paper's claims, judged by the rule above from the numbers on this page.
   md << "## The paper's claims against these runs\n\n"
@@ -923,7 +959,9 @@ json write_results_site(const std::vector<RunRecord>& records, const json& paper
         "above GAIL; Table 3's durations, bands and collisions, with a paper-protocol verdict on durations) came on "
         "2026-12-23, after the roundabout's first seed and before any run of ours in the conservative left turn; "
         "they replaced a duration claim that read the roundabout the wrong way round (the paper has SAC slower than "
-        "ours there).\n\n"
+        "ours there). Tables 4 and 5's claims (each row at least the one below it; the gap between a table's ends "
+        "wider in the roundabout than in the aggressive left turn, supported when the interval of the difference of "
+        "the two tasks' differences lies wholly above 0) came on 2026-12-23, before any of their runs.\n\n"
      << "| claim | task | A | B | verdict (seeds) | verdict (paper protocol) |\n|---|---|---|---|---|---|\n";
   json claims = json::array();
   auto cell_of = [&](const std::string& row, const std::string& task) {
@@ -1121,6 +1159,77 @@ json write_results_site(const std::vector<RunRecord>& records, const json& paper
       claims.push_back({{"claim", std::string("collisions sac > ") + m}, {"task", task}, {"verdict_seeds", v1},
                         {"verdict_protocol", v2}});
     }
+  // Tables 4 and 5 (Section V.D): "using the ensemble expert policy with both policy and model
+  // uncertainty estimations, as well as increasing training examples, can lead to better
+  // performance, especially for more difficult tasks". Each row at least the one below it
+  // (Table 4 (A) has ensemble = gaussian, so ">="), per task; and the gap between a table's ends
+  // wider in the roundabout than in the aggressive left turn: the difference of the two tasks'
+  // differences, its interval from resampling the four cells' seeds (or, for the paper protocol,
+  // their policies' test episodes) apart, supported when wholly above 0.
+  auto ablation_label = [](const TableSpec& spec, const std::string& row) {
+    return spec.key == "table5_demo_count_success_percent" ? row + " demonstrations" : row;
+  };
+  for (std::size_t t = 1; t < table_specs().size(); ++t) {
+    const TableSpec& spec = table_specs()[t];
+    const std::string table = spec.title.substr(0, spec.title.find(':'));
+    for (const auto& [task, tname] : kTasks)
+      for (std::size_t i = spec.rows.size() - 1; i >= 1; --i) {
+        const std::string a = spec.rows[i].first, b = spec.rows[i - 1].first;
+        const json ca = numbers_of(spec.key, a, task), cb = numbers_of(spec.key, b, task);
+        const std::string v1 = seeds_verdict(seeds_ci(ca), seeds_ci(cb), true, seeds_of(ca), seeds_of(cb)),
+                          v2 = verdict(protocol_ci(ca), protocol_ci(cb), true);
+        auto show = [&](const std::string& m, std::pair<double, double> ci) {
+          return m + " " + (std::isnan(ci.first) ? std::string("not run") : interval(ci.first, ci.second, 1));
+        };
+        md << "| test success (" << table << ") " << ablation_label(spec, a) << " >= " << ablation_label(spec, b) << " | "
+           << tname << " | " << show(a, seeds_ci(ca)) << " | " << show(b, seeds_ci(cb)) << " | " << v1 << " | " << v2 << " |\n";
+        claims.push_back({{"claim", table + " " + a + " >= " + b}, {"task", task}, {"verdict_seeds", v1}, {"verdict_protocol", v2}});
+      }
+    const std::string top = spec.rows.back().first, bottom = spec.rows.front().first;
+    const std::string hard = "roundabout", easy = "left_turn_aggressive";
+    const json cells4[] = {numbers_of(spec.key, top, hard), numbers_of(spec.key, bottom, hard), numbers_of(spec.key, top, easy),
+                           numbers_of(spec.key, bottom, easy)};
+    std::vector<std::vector<double>> seeds, episodes;
+    std::size_t fewest = SIZE_MAX;
+    for (const json& c : cells4) {
+      std::vector<double> per_seed, per_episode;
+      if (!c.is_null()) {
+        for (const auto& x : c.value("success_per_seed", json::array())) per_seed.push_back(x.get<double>());
+        if (c.contains("protocol")) {
+          const int k = c["protocol"]["successes"], n = c["protocol"]["episodes"];
+          per_episode.assign(static_cast<std::size_t>(n), 0.0);
+          std::fill(per_episode.begin(), per_episode.begin() + k, 100.0);
+        }
+      }
+      fewest = std::min(fewest, per_seed.size());
+      seeds.push_back(per_seed);
+      episodes.push_back(per_episode);
+    }
+    auto gap_growth = [](const std::vector<double>& m) { return (m[0] - m[1]) - (m[2] - m[3]); };
+    const auto d1 = resampled_means_ci(seeds, gap_growth, options.resamples);
+    const auto d2 = resampled_means_ci(episodes, gap_growth, options.resamples);
+    auto above_zero = [](std::pair<double, double> ci) -> std::string {
+      if (std::isnan(ci.first)) return "not run";
+      return ci.first > 0 ? "**supported**" : ci.second < 0 ? "**contradicted**" : "inconclusive";
+    };
+    std::string v1 = above_zero(d1);
+    if (v1 != "not run" && fewest < kMinSeedsForAVerdict) v1 = "too few seeds (n=" + std::to_string(fewest) + " in a cell)";
+    const std::string v2 = above_zero(d2);
+    std::string paper_gap = "–";
+    const json p[] = {paper_cell(paper, spec.key, top, hard), paper_cell(paper, spec.key, bottom, hard),
+                      paper_cell(paper, spec.key, top, easy), paper_cell(paper, spec.key, bottom, easy)};
+    if (p[0].is_number() && p[1].is_number() && p[2].is_number() && p[3].is_number())
+      paper_gap = fmt((p[0].get<double>() - p[1].get<double>()) - (p[2].get<double>() - p[3].get<double>()), 0) + " points";
+    md << "| " << table << ": " << ablation_label(spec, top) << " minus " << ablation_label(spec, bottom)
+       << " wider in the roundabout than in the left turn (A) | Roundabout vs Left turn (A) | "
+       << (std::isnan(d1.first) && std::isnan(d2.first)
+               ? std::string("not run")
+               : "difference of differences " + (std::isnan(d1.first) ? std::string("not run") : interval(d1.first, d1.second, 1)) +
+                     " points (paper protocol " + (std::isnan(d2.first) ? std::string("not run") : interval(d2.first, d2.second, 1)) + ")")
+       << " | paper " << paper_gap << " | " << v1 << " | " << v2 << " |\n";
+    claims.push_back({{"claim", table + " " + top + " - " + bottom + " grows with difficulty"}, {"task", hard},
+                      {"against_task", easy}, {"verdict_seeds", v1}, {"verdict_protocol", v2}});
+  }
   for (const auto& e : efficiency) {
     // Either reading: supported when ours gets there in fewer steps in 97.5% of resamples (the
     // interval's upper end below 1), contradicted when it does not get there at all in 97.5% of

@@ -641,3 +641,50 @@ TEST(Report, Table3ClaimsJudgeDurationsBandsCollisionsAndTheExpertsTime) {
   EXPECT_NE(md.find("| test success bc > gail | Roundabout | bc not run | gail not run | not run | not run |"), std::string::npos)
       << md;
 }
+
+// Tables 4 and 5's claims (issue 31, item 2): each row at least the one below it, the gap between
+// the table's ends wider in the roundabout than in the left turn (A), and each pair's probability
+// of improvement over the tasks.
+TEST(Report, AblationClaimsOrderTheRowsAndTheGapGrowsWithDifficulty) {
+  auto dir = testkit::scratch_dir("r");
+  const std::vector<std::pair<bool, double>> all{{true, 10}, {true, 10}}, none{{false, 3}, {false, 3}};
+  auto runs = [&](const std::string& row, const std::string& task, const std::vector<std::pair<bool, double>>& episodes) {
+    for (int seed : {0, 1}) {
+      const auto run = dir / "runs" / (row + "_" + task + std::to_string(seed));
+      write_run(run, "value_penalty", task, seed, episodes);
+      json config = read_json_file((run / "config.json").string());
+      config["report"] = {{"paper_table", "table4_prior_uncertainty_success_percent"}, {"paper_row", row}};
+      write_json_file((run / "config.json").string(), config);
+    }
+  };
+  runs("ensemble", "left_turn_aggressive", all);
+  runs("fixed_sigma", "left_turn_aggressive", all);  // no gap in the easy task
+  runs("gaussian", "left_turn_aggressive", none);    // below fixed_sigma: contradicted
+  runs("ensemble", "roundabout", all);
+  runs("fixed_sigma", "roundabout", none);  // a gap of 100 points in the hard one
+  SiteOptions options;
+  options.dir = (dir / "site").string();
+  options.command = "priorlab report X --site Y";
+  options.resamples = 200;
+  json paper = json::parse(R"({"table4_prior_uncertainty_success_percent": {
+      "fixed_sigma": {"left_turn_aggressive": 90, "roundabout": 66}, "ensemble": {"left_turn_aggressive": 96, "roundabout": 84}}})");
+  write_results_site(find_runs({(dir / "runs").string()}), paper, options);
+  const std::string md = read_text_file((dir / "site" / "README.md").string());
+  // By the paper protocol, 0 of 2 test episodes against 2 of 2: Wilson intervals [0, 66] and [34, 100] overlap.
+  EXPECT_NE(md.find("| test success (Table 4) gaussian >= fixed_sigma | Left turn (A) | gaussian [0.0, 0.0] | "
+                    "fixed_sigma [100.0, 100.0] | **contradicted** | supported (not contradicted) |"),
+            std::string::npos)
+      << md;
+  EXPECT_NE(md.find("| test success (Table 4) ensemble >= gaussian | Roundabout | ensemble [100.0, 100.0] | gaussian not run | "
+                    "not run | not run |"),
+            std::string::npos)
+      << md;
+  EXPECT_NE(md.find("| Table 4: ensemble minus fixed_sigma wider in the roundabout than in the left turn (A) | Roundabout vs "
+                    "Left turn (A) | difference of differences [100.0, 100.0] points (paper protocol [100.0, 100.0]) | "
+                    "paper 12 points | **supported** | **supported** |"),
+            std::string::npos)
+      << md;
+  // P(ensemble > fixed_sigma): a tie in the left turn (1/2), always in the roundabout (1): 0.75.
+  EXPECT_NE(md.find("| Table 4 | ensemble | fixed_sigma | 2 | 0.75 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| Table 5 | 40 | 10 | 0 | not run | – |"), std::string::npos) << md;
+}
