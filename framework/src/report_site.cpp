@@ -26,6 +26,13 @@ namespace {
 const std::vector<std::pair<std::string, std::string>> kTasks = {
     {"left_turn_aggressive", "Left turn (A)"}, {"left_turn_conservative", "Left turn (C)"}, {"roundabout", "Roundabout"}};
 
+// A task's column title ("Left turn (A)"), or the task itself when it is not one of the paper's.
+std::string task_name(const std::string& task) {
+  for (const auto& t : kTasks)
+    if (t.first == task) return t.second;
+  return task;
+}
+
 struct TableSpec {
   std::string key, title, figure;
   std::vector<std::pair<std::string, std::string>> rows;  // paper_row, printed name
@@ -352,6 +359,55 @@ std::vector<std::string> write_dynamics_figure(const std::string& base, const st
     for (int k = 0; k < 3; ++k)
       gp << "set ylabel '" << labels[k] << "'\nplot " << gp_path(base + ".dat") << " using 1:" << columns[k]
          << " with lines lw 2 lc rgb '" << colours[k] << "' notitle\n";
+    gp << "unset multiplot\n";
+  }
+  gp.close();
+  run_gnuplot(base + ".gp", base);
+  return {base + ".png", base + ".svg"};
+}
+
+// "What the priors are": each prior's std (the mean over the action dimensions) along the episodes
+// of each state set of a probe (tools/probe_priors), one panel per set, one line per prior, and
+// each prior's mean std on the demonstrations' own states dashed beside it.
+std::vector<std::string> write_prior_probe_figure(const std::string& base, const std::string& title, const json& probe,
+                                                  double step_seconds) {
+  static const std::vector<std::pair<std::string, std::string>> rules = {
+      {"ensemble", "#1f77b4"}, {"gaussian", "#ff7f0e"}, {"fixed_sigma", "#2ca02c"}};
+  const json sets = probe.value("state_sets", json::array());
+  if (sets.empty()) return {};
+  auto demo_level = [&](const std::string& rule) {
+    const json dims = probe["rules"][rule]["demo_states"]["dims"];
+    double sum = 0;
+    for (const auto& d : dims) sum += d["std_mean"].get<double>();
+    return dims.empty() ? 0.0 : sum / static_cast<double>(dims.size());
+  };
+  std::ofstream gp(base + ".gp");
+  for (std::size_t k = 0; k < sets.size(); ++k) {
+    std::ofstream data(base + "_" + std::to_string(k) + ".dat");
+    const std::size_t n = sets[k]["rules"]["ensemble"]["along_episodes"].size();
+    for (std::size_t i = 0; i < n; ++i) {
+      data << format_number(static_cast<double>(i + 1) * step_seconds);
+      for (const auto& [rule, colour] : rules) data << " " << format_number(sets[k]["rules"][rule]["along_episodes"][i].get<double>());
+      data << " " << sets[k]["rules"]["ensemble"]["episodes_running"][i].get<int>() << "\n";
+    }
+  }
+  for (const char* terminal : {"png", "svg"}) {
+    gp << (std::string(terminal) == "png" ? "set terminal pngcairo" : "set terminal svg") << " size 760," << 340 * sets.size() + 40
+       << " font 'sans,10'\nset output " << gp_path(base + "." + terminal) << "\nset multiplot layout " << sets.size()
+       << ",1 title " << gp_quote(title) << "\nset grid\nset xlabel 'time into the episode (s)'\nset ylabel 'prior std (mean over actions)'\n"
+       << "set key below horizontal\n";
+    for (std::size_t k = 0; k < sets.size(); ++k) {
+      gp << "set title " << gp_quote(sets[k].value("name", std::string()) + " (" + sets[k].value("demonstrator", std::string()) +
+                                     ", " + std::to_string(sets[k]["episodes"].size()) + " test flows)")
+         << "\nplot ";
+      for (std::size_t r = 0; r < rules.size(); ++r) {
+        const auto& [rule, colour] = rules[r];
+        gp << (r ? ", " : "") << gp_path(base + "_" + std::to_string(k) + ".dat") << " using 1:" << r + 2
+           << " with lines lw 2 lc rgb '" << colour << "' title " << gp_quote(rule) << ", " << format_number(demo_level(rule))
+           << " with lines dt 2 lw 1 lc rgb '" << colour << "' notitle";
+      }
+      gp << "\n";
+    }
     gp << "unset multiplot\n";
   }
   gp.close();
@@ -758,6 +814,69 @@ json write_results_site(const std::vector<RunRecord>& records, const json& paper
     }
   }
 
+  // What the priors are (issue 31, item 3): the probes the ledger keeps (LEDGER/priors/TASK.json,
+  // written by tools/probe_priors).
+  md << "## What the priors are: their uncertainty on and off the demonstrations\n\n";
+  json probes_json = json::array();
+  std::vector<json> probes;
+  for (const auto& file : options.probe_files) probes.push_back(read_json_file(file));
+  if (probes.empty()) {
+    md << "No probe is recorded yet (`tools/probe_priors`, docs/priors.md).\n\n";
+  } else {
+    md << "Each task's ensemble (the paper's, fitted on all 40 demonstrations) and the two priors of Table 4 it contains "
+          "(gaussian: its member 0 with that member's std; fixed_sigma: member 0's mean with std 0.2) asked about three "
+          "sets of states: the demonstrations it was fitted on, its own demonstrator driving the 50 test flows (new "
+          "traffic, the same driving), and another driver on the test flows (states off the demonstrations). Mean std "
+          "over the frames per action (target speed / lane change), in the normalised action space; the held-out NLL "
+          "is of the same ensemble refitted on 36 of the 40, on the 4 it did not see (their recorded actions; lower is "
+          "better).\n\n| task | prior | demonstrations | own driver, test flows | off driver, test flows | off / on "
+          "(speed) | held-out NLL |\n|---|---|---|---|---|---:|---:|\n";
+    for (const json& probe : probes) {
+      const std::string task = probe.value("task", std::string());
+      auto dims_text = [](const json& summary) {
+        std::string t;
+        for (const auto& d : summary["dims"]) t += (t.empty() ? "" : " / ") + fmt(d["std_mean"].get<double>(), 3);
+        return t;
+      };
+      const json sets = probe.value("state_sets", json::array());
+      for (const char* rule : {"ensemble", "gaussian", "fixed_sigma"}) {
+        if (!probe["rules"].contains(rule)) continue;
+        const json on = probe["rules"][rule]["demo_states"];
+        auto set_text = [&](std::size_t k) {
+          return k < sets.size() ? dims_text(sets[k]["rules"][rule]["states"]) : std::string("–");
+        };
+        const double ratio = sets.size() > 1 ? sets[1]["rules"][rule]["states"]["dims"][0]["std_mean"].get<double>() /
+                                                   on["dims"][0]["std_mean"].get<double>()
+                                             : std::nan("");
+        const json nll = probe.contains("heldout") ? probe["heldout"]["nll"].value(rule, json(nullptr)) : json(nullptr);
+        md << "| " << task_name(task) << " | " << rule << " | " << dims_text(on) << " | " << set_text(0) << " | " << set_text(1)
+           << " | " << fmt(ratio, 2) << " | " << (nll.is_number() ? fmt(nll.get<double>(), 3) : std::string("–")) << " |\n";
+      }
+      probes_json.push_back({{"task", task}, {"file", probe.value("command", std::string())}});
+    }
+    md << "\n";
+    for (const json& probe : probes) {
+      const std::string task = probe.value("task", std::string());
+      const std::string base = (fs::path(options.dir) / "figures" / ("priors_" + task)).string();
+      // The clock of the task's test episodes (the probe's episodes were driven in the same environment).
+      double step = 0.1;
+      for (const auto& info : infos)
+        if (info.evaluated && info.record->task == task && info.record->eval.contains("step_seconds"))
+          step = info.record->eval["step_seconds"].get<double>();
+      auto files = write_prior_probe_figure(base, "What the priors are: " + task_name(task), probe, step);
+      if (files.empty()) continue;
+      md << "![priors " << task << "](figures/priors_" << task << ".png)\n\n" << task_name(task)
+         << ": each prior's std along the test-flow episodes (the mean over the episodes still running at that time); "
+            "dashed, the same prior's mean on the demonstrations' states.\n\n";
+      site["figures"].push_back("figures/priors_" + task + ".png");
+    }
+    md << "The probes' commands: ";
+    std::vector<std::string> commands;
+    for (const json& probe : probes) commands.push_back("`" + probe.value("command", std::string()) + "`");
+    md << join(commands, "; ") << ".\n\n";
+  }
+  site["prior_probes"] = probes_json;
+
   // Fig. 5: vehicle dynamics of one successful test episode of the paper-protocol policy.
   struct Panel {
     std::string letter, method, task, caption;
@@ -992,11 +1111,6 @@ json write_results_site(const std::vector<RunRecord>& records, const json& paper
       {"bc", "ppo", false, {}},             {"bc", "gail", false, {}},               {"ppo", "gail", false, {}}};
   auto applies = [](const std::vector<std::string>& tasks, const std::string& task) {
     return tasks.empty() || std::find(tasks.begin(), tasks.end(), task) != tasks.end();
-  };
-  auto task_name = [&](const std::string& task) {
-    for (const auto& t : kTasks)
-      if (t.first == task) return t.second;
-    return task;
   };
   auto seeds_of = [](const json& c) { return c.is_null() ? std::size_t{0} : c.value("success_per_seed", json::array()).size(); };
   // BC's runs are test draws of one policy: the rule judges it by the paper protocol alone.

@@ -19,6 +19,8 @@ struct SiteOptions {
   // LEDGER/notes.md files: what was found out about why the runs and the paper differ, written
   // by hand and kept with the ledger; the page shows them after the claims.
   std::vector<std::string> notes_files;
+  // LEDGER/priors/TASK.json: tools/probe_priors' probes of each task's priors ("What the priors are").
+  std::vector<std::string> probe_files;
   double smooth_steps = 3000;
   int resamples = 2000;
 };

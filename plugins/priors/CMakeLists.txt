@@ -4,3 +4,8 @@ priorlab_add_plugin_core(priorlab_priors_core
   SOURCES mixture.cpp ensemble_prior.cpp bc_agent.cpp
   LIBS priorlab_torch_common priorlab_demo_io)
 priorlab_add_plugin(priors SOURCES plugin.cpp LIBS priorlab_priors_core)
+
+# What a fitted ensemble's three priors say about states: std on and off the demonstrations,
+# NLL on held-out demonstrations (docs/priors.md, "What the priors are").
+add_executable(prior_probe tools/prior_probe.cpp)
+target_link_libraries(prior_probe PRIVATE priorlab_priors_core)

@@ -1,6 +1,7 @@
 // Report numbers against hand computation.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <fstream>
 #include <map>
@@ -687,4 +688,46 @@ TEST(Report, AblationClaimsOrderTheRowsAndTheGapGrowsWithDifficulty) {
   // P(ensemble > fixed_sigma): a tie in the left turn (1/2), always in the roundabout (1): 0.75.
   EXPECT_NE(md.find("| Table 4 | ensemble | fixed_sigma | 2 | 0.75 |"), std::string::npos) << md;
   EXPECT_NE(md.find("| Table 5 | 40 | 10 | 0 | not run | – |"), std::string::npos) << md;
+}
+
+// "What the priors are": a probe the ledger keeps (tools/probe_priors' JSON) becomes one table
+// row per prior and one figure per task.
+TEST(Report, PriorProbesBecomeATableAndAFigurePerTask) {
+  auto dir = testkit::scratch_dir("r");
+  write_run(dir / "runs" / "a", "value_penalty", "left_turn_aggressive", 0, {{true, 10}});
+  auto summary = [](double speed, double lane) {
+    return json{{"frames", 10}, {"dims", {{{"action", "target_speed_mps"}, {"std_mean", speed}}, {{"action", "lane_change"}, {"std_mean", lane}}}}};
+  };
+  auto along = [](double v) { return json{{"along_episodes", {v, v, v}}, {"episodes_running", {2, 2, 1}}}; };
+  json probe = {{"task", "left_turn_aggressive"}, {"command", "tools/probe_priors left_turn_aggressive ..."}, {"rules", json::object()},
+                {"state_sets", json::array()}, {"heldout", {{"nll", {{"ensemble", -1.0}, {"gaussian", -0.5}, {"fixed_sigma", 0.25}}}}}};
+  json own = {{"name", "own_driver"}, {"demonstrator", "left_turn_aggressive"}, {"episodes", json::array({1, 2})}, {"rules", json::object()}},
+       off = {{"name", "conservative_driver"}, {"demonstrator", "left_turn_conservative"}, {"episodes", json::array({1, 2})}, {"rules", json::object()}};
+  const std::map<std::string, std::array<double, 3>> speed = {
+      {"ensemble", {0.1, 0.11, 0.15}}, {"gaussian", {0.1, 0.1, 0.12}}, {"fixed_sigma", {0.2, 0.2, 0.2}}};
+  for (const auto& [rule, s] : speed) {
+    probe["rules"][rule] = {{"demo_states", summary(s[0], 0.2)}};
+    own["rules"][rule] = along(s[1]);
+    own["rules"][rule]["states"] = summary(s[1], 0.2);
+    off["rules"][rule] = along(s[2]);
+    off["rules"][rule]["states"] = summary(s[2], 0.2);
+  }
+  probe["state_sets"] = {own, off};
+  std::filesystem::create_directories(dir / "priors");
+  write_json_file((dir / "priors" / "left_turn_aggressive.json").string(), probe);
+  SiteOptions options;
+  options.dir = (dir / "site").string();
+  options.command = "priorlab report X --site Y";
+  options.resamples = 100;
+  options.probe_files = {(dir / "priors" / "left_turn_aggressive.json").string()};
+  write_results_site(find_runs({(dir / "runs").string()}), json::object(), options);
+  const std::string md = read_text_file((dir / "site" / "README.md").string());
+  EXPECT_NE(md.find("| Left turn (A) | ensemble | 0.100 / 0.200 | 0.110 / 0.200 | 0.150 / 0.200 | 1.50 | -1.000 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| Left turn (A) | fixed_sigma | 0.200 / 0.200 | 0.200 / 0.200 | 0.200 / 0.200 | 1.00 | 0.250 |"), std::string::npos) << md;
+  EXPECT_TRUE(std::filesystem::exists(dir / "site" / "figures" / "priors_left_turn_aggressive.png"));
+  EXPECT_GT(std::filesystem::file_size(dir / "site" / "figures" / "priors_left_turn_aggressive.png"), 1000u);
+  // Without probes the section says so.
+  options.probe_files.clear();
+  write_results_site(find_runs({(dir / "runs").string()}), json::object(), options);
+  EXPECT_NE(read_text_file((dir / "site" / "README.md").string()).find("No probe is recorded yet"), std::string::npos);
 }

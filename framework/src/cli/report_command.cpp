@@ -1,4 +1,5 @@
 // priorlab report: results tables, training curves and the results site from run folders.
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -69,6 +70,15 @@ void add_report_command(CLI::App& app, Host&) {
       site.command += " " + d;
       site.stage_record_dirs.push_back((std::filesystem::path(d) / "stages").string());
       site.notes_files.push_back((std::filesystem::path(d) / "notes.md").string());
+      // tools/probe_priors' probes, one per task, in a fixed order.
+      std::error_code ec;
+      std::vector<std::string> probes;
+      const std::filesystem::path priors = std::filesystem::path(d) / "priors";
+      if (std::filesystem::is_directory(priors, ec))
+        for (const auto& e : std::filesystem::directory_iterator(priors))
+          if (e.path().extension() == ".json") probes.push_back(e.path().string());
+      std::sort(probes.begin(), probes.end());
+      site.probe_files.insert(site.probe_files.end(), probes.begin(), probes.end());
     }
     site.command += " --site " + o->site_dir;
     site.appendix = results_site_appendix();

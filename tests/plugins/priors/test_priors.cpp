@@ -618,3 +618,94 @@ TEST(PriorTiming, FitEpochOnARealisticFile) {
             << ctx.device << "): " << fit_s / (epochs * members) << " s per epoch and member; query of 1 frame "
             << query_ms << " ms, of 32 frames " << batch_ms << " ms (" << members << " member(s))\n";
 }
+
+// tools/probe_priors' probe (issue 31, item 3) against the prior's own answers: the three rules'
+// std on the demonstrations it was fitted on and on states far from them, and the held-out NLL
+// of the demonstration its fit left out, computed here by hand from member 0's means.
+TEST(PriorProbe, StdsAndHeldOutNllAgreeWithThePriorsOwnAnswers) {
+  auto dir = testkit::scratch_dir("probe");
+  EnvSpec spec = vector_spec();
+  auto demos = write_linear_demos(dir, spec, 10, 100, 12);
+  EnsemblePrior ensemble(PriorRule::ensemble, completed(PriorRule::ensemble, fast_config(15, {{"members", 5}})),
+                         make_context(4, nullptr, &spec));
+  ensemble.fit(demos, (dir / "fit").string());
+  ensemble.save((dir / "prior").string());
+  // States far from the demonstrations: two episodes of vectors in [6, 10].
+  const std::string far_file = (dir / "far.h5").string();
+  {
+    DemoWriter writer(far_file, spec, "synthetic", "far");
+    for (int e = 0; e < 2; ++e) {
+      DemoEpisode ep;
+      ep.scenario = "synthetic";
+      ep.style = "far";
+      ep.flow = e;
+      ep.length = 30;
+      auto obs = random_vectors(30, 8, 6.0f, 10.0f, 40 + e);
+      ep.obs.resize(obs.size() * sizeof(float));
+      std::memcpy(ep.obs.data(), obs.data(), ep.obs.size());
+      ep.actions.assign(30, 0.0f);
+      writer.add(ep);
+    }
+  }
+  const std::string out = (dir / "probe.json").string();
+  const std::string cmd = std::string(PRIORLAB_PRIOR_PROBE) + " --prior " + (dir / "prior").string() + " --demos " + demos +
+                          " --states far=" + far_file + " --heldout-prior " + (dir / "prior").string() + " > " + out;
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  std::ifstream in(out);
+  const nlohmann::json probe = nlohmann::json::parse(in);
+
+  // Which demonstrations the fit held out (its sidecar says), and their frames.
+  std::ifstream sidecar_in(dir / "prior" / "prior.json");
+  const nlohmann::json fit = nlohmann::json::parse(sidecar_in)["fit"];
+  ASSERT_EQ(fit["heldout_demos"].size(), 1u);
+  const int held = fit["heldout_demos"][0];
+  EXPECT_EQ(probe["heldout"]["demos"], fit["heldout_demos"]);
+  EXPECT_EQ(probe["demo_episodes"], 9);
+  DemoReader reader(demos);
+  std::vector<float> train_obs, held_obs, held_actions;
+  for (int i = 0; i < 10; ++i) {
+    DemoEpisode e = reader.episode(i);
+    std::vector<float> obs(e.obs.size() / sizeof(float));
+    std::memcpy(obs.data(), e.obs.data(), e.obs.size());
+    auto& to = i == held ? held_obs : train_obs;
+    to.insert(to.end(), obs.begin(), obs.end());
+    if (i == held) held_actions.insert(held_actions.end(), e.actions.begin(), e.actions.end());
+  }
+  const int n_train = static_cast<int>(train_obs.size() / 8), n_held = static_cast<int>(held_obs.size() / 8);
+  // The ensemble's and member 0's std on the train demonstrations' states, averaged by hand.
+  EXPECT_NEAR(probe["rules"]["ensemble"]["demo_states"]["dims"][0]["std_mean"].get<double>(),
+              mean_of(ask(ensemble, train_obs, n_train, 1).std), 1e-5);
+  EXPECT_NEAR(probe["rules"]["gaussian"]["demo_states"]["dims"][0]["std_mean"].get<double>(),
+              mean_of(ask_member(ensemble, 0, train_obs, n_train, 1).std), 1e-5);
+  EXPECT_NEAR(probe["rules"]["fixed_sigma"]["demo_states"]["dims"][0]["std_mean"].get<double>(), 0.2, 1e-7);
+  // Far from the demonstrations the ensemble's std grows more than member 0's; fixed_sigma's cannot.
+  const auto& far = probe["state_sets"][0]["rules"];
+  auto ratio = [&](const char* rule) {
+    return far[rule]["states"]["dims"][0]["std_mean"].get<double>() /
+           probe["rules"][rule]["demo_states"]["dims"][0]["std_mean"].get<double>();
+  };
+  std::cout << "far / demonstration std: ensemble " << ratio("ensemble") << ", gaussian " << ratio("gaussian") << "\n";
+  EXPECT_GT(ratio("ensemble"), 1.0);  // 1.26 for this seed; member 0 alone 0.36
+  EXPECT_GE(ratio("ensemble"), 2.0 * ratio("gaussian"));
+  EXPECT_NEAR(ratio("fixed_sigma"), 1.0, 1e-7);
+  EXPECT_EQ(far["ensemble"]["along_episodes"].size(), 30u);
+  EXPECT_EQ(far["ensemble"]["episodes_running"][29], 2);
+  // fixed_sigma's held-out NLL by hand: member 0's mean, std 0.2, the recorded actions.
+  Answer m0 = ask_member(ensemble, 0, held_obs, n_held, 1);
+  double nll = 0;
+  const double v = 0.2f * 0.2f + 1e-6;
+  for (int i = 0; i < n_held; ++i) nll += std::log(v) + (held_actions[i] - m0.mean[i]) * (held_actions[i] - m0.mean[i]) / v;
+  EXPECT_NEAR(probe["heldout"]["nll"]["fixed_sigma"].get<double>(), 0.5 * nll / n_held, 1e-4);
+  EXPECT_LT(probe["heldout"]["nll"]["ensemble"].get<double>(), probe["heldout"]["nll"]["fixed_sigma"].get<double>());
+  // A prior that is not an ensemble is refused in one line naming its sidecar.
+  EnsemblePrior gaussian(PriorRule::gaussian, completed(PriorRule::gaussian, fast_config(1)), make_context(4, nullptr, &spec));
+  gaussian.fit(demos, (dir / "gfit").string());
+  gaussian.save((dir / "gaussian").string());
+  const std::string bad = std::string(PRIORLAB_PRIOR_PROBE) + " --prior " + (dir / "gaussian").string() + " --demos " + demos +
+                          " --states far=" + far_file + " 2> " + (dir / "err.txt").string();
+  EXPECT_NE(std::system(bad.c_str()), 0);
+  std::ifstream err(dir / "err.txt");
+  std::string line;
+  std::getline(err, line);
+  EXPECT_NE(line.find("gaussian/prior.json: holds a 'gaussian' prior"), std::string::npos) << line;
+}

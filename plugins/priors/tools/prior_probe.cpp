@@ -1,0 +1,285 @@
+// prior_probe: what a fitted ensemble's three priors say about states (issue 31, item 3). The
+// ensemble prior's member 0 is exactly the gaussian and fixed_sigma priors' network for the same
+// seed (ensemble_prior.h), so one fit answers for all three rules:
+//   ensemble     the moment-matched mixture of the members ("policy + model uncertainty");
+//   gaussian     member 0 with its std + std_offset ("policy uncertainty");
+//   fixed_sigma  member 0's mean with the constant sigma ("fixed uncertainty").
+// For each rule it reports the std on the states of the demonstrations the prior was fitted on,
+// on other states (a file of episodes the demonstrator drove on the test flows), step by step
+// along those episodes, and, for a prior fitted with demonstrations held out, its NLL on the
+// held-out demonstrations' recorded actions (the fit's own NLL, without the fit's action noise).
+//
+//   prior_probe --prior DIR --demos FILE --states NAME=FILE [--states ...] [--heldout-prior DIR]
+//               [--sigma 0.2]
+//
+// Each --states file is a demonstration file of whole episodes (`priorlab demos collect
+// --keep-all --split test`): the task's own demonstrator on the test flows (new traffic, the
+// same driving), another driver (the other style's demonstrator, or the same one without a
+// manoeuvre) for states off the demonstrations.
+// DIR is a saved ensemble prior (prior.json and member_<i>.pt: a prior stage's prior/ folder or
+// the ledger's carried copy). The JSON goes to stdout; docs/priors.md shows how the results page
+// draws it.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <set>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "ensemble_prior.h"
+#include "priorlab/demo_file.h"
+#include "priorlab/schema_defaults.h"
+
+using nlohmann::json;
+using namespace priorlab;
+using namespace priorlab::priors;
+namespace fs = std::filesystem;
+
+namespace {
+
+const PriorRule kRules[] = {PriorRule::ensemble, PriorRule::gaussian, PriorRule::fixed_sigma};
+
+struct Loaded {
+  std::unique_ptr<EnsemblePrior> prior;
+  json sidecar;
+};
+
+// The saved ensemble with the config block it was fitted with (the schema completes it).
+Loaded load_ensemble(const std::string& dir) {
+  const fs::path sidecar_path = fs::path(dir) / "prior.json";
+  std::ifstream in(sidecar_path);
+  if (!in) throw std::runtime_error(sidecar_path.string() + ": no such file (not a saved prior)");
+  Loaded l;
+  l.sidecar = json::parse(in);
+  if (l.sidecar.value("component", std::string()) != "ensemble")
+    throw std::runtime_error(sidecar_path.string() + ": holds a '" + l.sidecar.value("component", std::string()) +
+                             "' prior; the probe needs an ensemble (its member 0 is the other two rules' network)");
+  json config = with_schema_defaults(EnsemblePrior::schema(PriorRule::ensemble), l.sidecar.value("config", json::object()));
+  Context context;
+  context.seed = l.sidecar.value("seed", std::uint64_t{0});
+  context.threads = 1;
+  l.prior = std::make_unique<EnsemblePrior>(PriorRule::ensemble, config, context);
+  l.prior->load(dir);
+  return l;
+}
+
+// One rule's (mean, std) of n frames, in chunks (an image batch of thousands of frames is GBs).
+void ask(const EnsemblePrior& prior, PriorRule rule, double sigma, const unsigned char* obs, std::size_t obs_bytes, long n,
+         int dim, std::vector<float>& mean, std::vector<float>& std) {
+  mean.assign(static_cast<std::size_t>(n) * dim, 0.0f);
+  std.assign(static_cast<std::size_t>(n) * dim, 0.0f);
+  const long chunk = 256;
+  for (long at = 0; at < n; at += chunk) {
+    const int k = static_cast<int>(std::min(chunk, n - at));
+    const unsigned char* o = obs + static_cast<std::size_t>(at) * obs_bytes;
+    float* m = mean.data() + static_cast<std::size_t>(at) * dim;
+    float* s = std.data() + static_cast<std::size_t>(at) * dim;
+    if (rule == PriorRule::ensemble) {
+      prior.query(o, k, m, s);
+    } else {
+      prior.query_member(0, o, k, m, s);
+      if (rule == PriorRule::fixed_sigma) std::fill(s, s + static_cast<std::size_t>(k) * dim, static_cast<float>(sigma));
+    }
+  }
+}
+
+double quantile_of(std::vector<double> v, double q) {
+  if (v.empty()) return std::nan("");
+  std::sort(v.begin(), v.end());
+  return v[static_cast<std::size_t>(std::lround(q * static_cast<double>(v.size() - 1)))];
+}
+
+// Per action dimension: the mean std and its 10th, 50th and 90th percentiles over the frames.
+json std_summary(const std::vector<float>& std, long frames, int dim, const std::vector<std::string>& names) {
+  json out = {{"frames", frames}, {"dims", json::array()}};
+  for (int d = 0; d < dim; ++d) {
+    std::vector<double> v;
+    v.reserve(static_cast<std::size_t>(frames));
+    for (long i = 0; i < frames; ++i) v.push_back(std[static_cast<std::size_t>(i) * dim + d]);
+    double sum = 0;
+    for (double x : v) sum += x;
+    out["dims"].push_back({{"action", d < static_cast<int>(names.size()) ? names[d] : std::to_string(d)},
+                           {"std_mean", frames ? sum / static_cast<double>(frames) : std::nan("")},
+                           {"std_p10", quantile_of(v, 0.1)},
+                           {"std_p50", quantile_of(v, 0.5)},
+                           {"std_p90", quantile_of(v, 0.9)}});
+  }
+  return out;
+}
+
+struct Frames {
+  std::vector<unsigned char> obs;
+  std::vector<float> actions;  // normalised to [-1, 1]
+  std::vector<long> lengths;
+  json episodes = json::array();
+};
+
+// The frames of the episodes `take` picks (every one when it is empty).
+Frames read_frames(const DemoReader& reader, const std::set<int>& take) {
+  Frames f;
+  const DemoFileInfo& info = reader.info();
+  const int dim = info.action_dim();
+  for (int i = 0; i < info.episodes; ++i) {
+    if (!take.empty() && !take.count(i)) continue;
+    DemoEpisode e = reader.episode(i);
+    f.obs.insert(f.obs.end(), e.obs.begin(), e.obs.end());
+    for (long t = 0; t < e.length; ++t)
+      for (int d = 0; d < dim; ++d)
+        f.actions.push_back(normalise_action(e.actions[static_cast<std::size_t>(t) * dim + d], info.action_low[d], info.action_high[d]));
+    f.lengths.push_back(e.length);
+    f.episodes.push_back({{"index", i}, {"flow", e.flow}, {"length", e.length}, {"success", e.success}});
+  }
+  return f;
+}
+
+// The fit's NLL (ensemble_prior.h): 0.5 mean(log(s^2 + 1e-6) + (y - m)^2 / (s^2 + 1e-6)).
+double gaussian_nll(const std::vector<float>& mean, const std::vector<float>& std, const std::vector<float>& y) {
+  double sum = 0;
+  for (std::size_t i = 0; i < y.size(); ++i) {
+    const double v = static_cast<double>(std[i]) * std[i] + 1e-6, r = y[i] - mean[i];
+    sum += std::log(v) + r * r / v;
+  }
+  return y.empty() ? std::nan("") : 0.5 * sum / static_cast<double>(y.size());
+}
+
+std::set<int> indices(const json& list) {
+  std::set<int> out;
+  for (const auto& x : list) out.insert(x.get<int>());
+  return out;
+}
+
+int usage(const char* why) {
+  std::cerr << "prior_probe: " << why
+            << "\nusage: prior_probe --prior DIR --demos FILE --states NAME=FILE [--states ...] [--heldout-prior DIR] "
+               "[--sigma 0.2]\n";
+  return 2;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string prior_dir, demos_file, heldout_dir;
+  std::vector<std::pair<std::string, std::string>> state_files;  // name, file
+  double sigma = 0.2;  // fixed_sigma's schema default, the paper's
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto next = [&]() -> std::string {
+      if (i + 1 >= argc) throw std::runtime_error(a + " needs a value");
+      return argv[++i];
+    };
+    try {
+      if (a == "--prior") prior_dir = next();
+      else if (a == "--demos") demos_file = next();
+      else if (a == "--states") {
+        const std::string v = next();
+        const auto eq = v.find('=');
+        if (eq == std::string::npos || eq == 0) return usage(("--states " + v + ": expected NAME=FILE").c_str());
+        state_files.emplace_back(v.substr(0, eq), v.substr(eq + 1));
+      }
+      else if (a == "--heldout-prior") heldout_dir = next();
+      else if (a == "--sigma") sigma = std::stod(next());
+      else return usage(("unknown argument " + a).c_str());
+    } catch (const std::exception& e) {
+      return usage(e.what());
+    }
+  }
+  if (prior_dir.empty() || demos_file.empty() || state_files.empty()) return usage("--prior, --demos and --states are required");
+  try {
+    Loaded paper = load_ensemble(prior_dir);
+    DemoReader demos(demos_file);
+    const DemoFileInfo& info = demos.info();
+    const int dim = info.action_dim();
+    const std::size_t obs_bytes = info.obs_bytes();
+    // The states the prior was fitted on: its fit's train demonstrations (all of them when it
+    // recorded none).
+    const json fit = paper.sidecar.value("fit", json::object());
+    const Frames on = read_frames(demos, indices(fit.value("train_demos", json::array())));
+    json out = {{"prior", prior_dir},
+                {"demonstrations", demos_file},
+                {"members", paper.prior->members()},
+                {"sigma", sigma},
+                {"std_offset", paper.sidecar.value("config", json::object()).value("std_offset", 0.1)},
+                {"demo_episodes", on.episodes.size()},
+                {"rules", json::object()},
+                {"state_sets", json::array()}};
+    const long n_on = static_cast<long>(on.obs.size() / obs_bytes);
+    for (PriorRule rule : kRules) {
+      std::vector<float> mean, std_on;
+      ask(*paper.prior, rule, sigma, on.obs.data(), obs_bytes, n_on, dim, mean, std_on);
+      out["rules"][to_string(rule)] = {{"demo_states", std_summary(std_on, n_on, dim, info.action_names)}};
+    }
+    for (const auto& [name, file] : state_files) {
+      DemoReader states(file);
+      if (states.info().obs_bytes() != obs_bytes || states.info().action_dim() != dim)
+        throw std::runtime_error(file + ": its observations or actions are not " + demos_file + "'s");
+      const Frames off = read_frames(states, {});
+      const long n_off = static_cast<long>(off.obs.size() / obs_bytes);
+      json set = {{"name", name},
+                  {"file", file},
+                  {"demonstrator", states.info().demonstrator},
+                  {"style", states.info().style},
+                  {"episodes", off.episodes},
+                  {"rules", json::object()}};
+      for (PriorRule rule : kRules) {
+        std::vector<float> mean, std_off;
+        ask(*paper.prior, rule, sigma, off.obs.data(), obs_bytes, n_off, dim, mean, std_off);
+        // Along the episodes: the std averaged over the action dimensions at each step, then over
+        // the episodes still running at that step.
+        std::vector<double> along_sum, along_n;
+        std::size_t at = 0;
+        for (long length : off.lengths) {
+          if (static_cast<long>(along_sum.size()) < length) {
+            along_sum.resize(static_cast<std::size_t>(length), 0.0);
+            along_n.resize(static_cast<std::size_t>(length), 0.0);
+          }
+          for (long t = 0; t < length; ++t, ++at) {
+            double sum = 0;
+            for (int d = 0; d < dim; ++d) sum += std_off[at * dim + d];
+            along_sum[static_cast<std::size_t>(t)] += sum / dim;
+            along_n[static_cast<std::size_t>(t)] += 1;
+          }
+        }
+        json along = json::array(), running = json::array();
+        for (std::size_t t = 0; t < along_sum.size(); ++t) {
+          along.push_back(along_sum[t] / along_n[t]);
+          running.push_back(static_cast<int>(along_n[t]));
+        }
+        set["rules"][to_string(rule)] = {{"states", std_summary(std_off, n_off, dim, info.action_names)},
+                                         {"along_episodes", along},
+                                         {"episodes_running", running}};
+      }
+      out["state_sets"].push_back(set);
+    }
+    // Demonstrations the prior did not see: a fit that held some out (its sidecar lists which).
+    if (!heldout_dir.empty()) {
+      Loaded refit = load_ensemble(heldout_dir);
+      const json rfit = refit.sidecar.value("fit", json::object());
+      const std::set<int> held = indices(rfit.value("heldout_demos", json::array()));
+      if (held.empty()) throw std::runtime_error(heldout_dir + "/prior.json: its fit held no demonstration out");
+      const Frames unseen = read_frames(demos, held);
+      const long n = static_cast<long>(unseen.obs.size() / obs_bytes);
+      out["heldout"] = {{"prior", heldout_dir},
+                        {"demos", rfit["heldout_demos"]},
+                        {"train_demos", rfit.value("train_demos", json::array()).size()},
+                        {"frames", n},
+                        {"nll", json::object()}};
+      for (PriorRule rule : kRules) {
+        std::vector<float> mean, std;
+        ask(*refit.prior, rule, sigma, unseen.obs.data(), obs_bytes, n, dim, mean, std);
+        out["heldout"]["nll"][to_string(rule)] = gaussian_nll(mean, std, unseen.actions);
+      }
+    }
+    std::cout << out.dump(1) << "\n";
+  } catch (const std::exception& e) {
+    std::cerr << "prior_probe: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}
