@@ -876,7 +876,7 @@ void write_prior_probes(Site& s) {
           "over the frames per action (target speed / lane change), in the normalised action space; the held-out NLL "
           "is of the same ensemble refitted on 36 of the 40, on the 4 it did not see (their recorded actions; lower is "
           "better).\n\n| task | prior | demonstrations | own driver, test flows | off driver, test flows | off / on "
-          "(speed) | held-out NLL |\n|---|---|---|---|---|---:|---:|\n";
+          "| held-out NLL |\n|---|---|---|---|---|---|---:|\n";
     for (const json& probe : probes) {
       const std::string task = probe.value("task", std::string());
       auto dims_text = [](const json& summary) {
@@ -891,12 +891,17 @@ void write_prior_probes(Site& s) {
         auto set_text = [&](std::size_t k) {
           return k < sets.size() ? dims_text(sets[k]["rules"][rule]["states"]) : std::string("–");
         };
-        const double ratio = sets.size() > 1 ? sets[1]["rules"][rule]["states"]["dims"][0]["std_mean"].get<double>() /
-                                                   on["dims"][0]["std_mean"].get<double>()
-                                             : std::nan("");
+        // Off the demonstrations against on them, per action.
+        std::string ratio = "–";
+        if (sets.size() > 1) {
+          ratio.clear();
+          const json off_dims = sets[1]["rules"][rule]["states"]["dims"];
+          for (std::size_t d = 0; d < off_dims.size() && d < on["dims"].size(); ++d)
+            ratio += (d ? " / " : "") + fmt(off_dims[d]["std_mean"].get<double>() / on["dims"][d]["std_mean"].get<double>(), 2);
+        }
         const json nll = probe.contains("heldout") ? probe["heldout"]["nll"].value(rule, json(nullptr)) : json(nullptr);
         md << "| " << task_name(task) << " | " << rule << " | " << dims_text(on) << " | " << set_text(0) << " | " << set_text(1)
-           << " | " << fmt(ratio, 2) << " | " << (nll.is_number() ? fmt(nll.get<double>(), 3) : std::string("–")) << " |\n";
+           << " | " << ratio << " | " << (nll.is_number() ? fmt(nll.get<double>(), 3) : std::string("–")) << " |\n";
       }
       probes_json.push_back({{"task", task}, {"file", probe.value("command", std::string())}});
     }

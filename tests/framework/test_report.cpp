@@ -722,8 +722,8 @@ TEST(Report, PriorProbesBecomeATableAndAFigurePerTask) {
   options.probe_files = {(dir / "priors" / "left_turn_aggressive.json").string()};
   write_results_site(find_runs({(dir / "runs").string()}), json::object(), options);
   const std::string md = read_text_file((dir / "site" / "README.md").string());
-  EXPECT_NE(md.find("| Left turn (A) | ensemble | 0.100 / 0.200 | 0.110 / 0.200 | 0.150 / 0.200 | 1.50 | -1.000 |"), std::string::npos) << md;
-  EXPECT_NE(md.find("| Left turn (A) | fixed_sigma | 0.200 / 0.200 | 0.200 / 0.200 | 0.200 / 0.200 | 1.00 | 0.250 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| Left turn (A) | ensemble | 0.100 / 0.200 | 0.110 / 0.200 | 0.150 / 0.200 | 1.50 / 1.00 | -1.000 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| Left turn (A) | fixed_sigma | 0.200 / 0.200 | 0.200 / 0.200 | 0.200 / 0.200 | 1.00 / 1.00 | 0.250 |"), std::string::npos) << md;
   EXPECT_TRUE(std::filesystem::exists(dir / "site" / "figures" / "priors_left_turn_aggressive.png"));
   EXPECT_GT(std::filesystem::file_size(dir / "site" / "figures" / "priors_left_turn_aggressive.png"), 1000u);
   // Without probes the section says so.
