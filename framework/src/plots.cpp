@@ -1,8 +1,8 @@
 // Training curves drawn by gnuplot (PNG through pngcairo, and SVG): the rolling success rate of
 // each run on a common step grid, smoothed by an exponential moving average over 3000 steps
-// (FACTS.md: the paper's Fig. 4), then the mean and a 95% band over seeds per method; beside
-// them the training diagnostics of updates.csv drawn the same way (KL to the prior, lambda or
-// temperature).
+// (docs/reference/paper.md, Evaluation: the paper's Fig. 4), then the mean and a 95% band over
+// seeds per method; beside them the training diagnostics of updates.csv drawn the same way (KL to
+// the prior, lambda or temperature).
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>

@@ -109,7 +109,8 @@ pid_t launch(const std::string& executable, const std::string& spec_file, const 
   }
   int devnull = ::open("/dev/null", O_RDONLY);
   if (devnull >= 0) ::dup2(devnull, 0);
-  // BLAS must not start its own threads beside torch's pool (FACTS: 3x slower when it does).
+  // BLAS must not start its own threads beside torch's pool (docs/reference/paper.md, LibTorch:
+  // 3x slower when it does).
   ::setenv("OPENBLAS_NUM_THREADS", "1", 1);
   ::setenv("OMP_NUM_THREADS", std::to_string(threads).c_str(), 1);
   ::setenv("MKL_NUM_THREADS", "1", 1);

@@ -2,9 +2,9 @@
 // episode boundaries and exact resume. Episodes are seeded from (run seed, episode index), so a
 // run resumed from a checkpoint replays the very episodes the uninterrupted run would have.
 // Beside the checkpoint it keeps the policy with the best training return, as the reference's
-// trainer does (FACTS "Best training return"): once more than 20 episodes have finished,
-// whenever the mean return of the last 20 is at least the best so far (ties go to the later
-// one), the policy is saved to best/ with best.json (step, episode, score).
+// trainer does (docs/reference/paper.md, Best training return): once more than 20 episodes have
+// finished, whenever the mean return of the last 20 is at least the best so far (ties go to the
+// later one), the policy is saved to best/ with best.json (step, episode, score).
 #include <deque>
 #include <filesystem>
 #include <numeric>

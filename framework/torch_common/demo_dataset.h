@@ -1,6 +1,6 @@
-// The demonstrations as training data: the prior's training set (FACTS.md "Expert prior"; paper
-// Sec. III-B) and GAIL's expert samples, which the reference loads through the same function
-// (FACTS "PPO and GAIL baselines").
+// The demonstrations as training data: the prior's training set (docs/reference/paper.md, Expert
+// prior; paper Sec. III-B) and GAIL's expert samples, which the reference loads through the same
+// function (docs/reference/paper.md, PPO and GAIL).
 //
 // Demonstrated actions are discrete (keyboard target speeds, lane-change requests), so a
 // Gaussian fitted to them would collapse onto the grid. As in the reference code, N(0, noise^2)

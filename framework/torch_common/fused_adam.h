@@ -9,9 +9,10 @@
 
 namespace priorlab::nn {
 
-// The reference's optimiser: Keras' Adam with its defaults (beta2 0.999, epsilon 1e-7; FACTS
-// "Optimisers"), at learning rate lr and first-moment decay beta1 (0.9 for every network, 0.5 for
-// the log multiplier / log temperature). LibTorch's own defaults differ (lr 1e-3, epsilon 1e-8).
+// The reference's optimiser: Keras' Adam with its defaults (beta2 0.999, epsilon 1e-7;
+// docs/reference/paper.md, Optimisers), at learning rate lr and first-moment decay beta1 (0.9 for
+// every network, 0.5 for the log multiplier / log temperature). LibTorch's own defaults differ
+// (lr 1e-3, epsilon 1e-8).
 inline constexpr double kKerasAdamBeta2 = 0.999, kKerasAdamEpsilon = 1e-7;
 inline torch::optim::AdamOptions keras_adam(double lr, double beta1) {
   return torch::optim::AdamOptions(lr).betas({beta1, kKerasAdamBeta2}).eps(kKerasAdamEpsilon);

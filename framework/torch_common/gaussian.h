@@ -17,7 +17,8 @@ torch::Tensor gaussian_entropy(const torch::Tensor& std);
 // For a = tanh(u), u ~ N(mean, std): log pi(a) = log N(u) - sum log(1 - tanh(u)^2 + eps), eps 1e-6.
 torch::Tensor tanh_log_prob(const torch::Tensor& u, const torch::Tensor& mean, const torch::Tensor& std,
                             double eps = 1e-6);
-// The expert-prior fitting loss (FACTS.md): 0.5 mean(log(s^2 + 1e-6) + (y - m)^2 / (s^2 + 1e-6)).
+// The expert-prior fitting loss (docs/reference/paper.md, Expert prior):
+// 0.5 mean(log(s^2 + 1e-6) + (y - m)^2 / (s^2 + 1e-6)).
 torch::Tensor gaussian_nll(const torch::Tensor& mean, const torch::Tensor& std, const torch::Tensor& y);
 
 }  // namespace priorlab::nn

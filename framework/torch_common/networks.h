@@ -1,5 +1,5 @@
-// The paper's networks (FACTS.md "Networks"; paper Sec. V-D, Fig. 3). Every network owns its
-// encoder: nothing is shared between the policy, the critics and the prior.
+// The paper's networks (docs/reference/paper.md, Networks; paper Sec. V-D, Fig. 3). Every network
+// owns its encoder: nothing is shared between the policy, the critics and the prior.
 //
 // Encoder for 80x80x9 bird's-eye stacks (float NCHW in [0, 1], or uint8 NCHW read as / 255):
 //   conv 16 k3 s3 -> conv 64 k3 s2 -> conv 128 k3 s2 -> conv 256 k3 s2, ReLU, valid padding

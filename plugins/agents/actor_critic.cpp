@@ -22,7 +22,8 @@ ActorCriticLosses actor_critic_losses(const torch::Tensor& q1_data, const torch:
   l.q_target = (reward + gamma * (1.0 - terminated) * v_target_next).detach();
   auto min_q_pi = torch::min(q1_pi, q2_pi);
   l.v_target = min_q_pi.detach() - terms.value;
-  // Plain means of squared errors, as the reference's Keras losses (FACTS: no 1/2 factor).
+  // Plain means of squared errors, as the reference's Keras losses (docs/reference/paper.md,
+  // Optimisers: no 1/2 factor).
   l.q_loss = (q1_data - l.q_target).pow(2).mean() + (q2_data - l.q_target).pow(2).mean();
   l.v_loss = (v - l.v_target).pow(2).mean();
   l.actor_loss = (terms.actor - min_q_pi).mean();

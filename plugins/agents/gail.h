@@ -6,7 +6,7 @@
 //   then `disc_minibatches` steps of BCE with expert samples labelled 1, policy samples 0:
 //              L_D = -mean log D(s_E, a_E) - mean log(1 - D(s, a))
 // Expert (s, a) come from Context::demonstrations (HDF5) through the prior's loader, as the
-// reference loads them (FACTS "PPO and GAIL baselines"): N(0, expert_action_noise^2) added once
+// reference loads them (docs/reference/paper.md, PPO and GAIL): N(0, expert_action_noise^2) added once
 // to the raw actions, clipped to the file's bounds, mapped to [-1, 1], so that the discriminator
 // cannot tell expert from policy by the keyboard's grid. Each discriminator step also reports
 // its accuracy on the expert (D > 0.5) and policy (D < 0.5) samples.

@@ -1,6 +1,6 @@
-// ppo: proximal policy optimisation with the clipped surrogate (the paper's PPO baseline; FACTS.md
-// "PPO and GAIL baselines"). Tanh-squashed Gaussian policy and a V network, each with its own
-// encoder. Every `horizon` transitions:
+// ppo: proximal policy optimisation with the clipped surrogate (the paper's PPO baseline;
+// docs/reference/paper.md, PPO and GAIL). Tanh-squashed Gaussian policy and a V network, each with
+// its own encoder. Every `horizon` transitions:
 //   GAE        delta_t = r_t + gamma V(s'_t) (1 - terminated_t) - V(s_t)
 //              A_t     = delta_t + gamma lambda (1 - done_t) A_{t+1},     R_t = A_t + V(s_t)
 //              (V(s'_t) of a truncated step is bootstrapped from its stored s'; A normalised)

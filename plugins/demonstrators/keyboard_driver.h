@@ -1,5 +1,5 @@
 // KeyboardDriver: the paper's keyboard interface for collecting driving demonstrations
-// (Sec. V-B; shared/reference/FACTS.md "Demonstrations"), as a state machine that both a person
+// (Sec. V-B; docs/reference/paper.md, Demonstrations), as a state machine that both a person
 // (the `keyboard` demonstrator) and the scripted drivers press keys on, so that every driving
 // demonstration has the same discrete, human character.
 //

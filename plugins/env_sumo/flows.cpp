@@ -57,7 +57,7 @@ std::string flow_xml(const Scenario& scenario, Population population, bool test_
   const char* indent = reference ? "    " : "        ";
   if (!reference) os << "    <vTypeDistribution id=\"drivers\">\n";
   for (int t = 0; t < scenario.driver_types; ++t) {
-    // Ranges: FACTS.md "Traffic". Speed factor ~ N(mean, 0.1) cut to [0.2, 2].
+    // Ranges: docs/reference/paper.md, Traffic flows. Speed factor ~ N(mean, 0.1) cut to [0.2, 2].
     double speed_mean = u(0.6, 1.0);
     double min_gap = u(2.0, 4.0);
     double sigma = u(0.3, 0.7);

@@ -1,10 +1,12 @@
 // Traffic flows (paper Sec. V-A): 20 training and 50 test flows per scenario, each a mix of
-// driver types whose SUMO vType parameters are drawn from the ranges in FACTS.md. The flows
-// are generated from a fixed seed at build time (tools/make_flows.cpp), in two populations:
+// driver types whose SUMO vType parameters are drawn from the ranges in docs/reference/paper.md,
+// Traffic flows. The flows are generated from a fixed seed at build time (tools/make_flows.cpp),
+// in two populations:
 //   reference  <data_dir>/<scenario>/{train,test}_NN.rou.xml: the reference's route files
-//              (FACTS "Traffic population"): one vehicle per (route, driver type) released at
-//              t = 0 and again every release_period_s, random depart position, maximal depart
-//              speed. env_sumo re-inserts every arriving vehicle (SMARTS's endless traffic).
+//              (docs/reference/paper.md, Traffic population): one vehicle per (route, driver
+//              type) released at t = 0 and again every release_period_s, random depart position,
+//              maximal depart speed. env_sumo re-inserts every arriving vehicle (SMARTS's endless
+//              traffic).
 //   bernoulli  <data_dir>/<scenario>/bernoulli/{train,test}_NN.rou.xml: one random (Bernoulli)
 //              flow of vehicles_per_hour per route, no re-insertion: light traffic for tests.
 // Both populations of a flow index share its driver types, parameter for parameter.

@@ -30,8 +30,9 @@ struct Scenario {
   int driver_types = 0;        // vTypes mixed in each flow
   std::vector<TrafficRoute> routes;
   double vehicles_per_hour = 100;  // per route
-  // The reference population (FACTS "Traffic population"): one vehicle per (route, driver
-  // type) at t = 0 and again every release_period_s (the flow's 100 veh/h split over the types).
+  // The reference population (docs/reference/paper.md, Traffic population): one vehicle per
+  // (route, driver type) at t = 0 and again every release_period_s (the flow's 100 veh/h split
+  // over the types).
   double release_period_s = 0;
   double top_view_m = 0;       // width of the people's top view, m
 };

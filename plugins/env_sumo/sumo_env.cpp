@@ -301,10 +301,10 @@ void SumoEnv::load_simulation(const ResetOptions& options) {
   }
   char lc_duration[32];
   std::snprintf(lc_duration, sizeof lc_duration, "%g", config_.traffic_lane_change_duration_s);
-  // SMARTS's options (FACTS): no teleports, collisions checked in junctions too. With SMARTS's
-  // boxes the boxes alone decide collisions, as in SMARTS, so SUMO's own detection is off
-  // ("none", SMARTS's setting, which also saves its cost); with SUMO's sizes its collision list
-  // is read, which needs "warn" ("none" disables detection).
+  // SMARTS's options (docs/reference/paper.md, Traffic population): no teleports, collisions
+  // checked in junctions too. With SMARTS's boxes the boxes alone decide collisions, as in SMARTS,
+  // so SUMO's own detection is off ("none", SMARTS's setting, which also saves its cost); with
+  // SUMO's sizes its collision list is read, which needs "warn" ("none" disables detection).
   args.insert(args.end(),
               {"--step-length", "0.1", "--begin", "0",
                "--seed", std::to_string(options.seed % 2147483647ull),

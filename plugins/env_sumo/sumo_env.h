@@ -12,8 +12,8 @@
 // Episodes end in success (goal reached), collision, off_road (the ego left the road network,
 // or drove to the end of a lane that does not lead along its route: it would have had to leave
 // its route there) or the time cap (40 s / 60 s), which is a truncation.
-// Traffic (config "traffic"): "reference", the reference's population (FACTS "Traffic
-// population"): every (route, driver type) released at t = 0 and periodically, and every
+// Traffic (config "traffic"): "reference", the reference's population (docs/reference/paper.md,
+// Traffic population): every (route, driver type) released at t = 0 and periodically, and every
 // vehicle that arrives re-inserted at the start of its route (SMARTS's endless traffic), so
 // the population never drains; or "bernoulli", light random flows without re-insertion.
 // The ego changes lanes only when the policy says so: SUMO's own lane changes are off for it.

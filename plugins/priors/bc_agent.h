@@ -1,8 +1,8 @@
-// bc: the paper's behavioural-cloning baseline (Sec. V-D, Table 2; FACTS.md "BC baseline = the
-// ensemble prior used as the policy, its mean at test time"). The policy is the prior fitted in
-// the manifest's prior stage, handed over by the host as Context::prior: nothing is learnt
-// during RL training (observe() returns no metrics) and a checkpoint holds only a marker (and
-// the sampling RNG).
+// bc: the paper's behavioural-cloning baseline (Sec. V-D, Table 2; docs/reference/paper.md, Expert
+// prior: the ensemble prior used as the policy, acting with the mixture mean at test time). The
+// policy is the prior fitted in the manifest's prior stage, handed over by the host as
+// Context::prior: nothing is learnt during RL training (observe() returns no metrics) and a
+// checkpoint holds only a marker (and the sampling RNG).
 //
 // act(): deterministic -> the prior's mean clipped to [-1, 1]. explore -> the same mean by
 // default (config explore "mean"); with explore "sample", a draw from N(mean, std^2), clipped.

@@ -1,12 +1,13 @@
-// The expert priors pi_E (paper Sec. III-C/D; FACTS.md "Expert prior (policy derivation)").
+// The expert priors pi_E (paper Sec. III-C/D; docs/reference/paper.md, Expert prior).
 //
 // One class, three rules for turning M fitted policy networks into one diagonal Gaussian:
 //   ensemble     M members (default 5), "policy + model uncertainty": each member's std gets
 //                std_offset (0.1) added, then the mixture is moment-matched (mixture.h).
 //   gaussian     the ensemble's first member alone, "policy uncertainty": (m_0, s_0 + std_offset).
 //   fixed_sigma  the first member's mean with a constant std, "fixed uncertainty": (m_0, sigma).
-// Every member is FACTS's plain GaussianPolicy (torch_common: softplus std, no tanh), fitted by
-// the NLL of Eq. (nll), 0.5 mean(log(s^2 + 1e-6) + (y - m)^2 / (s^2 + 1e-6)), with Adam.
+// Every member is the plain GaussianPolicy of docs/reference/paper.md, Networks (torch_common:
+// softplus std, no tanh), fitted by the NLL of Eq. (nll), 0.5 mean(log(s^2 + 1e-6) + (y - m)^2 /
+// (s^2 + 1e-6)), with Adam.
 // Member i is initialised from torch::manual_seed(member_seed(seed, i)) and visits the data in
 // an order drawn from the same seed; the data (action noise, held-out demonstrations) depend on
 // the seed only. So for one seed the gaussian and fixed_sigma priors' network is exactly the

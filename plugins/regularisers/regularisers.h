@@ -1,5 +1,5 @@
-// The three regularisers of the actor-critic (paper Sec. IV; FACTS.md "Actor-critic with expert
-// prior"). KL is the analytic KL(pi || pi_E) of diagonal Gaussians, per state.
+// The three regularisers of the actor-critic (paper Sec. IV; docs/reference/paper.md, Actor-critic
+// with expert prior). KL is the analytic KL(pi || pi_E) of diagonal Gaussians, per state.
 //   value_penalty (Sec. IV-A):     V_hat = minQ - alpha KL,   L_pi = mean(alpha KL - minQ)
 //   policy_constraint (Sec. IV-B): V_hat = minQ,              L_pi = mean(lambda (KL - eps) - minQ),
 //                                  L_lambda = lambda * stopgrad(eps - KL), lambda = exp(log lambda)

@@ -272,7 +272,8 @@ TEST_F(RunnerTest, BenchEnvReportsThePopulationAndResetsApart) {
   // A step of an episode costs at least SUMO's own step; resets make the average step dearer.
   EXPECT_GE(out["episode_step_us"].get<double>(), out["sumo_step_us"].get<double>());
   EXPECT_GE(out["step_us"].get<double>(), out["episode_step_us"].get<double>());
-  // The reference population (FACTS: about 19 vehicles, 20 at most).
+  // The reference population (docs/reference/paper.md, Measured traffic: about 19 vehicles, 20 at
+  // most).
   EXPECT_GE(out["vehicles_mean"].get<double>(), 15.0);
   EXPECT_LE(out["vehicles_max"].get<double>(), 20.0);
 }
@@ -419,9 +420,10 @@ TEST_F(RunnerTest, DemosPriorTrainEvalWithTheValuePenaltyEndToEnd) {
   }
 }
 
-// The train stage keeps the policy with the best training return (FACTS: once more than 20
-// episodes have finished, the mean return of the last 20, ties to the later one), computed
-// here by hand from metrics.csv; eval tests the policy asked for and says which in eval.json.
+// The train stage keeps the policy with the best training return (docs/reference/paper.md, Best
+// training return: once more than 20 episodes have finished, the mean return of the last 20, ties
+// to the later one), computed here by hand from metrics.csv; eval tests the policy asked for and
+// says which in eval.json.
 TEST_F(RunnerTest, BestReturnPolicyIsKeptAndEvalTestsTheOneAskedFor) {
   // Random actions on pendulum: 200-step episodes whose returns wander, so the best 20-episode
   // window falls before the end (checked below).

@@ -403,9 +403,10 @@ TEST(Gail, ReadsDemonstrationsAndResumesExactly) {
   EXPECT_THROW(Gail(config, no_demos), std::runtime_error);
 }
 
-// GAIL's expert actions are the prior's training targets (FACTS: the reference loads them through
-// the same function): raw + N(0, 0.1^2) once, clipped to the bounds, mapped to [-1, 1]; and its
-// discriminator steps report their accuracy on expert and policy samples.
+// GAIL's expert actions are the prior's training targets (docs/reference/paper.md, PPO and GAIL:
+// the reference loads them through the same function): raw + N(0, 0.1^2) once, clipped to the
+// bounds, mapped to [-1, 1]; and its discriminator steps report their accuracy on expert and
+// policy samples.
 // Drives `agent` on the pendulum (episode seed 1) until one of its updates reports `key`, at most
 // 200 steps; returns every metric seen.
 Metrics drive_pendulum_until(Agent& agent, const std::string& key) {
@@ -474,10 +475,10 @@ TEST(Gail, TheRewardOptionSetsTheSignOfTheGeneratorsRewards) {
   EXPECT_THROW(Gail(bad, w.ctx), std::runtime_error);
 }
 
-// FACTS "Optimisers" (corrected after reading the reference code): every network's Adam is
-// Keras' (beta1 0.9, beta2 0.999, epsilon 1e-7, lr 3e-4); only the log multiplier / log
-// temperature use beta1 0.5; PPO and GAIL clip gradient norms at 5, the actor-critic and the
-// prior do not.
+// docs/reference/paper.md, Optimisers (corrected after reading the reference code): every
+// network's Adam is Keras' (beta1 0.9, beta2 0.999, epsilon 1e-7, lr 3e-4); only the log
+// multiplier / log temperature use beta1 0.5; PPO and GAIL clip gradient norms at 5, the
+// actor-critic and the prior do not.
 TEST(Agents, OptimisersAsTheReferenceCodeHasThem) {
   auto options = nn::keras_adam(3e-4, 0.9);
   EXPECT_DOUBLE_EQ(options.lr(), 3e-4);

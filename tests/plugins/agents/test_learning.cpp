@@ -90,7 +90,8 @@ struct World {
   }
 };
 
-// FACTS defaults except the warm-up (pendulum needs 1000 random steps, not 5000).
+// The reference's defaults (docs/reference/paper.md, Actor-critic with expert prior, Optimisers and
+// Training loop) except the warm-up (pendulum needs 1000 random steps, not 5000).
 nlohmann::json sac_config() { return testkit::configured<ActorCritic>({{"warmup_steps", 1000}}); }
 
 std::filesystem::path shared_dir() {

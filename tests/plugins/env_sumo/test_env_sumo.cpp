@@ -310,11 +310,12 @@ double mean_of(const std::vector<std::size_t>& v, std::size_t from, std::size_t 
   return sum / static_cast<double>(to - from);
 }
 
-// FACTS "Traffic population": the left turn releases 20 vehicles at t = 0 and the roundabout
-// 60 (of which about half fit on its short arms); re-insertion keeps them circulating. Without
-// it the left turn's population would fall to a few vehicles within the 40 s window (its
-// edges take 5-10 s to drive), so floors of 15 and 20 near the start and near the cap fail on
-// any drain. Both floors are the targets for the mean.
+// docs/reference/paper.md, Traffic population: the left turn releases 20 vehicles at t = 0 and
+// the roundabout 60 (of which about half fit on its short arms: docs/reference/paper.md, Measured
+// traffic); re-insertion keeps them circulating. Without it the left turn's population would
+// fall to a few vehicles within the 40 s window (its edges take 5-10 s to drive), so floors of
+// 15 and 20 near the start and near the cap fail on any drain. Both floors are the issue's
+// targets for the mean.
 TEST(EnvSumo, ReferencePopulationDoesNotDrain) {
   for (const std::string name : {"left_turn", "roundabout"}) {
     SumoEnv env(name, busy());
@@ -458,7 +459,8 @@ TEST(EnvSumo, BirdsEyeViewIsEgoCentredHeadingUp) {
   Obs obs(env.spec().obs_bytes());
   env.reset({}, obs.data());
   const cv::Vec3b red(210, 30, 30), white(192, 192, 192), road(80, 80, 80);
-  // Reset: the two older frames are zeros (FACTS: the reference's stack starts so).
+  // Reset: the two older frames are zeros (docs/reference/paper.md, Observation: the reference's
+  // stack starts so).
   for (int k = 0; k < 2; ++k)
     for (int r = 0; r < 80; ++r)
       for (int c = 0; c < 80; ++c) ASSERT_EQ(pixel(obs, r, c, k), cv::Vec3b(0, 0, 0));
