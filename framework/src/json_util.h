@@ -1,7 +1,7 @@
 // Small JSON helpers shared by the host: files, dotted paths, merging, hashing.
 #pragma once
 
-#include "priorlab/seeds.h"
+#include "host_seeds.h"
 #include <cstdint>
 #include <stdexcept>
 #include <string>

@@ -10,6 +10,12 @@
 
 namespace priorlab {
 
+namespace {
+// A demonstration dataset's held-out split and action noise, from its seed (fixed: changing it changes every result computed with it).
+constexpr std::uint64_t heldout_split_stream(std::uint64_t seed) { return splitmix64(seed ^ 0x5EED5B1175ULL); }
+constexpr std::uint64_t action_noise_stream(std::uint64_t seed) { return splitmix64(seed ^ 0xA55A0015EULL); }
+}  // namespace
+
 float prepare_action(float raw, float noise, float low, float high) {
   float a = raw + noise;
   if (high > low) a = std::min(high, std::max(low, a));
@@ -33,14 +39,14 @@ DemoData load_demo_data(const std::string& path, const DemoDataOptions& options)
     heldout = std::clamp(static_cast<int>(std::lround(options.heldout_fraction * selected)), 1, selected - 1);
   std::vector<int> order(selected);
   std::iota(order.begin(), order.end(), 0);
-  std::mt19937_64 split_rng(seeds::demo_heldout_split(options.seed));
+  std::mt19937_64 split_rng(heldout_split_stream(options.seed));
   std::shuffle(order.begin(), order.end(), split_rng);
   std::vector<bool> is_heldout(selected, false);
   for (int i = 0; i < heldout; ++i) is_heldout[order[i]] = true;
 
   // One noise stream over the demonstrations in file order: the same file and seed give the
   // same targets whatever is held out.
-  std::mt19937_64 noise_rng(seeds::demo_action_noise(options.seed));
+  std::mt19937_64 noise_rng(action_noise_stream(options.seed));
   std::normal_distribution<float> normal(0.0f, 1.0f);
   const int dim = info.action_dim();
   const std::size_t obs_bytes = info.obs_bytes();

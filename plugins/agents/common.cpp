@@ -8,9 +8,14 @@
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
-#include "priorlab/seeds.h"
 
 namespace priorlab::agents {
+
+namespace {
+// The agents' torch sampling generator beside the std:: engine seeded with Context::seed itself
+// (fixed: changing it changes every result computed with it).
+constexpr std::uint64_t torch_sampling_stream(std::uint64_t seed) { return seed ^ 0x9e3779b97f4a7c15ULL; }
+}  // namespace
 
 std::unique_ptr<torch::optim::Adam> make_adam(const std::vector<torch::Tensor>& params, double lr, double beta1,
                                               const std::string& name) {
@@ -36,7 +41,7 @@ void clear_grads(torch::optim::Optimizer& optimiser) {
 }
 
 RandomStreams::RandomStreams(std::uint64_t seed)
-    : std_rng(seed), torch_gen(at::make_generator<at::CPUGeneratorImpl>(seeds::agent_torch_sampling(seed))) {}
+    : std_rng(seed), torch_gen(at::make_generator<at::CPUGeneratorImpl>(torch_sampling_stream(seed))) {}
 
 void RandomStreams::normal_(torch::Tensor& cpu) {
   // No lock here: ATen's normal_ kernel takes the generator's (non-recursive) mutex itself for

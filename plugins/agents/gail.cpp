@@ -7,10 +7,15 @@
 #include "demo_dataset.h"
 #include "priorlab/demo_file.h"
 #include "observations.h"
-#include "priorlab/seeds.h"
 #include "priorlab/schema_defaults.h"
 
 namespace priorlab::agents {
+
+namespace {
+// GAIL's discriminator and generator initialisation, torch::manual_seed's seed
+// (fixed: changing it changes every result computed with it).
+constexpr std::uint64_t initialisation_stream(std::uint64_t seed) { return seed + 1; }
+}  // namespace
 
 namespace fs = std::filesystem;
 
@@ -76,7 +81,7 @@ Gail::Gail(const nlohmann::json& config, const Context& context)
   // defaults here (the host completed only gail's own).
   generator_ = std::make_unique<Ppo>(with_schema_defaults(std::string(Ppo::schema()), config.at("generator")), context,
                                      &hooks_);
-  torch::manual_seed(seeds::gail_initialisation(context.seed));
+  torch::manual_seed(initialisation_stream(context.seed));
   disc_ = nn::QNetwork(generator_->layout(), spec.action_dim, /*sigmoid=*/true);
   disc_->to(generator_->device());
   disc_opt_ = make_adam(disc_->parameters(), config.at("disc_lr").get<double>(), config.at("disc_beta1").get<double>(),

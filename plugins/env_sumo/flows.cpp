@@ -4,9 +4,21 @@
 #include <random>
 #include <sstream>
 #include <stdexcept>
-#include "priorlab/seeds.h"
+#include <string_view>
 
 namespace priorlab::env_sumo {
+
+namespace {
+// The route file of flow `index` of a scenario's split, FNV-style steps from the flows' seed
+// (fixed: changing it changes every result computed with it).
+constexpr std::uint64_t flow_file_stream(std::string_view scenario, bool test_split, int index, std::uint64_t seed) {
+  std::uint64_t h = seed;
+  for (char c : scenario) h = h * 1099511628211ULL ^ static_cast<unsigned char>(c);
+  h = h * 1099511628211ULL ^ (test_split ? 2U : 1U);
+  h = h * 1099511628211ULL ^ static_cast<std::uint64_t>(index);
+  return h;
+}
+}  // namespace
 namespace {
 
 // Uniform [0,1) from the fully specified mt19937_64, so flows are identical on every platform
@@ -44,7 +56,7 @@ const char* to_string(Population population) {
 
 std::string flow_xml(const Scenario& scenario, Population population, bool test_split, int index,
                      std::uint64_t seed) {
-  Uniform u(seeds::sumo_flow_file(scenario.name, test_split, index, seed));
+  Uniform u(flow_file_stream(scenario.name, test_split, index, seed));
   const bool reference = population == Population::reference;
   std::ostringstream os;
   os << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"

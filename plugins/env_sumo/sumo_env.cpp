@@ -21,6 +21,13 @@
 #endif
 
 namespace priorlab::env_sumo {
+
+namespace {
+// The flow a reset without one picks, and the traffic's own stream, from the episode's seed
+// (fixed: changing it changes every result computed with it).
+constexpr std::uint64_t flow_choice_stream(std::uint64_t episode_seed) { return splitmix64(episode_seed); }
+constexpr std::uint64_t traffic_stream(std::uint64_t episode_seed) { return splitmix64(episode_seed ^ 0x5deece66dULL); }
+}  // namespace
 namespace {
 
 constexpr const char* kEgo = "ego";
@@ -289,7 +296,7 @@ void SumoEnv::load_simulation(const ResetOptions& options) {
     throw std::runtime_error("env_sumo: flow " + std::to_string(options.flow) + " out of range: " +
                              to_string(options.split) + " has " + std::to_string(n));
   }
-  flow_ = options.flow >= 0 ? options.flow : static_cast<int>(seeds::sumo_flow_choice(options.seed) % n);
+  flow_ = options.flow >= 0 ? options.flow : static_cast<int>(flow_choice_stream(options.seed) % n);
 
   std::vector<std::string> args = {"-n", net_file_};
   if (config_.traffic_scale > 0) {
@@ -450,7 +457,7 @@ void SumoEnv::reset(const ResetOptions& options, void* obs) {
   looping_.clear();
   standing_.clear();
   reinserted_ = 0;
-  traffic_rng_ = seeds::sumo_traffic(options.seed);
+  traffic_rng_ = traffic_stream(options.seed);
   ego_arrived_ = false;
 
   const Scenario& s = *scenario_;

@@ -5,9 +5,13 @@
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
-#include "priorlab/seeds.h"
 
 namespace priorlab::priors {
+
+namespace {
+// BC's sampling engine when it explores by sampling (fixed: changing it changes every result computed with it).
+constexpr std::uint64_t sampling_stream(std::uint64_t seed) { return seed ^ 0xBC0A6E47ULL; }
+}  // namespace
 namespace fs = std::filesystem;
 
 namespace {
@@ -32,7 +36,7 @@ BcAgent::BcAgent(const nlohmann::json& config, const Context& context)
     : prior_(context.prior),
       action_dim_(0),
       sample_when_exploring_(config.at("explore").get<std::string>() == "sample"),
-      rng_(seeds::bc_sampling(context.seed)) {
+      rng_(sampling_stream(context.seed)) {
   if (!prior_)
     throw std::runtime_error(
         "bc agent: no fitted prior (Context::prior is null); the manifest needs a prior stage whose output is "

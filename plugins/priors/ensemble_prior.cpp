@@ -27,6 +27,15 @@
 #include "priorlab/seeds.h"
 
 namespace priorlab::priors {
+
+namespace {
+// Member m's initialisation and the order it sees the data in, from the prior's Context::seed
+// (fixed: changing it changes every result computed with it).
+constexpr std::uint64_t member_stream(std::uint64_t seed, int member) {
+  return splitmix64(splitmix64(seed) + 0x632BE59BD9B4E019ULL * static_cast<std::uint64_t>(member + 1));
+}
+constexpr std::uint64_t data_order_stream(std::uint64_t seed, int member) { return member_stream(seed, member) ^ 0xD47A0DE5ULL; }
+}  // namespace
 namespace fs = std::filesystem;
 using nlohmann::json;
 
@@ -127,7 +136,7 @@ PriorConfig PriorConfig::from_json(PriorRule rule, const json& c) {
   return p;
 }
 
-std::uint64_t EnsemblePrior::member_seed(std::uint64_t seed, int member) { return seeds::ensemble_member(seed, member); }
+std::uint64_t EnsemblePrior::member_seed(std::uint64_t seed, int member) { return member_stream(seed, member); }
 
 struct EnsemblePrior::Networks {
   nn::ObsLayout layout;
@@ -335,7 +344,7 @@ PriorFitReport EnsemblePrior::fit(const std::string& demonstrations, const std::
     net->train();
     nn::FusedAdam adam(net->parameters(), nn::keras_adam(config_.lr, config_.adam_beta1),
                        "ensemble member " + std::to_string(m));
-    std::mt19937_64 order_rng(seeds::ensemble_data_order(seed_, m));
+    std::mt19937_64 order_rng(data_order_stream(seed_, m));
     std::vector<std::int64_t> order(n);
     std::iota(order.begin(), order.end(), 0);
     Curve& curve = curves[static_cast<std::size_t>(m)];

@@ -61,6 +61,17 @@ TEST(JsonUtil, NumbersFormatShortestRoundTrip) {
   EXPECT_EQ(std::stod(format_number(third)), third);
 }
 
+// The SDK's named streams: 64-bit FNV-1a of the name (the published test vectors for "" and
+// "a"), mixed into the seed; fixed at compile time, so a plugin's stream is the same everywhere.
+TEST(Seeds, NamedStreamsAreFnv1aOfTheNameMixedIntoTheSeed) {
+  static_assert(stream_id("") == 0xcbf29ce484222325ULL);
+  static_assert(stream_id("a") == 0xaf63dc4c8601ec8cULL);
+  static_assert(named_stream(7, "exploration") == mix_seed(7, stream_id("exploration")));
+  EXPECT_NE(named_stream(7, "exploration"), named_stream(7, "dropout"));
+  EXPECT_NE(named_stream(7, "exploration"), named_stream(8, "exploration"));
+  EXPECT_EQ(named_stream(0, "x"), mix_seed(0, stream_id("x")));
+}
+
 TEST(JsonUtil, MixSeedSeparatesStreams) {
   EXPECT_NE(mix_seed(0, 1), mix_seed(0, 2));
   EXPECT_NE(mix_seed(1, 1), mix_seed(0, 1));

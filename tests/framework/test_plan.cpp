@@ -16,7 +16,7 @@
 #include "ledger.h"
 #include "plan.h"
 #include "stage.h"
-#include "priorlab/seeds.h"
+#include "host_seeds.h"
 
 using namespace priorlab;
 
