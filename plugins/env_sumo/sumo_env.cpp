@@ -1,5 +1,7 @@
 #include "sumo_env.h"
 
+#include "judge.h"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -666,32 +668,22 @@ StepResult SumoEnv::step(const float* action, void* obs) {
   vehicles_max_ = std::max(vehicles_max_, static_cast<long>(tracked_.size()));
   ++steps_;
 
-  // Outcome: collision first, then leaving the network, then the goal, then the time cap.
-  const double speed = ego_present_ ? scene_.ego.speed : 0.0;
-  if (collided) {
-    result.outcome = Outcome::collision;
-  } else if (!ego_present_) {
-    // Gone from the network: at its route's end that is the goal, anywhere else off the road.
-    result.outcome = ego_arrived_ ? Outcome::success : Outcome::off_road;
-  } else if (scene_.ego.road == scenario_->goal_edge && ego_lane_pos_ >= scenario_->goal_pos) {
-    result.outcome = Outcome::success;
-  } else if (auto dead = dead_end_lanes_.find(scene_.ego.lane);
-             dead != dead_end_lanes_.end() && ego_lane_pos_ >= dead->second - kDeadEndReachM) {
-    // At the end of a lane that does not lead along its route: a missed turn.
-    result.outcome = Outcome::off_road;
-  }
-  if (result.outcome != Outcome::running) {
-    result.terminated = true;
-  } else if (steps_ >= spec_.max_episode_steps) {
-    result.truncated = true;
-    result.outcome = Outcome::timeout;
-  }
+  // The step's outcome and reward (judge.h): the rules are SumoEnv's facts, not SUMO's.
+  StepFacts facts;
+  facts.collided = collided;
+  facts.ego_present = ego_present_;
+  facts.ego_arrived = ego_arrived_;
+  facts.at_goal = ego_present_ && scene_.ego.road == scenario_->goal_edge && ego_lane_pos_ >= scenario_->goal_pos;
+  if (ego_present_)
+    if (auto dead = dead_end_lanes_.find(scene_.ego.lane); dead != dead_end_lanes_.end())
+      facts.at_dead_end = ego_lane_pos_ >= dead->second - kDeadEndReachM;
+  facts.steps = steps_;
+  facts.max_steps = spec_.max_episode_steps;
+  facts.speed = ego_present_ ? scene_.ego.speed : 0.0;
+  facts.shaped = config_.reward == "shaped";
+  const double speed = facts.speed;
+  result = judge(facts);
   done_ = result.done();
-
-  if (result.outcome == Outcome::success) result.reward = 1.0;
-  if (result.outcome == Outcome::collision || result.outcome == Outcome::off_road)
-    result.reward = -1.0;
-  if (config_.reward == "shaped") result.reward += 0.001 * speed;
 
   Dynamics& d = result.dynamics;
   d.valid = ego_present_;

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "flows.h"
+#include "judge.h"
 #include "priorlab/episode.h"
 #include "sumo_env.h"
 
@@ -655,3 +656,59 @@ TEST(EnvSumo, BadConfigGetsAClearError) {
 
 }  // namespace
 }  // namespace priorlab::env_sumo
+
+// The judge's rules without SUMO (judge.h): the order of the outcomes, the time cap, and the
+// paper's sparse and shaped rewards, by hand.
+TEST(Judge, OutcomesInTheirOrderAndThePapersRewards) {
+  using namespace priorlab;
+  using priorlab::env_sumo::judge;
+  using priorlab::env_sumo::StepFacts;
+  StepFacts f;
+  f.max_steps = 400;
+  f.steps = 10;
+  f.speed = 8.0;
+  StepResult r = judge(f);
+  EXPECT_EQ(r.outcome, Outcome::running);
+  EXPECT_FALSE(r.done());
+  EXPECT_EQ(r.reward, 0.0);
+  // A collision beats the goal reached on the same step.
+  f.collided = true;
+  f.at_goal = true;
+  r = judge(f);
+  EXPECT_EQ(r.outcome, Outcome::collision);
+  EXPECT_TRUE(r.terminated);
+  EXPECT_FALSE(r.truncated);
+  EXPECT_EQ(r.reward, -1.0);
+  f.collided = false;
+  EXPECT_EQ(judge(f).outcome, Outcome::success);
+  EXPECT_EQ(judge(f).reward, 1.0);
+  // Gone from the network: the goal at its route's end, off the road elsewhere.
+  f.at_goal = false;
+  f.ego_present = false;
+  f.ego_arrived = true;
+  EXPECT_EQ(judge(f).outcome, Outcome::success);
+  f.ego_arrived = false;
+  EXPECT_EQ(judge(f).outcome, Outcome::off_road);
+  EXPECT_EQ(judge(f).reward, -1.0);
+  // A missed turn is off the road; the time cap cuts a running episode off, and only that.
+  f.ego_present = true;
+  f.at_dead_end = true;
+  EXPECT_EQ(judge(f).outcome, Outcome::off_road);
+  EXPECT_TRUE(judge(f).terminated);
+  f.at_dead_end = false;
+  f.steps = 400;
+  r = judge(f);
+  EXPECT_EQ(r.outcome, Outcome::timeout);
+  EXPECT_TRUE(r.truncated);
+  EXPECT_FALSE(r.terminated);
+  EXPECT_EQ(r.reward, 0.0);
+  f.at_goal = true;
+  EXPECT_EQ(judge(f).outcome, Outcome::success) << "the goal on the last step is a success, not a timeout";
+  EXPECT_FALSE(judge(f).truncated);
+  // Shaped: 0.001 x speed every step, on top of the sparse reward.
+  f.shaped = true;
+  EXPECT_DOUBLE_EQ(judge(f).reward, 1.0 + 0.008);
+  f.at_goal = false;
+  f.steps = 10;
+  EXPECT_DOUBLE_EQ(judge(f).reward, 0.008);
+}
