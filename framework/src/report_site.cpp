@@ -446,21 +446,26 @@ std::string interval(double lo, double hi, int decimals) {
   return "[" + fmt(lo, decimals) + ", " + (std::isinf(hi) ? std::string("not reached") : fmt(hi, decimals)) + "]";
 }
 
+// The clock of a task: the step its first evaluated run's test episodes record (0.1 s when no
+// run records one). Demonstrations and probe episodes were driven in the same environment.
+double step_seconds_of(const std::vector<RunInfo>& infos, const std::string& task) {
+  for (const auto& info : infos)
+    if (info.evaluated && (info.record->paper_task.empty() ? info.record->task : info.record->paper_task) == task &&
+        info.record->eval.contains("step_seconds"))
+      return info.record->eval["step_seconds"].get<double>();
+  return 0.1;
+}
+
 // The expert's own time per task: the successful demonstrations' lengths (the ledger's demos
 // records keep them since 2026-12-23) times the step the task's test episodes record, from the
 // record with the most episodes when a task has several (they are the same 40 under two keys).
 std::map<std::string, std::vector<double>> demonstration_durations(const std::vector<json>& stage_records,
                                                                    const std::vector<RunInfo>& infos) {
-  std::map<std::string, double> step_of;
-  for (const auto& info : infos)
-    if (info.evaluated && info.record->eval.contains("step_seconds"))
-      step_of.emplace(info.record->paper_task.empty() ? info.record->task : info.record->paper_task,
-                      info.record->eval["step_seconds"].get<double>());
   std::map<std::string, std::vector<double>> out;
   for (const json& record : stage_records) {
     if (record.value("kind", std::string()) != "demos" || !record.contains("episodes")) continue;
     const std::string task = record.value("config", json::object()).value("task", std::string());
-    const double step = step_of.count(task) ? step_of[task] : 0.1;
+    const double step = step_seconds_of(infos, task);
     std::vector<double> seconds;
     for (const auto& e : record["episodes"])
       if (e.value("success", true)) seconds.push_back(step * e.value("length", 0.0));
@@ -909,12 +914,8 @@ void write_prior_probes(Site& s) {
     for (const json& probe : probes) {
       const std::string task = probe.value("task", std::string());
       const std::string base = (fs::path(options.dir) / "figures" / ("priors_" + task)).string();
-      // The clock of the task's test episodes (the probe's episodes were driven in the same environment).
-      double step = 0.1;
-      for (const auto& info : infos)
-        if (info.evaluated && info.record->task == task && info.record->eval.contains("step_seconds"))
-          step = info.record->eval["step_seconds"].get<double>();
-      auto files = write_prior_probe_figure(base, "What the priors are: " + task_name(task), probe, step);
+      auto files = write_prior_probe_figure(base, "What the priors are: " + task_name(task), probe,
+                                            step_seconds_of(infos, task));
       if (files.empty()) continue;
       md << "![priors " << task << "](figures/priors_" << task << ".png)\n\n" << task_name(task)
          << ": each prior's std along the test-flow episodes (the mean over the episodes still running at that time); "
