@@ -2,8 +2,8 @@
 #   P/bin/priorlab                      the host (finds the rest relative to itself)
 #   P/lib/priorlab/plugins/*.so         the plugins
 #   P/share/priorlab/                   scenario data (env_sumo/), schemas/, paper_results.json
-#   P/include/priorlab/                 the plugin ABI, component interfaces, demo_file.h, torch/,
-#                                       torch_common/ (the shared networks, for torch plugins)
+#   P/include/priorlab/                 the plugin ABI, component interfaces, demo_file.h,
+#                                       user_error.h, torch/ (the shared networks, for torch plugins)
 #   P/lib/cmake/priorlab/               find_package(priorlab): priorlab::sdk, priorlab::demo_io,
 #                                       priorlab::torch and priorlab_add_plugin()
 include(CMakePackageConfigHelpers)
@@ -15,8 +15,6 @@ install(DIRECTORY ${PROJECT_SOURCE_DIR}/schemas/ DESTINATION ${PRIORLAB_INSTALL_
 set(priorlab_exported priorlab_abi priorlab_geometry priorlab_demo_io)
 if(PRIORLAB_WITH_TORCH)
   list(APPEND priorlab_exported priorlab_torch_common)
-  install(DIRECTORY ${PROJECT_SOURCE_DIR}/framework/torch_common/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/priorlab/torch_common
-          FILES_MATCHING PATTERN "*.h")
 endif()
 install(TARGETS ${priorlab_exported} EXPORT priorlabTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}/priorlab

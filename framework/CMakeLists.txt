@@ -24,11 +24,11 @@ add_custom_target(priorlab_plugins)
 set(PRIORLAB_MANIFEST_SCHEMA ${PROJECT_SOURCE_DIR}/schemas/manifest.schema.json)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PRIORLAB_MANIFEST_SCHEMA})
 file(READ ${PRIORLAB_MANIFEST_SCHEMA} PRIORLAB_MANIFEST_SCHEMA_TEXT)
-configure_file(src/schemas_embedded.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/schemas_embedded.cpp @ONLY)
+configure_file(src/core/schemas_embedded.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/schemas_embedded.cpp @ONLY)
 
 # Demonstration files (HDF5), also linked into plugins that read them (priors, GAIL).
 # Its header is public (include/priorlab/demo_file.h); HDF5's headers stay its own.
-add_library(priorlab_demo_io STATIC src/demo_file.cpp src/json_util.cpp)
+add_library(priorlab_demo_io STATIC src/records/demo_file.cpp)
 target_include_directories(priorlab_demo_io PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src ${HDF5_INCLUDE_DIRS})
 target_link_libraries(priorlab_demo_io PUBLIC priorlab_abi PRIVATE ${HDF5_LIBRARIES})
 target_compile_definitions(priorlab_demo_io PRIVATE ${HDF5_DEFINITIONS})
@@ -43,33 +43,23 @@ find_package(OpenSSL REQUIRED COMPONENTS Crypto)
 find_package(ZLIB REQUIRED)
 add_library(priorlab_core STATIC
   ${CMAKE_CURRENT_BINARY_DIR}/schemas_embedded.cpp
-  src/plugin_registry.cpp
-  src/schema.cpp
-  src/manifest.cpp
-  src/plan.cpp
-  src/stage_train.cpp
-  src/stage_eval.cpp
-  src/stage_demos.cpp
-  src/demos.cpp
-  src/episodes.cpp
-  src/stage_prior.cpp
-  src/stage.cpp
-  src/runner.cpp
-  src/slurm.cpp
-  src/records.cpp
-  src/process.cpp
-  src/ledger.cpp
-  src/sha256.cpp
-  src/checksums.cpp
-  src/folder_lock.cpp
-  src/report.cpp
-  src/plots.cpp
-  src/report_site.cpp
-  src/bench.cpp
-  src/progress.cpp
-  src/docs.cpp
-  src/frames.cpp
-  src/kernels.cpp
+  # core/: JSON, schemas, the plugin registry, hashes, the CPU kernels mode, reference docs.
+  src/core/json_util.cpp src/core/plugin_registry.cpp src/core/schema.cpp src/core/sha256.cpp src/core/kernels.cpp
+  src/core/docs.cpp
+  # experiment/: manifests (extends, --set, validation) and the stage plan they expand into.
+  src/experiment/manifest.cpp src/experiment/plan.cpp
+  # stages/: what one stage does in its own process (demos, prior, train, eval).
+  src/stages/stage.cpp src/stages/stage_demos.cpp src/stages/stage_prior.cpp src/stages/stage_train.cpp
+  src/stages/stage_eval.cpp src/stages/demos.cpp src/stages/episodes.cpp src/stages/frames.cpp
+  # execution/: running a plan (processes, Slurm, folder locks, progress lines).
+  src/execution/runner.cpp src/execution/slurm.cpp src/execution/process.cpp src/execution/folder_lock.cpp
+  src/execution/progress.cpp
+  # records/: run folders, checksums and the results ledger.
+  src/records/records.cpp src/records/checksums.cpp src/records/ledger.cpp
+  # reporting/: tables, figures and the results site.
+  src/reporting/report.cpp src/reporting/plots.cpp src/reporting/report_site.cpp
+  # bench/: `priorlab bench`'s measurements.
+  src/bench/bench.cpp
 )
 target_include_directories(priorlab_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                                 ${CMAKE_CURRENT_SOURCE_DIR}/src
@@ -86,7 +76,7 @@ target_compile_definitions(priorlab_core PUBLIC
   PRIORLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   ${HDF5_DEFINITIONS})
 
-add_executable(priorlab src/main.cpp src/render.cpp
+add_executable(priorlab src/cli/main.cpp src/cli/render.cpp
   src/cli/cli.cpp src/cli/plugins_command.cpp src/cli/validate_command.cpp src/cli/plan_command.cpp
   src/cli/run_command.cpp src/cli/ledger_command.cpp src/cli/report_command.cpp src/cli/bench_command.cpp
   src/cli/env_command.cpp src/cli/demos_command.cpp src/cli/docs_command.cpp src/cli/stage_command.cpp)

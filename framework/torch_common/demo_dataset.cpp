@@ -1,4 +1,4 @@
-#include "demo_dataset.h"
+#include "priorlab/torch/demo_dataset.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "fused_adam.h"
+#include "priorlab/torch/fused_adam.h"
 
 #include <atomic>
 #include <cmath>
@@ -9,7 +9,7 @@
 
 #include <ATen/Parallel.h>
 
-#include "vector_clones.h"
+#include "priorlab/torch/vector_clones.h"
 
 namespace priorlab::nn {
 

@@ -1,4 +1,4 @@
-#include "gaussian.h"
+#include "priorlab/torch/gaussian.h"
 
 #include <cmath>
 

@@ -1,4 +1,4 @@
-#include "networks.h"
+#include "priorlab/torch/networks.h"
 
 #include <stdexcept>
 

@@ -1,4 +1,4 @@
-#include "observations.h"
+#include "priorlab/torch/observations.h"
 
 namespace priorlab::nn {
 

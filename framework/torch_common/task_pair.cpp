@@ -1,4 +1,4 @@
-#include "task_pair.h"
+#include "priorlab/torch/task_pair.h"
 
 #include <condition_variable>
 #include <exception>

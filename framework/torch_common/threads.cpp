@@ -1,4 +1,4 @@
-#include "threads.h"
+#include "priorlab/torch/threads.h"
 
 #include <dlfcn.h>
 

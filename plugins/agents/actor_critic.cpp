@@ -3,11 +3,11 @@
 #include <filesystem>
 #include <stdexcept>
 
-#include "gaussian.h"
-#include "observations.h"
-#include "onednn_encoder.h"
-#include "task_pair.h"
-#include "threads.h"
+#include "priorlab/torch/gaussian.h"
+#include "priorlab/torch/observations.h"
+#include "priorlab/torch/onednn_encoder.h"
+#include "priorlab/torch/task_pair.h"
+#include "priorlab/torch/threads.h"
 
 namespace priorlab::agents {
 

@@ -19,7 +19,7 @@
 #include <torch/torch.h>
 
 #include "common.h"
-#include "networks.h"
+#include "priorlab/torch/networks.h"
 #include "priorlab/abi.h"
 #include "priorlab/agent.h"
 #include "priorlab/prior.h"

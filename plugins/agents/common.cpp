@@ -2,7 +2,7 @@
 
 #include <ATen/CPUGeneratorImpl.h>
 
-#include "fused_adam.h"
+#include "priorlab/torch/fused_adam.h"
 
 #include <filesystem>
 #include <fstream>

@@ -4,9 +4,9 @@
 #include <filesystem>
 #include <stdexcept>
 
-#include "demo_dataset.h"
+#include "priorlab/torch/demo_dataset.h"
 #include "priorlab/demo_file.h"
-#include "observations.h"
+#include "priorlab/torch/observations.h"
 #include "priorlab/schema_defaults.h"
 
 namespace priorlab::agents {

@@ -5,9 +5,9 @@
 #include <filesystem>
 #include <stdexcept>
 
-#include "gaussian.h"
-#include "observations.h"
-#include "threads.h"
+#include "priorlab/torch/gaussian.h"
+#include "priorlab/torch/observations.h"
+#include "priorlab/torch/threads.h"
 
 namespace priorlab::agents {
 

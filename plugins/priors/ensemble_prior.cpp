@@ -15,15 +15,15 @@
 
 #include <torch/torch.h>
 
-#include "demo_dataset.h"
-#include "fused_adam.h"
-#include "gaussian.h"
+#include "priorlab/torch/demo_dataset.h"
+#include "priorlab/torch/fused_adam.h"
+#include "priorlab/torch/gaussian.h"
 #include "mixture.h"
-#include "networks.h"
-#include "observations.h"
-#include "onednn_encoder.h"
-#include "task_pair.h"
-#include "threads.h"
+#include "priorlab/torch/networks.h"
+#include "priorlab/torch/observations.h"
+#include "priorlab/torch/onednn_encoder.h"
+#include "priorlab/torch/task_pair.h"
+#include "priorlab/torch/threads.h"
 #include "priorlab/seeds.h"
 
 namespace priorlab::priors {

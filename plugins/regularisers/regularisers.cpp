@@ -2,8 +2,8 @@
 
 #include <stdexcept>
 
-#include "fused_adam.h"
-#include "gaussian.h"
+#include "priorlab/torch/fused_adam.h"
+#include "priorlab/torch/gaussian.h"
 
 namespace priorlab::regularisers {
 

@@ -17,8 +17,8 @@
 #include <string>
 #include <vector>
 
-#include "json_util.h"
-#include "plugin_registry.h"
+#include "core/json_util.h"
+#include "core/plugin_registry.h"
 #include "priorlab/demo_file.h"
 #include "priorlab/environment.h"
 

@@ -7,8 +7,8 @@
 
 #include "priorlab/demo_file.h"
 #include "host_fixture.h"
-#include "json_util.h"
-#include "schema.h"
+#include "core/json_util.h"
+#include "core/schema.h"
 
 using namespace priorlab;
 

@@ -2,10 +2,10 @@
 // writes satisfy their published schemas.
 #include <gtest/gtest.h>
 
-#include "docs.h"
+#include "core/docs.h"
 #include "host_fixture.h"
-#include "json_util.h"
-#include "manifest.h"
+#include "core/json_util.h"
+#include "experiment/manifest.h"
 
 using namespace priorlab;
 

@@ -8,9 +8,9 @@
 #include <fstream>
 #include <random>
 
-#include "checksums.h"
+#include "records/checksums.h"
 #include "host_fixture.h"
-#include "json_util.h"
+#include "core/json_util.h"
 #include "priorlab/demo_file.h"
 
 using namespace priorlab;

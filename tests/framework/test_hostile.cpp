@@ -14,14 +14,14 @@
 
 #include <unistd.h>
 
-#include "checksums.h"
+#include "records/checksums.h"
 #include "host_fixture.h"
-#include "json_util.h"
-#include "manifest.h"
-#include "plan.h"
-#include "plots.h"
-#include "process.h"
-#include "runner.h"
+#include "core/json_util.h"
+#include "experiment/manifest.h"
+#include "experiment/plan.h"
+#include "reporting/plots.h"
+#include "execution/process.h"
+#include "execution/runner.h"
 
 using namespace priorlab;
 namespace fs = std::filesystem;

@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <string>
 
-#include "json_util.h"
-#include "sha256.h"
+#include "core/json_util.h"
+#include "core/sha256.h"
 
 using namespace priorlab;
 

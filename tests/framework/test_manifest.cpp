@@ -4,7 +4,7 @@
 #include <fstream>
 
 #include "host_fixture.h"
-#include "manifest.h"
+#include "experiment/manifest.h"
 
 using namespace priorlab;
 

@@ -11,12 +11,12 @@
 
 #include <unistd.h>
 
-#include "checksums.h"
+#include "records/checksums.h"
 #include "host_fixture.h"
-#include "ledger.h"
-#include "plan.h"
-#include "stage.h"
-#include "host_seeds.h"
+#include "records/ledger.h"
+#include "experiment/plan.h"
+#include "stages/stage.h"
+#include "core/host_seeds.h"
 
 using namespace priorlab;
 

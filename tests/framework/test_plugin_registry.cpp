@@ -3,7 +3,7 @@
 #include <algorithm>
 
 #include "host_fixture.h"
-#include "plugin_registry.h"
+#include "core/plugin_registry.h"
 #include "priorlab/environment.h"
 
 using namespace priorlab;

@@ -9,10 +9,10 @@
 #include <vector>
 
 #include "host_fixture.h"
-#include "plots.h"
-#include "records.h"
-#include "report.h"
-#include "report_site.h"
+#include "reporting/plots.h"
+#include "records/records.h"
+#include "reporting/report.h"
+#include "reporting/report_site.h"
 
 using namespace priorlab;
 

@@ -14,15 +14,15 @@
 #include <unistd.h>
 
 #include "host_fixture.h"
-#include "json_util.h"
-#include "plan.h"
-#include "records.h"
-#include "runner.h"
-#include "schema.h"
-#include "checksums.h"
-#include "ledger.h"
+#include "core/json_util.h"
+#include "experiment/plan.h"
+#include "records/records.h"
+#include "execution/runner.h"
+#include "core/schema.h"
+#include "records/checksums.h"
+#include "records/ledger.h"
 #include "priorlab/demo_file.h"
-#include "sha256.h"
+#include "core/sha256.h"
 
 using namespace priorlab;
 namespace fs = std::filesystem;

@@ -1,6 +1,6 @@
 #include <gtest/gtest.h>
 
-#include "schema.h"
+#include "core/schema.h"
 
 using namespace priorlab;
 

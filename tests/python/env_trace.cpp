@@ -7,9 +7,9 @@
 #include <string>
 #include <vector>
 
-#include "plugin_registry.h"
+#include "core/plugin_registry.h"
 #include "priorlab/episode.h"
-#include "sha256.h"
+#include "core/sha256.h"
 
 using namespace priorlab;
 

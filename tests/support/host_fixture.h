@@ -9,7 +9,7 @@
 
 #include <gtest/gtest.h>
 
-#include "plugin_registry.h"
+#include "core/plugin_registry.h"
 #include "priorlab/abi.h"
 
 namespace priorlab::testkit {

@@ -65,7 +65,7 @@ class DemoWriter {
 
 class DemoReader {
  public:
-  // Throws UserError "FILE: reason" for a missing, truncated or foreign file.
+  // Throws UserError (priorlab/user_error.h) "FILE: reason" for a missing, truncated or foreign file.
   explicit DemoReader(const std::string& path);
   ~DemoReader();
   const DemoFileInfo& info() const { return info_; }

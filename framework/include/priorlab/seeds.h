@@ -3,7 +3,7 @@
 // constant of its own beside the code that uses it; either way the stream is the component's,
 // and its value is fixed once results depend on it (changing one changes every result computed
 // with it, and the stage keys of a results ledger). The host's own streams (a run's components,
-// its episodes) live in the host (framework/src/host_seeds.h).
+// its episodes) live in the host (framework/src/core/host_seeds.h).
 #pragma once
 
 #include <cstdint>

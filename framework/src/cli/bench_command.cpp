@@ -2,9 +2,9 @@
 #include <cstdlib>
 #include <memory>
 
-#include "bench.h"
-#include "cli.h"
-#include "kernels.h"
+#include "bench/bench.h"
+#include "cli/cli.h"
+#include "core/kernels.h"
 
 namespace priorlab::cli {
 

@@ -1,7 +1,7 @@
-#include "cli.h"
+#include "cli/cli.h"
 
-#include "plan.h"
-#include "process.h"
+#include "experiment/plan.h"
+#include "execution/process.h"
 
 #include <cstdio>
 #include <iostream>

@@ -8,10 +8,10 @@
 
 #include <CLI/CLI.hpp>
 
-#include "json_util.h"
-#include "manifest.h"
-#include "plan.h"
-#include "plugin_registry.h"
+#include "core/json_util.h"
+#include "experiment/manifest.h"
+#include "experiment/plan.h"
+#include "core/plugin_registry.h"
 
 namespace priorlab::cli {
 

@@ -4,11 +4,11 @@
 #include <iostream>
 #include <memory>
 
-#include "cli.h"
-#include "demos.h"
+#include "cli/cli.h"
+#include "stages/demos.h"
 #include "priorlab/demo_file.h"
 #include "priorlab/demonstrator.h"
-#include "stage.h"
+#include "stages/stage.h"
 
 namespace priorlab::cli {
 

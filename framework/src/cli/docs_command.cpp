@@ -1,8 +1,8 @@
 // priorlab docs manifest|components: reference documentation generated from the schemas.
 #include <iostream>
 
-#include "cli.h"
-#include "docs.h"
+#include "cli/cli.h"
+#include "core/docs.h"
 
 namespace priorlab::cli {
 

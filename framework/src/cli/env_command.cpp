@@ -2,8 +2,8 @@
 #include <cstdio>
 #include <memory>
 
-#include "cli.h"
-#include "render.h"
+#include "cli/cli.h"
+#include "cli/render.h"
 
 namespace priorlab::cli {
 

@@ -2,9 +2,9 @@
 #include <cstdio>
 #include <memory>
 
-#include "cli.h"
-#include "ledger.h"
-#include "plugin_registry.h"
+#include "cli/cli.h"
+#include "records/ledger.h"
+#include "core/plugin_registry.h"
 
 namespace priorlab::cli {
 

@@ -3,9 +3,9 @@
 #include <iostream>
 #include <memory>
 
-#include "cli.h"
-#include "plan.h"
-#include "process.h"
+#include "cli/cli.h"
+#include "experiment/plan.h"
+#include "execution/process.h"
 
 namespace priorlab::cli {
 

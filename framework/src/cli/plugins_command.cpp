@@ -3,7 +3,7 @@
 #include <iostream>
 #include <memory>
 
-#include "cli.h"
+#include "cli/cli.h"
 
 namespace priorlab::cli {
 

@@ -5,10 +5,10 @@
 #include <iostream>
 #include <memory>
 
-#include "cli.h"
-#include "docs.h"
-#include "report.h"
-#include "report_site.h"
+#include "cli/cli.h"
+#include "core/docs.h"
+#include "reporting/report.h"
+#include "reporting/report_site.h"
 
 namespace priorlab::cli {
 

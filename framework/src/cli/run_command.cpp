@@ -2,9 +2,9 @@
 #include <iostream>
 #include <memory>
 
-#include "cli.h"
-#include "plan.h"
-#include "runner.h"
+#include "cli/cli.h"
+#include "experiment/plan.h"
+#include "execution/runner.h"
 
 namespace priorlab::cli {
 

@@ -1,8 +1,8 @@
 // priorlab _stage --spec FILE: one stage in this process (hidden; the runner starts these).
 #include <memory>
 
-#include "cli.h"
-#include "stage.h"
+#include "cli/cli.h"
+#include "stages/stage.h"
 
 namespace priorlab::cli {
 

@@ -11,10 +11,10 @@
 
 #include <nlohmann/json.hpp>
 
-#include "fused_adam.h"
-#include "networks.h"
-#include "onednn_encoder.h"
-#include "threads.h"
+#include "priorlab/torch/fused_adam.h"
+#include "priorlab/torch/networks.h"
+#include "priorlab/torch/onednn_encoder.h"
+#include "priorlab/torch/threads.h"
 
 using namespace priorlab::nn;
 
@@ -33,7 +33,7 @@ double ms(F f, int reps = 30) {
 }  // namespace
 
 TEST(Bench, OneDnnEncoderAndFusedAdam) {
-  // As the host sets it (framework/src/main.cpp): large blocks stay on the heap.
+  // As the host sets it (framework/src/cli/main.cpp): large blocks stay on the heap.
   mallopt(M_MMAP_THRESHOLD, 256 << 20);
   mallopt(M_TRIM_THRESHOLD, 1 << 30);
   configure_threads(1);

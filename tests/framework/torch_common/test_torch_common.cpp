@@ -5,12 +5,12 @@
 #include <limits>
 #include <sstream>
 
-#include "fused_adam.h"
-#include "gaussian.h"
-#include "networks.h"
-#include "observations.h"
-#include "onednn_encoder.h"
-#include "threads.h"
+#include "priorlab/torch/fused_adam.h"
+#include "priorlab/torch/gaussian.h"
+#include "priorlab/torch/networks.h"
+#include "priorlab/torch/observations.h"
+#include "priorlab/torch/onednn_encoder.h"
+#include "priorlab/torch/threads.h"
 
 using namespace priorlab;
 using namespace priorlab::nn;

@@ -10,20 +10,20 @@
 #include <filesystem>
 
 #include "actor_critic.h"
-#include "demo_dataset.h"
+#include "priorlab/torch/demo_dataset.h"
 #include "priorlab/demo_file.h"
 #include "priorlab/episode.h"
-#include "fused_adam.h"
+#include "priorlab/torch/fused_adam.h"
 #include "gail.h"
-#include "gaussian.h"
-#include "networks.h"
+#include "priorlab/torch/gaussian.h"
+#include "priorlab/torch/networks.h"
 #include "configured.h"
 #include "host_fixture.h"
 #include "pendulum.h"
 #include "ppo.h"
 #include "regularisers.h"
 #include "stand_in_prior.h"
-#include "threads.h"
+#include "priorlab/torch/threads.h"
 
 using namespace priorlab;
 using namespace priorlab::agents;

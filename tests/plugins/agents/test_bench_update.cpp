@@ -13,7 +13,7 @@
 #include "priorlab/demo_file.h"
 #include "priorlab/episode.h"
 #include "host_fixture.h"
-#include "threads.h"
+#include "priorlab/torch/threads.h"
 
 using namespace priorlab;
 using namespace priorlab::agents;

@@ -13,7 +13,7 @@
 #include <numeric>
 
 #include "actor_critic.h"
-#include "episodes.h"
+#include "stages/episodes.h"
 #include "priorlab/demo_file.h"
 #include "gail.h"
 #include "configured.h"
@@ -21,7 +21,7 @@
 #include "pendulum.h"
 #include "ppo.h"
 #include "regularisers.h"
-#include "threads.h"
+#include "priorlab/torch/threads.h"
 
 using namespace priorlab;
 using namespace priorlab::agents;

@@ -10,7 +10,7 @@
 #include "ppo.h"
 #include "regularisers.h"
 #include "stand_in_prior.h"
-#include "threads.h"
+#include "priorlab/torch/threads.h"
 
 using namespace priorlab;
 using namespace priorlab::agents;

@@ -7,7 +7,7 @@
 
 #include "host_fixture.h"
 #include "replay.h"
-#include "threads.h"
+#include "priorlab/torch/threads.h"
 
 using namespace priorlab;
 using namespace priorlab::agents;

@@ -15,15 +15,15 @@
 #include <random>
 
 #include "bc_agent.h"
-#include "demo_dataset.h"
+#include "priorlab/torch/demo_dataset.h"
 #include "priorlab/demo_file.h"
 #include "ensemble_prior.h"
-#include "gaussian.h"
+#include "priorlab/torch/gaussian.h"
 #include "configured.h"
 #include "host_fixture.h"
 #include "mixture.h"
-#include "onednn_encoder.h"
-#include "threads.h"
+#include "priorlab/torch/onednn_encoder.h"
+#include "priorlab/torch/threads.h"
 
 using namespace priorlab;
 using namespace priorlab::priors;

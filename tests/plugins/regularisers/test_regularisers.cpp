@@ -9,7 +9,7 @@
 #include "host_fixture.h"
 #include "regularisers.h"
 #include "stand_in_prior.h"
-#include "threads.h"
+#include "priorlab/torch/threads.h"
 
 using namespace priorlab;
 using namespace priorlab::regularisers;

@@ -1,0 +1,301 @@
+#include "execution/runner.h"
+
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <map>
+#include <thread>
+
+#include <fcntl.h>
+#include <sys/prctl.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include "execution/folder_lock.h"
+#include "core/kernels.h"
+#include "records/ledger.h"
+#include "execution/progress.h"
+#include "records/records.h"
+#include "stages/stage.h"
+
+namespace priorlab {
+namespace fs = std::filesystem;
+
+int threads_per_job(int requested, int jobs, int cores) {
+  if (requested > 0) return requested;
+  if (cores <= 0) cores = static_cast<int>(std::thread::hardware_concurrency());
+  return std::max(1, cores / std::max(1, jobs));
+}
+
+int default_jobs(std::size_t runs, int cores) {
+  if (cores <= 0) cores = static_cast<int>(std::thread::hardware_concurrency());
+  return runs > 1 ? std::max(1, cores) : 1;
+}
+
+json stage_spec(const Plan& plan, const Manifest& manifest, int index, int threads) {
+  const Stage& s = plan.stages[index];
+  const RunSpec& run = plan.runs[s.runs.front()];
+  json inputs = json::object();
+  for (int i : s.inputs) inputs[to_string(plan.stages[i].kind)] = plan.stages[i].dir;
+  // A stage that reads demonstrations from an existing file gets the file's own folder.
+  json spec = {{"kind", to_string(s.kind)}, {"key", s.key}, {"dir", s.dir},
+               {"run", run.config}, {"inputs", inputs}, {"threads", threads},
+               {"plugin_paths", manifest.plugin_paths}, {"manifest", fs::absolute(manifest.file).string()},
+               {"provenance", provenance_base()}};
+  spec["provenance"]["manifest"] = fs::absolute(manifest.file).string();
+  spec["provenance"]["run_label"] = run.label;
+  return spec;
+}
+
+namespace {
+
+struct Running {
+  pid_t pid;
+  int stage;
+  int reason_fd;  // read end of the stage's reason pipe (-1: none)
+};
+
+// What a failed stage said on its reason pipe (kStageReasonFd): the one line it could not write
+// to its provenance or log, e.g. on a full disk. Empty when it said nothing.
+std::string read_reason(int fd) {
+  if (fd < 0) return "";
+  std::string text;
+  char buf[1024];
+  ssize_t n;
+  while ((n = ::read(fd, buf, sizeof buf)) > 0) text.append(buf, static_cast<std::size_t>(n));
+  ::close(fd);
+  while (!text.empty() && text.back() == '\n') text.pop_back();
+  auto last = text.rfind('\n');
+  return last == std::string::npos ? text : text.substr(last + 1);
+}
+
+std::string stage_label(const Plan& plan, int index) {
+  const Stage& s = plan.stages[index];
+  std::string label = to_string(s.kind);
+  if (s.kind == StageKind::train || s.kind == StageKind::eval) {
+    const std::string& run_label = plan.runs[s.runs.front()].label;
+    label += " " + (run_label.empty() ? std::string("run") : run_label);
+  } else {
+    label += " " + s.key.substr(0, 8);
+  }
+  return label;
+}
+
+pid_t launch(const std::string& executable, const std::string& spec_file, const std::string& log_file,
+             int threads, int* reason_fd) {
+  int fds[2] = {-1, -1};
+  if (::pipe2(fds, O_CLOEXEC) != 0) fds[0] = fds[1] = -1;
+  pid_t pid = ::fork();
+  if (pid != 0) {
+    if (fds[1] >= 0) ::close(fds[1]);
+    *reason_fd = pid > 0 ? fds[0] : (fds[0] >= 0 ? (::close(fds[0]), -1) : -1);
+    return pid;
+  }
+  // The reason pipe: where the stage says why it failed when it cannot write it down.
+  if (fds[1] >= 0) {
+    ::dup2(fds[1], kStageReasonFd);
+    ::setenv("PRIORLAB_REASON_FD", std::to_string(kStageReasonFd).c_str(), 1);
+  }
+  // The child: its own process group, so a terminal's Ctrl-C reaches only the runner, which
+  // forwards it once per press; and a signal when the runner dies, so it checkpoints then.
+  ::setpgid(0, 0);
+  ::prctl(PR_SET_PDEATHSIG, SIGINT);
+  int fd = ::open(log_file.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+  if (fd >= 0) {
+    ::dup2(fd, 1);
+    ::dup2(fd, 2);
+    ::close(fd);
+  }
+  int devnull = ::open("/dev/null", O_RDONLY);
+  if (devnull >= 0) ::dup2(devnull, 0);
+  // BLAS must not start its own threads beside torch's pool (docs/reference/paper.md, LibTorch:
+  // 3x slower when it does).
+  ::setenv("OPENBLAS_NUM_THREADS", "1", 1);
+  ::setenv("OMP_NUM_THREADS", std::to_string(threads).c_str(), 1);
+  ::setenv("MKL_NUM_THREADS", "1", 1);
+  ::execl(executable.c_str(), executable.c_str(), "_stage", "--spec", spec_file.c_str(),
+          static_cast<char*>(nullptr));
+  std::fprintf(stderr, "priorlab: cannot start %s\n", executable.c_str());
+  ::_exit(127);
+}
+
+// Records a failure in the stage's provenance; a disk that refuses that too only loses the record
+// (the runner still prints the reason).
+void record_failure(const Stage& s, const std::string& why) {
+  try {
+    update_stage_status(s.dir, to_string(s.kind), {{"status", "failed"}, {"ended", now_iso8601()}, {"error", why}});
+  } catch (const std::exception&) {
+  }
+}
+
+}  // namespace
+
+int run_plan(Plan& plan, const Manifest& manifest, const RunOptions& given) {
+  RunOptions options = given;
+  if (options.jobs <= 0) options.jobs = default_jobs(plan.runs.size(), options.cores);
+  // One runner per output folder (a second one would start the same stages again).
+  auto lock = FolderLock::acquire(plan.out_dir, ".priorlab-run.lock",
+                                  "priorlab run " + fs::path(manifest.file).filename().string());
+  if (options.backend == "slurm") return submit_slurm(plan, manifest, options);
+  write_plan(plan);
+  const int threads = threads_per_job(manifest.runs.empty() ? 0 : manifest.runs[0].config.value("threads", 0),
+                                      options.jobs, options.cores);
+  enum class St { pending, running, done, failed, skipped };
+  std::vector<St> state(plan.stages.size(), St::pending);
+  // A stage another process is computing (kStageBusy) is tried again after this time.
+  std::vector<double> retry_at(plan.stages.size(), 0.0);
+  for (std::size_t i = 0; i < plan.stages.size(); ++i)
+    if (plan.stages[i].state == StageState::cached || plan.stages[i].state == StageState::recorded)
+      state[i] = St::done;
+
+  ProgressDisplay display(options.quiet);
+  // A run's encoder backend and byte patches are its manifest's (config.json records them): the
+  // variables that chose them before these keys existed no longer reach a stage.
+  for (const char* name : {"PRIORLAB_ENCODER_BACKEND", "PRIORLAB_BYTE_PATCHES"})
+    if (const char* v = std::getenv(name); v && *v)
+      std::fprintf(stderr, "priorlab: warning: %s=%s is ignored by runs: set the manifest's %s (or --set) instead\n", name, v,
+                   std::string(name) == "PRIORLAB_ENCODER_BACKEND" ? "encoder_backend" : "byte_patches");
+  int cached = 0, recorded = 0;
+  for (const auto& s : plan.stages) {
+    cached += s.state == StageState::cached;
+    recorded += s.state == StageState::recorded;
+  }
+  display.message("priorlab: " + std::to_string(plan.runs.size()) + " run(s), " +
+                  std::to_string(plan.stages.size()) + " stage(s), " + std::to_string(cached) +
+                  " cached" + (recorded > 0 ? ", " + std::to_string(recorded) + " in the ledger" : std::string()) + "; " + std::to_string(options.jobs) + " job(s) x " + std::to_string(threads) +
+                  " thread(s); output in " + plan.out_dir);
+  if (!manifest.runs.empty() && compute_settings_of(manifest.runs[0].config).portable() && threads > 1)
+    std::fprintf(stderr, "priorlab: note: portable kernels compute on one thread a stage: --jobs %d would keep the cores busy\n",
+                 options.jobs * threads);
+  install_stop_handlers();
+  int forwarded = 0;
+  std::vector<Running> running;
+  bool any_failed = false, interrupted = false;
+  while (true) {
+    // Forward each new Ctrl-C to the stage processes (they live in their own groups).
+    int level = stop_level();
+    while (forwarded < level) {
+      ++forwarded;
+      for (const auto& r : running) ::kill(r.pid, SIGINT);
+      display.message(forwarded == 1 ? "priorlab: stopping: running stages finish their episode and checkpoint (Ctrl-C again to stop at once)"
+                                     : "priorlab: stopping at once");
+    }
+    // Start what is ready.
+    for (std::size_t i = 0; i < plan.stages.size() && level == 0; ++i) {
+      if (state[i] != St::pending || static_cast<int>(running.size()) >= options.jobs) continue;
+      bool ready = true, blocked = false;
+      for (int in : plan.stages[i].inputs) {
+        if (state[in] == St::failed || state[in] == St::skipped) blocked = true;
+        if (state[in] != St::done) ready = false;
+      }
+      if (blocked) {
+        state[i] = St::skipped;
+        display.message("skipped " + stage_label(plan, static_cast<int>(i)) + ": an input stage failed");
+        continue;
+      }
+      if (!ready || monotonic_seconds() < retry_at[i]) continue;
+      const Stage& s = plan.stages[i];
+      if (stage_finished(s)) {  // another runner sharing its folder finished it since the plan was made
+        state[i] = St::done;
+        display.message("finished " + stage_label(plan, static_cast<int>(i)) + " (computed by another runner)");
+        continue;
+      }
+      fs::create_directories(s.dir);
+      std::string spec_file = (fs::path(s.dir) / (std::string("stage-") + to_string(s.kind) + ".json")).string();
+      write_json_file(spec_file, stage_spec(plan, manifest, static_cast<int>(i), threads));
+      int reason_fd = -1;
+      pid_t pid = launch(options.executable, spec_file, (fs::path(s.dir) / "log.txt").string(), threads, &reason_fd);
+      if (pid < 0) {
+        state[i] = St::failed;
+        any_failed = true;
+        continue;
+      }
+      running.push_back({pid, static_cast<int>(i), reason_fd});
+      state[i] = St::running;
+      display.message("started " + stage_label(plan, static_cast<int>(i)) +
+                      (s.state == StageState::partial ? " (resuming from its checkpoint)" : "") + " -> " + s.dir);
+    }
+    if (running.empty()) {
+      bool pending = false;
+      for (auto s : state) pending |= s == St::pending;
+      if (!pending || level > 0) break;
+    }
+    // Reap finished stages.
+    int status = 0;
+    pid_t pid = ::waitpid(-1, &status, WNOHANG);
+    if (pid > 0) {
+      auto it = std::find_if(running.begin(), running.end(), [&](const Running& r) { return r.pid == pid; });
+      if (it == running.end()) continue;
+      int i = it->stage;
+      const std::string reason = read_reason(it->reason_fd);
+      running.erase(it);
+      const Stage& s = plan.stages[i];
+      std::string label = stage_label(plan, i);
+      std::string drift;
+      if (WIFEXITED(status) && WEXITSTATUS(status) == kStageOk && stage_finished(s)) {
+        try {
+          drift = ledger_check_regenerated(plan.ledger_dir, s);
+        } catch (const std::exception& e) {
+          drift = e.what();
+        }
+      }
+      if (!drift.empty()) {
+        // Regenerated demonstrations or a prior that differ from what the ledger's runs read.
+        state[i] = St::failed;
+        any_failed = true;
+        record_failure(s, drift);
+        display.message("FAILED " + label + ": " + drift);
+      } else if (WIFEXITED(status) && WEXITSTATUS(status) == kStageOk && stage_finished(s)) {
+        state[i] = St::done;
+        display.message("finished " + label);
+      } else if (WIFEXITED(status) && WEXITSTATUS(status) == kStageBusy) {
+        if (retry_at[i] == 0) display.message("waiting for " + label + ": another runner is computing it");
+        state[i] = St::pending;
+        retry_at[i] = monotonic_seconds() + 2.0;
+      } else if (WIFEXITED(status) && WEXITSTATUS(status) == kStageInterrupted) {
+        state[i] = St::pending;
+        interrupted = true;
+        display.message("interrupted " + label + " (rerun to resume)");
+      } else {
+        state[i] = St::failed;
+        any_failed = true;
+        std::string why = WIFSIGNALED(status) ? "killed by signal " + std::to_string(WTERMSIG(status)) +
+                                                    (reason.empty() ? std::string() : ": " + reason)
+                                              : !reason.empty() ? reason
+                                                                : "exit code " + std::to_string(WEXITSTATUS(status));
+        // A stage that died without a word (or could not write it: a full disk) gets its end
+        // recorded by the runner, if the disk lets it.
+        std::string error = why;
+        try {
+          json st = read_stage_status(s.dir, to_string(s.kind));
+          if (st.value("status", std::string()) == "failed" && st["error"].is_string())
+            error = st["error"].get<std::string>();
+          else
+            record_failure(s, why);
+        } catch (const std::exception&) {
+        }
+        display.message("FAILED " + label + ": " + error + " (log: " + s.dir + "/log.txt)");
+      }
+      continue;
+    }
+    std::vector<ProgressLine> lines;
+    for (const auto& r : running)
+      lines.push_back({stage_label(plan, r.stage), (fs::path(plan.stages[r.stage].dir) / "progress.json").string()});
+    display.update(lines);
+    ::usleep(200 * 1000);
+  }
+  display.finish();
+  refresh_states(plan);
+  try {
+    write_plan(plan);
+  } catch (const UserError& e) {
+    // Every stage has ended already; only the plan's summary is missing (a full disk).
+    std::fprintf(stderr, "priorlab: %s\n", e.what());
+    any_failed = true;
+  }
+  if (interrupted || stop_level() > 0) return kStageInterrupted;
+  return any_failed ? 1 : 0;
+}
+
+}  // namespace priorlab

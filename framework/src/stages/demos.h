@@ -1,0 +1,36 @@
+// Driving with a demonstrator: collecting demonstration files and measuring how well a
+// demonstrator does. Shared by the demos stage and `priorlab demos collect|evaluate`.
+#pragma once
+
+#include <string>
+
+#include "core/json_util.h"
+#include "priorlab/abi.h"
+#include "priorlab/demonstrator.h"
+#include "priorlab/environment.h"
+
+namespace priorlab {
+
+class ProgressFile;
+
+struct CollectOptions {
+  int count = 40;           // successful episodes to keep
+  long max_attempts = 400;  // give up after this many episodes
+  std::uint64_t seed = 0;
+  Split split = Split::train;
+  bool keep_all = false;  // keep every finished episode, not only successful ones
+};
+
+// Drives episodes on the split's flows in turn (flow = attempt mod flows), keeps the successful
+// ones in the HDF5 file as they finish, and continues an interrupted file. Returns
+// {"episodes", "attempts", "success_rate"}; stops early (not an error) on a stop request.
+json collect_demonstrations(Environment& env, Demonstrator& demonstrator, const std::string& name,
+                            const std::string& file, const CollectOptions& options, Log* log,
+                            ProgressFile* progress);
+
+// One episode per flow of the split (or `episodes` episodes when the split has no flows):
+// {"episodes": [...], "aggregate": {...}} as in eval.json.
+json evaluate_demonstrator(Environment& env, Demonstrator& demonstrator, Split split, int episodes,
+                           std::uint64_t seed);
+
+}  // namespace priorlab
