@@ -18,8 +18,8 @@ namespace {
 // quotient the table holds (every byte value is checked in the exact comparisons of
 // OneDnnEncoder.ChannelsLastBytesGiveExactlyTheNchwResult, OneDnnEncoderBf16.StaysWithin... and
 // the golden runs). bf16 rounds that quotient to nearest even with vcvtneps2bf16, which differs
-// from c10's rounding only on denormals and NaNs, and k / 255 is neither. Measured: a prior's fit
-// (channels-last minibatches) 1.13-1.16x faster in fp32 and 1.22-1.26x in bf16 (docs/priors.md).
+// from c10's rounding only on denormals and NaNs, and k / 255 is neither. The speed-up on a prior's fit:
+// docs/priors.md.
 // GCC 12 takes the intrinsics' deliberately undefined pass-through lanes for uninitialised
 // values, hence the pragmas; the float instantiations have no bf16 instruction in them, so they
 // run where AVX512_BF16 is absent.
@@ -52,7 +52,7 @@ PRIORLAB_PATCH_TARGET inline void store_patch(const __m512i (&bytes)[2], std::in
 
 // Channels-last bytes: a window row is 3 * ic contiguous bytes. The three rows of a patch are
 // loaded into one 96-byte pair of registers (row kh at byte 32 * kh) and one byte permute per 64
-// columns orders them (0.17 against 0.56 ms a float batch of 32 alone).
+// columns orders them.
 template <class T>
 PRIORLAB_PATCH_TARGET void nhwc(const std::uint8_t* image, const BytePatchGeometry& l, T* q) {
   alignas(64) std::uint8_t order[128] = {};
@@ -80,8 +80,8 @@ PRIORLAB_PATCH_TARGET void nhwc(const std::uint8_t* image, const BytePatchGeomet
 
 // NCHW bytes: a patch is 3 * ic runs of 3 bytes, run (c, kh) in plane c, row kh. One gather of
 // a 4-byte word per run (two gathers for the paper's 27 runs) and a byte permute that drops each
-// word's fourth byte give the patch's bytes in column order (0.29 against 0.57 ms a batch of 32
-// alone: Zen's gathers are slow, but the scalar loop is slower).
+// word's fourth byte give the patch's bytes in column order (Zen's gathers are slow,
+// but the scalar loop is slower).
 template <class T>
 PRIORLAB_PATCH_TARGET void nchw(const std::uint8_t* image, const BytePatchGeometry& l, T* q) {
   const std::int64_t runs = 3 * l.ic, columns = l.patch();

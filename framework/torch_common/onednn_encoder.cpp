@@ -97,9 +97,8 @@ dnnl::primitive_attr relu_attr() {
 
 // A layer as im2col + matmul: patches P (rows, k*k*ic), weights W (oc, k*k*ic) with columns in
 // the same order. Forward Y = relu(P W^T + b); backward dW = dY^T P, dP = dY W. oneDNN's direct
-// convolutions on these shapes ran at 45-190 GFLOP/s against 150-200 for the same arithmetic as
-// matmuls (batch 32, one thread), and im2col/col2im in (kh, kw, c) order are a few contiguous
-// copies (0.04-0.2 ms a layer). In bf16 the operands (P, W, dY) are bfloat16 and every result
+// convolutions on these shapes run slower than the same arithmetic as matmuls (docs/agents.md,
+// "Measured"), and im2col/col2im in (kh, kw, c) order are a few contiguous copies. In bf16 the operands (P, W, dY) are bfloat16 and every result
 // (Y, dW, dP) float: oneDNN accumulates in float either way.
 struct MatmulPlan {
   explicit MatmulPlan(const Layer& l) : layer(l) {

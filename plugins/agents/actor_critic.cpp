@@ -86,7 +86,7 @@ ActorCritic::ActorCritic(const nlohmann::json& config, const Context& context,
   side_by_side_ = context.threads >= 2 && shared_encoder_ && device_.is_cpu() && layout_.image;
   // ... and then the helper thread is the second thread: torch's ops on this thread stay on one.
   // An OpenMP team of two would spin after each of its regions (libgomp's default wait policy)
-  // on the core the helper needs: the update took 47 ms instead of 24.
+  // on the core the helper needs, and the update would take about twice as long.
   if (side_by_side_) at::set_num_threads(1);
 
   const nn::Precision precision =

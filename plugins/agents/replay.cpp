@@ -139,8 +139,8 @@ ReplayBatch ReplayBuffer::make_batch(int batch_size) const {
   const std::int64_t n = batch_size;
   if (image_) {
     // The stored bytes, NCHW: a stack's K planar frames one after the other, copied as they are.
-    // The encoders read uint8 as value / 255 (priorlab/torch/networks.h); converting here wrote 14 MB
-    // of floats per batch that the first layer then read back (about 3 ms of a 35 ms update).
+    // The encoders read uint8 as value / 255 (priorlab/torch/networks.h); converting here would write
+    // a batch's frames again as floats, which the first layer then reads back.
     const std::int64_t c = static_cast<std::int64_t>(k_) * frame_channels_;
     b.obs = torch::empty({n, c, h_, w_}, torch::TensorOptions().dtype(torch::kUInt8));
   } else {

@@ -97,8 +97,8 @@ std::string flow_xml(const Scenario& scenario, Population population, bool test_
   if (reference) {
     // One vehicle per (route, driver type) and release, driver type by driver type as the
     // reference's files list them: a flow per (route, type) with the release period, which
-    // departs its vehicles k at t = k * period exactly (ids "<flow>.<k>"). Written as 500-1000
-    // <vehicle> elements instead, the file took SUMO about 4 ms more to load on every reset.
+    // departs its vehicles k at t = k * period exactly (ids "<flow>.<k>"). Written as hundreds of
+    // <vehicle> elements instead, the file takes SUMO longer to load on every reset.
     // SUMO inserts the vehicles that do not fit as space frees.
     for (int t = 0; t < scenario.driver_types; ++t) {
       for (const auto& r : scenario.routes) {

@@ -108,9 +108,8 @@ double micros_since(std::chrono::steady_clock::time_point t0) {
 }
 
 // SUMO initialises Xerces (XMLPlatformUtils::Initialize) when it loads a simulation and
-// terminates it when it closes one, so every reset rebuilt Xerces' static tables: a third of
-// Simulation::load (the left turn's reset: 9.5-9.8 ms without the hold, 8.1-8.3 with it,
-// docs/env_sumo.md). Xerces counts its initialisations and builds the tables only on the first,
+// terminates it when it closes one, so every reset rebuilt Xerces' static tables: a good part of
+// Simulation::load (docs/env_sumo.md has the figures). Xerces counts its initialisations and builds the tables only on the first,
 // so one reference held for the process's lifetime leaves SUMO's own calls as counter
 // increments. The parse itself is unchanged (same episodes).
 void hold_xml_parser() {

@@ -1,4 +1,4 @@
-// Manifests and ledgers are data (issue 29, docs/security.md): every string field of a manifest
+// Manifests and ledgers are data (docs/security.md): every string field of a manifest
 // and of a ledger record, set to payloads that a shell or gnuplot would run, goes through
 // validate, plan, run, ledger add, report (tables, --plots, --site) and the Slurm backend's batch
 // scripts, and is either refused with a one-line reason or inert. Every payload would create one

@@ -177,7 +177,7 @@ TEST(Plan, PaperManifestsDoOnlyTheWorkThePaperDid) {
 }
 
 // The stage keys of the paper's left turn (aggressive) as the reproduction sweep computed them
-// (issue 12, /work/runs/paper and results/paper): a change to the planner, the schemas' defaults
+// (results/paper): a change to the planner, the schemas' defaults
 // or the manifests that moves one of these orphans every recorded run of the ledger, so it must
 // come with a migration of the ledger (and this test changes with it, on purpose).
 TEST(Plan, PaperStageKeysOfTheReproductionStayFixed) {
@@ -193,7 +193,7 @@ TEST(Plan, PaperStageKeysOfTheReproductionStayFixed) {
     EXPECT_TRUE(keys.count(key)) << key << " is no longer planned";
 }
 
-// Stage keys cover every input that changes a stage's bytes (issue 28): the kernels, the encoder
+// Stage keys cover every input that changes a stage's bytes (docs/portability.md): the kernels, the encoder
 // backend, and the seed that draws an unseeded run's test episodes; not what changes no byte
 // (the byte-patch kernels, the thread count in native mode, videos). Perturbed one at a time.
 TEST(Plan, KeysCoverTheKernelsTheBackendAndTheTestDrawsSeed) {
@@ -376,7 +376,7 @@ TEST(Plan, PlansOfDisjointPartsOfASweepAreKeptTogether) {
   EXPECT_EQ(read_json_file((out / "plan.json").string()), whole.to_json());
 }
 
-// Every test episode's dynamics survive `ledger add`'s compaction of eval.json (issue 30, 4f): the
+// Every test episode's dynamics survive `ledger add`'s compaction of eval.json: the
 // gzip CSV reads back each episode's series at six significant digits, whatever its length, and
 // the same eval.json gives the same bytes (zlib's header has no time stamp).
 TEST(Ledger, EveryTestEpisodesDynamicsAreKeptCompressedAndReadBack) {
@@ -430,7 +430,7 @@ TEST(Ledger, EveryTestEpisodesDynamicsAreKeptCompressedAndReadBack) {
 }
 
 // The results ledger of the reproduction under the keys of now: every recorded run of the left
-// turn (aggressive) is planned as done, none to run again (issue 28). Its two BC records are one
+// turn (aggressive) is planned as done, none to run again. Its two BC records are one
 // policy (one train key) with two test draws (eval keys that differ by the seed), which format 2
 // keys; a copy put back to format 1 (their eval keys of before, one for both, and no ledger.json)
 // is refused by plan, naming the migration, and `ledger_migrate` brings it back to the committed

@@ -439,7 +439,7 @@ TEST(Report, ASeedsVerdictNeedsTwoSeedsASide) {
       << md.substr(at2, md.find('\n', at2) - at2);
 
   // BC: two runs of one policy (one train key; the seeds only draw the test traffic) are test
-  // draws, labelled so, and get no seeds verdict however their interval falls (issue 30, 4a).
+  // draws, labelled so, and get no seeds verdict however their interval falls.
   for (int seed : {0, 1}) {
     const auto run = dir / ("bc" + std::to_string(seed));
     write_run(run, "bc", "left_turn_aggressive", seed, bad);
@@ -577,7 +577,7 @@ TEST(Report, TwoSampleIntervalByHand) {
   EXPECT_TRUE(std::isnan(two_sample_ci({}, {1}, minus).first));
 }
 
-// Table 3's claims per task (issue 30, item 3) against runs built so that each verdict is known:
+// Table 3's claims per task against runs built so that each verdict is known:
 // durations without spread make every interval a point.
 TEST(Report, Table3ClaimsJudgeDurationsBandsCollisionsAndTheExpertsTime) {
   auto dir = testkit::scratch_dir("r");
@@ -643,7 +643,7 @@ TEST(Report, Table3ClaimsJudgeDurationsBandsCollisionsAndTheExpertsTime) {
       << md;
 }
 
-// Tables 4 and 5's claims (issue 31, item 2): each row at least the one below it, the gap between
+// Tables 4 and 5's claims: each row at least the one below it, the gap between
 // the table's ends wider in the roundabout than in the left turn (A), and each pair's probability
 // of improvement over the tasks.
 TEST(Report, AblationClaimsOrderTheRowsAndTheGapGrowsWithDifficulty) {

@@ -165,7 +165,7 @@ class RunnerTest : public ::testing::Test {
 }  // namespace
 
 // Without --jobs a sweep runs one one-thread job per core (the faster way through it on 2 cores,
-// issue 30) and a single run one job with every core; --jobs and a manifest's threads still rule.
+// docs/agents.md, "A sweep on 2 cores") and a single run one job with every core; --jobs and a manifest's threads still rule.
 TEST(Runner, ASweepDefaultsToOneOneThreadJobPerCore) {
   EXPECT_EQ(default_jobs(6, 2), 2);
   EXPECT_EQ(threads_per_job(0, default_jobs(6, 2), 2), 1);
@@ -641,7 +641,7 @@ TEST_F(RunnerTest, LedgerRecordsAreDoneElsewhereAndRegeneratedInputsMatchTheirHa
     }
   }
   // Compact: the records, not the checkpoints, replay or demonstrations; and the fitted prior's
-  // files, carried beside its record (issue 28), as the stage wrote them.
+  // files, carried beside its record, as the stage wrote them.
   std::uintmax_t bytes = 0;
   int carried = 0;
   for (auto it = fs::recursive_directory_iterator(ledger); it != fs::recursive_directory_iterator(); ++it) {
@@ -774,7 +774,7 @@ TEST_F(RunnerTest, LedgerRecordsAreDoneElsewhereAndRegeneratedInputsMatchTheirHa
   }
 }
 
-// Portable kernels (issue 28, docs/portability.md): config.json and every stage's provenance
+// Portable kernels (docs/portability.md): config.json and every stage's provenance
 // record them, the stage computes on one thread whatever --cores gives it, and oneDNN, ATen and
 // OpenBLAS run their AVX2 (Haswell) kernels. A stage process that finds OpenBLAS loaded before it
 // could set the core type (here: preloaded) executes itself again and learns the same bits.
@@ -839,7 +839,7 @@ TEST_F(RunnerTest, TheEncoderVariablesNoLongerReachARunsStages) {
   EXPECT_EQ(prov["stages"]["train"]["compute"]["encoder_backend"], "onednn");
 }
 
-// ---- Faults in the middle of a run (issue 15; docs/testing.md, "Faults the suite provokes") ----
+// ---- Faults in the middle of a run (docs/testing.md, "Faults the suite provokes") ----
 
 namespace {
 
@@ -848,8 +848,7 @@ std::string faulty_plugins() {
          std::string(PRIORLAB_TEST_PLUGIN_DIR) + R"(/good"])";
 }
 
-// A prior saved before the seed became the host's (c603d2b and earlier: its config block has
-// "seed") and the same prior saved since (no "seed" there) have one content hash, so the ledger's
+// A prior saved before the seed became the host's (its config block has "seed") and the same prior saved since (no "seed" there) have one content hash, so the ledger's
 // records of then hold for the same bits regenerated now; a different seed is a different hash.
 TEST_F(RunnerTest, PriorContentHashIsTheSameWithTheSeedInTheConfigBlockOrInTheHostsRunSpec) {
   const fs::path stage = dir_ / "prior-stage";

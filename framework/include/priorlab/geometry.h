@@ -31,8 +31,8 @@ struct OrientedBox {
       : centre(x, y), heading(heading_), length(length_), width(width_) {}
 
   // Front-left, rear-left, rear-right, front-right (counter-clockwise). Each coordinate is
-  // (centre + along) + across in that order, so that the values are those of the scalar code
-  // this replaced, bit for bit.
+  // (centre + along) + across in that order: the summation order fixes the last bits, and the
+  // golden runs' collisions depend on them.
   std::array<Vec2, 4> corners() const {
     const Vec2 along = 0.5 * length * forward_of(heading), across = 0.5 * width * left_of(heading);
     return {{centre + along + across, centre - along + across, centre - along - across, centre + along - across}};

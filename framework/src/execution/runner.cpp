@@ -110,7 +110,7 @@ pid_t launch(const std::string& executable, const std::string& spec_file, const 
   int devnull = ::open("/dev/null", O_RDONLY);
   if (devnull >= 0) ::dup2(devnull, 0);
   // BLAS must not start its own threads beside torch's pool (docs/reference/paper.md, LibTorch:
-  // 3x slower when it does).
+  // several times slower when it does).
   ::setenv("OPENBLAS_NUM_THREADS", "1", 1);
   ::setenv("OMP_NUM_THREADS", std::to_string(threads).c_str(), 1);
   ::setenv("MKL_NUM_THREADS", "1", 1);
@@ -150,8 +150,8 @@ int run_plan(Plan& plan, const Manifest& manifest, const RunOptions& given) {
       state[i] = St::done;
 
   ProgressDisplay display(options.quiet);
-  // A run's encoder backend and byte patches are its manifest's (config.json records them): the
-  // variables that chose them before these keys existed no longer reach a stage.
+  // A run's encoder backend and byte patches are its manifest's (config.json records them), so
+  // the environment variables that could also choose them are kept from the stages.
   for (const char* name : {"PRIORLAB_ENCODER_BACKEND", "PRIORLAB_BYTE_PATCHES"})
     if (const char* v = std::getenv(name); v && *v)
       std::fprintf(stderr, "priorlab: warning: %s=%s is ignored by runs: set the manifest's %s (or --set) instead\n", name, v,

@@ -35,7 +35,7 @@ void drop_volatile(json& value) {
   }
 }
 
-// Before fae16c1 the prior's "seed" was a key of the plugins' schemas, so a prior saved its
+// The prior's "seed" used to be a key of the plugins' schemas, so a prior saved its
 // config block with it; now the host keeps it and the plugin's block has none. The hash is of the
 // old form (the seed put back, as the fit read it from the stage's run spec), so that a prior fitted before and after that change to the same bits hashes the same
 // and every ledger record made before stays valid.

@@ -124,7 +124,7 @@ std::string machine_of(const json& provenance) {
 }
 
 // The machine class a run's numbers and speed belong to: the CPU's vector extensions (from the
-// flags provenance records since issue 28) and the kernels its train stage dispatched to
+// flags provenance records keep) and the kernels its train stage dispatched to
 // (docs/portability.md). Records made before either was kept say so.
 std::string machine_class_of(const json& provenance) {
   std::string hardware = "not recorded";
@@ -522,7 +522,7 @@ std::string utc_text(long t) {
   return buf;
 }
 
-// "Speed of these runs" (issue 12's item 4): each run's training time and steps per second from
+// "Speed of these runs": each run's training time and steps per second from
 // its updates.csv, the same per machine, the prior fits from the ledger's stage records, and the
 // sweep's calendar span.
 // `runs`: each run folder once; `stage_records`: read_stage_records'.
@@ -865,7 +865,7 @@ void write_prior_probes(Site& s) {
   json& site = s.site;
   const SiteOptions& options = s.options;
   const std::vector<RunInfo>& infos = s.infos;
-  // What the priors are (issue 31, item 3): the probes the ledger keeps (LEDGER/priors/TASK.json,
+  // What the priors are: the probes the ledger keeps (LEDGER/priors/TASK.json,
   // written by tools/probe_priors).
   md << "## What the priors are: their uncertainty on and off the demonstrations\n\n";
   json probes_json = json::array();
@@ -1479,7 +1479,7 @@ void write_claims(Site& s, const json& efficiency) {
         "wholly below. Success: the robust intervals (bootstrap over seeds) and, beside, the paper protocol's "
         "(Wilson, the best run's 50 test episodes). Durations: bootstrap over the seeds' mean durations and, beside, "
         "over the paper-protocol policy's successful episodes. A claim that a number lies in a band (\"four to five "
-        "seconds longer\"; \"within 15% of the demonstrations' time\", the tolerance issue 30 set the demonstrator) "
+        "seconds longer\"; \"within 15% of the demonstrations' time\", the tolerance the demonstrators are held to) "
         "is supported when its interval lies wholly inside the band, contradicted when wholly outside. A verdict "
         "over seeds needs at least "
      << kMinSeedsForAVerdict

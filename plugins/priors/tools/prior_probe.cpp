@@ -1,4 +1,4 @@
-// prior_probe: what a fitted ensemble's three priors say about states (issue 31, item 3). The
+// prior_probe: what a fitted ensemble's three priors say about states (docs/priors.md). The
 // ensemble prior's member 0 is exactly the gaussian and fixed_sigma priors' network for the same
 // seed (ensemble_prior.h), so one fit answers for all three rules:
 //   ensemble     the moment-matched mixture of the members ("policy + model uncertainty");

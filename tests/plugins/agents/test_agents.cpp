@@ -210,7 +210,7 @@ TEST(ActorCritic, SameSeedSameActionsOtherSeedOther) {
 // every regulariser, and stay deterministic, on every CPU class. What differs by class is how:
 // on oneDNN's AVX-512 kernels the target's encoder is split by image between the threads (each
 // image's features are the whole batch's: checked below); on its AVX2 kernels a half batch gives
-// other last bits (at 64c8b30 this test failed there for that reason), so the target runs whole.
+// other last bits, so the target runs whole.
 TEST(ActorCritic, TwoThreadsSideBySideLearnExactlyWhatOneThreadLearns) {
   EnvSpec spec;
   spec.name = "bird's-eye stand-in";

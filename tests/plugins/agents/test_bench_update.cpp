@@ -1,4 +1,4 @@
-// The update benchmark of issue #5 in one process (ctest -L bench): the matmul FLOP rate, one
+// The update benchmark in one process (ctest -L bench): the matmul FLOP rate, one
 // value-penalty update at batch 32 of the paper's networks with a real ensemble prior (fitted for
 // one epoch on synthetic demonstrations), the same update done "plain"
 // (prior on every batch, separate encoder passes), and environment step + update per second.

@@ -1,4 +1,4 @@
-// Learning tests on pendulum (ctest -L slow; minutes each). Thresholds from issue #5:
+// Learning tests on pendulum (ctest -L slow; minutes each). Thresholds (results: docs/agents.md):
 //   SAC (actor_critic + entropy) mean return >= -250 over the last 10 episodes within 20,000
 //   steps, 3 of 3 seeds; PPO from random to >= -600 within 300,000 steps; GAIL from a SAC
 //   expert's demonstrations reaches at least half the expert's improvement over random;

@@ -1,11 +1,11 @@
 // The image encoder's convolution stack on the CPU through oneDNN primitives called directly, as
 // one autograd node (forward, and backward to the weights and biases).
 //
-// Why: the encoder is nearly all of an update's arithmetic (docs/reference/paper.md, LibTorch:
-// 4.2 GFLOP at batch 32), and LibTorch 1.13 calls oneDNN's convolutions with a reorder of every
+// Why: the encoder is nearly all of an update's arithmetic (docs/reference/paper.md, LibTorch),
+// and LibTorch 1.13 calls oneDNN's convolutions with a reorder of every
 // weight and activation on the way in and out and a separate ReLU pass. Here every layer is
-// im2col + one matmul with the ReLU fused (oneDNN's matmul ran these shapes at 150-200 GFLOP/s,
-// its direct convolutions at 45-190), activations stay NHWC throughout, each layer computes only
+// im2col + one matmul with the ReLU fused (oneDNN's matmul runs these shapes faster than its direct
+// convolutions: docs/agents.md, "Measured"), activations stay NHWC throughout, each layer computes only
 // the part of its output the layer above reads (80x80 input -> 23x23 -> 11x11 -> 5x5 -> 2x2
 // instead of 26 -> 12 -> 5 -> 2: the last 11 rows and columns of the image never reach the
 // features), and the first layer's patches are shared by every network that reads the same
