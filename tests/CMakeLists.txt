@@ -37,3 +37,16 @@ if(PRIORLAB_WITH_TORCH AND PRIORLAB_WITH_SUMO)
     LABELS "unit;sdk" TIMEOUT 900
     ENVIRONMENT "PRIORLAB_PLUGIN_PATH=;OPENBLAS_NUM_THREADS=1;OMP_NUM_THREADS=1;PRIORLAB_PYTHON_PRELOAD=${PRIORLAB_SANITIZER_PRELOAD}")
 endif()
+
+# Formatting: every tracked C++ file as clang-format 14 writes it (.clang-format), and the check
+# really fails on a file that is not (a misformatted copy written at configure time).
+find_program(PRIORLAB_CLANG_FORMAT clang-format-14)
+if(PRIORLAB_CLANG_FORMAT)
+  add_test(NAME Format.TrackedSourcesAreClangFormatted COMMAND ${PROJECT_SOURCE_DIR}/tools/format --check)
+  file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/misformatted.cpp "int  f( int x ){return x;}\n")
+  add_test(NAME Format.CheckFailsOnAMisformattedFile
+           COMMAND ${PROJECT_SOURCE_DIR}/tools/format --check ${CMAKE_CURRENT_BINARY_DIR}/misformatted.cpp)
+  set_tests_properties(Format.CheckFailsOnAMisformattedFile PROPERTIES WILL_FAIL TRUE)
+  set_tests_properties(Format.TrackedSourcesAreClangFormatted Format.CheckFailsOnAMisformattedFile PROPERTIES
+                       LABELS unit)
+endif()

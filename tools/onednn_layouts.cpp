@@ -37,12 +37,15 @@ std::uint16_t bf16(float f) {
 }
 
 double now_ms() {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now().time_since_epoch()).count();
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now().time_since_epoch())
+      .count();
 }
 
 // C = A B with A (M, K) and B (K, N) in the given strides; C row-major float.
-double time_matmul(dt type, long M, long K, long N, dims a_strides, dims b_strides, void* a, void* b, float* c) {
-  dnnl::memory::desc ad({M, K}, type, a_strides), bd({K, N}, type, b_strides), cd({M, N}, dt::f32, dims{N, 1});
+double time_matmul(dt type, long M, long K, long N, dims a_strides, dims b_strides, void* a, void* b,
+                   float* c) {
+  dnnl::memory::desc ad({M, K}, type, a_strides), bd({K, N}, type, b_strides),
+      cd({M, N}, dt::f32, dims{N, 1});
   dnnl::matmul p(dnnl::matmul::primitive_desc(dnnl::matmul::desc(ad, bd, cd), engine));
   std::unordered_map<int, dnnl::memory> args{{DNNL_ARG_SRC, dnnl::memory(ad, engine, a)},
                                              {DNNL_ARG_WEIGHTS, dnnl::memory(bd, engine, b)},
@@ -79,19 +82,25 @@ int main(int argc, char** argv) {
       auto fill = [&](std::vector<char>& buf, long n) {
         for (long i = 0; i < n; ++i) {
           const float v = static_cast<float>(std::rand() % 1000) / 1000.0f - 0.5f;
-          if (half) reinterpret_cast<std::uint16_t*>(buf.data())[i] = bf16(v);
-          else reinterpret_cast<float*>(buf.data())[i] = v;
+          if (half)
+            reinterpret_cast<std::uint16_t*>(buf.data())[i] = bf16(v);
+          else
+            reinterpret_cast<float*>(buf.data())[i] = v;
         }
       };
       fill(dy, m * oc);
       fill(patches, m * kd);
       fill(w, oc * kd);
       // Forward Y = P W^T: W^T as a strided view of W (what the encoder does) or W^T written out.
-      const double fwd_view = time_matmul(type, m, kd, oc, {kd, 1}, {1, kd}, patches.data(), w.data(), out.data());
-      const double fwd_copy = time_matmul(type, m, kd, oc, {kd, 1}, {oc, 1}, patches.data(), w.data(), out.data());
+      const double fwd_view =
+          time_matmul(type, m, kd, oc, {kd, 1}, {1, kd}, patches.data(), w.data(), out.data());
+      const double fwd_copy =
+          time_matmul(type, m, kd, oc, {kd, 1}, {oc, 1}, patches.data(), w.data(), out.data());
       // Weight gradient dW = dY^T P: dY^T as a view of dY (the encoder) or written transposed.
-      const double wg_view = time_matmul(type, oc, m, kd, {1, oc}, {kd, 1}, dy.data(), patches.data(), out.data());
-      const double wg_copy = time_matmul(type, oc, m, kd, {m, 1}, {kd, 1}, dy_t.data(), patches.data(), out.data());
+      const double wg_view =
+          time_matmul(type, oc, m, kd, {1, oc}, {kd, 1}, dy.data(), patches.data(), out.data());
+      const double wg_copy =
+          time_matmul(type, oc, m, kd, {m, 1}, {kd, 1}, dy_t.data(), patches.data(), out.data());
       // Data gradient dP = dY W: both plain already.
       const double dg = time_matmul(type, m, oc, kd, {oc, 1}, {kd, 1}, dy.data(), w.data(), out.data());
       // What writing dY transposed (and rounded, in bf16) costs.
@@ -99,13 +108,16 @@ int main(int argc, char** argv) {
       for (int r = 0; r < 50; ++r)
         for (long i = 0; i < m; ++i)
           for (long o = 0; o < oc; ++o) {
-            if (half) reinterpret_cast<std::uint16_t*>(dy_t.data())[o * m + i] = bf16(dy_f[i * oc + o]);
-            else reinterpret_cast<float*>(dy_t.data())[o * m + i] = dy_f[i * oc + o];
+            if (half)
+              reinterpret_cast<std::uint16_t*>(dy_t.data())[o * m + i] = bf16(dy_f[i * oc + o]);
+            else
+              reinterpret_cast<float*>(dy_t.data())[o * m + i] = dy_f[i * oc + o];
           }
       const double copy = (now_ms() - t) / 50;
-      std::printf("%s m=%5ld oc=%3ld kd=%4ld | forward: W^T view %.3f, written %.3f | weight grad: dY^T view %.3f, "
-                  "written %.3f (+ copy %.3f) | data grad %.3f\n",
-                  half ? "bf16" : "fp32", m, oc, kd, fwd_view, fwd_copy, wg_view, wg_copy, copy, dg);
+      std::printf(
+          "%s m=%5ld oc=%3ld kd=%4ld | forward: W^T view %.3f, written %.3f | weight grad: dY^T view %.3f, "
+          "written %.3f (+ copy %.3f) | data grad %.3f\n",
+          half ? "bf16" : "fp32", m, oc, kd, fwd_view, fwd_copy, wg_view, wg_copy, copy, dg);
     }
   }
   return 0;

@@ -13,8 +13,8 @@ namespace priorlab::nn::avx512 {
 namespace {
 
 // The first layer's patches from bytes, vectorised: one image's patches, exactly as the scalar
-// loops in onednn_encoder.cpp write them. The bytes of a patch are put in the weights' (c, kh, kw) column order
-// in two registers, and each 16 of them become floats divided by 255: the same correctly rounded
+// loops in onednn_encoder.cpp write them. The bytes of a patch are put in the weights' (c, kh, kw) column
+// order in two registers, and each 16 of them become floats divided by 255: the same correctly rounded
 // quotient the table holds (every byte value is checked in the exact comparisons of
 // OneDnnEncoder.ChannelsLastBytesGiveExactlyTheNchwResult, OneDnnEncoderBf16.StaysWithin... and
 // the golden runs). bf16 rounds that quotient to nearest even with vcvtneps2bf16, which differs
@@ -38,15 +38,25 @@ PRIORLAB_PATCH_TARGET inline void store_patch(const __m512i (&bytes)[2], std::in
   for (std::int64_t g = 0; g < groups; ++g) {
     __m128i sixteen;
     switch (g & 3) {
-      case 0: sixteen = _mm512_castsi512_si128(bytes[g >> 2]); break;
-      case 1: sixteen = _mm512_extracti32x4_epi32(bytes[g >> 2], 1); break;
-      case 2: sixteen = _mm512_extracti32x4_epi32(bytes[g >> 2], 2); break;
-      default: sixteen = _mm512_extracti32x4_epi32(bytes[g >> 2], 3); break;
+      case 0:
+        sixteen = _mm512_castsi512_si128(bytes[g >> 2]);
+        break;
+      case 1:
+        sixteen = _mm512_extracti32x4_epi32(bytes[g >> 2], 1);
+        break;
+      case 2:
+        sixteen = _mm512_extracti32x4_epi32(bytes[g >> 2], 2);
+        break;
+      default:
+        sixteen = _mm512_extracti32x4_epi32(bytes[g >> 2], 3);
+        break;
     }
     const __m512 f = _mm512_div_ps(_mm512_cvtepi32_ps(_mm512_cvtepu8_epi32(sixteen)), scale);
     const __mmask16 m = g + 1 < groups ? __mmask16(0xffff) : tail;
-    if constexpr (std::is_same_v<T, float>) _mm512_mask_storeu_ps(q + 16 * g, m, f);
-    else _mm256_mask_storeu_epi16(q + 16 * g, m, reinterpret_cast<__m256i>(_mm512_cvtneps_pbh(f)));
+    if constexpr (std::is_same_v<T, float>)
+      _mm512_mask_storeu_ps(q + 16 * g, m, f);
+    else
+      _mm256_mask_storeu_epi16(q + 16 * g, m, reinterpret_cast<__m256i>(_mm512_cvtneps_pbh(f)));
   }
 }
 
@@ -87,7 +97,8 @@ PRIORLAB_PATCH_TARGET void nchw(const std::uint8_t* image, const BytePatchGeomet
   const std::int64_t runs = 3 * l.ic, columns = l.patch();
   alignas(64) std::int32_t offset[32] = {};
   for (std::int64_t c = 0; c < l.ic; ++c)
-    for (std::int64_t kh = 0; kh < 3; ++kh) offset[c * 3 + kh] = static_cast<std::int32_t>((c * l.ih + kh) * l.iw);
+    for (std::int64_t kh = 0; kh < 3; ++kh)
+      offset[c * 3 + kh] = static_cast<std::int32_t>((c * l.ih + kh) * l.iw);
   alignas(64) std::uint8_t order[128] = {};  // column o: byte o % 3 of run o / 3's word
   for (std::int64_t o = 0; o < columns; ++o) order[o] = static_cast<std::uint8_t>(o / 3 * 4 + o % 3);
   const __m512i first = _mm512_load_si512(offset), second = _mm512_load_si512(offset + 16);
@@ -117,9 +128,13 @@ bool cpu_supports(bool bf16) {
 }
 
 void patches_nhwc(const std::uint8_t* image, const BytePatchGeometry& g, float* q) { nhwc(image, g, q); }
-void patches_nhwc(const std::uint8_t* image, const BytePatchGeometry& g, std::uint16_t* q) { nhwc(image, g, q); }
+void patches_nhwc(const std::uint8_t* image, const BytePatchGeometry& g, std::uint16_t* q) {
+  nhwc(image, g, q);
+}
 void patches_nchw(const std::uint8_t* image, const BytePatchGeometry& g, float* q) { nchw(image, g, q); }
-void patches_nchw(const std::uint8_t* image, const BytePatchGeometry& g, std::uint16_t* q) { nchw(image, g, q); }
+void patches_nchw(const std::uint8_t* image, const BytePatchGeometry& g, std::uint16_t* q) {
+  nchw(image, g, q);
+}
 
 }  // namespace priorlab::nn::avx512
 

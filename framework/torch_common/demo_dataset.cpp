@@ -11,8 +11,11 @@
 namespace priorlab {
 
 namespace {
-// A demonstration dataset's held-out split and action noise, from its seed (fixed: changing it changes every result computed with it).
-constexpr std::uint64_t heldout_split_stream(std::uint64_t seed) { return splitmix64(seed ^ 0x5EED5B1175ULL); }
+// A demonstration dataset's held-out split and action noise, from its seed (fixed: changing it changes every
+// result computed with it).
+constexpr std::uint64_t heldout_split_stream(std::uint64_t seed) {
+  return splitmix64(seed ^ 0x5EED5B1175ULL);
+}
 constexpr std::uint64_t action_noise_stream(std::uint64_t seed) { return splitmix64(seed ^ 0xA55A0015EULL); }
 }  // namespace
 
@@ -30,8 +33,8 @@ DemoData load_demo_data(const std::string& path, const DemoDataOptions& options)
   const int available = info.episodes;
   int selected = options.demo_count > 0 ? options.demo_count : available;
   if (selected > available)
-    throw std::runtime_error(path + ": demo_count " + std::to_string(options.demo_count) + " but the file holds " +
-                             std::to_string(available) + " demonstrations");
+    throw std::runtime_error(path + ": demo_count " + std::to_string(options.demo_count) +
+                             " but the file holds " + std::to_string(available) + " demonstrations");
   if (selected < 1) throw std::runtime_error(path + ": no demonstrations to fit a prior on");
 
   int heldout = 0;
@@ -62,12 +65,15 @@ DemoData load_demo_data(const std::string& path, const DemoDataOptions& options)
     split.obs.insert(split.obs.end(), e.obs.begin(), e.obs.begin() + static_cast<long>(e.length * obs_bytes));
     for (long t = 0; t < e.length; ++t)
       for (int k = 0; k < dim; ++k) {
-        float noise = options.action_noise > 0 ? static_cast<float>(options.action_noise) * normal(noise_rng) : 0.0f;
-        split.actions.push_back(prepare_action(e.actions[t * dim + k], noise, info.action_low[k], info.action_high[k]));
+        float noise =
+            options.action_noise > 0 ? static_cast<float>(options.action_noise) * normal(noise_rng) : 0.0f;
+        split.actions.push_back(
+            prepare_action(e.actions[t * dim + k], noise, info.action_low[k], info.action_high[k]));
       }
     split.samples += e.length;
   }
-  if (data.train.samples == 0) throw std::runtime_error(path + ": the selected demonstrations hold no frames to train on");
+  if (data.train.samples == 0)
+    throw std::runtime_error(path + ": the selected demonstrations hold no frames to train on");
   return data;
 }
 

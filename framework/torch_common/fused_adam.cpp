@@ -34,8 +34,9 @@ bool fusable(const torch::optim::OptimizerParamGroup& group) {
 //   p = p - lr / (1 - b1^t) * m / (sqrt(v) / sqrt(1 - b2^t) + eps)
 // Returns nonzero when a new parameter value is NaN or infinite (exponent bits all set).
 PRIORLAB_VECTOR_CLONES
-std::uint32_t adam_update(float* p, const float* g, float* m, float* v, std::int64_t n, float b1, float one_minus_b1,
-                          float b2, float one_minus_b2, float inv_sqrt_bc2, float eps, float neg_step) {
+std::uint32_t adam_update(float* p, const float* g, float* m, float* v, std::int64_t n, float b1,
+                          float one_minus_b1, float b2, float one_minus_b2, float inv_sqrt_bc2, float eps,
+                          float neg_step) {
   std::uint32_t non_finite = 0;
   for (std::int64_t i = 0; i < n; ++i) {
     const float gi = g[i];
@@ -93,16 +94,18 @@ torch::Tensor FusedAdam::step(LossClosure closure) {
       const float b1 = static_cast<float>(beta1), b2 = static_cast<float>(beta2);
       const float one_minus_b1 = static_cast<float>(1 - beta1), one_minus_b2 = static_cast<float>(1 - beta2);
       const float inv_sqrt_bc2 = static_cast<float>(1.0 / std::sqrt(bias_correction2));
-      const float eps = static_cast<float>(options.eps()), neg_step = static_cast<float>(-options.lr() / bias_correction1);
+      const float eps = static_cast<float>(options.eps()),
+                  neg_step = static_cast<float>(-options.lr() / bias_correction1);
       std::atomic<std::uint32_t> non_finite{0};
       at::parallel_for(0, p.numel(), 32768, [&](std::int64_t begin, std::int64_t end) {
-        non_finite.fetch_or(adam_update(pp + begin, gp + begin, mp + begin, vp + begin, end - begin, b1, one_minus_b1,
-                                        b2, one_minus_b2, inv_sqrt_bc2, eps, neg_step));
+        non_finite.fetch_or(adam_update(pp + begin, gp + begin, mp + begin, vp + begin, end - begin, b1,
+                                        one_minus_b1, b2, one_minus_b2, inv_sqrt_bc2, eps, neg_step));
       });
       if (non_finite.load() != 0)
-        throw std::runtime_error("Adam step of " + name_ + " (lr " + std::to_string(options.lr()) +
-                                 ") made a parameter of " + std::to_string(p.numel()) +
-                                 " values nan or inf: its gradient or the learning rate is not finite or too large");
+        throw std::runtime_error(
+            "Adam step of " + name_ + " (lr " + std::to_string(options.lr()) + ") made a parameter of " +
+            std::to_string(p.numel()) +
+            " values nan or inf: its gradient or the learning rate is not finite or too large");
     }
   }
   return loss;

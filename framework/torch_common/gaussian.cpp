@@ -23,7 +23,8 @@ torch::Tensor gaussian_entropy(const torch::Tensor& std) {
   return (torch::log(std) + 0.5 * (1.0 + kLogTwoPi)).sum(-1);
 }
 
-torch::Tensor tanh_log_prob(const torch::Tensor& u, const torch::Tensor& mean, const torch::Tensor& std, double eps) {
+torch::Tensor tanh_log_prob(const torch::Tensor& u, const torch::Tensor& mean, const torch::Tensor& std,
+                            double eps) {
   auto a = torch::tanh(u);
   return gaussian_log_prob(u, mean, std) - torch::log(1.0 - a * a + eps).sum(-1);
 }

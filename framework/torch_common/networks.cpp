@@ -29,7 +29,8 @@ std::int64_t stride(const torch::nn::Conv2d& conv) { return (*conv->options.stri
 
 void EncoderImpl::set_precision(Precision precision) {
   if (precision == Precision::bf16 && !image_)
-    throw std::runtime_error("encoder precision bf16: only image encoders have a bf16 path (these observations are vectors)");
+    throw std::runtime_error(
+        "encoder precision bf16: only image encoders have a bf16 path (these observations are vectors)");
   precision_ = precision;
 }
 
@@ -41,16 +42,17 @@ void set_encoder_precision(torch::nn::Module& module, Precision precision) {
 torch::Tensor EncoderImpl::forward(const torch::Tensor& x) {
   if (!image_) return torch::relu(l2_(torch::relu(l1_(x))));
   const bool bytes = x.scalar_type() == torch::kUInt8;
-  const bool onednn = x.device().is_cpu() && (bytes || x.scalar_type() == torch::kFloat) && !x.requires_grad() &&
-                      encoder_backend() == EncoderBackend::onednn;
+  const bool onednn = x.device().is_cpu() && (bytes || x.scalar_type() == torch::kFloat) &&
+                      !x.requires_grad() && encoder_backend() == EncoderBackend::onednn;
   // bf16 is the oneDNN path's alone: silently running fp32 instead would misreport what ran.
-  TORCH_CHECK(onednn || precision_ == Precision::fp32,
-              "encoder precision bf16 needs the onednn backend on the CPU with a float or uint8 input that needs no "
-              "gradient");
+  TORCH_CHECK(
+      onednn || precision_ == Precision::fp32,
+      "encoder precision bf16 needs the onednn backend on the CPU with a float or uint8 input that needs no "
+      "gradient");
   if (onednn)
-    return onednn_conv_encoder(x, {c1_->weight, c1_->bias, c2_->weight, c2_->bias, c3_->weight, c3_->bias,
-                                   c4_->weight, c4_->bias},
-                               {stride(c1_), stride(c2_), stride(c3_), stride(c4_)}, precision_);
+    return onednn_conv_encoder(
+        x, {c1_->weight, c1_->bias, c2_->weight, c2_->bias, c3_->weight, c3_->bias, c4_->weight, c4_->bias},
+        {stride(c1_), stride(c2_), stride(c3_), stride(c4_)}, precision_);
   // uint8 as value / 255, as observations_to_tensor converts.
   // Bytes in channels-last memory (observations_to_tensor) become NCHW floats, as they always were.
   auto h = torch::relu(c1_(bytes ? x.to(c1_->weight.scalar_type()).contiguous().div_(255.0) : x));
@@ -87,7 +89,8 @@ GaussianOut GaussianPolicyImpl::head(const torch::Tensor& features) {
   return out;
 }
 
-QNetworkImpl::QNetworkImpl(const ObsLayout& layout, std::int64_t action_dim, bool sigmoid) : sigmoid_(sigmoid) {
+QNetworkImpl::QNetworkImpl(const ObsLayout& layout, std::int64_t action_dim, bool sigmoid)
+    : sigmoid_(sigmoid) {
   encoder_ = register_module("encoder", Encoder(layout));
   a1_ = register_module("action", torch::nn::Linear(action_dim, 64));
   h1_ = register_module("fc1", torch::nn::Linear(EncoderImpl::kFeatures + 64, 128));
@@ -129,8 +132,10 @@ void polyak_update(torch::nn::Module& target, const torch::nn::Module& source, d
   auto s = source.parameters();
   TORCH_CHECK(t.size() == s.size(), "polyak_update: modules differ");
   for (std::size_t i = 0; i < t.size(); ++i) {
-    if (tau >= 1.0) t[i].copy_(s[i]);
-    else t[i].mul_(1.0 - tau).add_(s[i], tau);
+    if (tau >= 1.0)
+      t[i].copy_(s[i]);
+    else
+      t[i].mul_(1.0 - tau).add_(s[i], tau);
   }
 }
 

@@ -29,7 +29,8 @@ EncoderBackend initial_backend() {
   const char* env = std::getenv("PRIORLAB_ENCODER_BACKEND");
   if (env == nullptr || *env == '\0' || std::strcmp(env, "onednn") == 0) return EncoderBackend::onednn;
   if (std::strcmp(env, "torch") == 0) return EncoderBackend::torch;
-  throw std::runtime_error(std::string("PRIORLAB_ENCODER_BACKEND: '") + env + "' is not one of torch, onednn");
+  throw std::runtime_error(std::string("PRIORLAB_ENCODER_BACKEND: '") + env +
+                           "' is not one of torch, onednn");
 }
 
 bool& vectorised_byte_patches_setting() {
@@ -37,7 +38,8 @@ bool& vectorised_byte_patches_setting() {
     const char* env = std::getenv("PRIORLAB_BYTE_PATCHES");
     if (env == nullptr || *env == '\0' || std::strcmp(env, "vectorised") == 0) return true;
     if (std::strcmp(env, "scalar") == 0) return false;
-    throw std::runtime_error(std::string("PRIORLAB_BYTE_PATCHES: '") + env + "' is not one of vectorised, scalar");
+    throw std::runtime_error(std::string("PRIORLAB_BYTE_PATCHES: '") + env +
+                             "' is not one of vectorised, scalar");
   }();
   return on;
 }
@@ -98,8 +100,8 @@ dnnl::primitive_attr relu_attr() {
 // A layer as im2col + matmul: patches P (rows, k*k*ic), weights W (oc, k*k*ic) with columns in
 // the same order. Forward Y = relu(P W^T + b); backward dW = dY^T P, dP = dY W. oneDNN's direct
 // convolutions on these shapes run slower than the same arithmetic as matmuls (docs/agents.md,
-// "Measured"), and im2col/col2im in (kh, kw, c) order are a few contiguous copies. In bf16 the operands (P, W, dY) are bfloat16 and every result
-// (Y, dW, dP) float: oneDNN accumulates in float either way.
+// "Measured"), and im2col/col2im in (kh, kw, c) order are a few contiguous copies. In bf16 the operands (P,
+// W, dY) are bfloat16 and every result (Y, dW, dP) float: oneDNN accumulates in float either way.
 struct MatmulPlan {
   explicit MatmulPlan(const Layer& l) : layer(l) {
     const std::int64_t m = l.rows(), kd = l.patch(), oc = l.oc;
@@ -108,8 +110,8 @@ struct MatmulPlan {
     weights_t = dnnl::memory::desc({kd, oc}, in, dims{1, kd});  // W seen transposed
     bias = dnnl::memory::desc({1, oc}, dt::f32, tag::ab);
     out = dnnl::memory::desc({m, oc}, dt::f32, tag::ab);
-    fwd = dnnl::matmul(dnnl::matmul::primitive_desc(dnnl::matmul::desc(patches, weights_t, bias, out), relu_attr(),
-                                                    cpu_engine()));
+    fwd = dnnl::matmul(dnnl::matmul::primitive_desc(dnnl::matmul::desc(patches, weights_t, bias, out),
+                                                    relu_attr(), cpu_engine()));
   }
   void make_backward() {
     if (bwd_weights) return;
@@ -121,11 +123,11 @@ struct MatmulPlan {
     weights = dnnl::memory::desc({oc, kd}, in, tag::ab);
     grad_weights = dnnl::memory::desc({oc, kd}, dt::f32, tag::ab);
     grad_patches = dnnl::memory::desc({m, kd}, dt::f32, tag::ab);
-    bwd_weights = dnnl::matmul(dnnl::matmul::primitive_desc(dnnl::matmul::desc(grad_t, patches, grad_weights),
-                                                            cpu_engine()));
+    bwd_weights = dnnl::matmul(
+        dnnl::matmul::primitive_desc(dnnl::matmul::desc(grad_t, patches, grad_weights), cpu_engine()));
     if (l.input_grad)
-      bwd_data =
-          dnnl::matmul(dnnl::matmul::primitive_desc(dnnl::matmul::desc(grad, weights, grad_patches), cpu_engine()));
+      bwd_data = dnnl::matmul(
+          dnnl::matmul::primitive_desc(dnnl::matmul::desc(grad, weights, grad_patches), cpu_engine()));
   }
   Layer layer;
   dnnl::memory::desc patches, weights_t, bias, out, grad_t, grad, weights, grad_weights, grad_patches;
@@ -191,8 +193,10 @@ std::int64_t weight_column(const Layer& l, std::int64_t kh, std::int64_t kw, std
 // A patch entry as the matmul reads it: the float itself, or rounded to bfloat16 (nearest even).
 template <class T>
 T operand(float v) {
-  if constexpr (std::is_same_v<T, float>) return v;
-  else return T(v);
+  if constexpr (std::is_same_v<T, float>)
+    return v;
+  else
+    return T(v);
 }
 
 PRIORLAB_VECTOR_CLONES
@@ -208,15 +212,18 @@ torch::Tensor im2col_as(const torch::Tensor& act, const Layer& l) {
   const std::int64_t run = l.k * l.ic;
   if (!l.weight_order()) {
     for_each_window_row(l, [&](std::int64_t at, std::int64_t pixel, std::int64_t) {
-      if constexpr (std::is_same_v<T, float>) std::memcpy(p + at, a + pixel, sizeof(float) * run);
-      else to_bf16(p + at, a + pixel, run);
+      if constexpr (std::is_same_v<T, float>)
+        std::memcpy(p + at, a + pixel, sizeof(float) * run);
+      else
+        to_bf16(p + at, a + pixel, run);
     });
     return patches;
   }
   for_each_window_row(l, [&](std::int64_t at, std::int64_t pixel, std::int64_t kh) {
     T* row = p + (at - kh * run);  // the patch's first column
     for (std::int64_t kw = 0; kw < l.k; ++kw)
-      for (std::int64_t c = 0; c < l.ic; ++c) row[weight_column(l, kh, kw, c)] = operand<T>(a[pixel + kw * l.ic + c]);
+      for (std::int64_t c = 0; c < l.ic; ++c)
+        row[weight_column(l, kh, kw, c)] = operand<T>(a[pixel + kw * l.ic + c]);
   });
   return patches;
 }
@@ -236,8 +243,8 @@ void add_into(float* __restrict to, const float* __restrict from, std::int64_t n
 // once per output row, and the paper's k = 3 gets an unrolled copy (the generic loop spent more
 // time on its own bookkeeping than on the bytes).
 template <int K, class T>
-void byte_patches(const std::uint8_t* const* rows, std::int64_t runs, std::int64_t k, std::int64_t offset, T* p,
-                  const T* unit) {
+void byte_patches(const std::uint8_t* const* rows, std::int64_t runs, std::int64_t k, std::int64_t offset,
+                  T* p, const T* unit) {
   const std::int64_t width = K > 0 ? K : k;
   for (std::int64_t r = 0; r < runs; ++r, p += width) {
     const std::uint8_t* src = rows[r] + offset;
@@ -294,7 +301,8 @@ torch::Tensor im2col_bytes_nhwc(const torch::Tensor& x, const Layer& l) {
 #ifdef PRIORLAB_BYTE_PATCHES_AVX512
   if (byte_patches_vectorised<T>(l)) {
     for_each_image(l, [&](std::int64_t n) {
-      avx512::patches_nhwc(a + n * l.ih * l.iw * ic, patch_geometry(l), kernel_elements(p + n * l.oh * l.ow * l.patch()));
+      avx512::patches_nhwc(a + n * l.ih * l.iw * ic, patch_geometry(l),
+                           kernel_elements(p + n * l.oh * l.ow * l.patch()));
     });
     return patches;
   }
@@ -350,7 +358,8 @@ torch::Tensor im2col_bytes(const torch::Tensor& x, const Layer& l) {
 // to it if need be).
 template <class T>
 torch::Tensor byte_patches_of(const torch::Tensor& x, const Layer& l) {
-  if (!x.is_contiguous() && x.is_contiguous(at::MemoryFormat::ChannelsLast)) return im2col_bytes_nhwc<T>(x, l);
+  if (!x.is_contiguous() && x.is_contiguous(at::MemoryFormat::ChannelsLast))
+    return im2col_bytes_nhwc<T>(x, l);
   return im2col_bytes<T>(x.contiguous(), l);
 }
 
@@ -362,9 +371,8 @@ torch::Tensor col2im(const torch::Tensor& grad_patches, const Layer& l) {
   float* g = grad.data_ptr<float>();
   const std::int64_t run = l.k * l.ic;
   if (!l.weight_order()) {
-    for_each_window_row(l, [&](std::int64_t at, std::int64_t pixel, std::int64_t) {
-      add_into(g + pixel, p + at, run);
-    });
+    for_each_window_row(
+        l, [&](std::int64_t at, std::int64_t pixel, std::int64_t) { add_into(g + pixel, p + at, run); });
     return grad;
   }
   for_each_window_row(l, [&](std::int64_t at, std::int64_t pixel, std::int64_t kh) {
@@ -514,18 +522,20 @@ torch::Tensor backward_layer(const Layer& l, const torch::Tensor& patches, const
   return col2im(gp, l);
 }
 
-std::vector<Layer> layers_of(c10::IntArrayRef x_sizes, bool bytes, bool bf16, const std::vector<torch::Tensor>& params,
+std::vector<Layer> layers_of(c10::IntArrayRef x_sizes, bool bytes, bool bf16,
+                             const std::vector<torch::Tensor>& params,
                              const std::vector<std::int64_t>& strides) {
   std::vector<Layer> layers;
   std::int64_t c = x_sizes[1], h = x_sizes[2], w = x_sizes[3];
   for (std::size_t i = 0; i < strides.size(); ++i) {
     const auto& weight = params[2 * i];
     TORCH_CHECK(weight.dim() == 4 && weight.size(1) == c && weight.size(2) == weight.size(3),
-                "onednn_conv_encoder: weight ", i, " has shape ", weight.sizes(), " for ", c, " input channels");
+                "onednn_conv_encoder: weight ", i, " has shape ", weight.sizes(), " for ", c,
+                " input channels");
     Layer l{x_sizes[0], c, weight.size(0), weight.size(2), strides[i], h, w, 0, 0, i > 0};
     l.bf16 = bf16;
-    TORCH_CHECK(h >= l.k && w >= l.k && l.stride > 0, "onednn_conv_encoder: layer ", i, " has no output for a ", h, "x",
-                w, " input");
+    TORCH_CHECK(h >= l.k && w >= l.k && l.stride > 0, "onednn_conv_encoder: layer ", i,
+                " has no output for a ", h, "x", w, " input");
     l.oh = (h - l.k) / l.stride + 1;
     l.ow = (w - l.k) / l.stride + 1;
     layers.push_back(l);
@@ -549,8 +559,8 @@ std::vector<Layer> layers_of(c10::IntArrayRef x_sizes, bool bytes, bool bf16, co
 // tensors. The sums run in double: a float sum down 17,000 rows (the first layer at batch 32)
 // drifts by 1e-4 of its size (the torch path's does), this one by about 1e-7.
 PRIORLAB_VECTOR_CLONES
-void relu_backward_and_sums(float* __restrict g, const float* __restrict y, std::int64_t rows, std::int64_t cols,
-                            double* __restrict sums) {
+void relu_backward_and_sums(float* __restrict g, const float* __restrict y, std::int64_t rows,
+                            std::int64_t cols, double* __restrict sums) {
   for (std::int64_t c = 0; c < cols; ++c) sums[c] = 0.0;
   for (std::int64_t r = 0; r < rows; ++r, g += cols, y += cols)
     for (std::int64_t c = 0; c < cols; ++c) {
@@ -572,8 +582,9 @@ torch::Tensor relu_backward_(torch::Tensor& grad, const torch::Tensor& output) {
 
 struct ConvEncoderFunction : public torch::autograd::Function<ConvEncoderFunction> {
   // params as a TensorList: that is how the autograd machinery sees each one as an input.
-  static torch::Tensor forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& x, at::TensorList param_list,
-                               const std::vector<std::int64_t>& strides, bool bf16) {
+  static torch::Tensor forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& x,
+                               at::TensorList param_list, const std::vector<std::int64_t>& strides,
+                               bool bf16) {
     const std::vector<torch::Tensor> params = param_list.vec();
     const auto layers = layers_of(x.sizes(), x.scalar_type() == torch::kUInt8, bf16, params, strides);
     // Layer i's patch matrix, weight matrix and output (after the ReLU, NHWC).
@@ -581,7 +592,8 @@ struct ConvEncoderFunction : public torch::autograd::Function<ConvEncoderFunctio
     for (std::size_t i = 0; i < layers.size(); ++i) {
       patches.push_back(i == 0 ? first_layer_patches(x, layers[0]) : im2col(outputs.back(), layers[i]));
       weights.push_back(weight_matrix(params[2 * i], layers[i]));
-      outputs.push_back(forward_layer(layers[i], patches.back(), weights.back(), params[2 * i + 1].contiguous()));
+      outputs.push_back(
+          forward_layer(layers[i], patches.back(), weights.back(), params[2 * i + 1].contiguous()));
     }
     const Layer& last = layers.back();
     const torch::Tensor act = outputs.back();
@@ -604,8 +616,8 @@ struct ConvEncoderFunction : public torch::autograd::Function<ConvEncoderFunctio
     const auto weights = ctx->saved_data["weights"].toTensorVector();
     const auto strides = ctx->saved_data["strides"].toIntVector();
     const auto x_sizes = ctx->saved_data["x_sizes"].toIntVector();
-    const auto layers =
-        layers_of(x_sizes, ctx->saved_data["x_bytes"].toBool(), ctx->saved_data["bf16"].toBool(), params, strides);
+    const auto layers = layers_of(x_sizes, ctx->saved_data["x_bytes"].toBool(),
+                                  ctx->saved_data["bf16"].toBool(), params, strides);
     const Layer& last = layers.back();
     torch::Tensor grad = average_pool_backward(grad_outputs[0], last);
     torch::autograd::variable_list grads(params.size());
@@ -669,14 +681,17 @@ bool bf16_supported() {
 
 void require_bf16(const std::string& what) {
   if (!bf16_supported())
-    throw std::runtime_error(what + ": bf16 needs a CPU with AVX512_BF16 (oneDNN finds none on this one); use fp32");
+    throw std::runtime_error(what +
+                             ": bf16 needs a CPU with AVX512_BF16 (oneDNN finds none on this one); use fp32");
   if (encoder_backend() != EncoderBackend::onednn)
-    throw std::runtime_error(what + ": bf16 needs the onednn encoder backend (PRIORLAB_ENCODER_BACKEND is torch)");
+    throw std::runtime_error(what +
+                             ": bf16 needs the onednn encoder backend (PRIORLAB_ENCODER_BACKEND is torch)");
 }
 
 void require_bf16_encoders(const std::string& what, bool image, bool on_cpu) {
   if (!image)
-    throw std::runtime_error(what + " bf16: only image encoders have a bf16 path (these observations are vectors)");
+    throw std::runtime_error(what +
+                             " bf16: only image encoders have a bf16 path (these observations are vectors)");
   if (!on_cpu) throw std::runtime_error(what + " bf16: a CPU path only");
   require_bf16(what);
 }

@@ -72,12 +72,15 @@ ActorCritic::ActorCritic(const nlohmann::json& config, const Context& context,
       rng_(context.seed) {
   nn::configure_threads(context.threads);
   if (!regulariser_) {
-    if (!context.factory) throw std::runtime_error("actor_critic: no component factory to build the regulariser with");
+    if (!context.factory)
+      throw std::runtime_error("actor_critic: no component factory to build the regulariser with");
     nlohmann::json block = config.at("regulariser");
-    regulariser_ = std::static_pointer_cast<Regulariser>(context.factory->create(ComponentKind::regulariser, block, context));
+    regulariser_ = std::static_pointer_cast<Regulariser>(
+        context.factory->create(ComponentKind::regulariser, block, context));
   }
   if (regulariser_->needs_prior() && !prior_)
-    throw std::runtime_error("actor_critic: the regulariser needs an expert prior and Context::prior is empty");
+    throw std::runtime_error(
+        "actor_critic: the regulariser needs an expert prior and Context::prior is empty");
   squashed_ = regulariser_->squashed_policy();
   shared_encoder_ = config.at("shared_encoder").get<bool>();
   cache_prior_ = config.at("cache_prior").get<bool>() && prior_ != nullptr;
@@ -101,7 +104,8 @@ ActorCritic::ActorCritic(const nlohmann::json& config, const Context& context,
   q2_ = nn::QNetwork(layout_, a);
   v_ = nn::VNetwork(layout_);
   v_target_ = nn::VNetwork(layout_);
-  for (torch::nn::Module* m : std::initializer_list<torch::nn::Module*>{policy_.get(), q1_.get(), q2_.get(), v_.get(), v_target_.get()}) {
+  for (torch::nn::Module* m : std::initializer_list<torch::nn::Module*>{policy_.get(), q1_.get(), q2_.get(),
+                                                                        v_.get(), v_target_.get()}) {
     m->to(device_);
     nn::set_encoder_precision(*m, precision);
   }
@@ -112,7 +116,8 @@ ActorCritic::ActorCritic(const nlohmann::json& config, const Context& context,
   policy_opt_ = make_adam(policy_->parameters(), lr, beta1, "actor_critic's policy network");
   auto q_params = q1_->parameters();
   for (auto& p : q2_->parameters()) q_params.push_back(p);
-  q_opt_ = make_adam(q_params, lr, beta1, "actor_critic's Q networks");  // Adam is per parameter: one optimiser = two
+  q_opt_ = make_adam(q_params, lr, beta1,
+                     "actor_critic's Q networks");  // Adam is per parameter: one optimiser = two
   v_opt_ = make_adam(v_->parameters(), lr, beta1, "actor_critic's V network");
 
   replay_ = std::make_unique<ReplayBuffer>(spec_, config.at("replay_capacity").get<long>(),
@@ -142,7 +147,8 @@ ActorCritic::ActorCritic(const nlohmann::json& config, const Context& context,
 
 std::vector<torch::Tensor> ActorCritic::all_parameters() const {
   std::vector<torch::Tensor> out;
-  for (const torch::nn::Module* m : std::initializer_list<const torch::nn::Module*>{policy_.get(), q1_.get(), q2_.get(), v_.get(), v_target_.get()})
+  for (const torch::nn::Module* m : std::initializer_list<const torch::nn::Module*>{
+           policy_.get(), q1_.get(), q2_.get(), v_.get(), v_target_.get()})
     for (const auto& p : m->parameters()) out.push_back(p.detach().cpu());
   return out;
 }
@@ -203,7 +209,8 @@ Metrics ActorCritic::observe(const Transition& t) {
     replay_->add(t);
   }
   ++transitions_;
-  if (transitions_ < warmup_ || replay_->size() < 1 || (transitions_ - warmup_) % update_every_ != 0) return {};
+  if (transitions_ < warmup_ || replay_->size() < 1 || (transitions_ - warmup_) % update_every_ != 0)
+    return {};
   return update();
 }
 
@@ -212,8 +219,10 @@ Metrics ActorCritic::update() {
   if (prior_ && !cache_prior_) {
     // As the reference code does it: the prior on every batch (same answer, more work).
     const std::size_t bytes = spec_.obs_bytes();
-    for (int j = 0; j < batch_size_; ++j) replay_->observation(batch_.index[j], false, &prior_obs_[j * bytes]);
-    prior_->query(prior_obs_.data(), batch_size_, batch_.prior_mean.data_ptr<float>(), batch_.prior_std.data_ptr<float>());
+    for (int j = 0; j < batch_size_; ++j)
+      replay_->observation(batch_.index[j], false, &prior_obs_[j * bytes]);
+    prior_->query(prior_obs_.data(), batch_size_, batch_.prior_mean.data_ptr<float>(),
+                  batch_.prior_std.data_ptr<float>());
   }
   ReplayBatch& b = device_batch_;
   if (!device_.is_cpu()) {
@@ -255,7 +264,8 @@ Metrics ActorCritic::update() {
   PolicyBatch pb{pi.dist.mean, pi.dist.std, pi.log_prob, b.prior_mean, b.prior_std};
   RegulariserTerms terms = regulariser_->terms(pb);
   auto v = v_->forward(b.obs);
-  ActorCriticLosses l = actor_critic_losses(q1_data, q2_data, q1_pi, q2_pi, v, v_next, b.reward, b.terminated, terms, gamma_);
+  ActorCriticLosses l =
+      actor_critic_losses(q1_data, q2_data, q1_pi, q2_pi, v, v_next, b.reward, b.terminated, terms, gamma_);
   backward_losses(l);
   policy_opt_->step();
   q_opt_->step();
@@ -272,7 +282,8 @@ void ActorCritic::backward_losses(const ActorCriticLosses& l) {
 }
 
 Metrics ActorCritic::finish_update(const RegulariserTerms& terms, const ActorCriticLosses& l,
-                                   const torch::Tensor& q1_data, const torch::Tensor& q2_data, const Sample& pi) {
+                                   const torch::Tensor& q1_data, const torch::Tensor& q2_data,
+                                   const Sample& pi) {
   nn::polyak_update(*v_target_, *v_, tau_);
   Metrics m = regulariser_->update(terms);
   ++updates_;
@@ -346,7 +357,8 @@ Metrics ActorCritic::update_side_by_side(ReplayBatch& b) {
   torch::Tensor q2_pi = q2_->head(l2.detach(), pi.action);
   PolicyBatch pb{pi.dist.mean, pi.dist.std, pi.log_prob, b.prior_mean, b.prior_std};
   RegulariserTerms terms = regulariser_->terms(pb);
-  ActorCriticLosses l = actor_critic_losses(q1_data, q2_data, q1_pi, q2_pi, v, v_next, b.reward, b.terminated, terms, gamma_);
+  ActorCriticLosses l =
+      actor_critic_losses(q1_data, q2_data, q1_pi, q2_pi, v, v_next, b.reward, b.terminated, terms, gamma_);
 
   backward_losses(l);  // down to the features' leaves
   auto encoder_backward = [](const torch::Tensor& features, const torch::Tensor& leaf_of_it) {
@@ -385,8 +397,10 @@ void ActorCritic::save(const std::string& dir) const {
   archive.save_to((fs::path(dir) / "networks.pt").string());
   regulariser_->save((fs::path(dir) / "regulariser").string());
   replay_->save((fs::path(dir) / "replay.bin").string());
-  write_json((fs::path(dir) / "actor_critic.json").string(),
-             {{"transitions", transitions_}, {"updates", updates_}, {"std_rng", rng_.save_std()}, {"config", config_}});
+  write_json((fs::path(dir) / "actor_critic.json").string(), {{"transitions", transitions_},
+                                                              {"updates", updates_},
+                                                              {"std_rng", rng_.save_std()},
+                                                              {"config", config_}});
 }
 
 void ActorCritic::save_policy(const std::string& dir) const { save_policy_file(dir, *policy_); }

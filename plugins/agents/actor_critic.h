@@ -15,14 +15,14 @@
 
 #include <memory>
 
-#include <nlohmann/json.hpp>
 #include <torch/torch.h>
+#include <nlohmann/json.hpp>
 
 #include "common.h"
-#include "priorlab/torch/networks.h"
 #include "priorlab/abi.h"
 #include "priorlab/agent.h"
 #include "priorlab/prior.h"
+#include "priorlab/torch/networks.h"
 #include "priorlab/torch/regulariser.h"
 #include "replay.h"
 
@@ -30,7 +30,7 @@ namespace priorlab::agents {
 
 // The losses of one update from the networks' outputs (all (N) tensors), as written above.
 struct ActorCriticLosses {
-  torch::Tensor q_target, v_target;        // y and V_hat, detached
+  torch::Tensor q_target, v_target;  // y and V_hat, detached
   torch::Tensor q_loss, v_loss, actor_loss;
 };
 ActorCriticLosses actor_critic_losses(const torch::Tensor& q1_data, const torch::Tensor& q2_data,
@@ -78,8 +78,8 @@ class ActorCritic : public Agent {
   Metrics update_side_by_side(ReplayBatch& b);
   // The gradients of the three losses, in the order both updates take them (the bits depend on it).
   void backward_losses(const ActorCriticLosses& l);
-  Metrics finish_update(const RegulariserTerms& terms, const ActorCriticLosses& l, const torch::Tensor& q1_data,
-                        const torch::Tensor& q2_data, const Sample& pi);
+  Metrics finish_update(const RegulariserTerms& terms, const ActorCriticLosses& l,
+                        const torch::Tensor& q1_data, const torch::Tensor& q2_data, const Sample& pi);
 
  private:
   nlohmann::json config_;
@@ -101,8 +101,8 @@ class ActorCritic : public Agent {
   std::unique_ptr<torch::optim::Adam> policy_opt_, q_opt_, v_opt_;
 
   std::unique_ptr<ReplayBuffer> replay_;
-  ReplayBatch batch_;          // CPU, preallocated
-  ReplayBatch device_batch_;   // on the device (aliases batch_ on the CPU)
+  ReplayBatch batch_;         // CPU, preallocated
+  ReplayBatch device_batch_;  // on the device (aliases batch_ on the CPU)
   torch::Tensor noise_cpu_, noise_;
   RandomStreams rng_;
   long transitions_ = 0, updates_ = 0;

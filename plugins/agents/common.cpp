@@ -17,8 +17,8 @@ namespace {
 constexpr std::uint64_t torch_sampling_stream(std::uint64_t seed) { return seed ^ 0x9e3779b97f4a7c15ULL; }
 }  // namespace
 
-std::unique_ptr<torch::optim::Adam> make_adam(const std::vector<torch::Tensor>& params, double lr, double beta1,
-                                              const std::string& name) {
+std::unique_ptr<torch::optim::Adam> make_adam(const std::vector<torch::Tensor>& params, double lr,
+                                              double beta1, const std::string& name) {
   return std::make_unique<nn::FusedAdam>(params, nn::keras_adam(lr, beta1), name);
 }
 
@@ -74,7 +74,8 @@ void RandomStreams::load_torch(torch::serialize::InputArchive& archive) {
 torch::Device device_of(const Context& context) {
   torch::Device device(context.device.empty() ? std::string("cpu") : context.device);
   if (device.is_cuda() && !torch::cuda::is_available())
-    throw std::runtime_error("device '" + context.device + "' asked for, but this LibTorch build sees no CUDA device");
+    throw std::runtime_error("device '" + context.device +
+                             "' asked for, but this LibTorch build sees no CUDA device");
   return device;
 }
 
@@ -90,7 +91,8 @@ nlohmann::json read_json(const std::string& file) {
   return nlohmann::json::parse(in);
 }
 
-void save_module(torch::serialize::OutputArchive& archive, const std::string& name, const torch::nn::Module& m) {
+void save_module(torch::serialize::OutputArchive& archive, const std::string& name,
+                 const torch::nn::Module& m) {
   torch::serialize::OutputArchive sub;
   m.save(sub);
   archive.write(name, sub);
@@ -102,13 +104,15 @@ void load_module(torch::serialize::InputArchive& archive, const std::string& nam
   m.load(sub);
 }
 
-void save_optimiser(torch::serialize::OutputArchive& archive, const std::string& name, const torch::optim::Optimizer& o) {
+void save_optimiser(torch::serialize::OutputArchive& archive, const std::string& name,
+                    const torch::optim::Optimizer& o) {
   torch::serialize::OutputArchive sub;
   o.save(sub);
   archive.write(name, sub);
 }
 
-void load_optimiser(torch::serialize::InputArchive& archive, const std::string& name, torch::optim::Optimizer& o) {
+void load_optimiser(torch::serialize::InputArchive& archive, const std::string& name,
+                    torch::optim::Optimizer& o) {
   torch::serialize::InputArchive sub;
   archive.read(name, sub);
   o.load(sub);

@@ -8,8 +8,8 @@
 #include <string>
 #include <vector>
 
-#include <nlohmann/json.hpp>
 #include <torch/torch.h>
+#include <nlohmann/json.hpp>
 
 #include "priorlab/abi.h"
 
@@ -17,8 +17,8 @@ namespace priorlab::agents {
 
 // The reference's Adam (Keras defaults) as the fused optimiser; `name` names the network in the
 // error of a step that turns it non-finite.
-std::unique_ptr<torch::optim::Adam> make_adam(const std::vector<torch::Tensor>& params, double lr, double beta1,
-                                              const std::string& name);
+std::unique_ptr<torch::optim::Adam> make_adam(const std::vector<torch::Tensor>& params, double lr,
+                                              double beta1, const std::string& name);
 
 // zero_grad that leaves no gradient at all rather than zeros: backward then hands its gradient
 // tensors over instead of adding them into zeroed ones (two passes over every parameter saved).
@@ -45,12 +45,15 @@ void write_json(const std::string& file, const nlohmann::json& j);
 nlohmann::json read_json(const std::string& file);
 
 // Module and optimiser into a sub-archive of `archive` under `name`.
-void save_module(torch::serialize::OutputArchive& archive, const std::string& name, const torch::nn::Module& m);
+void save_module(torch::serialize::OutputArchive& archive, const std::string& name,
+                 const torch::nn::Module& m);
 void load_module(torch::serialize::InputArchive& archive, const std::string& name, torch::nn::Module& m);
 // Agent::save_policy / load_policy for agents whose acting is one policy network: dir/policy.pt.
 void save_policy_file(const std::string& dir, const torch::nn::Module& policy);
 void load_policy_file(const std::string& dir, torch::nn::Module& policy, const torch::Device& device);
-void save_optimiser(torch::serialize::OutputArchive& archive, const std::string& name, const torch::optim::Optimizer& o);
-void load_optimiser(torch::serialize::InputArchive& archive, const std::string& name, torch::optim::Optimizer& o);
+void save_optimiser(torch::serialize::OutputArchive& archive, const std::string& name,
+                    const torch::optim::Optimizer& o);
+void load_optimiser(torch::serialize::InputArchive& archive, const std::string& name,
+                    torch::optim::Optimizer& o);
 
 }  // namespace priorlab::agents

@@ -4,10 +4,10 @@
 #include <filesystem>
 #include <stdexcept>
 
-#include "priorlab/torch/demo_dataset.h"
 #include "priorlab/demo_file.h"
-#include "priorlab/torch/observations.h"
 #include "priorlab/schema_defaults.h"
+#include "priorlab/torch/demo_dataset.h"
+#include "priorlab/torch/observations.h"
 
 namespace priorlab::agents {
 
@@ -57,7 +57,8 @@ Gail::Gail(const nlohmann::json& config, const Context& context)
       max_grad_norm_(config.at("disc_max_grad_norm").get<double>()),
       reward_(parse_gail_reward(config.value("reward", std::string("log_d")))) {
   if (context.demonstrations.empty())
-    throw std::runtime_error("gail needs demonstrations (Context::demonstrations is empty: add a demos stage)");
+    throw std::runtime_error(
+        "gail needs demonstrations (Context::demonstrations is empty: add a demos stage)");
   const EnvSpec& spec = *context.env_spec;
   // Every demonstration, none held out, through the prior's loader (noise, clip, normalise).
   DemoDataOptions options;
@@ -66,8 +67,10 @@ Gail::Gail(const nlohmann::json& config, const Context& context)
   options.seed = context.seed;
   DemoData data = load_demo_data(context.demonstrations, options);
   const DemoFileInfo& info = data.info;
-  if (info.obs_shape != spec.obs_shape || info.obs_dtype != spec.obs_dtype || info.action_dim() != spec.action_dim)
-    throw std::runtime_error(context.demonstrations + ": observations or actions do not match the environment " + spec.name);
+  if (info.obs_shape != spec.obs_shape || info.obs_dtype != spec.obs_dtype ||
+      info.action_dim() != spec.action_dim)
+    throw std::runtime_error(context.demonstrations +
+                             ": observations or actions do not match the environment " + spec.name);
   const std::int64_t total = data.train.samples;
   if (total == 0) throw std::runtime_error(context.demonstrations + ": no demonstrated steps");
   std::vector<std::int64_t> shape{total};
@@ -75,18 +78,20 @@ Gail::Gail(const nlohmann::json& config, const Context& context)
   expert_obs_raw_ = torch::empty(shape, spec.obs_dtype == DType::uint8 ? torch::kUInt8 : torch::kFloat32);
   expert_action_ = torch::empty({total, static_cast<std::int64_t>(spec.action_dim)});
   std::memcpy(expert_obs_raw_.data_ptr(), data.train.obs.data(), data.train.obs.size());
-  std::memcpy(expert_action_.data_ptr<float>(), data.train.actions.data(), data.train.actions.size() * sizeof(float));
+  std::memcpy(expert_action_.data_ptr<float>(), data.train.actions.data(),
+              data.train.actions.size() * sizeof(float));
 
   // The generator is built here rather than by the host, so its block gets the ppo schema's
   // defaults here (the host completed only gail's own).
-  generator_ = std::make_unique<Ppo>(with_schema_defaults(std::string(Ppo::schema()), config.at("generator")), context,
-                                     &hooks_);
+  generator_ = std::make_unique<Ppo>(with_schema_defaults(std::string(Ppo::schema()), config.at("generator")),
+                                     context, &hooks_);
   torch::manual_seed(initialisation_stream(context.seed));
   disc_ = nn::QNetwork(generator_->layout(), spec.action_dim, /*sigmoid=*/true);
   disc_->to(generator_->device());
-  disc_opt_ = make_adam(disc_->parameters(), config.at("disc_lr").get<double>(), config.at("disc_beta1").get<double>(),
-                        "gail's discriminator");
-  context.info("gail", "expert data: " + std::to_string(info.episodes) + " episodes, " + std::to_string(total) + " steps");
+  disc_opt_ = make_adam(disc_->parameters(), config.at("disc_lr").get<double>(),
+                        config.at("disc_beta1").get<double>(), "gail's discriminator");
+  context.info("gail", "expert data: " + std::to_string(info.episodes) + " episodes, " +
+                           std::to_string(total) + " steps");
 }
 
 std::vector<torch::Tensor> Gail::all_parameters() const {
@@ -95,14 +100,14 @@ std::vector<torch::Tensor> Gail::all_parameters() const {
   return out;
 }
 
-
 void Gail::relabel(Rollout& rollout) {
   torch::NoGradGuard no_grad;
   std::vector<torch::Tensor> parts;
   const std::int64_t n = rollout.obs.size(0);
   for (std::int64_t i = 0; i < n; i += 256) {
     const std::int64_t j = std::min(i + 256, n);
-    parts.push_back(gail_reward(disc_->forward(rollout.obs.slice(0, i, j), rollout.action.slice(0, i, j)), reward_));
+    parts.push_back(
+        gail_reward(disc_->forward(rollout.obs.slice(0, i, j), rollout.action.slice(0, i, j)), reward_));
   }
   rollout.reward = torch::cat(parts).cpu();
 }
@@ -121,7 +126,8 @@ Metrics Gail::train_discriminator(const Rollout& rollout) {
     for (auto& i : ex) i = pick_expert(rng);
     auto pi_idx = torch::tensor(pi, torch::kInt64), ex_idx = torch::tensor(ex, torch::kInt64);
     auto pi_dev = pi_idx.to(device);
-    auto expert_obs = nn::to_network_input(generator_->layout(), expert_obs_raw_.index_select(0, ex_idx).to(device));
+    auto expert_obs =
+        nn::to_network_input(generator_->layout(), expert_obs_raw_.index_select(0, ex_idx).to(device));
     auto de = disc_->forward(expert_obs, expert_action_.index_select(0, ex_idx).to(device));
     auto dp = disc_->forward(rollout.obs.index_select(0, pi_dev), rollout.action.index_select(0, pi_dev));
     auto loss = torch::binary_cross_entropy(de, ones) + torch::binary_cross_entropy(dp, zeros);
@@ -137,8 +143,10 @@ Metrics Gail::train_discriminator(const Rollout& rollout) {
     acc_policy += (dp < 0.5).to(torch::kFloat32).mean().item<double>();
   }
   const double k = std::max(1, disc_minibatches_);
-  return {{"disc_loss", loss_sum / k},        {"d_expert", d_expert / k},
-          {"d_policy", d_policy / k},         {"disc_accuracy_expert", acc_expert / k},
+  return {{"disc_loss", loss_sum / k},
+          {"d_expert", d_expert / k},
+          {"d_policy", d_policy / k},
+          {"disc_accuracy_expert", acc_expert / k},
           {"disc_accuracy_policy", acc_policy / k}};
 }
 

@@ -31,8 +31,9 @@ const priorlab::LibraryDescriptor* describe() {
           require_spec(ctx, "ppo");
           return priorlab::make_component<Agent, a::Ppo>(c, ctx);
         }},
-       {ComponentKind::agent, "gail", "GAIL: PPO generator rewarded by a discriminator against demonstrations",
-        a::Gail::schema(), [](const nlohmann::json& c, const Context& ctx) {
+       {ComponentKind::agent, "gail",
+        "GAIL: PPO generator rewarded by a discriminator against demonstrations", a::Gail::schema(),
+        [](const nlohmann::json& c, const Context& ctx) {
           require_spec(ctx, "gail");
           return priorlab::make_component<Agent, a::Gail>(c, ctx);
         }}}};

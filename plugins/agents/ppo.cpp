@@ -16,9 +16,11 @@ namespace fs = std::filesystem;
 torch::Tensor generalised_advantages(const torch::Tensor& reward, const torch::Tensor& value,
                                      const torch::Tensor& next_value, const torch::Tensor& terminated,
                                      const torch::Tensor& done, double gamma, double lambda) {
-  auto r = reward.to(torch::kCPU, torch::kFloat64).contiguous(), v = value.to(torch::kCPU, torch::kFloat64).contiguous();
+  auto r = reward.to(torch::kCPU, torch::kFloat64).contiguous(),
+       v = value.to(torch::kCPU, torch::kFloat64).contiguous();
   auto nv = next_value.to(torch::kCPU, torch::kFloat64).contiguous();
-  auto term = terminated.to(torch::kCPU, torch::kFloat64).contiguous(), d = done.to(torch::kCPU, torch::kFloat64).contiguous();
+  auto term = terminated.to(torch::kCPU, torch::kFloat64).contiguous(),
+       d = done.to(torch::kCPU, torch::kFloat64).contiguous();
   const std::int64_t n = r.size(0);
   auto adv = torch::zeros({n}, torch::kFloat64);
   const double *pr = r.data_ptr<double>(), *pv = v.data_ptr<double>(), *pnv = nv.data_ptr<double>();
@@ -158,7 +160,8 @@ Metrics Ppo::observe(const Transition& t) {
   const bool done = t.terminated || t.truncated;
   // V(s') is needed where s' is not the next stored s: truncations and the rollout's last step.
   has_boot_[n_] = !t.terminated && (t.truncated || n_ == horizon_ - 1);
-  if (has_boot_[n_]) std::memcpy(static_cast<unsigned char*>(boot_raw_.data_ptr()) + n_ * bytes, t.next_obs, bytes);
+  if (has_boot_[n_])
+    std::memcpy(static_cast<unsigned char*>(boot_raw_.data_ptr()) + n_ * bytes, t.next_obs, bytes);
   (void)done;
   ++n_;
   ++transitions_;
@@ -169,7 +172,8 @@ Metrics Ppo::observe(const Transition& t) {
 torch::Tensor Ppo::values_of(const torch::Tensor& obs) {
   torch::NoGradGuard no_grad;
   std::vector<torch::Tensor> parts;
-  for (std::int64_t i = 0; i < obs.size(0); i += 256) parts.push_back(v_->forward(obs.slice(0, i, std::min(i + 256, obs.size(0)))));
+  for (std::int64_t i = 0; i < obs.size(0); i += 256)
+    parts.push_back(v_->forward(obs.slice(0, i, std::min(i + 256, obs.size(0)))));
   return torch::cat(parts).cpu();
 }
 
@@ -186,7 +190,8 @@ Metrics Ppo::update() {
     if (has_boot_[t]) boot.push_back(t);
   if (!boot.empty()) {
     auto idx = torch::tensor(boot, torch::kInt64);
-    auto bv = values_of(nn::to_network_input(layout_, boot_raw_.index_select(0, idx).to(device_)).contiguous());
+    auto bv =
+        values_of(nn::to_network_input(layout_, boot_raw_.index_select(0, idx).to(device_)).contiguous());
     next_value.index_copy_(0, idx, bv);
   }
   {
@@ -215,8 +220,9 @@ Metrics Ppo::update() {
       auto dist = policy_->forward(obs);
       auto logp = nn::tanh_log_prob(u.index_select(0, idx), dist.mean, dist.std);
       auto entropy = nn::gaussian_entropy(dist.std).mean();
-      auto pi_loss = clipped_surrogate_loss(logp, old_logp.index_select(0, idx), adv.index_select(0, idx), clip_) -
-                     entropy_coef_ * entropy;
+      auto pi_loss =
+          clipped_surrogate_loss(logp, old_logp.index_select(0, idx), adv.index_select(0, idx), clip_) -
+          entropy_coef_ * entropy;
       policy_opt_->zero_grad();
       pi_loss.backward();
       torch::nn::utils::clip_grad_norm_(policy_->parameters(), max_grad_norm_);
@@ -233,8 +239,10 @@ Metrics Ppo::update() {
     }
   }
   ++updates_;
-  Metrics m{{"policy_loss", pi_loss_sum / steps}, {"value_loss", v_loss_sum / steps},
-            {"entropy", entropy_sum / steps}, {"updates", static_cast<double>(updates_)},
+  Metrics m{{"policy_loss", pi_loss_sum / steps},
+            {"value_loss", v_loss_sum / steps},
+            {"entropy", entropy_sum / steps},
+            {"updates", static_cast<double>(updates_)},
             {"rollout_reward", rollout.reward.mean().item<double>()}};
   if (hooks_)
     for (const auto& [k, v] : hooks_->after_update(rollout)) m[k] = v;
@@ -254,14 +262,22 @@ void Ppo::save(const std::string& dir) const {
   // The rollout collected so far (only its first n rows matter).
   archive.write("obs", obs_raw_.narrow(0, 0, n_).clone());
   archive.write("boot", boot_raw_.narrow(0, 0, n_).clone());
-  archive.write("has_boot", torch::tensor(std::vector<std::int64_t>(has_boot_.begin(), has_boot_.begin() + n_), torch::kInt64));
-  for (auto [name, t] : {std::pair<const char*, const torch::Tensor*>{"u", &u_}, {"action", &action_},
-                         {"log_prob", &log_prob_}, {"reward", &reward_}, {"terminated", &terminated_},
+  archive.write(
+      "has_boot",
+      torch::tensor(std::vector<std::int64_t>(has_boot_.begin(), has_boot_.begin() + n_), torch::kInt64));
+  for (auto [name, t] : {std::pair<const char*, const torch::Tensor*>{"u", &u_},
+                         {"action", &action_},
+                         {"log_prob", &log_prob_},
+                         {"reward", &reward_},
+                         {"terminated", &terminated_},
                          {"truncated", &truncated_}})
     archive.write(name, t->narrow(0, 0, n_).clone());
   archive.save_to((fs::path(dir) / "ppo.pt").string());
-  write_json((fs::path(dir) / "ppo.json").string(),
-             {{"n", n_}, {"updates", updates_}, {"transitions", transitions_}, {"std_rng", rng_.save_std()}, {"config", config_}});
+  write_json((fs::path(dir) / "ppo.json").string(), {{"n", n_},
+                                                     {"updates", updates_},
+                                                     {"transitions", transitions_},
+                                                     {"std_rng", rng_.save_std()},
+                                                     {"config", config_}});
   if (hooks_) hooks_->save(dir);
 }
 
@@ -293,8 +309,11 @@ void Ppo::load(const std::string& dir) {
   auto has_boot = read("has_boot");
   std::fill(has_boot_.begin(), has_boot_.end(), 0);
   for (long i = 0; i < n_; ++i) has_boot_[i] = static_cast<std::uint8_t>(has_boot[i].item<std::int64_t>());
-  for (auto [name, dst] : {std::pair<const char*, torch::Tensor*>{"u", &u_}, {"action", &action_},
-                           {"log_prob", &log_prob_}, {"reward", &reward_}, {"terminated", &terminated_},
+  for (auto [name, dst] : {std::pair<const char*, torch::Tensor*>{"u", &u_},
+                           {"action", &action_},
+                           {"log_prob", &log_prob_},
+                           {"reward", &reward_},
+                           {"terminated", &terminated_},
                            {"truncated", &truncated_}})
     dst->narrow(0, 0, n_).copy_(read(name));
   have_last_ = false;

@@ -14,13 +14,13 @@
 #include <memory>
 #include <vector>
 
-#include <nlohmann/json.hpp>
 #include <torch/torch.h>
+#include <nlohmann/json.hpp>
 
 #include "common.h"
-#include "priorlab/torch/networks.h"
 #include "priorlab/abi.h"
 #include "priorlab/agent.h"
+#include "priorlab/torch/networks.h"
 
 namespace priorlab::agents {
 

@@ -123,7 +123,8 @@ void ReplayBuffer::to_env_layout(const std::int64_t* ids, unsigned char* out) co
   for (int k = 0; k < k_; ++k) {
     const unsigned char* f = frame(ids[k]);
     for (int c = 0; c < frame_channels_; ++c)
-      for (std::int64_t p = 0; p < pixels; ++p) out[p * channels + k * frame_channels_ + c] = f[c * pixels + p];
+      for (std::int64_t p = 0; p < pixels; ++p)
+        out[p * channels + k * frame_channels_ + c] = f[c * pixels + p];
   }
 }
 
@@ -217,8 +218,15 @@ void ReplayBuffer::save(const std::string& file) const {
   if (!out) throw std::runtime_error(file + ": cannot write");
   write_pod(out, kReplayMagic);
   write_pod(out, kReplayVersion);
-  const std::int64_t header[] = {capacity_, k_, static_cast<std::int64_t>(frame_bytes_), action_dim_,
-                                 cache_prior_ ? 1 : 0, frame_capacity_, next_frame_, head_, tail_,
+  const std::int64_t header[] = {capacity_,
+                                 k_,
+                                 static_cast<std::int64_t>(frame_bytes_),
+                                 action_dim_,
+                                 cache_prior_ ? 1 : 0,
+                                 frame_capacity_,
+                                 next_frame_,
+                                 head_,
+                                 tail_,
                                  have_current_ ? 1 : 0};
   for (auto v : header) write_pod(out, v);
   write_vec(out, current_);
@@ -240,12 +248,14 @@ void ReplayBuffer::load(const std::string& file) {
   std::uint32_t magic = 0, version = 0;
   read_pod(in, magic);
   read_pod(in, version);
-  if (magic != kReplayMagic || version != kReplayVersion) throw std::runtime_error(file + ": not a replay file of this version");
+  if (magic != kReplayMagic || version != kReplayVersion)
+    throw std::runtime_error(file + ": not a replay file of this version");
   std::int64_t header[10];
   for (auto& v : header) read_pod(in, v);
   if (header[0] != capacity_ || header[1] != k_ || header[2] != static_cast<std::int64_t>(frame_bytes_) ||
       header[3] != action_dim_ || header[4] != (cache_prior_ ? 1 : 0) || header[5] != frame_capacity_)
-    throw std::runtime_error(file + ": replay saved with another layout (capacity, frames or prior caching differ)");
+    throw std::runtime_error(file +
+                             ": replay saved with another layout (capacity, frames or prior caching differ)");
   next_frame_ = header[6];
   head_ = header[7];
   tail_ = header[8];

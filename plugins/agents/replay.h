@@ -28,12 +28,12 @@ struct ReplayBatch {
   // The stored bytes, which are the network input: float (B, d) vectors, uint8 (B, C, H, W)
   // images (the encoders read uint8 as value / 255).
   torch::Tensor obs, next_obs;
-  torch::Tensor action;             // (B, A)
-  torch::Tensor reward;             // (B)
-  torch::Tensor terminated;         // (B) 1 for terminal transitions (no bootstrap)
-  torch::Tensor truncated;          // (B) kept for diagnostics: truncations are bootstrapped
+  torch::Tensor action;                 // (B, A)
+  torch::Tensor reward;                 // (B)
+  torch::Tensor terminated;             // (B) 1 for terminal transitions (no bootstrap)
+  torch::Tensor truncated;              // (B) kept for diagnostics: truncations are bootstrapped
   torch::Tensor prior_mean, prior_std;  // (B, A) when the buffer caches prior answers
-  std::vector<long> index;          // the sampled transitions (0 = oldest)
+  std::vector<long> index;              // the sampled transitions (0 = oldest)
 };
 
 class ReplayBuffer {
@@ -70,11 +70,13 @@ class ReplayBuffer {
 
  private:
   long slot(long i) const { return (tail_ + i) % capacity_; }
-  std::int64_t write_frame(const unsigned char* obs, int k);        // frame k of an observation
+  std::int64_t write_frame(const unsigned char* obs, int k);  // frame k of an observation
   void extract_frame(const unsigned char* obs, int k, unsigned char* out) const;
   bool frame_equals(std::int64_t id, const unsigned char* obs, int k) const;
-  const unsigned char* frame(std::int64_t id) const { return &frames_[(id % frame_capacity_) * frame_bytes_]; }
-  void join(const std::int64_t* ids, unsigned char* out) const;   // network layout
+  const unsigned char* frame(std::int64_t id) const {
+    return &frames_[(id % frame_capacity_) * frame_bytes_];
+  }
+  void join(const std::int64_t* ids, unsigned char* out) const;  // network layout
   void to_env_layout(const std::int64_t* ids, unsigned char* out) const;
 
   EnvSpec spec_;
@@ -90,7 +92,7 @@ class ReplayBuffer {
   std::vector<std::int64_t> ids_;  // capacity * 2K: s then s'
   std::vector<float> action_, reward_, prior_mean_, prior_std_;
   std::vector<std::uint8_t> flags_;
-  long head_ = 0, tail_ = 0;  // absolute transition counters
+  long head_ = 0, tail_ = 0;           // absolute transition counters
   std::vector<std::int64_t> current_;  // ids of the last s' (the next s) while an episode runs
   bool have_current_ = false;
   mutable std::vector<unsigned char> scratch_;

@@ -9,7 +9,8 @@ const priorlab::LibraryDescriptor* describe() {
       "agents_basic",
       "1.0.0",
       {{priorlab::ComponentKind::agent, "random", "Uniform random actions; zero when deterministic",
-        priorlab::basic::RandomAgent::schema(), [](const nlohmann::json& config, const priorlab::Context& context) {
+        priorlab::basic::RandomAgent::schema(),
+        [](const nlohmann::json& config, const priorlab::Context& context) {
           return priorlab::make_component<priorlab::Agent, priorlab::basic::RandomAgent>(config, context);
         }}}};
   return &descriptor;

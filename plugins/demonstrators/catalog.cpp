@@ -33,8 +33,10 @@ std::shared_ptr<Demonstrator> make_demonstrator(const std::string& name, const n
     return std::make_shared<LeftTurnDemonstrator>(LeftTurnConfig::from_json(config, true));
   if (name == "left_turn_conservative")
     return std::make_shared<LeftTurnDemonstrator>(LeftTurnConfig::from_json(config, false));
-  if (name == "roundabout") return std::make_shared<RoundaboutDemonstrator>(RoundaboutConfig::from_json(config));
-  if (name == "keyboard") return std::make_shared<KeyboardDemonstrator>(KeyboardConfig::from_json(config), context);
+  if (name == "roundabout")
+    return std::make_shared<RoundaboutDemonstrator>(RoundaboutConfig::from_json(config));
+  if (name == "keyboard")
+    return std::make_shared<KeyboardDemonstrator>(KeyboardConfig::from_json(config), context);
   if (name == "pendulum_swing_up")
     return std::make_shared<PendulumSwingUp>(PendulumSwingUpConfig::from_json(config));
   throw std::runtime_error("demonstrators: unknown demonstrator '" + name + "'");

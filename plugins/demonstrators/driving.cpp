@@ -42,14 +42,15 @@ void DrivingDemonstrator::observe(const Scene& scene) {
     accel_[v.id] = it == last_speed_.end() ? 0.0 : (v.speed - it->second) / kDt;
     speeds[v.id] = v.speed;
   }
-  for (auto it = accel_.begin(); it != accel_.end();) it = speeds.count(it->first) ? std::next(it) : accel_.erase(it);
+  for (auto it = accel_.begin(); it != accel_.end();)
+    it = speeds.count(it->first) ? std::next(it) : accel_.erase(it);
   last_speed_ = std::move(speeds);
 }
 
 void DrivingDemonstrator::key_towards(double desired) {
   const double step = driver_.config().speed_step;
-  double level = std::clamp(std::floor(std::max(0.0, desired) / step + 1e-9) * step, 0.0,
-                            driver_.config().max_speed);
+  double level =
+      std::clamp(std::floor(std::max(0.0, desired) / step + 1e-9) * step, 0.0, driver_.config().max_speed);
   if (level > driver_.target_speed() + 1e-9) {
     driver_.press(Key::up);
   } else if (level < driver_.target_speed() - 1e-9) {
@@ -67,9 +68,9 @@ void DrivingDemonstrator::locate(const Scene& scene, const Path& path, double* s
   *s_front = s + 0.5 * scene.ego.length;
 }
 
-double DrivingDemonstrator::follow_speed(const Scene& scene, const Path& path, double s_front,
-                                         double d_ego, double lane_tolerance,
-                                         const std::function<bool(const VehicleState&, double)>& ignore) const {
+double DrivingDemonstrator::follow_speed(
+    const Scene& scene, const Path& path, double s_front, double d_ego, double lane_tolerance,
+    const std::function<bool(const VehicleState&, double)>& ignore) const {
   double best = std::numeric_limits<double>::infinity();
   for (const VehicleState& v : scene.others) {
     double s = 0, d = 0;
@@ -96,8 +97,8 @@ double DrivingDemonstrator::follow_speed(const Scene& scene, const Path& path, d
 struct Motion {
   const VehicleState* v = nullptr;
   bool ring = false;
-  double decel = 0;   // m/s^2 >= 0: seen braking
-  double cap = 1e9;   // m: a standing vehicle ahead in its lane
+  double decel = 0;  // m/s^2 >= 0: seen braking
+  double cap = 1e9;  // m: a standing vehicle ahead in its lane
   double travel(double t) const {
     if (t <= 0) return v->speed * t;
     double d = v->speed * t;
@@ -149,7 +150,8 @@ Conflict DrivingDemonstrator::predict_conflict(const Scene& scene, const Path& p
   for (double t = 0; t <= check.horizon_s && s - ego_len < check.s_end; t += kDt) {
     Pose p = path.at(s - 0.5 * scene.ego.length);
     const Box ego_margin{p.position.x(), p.position.y(), p.heading, ego_len, ego_wid};
-    const Box ego_exact{p.position.x(), p.position.y(), p.heading, scene.ego.length + 0.2, scene.ego.width + 0.2};
+    const Box ego_exact{p.position.x(), p.position.y(), p.heading, scene.ego.length + 0.2,
+                        scene.ego.width + 0.2};
     for (const Motion& m : near) {
       const VehicleState& v = *m.v;
       // A standing vehicle (SUMO stops yielding traffic just short of the ego's path) only

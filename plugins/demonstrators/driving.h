@@ -27,9 +27,9 @@ struct GoCheck {
   double gap_back_s = 1;
   double s_end = 0;
   double horizon_s = 12;
-  double margin_long = 1.0;  // m added to the ego's length
-  double margin_lat = 0.6;   // m added to the ego's width
-  bool ring = false;         // predict vehicles on the ring round it (roundabout)
+  double margin_long = 1.0;           // m added to the ego's length
+  double margin_lat = 0.6;            // m added to the ego's width
+  bool ring = false;                  // predict vehicles on the ring round it (roundabout)
   bool inner_lane_may_change = true;  // ring: inner-lane vehicles count on the outer lane too
   // Predict a vehicle seen braking harder than braking_threshold m/s^2 (it yields to the ego)
   // to keep braking to a stop (the aggressive driver counts on it).
@@ -67,8 +67,7 @@ class DrivingDemonstrator : public Demonstrator {
                       const std::function<bool(const VehicleState&, double)>& ignore = nullptr) const;
   // Speed (m/s) that brings the ego to a stop `distance` m ahead at a comfortable deceleration.
   static double stopping_speed(double distance, double decel = 2.5);
-  Conflict predict_conflict(const Scene& scene, const Path& path, double s_front,
-                            const GoCheck& check) const;
+  Conflict predict_conflict(const Scene& scene, const Path& path, double s_front, const GoCheck& check) const;
   // The ego's front along the path and its lateral offset.
   void locate(const Scene& scene, const Path& path, double* s_front, double* d) const;
 

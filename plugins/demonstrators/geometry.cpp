@@ -62,7 +62,8 @@ void Path::project(const Vec2& point, double* s_out, double* d_out) const {
     if (len2 < 1e-12) continue;
     double t = w.dot(u) / len2;
     // The ends extend straight on, so that points before the start or past the end project too.
-    double tc = (i == 1) ? std::min(t, 1.0) : (i + 1 == points_.size() ? std::max(t, 0.0) : std::clamp(t, 0.0, 1.0));
+    double tc =
+        (i == 1) ? std::min(t, 1.0) : (i + 1 == points_.size() ? std::max(t, 0.0) : std::clamp(t, 0.0, 1.0));
     const Vec2 off = point - (a + tc * u);
     double dist = std::hypot(off.x(), off.y());
     if (dist < best) {
@@ -78,8 +79,13 @@ void Path::project(const Vec2& point, double* s_out, double* d_out) const {
 
 const Path& left_turn_path() {
   // SC_1, :C_3_0 (the ego's connection to CW lane 0), CW_0.
-  static const Path path({{1.60, -64.63}, {1.60, -10.40}, {1.25, -3.75}, {0.20, 1.00},
-                          {-1.55, 3.85}, {-4.00, 4.80}, {-69.00, 4.80}});
+  static const Path path({{1.60, -64.63},
+                          {1.60, -10.40},
+                          {1.25, -3.75},
+                          {0.20, 1.00},
+                          {-1.55, 3.85},
+                          {-4.00, 4.80},
+                          {-69.00, 4.80}});
   return path;
 }
 
@@ -91,7 +97,8 @@ const Path& roundabout_path() {
     // 262.32 degrees, counter-clockwise.
     for (const Vec2& q : ring_arc(kRingOuterRadius, 7.68, 262.32, 2.5)) p.push_back(q);
     // :RS_2_0 (the outer lane's exit), S_out_0.
-    for (const Vec2& q : std::vector<Vec2>{{-4.60, -52.12}, {-2.93, -53.29}, {-1.93, -55.02}, {-1.60, -57.29}, {-1.60, -71.34}})
+    for (const Vec2& q : std::vector<Vec2>{
+             {-4.60, -52.12}, {-2.93, -53.29}, {-1.93, -55.02}, {-1.60, -57.29}, {-1.60, -71.34}})
       p.push_back(q);
     return Path(std::move(p));
   }();
@@ -106,7 +113,8 @@ bool on_ring(const VehicleState& v) {
   const std::string& r = v.road;
   if (r.size() >= 5 && r[0] == 'R' && r[2] == '_' && r[3] == 'R') return true;  // RE_RN ...
   // The ring junctions' through lanes (roundabout.net.xml): outer and inner lane.
-  static const char* const through[] = {":RE_3", ":RE_5", ":RN_3", ":RN_5", ":RS_3", ":RS_5", ":RW_1", ":RW_3"};
+  static const char* const through[] = {":RE_3", ":RE_5", ":RN_3", ":RN_5",
+                                        ":RS_3", ":RS_5", ":RW_1", ":RW_3"};
   for (const char* t : through)
     if (r == t) return true;
   // Fallback on position: within the ring's annulus.

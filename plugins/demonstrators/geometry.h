@@ -41,7 +41,6 @@ class Path {
   std::vector<double> s_;
 };
 
-
 // left_turn: from the start of SC's left-turn lane (1.6, -64.63) to the end of CW's lane 0
 // (-69, 4.8). Stop line (end of SC, the conflict zone's edge) at s = 54.23; CW starts at
 // s = kLeftTurnMergeEnd (about 71.7).
@@ -57,7 +56,7 @@ extern const double kRoundaboutRingStart;  // s where the path joins the ring (5
 extern const double kRoundaboutExit;       // s where it leaves the ring (-6.94, -51.49)
 // Lane centre radii of the ring (lane 0 outer, lane 1 inner).
 inline constexpr double kRingOuterRadius = 52.0, kRingInnerRadius = 48.8, kLaneWidth = 3.2;
-bool on_ring(const VehicleState& v);  // on a ring edge or a ring junction's through lane
+bool on_ring(const VehicleState& v);      // on a ring edge or a ring junction's through lane
 bool is_entering(const VehicleState& v);  // on an arm towards the ring or an entry lane
 
 // Where a vehicle will be after driving `distance` m (negative: where it was): straight on

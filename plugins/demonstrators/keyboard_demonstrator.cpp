@@ -26,28 +26,47 @@ KeyboardConfig KeyboardConfig::from_json(const nlohmann::json& j) {
 
 std::string KeyboardConfig::schema() {
   KeyboardConfig c;
-  nlohmann::json schema = {
-      {"$schema", "http://json-schema.org/draft-07/schema#"},
-      {"title", "keyboard"},
-      {"type", "object"},
-      {"additionalProperties", false},
-      {"properties",
-       {{"slowdown", {{"type", "number"}, {"exclusiveMinimum", 0}, {"maximum", 20}, {"default", c.slowdown},
-                      {"description", "wall time per step / simulated step time (1: real time)"}}},
-        {"step_seconds", {{"type", "number"}, {"exclusiveMinimum", 0}, {"default", c.step_seconds},
-                          {"description", "simulated s per step when the environment does not say"}}},
-        {"window_px", {{"type", "integer"}, {"minimum", 160}, {"maximum", 2000}, {"default", c.window_px},
-                       {"description", "height of each of the two views in the window"}}}}}};
+  nlohmann::json schema = {{"$schema", "http://json-schema.org/draft-07/schema#"},
+                           {"title", "keyboard"},
+                           {"type", "object"},
+                           {"additionalProperties", false},
+                           {"properties",
+                            {{"slowdown",
+                              {{"type", "number"},
+                               {"exclusiveMinimum", 0},
+                               {"maximum", 20},
+                               {"default", c.slowdown},
+                               {"description", "wall time per step / simulated step time (1: real time)"}}},
+                             {"step_seconds",
+                              {{"type", "number"},
+                               {"exclusiveMinimum", 0},
+                               {"default", c.step_seconds},
+                               {"description", "simulated s per step when the environment does not say"}}},
+                             {"window_px",
+                              {{"type", "integer"},
+                               {"minimum", 160},
+                               {"maximum", 2000},
+                               {"default", c.window_px},
+                               {"description", "height of each of the two views in the window"}}}}}};
   return schema.dump();
 }
 
 Key key_from_code(int code) {
   switch (code) {
-    case 65362: case 0x260000: return Key::up;     // GTK, Qt/Windows
-    case 65364: case 0x280000: return Key::down;
-    case 65361: case 0x250000: return Key::left;
-    case 65363: case 0x270000: return Key::right;
-    default: return Key::none;
+    case 65362:
+    case 0x260000:
+      return Key::up;  // GTK, Qt/Windows
+    case 65364:
+    case 0x280000:
+      return Key::down;
+    case 65361:
+    case 0x250000:
+      return Key::left;
+    case 65363:
+    case 0x270000:
+      return Key::right;
+    default:
+      return Key::none;
   }
 }
 
@@ -62,9 +81,11 @@ KeyboardDemonstrator::KeyboardDemonstrator(const KeyboardConfig& config, const C
     if (context.env_spec->step_seconds > 0) config_.step_seconds = context.env_spec->step_seconds;
     const auto& shape = context.env_spec->obs_shape;
     if (shape.size() == 3 && context.env_spec->obs_dtype == DType::uint8) {
-      obs_h_ = static_cast<int>(shape[0]), obs_w_ = static_cast<int>(shape[1]), obs_c_ = static_cast<int>(shape[2]);
+      obs_h_ = static_cast<int>(shape[0]), obs_w_ = static_cast<int>(shape[1]),
+      obs_c_ = static_cast<int>(shape[2]);
     } else {
-      throw std::runtime_error("keyboard: needs an environment with an RGB bird's-eye observation (H x W x 3k uint8)");
+      throw std::runtime_error(
+          "keyboard: needs an environment with an RGB bird's-eye observation (H x W x 3k uint8)");
     }
   }
 }
@@ -108,7 +129,8 @@ void KeyboardDemonstrator::show(const void* obs, const Scene& scene) {
   top.setTo(cv::Scalar(25, 25, 25));
   const double res = 80.0 / px;
   auto to_px = [&](double x, double y) {
-    return cv::Point(int(std::lround((x - scene.ego.x) / res + px / 2)), int(std::lround((scene.ego.y - y) / res + px / 2)));
+    return cv::Point(int(std::lround((x - scene.ego.x) / res + px / 2)),
+                     int(std::lround((scene.ego.y - y) / res + px / 2)));
   };
   const Path* route = nullptr;
   if (!scene.ego_route.empty() && scene.ego_route.front() == "SC") route = &left_turn_path();
@@ -125,11 +147,13 @@ void KeyboardDemonstrator::show(const void* obs, const Scene& scene) {
   };
   for (const auto& v : scene.others) draw(v, cv::Scalar(192, 192, 192));
   draw(scene.ego, cv::Scalar(30, 30, 210));
-  const char* lane = driver_.lane_request() > 0 ? "  <- lane" : (driver_.lane_request() < 0 ? "  lane ->" : "");
+  const char* lane =
+      driver_.lane_request() > 0 ? "  <- lane" : (driver_.lane_request() < 0 ? "  lane ->" : "");
   char text[200];
   std::snprintf(text, sizeof text, "t=%.1fs  speed %.1f m/s  target %.0f m/s%s   arrows: drive, Esc: give up",
                 scene.time, scene.ego.speed, driver_.target_speed(), lane);
-  cv::putText(canvas, text, cv::Point(8, px + 25), cv::FONT_HERSHEY_SIMPLEX, 0.55, cv::Scalar(230, 230, 230), 1, cv::LINE_AA);
+  cv::putText(canvas, text, cv::Point(8, px + 25), cv::FONT_HERSHEY_SIMPLEX, 0.55, cv::Scalar(230, 230, 230),
+              1, cv::LINE_AA);
   cv::imshow(kWindow, canvas);
 }
 

@@ -6,11 +6,16 @@ namespace priorlab::demonstrators {
 
 const char* to_string(Key key) {
   switch (key) {
-    case Key::none: return "none";
-    case Key::up: return "up";
-    case Key::down: return "down";
-    case Key::left: return "left";
-    case Key::right: return "right";
+    case Key::none:
+      return "none";
+    case Key::up:
+      return "up";
+    case Key::down:
+      return "down";
+    case Key::left:
+      return "left";
+    case Key::right:
+      return "right";
   }
   return "unknown";
 }
@@ -35,7 +40,8 @@ bool KeyboardDriver::can_press_longitudinal() const {
 
 bool KeyboardDriver::press(Key key) {
   switch (key) {
-    case Key::none: return false;
+    case Key::none:
+      return false;
     case Key::up:
     case Key::down: {
       if (!can_press_longitudinal()) return false;

@@ -41,26 +41,34 @@ LeftTurnConfig LeftTurnConfig::from_json(const nlohmann::json& j, bool aggressiv
 std::string LeftTurnConfig::schema(bool aggressive) {
   LeftTurnConfig c = defaults(aggressive);
   auto number = [](double def, double min, double max, const char* text) {
-    return nlohmann::json{{"type", "number"}, {"minimum", min}, {"maximum", max}, {"default", def},
-                          {"description", text}};
+    return nlohmann::json{
+        {"type", "number"}, {"minimum", min}, {"maximum", max}, {"default", def}, {"description", text}};
   };
   nlohmann::json props = {
-      {"gap_s", number(c.gap_s, 0, 10, "s a main-road vehicle may at least arrive after the ego has cleared its path")},
-      {"gap_behind_s", number(c.gap_behind_s, 0, 10, "s the ego passes at least behind a vehicle that has crossed")},
+      {"gap_s", number(c.gap_s, 0, 10,
+                       "s a main-road vehicle may at least arrive after the ego has cleared its path")},
+      {"gap_behind_s",
+       number(c.gap_behind_s, 0, 10, "s the ego passes at least behind a vehicle that has crossed")},
       {"cruise_speed", number(c.cruise, 2, 10, "m/s target through the junction and after")},
       {"approach_speed", number(c.approach_speed, 2, 10, "m/s towards the junction while it is not clear")},
       {"clear_after_m", number(c.clear_after_m, 0, 60, "m into the westbound lane the gap check covers")},
       {"key_interval_steps",
-       {{"type", "integer"}, {"minimum", 1}, {"maximum", 20}, {"default", c.key_interval_steps},
+       {{"type", "integer"},
+        {"minimum", 1},
+        {"maximum", 20},
+        {"default", c.key_interval_steps},
         {"description", "at most one speed key per this many 0.1 s steps (human pace)"}}}};
   props["creep_speed"] = number(c.creep_speed, 0, 10, "m/s creeping into the junction while not clear");
-  props["creep_distance_m"] = number(c.creep_distance_m, 0, 6, "m past the stop line the ego creeps to (short of the first lane)");
+  props["creep_distance_m"] =
+      number(c.creep_distance_m, 0, 6, "m past the stop line the ego creeps to (short of the first lane)");
   if (aggressive) {
-    props["entry_speed"] = number(c.entry_speed, 2, 10, "m/s at most before it is committed, while the way is clear");
+    props["entry_speed"] =
+        number(c.entry_speed, 2, 10, "m/s at most before it is committed, while the way is clear");
   } else {
     props["stop_margin_m"] = number(c.stop_margin_m, 0, 10, "m before the stop line the ego stops");
     props["min_wait_s"] = number(c.min_wait_s, 0, 20, "s standing at the line, looking, before going");
-    props["patience_s"] = number(c.patience_s, 0, 40, "s more at the line without a gap before it edges forward (0: never)");
+    props["patience_s"] =
+        number(c.patience_s, 0, 40, "s more at the line without a gap before it edges forward (0: never)");
     props["edge_gap_s"] = number(c.edge_gap_s, 0, 10, "gap_s once it is edging forward");
     props["edge_gap_behind_s"] = number(c.edge_gap_behind_s, 0, 10, "gap_behind_s once it is edging forward");
   }
@@ -88,7 +96,9 @@ std::string LeftTurnDemonstrator::debug() const {
                     : phase_ == Phase::wait   ? "wait"
                     : phase_ == Phase::edge   ? "edge"
                                               : "go";
-  if (last_conflict_.found) out += " conflict " + last_conflict_.id + " at +" + std::to_string(last_conflict_.time).substr(0, 4) + " s";
+  if (last_conflict_.found)
+    out +=
+        " conflict " + last_conflict_.id + " at +" + std::to_string(last_conflict_.time).substr(0, 4) + " s";
   return out;
 }
 
@@ -125,8 +135,9 @@ bool LeftTurnDemonstrator::act(const void*, const Scene& scene, float* action) {
     auto creep = [&] {
       double line = kLeftTurnStopLine + config_.creep_distance_m;
       double near_line = kLeftTurnStopLine - 6.0;
-      return s < near_line ? std::min(config_.approach_speed, std::max(config_.creep_speed, stopping_speed(line - s)))
-                           : std::min(config_.creep_speed, stopping_speed(line - s, 1.0));
+      return s < near_line
+                 ? std::min(config_.approach_speed, std::max(config_.creep_speed, stopping_speed(line - s)))
+                 : std::min(config_.creep_speed, stopping_speed(line - s, 1.0));
     };
     if (config_.aggressive) {
       if (clear) {
@@ -150,7 +161,8 @@ bool LeftTurnDemonstrator::act(const void*, const Scene& scene, float* action) {
         ++total_wait_steps_;
         if (clear && waited_steps_ * 0.1 >= config_.min_wait_s) {
           phase_ = Phase::go;
-        } else if (config_.patience_s > 0 && total_wait_steps_ * 0.1 >= config_.min_wait_s + config_.patience_s) {
+        } else if (config_.patience_s > 0 &&
+                   total_wait_steps_ * 0.1 >= config_.min_wait_s + config_.patience_s) {
           // No acceptable gap in all that time (saturated main road): edge forward over the
           // line so that the main-road traffic sees it and lets it in.
           phase_ = Phase::edge;
@@ -159,8 +171,10 @@ bool LeftTurnDemonstrator::act(const void*, const Scene& scene, float* action) {
       } else if (phase_ == Phase::edge && clear) {
         phase_ = Phase::go;
       }
-      if (phase_ == Phase::edge) desired = creep();
-      else if (phase_ != Phase::go) desired = std::min(config_.approach_speed, stopping_speed(line - s, 2.0));
+      if (phase_ == Phase::edge)
+        desired = creep();
+      else if (phase_ != Phase::go)
+        desired = std::min(config_.approach_speed, stopping_speed(line - s, 2.0));
     }
   }
   desired = std::min(desired, follow_speed(scene, path, s, d, 2.0));

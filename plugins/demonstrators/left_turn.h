@@ -27,20 +27,20 @@ struct LeftTurnConfig {
   bool aggressive = true;
   double gap_s = 1.0;
   double gap_behind_s = 0.3;
-  double cruise = 10.0;          // m/s
-  double approach_speed = 6.0;   // m/s before the junction while it is not clear
-  double creep_speed = 2.0;      // m/s (aggressive)
-  double entry_speed = 8.0;      // m/s at most before committing (aggressive)
+  double cruise = 10.0;           // m/s
+  double approach_speed = 6.0;    // m/s before the junction while it is not clear
+  double creep_speed = 2.0;       // m/s (aggressive)
+  double entry_speed = 8.0;       // m/s at most before committing (aggressive)
   double creep_distance_m = 2.5;  // m past the stop line (aggressive)
-  double stop_margin_m = 1.0;    // m before the stop line (conservative)
-  double min_wait_s = 0.0;       // s standing at the line before going (conservative)
+  double stop_margin_m = 1.0;     // m before the stop line (conservative)
+  double min_wait_s = 0.0;        // s standing at the line before going (conservative)
   // Conservative: after min_wait_s + patience_s at the line without an acceptable gap it edges
   // forward like the aggressive driver (creep_speed to creep_distance_m past the line) and
   // then takes edge_gap_s / edge_gap_behind_s gaps, trusting braking traffic (0: never edges).
   double patience_s = 0.0;
   double edge_gap_s = 1.5;
   double edge_gap_behind_s = 0.5;
-  double clear_after_m = 8.0;    // m into CW the gap check covers
+  double clear_after_m = 8.0;  // m into CW the gap check covers
   int key_interval_steps = 3;
 
   static LeftTurnConfig defaults(bool aggressive);
@@ -62,9 +62,9 @@ class LeftTurnDemonstrator final : public DrivingDemonstrator {
   enum class Phase { approach, wait, edge, go };
   LeftTurnConfig config_;
   Phase phase_ = Phase::approach;
-  int waited_steps_ = 0;       // since the last stop
-  int total_wait_steps_ = 0;   // over the episode (patience)
-  bool edged_ = false;         // has edged over the line
+  int waited_steps_ = 0;      // since the last stop
+  int total_wait_steps_ = 0;  // over the episode (patience)
+  bool edged_ = false;        // has edged over the line
   Conflict last_conflict_;
 };
 

@@ -21,8 +21,8 @@ PendulumSwingUpConfig PendulumSwingUpConfig::from_json(const nlohmann::json& j) 
 std::string PendulumSwingUpConfig::schema() {
   PendulumSwingUpConfig c;
   auto number = [](double def, double min, double max, const char* text) {
-    return nlohmann::json{{"type", "number"}, {"minimum", min}, {"maximum", max}, {"default", def},
-                          {"description", text}};
+    return nlohmann::json{
+        {"type", "number"}, {"minimum", min}, {"maximum", max}, {"default", def}, {"description", text}};
   };
   nlohmann::json schema = {
       {"$schema", "http://json-schema.org/draft-07/schema#"},

@@ -17,11 +17,11 @@
 namespace priorlab::demonstrators {
 
 struct PendulumSwingUpConfig {
-  double g = 10.0;              // m/s^2, as the environment's
-  double kp = 10.0, kd = 2.0;   // N m per rad, N m s per rad
-  double balance_angle = 0.6;   // rad from the top where the balance law takes over
-  double pump_gain = 1.0;       // N m per (J-like energy unit x rad/s), saturated at max torque
-  double max_torque = 2.0;      // N m
+  double g = 10.0;             // m/s^2, as the environment's
+  double kp = 10.0, kd = 2.0;  // N m per rad, N m s per rad
+  double balance_angle = 0.6;  // rad from the top where the balance law takes over
+  double pump_gain = 1.0;      // N m per (J-like energy unit x rad/s), saturated at max torque
+  double max_torque = 2.0;     // N m
 
   static PendulumSwingUpConfig from_json(const nlohmann::json& config);
   static std::string schema();

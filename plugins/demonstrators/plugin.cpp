@@ -9,13 +9,13 @@ const priorlab::LibraryDescriptor* describe() {
     priorlab::LibraryDescriptor d{priorlab::kAbiVersion, "demonstrators", "0.1.0", {}};
     for (const auto& entry : priorlab::demonstrators::catalog()) {
       std::string name = entry.name;
-      d.components.push_back(
-          {priorlab::ComponentKind::demonstrator, entry.name, entry.description, entry.schema,
-           [name](const nlohmann::json& config, const priorlab::Context& context) {
-             std::shared_ptr<priorlab::Demonstrator> object =
-                 priorlab::demonstrators::make_demonstrator(name, config, context);
-             return std::static_pointer_cast<void>(object);
-           }});
+      d.components.push_back({priorlab::ComponentKind::demonstrator, entry.name, entry.description,
+                              entry.schema,
+                              [name](const nlohmann::json& config, const priorlab::Context& context) {
+                                std::shared_ptr<priorlab::Demonstrator> object =
+                                    priorlab::demonstrators::make_demonstrator(name, config, context);
+                                return std::static_pointer_cast<void>(object);
+                              }});
     }
     return d;
   }();

@@ -34,8 +34,8 @@ RoundaboutConfig RoundaboutConfig::from_json(const nlohmann::json& j) {
 std::string RoundaboutConfig::schema() {
   RoundaboutConfig c;
   auto number = [](double def, double min, double max, const char* text) {
-    return nlohmann::json{{"type", "number"}, {"minimum", min}, {"maximum", max}, {"default", def},
-                          {"description", text}};
+    return nlohmann::json{
+        {"type", "number"}, {"minimum", min}, {"maximum", max}, {"default", def}, {"description", text}};
   };
   nlohmann::json schema = {
       {"$schema", "http://json-schema.org/draft-07/schema#"},
@@ -43,28 +43,52 @@ std::string RoundaboutConfig::schema() {
       {"type", "object"},
       {"additionalProperties", false},
       {"properties",
-       {{"entry_gap_s", number(c.entry_gap_s, 0, 10, "s a ring vehicle may at least arrive after the ego has merged")},
-        {"gap_behind_s", number(c.gap_behind_s, 0, 10, "s the ego enters at least behind a ring vehicle that passed")},
+       {{"entry_gap_s",
+         number(c.entry_gap_s, 0, 10, "s a ring vehicle may at least arrive after the ego has merged")},
+        {"gap_behind_s",
+         number(c.gap_behind_s, 0, 10, "s the ego enters at least behind a ring vehicle that passed")},
         {"merge_clear_m", number(c.merge_clear_m, 0, 60, "m into the ring the entry check covers")},
         {"approach_speed", number(c.approach_speed, 2, 10, "m/s towards the entry while it is not clear")},
         {"entry_speed", number(c.entry_speed, 2, 10, "m/s at most until the ego is on the ring")},
-        {"exit_guess_speed", number(c.exit_guess_speed, 0, 30, "m/s: a slower, not accelerating outer-ring vehicle near the east exit is taken to turn off")},
+        {"exit_guess_speed",
+         number(
+             c.exit_guess_speed, 0, 30,
+             "m/s: a slower, not accelerating outer-ring vehicle near the east exit is taken to turn off")},
         {"exit_guess_m", number(c.exit_guess_m, 0, 100, "m before the east exit where that guess is made")},
         {"cruise_speed", number(c.cruise, 2, 10, "m/s on the ring and after")},
-        {"lane_gap_m", number(c.lane_gap_m, 0, 50, "m of free lane needed ahead and behind for a lane change")},
+        {"lane_gap_m",
+         number(c.lane_gap_m, 0, 50, "m of free lane needed ahead and behind for a lane change")},
         {"lane_gap_s", number(c.lane_gap_s, 0, 10, "s x closing speed added to lane_gap_m")},
-        {"exit_prepare_m", number(c.exit_prepare_m, 10, 200, "m before the exit where the ego asks for the outer lane")},
-        {"entry_patience_s", number(c.entry_patience_s, 0, 60, "s standing at the entry line without a gap before it accepts entry_edge_gap_s (0: at once)")},
-        {"entry_edge_gap_s", number(c.entry_edge_gap_s, 0, 10, "entry gap once its patience ran out; braking ring vehicles count as yielding")},
-        {"exit_slow_m", number(c.exit_slow_m, 0, 100, "m before the exit where it slows down if still inside")},
+        {"exit_prepare_m",
+         number(c.exit_prepare_m, 10, 200, "m before the exit where the ego asks for the outer lane")},
+        {"entry_patience_s",
+         number(
+             c.entry_patience_s, 0, 60,
+             "s standing at the entry line without a gap before it accepts entry_edge_gap_s (0: at once)")},
+        {"entry_edge_gap_s",
+         number(c.entry_edge_gap_s, 0, 10,
+                "entry gap once its patience ran out; braking ring vehicles count as yielding")},
+        {"exit_slow_m",
+         number(c.exit_slow_m, 0, 100, "m before the exit where it slows down if still inside")},
         {"exit_slow_speed", number(c.exit_slow_speed, 2, 10, "m/s it slows to there")},
-        {"inner_exit_gap_s", number(c.inner_exit_gap_s, 0, 10, "s an outer-lane vehicle must reach the exit before or after an ego leaving from the inner lane")},
-        {"exit_patience_s", number(c.exit_patience_s, 0, 60, "s standing before the inner-lane exit without a gap before it accepts exit_edge_gap_s (0: at once)")},
-        {"exit_edge_gap_s", number(c.exit_edge_gap_s, 0, 10, "inner-lane exit gap once its patience ran out; then only a vehicle within 3 m of the crossing stops it")},
-        {"use_inner_lane", {{"type", "boolean"}, {"default", c.use_inner_lane},
-                            {"description", "move to the inner lane on the ring"}}},
+        {"inner_exit_gap_s", number(c.inner_exit_gap_s, 0, 10,
+                                    "s an outer-lane vehicle must reach the exit before or after an ego "
+                                    "leaving from the inner lane")},
+        {"exit_patience_s", number(c.exit_patience_s, 0, 60,
+                                   "s standing before the inner-lane exit without a gap before it accepts "
+                                   "exit_edge_gap_s (0: at once)")},
+        {"exit_edge_gap_s", number(c.exit_edge_gap_s, 0, 10,
+                                   "inner-lane exit gap once its patience ran out; then only a vehicle "
+                                   "within 3 m of the crossing stops it")},
+        {"use_inner_lane",
+         {{"type", "boolean"},
+          {"default", c.use_inner_lane},
+          {"description", "move to the inner lane on the ring"}}},
         {"key_interval_steps",
-         {{"type", "integer"}, {"minimum", 1}, {"maximum", 20}, {"default", c.key_interval_steps},
+         {{"type", "integer"},
+          {"minimum", 1},
+          {"maximum", 20},
+          {"default", c.key_interval_steps},
           {"description", "at most one speed key per this many 0.1 s steps (human pace)"}}}}}};
   return schema.dump();
 }
@@ -81,7 +105,9 @@ void RoundaboutDemonstrator::begin_episode(const Scene& scene) {
 
 std::string RoundaboutDemonstrator::debug() const {
   std::string out = phase_ == Phase::approach ? "approach" : (phase_ == Phase::ring ? "ring" : "exit");
-  if (last_conflict_.found) out += " conflict " + last_conflict_.id + " at +" + std::to_string(last_conflict_.time).substr(0, 4) + " s";
+  if (last_conflict_.found)
+    out +=
+        " conflict " + last_conflict_.id + " at +" + std::to_string(last_conflict_.time).substr(0, 4) + " s";
   return out;
 }
 

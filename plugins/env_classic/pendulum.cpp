@@ -61,7 +61,8 @@ StepResult Pendulum::step(const float* action, void* obs) {
   double u = std::clamp(static_cast<double>(action[0]), -1.0, 1.0) * max_torque_;
   double th = normalise_angle(theta_);
   double cost = th * th + 0.1 * theta_dot_ * theta_dot_ + 0.001 * u * u;
-  double new_theta_dot = theta_dot_ + (3.0 * g_ / (2.0 * l_) * std::sin(theta_) + 3.0 / (m_ * l_ * l_) * u) * dt_;
+  double new_theta_dot =
+      theta_dot_ + (3.0 * g_ / (2.0 * l_) * std::sin(theta_) + 3.0 / (m_ * l_ * l_) * u) * dt_;
   new_theta_dot = std::clamp(new_theta_dot, -max_speed_, max_speed_);
   theta_ = theta_ + new_theta_dot * dt_;
   theta_dot_ = new_theta_dot;

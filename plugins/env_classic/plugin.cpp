@@ -10,8 +10,8 @@ const priorlab::LibraryDescriptor* describe() {
       "env_classic",
       "1.0.0",
       {{priorlab::ComponentKind::environment, "pendulum",
-        "Gymnasium Pendulum-v1: swing up and balance, 200-step episodes", priorlab::classic::Pendulum::schema(),
-        [](const nlohmann::json& config, const priorlab::Context&) {
+        "Gymnasium Pendulum-v1: swing up and balance, 200-step episodes",
+        priorlab::classic::Pendulum::schema(), [](const nlohmann::json& config, const priorlab::Context&) {
           return priorlab::make_component<priorlab::Environment, priorlab::classic::Pendulum>(config);
         }}}};
   return &descriptor;

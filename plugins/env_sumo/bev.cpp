@@ -32,8 +32,8 @@ void draw_roads(const RoadGeometry& roads, cv::Mat& image, double x0, double y0,
       cv::Point quad[4] = {px(a + n), px(b + n), px(b - n), px(a - n)};
       cv::fillConvexPoly(image, quad, 4, colour, cv::LINE_8, kShift);
       if (i > 0) {
-        cv::circle(image, px(a), static_cast<int>(std::lround(hw / res * (1 << kShift))),
-                   colour, cv::FILLED, cv::LINE_8, kShift);
+        cv::circle(image, px(a), static_cast<int>(std::lround(hw / res * (1 << kShift))), colour, cv::FILLED,
+                   cv::LINE_8, kShift);
       }
     }
   }
@@ -68,10 +68,10 @@ void BevRenderer::draw(const Box& ego, const std::vector<Box>& others, cv::Mat& 
     std::uint8_t* out = frame.ptr<std::uint8_t>(v);
     for (int u = 0; u < kSize; ++u, col += du_col, row += du_row, out += 3) {
       int ci = static_cast<int>(col), ri = static_cast<int>(row);
-      std::uint8_t g = (col >= 0 && row >= 0 && static_cast<unsigned>(ci) < cols &&
-                        static_cast<unsigned>(ri) < rows)
-                           ? layer_.ptr<std::uint8_t>(ri)[ci]
-                           : 0;
+      std::uint8_t g =
+          (col >= 0 && row >= 0 && static_cast<unsigned>(ci) < cols && static_cast<unsigned>(ri) < rows)
+              ? layer_.ptr<std::uint8_t>(ri)[ci]
+              : 0;
       out[0] = out[1] = out[2] = g;
     }
   }
@@ -82,9 +82,9 @@ void BevRenderer::draw(const Box& ego, const std::vector<Box>& others, cv::Mat& 
   };
   const double cull = 0.75 * kSize * res;  // beyond this a vehicle cannot touch the frame
   for (const Box& b : others) {
-    if (std::abs(b.centre.x() - ego.centre.x()) > cull || std::abs(b.centre.y() - ego.centre.y()) > cull) continue;
-    fill_box(frame, b, cv::Scalar(kVehicleColour[0], kVehicleColour[1], kVehicleColour[2]),
-             to_pixel);
+    if (std::abs(b.centre.x() - ego.centre.x()) > cull || std::abs(b.centre.y() - ego.centre.y()) > cull)
+      continue;
+    fill_box(frame, b, cv::Scalar(kVehicleColour[0], kVehicleColour[1], kVehicleColour[2]), to_pixel);
   }
   fill_box(frame, ego, cv::Scalar(kEgoColour[0], kEgoColour[1], kEgoColour[2]), to_pixel);
 }

@@ -28,8 +28,8 @@ struct RoadGeometry {
     std::vector<Point2> shape;
     double width = 3.2;
   };
-  std::vector<Lane> lanes;                    // every lane, internal ones included
-  std::vector<std::vector<Point2>> junctions;  // junction outlines
+  std::vector<Lane> lanes;                        // every lane, internal ones included
+  std::vector<std::vector<Point2>> junctions;     // junction outlines
   double xmin = 0, ymin = 0, xmax = 0, ymax = 0;  // bounds of all shapes
 };
 
@@ -74,7 +74,8 @@ void fill_box(cv::Mat& image, const Box& box, const cv::Scalar& colour, ToPixel 
   // OpenCV fills every pixel an edge touches; shrinking by half a pixel makes the fill cover the
   // pixels whose centres lie inside the box.
   Point2 origin = to_pixel(box.centre);
-  Point2 ahead = to_pixel(Point2(box.centre.x() + std::cos(box.heading), box.centre.y() + std::sin(box.heading)));
+  Point2 ahead =
+      to_pixel(Point2(box.centre.x() + std::cos(box.heading), box.centre.y() + std::sin(box.heading)));
   double px_per_m = std::hypot(ahead.x() - origin.x(), ahead.y() - origin.y());
   Box inner = box;
   inner.length = std::max(box.length - 1.0 / px_per_m, 0.5 / px_per_m);

@@ -11,7 +11,8 @@ namespace priorlab::env_sumo {
 namespace {
 // The route file of flow `index` of a scenario's split, FNV-style steps from the flows' seed
 // (fixed: changing it changes every result computed with it).
-constexpr std::uint64_t flow_file_stream(std::string_view scenario, bool test_split, int index, std::uint64_t seed) {
+constexpr std::uint64_t flow_file_stream(std::string_view scenario, bool test_split, int index,
+                                         std::uint64_t seed) {
   std::uint64_t h = seed;
   for (char c : scenario) h = h * 1099511628211ULL ^ static_cast<unsigned char>(c);
   h = h * 1099511628211ULL ^ (test_split ? 2U : 1U);
@@ -46,8 +47,7 @@ std::string fmt(double v) {
 Population population_from_string(const std::string& name) {
   if (name == "reference") return Population::reference;
   if (name == "bernoulli") return Population::bernoulli;
-  throw std::runtime_error("env_sumo: traffic must be \"reference\" or \"bernoulli\", not \"" + name +
-                           "\"");
+  throw std::runtime_error("env_sumo: traffic must be \"reference\" or \"bernoulli\", not \"" + name + "\"");
 }
 
 const char* to_string(Population population) {
@@ -60,9 +60,9 @@ std::string flow_xml(const Scenario& scenario, Population population, bool test_
   const bool reference = population == Population::reference;
   std::ostringstream os;
   os << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
-     << "<!-- priorlab env_sumo: " << scenario.name << " " << (test_split ? "test" : "train")
-     << " flow " << index << ", " << to_string(population) << " population, generated from seed "
-     << seed << " by make_flows. -->\n"
+     << "<!-- priorlab env_sumo: " << scenario.name << " " << (test_split ? "test" : "train") << " flow "
+     << index << ", " << to_string(population) << " population, generated from seed " << seed
+     << " by make_flows. -->\n"
      << "<routes>\n";
   // The reference gives each driver type its own stream; the Bernoulli flows draw the type of
   // each departing vehicle from an equally weighted distribution.
@@ -79,12 +79,11 @@ std::string flow_xml(const Scenario& scenario, Population population, bool test_
     double ignore_foe = u(0.0, 1.0);
     double impatience = u(0.0, 1.0);
     os << indent << "<vType id=\"driver" << t << "\" vClass=\"passenger\""
-       << (reference ? "" : " probability=\"1\"")
-       << " length=\"5\" width=\"1.8\" accel=\"2.6\" decel=\"4.5\""
+       << (reference ? "" : " probability=\"1\"") << " length=\"5\" width=\"1.8\" accel=\"2.6\" decel=\"4.5\""
        << " speedFactor=\"normc(" << fmt(speed_mean) << ",0.1,0.2,2)\""
        << " minGap=\"" << fmt(min_gap) << "\" sigma=\"" << fmt(sigma) << "\""
-       << " lcSpeedGain=\"" << fmt(lc_speed_gain) << "\" lcImpatience=\""
-       << fmt(lc_impatience) << "\" lcCooperative=\"" << fmt(lc_cooperative) << "\""
+       << " lcSpeedGain=\"" << fmt(lc_speed_gain) << "\" lcImpatience=\"" << fmt(lc_impatience)
+       << "\" lcCooperative=\"" << fmt(lc_cooperative) << "\""
        << " jmIgnoreFoeProb=\"" << fmt(ignore_foe) << "\" impatience=\"" << fmt(impatience)
        << "\" color=\"192,192,192\"/>\n";
   }
@@ -102,8 +101,8 @@ std::string flow_xml(const Scenario& scenario, Population population, bool test_
     // SUMO inserts the vehicles that do not fit as space frees.
     for (int t = 0; t < scenario.driver_types; ++t) {
       for (const auto& r : scenario.routes) {
-        os << "    <flow id=\"" << r.id << ".d" << t << "\" type=\"driver" << t << "\" route=\"r_"
-           << r.id << "\" begin=\"0\" end=\"" << fmt(kReleaseHorizonS) << "\" period=\""
+        os << "    <flow id=\"" << r.id << ".d" << t << "\" type=\"driver" << t << "\" route=\"r_" << r.id
+           << "\" begin=\"0\" end=\"" << fmt(kReleaseHorizonS) << "\" period=\""
            << fmt(scenario.release_period_s) << "\" departLane=\"" << r.depart_lane
            << "\" departPos=\"random\" departSpeed=\"max\" arrivalLane=\"" << r.arrival_lane
            << "\" arrivalPos=\"" << r.arrival_pos << "\"/>\n";
@@ -115,17 +114,16 @@ std::string flow_xml(const Scenario& scenario, Population population, bool test_
     double probability = scenario.vehicles_per_hour / 3600.0;
     for (const auto& r : scenario.routes) {
       os << "    <flow id=\"" << r.id << "\" type=\"drivers\" route=\"r_" << r.id
-         << "\" begin=\"0\" end=\"3600\" probability=\"" << fmt(probability)
-         << "\" departLane=\"" << r.depart_lane
-         << "\" departPos=\"random\" departSpeed=\"max\"/>\n";
+         << "\" begin=\"0\" end=\"3600\" probability=\"" << fmt(probability) << "\" departLane=\""
+         << r.depart_lane << "\" departPos=\"random\" departSpeed=\"max\"/>\n";
     }
   }
   os << "</routes>\n";
   return os.str();
 }
 
-std::string flow_path(const std::string& data_dir, const std::string& scenario,
-                      Population population, bool test_split, int index) {
+std::string flow_path(const std::string& data_dir, const std::string& scenario, Population population,
+                      bool test_split, int index) {
   char name[32];
   std::snprintf(name, sizeof name, "%s_%02d.rou.xml", test_split ? "test" : "train", index);
   return data_dir + "/" + scenario + (population == Population::bernoulli ? "/bernoulli/" : "/") + name;

@@ -32,8 +32,8 @@ std::string flow_xml(const Scenario& scenario, Population population, bool test_
                      std::uint64_t seed = kFlowSeed);
 
 // Path of a flow's file below data_dir.
-std::string flow_path(const std::string& data_dir, const std::string& scenario,
-                      Population population, bool test_split, int index);
+std::string flow_path(const std::string& data_dir, const std::string& scenario, Population population,
+                      bool test_split, int index);
 
 // The releases a reference route file lists: t = 0, P, 2P, ... below this time (s).
 inline constexpr double kReleaseHorizonS = 3600.0;

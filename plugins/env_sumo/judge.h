@@ -16,15 +16,15 @@
 namespace priorlab::env_sumo {
 
 struct StepFacts {
-  bool collided = false;      // the step ended in a collision of the ego
-  bool ego_present = true;    // the ego is still in the network
-  bool ego_arrived = false;   // it left the network at its route's end
-  bool at_goal = false;       // on the goal edge at or past the goal position
-  bool at_dead_end = false;   // at the end of a lane that does not lead along its route
-  long steps = 0;             // steps taken so far in the episode, this one included
-  long max_steps = 0;         // the time cap, in steps
-  double speed = 0;           // the ego's speed, m/s (0 when it is gone)
-  bool shaped = false;        // the shaped reward
+  bool collided = false;     // the step ended in a collision of the ego
+  bool ego_present = true;   // the ego is still in the network
+  bool ego_arrived = false;  // it left the network at its route's end
+  bool at_goal = false;      // on the goal edge at or past the goal position
+  bool at_dead_end = false;  // at the end of a lane that does not lead along its route
+  long steps = 0;            // steps taken so far in the episode, this one included
+  long max_steps = 0;        // the time cap, in steps
+  double speed = 0;          // the ego's speed, m/s (0 when it is gone)
+  bool shaped = false;       // the shaped reward
 };
 
 StepResult judge(const StepFacts& facts);

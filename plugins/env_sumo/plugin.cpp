@@ -4,8 +4,7 @@
 
 namespace {
 
-priorlab::ComponentDescriptor describe_scenario(const std::string& name,
-                                                const std::string& description) {
+priorlab::ComponentDescriptor describe_scenario(const std::string& name, const std::string& description) {
   using namespace priorlab;
   const env_sumo::Scenario* scenario = env_sumo::find_scenario(name);
   ComponentDescriptor d;
@@ -24,10 +23,8 @@ const priorlab::LibraryDescriptor* describe() {
       priorlab::kAbiVersion,
       "env_sumo",
       "0.1.0",
-      {describe_scenario("left_turn",
-                         "SUMO unprotected left turn at a priority junction, 80x80x9 BEV"),
-       describe_scenario("roundabout",
-                         "SUMO two-lane roundabout, enter east, exit south, 80x80x9 BEV")}};
+      {describe_scenario("left_turn", "SUMO unprotected left turn at a priority junction, 80x80x9 BEV"),
+       describe_scenario("roundabout", "SUMO two-lane roundabout, enter east, exit south, 80x80x9 BEV")}};
   return &descriptor;
 }
 

@@ -81,5 +81,4 @@ const Scenario* find_scenario(const std::string& name) {
   return nullptr;
 }
 
-
 }  // namespace priorlab::env_sumo

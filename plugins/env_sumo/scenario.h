@@ -21,20 +21,20 @@ struct Scenario {
   std::string name;
   std::vector<std::string> ego_route;  // edges
   int ego_depart_lane = 0;
-  double ego_depart_pos = 0;   // m along the first edge (front bumper)
-  std::string conflict_edge;   // the ego enters the conflict zone at this edge's end
+  double ego_depart_pos = 0;  // m along the first edge (front bumper)
+  std::string conflict_edge;  // the ego enters the conflict zone at this edge's end
   std::string goal_edge;
-  double goal_pos = 0;         // m along goal_edge: reaching it (or the route's end) is success
-  double warmup_s = 0;         // traffic runs this long before the ego is inserted
-  double time_limit_s = 0;     // episode cap (truncation)
-  int driver_types = 0;        // vTypes mixed in each flow
+  double goal_pos = 0;      // m along goal_edge: reaching it (or the route's end) is success
+  double warmup_s = 0;      // traffic runs this long before the ego is inserted
+  double time_limit_s = 0;  // episode cap (truncation)
+  int driver_types = 0;     // vTypes mixed in each flow
   std::vector<TrafficRoute> routes;
   double vehicles_per_hour = 100;  // per route
   // The reference population (docs/reference/paper.md, Traffic population): one vehicle per
   // (route, driver type) at t = 0 and again every release_period_s (the flow's 100 veh/h split
   // over the types).
   double release_period_s = 0;
-  double top_view_m = 0;       // width of the people's top view, m
+  double top_view_m = 0;  // width of the people's top view, m
 };
 
 // nullptr when the name is unknown.

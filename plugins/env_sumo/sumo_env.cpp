@@ -28,7 +28,9 @@ namespace {
 // The flow a reset without one picks, and the traffic's own stream, from the episode's seed
 // (fixed: changing it changes every result computed with it).
 constexpr std::uint64_t flow_choice_stream(std::uint64_t episode_seed) { return splitmix64(episode_seed); }
-constexpr std::uint64_t traffic_stream(std::uint64_t episode_seed) { return splitmix64(episode_seed ^ 0x5deece66dULL); }
+constexpr std::uint64_t traffic_stream(std::uint64_t episode_seed) {
+  return splitmix64(episode_seed ^ 0x5deece66dULL);
+}
 }  // namespace
 namespace {
 
@@ -109,9 +111,9 @@ double micros_since(std::chrono::steady_clock::time_point t0) {
 
 // SUMO initialises Xerces (XMLPlatformUtils::Initialize) when it loads a simulation and
 // terminates it when it closes one, so every reset rebuilt Xerces' static tables: a good part of
-// Simulation::load (docs/env_sumo.md has the figures). Xerces counts its initialisations and builds the tables only on the first,
-// so one reference held for the process's lifetime leaves SUMO's own calls as counter
-// increments. The parse itself is unchanged (same episodes).
+// Simulation::load (docs/env_sumo.md has the figures). Xerces counts its initialisations and builds the
+// tables only on the first, so one reference held for the process's lifetime leaves SUMO's own calls as
+// counter increments. The parse itself is unchanged (same episodes).
 void hold_xml_parser() {
   static const bool held = [] {
     xercesc::XMLPlatformUtils::Initialize();
@@ -128,7 +130,8 @@ std::string default_data_dir() {
   Dl_info info{};
   if (::dladdr(reinterpret_cast<void*>(&default_data_dir), &info) && info.dli_fname) {
     std::error_code ec;
-    auto dir = std::filesystem::path(info.dli_fname).parent_path() / ".." / ".." / ".." / "share" / "priorlab" / "env_sumo";
+    auto dir = std::filesystem::path(info.dli_fname).parent_path() / ".." / ".." / ".." / "share" /
+               "priorlab" / "env_sumo";
     if (std::filesystem::exists(dir / "left_turn.net.xml", ec)) return dir.lexically_normal().string();
   }
   return PRIORLAB_ENV_SUMO_DATA_DIR;  // linked into a test executable
@@ -157,8 +160,7 @@ SumoEnvConfig SumoEnvConfig::from_json(const nlohmann::json& j) {
     throw std::runtime_error(std::string("env_sumo: bad config: ") + e.what());
   }
   if (c.reward != "sparse" && c.reward != "shaped")
-    throw std::runtime_error("env_sumo: reward must be \"sparse\" or \"shaped\", not \"" +
-                             c.reward + "\"");
+    throw std::runtime_error("env_sumo: reward must be \"sparse\" or \"shaped\", not \"" + c.reward + "\"");
   population_from_string(c.traffic);  // throws with the reason
   if (c.traffic_scale < 0) throw std::runtime_error("env_sumo: traffic_scale must be >= 0");
   if (c.lane_change_duration_s < 0 || c.traffic_lane_change_duration_s < 0)
@@ -166,8 +168,7 @@ SumoEnvConfig SumoEnvConfig::from_json(const nlohmann::json& j) {
   if (c.vehicle_boxes != "smarts" && c.vehicle_boxes != "sumo")
     throw std::runtime_error("env_sumo: vehicle_boxes must be \"smarts\" or \"sumo\", not \"" +
                              c.vehicle_boxes + "\"");
-  if (c.lane_change_hold_steps < 1)
-    throw std::runtime_error("env_sumo: lane_change_hold_steps must be >= 1");
+  if (c.lane_change_hold_steps < 1) throw std::runtime_error("env_sumo: lane_change_hold_steps must be >= 1");
   return c;
 }
 
@@ -190,27 +191,40 @@ std::string config_schema(const Scenario& s) {
            "at t = 0 and periodically, arrivals re-inserted); bernoulli: light 100 veh/h random "
            "flows per route, no re-insertion"}}},
         {"warmup_s",
-         {{"type", "number"}, {"minimum", 0}, {"default", s.warmup_s},
+         {{"type", "number"},
+          {"minimum", 0},
+          {"default", s.warmup_s},
           {"description", "s of traffic before the ego enters"}}},
         {"time_limit_s",
-         {{"type", "number"}, {"exclusiveMinimum", 0}, {"default", s.time_limit_s},
+         {{"type", "number"},
+          {"exclusiveMinimum", 0},
+          {"default", s.time_limit_s},
           {"description", "episode cap in s (a truncation); max_episode_steps = 10 x this"}}},
         {"traffic_scale",
-         {{"type", "number"}, {"minimum", 0}, {"default", 1.0},
+         {{"type", "number"},
+          {"minimum", 0},
+          {"default", 1.0},
           {"description", "SUMO --scale of the route file (either population); 0: no traffic"}}},
-        {"gui", {{"type", "boolean"}, {"default", false},
-                 {"description", "watch in sumo-gui (in process)"}}},
+        {"gui", {{"type", "boolean"}, {"default", false}, {"description", "watch in sumo-gui (in process)"}}},
         {"gui_delay_ms", {{"type", "number"}, {"minimum", 0}, {"default", 100}}},
-        {"data_dir", {{"type", "string"}, {"default", ""},
-                      {"description", "folder of the .net.xml and flows; empty: the build's"}}},
+        {"data_dir",
+         {{"type", "string"},
+          {"default", ""},
+          {"description", "folder of the .net.xml and flows; empty: the build's"}}},
         {"lane_change_hold_steps",
-         {{"type", "integer"}, {"minimum", 1}, {"default", 3},
+         {{"type", "integer"},
+          {"minimum", 1},
+          {"default", 3},
           {"description", "consecutive steps a lane-change command must be held"}}},
         {"lane_change_duration_s",
-         {{"type", "number"}, {"minimum", 0}, {"default", 1.0},
+         {{"type", "number"},
+          {"minimum", 0},
+          {"default", 1.0},
           {"description", "s the ego's lane change takes once started (0: instantaneous)"}}},
         {"traffic_lane_change_duration_s",
-         {{"type", "number"}, {"minimum", 0}, {"default", 3.0},
+         {{"type", "number"},
+          {"minimum", 0},
+          {"default", 3.0},
           {"description", "SUMO --lanechange.duration for the traffic (SMARTS sets 3 s)"}}},
         {"vehicle_boxes",
          {{"enum", {"smarts", "sumo"}},
@@ -220,16 +234,18 @@ std::string config_schema(const Scenario& s) {
            "box, collisions by the boxes alone (the ego is that size in SUMO too); sumo: SUMO's "
            "5 x 1.8 m cars and SUMO's collision list beside the box test"}}},
         {"box_collision_check",
-         {{"type", "boolean"}, {"default", true},
-          {"description", "with vehicle_boxes sumo: also test the ego box against neighbour boxes (with smarts the boxes always decide)"}}}}}};
+         {{"type", "boolean"},
+          {"default", true},
+          {"description",
+           "with vehicle_boxes sumo: also test the ego box against neighbour boxes (with smarts the boxes "
+           "always decide)"}}}}}};
   return schema.dump();
 }
 
 SumoEnv::SumoEnv(const std::string& scenario, const SumoEnvConfig& config, const Context& context)
     : scenario_(find_scenario(scenario)), config_(config), context_(context) {
   if (!scenario_) {
-    throw std::runtime_error("env_sumo: unknown scenario '" + scenario +
-                             "' (known: left_turn, roundabout)");
+    throw std::runtime_error("env_sumo: unknown scenario '" + scenario + "' (known: left_turn, roundabout)");
   }
   setenv("SUMO_HOME", "/usr/share/sumo", 0);
   data_dir_ = config_.data_dir.empty() ? default_data_dir() : config_.data_dir;
@@ -294,8 +310,8 @@ void SumoEnv::require_active() const {
 void SumoEnv::load_simulation(const ResetOptions& options) {
   int n = options.split == Split::train ? kTrainFlows : kTestFlows;
   if (options.flow >= n) {
-    throw std::runtime_error("env_sumo: flow " + std::to_string(options.flow) + " out of range: " +
-                             to_string(options.split) + " has " + std::to_string(n));
+    throw std::runtime_error("env_sumo: flow " + std::to_string(options.flow) +
+                             " out of range: " + to_string(options.split) + " has " + std::to_string(n));
   }
   flow_ = options.flow >= 0 ? options.flow : static_cast<int>(flow_choice_stream(options.seed) % n);
 
@@ -313,16 +329,32 @@ void SumoEnv::load_simulation(const ResetOptions& options) {
   // checked in junctions too. With SMARTS's boxes the boxes alone decide collisions, as in SMARTS,
   // so SUMO's own detection is off ("none", SMARTS's setting, which also saves its cost); with
   // SUMO's sizes its collision list is read, which needs "warn" ("none" disables detection).
-  args.insert(args.end(),
-              {"--step-length", "0.1", "--begin", "0",
-               "--seed", std::to_string(options.seed % 2147483647ull),
-               "--time-to-teleport", "-1",
-               "--collision.action", smarts_boxes() ? "none" : "warn",
-               "--collision.check-junctions", "true",
-               "--collision.mingap-factor", "0",
-               "--lanechange.duration", lc_duration,
-               "--no-step-log", "true", "--no-warnings", "true", "--duration-log.disable", "true",
-               "--xml-validation", "never", "--xml-validation.net", "never"});
+  args.insert(args.end(), {"--step-length",
+                           "0.1",
+                           "--begin",
+                           "0",
+                           "--seed",
+                           std::to_string(options.seed % 2147483647ull),
+                           "--time-to-teleport",
+                           "-1",
+                           "--collision.action",
+                           smarts_boxes() ? "none" : "warn",
+                           "--collision.check-junctions",
+                           "true",
+                           "--collision.mingap-factor",
+                           "0",
+                           "--lanechange.duration",
+                           lc_duration,
+                           "--no-step-log",
+                           "true",
+                           "--no-warnings",
+                           "true",
+                           "--duration-log.disable",
+                           "true",
+                           "--xml-validation",
+                           "never",
+                           "--xml-validation.net",
+                           "never"});
   if (config_.gui) {
     args.insert(args.end(), {"--start", "true", "--quit-on-end", "true", "--delay",
                              std::to_string(config_.gui_delay_ms)});
@@ -336,8 +368,7 @@ void SumoEnv::load_simulation(const ResetOptions& options) {
       libsumo::Simulation::start(args);
     }
   } catch (const std::exception& e) {
-    throw std::runtime_error(std::string("env_sumo: SUMO failed to load ") + net_file_ + ": " +
-                             e.what());
+    throw std::runtime_error(std::string("env_sumo: SUMO failed to load ") + net_file_ + ": " + e.what());
   }
   g_active = this;
 }
@@ -410,8 +441,7 @@ void SumoEnv::advance() {
   last_sumo_us_ = micros_since(t0);
   if (Simulation::getDepartedNumber() > 0 && endless_) {
     for (const std::string& id : Simulation::getDepartedIDList()) {
-      if (id == kEgo || std::find(standing_.begin(), standing_.end(), id) != standing_.end())
-        continue;
+      if (id == kEgo || std::find(standing_.begin(), standing_.end(), id) != standing_.end()) continue;
       std::string route = Vehicle::getRouteID(id);
       traffic_[id] = {route, Vehicle::getTypeID(id)};
       // SMARTS sends a vehicle on a looping route round again instead of letting it arrive.
@@ -472,9 +502,8 @@ void SumoEnv::reset(const ResetOptions& options, void* obs) {
   // The ego's own lane-change duration: SUMO's continuous lane changes move a vehicle across at
   // its type's maxSpeedLat where that is set, instead of the global --lanechange.duration.
   const double lane_width = 3.2;
-  VehicleType::setMaxSpeedLat(kEgoType, config_.lane_change_duration_s > 0
-                                            ? lane_width / config_.lane_change_duration_s
-                                            : 100.0);
+  VehicleType::setMaxSpeedLat(
+      kEgoType, config_.lane_change_duration_s > 0 ? lane_width / config_.lane_change_duration_s : 100.0);
   Route::add(kEgoRoute, s.ego_route);
 
   const int warmup_steps = static_cast<int>(std::lround(warmup_s_ / kStepSeconds));
@@ -544,8 +573,7 @@ void SumoEnv::refresh_vehicle_list() {
       ego_present_ = true;
       continue;
     }
-    auto known = std::find_if(tracked_.begin(), tracked_.end(),
-                              [&](const Tracked& t) { return t.id == id; });
+    auto known = std::find_if(tracked_.begin(), tracked_.end(), [&](const Tracked& t) { return t.id == id; });
     if (known != tracked_.end()) {
       next.push_back(std::move(*known));
     } else {
@@ -672,7 +700,8 @@ StepResult SumoEnv::step(const float* action, void* obs) {
   facts.collided = collided;
   facts.ego_present = ego_present_;
   facts.ego_arrived = ego_arrived_;
-  facts.at_goal = ego_present_ && scene_.ego.road == scenario_->goal_edge && ego_lane_pos_ >= scenario_->goal_pos;
+  facts.at_goal =
+      ego_present_ && scene_.ego.road == scenario_->goal_edge && ego_lane_pos_ >= scenario_->goal_pos;
   if (ego_present_)
     if (auto dead = dead_end_lanes_.find(scene_.ego.lane); dead != dead_end_lanes_.end())
       facts.at_dead_end = ego_lane_pos_ >= dead->second - kDeadEndReachM;
@@ -733,8 +762,7 @@ bool SumoEnv::render_top_view(int width, int height, std::uint8_t* rgb) const {
   // The ego's route in green (the paper's Fig. 2 shows the accessible route that way).
   RoadGeometry route;
   for (const auto& lane : roads_.lanes) {
-    if (std::find(scene_.ego_route.begin(), scene_.ego_route.end(), lane.edge) !=
-        scene_.ego_route.end())
+    if (std::find(scene_.ego_route.begin(), scene_.ego_route.end(), lane.edge) != scene_.ego_route.end())
       route.lanes.push_back(lane);
   }
   draw_roads(route, image, x0, y0, res, cv::Scalar(50, 110, 50));

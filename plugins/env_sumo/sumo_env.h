@@ -39,16 +39,16 @@
 namespace priorlab::env_sumo {
 
 struct SumoEnvConfig {
-  std::string reward = "sparse";   // "sparse" | "shaped"
-  std::string traffic = "reference";  // "reference" (endless, heavy) | "bernoulli" (light)
-  double warmup_s = -1;            // < 0: the scenario's (15 s / 30 s)
-  double time_limit_s = -1;        // < 0: the scenario's (40 s / 60 s)
-  double traffic_scale = 1.0;      // SUMO --scale of the route file; 0: no traffic at all
-  bool gui = false;                // run sumo-gui (in process) to watch
-  double gui_delay_ms = 100;       // sumo-gui delay per step
-  std::string data_dir;            // "": the build's generated data
-  int lane_change_hold_steps = 3;  // consecutive steps a lane-change command must be held
-  double lane_change_duration_s = 1.0;  // the ego's lane change takes this long (its maxSpeedLat)
+  std::string reward = "sparse";                // "sparse" | "shaped"
+  std::string traffic = "reference";            // "reference" (endless, heavy) | "bernoulli" (light)
+  double warmup_s = -1;                         // < 0: the scenario's (15 s / 30 s)
+  double time_limit_s = -1;                     // < 0: the scenario's (40 s / 60 s)
+  double traffic_scale = 1.0;                   // SUMO --scale of the route file; 0: no traffic at all
+  bool gui = false;                             // run sumo-gui (in process) to watch
+  double gui_delay_ms = 100;                    // sumo-gui delay per step
+  std::string data_dir;                         // "": the build's generated data
+  int lane_change_hold_steps = 3;               // consecutive steps a lane-change command must be held
+  double lane_change_duration_s = 1.0;          // the ego's lane change takes this long (its maxSpeedLat)
   double traffic_lane_change_duration_s = 3.0;  // SUMO --lanechange.duration (SMARTS's 3 s)
   bool box_collision_check = true;  // "sumo" boxes: also test the ego's box (always with "smarts")
   // "smarts": every vehicle is SMARTS's passenger box (3.68 x 1.47 m) for the BEV and the

@@ -9,7 +9,8 @@
 namespace priorlab::priors {
 
 namespace {
-// BC's sampling engine when it explores by sampling (fixed: changing it changes every result computed with it).
+// BC's sampling engine when it explores by sampling (fixed: changing it changes every result computed with
+// it).
 constexpr std::uint64_t sampling_stream(std::uint64_t seed) { return seed ^ 0xBC0A6E47ULL; }
 }  // namespace
 namespace fs = std::filesystem;
@@ -39,9 +40,11 @@ BcAgent::BcAgent(const nlohmann::json& config, const Context& context)
       rng_(sampling_stream(context.seed)) {
   if (!prior_)
     throw std::runtime_error(
-        "bc agent: no fitted prior (Context::prior is null); the manifest needs a prior stage whose output is "
+        "bc agent: no fitted prior (Context::prior is null); the manifest needs a prior stage whose output "
+        "is "
         "this stage's 'prior' input");
-  if (!context.env_spec) throw std::runtime_error("bc agent: no environment spec in the context (Context::env_spec is null)");
+  if (!context.env_spec)
+    throw std::runtime_error("bc agent: no environment spec in the context (Context::env_spec is null)");
   action_dim_ = context.env_spec->action_dim;
   mean_.resize(action_dim_);
   std_.resize(action_dim_);
@@ -80,7 +83,8 @@ void BcAgent::load(const std::string& dir) {
   } catch (const nlohmann::json::exception& e) {
     throw std::runtime_error(path.string() + ": not valid JSON: " + e.what());
   }
-  if (marker.value("agent", std::string()) != "bc") throw std::runtime_error(path.string() + ": not a bc checkpoint");
+  if (marker.value("agent", std::string()) != "bc")
+    throw std::runtime_error(path.string() + ": not a bc checkpoint");
   std::istringstream rng(marker.value("rng", std::string()));
   if (!(rng >> rng_)) throw std::runtime_error(path.string() + ": unreadable rng state");
 }

@@ -6,8 +6,8 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
-#include <numeric>
 #include <mutex>
+#include <numeric>
 #include <random>
 #include <sstream>
 #include <stdexcept>
@@ -15,16 +15,16 @@
 
 #include <torch/torch.h>
 
+#include "mixture.h"
+#include "priorlab/seeds.h"
 #include "priorlab/torch/demo_dataset.h"
 #include "priorlab/torch/fused_adam.h"
 #include "priorlab/torch/gaussian.h"
-#include "mixture.h"
 #include "priorlab/torch/networks.h"
 #include "priorlab/torch/observations.h"
 #include "priorlab/torch/onednn_encoder.h"
 #include "priorlab/torch/task_pair.h"
 #include "priorlab/torch/threads.h"
-#include "priorlab/seeds.h"
 
 namespace priorlab::priors {
 
@@ -34,7 +34,9 @@ namespace {
 constexpr std::uint64_t member_stream(std::uint64_t seed, int member) {
   return splitmix64(splitmix64(seed) + 0x632BE59BD9B4E019ULL * static_cast<std::uint64_t>(member + 1));
 }
-constexpr std::uint64_t data_order_stream(std::uint64_t seed, int member) { return member_stream(seed, member) ^ 0xD47A0DE5ULL; }
+constexpr std::uint64_t data_order_stream(std::uint64_t seed, int member) {
+  return member_stream(seed, member) ^ 0xD47A0DE5ULL;
+}
 }  // namespace
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -54,28 +56,60 @@ std::string shape_text(const std::vector<std::int64_t>& shape) {
 
 json common_properties() {
   return {
-      {"epochs", {{"type", "integer"}, {"minimum", 1}, {"default", 100}, {"description", "Passes over the training demonstrations per member."}}},
-      {"lr", {{"type", "number"}, {"exclusiveMinimum", 0}, {"default", 3e-4}, {"description", "Adam learning rate (LibTorch's default would be 1e-3)."}}},
-      {"adam_beta1", {{"type", "number"}, {"minimum", 0}, {"exclusiveMaximum", 1}, {"default", 0.9},
-                      {"description", "Adam beta1; Keras' 0.9 as in the reference code (beta2 0.999, epsilon 1e-7)."}}},
-      {"batch_size", {{"type", "integer"}, {"minimum", 1}, {"default", 32}, {"description", "Minibatch size (frames)."}}},
-      {"action_noise", {{"type", "number"}, {"minimum", 0}, {"default", 0.1},
-                        {"description", "Std of N(0, noise^2) added once to each demonstrated action, in raw units "
-                                        "(m/s for the target speed, the stored lane-change value), before clipping to "
-                                        "the raw action bounds and mapping to [-1, 1]."}}},
-      {"demo_count", {{"type", "integer"}, {"minimum", 0}, {"default", 0},
-                      {"description", "Use the first N demonstrations of the file (the paper's Table 5: 10/20/40); 0: all."}}},
-      {"encoder_precision", {{"enum", {"fp32", "bf16"}}, {"default", "fp32"}, {"x-priorlab-keyed-when-set", true},
-                             {"description", "Arithmetic of the image encoder's matmuls in the fit and the queries: fp32, "
-                                             "or bf16 operands with float accumulation and float master weights (opt-in: "
-                                             "needs AVX512_BF16; docs/priors.md)."}}},
-      {"heldout_fraction", {{"type", "number"}, {"minimum", 0}, {"maximum", 0.9}, {"default", 0.1},
-                            {"description", "Fraction of the selected demonstrations (whole trajectories, at least one "
-                                            "when > 0) held out to report the held-out NLL; 0 trains on all."}}}};
+      {"epochs",
+       {{"type", "integer"},
+        {"minimum", 1},
+        {"default", 100},
+        {"description", "Passes over the training demonstrations per member."}}},
+      {"lr",
+       {{"type", "number"},
+        {"exclusiveMinimum", 0},
+        {"default", 3e-4},
+        {"description", "Adam learning rate (LibTorch's default would be 1e-3)."}}},
+      {"adam_beta1",
+       {{"type", "number"},
+        {"minimum", 0},
+        {"exclusiveMaximum", 1},
+        {"default", 0.9},
+        {"description", "Adam beta1; Keras' 0.9 as in the reference code (beta2 0.999, epsilon 1e-7)."}}},
+      {"batch_size",
+       {{"type", "integer"}, {"minimum", 1}, {"default", 32}, {"description", "Minibatch size (frames)."}}},
+      {"action_noise",
+       {{"type", "number"},
+        {"minimum", 0},
+        {"default", 0.1},
+        {"description",
+         "Std of N(0, noise^2) added once to each demonstrated action, in raw units "
+         "(m/s for the target speed, the stored lane-change value), before clipping to "
+         "the raw action bounds and mapping to [-1, 1]."}}},
+      {"demo_count",
+       {{"type", "integer"},
+        {"minimum", 0},
+        {"default", 0},
+        {"description",
+         "Use the first N demonstrations of the file (the paper's Table 5: 10/20/40); 0: all."}}},
+      {"encoder_precision",
+       {{"enum", {"fp32", "bf16"}},
+        {"default", "fp32"},
+        {"x-priorlab-keyed-when-set", true},
+        {"description",
+         "Arithmetic of the image encoder's matmuls in the fit and the queries: fp32, "
+         "or bf16 operands with float accumulation and float master weights (opt-in: "
+         "needs AVX512_BF16; docs/priors.md)."}}},
+      {"heldout_fraction",
+       {{"type", "number"},
+        {"minimum", 0},
+        {"maximum", 0.9},
+        {"default", 0.1},
+        {"description",
+         "Fraction of the selected demonstrations (whole trajectories, at least one "
+         "when > 0) held out to report the held-out NLL; 0 trains on all."}}}};
 }
 
 json std_offset_property() {
-  return {{"type", "number"}, {"minimum", 0}, {"default", 0.1},
+  return {{"type", "number"},
+          {"minimum", 0},
+          {"default", 0.1},
           {"description", "Added to each member's std before the mixture (reference code: 0.1)."}};
 }
 
@@ -83,9 +117,12 @@ json std_offset_property() {
 
 const char* to_string(PriorRule rule) {
   switch (rule) {
-    case PriorRule::gaussian: return "gaussian";
-    case PriorRule::fixed_sigma: return "fixed_sigma";
-    case PriorRule::ensemble: return "ensemble";
+    case PriorRule::gaussian:
+      return "gaussian";
+    case PriorRule::fixed_sigma:
+      return "fixed_sigma";
+    case PriorRule::ensemble:
+      return "ensemble";
   }
   return "unknown";
 }
@@ -94,8 +131,11 @@ std::string EnsemblePrior::schema(PriorRule rule) {
   json props = common_properties();
   switch (rule) {
     case PriorRule::ensemble:
-      props["members"] = {{"type", "integer"}, {"minimum", 1}, {"default", 5},
-                          {"description", "Ensemble size M (different seeds for init and data order, no bootstrap)."}};
+      props["members"] = {
+          {"type", "integer"},
+          {"minimum", 1},
+          {"default", 5},
+          {"description", "Ensemble size M (different seeds for init and data order, no bootstrap)."}};
       props["std_offset"] = std_offset_property();
       break;
     case PriorRule::gaussian:
@@ -105,8 +145,11 @@ std::string EnsemblePrior::schema(PriorRule rule) {
           "ensemble's first member alone; 0 gives the bare NLL fit.";
       break;
     case PriorRule::fixed_sigma:
-      props["sigma"] = {{"type", "number"}, {"exclusiveMinimum", 0}, {"default", 0.2},
-                        {"description", "The constant std in the normalised action space (paper Sec. VI-C: 0.2)."}};
+      props["sigma"] = {
+          {"type", "number"},
+          {"exclusiveMinimum", 0},
+          {"default", 0.2},
+          {"description", "The constant std in the normalised action space (paper Sec. VI-C: 0.2)."}};
       break;
   }
   json s = {{"$schema", "http://json-schema.org/draft-07/schema#"},
@@ -129,14 +172,18 @@ PriorConfig PriorConfig::from_json(PriorRule rule, const json& c) {
   p.std_offset = rule == PriorRule::fixed_sigma ? 0.0 : c.at("std_offset").get<double>();
   p.sigma = rule == PriorRule::fixed_sigma ? c.at("sigma").get<double>() : 1.0;  // unused by the others
   p.members = rule == PriorRule::ensemble ? c.at("members").get<int>() : 1;
-  p.bf16 = nn::parse_precision(c.value("encoder_precision", "fp32"),
-                               std::string(to_string(rule)) + " prior: encoder_precision") == nn::Precision::bf16;
+  p.bf16 =
+      nn::parse_precision(c.value("encoder_precision", "fp32"),
+                          std::string(to_string(rule)) + " prior: encoder_precision") == nn::Precision::bf16;
   if (p.epochs < 1 || p.batch_size < 1 || p.members < 1 || p.lr <= 0 || p.sigma <= 0)
-    throw std::invalid_argument(std::string(to_string(rule)) + " prior: epochs, batch_size, members, lr and sigma must be positive");
+    throw std::invalid_argument(std::string(to_string(rule)) +
+                                " prior: epochs, batch_size, members, lr and sigma must be positive");
   return p;
 }
 
-std::uint64_t EnsemblePrior::member_seed(std::uint64_t seed, int member) { return member_stream(seed, member); }
+std::uint64_t EnsemblePrior::member_seed(std::uint64_t seed, int member) {
+  return member_stream(seed, member);
+}
 
 struct EnsemblePrior::Networks {
   nn::ObsLayout layout;
@@ -144,9 +191,10 @@ struct EnsemblePrior::Networks {
   int action_dim = 0;
   std::vector<float> low, high;
   std::vector<std::string> action_names;
-  std::vector<nn::GaussianPolicy> members;  // forward() is not const: query() calls it on copies of the holders
+  std::vector<nn::GaussianPolicy>
+      members;  // forward() is not const: query() calls it on copies of the holders
   torch::Device device{torch::kCPU};
-  int threads = 1;  // Context::threads: with 2 or more, queries split the members between two threads
+  int threads = 1;    // Context::threads: with 2 or more, queries split the members between two threads
   bool bf16 = false;  // PriorConfig::bf16
 
   void build(int count, std::uint64_t seed, bool seeded) {
@@ -165,7 +213,8 @@ struct EnsemblePrior::Networks {
   torch::Tensor input(const torch::Tensor& raw) const { return nn::to_network_input(layout, raw).to(device); }
 
   // (M, N, A) means and stds of the members in [first, last), no grad, eval mode.
-  std::pair<torch::Tensor, torch::Tensor> forward(const void* obs, std::int64_t n, int first, int last) const {
+  std::pair<torch::Tensor, torch::Tensor> forward(const void* obs, std::int64_t n, int first,
+                                                  int last) const {
     torch::NoGradGuard no_grad;
     std::vector<std::int64_t> shape{n};
     shape.insert(shape.end(), layout.shape.begin(), layout.shape.end());
@@ -216,10 +265,14 @@ EnsemblePrior::EnsemblePrior(PriorRule rule, const json& config, const Context& 
       env_spec_(context.env_spec) {
   nn::configure_threads(context.threads);
   if (context.device == "cuda") {
-    if (torch::cuda::is_available()) device_ = "cuda";
-    else context.warn(std::string("prior.") + to_string(rule), "device cuda requested but this LibTorch has no CUDA device: using the CPU");
+    if (torch::cuda::is_available())
+      device_ = "cuda";
+    else
+      context.warn(std::string("prior.") + to_string(rule),
+                   "device cuda requested but this LibTorch has no CUDA device: using the CPU");
   } else if (context.device != "cpu" && !context.device.empty()) {
-    throw std::invalid_argument(std::string(to_string(rule)) + " prior: unknown device '" + context.device + "' (cpu or cuda)");
+    throw std::invalid_argument(std::string(to_string(rule)) + " prior: unknown device '" + context.device +
+                                "' (cpu or cuda)");
   }
 }
 
@@ -236,16 +289,20 @@ void EnsemblePrior::require_networks(const char* what) const {
     throw std::logic_error(std::string(to_string(rule_)) + " prior: " + what + " before fit() or load()");
 }
 
-void EnsemblePrior::check_against_env(const std::string& where, const std::vector<std::int64_t>& shape, DType dtype,
-                                      int action_dim, const std::vector<float>& low, const std::vector<float>& high) const {
+void EnsemblePrior::check_against_env(const std::string& where, const std::vector<std::int64_t>& shape,
+                                      DType dtype, int action_dim, const std::vector<float>& low,
+                                      const std::vector<float>& high) const {
   if (!env_spec_) return;
   const EnvSpec& e = *env_spec_;
   auto fail = [&](const std::string& what) {
     throw std::runtime_error(where + ": " + what + " does not match environment '" + e.name + "'");
   };
-  if (shape != e.obs_shape) fail("observation shape " + shape_text(shape) + " (environment " + shape_text(e.obs_shape) + ")");
+  if (shape != e.obs_shape)
+    fail("observation shape " + shape_text(shape) + " (environment " + shape_text(e.obs_shape) + ")");
   if (dtype != e.obs_dtype) fail(std::string("observation dtype ") + priorlab::to_string(dtype));
-  if (action_dim != e.action_dim) fail("action dimension " + std::to_string(action_dim) + " (environment " + std::to_string(e.action_dim) + ")");
+  if (action_dim != e.action_dim)
+    fail("action dimension " + std::to_string(action_dim) + " (environment " + std::to_string(e.action_dim) +
+         ")");
   std::vector<float> elow = e.action_low, ehigh = e.action_high;
   if (elow.empty()) elow.assign(e.action_dim, -1.0f);
   if (ehigh.empty()) ehigh.assign(e.action_dim, 1.0f);
@@ -263,7 +320,8 @@ double mean_nll(nn::GaussianPolicy& net, const torch::Tensor& obs, const torch::
   for (std::int64_t b = 0; b < n; b += kQueryChunk) {
     std::int64_t e = std::min(n, b + kQueryChunk);
     auto out = net->forward(input(obs.slice(0, b, e)));
-    sum += nn::gaussian_nll(out.mean, out.std, actions.slice(0, b, e).to(device)).item<double>() * static_cast<double>(e - b);
+    sum += nn::gaussian_nll(out.mean, out.std, actions.slice(0, b, e).to(device)).item<double>() *
+           static_cast<double>(e - b);
   }
   net->train();
   return sum / static_cast<double>(n);
@@ -280,13 +338,15 @@ PriorFitReport EnsemblePrior::fit(const std::string& demonstrations, const std::
   options.seed = seed_;
   DemoData data = load_demo_data(demonstrations, options);
   const DemoFileInfo& fi = data.info;
-  check_against_env(demonstrations, fi.obs_shape, fi.obs_dtype, fi.action_dim(), fi.action_low, fi.action_high);
+  check_against_env(demonstrations, fi.obs_shape, fi.obs_dtype, fi.action_dim(), fi.action_low,
+                    fi.action_high);
 
   auto nets = std::make_unique<Networks>();
   nets->layout.shape = fi.obs_shape;
   nets->layout.image = fi.obs_dtype == DType::uint8 && fi.obs_shape.size() == 3;
   if (!nets->layout.image && fi.obs_dtype != DType::float32)
-    throw std::runtime_error(demonstrations + ": uint8 observations must be HWC image stacks, got shape " + shape_text(fi.obs_shape));
+    throw std::runtime_error(demonstrations + ": uint8 observations must be HWC image stacks, got shape " +
+                             shape_text(fi.obs_shape));
   nets->obs_dtype = fi.obs_dtype;
   nets->action_dim = fi.action_dim();
   nets->low = fi.action_low;
@@ -299,10 +359,12 @@ PriorFitReport EnsemblePrior::fit(const std::string& demonstrations, const std::
   auto to_tensors = [&](DemoSplit& split) {
     std::vector<std::int64_t> shape{split.samples};
     shape.insert(shape.end(), fi.obs_shape.begin(), fi.obs_shape.end());
-    auto obs = torch::from_blob(split.obs.data(), shape,
-                                torch::TensorOptions().dtype(nets->layout.image ? torch::kUInt8 : torch::kFloat32));
-    auto act = torch::from_blob(split.actions.data(), {split.samples, static_cast<std::int64_t>(fi.action_dim())},
-                                torch::TensorOptions().dtype(torch::kFloat32));
+    auto obs =
+        torch::from_blob(split.obs.data(), shape,
+                         torch::TensorOptions().dtype(nets->layout.image ? torch::kUInt8 : torch::kFloat32));
+    auto act =
+        torch::from_blob(split.actions.data(), {split.samples, static_cast<std::int64_t>(fi.action_dim())},
+                         torch::TensorOptions().dtype(torch::kFloat32));
     return std::make_pair(obs, act);
   };
   auto [train_obs, train_act] = to_tensors(data.train);
@@ -323,8 +385,9 @@ PriorFitReport EnsemblePrior::fit(const std::string& demonstrations, const std::
   // members are three after two, and two fits share the cache (docs/priors.md).
   const int workers = nets->device.is_cpu() ? std::min(threads_, members_) : 1;
   info("fitting " + std::to_string(members_) + " member(s) on " + std::to_string(data.train.demos.size()) +
-       " demonstrations (" + std::to_string(data.train.samples) + " frames), " + std::to_string(data.heldout.demos.size()) +
-       " held out (" + std::to_string(data.heldout.samples) + " frames), device " + device_ +
+       " demonstrations (" + std::to_string(data.train.samples) + " frames), " +
+       std::to_string(data.heldout.demos.size()) + " held out (" + std::to_string(data.heldout.samples) +
+       " frames), device " + device_ +
        (workers > 1 ? ", " + std::to_string(workers) + " members at a time" : ""));
 
   nets->build(members_, seed_, /*seeded=*/true);
@@ -365,8 +428,8 @@ PriorFitReport EnsemblePrior::fit(const std::string& demonstrations, const std::
       if (has_heldout) curve.heldout.push_back(mean_nll(net, held_obs, held_act, input, nets->device));
       if (epoch % 10 == 0 || epoch == config_.epochs) {
         std::ostringstream line;
-        line << "member " << m + 1 << "/" << members_ << " epoch " << epoch << "/" << config_.epochs << " train_nll "
-             << curve.train.back();
+        line << "member " << m + 1 << "/" << members_ << " epoch " << epoch << "/" << config_.epochs
+             << " train_nll " << curve.train.back();
         if (has_heldout) line << " heldout_nll " << curve.heldout.back();
         std::lock_guard<std::mutex> lock(log_mutex);
         info(line.str());
@@ -429,7 +492,9 @@ PriorFitReport EnsemblePrior::fit(const std::string& demonstrations, const std::
     auto s = torch::from_blob(std.data(), held_act.sizes(), torch::kFloat32);
     report.final["heldout_nll_prior"] = nn::gaussian_nll(m, s, held_act).item<double>();
   }
-  fit_summary_ = {{"demonstrations", demonstrations}, {"train_demos", data.train.demos}, {"heldout_demos", data.heldout.demos},
+  fit_summary_ = {{"demonstrations", demonstrations},
+                  {"train_demos", data.train.demos},
+                  {"heldout_demos", data.heldout.demos},
                   {"final", report.final}};
   return report;
 }
@@ -484,7 +549,10 @@ void EnsemblePrior::save(const std::string& dir) const {
                   {"component", to_string(rule_)},
                   {"config", config_json_},
                   {"seed", seed_},
-                  {"obs", {{"shape", nets_->layout.shape}, {"dtype", priorlab::to_string(nets_->obs_dtype)}, {"image", nets_->layout.image}}},
+                  {"obs",
+                   {{"shape", nets_->layout.shape},
+                    {"dtype", priorlab::to_string(nets_->obs_dtype)},
+                    {"image", nets_->layout.image}}},
                   {"action_dim", nets_->action_dim},
                   {"action_low", nets_->low},
                   {"action_high", nets_->high},
@@ -516,15 +584,18 @@ void EnsemblePrior::load(const std::string& dir) {
   }
   auto fail = [&](const std::string& what) { throw std::runtime_error(where + ": " + what); };
   try {
-    if (s.value("format", std::string()) != kFormat) fail("not a priorlab prior sidecar (format '" + s.value("format", std::string()) + "')");
+    if (s.value("format", std::string()) != kFormat)
+      fail("not a priorlab prior sidecar (format '" + s.value("format", std::string()) + "')");
     if (s.value("format_version", 0) != kFormatVersion)
-      fail("format_version " + std::to_string(s.value("format_version", 0)) + ", this plugin reads " + std::to_string(kFormatVersion));
+      fail("format_version " + std::to_string(s.value("format_version", 0)) + ", this plugin reads " +
+           std::to_string(kFormatVersion));
     const std::string component = s.at("component").get<std::string>();
     if (component != to_string(rule_))
       fail("holds a '" + component + "' prior, but this component is '" + to_string(rule_) + "'");
     const int members = s.at("members").get<int>();
     if (members != members_)
-      fail("holds " + std::to_string(members) + " member(s), the config asks for " + std::to_string(members_));
+      fail("holds " + std::to_string(members) + " member(s), the config asks for " +
+           std::to_string(members_));
     auto nets = std::make_unique<Networks>();
     nets->layout.shape = s.at("obs").at("shape").get<std::vector<std::int64_t>>();
     nets->layout.image = s.at("obs").at("image").get<bool>();
@@ -538,7 +609,9 @@ void EnsemblePrior::load(const std::string& dir) {
     nets->bf16 = config_.bf16;
     check_against_env(where, nets->layout.shape, nets->obs_dtype, nets->action_dim, nets->low, nets->high);
     const auto files = s.at("member_files").get<std::vector<std::string>>();
-    if (static_cast<int>(files.size()) != members) fail("member_files lists " + std::to_string(files.size()) + " files for " + std::to_string(members) + " members");
+    if (static_cast<int>(files.size()) != members)
+      fail("member_files lists " + std::to_string(files.size()) + " files for " + std::to_string(members) +
+           " members");
     nets->build(members, 0, /*seeded=*/false);
     for (int i = 0; i < members; ++i) {
       fs::path file = fs::path(dir) / files[i];
@@ -546,7 +619,8 @@ void EnsemblePrior::load(const std::string& dir) {
       try {
         torch::load(nets->members[i], file.string(), torch::Device(torch::kCPU));
       } catch (const c10::Error& e) {
-        fail("member archive " + file.string() + " does not fit the network of the sidecar: " + e.what_without_backtrace());
+        fail("member archive " + file.string() +
+             " does not fit the network of the sidecar: " + e.what_without_backtrace());
       }
       nets->members[i]->to(nets->device);
       nets->members[i]->eval();

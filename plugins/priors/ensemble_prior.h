@@ -76,8 +76,8 @@ class EnsemblePrior : public Prior {
  private:
   struct Networks;  // LibTorch stays out of this header (plugin.cpp compiles without it)
   void require_networks(const char* what) const;
-  void check_against_env(const std::string& where, const std::vector<std::int64_t>& shape, DType dtype, int action_dim,
-                         const std::vector<float>& low, const std::vector<float>& high) const;
+  void check_against_env(const std::string& where, const std::vector<std::int64_t>& shape, DType dtype,
+                         int action_dim, const std::vector<float>& low, const std::vector<float>& high) const;
   void info(const std::string& message) const;
 
   PriorRule rule_;

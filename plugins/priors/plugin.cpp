@@ -10,7 +10,8 @@ using priorlab::priors::EnsemblePrior;
 using priorlab::priors::PriorRule;
 
 priorlab::ComponentDescriptor prior_component(PriorRule rule, const char* description) {
-  return {priorlab::ComponentKind::prior, priorlab::priors::to_string(rule), description, EnsemblePrior::schema(rule),
+  return {priorlab::ComponentKind::prior, priorlab::priors::to_string(rule), description,
+          EnsemblePrior::schema(rule),
           [rule](const nlohmann::json& config, const priorlab::Context& context) {
             return priorlab::make_component<priorlab::Prior, EnsemblePrior>(rule, config, context);
           }};
@@ -21,12 +22,17 @@ const priorlab::LibraryDescriptor* describe() {
       priorlab::kAbiVersion,
       "priors",
       "1.0.0",
-      {prior_component(PriorRule::ensemble,
-                       "Deep ensemble of Gaussian policies, moment-matched: policy + model uncertainty (Sec. III-D)"),
-       prior_component(PriorRule::gaussian, "One Gaussian policy fitted by NLL: policy uncertainty (Sec. III-C)"),
-       prior_component(PriorRule::fixed_sigma, "One Gaussian policy's mean with a constant std: fixed uncertainty (Sec. VI-C)"),
-       {priorlab::ComponentKind::agent, "bc", "Behavioural cloning: acts with the fitted prior's mean (Sec. V-D baseline)",
-        priorlab::priors::BcAgent::schema(), [](const nlohmann::json& config, const priorlab::Context& context) {
+      {prior_component(
+           PriorRule::ensemble,
+           "Deep ensemble of Gaussian policies, moment-matched: policy + model uncertainty (Sec. III-D)"),
+       prior_component(PriorRule::gaussian,
+                       "One Gaussian policy fitted by NLL: policy uncertainty (Sec. III-C)"),
+       prior_component(PriorRule::fixed_sigma,
+                       "One Gaussian policy's mean with a constant std: fixed uncertainty (Sec. VI-C)"),
+       {priorlab::ComponentKind::agent, "bc",
+        "Behavioural cloning: acts with the fitted prior's mean (Sec. V-D baseline)",
+        priorlab::priors::BcAgent::schema(),
+        [](const nlohmann::json& config, const priorlab::Context& context) {
           return priorlab::make_component<priorlab::Agent, priorlab::priors::BcAgent>(config, context);
         }}}};
   return &descriptor;

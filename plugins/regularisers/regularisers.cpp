@@ -29,8 +29,8 @@ std::string file_of(const std::string& dir, const char* name) { return dir + "/"
 
 LogScalar::LogScalar(double initial, double lr, double beta1, const torch::Device& device) {
   log_ = torch::full({1}, std::log(initial), torch::TensorOptions().device(device)).requires_grad_(true);
-  optimiser_ = std::make_unique<torch::optim::Adam>(
-      std::vector<torch::Tensor>{log_}, nn::keras_adam(lr, beta1));
+  optimiser_ =
+      std::make_unique<torch::optim::Adam>(std::vector<torch::Tensor>{log_}, nn::keras_adam(lr, beta1));
 }
 
 torch::Tensor LogScalar::value() const { return log_.detach().exp(); }
@@ -113,8 +113,8 @@ const char* PolicyConstraint::schema() {
 
 PolicyConstraint::PolicyConstraint(const nlohmann::json& config, const Context& context)
     : epsilon_(config.at("epsilon").get<double>()),
-      lambda_(config.at("initial_multiplier").get<double>(), config.at("lr").get<double>(), config.at("beta1").get<double>(),
-              device_of(context)) {
+      lambda_(config.at("initial_multiplier").get<double>(), config.at("lr").get<double>(),
+              config.at("beta1").get<double>(), device_of(context)) {
   require_prior("policy_constraint", context);
 }
 
@@ -168,8 +168,8 @@ Entropy::Entropy(const nlohmann::json& config, const Context& context)
       target_entropy_(config.contains("target_entropy") && !config["target_entropy"].is_null()
                           ? config["target_entropy"].get<double>()
                           : -static_cast<double>(context.env_spec ? context.env_spec->action_dim : 1)),
-      temperature_(config.at("initial_temperature").get<double>(), config.at("lr").get<double>(), config.at("beta1").get<double>(),
-                   device_of(context)) {}
+      temperature_(config.at("initial_temperature").get<double>(), config.at("lr").get<double>(),
+                   config.at("beta1").get<double>(), device_of(context)) {}
 
 RegulariserTerms Entropy::terms(const PolicyBatch& batch) {
   auto actor = temperature_.value() * batch.log_prob;

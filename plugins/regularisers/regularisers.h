@@ -10,8 +10,8 @@
 #include <memory>
 #include <string>
 
-#include <nlohmann/json.hpp>
 #include <torch/torch.h>
+#include <nlohmann/json.hpp>
 
 #include "priorlab/abi.h"
 #include "priorlab/torch/regulariser.h"

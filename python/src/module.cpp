@@ -30,7 +30,8 @@ namespace {
 // Plugins' warnings and errors go to stderr, as the host's tools print them.
 struct StderrLog : priorlab::Log {
   void write(priorlab::LogLevel level, const std::string& source, const std::string& message) override {
-    if (level >= priorlab::LogLevel::warning) std::fprintf(stderr, "%s: %s\n", source.c_str(), message.c_str());
+    if (level >= priorlab::LogLevel::warning)
+      std::fprintf(stderr, "%s: %s\n", source.c_str(), message.c_str());
   }
 };
 
@@ -40,7 +41,8 @@ priorlab::PluginRegistry* registry = nullptr;
 std::mutex registry_mutex;
 
 priorlab::PluginRegistry& loaded_registry() {
-  if (!registry) throw std::runtime_error("priorlab: no plugins loaded (call priorlab._priorlab.load_plugins)");
+  if (!registry)
+    throw std::runtime_error("priorlab: no plugins loaded (call priorlab._priorlab.load_plugins)");
   return *registry;
 }
 
@@ -107,7 +109,8 @@ class NativeEnv {
     priorlab::Context ctx;
     ctx.log = &log;
     ctx.factory = &loaded_registry();
-    env_ = loaded_registry().create_as<priorlab::Environment>(priorlab::ComponentKind::environment, block, ctx);
+    env_ =
+        loaded_registry().create_as<priorlab::Environment>(priorlab::ComponentKind::environment, block, ctx);
     resolved_ = loaded_registry().resolve(priorlab::ComponentKind::environment, block, &problems_).as_block();
   }
   ~NativeEnv() { close(); }
@@ -131,7 +134,8 @@ class NativeEnv {
   }
 
   py::array reset(std::uint64_t seed, const std::string& split, int flow) {
-    if (split != "train" && split != "test") throw priorlab::UserError("split: '" + split + "' is not train or test");
+    if (split != "train" && split != "test")
+      throw priorlab::UserError("split: '" + split + "' is not train or test");
     priorlab::ResetOptions options;
     options.seed = seed;
     options.split = split == "test" ? priorlab::Split::test : priorlab::Split::train;
@@ -246,7 +250,8 @@ py::dict read_demos(const std::string& path, bool with_obs) {
       py::array obs(numpy_dtype(info.obs_dtype), shape);
       std::memcpy(obs.mutable_data(), e.obs.data(), e.obs.size());
       ep["obs"] = obs;
-      py::array_t<float> actions({static_cast<py::ssize_t>(e.length), static_cast<py::ssize_t>(info.action_dim())});
+      py::array_t<float> actions(
+          {static_cast<py::ssize_t>(e.length), static_cast<py::ssize_t>(info.action_dim())});
       std::memcpy(actions.mutable_data(), e.actions.data(), e.actions.size() * sizeof(float));
       ep["actions"] = actions;
     }
@@ -264,9 +269,11 @@ PYBIND11_MODULE(_priorlab, m) {
   py::register_exception<priorlab::UserError>(m, "UserError", PyExc_ValueError);
   m.def("load_plugins", &load_plugins, py::arg("folders"),
         "Loads every plugin library in these folders; returns the load errors so far");
-  m.def("components", &components, "The loaded components: kind, name, description, library, library_version, schema (JSON)");
-  m.def("read_demos", &read_demos, py::arg("path"), py::arg("with_obs") = true,
-        "A demonstration file: its attributes and each episode's (with obs and actions unless with_obs=False)");
+  m.def("components", &components,
+        "The loaded components: kind, name, description, library, library_version, schema (JSON)");
+  m.def(
+      "read_demos", &read_demos, py::arg("path"), py::arg("with_obs") = true,
+      "A demonstration file: its attributes and each episode's (with obs and actions unless with_obs=False)");
   py::class_<NativeEnv>(m, "NativeEnv")
       .def(py::init<const std::string&, const std::string&>(), py::arg("name"), py::arg("config_json") = "")
       .def("spec", &NativeEnv::spec)

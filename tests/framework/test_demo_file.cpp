@@ -5,10 +5,10 @@
 #include <cstdlib>
 #include <fstream>
 
-#include "priorlab/demo_file.h"
-#include "host_fixture.h"
 #include "core/json_util.h"
 #include "core/schema.h"
+#include "host_fixture.h"
+#include "priorlab/demo_file.h"
 
 using namespace priorlab;
 
@@ -33,7 +33,8 @@ DemoEpisode episode(const EnvSpec& s, long length, int flow) {
   e.success = true;
   e.length = length;
   for (long t = 0; t < length; ++t) {
-    for (std::size_t i = 0; i < s.obs_bytes(); ++i) e.obs.push_back(static_cast<unsigned char>((t * 7 + i) % 256));
+    for (std::size_t i = 0; i < s.obs_bytes(); ++i)
+      e.obs.push_back(static_cast<unsigned char>((t * 7 + i) % 256));
     e.actions.push_back(2.0f * t);
     e.actions.push_back(t % 2 ? 1.0f : 0.0f);
   }
@@ -76,7 +77,8 @@ TEST(DemoFile, RoundTripAndAppend) {
 
   json summary = inspect_demos(path);
   Schema schema = Schema::from_json(
-      read_json_file(std::string(PRIORLAB_TEST_SOURCE_DIR) + "/schemas/demonstrations.schema.json"), "demonstrations");
+      read_json_file(std::string(PRIORLAB_TEST_SOURCE_DIR) + "/schemas/demonstrations.schema.json"),
+      "demonstrations");
   for (const auto& e : schema.validate(summary)) ADD_FAILURE() << e.pointer << ": " << e.message;
   EXPECT_EQ(summary["episodes"], 2);
   EXPECT_EQ(summary["steps"], 8);
@@ -113,7 +115,8 @@ TEST(DemoFile, TruncatedAndForeignFilesGetClearErrors) {
 }
 
 TEST(DemoFile, H5pyFindsTheDocumentedLayout) {
-  if (std::system("/usr/bin/python3 -c 'import h5py' 2>/dev/null") != 0) FAIL() << "Debian python3-h5py missing: run tools/bootstrap";
+  if (std::system("/usr/bin/python3 -c 'import h5py' 2>/dev/null") != 0)
+    FAIL() << "Debian python3-h5py missing: run tools/bootstrap";
   auto dir = testkit::scratch_dir("d");
   std::string path = (dir / "demos.h5").string();
   EnvSpec s = image_spec();

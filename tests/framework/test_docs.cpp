@@ -3,14 +3,15 @@
 #include <gtest/gtest.h>
 
 #include "core/docs.h"
-#include "host_fixture.h"
 #include "core/json_util.h"
 #include "experiment/manifest.h"
+#include "host_fixture.h"
 
 using namespace priorlab;
 
 TEST(Docs, ManifestReferenceIsGeneratedFromTheSchema) {
-  std::string committed = read_text_file(std::string(PRIORLAB_TEST_SOURCE_DIR) + "/docs/reference/manifest.md");
+  std::string committed =
+      read_text_file(std::string(PRIORLAB_TEST_SOURCE_DIR) + "/docs/reference/manifest.md");
   EXPECT_EQ(committed, manifest_reference())
       << "regenerate: build/bin/priorlab docs manifest > docs/reference/manifest.md";
 }
@@ -18,7 +19,8 @@ TEST(Docs, ManifestReferenceIsGeneratedFromTheSchema) {
 TEST(Docs, EveryLoadedComponentIsDocumentedAsItsSchemaSays) {
   PluginRegistry r;
   testkit::load_build_plugins(r);
-  std::string committed = read_text_file(std::string(PRIORLAB_TEST_SOURCE_DIR) + "/docs/reference/components.md");
+  std::string committed =
+      read_text_file(std::string(PRIORLAB_TEST_SOURCE_DIR) + "/docs/reference/components.md");
   std::string generated = components_reference(r);
   // Section by section, so that a build without some plugin families still checks the rest.
   for (const auto* c : r.components()) {

@@ -8,10 +8,10 @@
 #include <fstream>
 #include <random>
 
-#include "records/checksums.h"
-#include "host_fixture.h"
 #include "core/json_util.h"
+#include "host_fixture.h"
 #include "priorlab/demo_file.h"
+#include "records/checksums.h"
 
 using namespace priorlab;
 namespace fs = std::filesystem;
@@ -24,10 +24,14 @@ void write_bytes(const fs::path& p, const std::string& bytes) { std::ofstream(p,
 enum class Mutation { truncate, flip, append, remove };
 const char* to_string(Mutation m) {
   switch (m) {
-    case Mutation::truncate: return "truncate";
-    case Mutation::flip: return "flip";
-    case Mutation::append: return "append";
-    case Mutation::remove: return "remove";
+    case Mutation::truncate:
+      return "truncate";
+    case Mutation::flip:
+      return "flip";
+    case Mutation::append:
+      return "append";
+    case Mutation::remove:
+      return "remove";
   }
   return "?";
 }
@@ -179,7 +183,8 @@ TEST(Fuzz, DamagedDemonstrationFilesGiveOneLineErrorsNeverACrash) {
 
 TEST(Fuzz, DamagedJsonRecordsGiveOneLineErrorsNamingTheFile) {
   auto dir = testkit::scratch_dir("j");
-  json record = {{"status", "complete"}, {"stages", {{"train", {{"key", "3fa9c2d0e1b2a4c5"}, {"status", "complete"}}}}},
+  json record = {{"status", "complete"},
+                 {"stages", {{"train", {{"key", "3fa9c2d0e1b2a4c5"}, {"status", "complete"}}}}},
                  {"result", {{"success_rate", 0.96}, {"episodes", 50}}}};
   fs::path original = dir / "provenance.json";
   write_json_file(original.string(), record);

@@ -14,9 +14,9 @@ TEST(Geometry, CornersOfARotatedBox) {
   // 4 x 2 at (10, 5) turned a quarter left: its front points to +y.
   OrientedBox b(10, 5, M_PI / 2, 4, 2);
   auto c = b.corners();
-  EXPECT_NEAR(c[0].x(), 9, 1e-12);   // front-left: 2 up, 1 to the left (-x)
+  EXPECT_NEAR(c[0].x(), 9, 1e-12);  // front-left: 2 up, 1 to the left (-x)
   EXPECT_NEAR(c[0].y(), 7, 1e-12);
-  EXPECT_NEAR(c[1].x(), 9, 1e-12);   // rear-left
+  EXPECT_NEAR(c[1].x(), 9, 1e-12);  // rear-left
   EXPECT_NEAR(c[1].y(), 3, 1e-12);
   EXPECT_NEAR(c[2].x(), 11, 1e-12);  // rear-right
   EXPECT_NEAR(c[2].y(), 3, 1e-12);

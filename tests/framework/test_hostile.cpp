@@ -14,14 +14,14 @@
 
 #include <unistd.h>
 
-#include "records/checksums.h"
-#include "host_fixture.h"
 #include "core/json_util.h"
-#include "experiment/manifest.h"
-#include "experiment/plan.h"
-#include "reporting/plots.h"
 #include "execution/process.h"
 #include "execution/runner.h"
+#include "experiment/manifest.h"
+#include "experiment/plan.h"
+#include "host_fixture.h"
+#include "records/checksums.h"
+#include "reporting/plots.h"
 
 using namespace priorlab;
 namespace fs = std::filesystem;
@@ -47,17 +47,17 @@ bool multi_line(const std::string& s) { return s.find_first_of("\n\r") != std::s
 std::vector<std::string> payloads_for(const std::string& sentinel) {
   const std::string& s = sentinel;
   return {
-      "x`touch " + s + "`",                          // command substitution: a shell's, and gnuplot's in "..."
-      "$(touch " + s + ")",                          // a shell's
-      "$(touch${IFS}" + s + ")",                     // the same as one word (no blank)
-      "a; touch " + s + "; b",                       // a second shell command
-      "q' . system('touch " + s + "') . '",          // out of a single-quoted gnuplot string
-      "q\" . system(\"touch " + s + "\") . \"",      // out of a double-quoted one
-      "system(\"touch " + s + "\")",                 // gnuplot's system() as the whole value
-      "e\\\" `touch " + s + "` @m {x}_y^z & ~ \\",   // escapes, a macro, enhanced-text markup
+      "x`touch " + s + "`",                         // command substitution: a shell's, and gnuplot's in "..."
+      "$(touch " + s + ")",                         // a shell's
+      "$(touch${IFS}" + s + ")",                    // the same as one word (no blank)
+      "a; touch " + s + "; b",                      // a second shell command
+      "q' . system('touch " + s + "') . '",         // out of a single-quoted gnuplot string
+      "q\" . system(\"touch " + s + "\") . \"",     // out of a double-quoted one
+      "system(\"touch " + s + "\")",                // gnuplot's system() as the whole value
+      "e\\\" `touch " + s + "` @m {x}_y^z & ~ \\",  // escapes, a macro, enhanced-text markup
       "\\input{/etc/hostname}\\write18{touch " + s + "}",  // LaTeX
-      "n\ntouch " + s + "\n!touch " + s,             // line breaks: a new shell or gnuplot command
-      "c\r\x1b[2Ktouch " + s,                        // a carriage return and a terminal escape
+      "n\ntouch " + s + "\n!touch " + s,                   // line breaks: a new shell or gnuplot command
+      "c\r\x1b[2Ktouch " + s,                              // a carriage return and a terminal escape
   };
 }
 
@@ -110,9 +110,9 @@ TEST_F(Hostile, GnuplotLiteralsAreSingleQuotedData) {
   EXPECT_EQ(gp_quote("value_penalty"), "'value\\_penalty'");  // enhanced text: a literal underscore
   EXPECT_EQ(gp_quote("a^b{c}"), "'a\\^b\\{c\\}'");
   EXPECT_EQ(gp_quote("a&b"), "'a\\046b'");  // the SVG terminal writes an escaped & raw, its code as &amp;
-  EXPECT_EQ(gp_quote("x`id`"), "'x`id`'");      // inside '...' gnuplot substitutes nothing
+  EXPECT_EQ(gp_quote("x`id`"), "'x`id`'");  // inside '...' gnuplot substitutes nothing
   EXPECT_EQ(gp_quote("one\ntwo\r"), "'one two '");  // one line: a newline would start a command
-  EXPECT_THROW(gp_path("/tmp/a\nb"), UserError);   // a file name is exact or refused
+  EXPECT_THROW(gp_path("/tmp/a\nb"), UserError);    // a file name is exact or refused
   // gnuplot itself reads each literal back as exactly the string (where it is installed).
   if (find_program("gnuplot").empty()) GTEST_SKIP() << "no gnuplot";
   std::string script = "set print " + gp_path((dir_ / "printed.txt").string()) + "\n";
@@ -140,7 +140,8 @@ TEST_F(Hostile, ProgramsGetTheirArgumentsAsTheyAre) {
   ProcessResult missing = run_process({"no-such-program-priorlab"});
   EXPECT_EQ(missing.exit_code, -1);
   EXPECT_NE(missing.failure.find("not on PATH"), std::string::npos) << missing.failure;
-  ProcessResult failing = run_process({"sh", "-c", "echo out; echo err >&2; exit 3"}, {StderrTo::capture, ""});
+  ProcessResult failing =
+      run_process({"sh", "-c", "echo out; echo err >&2; exit 3"}, {StderrTo::capture, ""});
   EXPECT_EQ(failing.exit_code, 3);
   EXPECT_EQ(failing.out, "out\n");
   EXPECT_EQ(failing.err, "err\n");
@@ -152,12 +153,14 @@ TEST_F(Hostile, ProgramsGetTheirArgumentsAsTheyAre) {
 TEST_F(Hostile, EveryManifestFieldRefusesInOneLineOrAccepts) {
   PluginRegistry registry;
   testkit::load_build_plugins(registry);
-  auto one_line_only = [](const std::string& p) { return !multi_line(p) && p.find('\x1b') == std::string::npos; };
+  auto one_line_only = [](const std::string& p) {
+    return !multi_line(p) && p.find('\x1b') == std::string::npos;
+  };
   auto one_word = [&](const std::string& p) { return one_line_only(p) && p.find(' ') == std::string::npos; };
   auto never = [](const std::string&) { return false; };
   auto always = [](const std::string&) { return true; };
   struct Field {
-    std::string what;                                  // the JSON pointer a refusal names
+    std::string what;  // the JSON pointer a refusal names
     std::function<void(json&, const std::string&)> set;
     std::function<bool(const std::string&)> accepted;
   };
@@ -176,8 +179,16 @@ TEST_F(Hostile, EveryManifestFieldRefusesInOneLineOrAccepts) {
       {"/plugin_paths", [](json& d, const std::string& p) { d["plugin_paths"] = {p}; }, never},
       {"", at("/extends"), never},
       // Sweep labels: the overrides' values, in folder names, plan lines and problem notes.
-      {"/method", [](json& d, const std::string& p) { d["sweep"] = {{"list", {{{"method", p}}}}}; }, one_line_only},
-      {"", [](json& d, const std::string& p) { d["sweep"] = {{"list", {{{"description", p}}, {{"seed", 1}}}}}; }, always},
+      {"/method",
+       [](json& d, const std::string& p) {
+         d["sweep"] = {{"list", {{{"method", p}}}}};
+       },
+       one_line_only},
+      {"",
+       [](json& d, const std::string& p) {
+         d["sweep"] = {{"list", {{{"description", p}}, {{"seed", 1}}}}};
+       },
+       always},
       {"/slurm/partition", at("/slurm/partition"), one_word},
       {"/slurm/time", at("/slurm/time"), one_word},
       {"/slurm/mem", at("/slurm/mem"), one_word},
@@ -186,7 +197,8 @@ TEST_F(Hostile, EveryManifestFieldRefusesInOneLineOrAccepts) {
       {"/slurm/gres", at("/slurm/gres"), one_word},
       {"/slurm/train/partition", at("/slurm/train/partition"), one_word},
       {"/slurm/extra/0", [](json& d, const std::string& p) { d["slurm"]["extra"] = {p}; }, never},
-      {"/slurm/extra/0", [](json& d, const std::string& p) { d["slurm"]["extra"] = {"--comment=" + p}; }, one_line_only},
+      {"/slurm/extra/0", [](json& d, const std::string& p) { d["slurm"]["extra"] = {"--comment=" + p}; },
+       one_line_only},
   };
   for (const auto& field : fields)
     for (const auto& p : payloads_) {
@@ -222,16 +234,19 @@ TEST_F(Hostile, ValidatePlanRunLedgerAndReportRunNothing) {
   json list = json::array();
   int seed = 0;
   for (const auto& p : payloads_)
-    list.push_back(multi_line(p) || p.find('\x1b') != std::string::npos ? json{{"description", p}, {"seed", ++seed}}
-                                                                        : json{{"method", p}, {"task", p}, {"description", p}});
+    list.push_back(multi_line(p) || p.find('\x1b') != std::string::npos
+                       ? json{{"description", p}, {"seed", ++seed}}
+                       : json{{"method", p}, {"task", p}, {"description", p}});
   doc["sweep"] = {{"list", list}};
-  const fs::path out = dir_ / "out '`touch SENTINEL`' $(touch SENTINEL); \"system('touch SENTINEL')\"\ntouch SENTINEL";
+  const fs::path out =
+      dir_ / "out '`touch SENTINEL`' $(touch SENTINEL); \"system('touch SENTINEL')\"\ntouch SENTINEL";
   doc["out_dir"] = out.string();
   const std::string m = write_manifest("sweep", doc);
 
   Result r = priorlab({"validate", m});
   ASSERT_EQ(r.code, 0) << r.output;
-  EXPECT_NE(r.output.find("valid (" + std::to_string(payloads_.size()) + " runs)"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("valid (" + std::to_string(payloads_.size()) + " runs)"), std::string::npos)
+      << r.output;
   r = priorlab({"plan", m});
   ASSERT_EQ(r.code, 0) << r.output;
   expect_no_injected_line(r, "plan");
@@ -239,7 +254,8 @@ TEST_F(Hostile, ValidatePlanRunLedgerAndReportRunNothing) {
   for (const auto& p : {payloads_[4], payloads_[9]}) {
     json ledgered = base_manifest();
     ledgered["ledger"] = p;
-    Result l = priorlab({"plan", write_manifest("ledgered", ledgered), "--out", (dir_ / "plan_out").string()});
+    Result l =
+        priorlab({"plan", write_manifest("ledgered", ledgered), "--out", (dir_ / "plan_out").string()});
     EXPECT_TRUE(l.code == 0 || l.code == 2) << l.output;
     expect_no_injected_line(l, "plan with the ledger " + json(p).dump());
   }
@@ -320,10 +336,16 @@ class HostileSlurm : public Hostile {
     fs::create_directories(dir_ / "scripts");
     write_text_file((dir_ / "job_id").string(), "4242\n");
     const std::string sbatch = (dir_ / "sbatch").string();
-    write_text_file(sbatch, "#!/bin/sh\nfor last in \"$@\"; do :; done\n"
-                            "n=$(ls '" + (dir_ / "scripts").string() + "' | wc -l)\n"
-                            "cp \"$last\" '" + (dir_ / "scripts").string() + "'/$n.sbatch\n"
-                            "cat '" + (dir_ / "job_id").string() + "'\n");
+    write_text_file(sbatch,
+                    "#!/bin/sh\nfor last in \"$@\"; do :; done\n"
+                    "n=$(ls '" +
+                        (dir_ / "scripts").string() +
+                        "' | wc -l)\n"
+                        "cp \"$last\" '" +
+                        (dir_ / "scripts").string() +
+                        "'/$n.sbatch\n"
+                        "cat '" +
+                        (dir_ / "job_id").string() + "'\n");
     fs::permissions(sbatch, fs::perms::owner_all);
     ::setenv("PRIORLAB_SBATCH", sbatch.c_str(), 1);
     ::setenv("PRIORLAB_SQUEUE", "true", 1);
@@ -404,7 +426,7 @@ TEST_F(HostileSlurm, TheHostRefusesWhatTheSchemaWouldHaveInOneLine) {
     cases.push_back({"/slurm/extra/0", json{{"extra", {p}}}});
     cases.push_back({"/slurm/extra/1", json{{"extra", {"--ok", "--comment=" + p}}}});
     for (const auto& [pointer, block] : cases) {
-      const bool fine = pointer == "/slurm/extra/1" ? !multi_line(p) && p.find('\x1b') == std::string::npos
+      const bool fine = pointer == "/slurm/extra/1"   ? !multi_line(p) && p.find('\x1b') == std::string::npos
                         : pointer == "/slurm/extra/0" ? false
                                                       : word;
       if (fine) continue;

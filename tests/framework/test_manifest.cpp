@@ -3,8 +3,8 @@
 
 #include <fstream>
 
-#include "host_fixture.h"
 #include "experiment/manifest.h"
+#include "host_fixture.h"
 
 using namespace priorlab;
 
@@ -21,7 +21,8 @@ class ManifestTest : public ::testing::Test {
     std::ofstream(path) << text;
     return path;
   }
-  std::vector<ManifestProblem> problems_of(const std::string& text, const std::vector<std::string>& sets = {}) {
+  std::vector<ManifestProblem> problems_of(const std::string& text,
+                                           const std::vector<std::string>& sets = {}) {
     std::string file = write("m.json", text);
     std::vector<ManifestProblem> problems;
     Manifest m = load_manifest(file, sets, registry_, &problems);
@@ -67,22 +68,25 @@ TEST_F(ManifestTest, AGoodManifestResolvesDefaultsAndLabels) {
 }
 
 TEST_F(ManifestTest, NotJson) { expect_one("{\"name\": \"t\",\n  oops}", "", "not valid JSON at line 2"); }
-TEST_F(ManifestTest, MissingRequired) { expect_one(R"({"name": "t", "env": "pendulum"})", "", "missing required property 'train'"); }
+TEST_F(ManifestTest, MissingRequired) {
+  expect_one(R"({"name": "t", "env": "pendulum"})", "", "missing required property 'train'");
+}
 TEST_F(ManifestTest, UnknownTopLevelKey) {
   expect_one(R"({"name": "t", "env": "pendulum", "train": {"agent": "random"}, "sed": 1})", "/sed",
              "unknown property 'sed' (did you mean 'seed'?)");
 }
 TEST_F(ManifestTest, WrongType) {
-  expect_one(R"({"name": "t", "env": "pendulum", "train": {"agent": "random", "steps": "many"}})", "/train/steps",
-             "expected integer, got string");
+  expect_one(R"({"name": "t", "env": "pendulum", "train": {"agent": "random", "steps": "many"}})",
+             "/train/steps", "expected integer, got string");
 }
 TEST_F(ManifestTest, OutOfRange) {
   expect_one(R"({"name": "t", "env": "pendulum", "train": {"agent": "random", "steps": 0}})", "/train/steps",
              "greater than or equal to 1");
 }
 TEST_F(ManifestTest, BadEnum) {
-  expect_one(R"({"name": "t", "env": "pendulum", "train": {"agent": "random"}, "eval": {"split": "validation"}})",
-             "/eval/split", "\"validation\" is not one of [\"train\",\"test\"]");
+  expect_one(
+      R"({"name": "t", "env": "pendulum", "train": {"agent": "random"}, "eval": {"split": "validation"}})",
+      "/eval/split", "\"validation\" is not one of [\"train\",\"test\"]");
 }
 TEST_F(ManifestTest, BadName) {
   expect_one(R"({"name": "has space", "env": "pendulum", "train": {"agent": "random"}})", "/name", "pattern");
@@ -96,8 +100,8 @@ TEST_F(ManifestTest, UnknownComponentInObjectForm) {
              "no environment named 'nowhere'");
 }
 TEST_F(ManifestTest, ComponentConfigCheckedByThePluginSchema) {
-  expect_one(R"({"name": "t", "env": {"name": "pendulum", "g": "strong"}, "train": {"agent": "random"}})", "/env/g",
-             "expected number");
+  expect_one(R"({"name": "t", "env": {"name": "pendulum", "g": "strong"}, "train": {"agent": "random"}})",
+             "/env/g", "expected number");
   expect_one(R"({"name": "t", "env": {"name": "pendulum", "gravity": 9.8}, "train": {"agent": "random"}})",
              "/env/gravity", "unknown property 'gravity'");
 }
@@ -113,10 +117,12 @@ TEST_F(ManifestTest, SweepValueIsCheckedPerRunAndNamesTheRun) {
   EXPECT_NE(p[0].message.find("(in run env.g=-1)"), std::string::npos) << p[0].line();
 }
 TEST_F(ManifestTest, SweepGridNeedsArrays) {
-  expect_one(R"({"name": "t", "env": "pendulum", "train": {"agent": "random"}, "sweep": {"grid": {"seed": 3}}})",
-             "/sweep/grid/seed", "expected array");
-  expect_one(R"({"name": "t", "env": "pendulum", "train": {"agent": "random"}, "sweep": {"grid": {"seed": []}}})",
-             "/sweep/grid/seed", "no fewer than 1");
+  expect_one(
+      R"({"name": "t", "env": "pendulum", "train": {"agent": "random"}, "sweep": {"grid": {"seed": 3}}})",
+      "/sweep/grid/seed", "expected array");
+  expect_one(
+      R"({"name": "t", "env": "pendulum", "train": {"agent": "random"}, "sweep": {"grid": {"seed": []}}})",
+      "/sweep/grid/seed", "no fewer than 1");
 }
 TEST_F(ManifestTest, SweepPathThroughAScalar) {
   auto p = problems_of(R"({"name": "t", "env": "pendulum", "train": {"agent": "random"},
@@ -126,15 +132,17 @@ TEST_F(ManifestTest, SweepPathThroughAScalar) {
 }
 TEST_F(ManifestTest, PriorWithoutDemos) {
   // The prior kind has no component loaded here, so both problems appear.
-  auto p = problems_of(R"({"name": "t", "env": "pendulum", "train": {"agent": "random"}, "prior": "gaussian"})");
+  auto p =
+      problems_of(R"({"name": "t", "env": "pendulum", "train": {"agent": "random"}, "prior": "gaussian"})");
   ASSERT_GE(p.size(), 1u);
   bool found = false;
-  for (const auto& x : p) found |= x.pointer == "/prior" && x.message.find("add a \"demos\" block") != std::string::npos;
+  for (const auto& x : p)
+    found |= x.pointer == "/prior" && x.message.find("add a \"demos\" block") != std::string::npos;
   EXPECT_TRUE(found);
 }
 TEST_F(ManifestTest, ExtendsMissingFileAndCycle) {
-  expect_one(R"({"extends": "nothere.json", "name": "t", "env": "pendulum", "train": {"agent": "random"}})", "/extends",
-             "no such file");
+  expect_one(R"({"extends": "nothere.json", "name": "t", "env": "pendulum", "train": {"agent": "random"}})",
+             "/extends", "no such file");
   write("a.json", R"({"extends": "b.json"})");
   write("b.json", R"({"extends": "a.json"})");
   auto p = problems_of(R"({"extends": "a.json", "name": "t"})");
@@ -152,8 +160,11 @@ TEST_F(ManifestTest, MissingPluginPath) {
 }
 
 TEST_F(ManifestTest, ExtendsMergesAndSetOverrides) {
-  write("base.json", R"({"name": "base", "env": {"name": "pendulum", "g": 9.0}, "train": {"agent": "random", "steps": 100}})");
-  auto file = write("child.json", R"({"extends": "base.json", "name": "child", "env": {"max_episode_steps": 50}})");
+  write(
+      "base.json",
+      R"({"name": "base", "env": {"name": "pendulum", "g": 9.0}, "train": {"agent": "random", "steps": 100}})");
+  auto file =
+      write("child.json", R"({"extends": "base.json", "name": "child", "env": {"max_episode_steps": 50}})");
   std::vector<ManifestProblem> problems;
   Manifest m = load_manifest(file, {"train.steps=2000", "seed=3"}, registry_, &problems);
   ASSERT_TRUE(problems.empty()) << problems[0].line();
@@ -166,14 +177,16 @@ TEST_F(ManifestTest, ExtendsMergesAndSetOverrides) {
 }
 
 TEST_F(ManifestTest, PluginPathsLoadOutsidePlugins) {
-  std::string text = R"({"name": "t", "plugin_paths": [")" + std::string(PRIORLAB_TEST_PLUGIN_DIR) +
-                     R"(/good"], "env": "pendulum", "train": {"agent": {"name": "test_agent", "fail_at_step": 5}}})";
+  std::string text =
+      R"({"name": "t", "plugin_paths": [")" + std::string(PRIORLAB_TEST_PLUGIN_DIR) +
+      R"(/good"], "env": "pendulum", "train": {"agent": {"name": "test_agent", "fail_at_step": 5}}})";
   auto p = problems_of(text);
   EXPECT_TRUE(p.empty()) << (p.empty() ? "" : p[0].line());
 }
 
 TEST(Sweep, GridTimesListInStableOrder) {
-  json sweep = json::parse(R"({"grid": {"seed": [0, 1], "train.agent.regulariser": ["value_penalty", "policy_constraint"]},
+  json sweep = json::parse(
+      R"({"grid": {"seed": [0, 1], "train.agent.regulariser": ["value_penalty", "policy_constraint"]},
                                 "list": [{"env.g": 9}, {"env.g": 10}]})");
   auto sets = expand_sweep(sweep);
   ASSERT_EQ(sets.size(), 8u);

@@ -11,12 +11,12 @@
 
 #include <unistd.h>
 
-#include "records/checksums.h"
-#include "host_fixture.h"
-#include "records/ledger.h"
-#include "experiment/plan.h"
-#include "stages/stage.h"
 #include "core/host_seeds.h"
+#include "experiment/plan.h"
+#include "host_fixture.h"
+#include "records/checksums.h"
+#include "records/ledger.h"
+#include "stages/stage.h"
 
 using namespace priorlab;
 
@@ -36,7 +36,9 @@ RunSpec shared_stage_run(int index, int seed) {
   RunSpec run;
   run.index = index;
   run.label = "seed=" + std::to_string(seed);
-  run.config = {{"seed", seed}, {"device", "cpu"}, {"env", {{"name", "left_turn"}}},
+  run.config = {{"seed", seed},
+                {"device", "cpu"},
+                {"env", {{"name", "left_turn"}}},
                 {"demos", {{"demonstrator", {{"name", "scripted"}}}, {"count", 40}}},
                 {"prior", {{"name", "ensemble"}}},
                 {"train", {{"agent", {{"name", "actor_critic"}}}, {"steps", 10}}},
@@ -55,7 +57,8 @@ TEST(Plan, ASeedSweepHasOneTrainAndEvalPerSeed) {
   testkit::load_build_plugins(r);
   auto dir = testkit::scratch_dir("p");
   Plan p = plan_of(r, R"({"name": "t", "env": "pendulum", "train": {"agent": "random", "steps": 400},
-                          "sweep": {"grid": {"seed": [0, 1, 2]}}})", dir);
+                          "sweep": {"grid": {"seed": [0, 1, 2]}}})",
+                   dir);
   EXPECT_EQ(p.runs.size(), 3u);
   EXPECT_EQ(count(p, StageKind::train), 3);
   EXPECT_EQ(count(p, StageKind::eval), 3);
@@ -137,7 +140,8 @@ TEST(Plan, PaperManifestsDoOnlyTheWorkThePaperDid) {
   PluginRegistry r;
   testkit::load_build_plugins(r);
   auto out = testkit::scratch_dir("p") / "paper";
-  for (const char* manifest : {"main_left_turn_aggressive", "main_left_turn_conservative", "main_roundabout"}) {
+  for (const char* manifest :
+       {"main_left_turn_aggressive", "main_left_turn_conservative", "main_roundabout"}) {
     SCOPED_TRACE(manifest);
     Plan p = paper_plan(r, manifest, out);
     auto trains = train_stages(p);
@@ -159,7 +163,8 @@ TEST(Plan, PaperManifestsDoOnlyTheWorkThePaperDid) {
     EXPECT_EQ(count(p, StageKind::train), 60);
     std::set<std::string> bc_evals;
     for (const auto& st : p.stages)
-      if (st.kind == StageKind::eval && p.runs[st.runs.front()].config["method"] == "bc") bc_evals.insert(st.key);
+      if (st.kind == StageKind::eval && p.runs[st.runs.front()].config["method"] == "bc")
+        bc_evals.insert(st.key);
     EXPECT_EQ(bc_evals.size(), 10u) << "one test draw per seed";
     EXPECT_EQ(p.out_dir, std::filesystem::absolute(out).lexically_normal().string());
   }
@@ -233,10 +238,10 @@ TEST(Plan, KeysCoverTheKernelsTheBackendAndTheTestDrawsSeed) {
   }
   for (const std::function<void(RunSpec&)>& same : std::vector<std::function<void(RunSpec&)>>{
            [](RunSpec& r) { r.config["byte_patches"] = "scalar"; },
-           [](RunSpec& r) { r.config["threads"] = 2; },
-           [](RunSpec& r) { r.config["eval"]["videos"] = 2; }}) {
+           [](RunSpec& r) { r.config["threads"] = 2; }, [](RunSpec& r) { r.config["eval"]["videos"] = 2; }}) {
     const Plan p = plan_with(same);
-    for (StageKind k : {StageKind::prior, StageKind::train, StageKind::eval}) EXPECT_EQ(key(base, k), key(p, k)) << to_string(k);
+    for (StageKind k : {StageKind::prior, StageKind::train, StageKind::eval})
+      EXPECT_EQ(key(base, k), key(p, k)) << to_string(k);
   }
   // An unseeded run (BC): the seed is in no train key, so the eval key holds it.
   auto unseeded = [&](int seed) {
@@ -247,10 +252,12 @@ TEST(Plan, KeysCoverTheKernelsTheBackendAndTheTestDrawsSeed) {
   };
   EXPECT_EQ(key(unseeded(0), StageKind::train), key(unseeded(3), StageKind::train));
   EXPECT_NE(key(unseeded(0), StageKind::eval), key(unseeded(3), StageKind::eval));
-  EXPECT_EQ(key(unseeded(0), StageKind::eval), stable_hash(eval_stage_config(unseeded(0).runs[0].config,
-                                                                            key(unseeded(0), StageKind::train), false)));
+  EXPECT_EQ(
+      key(unseeded(0), StageKind::eval),
+      stable_hash(eval_stage_config(unseeded(0).runs[0].config, key(unseeded(0), StageKind::train), false)));
   // A seeded run's eval key is what it was: the seed reaches it through the train key.
-  EXPECT_NE(key(base, StageKind::eval), key(plan_with([](RunSpec& r) { r.config["seed"] = 1; }), StageKind::eval));
+  EXPECT_NE(key(base, StageKind::eval),
+            key(plan_with([](RunSpec& r) { r.config["seed"] = 1; }), StageKind::eval));
   EXPECT_EQ(key(base, StageKind::eval), stable_hash(json{{"eval", base.runs[0].config["eval"]},
                                                          {"train_key", key(base, StageKind::train)}}));
 }
@@ -278,7 +285,8 @@ TEST(Plan, ThePriorSeedIsTheHostsKey) {
   EXPECT_NE(prior_of(plain).key, prior_of(three).key);
   EXPECT_EQ(prior_plugin_block(prior_of(three).config["prior"]).count("seed"), 0u);
   EXPECT_EQ(prior_fit_seed(prior_of(three).config["prior"]), mix_seed(3, seeds::prior));
-  std::string file = std::string(PRIORLAB_TEST_SOURCE_DIR) + "/experiments/paper/main_left_turn_aggressive.json";
+  std::string file =
+      std::string(PRIORLAB_TEST_SOURCE_DIR) + "/experiments/paper/main_left_turn_aggressive.json";
   std::vector<ManifestProblem> problems;
   load_manifest(file, {"prior.seed=-1"}, r, &problems);
   ASSERT_FALSE(problems.empty());
@@ -315,7 +323,8 @@ TEST(Plan, AnAgentThatNeedsAPriorWithoutOneIsAManifestError) {
   load_manifest(file, {}, r, &problems);
   ASSERT_FALSE(problems.empty());
   EXPECT_EQ(problems[0].pointer, "/prior");
-  EXPECT_NE(problems[0].message.find("agent 'bc' needs an expert prior"), std::string::npos) << problems[0].line();
+  EXPECT_NE(problems[0].message.find("agent 'bc' needs an expert prior"), std::string::npos)
+      << problems[0].line();
 }
 
 // Runners of disjoint parts of one sweep into one folder (the reproduction's way: one runner per
@@ -338,7 +347,8 @@ TEST(Plan, PlansOfDisjointPartsOfASweepAreKeptTogether) {
   // Every run of both, each with the stage folders its own plan gave it; indices consistent.
   auto stage_dirs_of = [](const json& doc, const json& run) {
     std::set<std::string> dirs;
-    for (const auto& i : run["stages"]) dirs.insert(doc["stages"][i.get<std::size_t>()]["dir"].get<std::string>());
+    for (const auto& i : run["stages"])
+      dirs.insert(doc["stages"][i.get<std::size_t>()]["dir"].get<std::string>());
     return dirs;
   };
   ASSERT_EQ(kept["runs"].size(), 3u);
@@ -392,7 +402,9 @@ TEST(Ledger, EveryTestEpisodesDynamicsAreKeptCompressedAndReadBack) {
       speed.push_back(0.1 * t + 1.0 / 3.0 + i);
       accel.push_back(-2.0 * t / 7.0);
     }
-    eval["episodes"].push_back({{"index", i}, {"flow", 10 + i}, {"success", i != 1},
+    eval["episodes"].push_back({{"index", i},
+                                {"flow", 10 + i},
+                                {"success", i != 1},
                                 {"dynamics", {{"speed", speed}, {"accel", accel}}}});
   }
   eval["episodes"].push_back({{"index", 3}, {"flow", 13}, {"success", false}});  // none recorded
@@ -414,7 +426,8 @@ TEST(Ledger, EveryTestEpisodesDynamicsAreKeptCompressedAndReadBack) {
       const json& got = back[i]["dynamics"][name];
       ASSERT_EQ(got.size(), want.size()) << name;
       for (std::size_t t = 0; t < want.size(); ++t)
-        EXPECT_NEAR(got[t].get<double>(), want[t].get<double>(), 1e-5 * std::max(1.0, std::fabs(want[t].get<double>())));
+        EXPECT_NEAR(got[t].get<double>(), want[t].get<double>(),
+                    1e-5 * std::max(1.0, std::fabs(want[t].get<double>())));
     }
   }
   // Nothing recorded: no file, and reading one that is not there names it.
@@ -479,8 +492,11 @@ TEST(Plan, TheReproductionLedgerIsDoneUnderTheKeysOfNowAndItsMigrationIsExact) {
   for (const auto& e : fs::directory_iterator(old / "runs")) {
     if (e.path().filename().string().rfind("method=bc,", 0) != 0) continue;
     // The left turn's two draws were keyed alike before format 2; later BC records never were.
-    if (read_json_file((e.path() / "config.json").string()).value("task", std::string()) != "left_turn_aggressive") continue;
-    for (const char* f : {"provenance.json", "eval.json", "checksums.json"}) before[e.path().filename().string() + "/" + f] = read_text_file((e.path() / f).string());
+    if (read_json_file((e.path() / "config.json").string()).value("task", std::string()) !=
+        "left_turn_aggressive")
+      continue;
+    for (const char* f : {"provenance.json", "eval.json", "checksums.json"})
+      before[e.path().filename().string() + "/" + f] = read_text_file((e.path() / f).string());
     json prov = read_json_file((e.path() / "provenance.json").string());
     prov["stages"]["eval"]["key"] = "06cf570a52a34e8b";
     write_json_file((e.path() / "provenance.json").string(), prov);
@@ -498,7 +514,9 @@ TEST(Plan, TheReproductionLedgerIsDoneUnderTheKeysOfNowAndItsMigrationIsExact) {
     recorded_done(old);
     ADD_FAILURE() << "a format-1 ledger was planned with";
   } catch (const UserError& e) {
-    EXPECT_NE(std::string(e.what()).find("run `priorlab ledger migrate " + old.string() + "` first"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("run `priorlab ledger migrate " + old.string() + "` first"),
+              std::string::npos)
+        << e.what();
   }
   LedgerMigration mig = ledger_migrate(old.string(), [&](const json& config) {
     return r.needs(ComponentKind::agent, config["train"]["agent"]).seeded;
@@ -506,7 +524,8 @@ TEST(Plan, TheReproductionLedgerIsDoneUnderTheKeysOfNowAndItsMigrationIsExact) {
   EXPECT_EQ(mig.from, 1);
   EXPECT_EQ(mig.to, kLedgerFormat);
   EXPECT_EQ(mig.changed.size(), bc_draws);
-  for (const auto& [file, text] : before) EXPECT_EQ(read_text_file((old / "runs" / file).string()), text) << file;
+  for (const auto& [file, text] : before)
+    EXPECT_EQ(read_text_file((old / "runs" / file).string()), text) << file;
   EXPECT_EQ(recorded_done(old), recorded);
   // A second migration changes nothing.
   EXPECT_TRUE(ledger_migrate(old.string(), [](const json&) { return true; }).changed.empty());

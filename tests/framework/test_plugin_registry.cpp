@@ -2,8 +2,8 @@
 
 #include <algorithm>
 
-#include "host_fixture.h"
 #include "core/plugin_registry.h"
+#include "host_fixture.h"
 #include "priorlab/environment.h"
 
 using namespace priorlab;
@@ -33,8 +33,9 @@ TEST(PluginRegistry, LoadsTheBuildPluginsWithoutErrors) {
 TEST(PluginRegistry, EachBadLibraryGetsOneLineNamingItsFileAndTheRestLoads) {
   PluginRegistry r;
   r.load_directories({PRIORLAB_BUILD_PLUGIN_DIR, kBad});
-  EXPECT_TRUE(has_error(r, "libbad_abi.so", "plugin ABI version " + std::to_string(kAbiVersion + 998) +
-                                                ", this host speaks " + std::to_string(kAbiVersion)));
+  EXPECT_TRUE(has_error(r, "libbad_abi.so",
+                        "plugin ABI version " + std::to_string(kAbiVersion + 998) + ", this host speaks " +
+                            std::to_string(kAbiVersion)));
   EXPECT_TRUE(has_error(r, "libno_entry.so", "no priorlab_plugin entry point"));
   EXPECT_TRUE(has_error(r, "libthrowing_descriptor.so", "descriptor threw: descriptor exploded"));
   EXPECT_TRUE(has_error(r, "libbad_components.so", "environment 'pendulum' is already provided by"));
@@ -95,7 +96,9 @@ TEST(PluginRegistry, AKeyedWhenSetPropertyIsLeftOutAtItsDefault) {
   testkit::load_build_plugins(r);
   if (!r.find(ComponentKind::agent, "actor_critic")) GTEST_SKIP() << "built without the torch plugins";
   std::vector<SchemaError> errors;
-  auto block = [&](const char* text) { return r.resolve(ComponentKind::agent, json::parse(text), &errors).config; };
+  auto block = [&](const char* text) {
+    return r.resolve(ComponentKind::agent, json::parse(text), &errors).config;
+  };
   const json plain = block(R"({"name": "actor_critic"})");
   EXPECT_TRUE(plain.contains("gamma"));  // the other defaults are filled in
   EXPECT_FALSE(plain.contains("encoder_precision"));

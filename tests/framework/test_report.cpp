@@ -9,8 +9,8 @@
 #include <vector>
 
 #include "host_fixture.h"
-#include "reporting/plots.h"
 #include "records/records.h"
+#include "reporting/plots.h"
 #include "reporting/report.h"
 #include "reporting/report_site.h"
 
@@ -42,7 +42,8 @@ TEST(Report, BootstrapIntervalBracketsTheMeanAndCollapsesWithoutSpread) {
   EXPECT_GE(ci.first, 25 - 1e-9);
   EXPECT_LE(ci.second, 75 + 1e-9);
   // Deterministic for a seed.
-  EXPECT_EQ(stratified_bootstrap_ci({{1, 5, 9}}, 500, 0.95, 7), stratified_bootstrap_ci({{1, 5, 9}}, 500, 0.95, 7));
+  EXPECT_EQ(stratified_bootstrap_ci({{1, 5, 9}}, 500, 0.95, 7),
+            stratified_bootstrap_ci({{1, 5, 9}}, 500, 0.95, 7));
 }
 
 TEST(Report, WilsonIntervalByHand) {
@@ -150,15 +151,20 @@ void write_run(const std::filesystem::path& dir, const std::string& method, cons
   write_json_file((dir / "config.json").string(), {{"method", method}, {"task", task}, {"seed", seed}});
   // One train key per run folder: each is a policy of its own (BC's runs, which share one, are
   // written with write_draw_of below).
-  update_stage_status(dir.string(), "train", {{"status", "complete"}, {"key", "k-" + dir.filename().string()}});
+  update_stage_status(dir.string(), "train",
+                      {{"status", "complete"}, {"key", "k-" + dir.filename().string()}});
   json eps = json::array();
   int successes = 0;
   for (const auto& [ok, d] : episodes) {
-    eps.push_back({{"success", ok}, {"duration_s", d}, {"outcome", ok ? "success" : "collision"}, {"return", ok ? 1 : -1}});
+    eps.push_back({{"success", ok},
+                   {"duration_s", d},
+                   {"outcome", ok ? "success" : "collision"},
+                   {"return", ok ? 1 : -1}});
     successes += ok;
   }
   write_json_file((dir / "eval.json").string(),
-                  {{"aggregate", {{"success_rate", static_cast<double>(successes) / episodes.size()}}}, {"episodes", eps}});
+                  {{"aggregate", {{"success_rate", static_cast<double>(successes) / episodes.size()}}},
+                   {"episodes", eps}});
   std::ofstream(dir / "metrics.csv") << MetricsWriter::header() << "100,1,1,1,100,1,success\n";
 }
 }  // namespace
@@ -166,8 +172,10 @@ void write_run(const std::filesystem::path& dir, const std::string& method, cons
 TEST(Report, CellsAgainstHandComputedValuesWithThePaperBeside) {
   auto dir = testkit::scratch_dir("r");
   // value_penalty on left_turn_aggressive, 2 seeds: 3/4 and 1/4 successes -> 75%, 25%.
-  write_run(dir / "a", "value_penalty", "left_turn_aggressive", 0, {{true, 10}, {true, 12}, {true, 14}, {false, 40}});
-  write_run(dir / "b", "value_penalty", "left_turn_aggressive", 1, {{true, 20}, {false, 3}, {false, 3}, {false, 3}});
+  write_run(dir / "a", "value_penalty", "left_turn_aggressive", 0,
+            {{true, 10}, {true, 12}, {true, 14}, {false, 40}});
+  write_run(dir / "b", "value_penalty", "left_turn_aggressive", 1,
+            {{true, 20}, {false, 3}, {false, 3}, {false, 3}});
   write_run(dir / "c", "sac", "roundabout", 0, {{true, 40}, {true, 50}});
   auto runs = find_runs({dir.string()});
   ASSERT_EQ(runs.size(), 3u);
@@ -208,8 +216,10 @@ TEST(Report, CellsAgainstHandComputedValuesWithThePaperBeside) {
 // where a seed has no run on a task.
 TEST(Report, ScoreMatricesAreRunsByTasksPerMethod) {
   auto dir = testkit::scratch_dir("scores");
-  write_run(dir / "a", "value_penalty", "left_turn_aggressive", 0, {{true, 10}, {true, 12}, {true, 14}, {false, 40}});
-  write_run(dir / "b", "value_penalty", "left_turn_aggressive", 1, {{true, 20}, {false, 3}, {false, 3}, {false, 3}});
+  write_run(dir / "a", "value_penalty", "left_turn_aggressive", 0,
+            {{true, 10}, {true, 12}, {true, 14}, {false, 40}});
+  write_run(dir / "b", "value_penalty", "left_turn_aggressive", 1,
+            {{true, 20}, {false, 3}, {false, 3}, {false, 3}});
   write_run(dir / "c", "value_penalty", "roundabout", 1, {{true, 40}, {false, 5}});
   write_run(dir / "d", "sac", "roundabout", 0, {{true, 40}, {true, 50}});
   json scores = score_matrices(find_runs({dir.string()}), "success_rate");
@@ -236,9 +246,11 @@ TEST(Report, ARunTwoManifestsShareIsReportedUnderEachOnesLabels) {
   write_run(dir / "runs" / "stale", "sac", "left_turn_aggressive", 7, {{true, 10}});  // in no plan
   auto plan = [&](const std::string& task, const std::string& bc) {
     json runs = json::array();
-    runs.push_back({{"dir", (dir / "runs" / "sac").string()}, {"method", "sac"}, {"task", task}, {"seed", 0}});
+    runs.push_back(
+        {{"dir", (dir / "runs" / "sac").string()}, {"method", "sac"}, {"task", task}, {"seed", 0}});
     for (int seed = 0; seed < 3; ++seed)
-      runs.push_back({{"dir", (dir / "runs" / bc).string()}, {"method", "bc"}, {"task", task}, {"seed", seed}});
+      runs.push_back(
+          {{"dir", (dir / "runs" / bc).string()}, {"method", "bc"}, {"task", task}, {"seed", seed}});
     return json{{"runs", runs}};
   };
   std::filesystem::create_directories(dir / "plans");
@@ -250,19 +262,25 @@ TEST(Report, ARunTwoManifestsShareIsReportedUnderEachOnesLabels) {
   json report = build_report(runs, json::object());
   std::map<std::pair<std::string, std::string>, int> cells;
   for (const auto& c : report["cells"]) cells[{c["task"], c["method"]}] = c["runs"];
-  EXPECT_EQ(cells, (std::map<std::pair<std::string, std::string>, int>{
-                       {{"left_turn_aggressive", "bc"}, 1}, {{"left_turn_aggressive", "sac"}, 1},
-                       {{"left_turn_conservative", "bc"}, 1}, {{"left_turn_conservative", "sac"}, 1}}));
+  EXPECT_EQ(cells,
+            (std::map<std::pair<std::string, std::string>, int>{{{"left_turn_aggressive", "bc"}, 1},
+                                                                {{"left_turn_aggressive", "sac"}, 1},
+                                                                {{"left_turn_conservative", "bc"}, 1},
+                                                                {{"left_turn_conservative", "sac"}, 1}}));
 }
 
 TEST(Report, ResultsSiteTestsThePaperProtocolsPolicyAndPrintsBothIntervals) {
   // Two seeds of the value penalty: seed 1 has the better training score (best.json) but the
   // worse test result; the paper's protocol picks it all the same (never a test number).
   auto dir = testkit::scratch_dir("r");
-  write_run(dir / "a", "value_penalty", "left_turn_aggressive", 0, {{true, 10}, {true, 12}, {true, 14}, {false, 40}});
-  write_run(dir / "b", "value_penalty", "left_turn_aggressive", 1, {{true, 20}, {false, 3}, {false, 3}, {false, 3}});
-  write_json_file((dir / "a" / "best.json").string(), {{"step", 900}, {"episode", 30}, {"score", 0.2}, {"window", 20}});
-  write_json_file((dir / "b" / "best.json").string(), {{"step", 700}, {"episode", 25}, {"score", 0.6}, {"window", 20}});
+  write_run(dir / "a", "value_penalty", "left_turn_aggressive", 0,
+            {{true, 10}, {true, 12}, {true, 14}, {false, 40}});
+  write_run(dir / "b", "value_penalty", "left_turn_aggressive", 1,
+            {{true, 20}, {false, 3}, {false, 3}, {false, 3}});
+  write_json_file((dir / "a" / "best.json").string(),
+                  {{"step", 900}, {"episode", 30}, {"score", 0.2}, {"window", 20}});
+  write_json_file((dir / "b" / "best.json").string(),
+                  {{"step", 700}, {"episode", 25}, {"score", 0.6}, {"window", 20}});
   for (const char* run : {"a", "b"}) {
     json config = read_json_file((dir / run / "config.json").string());
     config["train"] = {{"steps", 1000}};
@@ -270,7 +288,8 @@ TEST(Report, ResultsSiteTestsThePaperProtocolsPolicyAndPrintsBothIntervals) {
   }
   auto runs = find_runs({dir.string()});
   ASSERT_EQ(runs.size(), 2u);
-  json paper = json::parse(R"({"table2_success_rate_percent": {"value_penalty": {"left_turn_aggressive": 96}, "sac": {"roundabout": 74}}})");
+  json paper = json::parse(
+      R"({"table2_success_rate_percent": {"value_penalty": {"left_turn_aggressive": 96}, "sac": {"roundabout": 74}}})");
   SiteOptions options;
   options.dir = (dir / "site").string();
   options.command = "priorlab report X --site Y";
@@ -286,11 +305,14 @@ TEST(Report, ResultsSiteTestsThePaperProtocolsPolicyAndPrintsBothIntervals) {
   std::string md = read_text_file((dir / "site" / "README.md").string());
   EXPECT_NE(md.find("| Ours (value penalty) | 25 [5, 70] · 50.0 ["), std::string::npos) << md;
   EXPECT_NE(md.find("n=2 · **96** | not run · **–** |"), std::string::npos) << md;
-  EXPECT_NE(md.find("| SAC | not run · **–** | not run · **–** | not run · **74** |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| SAC | not run · **–** | not run · **–** | not run · **74** |"), std::string::npos)
+      << md;
   // The claims' verdicts by the fixed rule: value penalty without a policy constraint run.
-  EXPECT_NE(md.find("| test success value_penalty >= policy_constraint | Left turn (A) | value_penalty [25.0, 75.0] | "
-                    "policy_constraint not run | not run | not run |"),
-            std::string::npos)
+  EXPECT_NE(
+      md.find(
+          "| test success value_penalty >= policy_constraint | Left turn (A) | value_penalty [25.0, 75.0] | "
+          "policy_constraint not run | not run | not run |"),
+      std::string::npos)
       << md;
   EXPECT_NE(md.find("Generated by `priorlab report X --site Y`"), std::string::npos);
   // Table 3 from the same policy's successful episodes (one: no sd) and from every seed's.
@@ -399,7 +421,8 @@ TEST(Report, ASeedsVerdictNeedsTwoSeedsASide) {
     std::ofstream out(run / "metrics.csv");
     out << MetricsWriter::header();
     for (int step = 1000, e = 1; step <= 10000; step += 1000, ++e)
-      out << step << "," << e << ",1," << (step >= from) << ",100,1," << (step >= from ? "success" : "collision") << "\n";
+      out << step << "," << e << ",1," << (step >= from) << ",100,1,"
+          << (step >= from ? "success" : "collision") << "\n";
   };
   auto pair = [&](int seed) {
     write_run(dir / ("pc" + std::to_string(seed)), "policy_constraint", "left_turn_aggressive", seed, good);
@@ -414,9 +437,11 @@ TEST(Report, ASeedsVerdictNeedsTwoSeedsASide) {
   options.resamples = 200;
   write_results_site(find_runs({dir.string()}), json::object(), options);
   std::string md = read_text_file((dir / "site" / "README.md").string());
-  EXPECT_NE(md.find("| test success policy_constraint > sac | Left turn (A) | policy_constraint [100.0, 100.0] | sac [25.0, 25.0] | "
+  EXPECT_NE(md.find("| test success policy_constraint > sac | Left turn (A) | policy_constraint [100.0, "
+                    "100.0] | sac [25.0, 25.0] | "
                     "too few seeds (n=1 vs 1) |"),
-            std::string::npos) << md;
+            std::string::npos)
+      << md;
   // The sample-efficiency claim too (its bootstrap over one seed a side is an interval of width 0).
   auto claim_line = [&](const std::string& text) {
     auto at = md.find("| policy_constraint reaches SAC's final training success");
@@ -435,7 +460,8 @@ TEST(Report, ASeedsVerdictNeedsTwoSeedsASide) {
   auto at2 = md.find("| policy_constraint reaches it in fewer steps than SAC itself first did (reading 2)");
   ASSERT_NE(at2, std::string::npos) << md;
   EXPECT_NE(claim_line(md).find("fraction 10% | – | **supported** |"), std::string::npos) << claim_line(md);
-  EXPECT_NE(md.substr(at2, md.find('\n', at2) - at2).find("fraction 100% | – | inconclusive |"), std::string::npos)
+  EXPECT_NE(md.substr(at2, md.find('\n', at2) - at2).find("fraction 100% | – | inconclusive |"),
+            std::string::npos)
       << md.substr(at2, md.find('\n', at2) - at2);
 
   // BC: two runs of one policy (one train key; the seeds only draw the test traffic) are test
@@ -452,7 +478,8 @@ TEST(Report, ASeedsVerdictNeedsTwoSeedsASide) {
                     "– (bc: 2 test draws of one policy; judged by the paper protocol) | inconclusive |"),
             std::string::npos)
       << md;
-  EXPECT_EQ(md.find("sac > bc | Left turn (A) | sac [25.0, 25.0] | bc [25.0, 25.0] | inconclusive"), std::string::npos);
+  EXPECT_EQ(md.find("sac > bc | Left turn (A) | sac [25.0, 25.0] | bc [25.0, 25.0] | inconclusive"),
+            std::string::npos);
   // One draw of a policy fitted without environment steps (train.steps 1, as BC's config says) is
   // a draw too, not a seed: no "too few seeds", no seeds verdict.
   const auto lone = dir / "bc_roundabout";
@@ -484,18 +511,22 @@ TEST(Report, SpeedAndCpuHoursCountEverySegmentOfAResumedRun) {
       {{"started", "2026-01-01T10:00:00Z"}, {"ended", "2026-01-01T10:01:40Z"}, {"threads", 2}});
   write_json_file((dir / "runs" / "vp" / "provenance.json").string(), provenance);
   // Three rows of 600, 1,200 and 1,800 s: 3,600 s for 7,200 steps, 2 steps/s.
-  std::ofstream(dir / "runs" / "vp" / "updates.csv") << "step,updates,wall_s,steps_per_s\n"
-                                                       << "2400,100,600,4\n4800,200,1200,2\n7200,300,1800,1.33\n";
+  std::ofstream(dir / "runs" / "vp" / "updates.csv")
+      << "step,updates,wall_s,steps_per_s\n"
+      << "2400,100,600,4\n4800,200,1200,2\n7200,300,1800,1.33\n";
   // A prior stage record: 5 members, 10 s an epoch for all of them.
-  json record = {{"kind", "prior"},
-                 {"key", "abc"},
-                 {"config", {{"prior", {{"name", "ensemble"}, {"members", 5}, {"epochs", 100}}}}},
-                 {"provenance",
-                  {{"host", "box"},
-                   {"stages",
-                    {{"prior",
-                      {{"started", "2026-01-01T09:00:00Z"}, {"ended", "2026-01-01T09:16:40Z"}, {"threads", 1},
-                       {"result", {{"fit_seconds", 1000.0}, {"seconds_per_epoch", 10.0}, {"train_frames", 6000}}}}}}}}}};
+  json record = {
+      {"kind", "prior"},
+      {"key", "abc"},
+      {"config", {{"prior", {{"name", "ensemble"}, {"members", 5}, {"epochs", 100}}}}},
+      {"provenance",
+       {{"host", "box"},
+        {"stages",
+         {{"prior",
+           {{"started", "2026-01-01T09:00:00Z"},
+            {"ended", "2026-01-01T09:16:40Z"},
+            {"threads", 1},
+            {"result", {{"fit_seconds", 1000.0}, {"seconds_per_epoch", 10.0}, {"train_frames", 6000}}}}}}}}}};
   std::filesystem::create_directories(dir / "stages" / "prior-abc");
   write_json_file((dir / "stages" / "prior-abc" / "record.json").string(), record);
   SiteOptions options;
@@ -509,8 +540,9 @@ TEST(Report, SpeedAndCpuHoursCountEverySegmentOfAResumedRun) {
   EXPECT_DOUBLE_EQ(site["speed"]["runs"][0]["steps_per_s"].get<double>(), 2.0);
   EXPECT_DOUBLE_EQ(site["speed"]["priors"][0]["s_per_epoch_and_member"].get<double>(), 2.0);
   std::string md = read_text_file((dir / "site" / "README.md").string());
-  EXPECT_NE(md.find("| value_penalty | left_turn_aggressive | 0 | box (Test CPU, 4 cores) | 2 | 1.00 | 2.0 |"),
-            std::string::npos)
+  EXPECT_NE(
+      md.find("| value_penalty | left_turn_aggressive | 0 | box (Test CPU, 4 cores) | 2 | 1.00 | 2.0 |"),
+      std::string::npos)
       << md;
   EXPECT_NE(md.find("| ensemble abc | 5 | 100 | 6000 | 16.7 | 2.00 | 1 | box |"), std::string::npos) << md;
   // CPU-hours: 3,600 s x 2 threads of training (not the segment's 100 s) + 1,000 s of the prior.
@@ -549,7 +581,8 @@ TEST(Report, TheLedgersNotesFollowTheClaims) {
   options.notes_files = {(dir / "nothere.md").string(), (dir / "notes.md").string()};
   write_results_site(find_runs({(dir / "runs").string()}), json::object(), options);
   std::string md = read_text_file((dir / "site" / "README.md").string());
-  const auto claims = md.find("## The paper's claims"), why = md.find("## Why: where these runs and the paper differ"),
+  const auto claims = md.find("## The paper's claims"),
+             why = md.find("## Why: where these runs and the paper differ"),
              text = md.find("### GAIL\n\nThe discriminator wins: D(policy) = 0.03."),
              diagnostics = md.find("## Training diagnostics");
   ASSERT_NE(why, std::string::npos) << md;
@@ -570,7 +603,8 @@ TEST(Report, TwoSampleIntervalByHand) {
   auto d = two_sample_ci({1, 3}, {0}, minus, 4000, 1);
   EXPECT_DOUBLE_EQ(d.first, 1.0);
   EXPECT_DOUBLE_EQ(d.second, 3.0);
-  auto r = two_sample_ci({2, 4}, {2}, [](double x, double y) { return x / y; }, 4000, 1);
+  auto r = two_sample_ci(
+      {2, 4}, {2}, [](double x, double y) { return x / y; }, 4000, 1);
   EXPECT_DOUBLE_EQ(r.first, 1.0);
   EXPECT_DOUBLE_EQ(r.second, 2.0);
   EXPECT_EQ(two_sample_ci({1, 3}, {0}, minus, 300, 5), two_sample_ci({1, 3}, {0}, minus, 300, 5));
@@ -581,7 +615,8 @@ TEST(Report, TwoSampleIntervalByHand) {
 // durations without spread make every interval a point.
 TEST(Report, Table3ClaimsJudgeDurationsBandsCollisionsAndTheExpertsTime) {
   auto dir = testkit::scratch_dir("r");
-  auto runs = [&](const std::string& method, const std::string& task, const std::vector<std::pair<bool, double>>& episodes) {
+  auto runs = [&](const std::string& method, const std::string& task,
+                  const std::vector<std::pair<bool, double>>& episodes) {
     for (int seed : {0, 1})
       write_run(dir / "runs" / (method + "_" + task + std::to_string(seed)), method, task, seed, episodes);
   };
@@ -596,7 +631,9 @@ TEST(Report, Table3ClaimsJudgeDurationsBandsCollisionsAndTheExpertsTime) {
   json record = {{"kind", "demos"},
                  {"key", "d1"},
                  {"config", {{"task", "left_turn_aggressive"}}},
-                 {"episodes", {{{"flow", 0}, {"length", 100}, {"success", true}}, {{"flow", 1}, {"length", 100}, {"success", true}}}}};
+                 {"episodes",
+                  {{{"flow", 0}, {"length", 100}, {"success", true}},
+                   {{"flow", 1}, {"length", 100}, {"success", true}}}}};
   std::filesystem::create_directories(dir / "stages" / "demos-d1");
   write_json_file((dir / "stages" / "demos-d1" / "record.json").string(), record);
   SiteOptions options;
@@ -610,28 +647,43 @@ TEST(Report, Table3ClaimsJudgeDurationsBandsCollisionsAndTheExpertsTime) {
   const std::string md = read_text_file((dir / "site" / "README.md").string());
   auto line = [&](const std::string& start) {
     auto at = md.find(start);
-    return at == std::string::npos ? std::string("(no line: " + start + ")") : md.substr(at, md.find('\n', at) - at);
+    return at == std::string::npos ? std::string("(no line: " + start + ")")
+                                   : md.substr(at, md.find('\n', at) - at);
   };
   EXPECT_EQ(line("| successful episodes: value_penalty's longer than sac's (Table 3) | Left turn (A)"),
-            "| successful episodes: value_penalty's longer than sac's (Table 3) | Left turn (A) | value_penalty [10.00, 10.00] s | "
+            "| successful episodes: value_penalty's longer than sac's (Table 3) | Left turn (A) | "
+            "value_penalty [10.00, 10.00] s | "
             "sac [8.00, 8.00] s | **supported** | **supported** |");
-  EXPECT_EQ(line("| successful episodes: value_penalty's in Left turn (C) longer than in Left turn (A) by 4-5 s"),
-            "| successful episodes: value_penalty's in Left turn (C) longer than in Left turn (A) by 4-5 s (Table 3) | "
-            "Left turn (C) vs Left turn (A) | difference [4.50, 4.50] s (paper protocol [4.50, 4.50] s) | paper 5.36 s | "
-            "**supported** | **supported** |");
-  EXPECT_NE(line("| successful episodes: policy_constraint's in Left turn (C) longer than in Left turn (A) by 4-5 s")
-                .find("difference [8.00, 8.00] s (paper protocol [8.00, 8.00] s) | paper – | **contradicted** | **contradicted** |"),
-            std::string::npos)
+  EXPECT_EQ(
+      line("| successful episodes: value_penalty's in Left turn (C) longer than in Left turn (A) by 4-5 s"),
+      "| successful episodes: value_penalty's in Left turn (C) longer than in Left turn (A) by 4-5 s (Table "
+      "3) | "
+      "Left turn (C) vs Left turn (A) | difference [4.50, 4.50] s (paper protocol [4.50, 4.50] s) | paper "
+      "5.36 s | "
+      "**supported** | **supported** |");
+  EXPECT_NE(
+      line(
+          "| successful episodes: policy_constraint's in Left turn (C) longer than in Left turn (A) by 4-5 s")
+          .find("difference [8.00, 8.00] s (paper protocol [8.00, 8.00] s) | paper – | **contradicted** | "
+                "**contradicted** |"),
+      std::string::npos)
       << md;
   // In the roundabout the paper has SAC slower than ours.
-  EXPECT_NE(line("| successful episodes: sac's longer than value_penalty's (Table 3) | Roundabout").find("| **supported** | **supported** |"),
+  EXPECT_NE(line("| successful episodes: sac's longer than value_penalty's (Table 3) | Roundabout")
+                .find("| **supported** | **supported** |"),
             std::string::npos)
       << md;
   // Ours in the expert's time: 10 s against the demonstrations' 10 s.
-  EXPECT_EQ(line("| successful episodes: value_penalty's within 15% of the demonstrations' time (Table 3) | Left turn (A)"),
-            "| successful episodes: value_penalty's within 15% of the demonstrations' time (Table 3) | Left turn (A) | "
-            "ratio [100, 100] % (paper protocol [100, 100] %) | demonstrations 10.00 s | **supported** | **supported** |");
-  EXPECT_NE(md.find("Left turn (A) 10.00 ± 0.00 s (n=2); Left turn (C) not recorded; Roundabout not recorded."), std::string::npos) << md;
+  EXPECT_EQ(line("| successful episodes: value_penalty's within 15% of the demonstrations' time (Table 3) | "
+                 "Left turn (A)"),
+            "| successful episodes: value_penalty's within 15% of the demonstrations' time (Table 3) | Left "
+            "turn (A) | "
+            "ratio [100, 100] % (paper protocol [100, 100] %) | demonstrations 10.00 s | **supported** | "
+            "**supported** |");
+  EXPECT_NE(
+      md.find("Left turn (A) 10.00 ± 0.00 s (n=2); Left turn (C) not recorded; Roundabout not recorded."),
+      std::string::npos)
+      << md;
   // SAC's test episodes collide (half of them), ours' do not.
   EXPECT_NE(line("| test episodes ending in a collision: sac's share above value_penalty's | Left turn (A)")
                 .find("| sac [50.0, 50.0] % | value_penalty [0.0, 0.0] % | **supported** |"),
@@ -639,7 +691,9 @@ TEST(Report, Table3ClaimsJudgeDurationsBandsCollisionsAndTheExpertsTime) {
       << md;
   EXPECT_NE(md.find("| Left turn (A) | SAC | 8 | 4 | 4 | 0 | 0 | 3.0 [3.0, 3.0] |"), std::string::npos) << md;
   // A claim with no runs on either side shows as not run rather than going missing.
-  EXPECT_NE(md.find("| test success bc > gail | Roundabout | bc not run | gail not run | not run | not run |"), std::string::npos)
+  EXPECT_NE(
+      md.find("| test success bc > gail | Roundabout | bc not run | gail not run | not run | not run |"),
+      std::string::npos)
       << md;
 }
 
@@ -649,7 +703,8 @@ TEST(Report, Table3ClaimsJudgeDurationsBandsCollisionsAndTheExpertsTime) {
 TEST(Report, AblationClaimsOrderTheRowsAndTheGapGrowsWithDifficulty) {
   auto dir = testkit::scratch_dir("r");
   const std::vector<std::pair<bool, double>> all{{true, 10}, {true, 10}}, none{{false, 3}, {false, 3}};
-  auto runs = [&](const std::string& row, const std::string& task, const std::vector<std::pair<bool, double>>& episodes) {
+  auto runs = [&](const std::string& row, const std::string& task,
+                  const std::vector<std::pair<bool, double>>& episodes) {
     for (int seed : {0, 1}) {
       const auto run = dir / "runs" / (row + "_" + task + std::to_string(seed));
       write_run(run, "value_penalty", task, seed, episodes);
@@ -671,19 +726,25 @@ TEST(Report, AblationClaimsOrderTheRowsAndTheGapGrowsWithDifficulty) {
       "fixed_sigma": {"left_turn_aggressive": 90, "roundabout": 66}, "ensemble": {"left_turn_aggressive": 96, "roundabout": 84}}})");
   write_results_site(find_runs({(dir / "runs").string()}), paper, options);
   const std::string md = read_text_file((dir / "site" / "README.md").string());
-  // By the paper protocol, 0 of 2 test episodes against 2 of 2: Wilson intervals [0, 66] and [34, 100] overlap.
-  EXPECT_NE(md.find("| test success (Table 4) gaussian >= fixed_sigma | Left turn (A) | gaussian [0.0, 0.0] | "
-                    "fixed_sigma [100.0, 100.0] | **contradicted** | supported (not contradicted) |"),
-            std::string::npos)
+  // By the paper protocol, 0 of 2 test episodes against 2 of 2: Wilson intervals [0, 66] and [34, 100]
+  // overlap.
+  EXPECT_NE(
+      md.find("| test success (Table 4) gaussian >= fixed_sigma | Left turn (A) | gaussian [0.0, 0.0] | "
+              "fixed_sigma [100.0, 100.0] | **contradicted** | supported (not contradicted) |"),
+      std::string::npos)
       << md;
-  EXPECT_NE(md.find("| test success (Table 4) ensemble >= gaussian | Roundabout | ensemble [100.0, 100.0] | gaussian not run | "
+  EXPECT_NE(md.find("| test success (Table 4) ensemble >= gaussian | Roundabout | ensemble [100.0, 100.0] | "
+                    "gaussian not run | "
                     "not run | not run |"),
             std::string::npos)
       << md;
-  EXPECT_NE(md.find("| Table 4: ensemble minus fixed_sigma wider in the roundabout than in the left turn (A) | Roundabout vs "
-                    "Left turn (A) | difference of differences [100.0, 100.0] points (paper protocol [100.0, 100.0]) | "
-                    "paper 12 points | **supported** | **supported** |"),
-            std::string::npos)
+  EXPECT_NE(
+      md.find(
+          "| Table 4: ensemble minus fixed_sigma wider in the roundabout than in the left turn (A) | "
+          "Roundabout vs "
+          "Left turn (A) | difference of differences [100.0, 100.0] points (paper protocol [100.0, 100.0]) | "
+          "paper 12 points | **supported** | **supported** |"),
+      std::string::npos)
       << md;
   // P(ensemble > fixed_sigma): a tie in the left turn (1/2), always in the roundabout (1): 0.75.
   EXPECT_NE(md.find("| Table 4 | ensemble | fixed_sigma | 2 | 0.75 |"), std::string::npos) << md;
@@ -696,13 +757,25 @@ TEST(Report, PriorProbesBecomeATableAndAFigurePerTask) {
   auto dir = testkit::scratch_dir("r");
   write_run(dir / "runs" / "a", "value_penalty", "left_turn_aggressive", 0, {{true, 10}});
   auto summary = [](double speed, double lane) {
-    return json{{"frames", 10}, {"dims", {{{"action", "target_speed_mps"}, {"std_mean", speed}}, {{"action", "lane_change"}, {"std_mean", lane}}}}};
+    return json{{"frames", 10},
+                {"dims",
+                 {{{"action", "target_speed_mps"}, {"std_mean", speed}},
+                  {{"action", "lane_change"}, {"std_mean", lane}}}}};
   };
   auto along = [](double v) { return json{{"along_episodes", {v, v, v}}, {"episodes_running", {2, 2, 1}}}; };
-  json probe = {{"task", "left_turn_aggressive"}, {"command", "tools/probe_priors left_turn_aggressive ..."}, {"rules", json::object()},
-                {"state_sets", json::array()}, {"heldout", {{"nll", {{"ensemble", -1.0}, {"gaussian", -0.5}, {"fixed_sigma", 0.25}}}}}};
-  json own = {{"name", "own_driver"}, {"demonstrator", "left_turn_aggressive"}, {"episodes", json::array({1, 2})}, {"rules", json::object()}},
-       off = {{"name", "conservative_driver"}, {"demonstrator", "left_turn_conservative"}, {"episodes", json::array({1, 2})}, {"rules", json::object()}};
+  json probe = {{"task", "left_turn_aggressive"},
+                {"command", "tools/probe_priors left_turn_aggressive ..."},
+                {"rules", json::object()},
+                {"state_sets", json::array()},
+                {"heldout", {{"nll", {{"ensemble", -1.0}, {"gaussian", -0.5}, {"fixed_sigma", 0.25}}}}}};
+  json own = {{"name", "own_driver"},
+              {"demonstrator", "left_turn_aggressive"},
+              {"episodes", json::array({1, 2})},
+              {"rules", json::object()}},
+       off = {{"name", "conservative_driver"},
+              {"demonstrator", "left_turn_conservative"},
+              {"episodes", json::array({1, 2})},
+              {"rules", json::object()}};
   const std::map<std::string, std::array<double, 3>> speed = {
       {"ensemble", {0.1, 0.11, 0.15}}, {"gaussian", {0.1, 0.1, 0.12}}, {"fixed_sigma", {0.2, 0.2, 0.2}}};
   for (const auto& [rule, s] : speed) {
@@ -722,12 +795,19 @@ TEST(Report, PriorProbesBecomeATableAndAFigurePerTask) {
   options.probe_files = {(dir / "priors" / "left_turn_aggressive.json").string()};
   write_results_site(find_runs({(dir / "runs").string()}), json::object(), options);
   const std::string md = read_text_file((dir / "site" / "README.md").string());
-  EXPECT_NE(md.find("| Left turn (A) | ensemble | 0.100 / 0.200 | 0.110 / 0.200 | 0.150 / 0.200 | 1.50 / 1.00 | -1.000 |"), std::string::npos) << md;
-  EXPECT_NE(md.find("| Left turn (A) | fixed_sigma | 0.200 / 0.200 | 0.200 / 0.200 | 0.200 / 0.200 | 1.00 / 1.00 | 0.250 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| Left turn (A) | ensemble | 0.100 / 0.200 | 0.110 / 0.200 | 0.150 / 0.200 | 1.50 / "
+                    "1.00 | -1.000 |"),
+            std::string::npos)
+      << md;
+  EXPECT_NE(md.find("| Left turn (A) | fixed_sigma | 0.200 / 0.200 | 0.200 / 0.200 | 0.200 / 0.200 | 1.00 / "
+                    "1.00 | 0.250 |"),
+            std::string::npos)
+      << md;
   EXPECT_TRUE(std::filesystem::exists(dir / "site" / "figures" / "priors_left_turn_aggressive.png"));
   EXPECT_GT(std::filesystem::file_size(dir / "site" / "figures" / "priors_left_turn_aggressive.png"), 1000u);
   // Without probes the section says so.
   options.probe_files.clear();
   write_results_site(find_runs({(dir / "runs").string()}), json::object(), options);
-  EXPECT_NE(read_text_file((dir / "site" / "README.md").string()).find("No probe is recorded yet"), std::string::npos);
+  EXPECT_NE(read_text_file((dir / "site" / "README.md").string()).find("No probe is recorded yet"),
+            std::string::npos);
 }

@@ -13,16 +13,16 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include "host_fixture.h"
 #include "core/json_util.h"
-#include "experiment/plan.h"
-#include "records/records.h"
-#include "execution/runner.h"
 #include "core/schema.h"
+#include "core/sha256.h"
+#include "execution/runner.h"
+#include "experiment/plan.h"
+#include "host_fixture.h"
+#include "priorlab/demo_file.h"
 #include "records/checksums.h"
 #include "records/ledger.h"
-#include "priorlab/demo_file.h"
-#include "core/sha256.h"
+#include "records/records.h"
 
 using namespace priorlab;
 namespace fs = std::filesystem;
@@ -119,11 +119,13 @@ bool wait_for(F predicate, double seconds) {
 template <class F>
 fs::path wait_for_run(const fs::path& out, F ready) {
   fs::path run_dir;
-  bool ok = wait_for([&] {
-    if (!fs::exists(out / "runs")) return false;
-    for (const auto& e : fs::directory_iterator(out / "runs")) run_dir = e.path();
-    return !run_dir.empty() && ready(run_dir);
-  }, 60);
+  bool ok = wait_for(
+      [&] {
+        if (!fs::exists(out / "runs")) return false;
+        for (const auto& e : fs::directory_iterator(out / "runs")) run_dir = e.path();
+        return !run_dir.empty() && ready(run_dir);
+      },
+      60);
   return ok ? run_dir : fs::path();
 }
 
@@ -155,8 +157,10 @@ class RunnerTest : public ::testing::Test {
   std::string slow_manifest(int steps, int sleep_us, int checkpoint_every) {
     return manifest("slow", R"({"name": "slow", "plugin_paths": [")" + std::string(PRIORLAB_TEST_PLUGIN_DIR) +
                                 R"(/good"], "env": "pendulum",
-      "train": {"agent": {"name": "test_agent", "sleep_us": )" + std::to_string(sleep_us) + R"(},
-                "steps": )" + std::to_string(steps) + R"(, "checkpoint_every": )" + std::to_string(checkpoint_every) + R"(},
+      "train": {"agent": {"name": "test_agent", "sleep_us": )" +
+                                std::to_string(sleep_us) + R"(},
+                "steps": )" + std::to_string(steps) +
+                                R"(, "checkpoint_every": )" + std::to_string(checkpoint_every) + R"(},
       "eval": {"episodes": 2}})");
   }
   fs::path dir_;
@@ -165,7 +169,8 @@ class RunnerTest : public ::testing::Test {
 }  // namespace
 
 // Without --jobs a sweep runs one one-thread job per core (the faster way through it on 2 cores,
-// docs/agents.md, "A sweep on 2 cores") and a single run one job with every core; --jobs and a manifest's threads still rule.
+// docs/agents.md, "A sweep on 2 cores") and a single run one job with every core; --jobs and a manifest's
+// threads still rule.
 TEST(Runner, ASweepDefaultsToOneOneThreadJobPerCore) {
   EXPECT_EQ(default_jobs(6, 2), 2);
   EXPECT_EQ(threads_per_job(0, default_jobs(6, 2), 2), 1);
@@ -209,7 +214,8 @@ TEST_F(RunnerTest, BenchUpdatePrintsTimesAndTheTuningItRanWith) {
   // task whose observations are images, which only then go through the image encoder).
   if (!have_sumo_plugin()) return;
   ::setenv("PRIORLAB_ENCODER_BACKEND", "cudnn", 1);
-  Result bad = run(R"(bench update --agent actor_critic --agent-config '{"warmup_steps": 40}' --env left_turn --updates 1)");
+  Result bad = run(
+      R"(bench update --agent actor_critic --agent-config '{"warmup_steps": 40}' --env left_turn --updates 1)");
   ::unsetenv("PRIORLAB_ENCODER_BACKEND");
   EXPECT_NE(bad.code, 0);
   EXPECT_NE(bad.output.find("PRIORLAB_ENCODER_BACKEND: 'cudnn'"), std::string::npos) << bad.output;
@@ -218,13 +224,15 @@ TEST_F(RunnerTest, BenchUpdatePrintsTimesAndTheTuningItRanWith) {
 // A prior for the update bench is fitted with its block as given, on a little random driving.
 TEST_F(RunnerTest, BenchUpdateFitsThePriorItIsGiven) {
   if (!have_torch_plugins()) GTEST_SKIP() << "needs the torch plugins";
-  Result r = run(R"(bench update --agent actor_critic --regulariser value_penalty --prior ensemble )"
-                 R"(--prior-config '{"members": 2, "epochs": 2}' --agent-config '{"warmup_steps": 40}' --env pendulum )"
-                 "--updates 2 --json");
+  Result r = run(
+      R"(bench update --agent actor_critic --regulariser value_penalty --prior ensemble )"
+      R"(--prior-config '{"members": 2, "epochs": 2}' --agent-config '{"warmup_steps": 40}' --env pendulum )"
+      "--updates 2 --json");
   ASSERT_EQ(r.code, 0) << r.output;
   json out = json::parse(last_line(r.output));
   EXPECT_EQ(out["updates"], 2);
-  Result bad = run(R"(bench update --agent actor_critic --prior ensemble --prior-config '{"members": 0}' --env pendulum)");
+  Result bad = run(
+      R"(bench update --agent actor_critic --prior ensemble --prior-config '{"members": 0}' --env pendulum)");
   EXPECT_NE(bad.code, 0);
   EXPECT_NE(bad.output.find("members"), std::string::npos) << bad.output;
 }
@@ -234,8 +242,10 @@ TEST_F(RunnerTest, BenchUpdateFitsThePriorItIsGiven) {
 TEST_F(RunnerTest, BenchPriorTimesAFitPerEpochAndMember) {
   if (!have_torch_plugins()) GTEST_SKIP() << "needs the torch plugins";
   for (int threads : {1, 2}) {
-    Result r = run(R"(bench prior --prior-config '{"members": 2}' --epochs 1 --env pendulum --frames 300 --length 100 )"
-                   "--threads " + std::to_string(threads) + " --json");
+    Result r = run(
+        R"(bench prior --prior-config '{"members": 2}' --epochs 1 --env pendulum --frames 300 --length 100 )"
+        "--threads " +
+        std::to_string(threads) + " --json");
     ASSERT_EQ(r.code, 0) << r.output;
     json out = json::parse(last_line(r.output));
     EXPECT_EQ(out["members"], 2);
@@ -247,7 +257,8 @@ TEST_F(RunnerTest, BenchPriorTimesAFitPerEpochAndMember) {
     EXPECT_GT(out["seconds_per_epoch_member"].get<double>(), 0.0);
     EXPECT_NEAR(out["seconds_per_epoch_member"].get<double>() * 2, out["fit_s"].get<double>(), 1e-9);
   }
-  Result bad = run(R"(bench prior --prior ensemble --prior-config '{"members": 0}' --env pendulum --frames 50)");
+  Result bad =
+      run(R"(bench prior --prior ensemble --prior-config '{"members": 0}' --env pendulum --frames 50)");
   EXPECT_NE(bad.code, 0);
   EXPECT_NE(bad.output.find("members"), std::string::npos) << bad.output;
   Result unknown = run("bench prior --prior no_such_prior --env pendulum --frames 50");
@@ -282,7 +293,9 @@ TEST_F(RunnerTest, EveryShippedManifestValidates) {
   int checked = 0;
   for (const auto& e : fs::recursive_directory_iterator(fs::path(PRIORLAB_TEST_SOURCE_DIR) / "experiments")) {
     std::string name = e.path().filename().string();
-    if (e.path().extension() != ".json" || (name.size() > 10 && name.substr(name.size() - 10) == ".base.json")) continue;
+    if (e.path().extension() != ".json" ||
+        (name.size() > 10 && name.substr(name.size() - 10) == ".base.json"))
+      continue;
     Result v = run("validate " + e.path().string());
     EXPECT_EQ(v.code, 0) << v.output;
     ++checked;
@@ -291,7 +304,8 @@ TEST_F(RunnerTest, EveryShippedManifestValidates) {
 }
 
 TEST_F(RunnerTest, InvalidManifestExitsTwoWithPointerLines) {
-  std::string m = manifest("bad", R"({"name": "bad", "env": "pendulum", "train": {"agent": "random", "steps": -5}})");
+  std::string m =
+      manifest("bad", R"({"name": "bad", "env": "pendulum", "train": {"agent": "random", "steps": -5}})");
   Result r = run("validate " + m);
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.output.find(m + ":/train/steps: "), std::string::npos) << r.output;
@@ -380,7 +394,7 @@ TEST_F(RunnerTest, DemosPriorTrainEvalWithTheValuePenaltyEndToEnd) {
     demos += name.rfind("demos-", 0) == 0;
     priors += name.rfind("prior-", 0) == 0;
   }
-  EXPECT_EQ(demos, 1);   // shared by both seeds
+  EXPECT_EQ(demos, 1);  // shared by both seeds
   EXPECT_EQ(priors, 1);
   for (const auto& e : fs::directory_iterator(out / "runs")) {
     json eval = read_json_file((e.path() / "eval.json").string());
@@ -392,8 +406,8 @@ TEST_F(RunnerTest, DemosPriorTrainEvalWithTheValuePenaltyEndToEnd) {
     std::ifstream updates(e.path() / "updates.csv");
     std::string header, row;
     ASSERT_TRUE(std::getline(updates, header)) << e.path();
-    for (const char* column : {"step,updates,wall_s,steps_per_s", "actor_loss", "kl", "policy_std", "q_loss",
-                               "q_mean", "v_loss"})
+    for (const char* column :
+         {"step,updates,wall_s,steps_per_s", "actor_loss", "kl", "policy_std", "q_loss", "q_mean", "v_loss"})
       EXPECT_NE(header.find(column), std::string::npos) << column << " not in " << header;
     int rows = 0;
     while (std::getline(updates, row)) {
@@ -405,11 +419,16 @@ TEST_F(RunnerTest, DemosPriorTrainEvalWithTheValuePenaltyEndToEnd) {
   // The prior and the demonstrations changed on disk: whatever reads them again (here `env
   // render`, which assembles the run's agent as its stages do) refuses them, naming the file.
   const fs::path run_dir = fs::directory_iterator(out / "runs")->path();
-  auto render = [&] { return run("env render --env pendulum --policy agent:" + run_dir.string() + " --out " + (dir_ / "frames").string()); };
-  EXPECT_EQ(last_line(render().output), "priorlab: environment 'pendulum' has no picture to render");  // loaded fine
+  auto render = [&] {
+    return run("env render --env pendulum --policy agent:" + run_dir.string() + " --out " +
+               (dir_ / "frames").string());
+  };
+  EXPECT_EQ(last_line(render().output),
+            "priorlab: environment 'pendulum' has no picture to render");  // loaded fine
   for (const auto& e : fs::directory_iterator(out / "stages")) {
-    const fs::path file = e.path().filename().string().rfind("prior-", 0) == 0 ? e.path() / "prior" / "prior.json"
-                                                                                : e.path() / "demos.h5";
+    const fs::path file = e.path().filename().string().rfind("prior-", 0) == 0
+                              ? e.path() / "prior" / "prior.json"
+                              : e.path() / "demos.h5";
     const std::string good = slurp(file);
     std::ofstream(file, std::ios::binary) << good.substr(0, good.size() - 1);
     Result r = render();
@@ -454,7 +473,8 @@ TEST_F(RunnerTest, BestReturnPolicyIsKeptAndEvalTestsTheOneAskedFor) {
     for (std::size_t e = 20; e < rows.size(); ++e) {  // e + 1 = episodes finished > 20
       double sum = 0;
       for (std::size_t k = e - 19; k <= e; ++k) sum += rows[k].second;
-      if (sum / 20 >= best) best = sum / 20, best_step = rows[e].first, best_episode = static_cast<long>(e + 1);
+      if (sum / 20 >= best)
+        best = sum / 20, best_step = rows[e].first, best_episode = static_cast<long>(e + 1);
     }
     json saved = read_json_file((run_dir / "best" / "best.json").string());
     EXPECT_EQ(saved["step"].get<long>(), best_step);
@@ -476,7 +496,8 @@ TEST_F(RunnerTest, EvalVideosRecordTheFirstTestEpisodes) {
   auto manifest_with = [&](const std::string& name, int videos) {
     return manifest(name, R"({"name": ")" + name + R"(", "env": "left_turn",
       "train": {"agent": "random", "steps": 30, "checkpoint_every": 30},
-      "eval": {"episodes": 3, "videos": )" + std::to_string(videos) + "}}");
+      "eval": {"episodes": 3, "videos": )" +
+                              std::to_string(videos) + "}}");
   };
   fs::path out = dir_ / "out", plain = dir_ / "plain";
   Result r = run("run " + manifest_with("videos", 2) + " --out " + out.string());
@@ -561,7 +582,8 @@ TEST_F(RunnerTest, CtrlCCheckpointsStopsCleanlyAndResumes) {
   std::string reference = slurp(only_run_dir(dir_ / "reference") / "metrics.csv");
   fs::path out = dir_ / "interrupted";
   pid_t runner = spawn({"run", m, "--out", out.string()}, (dir_ / "int.log").string());
-  const fs::path run_dir = wait_for_run(out, [](const fs::path& d) { return metrics_rows(d / "metrics.csv") >= 2; });
+  const fs::path run_dir =
+      wait_for_run(out, [](const fs::path& d) { return metrics_rows(d / "metrics.csv") >= 2; });
   ASSERT_FALSE(run_dir.empty());
   ::kill(runner, SIGINT);
   EXPECT_EQ(wait_exit(runner), 130);
@@ -577,8 +599,9 @@ TEST_F(RunnerTest, CtrlCCheckpointsStopsCleanlyAndResumes) {
 }
 
 TEST_F(RunnerTest, AFailedRunIsRecordedWithItsLogAndTheOthersFinish) {
-  std::string m = manifest("fail", R"({"name": "fail", "plugin_paths": [")" + std::string(PRIORLAB_TEST_PLUGIN_DIR) +
-                                       R"(/good"], "env": "pendulum",
+  std::string m =
+      manifest("fail", R"({"name": "fail", "plugin_paths": [")" + std::string(PRIORLAB_TEST_PLUGIN_DIR) +
+                           R"(/good"], "env": "pendulum",
     "train": {"agent": {"name": "test_agent"}, "steps": 600}, "eval": {"episodes": 1},
     "sweep": {"list": [{"train.agent.fail_at_step": 300}, {"train.agent.fail_at_step": 0},
                        {"train.agent.fail_at_step": 250, "train.agent.how": "abort"}]}})");
@@ -656,8 +679,8 @@ TEST_F(RunnerTest, LedgerRecordsAreDoneElsewhereAndRegeneratedInputsMatchTheirHa
     }
     bytes += it->file_size();
     std::string name = it->path().filename().string();
-    EXPECT_TRUE(name.size() > 5 && (name.substr(name.size() - 5) == ".json" || name.substr(name.size() - 4) == ".csv" ||
-                                    name == kDynamicsFile))
+    EXPECT_TRUE(name.size() > 5 && (name.substr(name.size() - 5) == ".json" ||
+                                    name.substr(name.size() - 4) == ".csv" || name == kDynamicsFile))
         << it->path();
   }
   EXPECT_LT(bytes, 64u * 1024u);
@@ -677,7 +700,8 @@ TEST_F(RunnerTest, LedgerRecordsAreDoneElsewhereAndRegeneratedInputsMatchTheirHa
   EXPECT_FALSE(fs::exists(fresh / "stages")) << "nothing may run";
   EXPECT_FALSE(fs::exists(fresh / "runs"));
   // The report from the ledger is the report from the run folders.
-  EXPECT_EQ(run("report " + ledger.string() + " --format csv").output, run("report " + out.string() + " --format csv").output);
+  EXPECT_EQ(run("report " + ledger.string() + " --format csv").output,
+            run("report " + out.string() + " --format csv").output);
 
   // A third seed is not recorded: the demonstrations are regenerated, byte for byte, and the
   // prior is read from the ledger's carried copy, not fitted again.
@@ -733,8 +757,10 @@ TEST_F(RunnerTest, LedgerRecordsAreDoneElsewhereAndRegeneratedInputsMatchTheirHa
     std::ofstream(member, std::ios::binary) << damaged;
     r = run("run " + m + " --out " + (dir_ / "damaged").string() + " -q --set 'sweep.grid.seed=[5]'");
     EXPECT_NE(r.code, 0);
-    EXPECT_EQ(last_line(r.output), "priorlab: " + member.string() + ": content differs from its SHA-256 in checksums.json "
-                                   "(the file or the list is corrupt or was changed); the ledger's carried prior is corrupt");
+    EXPECT_EQ(last_line(r.output),
+              "priorlab: " + member.string() +
+                  ": content differs from its SHA-256 in checksums.json "
+                  "(the file or the list is corrupt or was changed); the ledger's carried prior is corrupt");
     EXPECT_FALSE(fs::exists(dir_ / "damaged" / "runs")) << "a stage ran";
     std::ofstream(member, std::ios::binary) << text;
   }
@@ -767,9 +793,10 @@ TEST_F(RunnerTest, LedgerRecordsAreDoneElsewhereAndRegeneratedInputsMatchTheirHa
     std::ofstream(eval, std::ios::binary) << text;
     r = run("report " + ledger.string());
     EXPECT_NE(r.code, 0) << r.output;
-    EXPECT_EQ(last_line(r.output), "priorlab: " + eval.string() +
-                                       ": content differs from its SHA-256 in checksums.json (the file or the list is "
-                                       "corrupt or was changed); the run record is corrupt");
+    EXPECT_EQ(last_line(r.output),
+              "priorlab: " + eval.string() +
+                  ": content differs from its SHA-256 in checksums.json (the file or the list is "
+                  "corrupt or was changed); the run record is corrupt");
     break;
   }
 }
@@ -809,13 +836,15 @@ TEST_F(RunnerTest, PortableKernelsAreRecordedAndCapEveryLibrary) {
     ::unsetenv("LD_PRELOAD");
     ASSERT_EQ(r.code, 0) << r.output;
     const fs::path b = only_run_dir(dir_ / "b");
-    EXPECT_EQ(read_json_file((b / "provenance.json").string())["stages"]["train"]["kernels"]["openblas"], "Haswell");
+    EXPECT_EQ(read_json_file((b / "provenance.json").string())["stages"]["train"]["kernels"]["openblas"],
+              "Haswell");
     EXPECT_EQ(slurp(a / "metrics.csv"), slurp(b / "metrics.csv"));
     EXPECT_EQ(slurp(a / "eval.json"), slurp(b / "eval.json"));
   }
   // The bench takes the same setting and says what ran.
-  r = run(R"(bench update --agent actor_critic --agent-config '{"warmup_steps": 40}' --env pendulum --updates 2 )"
-          "--kernels portable --json");
+  r = run(
+      R"(bench update --agent actor_critic --agent-config '{"warmup_steps": 40}' --env pendulum --updates 2 )"
+      "--kernels portable --json");
   ASSERT_EQ(r.code, 0) << r.output;
   const json bench = json::parse(last_line(r.output));
   EXPECT_EQ(bench["kernel_path"]["onednn"], "avx2");
@@ -833,8 +862,10 @@ TEST_F(RunnerTest, TheEncoderVariablesNoLongerReachARunsStages) {
   Result r = run("run " + m + " --out " + (dir_ / "out").string() + " -q --ledger none");
   ::unsetenv("PRIORLAB_ENCODER_BACKEND");
   ASSERT_EQ(r.code, 0) << r.output;
-  EXPECT_NE(r.output.find("PRIORLAB_ENCODER_BACKEND=torch is ignored by runs: set the manifest's encoder_backend"),
-            std::string::npos) << r.output;
+  EXPECT_NE(
+      r.output.find("PRIORLAB_ENCODER_BACKEND=torch is ignored by runs: set the manifest's encoder_backend"),
+      std::string::npos)
+      << r.output;
   const json prov = read_json_file((only_run_dir(dir_ / "out") / "provenance.json").string());
   EXPECT_EQ(prov["stages"]["train"]["compute"]["encoder_backend"], "onednn");
 }
@@ -848,21 +879,25 @@ std::string faulty_plugins() {
          std::string(PRIORLAB_TEST_PLUGIN_DIR) + R"(/good"])";
 }
 
-// A prior saved before the seed became the host's (its config block has "seed") and the same prior saved since (no "seed" there) have one content hash, so the ledger's
-// records of then hold for the same bits regenerated now; a different seed is a different hash.
+// A prior saved before the seed became the host's (its config block has "seed") and the same prior saved
+// since (no "seed" there) have one content hash, so the ledger's records of then hold for the same bits
+// regenerated now; a different seed is a different hash.
 TEST_F(RunnerTest, PriorContentHashIsTheSameWithTheSeedInTheConfigBlockOrInTheHostsRunSpec) {
   const fs::path stage = dir_ / "prior-stage";
   fs::create_directories(stage / "prior");
   std::ofstream(stage / "prior" / "member_0.pt", std::ios::binary) << "weights";
-  write_json_file((stage / "stage-prior.json").string(), {{"run", {{"prior", {{"name", "ensemble"}, {"seed", 7}}}}}});
+  write_json_file((stage / "stage-prior.json").string(),
+                  {{"run", {{"prior", {{"name", "ensemble"}, {"seed", 7}}}}}});
   json doc = {{"config", {{"epochs", 100}, {"members", 5}}},
               {"demonstrations", (stage / "demos.h5").string()},
               {"fit", {{"seconds", 12.5}, {"train_nll", -2.4}}}};
   write_json_file((stage / "prior" / "prior.json").string(), doc);
   const std::string now = stage_content_hash(StageKind::prior, stage.string());
   // By hand: one line per file, sorted, of its name and SHA-256 (prior.json's in the old form).
-  json old_form = {{"config", {{"epochs", 100}, {"members", 5}, {"seed", 7}}}, {"fit", {{"train_nll", -2.4}}}};
-  EXPECT_EQ(now, sha256_hex("member_0.pt " + sha256_hex("weights") + "\nprior.json " + sha256_hex(old_form.dump()) + "\n"));
+  json old_form = {{"config", {{"epochs", 100}, {"members", 5}, {"seed", 7}}},
+                   {"fit", {{"train_nll", -2.4}}}};
+  EXPECT_EQ(now, sha256_hex("member_0.pt " + sha256_hex("weights") + "\nprior.json " +
+                            sha256_hex(old_form.dump()) + "\n"));
   doc["config"]["seed"] = 7;
   write_json_file((stage / "prior" / "prior.json").string(), doc);
   EXPECT_EQ(stage_content_hash(StageKind::prior, stage.string()), now);
@@ -875,7 +910,8 @@ TEST_F(RunnerTest, PriorContentHashIsTheSameWithTheSeedInTheConfigBlockOrInTheHo
   fs::remove(stage / "stage-prior.json");
   old_form["config"]["seed"] = 0;
   EXPECT_EQ(stage_content_hash(StageKind::prior, stage.string()),
-            sha256_hex("member_0.pt " + sha256_hex("weights") + "\nprior.json " + sha256_hex(old_form.dump()) + "\n"));
+            sha256_hex("member_0.pt " + sha256_hex("weights") + "\nprior.json " +
+                       sha256_hex(old_form.dump()) + "\n"));
 }
 
 // Each run folder's train error by the value of `key` in its config (e.g. env.fault).
@@ -897,7 +933,8 @@ void expect_checkpoint_kept(const json& stage, long step) {
   const fs::path checkpoint = fs::path(stage["dir"].get<std::string>()) / "checkpoint";
   EXPECT_TRUE(verify_checksums(checkpoint.string(), "checkpoint", true)) << checkpoint;
   EXPECT_EQ(read_json_file((checkpoint / "state.json").string())["step"].get<long>(), step) << checkpoint;
-  EXPECT_NE(stage["error"].get<std::string>().find("checkpoint, at step " + std::to_string(step)), std::string::npos)
+  EXPECT_NE(stage["error"].get<std::string>().find("checkpoint, at step " + std::to_string(step)),
+            std::string::npos)
       << stage["error"];
 }
 
@@ -924,13 +961,22 @@ TEST_F(RunnerTest, AFaultyPluginFailsItsRunNamingItAndTheOthersFinish) {
     const char* says;
     long at;  // the run's step the fault struck at; 0: a crash, no message of the stage's own
   };
-  for (const Expected& x : {Expected{"throw", "environment 'faulty_env' failed in step at step 30: the simulator lost its connection", 130},
-                            Expected{"overflow", "environment 'faulty_env' wrote past its observation of 12 bytes in step at step 10", 160},
-                            Expected{"nan_reward", "environment 'faulty_env' returned reward nan at step 20", 120},
-                            Expected{"nan_obs", "environment 'faulty_env' wrote observation[1] = inf in step at step 25", 175},
+  for (const Expected& x : {
+         Expected{"throw",
+                  "environment 'faulty_env' failed in step at step 30: the simulator lost its connection",
+                  130},
+             Expected{"overflow",
+                      "environment 'faulty_env' wrote past its observation of 12 bytes in step at step 10",
+                      160},
+             Expected{"nan_reward", "environment 'faulty_env' returned reward nan at step 20", 120},
+             Expected{"nan_obs", "environment 'faulty_env' wrote observation[1] = inf in step at step 25",
+                      175},
 #if defined(__SANITIZE_ADDRESS__)
-                            // AddressSanitizer's own SEGV report replaces the stage's handler (and aborts).
-                            Expected{"segfault", "killed by signal 6", 0}}) {
+             // AddressSanitizer's own SEGV report replaces the stage's handler (and aborts).
+             Expected {
+           "segfault", "killed by signal 6", 0
+         }
+       }) {
 #else
                             Expected{"segfault", "killed by signal 11: crashed with signal 11 (Segmentation fault) in plugin library 'test_faulty'", 0}}) {
 #endif
@@ -958,8 +1004,10 @@ TEST_F(RunnerTest, ANonFiniteLossStopsTheRunNamingTheTermAndKeepsTheLastCheckpoi
   EXPECT_EQ(stage["status"], "failed") << stage;
   json with_dir = stage;
   with_dir["dir"] = only_run_dir(out).string();
-  EXPECT_NE(stage["error"].get<std::string>().find("train stopped at step 250 (episode 2): the agent's update gave loss = nan"),
-            std::string::npos) << stage["error"];
+  EXPECT_NE(stage["error"].get<std::string>().find(
+                "train stopped at step 250 (episode 2): the agent's update gave loss = nan"),
+            std::string::npos)
+      << stage["error"];
   expect_checkpoint_kept(with_dir, 200);
   // Every finished episode is on disk: pendulum's 200-step episode 1.
   EXPECT_EQ(metrics_rows(only_run_dir(out) / "metrics.csv"), 1);
@@ -983,20 +1031,27 @@ TEST_F(RunnerTest, AnAbsurdLearningRateOrANanPriorStopsTheActorCriticNamingIt) {
   Result r = run("run " + m + " --out " + out.string());
   EXPECT_EQ(r.code, 1) << r.output;
   // A prior fit that diverges is not saved, and the run that would read it does not start.
-  EXPECT_NE(r.output.find("prior fit: train_nll = nan; the prior was not saved"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("prior fit: train_nll = nan; the prior was not saved"), std::string::npos)
+      << r.output;
   EXPECT_NE(r.output.find("skipped train method=diverged"), std::string::npos) << r.output;
   auto by = train_stages_by(out, "/method");
   ASSERT_EQ(by.size(), 3u) << r.output;
   // A learning rate that is infinite in float: the first update's Adam step makes the network
   // non-finite, and the step is refused at that update, naming the network.
-  EXPECT_NE(by["lr_inf"]["error"].get<std::string>().find("train stopped at step 250 (episode 2): Adam step of actor_critic's"),
-            std::string::npos) << by["lr_inf"]["error"];
+  EXPECT_NE(by["lr_inf"]["error"].get<std::string>().find(
+                "train stopped at step 250 (episode 2): Adam step of actor_critic's"),
+            std::string::npos)
+      << by["lr_inf"]["error"];
   expect_checkpoint_kept(by["lr_inf"], 200);
-  EXPECT_NE(by["lr"]["error"].get<std::string>().find("the policy's action[0] is nan at step 51 of an episode of 'pendulum'"),
-            std::string::npos) << by["lr"]["error"];
+  EXPECT_NE(by["lr"]["error"].get<std::string>().find(
+                "the policy's action[0] is nan at step 51 of an episode of 'pendulum'"),
+            std::string::npos)
+      << by["lr"]["error"];
   expect_checkpoint_kept(by["lr"], 200);
-  EXPECT_NE(by["nan_prior"]["error"].get<std::string>().find("prior 'nan_prior' answered mean nan, std 1.000000 for action[0]"),
-            std::string::npos) << by["nan_prior"]["error"];
+  EXPECT_NE(by["nan_prior"]["error"].get<std::string>().find(
+                "prior 'nan_prior' answered mean nan, std 1.000000 for action[0]"),
+            std::string::npos)
+      << by["nan_prior"]["error"];
   expect_checkpoint_kept(by["nan_prior"], 200);
 }
 
@@ -1009,8 +1064,10 @@ TEST_F(RunnerTest, OneRunnerPerFolderAndASharedStageIsComputedOnce) {
   ASSERT_TRUE(wait_for([&] { return fs::exists(out / "runs") && !fs::is_empty(out / "runs"); }, 60));
   Result second = run("run " + m + " --out " + out.string());
   EXPECT_EQ(second.code, 2) << second.output;
-  EXPECT_NE(second.output.find(out.string() + ": already in use by priorlab run slow.json, pid " + std::to_string(first)),
-            std::string::npos) << second.output;
+  EXPECT_NE(second.output.find(out.string() + ": already in use by priorlab run slow.json, pid " +
+                               std::to_string(first)),
+            std::string::npos)
+      << second.output;
   EXPECT_EQ(std::count(second.output.begin(), second.output.end(), '\n'), 1) << second.output;
   ::kill(first, SIGKILL);
   wait_exit(first);
@@ -1029,20 +1086,24 @@ TEST_F(RunnerTest, OneRunnerPerFolderAndASharedStageIsComputedOnce) {
   }
   pid_t runner_a = spawn({"run", m, "--out", a.string()}, (dir_ / "a.log").string());
   // Until A's stage holds the stage (its provenance says running, which it writes once locked).
-  ASSERT_TRUE(wait_for([&] {
-    if (fs::is_empty(shared / "runs")) return false;
-    const fs::path prov = fs::directory_iterator(shared / "runs")->path() / "provenance.json";
-    try {
-      return fs::exists(prov) && read_json_file(prov.string())["stages"]["train"]["status"] == "running";
-    } catch (const UserError&) {
-      return false;  // caught between its write and its rename
-    }
-  }, 60));
+  ASSERT_TRUE(wait_for(
+      [&] {
+        if (fs::is_empty(shared / "runs")) return false;
+        const fs::path prov = fs::directory_iterator(shared / "runs")->path() / "provenance.json";
+        try {
+          return fs::exists(prov) && read_json_file(prov.string())["stages"]["train"]["status"] == "running";
+        } catch (const UserError&) {
+          return false;  // caught between its write and its rename
+        }
+      },
+      60));
   Result runner_b = run("run " + m + " --out " + b.string());
   EXPECT_EQ(wait_exit(runner_a), 0) << slurp(dir_ / "a.log");
   EXPECT_EQ(runner_b.code, 0) << runner_b.output;
-  EXPECT_NE(runner_b.output.find("waiting for train run: another runner is computing it"), std::string::npos) << runner_b.output;
-  EXPECT_NE(runner_b.output.find("finished train run (computed by another runner)"), std::string::npos) << runner_b.output;
+  EXPECT_NE(runner_b.output.find("waiting for train run: another runner is computing it"), std::string::npos)
+      << runner_b.output;
+  EXPECT_NE(runner_b.output.find("finished train run (computed by another runner)"), std::string::npos)
+      << runner_b.output;
   const std::string log = slurp(only_run_dir(shared) / "log.txt");
   for (const std::string start : {"[stage] train ", "[stage] eval "}) {
     std::size_t starts = 0;
@@ -1069,7 +1130,8 @@ TEST_F(RunnerTest, ACorruptCheckpointIsRefusedOnResumeNamingTheFile) {
   std::ofstream(state, std::ios::binary) << bad;
   Result r = run("run " + m + " --out " + out.string());
   EXPECT_EQ(r.code, 1) << r.output;
-  EXPECT_NE(r.output.find(state.string() + ": content differs from its SHA-256 in checksums.json"), std::string::npos)
+  EXPECT_NE(r.output.find(state.string() + ": content differs from its SHA-256 in checksums.json"),
+            std::string::npos)
       << r.output;
   std::ofstream(state, std::ios::binary) << good;
   r = run("run " + m + " --out " + out.string());

@@ -67,6 +67,4 @@ TEST(Schema, DefaultsFillInWithoutOverwriting) {
   EXPECT_EQ(out["net"]["width"], 64);
 }
 
-TEST(Schema, BadSchemaTextIsAUserError) {
-  EXPECT_THROW(Schema::parse("{nope", "origin"), UserError);
-}
+TEST(Schema, BadSchemaTextIsAUserError) { EXPECT_THROW(Schema::parse("{nope", "origin"), UserError); }

@@ -8,8 +8,8 @@
 #include <vector>
 
 #include "core/plugin_registry.h"
-#include "priorlab/episode.h"
 #include "core/sha256.h"
+#include "priorlab/episode.h"
 
 using namespace priorlab;
 
@@ -22,10 +22,12 @@ struct Printer : EpisodeObserver {
     h.update(p, n);
     return h.hex();
   }
-  void on_begin(const Environment&, const void* obs) override { std::printf("reset %s\n", hash(obs, bytes).c_str()); }
+  void on_begin(const Environment&, const void* obs) override {
+    std::printf("reset %s\n", hash(obs, bytes).c_str());
+  }
   void on_step(const Environment&, const StepView& v) override {
-    std::printf("step %s %.17g %d %d %s\n", hash(v.next_obs, bytes).c_str(), v.result.reward, v.result.terminated ? 1 : 0,
-                v.result.truncated ? 1 : 0, to_string(v.result.outcome));
+    std::printf("step %s %.17g %d %d %s\n", hash(v.next_obs, bytes).c_str(), v.result.reward,
+                v.result.terminated ? 1 : 0, v.result.truncated ? 1 : 0, to_string(v.result.outcome));
   }
 };
 }  // namespace

@@ -17,7 +17,8 @@ const char* ActionL2::schema() {
 })json";
 }
 
-ActionL2::ActionL2(const nlohmann::json& config, const priorlab::Context&) : weight_(config.at("weight").get<double>()) {}
+ActionL2::ActionL2(const nlohmann::json& config, const priorlab::Context&)
+    : weight_(config.at("weight").get<double>()) {}
 
 priorlab::RegulariserTerms ActionL2::terms(const priorlab::PolicyBatch& batch) {
   priorlab::RegulariserTerms t;
@@ -38,7 +39,8 @@ void ActionL2::save(const std::string& dir) const {
 
 void ActionL2::load(const std::string& dir) {
   std::ifstream in(dir + "/action_l2.txt");
-  if (!(in >> updates_)) throw std::runtime_error("action_l2: " + dir + "/action_l2.txt is missing or unreadable");
+  if (!(in >> updates_))
+    throw std::runtime_error("action_l2: " + dir + "/action_l2.txt is missing or unreadable");
 }
 
 }  // namespace sdk_example

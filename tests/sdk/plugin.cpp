@@ -10,14 +10,13 @@ const priorlab::LibraryDescriptor* describe() {
       priorlab::kAbiVersion,
       "sdk_example",
       "1.0.0",
-      {{priorlab::ComponentKind::environment, "line_world", "a point reaching x = 1 on a line (an SDK example)",
-        sdk_example::LineWorld::schema(),
+      {{priorlab::ComponentKind::environment, "line_world",
+        "a point reaching x = 1 on a line (an SDK example)", sdk_example::LineWorld::schema(),
         [](const nlohmann::json& c, const priorlab::Context& ctx) {
           return priorlab::make_component<priorlab::Environment, sdk_example::LineWorld>(c, ctx);
         }},
        {priorlab::ComponentKind::regulariser, "action_l2", "w |mu(s)|^2 in the actor loss (an SDK example)",
-        sdk_example::ActionL2::schema(),
-        [](const nlohmann::json& c, const priorlab::Context& ctx) {
+        sdk_example::ActionL2::schema(), [](const nlohmann::json& c, const priorlab::Context& ctx) {
           return priorlab::make_component<priorlab::Regulariser, sdk_example::ActionL2>(c, ctx);
         }}}};
   return &descriptor;

@@ -17,8 +17,9 @@ namespace priorlab::testkit {
 class FailOnWarningLog : public Log {
  public:
   void write(LogLevel level, const std::string& source, const std::string& message) override {
-    if (level >= LogLevel::warning) ADD_FAILURE() << "host " << (level == LogLevel::error ? "error" : "warning")
-                                                   << " from " << source << ": " << message;
+    if (level >= LogLevel::warning)
+      ADD_FAILURE() << "host " << (level == LogLevel::error ? "error" : "warning") << " from " << source
+                    << ": " << message;
   }
 };
 

@@ -53,14 +53,14 @@ class ComponentFactory {
 // outlive the component.
 struct Context {
   std::uint64_t seed = 0;
-  int threads = 1;            // CPU threads this process may use (torch intra-op, BLAS)
+  int threads = 1;             // CPU threads this process may use (torch intra-op, BLAS)
   std::string device = "cpu";  // "cpu" or "cuda"
   std::string work_dir;        // stage folder: where the component may keep files
   Log* log = nullptr;
   ComponentFactory* factory = nullptr;
-  const EnvSpec* env_spec = nullptr;    // for agents: the environment they act in
-  std::shared_ptr<Prior> prior;         // for agents: the fitted expert prior, if any
-  std::string demonstrations;           // for agents that learn from data (gail, bc): HDF5 path
+  const EnvSpec* env_spec = nullptr;  // for agents: the environment they act in
+  std::shared_ptr<Prior> prior;       // for agents: the fitted expert prior, if any
+  std::string demonstrations;         // for agents that learn from data (gail, bc): HDF5 path
 
   void info(const std::string& source, const std::string& message) const {
     if (log) log->write(LogLevel::info, source, message);
@@ -71,13 +71,12 @@ struct Context {
 };
 
 // A factory gets its config already validated and completed with the schema's defaults.
-using Factory = std::function<std::shared_ptr<void>(const nlohmann::json& config,
-                                                    const Context& context)>;
+using Factory = std::function<std::shared_ptr<void>(const nlohmann::json& config, const Context& context)>;
 
 struct ComponentDescriptor {
   ComponentKind kind;
-  std::string name;         // unique per kind across all loaded libraries
-  std::string description;  // one line
+  std::string name;           // unique per kind across all loaded libraries
+  std::string description;    // one line
   std::string config_schema;  // JSON Schema (draft 7) of the config block, with defaults
   Factory factory;
 };
@@ -100,19 +99,23 @@ std::shared_ptr<void> make_component(Args&&... args) {
 
 inline const char* to_string(ComponentKind kind) {
   switch (kind) {
-    case ComponentKind::environment: return "environment";
-    case ComponentKind::demonstrator: return "demonstrator";
-    case ComponentKind::prior: return "prior";
-    case ComponentKind::regulariser: return "regulariser";
-    case ComponentKind::agent: return "agent";
+    case ComponentKind::environment:
+      return "environment";
+    case ComponentKind::demonstrator:
+      return "demonstrator";
+    case ComponentKind::prior:
+      return "prior";
+    case ComponentKind::regulariser:
+      return "regulariser";
+    case ComponentKind::agent:
+      return "agent";
   }
   return "unknown";
 }
 
 inline bool parse_component_kind(const std::string& text, ComponentKind* kind) {
-  for (ComponentKind k : {ComponentKind::environment, ComponentKind::demonstrator,
-                          ComponentKind::prior, ComponentKind::regulariser,
-                          ComponentKind::agent}) {
+  for (ComponentKind k : {ComponentKind::environment, ComponentKind::demonstrator, ComponentKind::prior,
+                          ComponentKind::regulariser, ComponentKind::agent}) {
     if (text == to_string(k)) {
       *kind = k;
       return true;

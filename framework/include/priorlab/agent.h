@@ -12,13 +12,13 @@ namespace priorlab {
 // One transition as the host's loop hands it over. Pointers are valid during the call only:
 // an agent that keeps data copies it (into its replay buffer, once).
 struct Transition {
-  const void* obs = nullptr;       // spec().obs_bytes()
-  const float* action = nullptr;   // action_dim values in [-1, 1]
+  const void* obs = nullptr;      // spec().obs_bytes()
+  const float* action = nullptr;  // action_dim values in [-1, 1]
   double reward = 0;
   const void* next_obs = nullptr;
   bool terminated = false;
   bool truncated = false;
-  bool episode_start = false;      // obs is the first of an episode
+  bool episode_start = false;  // obs is the first of an episode
 };
 
 enum class ActMode { explore, deterministic };

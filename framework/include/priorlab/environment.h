@@ -26,9 +26,9 @@ struct EnvSpec {
   // speed in m/s). Empty: raw units are [-1, 1].
   std::vector<float> action_low, action_high;
   std::vector<std::string> action_names;  // e.g. {"target_speed_mps", "lane_change"}
-  int max_episode_steps = 0;   // time cap; reaching it is a truncation
-  double step_seconds = 0.0;   // simulated time per step (0 when meaningless)
-  int train_flows = 0;         // number of distinct training conditions (0: continuous seeds)
+  int max_episode_steps = 0;              // time cap; reaching it is a truncation
+  double step_seconds = 0.0;              // simulated time per step (0 when meaningless)
+  int train_flows = 0;                    // number of distinct training conditions (0: continuous seeds)
   int test_flows = 0;
 
   std::size_t obs_elements() const {
@@ -52,11 +52,16 @@ struct ResetOptions {
 enum class Outcome { running, success, collision, off_road, timeout };
 inline const char* to_string(Outcome outcome) {
   switch (outcome) {
-    case Outcome::running: return "running";
-    case Outcome::success: return "success";
-    case Outcome::collision: return "collision";
-    case Outcome::off_road: return "off_road";
-    case Outcome::timeout: return "timeout";
+    case Outcome::running:
+      return "running";
+    case Outcome::success:
+      return "success";
+    case Outcome::collision:
+      return "collision";
+    case Outcome::off_road:
+      return "off_road";
+    case Outcome::timeout:
+      return "timeout";
   }
   return "unknown";
 }
@@ -83,24 +88,24 @@ struct StepResult {
 // What a demonstrator may see that an agent never does: the whole scene.
 struct VehicleState {
   std::string id;
-  double x = 0, y = 0;   // m, world frame
-  double heading = 0;    // rad, counter-clockwise from +x
-  double speed = 0;      // m/s
+  double x = 0, y = 0;  // m, world frame
+  double heading = 0;   // rad, counter-clockwise from +x
+  double speed = 0;     // m/s
   double length = 0, width = 0;
-  std::string lane;      // lane id ("" when unknown)
+  std::string lane;  // lane id ("" when unknown)
   int lane_index = -1;
-  std::string road;      // edge id
+  std::string road;  // edge id
 };
 
 struct Scene {
-  double time = 0;                  // s since the ego entered
+  double time = 0;  // s since the ego entered
   VehicleState ego;
   std::vector<VehicleState> others;
   std::vector<std::string> ego_route;  // edges
-  double distance_to_conflict = 0;  // m along the route to the conflict zone (negative: past it)
-  double distance_to_goal = 0;      // m along the route
-  double target_speed = 0;          // m/s, the last commanded target
-  std::vector<double> state;        // generic tasks (pendulum): the true state vector
+  double distance_to_conflict = 0;     // m along the route to the conflict zone (negative: past it)
+  double distance_to_goal = 0;         // m along the route
+  double target_speed = 0;             // m/s, the last commanded target
+  std::vector<double> state;           // generic tasks (pendulum): the true state vector
 };
 
 class Environment {

@@ -219,8 +219,8 @@ class ResetTimer : public EpisodeObserver {
 };
 
 struct EpisodeLimits {
-  long max_steps = -1;          // steps at most (< 0: the environment's own end)
-  std::function<bool()> stop;   // asked after every step that did not end the episode
+  long max_steps = -1;         // steps at most (< 0: the environment's own end)
+  std::function<bool()> stop;  // asked after every step that did not end the episode
 };
 
 class EpisodeDriver {
@@ -236,8 +236,8 @@ class EpisodeDriver {
 
   Environment& env() { return env_; }
 
-  EpisodeEnd run(Policy& policy, const ResetOptions& reset, const std::vector<EpisodeObserver*>& observers = {},
-                 const EpisodeLimits& limits = {}) {
+  EpisodeEnd run(Policy& policy, const ResetOptions& reset,
+                 const std::vector<EpisodeObserver*>& observers = {}, const EpisodeLimits& limits = {}) {
     EpisodeEnd end;
     guarded("reset", 0, [&] { env_.reset(reset, obs_.data()); });
     check_observation(obs_, "reset", 0);
@@ -251,8 +251,9 @@ class EpisodeDriver {
       }
       const long step = end.length + 1;
       if (long d = first_non_finite(action_.data(), dims); d >= 0)
-        throw NonFiniteError("the policy's action[" + std::to_string(d) + "] is " + non_finite_name(action_[d]) +
-                             " at step " + std::to_string(step) + " of an episode of '" + env_.spec().name + "'");
+        throw NonFiniteError("the policy's action[" + std::to_string(d) + "] is " +
+                             non_finite_name(action_[d]) + " at step " + std::to_string(step) +
+                             " of an episode of '" + env_.spec().name + "'");
       guarded("step", step, [&] { end.result = env_.step(action_.data(), next_.data()); });
       check_observation(next_, "step", step);
       if (!std::isfinite(end.result.reward))

@@ -35,7 +35,8 @@ struct OrientedBox {
   // golden runs' collisions depend on them.
   std::array<Vec2, 4> corners() const {
     const Vec2 along = 0.5 * length * forward_of(heading), across = 0.5 * width * left_of(heading);
-    return {{centre + along + across, centre - along + across, centre - along - across, centre + along - across}};
+    return {
+        {centre + along + across, centre - along + across, centre - along - across, centre + along - across}};
   }
 };
 

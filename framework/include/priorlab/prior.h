@@ -9,8 +9,8 @@
 namespace priorlab {
 
 struct PriorFitReport {
-  Metrics final;           // e.g. train_nll, heldout_nll
-  std::string metrics_csv; // per-epoch rows written by fit, relative to the work dir
+  Metrics final;            // e.g. train_nll, heldout_nll
+  std::string metrics_csv;  // per-epoch rows written by fit, relative to the work dir
 };
 
 class Prior {

@@ -22,8 +22,8 @@ inline void fill_schema_defaults(const nlohmann::json& schema, nlohmann::json& v
     if (!value.contains(it.key())) {
       if (sub.is_object() && sub.contains("default")) {
         value[it.key()] = sub["default"];
-      } else if (sub.is_object() && sub.value("type", nlohmann::json()) == "object" && sub.contains("properties") &&
-                 !sub.contains("required")) {
+      } else if (sub.is_object() && sub.value("type", nlohmann::json()) == "object" &&
+                 sub.contains("properties") && !sub.contains("required")) {
         nlohmann::json nested = nlohmann::json::object();
         fill_schema_defaults(sub, nested);
         if (!nested.empty()) value[it.key()] = nested;

@@ -10,9 +10,9 @@
 #include <vector>
 
 #include "priorlab/agent.h"
-#include "stages/episodes.h"
-#include "priorlab/prior.h"
 #include "priorlab/demo_file.h"
+#include "priorlab/prior.h"
+#include "stages/episodes.h"
 #include "stages/stage.h"
 
 namespace priorlab {
@@ -37,7 +37,8 @@ Context bench_context(PluginRegistry& registry, Log& log, std::uint64_t seed, in
 // The prior of a manifest's prior block, made as the prior stage makes it (seed, environment,
 // work folder), and its block completed with its schema's defaults.
 std::pair<std::shared_ptr<Prior>, json> make_prior(PluginRegistry& registry, const json& prior_block,
-                                                   const Context& ctx, const EnvSpec& spec, const fs::path& work_dir) {
+                                                   const Context& ctx, const EnvSpec& spec,
+                                                   const fs::path& work_dir) {
   json block = prior_plugin_block(prior_block);
   const std::string name = block.value("name", std::string());
   const LoadedComponent* component = registry.find(ComponentKind::prior, name);
@@ -66,15 +67,20 @@ json bench_env(PluginRegistry& registry, const json& env_block, long steps, std:
   while (taken < steps) {
     EpisodeLimits limits;
     limits.max_steps = steps - taken;
-    EpisodeEnd end = driver.run(random, {seeds::bench_episode(seed, episodes), Split::train, -1}, {&clock}, limits);
+    EpisodeEnd end =
+        driver.run(random, {seeds::bench_episode(seed, episodes), Split::train, -1}, {&clock}, limits);
     taken += end.length;
     if (end.done()) ++episodes;
   }
   const double elapsed = clock.elapsed_s();
-  json out = {{"env", spec.name}, {"steps", steps}, {"episodes", episodes},
-              {"steps_per_s", steps / elapsed}, {"step_us", 1e6 * elapsed / steps},
-              {"episode_step_us", 1e6 * (elapsed - clock.reset_s()) / steps},
-              {"reset_ms", clock.resets() ? 1e3 * clock.reset_s() / static_cast<double>(clock.resets()) : 0.0}};
+  json out = {
+      {"env", spec.name},
+      {"steps", steps},
+      {"episodes", episodes},
+      {"steps_per_s", steps / elapsed},
+      {"step_us", 1e6 * elapsed / steps},
+      {"episode_step_us", 1e6 * (elapsed - clock.reset_s()) / steps},
+      {"reset_ms", clock.resets() ? 1e3 * clock.reset_s() / static_cast<double>(clock.resets()) : 0.0}};
   for (const auto& [k, v] : env->profile()) out[k] = v;
   env->close();
   return out;
@@ -83,8 +89,8 @@ json bench_env(PluginRegistry& registry, const json& env_block, long steps, std:
 namespace {
 // Episodes of random driving of at most `length` steps each, written as demonstrations: `episodes`
 // of them, and more until `frames_wanted` frames are written.
-void write_random_demos(Environment& env, const Context& ctx, const fs::path& file, int episodes, long length = 20,
-                        long frames_wanted = 0) {
+void write_random_demos(Environment& env, const Context& ctx, const fs::path& file, int episodes,
+                        long length = 20, long frames_wanted = 0) {
   const EnvSpec& spec = env.spec();
   DemoWriter writer(file.string(), spec, "random", "bench");
   EpisodeDriver driver(env);
@@ -98,7 +104,9 @@ void write_random_demos(Environment& env, const Context& ctx, const fs::path& fi
     episode.style = "bench";
     episode.success = true;
     DemoRecorder recorder(episode);
-    frames += driver.run(random, {seeds::bench_fit_episode(ctx.seed, e), Split::train, -1}, {&recorder}, limits).length;
+    frames +=
+        driver.run(random, {seeds::bench_fit_episode(ctx.seed, e), Split::train, -1}, {&recorder}, limits)
+            .length;
     writer.add(episode);
   }
 }
@@ -133,7 +141,8 @@ json tuning_environment() {
     auto eq = entry.find('=');
     if (eq == std::string::npos) continue;
     std::string name = entry.substr(0, eq);
-    for (const char* family : {"PRIORLAB_", "OMP_", "OPENBLAS_", "MKL_", "MALLOC_", "DNNL_", "ONEDNN_", "GOMP_", "ATEN_"})
+    for (const char* family :
+         {"PRIORLAB_", "OMP_", "OPENBLAS_", "MKL_", "MALLOC_", "DNNL_", "ONEDNN_", "GOMP_", "ATEN_"})
       if (name.rfind(family, 0) == 0) out[name] = entry.substr(eq + 1);
   }
   return out;
@@ -141,8 +150,7 @@ json tuning_environment() {
 }  // namespace
 
 json bench_update(PluginRegistry& registry, const json& env_block, const json& agent_block,
-                  const json& prior_block, int updates, std::uint64_t seed, int threads,
-                  long max_warmup) {
+                  const json& prior_block, int updates, std::uint64_t seed, int threads, long max_warmup) {
   NullLog log;
   const Context ctx = bench_context(registry, log, seed, threads);
   auto env = registry.create_as<Environment>(ComponentKind::environment, env_block, ctx);
@@ -182,16 +190,20 @@ json bench_update(PluginRegistry& registry, const json& env_block, const json& a
       double dt = monotonic_seconds() - start;
       ++transitions;
       if (!did) return;
-      if (warmup < 0) warmup = transitions;
-      else if (skipped < 5) ++skipped;
-      else times.push_back(1e3 * dt);
+      if (warmup < 0)
+        warmup = transitions;
+      else if (skipped < 5)
+        ++skipped;
+      else
+        times.push_back(1e3 * dt);
     }
   } timer(*agent);
   EpisodeDriver driver(*env);
   AgentPolicy explore(*agent, ActMode::explore);
   EpisodeLimits limits;
   limits.stop = [&] {
-    return static_cast<int>(timer.times.size()) >= updates || (timer.warmup < 0 && timer.transitions >= max_warmup);
+    return static_cast<int>(timer.times.size()) >= updates ||
+           (timer.warmup < 0 && timer.transitions >= max_warmup);
   };
   for (long episode = 0; !limits.stop(); ++episode)
     driver.run(explore, {seeds::bench_episode(seed, episode), Split::train, -1}, {&timer}, limits);
@@ -206,13 +218,18 @@ json bench_update(PluginRegistry& registry, const json& env_block, const json& a
   std::sort(times.begin(), times.end());
   const double median = times.size() % 2 ? times[times.size() / 2]
                                          : 0.5 * (times[times.size() / 2 - 1] + times[times.size() / 2]);
-  return {{"update_ms", total / static_cast<double>(times.size())}, {"update_ms_median", median},
-          {"update_ms_min", times.front()}, {"updates", times.size()}, {"warmup_transitions", timer.warmup},
-          {"threads", threads}, {"environment", tuning_environment()}, {"kernel_path", kernel_path()}};
+  return {{"update_ms", total / static_cast<double>(times.size())},
+          {"update_ms_median", median},
+          {"update_ms_min", times.front()},
+          {"updates", times.size()},
+          {"warmup_transitions", timer.warmup},
+          {"threads", threads},
+          {"environment", tuning_environment()},
+          {"kernel_path", kernel_path()}};
 }
 
-json bench_prior(PluginRegistry& registry, const json& env_block, const json& prior_block, const std::string& demos,
-                 long frames, long length, std::uint64_t seed, int threads) {
+json bench_prior(PluginRegistry& registry, const json& env_block, const json& prior_block,
+                 const std::string& demos, long frames, long length, std::uint64_t seed, int threads) {
   NullLog log;
   const Context ctx = bench_context(registry, log, seed, threads);
   auto env = registry.create_as<Environment>(ComponentKind::environment, env_block, ctx);
@@ -232,11 +249,16 @@ json bench_prior(PluginRegistry& registry, const json& env_block, const json& pr
     PriorFitReport report = prior->fit(file, (dir / "prior").string());
     const double seconds = monotonic_seconds() - start;
     const int members = completed.value("members", 1), epochs = completed.value("epochs", 1);
-    out = {{"prior", completed.value("name", std::string())}, {"members", members}, {"epochs", epochs},
+    out = {{"prior", completed.value("name", std::string())},
+           {"members", members},
+           {"epochs", epochs},
            {"frames", report.final.count("train_frames") ? report.final.at("train_frames") : 0.0},
            {"heldout_frames", report.final.count("heldout_frames") ? report.final.at("heldout_frames") : 0.0},
-           {"fit_s", seconds}, {"seconds_per_epoch_member", seconds / (static_cast<double>(members) * epochs)},
-           {"threads", threads}, {"environment", tuning_environment()}, {"kernel_path", kernel_path()}};
+           {"fit_s", seconds},
+           {"seconds_per_epoch_member", seconds / (static_cast<double>(members) * epochs)},
+           {"threads", threads},
+           {"environment", tuning_environment()},
+           {"kernel_path", kernel_path()}};
   } catch (...) {
     fs::remove_all(dir);
     throw;

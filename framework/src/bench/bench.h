@@ -18,15 +18,14 @@ json bench_env(PluginRegistry& registry, const json& env_block, long steps, std:
 // short random episodes as its demonstrations and, when `prior_block` is not null, a prior of that
 // kind fitted, with its block as given, on two of them (querying it costs the same as a well-fitted one).
 json bench_update(PluginRegistry& registry, const json& env_block, const json& agent_block,
-                  const json& prior_block, int updates, std::uint64_t seed, int threads,
-                  long max_warmup);
+                  const json& prior_block, int updates, std::uint64_t seed, int threads, long max_warmup);
 
 // Fits a prior as the prior stage does and times it: {"seconds_per_epoch_member" (the fit's wall
 // time over members x epochs: loading, every epoch's held-out NLL and the final query included),
 // "fit_s", "members", "epochs", "frames" (training frames), "heldout_frames", ...}. The
 // demonstrations are `demos` when given, else random driving in the environment, episodes of at
 // most `length` steps until `frames` frames are written.
-json bench_prior(PluginRegistry& registry, const json& env_block, const json& prior_block, const std::string& demos,
-                 long frames, long length, std::uint64_t seed, int threads);
+json bench_prior(PluginRegistry& registry, const json& env_block, const json& prior_block,
+                 const std::string& demos, long frames, long length, std::uint64_t seed, int threads);
 
 }  // namespace priorlab

@@ -25,9 +25,11 @@ void add_bench_command(CLI::App& app, Host& host) {
   // PRIORLAB_ENCODER_BACKEND and PRIORLAB_BYTE_PATCHES (torch_common reads them) and kernel caps
   // stand. Applied before the torch plugins load; the figures say what ran under "kernel_path".
   auto compute_options = [o](CLI::App* cmd) {
-    cmd->add_option("--kernels", o->kernels, "native or portable (the AVX2 kernels every machine has), as a manifest's kernels")
+    cmd->add_option("--kernels", o->kernels,
+                    "native or portable (the AVX2 kernels every machine has), as a manifest's kernels")
         ->check(CLI::IsMember({"native", "portable"}));
-    cmd->add_option("--encoder-backend", o->encoder_backend, "onednn or torch, as a manifest's encoder_backend")
+    cmd->add_option("--encoder-backend", o->encoder_backend,
+                    "onednn or torch, as a manifest's encoder_backend")
         ->check(CLI::IsMember({"onednn", "torch"}));
     cmd->add_option("--byte-patches", o->byte_patches, "vectorised or scalar, as a manifest's byte_patches")
         ->check(CLI::IsMember({"vectorised", "scalar"}));
@@ -38,19 +40,25 @@ void add_bench_command(CLI::App& app, Host& host) {
     if (!o->kernels.empty()) s.kernels = o->kernels;
     const char* backend = std::getenv("PRIORLAB_ENCODER_BACKEND");
     const char* patches = std::getenv("PRIORLAB_BYTE_PATCHES");
-    s.encoder_backend = !o->encoder_backend.empty() ? o->encoder_backend : backend && *backend ? backend : s.encoder_backend;
-    s.byte_patches = !o->byte_patches.empty() ? o->byte_patches : patches && *patches ? patches : s.byte_patches;
+    s.encoder_backend = !o->encoder_backend.empty() ? o->encoder_backend
+                        : backend && *backend       ? backend
+                                                    : s.encoder_backend;
+    s.byte_patches = !o->byte_patches.empty() ? o->byte_patches
+                     : patches && *patches    ? patches
+                                              : s.byte_patches;
     apply_compute_settings(s);
   };
-  auto* env = bench->add_subcommand("env", "Environment steps per second with random actions, observations built");
+  auto* env =
+      bench->add_subcommand("env", "Environment steps per second with random actions, observations built");
   env->add_option("--env", o->env_name, "Environment name")->required();
   env->add_option("--config", o->env_config, "Environment config as JSON");
   env->add_option("--steps", o->steps, "Steps to time")->check(CLI::PositiveNumber);
   env->add_option("--seed", o->seed, "Seed");
   env->add_flag("--json", o->json, "JSON output");
   env->callback([o, &host] {
-    print_fields(bench_env(host.plugins(), block_from(o->env_name, o->env_config, "--config"), o->steps, o->seed),
-                 o->json);
+    print_fields(
+        bench_env(host.plugins(), block_from(o->env_name, o->env_config, "--config"), o->steps, o->seed),
+        o->json);
   });
 
   auto* update = bench->add_subcommand("update", "Milliseconds per gradient update of an agent");
@@ -58,63 +66,80 @@ void add_bench_command(CLI::App& app, Host& host) {
   update->add_option("--agent-config", o->agent_config, "Agent config as JSON");
   update->add_option("--regulariser", o->regulariser, "Regulariser name (sets the agent's regulariser)");
   update->add_option("--prior", o->prior_name,
-                     "Prior name: a prior of this kind, fitted on two short episodes of random driving, is given to the agent");
-  update->add_option("--prior-config", o->prior_config, "Prior config as JSON (as a manifest's prior block, less the name)");
-  update->add_option("--env", o->env_name, "Environment whose observations fill the agent (default left_turn, else pendulum)");
+                     "Prior name: a prior of this kind, fitted on two short episodes of random driving, is "
+                     "given to the agent");
+  update->add_option("--prior-config", o->prior_config,
+                     "Prior config as JSON (as a manifest's prior block, less the name)");
+  update->add_option("--env", o->env_name,
+                     "Environment whose observations fill the agent (default left_turn, else pendulum)");
   update->add_option("--config", o->env_config, "Environment config as JSON");
   update->add_option("--updates", o->updates, "Updates to time")->check(CLI::PositiveNumber);
   update->add_option("--threads", o->threads, "Torch threads")->check(CLI::PositiveNumber);
-  update->add_option("--max-warmup", o->max_warmup, "Give up when no update came after this many transitions");
+  update->add_option("--max-warmup", o->max_warmup,
+                     "Give up when no update came after this many transitions");
   update->add_option("--seed", o->seed, "Seed");
   update->add_flag("--json", o->json, "JSON output");
   compute_options(update);
-  update->footer("The torch plugins' image encoder runs on oneDNN unless --encoder-backend torch (or "
-                 "PRIORLAB_ENCODER_BACKEND=torch, torch_common's variable) is given, and its first layer's patches from "
-                 "bytes take AVX-512 kernels where the CPU has them unless --byte-patches scalar (the same bits); "
-                 "--kernels portable caps oneDNN, ATen and OpenBLAS to their AVX2 kernels. The figures give the kernels "
-                 "that ran under \"kernel_path\" and the kernel and allocator variables (PRIORLAB_*, OMP_*, OPENBLAS_*, "
-                 "MALLOC_*, DNNL_*, ATEN_*, ...) the process had under \"environment\".");
+  update->footer(
+      "The torch plugins' image encoder runs on oneDNN unless --encoder-backend torch (or "
+      "PRIORLAB_ENCODER_BACKEND=torch, torch_common's variable) is given, and its first layer's patches from "
+      "bytes take AVX-512 kernels where the CPU has them unless --byte-patches scalar (the same bits); "
+      "--kernels portable caps oneDNN, ATen and OpenBLAS to their AVX2 kernels. The figures give the kernels "
+      "that ran under \"kernel_path\" and the kernel and allocator variables (PRIORLAB_*, OMP_*, OPENBLAS_*, "
+      "MALLOC_*, DNNL_*, ATEN_*, ...) the process had under \"environment\".");
   update->callback([o, &host, apply_compute] {
     apply_compute();
     PluginRegistry& registry = host.plugins();
     json agent = block_from(o->agent_name, o->agent_config, "--agent-config");
     if (!o->regulariser.empty()) agent["regulariser"] = o->regulariser;
     std::string env_name = o->env_name;
-    if (env_name.empty()) env_name = registry.find(ComponentKind::environment, "left_turn") ? "left_turn" : "pendulum";
-    json prior = o->prior_name.empty() ? json(nullptr) : block_from(o->prior_name, o->prior_config, "--prior-config");
-    print_fields(bench_update(registry, block_from(env_name, o->env_config, "--config"), agent, prior, o->updates,
-                              o->seed, o->threads, o->max_warmup),
+    if (env_name.empty())
+      env_name = registry.find(ComponentKind::environment, "left_turn") ? "left_turn" : "pendulum";
+    json prior =
+        o->prior_name.empty() ? json(nullptr) : block_from(o->prior_name, o->prior_config, "--prior-config");
+    print_fields(bench_update(registry, block_from(env_name, o->env_config, "--config"), agent, prior,
+                              o->updates, o->seed, o->threads, o->max_warmup),
                  o->json);
   });
 
   auto* prior = bench->add_subcommand("prior", "Seconds per epoch and member of a prior's fit");
   prior->add_option("--prior", o->prior_name, "Prior name (default ensemble)");
-  prior->add_option("--prior-config", o->prior_config, "Prior config as JSON (as a manifest's prior block, less the name)");
-  auto* epochs = prior->add_option("--epochs", o->epochs, "Epochs to fit (default 2, unless --prior-config sets them)")
-                     ->check(CLI::PositiveNumber);
-  prior->add_option("--demos", o->demos, "Demonstration file to fit on (default: random driving in --env)")->check(CLI::ExistingFile);
-  prior->add_option("--frames", o->frames, "Frames of random driving to fit on (default 6600, about the paper's 40 "
-                                           "demonstrations; 10% of the episodes are held out)")
+  prior->add_option("--prior-config", o->prior_config,
+                    "Prior config as JSON (as a manifest's prior block, less the name)");
+  auto* epochs =
+      prior->add_option("--epochs", o->epochs, "Epochs to fit (default 2, unless --prior-config sets them)")
+          ->check(CLI::PositiveNumber);
+  prior->add_option("--demos", o->demos, "Demonstration file to fit on (default: random driving in --env)")
+      ->check(CLI::ExistingFile);
+  prior
+      ->add_option("--frames", o->frames,
+                   "Frames of random driving to fit on (default 6600, about the paper's 40 "
+                   "demonstrations; 10% of the episodes are held out)")
       ->check(CLI::PositiveNumber);
-  prior->add_option("--length", o->length, "Steps per episode of random driving, at most (default 150)")->check(CLI::PositiveNumber);
-  prior->add_option("--env", o->env_name, "Environment of the demonstrations (default left_turn, else pendulum)");
+  prior->add_option("--length", o->length, "Steps per episode of random driving, at most (default 150)")
+      ->check(CLI::PositiveNumber);
+  prior->add_option("--env", o->env_name,
+                    "Environment of the demonstrations (default left_turn, else pendulum)");
   prior->add_option("--config", o->env_config, "Environment config as JSON");
   prior->add_option("--threads", o->threads, "Torch threads")->check(CLI::PositiveNumber);
   prior->add_option("--seed", o->seed, "Seed");
   prior->add_flag("--json", o->json, "JSON output");
   compute_options(prior);
-  prior->footer("The figure is the fit's wall time over members x epochs, as the prior stage would spend it: "
-                "loading the file, the epochs and each epoch's held-out NLL. The frames' content does not change "
-                "what a fit costs, so random driving stands in for demonstrations unless --demos is given.");
+  prior->footer(
+      "The figure is the fit's wall time over members x epochs, as the prior stage would spend it: "
+      "loading the file, the epochs and each epoch's held-out NLL. The frames' content does not change "
+      "what a fit costs, so random driving stands in for demonstrations unless --demos is given.");
   prior->callback([o, &host, epochs, apply_compute] {
     apply_compute();
     PluginRegistry& registry = host.plugins();
     std::string env_name = o->env_name;
-    if (env_name.empty()) env_name = registry.find(ComponentKind::environment, "left_turn") ? "left_turn" : "pendulum";
-    json block = block_from(o->prior_name.empty() ? "ensemble" : o->prior_name, o->prior_config, "--prior-config");
+    if (env_name.empty())
+      env_name = registry.find(ComponentKind::environment, "left_turn") ? "left_turn" : "pendulum";
+    json block =
+        block_from(o->prior_name.empty() ? "ensemble" : o->prior_name, o->prior_config, "--prior-config");
     if (epochs->count() > 0 || !block.contains("epochs")) block["epochs"] = o->epochs;
-    print_fields(bench_prior(registry, block_from(env_name, o->env_config, "--config"), block, o->demos, o->frames,
-                             o->length, o->seed, o->threads),
+    print_fields(bench_prior(registry, block_from(env_name, o->env_config, "--config"), block, o->demos,
+                             o->frames, o->length, o->seed, o->threads),
                  o->json);
   });
 }

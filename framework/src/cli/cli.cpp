@@ -1,7 +1,7 @@
 #include "cli/cli.h"
 
-#include "experiment/plan.h"
 #include "execution/process.h"
+#include "experiment/plan.h"
 
 #include <cstdio>
 #include <iostream>
@@ -21,7 +21,8 @@ void add_manifest_options(CLI::App* cmd, ManifestOptions& o, const char* ledger_
   cmd->add_option("manifest", o.manifest, "Manifest file")->required();
   cmd->add_option("--set", o.sets, "Override a dotted path, e.g. --set train.steps=2000 (repeatable)");
   if (!ledger_help) return;
-  cmd->add_option("--out", o.out_dir, "Output folder (default: the manifest's out_dir, else runs/<manifest name>)");
+  cmd->add_option("--out", o.out_dir,
+                  "Output folder (default: the manifest's out_dir, else runs/<manifest name>)");
   cmd->add_option("--ledger", o.ledger_dir, ledger_help);
 }
 
@@ -49,7 +50,8 @@ std::vector<std::string> manifest_plugin_libraries(const Manifest& manifest) {
 void print_manifest_plugin_libraries(const Manifest& manifest) {
   // A manifest is data, except for this: its plugin folders' libraries are loaded and run.
   for (const auto& file : manifest_plugin_libraries(manifest))
-    std::printf("plugins: loads code from %s (plugin_paths; it runs with your rights)\n", one_line(file, 4096).c_str());
+    std::printf("plugins: loads code from %s (plugin_paths; it runs with your rights)\n",
+                one_line(file, 4096).c_str());
 }
 
 json parse_json_option(const std::string& text, const std::string& option) {
@@ -73,7 +75,8 @@ void print_fields(const json& fields, bool as_json) {
     std::cout << fields.dump() << "\n";
     return;
   }
-  for (auto it = fields.begin(); it != fields.end(); ++it) std::cout << it.key() << ": " << it.value().dump() << "\n";
+  for (auto it = fields.begin(); it != fields.end(); ++it)
+    std::cout << it.key() << ": " << it.value().dump() << "\n";
 }
 
 }  // namespace priorlab::cli

@@ -9,9 +9,9 @@
 #include <CLI/CLI.hpp>
 
 #include "core/json_util.h"
+#include "core/plugin_registry.h"
 #include "experiment/manifest.h"
 #include "experiment/plan.h"
-#include "core/plugin_registry.h"
 
 namespace priorlab::cli {
 
@@ -20,7 +20,7 @@ struct Host {
   std::string executable;                 // this program, for the runner's stage processes
   std::vector<std::string> plugin_paths;  // --plugin-path
   PluginRegistry registry;
-  int exit_code = 0;                      // set by the subcommand that ran
+  int exit_code = 0;  // set by the subcommand that ran
 
   // Loads the default plugin folders and --plugin-path ones; prints load errors when asked.
   PluginRegistry& plugins(bool print_errors = true);

@@ -10,7 +10,8 @@ namespace priorlab::cli {
 void add_env_command(CLI::App& app, Host& host) {
   auto* env = app.add_subcommand("env", "Environment tools");
   env->require_subcommand(1);
-  auto* render = env->add_subcommand("render", "Write PNG frames (and an MP4) of an episode: bird's-eye view beside a wider top view");
+  auto* render = env->add_subcommand(
+      "render", "Write PNG frames (and an MP4) of an episode: bird's-eye view beside a wider top view");
   struct Options {
     RenderOptions render;
     std::string env_config;
@@ -18,9 +19,10 @@ void add_env_command(CLI::App& app, Host& host) {
   auto o = std::make_shared<Options>();
   render->add_option("--env", o->render.env, "Environment name")->required();
   render->add_option("--config", o->env_config, "Environment config as JSON");
-  render->add_option("--policy", o->render.policy,
-                     "random, zero, constant:A0,A1, demonstrator:NAME or agent:RUN_DIR (the run's agent with its "
-                     "prior and demonstrations, at its last checkpoint)");
+  render->add_option(
+      "--policy", o->render.policy,
+      "random, zero, constant:A0,A1, demonstrator:NAME or agent:RUN_DIR (the run's agent with its "
+      "prior and demonstrations, at its last checkpoint)");
   render->add_option("--policy-config", o->render.policy_config, "Demonstrator config as JSON");
   render->add_option("--out", o->render.out_dir, "Output folder")->required();
   render->add_option("--steps", o->render.max_steps, "At most this many steps");

@@ -19,16 +19,18 @@ int main(int argc, char** argv) {
   ::mallopt(M_MMAP_THRESHOLD, 256 << 20);
   ::mallopt(M_TRIM_THRESHOLD, 1 << 30);
   set_program_arguments(argc, argv);  // a stage in portable mode may execute itself again
-  CLI::App app{"priorlab: deep RL with imitative expert priors for autonomous driving.\n"
-               "Runs JSON experiment manifests through plugins (environments, demonstrators, priors,\n"
-               "regularisers, agents). See docs/ for the manifest reference and run-folder format."};
+  CLI::App app{
+      "priorlab: deep RL with imitative expert priors for autonomous driving.\n"
+      "Runs JSON experiment manifests through plugins (environments, demonstrators, priors,\n"
+      "regularisers, agents). See docs/ for the manifest reference and run-folder format."};
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string("priorlab ") + PRIORLAB_VERSION);
   cli::Host host;
   std::error_code ec;
   fs::path self = fs::read_symlink("/proc/self/exe", ec);
   host.executable = ec ? fs::absolute(argv[0]).string() : self.string();
-  app.add_option("--plugin-path", host.plugin_paths, "Extra plugin folder (repeatable); PRIORLAB_PLUGIN_PATH too");
+  app.add_option("--plugin-path", host.plugin_paths,
+                 "Extra plugin folder (repeatable); PRIORLAB_PLUGIN_PATH too");
   cli::add_plugins_command(app, host);
   cli::add_validate_command(app, host);
   cli::add_plan_command(app, host);

@@ -4,18 +4,20 @@
 #include <memory>
 
 #include "cli/cli.h"
-#include "experiment/plan.h"
 #include "execution/process.h"
+#include "experiment/plan.h"
 
 namespace priorlab::cli {
 
 void add_plan_command(CLI::App& app, Host& host) {
-  auto* cmd = app.add_subcommand("plan", "Show the expanded runs and stages, and what is cached; runs nothing");
+  auto* cmd =
+      app.add_subcommand("plan", "Show the expanded runs and stages, and what is cached; runs nothing");
   struct Options : ManifestOptions {
     bool json = false;
   };
   auto o = std::make_shared<Options>();
-  add_manifest_options(cmd, *o, "Results ledger to consult (default: the manifest's ledger; none: no ledger)");
+  add_manifest_options(cmd, *o,
+                       "Results ledger to consult (default: the manifest's ledger; none: no ledger)");
   cmd->add_flag("--json", o->json, "JSON output");
   cmd->callback([o, &host] {
     Manifest m;
@@ -31,7 +33,8 @@ void add_plan_command(CLI::App& app, Host& host) {
       std::cout << doc.dump(2, ' ', false, json::error_handler_t::replace) << "\n";
       return;
     }
-    std::printf("%s: %zu run(s) in %s\n", o->manifest.c_str(), plan.runs.size(), one_line(plan.out_dir, 4096).c_str());
+    std::printf("%s: %zu run(s) in %s\n", o->manifest.c_str(), plan.runs.size(),
+                one_line(plan.out_dir, 4096).c_str());
     print_manifest_plugin_libraries(m);
     if (!plan.ledger_dir.empty()) std::printf("ledger: %s\n", one_line(plan.ledger_dir, 4096).c_str());
     // Labels and report names are a manifest's strings: printed on one line each, so that none
@@ -40,8 +43,8 @@ void add_plan_command(CLI::App& app, Host& host) {
       std::printf("  run %zu %s [%s / %s, seed %d] -> %s\n", r,
                   plan.runs[r].label.empty() ? "(no sweep)" : one_line(plan.runs[r].label, 400).c_str(),
                   one_line(plan.runs[r].config.value("method", ""), 200).c_str(),
-                  one_line(plan.runs[r].config.value("task", ""), 200).c_str(), plan.runs[r].config.value("seed", 0),
-                  one_line(plan.run_dirs[r], 4096).c_str());
+                  one_line(plan.runs[r].config.value("task", ""), 200).c_str(),
+                  plan.runs[r].config.value("seed", 0), one_line(plan.run_dirs[r], 4096).c_str());
     std::printf("stages:\n");
     for (std::size_t i = 0; i < plan.stages.size(); ++i) {
       const Stage& s = plan.stages[i];

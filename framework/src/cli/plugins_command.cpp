@@ -20,9 +20,13 @@ void add_plugins_command(CLI::App& app, Host& host) {
     if (o->json) {
       json out = {{"components", json::array()}, {"errors", registry.errors()}, {"abi_version", kAbiVersion}};
       for (const auto* c : registry.components())
-        out["components"].push_back({{"kind", to_string(c->kind)}, {"name", c->name}, {"library", c->library},
-                                     {"version", c->library_version}, {"file", c->file},
-                                     {"description", c->description}, {"config_schema", c->schema.document()}});
+        out["components"].push_back({{"kind", to_string(c->kind)},
+                                     {"name", c->name},
+                                     {"library", c->library},
+                                     {"version", c->library_version},
+                                     {"file", c->file},
+                                     {"description", c->description},
+                                     {"config_schema", c->schema.document()}});
       std::cout << out.dump(2) << "\n";
       return;
     }

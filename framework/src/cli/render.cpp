@@ -5,9 +5,9 @@
 
 #include "priorlab/agent.h"
 #include "priorlab/demonstrator.h"
+#include "priorlab/episode.h"
 #include "records/checksums.h"
 #include "stages/frames.h"
-#include "priorlab/episode.h"
 #include "stages/stage.h"
 
 namespace priorlab {
@@ -67,7 +67,8 @@ int render_episode(PluginRegistry& registry, const RenderOptions& o) {
   } else if (name == "random") {
     policy = std::make_unique<UniformRandomPolicy>(o.seed, spec.action_dim);
   } else {
-    throw UserError("--policy '" + name + "': expected random, zero, constant:..., demonstrator:NAME or agent:RUN_DIR");
+    throw UserError("--policy '" + name +
+                    "': expected random, zero, constant:..., demonstrator:NAME or agent:RUN_DIR");
   }
 
   fs::create_directories(o.out_dir);
@@ -80,8 +81,8 @@ int render_episode(PluginRegistry& registry, const RenderOptions& o) {
   EpisodeDriver driver(*env);
   EpisodeLimits limits;
   limits.max_steps = o.max_steps;
-  EpisodeEnd end = driver.run(*policy, {o.seed, o.split == "test" ? Split::test : Split::train, o.flow}, {&frames},
-                              limits);
+  EpisodeEnd end = driver.run(*policy, {o.seed, o.split == "test" ? Split::test : Split::train, o.flow},
+                              {&frames}, limits);
   std::fprintf(stderr, "episode ended: %s after %.1f s\n", to_string(end.result.outcome), env->scene().time);
   env->close();
   return frames.written();

@@ -13,28 +13,37 @@
 namespace priorlab::cli {
 
 void add_report_command(CLI::App& app, Host&) {
-  auto* cmd = app.add_subcommand("report", "Results tables (and training curves) from run folders, with the paper's numbers beside ours");
+  auto* cmd = app.add_subcommand(
+      "report",
+      "Results tables (and training curves) from run folders, with the paper's numbers beside ours");
   struct Options {
     std::vector<std::string> dirs;
-    std::string format = "markdown", plots_dir, paper_file, output, curve = "success", site_dir, score = "success_rate";
+    std::string format = "markdown", plots_dir, paper_file, output, curve = "success", site_dir,
+                score = "success_rate";
     double smooth_steps = 3000;
   };
   auto o = std::make_shared<Options>();
   cmd->add_option("dirs", o->dirs, "Run folders or folders holding them")->required();
-  cmd->add_option("--format", o->format,
-                  "markdown, latex, csv, json, or scores: rliable's runs x tasks matrix per method as JSON, and with "
-                  "--output FILE.json also FILE.csv")
+  cmd->add_option(
+         "--format", o->format,
+         "markdown, latex, csv, json, or scores: rliable's runs x tasks matrix per method as JSON, and with "
+         "--output FILE.json also FILE.csv")
       ->check(CLI::IsMember({"markdown", "latex", "csv", "json", "scores"}));
-  cmd->add_option("--score", o->score, "The score of --format scores: success_rate (0..1, the test success) or return_mean")
+  cmd->add_option("--score", o->score,
+                  "The score of --format scores: success_rate (0..1, the test success) or return_mean")
       ->check(CLI::IsMember({"success_rate", "return_mean"}));
-  cmd->add_option("--plots", o->plots_dir, "Write training curves per task (PNG and SVG) into this folder: curves_TASK, and from updates.csv kl_TASK (KL to the prior) and multiplier_TASK (lambda or temperature)");
+  cmd->add_option("--plots", o->plots_dir,
+                  "Write training curves per task (PNG and SVG) into this folder: curves_TASK, and from "
+                  "updates.csv kl_TASK (KL to the prior) and multiplier_TASK (lambda or temperature)");
   cmd->add_option("--smooth-steps", o->smooth_steps, "EMA span of the curves in environment steps");
-  cmd->add_option("--curve", o->curve, "success (rolling success rate) or return")->check(CLI::IsMember({"success", "return"}));
+  cmd->add_option("--curve", o->curve, "success (rolling success rate) or return")
+      ->check(CLI::IsMember({"success", "return"}));
   cmd->add_option("--paper", o->paper_file, "paper_results.json (default: the shared reference copy)");
-  cmd->add_option("--site", o->site_dir,
-                  "Write the results site into this folder (docs/results): README.md with Tables 2-5 in the "
-                  "paper's layout, Figs. 4-7, sample efficiency against SAC, probability of improvement, IQM, "
-                  "diagnostics, the runs' speed and CPU-hours, and results.json");
+  cmd->add_option(
+      "--site", o->site_dir,
+      "Write the results site into this folder (docs/results): README.md with Tables 2-5 in the "
+      "paper's layout, Figs. 4-7, sample efficiency against SAC, probability of improvement, IQM, "
+      "diagnostics, the runs' speed and CPU-hours, and results.json");
   cmd->add_option("--output,-o", o->output, "Write the table to this file instead of stdout");
   cmd->callback([o] {
     auto runs = find_runs(o->dirs);
@@ -47,7 +56,8 @@ void add_report_command(CLI::App& app, Host&) {
       } else {
         std::filesystem::path json_file = o->output, csv_file = o->output;
         csv_file.replace_extension(".csv");
-        if (json_file == csv_file) throw UserError("--output " + o->output + ": name the JSON file (scores.json)");
+        if (json_file == csv_file)
+          throw UserError("--output " + o->output + ": name the JSON file (scores.json)");
         write_text_file(json_file.string(), scores.dump(2) + "\n");
         write_text_file(csv_file.string(), score_matrices_csv(scores));
         std::fprintf(stderr, "wrote %s and %s\n", json_file.c_str(), csv_file.c_str());
@@ -55,8 +65,10 @@ void add_report_command(CLI::App& app, Host&) {
     } else {
       json report = build_report(runs, load_paper_results(o->paper_file));
       std::string text = render_report(report, o->format);
-      if (o->output.empty()) std::cout << text;
-      else write_text_file(o->output, text);
+      if (o->output.empty())
+        std::cout << text;
+      else
+        write_text_file(o->output, text);
     }
     if (!o->plots_dir.empty())
       for (const auto& f : write_plots(runs, o->plots_dir, o->smooth_steps, o->curve))

@@ -7,7 +7,8 @@
 namespace priorlab::cli {
 
 void add_validate_command(CLI::App& app, Host& host) {
-  auto* cmd = app.add_subcommand("validate", "Check a manifest: exit 0 when valid, 2 with FILE:/pointer: reason lines when not");
+  auto* cmd = app.add_subcommand(
+      "validate", "Check a manifest: exit 0 when valid, 2 with FILE:/pointer: reason lines when not");
   auto o = std::make_shared<ManifestOptions>();
   add_manifest_options(cmd, *o);
   cmd->callback([o, &host] {

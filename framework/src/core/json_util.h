@@ -1,12 +1,12 @@
 // Small JSON helpers shared by the host: files, dotted paths, merging, hashing.
 #pragma once
 
-#include "core/host_seeds.h"
-#include "priorlab/user_error.h"
 #include <cstdint>
 #include <stdexcept>
 #include <string>
 #include <vector>
+#include "core/host_seeds.h"
+#include "priorlab/user_error.h"
 
 #include <nlohmann/json.hpp>
 

@@ -43,9 +43,10 @@ std::set<std::string> cpu_flags() {
 json deciding_flags(const std::set<std::string>& flags) {
   // The flags the three libraries' dispatchers test (oneDNN's ISA levels, OpenBLAS's core
   // detection, ATen's capability, the byte-patch kernels).
-  static const char* deciding[] = {"sse4_1", "sse4_2", "avx", "f16c", "fma", "avx2", "avx512f", "avx512dq",
-                                   "avx512cd", "avx512bw", "avx512vl", "avx512_vnni", "avx512_bf16",
-                                   "avx512_fp16", "avx_vnni", "amx_tile", "amx_bf16", "amx_int8"};
+  static const char* deciding[] = {"sse4_1",   "sse4_2",      "avx",         "f16c",        "fma",
+                                   "avx2",     "avx512f",     "avx512dq",    "avx512cd",    "avx512bw",
+                                   "avx512vl", "avx512_vnni", "avx512_bf16", "avx512_fp16", "avx_vnni",
+                                   "amx_tile", "amx_bf16",    "amx_int8"};
   json out = json::array();
   for (const char* f : deciding)
     if (flags.count(f)) out.push_back(f);
@@ -57,7 +58,8 @@ std::vector<std::string> loaded_objects() {
   std::vector<std::string> out;
   dl_iterate_phdr(
       [](struct dl_phdr_info* info, size_t, void* data) {
-        if (info->dlpi_name && *info->dlpi_name) static_cast<std::vector<std::string>*>(data)->push_back(info->dlpi_name);
+        if (info->dlpi_name && *info->dlpi_name)
+          static_cast<std::vector<std::string>*>(data)->push_back(info->dlpi_name);
         return 0;
       },
       &out);
@@ -82,17 +84,28 @@ void* loaded_symbol(const std::vector<std::string>& objects, const std::string& 
 std::string onednn_isa_name(int isa) {
   // dnnl_cpu_isa_t of oneDNN 2.x (dnnl_types.h).
   switch (isa) {
-    case 0x0: return "all";
-    case 0x1: return "sse41";
-    case 0x3: return "avx";
-    case 0x7: return "avx2";
-    case 0xf: return "avx512_mic";
-    case 0x1f: return "avx512_mic_4ops";
-    case 0x27: return "avx512_core";
-    case 0x67: return "avx512_core_vnni";
-    case 0xe7: return "avx512_core_bf16";
-    case 0x3e7: return "avx512_core_amx";
-    case 0x407: return "avx2_vnni";
+    case 0x0:
+      return "all";
+    case 0x1:
+      return "sse41";
+    case 0x3:
+      return "avx";
+    case 0x7:
+      return "avx2";
+    case 0xf:
+      return "avx512_mic";
+    case 0x1f:
+      return "avx512_mic_4ops";
+    case 0x27:
+      return "avx512_core";
+    case 0x67:
+      return "avx512_core_vnni";
+    case 0xe7:
+      return "avx512_core_bf16";
+    case 0x3e7:
+      return "avx512_core_amx";
+    case 0x407:
+      return "avx2_vnni";
   }
   return "isa_" + std::to_string(isa);
 }
@@ -162,7 +175,8 @@ void apply_compute_settings(const ComputeSettings& s) {
   for (auto it = env.begin(); it != env.end(); ++it) {
     const std::string want = it.value().get<std::string>();
     if (env_or(it.key().c_str(), "") == want) continue;
-    if (loaded && it.key() != "PRIORLAB_ENCODER_BACKEND" && it.key() != "PRIORLAB_BYTE_PATCHES") reexec = true;
+    if (loaded && it.key() != "PRIORLAB_ENCODER_BACKEND" && it.key() != "PRIORLAB_BYTE_PATCHES")
+      reexec = true;
     ::setenv(it.key().c_str(), want.c_str(), 1);
   }
   if (!reexec) {
@@ -170,10 +184,13 @@ void apply_compute_settings(const ComputeSettings& s) {
     return;
   }
   if (std::getenv(kReexecGuard))
-    throw UserError("kernels " + s.kernels + ": the kernel libraries were loaded before their variables could be set, "
+    throw UserError("kernels " + s.kernels +
+                    ": the kernel libraries were loaded before their variables could be set, "
                     "even after executing priorlab again");
   const auto& args = program_arguments();
-  if (args.empty()) throw UserError("kernels " + s.kernels + ": the kernel libraries are loaded already and the program's arguments unknown");
+  if (args.empty())
+    throw UserError("kernels " + s.kernels +
+                    ": the kernel libraries are loaded already and the program's arguments unknown");
   ::setenv(kReexecGuard, "1", 1);
   std::vector<char*> argv;
   for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
@@ -188,7 +205,8 @@ json dispatch_cpu_flags() { return deciding_flags(cpu_flags()); }
 
 json compute_record(const ComputeSettings& s) {
   const json env = compute_environment(s);
-  return {{"kernels", s.kernels}, {"encoder_backend", env["PRIORLAB_ENCODER_BACKEND"]},
+  return {{"kernels", s.kernels},
+          {"encoder_backend", env["PRIORLAB_ENCODER_BACKEND"]},
           {"byte_patches", env["PRIORLAB_BYTE_PATCHES"]}};
 }
 

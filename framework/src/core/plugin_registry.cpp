@@ -183,19 +183,20 @@ ResolvedBlock PluginRegistry::resolve(ComponentKind kind, const json& block,
     config = block;
     config.erase("name");
   } else {
-    errors->push_back({"", std::string("a ") + to_string(kind) +
-                               " block is a name or an object with a \"name\""});
+    errors->push_back(
+        {"", std::string("a ") + to_string(kind) + " block is a name or an object with a \"name\""});
     return out;
   }
   const LoadedComponent* component = find(kind, out.name);
   if (!component) {
-    errors->push_back({block.is_string() ? "" : "/name",
-                       std::string("no ") + to_string(kind) + " named '" + out.name +
-                           "' (loaded: " + known_names(*this, kind) + ")"});
+    errors->push_back({block.is_string() ? "" : "/name", std::string("no ") + to_string(kind) + " named '" +
+                                                             out.name +
+                                                             "' (loaded: " + known_names(*this, kind) + ")"});
     return out;
   }
   auto problems = component->schema.validate(config);
-  for (auto& p : problems) errors->push_back({p.pointer, p.message + " [" + to_string(kind) + " '" + out.name + "']"});
+  for (auto& p : problems)
+    errors->push_back({p.pointer, p.message + " [" + to_string(kind) + " '" + out.name + "']"});
   if (!problems.empty()) return out;
   config = component->schema.with_defaults(config);
   // A property added after runs were recorded ("x-priorlab-keyed-when-set": true) is left out of
@@ -203,8 +204,9 @@ ResolvedBlock PluginRegistry::resolve(ComponentKind kind, const json& block,
   // blocks) stay valid; the component reads it with its default when absent.
   const json& declared = component->schema.document().value("properties", json::object());
   for (auto it = declared.begin(); it != declared.end(); ++it)
-    if (it.value().is_object() && it.value().value("x-priorlab-keyed-when-set", false) && it.value().contains("default") &&
-        config.contains(it.key()) && config[it.key()] == it.value()["default"])
+    if (it.value().is_object() && it.value().value("x-priorlab-keyed-when-set", false) &&
+        it.value().contains("default") && config.contains(it.key()) &&
+        config[it.key()] == it.value()["default"])
       config.erase(it.key());
   // Nested component blocks (an agent's regulariser) are resolved by their own schemas.
   for (const auto& [key, nested_kind] : nested_components(kind, out.name)) {
@@ -218,8 +220,8 @@ ResolvedBlock PluginRegistry::resolve(ComponentKind kind, const json& block,
   return out;
 }
 
-std::vector<std::pair<std::string, ComponentKind>> PluginRegistry::nested_components(ComponentKind kind,
-                                                                                     const std::string& name) const {
+std::vector<std::pair<std::string, ComponentKind>> PluginRegistry::nested_components(
+    ComponentKind kind, const std::string& name) const {
   std::vector<std::pair<std::string, ComponentKind>> out;
   const LoadedComponent* component = find(kind, name);
   if (!component) return out;
@@ -261,13 +263,13 @@ ComponentNeeds PluginRegistry::needs(ComponentKind kind, const json& block) cons
   return out;
 }
 
-std::shared_ptr<void> PluginRegistry::create(ComponentKind kind, const json& block,
-                                             const Context& context) {
+std::shared_ptr<void> PluginRegistry::create(ComponentKind kind, const json& block, const Context& context) {
   std::vector<SchemaError> problems;
   ResolvedBlock resolved = resolve(kind, block, &problems);
   if (!problems.empty()) {
     std::string text;
-    for (const auto& p : problems) text += (text.empty() ? "" : "; ") + (p.pointer.empty() ? "" : p.pointer + ": ") + p.message;
+    for (const auto& p : problems)
+      text += (text.empty() ? "" : "; ") + (p.pointer.empty() ? "" : p.pointer + ": ") + p.message;
     throw UserError(std::string(to_string(kind)) + " " + block.dump() + ": " + text);
   }
   const LoadedComponent* component = find(kind, resolved.name);

@@ -6,8 +6,8 @@
 #include <string>
 #include <vector>
 
-#include "priorlab/abi.h"
 #include "core/schema.h"
+#include "priorlab/abi.h"
 
 namespace boost::dll {
 class shared_library;
@@ -21,9 +21,9 @@ struct LoadedComponent {
   ComponentKind kind;
   std::string name;
   std::string description;
-  std::string library;          // descriptor's library name
+  std::string library;  // descriptor's library name
   std::string library_version;
-  std::string file;             // absolute path of the shared library
+  std::string file;  // absolute path of the shared library
   Schema schema;
   Factory factory;
 };
@@ -76,8 +76,7 @@ class PluginRegistry : public ComponentFactory {
   // Checks a block against its component's schema (nested component blocks too, declared by
   // "x-priorlab-component": "<kind>" in the schema) and returns it with defaults filled in.
   // Errors carry pointers relative to the block.
-  ResolvedBlock resolve(ComponentKind kind, const json& block,
-                        std::vector<SchemaError>* errors) const;
+  ResolvedBlock resolve(ComponentKind kind, const json& block, std::vector<SchemaError>* errors) const;
 
   // The component's nested component blocks, as its schema declares them ("x-priorlab-component":
   // "<kind>" on a property): property name -> kind, in the schema's order. Empty when unknown.
@@ -87,12 +86,10 @@ class PluginRegistry : public ComponentFactory {
   // The needs of a resolved block (see ComponentNeeds); an unknown component needs nothing.
   ComponentNeeds needs(ComponentKind kind, const json& resolved_block) const;
 
-  std::shared_ptr<void> create(ComponentKind kind, const json& block,
-                               const Context& context) override;
+  std::shared_ptr<void> create(ComponentKind kind, const json& block, const Context& context) override;
 
   template <class Interface>
-  std::shared_ptr<Interface> create_as(ComponentKind kind, const json& block,
-                                       const Context& context) {
+  std::shared_ptr<Interface> create_as(ComponentKind kind, const json& block, const Context& context) {
     return std::static_pointer_cast<Interface>(create(kind, block, context));
   }
 

@@ -17,9 +17,12 @@ namespace {
 std::string escape_pointer_token(const std::string& token) {
   std::string out;
   for (char c : token) {
-    if (c == '~') out += "~0";
-    else if (c == '/') out += "~1";
-    else out += c;
+    if (c == '~')
+      out += "~0";
+    else if (c == '/')
+      out += "~1";
+    else
+      out += c;
   }
   return out;
 }
@@ -53,8 +56,7 @@ const json* schema_at(const json& schema, const std::vector<std::string>& tokens
       node = &(*node)["properties"][token];
     } else if (node->contains("items") && (*node)["items"].is_object()) {
       node = &(*node)["items"];
-    } else if (node->contains("additionalProperties") &&
-               (*node)["additionalProperties"].is_object()) {
+    } else if (node->contains("additionalProperties") && (*node)["additionalProperties"].is_object()) {
       node = &(*node)["additionalProperties"];
     } else {
       return nullptr;
@@ -152,7 +154,9 @@ SchemaError describe(const json& schema, const json& value, std::vector<std::str
     // break in it stays on the message's one line.
     if (sub->contains("x-priorlab-pattern-says") && (*sub)["x-priorlab-pattern-says"].is_string())
       message = "must be " + (*sub)["x-priorlab-pattern-says"].get<std::string>() +
-                (val && val->is_string() ? ", got " + val->dump(-1, ' ', false, json::error_handler_t::replace).substr(0, 120) : "");
+                (val && val->is_string()
+                     ? ", got " + val->dump(-1, ' ', false, json::error_handler_t::replace).substr(0, 120)
+                     : "");
     else
       message = "does not match the pattern " + (*sub)["pattern"].dump();
   } else {
@@ -227,9 +231,7 @@ std::vector<SchemaError> Schema::validate(const json& value) const {
   return out;
 }
 
-json Schema::with_defaults(const json& value) const {
-  return with_schema_defaults(*document_, value);
-}
+json Schema::with_defaults(const json& value) const { return with_schema_defaults(*document_, value); }
 
 std::vector<SchemaError> prefixed(std::vector<SchemaError> errors, const std::string& prefix) {
   for (auto& e : errors) e.pointer = prefix + e.pointer;

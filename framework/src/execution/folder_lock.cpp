@@ -44,7 +44,8 @@ std::unique_ptr<FolderLock> FolderLock::try_acquire(const std::string& dir, cons
   // Who holds it, for the message a second process prints.
   char host[256] = {0};
   ::gethostname(host, sizeof host - 1);
-  const std::string who = what + ", pid " + std::to_string(::getpid()) + " on " + host + " since " + now_iso8601() + "\n";
+  const std::string who =
+      what + ", pid " + std::to_string(::getpid()) + " on " + host + " since " + now_iso8601() + "\n";
   if (::ftruncate(fd, 0) == 0) {
     ssize_t written = ::pwrite(fd, who.data(), who.size(), 0);
     (void)written;  // the lock holds whether or not the note could be written (a full disk)

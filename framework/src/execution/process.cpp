@@ -97,8 +97,9 @@ ProcessResult run_process(const std::vector<std::string>& argv, const ProcessOpt
   }
   const std::string path = find_program(argv[0]);
   if (path.empty()) {
-    result.failure = "'" + one_line(argv[0]) + "' " +
-                     (argv[0].find('/') == std::string::npos ? "is not on PATH" : "is not an executable file");
+    result.failure =
+        "'" + one_line(argv[0]) + "' " +
+        (argv[0].find('/') == std::string::npos ? "is not on PATH" : "is not an executable file");
     return result;
   }
   int out_pipe[2] = {-1, -1}, err_pipe[2] = {-1, -1};
@@ -115,7 +116,8 @@ ProcessResult run_process(const std::vector<std::string>& argv, const ProcessOpt
   if (capture_err)
     ::posix_spawn_file_actions_adddup2(&spawn.actions, err_pipe[1], 2);
   else if (options.stderr_to == StderrTo::file)
-    ::posix_spawn_file_actions_addopen(&spawn.actions, 2, options.stderr_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    ::posix_spawn_file_actions_addopen(&spawn.actions, 2, options.stderr_file.c_str(),
+                                       O_WRONLY | O_CREAT | O_TRUNC, 0644);
   else
     ::posix_spawn_file_actions_addopen(&spawn.actions, 2, "/dev/null", O_WRONLY, 0);
   // Nothing else of ours reaches the program: not the folder locks, not the runner's pipes.
@@ -124,7 +126,8 @@ ProcessResult run_process(const std::vector<std::string>& argv, const ProcessOpt
   sigset_t none, defaults;
   sigemptyset(&none);
   sigemptyset(&defaults);
-  for (int s : {SIGINT, SIGTERM, SIGHUP, SIGQUIT, SIGPIPE, SIGUSR1, SIGUSR2, SIGCHLD}) sigaddset(&defaults, s);
+  for (int s : {SIGINT, SIGTERM, SIGHUP, SIGQUIT, SIGPIPE, SIGUSR1, SIGUSR2, SIGCHLD})
+    sigaddset(&defaults, s);
   ::posix_spawnattr_setsigmask(&spawn.attributes, &none);
   ::posix_spawnattr_setsigdefault(&spawn.attributes, &defaults);
   ::posix_spawnattr_setflags(&spawn.attributes, POSIX_SPAWN_SETSIGMASK | POSIX_SPAWN_SETSIGDEF);

@@ -15,9 +15,12 @@ std::string format_duration(double seconds) {
   if (seconds < 0) return "?";
   long s = static_cast<long>(seconds + 0.5);
   char out[32];
-  if (s >= 3600) std::snprintf(out, sizeof out, "%ldh%02ldm", s / 3600, (s / 60) % 60);
-  else if (s >= 60) std::snprintf(out, sizeof out, "%ldm%02lds", s / 60, s % 60);
-  else std::snprintf(out, sizeof out, "%lds", s);
+  if (s >= 3600)
+    std::snprintf(out, sizeof out, "%ldh%02ldm", s / 3600, (s / 60) % 60);
+  else if (s >= 60)
+    std::snprintf(out, sizeof out, "%ldm%02lds", s / 60, s % 60);
+  else
+    std::snprintf(out, sizeof out, "%lds", s);
   return out;
 }
 
@@ -32,7 +35,9 @@ std::string ProgressDisplay::describe(const ProgressLine& line) const {
   try {
     json p = read_json_file(line.progress_file);
     char buf[256];
-    std::string unit = p.value("kind", "") == "train" ? " steps" : p.value("kind", "") == "demos" ? " demos" : " episodes";
+    std::string unit = p.value("kind", "") == "train"   ? " steps"
+                       : p.value("kind", "") == "demos" ? " demos"
+                                                        : " episodes";
     std::snprintf(buf, sizeof buf, ": %ld/%ld%s, %.1f/s, ETA %s", p.value("done", 0L), p.value("total", 0L),
                   unit.c_str(), p.value("per_s", 0.0), format_duration(p.value("eta_s", -1.0)).c_str());
     text += buf;

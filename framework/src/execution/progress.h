@@ -7,7 +7,7 @@
 namespace priorlab {
 
 struct ProgressLine {
-  std::string label;     // "train seed=0"
+  std::string label;  // "train seed=0"
   std::string progress_file;
 };
 

@@ -12,10 +12,10 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include "execution/folder_lock.h"
 #include "core/kernels.h"
-#include "records/ledger.h"
+#include "execution/folder_lock.h"
 #include "execution/progress.h"
+#include "records/ledger.h"
 #include "records/records.h"
 #include "stages/stage.h"
 
@@ -39,9 +39,14 @@ json stage_spec(const Plan& plan, const Manifest& manifest, int index, int threa
   json inputs = json::object();
   for (int i : s.inputs) inputs[to_string(plan.stages[i].kind)] = plan.stages[i].dir;
   // A stage that reads demonstrations from an existing file gets the file's own folder.
-  json spec = {{"kind", to_string(s.kind)}, {"key", s.key}, {"dir", s.dir},
-               {"run", run.config}, {"inputs", inputs}, {"threads", threads},
-               {"plugin_paths", manifest.plugin_paths}, {"manifest", fs::absolute(manifest.file).string()},
+  json spec = {{"kind", to_string(s.kind)},
+               {"key", s.key},
+               {"dir", s.dir},
+               {"run", run.config},
+               {"inputs", inputs},
+               {"threads", threads},
+               {"plugin_paths", manifest.plugin_paths},
+               {"manifest", fs::absolute(manifest.file).string()},
                {"provenance", provenance_base()}};
   spec["provenance"]["manifest"] = fs::absolute(manifest.file).string();
   spec["provenance"]["run_label"] = run.label;
@@ -124,7 +129,8 @@ pid_t launch(const std::string& executable, const std::string& spec_file, const 
 // (the runner still prints the reason).
 void record_failure(const Stage& s, const std::string& why) {
   try {
-    update_stage_status(s.dir, to_string(s.kind), {{"status", "failed"}, {"ended", now_iso8601()}, {"error", why}});
+    update_stage_status(s.dir, to_string(s.kind),
+                        {{"status", "failed"}, {"ended", now_iso8601()}, {"error", why}});
   } catch (const std::exception&) {
   }
 }
@@ -154,19 +160,23 @@ int run_plan(Plan& plan, const Manifest& manifest, const RunOptions& given) {
   // the environment variables that could also choose them are kept from the stages.
   for (const char* name : {"PRIORLAB_ENCODER_BACKEND", "PRIORLAB_BYTE_PATCHES"})
     if (const char* v = std::getenv(name); v && *v)
-      std::fprintf(stderr, "priorlab: warning: %s=%s is ignored by runs: set the manifest's %s (or --set) instead\n", name, v,
-                   std::string(name) == "PRIORLAB_ENCODER_BACKEND" ? "encoder_backend" : "byte_patches");
+      std::fprintf(
+          stderr, "priorlab: warning: %s=%s is ignored by runs: set the manifest's %s (or --set) instead\n",
+          name, v, std::string(name) == "PRIORLAB_ENCODER_BACKEND" ? "encoder_backend" : "byte_patches");
   int cached = 0, recorded = 0;
   for (const auto& s : plan.stages) {
     cached += s.state == StageState::cached;
     recorded += s.state == StageState::recorded;
   }
   display.message("priorlab: " + std::to_string(plan.runs.size()) + " run(s), " +
-                  std::to_string(plan.stages.size()) + " stage(s), " + std::to_string(cached) +
-                  " cached" + (recorded > 0 ? ", " + std::to_string(recorded) + " in the ledger" : std::string()) + "; " + std::to_string(options.jobs) + " job(s) x " + std::to_string(threads) +
+                  std::to_string(plan.stages.size()) + " stage(s), " + std::to_string(cached) + " cached" +
+                  (recorded > 0 ? ", " + std::to_string(recorded) + " in the ledger" : std::string()) + "; " +
+                  std::to_string(options.jobs) + " job(s) x " + std::to_string(threads) +
                   " thread(s); output in " + plan.out_dir);
   if (!manifest.runs.empty() && compute_settings_of(manifest.runs[0].config).portable() && threads > 1)
-    std::fprintf(stderr, "priorlab: note: portable kernels compute on one thread a stage: --jobs %d would keep the cores busy\n",
+    std::fprintf(stderr,
+                 "priorlab: note: portable kernels compute on one thread a stage: --jobs %d would keep the "
+                 "cores busy\n",
                  options.jobs * threads);
   install_stop_handlers();
   int forwarded = 0;
@@ -178,7 +188,8 @@ int run_plan(Plan& plan, const Manifest& manifest, const RunOptions& given) {
     while (forwarded < level) {
       ++forwarded;
       for (const auto& r : running) ::kill(r.pid, SIGINT);
-      display.message(forwarded == 1 ? "priorlab: stopping: running stages finish their episode and checkpoint (Ctrl-C again to stop at once)"
+      display.message(forwarded == 1 ? "priorlab: stopping: running stages finish their episode and "
+                                       "checkpoint (Ctrl-C again to stop at once)"
                                      : "priorlab: stopping at once");
     }
     // Start what is ready.
@@ -198,14 +209,17 @@ int run_plan(Plan& plan, const Manifest& manifest, const RunOptions& given) {
       const Stage& s = plan.stages[i];
       if (stage_finished(s)) {  // another runner sharing its folder finished it since the plan was made
         state[i] = St::done;
-        display.message("finished " + stage_label(plan, static_cast<int>(i)) + " (computed by another runner)");
+        display.message("finished " + stage_label(plan, static_cast<int>(i)) +
+                        " (computed by another runner)");
         continue;
       }
       fs::create_directories(s.dir);
-      std::string spec_file = (fs::path(s.dir) / (std::string("stage-") + to_string(s.kind) + ".json")).string();
+      std::string spec_file =
+          (fs::path(s.dir) / (std::string("stage-") + to_string(s.kind) + ".json")).string();
       write_json_file(spec_file, stage_spec(plan, manifest, static_cast<int>(i), threads));
       int reason_fd = -1;
-      pid_t pid = launch(options.executable, spec_file, (fs::path(s.dir) / "log.txt").string(), threads, &reason_fd);
+      pid_t pid =
+          launch(options.executable, spec_file, (fs::path(s.dir) / "log.txt").string(), threads, &reason_fd);
       if (pid < 0) {
         state[i] = St::failed;
         any_failed = true;
@@ -214,7 +228,8 @@ int run_plan(Plan& plan, const Manifest& manifest, const RunOptions& given) {
       running.push_back({pid, static_cast<int>(i), reason_fd});
       state[i] = St::running;
       display.message("started " + stage_label(plan, static_cast<int>(i)) +
-                      (s.state == StageState::partial ? " (resuming from its checkpoint)" : "") + " -> " + s.dir);
+                      (s.state == StageState::partial ? " (resuming from its checkpoint)" : "") + " -> " +
+                      s.dir);
     }
     if (running.empty()) {
       bool pending = false;
@@ -262,8 +277,8 @@ int run_plan(Plan& plan, const Manifest& manifest, const RunOptions& given) {
         any_failed = true;
         std::string why = WIFSIGNALED(status) ? "killed by signal " + std::to_string(WTERMSIG(status)) +
                                                     (reason.empty() ? std::string() : ": " + reason)
-                                              : !reason.empty() ? reason
-                                                                : "exit code " + std::to_string(WEXITSTATUS(status));
+                          : !reason.empty() ? reason
+                                            : "exit code " + std::to_string(WEXITSTATUS(status));
         // A stage that died without a word (or could not write it: a full disk) gets its end
         // recorded by the runner, if the disk lets it.
         std::string error = why;
@@ -281,7 +296,8 @@ int run_plan(Plan& plan, const Manifest& manifest, const RunOptions& given) {
     }
     std::vector<ProgressLine> lines;
     for (const auto& r : running)
-      lines.push_back({stage_label(plan, r.stage), (fs::path(plan.stages[r.stage].dir) / "progress.json").string()});
+      lines.push_back(
+          {stage_label(plan, r.stage), (fs::path(plan.stages[r.stage].dir) / "progress.json").string()});
     display.update(lines);
     ::usleep(200 * 1000);
   }

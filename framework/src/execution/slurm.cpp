@@ -15,8 +15,8 @@
 #include <sstream>
 
 #include "execution/process.h"
-#include "records/records.h"
 #include "execution/runner.h"
+#include "records/records.h"
 #include "stages/stage.h"
 
 namespace priorlab {
@@ -26,8 +26,10 @@ namespace {
 std::string shell_quote(const std::string& s) {
   std::string out = "'";
   for (char c : s) {
-    if (c == '\'') out += "'\\''";
-    else out += c;
+    if (c == '\'')
+      out += "'\\''";
+    else
+      out += c;
   }
   return out + "'";
 }
@@ -44,8 +46,10 @@ bool has_control_character(const std::string& s) {
 // entry is an option. The manifest schema says the same; this is the check at the script, for
 // what reaches it by other ways. Empty when the value is fine.
 std::string sbatch_value_problem(const std::string& value, bool option) {
-  if (has_control_character(value)) return "has a control character (a line break would start a command in the batch script)";
-  if (!option && value.find(' ') != std::string::npos) return "has a blank (one value; further sbatch options go in \"extra\")";
+  if (has_control_character(value))
+    return "has a control character (a line break would start a command in the batch script)";
+  if (!option && value.find(' ') != std::string::npos)
+    return "has a blank (one value; further sbatch options go in \"extra\")";
   if (option && value.rfind("--", 0) != 0) return "is not an sbatch option (it must start with --)";
   return {};
 }
@@ -62,7 +66,8 @@ void check_sbatch_settings(const json& settings, const std::string& pointer, con
     if (it.key() == "extra" && it.value().is_array()) {
       for (std::size_t i = 0; i < it.value().size(); ++i) {
         const json& e = it.value()[i];
-        const std::string problem = e.is_string() ? sbatch_value_problem(e.get<std::string>(), true) : "is not a string";
+        const std::string problem =
+            e.is_string() ? sbatch_value_problem(e.get<std::string>(), true) : "is not a string";
         if (!problem.empty()) refuse(at + "/" + std::to_string(i), problem, e);
       }
     } else if (it.value().is_object()) {
@@ -85,26 +90,34 @@ bool parsable_job_id(const std::string& text) {
 // blocks); later lines override earlier ones, as sbatch reads them.
 std::string sbatch_lines(const json& s) {
   std::string out;
-  static const std::map<std::string, std::string> options = {
-      {"partition", "--partition"}, {"time", "--time"},      {"mem", "--mem"},
-      {"account", "--account"},     {"gres", "--gres"},      {"qos", "--qos"},
-      {"cpus_per_task", "--cpus-per-task"}};
+  static const std::map<std::string, std::string> options = {{"partition", "--partition"},
+                                                             {"time", "--time"},
+                                                             {"mem", "--mem"},
+                                                             {"account", "--account"},
+                                                             {"gres", "--gres"},
+                                                             {"qos", "--qos"},
+                                                             {"cpus_per_task", "--cpus-per-task"}};
   for (const auto& [key, flag] : options)
-    if (s.contains(key)) out += "#SBATCH " + flag + "=" + (s[key].is_string() ? s[key].get<std::string>() : s[key].dump()) + "\n";
+    if (s.contains(key))
+      out +=
+          "#SBATCH " + flag + "=" + (s[key].is_string() ? s[key].get<std::string>() : s[key].dump()) + "\n";
   for (const auto& e : s.value("extra", json::array())) out += "#SBATCH " + e.get<std::string>() + "\n";
   return out;
 }
 
 // squeue's view of these jobs: id -> {state, reason}; ids it no longer lists are finished.
-std::map<std::string, std::pair<std::string, std::string>> queue_states(const std::vector<std::string>& jobs) {
+std::map<std::string, std::pair<std::string, std::string>> queue_states(
+    const std::vector<std::string>& jobs) {
   std::map<std::string, std::pair<std::string, std::string>> out;
   std::string ids;
   for (const auto& j : jobs)
     if (parsable_job_id(j)) ids += (ids.empty() ? "" : ",") + j;  // jobs.json is a file: an odd id is no id
   if (ids.empty()) return out;
-  const char* squeue_env = std::getenv("PRIORLAB_SQUEUE");  // a stand-in squeue (a program, not a command line)
+  const char* squeue_env =
+      std::getenv("PRIORLAB_SQUEUE");  // a stand-in squeue (a program, not a command line)
   int code = 0;
-  std::string text = run_command({squeue_env && *squeue_env ? squeue_env : "squeue", "-h", "-o", "%i|%T|%r", "-j", ids}, &code);
+  std::string text = run_command(
+      {squeue_env && *squeue_env ? squeue_env : "squeue", "-h", "-o", "%i|%T|%r", "-j", ids}, &code);
   std::stringstream lines(text);
   std::string line;
   while (std::getline(lines, line)) {
@@ -129,22 +142,27 @@ json read_jobs(const fs::path& root) {
 
 int submit_slurm(Plan& plan, const Manifest& manifest, const RunOptions& options) {
   fs::path root = fs::path(plan.out_dir) / "slurm";
-  const json settings = manifest.runs.empty() ? json::object() : manifest.runs[0].config.value("slurm", json::object());
+  const json settings =
+      manifest.runs.empty() ? json::object() : manifest.runs[0].config.value("slurm", json::object());
   check_sbatch_settings(settings, "/slurm", manifest.file);
   for (const auto& a : options.sbatch_args) {
-    const std::string problem = has_control_character(a) ? sbatch_value_problem(a, true)
-                                : a.empty() || a[0] != '-' ? "is not an sbatch option (it must start with -)" : "";
+    const std::string problem = has_control_character(a)   ? sbatch_value_problem(a, true)
+                                : a.empty() || a[0] != '-' ? "is not an sbatch option (it must start with -)"
+                                                           : "";
     if (!problem.empty()) throw UserError("--sbatch " + one_line(a, 80) + ": " + problem);
   }
   // The folder is named on #SBATCH lines (the job logs) and in the script's commands.
   if (has_control_character(fs::absolute(root).string()))
-    throw UserError(one_line(plan.out_dir, 120) + ": an output folder whose path has control characters cannot be named in a batch script");
+    throw UserError(one_line(plan.out_dir, 120) +
+                    ": an output folder whose path has control characters cannot be named in a batch script");
   fs::create_directories(root / "logs");
   write_plan(plan);
   const int cpus = settings.value("cpus_per_task", options.cores > 0 ? options.cores : 1);
-  const int threads = threads_per_job(manifest.runs.empty() ? 0 : manifest.runs[0].config.value("threads", 0), 1, cpus);
+  const int threads =
+      threads_per_job(manifest.runs.empty() ? 0 : manifest.runs[0].config.value("threads", 0), 1, cpus);
   const int grace = settings.value("signal_grace_s", 300);
-  const char* sbatch_env = std::getenv("PRIORLAB_SBATCH");  // a stand-in sbatch (a program, not a command line)
+  const char* sbatch_env =
+      std::getenv("PRIORLAB_SBATCH");  // a stand-in sbatch (a program, not a command line)
   const std::string sbatch = sbatch_env && *sbatch_env ? sbatch_env : "sbatch";
   const std::string name = manifest.document.value("name", std::string("x"));
 
@@ -196,7 +214,9 @@ int submit_slurm(Plan& plan, const Manifest& manifest, const RunOptions& options
     script += "while :; do wait \"$child\"; code=$?; kill -0 \"$child\" 2>/dev/null || break; done\n";
     if (requeueable) {
       script += "if [ \"$requeue\" = 1 ] && [ \"$code\" -eq 130 ]; then\n";
-      script += "  echo \"$(date -u +%FT%TZ) [slurm] checkpointed before the time limit or pre-emption: requeued as job $SLURM_JOB_ID\" >>\"$dir/log.txt\"\n";
+      script +=
+          "  echo \"$(date -u +%FT%TZ) [slurm] checkpointed before the time limit or pre-emption: requeued "
+          "as job $SLURM_JOB_ID\" >>\"$dir/log.txt\"\n";
       script += "  scontrol requeue \"$SLURM_JOB_ID\" >>\"$dir/log.txt\" 2>&1\n";
       script += "  exit 0\n";
       script += "fi\n";
@@ -217,9 +237,12 @@ int submit_slurm(Plan& plan, const Manifest& manifest, const RunOptions& options
     std::string out = r.out;
     while (!out.empty() && (out.back() == '\n' || out.back() == '\r' || out.back() == ' ')) out.pop_back();
     std::string failure;
-    if (!r.failure.empty()) failure = "sbatch did not start: " + r.failure;
-    else if (r.exit_code != 0) failure = "sbatch failed (exit " + std::to_string(r.exit_code) + "): " + one_line(r.err + " " + r.out);
-    else if (!parsable_job_id(out)) failure = "sbatch --parsable printed no job id (<digits>[;cluster]): '" + one_line(out) + "'";
+    if (!r.failure.empty())
+      failure = "sbatch did not start: " + r.failure;
+    else if (r.exit_code != 0)
+      failure = "sbatch failed (exit " + std::to_string(r.exit_code) + "): " + one_line(r.err + " " + r.out);
+    else if (!parsable_job_id(out))
+      failure = "sbatch --parsable printed no job id (<digits>[;cluster]): '" + one_line(out) + "'";
     if (!failure.empty()) {
       std::fprintf(stderr, "priorlab: %s: %s\n", script_file.c_str(), failure.c_str());
       write_json_file((root / "jobs.json").string(), jobs);
@@ -227,22 +250,29 @@ int submit_slurm(Plan& plan, const Manifest& manifest, const RunOptions& options
     }
     std::string job = out.substr(0, out.find(';'));
     job_of[static_cast<int>(i)] = job;
-    jobs[job_key(s.dir, kind)] = {{"job", job}, {"kind", kind}, {"key", s.key}, {"script", script_file.string()},
-                                {"submitted", now_iso8601()}};
+    jobs[job_key(s.dir, kind)] = {{"job", job},
+                                  {"kind", kind},
+                                  {"key", s.key},
+                                  {"script", script_file.string()},
+                                  {"submitted", now_iso8601()}};
     ++submitted;
     if (!options.quiet)
-      std::printf("submitted %s %s: job %s%s\n", kind.c_str(), fs::path(s.dir).filename().c_str(), job.c_str(),
-                  deps.empty() ? "" : (" after" + deps).c_str());
+      std::printf("submitted %s %s: job %s%s\n", kind.c_str(), fs::path(s.dir).filename().c_str(),
+                  job.c_str(), deps.empty() ? "" : (" after" + deps).c_str());
   }
   write_json_file((root / "jobs.json").string(), jobs);
-  if (submitted == 0 && reused == 0) std::printf("nothing to submit: every stage is cached\n");
-  else std::printf("submitted %d job(s)%s\n", submitted, reused ? (", " + std::to_string(reused) + " already queued").c_str() : "");
+  if (submitted == 0 && reused == 0)
+    std::printf("nothing to submit: every stage is cached\n");
+  else
+    std::printf("submitted %d job(s)%s\n", submitted,
+                reused ? (", " + std::to_string(reused) + " already queued").c_str() : "");
   return 0;
 }
 
 json run_status(const std::string& out_dir) {
   const std::vector<std::string> plans = plan_files(out_dir);
-  if (plans.empty()) throw UserError(out_dir + ": no plan.json or plans/ (not an output folder of priorlab run)");
+  if (plans.empty())
+    throw UserError(out_dir + ": no plan.json or plans/ (not an output folder of priorlab run)");
   json jobs = read_jobs(fs::path(out_dir) / "slurm");
   std::vector<std::string> ids;
   for (auto it = jobs.begin(); it != jobs.end(); ++it) ids.push_back(it.value()["job"].get<std::string>());
@@ -252,7 +282,8 @@ json run_status(const std::string& out_dir) {
   for (const auto& file : plans) {
     json plan = read_json_file(file);
     for (const auto& run : plan["runs"]) {
-      if (!seen.insert(run["dir"].get<std::string>() + "|" + run["label"].get<std::string>()).second) continue;
+      if (!seen.insert(run["dir"].get<std::string>() + "|" + run["label"].get<std::string>()).second)
+        continue;
       json stages = json::array();
       for (const auto& index : run["stages"]) {
         const json& s = plan["stages"][index.get<std::size_t>()];
@@ -262,10 +293,14 @@ json run_status(const std::string& out_dir) {
         std::string state = "todo";
         if (st.value("key", "") == s["key"]) {
           const std::string status = st.value("status", "");
-          if (status == "complete") state = "done";
-          else if (status == "failed") state = "failed", entry["reason"] = st.value("error", std::string("(no reason recorded)"));
-          else if (status == "interrupted") state = "interrupted";
-          else if (status == "running") state = "running";
+          if (status == "complete")
+            state = "done";
+          else if (status == "failed")
+            state = "failed", entry["reason"] = st.value("error", std::string("(no reason recorded)"));
+          else if (status == "interrupted")
+            state = "interrupted";
+          else if (status == "running")
+            state = "running";
         }
         const std::string entry_key = job_key(dir, kind);
         if (jobs.contains(entry_key) && jobs[entry_key].value("key", "") == s["key"]) {
@@ -278,8 +313,9 @@ json run_status(const std::string& out_dir) {
             if (q->second.second != "None") entry["queue_reason"] = q->second.second;
           } else if (q == queued.end() && (state == "todo" || state == "running")) {
             // Gone from the queue without finishing: cancelled (a failed input) or killed.
-            entry["reason"] = state == "todo" ? "never ran: its job left the queue (a failed input cancels its readers)"
-                                              : "its job left the queue while the stage was running";
+            entry["reason"] = state == "todo"
+                                  ? "never ran: its job left the queue (a failed input cancels its readers)"
+                                  : "its job left the queue while the stage was running";
             state = "failed";
           }
         }
@@ -297,8 +333,12 @@ json run_status(const std::string& out_dir) {
         entry["state"] = state;
         stages.push_back(entry);
       }
-      runs.push_back({{"label", run["label"]}, {"dir", run["dir"]}, {"method", run.value("method", "")},
-                      {"task", run.value("task", "")}, {"seed", run.value("seed", 0)}, {"stages", stages}});
+      runs.push_back({{"label", run["label"]},
+                      {"dir", run["dir"]},
+                      {"method", run.value("method", "")},
+                      {"task", run.value("task", "")},
+                      {"seed", run.value("seed", 0)},
+                      {"stages", stages}});
     }
   }
   return {{"out_dir", out_dir}, {"runs", runs}};
@@ -313,7 +353,8 @@ std::string format_status(const json& status) {
     for (const auto& s : run["stages"]) {
       std::string line = "  " + s["kind"].get<std::string>() + " " + s["state"].get<std::string>();
       if (s.contains("progress"))
-        line += " (" + std::to_string(s["progress"]["done"].get<long>()) + "/" + std::to_string(s["progress"]["total"].get<long>()) + ")";
+        line += " (" + std::to_string(s["progress"]["done"].get<long>()) + "/" +
+                std::to_string(s["progress"]["total"].get<long>()) + ")";
       if (s.contains("job")) line += " job " + s["job"].get<std::string>();
       if (s.contains("queue_reason")) line += " [" + s["queue_reason"].get<std::string>() + "]";
       if (s.contains("reason")) line += ": " + s["reason"].get<std::string>();
@@ -322,7 +363,8 @@ std::string format_status(const json& status) {
     }
   }
   std::string summary;
-  for (const auto& [state, n] : totals) summary += (summary.empty() ? "" : ", ") + std::to_string(n) + " " + state;
+  for (const auto& [state, n] : totals)
+    summary += (summary.empty() ? "" : ", ") + std::to_string(n) + " " + state;
   return out + "stages: " + (summary.empty() ? "none" : summary) + "\n";
 }
 

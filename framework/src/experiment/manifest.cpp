@@ -69,8 +69,8 @@ void resolve_block(PluginRegistry& registry, ComponentKind kind, json& doc, cons
 // rest goes through the plugin's schema, and the seed is kept beside it, 0 when not given. The
 // resolved block is the one it was when the plugins declared the key themselves, so stage keys
 // stay as they were.
-void resolve_prior_block(PluginRegistry& registry, json& doc, const std::string& file, const std::string& run_note,
-                         std::vector<ManifestProblem>* problems) {
+void resolve_prior_block(PluginRegistry& registry, json& doc, const std::string& file,
+                         const std::string& run_note, std::vector<ManifestProblem>* problems) {
   json* block = const_cast<json*>(find_dotted(doc, "prior"));
   if (!block) return;
   json seed = 0;
@@ -136,7 +136,8 @@ Manifest load_manifest(const std::string& file, const std::vector<std::string>& 
     std::string what = e.what();
     // read_json_file's message is "FILE: reason"; keep it on the manifest's line format.
     auto colon = what.find(": ");
-    problems->push_back({what.substr(0, colon), "", colon == std::string::npos ? what : what.substr(colon + 2)});
+    problems->push_back(
+        {what.substr(0, colon), "", colon == std::string::npos ? what : what.substr(colon + 2)});
     return m;
   }
   for (const auto& set : sets) {
@@ -202,15 +203,18 @@ Manifest load_manifest(const std::string& file, const std::vector<std::string>& 
     resolve_prior_block(registry, config, file, note, problems);
     resolve_block(registry, ComponentKind::agent, config, "train.agent", file, note, problems);
     if (config.contains("prior") && !config.contains("demos"))
-      problems->push_back({file, "/prior", "a prior is fitted on demonstrations: add a \"demos\" block" + note});
+      problems->push_back(
+          {file, "/prior", "a prior is fitted on demonstrations: add a \"demos\" block" + note});
     // What the agent needs decides which stages the run has: no prior fitted for SAC, PPO or GAIL,
     // no demonstrations collected for SAC or PPO (the paper did neither).
     ComponentNeeds needs = registry.needs(ComponentKind::agent, config["train"]["agent"]);
     std::string agent_name = block_name(config["train"]["agent"]);
     if (needs.prior && !config.contains("prior"))
-      problems->push_back({file, "/prior", "agent '" + agent_name + "' needs an expert prior: add a \"prior\" block" + note});
+      problems->push_back(
+          {file, "/prior", "agent '" + agent_name + "' needs an expert prior: add a \"prior\" block" + note});
     if (needs.demos && !config.contains("demos"))
-      problems->push_back({file, "/demos", "agent '" + agent_name + "' needs demonstrations: add a \"demos\" block" + note});
+      problems->push_back(
+          {file, "/demos", "agent '" + agent_name + "' needs demonstrations: add a \"demos\" block" + note});
     run.seeded = needs.seeded;
     if (config.contains("demos") && config["demos"].contains("file")) {
       fs::path demo_file = config["demos"]["file"].get<std::string>();

@@ -22,18 +22,18 @@ struct ManifestProblem {
 // One point of the sweep: a fully resolved configuration.
 struct RunSpec {
   int index = 0;
-  std::string label;   // "seed=0,train.agent.regulariser=value_penalty" ("" without a sweep)
+  std::string label;                // "seed=0,train.agent.regulariser=value_penalty" ("" without a sweep)
   json overrides = json::object();  // dotted path -> value
-  json config;         // resolved: defaults filled, component blocks completed, labels set
+  json config;                      // resolved: defaults filled, component blocks completed, labels set
   // False when no component of the run draws random numbers: its seed then changes nothing, and
   // runs that differ only in it share one train stage.
   bool seeded = true;
 };
 
 struct Manifest {
-  std::string file;       // as given
-  std::string directory;  // for relative paths inside it
-  json document;          // after extends and --set, before sweep expansion
+  std::string file;                       // as given
+  std::string directory;                  // for relative paths inside it
+  json document;                          // after extends and --set, before sweep expansion
   std::vector<std::string> plugin_paths;  // absolute
   std::vector<RunSpec> runs;
 };

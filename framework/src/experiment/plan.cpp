@@ -14,10 +14,14 @@ namespace fs = std::filesystem;
 
 const char* to_string(StageKind kind) {
   switch (kind) {
-    case StageKind::demos: return "demos";
-    case StageKind::prior: return "prior";
-    case StageKind::train: return "train";
-    case StageKind::eval: return "eval";
+    case StageKind::demos:
+      return "demos";
+    case StageKind::prior:
+      return "prior";
+    case StageKind::train:
+      return "train";
+    case StageKind::eval:
+      return "eval";
   }
   return "unknown";
 }
@@ -33,10 +37,14 @@ bool parse_stage_kind(const std::string& text, StageKind* kind) {
 
 const char* to_string(StageState state) {
   switch (state) {
-    case StageState::todo: return "todo";
-    case StageState::partial: return "partial";
-    case StageState::cached: return "cached";
-    case StageState::recorded: return "recorded";
+    case StageState::todo:
+      return "todo";
+    case StageState::partial:
+      return "partial";
+    case StageState::cached:
+      return "cached";
+    case StageState::recorded:
+      return "recorded";
   }
   return "unknown";
 }
@@ -44,8 +52,8 @@ const char* to_string(StageState state) {
 std::string run_folder_name(const RunSpec& run, const std::string& train_key) {
   std::string label;
   for (char c : run.label) {
-    bool ok = std::isalnum(static_cast<unsigned char>(c)) || c == '=' || c == ',' || c == '.' ||
-              c == '_' || c == '-';
+    bool ok = std::isalnum(static_cast<unsigned char>(c)) || c == '=' || c == ',' || c == '.' || c == '_' ||
+              c == '-';
     label += ok ? c : '_';
   }
   if (label.size() > 120) label = label.substr(0, 120);
@@ -65,7 +73,8 @@ json eval_stage_config(const json& run_config, const std::string& train_key, boo
 
 namespace {
 
-int add_stage(Plan& plan, std::map<std::string, int>& by_key, Stage stage, int run, const std::string& folder = "") {
+int add_stage(Plan& plan, std::map<std::string, int>& by_key, Stage stage, int run,
+              const std::string& folder = "") {
   std::string id = std::string(to_string(stage.kind)) + stage.key + (folder.empty() ? "" : " " + folder);
   auto it = by_key.find(id);
   if (it != by_key.end()) {
@@ -133,9 +142,11 @@ Plan make_plan(const Manifest& manifest, const std::string& out_dir_in, const st
     Stage train;
     train.kind = StageKind::train;
     // An unseeded run (BC on the prior's mean) is the same run for every seed of a sweep.
-    train.config = {{"env", c["env"]}, {"train", c["train"]},
+    train.config = {{"env", c["env"]},
+                    {"train", c["train"]},
                     {"seed", manifest.runs[r].seeded ? c["seed"] : json(nullptr)},
-                    {"device", c["device"]}, {"inputs", train_inputs}};
+                    {"device", c["device"]},
+                    {"inputs", train_inputs}};
     train.config.update(compute);
     train.key = stable_hash(train.config);
     std::string run_dir =
@@ -168,9 +179,12 @@ json merge_plan_documents(const json& earlier, const json& latest) {
   json out = latest;
   if (!earlier.is_object()) return out;
   std::map<std::string, int> stage_at, run_at;  // dir -> index in out
-  for (std::size_t i = 0; i < out["stages"].size(); ++i) stage_at[out["stages"][i].value("dir", "")] = static_cast<int>(i);
-  for (std::size_t i = 0; i < out["runs"].size(); ++i) run_at[out["runs"][i].value("dir", "")] = static_cast<int>(i);
-  const json old_stages = earlier.value("stages", json::array()), old_runs = earlier.value("runs", json::array());
+  for (std::size_t i = 0; i < out["stages"].size(); ++i)
+    stage_at[out["stages"][i].value("dir", "")] = static_cast<int>(i);
+  for (std::size_t i = 0; i < out["runs"].size(); ++i)
+    run_at[out["runs"][i].value("dir", "")] = static_cast<int>(i);
+  const json old_stages = earlier.value("stages", json::array()),
+             old_runs = earlier.value("runs", json::array());
   // Index maps from the earlier document's numbering to the merged one's: a stage or run the
   // latest plan has too is the latest's; the others are appended.
   std::vector<int> stage_map(old_stages.size()), run_map(old_runs.size());
@@ -199,7 +213,8 @@ json merge_plan_documents(const json& earlier, const json& latest) {
     st["inputs"] = remap(st.value("inputs", json::array()), stage_map);
     json users = json::array();
     for (const auto& u : st.value("runs", json::array()))
-      if (u.is_number_integer() && u.get<std::size_t>() < old_runs.size() && appended_run[u.get<std::size_t>()])
+      if (u.is_number_integer() && u.get<std::size_t>() < old_runs.size() &&
+          appended_run[u.get<std::size_t>()])
         users.push_back(run_map[u.get<std::size_t>()]);
     st["runs"] = users;
     out["stages"].push_back(st);
@@ -225,7 +240,8 @@ void write_plan(const Plan& plan) {
   json doc = plan.to_json();
   write_json_file((out / "plan.json").string(), doc);
   std::string name;
-  for (char c : plan.name) name += (std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.') ? c : '_';
+  for (char c : plan.name)
+    name += (std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.') ? c : '_';
   // The manifest's plan in this folder is the union of its runs so far: runners of disjoint parts
   // of one sweep (--set sweep.grid.seed=[1], one method each) into one folder all stay listed,
   // so that report OUT and ledger add OUT see every run of the manifest, not the last runner's.
@@ -289,7 +305,8 @@ void refresh_states(Plan& plan) {
         break;
       case StageKind::train:
         // Its policy is not in the ledger: an eval still to run needs the stage itself.
-        if (all_readers_done && !ledger_stage_record(plan.ledger_dir, s).is_null()) s.state = StageState::recorded;
+        if (all_readers_done && !ledger_stage_record(plan.ledger_dir, s).is_null())
+          s.state = StageState::recorded;
         break;
       case StageKind::demos:
       case StageKind::prior:
@@ -302,7 +319,8 @@ void refresh_states(Plan& plan) {
   // would differ in the last bits and every run on it be refused. Demonstrations are the
   // demonstrator's driving and regenerate bit for bit anywhere: they are not carried.
   for (auto& s : plan.stages) {
-    if (s.kind != StageKind::prior || s.state == StageState::cached || s.state == StageState::recorded) continue;
+    if (s.kind != StageKind::prior || s.state == StageState::cached || s.state == StageState::recorded)
+      continue;
     const std::string carried = ledger_carried_prior(plan.ledger_dir, s);
     if (carried.empty()) continue;
     s.dir = carried;
@@ -318,10 +336,13 @@ json Plan::to_json() const {
   out["ledger"] = ledger_dir.empty() ? json(nullptr) : json(ledger_dir);
   out["runs"] = json::array();
   for (std::size_t r = 0; r < runs.size(); ++r) {
-    json run = {{"index", runs[r].index}, {"label", runs[r].label}, {"dir", run_dirs[r]},
+    json run = {{"index", runs[r].index},
+                {"label", runs[r].label},
+                {"dir", run_dirs[r]},
                 {"method", runs[r].config.value("method", "")},
                 {"task", runs[r].config.value("task", "")},
-                {"seed", runs[r].config.value("seed", 0)}, {"seeded", runs[r].seeded},
+                {"seed", runs[r].config.value("seed", 0)},
+                {"seeded", runs[r].seeded},
                 {"report", runs[r].config.value("report", json::object())},
                 {"overrides", runs[r].overrides},
                 {"stages", json::array()}};
@@ -332,8 +353,11 @@ json Plan::to_json() const {
   }
   out["stages"] = json::array();
   for (const auto& s : stages)
-    out["stages"].push_back({{"kind", to_string(s.kind)}, {"key", s.key}, {"dir", s.dir},
-                             {"state", to_string(s.state)}, {"inputs", s.inputs},
+    out["stages"].push_back({{"kind", to_string(s.kind)},
+                             {"key", s.key},
+                             {"dir", s.dir},
+                             {"state", to_string(s.state)},
+                             {"inputs", s.inputs},
                              {"runs", s.runs}});
   return out;
 }

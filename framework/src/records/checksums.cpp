@@ -40,9 +40,10 @@ void write_checksums(const std::string& dir, const std::vector<std::string>& pat
     const fs::path full = fs::path(dir) / f;
     entries[f] = {{"bytes", fs::file_size(full)}, {"sha256", sha256_file(full.string())}};
   }
-  write_json_file((fs::path(dir) / kChecksumsFile).string(),
-                  {{"format", "priorlab-checksums"}, {"version", kChecksumsVersion}, {"algorithm", "sha256"},
-                   {"files", entries}});
+  write_json_file((fs::path(dir) / kChecksumsFile).string(), {{"format", "priorlab-checksums"},
+                                                              {"version", kChecksumsVersion},
+                                                              {"algorithm", "sha256"},
+                                                              {"files", entries}});
 }
 
 bool verify_checksums(const std::string& dir, const std::string& what, bool required) {
@@ -60,10 +61,11 @@ bool verify_checksums(const std::string& dir, const std::string& what, bool requ
   }
   if (!doc.is_object() || doc.value("format", std::string()) != "priorlab-checksums" ||
       !doc.contains("files") || !doc["files"].is_object())
-    throw UserError(list.string() + ": not a priorlab checksum list (the " + what + "'s checksums are damaged)");
+    throw UserError(list.string() + ": not a priorlab checksum list (the " + what +
+                    "'s checksums are damaged)");
   if (!doc["version"].is_number_integer() || doc["version"].get<int>() != kChecksumsVersion)
-    throw UserError(list.string() + ": checksum list version " + doc["version"].dump() + ", this priorlab reads " +
-                    std::to_string(kChecksumsVersion));
+    throw UserError(list.string() + ": checksum list version " + doc["version"].dump() +
+                    ", this priorlab reads " + std::to_string(kChecksumsVersion));
   for (const auto& [name, entry] : doc["files"].items()) {
     const fs::path full = fs::path(dir) / name;
     if (!entry.is_object() || !entry.contains("bytes") || !entry["bytes"].is_number_unsigned() ||
@@ -76,8 +78,10 @@ bool verify_checksums(const std::string& dir, const std::string& what, bool requ
       throw UserError(full.string() + ": " + std::to_string(bytes) + " bytes, checksums.json says " +
                       entry["bytes"].dump() + " (truncated or changed); the " + what + " is corrupt");
     if (sha256_file(full.string()) != entry["sha256"].get<std::string>())
-      throw UserError(full.string() + ": content differs from its SHA-256 in checksums.json (the file or the list "
-                      "is corrupt or was changed); the " + what + " is corrupt");
+      throw UserError(full.string() +
+                      ": content differs from its SHA-256 in checksums.json (the file or the list "
+                      "is corrupt or was changed); the " +
+                      what + " is corrupt");
   }
   return true;
 }

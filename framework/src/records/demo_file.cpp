@@ -178,7 +178,8 @@ void DemoWriter::write_episode(const DemoEpisode& e) {
   hsize_t act_dims[2] = {static_cast<hsize_t>(e.length), static_cast<hsize_t>(spec_.action_dim)};
   H5::DSetCreatPropList act_props;
   H5Pset_obj_track_times(act_props.getId(), false);
-  H5::DataSet act = g.createDataSet("actions", H5::PredType::NATIVE_FLOAT, H5::DataSpace(2, act_dims), act_props);
+  H5::DataSet act =
+      g.createDataSet("actions", H5::PredType::NATIVE_FLOAT, H5::DataSpace(2, act_dims), act_props);
   act.write(e.actions.data(), H5::PredType::NATIVE_FLOAT);
   write_string_attr(g, "scenario", e.scenario);
   write_string_attr(g, "style", e.style);
@@ -219,7 +220,8 @@ DemoReader::DemoReader(const std::string& path) : impl_(std::make_unique<Impl>()
     throw UserError(path + ": cannot open HDF5 file (truncated?): " + e.getDetailMsg());
   }
   try {
-    if (!impl_->file->nameExists("data")) throw UserError(path + ": no /data group: not a priorlab demonstration file");
+    if (!impl_->file->nameExists("data"))
+      throw UserError(path + ": no /data group: not a priorlab demonstration file");
     impl_->data = std::make_unique<H5::Group>(impl_->file->openGroup("/data"));
     info_.format_version = read_scalar_attr<int>(*impl_->data, "format_version", H5::PredType::NATIVE_INT, 0);
     if (info_.format_version != kDemoFormatVersion)
@@ -228,7 +230,8 @@ DemoReader::DemoReader(const std::string& path) : impl_(std::make_unique<Impl>()
     info_.env = read_string_attr(*impl_->data, "env");
     info_.demonstrator = read_string_attr(*impl_->data, "demonstrator");
     info_.style = read_string_attr(*impl_->data, "style");
-    info_.obs_dtype = read_string_attr(*impl_->data, "obs_dtype") == "float32" ? DType::float32 : DType::uint8;
+    info_.obs_dtype =
+        read_string_attr(*impl_->data, "obs_dtype") == "float32" ? DType::float32 : DType::uint8;
     info_.obs_shape = read_vector_attr<std::int64_t>(*impl_->data, "obs_shape", H5::PredType::NATIVE_INT64);
     info_.action_low = read_vector_attr<float>(*impl_->data, "action_low", H5::PredType::NATIVE_FLOAT);
     info_.action_high = read_vector_attr<float>(*impl_->data, "action_high", H5::PredType::NATIVE_FLOAT);
@@ -266,7 +269,8 @@ DemoEpisode DemoReader::episode_header(int index) const {
     e.success = read_scalar_attr<int>(g, "success", H5::PredType::NATIVE_INT, 0) != 0;
     H5::DataSet act = g.openDataSet("actions");
     hsize_t dims[2] = {0, 0};
-    if (act.getSpace().getSimpleExtentNdims() != 2) throw UserError(path_ + ":" + name + "/actions: expected 2 dimensions");
+    if (act.getSpace().getSimpleExtentNdims() != 2)
+      throw UserError(path_ + ":" + name + "/actions: expected 2 dimensions");
     act.getSpace().getSimpleExtentDims(dims);
     if (static_cast<int>(dims[1]) != info_.action_dim())
       throw UserError(path_ + ":" + name + "/actions: " + std::to_string(dims[1]) + " columns, expected " +
@@ -304,10 +308,17 @@ namespace priorlab {
 json inspect_demos(const std::string& path) {
   DemoReader reader(path);
   const DemoFileInfo& info = reader.info();
-  json out = {{"file", path}, {"format_version", info.format_version}, {"env", info.env},
-              {"demonstrator", info.demonstrator}, {"style", info.style}, {"episodes", info.episodes},
-              {"attempts", info.attempts}, {"obs_shape", info.obs_shape}, {"obs_dtype", to_string(info.obs_dtype)},
-              {"action_low", info.action_low}, {"action_high", info.action_high},
+  json out = {{"file", path},
+              {"format_version", info.format_version},
+              {"env", info.env},
+              {"demonstrator", info.demonstrator},
+              {"style", info.style},
+              {"episodes", info.episodes},
+              {"attempts", info.attempts},
+              {"obs_shape", info.obs_shape},
+              {"obs_dtype", to_string(info.obs_dtype)},
+              {"action_low", info.action_low},
+              {"action_high", info.action_high},
               {"action_names", info.action_names}};
   std::vector<long> lengths;
   const int bins = 10;
@@ -325,7 +336,8 @@ json inspect_demos(const std::string& path) {
     DemoEpisode e = reader.episode(i);
     for (long t = 0; t < e.length; ++t)
       for (int d = 0; d < info.action_dim(); ++d) {
-        float a = normalise_action(e.actions[t * info.action_dim() + d], info.action_low[d], info.action_high[d]);
+        float a =
+            normalise_action(e.actions[t * info.action_dim() + d], info.action_low[d], info.action_high[d]);
         int b = static_cast<int>((a + 1.0f) / 2.0f * bins);
         hist[d][std::max(0, std::min(bins - 1, b))]++;
       }
@@ -344,8 +356,10 @@ json inspect_demos(const std::string& path) {
     json edges = json::array();
     for (int b = 0; b <= bins; ++b)
       edges.push_back(raw_action(-1.0f + 2.0f * b / bins, info.action_low[d], info.action_high[d]));
-    h.push_back({{"name", d < static_cast<int>(info.action_names.size()) ? info.action_names[d] : "a" + std::to_string(d)},
-                 {"edges", edges}, {"counts", hist[d]}});
+    h.push_back({{"name", d < static_cast<int>(info.action_names.size()) ? info.action_names[d]
+                                                                         : "a" + std::to_string(d)},
+                 {"edges", edges},
+                 {"counts", hist[d]}});
   }
   out["action_histograms"] = h;
   return out;
@@ -354,16 +368,17 @@ json inspect_demos(const std::string& path) {
 std::string format_demo_summary(const json& s) {
   std::string out;
   char buf[256];
-  std::snprintf(buf, sizeof buf, "%s: %d demonstration(s) of %s by %s (style %s), %ld attempt(s), format %d\n",
-                s["file"].get<std::string>().c_str(), s["episodes"].get<int>(), s["env"].get<std::string>().c_str(),
-                s["demonstrator"].get<std::string>().c_str(), s["style"].get<std::string>().c_str(),
-                s["attempts"].get<long>(), s["format_version"].get<int>());
+  std::snprintf(
+      buf, sizeof buf, "%s: %d demonstration(s) of %s by %s (style %s), %ld attempt(s), format %d\n",
+      s["file"].get<std::string>().c_str(), s["episodes"].get<int>(), s["env"].get<std::string>().c_str(),
+      s["demonstrator"].get<std::string>().c_str(), s["style"].get<std::string>().c_str(),
+      s["attempts"].get<long>(), s["format_version"].get<int>());
   out += buf;
   out += "  observations " + s["obs_dtype"].get<std::string>() + " " + s["obs_shape"].dump() + ", " +
          std::to_string(s["steps"].get<long>()) + " steps\n";
   if (s.contains("length_mean")) {
-    std::snprintf(buf, sizeof buf, "  length: mean %.1f, min %ld, max %ld steps\n", s["length_mean"].get<double>(),
-                  s["length_min"].get<long>(), s["length_max"].get<long>());
+    std::snprintf(buf, sizeof buf, "  length: mean %.1f, min %ld, max %ld steps\n",
+                  s["length_mean"].get<double>(), s["length_min"].get<long>(), s["length_max"].get<long>());
     out += buf;
   }
   out += "  flows: " + s["flows"].dump() + "\n";
@@ -374,7 +389,8 @@ std::string format_demo_summary(const json& s) {
     for (std::size_t b = 0; b < h["counts"].size(); ++b) {
       long c = h["counts"][b];
       std::snprintf(buf, sizeof buf, "    [%7.2f, %7.2f) %7ld %s\n", h["edges"][b].get<double>(),
-                    h["edges"][b + 1].get<double>(), c, std::string(static_cast<std::size_t>(40 * c / most), '#').c_str());
+                    h["edges"][b + 1].get<double>(), c,
+                    std::string(static_cast<std::size_t>(40 * c / most), '#').c_str());
       out += buf;
     }
   }

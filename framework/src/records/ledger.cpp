@@ -4,16 +4,16 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
-#include <sstream>
 #include <set>
+#include <sstream>
 
 #include <zlib.h>
 
-#include "priorlab/demo_file.h"
-#include "records/records.h"
-#include "records/checksums.h"
-#include "execution/folder_lock.h"
 #include "core/sha256.h"
+#include "execution/folder_lock.h"
+#include "priorlab/demo_file.h"
+#include "records/checksums.h"
+#include "records/records.h"
 #include "stages/stage.h"
 
 namespace priorlab {
@@ -37,14 +37,18 @@ void drop_volatile(json& value) {
 
 // The prior's "seed" used to be a key of the plugins' schemas, so a prior saved its
 // config block with it; now the host keeps it and the plugin's block has none. The hash is of the
-// old form (the seed put back, as the fit read it from the stage's run spec), so that a prior fitted before and after that change to the same bits hashes the same
-// and every ledger record made before stays valid.
+// old form (the seed put back, as the fit read it from the stage's run spec), so that a prior fitted before
+// and after that change to the same bits hashes the same and every ledger record made before stays valid.
 void restore_config_seed(json& doc, const fs::path& stage_dir) {
-  if (!doc.is_object() || !doc.contains("config") || !doc["config"].is_object() || doc["config"].contains("seed")) return;
+  if (!doc.is_object() || !doc.contains("config") || !doc["config"].is_object() ||
+      doc["config"].contains("seed"))
+    return;
   std::error_code ec;
   const fs::path spec = stage_dir / "stage-prior.json";
-  const json prior = fs::exists(spec, ec) ? read_json_file(spec.string()).value("run", json::object()).value("prior", json::object())
-                                          : json::object();
+  const json prior =
+      fs::exists(spec, ec)
+          ? read_json_file(spec.string()).value("run", json::object()).value("prior", json::object())
+          : json::object();
   doc["config"]["seed"] = prior_block_seed(prior);
 }
 
@@ -126,7 +130,8 @@ void write_ledger_dynamics(const json& eval, const std::string& to_file) {
     const json& d = e["dynamics"];
     std::size_t steps = 0;
     for (const auto& n : names) steps = std::max(steps, d.value(n, json::array()).size());
-    const std::string prefix = std::to_string(e.value("index", 0)) + "," + std::to_string(e.value("flow", -1)) + ",";
+    const std::string prefix =
+        std::to_string(e.value("index", 0)) + "," + std::to_string(e.value("flow", -1)) + ",";
     for (std::size_t i = 0; i < steps; ++i) {
       csv += prefix + std::to_string(i + 1);
       for (const auto& n : names) {
@@ -170,7 +175,8 @@ json demo_episodes_of(const fs::path& stage_dir) {
 
 std::string stage_content_hash(StageKind kind, const std::string& dir) {
   if (kind == StageKind::demos) return sha256_file((fs::path(dir) / "demos.h5").string());
-  if (kind != StageKind::prior) throw UserError(std::string("no content hash for a ") + to_string(kind) + " stage");
+  if (kind != StageKind::prior)
+    throw UserError(std::string("no content hash for a ") + to_string(kind) + " stage");
   fs::path root = fs::path(dir) / "prior";
   std::error_code ec;
   if (!fs::is_directory(root, ec)) throw UserError(root.string() + ": no fitted prior");
@@ -205,7 +211,8 @@ json ledger_stage_record(const std::string& ledger_dir, const Stage& stage) {
     if (!stage_complete(p, to_string(stage.kind), stage.key)) return nullptr;
     return p["stages"][to_string(stage.kind)];
   }
-  fs::path record = fs::path(ledger_dir) / "stages" / (std::string(to_string(stage.kind)) + "-" + stage.key) / "record.json";
+  fs::path record = fs::path(ledger_dir) / "stages" / (std::string(to_string(stage.kind)) + "-" + stage.key) /
+                    "record.json";
   if (!fs::exists(record, ec)) return nullptr;
   verify_checksums(record.parent_path().string(), "ledger record");
   return read_json_file(record.string());
@@ -227,9 +234,10 @@ std::string ledger_check_regenerated(const std::string& ledger_dir, const Stage&
   std::string want = record.value("content_sha256", std::string());
   std::string got = stage_content_hash(stage.kind, stage.dir);
   if (want.empty() || want == got) return "";
-  return std::string(to_string(stage.kind)) + " " + stage.key + ": regenerated output has SHA-256 " + got.substr(0, 16) +
-         "..., the ledger's runs read " + want.substr(0, 16) + "... (" + ledger_dir + "/stages/" + to_string(stage.kind) +
-         "-" + stage.key + "/record.json): another kind of machine or another build; runs trained on it would not "
+  return std::string(to_string(stage.kind)) + " " + stage.key + ": regenerated output has SHA-256 " +
+         got.substr(0, 16) + "..., the ledger's runs read " + want.substr(0, 16) + "... (" + ledger_dir +
+         "/stages/" + to_string(stage.kind) + "-" + stage.key +
+         "/record.json): another kind of machine or another build; runs trained on it would not "
          "be comparable with the recorded ones";
 }
 
@@ -247,25 +255,29 @@ void require_current_ledger(const std::string& ledger_dir) {
   const int format = ledger_format(ledger_dir);
   if (format == kLedgerFormat) return;
   if (format > kLedgerFormat)
-    throw UserError(ledger_dir + "/ledger.json: ledger format " + std::to_string(format) + " is newer than this priorlab's (" +
-                    std::to_string(kLedgerFormat) + ")");
+    throw UserError(ledger_dir + "/ledger.json: ledger format " + std::to_string(format) +
+                    " is newer than this priorlab's (" + std::to_string(kLedgerFormat) + ")");
   throw UserError(ledger_dir + ": ledger format " + std::to_string(format) + ", this priorlab's is " +
-                  std::to_string(kLedgerFormat) + " (stage keys changed): run `priorlab ledger migrate " + ledger_dir + "` first");
+                  std::to_string(kLedgerFormat) + " (stage keys changed): run `priorlab ledger migrate " +
+                  ledger_dir + "` first");
 }
 
 namespace {
 void write_ledger_format(const fs::path& ledger) {
-  write_json_file((ledger / "ledger.json").string(),
-                  {{"format", kLedgerFormat},
-                   {"about", "priorlab results ledger (docs/results/README.md); `priorlab ledger migrate` brings an older one up"}});
+  write_json_file((ledger / "ledger.json").string(), {{"format", kLedgerFormat},
+                                                      {"about",
+                                                       "priorlab results ledger (docs/results/README.md); "
+                                                       "`priorlab ledger migrate` brings an older one up"}});
 }
 }  // namespace
 
-LedgerMigration ledger_migrate(const std::string& ledger_dir, const std::function<bool(const json&)>& seeded) {
+LedgerMigration ledger_migrate(const std::string& ledger_dir,
+                               const std::function<bool(const json&)>& seeded) {
   LedgerMigration m;
   fs::path ledger = ledger_dir;
   std::error_code ec;
-  if (!fs::is_directory(ledger / "runs", ec)) throw UserError(ledger_dir + ": not a results ledger (no runs/)");
+  if (!fs::is_directory(ledger / "runs", ec))
+    throw UserError(ledger_dir + ": not a results ledger (no runs/)");
   m.from = ledger_format(ledger_dir);
   if (m.from > kLedgerFormat) require_current_ledger(ledger_dir);
   if (m.from == kLedgerFormat) return m;
@@ -304,7 +316,8 @@ LedgerMigration ledger_migrate(const std::string& ledger_dir, const std::functio
 LedgerAddResult ledger_add(const std::string& out_dir, const std::string& ledger_dir, bool with_policy) {
   LedgerAddResult result;
   auto plans = plan_files(out_dir);
-  if (plans.empty()) throw UserError(out_dir + ": no plans/ or plan.json (not an output folder of priorlab run)");
+  if (plans.empty())
+    throw UserError(out_dir + ": no plans/ or plan.json (not an output folder of priorlab run)");
   fs::path ledger = ledger_dir;
   require_current_ledger(ledger_dir);
   fs::create_directories(ledger / "plans");
@@ -329,8 +342,10 @@ LedgerAddResult ledger_add(const std::string& out_dir, const std::string& ledger
       std::error_code ec;
       // A run not finished here keeps its label when the ledger recorded it before.
       auto not_finished = [&](const char* why) {
-        if (fs::exists(ledger / "runs" / name / "provenance.json", ec)) recorded_runs.push_back(entry);
-        else if (seen_runs.insert(name).second) result.skipped.push_back(name + ": " + why);
+        if (fs::exists(ledger / "runs" / name / "provenance.json", ec))
+          recorded_runs.push_back(entry);
+        else if (seen_runs.insert(name).second)
+          result.skipped.push_back(name + ": " + why);
       };
       fs::path prov_file = dir / "provenance.json";
       if (!fs::exists(prov_file, ec)) {
@@ -367,8 +382,10 @@ LedgerAddResult ledger_add(const std::string& out_dir, const std::string& ledger
         std::error_code same_ec;
         if (fs::equivalent(sdir, ledger / "stages" / id, same_ec)) continue;
         // Another ledger's carried prior has its record there instead of a stage's provenance.
-        const bool from_record = !fs::exists(fs::path(sdir) / "provenance.json", ec) && fs::exists(fs::path(sdir) / "record.json", ec);
-        json sprov = from_record ? read_json_file((fs::path(sdir) / "record.json").string()).value("provenance", json::object())
+        const bool from_record = !fs::exists(fs::path(sdir) / "provenance.json", ec) &&
+                                 fs::exists(fs::path(sdir) / "record.json", ec);
+        json sprov = from_record ? read_json_file((fs::path(sdir) / "record.json").string())
+                                       .value("provenance", json::object())
                                  : read_json_file((fs::path(sdir) / "provenance.json").string());
         json record = {{"kind", to_string(kind)},
                        {"key", s->value("key", std::string())},
@@ -377,12 +394,16 @@ LedgerAddResult ledger_add(const std::string& out_dir, const std::string& ledger
         if (kind == StageKind::demos)
           if (json episodes = demo_episodes_of(sdir); !episodes.is_null()) record["episodes"] = episodes;
         fs::path spec = fs::path(sdir) / (std::string("stage-") + to_string(kind) + ".json");
-        if (fs::exists(spec, ec)) record["config"] = read_json_file(spec.string()).value("run", json::object());
-        else if (from_record) record["config"] = read_json_file((fs::path(sdir) / "record.json").string()).value("config", json());
+        if (fs::exists(spec, ec))
+          record["config"] = read_json_file(spec.string()).value("run", json::object());
+        else if (from_record)
+          record["config"] =
+              read_json_file((fs::path(sdir) / "record.json").string()).value("config", json());
         fs::path rec_file = ledger / "stages" / id / "record.json";
         // A prior's files travel with its record (ledger.h); the carried folder is its own source.
-        const bool carry = kind == StageKind::prior && fs::is_directory(fs::path(sdir) / "prior", ec) &&
-                           fs::absolute(sdir).lexically_normal() != fs::absolute(rec_file.parent_path()).lexically_normal();
+        const bool carry =
+            kind == StageKind::prior && fs::is_directory(fs::path(sdir) / "prior", ec) &&
+            fs::absolute(sdir).lexically_normal() != fs::absolute(rec_file.parent_path()).lexically_normal();
         auto carry_files = [&] {
           const fs::path to = rec_file.parent_path() / "prior";
           fs::remove_all(to);
@@ -394,8 +415,9 @@ LedgerAddResult ledger_add(const std::string& out_dir, const std::string& ledger
           verify_checksums(rec_file.parent_path().string(), "ledger record");
           std::string before = read_json_file(rec_file.string()).value("content_sha256", std::string());
           if (before != record["content_sha256"])
-            throw UserError(rec_file.string() + ": the ledger's " + id + " has SHA-256 " + before.substr(0, 16) +
-                            "..., " + sdir + " has " + record["content_sha256"].get<std::string>().substr(0, 16) +
+            throw UserError(rec_file.string() + ": the ledger's " + id + " has SHA-256 " +
+                            before.substr(0, 16) + "..., " + sdir + " has " +
+                            record["content_sha256"].get<std::string>().substr(0, 16) +
                             "...: its runs were trained on different inputs; record them in another ledger");
           // A record made before priors were carried gets the files now that the same bits are here.
           const bool add_files = carry && !fs::is_directory(rec_file.parent_path() / "prior", ec);
@@ -422,7 +444,8 @@ LedgerAddResult ledger_add(const std::string& out_dir, const std::string& ledger
       }
       fs::path to = ledger / "runs" / name;
       if (fs::exists(to / "provenance.json", ec) &&
-          read_json_file((to / "provenance.json").string()).value("stages", json::object()) == prov.value("stages", json::object())) {
+          read_json_file((to / "provenance.json").string()).value("stages", json::object()) ==
+              prov.value("stages", json::object())) {
         verify_checksums(to.string(), "ledger record");
         if (!fs::exists(to / kChecksumsFile, ec)) write_checksums(to.string());  // recorded before checksums
         result.already.push_back(name);
@@ -438,7 +461,8 @@ LedgerAddResult ledger_add(const std::string& out_dir, const std::string& ledger
         write_ledger_dynamics(eval, (to / kDynamicsFile).string());
       }
       if (with_policy) {
-        fs::path policy = fs::exists(dir / "best" / "agent", ec) ? dir / "best" / "agent" : dir / "checkpoint" / "agent";
+        fs::path policy =
+            fs::exists(dir / "best" / "agent", ec) ? dir / "best" / "agent" : dir / "checkpoint" / "agent";
         fs::remove_all(to / "policy");
         if (fs::exists(policy, ec)) fs::copy(policy, to / "policy", fs::copy_options::recursive);
       }
@@ -454,13 +478,15 @@ LedgerAddResult ledger_add(const std::string& out_dir, const std::string& ledger
     std::map<std::string, json> by_dir;
     std::error_code ec;
     if (fs::exists(ledger_plan, ec))
-      for (const auto& r : read_json_file(ledger_plan.string()).value("runs", json::array())) by_dir[r["dir"]] = r;
+      for (const auto& r : read_json_file(ledger_plan.string()).value("runs", json::array()))
+        by_dir[r["dir"]] = r;
     for (const auto& r : recorded_runs) by_dir[r["dir"]] = r;
     json runs = json::array();
     for (auto& [dir, r] : by_dir) runs.push_back(r);
-    write_json_file(ledger_plan.string(), {{"name", plan.value("name", std::string())},
-                                           {"manifest", fs::path(plan.value("manifest", std::string())).filename().string()},
-                                           {"runs", runs}});
+    write_json_file(ledger_plan.string(),
+                    {{"name", plan.value("name", std::string())},
+                     {"manifest", fs::path(plan.value("manifest", std::string())).filename().string()},
+                     {"runs", runs}});
   }
   return result;
 }
@@ -484,7 +510,8 @@ json read_ledger_dynamics(const std::string& run_dir) {
     std::stringstream ss(line);
     for (std::string c; std::getline(ss, c, ',');) columns.push_back(c);
   }
-  if (columns.size() < 3 || columns[0] != "episode") throw UserError(file.string() + ": no episode,flow,step header");
+  if (columns.size() < 3 || columns[0] != "episode")
+    throw UserError(file.string() + ": no episode,flow,step header");
   std::map<int, json> episodes;
   while (std::getline(in, line)) {
     std::stringstream ss(line);
@@ -492,9 +519,11 @@ json read_ledger_dynamics(const std::string& run_dir) {
     for (std::string c; std::getline(ss, c, ',');) f.push_back(c);
     if (f.size() < 3) continue;
     json& e = episodes[std::stoi(f[0])];
-    if (e.is_null()) e = {{"index", std::stoi(f[0])}, {"flow", std::stoi(f[1])}, {"dynamics", json::object()}};
+    if (e.is_null())
+      e = {{"index", std::stoi(f[0])}, {"flow", std::stoi(f[1])}, {"dynamics", json::object()}};
     for (std::size_t k = 3; k < columns.size(); ++k)
-      e["dynamics"][columns[k]].push_back(k < f.size() && !f[k].empty() ? json(std::stod(f[k])) : json(nullptr));
+      e["dynamics"][columns[k]].push_back(k < f.size() && !f[k].empty() ? json(std::stod(f[k]))
+                                                                        : json(nullptr));
   }
   json out = json::array();
   for (auto& [i, e] : episodes) out.push_back(std::move(e));

@@ -83,7 +83,8 @@ LedgerMigration ledger_migrate(const std::string& ledger_dir, const std::functio
 // beside eval.json (whose dynamics it keeps for one episode). Records added before 2026-12-23
 // have none: UserError naming the file.
 inline constexpr const char* kDynamicsFile = "dynamics.csv.gz";
-void write_ledger_dynamics(const json& eval, const std::string& file);  // nothing when no episode has dynamics
+void write_ledger_dynamics(const json& eval,
+                           const std::string& file);  // nothing when no episode has dynamics
 json read_ledger_dynamics(const std::string& run_dir);
 
 }  // namespace priorlab

@@ -4,20 +4,20 @@
 
 #include <algorithm>
 #include <array>
-#include <chrono>
 #include <cerrno>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <ctime>
 #include <filesystem>
-#include <thread>
 #include <fstream>
 #include <sstream>
+#include <thread>
 
 #include <H5public.h>
-#include <nlohmann/json.hpp>
 #include <unistd.h>
+#include <nlohmann/json.hpp>
 
 namespace priorlab {
 namespace fs = std::filesystem;
@@ -29,7 +29,6 @@ std::string run_command(const std::vector<std::string>& argv, int* exit_status) 
   while (!out.empty() && (out.back() == '\n' || out.back() == '\r' || out.back() == ' ')) out.pop_back();
   return out;
 }
-
 
 std::string now_iso8601() {
   auto now = std::chrono::system_clock::now();
@@ -47,8 +46,8 @@ json provenance_base() {
     std::string src = PRIORLAB_SOURCE_DIR;
     std::string commit = run_command({"git", "-C", src, "rev-parse", "HEAD"});
     std::string dirty = run_command({"git", "-C", src, "status", "--porcelain", "--untracked-files=no"});
-    p["git"] = {{"commit", commit.empty() ? "unknown" : commit}, {"dirty", !dirty.empty()},
-                {"source_dir", src}};
+    p["git"] = {
+        {"commit", commit.empty() ? "unknown" : commit}, {"dirty", !dirty.empty()}, {"source_dir", src}};
     char host[256] = {0};
     ::gethostname(host, sizeof host - 1);
     p["host"] = host;
@@ -192,12 +191,11 @@ MetricsWriter::~MetricsWriter() {
   if (file_) std::fclose(file_);
 }
 
-void MetricsWriter::append(long step, long episode, double episode_return, bool success,
-                           long length, double rolling_success_rate, const std::string& outcome) {
+void MetricsWriter::append(long step, long episode, double episode_return, bool success, long length,
+                           double rolling_success_rate, const std::string& outcome) {
   std::string row = std::to_string(step) + "," + std::to_string(episode) + "," +
                     format_number(episode_return) + "," + (success ? "1" : "0") + "," +
-                    std::to_string(length) + "," + format_number(rolling_success_rate) + "," +
-                    outcome + "\n";
+                    std::to_string(length) + "," + format_number(rolling_success_rate) + "," + outcome + "\n";
   append_row(file_, path_, row);  // flushed: the kernel has it, a SIGKILL of this process loses nothing
 }
 
@@ -221,7 +219,8 @@ UpdatesWriter::UpdatesWriter(const std::string& path, long keep_until_step, long
   }
   for (const auto& row : csv.rows) {
     // Rows past the checkpoint are written again; a row cut short by a kill is dropped.
-    if (fields_of(row) != 4 + columns_.size() || std::stol(row.substr(0, row.find(','))) > keep_until_step) break;
+    if (fields_of(row) != 4 + columns_.size() || std::stol(row.substr(0, row.find(','))) > keep_until_step)
+      break;
     content += row + "\n";
   }
   file_ = rewrite_for_append(path, content);
@@ -258,7 +257,8 @@ void UpdatesWriter::write_row(long step) {
   for (const auto& name : columns_) {
     auto n = counts_.find(name);
     row += ",";
-    if (n != counts_.end() && n->second > 0) row += format_number(sums_[name] / static_cast<double>(n->second));
+    if (n != counts_.end() && n->second > 0)
+      row += format_number(sums_[name] / static_cast<double>(n->second));
   }
   append_row(file_, path_, row + "\n");
   sums_.clear();

@@ -12,9 +12,9 @@
 #include <sstream>
 #include <string_view>
 
-#include "reporting/plots.h"
 #include "execution/process.h"
 #include "records/records.h"
+#include "reporting/plots.h"
 #include "reporting/report.h"
 
 namespace priorlab {
@@ -60,10 +60,14 @@ std::string sanitise(const std::string& s) {
 // The same colour for a method in every figure (the paper's methods first).
 std::string colour_of(const std::string& method, int fallback) {
   static const std::map<std::string, std::string> known = {
-      {"value_penalty", "#d62728"}, {"policy_constraint", "#1f77b4"}, {"sac", "#2ca02c"}, {"ppo", "#ff7f0e"},
-      {"gail", "#9467bd"},          {"bc", "#8c564b"},                {"ensemble", "#d62728"}, {"gaussian", "#1f77b4"},
-      {"fixed_sigma", "#2ca02c"},   {"demos_40", "#d62728"},          {"demos_20", "#1f77b4"}, {"demos_10", "#2ca02c"}};
-  const char* cycle[] = {"#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f"};
+      {"value_penalty", "#d62728"}, {"policy_constraint", "#1f77b4"},
+      {"sac", "#2ca02c"},           {"ppo", "#ff7f0e"},
+      {"gail", "#9467bd"},          {"bc", "#8c564b"},
+      {"ensemble", "#d62728"},      {"gaussian", "#1f77b4"},
+      {"fixed_sigma", "#2ca02c"},   {"demos_40", "#d62728"},
+      {"demos_20", "#1f77b4"},      {"demos_10", "#2ca02c"}};
+  const char* cycle[] = {"#1f77b4", "#d62728", "#2ca02c", "#ff7f0e",
+                         "#9467bd", "#8c564b", "#e377c2", "#7f7f7f"};
   auto it = known.find(method);
   return it != known.end() ? it->second : cycle[fallback % 8];
 }
@@ -108,12 +112,14 @@ std::string gp_path(const std::string& s) {
 
 void run_gnuplot(const std::string& script, const std::string& base) {
   const std::string gnuplot = find_program("gnuplot");
-  if (gnuplot.empty()) throw UserError("--plots needs gnuplot (Debian package gnuplot-nox): run tools/bootstrap");
+  if (gnuplot.empty())
+    throw UserError("--plots needs gnuplot (Debian package gnuplot-nox): run tools/bootstrap");
   const std::string log = base + ".gnuplot.log";
   // An absolute script path: a relative one starting with '-' would read as an option.
   ProcessResult r = run_process({gnuplot, fs::absolute(script).string()}, {StderrTo::file, log});
   if (!r.ok())
-    throw UserError("gnuplot failed on " + script + " (" + (r.failure.empty() ? "see " + log : r.failure) + ")");
+    throw UserError("gnuplot failed on " + script + " (" + (r.failure.empty() ? "see " + log : r.failure) +
+                    ")");
   std::error_code ec;
   if (fs::file_size(log, ec) == 0) fs::remove(log, ec);
 }
@@ -147,7 +153,8 @@ std::vector<std::string> write_curve_panels(const std::string& base, const std::
         if (curves.empty()) continue;
         CurveBand band = bootstrap_band(curves);
         // A comment line of the data file: a line break in the name would start a data line.
-        data << "# panel " << p << ", " << one_line(method, 1000) << " (" << curves.size() << " runs): step mean low high\n";
+        data << "# panel " << p << ", " << one_line(method, 1000) << " (" << curves.size()
+             << " runs): step mean low high\n";
         for (int i = 0; i < n; ++i) {
           if (std::isnan(band.mean[i])) continue;  // no run has a point yet
           double lo = band.low[i], hi = band.high[i];
@@ -157,7 +164,8 @@ std::vector<std::string> write_curve_panels(const std::string& base, const std::
         }
         data << "\n\n";
         std::string colour = colour_of(method, index++);
-        std::string label = method + " (" + std::to_string(curves.size()) + (curves.size() == 1 ? " run)" : " runs)");
+        std::string label =
+            method + " (" + std::to_string(curves.size()) + (curves.size() == 1 ? " run)" : " runs)");
         if (!plot_cmd.empty()) plot_cmd += ", \\\n     ";
         plot_cmd += gp_path(base + ".dat") + " index " + std::to_string(block) +
                     " using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '" + colour +
@@ -173,7 +181,8 @@ std::vector<std::string> write_curve_panels(const std::string& base, const std::
                        gp_quote(panel.title) + "\n";
     if (max_step > 0) head += "set xrange [0:" + format_number(max_step) + "]\n";
     // An empty panel keeps its place in a row of panels, saying so.
-    plots.push_back(head + (plot_cmd.empty() ? "set label 1 'no runs yet' at graph 0.4, graph 0.5\nplot [0:1] [0:1] NaN notitle\nunset label 1\n"
+    plots.push_back(head + (plot_cmd.empty() ? "set label 1 'no runs yet' at graph 0.4, graph 0.5\nplot "
+                                               "[0:1] [0:1] NaN notitle\nunset label 1\n"
                                              : "plot " + plot_cmd + "\n"));
   }
   data.close();
@@ -186,8 +195,8 @@ std::vector<std::string> write_curve_panels(const std::string& base, const std::
   std::string gp = base + ".gp";
   std::ofstream out(gp);
   for (const char* terminal : {"png", "svg"}) {
-    out << (std::string(terminal) == "png" ? "set terminal pngcairo" : "set terminal svg") << " size " << width
-        << ",560 font 'sans,11'\nset output " << gp_path(base + "." + terminal) << "\n";
+    out << (std::string(terminal) == "png" ? "set terminal pngcairo" : "set terminal svg") << " size "
+        << width << ",560 font 'sans,11'\nset output " << gp_path(base + "." + terminal) << "\n";
     if (panels.size() > 1) out << "set multiplot layout 1," << panels.size() << "\n";
     for (const auto& p : plots) out << p;
     if (panels.size() > 1) out << "unset multiplot\n";
@@ -234,13 +243,15 @@ std::vector<std::pair<double, double>> metrics_points(const std::string& dir, bo
   const bool fills = !rows.empty() && rows.back().episode >= full_window;
   for (const auto& row : rows) {
     if (success && fills && row.episode < full_window) continue;
-    points.push_back({static_cast<double>(row.step), success ? row.rolling_success_rate : row.episode_return});
+    points.push_back(
+        {static_cast<double>(row.step), success ? row.rolling_success_rate : row.episode_return});
   }
   return points;
 }
 
 int rolling_window_of(const nlohmann::json& config) {
-  const auto train = config.is_object() ? config.value("train", nlohmann::json::object()) : nlohmann::json::object();
+  const auto train =
+      config.is_object() ? config.value("train", nlohmann::json::object()) : nlohmann::json::object();
   const auto w = train.value("rolling_window", nlohmann::json());
   return w.is_number_integer() ? std::max(1, w.get<int>()) : 1;
 }
@@ -254,7 +265,9 @@ std::vector<std::string> write_plots(const std::vector<RunRecord>& runs, const s
   std::map<std::string, std::map<std::string, std::vector<const RunRecord*>>> by_task;
   for (const auto& r : runs) by_task[r.task][r.method].push_back(&r);
   std::vector<std::string> written;
-  auto add = [&](const std::vector<std::string>& files) { written.insert(written.end(), files.begin(), files.end()); };
+  auto add = [&](const std::vector<std::string>& files) {
+    written.insert(written.end(), files.begin(), files.end());
+  };
   for (const auto& [task, methods] : by_task) {
     RunPoints curves, kl, multiplier;
     for (const auto& [method, group] : methods)
@@ -270,15 +283,16 @@ std::vector<std::string> write_plots(const std::vector<RunRecord>& runs, const s
       }
     const std::string name = sanitise(task);
     add(write_curve_panels((fs::path(dir) / ("curves_" + name)).string(),
-                           {{task, success_curve ? "success rate (last 20 episodes)" : "episode return", success_curve,
-                             false, curves}},
+                           {{task, success_curve ? "success rate (last 20 episodes)" : "episode return",
+                             success_curve, false, curves}},
                            smooth_steps));
-    add(write_curve_panels((fs::path(dir) / ("kl_" + name)).string(),
-                           {{task + ": KL(agent || prior)", "KL to the expert prior (batch mean)", false, true, kl}},
-                           smooth_steps));
+    add(write_curve_panels(
+        (fs::path(dir) / ("kl_" + name)).string(),
+        {{task + ": KL(agent || prior)", "KL to the expert prior (batch mean)", false, true, kl}},
+        smooth_steps));
     add(write_curve_panels((fs::path(dir) / ("multiplier_" + name)).string(),
-                           {{task + ": policy constraint's lambda, SAC's temperature", "lambda / temperature", false,
-                             true, multiplier}},
+                           {{task + ": policy constraint's lambda, SAC's temperature", "lambda / temperature",
+                             false, true, multiplier}},
                            smooth_steps));
   }
   return written;

@@ -36,7 +36,8 @@ std::vector<std::pair<double, double>> multiplier_points(const std::string& dir)
 // The success rate starts at episode `full_window`, the first whose rolling window is full:
 // before it the rate is over fewer episodes (a lucky first episode reads as 100%). A run that
 // never fills its window keeps all its points.
-std::vector<std::pair<double, double>> metrics_points(const std::string& dir, bool success, int full_window = 1);
+std::vector<std::pair<double, double>> metrics_points(const std::string& dir, bool success,
+                                                      int full_window = 1);
 // A run config's train.rolling_window, 1 where it has none.
 int rolling_window_of(const nlohmann::json& config);
 

@@ -1,9 +1,9 @@
 #include "reporting/report.h"
 
-#include "records/checksums.h"
-#include "experiment/plan.h"
 #include "core/plugin_registry.h"
 #include "execution/process.h"
+#include "experiment/plan.h"
+#include "records/checksums.h"
 
 #include <algorithm>
 #include <cmath>
@@ -65,7 +65,8 @@ std::vector<RunRecord> find_runs(const std::vector<std::string>& paths) {
       continue;
     }
     consider(path, json::object());
-    for (auto it = fs::recursive_directory_iterator(path, ec); it != fs::recursive_directory_iterator(); ++it) {
+    for (auto it = fs::recursive_directory_iterator(path, ec); it != fs::recursive_directory_iterator();
+         ++it) {
       if (!it->is_directory()) continue;
       std::string name = it->path().filename().string();
       if (name == "checkpoint" || name == "checkpoint.old" || name == "checkpoint.tmp") {
@@ -165,7 +166,8 @@ std::pair<double, double> resampled_means_ci(const std::vector<std::vector<doubl
 std::pair<double, double> two_sample_ci(const std::vector<double>& a, const std::vector<double>& b,
                                         const std::function<double(double, double)>& f, int resamples,
                                         std::uint64_t seed) {
-  return resampled_means_ci({a, b}, [&](const std::vector<double>& m) { return f(m[0], m[1]); }, resamples, seed);
+  return resampled_means_ci(
+      {a, b}, [&](const std::vector<double>& m) { return f(m[0], m[1]); }, resamples, seed);
 }
 
 std::pair<double, double> wilson_interval(int k, int n, double z) {
@@ -190,7 +192,8 @@ std::vector<double> resample(const std::vector<double>& v, std::mt19937_64& rng)
 }
 }  // namespace
 
-double probability_of_improvement(const std::vector<std::vector<double>>& x, const std::vector<std::vector<double>>& y) {
+double probability_of_improvement(const std::vector<std::vector<double>>& x,
+                                  const std::vector<std::vector<double>>& y) {
   double total = 0;
   int tasks = 0;
   for (std::size_t t = 0; t < std::min(x.size(), y.size()); ++t) {
@@ -202,8 +205,8 @@ double probability_of_improvement(const std::vector<std::vector<double>>& x, con
 }
 
 std::pair<double, double> probability_of_improvement_ci(const std::vector<std::vector<double>>& x,
-                                                        const std::vector<std::vector<double>>& y, int resamples,
-                                                        std::uint64_t seed) {
+                                                        const std::vector<std::vector<double>>& y,
+                                                        int resamples, std::uint64_t seed) {
   std::mt19937_64 rng(seed);
   std::vector<double> stats;
   for (int b = 0; b < resamples; ++b) {
@@ -252,7 +255,8 @@ std::vector<double> mean_curve(const std::vector<const std::vector<double>*>& cu
   }
   return out;
 }
-std::vector<const std::vector<double>*> pick(const std::vector<std::vector<double>>& curves, std::mt19937_64* rng) {
+std::vector<const std::vector<double>*> pick(const std::vector<std::vector<double>>& curves,
+                                             std::mt19937_64* rng) {
   std::vector<const std::vector<double>*> out;
   for (std::size_t i = 0; i < curves.size(); ++i) out.push_back(&curves[rng ? (*rng)() % curves.size() : i]);
   return out;
@@ -292,8 +296,10 @@ double first_reach(const std::vector<double>& grid, const std::vector<double>& c
 }
 }  // namespace
 
-SampleEfficiency sample_efficiency(const std::vector<double>& grid, const std::vector<std::vector<double>>& sac,
-                                   const std::vector<std::vector<double>>& ours, int resamples, std::uint64_t seed) {
+SampleEfficiency sample_efficiency(const std::vector<double>& grid,
+                                   const std::vector<std::vector<double>>& sac,
+                                   const std::vector<std::vector<double>>& ours, int resamples,
+                                   std::uint64_t seed) {
   SampleEfficiency out;
   if (grid.empty() || sac.empty() || ours.empty()) {
     out.target = out.step = out.fraction = out.low = out.high = std::nan("");
@@ -336,7 +342,8 @@ SampleEfficiency sample_efficiency(const std::vector<double>& grid, const std::v
   return out;
 }
 
-json paper_cell(const json& paper, const std::string& table, const std::string& row, const std::string& task) {
+json paper_cell(const json& paper, const std::string& table, const std::string& row,
+                const std::string& task) {
   if (!paper.is_object() || !paper.contains(table)) return nullptr;
   const json& t = paper[table];
   if (!t.contains(row) || !t[row].contains(task)) return nullptr;
@@ -357,7 +364,8 @@ json score_matrices(const std::vector<RunRecord>& runs, const std::string& score
     tasks.insert(r.task);
     by_method[r.method][r.seed][r.task] = value.get<double>();
   }
-  json out = {{"score", score}, {"tasks", std::vector<std::string>(tasks.begin(), tasks.end())},
+  json out = {{"score", score},
+              {"tasks", std::vector<std::string>(tasks.begin(), tasks.end())},
               {"methods", json::object()}};
   for (const auto& [method, seeds] : by_method) {
     json matrix = json::array(), seed_list = json::array();
@@ -383,7 +391,8 @@ std::string score_matrices_csv(const json& scores) {
     const json& m = it.value();
     for (std::size_t r = 0; r < m["matrix"].size(); ++r) {
       text += it.key() + "," + std::to_string(m["seeds"][r].get<int>());
-      for (const auto& v : m["matrix"][r]) text += "," + (v.is_null() ? std::string() : format_number(v.get<double>()));
+      for (const auto& v : m["matrix"][r])
+        text += "," + (v.is_null() ? std::string() : format_number(v.get<double>()));
       text += "\n";
     }
   }
@@ -411,8 +420,11 @@ json build_report(const std::vector<RunRecord>& runs, const json& paper) {
       for (const auto& e : r->eval["episodes"])
         if (e.value("success", false)) durations.push_back(e["duration_s"].get<double>());
     }
-    json cell = {{"task", key.first}, {"method", key.second}, {"runs", group.size()},
-                 {"runs_without_eval", without_eval}, {"seeds", seeds}};
+    json cell = {{"task", key.first},
+                 {"method", key.second},
+                 {"runs", group.size()},
+                 {"runs_without_eval", without_eval},
+                 {"seeds", seeds}};
     cell["success_rate_per_run"] = success;
     cell["success_rate_mean"] = number_or_null(mean_of(success));
     auto ci = success.empty() ? std::pair<double, double>{std::nan(""), std::nan("")}
@@ -439,7 +451,8 @@ json build_report(const std::vector<RunRecord>& runs, const json& paper) {
       all.insert(all.end(), s.begin(), s.end());
     }
     auto ci = stratified_bootstrap_ci(strata);
-    report["overall"].push_back({{"method", method}, {"tasks", strata.size()},
+    report["overall"].push_back({{"method", method},
+                                 {"tasks", strata.size()},
                                  {"success_rate_mean", mean_of(means)},
                                  {"success_rate_ci95", {ci.first, ci.second}},
                                  {"success_rate_iqm", interquartile_mean(all)}});
@@ -449,8 +462,12 @@ json build_report(const std::vector<RunRecord>& runs, const json& paper) {
   for (const auto& r : runs)
     for (const auto& e : r.eval.value("episodes", json::array()))
       if (e.contains("video"))
-        videos.push_back({{"task", r.task}, {"method", r.method}, {"seed", r.seed}, {"episode", e["index"]},
-                          {"flow", e["flow"]}, {"outcome", e["outcome"]},
+        videos.push_back({{"task", r.task},
+                          {"method", r.method},
+                          {"seed", r.seed},
+                          {"episode", e["index"]},
+                          {"flow", e["flow"]},
+                          {"outcome", e["outcome"]},
                           {"file", (std::filesystem::path(r.dir) / e["video"].get<std::string>()).string()}});
   if (!videos.empty()) report["videos"] = videos;
   return report;
@@ -480,20 +497,28 @@ std::string fmt_paper_duration(const json& d) {
 std::string latex_escape(const std::string& s) {
   std::string out;
   for (char c : one_line(s, 1000)) {
-    if (c == '\\') out += "\\textbackslash{}";
-    else if (c == '^') out += "\\textasciicircum{}";
-    else if (c == '~') out += "\\textasciitilde{}";
-    else if (std::string_view("_%&#{}$").find(c) != std::string_view::npos) out += std::string("\\") + c;
-    else out += c;
+    if (c == '\\')
+      out += "\\textbackslash{}";
+    else if (c == '^')
+      out += "\\textasciicircum{}";
+    else if (c == '~')
+      out += "\\textasciitilde{}";
+    else if (std::string_view("_%&#{}$").find(c) != std::string_view::npos)
+      out += std::string("\\") + c;
+    else
+      out += c;
   }
   return out;
 }
 std::string md_cell(const std::string& s) {
   std::string out;
   for (char c : one_line(s, 1000)) {
-    if (c == '|') out += "\\|";
-    else if (c == '<') out += "&lt;";
-    else out += c;
+    if (c == '|')
+      out += "\\|";
+    else if (c == '<')
+      out += "&lt;";
+    else
+      out += c;
   }
   return out;
 }
@@ -512,22 +537,24 @@ std::string render_report(const json& report, const std::string& format) {
   if (format == "json") return report.dump(2) + "\n";
   if (format == "csv") {
     out << "task,method,runs,success_rate_mean,ci95_low,ci95_high,success_rate_iqm,"
-           "duration_mean_s,duration_sd_s,return_mean,paper_success_rate,paper_duration_mean_s,paper_duration_sd_s\n";
+           "duration_mean_s,duration_sd_s,return_mean,paper_success_rate,paper_duration_mean_s,paper_"
+           "duration_sd_s\n";
     auto num = [](const json& v) { return v.is_null() ? std::string() : format_number(v.get<double>()); };
     for (const auto& c : cells) {
       json pd = c["paper_duration_s"];
       out << csv_field(c["task"]) << "," << csv_field(c["method"]) << "," << c["runs"].get<int>() << ","
           << num(c["success_rate_mean"]) << "," << num(c["success_rate_ci95"][0]) << ","
           << num(c["success_rate_ci95"][1]) << "," << num(c["success_rate_iqm"]) << ","
-          << num(c["duration_mean_s"]) << "," << num(c["duration_sd_s"]) << "," << num(c["return_mean"]) << ","
-          << num(c["paper_success_rate"]) << "," << (pd.is_array() ? num(pd[0]) : "") << ","
+          << num(c["duration_mean_s"]) << "," << num(c["duration_sd_s"]) << "," << num(c["return_mean"])
+          << "," << num(c["paper_success_rate"]) << "," << (pd.is_array() ? num(pd[0]) : "") << ","
           << (pd.is_array() ? num(pd[1]) : "") << "\n";
     }
     return out.str();
   }
   if (format == "latex") {
     out << "\\begin{tabular}{llrrcrcrc}\n\\hline\n"
-        << "Task & Method & Runs & Success (\\%) & 95\\% CI & IQM & Duration (s) & Paper (\\%) & Paper duration (s) \\\\\n\\hline\n";
+        << "Task & Method & Runs & Success (\\%) & 95\\% CI & IQM & Duration (s) & Paper (\\%) & Paper "
+           "duration (s) \\\\\n\\hline\n";
     for (const auto& c : cells) {
       std::string d = fmt_duration(c["duration_mean_s"], c["duration_sd_s"]);
       std::string pd = fmt_paper_duration(c["paper_duration_s"]);
@@ -546,19 +573,22 @@ std::string render_report(const json& report, const std::string& format) {
     return out.str();
   }
   // markdown
-  out << "| task | method | runs | success % | 95% CI | IQM | duration s (successes) | return | paper success % | paper duration s |\n"
+  out << "| task | method | runs | success % | 95% CI | IQM | duration s (successes) | return | paper "
+         "success % | paper duration s |\n"
       << "|---|---|---:|---:|---|---:|---|---:|---:|---|\n";
   for (const auto& c : cells) {
     std::string runs = std::to_string(c["runs"].get<int>());
     if (c["runs_without_eval"].get<int>() > 0)
       runs += " (" + std::to_string(c["runs_without_eval"].get<int>()) + " not evaluated)";
-    out << "| " << md_cell(c["task"]) << " | " << md_cell(c["method"]) << " | " << runs
-        << " | " << fmt(c["success_rate_mean"], 1) << " | " << fmt_ci(c["success_rate_ci95"]) << " | "
+    out << "| " << md_cell(c["task"]) << " | " << md_cell(c["method"]) << " | " << runs << " | "
+        << fmt(c["success_rate_mean"], 1) << " | " << fmt_ci(c["success_rate_ci95"]) << " | "
         << fmt(c["success_rate_iqm"], 1) << " | " << fmt_duration(c["duration_mean_s"], c["duration_sd_s"])
-        << " | " << fmt(c["return_mean"], 2) << " | " << fmt(c["paper_success_rate"], 0) << " | " << fmt_paper_duration(c["paper_duration_s"]) << " |\n";
+        << " | " << fmt(c["return_mean"], 2) << " | " << fmt(c["paper_success_rate"], 0) << " | "
+        << fmt_paper_duration(c["paper_duration_s"]) << " |\n";
   }
   if (!report["overall"].empty()) {
-    out << "\n| method | tasks | mean success % over tasks | 95% stratified-bootstrap CI | IQM |\n|---|---:|---:|---|---:|\n";
+    out << "\n| method | tasks | mean success % over tasks | 95% stratified-bootstrap CI | IQM "
+           "|\n|---|---:|---:|---|---:|\n";
     for (const auto& o : report["overall"])
       out << "| " << md_cell(o["method"]) << " | " << o["tasks"].get<int>() << " | "
           << fmt(o["success_rate_mean"], 1) << " | " << fmt_ci(o["success_rate_ci95"]) << " | "
@@ -567,9 +597,9 @@ std::string render_report(const json& report, const std::string& format) {
   if (report.contains("videos")) {
     out << "\nTest videos (eval.videos):\n\n";
     for (const auto& v : report["videos"])
-      out << "- " << md_cell(v["task"]) << " / " << md_cell(v["method"]) << ", seed "
-          << v["seed"].get<int>() << ": [episode " << v["episode"].get<int>() << " (flow " << v["flow"].get<int>()
-          << ", " << md_cell(v["outcome"]) << ")](" << one_line(v["file"], 4096) << ")\n";
+      out << "- " << md_cell(v["task"]) << " / " << md_cell(v["method"]) << ", seed " << v["seed"].get<int>()
+          << ": [episode " << v["episode"].get<int>() << " (flow " << v["flow"].get<int>() << ", "
+          << md_cell(v["outcome"]) << ")](" << one_line(v["file"], 4096) << ")\n";
   }
   return out.str();
 }
@@ -579,8 +609,10 @@ json load_paper_results(const std::string& explicit_file) {
   if (!explicit_file.empty()) return read_json_file(explicit_file);
   if (const char* env = std::getenv("PRIORLAB_PAPER_RESULTS")) candidates.push_back(env);
   // Beside the executable (share/priorlab in an install and in the build tree), then the build's.
-  candidates.push_back((fs::path(installation_prefix()) / PRIORLAB_INSTALL_SHARE_DIR / "paper_results.json").string());
-  candidates.push_back(std::string(PRIORLAB_BUILD_PLUGIN_DIR) + "/../../../share/priorlab/paper_results.json");
+  candidates.push_back(
+      (fs::path(installation_prefix()) / PRIORLAB_INSTALL_SHARE_DIR / "paper_results.json").string());
+  candidates.push_back(std::string(PRIORLAB_BUILD_PLUGIN_DIR) +
+                       "/../../../share/priorlab/paper_results.json");
   for (const auto& c : candidates) {
     std::error_code ec;
     if (fs::exists(c, ec)) return read_json_file(c);

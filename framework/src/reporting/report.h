@@ -16,7 +16,7 @@ namespace priorlab {
 struct RunRecord {
   std::string dir, method, task;
   int seed = 0;
-  json config, eval;        // eval: {} when the run has none yet
+  json config, eval;  // eval: {} when the run has none yet
   std::string status;
   std::string paper_table, paper_row, paper_task;
 };

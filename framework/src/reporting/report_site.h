@@ -12,9 +12,9 @@
 namespace priorlab {
 
 struct SiteOptions {
-  std::string dir;      // output folder (docs/results)
-  std::string command;  // the command that generated it, printed at the top
-  std::string appendix;  // markdown appended at the end (how the ledger is filled)
+  std::string dir;                             // output folder (docs/results)
+  std::string command;                         // the command that generated it, printed at the top
+  std::string appendix;                        // markdown appended at the end (how the ledger is filled)
   std::vector<std::string> stage_record_dirs;  // LEDGER/stages folders, for their CPU time
   // LEDGER/notes.md files: what was found out about why the runs and the paper differ, written
   // by hand and kept with the ledger; the page shows them after the claims.

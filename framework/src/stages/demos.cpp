@@ -2,8 +2,8 @@
 
 #include <optional>
 
-#include "stages/episodes.h"
 #include "priorlab/demo_file.h"
+#include "stages/episodes.h"
 #include "stages/stage.h"
 
 namespace priorlab {
@@ -54,7 +54,8 @@ json collect_demonstrations(Environment& env, Demonstrator& demonstrator, const 
                      " steps; kept " + std::to_string(writer.episodes()) + "/" + std::to_string(o.count));
     if (progress) progress->update(writer.episodes(), {{"attempts", attempt}});
   }
-  return {{"episodes", writer.episodes()}, {"attempts", attempt},
+  return {{"episodes", writer.episodes()},
+          {"attempts", attempt},
           {"success_rate", attempt ? static_cast<double>(writer.episodes()) / attempt : 0.0}};
 }
 
@@ -72,10 +73,13 @@ json evaluate_demonstrator(Environment& env, Demonstrator& demonstrator, Split s
     const StepResult& r = end.result;
     const bool gave_up = end.gave_up;
     double duration = env.scene().time;
-    results.push_back({{"index", i}, {"flow", flow}, {"seed", episode_seed},
+    results.push_back({{"index", i},
+                       {"flow", flow},
+                       {"seed", episode_seed},
                        {"outcome", gave_up ? "given_up" : to_string(r.outcome)},
                        {"success", !gave_up && r.outcome == Outcome::success},
-                       {"duration_s", duration}, {"return", end.episode_return}});
+                       {"duration_s", duration},
+                       {"return", end.episode_return}});
   }
   return {{"split", to_string(split)}, {"episodes", results}, {"aggregate", summarise_episodes(results)}};
 }

@@ -30,9 +30,14 @@ void DemoRecorder::on_step(const Environment& env, const StepView& step) {
 json episode_record(int index, int flow, std::uint64_t seed, const EpisodeEnd& end, const EnvSpec& spec) {
   const double duration =
       spec.step_seconds > 0 ? end.length * spec.step_seconds : static_cast<double>(end.length);
-  return {{"index", index}, {"flow", flow}, {"seed", seed}, {"outcome", to_string(end.result.outcome)},
-          {"success", end.result.outcome == Outcome::success}, {"return", end.episode_return},
-          {"length", end.length}, {"duration_s", duration}};
+  return {{"index", index},
+          {"flow", flow},
+          {"seed", seed},
+          {"outcome", to_string(end.result.outcome)},
+          {"success", end.result.outcome == Outcome::success},
+          {"return", end.episode_return},
+          {"length", end.length},
+          {"duration_s", duration}};
 }
 
 json summarise_episodes(const json& episodes) {

@@ -31,7 +31,8 @@ cv::Mat newest_frame(const EnvSpec& spec, const unsigned char* obs) {
   cv::Mat rgb(h, w, CV_8UC3);
   for (int y = 0; y < h; ++y)
     for (int x = 0; x < w; ++x)
-      for (int k = 0; k < 3; ++k) rgb.at<cv::Vec3b>(y, x)[2 - k] = obs[(y * w + x) * c + (c - 3) + k];  // to BGR
+      for (int k = 0; k < 3; ++k)
+        rgb.at<cv::Vec3b>(y, x)[2 - k] = obs[(y * w + x) * c + (c - 3) + k];  // to BGR
   return rgb;
 }
 }  // namespace
@@ -48,7 +49,8 @@ struct FrameWriter::Impl {
     cv::Mat bev = newest_frame(spec, static_cast<const unsigned char*>(obs_bytes));
     bool has_top = env.render_top_view(kTop, kTop, top_rgb.data());
     if (bev.empty() && !has_top) throw UserError("environment '" + o.env_name + "' has no picture to render");
-    cv::Mat canvas(kTop + 40, (bev.empty() ? 0 : kTop) + (has_top ? kTop : 0), CV_8UC3, cv::Scalar(30, 30, 30));
+    cv::Mat canvas(kTop + 40, (bev.empty() ? 0 : kTop) + (has_top ? kTop : 0), CV_8UC3,
+                   cv::Scalar(30, 30, 30));
     int x = 0;
     if (!bev.empty()) {
       cv::Mat big;
@@ -65,8 +67,8 @@ struct FrameWriter::Impl {
     char text[200];
     std::snprintf(text, sizeof text, "t=%.1fs step %ld  speed %.1f m/s  target %.1f  %s", scene.time, step,
                   scene.ego.speed, scene.target_speed, to_string(r.outcome));
-    cv::putText(canvas, text, cv::Point(8, kTop + 27), cv::FONT_HERSHEY_SIMPLEX, 0.6, cv::Scalar(230, 230, 230), 1,
-                cv::LINE_AA);
+    cv::putText(canvas, text, cv::Point(8, kTop + 27), cv::FONT_HERSHEY_SIMPLEX, 0.6,
+                cv::Scalar(230, 230, 230), 1, cv::LINE_AA);
     if (!o.png_dir.empty()) {
       char name[64];
       std::snprintf(name, sizeof name, "frame_%04ld.png", step);
@@ -76,7 +78,8 @@ struct FrameWriter::Impl {
       if (!video.isOpened()) {
         video.open(o.video_file, cv::VideoWriter::fourcc('m', 'p', '4', 'v'),
                    spec.step_seconds > 0 ? 1.0 / (spec.step_seconds * o.every) : 10.0, canvas.size());
-        if (!video.isOpened()) throw UserError(o.video_file + ": cannot write an MP4 (OpenCV has no video backend?)");
+        if (!video.isOpened())
+          throw UserError(o.video_file + ": cannot write an MP4 (OpenCV has no video backend?)");
       }
       video.write(canvas);
     }
@@ -84,11 +87,15 @@ struct FrameWriter::Impl {
   }
 };
 
-FrameWriter::FrameWriter(FrameOptions options, const EnvSpec& spec) : impl_(std::make_unique<Impl>(std::move(options), spec)) {}
+FrameWriter::FrameWriter(FrameOptions options, const EnvSpec& spec)
+    : impl_(std::make_unique<Impl>(std::move(options), spec)) {}
 FrameWriter::~FrameWriter() = default;
-void FrameWriter::on_begin(const Environment& env, const void* obs) { impl_->write(env, obs, 0, StepResult{}); }
+void FrameWriter::on_begin(const Environment& env, const void* obs) {
+  impl_->write(env, obs, 0, StepResult{});
+}
 void FrameWriter::on_step(const Environment& env, const StepView& step) {
-  if (step.index % impl_->o.every == 0 || step.result.done()) impl_->write(env, step.next_obs, step.index, step.result);
+  if (step.index % impl_->o.every == 0 || step.result.done())
+    impl_->write(env, step.next_obs, step.index, step.result);
 }
 void FrameWriter::on_end(const Environment&, const EpisodeEnd&) {
   if (impl_->video.isOpened()) impl_->video.release();

@@ -15,10 +15,10 @@
 #include <execinfo.h>
 #include <unistd.h>
 
+#include "core/kernels.h"
+#include "execution/folder_lock.h"
 #include "priorlab/episode.h"
 #include "records/checksums.h"
-#include "execution/folder_lock.h"
-#include "core/kernels.h"
 #include "records/records.h"
 
 namespace priorlab {
@@ -142,7 +142,9 @@ std::uint64_t prior_block_seed(const json& prior_block) {
   return prior_block.is_object() ? prior_block.value("seed", std::uint64_t{0}) : 0;
 }
 
-std::uint64_t prior_fit_seed(const json& prior_block) { return mix_seed(prior_block_seed(prior_block), seeds::prior); }
+std::uint64_t prior_fit_seed(const json& prior_block) {
+  return mix_seed(prior_block_seed(prior_block), seeds::prior);
+}
 
 json prior_plugin_block(const json& prior_block) {
   json block = prior_block;
@@ -168,8 +170,8 @@ class CheckedPrior : public Prior {
     for (std::size_t i = 0; i < count; ++i) {
       if (!std::isfinite(mean[i]) || !std::isfinite(std[i]) || !(std[i] > 0.0f))
         throw NonFiniteError("prior '" + name_ + "' answered mean " + describe(mean[i]) + ", std " +
-                             describe(std[i]) + " for action[" + std::to_string(i % dim_) + "] of observation " +
-                             std::to_string(i / dim_) + " of " + std::to_string(n));
+                             describe(std[i]) + " for action[" + std::to_string(i % dim_) +
+                             "] of observation " + std::to_string(i / dim_) + " of " + std::to_string(n));
     }
   }
   void save(const std::string& dir) const override { inner_->save(dir); }
@@ -184,8 +186,8 @@ class CheckedPrior : public Prior {
 
 }  // namespace
 
-std::shared_ptr<Prior> load_run_prior(PluginRegistry& registry, const json& stage_spec, const EnvSpec* env_spec,
-                                      Context c) {
+std::shared_ptr<Prior> load_run_prior(PluginRegistry& registry, const json& stage_spec,
+                                      const EnvSpec* env_spec, Context c) {
   const std::string prior_dir = stage_spec.value("inputs", json::object()).value("prior", std::string());
   if (prior_dir.empty()) return nullptr;
   const json& run = stage_spec.at("run");
@@ -197,7 +199,8 @@ std::shared_ptr<Prior> load_run_prior(PluginRegistry& registry, const json& stag
   prior->load((fs::path(prior_dir) / "prior").string());
   if (env_spec == nullptr) return prior;
   const json& block = run.at("prior");
-  const std::string name = block.is_string() ? block.get<std::string>() : block.value("name", std::string("?"));
+  const std::string name =
+      block.is_string() ? block.get<std::string>() : block.value("name", std::string("?"));
   return std::make_shared<CheckedPrior>(std::move(prior), name, env_spec->action_dim);
 }
 
@@ -208,8 +211,8 @@ std::string run_demonstrations_file(const json& stage_spec) {
   return (fs::path(demos_dir) / "demos.h5").string();
 }
 
-std::shared_ptr<Agent> assemble_run_agent(PluginRegistry& registry, const json& stage_spec, const EnvSpec& env_spec,
-                                          Context c) {
+std::shared_ptr<Agent> assemble_run_agent(PluginRegistry& registry, const json& stage_spec,
+                                          const EnvSpec& env_spec, Context c) {
   const json& run = stage_spec.at("run");
   c.seed = mix_seed(run.at("seed").get<std::uint64_t>(), seeds::agent);
   c.env_spec = &env_spec;
@@ -301,7 +304,8 @@ int run_stage_file(const std::string& spec_file) {
   try {
     // One process per stage folder: the lock dies with its holder, so no crash leaves it stuck.
     std::string holder;
-    lock = FolderLock::try_acquire(stage.dir, ".lock-" + kind, "stage " + kind + " " + stage.spec.value("key", std::string()), &holder);
+    lock = FolderLock::try_acquire(stage.dir, ".lock-" + kind,
+                                   "stage " + kind + " " + stage.spec.value("key", std::string()), &holder);
     if (!lock) {
       std::fprintf(stderr, "%s info [stage] %s: %s is computing this stage; not computing it twice\n",
                    now_iso8601().c_str(), stage.dir.c_str(), holder.c_str());
@@ -309,8 +313,8 @@ int run_stage_file(const std::string& spec_file) {
     }
     // Finished by another process between the runner's look and this lock: nothing to do.
     if (stage_status_complete(read_stage_status(stage.dir, kind), stage.spec.value("key", std::string()))) {
-      std::fprintf(stderr, "%s info [stage] %s: this stage was completed by another process\n", now_iso8601().c_str(),
-                   stage.dir.c_str());
+      std::fprintf(stderr, "%s info [stage] %s: this stage was completed by another process\n",
+                   now_iso8601().c_str(), stage.dir.c_str());
       return kStageBusy;
     }
   } catch (const std::exception& e) {
@@ -319,13 +323,17 @@ int run_stage_file(const std::string& spec_file) {
   }
   try {
     fs::create_directories(stage.dir);
-    stage.status({{"status", "running"}, {"key", stage.spec["key"]}, {"pid", ::getpid()},
-                  {"started", now_iso8601()}, {"threads", stage.threads}, {"error", nullptr}});
+    stage.status({{"status", "running"},
+                  {"key", stage.spec["key"]},
+                  {"pid", ::getpid()},
+                  {"started", now_iso8601()},
+                  {"threads", stage.threads},
+                  {"error", nullptr}});
     std::vector<std::string> paths = PluginRegistry::default_search_paths();
     for (const auto& p : stage.spec.value("plugin_paths", json::array())) paths.push_back(p);
     stage.registry.load_directories(paths);
     for (const auto& e : stage.registry.errors()) stage.log.write(LogLevel::warning, "plugins", e);
-    // Not under the sanitizers: their own reports say more than this handler would.
+      // Not under the sanitizers: their own reports say more than this handler would.
 #if !defined(__SANITIZE_ADDRESS__)
     install_crash_handlers(stage.registry);
 #endif
@@ -335,11 +343,16 @@ int run_stage_file(const std::string& spec_file) {
     stage.status({{"plugins", plugins}, {"kernels", kernel_path()}, {"compute", compute_record(compute)}});
     stage.log.info("stage", kind + " " + stage.spec["key"].get<std::string>() + " in " + stage.dir);
     int code = kStageFailed;
-    if (kind == "train") code = run_train_stage(stage);
-    else if (kind == "eval") code = run_eval_stage(stage);
-    else if (kind == "demos") code = run_demos_stage(stage);
-    else if (kind == "prior") code = run_prior_stage(stage);
-    else throw UserError("unknown stage kind '" + kind + "'");
+    if (kind == "train")
+      code = run_train_stage(stage);
+    else if (kind == "eval")
+      code = run_eval_stage(stage);
+    else if (kind == "demos")
+      code = run_demos_stage(stage);
+    else if (kind == "prior")
+      code = run_prior_stage(stage);
+    else
+      throw UserError("unknown stage kind '" + kind + "'");
     std::string status = code == kStageOk ? "complete" : code == kStageInterrupted ? "interrupted" : "failed";
     stage.status({{"status", status}, {"ended", now_iso8601()}});
     return code;

@@ -48,8 +48,8 @@ class StageLog : public Log {
 // stage-*.json), the prior fitted for it (inputs.prior, on the seed stream it was fitted with)
 // and its demonstrations (inputs.demos), on the agent's seed stream of the run seed. `context`
 // brings the rest (threads, device, log, factory).
-std::shared_ptr<Agent> assemble_run_agent(PluginRegistry& registry, const json& stage_spec, const EnvSpec& spec,
-                                          Context context);
+std::shared_ptr<Agent> assemble_run_agent(PluginRegistry& registry, const json& stage_spec,
+                                          const EnvSpec& spec, Context context);
 // The run's demonstrations file (inputs.demos/demos.h5), or "" when the run has none.
 std::string run_demonstrations_file(const json& stage_spec);
 // A prior block of a resolved run config holds one host-level key beside its plugin's own:
@@ -57,26 +57,26 @@ std::string run_demonstrations_file(const json& stage_spec);
 // it, default 0). The plugin never sees it: it gets Context::seed derived from it.
 std::uint64_t prior_block_seed(const json& prior_block);  // that seed as given, 0 when not
 std::uint64_t prior_fit_seed(const json& prior_block);    // mix_seed(prior_block_seed, seeds::prior)
-json prior_plugin_block(const json& prior_block);       // the block less the host's keys
+json prior_plugin_block(const json& prior_block);         // the block less the host's keys
 // The run's prior (inputs.prior), or null when the run has none.
 std::shared_ptr<Prior> load_run_prior(PluginRegistry& registry, const json& stage_spec, const EnvSpec* spec,
                                       Context context);
 
 // Everything a stage function gets: the spec written by the runner, the plugins, a log.
 struct StageRun {
-  json spec;              // {kind, key, dir, run, inputs, threads, plugin_paths, provenance}
-  json run;               // the run's resolved config (spec["run"])
+  json spec;  // {kind, key, dir, run, inputs, threads, plugin_paths, provenance}
+  json run;   // the run's resolved config (spec["run"])
   std::string dir;
   int threads = 1;
   PluginRegistry registry;
   StageLog log;
 
   Context context(std::uint64_t stream) const;  // seed: mix_seed(run seed, stream), a seeds:: stream
-  std::string demonstrations_file() const;        // inputs.demos/demos.h5 or demos.file, or ""
+  std::string demonstrations_file() const;      // inputs.demos/demos.h5 or demos.file, or ""
   // The run's agent for an environment of this spec, with its prior and demonstrations; the same
   // seed stream for training and evaluation, so both build the same agent.
   std::shared_ptr<Agent> make_agent(const EnvSpec& spec);
-  void status(const json& fields);                // update this stage's provenance entry
+  void status(const json& fields);  // update this stage's provenance entry
 };
 
 // Runs the stage described by the spec file; returns a kStage* code. Never throws.

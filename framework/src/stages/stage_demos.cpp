@@ -3,9 +3,9 @@
 #include <filesystem>
 
 #include "priorlab/demo_file.h"
-#include "stages/demos.h"
 #include "priorlab/demonstrator.h"
 #include "records/checksums.h"
+#include "stages/demos.h"
 #include "stages/stage.h"
 
 namespace priorlab {
@@ -25,10 +25,11 @@ int run_demos_stage(StageRun& stage) {
     return kStageOk;
   }
   Context ctx = stage.context(seeds::demos);
-  ctx.seed = mix_seed(demos["seed"].get<std::uint64_t>(), seeds::demos);  // the demos' own seed, not the run's
+  ctx.seed =
+      mix_seed(demos["seed"].get<std::uint64_t>(), seeds::demos);  // the demos' own seed, not the run's
   auto env = stage.registry.create_as<Environment>(ComponentKind::environment, stage.run["env"], ctx);
-  auto demonstrator = stage.registry.create_as<Demonstrator>(ComponentKind::demonstrator,
-                                                             demos["demonstrator"], ctx);
+  auto demonstrator =
+      stage.registry.create_as<Demonstrator>(ComponentKind::demonstrator, demos["demonstrator"], ctx);
   CollectOptions options;
   options.count = demos["count"].get<int>();
   options.max_attempts = demos["max_attempts"].get<long>();
@@ -36,8 +37,9 @@ int run_demos_stage(StageRun& stage) {
   options.split = demos.at("split").get<std::string>() == "test" ? Split::test : Split::train;
   options.keep_all = demos.at("keep").get<std::string>() == "all";
   ProgressFile progress(stage.dir, "demos", options.count);
-  json result = collect_demonstrations(*env, *demonstrator, demos["demonstrator"].value("name", std::string()),
-                                       (fs::path(stage.dir) / "demos.h5").string(), options, &stage.log, &progress);
+  json result =
+      collect_demonstrations(*env, *demonstrator, demos["demonstrator"].value("name", std::string()),
+                             (fs::path(stage.dir) / "demos.h5").string(), options, &stage.log, &progress);
   stage.status({{"result", result}});
   env->close();
   if (stop_level() > 0) return kStageInterrupted;

@@ -5,11 +5,11 @@
 #include <memory>
 #include <vector>
 
-#include "stages/frames.h"
 #include "priorlab/episode.h"
-#include "stages/episodes.h"
-#include "records/records.h"
 #include "records/checksums.h"
+#include "records/records.h"
+#include "stages/episodes.h"
+#include "stages/frames.h"
 #include "stages/stage.h"
 
 namespace priorlab {
@@ -29,7 +29,8 @@ int run_eval_stage(StageRun& stage) {
   const EnvSpec& spec = env->spec();
   auto agent = stage.make_agent(spec);
   fs::path checkpoint = fs::path(stage.dir) / "checkpoint" / "agent";
-  if (!fs::exists(checkpoint)) throw UserError(stage.dir + ": no trained agent to evaluate (checkpoint/agent)");
+  if (!fs::exists(checkpoint))
+    throw UserError(stage.dir + ": no trained agent to evaluate (checkpoint/agent)");
   // eval.policy: "final" (the last checkpoint) or "best" (the best training return, the paper's
   // protocol). A run too short to have a best (at most 20 episodes) is tested with its final
   // policy, and eval.json says so.
@@ -41,7 +42,8 @@ int run_eval_stage(StageRun& stage) {
     agent->load_policy((fs::path(stage.dir) / "best" / "agent").string());
   } else {
     if (policy == "best")
-      stage.log.write(LogLevel::warning, "eval", "no best policy (fewer than 21 training episodes): testing the final one");
+      stage.log.write(LogLevel::warning, "eval",
+                      "no best policy (fewer than 21 training episodes): testing the final one");
     policy = "final";
     verify_checksums((fs::path(stage.dir) / "checkpoint").string(), "checkpoint");
     agent->load(checkpoint.string());
@@ -50,8 +52,9 @@ int run_eval_stage(StageRun& stage) {
   }
 
   if (videos > 0 && !has_agent_view(spec)) {
-    stage.log.write(LogLevel::warning, "eval", "eval.videos: the observations of '" + spec.name +
-                                               "' are not images; no videos recorded");
+    stage.log.write(
+        LogLevel::warning, "eval",
+        "eval.videos: the observations of '" + spec.name + "' are not images; no videos recorded");
     videos = 0;
   }
   const int flows = split == Split::test ? spec.test_flows : spec.train_flows;
@@ -86,12 +89,18 @@ int run_eval_stage(StageRun& stage) {
     results.push_back(e);
     progress.update(i + 1, {{"successes", summarise_episodes(results)["successes"]}});
   }
-  json out = {{"key", stage.spec["key"]}, {"split", to_string(split)}, {"deterministic", deterministic},
-              {"method", stage.run.value("method", "")}, {"task", stage.run.value("task", "")},
-              {"seed", seed}, {"step_seconds", spec.step_seconds},
-              {"policy", policy}, {"policy_step", policy_info.value("step", 0L)},
+  json out = {{"key", stage.spec["key"]},
+              {"split", to_string(split)},
+              {"deterministic", deterministic},
+              {"method", stage.run.value("method", "")},
+              {"task", stage.run.value("task", "")},
+              {"seed", seed},
+              {"step_seconds", spec.step_seconds},
+              {"policy", policy},
+              {"policy_step", policy_info.value("step", 0L)},
               {"policy_episode", policy_info.value("episode", 0L)},
-              {"aggregate", summarise_episodes(results)}, {"episodes", results}};
+              {"aggregate", summarise_episodes(results)},
+              {"episodes", results}};
   write_json_file((fs::path(stage.dir) / "eval.json").string(), out, -1);
   env->close();
   return kStageOk;

@@ -27,16 +27,19 @@ constexpr int kCheckpointFormat = 1;
 
 struct LoopState {
   long step = 0;
-  long episode = 0;            // finished episodes
-  long last_checkpoint = 0;    // step of the last checkpoint
-  std::deque<int> recent;      // successes of the last rolling_window episodes
-  json updates_window;         // updates.csv's partial average (UpdatesWriter::window_json)
+  long episode = 0;                   // finished episodes
+  long last_checkpoint = 0;           // step of the last checkpoint
+  std::deque<int> recent;             // successes of the last rolling_window episodes
+  json updates_window;                // updates.csv's partial average (UpdatesWriter::window_json)
   std::deque<double> recent_returns;  // returns of the last kBestWindow episodes
-  json best;                   // best.json of the best policy so far; null before the first
+  json best;                          // best.json of the best policy so far; null before the first
 
   json to_json() const {
-    return {{"step", step}, {"episode", episode}, {"last_checkpoint", last_checkpoint},
-            {"recent", std::vector<int>(recent.begin(), recent.end())}, {"updates_window", updates_window},
+    return {{"step", step},
+            {"episode", episode},
+            {"last_checkpoint", last_checkpoint},
+            {"recent", std::vector<int>(recent.begin(), recent.end())},
+            {"updates_window", updates_window},
             {"recent_returns", std::vector<double>(recent_returns.begin(), recent_returns.end())},
             {"best", best}};
   }
@@ -123,7 +126,9 @@ int run_train_stage(StageRun& stage) {
   if (find_checkpoint(stage.dir)) {
     const fs::path checkpoint = fs::path(stage.dir) / "checkpoint";
     if (!verify_checksums(checkpoint.string(), "checkpoint"))
-      stage.log.write(LogLevel::warning, "train", checkpoint.string() + " has no checksums (written before they were): resuming unchecked");
+      stage.log.write(
+          LogLevel::warning, "train",
+          checkpoint.string() + " has no checksums (written before they were): resuming unchecked");
     json saved = read_json_file((checkpoint / "state.json").string());
     if (saved.value("checkpoint_format", kCheckpointFormat) != kCheckpointFormat)
       throw UserError(checkpoint.string() + ": checkpoint format " + saved["checkpoint_format"].dump() +
@@ -180,57 +185,58 @@ int run_train_stage(StageRun& stage) {
   // buffers, a write that fails) is reported with where the run was and what is left of it:
   // the last checkpoint is never touched after it was written, so a fix and a rerun resume there.
   try {
-  while (state.step < steps) {
-    limits.max_steps = steps - state.step;
-    in_episode = true;
-    EpisodeEnd end = driver.run(explore, {seeds::train_episode(seed, state.episode), split, -1}, {&feed, &bookkeeping}, limits);
-    const StepResult& result = end.result;
-    const double episode_return = end.episode_return;
-    const long length = end.length;
-    hard_stop = end.stopped;
-    in_episode = false;
-    if (!result.done()) break;  // the step budget (or a hard stop) cut the episode: not recorded
-    ++state.episode;
-    bool success = result.outcome == Outcome::success;
-    state.recent.push_back(success ? 1 : 0);
-    while (state.recent.size() > window) state.recent.pop_front();
-    metrics.append(state.step, state.episode, episode_return, success, length,
-                   state.rolling_rate(), to_string(result.outcome));
-    state.recent_returns.push_back(episode_return);
-    while (state.recent_returns.size() > kBestWindow) state.recent_returns.pop_front();
-    if (state.episode > static_cast<long>(kBestWindow)) {
-      double score = std::accumulate(state.recent_returns.begin(), state.recent_returns.end(), 0.0) /
-                     static_cast<double>(state.recent_returns.size());
-      if (state.best.is_null() || score >= state.best["score"].get<double>()) {
-        state.best = {{"step", state.step}, {"episode", state.episode}, {"score", score},
-                      {"window", kBestWindow}};
-        write_best_policy(stage.dir, *agent, state.best);
+    while (state.step < steps) {
+      limits.max_steps = steps - state.step;
+      in_episode = true;
+      EpisodeEnd end = driver.run(explore, {seeds::train_episode(seed, state.episode), split, -1},
+                                  {&feed, &bookkeeping}, limits);
+      const StepResult& result = end.result;
+      const double episode_return = end.episode_return;
+      const long length = end.length;
+      hard_stop = end.stopped;
+      in_episode = false;
+      if (!result.done()) break;  // the step budget (or a hard stop) cut the episode: not recorded
+      ++state.episode;
+      bool success = result.outcome == Outcome::success;
+      state.recent.push_back(success ? 1 : 0);
+      while (state.recent.size() > window) state.recent.pop_front();
+      metrics.append(state.step, state.episode, episode_return, success, length, state.rolling_rate(),
+                     to_string(result.outcome));
+      state.recent_returns.push_back(episode_return);
+      while (state.recent_returns.size() > kBestWindow) state.recent_returns.pop_front();
+      if (state.episode > static_cast<long>(kBestWindow)) {
+        double score = std::accumulate(state.recent_returns.begin(), state.recent_returns.end(), 0.0) /
+                       static_cast<double>(state.recent_returns.size());
+        if (state.best.is_null() || score >= state.best["score"].get<double>()) {
+          state.best = {
+              {"step", state.step}, {"episode", state.episode}, {"score", score}, {"window", kBestWindow}};
+          write_best_policy(stage.dir, *agent, state.best);
+        }
+      }
+      progress.update(state.step, {{"episode", state.episode}, {"rolling_success", state.rolling_rate()}});
+      bool stopping = stop_level() >= 1;
+      if (stopping || state.step - state.last_checkpoint >= checkpoint_every) checkpoint_now();
+      // A stop asked for during the last episode finds the budget spent: finish, not interrupt.
+      if (stopping && state.step < steps) {
+        stage.log.info("train", "stopped at step " + std::to_string(state.step) + " after a checkpoint");
+        return kStageInterrupted;
       }
     }
-    progress.update(state.step, {{"episode", state.episode}, {"rolling_success", state.rolling_rate()}});
-    bool stopping = stop_level() >= 1;
-    if (stopping || state.step - state.last_checkpoint >= checkpoint_every) checkpoint_now();
-    // A stop asked for during the last episode finds the budget spent: finish, not interrupt.
-    if (stopping && state.step < steps) {
-      stage.log.info("train", "stopped at step " + std::to_string(state.step) + " after a checkpoint");
-      return kStageInterrupted;
-    }
-  }
   } catch (const std::exception& e) {
     const fs::path checkpoint = fs::path(stage.dir) / "checkpoint";
     std::string kept = fs::exists(checkpoint / "state.json")
-                           ? "the last good checkpoint, at step " + std::to_string(state.last_checkpoint) + " (" +
-                                 checkpoint.string() + "), is kept"
+                           ? "the last good checkpoint, at step " + std::to_string(state.last_checkpoint) +
+                                 " (" + checkpoint.string() + "), is kept"
                            : "no checkpoint had been written yet";
     const std::string where = in_episode ? "at step " + std::to_string(state.step + 1) + " (episode " +
                                                std::to_string(state.episode + 1) + ")"
-                                         : "after step " + std::to_string(state.step) + " (the end of episode " +
-                                               std::to_string(state.episode) + ")";
+                                         : "after step " + std::to_string(state.step) +
+                                               " (the end of episode " + std::to_string(state.episode) + ")";
     throw std::runtime_error("train stopped " + where + ": " + e.what() + "; " + kept);
   }
   if (hard_stop) {
-    stage.log.info("train", "stopped at once; the last checkpoint is at step " +
-                                std::to_string(state.last_checkpoint));
+    stage.log.info(
+        "train", "stopped at once; the last checkpoint is at step " + std::to_string(state.last_checkpoint));
     return kStageInterrupted;
   }
   checkpoint_now();

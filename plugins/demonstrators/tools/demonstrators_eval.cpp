@@ -18,16 +18,19 @@
 #include <opencv2/imgproc.hpp>
 
 #include "catalog.h"
+#include "pendulum.h"
 #include "priorlab/episode.h"
 #include "priorlab/schema_defaults.h"
-#include "pendulum.h"
 #include "sumo_env.h"
 
 using namespace priorlab;
 
 int main(int argc, char** argv) {
   if (argc < 3) {
-    std::fprintf(stderr, "usage: %s ENV DEMONSTRATOR [--split train|test] [--flows N] [--env-config JSON] [--config JSON] [--seed S] [--trace FLOW] [--json]\n", argv[0]);
+    std::fprintf(stderr,
+                 "usage: %s ENV DEMONSTRATOR [--split train|test] [--flows N] [--env-config JSON] [--config "
+                 "JSON] [--seed S] [--trace FLOW] [--json]\n",
+                 argv[0]);
     return 2;
   }
   std::string env_name = argv[1], demo_name = argv[2], split_name = "train";
@@ -41,17 +44,28 @@ int main(int argc, char** argv) {
   for (int i = 3; i < argc; ++i) {
     std::string a = argv[i];
     auto next = [&] { return std::string(i + 1 < argc ? argv[++i] : ""); };
-    if (a == "--split") split_name = next();
-    else if (a == "--flows") flows = std::stoi(next());
-    else if (a == "--env-config") env_config = nlohmann::json::parse(next());
-    else if (a == "--config") demo_config = nlohmann::json::parse(next());
-    else if (a == "--seed") seed = std::stoull(next());
-    else if (a == "--trace") trace = std::stoi(next());
-    else if (a == "--json") as_json = true;
-    else if (a == "--render") render_dir = next();
-    else if (a == "--every") render_every = std::max(1, std::stoi(next()));
-    else if (a == "--others") show_others = true;
-    else if (a == "--all-others") show_others = true, others_radius = 1e9;
+    if (a == "--split")
+      split_name = next();
+    else if (a == "--flows")
+      flows = std::stoi(next());
+    else if (a == "--env-config")
+      env_config = nlohmann::json::parse(next());
+    else if (a == "--config")
+      demo_config = nlohmann::json::parse(next());
+    else if (a == "--seed")
+      seed = std::stoull(next());
+    else if (a == "--trace")
+      trace = std::stoi(next());
+    else if (a == "--json")
+      as_json = true;
+    else if (a == "--render")
+      render_dir = next();
+    else if (a == "--every")
+      render_every = std::max(1, std::stoi(next()));
+    else if (a == "--others")
+      show_others = true;
+    else if (a == "--all-others")
+      show_others = true, others_radius = 1e9;
     else {
       std::fprintf(stderr, "unknown option %s\n", a.c_str());
       return 2;
@@ -60,8 +74,10 @@ int main(int argc, char** argv) {
   std::unique_ptr<Environment> env;
   // The config as the host would hand it over: completed with the schema's defaults.
   if (env_name == "pendulum")
-    env = std::make_unique<classic::Pendulum>(with_schema_defaults(std::string(classic::Pendulum::schema()), env_config));
-  else env = std::make_unique<env_sumo::SumoEnv>(env_name, env_config);
+    env = std::make_unique<classic::Pendulum>(
+        with_schema_defaults(std::string(classic::Pendulum::schema()), env_config));
+  else
+    env = std::make_unique<env_sumo::SumoEnv>(env_name, env_config);
   auto demo = demonstrators::make_demonstrator(demo_name, demo_config);
   const EnvSpec& spec = env->spec();
   Split split = split_name == "test" ? Split::test : Split::train;
@@ -95,13 +111,15 @@ int main(int argc, char** argv) {
       }
       if (!trace) return;
       const Scene& s = env.scene();
-      std::printf("t=%5.1f a=(%+.2f,%+.2f) v=%5.2f tgt=%4.1f pos=(%6.1f,%6.1f) lane=%s dconf=%6.1f dgoal=%6.1f %s\n", s.time,
-                  v.action[0], v.action[1], s.ego.speed, s.target_speed, s.ego.x, s.ego.y, s.ego.lane.c_str(),
-                  s.distance_to_conflict, s.distance_to_goal, demonstrators::debug_state(*demo).c_str());
+      std::printf(
+          "t=%5.1f a=(%+.2f,%+.2f) v=%5.2f tgt=%4.1f pos=(%6.1f,%6.1f) lane=%s dconf=%6.1f dgoal=%6.1f %s\n",
+          s.time, v.action[0], v.action[1], s.ego.speed, s.target_speed, s.ego.x, s.ego.y, s.ego.lane.c_str(),
+          s.distance_to_conflict, s.distance_to_goal, demonstrators::debug_state(*demo).c_str());
       if (others && (v.index % 10 == 0 || v.result.done()))
         for (const auto& o : s.others)
           if (std::hypot(o.x - s.ego.x, o.y - s.ego.y) < radius)
-            std::printf("    %-10s (%6.1f,%6.1f) h=%5.2f v=%5.2f %s\n", o.id.c_str(), o.x, o.y, o.heading, o.speed, o.lane.c_str());
+            std::printf("    %-10s (%6.1f,%6.1f) h=%5.2f v=%5.2f %s\n", o.id.c_str(), o.x, o.y, o.heading,
+                        o.speed, o.lane.c_str());
     }
   } watch;
   watch.every = render_every;
@@ -136,17 +154,26 @@ int main(int argc, char** argv) {
   double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   int episodes = static_cast<int>(outcomes.size());
   double mean = successes ? sum_d / successes : 0;
-  double sd = successes > 1 ? std::sqrt(std::max(0.0, (sum_d2 - successes * mean * mean) / (successes - 1))) : 0;
-  nlohmann::json result = {{"env", env_name}, {"demonstrator", demo_name}, {"split", split_name},
-                           {"env_config", env_config}, {"config", demo_config}, {"episodes", episodes},
+  double sd =
+      successes > 1 ? std::sqrt(std::max(0.0, (sum_d2 - successes * mean * mean) / (successes - 1))) : 0;
+  nlohmann::json result = {{"env", env_name},
+                           {"demonstrator", demo_name},
+                           {"split", split_name},
+                           {"env_config", env_config},
+                           {"config", demo_config},
+                           {"episodes", episodes},
                            {"successes", successes},
                            {"success_rate", episodes ? double(successes) / episodes : 0.0},
-                           {"duration_mean_s", mean}, {"duration_sd_s", sd},
+                           {"duration_mean_s", mean},
+                           {"duration_sd_s", sd},
                            {"mean_return", episodes ? sum_return / episodes : 0.0},
-                           {"outcomes", outcomes}, {"wall_s", secs}};
-  if (as_json) std::printf("%s\n", result.dump().c_str());
-  else std::printf("%s %s %s: success %d/%d, duration %.2f +- %.2f s, mean return %.2f (%.1f s wall)\n", env_name.c_str(),
-                   demo_name.c_str(), split_name.c_str(), successes, episodes, mean, sd,
-                   episodes ? sum_return / episodes : 0.0, secs);
+                           {"outcomes", outcomes},
+                           {"wall_s", secs}};
+  if (as_json)
+    std::printf("%s\n", result.dump().c_str());
+  else
+    std::printf("%s %s %s: success %d/%d, duration %.2f +- %.2f s, mean return %.2f (%.1f s wall)\n",
+                env_name.c_str(), demo_name.c_str(), split_name.c_str(), successes, episodes, mean, sd,
+                episodes ? sum_return / episodes : 0.0, secs);
   return 0;
 }

@@ -12,9 +12,9 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <random>
 #include <iostream>
 #include <map>
+#include <random>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -58,8 +58,8 @@ int bench(const std::string& scenario, int steps, const nlohmann::json& config) 
   std::printf("%s: %d steps at 5 m/s, %d episodes\n", scenario.c_str(), steps, episodes);
   std::printf("  env steps/s (BEV, excl. resets): %.0f  (episode_step_us %.1f)\n", done_steps / step_s,
               1e6 * step_s / done_steps);
-  std::printf("  env steps/s (incl. resets):      %.0f  (mean reset %.1f ms)\n",
-              done_steps / total, clock.resets() ? 1e3 * clock.reset_s() / static_cast<double>(clock.resets()) : 0.0);
+  std::printf("  env steps/s (incl. resets):      %.0f  (mean reset %.1f ms)\n", done_steps / total,
+              clock.resets() ? 1e3 * clock.reset_s() / static_cast<double>(clock.resets()) : 0.0);
   std::printf("  sumo_step_us %.1f  render_us %.1f  traffic vehicles mean %.1f max %.0f\n",
               prof["sumo_step_us"], prof["render_us"], prof["vehicles_mean"], prof["vehicles_max"]);
   return 0;
@@ -161,13 +161,16 @@ int evaluate(const std::string& scenario, const std::string& policy, const nlohm
   }
   int successes = outcomes["success"];
   double mean = successes ? success_time / successes : 0;
-  double sd = successes > 1 ? std::sqrt(std::max(0.0, (success_time2 - successes * mean * mean) / (successes - 1))) : 0;
+  double sd = successes > 1
+                  ? std::sqrt(std::max(0.0, (success_time2 - successes * mean * mean) / (successes - 1)))
+                  : 0;
   const int episodes = flows * repeats;
-  std::printf("%s %s policy %s, %d episodes: success %d, collision %d, off_road %d, timeout %d; "
-              "success %.0f%%, duration %.2f +- %.2f s; traffic vehicles mean %.1f max %ld\n",
-              scenario.c_str(), split.c_str(), policy.c_str(), episodes, successes, outcomes["collision"],
-              outcomes["off_road"], outcomes["timeout"], 100.0 * successes / episodes, mean, sd,
-              vehicle_steps ? vehicles / vehicle_steps : 0.0, vehicles_max);
+  std::printf(
+      "%s %s policy %s, %d episodes: success %d, collision %d, off_road %d, timeout %d; "
+      "success %.0f%%, duration %.2f +- %.2f s; traffic vehicles mean %.1f max %ld\n",
+      scenario.c_str(), split.c_str(), policy.c_str(), episodes, successes, outcomes["collision"],
+      outcomes["off_road"], outcomes["timeout"], 100.0 * successes / episodes, mean, sd,
+      vehicle_steps ? vehicles / vehicle_steps : 0.0, vehicles_max);
   return 0;
 }
 
@@ -198,7 +201,8 @@ int census(const std::string& scenario, const nlohmann::json& config, const std:
     double mean_speed = counter.late ? counter.late_speed / counter.late : 0;
     jammed += mean_speed < 1.0;
     std::printf("flow %2d: vehicles %.1f, mean speed in the last 10 s %.1f m/s%s\n", flow,
-                counter.count / static_cast<double>(end.length), mean_speed, mean_speed < 1.0 ? "  (jammed)" : "");
+                counter.count / static_cast<double>(end.length), mean_speed,
+                mean_speed < 1.0 ? "  (jammed)" : "");
   }
   std::printf("%s %s: %d of %d flows jammed at the cap\n", scenario.c_str(), split.c_str(), jammed, flows);
   return 0;
@@ -209,19 +213,18 @@ int census(const std::string& scenario, const nlohmann::json& config, const std:
 int main(int argc, char** argv) {
   try {
     std::string cmd = argc > 1 ? argv[1] : "";
-    auto config = [&](int i) {
-      return argc > i ? nlohmann::json::parse(argv[i]) : nlohmann::json::object();
-    };
-    if (cmd == "bench" && argc >= 3)
-      return bench(argv[2], argc > 3 ? std::stoi(argv[3]) : 20000, config(4));
+    auto config = [&](int i) { return argc > i ? nlohmann::json::parse(argv[i]) : nlohmann::json::object(); };
+    if (cmd == "bench" && argc >= 3) return bench(argv[2], argc > 3 ? std::stoi(argv[3]) : 20000, config(4));
     if (cmd == "census" && argc >= 3) return census(argv[2], config(3), argc > 4 ? argv[4] : "test");
     if (cmd == "evaluate" && argc >= 4)
-      return evaluate(argv[2], argv[3], config(4), argc > 5 ? argv[5] : "test", argc > 6 ? std::stoi(argv[6]) : 1);
+      return evaluate(argv[2], argv[3], config(4), argc > 5 ? argv[5] : "test",
+                      argc > 6 ? std::stoi(argv[6]) : 1);
     if (cmd == "render" && argc >= 4)
       return render(argv[2], argv[3], config(4), argc > 5 ? std::stoull(argv[5]) : 3);
     std::cerr << "usage: env_sumo_tool bench SCENARIO [STEPS [CONFIG_JSON]] | "
                  "render SCENARIO OUT_DIR [CONFIG_JSON [SEED]] | "
-                 "evaluate SCENARIO POLICY [CONFIG_JSON [SPLIT [REPEATS]]] | census SCENARIO [CONFIG_JSON [SPLIT]]\n";
+                 "evaluate SCENARIO POLICY [CONFIG_JSON [SPLIT [REPEATS]]] | census SCENARIO [CONFIG_JSON "
+                 "[SPLIT]]\n";
     return 2;
   } catch (const std::exception& e) {
     std::cerr << e.what() << "\n";

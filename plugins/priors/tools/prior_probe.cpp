@@ -59,9 +59,11 @@ Loaded load_ensemble(const std::string& dir) {
   Loaded l;
   l.sidecar = json::parse(in);
   if (l.sidecar.value("component", std::string()) != "ensemble")
-    throw std::runtime_error(sidecar_path.string() + ": holds a '" + l.sidecar.value("component", std::string()) +
-                             "' prior; the probe needs an ensemble (its member 0 is the other two rules' network)");
-  json config = with_schema_defaults(EnsemblePrior::schema(PriorRule::ensemble), l.sidecar.value("config", json::object()));
+    throw std::runtime_error(
+        sidecar_path.string() + ": holds a '" + l.sidecar.value("component", std::string()) +
+        "' prior; the probe needs an ensemble (its member 0 is the other two rules' network)");
+  json config = with_schema_defaults(EnsemblePrior::schema(PriorRule::ensemble),
+                                     l.sidecar.value("config", json::object()));
   Context context;
   context.seed = l.sidecar.value("seed", std::uint64_t{0});
   context.threads = 1;
@@ -71,8 +73,8 @@ Loaded load_ensemble(const std::string& dir) {
 }
 
 // One rule's (mean, std) of n frames, in chunks (an image batch of thousands of frames is GBs).
-void ask(const EnsemblePrior& prior, PriorRule rule, double sigma, const unsigned char* obs, std::size_t obs_bytes, long n,
-         int dim, std::vector<float>& mean, std::vector<float>& std) {
+void ask(const EnsemblePrior& prior, PriorRule rule, double sigma, const unsigned char* obs,
+         std::size_t obs_bytes, long n, int dim, std::vector<float>& mean, std::vector<float>& std) {
   mean.assign(static_cast<std::size_t>(n) * dim, 0.0f);
   std.assign(static_cast<std::size_t>(n) * dim, 0.0f);
   const long chunk = 256;
@@ -85,7 +87,8 @@ void ask(const EnsemblePrior& prior, PriorRule rule, double sigma, const unsigne
       prior.query(o, k, m, s);
     } else {
       prior.query_member(0, o, k, m, s);
-      if (rule == PriorRule::fixed_sigma) std::fill(s, s + static_cast<std::size_t>(k) * dim, static_cast<float>(sigma));
+      if (rule == PriorRule::fixed_sigma)
+        std::fill(s, s + static_cast<std::size_t>(k) * dim, static_cast<float>(sigma));
     }
   }
 }
@@ -132,7 +135,8 @@ Frames read_frames(const DemoReader& reader, const std::set<int>& take) {
     f.obs.insert(f.obs.end(), e.obs.begin(), e.obs.end());
     for (long t = 0; t < e.length; ++t)
       for (int d = 0; d < dim; ++d)
-        f.actions.push_back(normalise_action(e.actions[static_cast<std::size_t>(t) * dim + d], info.action_low[d], info.action_high[d]));
+        f.actions.push_back(normalise_action(e.actions[static_cast<std::size_t>(t) * dim + d],
+                                             info.action_low[d], info.action_high[d]));
     f.lengths.push_back(e.length);
     f.episodes.push_back({{"index", i}, {"flow", e.flow}, {"length", e.length}, {"success", e.success}});
   }
@@ -140,7 +144,8 @@ Frames read_frames(const DemoReader& reader, const std::set<int>& take) {
 }
 
 // The fit's NLL (ensemble_prior.h): 0.5 mean(log(s^2 + 1e-6) + (y - m)^2 / (s^2 + 1e-6)).
-double gaussian_nll(const std::vector<float>& mean, const std::vector<float>& std, const std::vector<float>& y) {
+double gaussian_nll(const std::vector<float>& mean, const std::vector<float>& std,
+                    const std::vector<float>& y) {
   double sum = 0;
   for (std::size_t i = 0; i < y.size(); ++i) {
     const double v = static_cast<double>(std[i]) * std[i] + 1e-6, r = y[i] - mean[i];
@@ -157,7 +162,8 @@ std::set<int> indices(const json& list) {
 
 int usage(const char* why) {
   std::cerr << "prior_probe: " << why
-            << "\nusage: prior_probe --prior DIR --demos FILE --states NAME=FILE [--states ...] [--heldout-prior DIR] "
+            << "\nusage: prior_probe --prior DIR --demos FILE --states NAME=FILE [--states ...] "
+               "[--heldout-prior DIR] "
                "[--sigma 0.2]\n";
   return 2;
 }
@@ -167,7 +173,7 @@ int usage(const char* why) {
 int main(int argc, char** argv) {
   std::string prior_dir, demos_file, heldout_dir;
   std::vector<std::pair<std::string, std::string>> state_files;  // name, file
-  double sigma = 0.2;  // fixed_sigma's schema default, the paper's
+  double sigma = 0.2;                                            // fixed_sigma's schema default, the paper's
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto next = [&]() -> std::string {
@@ -175,22 +181,28 @@ int main(int argc, char** argv) {
       return argv[++i];
     };
     try {
-      if (a == "--prior") prior_dir = next();
-      else if (a == "--demos") demos_file = next();
+      if (a == "--prior")
+        prior_dir = next();
+      else if (a == "--demos")
+        demos_file = next();
       else if (a == "--states") {
         const std::string v = next();
         const auto eq = v.find('=');
-        if (eq == std::string::npos || eq == 0) return usage(("--states " + v + ": expected NAME=FILE").c_str());
+        if (eq == std::string::npos || eq == 0)
+          return usage(("--states " + v + ": expected NAME=FILE").c_str());
         state_files.emplace_back(v.substr(0, eq), v.substr(eq + 1));
-      }
-      else if (a == "--heldout-prior") heldout_dir = next();
-      else if (a == "--sigma") sigma = std::stod(next());
-      else return usage(("unknown argument " + a).c_str());
+      } else if (a == "--heldout-prior")
+        heldout_dir = next();
+      else if (a == "--sigma")
+        sigma = std::stod(next());
+      else
+        return usage(("unknown argument " + a).c_str());
     } catch (const std::exception& e) {
       return usage(e.what());
     }
   }
-  if (prior_dir.empty() || demos_file.empty() || state_files.empty()) return usage("--prior, --demos and --states are required");
+  if (prior_dir.empty() || demos_file.empty() || state_files.empty())
+    return usage("--prior, --demos and --states are required");
   try {
     Loaded paper = load_ensemble(prior_dir);
     DemoReader demos(demos_file);
@@ -262,7 +274,8 @@ int main(int argc, char** argv) {
       Loaded refit = load_ensemble(heldout_dir);
       const json rfit = refit.sidecar.value("fit", json::object());
       const std::set<int> held = indices(rfit.value("heldout_demos", json::array()));
-      if (held.empty()) throw std::runtime_error(heldout_dir + "/prior.json: its fit held no demonstration out");
+      if (held.empty())
+        throw std::runtime_error(heldout_dir + "/prior.json: its fit held no demonstration out");
       const Frames unseen = read_frames(demos, held);
       const long n = static_cast<long>(unseen.obs.size() / obs_bytes);
       out["heldout"] = {{"prior", heldout_dir},

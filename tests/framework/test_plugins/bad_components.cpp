@@ -8,7 +8,9 @@
 namespace {
 const priorlab::LibraryDescriptor* describe() {
   using priorlab::ComponentKind;
-  auto never = [](const nlohmann::json&, const priorlab::Context&) -> std::shared_ptr<void> { return nullptr; };
+  auto never = [](const nlohmann::json&, const priorlab::Context&) -> std::shared_ptr<void> {
+    return nullptr;
+  };
   auto throws = [](const nlohmann::json&, const priorlab::Context&) -> std::shared_ptr<void> {
     throw std::runtime_error("factory exploded");
   };

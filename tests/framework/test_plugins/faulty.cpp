@@ -45,7 +45,8 @@ class FaultyEnv : public priorlab::Environment {
     write(obs, static_cast<float>(t_) / 50.0f);
     if (lifetime_ == at_) {
       if (fault_ == "throw") throw std::runtime_error("the simulator lost its connection (as asked)");
-      if (fault_ == "overflow") std::memset(static_cast<unsigned char*>(obs) + 12, 0, 8);  // 2 floats too many
+      if (fault_ == "overflow")
+        std::memset(static_cast<unsigned char*>(obs) + 12, 0, 8);  // 2 floats too many
       if (fault_ == "nan_reward") r.reward = std::numeric_limits<double>::quiet_NaN();
       if (fault_ == "nan_obs") static_cast<float*>(obs)[1] = std::numeric_limits<float>::infinity();
       if (fault_ == "segfault") std::raise(SIGSEGV);
@@ -76,7 +77,8 @@ class FaultyEnv : public priorlab::Environment {
 class NanPrior : public priorlab::Prior {
  public:
   NanPrior(const nlohmann::json& config, const priorlab::Context& context)
-      : good_(config.value("good_queries", 0L)), answer_(config.value("answer", std::string("nan"))),
+      : good_(config.value("good_queries", 0L)),
+        answer_(config.value("answer", std::string("nan"))),
         diverge_(config.value("diverge", false)),
         dim_(context.env_spec ? context.env_spec->action_dim : 1) {}
   priorlab::PriorFitReport fit(const std::string&, const std::string&) override {
@@ -85,8 +87,9 @@ class NanPrior : public priorlab::Prior {
   void query(const void*, int n, float* mean, float* std) const override {
     const bool bad = ++queries_ > good_;
     for (int i = 0; i < n * dim_; ++i) {
-      mean[i] = bad && answer_ == "nan" ? std::numeric_limits<float>::quiet_NaN()
-                : bad && answer_ == "inf" ? std::numeric_limits<float>::infinity() : 0.0f;
+      mean[i] = bad && answer_ == "nan"   ? std::numeric_limits<float>::quiet_NaN()
+                : bad && answer_ == "inf" ? std::numeric_limits<float>::infinity()
+                                          : 0.0f;
       std[i] = bad && answer_ == "zero_std" ? 0.0f : 1.0f;
     }
   }

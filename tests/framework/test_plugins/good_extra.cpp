@@ -18,8 +18,10 @@ namespace {
 class FailingAgent : public priorlab::Agent {
  public:
   FailingAgent(const nlohmann::json& config, const priorlab::Context& context)
-      : fail_at_(config.value("fail_at_step", 0L)), sleep_us_(config.value("sleep_us", 0)),
-        how_(config.value("how", std::string("throw"))), dim_(context.env_spec ? context.env_spec->action_dim : 1),
+      : fail_at_(config.value("fail_at_step", 0L)),
+        sleep_us_(config.value("sleep_us", 0)),
+        how_(config.value("how", std::string("throw"))),
+        dim_(context.env_spec ? context.env_spec->action_dim : 1),
         rng_(context.seed) {}
   void act(const void*, priorlab::ActMode mode, float* action) override {
     std::uniform_real_distribution<float> u(-1.0f, 1.0f);
@@ -34,7 +36,9 @@ class FailingAgent : public priorlab::Agent {
     }
     return {};
   }
-  void save(const std::string& dir) const override { std::ofstream(dir + "/state.txt") << steps_ << "\n" << rng_; }
+  void save(const std::string& dir) const override {
+    std::ofstream(dir + "/state.txt") << steps_ << "\n" << rng_;
+  }
   void load(const std::string& dir) override {
     std::ifstream in(dir + "/state.txt");
     in >> steps_ >> rng_;

@@ -20,7 +20,9 @@ using namespace priorlab::nn;
 
 namespace {
 
-double now() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
+double now() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
 
 template <class F>
 double ms(F f, int reps = 30) {
@@ -51,9 +53,9 @@ TEST(Bench, OneDnnEncoderAndFusedAdam) {
     });
     const double both = ms([&] { encoder->forward(x32).sum().backward(); });
     out[name] = {{"forward32_ms", forward}, {"backward32_ms", both - forward}, {"forward1_ms", ms([&] {
-                   torch::NoGradGuard no_grad;
-                   encoder->forward(x1);
-                 })}};
+                                                                                  torch::NoGradGuard no_grad;
+                                                                                  encoder->forward(x1);
+                                                                                })}};
   }
   set_encoder_backend(EncoderBackend::onednn);
   std::vector<torch::Tensor> params;

@@ -31,14 +31,17 @@ TEST(Gaussian, KlByHandAndAgainstMonteCarlo) {
   auto m2 = torch::tensor({{0.0, 0.1}}), s2 = torch::tensor({{0.4, 1.0}});
   double hand = 0;
   double a[2][4] = {{0.3, 0.5, 0.0, 0.4}, {-0.2, 0.8, 0.1, 1.0}};
-  for (auto& d : a) hand += std::log(d[3] / d[1]) + (d[1] * d[1] + (d[0] - d[2]) * (d[0] - d[2])) / (2 * d[3] * d[3]) - 0.5;
+  for (auto& d : a)
+    hand += std::log(d[3] / d[1]) + (d[1] * d[1] + (d[0] - d[2]) * (d[0] - d[2])) / (2 * d[3] * d[3]) - 0.5;
   double kl = gaussian_kl(m1, s1, m2, s2).item<double>();
   EXPECT_NEAR(kl, hand, 1e-5);
   torch::manual_seed(0);
   const int n = 400000;
   auto x = m1 + s1 * torch::randn({n, 2});
   double mc = (gaussian_log_prob(x, m1.expand({n, 2}), s1.expand({n, 2})) -
-               gaussian_log_prob(x, m2.expand({n, 2}), s2.expand({n, 2}))).mean().item<double>();
+               gaussian_log_prob(x, m2.expand({n, 2}), s2.expand({n, 2})))
+                  .mean()
+                  .item<double>();
   EXPECT_NEAR(mc, kl, 0.01);
   EXPECT_NEAR(gaussian_kl(m1, s1, m1, s1).item<double>(), 0.0, 1e-7);
 }
@@ -212,7 +215,8 @@ TEST(OneDnnEncoder, ChannelsLastBytesGiveExactlyTheNchwResult) {
       auto a = run_encoder(encoder, channels_last, backend), b = run_encoder(encoder, nchw, backend);
       EXPECT_TRUE(torch::equal(a.features, b.features)) << encoder_backend_name(backend);
       for (std::size_t i = 0; i < a.grads.size(); ++i)
-        EXPECT_TRUE(torch::equal(a.grads[i], b.grads[i])) << encoder_backend_name(backend) << " parameter " << i;
+        EXPECT_TRUE(torch::equal(a.grads[i], b.grads[i]))
+            << encoder_backend_name(backend) << " parameter " << i;
     }
   }
 }
@@ -233,7 +237,8 @@ TEST(OneDnnEncoder, VectorisedBytePatchesGiveTheScalarLoopsBits) {
       if (precision == Precision::bf16 && !bf16_supported()) continue;
       set_encoder_precision(*encoder, precision);
       for (bool channels_last : {false, true}) {
-        SCOPED_TRACE(std::to_string(channels) + " channels, " + (precision == Precision::bf16 ? "bf16" : "fp32") +
+        SCOPED_TRACE(std::to_string(channels) + " channels, " +
+                     (precision == Precision::bf16 ? "bf16" : "fp32") +
                      (channels_last ? ", channels-last" : ", NCHW"));
         auto x = channels_last ? bytes.contiguous(at::MemoryFormat::ChannelsLast) : bytes;
         set_vectorised_byte_patches(false);
@@ -253,7 +258,8 @@ TEST(OneDnnEncoder, IsDeterministicAndWorksWithoutGradients) {
   torch::manual_seed(4);
   Encoder encoder(image_layout());
   auto x = torch::rand({7, 9, 80, 80}).contiguous(at::MemoryFormat::ChannelsLast);
-  auto a = run_encoder(encoder, x, EncoderBackend::onednn), b = run_encoder(encoder, x, EncoderBackend::onednn);
+  auto a = run_encoder(encoder, x, EncoderBackend::onednn),
+       b = run_encoder(encoder, x, EncoderBackend::onednn);
   EXPECT_TRUE(torch::equal(a.features, b.features));
   for (std::size_t i = 0; i < a.grads.size(); ++i) EXPECT_TRUE(torch::equal(a.grads[i], b.grads[i])) << i;
   torch::NoGradGuard no_grad;
@@ -276,7 +282,7 @@ TEST(OneDnnEncoder, SharesFirstLayerPatchesOnlyInAScopeAndForTheSameUnchangedInp
     EXPECT_TRUE(torch::equal(encoder->forward(x), first));
     EXPECT_TRUE(torch::equal(encoder->forward(x), first));
     EXPECT_EQ(SharedFirstLayer::hits(), hits + 1);  // the second call
-    x.mul_(0.5);  // same tensor, new values, new version
+    x.mul_(0.5);                                    // same tensor, new values, new version
     auto halved = encoder->forward(x);
     EXPECT_TRUE(torch::equal(halved, encoder->forward(x.clone())));
     EXPECT_FALSE(torch::allclose(halved, first));
@@ -381,18 +387,22 @@ TEST(OneDnnEncoderBf16, StaysWithinBf16RoundingOfTheDoubleReferenceInEveryGradie
   Encoder torch_bf16(image_layout());
   {
     torch::NoGradGuard no_grad;
-    for (std::size_t i = 0; i < encoder->parameters().size(); ++i) torch_bf16->parameters()[i].copy_(encoder->parameters()[i]);
+    for (std::size_t i = 0; i < encoder->parameters().size(); ++i)
+      torch_bf16->parameters()[i].copy_(encoder->parameters()[i]);
   }
   torch_bf16->to(torch::kBFloat16);
-  auto yard = run_encoder(torch_bf16, (bytes.to(torch::kFloat) / 255.0).to(torch::kBFloat16), EncoderBackend::torch);
+  auto yard =
+      run_encoder(torch_bf16, (bytes.to(torch::kFloat) / 255.0).to(torch::kBFloat16), EncoderBackend::torch);
   for (std::size_t i = 0; i < ref.grads.size(); ++i) {
     const double scale = max_abs(ref.grads[i]);
     EXPECT_GT(scale, 0.0) << "parameter " << i;
-    const auto gy = yard.grads[i].to(torch::kDouble).flatten(), go = ours.grads[i].to(torch::kDouble).flatten(),
-               gr = ref.grads[i].flatten();
+    const auto gy = yard.grads[i].to(torch::kDouble).flatten(),
+               go = ours.grads[i].to(torch::kDouble).flatten(), gr = ref.grads[i].flatten();
     auto cosine = [&](const torch::Tensor& g) { return (g.dot(gr) / (g.norm() * gr.norm())).item<double>(); };
-    std::printf("parameter %zu: bf16 matmuls off by %.3g of the gradient's size (cosine %.5f); torch in bf16 %.3g (%.5f)\n",
-                i, max_abs(go - gr) / scale, cosine(go), max_abs(gy - gr) / scale, cosine(gy));
+    std::printf(
+        "parameter %zu: bf16 matmuls off by %.3g of the gradient's size (cosine %.5f); torch in bf16 %.3g "
+        "(%.5f)\n",
+        i, max_abs(go - gr) / scale, cosine(go), max_abs(gy - gr) / scale, cosine(gy));
     // Measured: 0.10-0.14 and cosines 0.994-0.998 (torch in bf16: 0.11-0.18, 0.992-0.996). The
     // loss's weights sum to zero, so the gradients are sums with much cancellation.
     EXPECT_LT(max_abs(go - gr), 0.2 * scale) << "parameter " << i;
@@ -474,8 +484,10 @@ TEST(FusedAdam, AStepThatMakesAParameterNonFiniteThrowsNamingTheNetwork) {
     adam.step();
     ADD_FAILURE() << "a NaN gradient went through";
   } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find("Adam step of the test network (lr 0.001000) made a parameter of 2112 values nan or inf"),
-              std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(
+                  "Adam step of the test network (lr 0.001000) made a parameter of 2112 values nan or inf"),
+              std::string::npos)
+        << e.what();
   }
   auto u = torch::ones({8}).requires_grad_();
   FusedAdam absurd({u}, torch::optim::AdamOptions(1e39), "another network");  // lr inf in float

@@ -10,20 +10,20 @@
 #include <filesystem>
 
 #include "actor_critic.h"
-#include "priorlab/torch/demo_dataset.h"
-#include "priorlab/demo_file.h"
-#include "priorlab/episode.h"
-#include "priorlab/torch/fused_adam.h"
-#include "gail.h"
-#include "priorlab/torch/gaussian.h"
-#include "priorlab/torch/networks.h"
 #include "configured.h"
+#include "gail.h"
 #include "host_fixture.h"
 #include "pendulum.h"
 #include "ppo.h"
+#include "priorlab/demo_file.h"
+#include "priorlab/episode.h"
+#include "priorlab/torch/demo_dataset.h"
+#include "priorlab/torch/fused_adam.h"
+#include "priorlab/torch/gaussian.h"
+#include "priorlab/torch/networks.h"
+#include "priorlab/torch/threads.h"
 #include "regularisers.h"
 #include "stand_in_prior.h"
-#include "priorlab/torch/threads.h"
 
 using namespace priorlab;
 using namespace priorlab::agents;
@@ -47,12 +47,21 @@ struct World {
 };
 
 nlohmann::json small_ac() {
-  return testkit::configured<ActorCritic>({{"warmup_steps", 30}, {"batch_size", 8}, {"replay_capacity", 120},
-                                           {"gamma", 0.99}, {"tau", 0.005}, {"lr", 3e-4}, {"beta1", 0.5},
-                                           {"update_every", 1}, {"frame_channels", 3}, {"shared_encoder", true},
+  return testkit::configured<ActorCritic>({{"warmup_steps", 30},
+                                           {"batch_size", 8},
+                                           {"replay_capacity", 120},
+                                           {"gamma", 0.99},
+                                           {"tau", 0.005},
+                                           {"lr", 3e-4},
+                                           {"beta1", 0.5},
+                                           {"update_every", 1},
+                                           {"frame_channels", 3},
+                                           {"shared_encoder", true},
                                            {"cache_prior", true}});
 }
-nlohmann::json small_ppo() { return testkit::configured<Ppo>({{"horizon", 64}, {"minibatch", 16}, {"epochs", 2}}); }
+nlohmann::json small_ppo() {
+  return testkit::configured<Ppo>({{"horizon", 64}, {"minibatch", 16}, {"epochs", 2}});
+}
 // GAIL with that generator and a small discriminator schedule.
 nlohmann::json small_gail() {
   return testkit::configured<Gail>({{"generator", small_ppo()}, {"disc_minibatches", 4}, {"disc_batch", 16}});
@@ -60,8 +69,10 @@ nlohmann::json small_gail() {
 
 std::shared_ptr<Regulariser> make_regulariser(const std::string& name, const Context& ctx) {
   using namespace regularisers;
-  if (name == "value_penalty") return std::make_shared<ValuePenalty>(testkit::configured<ValuePenalty>(), ctx);
-  if (name == "policy_constraint") return std::make_shared<PolicyConstraint>(testkit::configured<PolicyConstraint>(), ctx);
+  if (name == "value_penalty")
+    return std::make_shared<ValuePenalty>(testkit::configured<ValuePenalty>(), ctx);
+  if (name == "policy_constraint")
+    return std::make_shared<PolicyConstraint>(testkit::configured<PolicyConstraint>(), ctx);
   return std::make_shared<Entropy>(testkit::configured<Entropy>(), ctx);
 }
 
@@ -105,7 +116,8 @@ std::string write_demos(const std::filesystem::path& dir) {
     env.reset({static_cast<std::uint64_t>(e), Split::train, -1}, obs);
     for (int t = 0; t < 50; ++t) {
       float a = std::clamp(obs[2] * obs[0], -1.0f, 1.0f);  // pump energy
-      ep.obs.insert(ep.obs.end(), reinterpret_cast<unsigned char*>(obs), reinterpret_cast<unsigned char*>(obs) + 12);
+      ep.obs.insert(ep.obs.end(), reinterpret_cast<unsigned char*>(obs),
+                    reinterpret_cast<unsigned char*>(obs) + 12);
       ep.actions.push_back(a);
       env.step(&a, obs);
     }
@@ -125,9 +137,11 @@ TEST(ActorCritic, TanhLogProbCorrectionOnTheSamplingPath) {
   auto obs = torch::tensor({{1.0f, 0.0f, 0.5f}, {0.0f, 1.0f, -2.0f}, {-1.0f, 0.0f, 4.0f}});
   auto s = sac.sample_policy(obs);
   for (int j = 0; j < 3; ++j) {
-    double u = s.u[j][0].item<double>(), m = s.dist.mean[j][0].item<double>(), sd = s.dist.std[j][0].item<double>();
+    double u = s.u[j][0].item<double>(), m = s.dist.mean[j][0].item<double>(),
+           sd = s.dist.std[j][0].item<double>();
     double z = (u - m) / sd;
-    double by_hand = -0.5 * z * z - std::log(sd) - 0.5 * std::log(2 * M_PI) - std::log(1 - std::tanh(u) * std::tanh(u) + 1e-6);
+    double by_hand = -0.5 * z * z - std::log(sd) - 0.5 * std::log(2 * M_PI) -
+                     std::log(1 - std::tanh(u) * std::tanh(u) + 1e-6);
     EXPECT_NEAR(s.log_prob[j].item<double>(), by_hand, 1e-4);
     EXPECT_NEAR(s.action[j][0].item<double>(), std::tanh(u), 1e-6);
   }
@@ -161,8 +175,9 @@ TEST(ActorCritic, Bf16EncodersAreRefusedWhereThereAreNone) {
     ActorCritic agent(config, w.ctx, make_regulariser("entropy", w.ctx));
     ADD_FAILURE() << "a pendulum agent accepted bf16 encoders";
   } catch (const std::runtime_error& e) {
-    EXPECT_STREQ(e.what(), "actor_critic: encoder_precision bf16: only image encoders have a bf16 path (these "
-                           "observations are vectors)");
+    EXPECT_STREQ(e.what(),
+                 "actor_critic: encoder_precision bf16: only image encoders have a bf16 path (these "
+                 "observations are vectors)");
   }
 }
 
@@ -281,14 +296,19 @@ TEST(ActorCritic, TwoThreadsSideBySideLearnExactlyWhatOneThreadLearns) {
     }
     torch::NoGradGuard no_grad;
     // The replay's layout: uint8 NCHW.
-    const torch::Tensor x = torch::from_blob(batch.data(), {32, 80, 80, 9}, torch::kUInt8).permute({0, 3, 1, 2}).contiguous();
+    const torch::Tensor x =
+        torch::from_blob(batch.data(), {32, 80, 80, 9}, torch::kUInt8).permute({0, 3, 1, 2}).contiguous();
     const torch::Tensor whole = encoder->forward(x);
-    const torch::Tensor halves = torch::cat({encoder->forward(x.narrow(0, 0, 16)), encoder->forward(x.narrow(0, 16, 16))});
+    const torch::Tensor halves =
+        torch::cat({encoder->forward(x.narrow(0, 0, 16)), encoder->forward(x.narrow(0, 16, 16))});
     if (nn::rows_independent_of_batch()) {
-      EXPECT_TRUE(torch::equal(whole, halves)) << "the target's encoder would be split where a half batch differs";
+      EXPECT_TRUE(torch::equal(whole, halves))
+          << "the target's encoder would be split where a half batch differs";
     } else {
-      std::printf("[ info ] oneDNN's kernels here are not AVX-512: the target's encoder runs whole (half batches %s)\n",
-                  torch::equal(whole, halves) ? "agreed on this batch" : "differ in the last bits");
+      std::printf(
+          "[ info ] oneDNN's kernels here are not AVX-512: the target's encoder runs whole (half batches "
+          "%s)\n",
+          torch::equal(whole, halves) ? "agreed on this batch" : "differ in the last bits");
     }
   }
   for (const std::string reg : {"entropy", "value_penalty", "policy_constraint"}) {
@@ -301,7 +321,8 @@ TEST(ActorCritic, TwoThreadsSideBySideLearnExactlyWhatOneThreadLearns) {
   }
   // bf16 encoders (opt-in): their own bits, the same on one thread and two; not fp32's.
   if (nn::bf16_supported()) {
-    auto fp32 = train("value_penalty", 1), one = train("value_penalty", 1, "bf16"), two = train("value_penalty", 2, "bf16");
+    auto fp32 = train("value_penalty", 1), one = train("value_penalty", 1, "bf16"),
+         two = train("value_penalty", 2, "bf16");
     EXPECT_EQ(one.second, two.second);
     expect_same_parameters(one.first, two.first);
     ASSERT_EQ(one.second.size(), fp32.second.size());
@@ -467,8 +488,10 @@ TEST(Gail, TheRewardOptionSetsTheSignOfTheGeneratorsRewards) {
     Gail gail(config, w.ctx);
     Metrics seen = drive_pendulum_until(gail, "rollout_reward");
     ASSERT_TRUE(seen.count("rollout_reward")) << form;
-    if (form == "log_d") EXPECT_LT(seen["rollout_reward"], 0.0);
-    else EXPECT_GT(seen["rollout_reward"], 0.0);
+    if (form == "log_d")
+      EXPECT_LT(seen["rollout_reward"], 0.0);
+    else
+      EXPECT_GT(seen["rollout_reward"], 0.0);
   }
   nlohmann::json bad = small_gail();
   bad["reward"] = "log";
@@ -525,22 +548,26 @@ TEST(Agents, LoadThroughTheHostWithoutWarnings) {
   EXPECT_EQ(resolved.config["batch_size"], 32);
   EXPECT_EQ(resolved.config["replay_capacity"], 20000);
   for (const char* reg : {"entropy", "value_penalty", "policy_constraint"}) {
-    nlohmann::json block{{"name", "actor_critic"}, {"regulariser", reg}, {"warmup_steps", 10}, {"batch_size", 4}};
+    nlohmann::json block{
+        {"name", "actor_critic"}, {"regulariser", reg}, {"warmup_steps", 10}, {"batch_size", 4}};
     auto agent = registry.create_as<Agent>(ComponentKind::agent, block, w.ctx);
     run_episodes(*agent, 0, 1);
   }
-  nlohmann::json with_config{{"name", "actor_critic"}, {"regulariser", {{"name", "policy_constraint"}, {"epsilon", 0.5}}}};
+  nlohmann::json with_config{{"name", "actor_critic"},
+                             {"regulariser", {{"name", "policy_constraint"}, {"epsilon", 0.5}}}};
   EXPECT_NO_THROW(registry.create(ComponentKind::agent, with_config, w.ctx));
-  auto ppo = registry.create_as<Agent>(ComponentKind::agent, nlohmann::json{{"name", "ppo"}, {"horizon", 32}}, w.ctx);
+  auto ppo = registry.create_as<Agent>(ComponentKind::agent, nlohmann::json{{"name", "ppo"}, {"horizon", 32}},
+                                       w.ctx);
   run_episodes(*ppo, 0, 1);
-  auto gail = registry.create_as<Agent>(ComponentKind::agent,
-                                        nlohmann::json{{"name", "gail"}, {"generator", {{"horizon", 32}}}}, w.ctx);
+  auto gail = registry.create_as<Agent>(
+      ComponentKind::agent, nlohmann::json{{"name", "gail"}, {"generator", {{"horizon", 32}}}}, w.ctx);
   run_episodes(*gail, 0, 1);
   // A regulariser that needs a prior fails clearly without one.
   Context no_prior = w.ctx;
   no_prior.prior.reset();
   try {
-    registry.create(ComponentKind::agent, nlohmann::json{{"name", "actor_critic"}, {"regulariser", "value_penalty"}}, no_prior);
+    registry.create(ComponentKind::agent,
+                    nlohmann::json{{"name", "actor_critic"}, {"regulariser", "value_penalty"}}, no_prior);
     FAIL() << "value_penalty started without a prior";
   } catch (const std::exception& e) {
     EXPECT_NE(std::string(e.what()).find("needs an expert prior"), std::string::npos) << e.what();

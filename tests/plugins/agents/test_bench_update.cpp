@@ -10,9 +10,9 @@
 #include <filesystem>
 
 #include "actor_critic.h"
+#include "host_fixture.h"
 #include "priorlab/demo_file.h"
 #include "priorlab/episode.h"
-#include "host_fixture.h"
 #include "priorlab/torch/threads.h"
 
 using namespace priorlab;
@@ -20,7 +20,9 @@ using namespace priorlab::agents;
 
 namespace {
 
-double now() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
+double now() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
 
 double matmul_gflops() {
   torch::NoGradGuard no_grad;
@@ -50,7 +52,8 @@ TEST(Bench, ValuePenaltyUpdateOnTheDrivingTask) {
   nn::configure_threads(1);
   PluginRegistry registry;
   testkit::load_build_plugins(registry);
-  if (!registry.find(ComponentKind::environment, "left_turn") || !registry.find(ComponentKind::prior, "ensemble"))
+  if (!registry.find(ComponentKind::environment, "left_turn") ||
+      !registry.find(ComponentKind::prior, "ensemble"))
     GTEST_SKIP() << "needs env_sumo (left_turn) and the priors plugin";
   testkit::FailOnWarningLog log;
   Context ctx;
@@ -71,19 +74,25 @@ TEST(Bench, ValuePenaltyUpdateOnTheDrivingTask) {
       ep.obs.resize(ep.length * spec.obs_bytes());
       for (auto& b : ep.obs) b = static_cast<unsigned char>(rng());
       for (long t = 0; t < ep.length * spec.action_dim; ++t)
-        ep.actions.push_back(spec.action_low.empty() ? 0.0f : 0.5f * (spec.action_low[t % spec.action_dim] + spec.action_high[t % spec.action_dim]));
+        ep.actions.push_back(spec.action_low.empty() ? 0.0f
+                                                     : 0.5f * (spec.action_low[t % spec.action_dim] +
+                                                               spec.action_high[t % spec.action_dim]));
       writer.add(ep);
     }
   }
-  auto prior = registry.create_as<Prior>(ComponentKind::prior, nlohmann::json{{"name", "ensemble"}, {"epochs", 1}}, ctx);
+  auto prior = registry.create_as<Prior>(ComponentKind::prior,
+                                         nlohmann::json{{"name", "ensemble"}, {"epochs", 1}}, ctx);
   prior->fit((dir / "demos.h5").string(), dir.string());
   ctx.prior = prior;
 
   const double gflops = matmul_gflops();
   nlohmann::json out{{"matmul_gflops", gflops}, {"update_gflop", update_gflop(32, spec.action_dim)}};
   for (bool plain : {false, true}) {
-    nlohmann::json config{{"name", "actor_critic"}, {"regulariser", "value_penalty"}, {"warmup_steps", 200},
-                          {"cache_prior", !plain}, {"shared_encoder", !plain}};
+    nlohmann::json config{{"name", "actor_critic"},
+                          {"regulariser", "value_penalty"},
+                          {"warmup_steps", 200},
+                          {"cache_prior", !plain},
+                          {"shared_encoder", !plain}};
     auto agent = registry.create_as<Agent>(ComponentKind::agent, config, ctx);
     // Per step: act + step (from the end of the previous step, resets excluded) and observe.
     struct Clock : EpisodeObserver {
@@ -116,7 +125,8 @@ TEST(Bench, ValuePenaltyUpdateOnTheDrivingTask) {
     out[key + "update_ms"] = 1e3 * update_s / steps;
     out[key + "steps_per_s"] = steps / total_s;
   }
-  out["fraction_of_matmul_rate"] = out["update_gflop"].get<double>() / (out["update_ms"].get<double>() / 1e3) / gflops;
+  out["fraction_of_matmul_rate"] =
+      out["update_gflop"].get<double>() / (out["update_ms"].get<double>() / 1e3) / gflops;
   std::printf("[bench] %s\n", out.dump().c_str());
   env->close();
 }

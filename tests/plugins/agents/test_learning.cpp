@@ -13,15 +13,15 @@
 #include <numeric>
 
 #include "actor_critic.h"
-#include "stages/episodes.h"
-#include "priorlab/demo_file.h"
-#include "gail.h"
 #include "configured.h"
+#include "gail.h"
 #include "host_fixture.h"
 #include "pendulum.h"
 #include "ppo.h"
-#include "regularisers.h"
+#include "priorlab/demo_file.h"
 #include "priorlab/torch/threads.h"
+#include "regularisers.h"
+#include "stages/episodes.h"
 
 using namespace priorlab;
 using namespace priorlab::agents;
@@ -40,7 +40,8 @@ std::vector<double> train(Agent& agent, long steps, std::uint64_t seed) {
   AgentFeed feed(agent);
   std::vector<double> returns;
   for (long e = 0, step = 0; step < steps; ++e) {
-    EpisodeEnd end = driver.run(explore, {seed * 100000 + static_cast<std::uint64_t>(e), Split::train, -1}, {&feed});
+    EpisodeEnd end =
+        driver.run(explore, {seed * 100000 + static_cast<std::uint64_t>(e), Split::train, -1}, {&feed});
     step += end.length;
     returns.push_back(end.episode_return);
   }
@@ -51,7 +52,9 @@ double mean_of(const std::vector<double>& v, std::size_t from, std::size_t to) {
   to = std::min(to, v.size());
   return std::accumulate(v.begin() + from, v.begin() + to, 0.0) / static_cast<double>(to - from);
 }
-double last_mean(const std::vector<double>& v, std::size_t n = 10) { return mean_of(v, v.size() - n, v.size()); }
+double last_mean(const std::vector<double>& v, std::size_t n = 10) {
+  return mean_of(v, v.size() - n, v.size());
+}
 
 // The mean return of a policy over the test episodes; `writer` keeps them as demonstrations (in
 // the environment's raw units, as the demos stage records them).
@@ -65,7 +68,8 @@ double evaluate(Policy& policy, int episodes, DemoWriter* writer = nullptr) {
     ep.style = "sac";
     ep.success = true;
     DemoRecorder recorder(ep);
-    total += driver.run(policy, {777000 + static_cast<std::uint64_t>(e), Split::test, -1}, {&recorder}).episode_return;
+    total += driver.run(policy, {777000 + static_cast<std::uint64_t>(e), Split::test, -1}, {&recorder})
+                 .episode_return;
     if (writer) writer->add(ep);
   }
   return total / episodes;
@@ -106,13 +110,16 @@ std::string expert_demos(double* expert_return) {
   static double ret = 0;
   if (file.empty()) {
     World w(100);
-    ActorCritic sac(sac_config(), w.ctx, std::make_shared<regularisers::Entropy>(testkit::configured<regularisers::Entropy>(), w.ctx));
+    ActorCritic sac(
+        sac_config(), w.ctx,
+        std::make_shared<regularisers::Entropy>(testkit::configured<regularisers::Entropy>(), w.ctx));
     train(sac, 20000, 100);
     file = (shared_dir() / "sac_expert.h5").string();
     std::filesystem::remove(file);
     DemoWriter writer(file, w.env.spec(), "sac_expert", "sac");
     ret = evaluate(sac, 20, &writer);
-    std::printf("[learning] SAC expert: %.1f over 20 deterministic episodes (demonstrations: %s)\n", ret, file.c_str());
+    std::printf("[learning] SAC expert: %.1f over 20 deterministic episodes (demonstrations: %s)\n", ret,
+                file.c_str());
   }
   *expert_return = ret;
   return file;
@@ -124,7 +131,9 @@ TEST(Learning, SacSolvesPendulumWithin20kStepsOnThreeSeeds) {
   int passed = 0;
   for (std::uint64_t seed : {0, 1, 2}) {
     World w(seed);
-    ActorCritic sac(sac_config(), w.ctx, std::make_shared<regularisers::Entropy>(testkit::configured<regularisers::Entropy>(), w.ctx));
+    ActorCritic sac(
+        sac_config(), w.ctx,
+        std::make_shared<regularisers::Entropy>(testkit::configured<regularisers::Entropy>(), w.ctx));
     auto returns = train(sac, 20000, seed);
     const double last = last_mean(returns);
     std::printf("[learning] SAC seed %llu: mean return of the last 10 episodes %.1f (first 10: %.1f)\n",
@@ -140,7 +149,8 @@ TEST(Learning, PpoImprovesFromRandomToMinus600Within300kSteps) {
   Ppo ppo(testkit::configured<Ppo>(), w.ctx);
   auto returns = train(ppo, 300000, 0);
   const double first = mean_of(returns, 0, 10), last = last_mean(returns);
-  std::printf("[learning] PPO: first 10 episodes %.1f, last 10 %.1f (%zu episodes)\n", first, last, returns.size());
+  std::printf("[learning] PPO: first 10 episodes %.1f, last 10 %.1f (%zu episodes)\n", first, last,
+              returns.size());
   EXPECT_GE(last, -600.0);
 }
 
@@ -157,9 +167,10 @@ TEST(Learning, GailReachesHalfTheExpertsImprovementOverRandom) {
   auto returns = train(gail, 300000, seed);
   const double last = last_mean(returns), eval = evaluate(gail, 20);
   const double needed = random + 0.5 * (expert - random);
-  std::printf("[learning] GAIL seed %llu: random %.1f, expert %.1f, needed %.1f; GAIL last 10 training episodes "
-              "%.1f, deterministic %.1f\n",
-              static_cast<unsigned long long>(seed), random, expert, needed, last, eval);
+  std::printf(
+      "[learning] GAIL seed %llu: random %.1f, expert %.1f, needed %.1f; GAIL last 10 training episodes "
+      "%.1f, deterministic %.1f\n",
+      static_cast<unsigned long long>(seed), random, expert, needed, last, eval);
   EXPECT_GE(std::max(last, eval), needed);
 }
 
@@ -185,21 +196,28 @@ TEST(Learning, AnExpertPriorMakesTheActorCriticLearnFaster) {
     a.ctx.prior = prior;
     c.ctx.prior = prior;
     ActorCritic pc(sac_config(), a.ctx,
-                   std::make_shared<regularisers::PolicyConstraint>(testkit::configured<regularisers::PolicyConstraint>(), a.ctx));
-    ActorCritic vp(sac_config(), c.ctx, std::make_shared<regularisers::ValuePenalty>(testkit::configured<regularisers::ValuePenalty>(), c.ctx));
-    ActorCritic sac(sac_config(), b.ctx, std::make_shared<regularisers::Entropy>(testkit::configured<regularisers::Entropy>(), b.ctx));
+                   std::make_shared<regularisers::PolicyConstraint>(
+                       testkit::configured<regularisers::PolicyConstraint>(), a.ctx));
+    ActorCritic vp(sac_config(), c.ctx,
+                   std::make_shared<regularisers::ValuePenalty>(
+                       testkit::configured<regularisers::ValuePenalty>(), c.ctx));
+    ActorCritic sac(
+        sac_config(), b.ctx,
+        std::make_shared<regularisers::Entropy>(testkit::configured<regularisers::Entropy>(), b.ctx));
     auto rp = train(pc, steps, seed), rv = train(vp, steps, seed), rs = train(sac, steps, seed);
     // Mean return of the episodes after the warm-up (episodes 6..30).
     with.push_back(mean_of(rp, 5, rp.size()));
     penalty.push_back(mean_of(rv, 5, rv.size()));
     without.push_back(mean_of(rs, 5, rs.size()));
-    std::printf("[learning] seed %llu, episodes 6-30: policy_constraint + ensemble prior %.1f, value_penalty + "
-                "ensemble prior %.1f, SAC %.1f\n",
-                static_cast<unsigned long long>(seed), with.back(), penalty.back(), without.back());
+    std::printf(
+        "[learning] seed %llu, episodes 6-30: policy_constraint + ensemble prior %.1f, value_penalty + "
+        "ensemble prior %.1f, SAC %.1f\n",
+        static_cast<unsigned long long>(seed), with.back(), penalty.back(), without.back());
   }
   auto mean3 = [](const std::vector<double>& v) { return std::accumulate(v.begin(), v.end(), 0.0) / 3; };
   const double m_with = mean3(with), m_without = mean3(without);
-  std::printf("[learning] over 3 seeds: policy_constraint + prior %.1f, value_penalty + prior %.1f, SAC %.1f\n",
-              m_with, mean3(penalty), m_without);
+  std::printf(
+      "[learning] over 3 seeds: policy_constraint + prior %.1f, value_penalty + prior %.1f, SAC %.1f\n",
+      m_with, mean3(penalty), m_without);
   EXPECT_GT(m_with, m_without);
 }

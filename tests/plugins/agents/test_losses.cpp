@@ -4,13 +4,13 @@
 
 #include <cmath>
 
-#include "configured.h"
 #include "actor_critic.h"
+#include "configured.h"
 #include "gail.h"
 #include "ppo.h"
+#include "priorlab/torch/threads.h"
 #include "regularisers.h"
 #include "stand_in_prior.h"
-#include "priorlab/torch/threads.h"
 
 using namespace priorlab;
 using namespace priorlab::agents;
@@ -54,7 +54,8 @@ void expect_q_loss(const ActorCriticLosses& l) {
 
 TEST(ActorCriticLoss, ValuePenaltyVTargetAndActorLossByHand) {
   Tiny t;
-  regularisers::ValuePenalty vp(testkit::configured<regularisers::ValuePenalty>(nlohmann::json{{"alpha", 0.002}}), t.ctx);
+  regularisers::ValuePenalty vp(
+      testkit::configured<regularisers::ValuePenalty>(nlohmann::json{{"alpha", 0.002}}), t.ctx);
   auto l = actor_critic_losses(t.q1_data, t.q2_data, t.q1_pi, t.q2_pi, t.v, t.v_next, t.reward, t.terminated,
                                vp.terms(t.batch()), 0.99);
   expect_q_loss(l);
@@ -68,7 +69,9 @@ TEST(ActorCriticLoss, ValuePenaltyVTargetAndActorLossByHand) {
 
 TEST(ActorCriticLoss, PolicyConstraintActorLossByHand) {
   Tiny t;
-  regularisers::PolicyConstraint pc(testkit::configured<regularisers::PolicyConstraint>(nlohmann::json{{"epsilon", 0.8}, {"initial_multiplier", 0.01}}), t.ctx);
+  regularisers::PolicyConstraint pc(testkit::configured<regularisers::PolicyConstraint>(
+                                        nlohmann::json{{"epsilon", 0.8}, {"initial_multiplier", 0.01}}),
+                                    t.ctx);
   auto l = actor_critic_losses(t.q1_data, t.q2_data, t.q1_pi, t.q2_pi, t.v, t.v_next, t.reward, t.terminated,
                                pc.terms(t.batch()), 0.99);
   expect_q_loss(l);
@@ -80,7 +83,8 @@ TEST(ActorCriticLoss, PolicyConstraintActorLossByHand) {
 
 TEST(ActorCriticLoss, SacVTargetAndActorLossByHand) {
   Tiny t;
-  regularisers::Entropy e(testkit::configured<regularisers::Entropy>(nlohmann::json{{"initial_temperature", 0.2}}), t.ctx);
+  regularisers::Entropy e(
+      testkit::configured<regularisers::Entropy>(nlohmann::json{{"initial_temperature", 0.2}}), t.ctx);
   auto l = actor_critic_losses(t.q1_data, t.q2_data, t.q1_pi, t.q2_pi, t.v, t.v_next, t.reward, t.terminated,
                                e.terms(t.batch()), 0.99);
   // V_hat = minQ - T log pi = (0.5 + 0.2, 2.0 - 0.1); L_pi = mean(T log pi - minQ)
@@ -106,7 +110,8 @@ TEST(PpoLoss, GaeOnAHandWorkedThreeStepExample) {
   EXPECT_NEAR(a[1].item<double>(), 1.6772, 1e-5);
   EXPECT_NEAR(a[0].item<double>(), 2.067584, 1e-5);
   // Terminal at step 1: no bootstrap there (delta1 = -0.4) and nothing flows back across it.
-  a = generalised_advantages(r, v, nv, torch::tensor({0.0f, 1.0f, 0.0f}), torch::tensor({0.0f, 1.0f, 0.0f}), g, lam);
+  a = generalised_advantages(r, v, nv, torch::tensor({0.0f, 1.0f, 0.0f}), torch::tensor({0.0f, 1.0f, 0.0f}),
+                             g, lam);
   EXPECT_NEAR(a[2].item<double>(), 2.51, 1e-5);
   EXPECT_NEAR(a[1].item<double>(), -0.4, 1e-5);
   EXPECT_NEAR(a[0].item<double>(), 0.86 + 0.72 * -0.4, 1e-5);

@@ -6,8 +6,8 @@
 #include <random>
 
 #include "host_fixture.h"
-#include "replay.h"
 #include "priorlab/torch/threads.h"
+#include "replay.h"
 
 using namespace priorlab;
 using namespace priorlab::agents;

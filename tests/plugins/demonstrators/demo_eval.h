@@ -57,8 +57,8 @@ struct Stats {
   double mean_duration = 0;
 };
 
-inline Stats evaluate(const std::string& scenario, const std::string& demonstrator, Split split,
-                      int flows, const nlohmann::json& env_config = nlohmann::json::object()) {
+inline Stats evaluate(const std::string& scenario, const std::string& demonstrator, Split split, int flows,
+                      const nlohmann::json& env_config = nlohmann::json::object()) {
   env_sumo::SumoEnv env(scenario, env_config);
   auto demo = make_demonstrator(demonstrator, nlohmann::json::object());
   Stats s;
@@ -89,6 +89,5 @@ inline void expect_left_turn_styles(Split split, int flows, int min_successes) {
   EXPECT_GT(aggressive.mean_duration, 8.0);
   EXPECT_LT(conservative.mean_duration, 30.0);
 }
-
 
 }  // namespace priorlab::demonstrators

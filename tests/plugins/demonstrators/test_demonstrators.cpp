@@ -96,15 +96,15 @@ TEST(KeyboardDriver, HumanPaceRefusesPressesTooCloseTogether) {
   KeyboardDriver k(c);
   k.reset(0);
   k.observe(0);
-  EXPECT_TRUE(k.press(Key::up));     // step 1: 4
+  EXPECT_TRUE(k.press(Key::up));  // step 1: 4
   k.observe(0);
-  EXPECT_FALSE(k.press(Key::up));    // step 2: refused
+  EXPECT_FALSE(k.press(Key::up));  // step 2: refused
   k.observe(0);
   EXPECT_FALSE(k.press(Key::down));  // step 3: refused
   k.observe(0);
-  EXPECT_TRUE(k.press(Key::up));     // step 4: 6
+  EXPECT_TRUE(k.press(Key::up));  // step 4: 6
   EXPECT_DOUBLE_EQ(k.target_speed(), 6.0);
-  EXPECT_TRUE(k.press(Key::left));   // lane keys are not rate limited
+  EXPECT_TRUE(k.press(Key::left));  // lane keys are not rate limited
 }
 
 TEST(KeyboardDemonstrator, ArrowKeyCodesAndEscape) {
@@ -259,7 +259,8 @@ TEST(Demonstrators, PendulumSwingUpBeatsMinus250) {
   classic::Pendulum env(nlohmann::json{{"g", 10.0}, {"max_episode_steps", 200}});
   auto demo = make_demonstrator("pendulum_swing_up", nlohmann::json::object());
   double total = 0;
-  for (int seed = 0; seed < 20; ++seed) total += run(env, *demo, {static_cast<std::uint64_t>(seed), Split::train, -1}).ret;
+  for (int seed = 0; seed < 20; ++seed)
+    total += run(env, *demo, {static_cast<std::uint64_t>(seed), Split::train, -1}).ret;
   EXPECT_GE(total / 20, -250.0);
 }
 
@@ -269,26 +270,31 @@ TEST(Demonstrators, LoadThroughTheHostWithoutWarnings) {
   testkit::FailOnWarningLog log;
   Context ctx;
   ctx.log = &log;
-  for (const char* name : {"left_turn_aggressive", "left_turn_conservative", "roundabout", "keyboard",
-                           "pendulum_swing_up"}) {
+  for (const char* name :
+       {"left_turn_aggressive", "left_turn_conservative", "roundabout", "keyboard", "pendulum_swing_up"}) {
     const LoadedComponent* c = registry.find(ComponentKind::demonstrator, name);
     ASSERT_NE(c, nullptr) << name;
     EXPECT_EQ(c->library, "demonstrators");
   }
   auto env = registry.create_as<Environment>(ComponentKind::environment, json{{"name", "left_turn"}}, ctx);
   ctx.env_spec = &env->spec();
-  auto demo = registry.create_as<Demonstrator>(
-      ComponentKind::demonstrator, json{{"name", "left_turn_conservative"}, {"gap_s", 3.5}}, ctx);
+  auto demo = registry.create_as<Demonstrator>(ComponentKind::demonstrator,
+                                               json{{"name", "left_turn_conservative"}, {"gap_s", 3.5}}, ctx);
   EXPECT_EQ(demo->style(), "conservative");
   EXPECT_EQ(run(*env, *demo, {0, Split::train, 0}).outcome, Outcome::success);
   // The keyboard demonstrator is built (the window opens only when an episode begins).
-  auto keyboard = registry.create_as<Demonstrator>(ComponentKind::demonstrator, json{{"name", "keyboard"}}, ctx);
+  auto keyboard =
+      registry.create_as<Demonstrator>(ComponentKind::demonstrator, json{{"name", "keyboard"}}, ctx);
   EXPECT_EQ(keyboard->style(), "human");
   // Configs are checked against the schemas.
-  EXPECT_ANY_THROW(registry.create(ComponentKind::demonstrator, json{{"name", "roundabout"}, {"entry_gap_s", -1}}, ctx));
-  EXPECT_ANY_THROW(registry.create(ComponentKind::demonstrator, json{{"name", "roundabout"}, {"no_such_key", 1}}, ctx));
-  auto pendulum = registry.create_as<Environment>(ComponentKind::environment, json{{"name", "pendulum"}}, ctx);
-  auto swing = registry.create_as<Demonstrator>(ComponentKind::demonstrator, json{{"name", "pendulum_swing_up"}}, ctx);
+  EXPECT_ANY_THROW(
+      registry.create(ComponentKind::demonstrator, json{{"name", "roundabout"}, {"entry_gap_s", -1}}, ctx));
+  EXPECT_ANY_THROW(
+      registry.create(ComponentKind::demonstrator, json{{"name", "roundabout"}, {"no_such_key", 1}}, ctx));
+  auto pendulum =
+      registry.create_as<Environment>(ComponentKind::environment, json{{"name", "pendulum"}}, ctx);
+  auto swing =
+      registry.create_as<Demonstrator>(ComponentKind::demonstrator, json{{"name", "pendulum_swing_up"}}, ctx);
   EXPECT_GE(run(*pendulum, *swing, {3, Split::train, -1}).ret, -400.0);
 }
 

@@ -9,9 +9,7 @@
 namespace priorlab::demonstrators {
 namespace {
 
-TEST(DemonstratorsSlow, LeftTurnStylesOnTheTestFlows) {
-  expect_left_turn_styles(Split::test, 50, 40);
-}
+TEST(DemonstratorsSlow, LeftTurnStylesOnTheTestFlows) { expect_left_turn_styles(Split::test, 50, 40); }
 
 TEST(DemonstratorsSlow, RoundaboutOnTheTestFlows) {
   Stats s = evaluate("roundabout", "roundabout", Split::test, 50);

@@ -91,7 +91,8 @@ TEST(Pendulum, LoadsThroughTheHostWithoutWarnings) {
   testkit::FailOnWarningLog log;
   Context ctx;
   ctx.log = &log;
-  auto env = r.create_as<Environment>(ComponentKind::environment, json::parse(R"({"name": "pendulum", "g": 9.81})"), ctx);
+  auto env = r.create_as<Environment>(ComponentKind::environment,
+                                      json::parse(R"({"name": "pendulum", "g": 9.81})"), ctx);
   EXPECT_EQ(env->spec().obs_shape, (std::vector<std::int64_t>{3}));
   EXPECT_EQ(env->spec().action_dim, 1);
   EXPECT_EQ(env->spec().max_episode_steps, 200);

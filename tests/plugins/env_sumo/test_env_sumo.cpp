@@ -226,10 +226,13 @@ TEST(EnvSumo, EmptyRoadLeftTurnReachesTheGoal) {
   EXPECT_NEAR(env.scene().distance_to_goal, 14.23 + 17.50 + 64.0, 0.1);
   double max_accel = 0;
   bool valid = true;
-  EpisodeEnd end = drive(env, {}, constant(1.0f, 0.0f) /* 10 m/s, keep lane */, [&](const StepView& v) {
-    valid &= v.result.dynamics.valid;
-    max_accel = std::max(max_accel, v.result.dynamics.accel);
-  }, 400);
+  EpisodeEnd end = drive(
+      env, {}, constant(1.0f, 0.0f) /* 10 m/s, keep lane */,
+      [&](const StepView& v) {
+        valid &= v.result.dynamics.valid;
+        max_accel = std::max(max_accel, v.result.dynamics.accel);
+      },
+      400);
   const StepResult& r = end.result;
   const long steps = end.length;
   EXPECT_TRUE(valid);
@@ -239,7 +242,7 @@ TEST(EnvSumo, EmptyRoadLeftTurnReachesTheGoal) {
   EXPECT_DOUBLE_EQ(r.reward, 1.0);
   EXPECT_LE(env.scene().distance_to_goal, 1.0);
   EXPECT_EQ(env.scene().ego.road, "CW");
-  EXPECT_LT(steps, 200);  // 96 m at up to 10 m/s
+  EXPECT_LT(steps, 200);              // 96 m at up to 10 m/s
   EXPECT_NEAR(max_accel, 2.6, 0.05);  // the passenger-car limit
   EXPECT_GT(r.dynamics.speed, 9.0);
   auto prof = env.profile();
@@ -252,12 +255,15 @@ TEST(EnvSumo, EmptyRoadLeftTurnReachesTheGoal) {
 TEST(EnvSumo, EmptyRoadRoundaboutReachesTheGoalAndShapedRewardPaysSpeed) {
   SumoEnv env("roundabout", nlohmann::json{{"traffic_scale", 0.0}, {"reward", "shaped"}});
   double turned = 0;
-  EpisodeEnd end = drive(env, {}, constant(1.0f, 0.0f), [&](const StepView& v) {
-    turned += v.result.dynamics.yaw_rate * 0.1;
-    if (!v.result.done()) {
-      EXPECT_NEAR(v.result.reward, 0.001 * v.result.dynamics.speed, 1e-12);
-    }
-  }, 600);
+  EpisodeEnd end = drive(
+      env, {}, constant(1.0f, 0.0f),
+      [&](const StepView& v) {
+        turned += v.result.dynamics.yaw_rate * 0.1;
+        if (!v.result.done()) {
+          EXPECT_NEAR(v.result.reward, 0.001 * v.result.dynamics.speed, 1e-12);
+        }
+      },
+      600);
   const StepResult& r = end.result;
   EXPECT_EQ(r.outcome, Outcome::success);
   EXPECT_NEAR(r.reward, 1.0 + 0.001 * r.dynamics.speed, 1e-12);
@@ -280,11 +286,16 @@ TEST(EnvSumo, LaneChangeNeedsTheCommandHeld) {
   };
   int held = 0;  // steps of the held command taken while still on the outer lane
   bool interrupted_kept_lane = true;
-  drive(env, {}, command, [&](const StepView&) {
-    const int i = on_ring - 11;  // the step just taken
-    if (i < 30) interrupted_kept_lane &= i < 0 || env.scene().ego.lane_index == 0;
-    else if (env.scene().ego.lane_index == 0) ++held;
-  }, -1, [&] { return on_ring >= 41 && (env.scene().ego.lane_index == 1 || held >= 40); });
+  drive(
+      env, {}, command,
+      [&](const StepView&) {
+        const int i = on_ring - 11;  // the step just taken
+        if (i < 30)
+          interrupted_kept_lane &= i < 0 || env.scene().ego.lane_index == 0;
+        else if (env.scene().ego.lane_index == 0)
+          ++held;
+      },
+      -1, [&] { return on_ring >= 41 && (env.scene().ego.lane_index == 1 || held >= 40); });
   // Interrupted commands never complete a lane change; held, it does (to the left: the inner lane).
   EXPECT_TRUE(interrupted_kept_lane);
   EXPECT_EQ(env.scene().ego.lane_index, 1);
@@ -298,9 +309,8 @@ struct Census {
 };
 Census stand_still(SumoEnv& env, const ResetOptions& options) {
   Census c;
-  EpisodeEnd end = drive(env, options, constant(-1.0f, 0.0f), [&](const StepView&) {
-    c.counts.push_back(env.scene().others.size());
-  });
+  EpisodeEnd end = drive(env, options, constant(-1.0f, 0.0f),
+                         [&](const StepView&) { c.counts.push_back(env.scene().others.size()); });
   EXPECT_EQ(end.result.outcome, Outcome::timeout);
   c.reinserted = env.reinserted();
   return c;
@@ -350,27 +360,30 @@ TEST(EnvSumo, ArrivedVehicleReappearsAtItsRouteStart) {
   std::map<std::string, std::string> last_road;  // id -> last road seen
   std::set<std::string> gone;                    // seen on a last edge, then missing
   int reappeared = 0;
-  drive(env, options, constant(-1.0f, 0.0f), [&](const StepView&) {
-    std::set<std::string> now;
-    for (const auto& v : env.scene().others) {
-      now.insert(v.id);
-      if (gone.count(v.id)) {
-        // Back on the first edge of its route (westbound traffic starts on EC, eastbound on
-        // WC, the right-turners on SC), near its start.
-        const bool first_edge = v.road == "EC" || v.road == "WC" || v.road == "SC";
-        EXPECT_TRUE(first_edge) << v.id << " reappeared on " << v.road;
-        double from_start = v.road == "EC" ? 60.4 - v.x : (v.road == "WC" ? v.x + 69.0 : v.y + 64.63);
-        EXPECT_LT(from_start, 15.0) << v.id;
-        gone.erase(v.id);
-        ++reappeared;
-      }
-      last_road[v.id] = v.road;
-    }
-    for (const auto& [id, road] : last_road) {
-      if (!now.count(id) && (road == "CE" || road == "CW")) gone.insert(id);
-    }
-    for (const auto& id : gone) last_road.erase(id);
-  }, 400, [&] { return reappeared >= 3; });
+  drive(
+      env, options, constant(-1.0f, 0.0f),
+      [&](const StepView&) {
+        std::set<std::string> now;
+        for (const auto& v : env.scene().others) {
+          now.insert(v.id);
+          if (gone.count(v.id)) {
+            // Back on the first edge of its route (westbound traffic starts on EC, eastbound on
+            // WC, the right-turners on SC), near its start.
+            const bool first_edge = v.road == "EC" || v.road == "WC" || v.road == "SC";
+            EXPECT_TRUE(first_edge) << v.id << " reappeared on " << v.road;
+            double from_start = v.road == "EC" ? 60.4 - v.x : (v.road == "WC" ? v.x + 69.0 : v.y + 64.63);
+            EXPECT_LT(from_start, 15.0) << v.id;
+            gone.erase(v.id);
+            ++reappeared;
+          }
+          last_road[v.id] = v.road;
+        }
+        for (const auto& [id, road] : last_road) {
+          if (!now.count(id) && (road == "CE" || road == "CW")) gone.insert(id);
+        }
+        for (const auto& id : gone) last_road.erase(id);
+      },
+      400, [&] { return reappeared >= 3; });
   EXPECT_GE(reappeared, 3);
 }
 
@@ -384,9 +397,12 @@ TEST(EnvSumo, PeriodicReleasesEnterAfterTheirPeriod) {
   drive(env, options, constant(-1.0f, 0.0f), [&](const StepView&) {
     const double sim_time = env.scene().time + 15.0;
     std::size_t second = 0;
-    for (const auto& v : env.scene().others) second += v.id.size() > 2 && v.id.compare(v.id.size() - 2, 2, ".1") == 0;
-    if (sim_time < 143.9) before = std::max(before, second);
-    else after = std::max(after, second);
+    for (const auto& v : env.scene().others)
+      second += v.id.size() > 2 && v.id.compare(v.id.size() - 2, 2, ".1") == 0;
+    if (sim_time < 143.9)
+      before = std::max(before, second);
+    else
+      after = std::max(after, second);
   });
   EXPECT_EQ(before, 0u);
   EXPECT_GE(after, 5u);
@@ -405,10 +421,13 @@ TEST(EnvSumo, EgoKeepsItsLaneAndADeadEndIsOffRoad) {
     if (!changed && env.scene().ego.lane_index == 0) changed = true;
     a[0] = changed ? 0.0f : -0.6f, a[1] = changed ? 0.0f : 1.0f;
   };
-  EpisodeEnd end = drive(env, {}, right_then_keep, [&](const StepView& v) {
-    if (changed && changed_at < 0) changed_at = v.index;
-    if (changed && !v.result.done()) kept &= env.scene().ego.lane == "SC_0";
-  }, 300);
+  EpisodeEnd end = drive(
+      env, {}, right_then_keep,
+      [&](const StepView& v) {
+        if (changed && changed_at < 0) changed_at = v.index;
+        if (changed && !v.result.done()) kept &= env.scene().ego.lane == "SC_0";
+      },
+      300);
   const StepResult& r = end.result;
   const long steps = end.length;
   EXPECT_TRUE(changed);
@@ -417,7 +436,7 @@ TEST(EnvSumo, EgoKeepsItsLaneAndADeadEndIsOffRoad) {
   EXPECT_EQ(r.outcome, Outcome::off_road);
   EXPECT_TRUE(r.terminated);
   EXPECT_DOUBLE_EQ(r.reward, -1.0);
-  EXPECT_LT(steps, 100);  // 14 m at 2-5 m/s, not a timeout
+  EXPECT_LT(steps, 100);                                    // 14 m at 2-5 m/s, not a timeout
   EXPECT_NEAR(env.scene().distance_to_conflict, 0.0, 1.5);  // at the stop line
 }
 
@@ -433,9 +452,13 @@ TEST(EnvSumo, RoundaboutExitsFromTheInnerLaneToo) {
     a[0] = 0.6f, a[1] = on_ring && !inner ? -1.0f : 0.0f;
   };
   bool inner_to_the_end = true;
-  EpisodeEnd end = drive(env, {}, to_the_inner_lane, [&](const StepView& v) {
-    if (!v.result.done() && env.scene().ego.road == "RW_RS") inner_to_the_end &= env.scene().ego.lane_index == 1;
-  }, 600);
+  EpisodeEnd end = drive(
+      env, {}, to_the_inner_lane,
+      [&](const StepView& v) {
+        if (!v.result.done() && env.scene().ego.road == "RW_RS")
+          inner_to_the_end &= env.scene().ego.lane_index == 1;
+      },
+      600);
   EXPECT_TRUE(inner);
   EXPECT_TRUE(inner_to_the_end);
   EXPECT_EQ(end.result.outcome, Outcome::success);
@@ -537,10 +560,13 @@ TEST(EnvSumo, VehicleBoxesAreSmartsOrSumo) {
 TEST(EnvSumo, BirdsEyeViewTurnsWithTheEgo) {
   SumoEnv env("roundabout", empty_roads());
   Obs obs;
-  drive(env, {}, constant(0.0f, 0.0f), [&](const StepView& v) {
-    const auto* p = static_cast<const std::uint8_t*>(v.next_obs);
-    obs.assign(p, p + env.spec().obs_bytes());
-  }, 120);
+  drive(
+      env, {}, constant(0.0f, 0.0f),
+      [&](const StepView& v) {
+        const auto* p = static_cast<const std::uint8_t*>(v.next_obs);
+        obs.assign(p, p + env.spec().obs_bytes());
+      },
+      120);
   double heading = env.scene().ego.heading;
   ASSERT_GT(std::abs(std::sin(heading)) * std::abs(std::cos(heading)), 0.1)
       << "the ego should be on the ring, heading diagonally";
@@ -610,7 +636,8 @@ TEST(EnvSumo, RoundaboutInnerExitsYieldToTheOuterThroughLaneOnly) {
   const std::set<std::string> ring = {"RE_RN", "RN_RW", "RW_RS", "RS_RE"};
   // Internal lanes of ring -> ring connections (the through lanes).
   std::set<std::string> through;
-  for (std::size_t p = net.find("<connection from=\""); p != std::string::npos; p = net.find("<connection from=\"", p + 1)) {
+  for (std::size_t p = net.find("<connection from=\""); p != std::string::npos;
+       p = net.find("<connection from=\"", p + 1)) {
     std::string line = net.substr(p, net.find('>', p) - p);
     auto attr = [&](const std::string& name) {
       auto a = line.find(" " + name + "=\"");
@@ -618,11 +645,13 @@ TEST(EnvSumo, RoundaboutInnerExitsYieldToTheOuterThroughLaneOnly) {
       a += name.size() + 3;
       return line.substr(a, line.find('"', a) - a);
     };
-    if (ring.count(attr("from")) && ring.count(attr("to")) && !attr("via").empty()) through.insert(attr("via"));
+    if (ring.count(attr("from")) && ring.count(attr("to")) && !attr("via").empty())
+      through.insert(attr("via"));
   }
   EXPECT_EQ(through.size(), 8u);  // two lanes at each of four nodes
   int internal = 0;
-  for (std::size_t p = net.find("type=\"internal\""); p != std::string::npos; p = net.find("type=\"internal\"", p + 1)) {
+  for (std::size_t p = net.find("type=\"internal\""); p != std::string::npos;
+       p = net.find("type=\"internal\"", p + 1)) {
     std::size_t start = net.rfind('<', p);
     std::string line = net.substr(start, net.find('>', p) - start);
     auto a = line.find("intLanes=\"") + 10;
@@ -645,12 +674,17 @@ TEST(EnvSumo, BadConfigGetsAClearError) {
   };
   EXPECT_NE(message([] { SumoEnv("highway", nlohmann::json::object()); }).find("unknown scenario 'highway'"),
             std::string::npos);
-  EXPECT_NE(message([] { SumoEnv("left_turn", nlohmann::json{{"data_dir", "/nonexistent"}}); })
-                .find("missing SUMO network /nonexistent/left_turn.net.xml"),
+  EXPECT_NE(message([] {
+              SumoEnv("left_turn", nlohmann::json{{"data_dir", "/nonexistent"}});
+            }).find("missing SUMO network /nonexistent/left_turn.net.xml"),
             std::string::npos);
-  EXPECT_NE(message([] { SumoEnv("left_turn", nlohmann::json{{"reward", "dense"}}); }).find("reward"),
+  EXPECT_NE(message([] {
+              SumoEnv("left_turn", nlohmann::json{{"reward", "dense"}});
+            }).find("reward"),
             std::string::npos);
-  EXPECT_NE(message([] { SumoEnv("left_turn", nlohmann::json{{"traffic_scale", "lots"}}); }).find("bad config"),
+  EXPECT_NE(message([] {
+              SumoEnv("left_turn", nlohmann::json{{"traffic_scale", "lots"}});
+            }).find("bad config"),
             std::string::npos);
 }
 

@@ -15,13 +15,13 @@
 #include <random>
 
 #include "bc_agent.h"
-#include "priorlab/torch/demo_dataset.h"
-#include "priorlab/demo_file.h"
-#include "ensemble_prior.h"
-#include "priorlab/torch/gaussian.h"
 #include "configured.h"
+#include "ensemble_prior.h"
 #include "host_fixture.h"
 #include "mixture.h"
+#include "priorlab/demo_file.h"
+#include "priorlab/torch/demo_dataset.h"
+#include "priorlab/torch/gaussian.h"
 #include "priorlab/torch/onednn_encoder.h"
 #include "priorlab/torch/threads.h"
 
@@ -44,7 +44,8 @@ EnvSpec vector_spec(int dim = 8) {
   return s;
 }
 
-std::string write_linear_demos(const fs::path& dir, const EnvSpec& spec, int demos, int length, unsigned seed) {
+std::string write_linear_demos(const fs::path& dir, const EnvSpec& spec, int demos, int length,
+                               unsigned seed) {
   std::string path = (dir / "demos.h5").string();
   DemoWriter writer(path, spec, "synthetic", "linear");
   std::mt19937 rng(seed);
@@ -107,7 +108,8 @@ std::string write_image_demos(const fs::path& dir, int demos, int length, unsign
           for (int c = 0; c < 9; ++c) f[(y * 80 + x) * 9 + c] = c % 3 == 0 ? 210 : 30;
       if (rng() % 10 == 0) speed = std::min(10, std::max(0, speed + (rng() % 2 ? 2 : -2)));
       e.actions.push_back(static_cast<float>(speed));
-      e.actions.push_back(static_cast<float>(static_cast<int>(rng() % 3) - 1) * (rng() % 5 == 0 ? 1.0f : 0.0f));
+      e.actions.push_back(static_cast<float>(static_cast<int>(rng() % 3) - 1) *
+                          (rng() % 5 == 0 ? 1.0f : 0.0f));
     }
     writer.add(e);
   }
@@ -130,7 +132,8 @@ nlohmann::json completed(PriorRule rule, nlohmann::json config) {
 }
 
 nlohmann::json fast_config(int epochs, nlohmann::json extra = nlohmann::json::object()) {
-  nlohmann::json c = {{"epochs", epochs}, {"batch_size", 32}, {"action_noise", 0.0}, {"heldout_fraction", 0.1}};
+  nlohmann::json c = {
+      {"epochs", epochs}, {"batch_size", 32}, {"action_noise", 0.0}, {"heldout_fraction", 0.1}};
   for (auto& [k, v] : extra.items()) c[k] = v;
   return c;
 }
@@ -139,12 +142,15 @@ struct Answer {
   std::vector<float> mean, std;
 };
 Answer ask(const Prior& prior, const std::vector<float>& obs, int n, int action_dim) {
-  Answer a{std::vector<float>(static_cast<std::size_t>(n) * action_dim), std::vector<float>(static_cast<std::size_t>(n) * action_dim)};
+  Answer a{std::vector<float>(static_cast<std::size_t>(n) * action_dim),
+           std::vector<float>(static_cast<std::size_t>(n) * action_dim)};
   prior.query(obs.data(), n, a.mean.data(), a.std.data());
   return a;
 }
-Answer ask_member(const EnsemblePrior& prior, int member, const std::vector<float>& obs, int n, int action_dim) {
-  Answer a{std::vector<float>(static_cast<std::size_t>(n) * action_dim), std::vector<float>(static_cast<std::size_t>(n) * action_dim)};
+Answer ask_member(const EnsemblePrior& prior, int member, const std::vector<float>& obs, int n,
+                  int action_dim) {
+  Answer a{std::vector<float>(static_cast<std::size_t>(n) * action_dim),
+           std::vector<float>(static_cast<std::size_t>(n) * action_dim)};
   prior.query_member(member, obs.data(), n, a.mean.data(), a.std.data());
   return a;
 }
@@ -186,7 +192,8 @@ TEST(PriorFormulas, MixtureMomentsByHand) {
 
 TEST(PriorFormulas, NllAndActionTargetsByHand) {
   // 0.5 mean(log(s^2 + 1e-6) + (y - m)^2 / (s^2 + 1e-6)) over two elements.
-  auto m = torch::tensor({{0.1f, -0.2f}}), s = torch::tensor({{0.2f, 0.5f}}), y = torch::tensor({{0.3f, -0.2f}});
+  auto m = torch::tensor({{0.1f, -0.2f}}), s = torch::tensor({{0.2f, 0.5f}}),
+       y = torch::tensor({{0.3f, -0.2f}});
   double v1 = 0.04 + 1e-6, v2 = 0.25 + 1e-6;
   double hand = 0.5 * ((std::log(v1) + 0.04 / v1) + std::log(v2)) / 2.0;
   EXPECT_NEAR(nn::gaussian_nll(m, s, y).item<double>(), hand, 1e-5);
@@ -230,7 +237,9 @@ TEST(GaussianPrior, RecoversAKnownMeanAndStd) {
   EnvSpec spec = vector_spec();
   auto path = write_linear_demos(dir, spec, 40, 100, 11);
   testkit::FailOnWarningLog log;
-  EnsemblePrior prior(PriorRule::gaussian, completed(PriorRule::gaussian, fast_config(8, {{"std_offset", 0.0}, {"lr", 1e-3}})), make_context(0, &log, &spec));
+  EnsemblePrior prior(PriorRule::gaussian,
+                      completed(PriorRule::gaussian, fast_config(8, {{"std_offset", 0.0}, {"lr", 1e-3}})),
+                      make_context(0, &log, &spec));
   PriorFitReport report = prior.fit(path, dir.string());
   // States drawn as the demonstrations were (the std is state-dependent: query where it was fitted).
   const int n = 64;
@@ -273,11 +282,14 @@ TEST(EnsemblePrior, StdGrowsFarFromTheDemonstrations) {
   auto far = random_vectors(n, 8, 6.0f, 10.0f, 6);
   double sum = 0;
   for (std::uint64_t seed : {4u, 5u, 6u}) {
-    EnsemblePrior ensemble(PriorRule::ensemble, completed(PriorRule::ensemble, fast_config(15, {{"members", 5}})), make_context(seed, nullptr, &spec));
+    EnsemblePrior ensemble(PriorRule::ensemble,
+                           completed(PriorRule::ensemble, fast_config(15, {{"members", 5}})),
+                           make_context(seed, nullptr, &spec));
     ensemble.fit(path, dir.string());
     double ratio = mean_of(ask(ensemble, far, n, 1).std) / mean_of(ask(ensemble, near, n, 1).std);
     // The single Gaussian of the same seed is member 0 (with its std offset).
-    double single = mean_of(ask_member(ensemble, 0, far, n, 1).std) / mean_of(ask_member(ensemble, 0, near, n, 1).std);
+    double single =
+        mean_of(ask_member(ensemble, 0, far, n, 1).std) / mean_of(ask_member(ensemble, 0, near, n, 1).std);
     std::cout << "seed " << seed << ": OOD std ratio (far / demonstration states): ensemble " << ratio
               << ", single gaussian " << single << "\n";
     EXPECT_GE(ratio, 2.0 * single) << "seed " << seed;
@@ -296,9 +308,12 @@ TEST(EnsemblePrior, GaussianIsMemberZeroAndFixedSigmaIsItsMean) {
   ecfg["members"] = 3;
   auto fcfg = cfg;
   fcfg["sigma"] = 0.35;
-  EnsemblePrior ensemble(PriorRule::ensemble, completed(PriorRule::ensemble, ecfg), make_context(9, nullptr, &spec));
-  EnsemblePrior gaussian(PriorRule::gaussian, completed(PriorRule::gaussian, cfg), make_context(9, nullptr, &spec));
-  EnsemblePrior fixed(PriorRule::fixed_sigma, completed(PriorRule::fixed_sigma, fcfg), make_context(9, nullptr, &spec));
+  EnsemblePrior ensemble(PriorRule::ensemble, completed(PriorRule::ensemble, ecfg),
+                         make_context(9, nullptr, &spec));
+  EnsemblePrior gaussian(PriorRule::gaussian, completed(PriorRule::gaussian, cfg),
+                         make_context(9, nullptr, &spec));
+  EnsemblePrior fixed(PriorRule::fixed_sigma, completed(PriorRule::fixed_sigma, fcfg),
+                      make_context(9, nullptr, &spec));
   ensemble.fit(path, (dir / "e").string());
   gaussian.fit(path, (dir / "g").string());
   fixed.fit(path, (dir / "f").string());
@@ -319,7 +334,8 @@ TEST(EnsemblePrior, FitIsReproducibleFromItsSeed) {
   auto path = write_linear_demos(dir, spec, 6, 50, 14);
   auto cfg = fast_config(3, {{"members", 2}, {"action_noise", 0.1}});
   auto fit = [&](std::uint64_t seed, const std::string& name) {
-    EnsemblePrior p(PriorRule::ensemble, completed(PriorRule::ensemble, cfg), make_context(seed, nullptr, &spec));
+    EnsemblePrior p(PriorRule::ensemble, completed(PriorRule::ensemble, cfg),
+                    make_context(seed, nullptr, &spec));
     p.fit(path, (dir / name).string());
     return ask(p, random_vectors(8, 8, -1.0f, 1.0f, 3), 8, 1);
   };
@@ -435,7 +451,9 @@ TEST(EnsemblePrior, Bf16EncodersFitDeterministicallyNearFp32AndLoadAsFitted) {
     refused.fit(vector_demos, vector_dir.string());
     ADD_FAILURE() << "a vector prior accepted bf16 encoders";
   } catch (const std::runtime_error& err) {
-    EXPECT_STREQ(err.what(), "prior: encoder_precision bf16: only image encoders have a bf16 path (these observations are vectors)");
+    EXPECT_STREQ(err.what(),
+                 "prior: encoder_precision bf16: only image encoders have a bf16 path (these observations "
+                 "are vectors)");
   }
 }
 
@@ -445,7 +463,8 @@ TEST(EnsemblePrior, SaveLoadRoundTripOnImages) {
   EnvSpec spec = image_spec();
   testkit::FailOnWarningLog log;
   auto cfg = fast_config(2, {{"members", 2}, {"action_noise", 0.1}, {"heldout_fraction", 0.25}});
-  EnsemblePrior fitted(PriorRule::ensemble, completed(PriorRule::ensemble, cfg), make_context(5, &log, &spec));
+  EnsemblePrior fitted(PriorRule::ensemble, completed(PriorRule::ensemble, cfg),
+                       make_context(5, &log, &spec));
   PriorFitReport report = fitted.fit(path, dir.string());
   EXPECT_EQ(report.final.at("heldout_demos"), 1.0);
   EXPECT_TRUE(std::isfinite(report.final.at("heldout_nll")));
@@ -462,7 +481,8 @@ TEST(EnsemblePrior, SaveLoadRoundTripOnImages) {
     p.query(frames.data(), 5, a.mean.data(), a.std.data());
     return a;
   };
-  EnsemblePrior loaded(PriorRule::ensemble, completed(PriorRule::ensemble, cfg), make_context(999, &log, &spec));
+  EnsemblePrior loaded(PriorRule::ensemble, completed(PriorRule::ensemble, cfg),
+                       make_context(999, &log, &spec));
   loaded.load((dir / "prior").string());
   Answer x = query(fitted), y = query(loaded);
   EXPECT_EQ(x.mean, y.mean);
@@ -478,13 +498,17 @@ TEST(EnsemblePrior, SaveLoadRoundTripOnImages) {
     }
     return std::string("no error");
   };
-  EXPECT_NE(load_error(PriorRule::gaussian, cfg, &spec).find("holds a 'ensemble' prior, but this component is 'gaussian'"), std::string::npos);
+  EXPECT_NE(load_error(PriorRule::gaussian, cfg, &spec)
+                .find("holds a 'ensemble' prior, but this component is 'gaussian'"),
+            std::string::npos);
   auto three = cfg;
   three["members"] = 3;
-  EXPECT_NE(load_error(PriorRule::ensemble, three, &spec).find("holds 2 member(s), the config asks for 3"), std::string::npos);
+  EXPECT_NE(load_error(PriorRule::ensemble, three, &spec).find("holds 2 member(s), the config asks for 3"),
+            std::string::npos);
   EnvSpec other = spec;
   other.obs_shape = {64, 64, 9};
-  EXPECT_NE(load_error(PriorRule::ensemble, cfg, &other).find("observation shape [80,80,9]"), std::string::npos);
+  EXPECT_NE(load_error(PriorRule::ensemble, cfg, &other).find("observation shape [80,80,9]"),
+            std::string::npos);
   EnsemblePrior empty(PriorRule::ensemble, completed(PriorRule::ensemble, cfg), make_context(0));
   EXPECT_THROW(empty.load((dir / "nothing").string()), std::runtime_error);
   EXPECT_THROW(query(empty), std::logic_error);
@@ -495,7 +519,8 @@ class ConstantPrior : public Prior {
  public:
   PriorFitReport fit(const std::string&, const std::string&) override { return {}; }
   void query(const void*, int n, float* mean, float* std) const override {
-    for (int i = 0; i < n; ++i) mean[2 * i] = 1.7f, mean[2 * i + 1] = -0.25f, std[2 * i] = 0.3f, std[2 * i + 1] = 0.3f;
+    for (int i = 0; i < n; ++i)
+      mean[2 * i] = 1.7f, mean[2 * i + 1] = -0.25f, std[2 * i] = 0.3f, std[2 * i + 1] = 0.3f;
   }
   void save(const std::string&) const override {}
   void load(const std::string&) override {}
@@ -538,7 +563,8 @@ TEST(BcAgent, ActsWithThePriorsMeanClipped) {
 TEST(PriorsHost, LoadsPriorsAndBcWithoutWarnings) {
   PluginRegistry registry;
   testkit::load_build_plugins(registry);
-  for (const char* name : {"ensemble", "gaussian", "fixed_sigma"}) EXPECT_NE(registry.find(ComponentKind::prior, name), nullptr) << name;
+  for (const char* name : {"ensemble", "gaussian", "fixed_sigma"})
+    EXPECT_NE(registry.find(ComponentKind::prior, name), nullptr) << name;
   ASSERT_NE(registry.find(ComponentKind::agent, "bc"), nullptr);
   std::vector<SchemaError> errors;
   ResolvedBlock defaults = registry.resolve(ComponentKind::prior, nlohmann::json("ensemble"), &errors);
@@ -548,7 +574,10 @@ TEST(PriorsHost, LoadsPriorsAndBcWithoutWarnings) {
   EXPECT_EQ(defaults.config.at("batch_size"), 32);
   EXPECT_DOUBLE_EQ(defaults.config.at("lr").get<double>(), 3e-4);
   EXPECT_DOUBLE_EQ(defaults.config.at("std_offset").get<double>(), 0.1);
-  EXPECT_DOUBLE_EQ(registry.resolve(ComponentKind::prior, nlohmann::json("fixed_sigma"), &errors).config.at("sigma").get<double>(), 0.2);
+  EXPECT_DOUBLE_EQ(registry.resolve(ComponentKind::prior, nlohmann::json("fixed_sigma"), &errors)
+                       .config.at("sigma")
+                       .get<double>(),
+                   0.2);
 
   auto dir = testkit::scratch_dir("host");
   EnvSpec spec = vector_spec();
@@ -599,7 +628,9 @@ TEST(PriorTiming, FitEpochOnARealisticFile) {
   Context ctx = make_context(0, nullptr, &spec);
   ctx.threads = t ? std::max(1, std::atoi(t)) : 1;
   if (const char* d = std::getenv("PRIORLAB_PRIOR_TIMING_DEVICE")) ctx.device = d;
-  EnsemblePrior prior(PriorRule::ensemble, completed(PriorRule::ensemble, nlohmann::json{{"epochs", epochs}, {"members", members}}), ctx);
+  EnsemblePrior prior(
+      PriorRule::ensemble,
+      completed(PriorRule::ensemble, nlohmann::json{{"epochs", epochs}, {"members", members}}), ctx);
   t0 = std::chrono::steady_clock::now();
   PriorFitReport r = prior.fit(path, dir.string());
   double fit_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -607,16 +638,19 @@ TEST(PriorTiming, FitEpochOnARealisticFile) {
   float mean[2], std[2];
   t0 = std::chrono::steady_clock::now();
   for (int i = 0; i < 20; ++i) prior.query(one.data(), 1, mean, std);
-  double query_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count() / 20;
+  double query_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count() / 20;
   std::vector<unsigned char> batch(32 * spec.obs_bytes(), 80);
   std::vector<float> bm(64), bs(64);
   t0 = std::chrono::steady_clock::now();
   for (int i = 0; i < 5; ++i) prior.query(batch.data(), 32, bm.data(), bs.data());
-  double batch_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count() / 5;
-  std::cout << "file write " << write_s << " s; fit " << fit_s << " s for " << epochs << " epoch(s) x " << members
-            << " member(s) on " << r.final.at("train_frames") << " frames (threads " << ctx.threads << ", device "
-            << ctx.device << "): " << fit_s / (epochs * members) << " s per epoch and member; query of 1 frame "
-            << query_ms << " ms, of 32 frames " << batch_ms << " ms (" << members << " member(s))\n";
+  double batch_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count() / 5;
+  std::cout << "file write " << write_s << " s; fit " << fit_s << " s for " << epochs << " epoch(s) x "
+            << members << " member(s) on " << r.final.at("train_frames") << " frames (threads " << ctx.threads
+            << ", device " << ctx.device << "): " << fit_s / (epochs * members)
+            << " s per epoch and member; query of 1 frame " << query_ms << " ms, of 32 frames " << batch_ms
+            << " ms (" << members << " member(s))\n";
 }
 
 // tools/probe_priors' probe (issue 31, item 3) against the prior's own answers: the three rules'
@@ -626,7 +660,8 @@ TEST(PriorProbe, StdsAndHeldOutNllAgreeWithThePriorsOwnAnswers) {
   auto dir = testkit::scratch_dir("probe");
   EnvSpec spec = vector_spec();
   auto demos = write_linear_demos(dir, spec, 10, 100, 12);
-  EnsemblePrior ensemble(PriorRule::ensemble, completed(PriorRule::ensemble, fast_config(15, {{"members", 5}})),
+  EnsemblePrior ensemble(PriorRule::ensemble,
+                         completed(PriorRule::ensemble, fast_config(15, {{"members", 5}})),
                          make_context(4, nullptr, &spec));
   ensemble.fit(demos, (dir / "fit").string());
   ensemble.save((dir / "prior").string());
@@ -648,8 +683,9 @@ TEST(PriorProbe, StdsAndHeldOutNllAgreeWithThePriorsOwnAnswers) {
     }
   }
   const std::string out = (dir / "probe.json").string();
-  const std::string cmd = std::string(PRIORLAB_PRIOR_PROBE) + " --prior " + (dir / "prior").string() + " --demos " + demos +
-                          " --states far=" + far_file + " --heldout-prior " + (dir / "prior").string() + " > " + out;
+  const std::string cmd = std::string(PRIORLAB_PRIOR_PROBE) + " --prior " + (dir / "prior").string() +
+                          " --demos " + demos + " --states far=" + far_file + " --heldout-prior " +
+                          (dir / "prior").string() + " > " + out;
   ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
   std::ifstream in(out);
   const nlohmann::json probe = nlohmann::json::parse(in);
@@ -684,7 +720,8 @@ TEST(PriorProbe, StdsAndHeldOutNllAgreeWithThePriorsOwnAnswers) {
     return far[rule]["states"]["dims"][0]["std_mean"].get<double>() /
            probe["rules"][rule]["demo_states"]["dims"][0]["std_mean"].get<double>();
   };
-  std::cout << "far / demonstration std: ensemble " << ratio("ensemble") << ", gaussian " << ratio("gaussian") << "\n";
+  std::cout << "far / demonstration std: ensemble " << ratio("ensemble") << ", gaussian " << ratio("gaussian")
+            << "\n";
   EXPECT_GT(ratio("ensemble"), 1.0);  // 1.26 for this seed; member 0 alone 0.36
   EXPECT_GE(ratio("ensemble"), 2.0 * ratio("gaussian"));
   EXPECT_NEAR(ratio("fixed_sigma"), 1.0, 1e-7);
@@ -694,15 +731,19 @@ TEST(PriorProbe, StdsAndHeldOutNllAgreeWithThePriorsOwnAnswers) {
   Answer m0 = ask_member(ensemble, 0, held_obs, n_held, 1);
   double nll = 0;
   const double v = 0.2f * 0.2f + 1e-6;
-  for (int i = 0; i < n_held; ++i) nll += std::log(v) + (held_actions[i] - m0.mean[i]) * (held_actions[i] - m0.mean[i]) / v;
+  for (int i = 0; i < n_held; ++i)
+    nll += std::log(v) + (held_actions[i] - m0.mean[i]) * (held_actions[i] - m0.mean[i]) / v;
   EXPECT_NEAR(probe["heldout"]["nll"]["fixed_sigma"].get<double>(), 0.5 * nll / n_held, 1e-4);
-  EXPECT_LT(probe["heldout"]["nll"]["ensemble"].get<double>(), probe["heldout"]["nll"]["fixed_sigma"].get<double>());
+  EXPECT_LT(probe["heldout"]["nll"]["ensemble"].get<double>(),
+            probe["heldout"]["nll"]["fixed_sigma"].get<double>());
   // A prior that is not an ensemble is refused in one line naming its sidecar.
-  EnsemblePrior gaussian(PriorRule::gaussian, completed(PriorRule::gaussian, fast_config(1)), make_context(4, nullptr, &spec));
+  EnsemblePrior gaussian(PriorRule::gaussian, completed(PriorRule::gaussian, fast_config(1)),
+                         make_context(4, nullptr, &spec));
   gaussian.fit(demos, (dir / "gfit").string());
   gaussian.save((dir / "gaussian").string());
-  const std::string bad = std::string(PRIORLAB_PRIOR_PROBE) + " --prior " + (dir / "gaussian").string() + " --demos " + demos +
-                          " --states far=" + far_file + " 2> " + (dir / "err.txt").string();
+  const std::string bad = std::string(PRIORLAB_PRIOR_PROBE) + " --prior " + (dir / "gaussian").string() +
+                          " --demos " + demos + " --states far=" + far_file + " 2> " +
+                          (dir / "err.txt").string();
   EXPECT_NE(std::system(bad.c_str()), 0);
   std::ifstream err(dir / "err.txt");
   std::string line;

@@ -7,9 +7,9 @@
 
 #include "configured.h"
 #include "host_fixture.h"
+#include "priorlab/torch/threads.h"
 #include "regularisers.h"
 #include "stand_in_prior.h"
-#include "priorlab/torch/threads.h"
 
 using namespace priorlab;
 using namespace priorlab::regularisers;
@@ -43,7 +43,8 @@ PolicyBatch batch() {
 double kl_by_hand() {
   double d[2][4] = {{0.3, 0.5, 0.0, 0.4}, {-0.2, 0.8, 0.1, 1.0}};
   double kl = 0;
-  for (auto& x : d) kl += std::log(x[3] / x[1]) + (x[1] * x[1] + (x[0] - x[2]) * (x[0] - x[2])) / (2 * x[3] * x[3]) - 0.5;
+  for (auto& x : d)
+    kl += std::log(x[3] / x[1]) + (x[1] * x[1] + (x[0] - x[2]) * (x[0] - x[2])) / (2 * x[3] * x[3]) - 0.5;
   return kl;
 }
 
@@ -66,7 +67,9 @@ TEST(ValuePenalty, TermsAreAlphaTimesKl) {
 
 TEST(PolicyConstraint, ActorTermAndOneMultiplierStepByHand) {
   Fixture f;
-  PolicyConstraint pc(testkit::configured<PolicyConstraint>(nlohmann::json{{"epsilon", 0.8}, {"initial_multiplier", 0.01}, {"lr", 3e-4}, {"beta1", 0.5}}), f.ctx);
+  PolicyConstraint pc(testkit::configured<PolicyConstraint>(nlohmann::json{
+                          {"epsilon", 0.8}, {"initial_multiplier", 0.01}, {"lr", 3e-4}, {"beta1", 0.5}}),
+                      f.ctx);
   auto t = pc.terms(batch());
   const double kl = kl_by_hand();
   EXPECT_NEAR(t.actor.item<double>(), 0.01 * (kl - 0.8), 1e-7);
@@ -80,7 +83,9 @@ TEST(PolicyConstraint, ActorTermAndOneMultiplierStepByHand) {
 
 TEST(PolicyConstraint, MultiplierRisesWhileKlAboveEpsAndFallsOtherwise) {
   Fixture f;
-  PolicyConstraint pc(testkit::configured<PolicyConstraint>(nlohmann::json{{"epsilon", 0.8}, {"initial_multiplier", 0.01}, {"lr", 0.01}, {"beta1", 0.5}}), f.ctx);
+  PolicyConstraint pc(testkit::configured<PolicyConstraint>(nlohmann::json{
+                          {"epsilon", 0.8}, {"initial_multiplier", 0.01}, {"lr", 0.01}, {"beta1", 0.5}}),
+                      f.ctx);
   RegulariserTerms above{torch::zeros({4}), torch::zeros({4}), torch::full({4}, 1.5f)};
   RegulariserTerms below{torch::zeros({4}), torch::zeros({4}), torch::full({4}, 0.2f)};
   double last = pc.multiplier();
@@ -104,8 +109,12 @@ TEST(PolicyConstraint, MultiplierRisesWhileKlAboveEpsAndFallsOtherwise) {
 
 TEST(Entropy, TermsAndTemperatureStepByHand) {
   Fixture f;
-  Entropy e(nlohmann::json{{"initial_temperature", 0.2}, {"learn_temperature", true}, {"target_entropy", nullptr},
-                           {"squashed", true}, {"lr", 3e-4}, {"beta1", 0.5}},
+  Entropy e(nlohmann::json{{"initial_temperature", 0.2},
+                           {"learn_temperature", true},
+                           {"target_entropy", nullptr},
+                           {"squashed", true},
+                           {"lr", 3e-4},
+                           {"beta1", 0.5}},
             f.ctx);
   EXPECT_DOUBLE_EQ(e.target_entropy(), -2.0);  // -dim(A)
   EXPECT_TRUE(e.squashed_policy());
@@ -128,7 +137,8 @@ TEST(Entropy, TermsAndTemperatureStepByHand) {
 TEST(Regularisers, StateSurvivesSaveAndLoad) {
   Fixture f;
   auto dir = testkit::scratch_dir("state");
-  PolicyConstraint a(testkit::configured<PolicyConstraint>(nlohmann::json::object()), f.ctx), b(testkit::configured<PolicyConstraint>(), f.ctx);
+  PolicyConstraint a(testkit::configured<PolicyConstraint>(nlohmann::json::object()), f.ctx),
+      b(testkit::configured<PolicyConstraint>(), f.ctx);
   RegulariserTerms above{torch::zeros({2}), torch::zeros({2}), torch::full({2}, 2.0f)};
   for (int i = 0; i < 5; ++i) a.update(above);
   a.save(dir.string());
@@ -137,7 +147,8 @@ TEST(Regularisers, StateSurvivesSaveAndLoad) {
   a.update(above);
   b.update(above);  // the Adam moments came along too
   EXPECT_DOUBLE_EQ(a.multiplier(), b.multiplier());
-  Entropy e1(testkit::configured<Entropy>(nlohmann::json::object()), f.ctx), e2(testkit::configured<Entropy>(), f.ctx);
+  Entropy e1(testkit::configured<Entropy>(nlohmann::json::object()), f.ctx),
+      e2(testkit::configured<Entropy>(), f.ctx);
   RegulariserTerms t{torch::zeros({2}), torch::zeros({2}), torch::full({2}, 0.5f)};
   for (int i = 0; i < 3; ++i) e1.update(t);
   e1.save(dir.string());
@@ -156,7 +167,8 @@ TEST(Regularisers, PriorRegularisersFailClearlyWithoutAPrior) {
   } catch (const std::exception& e) {
     EXPECT_NE(std::string(e.what()).find("needs an expert prior"), std::string::npos) << e.what();
   }
-  EXPECT_THROW(PolicyConstraint(testkit::configured<PolicyConstraint>(nlohmann::json::object()), f.ctx), std::runtime_error);
+  EXPECT_THROW(PolicyConstraint(testkit::configured<PolicyConstraint>(nlohmann::json::object()), f.ctx),
+               std::runtime_error);
   EXPECT_NO_THROW(Entropy(testkit::configured<Entropy>(nlohmann::json::object()), f.ctx));
 }
 
@@ -178,5 +190,6 @@ TEST(Regularisers, LoadThroughTheHostWithoutWarnings) {
   EXPECT_DOUBLE_EQ(pc.config["epsilon"].get<double>(), 0.8);
   EXPECT_DOUBLE_EQ(pc.config["initial_multiplier"].get<double>(), 0.01);
   f.ctx.prior.reset();
-  EXPECT_THROW(registry.create(ComponentKind::regulariser, nlohmann::json("value_penalty"), f.ctx), std::exception);
+  EXPECT_THROW(registry.create(ComponentKind::regulariser, nlohmann::json("value_penalty"), f.ctx),
+               std::exception);
 }

@@ -31,7 +31,7 @@ struct DemoSplit {
   std::vector<unsigned char> obs;  // samples * obs_bytes, as the environment writes them
   std::vector<float> actions;      // samples * action_dim, normalised to [-1, 1]
   std::int64_t samples = 0;
-  std::vector<int> demos;          // indices in the file
+  std::vector<int> demos;  // indices in the file
 };
 
 struct DemoData {

@@ -7,8 +7,8 @@
 
 #include <torch/torch.h>
 
-#include "priorlab/torch/networks.h"
 #include "priorlab/environment.h"
+#include "priorlab/torch/networks.h"
 
 namespace priorlab::nn {
 

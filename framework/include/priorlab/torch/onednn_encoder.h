@@ -82,6 +82,7 @@ class SharedFirstLayer {
 // memory format, or uint8 (read as value / 255, NCHW). Differentiable in the parameters, not in
 // x (x must not require grad). `precision` as above.
 torch::Tensor onednn_conv_encoder(const torch::Tensor& x, const std::vector<torch::Tensor>& params,
-                                  const std::vector<std::int64_t>& strides, Precision precision = Precision::fp32);
+                                  const std::vector<std::int64_t>& strides,
+                                  Precision precision = Precision::fp32);
 
 }  // namespace priorlab::nn
