@@ -1,6 +1,7 @@
 #include "actor_critic.h"
 
 #include <filesystem>
+#include <optional>
 #include <stdexcept>
 
 #include "priorlab/torch/gaussian.h"
@@ -21,7 +22,8 @@ ActorCriticLosses actor_critic_losses(const torch::Tensor& q1_data, const torch:
   ActorCriticLosses l;
   l.q_target = (reward + gamma * (1.0 - terminated) * v_target_next).detach();
   auto min_q_pi = torch::min(q1_pi, q2_pi);
-  l.v_target = min_q_pi.detach() - terms.value;
+  // A target: no gradient, whatever a regulariser's value term carries.
+  l.v_target = (min_q_pi.detach() - terms.value).detach();
   // Plain means of squared errors, as the reference's Keras losses (docs/reference/paper.md,
   // Optimisers: no 1/2 factor).
   l.q_loss = (q1_data - l.q_target).pow(2).mean() + (q2_data - l.q_target).pow(2).mean();
@@ -237,40 +239,17 @@ Metrics ActorCritic::update() {
     }
   }
 
-  if (side_by_side_) return update_side_by_side(b);
-  // The policy, Q1, Q2 and V all read b.obs: one first-layer im2col serves them. Nothing writes
-  // the batch before the next update's gather.
-  nn::SharedFirstLayer shared_first_layer;
-  torch::Tensor v_next;
-  {
-    torch::NoGradGuard no_grad;
-    v_next = v_target_->forward(b.next_obs);
-  }
-  Sample pi = sample_policy(b.obs);
-  torch::Tensor q1_data, q2_data, q1_pi, q2_pi;
-  if (shared_encoder_) {
-    auto f1 = q1_->encode(b.obs), f2 = q2_->encode(b.obs);
-    q1_data = q1_->head(f1, b.action);
-    q2_data = q2_->head(f2, b.action);
-    // The actor's gradient needs d Q / d a~ only: the features are constants for it.
-    q1_pi = q1_->head(f1.detach(), pi.action);
-    q2_pi = q2_->head(f2.detach(), pi.action);
+  return sac_update(b);
+}
+
+template <class First, class Second>
+void ActorCritic::run_pair(First&& first, Second&& second) {
+  if (side_by_side_) {
+    nn::run_side_by_side(first, second);
   } else {
-    q1_data = q1_->forward(b.obs, b.action);
-    q2_data = q2_->forward(b.obs, b.action);
-    q1_pi = q1_->forward(b.obs, pi.action);
-    q2_pi = q2_->forward(b.obs, pi.action);
+    first();
+    second();
   }
-  PolicyBatch pb{pi.dist.mean, pi.dist.std, pi.log_prob, b.prior_mean, b.prior_std};
-  RegulariserTerms terms = regulariser_->terms(pb);
-  auto v = v_->forward(b.obs);
-  ActorCriticLosses l =
-      actor_critic_losses(q1_data, q2_data, q1_pi, q2_pi, v, v_next, b.reward, b.terminated, terms, gamma_);
-  backward_losses(l);
-  policy_opt_->step();
-  q_opt_->step();
-  v_opt_->step();
-  return finish_update(terms, l, q1_data, q2_data, pi);
 }
 
 void ActorCritic::backward_losses(const ActorCriticLosses& l) {
@@ -296,65 +275,70 @@ Metrics ActorCritic::finish_update(const RegulariserTerms& terms, const ActorCri
   return m;
 }
 
-// update() with its five encoder passes and their heads two at a time, one per thread (this one:
-// the policy, its sample, Q1 and the target V on the first half of s'; the helper: Q2, V and the
-// target V on the other half), then the losses and
-// the heads' backward here, then the four encoder backward passes and the three Adam steps two
-// at a time again. The encoders' features enter the heads as leaves, so
-// the heads' backward stops at them; each encoder's backward then runs from its leaf's gradient,
-// which is exactly the gradient that reached its features in update() (every feature tensor has
-// one consumer that is not detached). The arithmetic of every pass is the one-thread update's:
-// one and two threads learn the same (a test compares them). The target V's encoder is split by
-// image, half a batch on each side, because it has no backward pass: each image's features are
-// the ones the whole batch gives (oneDNN sums every output along k alone; the test checks it),
-// while splitting a network with a weight gradient would split that gradient's sum over the
-// batch. Its head runs on the whole batch after the phase: OpenBLAS's Linear on half a batch did
-// not give the same bits. Two and a half passes a side instead of two and three.
-Metrics ActorCritic::update_side_by_side(ReplayBatch& b) {
+// One update, as the header writes it, in three phases: the five encoder passes with their heads;
+// the losses and the heads' backward; the four encoder backward passes and the three Adam steps.
+// The first and last phases are two independent lists of work, which run_pair runs one after the
+// other, or side by side on two threads (side_by_side_: this thread the policy, its sample, Q1
+// and the target V on the first half of s'; the helper Q2, V and the target V on the rest).
+// The encoders' features enter the heads as leaves, so the heads' backward stops at them and each
+// encoder's backward runs from its leaf's gradient, which is exactly the gradient that would reach
+// those features in one autograd pass (every feature tensor has one consumer that is not
+// detached): one and two threads learn the same bits (a test compares them). The target V's
+// encoder, which has no backward pass, is split by image only on two threads and only where each
+// image's features are those of the whole batch (oneDNN's AVX-512 kernels; the test checks it);
+// splitting a network with a weight gradient would split that gradient's sum over the batch. Its
+// head runs on the whole batch after the phase: OpenBLAS's Linear on half a batch does not give
+// the same bits.
+Metrics ActorCritic::sac_update(ReplayBatch& b) {
   auto leaf = [](const torch::Tensor& f) { return f.detach().requires_grad_(true); };
-  torch::Tensor v_next, f_pi, f1, f2, f_v, l_pi, l1, l2, l_v, q1_data, q2_data, q1_pi, v;
+  torch::Tensor v_next, f_pi, f1, f2, f_v, l_pi, l1, l2, l_v, q1_data, q2_data, q1_pi, q2_pi, v;
   Sample pi;
-  // Each side also runs the heads of its own networks (the policy's sample draws the only
-  // random numbers, on this thread as before).
-  // The target's encoder split by image only where that gives each image its bits of the whole
-  // batch (oneDNN's AVX-512 kernels); elsewhere it runs whole on the second side.
-  const std::int64_t images = b.next_obs.size(0), half = nn::rows_independent_of_batch() ? images / 2 : 0;
+  const std::int64_t images = b.next_obs.size(0);
+  const std::int64_t half = side_by_side_ && nn::rows_independent_of_batch() ? images / 2 : 0;
   torch::Tensor v_next_first;
-  nn::run_side_by_side(
-      [&] {
-        {
-          nn::SharedFirstLayer shared;  // per thread: the patches of s, made once on each
-          f_pi = policy_->encode(b.obs);
-          l_pi = leaf(f_pi);
-          pi = sample_from(policy_->head(l_pi), b.obs.size(0));
-          f1 = q1_->encode(b.obs);
-          l1 = leaf(f1);
-          q1_data = q1_->head(l1, b.action);
-          q1_pi = q1_->head(l1.detach(), pi.action);
-        }
-        if (half > 0) {
-          torch::NoGradGuard no_grad;
-          v_next_first = v_target_->encode(b.next_obs.narrow(0, 0, half));
-        }
-      },
-      [&] {
-        {
+  {
+    // The policy, Q1, Q2 and V all read s: one first-layer im2col per thread serves them (on one
+    // thread this outer scope keeps it across both lists). Nothing writes the batch before the
+    // next update's gather.
+    std::optional<nn::SharedFirstLayer> across_both;
+    if (!side_by_side_) across_both.emplace();
+    run_pair(
+        [&] {
+          {
+            nn::SharedFirstLayer shared;
+            f_pi = policy_->encode(b.obs);
+            l_pi = leaf(f_pi);
+            pi = sample_from(policy_->head(l_pi), b.obs.size(0));  // the update's only random draw
+            f1 = q1_->encode(b.obs);
+            l1 = leaf(f1);
+            q1_data = q1_->head(l1, b.action);
+            // The actor's gradient needs d Q / d a~ only: the features are constants for it.
+            q1_pi = shared_encoder_ ? q1_->head(l1.detach(), pi.action) : q1_->forward(b.obs, pi.action);
+          }
+          if (half > 0) {
+            torch::NoGradGuard no_grad;
+            v_next_first = v_target_->encode(b.next_obs.narrow(0, 0, half));
+          }
+        },
+        [&] {
+          {
+            nn::SharedFirstLayer shared;
+            f2 = q2_->encode(b.obs);
+            l2 = leaf(f2);
+            q2_data = q2_->head(l2, b.action);
+            f_v = v_->encode(b.obs);
+            l_v = leaf(f_v);
+            v = v_->head(l_v);
+          }
           torch::NoGradGuard no_grad;
           v_next = v_target_->encode(b.next_obs.narrow(0, half, images - half));
-        }
-        nn::SharedFirstLayer shared;
-        f2 = q2_->encode(b.obs);
-        l2 = leaf(f2);
-        q2_data = q2_->head(l2, b.action);
-        f_v = v_->encode(b.obs);
-        l_v = leaf(f_v);
-        v = v_->head(l_v);
-      });
+        });
+  }
   {
-    torch::NoGradGuard no_grad;  // the target's head on the whole batch, as in update()
+    torch::NoGradGuard no_grad;
     v_next = v_target_->head(half > 0 ? torch::cat({v_next_first, v_next}) : v_next);
   }
-  torch::Tensor q2_pi = q2_->head(l2.detach(), pi.action);
+  q2_pi = shared_encoder_ ? q2_->head(l2.detach(), pi.action) : q2_->forward(b.obs, pi.action);
   PolicyBatch pb{pi.dist.mean, pi.dist.std, pi.log_prob, b.prior_mean, b.prior_std};
   RegulariserTerms terms = regulariser_->terms(pb);
   ActorCriticLosses l =
@@ -364,7 +348,7 @@ Metrics ActorCritic::update_side_by_side(ReplayBatch& b) {
   auto encoder_backward = [](const torch::Tensor& features, const torch::Tensor& leaf_of_it) {
     torch::autograd::backward({features}, {leaf_of_it.grad()});
   };
-  nn::run_side_by_side(
+  run_pair(
       [&] {
         encoder_backward(f_pi, l_pi);
         encoder_backward(f1, l1);
@@ -373,7 +357,7 @@ Metrics ActorCritic::update_side_by_side(ReplayBatch& b) {
         encoder_backward(f2, l2);
         encoder_backward(f_v, l_v);
       });
-  nn::run_side_by_side(
+  run_pair(
       [&] {
         policy_opt_->step();
         v_opt_->step();
@@ -382,17 +366,19 @@ Metrics ActorCritic::update_side_by_side(ReplayBatch& b) {
   return finish_update(terms, l, q1_data, q2_data, pi);
 }
 
+NamedState ActorCritic::named_state() const {
+  return {{{"policy", policy_.ptr().get()},
+           {"q1", q1_.ptr().get()},
+           {"q2", q2_.ptr().get()},
+           {"v", v_.ptr().get()},
+           {"v_target", v_target_.ptr().get()}},
+          {{"policy_adam", policy_opt_.get()}, {"q_adam", q_opt_.get()}, {"v_adam", v_opt_.get()}}};
+}
+
 void ActorCritic::save(const std::string& dir) const {
   fs::create_directories(fs::path(dir) / "regulariser");
   torch::serialize::OutputArchive archive;
-  save_module(archive, "policy", *policy_);
-  save_module(archive, "q1", *q1_);
-  save_module(archive, "q2", *q2_);
-  save_module(archive, "v", *v_);
-  save_module(archive, "v_target", *v_target_);
-  save_optimiser(archive, "policy_adam", *policy_opt_);
-  save_optimiser(archive, "q_adam", *q_opt_);
-  save_optimiser(archive, "v_adam", *v_opt_);
+  named_state().save(archive);
   rng_.save_torch(archive);
   archive.save_to((fs::path(dir) / "networks.pt").string());
   regulariser_->save((fs::path(dir) / "regulariser").string());
@@ -411,14 +397,7 @@ void ActorCritic::load(const std::string& dir) {
   nlohmann::json state = read_json((fs::path(dir) / "actor_critic.json").string());
   torch::serialize::InputArchive archive;
   archive.load_from((fs::path(dir) / "networks.pt").string(), device_);
-  load_module(archive, "policy", *policy_);
-  load_module(archive, "q1", *q1_);
-  load_module(archive, "q2", *q2_);
-  load_module(archive, "v", *v_);
-  load_module(archive, "v_target", *v_target_);
-  load_optimiser(archive, "policy_adam", *policy_opt_);
-  load_optimiser(archive, "q_adam", *q_opt_);
-  load_optimiser(archive, "v_adam", *v_opt_);
+  named_state().load(archive);
   rng_.load_torch(archive);
   regulariser_->load((fs::path(dir) / "regulariser").string());
   replay_->load((fs::path(dir) / "replay.bin").string());

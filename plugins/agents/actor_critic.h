@@ -3,9 +3,9 @@
 // (priorlab/torch/regulariser.h) that makes it SAC (entropy), the value-penalty agent or the
 // policy-constraint agent. Per update, on a batch (s, a, r, s', d) with a~ ~ pi(.|s) fresh:
 //   Q target   y      = r + gamma (1 - terminated) V_target(s')
-//   Q loss     L_Qi   = 0.5 mean (Q_i(s, a) - y)^2,                   i = 1, 2
+//   Q loss     L_Qi   = mean (Q_i(s, a) - y)^2,                       i = 1, 2
 //   V target   V_hat  = min_i Q_i(s, a~) - value_term(s)               (no gradient)
-//   V loss     L_V    = 0.5 mean (V(s) - V_hat)^2
+//   V loss     L_V    = mean (V(s) - V_hat)^2
 //   actor loss L_pi   = mean (actor_term(s) - min_i Q_i(s, a~))        (gradient into pi only)
 //   then V_target <- tau V + (1 - tau) V_target and the regulariser's own step.
 // Q_i(s, a) and Q_i(s, a~) share one pass of Q_i's encoder (QNetwork::encode/head); the prior's
@@ -75,11 +75,15 @@ class ActorCritic : public Agent {
   Sample sample_from(nn::GaussianOut dist, std::int64_t n);
 
  private:
-  Metrics update_side_by_side(ReplayBatch& b);
-  // The gradients of the three losses, in the order both updates take them (the bits depend on it).
+  Metrics sac_update(ReplayBatch& b);
+  // Runs two independent lists of an update's work: side by side on two threads, or in turn.
+  template <class First, class Second>
+  void run_pair(First&& first, Second&& second);
+  // The gradients of the three losses, in this order (the bits depend on it).
   void backward_losses(const ActorCriticLosses& l);
   Metrics finish_update(const RegulariserTerms& terms, const ActorCriticLosses& l,
                         const torch::Tensor& q1_data, const torch::Tensor& q2_data, const Sample& pi);
+  NamedState named_state() const;  // what save and load keep in networks.pt
 
  private:
   nlohmann::json config_;
@@ -90,7 +94,7 @@ class ActorCritic : public Agent {
   std::shared_ptr<Regulariser> regulariser_;
   std::shared_ptr<Prior> prior_;
   bool squashed_, shared_encoder_, cache_prior_;
-  bool side_by_side_ = false;  // the update's encoder passes on two threads (update_side_by_side)
+  bool side_by_side_ = false;  // the update's encoder passes on two threads (sac_update)
   double gamma_, tau_;
   int batch_size_;
   long warmup_, update_every_;

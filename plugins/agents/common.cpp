@@ -118,4 +118,14 @@ void load_optimiser(torch::serialize::InputArchive& archive, const std::string& 
   o.load(sub);
 }
 
+void NamedState::save(torch::serialize::OutputArchive& archive) const {
+  for (const auto& [name, m] : modules) save_module(archive, name, *m);
+  for (const auto& [name, o] : optimisers) save_optimiser(archive, name, *o);
+}
+
+void NamedState::load(torch::serialize::InputArchive& archive) const {
+  for (const auto& [name, m] : modules) load_module(archive, name, *m);
+  for (const auto& [name, o] : optimisers) load_optimiser(archive, name, *o);
+}
+
 }  // namespace priorlab::agents

@@ -6,6 +6,7 @@
 #include <memory>
 #include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <torch/torch.h>
@@ -55,5 +56,14 @@ void save_optimiser(torch::serialize::OutputArchive& archive, const std::string&
                     const torch::optim::Optimizer& o);
 void load_optimiser(torch::serialize::InputArchive& archive, const std::string& name,
                     torch::optim::Optimizer& o);
+
+// An agent's networks and optimisers by the names its networks.pt files them under: save() and
+// load() walk this one table, so that what is saved and what is loaded cannot drift apart.
+struct NamedState {
+  std::vector<std::pair<const char*, torch::nn::Module*>> modules;
+  std::vector<std::pair<const char*, torch::optim::Optimizer*>> optimisers;
+  void save(torch::serialize::OutputArchive& archive) const;
+  void load(torch::serialize::InputArchive& archive) const;
+};
 
 }  // namespace priorlab::agents

@@ -150,18 +150,20 @@ Metrics Gail::train_discriminator(const Rollout& rollout) {
           {"disc_accuracy_policy", acc_policy / k}};
 }
 
+NamedState Gail::named_state() const {
+  return {{{"discriminator", disc_.ptr().get()}}, {{"discriminator_adam", disc_opt_.get()}}};
+}
+
 void Gail::save_discriminator(const std::string& dir) const {
   torch::serialize::OutputArchive archive;
-  save_module(archive, "discriminator", *disc_);
-  save_optimiser(archive, "discriminator_adam", *disc_opt_);
+  named_state().save(archive);
   archive.save_to((fs::path(dir) / "discriminator.pt").string());
 }
 
 void Gail::load_discriminator(const std::string& dir) {
   torch::serialize::InputArchive archive;
   archive.load_from((fs::path(dir) / "discriminator.pt").string(), generator_->device());
-  load_module(archive, "discriminator", *disc_);
-  load_optimiser(archive, "discriminator_adam", *disc_opt_);
+  named_state().load(archive);
 }
 
 }  // namespace priorlab::agents

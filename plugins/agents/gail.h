@@ -45,6 +45,7 @@ class Gail : public Agent {
   std::vector<torch::Tensor> all_parameters() const;
 
  private:
+  NamedState named_state() const;  // what discriminator.pt keeps
   // What the generator calls around its updates.
   class Hooks : public RolloutHooks {
    public:

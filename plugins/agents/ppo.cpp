@@ -251,13 +251,15 @@ Metrics Ppo::update() {
   return m;
 }
 
+NamedState Ppo::named_state() const {
+  return {{{"policy", policy_.ptr().get()}, {"v", v_.ptr().get()}},
+          {{"policy_adam", policy_opt_.get()}, {"v_adam", v_opt_.get()}}};
+}
+
 void Ppo::save(const std::string& dir) const {
   fs::create_directories(dir);
   torch::serialize::OutputArchive archive;
-  save_module(archive, "policy", *policy_);
-  save_module(archive, "v", *v_);
-  save_optimiser(archive, "policy_adam", *policy_opt_);
-  save_optimiser(archive, "v_adam", *v_opt_);
+  named_state().save(archive);
   rng_.save_torch(archive);
   // The rollout collected so far (only its first n rows matter).
   archive.write("obs", obs_raw_.narrow(0, 0, n_).clone());
@@ -289,10 +291,7 @@ void Ppo::load(const std::string& dir) {
   nlohmann::json state = read_json((fs::path(dir) / "ppo.json").string());
   torch::serialize::InputArchive archive;
   archive.load_from((fs::path(dir) / "ppo.pt").string(), device_);
-  load_module(archive, "policy", *policy_);
-  load_module(archive, "v", *v_);
-  load_optimiser(archive, "policy_adam", *policy_opt_);
-  load_optimiser(archive, "v_adam", *v_opt_);
+  named_state().load(archive);
   rng_.load_torch(archive);
   n_ = state.at("n").get<long>();
   updates_ = state.at("updates").get<long>();

@@ -73,6 +73,7 @@ class Ppo : public Agent {
  private:
   Metrics update();
   torch::Tensor values_of(const torch::Tensor& obs);
+  NamedState named_state() const;  // what save and load keep in ppo.pt
 
   nlohmann::json config_;
   const EnvSpec& spec_;

@@ -221,7 +221,7 @@ TEST(ActorCritic, SameSeedSameActionsOtherSeedOther) {
 }
 
 // With two threads the image networks' update runs its encoder passes side by side, one per
-// thread (update_side_by_side): it must learn exactly what one thread learns, bit for bit, for
+// thread (sac_update on two threads): it must learn exactly what one thread learns, bit for bit, for
 // every regulariser, and stay deterministic, on every CPU class. What differs by class is how:
 // on oneDNN's AVX-512 kernels the target's encoder is split by image between the threads (each
 // image's features are the whole batch's: checked below); on its AVX2 kernels a half batch gives
