@@ -329,18 +329,101 @@ double mean_nll(nn::GaussianPolicy& net, const torch::Tensor& obs, const torch::
 
 }  // namespace
 
-PriorFitReport EnsemblePrior::fit(const std::string& demonstrations, const std::string& work_dir) {
-  const auto started = std::chrono::steady_clock::now();
-  DemoDataOptions options;
-  options.demo_count = config_.demo_count;
-  options.heldout_fraction = config_.heldout_fraction;
-  options.action_noise = config_.action_noise;
-  options.seed = seed_;
-  DemoData data = load_demo_data(demonstrations, options);
-  const DemoFileInfo& fi = data.info;
-  check_against_env(demonstrations, fi.obs_shape, fi.obs_dtype, fi.action_dim(), fi.action_low,
-                    fi.action_high);
+namespace {
 
+// One member's learning curve: the mean NLL per epoch over its training minibatches, and on the
+// held-out frames when there are any.
+struct Curve {
+  std::vector<double> train, heldout;
+};
+
+// What every member is fitted on, and how frames reach a network.
+struct FitInputs {
+  torch::Tensor train_obs, train_act, held_obs, held_act;
+  bool has_heldout = false;
+  torch::Device device{torch::kCPU};
+  std::function<torch::Tensor(const torch::Tensor&)> batch_input;  // a gathered minibatch
+  std::function<torch::Tensor(const torch::Tensor&)> input;        // raw frames (held-out NLL)
+};
+
+// One member: `epochs` passes of Adam on the NLL of Eq. (nll) over minibatches in an order of its
+// own stream. `progress(epoch, curve)` after each epoch.
+Curve fit_member(nn::GaussianPolicy net, const FitInputs& in, const PriorConfig& config,
+                 std::uint64_t order_seed, const std::string& name,
+                 const std::function<void(int, const Curve&)>& progress) {
+  net->train();
+  nn::FusedAdam adam(net->parameters(), nn::keras_adam(config.lr, config.adam_beta1), name);
+  std::mt19937_64 order_rng(order_seed);
+  const std::int64_t n = in.train_obs.size(0);
+  std::vector<std::int64_t> order(n);
+  std::iota(order.begin(), order.end(), 0);
+  Curve curve;
+  for (int epoch = 1; epoch <= config.epochs; ++epoch) {
+    std::shuffle(order.begin(), order.end(), order_rng);
+    double sum = 0;
+    for (std::int64_t b = 0; b < n; b += config.batch_size) {
+      std::int64_t e = std::min(n, b + config.batch_size);
+      auto idx = torch::from_blob(order.data() + b, {e - b}, torch::TensorOptions().dtype(torch::kInt64));
+      auto out = net->forward(in.batch_input(in.train_obs.index_select(0, idx)));
+      auto loss = nn::gaussian_nll(out.mean, out.std, in.train_act.index_select(0, idx).to(in.device));
+      adam.zero_grad();
+      loss.backward();
+      adam.step();
+      sum += loss.item<double>() * static_cast<double>(e - b);
+    }
+    curve.train.push_back(sum / static_cast<double>(n));  // running mean over the epoch's minibatches
+    if (in.has_heldout) curve.heldout.push_back(mean_nll(net, in.held_obs, in.held_act, in.input, in.device));
+    progress(epoch, curve);
+  }
+  net->eval();
+  return curve;
+}
+
+// f(m) for every member, `workers` at a time, each worker's ops on one thread of its own: members
+// share nothing (the oneDNN plans and streams are per thread), so this is the same arithmetic as
+// one after the other. On two cores it beats one member at a time with two threads inside each op
+// (whose small minibatch ops do not divide well), though by less than two: five members are
+// three after two, and two fits share the cache (docs/priors.md). The first error is rethrown.
+void for_each_member(int members, int workers, const std::function<void(int)>& f) {
+  if (workers <= 1) {
+    for (int m = 0; m < members; ++m) f(m);
+    return;
+  }
+  const int outer = at::get_num_threads();
+  std::vector<std::exception_ptr> errors(static_cast<std::size_t>(workers));
+  std::vector<std::thread> pool;
+  for (int w = 0; w < workers; ++w)
+    pool.emplace_back([&, w] {
+      try {
+        at::set_num_threads(1);  // this thread's ops (torch's count is per OpenMP thread)
+        for (int m = w; m < members; m += workers) f(m);
+      } catch (...) {
+        errors[static_cast<std::size_t>(w)] = std::current_exception();
+      }
+    });
+  for (auto& t : pool) t.join();
+  at::set_num_threads(outer);
+  for (auto& e : errors)
+    if (e) std::rethrow_exception(e);
+}
+
+// The curves in member order (as one member after the other writes them), after the header.
+void write_curves(std::ofstream& csv, const fs::path& file, const std::vector<Curve>& curves,
+                  bool has_heldout) {
+  for (std::size_t m = 0; m < curves.size(); ++m)
+    for (std::size_t epoch = 1; epoch <= curves[m].train.size(); ++epoch) {
+      csv << epoch << ',' << m << ',' << curves[m].train[epoch - 1] << ',';
+      if (has_heldout) csv << curves[m].heldout[epoch - 1];
+      csv << '\n';
+    }
+  csv.flush();
+  if (!csv) throw std::runtime_error(file.string() + ": write failed");
+}
+
+}  // namespace
+
+std::unique_ptr<EnsemblePrior::Networks> EnsemblePrior::networks_for(const std::string& demonstrations,
+                                                                     const DemoFileInfo& fi) const {
   auto nets = std::make_unique<Networks>();
   nets->layout.shape = fi.obs_shape;
   nets->layout.image = fi.obs_dtype == DType::uint8 && fi.obs_shape.size() == 3;
@@ -355,6 +438,21 @@ PriorFitReport EnsemblePrior::fit(const std::string& demonstrations, const std::
   nets->device = torch::Device(device_ == "cuda" ? torch::kCUDA : torch::kCPU);
   nets->threads = threads_;
   nets->bf16 = config_.bf16;
+  return nets;
+}
+
+PriorFitReport EnsemblePrior::fit(const std::string& demonstrations, const std::string& work_dir) {
+  const auto started = std::chrono::steady_clock::now();
+  DemoDataOptions options;
+  options.demo_count = config_.demo_count;
+  options.heldout_fraction = config_.heldout_fraction;
+  options.action_noise = config_.action_noise;
+  options.seed = seed_;
+  DemoData data = load_demo_data(demonstrations, options);
+  const DemoFileInfo& fi = data.info;
+  check_against_env(demonstrations, fi.obs_shape, fi.obs_dtype, fi.action_dim(), fi.action_low,
+                    fi.action_high);
+  std::unique_ptr<Networks> nets = networks_for(demonstrations, fi);
 
   auto to_tensors = [&](DemoSplit& split) {
     std::vector<std::int64_t> shape{split.samples};
@@ -367,22 +465,25 @@ PriorFitReport EnsemblePrior::fit(const std::string& demonstrations, const std::
                          torch::TensorOptions().dtype(torch::kFloat32));
     return std::make_pair(obs, act);
   };
-  auto [train_obs, train_act] = to_tensors(data.train);
-  auto [held_obs, held_act] = to_tensors(data.heldout);
-  const bool has_heldout = data.heldout.samples > 0;
+  FitInputs in;
+  std::tie(in.train_obs, in.train_act) = to_tensors(data.train);
+  std::tie(in.held_obs, in.held_act) = to_tensors(data.heldout);
+  in.has_heldout = data.heldout.samples > 0;
+  in.device = nets->device;
   const Networks& n_ref = *nets;
-  auto input = [&n_ref](const torch::Tensor& raw) { return n_ref.input(raw); };
+  in.input = [&n_ref](const torch::Tensor& raw) { return n_ref.input(raw); };
+  // Image minibatches are gathered from the file's HWC bytes and handed to the networks as they
+  // are (channels-last): the gather is the one copy.
+  in.batch_input = [&n_ref](const torch::Tensor& gathered) {
+    return n_ref.layout.image ? gathered.permute({0, 3, 1, 2}).to(n_ref.device) : n_ref.input(gathered);
+  };
 
   fs::create_directories(work_dir);
   const std::string csv_name = "prior_metrics.csv";
-  std::ofstream csv(fs::path(work_dir) / csv_name);
-  if (!csv) throw std::runtime_error((fs::path(work_dir) / csv_name).string() + ": cannot write");
+  const fs::path csv_file = fs::path(work_dir) / csv_name;
+  std::ofstream csv(csv_file);  // opened first: an unwritable folder fails before the fit
+  if (!csv) throw std::runtime_error(csv_file.string() + ": cannot write");
   csv << "epoch,member,train_nll,heldout_nll\n";
-  // Side by side, one thread per member in flight, each running its ops on one thread: members
-  // share nothing (the oneDNN plans and streams are per thread), so this is the same arithmetic
-  // as one after the other. On two cores it beats one member at a time with two threads inside
-  // each op (whose small minibatch ops do not divide well), though by less than two: five
-  // members are three after two, and two fits share the cache (docs/priors.md).
   const int workers = nets->device.is_cpu() ? std::min(threads_, members_) : 1;
   info("fitting " + std::to_string(members_) + " member(s) on " + std::to_string(data.train.demos.size()) +
        " demonstrations (" + std::to_string(data.train.samples) + " frames), " +
@@ -391,86 +492,28 @@ PriorFitReport EnsemblePrior::fit(const std::string& demonstrations, const std::
        (workers > 1 ? ", " + std::to_string(workers) + " members at a time" : ""));
 
   nets->build(members_, seed_, /*seeded=*/true);
-  const std::int64_t n = data.train.samples;
-  // Image minibatches are gathered from the file's HWC bytes and handed to the networks as they
-  // are (channels-last): the gather is the one copy.
-  auto batch_input = [&](const torch::Tensor& gathered) {
-    return nets->layout.image ? gathered.permute({0, 3, 1, 2}).to(nets->device) : input(gathered);
-  };
-  struct Curve {
-    std::vector<double> train, heldout;
-  };
   std::vector<Curve> curves(static_cast<std::size_t>(members_));
   std::mutex log_mutex;
-  auto fit_member = [&](int m) {
-    nn::GaussianPolicy net = nets->members[m];
-    net->train();
-    nn::FusedAdam adam(net->parameters(), nn::keras_adam(config_.lr, config_.adam_beta1),
-                       "ensemble member " + std::to_string(m));
-    std::mt19937_64 order_rng(data_order_stream(seed_, m));
-    std::vector<std::int64_t> order(n);
-    std::iota(order.begin(), order.end(), 0);
-    Curve& curve = curves[static_cast<std::size_t>(m)];
-    for (int epoch = 1; epoch <= config_.epochs; ++epoch) {
-      std::shuffle(order.begin(), order.end(), order_rng);
-      double sum = 0;
-      for (std::int64_t b = 0; b < n; b += config_.batch_size) {
-        std::int64_t e = std::min(n, b + config_.batch_size);
-        auto idx = torch::from_blob(order.data() + b, {e - b}, torch::TensorOptions().dtype(torch::kInt64));
-        auto out = net->forward(batch_input(train_obs.index_select(0, idx)));
-        auto loss = nn::gaussian_nll(out.mean, out.std, train_act.index_select(0, idx).to(nets->device));
-        adam.zero_grad();
-        loss.backward();
-        adam.step();
-        sum += loss.item<double>() * static_cast<double>(e - b);
-      }
-      curve.train.push_back(sum / static_cast<double>(n));  // running mean over the epoch's minibatches
-      if (has_heldout) curve.heldout.push_back(mean_nll(net, held_obs, held_act, input, nets->device));
-      if (epoch % 10 == 0 || epoch == config_.epochs) {
-        std::ostringstream line;
-        line << "member " << m + 1 << "/" << members_ << " epoch " << epoch << "/" << config_.epochs
-             << " train_nll " << curve.train.back();
-        if (has_heldout) line << " heldout_nll " << curve.heldout.back();
-        std::lock_guard<std::mutex> lock(log_mutex);
-        info(line.str());
-      }
-    }
-    net->eval();
-  };
-  if (workers <= 1) {
-    for (int m = 0; m < members_; ++m) fit_member(m);
-  } else {
-    const int outer = at::get_num_threads();
-    std::vector<std::exception_ptr> errors(static_cast<std::size_t>(workers));
-    std::vector<std::thread> pool;
-    for (int w = 0; w < workers; ++w)
-      pool.emplace_back([&, w] {
-        try {
-          at::set_num_threads(1);  // this thread's ops (torch's count is per OpenMP thread)
-          for (int m = w; m < members_; m += workers) fit_member(m);
-        } catch (...) {
-          errors[static_cast<std::size_t>(w)] = std::current_exception();
-        }
-      });
-    for (auto& t : pool) t.join();
-    at::set_num_threads(outer);
-    for (auto& e : errors)
-      if (e) std::rethrow_exception(e);
-  }
-  // The curves in member order, as one member after the other writes them.
+  for_each_member(members_, workers, [&](int m) {
+    auto progress = [&](int epoch, const Curve& curve) {
+      if (epoch % 10 != 0 && epoch != config_.epochs) return;
+      std::ostringstream line;
+      line << "member " << m + 1 << "/" << members_ << " epoch " << epoch << "/" << config_.epochs
+           << " train_nll " << curve.train.back();
+      if (in.has_heldout) line << " heldout_nll " << curve.heldout.back();
+      std::lock_guard<std::mutex> lock(log_mutex);
+      info(line.str());
+    };
+    curves[static_cast<std::size_t>(m)] =
+        fit_member(nets->members[m], in, config_, data_order_stream(seed_, m),
+                   "ensemble member " + std::to_string(m), progress);
+  });
+  write_curves(csv, csv_file, curves, in.has_heldout);
   double final_train = 0, final_heldout = 0;
-  for (int m = 0; m < members_; ++m) {
-    const Curve& curve = curves[static_cast<std::size_t>(m)];
-    for (int epoch = 1; epoch <= config_.epochs; ++epoch) {
-      csv << epoch << ',' << m << ',' << curve.train[epoch - 1] << ',';
-      if (has_heldout) csv << curve.heldout[epoch - 1];
-      csv << '\n';
-    }
+  for (const Curve& curve : curves) {
     final_train += curve.train.back() / members_;
-    if (has_heldout) final_heldout += curve.heldout.back() / members_;
+    if (in.has_heldout) final_heldout += curve.heldout.back() / members_;
   }
-  csv.flush();
-  if (!csv) throw std::runtime_error((fs::path(work_dir) / csv_name).string() + ": write failed");
   nets_ = std::move(nets);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
 
@@ -483,14 +526,14 @@ PriorFitReport EnsemblePrior::fit(const std::string& demonstrations, const std::
   report.final["heldout_frames"] = static_cast<double>(data.heldout.samples);
   report.final["fit_seconds"] = seconds;
   report.final["seconds_per_epoch"] = seconds / config_.epochs;  // all members together
-  if (has_heldout) {
+  if (in.has_heldout) {
     report.final["heldout_nll"] = final_heldout;
     // The prior as it is queried (offset, mixture or fixed sigma) on the held-out frames.
-    std::vector<float> mean(held_act.numel()), std(held_act.numel());
+    std::vector<float> mean(in.held_act.numel()), std(in.held_act.numel());
     query(data.heldout.obs.data(), static_cast<int>(data.heldout.samples), mean.data(), std.data());
-    auto m = torch::from_blob(mean.data(), held_act.sizes(), torch::kFloat32);
-    auto s = torch::from_blob(std.data(), held_act.sizes(), torch::kFloat32);
-    report.final["heldout_nll_prior"] = nn::gaussian_nll(m, s, held_act).item<double>();
+    auto m = torch::from_blob(mean.data(), in.held_act.sizes(), torch::kFloat32);
+    auto s = torch::from_blob(std.data(), in.held_act.sizes(), torch::kFloat32);
+    report.final["heldout_nll_prior"] = nn::gaussian_nll(m, s, in.held_act).item<double>();
   }
   fit_summary_ = {{"demonstrations", demonstrations},
                   {"train_demos", data.train.demos},

@@ -25,6 +25,7 @@
 #include <nlohmann/json.hpp>
 
 #include "priorlab/abi.h"
+#include "priorlab/demo_file.h"
 #include "priorlab/prior.h"
 
 namespace priorlab::priors {
@@ -75,6 +76,8 @@ class EnsemblePrior : public Prior {
 
  private:
   struct Networks;  // LibTorch stays out of this header (plugin.cpp compiles without it)
+  // The members' shared layout (observations, actions, device, precision) for a demonstration file.
+  std::unique_ptr<Networks> networks_for(const std::string& demonstrations, const DemoFileInfo& fi) const;
   void require_networks(const char* what) const;
   void check_against_env(const std::string& where, const std::vector<std::int64_t>& shape, DType dtype,
                          int action_dim, const std::vector<float>& low, const std::vector<float>& high) const;
