@@ -55,7 +55,7 @@ endforeach()
 add_custom_target(priorlab_env_sumo_data DEPENDS ${ENV_SUMO_DATA_FILES})
 
 priorlab_add_plugin_core(priorlab_env_sumo_core
-  SOURCES sumo_env.cpp bev.cpp judge.cpp
+  SOURCES sumo_env.cpp traffic.cpp top_view.cpp bev.cpp judge.cpp
   LIBS priorlab_env_sumo_scenarios priorlab_geometry SUMO::libsumocpp XercesC::XercesC ${OpenCV_LIBS})
 target_include_directories(priorlab_env_sumo_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
                                                          ${OpenCV_INCLUDE_DIRS})

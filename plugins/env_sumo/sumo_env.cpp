@@ -17,12 +17,16 @@
 
 #include "flows.h"
 #include "priorlab/seeds.h"
+#include "sumo_internal.h"
 
 #ifndef PRIORLAB_ENV_SUMO_DATA_DIR
 #define PRIORLAB_ENV_SUMO_DATA_DIR ""
 #endif
 
 namespace priorlab::env_sumo {
+
+using internal::edge_of_lane;
+using internal::micros_since;
 
 namespace {
 // The flow a reset without one picks, and the traffic's own stream, from the episode's seed
@@ -34,7 +38,7 @@ constexpr std::uint64_t traffic_stream(std::uint64_t episode_seed) {
 }  // namespace
 namespace {
 
-constexpr const char* kEgo = "ego";
+using internal::kEgo;
 constexpr const char* kEgoType = "priorlab_ego";
 constexpr const char* kEgoRoute = "priorlab_ego_route";
 // The ego's size: SMARTS's passenger box (its VEHICLE_CONFIGS), or SUMO's passenger car.
@@ -73,11 +77,6 @@ double wrap_angle(double a) {
   return a;
 }
 
-std::string edge_of_lane(const std::string& lane) {
-  auto pos = lane.rfind('_');
-  return pos == std::string::npos ? lane : lane.substr(0, pos);
-}
-
 // Edge and index from a lane id "<edge>_<index>" (SUMO's naming), saving two getters per
 // vehicle and step; a vehicle off any lane (teleporting) gets "" and -1.
 void split_lane_id(VehicleState& v) {
@@ -103,10 +102,6 @@ Box read_vehicle(const std::string& id, VehicleState& v) {
   v.lane = Vehicle::getLaneID(id);
   split_lane_id(v);
   return {v.x, v.y, v.heading, v.length, v.width};
-}
-
-double micros_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
 }
 
 // SUMO initialises Xerces (XMLPlatformUtils::Initialize) when it loads a simulation and
@@ -418,64 +413,6 @@ void SumoEnv::find_dead_end_lanes() {
   }
 }
 
-void SumoEnv::reinsert(const std::string& id, const std::string& route, const std::string& type) {
-  // As SMARTS re-inserts an arrived vehicle: at the start of its route, on a random lane of the
-  // first edge, at position 0, same type; depart speed TraCI's default 0. SUMO inserts it once
-  // there is room.
-  auto lanes = first_edge_lanes_.find(route);
-  if (lanes == first_edge_lanes_.end()) {
-    lanes = first_edge_lanes_
-                .emplace(route, libsumo::Edge::getLaneNumber(libsumo::Route::getEdges(route).front()))
-                .first;
-  }
-  traffic_rng_ = splitmix64(traffic_rng_);
-  int lane = static_cast<int>(traffic_rng_ % static_cast<std::uint64_t>(std::max(1, lanes->second)));
-  libsumo::Vehicle::add(id, route, type, "now", std::to_string(lane), "0", "0");
-  ++reinserted_;
-}
-
-void SumoEnv::advance() {
-  using namespace libsumo;
-  auto t0 = std::chrono::steady_clock::now();
-  Simulation::step();
-  last_sumo_us_ = micros_since(t0);
-  if (Simulation::getDepartedNumber() > 0 && endless_) {
-    for (const std::string& id : Simulation::getDepartedIDList()) {
-      if (id == kEgo || std::find(standing_.begin(), standing_.end(), id) != standing_.end()) continue;
-      std::string route = Vehicle::getRouteID(id);
-      traffic_[id] = {route, Vehicle::getTypeID(id)};
-      // SMARTS sends a vehicle on a looping route round again instead of letting it arrive.
-      auto loop = loop_back_.find(route);
-      if (loop == loop_back_.end()) {
-        std::vector<std::string> edges = Route::getEdges(route);
-        std::vector<std::string> back = Simulation::findRoute(edges.back(), edges.front()).edges;
-        if (back.size() < 2) back.clear();
-        loop = loop_back_.emplace(route, back).first;
-      }
-      if (!loop->second.empty()) looping_.push_back(id);
-    }
-  }
-  for (const std::string& id : looping_) {
-    std::vector<std::string> edges = Vehicle::getRoute(id);
-    if (Vehicle::getRouteIndex(id) != static_cast<int>(edges.size()) - 1) continue;
-    std::vector<std::string> next = Simulation::findRoute(edges.back(), edges.front()).edges;
-    next.insert(next.end(), edges.begin() + 1, edges.end());
-    Vehicle::setRoute(id, next);
-  }
-  if (Simulation::getArrivedNumber() > 0) {
-    for (const std::string& id : Simulation::getArrivedIDList()) {
-      if (id == kEgo) {
-        ego_arrived_ = true;
-        continue;
-      }
-      auto known = traffic_.find(id);
-      if (endless_ && known != traffic_.end()) reinsert(id, known->second.first, known->second.second);
-    }
-  }
-  for (const Release& r : pending_) reinsert(r.id, r.route, r.type);
-  pending_.clear();
-}
-
 void SumoEnv::reset(const ResetOptions& options, void* obs) {
   using namespace libsumo;
   load_simulation(options);
@@ -641,14 +578,10 @@ void SumoEnv::write_observation(void* obs) const {
   for (int k = 0; k < 3; ++k) std::memcpy(out + 3 * k, f[k] + 3 * (pixels - 1), 3);
 }
 
-StepResult SumoEnv::step(const float* action, void* obs) {
+// Action -> target speed and lane-change command. A NaN is a broken policy, never a command: it
+// is refused here as the host's episode loop refuses it (a silent default would hide it).
+void SumoEnv::apply_action(const float* action) {
   using namespace libsumo;
-  require_active();
-  if (done_) throw std::runtime_error("env_sumo: step after the episode ended; reset first");
-  StepResult result;
-
-  // Action -> target speed and lane-change command. A NaN is a broken policy, never a command:
-  // it is refused here as the host's episode loop refuses it (a silent default would hide it).
   for (int d = 0; d < 2; ++d)
     if (!std::isfinite(action[d]))
       throw std::invalid_argument("env_sumo: action[" + std::to_string(d) + "] is not finite");
@@ -668,34 +601,26 @@ StepResult SumoEnv::step(const float* action, void* obs) {
     }
     lane_held_ = 0;
   }
-  advance();
-  read_state();
+}
+
+bool SumoEnv::ego_collided() const {
+  using namespace libsumo;
   bool collided = false;
   // SMARTS judges collisions by its boxes alone; SUMO's list sees its own 5 m cars.
   if (ego_present_ && !smarts_boxes() && Simulation::getCollidingVehiclesNumber() > 0) {
     for (const std::string& id : Simulation::getCollidingVehiclesIDList()) collided |= id == kEgo;
   }
-  sumo_us_ += last_sumo_us_;
   if (ego_present_ && !collided && (config_.box_collision_check || smarts_boxes())) {
     for (const Box& b : other_boxes_) {
-      if (geometry::overlap(ego_box_, b)) {
-        collided = true;
-        break;
-      }
+      if (geometry::overlap(ego_box_, b)) return true;
     }
   }
+  return collided;
+}
 
-  auto t1 = std::chrono::steady_clock::now();
-  render_frame();
-  write_observation(obs);
-  render_us_ += micros_since(t1);
-  ++profiled_steps_;
-  // Traffic actually in the network (inserted, not waiting to be), during the ego's episode.
-  vehicles_sum_ += static_cast<double>(tracked_.size());
-  vehicles_max_ = std::max(vehicles_max_, static_cast<long>(tracked_.size()));
-  ++steps_;
-
-  // The step's outcome and reward (judge.h): the rules are SumoEnv's facts, not SUMO's.
+// What judge() decides the step's outcome and reward from: the rules are SumoEnv's facts, not
+// SUMO's.
+StepFacts SumoEnv::step_facts(bool collided) const {
   StepFacts facts;
   facts.collided = collided;
   facts.ego_present = ego_present_;
@@ -709,13 +634,16 @@ StepResult SumoEnv::step(const float* action, void* obs) {
   facts.max_steps = spec_.max_episode_steps;
   facts.speed = ego_present_ ? scene_.ego.speed : 0.0;
   facts.shaped = config_.reward == "shaped";
-  const double speed = facts.speed;
-  result = judge(facts);
-  done_ = result.done();
+  return facts;
+}
 
-  Dynamics& d = result.dynamics;
+// The ego's speed, acceleration, jerk, yaw rate and curvature after the step (the dynamics
+// series of the eval stage), remembered for the next step's differences.
+Dynamics SumoEnv::step_dynamics() {
+  Dynamics d;
   d.valid = ego_present_;
   if (ego_present_) {
+    const double speed = scene_.ego.speed;
     d.speed = speed;
     d.accel = accel_;
     d.jerk = (accel_ - prev_accel_) / kStepSeconds;
@@ -723,19 +651,32 @@ StepResult SumoEnv::step(const float* action, void* obs) {
     d.curvature = speed > 0.1 ? d.yaw_rate / speed : 0.0;
     prev_speed_ = speed, prev_accel_ = accel_, prev_heading_ = scene_.ego.heading;
   }
-  return result;
+  return d;
 }
 
-void SumoEnv::add_standing_vehicle(const std::string& id, const std::string& lane, double pos) {
-  using namespace libsumo;
+StepResult SumoEnv::step(const float* action, void* obs) {
   require_active();
-  std::string route = "priorlab_standing_" + id;
-  Route::add(route, {edge_of_lane(lane)});
-  std::string index = lane.substr(lane.rfind('_') + 1);
-  Vehicle::add(id, route, "DEFAULT_VEHTYPE", "now", index, std::to_string(pos), "0");
-  Vehicle::setSpeedMode(id, 0);
-  Vehicle::setSpeed(id, 0.0);
-  standing_.push_back(id);
+  if (done_) throw std::runtime_error("env_sumo: step after the episode ended; reset first");
+  apply_action(action);
+  advance();
+  read_state();
+  sumo_us_ += last_sumo_us_;
+  const bool collided = ego_collided();
+
+  auto t1 = std::chrono::steady_clock::now();
+  render_frame();
+  write_observation(obs);
+  render_us_ += micros_since(t1);
+  ++profiled_steps_;
+  // Traffic actually in the network (inserted, not waiting to be), during the ego's episode.
+  vehicles_sum_ += static_cast<double>(tracked_.size());
+  vehicles_max_ = std::max(vehicles_max_, static_cast<long>(tracked_.size()));
+  ++steps_;
+
+  StepResult result = judge(step_facts(collided));
+  done_ = result.done();
+  result.dynamics = step_dynamics();
+  return result;
 }
 
 std::map<std::string, double> SumoEnv::profile() const {
@@ -750,53 +691,6 @@ std::map<std::string, double> SumoEnv::profile() const {
 void SumoEnv::reset_profile() {
   sumo_us_ = render_us_ = vehicles_sum_ = 0;
   profiled_steps_ = vehicles_max_ = 0;
-}
-
-bool SumoEnv::render_top_view(int width, int height, std::uint8_t* rgb) const {
-  if (!geometry_ready_ || width <= 0 || height <= 0 || !rgb) return false;
-  cv::Mat image(height, width, CV_8UC3, rgb);
-  image.setTo(cv::Scalar(0, 0, 0));
-  const double res = scenario_->top_view_m / width;
-  const double x0 = scene_.ego.x - 0.5 * width * res, y0 = scene_.ego.y + 0.5 * height * res;
-  draw_roads(roads_, image, x0, y0, res, cv::Scalar(80, 80, 80));
-  // The ego's route in green (the paper's Fig. 2 shows the accessible route that way).
-  RoadGeometry route;
-  for (const auto& lane : roads_.lanes) {
-    if (std::find(scene_.ego_route.begin(), scene_.ego_route.end(), lane.edge) != scene_.ego_route.end())
-      route.lanes.push_back(lane);
-  }
-  draw_roads(route, image, x0, y0, res, cv::Scalar(50, 110, 50));
-  auto to_pixel = [&](const Point2& p) { return Point2((p.x() - x0) / res, (y0 - p.y()) / res); };
-  // Goal marker.
-  for (const auto& lane : roads_.lanes) {
-    if (lane.edge != scenario_->goal_edge || lane.id != scenario_->goal_edge + "_0") continue;
-    double left = scenario_->goal_pos;
-    for (std::size_t i = 0; i + 1 < lane.shape.size(); ++i) {
-      const Point2 segment = lane.shape[i + 1] - lane.shape[i];
-      double len = std::hypot(segment.x(), segment.y());
-      if (left <= len || i + 2 == lane.shape.size()) {
-        double t = std::min(1.0, left / std::max(len, 1e-9));
-        Point2 p = to_pixel(lane.shape[i] + t * segment);
-        cv::circle(image, cv::Point(int(p.x()), int(p.y())), std::max(3, int(2.0 / res)),
-                   cv::Scalar(60, 220, 60), cv::FILLED, cv::LINE_AA);
-        break;
-      }
-      left -= len;
-    }
-  }
-  for (const Box& b : other_boxes_) fill_box(image, b, cv::Scalar(192, 192, 192), to_pixel);
-  if (ego_present_ || !done_) fill_box(image, ego_box_, cv::Scalar(210, 30, 30), to_pixel);
-  // The agent's 32 x 32 m field of view.
-  Box view = ego_box_;
-  view.length = view.width = 32.0;
-  auto corners = view.corners();
-  std::vector<cv::Point> outline;
-  for (const auto& c : corners) {
-    Point2 p = to_pixel(c);
-    outline.emplace_back(int(std::lround(p.x())), int(std::lround(p.y())));
-  }
-  cv::polylines(image, outline, true, cv::Scalar(230, 200, 40), 1, cv::LINE_AA);
-  return true;
 }
 
 }  // namespace priorlab::env_sumo

@@ -32,6 +32,7 @@
 #include <opencv2/core.hpp>
 
 #include "bev.h"
+#include "judge.h"
 #include "priorlab/abi.h"
 #include "priorlab/environment.h"
 #include "scenario.h"
@@ -102,8 +103,16 @@ class SumoEnv final : public Environment {
   bool smarts_boxes() const { return config_.vehicle_boxes == "smarts"; }
 
   void load_simulation(const ResetOptions& options);
-  // One SUMO step with the population's bookkeeping: arrived traffic re-inserted at the start
-  // of its route (reference population), looping routes extended, cleared vehicles re-entered.
+  // A step in its parts (step() calls them in this order): the policy's action as SUMO commands;
+  // SUMO's step (advance, traffic.cpp); whether the ego collided; the facts judge() rules on;
+  // the ego's dynamics.
+  void apply_action(const float* action);
+  bool ego_collided() const;
+  StepFacts step_facts(bool collided) const;
+  Dynamics step_dynamics();
+  // One SUMO step with the population's bookkeeping (traffic.cpp): arrived traffic re-inserted
+  // at the start of its route (reference population), looping routes extended, cleared vehicles
+  // re-entered.
   void advance();
   void reinsert(const std::string& id, const std::string& route, const std::string& type);
   void find_dead_end_lanes();
