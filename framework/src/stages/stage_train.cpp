@@ -33,6 +33,7 @@ struct LoopState {
   json updates_window;                // updates.csv's partial average (UpdatesWriter::window_json)
   std::deque<double> recent_returns;  // returns of the last kBestWindow episodes
   json best;                          // best.json of the best policy so far; null before the first
+  bool in_records = false;            // a fault now is in an episode's records, not in its steps
 
   json to_json() const {
     return {{"step", step},
@@ -105,13 +106,157 @@ bool find_checkpoint(const std::string& dir) {
   return false;
 }
 
+// Per step, after the agent has learnt from it: its update metrics to updates.csv, progress.
+class StepRecords : public EpisodeObserver {
+ public:
+  StepRecords(const AgentFeed& feed, LoopState& state, UpdatesWriter& updates, ProgressFile& progress)
+      : feed_(feed), state_(state), updates_(updates), progress_(progress) {}
+  void on_step(const Environment&, const StepView&) override {
+    updates_.add(state_.step + 1, feed_.metrics());
+    ++state_.step;
+    // Rate-limited inside (one clock read per step): long episodes show progress too.
+    progress_.update(state_.step, {{"episode", state_.episode}, {"rolling_success", state_.rolling_rate()}});
+  }
+
+ private:
+  const AgentFeed& feed_;
+  LoopState& state_;
+  UpdatesWriter& updates_;
+  ProgressFile& progress_;
+};
+
+// A finished episode in metrics.csv, with the rolling success over the last `window` episodes.
+// An episode the step budget or a hard stop cut short is not recorded.
+class EpisodeRecords : public EpisodeObserver {
+ public:
+  EpisodeRecords(LoopState& state, MetricsWriter& metrics, std::size_t window)
+      : state_(state), metrics_(metrics), window_(window) {}
+  void on_end(const Environment&, const EpisodeEnd& end) override {
+    if (!end.done()) return;
+    state_.in_records = true;
+    ++state_.episode;
+    const bool success = end.result.outcome == Outcome::success;
+    state_.recent.push_back(success ? 1 : 0);
+    while (state_.recent.size() > window_) state_.recent.pop_front();
+    metrics_.append(state_.step, state_.episode, end.episode_return, success, end.length,
+                    state_.rolling_rate(), to_string(end.result.outcome));
+  }
+
+ private:
+  LoopState& state_;
+  MetricsWriter& metrics_;
+  std::size_t window_;
+};
+
+// The policy with the best training return, as the reference's trainer keeps it (the file's
+// header says when it is saved).
+class BestPolicyKeeper : public EpisodeObserver {
+ public:
+  BestPolicyKeeper(LoopState& state, const Agent& agent, std::string dir)
+      : state_(state), agent_(agent), dir_(std::move(dir)) {}
+  void on_end(const Environment&, const EpisodeEnd& end) override {
+    if (!end.done()) return;
+    state_.recent_returns.push_back(end.episode_return);
+    while (state_.recent_returns.size() > kBestWindow) state_.recent_returns.pop_front();
+    if (state_.episode <= static_cast<long>(kBestWindow)) return;
+    double score = std::accumulate(state_.recent_returns.begin(), state_.recent_returns.end(), 0.0) /
+                   static_cast<double>(state_.recent_returns.size());
+    if (state_.best.is_null() || score >= state_.best["score"].get<double>()) {
+      state_.best = {
+          {"step", state_.step}, {"episode", state_.episode}, {"score", score}, {"window", kBestWindow}};
+      write_best_policy(dir_, agent_, state_.best);
+    }
+  }
+
+ private:
+  LoopState& state_;
+  const Agent& agent_;
+  std::string dir_;
+};
+
+// After each finished episode: the progress line, and a checkpoint every `every` steps or when a
+// stop was asked for (then stopping() is true). A checkpoint that could not be written (a full
+// disk) leaves the previous one, and says so.
+class Checkpointer : public EpisodeObserver {
+ public:
+  Checkpointer(LoopState& state, const Agent& agent, UpdatesWriter& updates, ProgressFile& progress,
+               std::string dir, std::string key, long every)
+      : state_(state),
+        agent_(agent),
+        updates_(updates),
+        progress_(progress),
+        dir_(std::move(dir)),
+        key_(std::move(key)),
+        every_(every) {}
+  void on_end(const Environment&, const EpisodeEnd& end) override {
+    if (!end.done()) return;
+    progress_.update(state_.step, {{"episode", state_.episode}, {"rolling_success", state_.rolling_rate()}});
+    stopping_ = stop_level() >= 1;
+    if (stopping_ || state_.step - state_.last_checkpoint >= every_) checkpoint_now();
+  }
+  void checkpoint_now() {
+    const long previous = state_.last_checkpoint;
+    state_.last_checkpoint = state_.step;
+    state_.updates_window = updates_.window_json();
+    try {
+      write_checkpoint(dir_, agent_, state_, key_);
+    } catch (...) {
+      state_.last_checkpoint = previous;
+      throw;
+    }
+  }
+  bool stopping() const { return stopping_; }
+
+ private:
+  LoopState& state_;
+  const Agent& agent_;
+  UpdatesWriter& updates_;
+  ProgressFile& progress_;
+  std::string dir_, key_;
+  long every_;
+  bool stopping_ = false;
+};
+
+// Resumes `state` and the agent from the stage's checkpoint, if there is one.
+void resume(StageRun& stage, Agent& agent, LoopState& state, const std::string& key) {
+  if (!find_checkpoint(stage.dir)) return;
+  const fs::path checkpoint = fs::path(stage.dir) / "checkpoint";
+  if (!verify_checksums(checkpoint.string(), "checkpoint"))
+    stage.log.write(LogLevel::warning, "train",
+                    checkpoint.string() + " has no checksums (written before they were): resuming unchecked");
+  json saved = read_json_file((checkpoint / "state.json").string());
+  if (saved.value("checkpoint_format", kCheckpointFormat) != kCheckpointFormat)
+    throw UserError(checkpoint.string() + ": checkpoint format " + saved["checkpoint_format"].dump() +
+                    ", this priorlab resumes format " + std::to_string(kCheckpointFormat));
+  if (saved.value("key", std::string()) != key)
+    throw UserError(stage.dir + "/checkpoint: belongs to another configuration (key " +
+                    saved.value("key", std::string("?")) + ", expected " + key + ")");
+  state = LoopState::from_json(saved);
+  agent.load((checkpoint / "agent").string());
+  stage.log.info("train", "resuming at step " + std::to_string(state.step) + ", episode " +
+                              std::to_string(state.episode));
+}
+
+// The message of a fault that stopped the loop: where the run was, and what is left of it.
+std::string train_fault(const StageRun& stage, const LoopState& state, const std::exception& e) {
+  const fs::path checkpoint = fs::path(stage.dir) / "checkpoint";
+  std::string kept = fs::exists(checkpoint / "state.json")
+                         ? "the last good checkpoint, at step " + std::to_string(state.last_checkpoint) +
+                               " (" + checkpoint.string() + "), is kept"
+                         : "no checkpoint had been written yet";
+  const std::string where = !state.in_records
+                                ? "at step " + std::to_string(state.step + 1) + " (episode " +
+                                      std::to_string(state.episode + 1) + ")"
+                                : "after step " + std::to_string(state.step) + " (the end of episode " +
+                                      std::to_string(state.episode) + ")";
+  return "train stopped " + where + ": " + e.what() + "; " + kept;
+}
+
 }  // namespace
 
 int run_train_stage(StageRun& stage) {
   const json& train = stage.run["train"];
   const long steps = train["steps"].get<long>();
-  const long checkpoint_every = train["checkpoint_every"].get<long>();
-  const std::size_t window = train["rolling_window"].get<std::size_t>();
   const Split split = train.at("split").get<std::string>() == "test" ? Split::test : Split::train;
   const std::uint64_t seed = stage.run.at("seed").get<std::uint64_t>();
   const std::string key = stage.spec["key"].get<std::string>();
@@ -119,127 +264,52 @@ int run_train_stage(StageRun& stage) {
   write_json_file((fs::path(stage.dir) / "config.json").string(), stage.run);
   auto env = stage.registry.create_as<Environment>(ComponentKind::environment, stage.run["env"],
                                                    stage.context(seeds::train_env));
-  const EnvSpec& spec = env->spec();
-  auto agent = stage.make_agent(spec);
-
+  auto agent = stage.make_agent(env->spec());
   LoopState state;
-  if (find_checkpoint(stage.dir)) {
-    const fs::path checkpoint = fs::path(stage.dir) / "checkpoint";
-    if (!verify_checksums(checkpoint.string(), "checkpoint"))
-      stage.log.write(
-          LogLevel::warning, "train",
-          checkpoint.string() + " has no checksums (written before they were): resuming unchecked");
-    json saved = read_json_file((checkpoint / "state.json").string());
-    if (saved.value("checkpoint_format", kCheckpointFormat) != kCheckpointFormat)
-      throw UserError(checkpoint.string() + ": checkpoint format " + saved["checkpoint_format"].dump() +
-                      ", this priorlab resumes format " + std::to_string(kCheckpointFormat));
-    if (saved.value("key", std::string()) != key)
-      throw UserError(stage.dir + "/checkpoint: belongs to another configuration (key " +
-                      saved.value("key", std::string("?")) + ", expected " + key + ")");
-    state = LoopState::from_json(saved);
-    agent->load((fs::path(stage.dir) / "checkpoint" / "agent").string());
-    stage.log.info("train", "resuming at step " + std::to_string(state.step) + ", episode " +
-                                std::to_string(state.episode));
-  }
+  resume(stage, *agent, state, key);
+
   MetricsWriter metrics((fs::path(stage.dir) / "metrics.csv").string(), state.episode);
   UpdatesWriter updates((fs::path(stage.dir) / "updates.csv").string(), state.step,
                         train.at("updates_every").get<long>());
   updates.restore_window(state.updates_window);
   ProgressFile progress(stage.dir, "train", steps);
-
-  // Per step, after the agent has learnt from it: its update metrics to updates.csv, progress.
   AgentFeed feed(*agent);
-  struct Bookkeeping : EpisodeObserver {
-    const AgentFeed& feed;
-    LoopState& state;
-    UpdatesWriter& updates;
-    ProgressFile& progress;
-    Bookkeeping(const AgentFeed& f, LoopState& s, UpdatesWriter& u, ProgressFile& p)
-        : feed(f), state(s), updates(u), progress(p) {}
-    void on_step(const Environment&, const StepView&) override {
-      updates.add(state.step + 1, feed.metrics());
-      ++state.step;
-      // Rate-limited inside (one clock read per step): long episodes show progress too.
-      progress.update(state.step, {{"episode", state.episode}, {"rolling_success", state.rolling_rate()}});
-    }
-  } bookkeeping(feed, state, updates, progress);
+  StepRecords step_records(feed, state, updates, progress);
+  EpisodeRecords episode_records(state, metrics, train["rolling_window"].get<std::size_t>());
+  BestPolicyKeeper best(state, *agent, stage.dir);
+  Checkpointer checkpointer(state, *agent, updates, progress, stage.dir, key,
+                            train["checkpoint_every"].get<long>());
   EpisodeDriver driver(*env);
   AgentPolicy explore(*agent, ActMode::explore);
   EpisodeLimits limits;
   limits.stop = [] { return stop_level() >= 2; };
-  // A checkpoint that could not be written (a full disk) leaves the previous one, and says so.
-  auto checkpoint_now = [&] {
-    const long previous = state.last_checkpoint;
-    state.last_checkpoint = state.step;
-    state.updates_window = updates.window_json();
-    try {
-      write_checkpoint(stage.dir, *agent, state, key);
-    } catch (...) {
-      state.last_checkpoint = previous;
-      throw;
-    }
-  };
   bool hard_stop = false;
-  bool in_episode = false;  // for the message: a fault during a step, or in the records after one
   // Whatever stops the loop on a fault (a NaN, a plugin that throws or writes out of its
   // buffers, a write that fails) is reported with where the run was and what is left of it:
   // the last checkpoint is never touched after it was written, so a fix and a rerun resume there.
   try {
     while (state.step < steps) {
       limits.max_steps = steps - state.step;
-      in_episode = true;
+      state.in_records = false;
       EpisodeEnd end = driver.run(explore, {seeds::train_episode(seed, state.episode), split, -1},
-                                  {&feed, &bookkeeping}, limits);
-      const StepResult& result = end.result;
-      const double episode_return = end.episode_return;
-      const long length = end.length;
+                                  {&feed, &step_records, &episode_records, &best, &checkpointer}, limits);
       hard_stop = end.stopped;
-      in_episode = false;
-      if (!result.done()) break;  // the step budget (or a hard stop) cut the episode: not recorded
-      ++state.episode;
-      bool success = result.outcome == Outcome::success;
-      state.recent.push_back(success ? 1 : 0);
-      while (state.recent.size() > window) state.recent.pop_front();
-      metrics.append(state.step, state.episode, episode_return, success, length, state.rolling_rate(),
-                     to_string(result.outcome));
-      state.recent_returns.push_back(episode_return);
-      while (state.recent_returns.size() > kBestWindow) state.recent_returns.pop_front();
-      if (state.episode > static_cast<long>(kBestWindow)) {
-        double score = std::accumulate(state.recent_returns.begin(), state.recent_returns.end(), 0.0) /
-                       static_cast<double>(state.recent_returns.size());
-        if (state.best.is_null() || score >= state.best["score"].get<double>()) {
-          state.best = {
-              {"step", state.step}, {"episode", state.episode}, {"score", score}, {"window", kBestWindow}};
-          write_best_policy(stage.dir, *agent, state.best);
-        }
-      }
-      progress.update(state.step, {{"episode", state.episode}, {"rolling_success", state.rolling_rate()}});
-      bool stopping = stop_level() >= 1;
-      if (stopping || state.step - state.last_checkpoint >= checkpoint_every) checkpoint_now();
+      if (!end.done()) break;  // the step budget (or a hard stop) cut the episode: not recorded
       // A stop asked for during the last episode finds the budget spent: finish, not interrupt.
-      if (stopping && state.step < steps) {
+      if (checkpointer.stopping() && state.step < steps) {
         stage.log.info("train", "stopped at step " + std::to_string(state.step) + " after a checkpoint");
         return kStageInterrupted;
       }
     }
   } catch (const std::exception& e) {
-    const fs::path checkpoint = fs::path(stage.dir) / "checkpoint";
-    std::string kept = fs::exists(checkpoint / "state.json")
-                           ? "the last good checkpoint, at step " + std::to_string(state.last_checkpoint) +
-                                 " (" + checkpoint.string() + "), is kept"
-                           : "no checkpoint had been written yet";
-    const std::string where = in_episode ? "at step " + std::to_string(state.step + 1) + " (episode " +
-                                               std::to_string(state.episode + 1) + ")"
-                                         : "after step " + std::to_string(state.step) +
-                                               " (the end of episode " + std::to_string(state.episode) + ")";
-    throw std::runtime_error("train stopped " + where + ": " + e.what() + "; " + kept);
+    throw std::runtime_error(train_fault(stage, state, e));
   }
   if (hard_stop) {
     stage.log.info(
         "train", "stopped at once; the last checkpoint is at step " + std::to_string(state.last_checkpoint));
     return kStageInterrupted;
   }
-  checkpoint_now();
+  checkpointer.checkpoint_now();
   progress.update(state.step, {{"episode", state.episode}, {"rolling_success", state.rolling_rate()}}, true);
   env->close();
   return kStageOk;
