@@ -2,6 +2,7 @@
 # Builds plugins/NAME as the shared library priorlab_NAME in the build's plugin folder, with
 # hidden visibility so that its Boost.DLL entry point is the only exported symbol.
 # Put the component code in a static library (priorlab_add_plugin_core) so tests can link it.
+# Registers the ctest test Conformance.NAME: the conformance harness over the library.
 function(priorlab_add_plugin name)
   cmake_parse_arguments(P "" "" "SOURCES;LIBS" ${ARGN})
   add_library(priorlab_${name} MODULE ${P_SOURCES})
@@ -13,6 +14,11 @@ function(priorlab_add_plugin name)
     VISIBILITY_INLINES_HIDDEN ON)
   add_dependencies(priorlab_plugins priorlab_${name})
   install(TARGETS priorlab_${name} LIBRARY DESTINATION ${PRIORLAB_INSTALL_PLUGIN_DIR})
+  # The conformance harness over this library's components (tests/conformance), as the installed
+  # SDK's priorlab_add_plugin registers it for a third party's plugins.
+  add_test(NAME Conformance.${name} COMMAND priorlab-conformance --library $<TARGET_FILE:priorlab_${name}>)
+  set_tests_properties(Conformance.${name} PROPERTIES LABELS "unit;conformance" TIMEOUT 900
+                       ENVIRONMENT "PRIORLAB_PLUGIN_PATH=;OPENBLAS_NUM_THREADS=1;OMP_NUM_THREADS=1")
 endfunction()
 
 # priorlab_add_plugin_core(NAME SOURCES src... [LIBS libs...]): the plugin's components as a

@@ -24,6 +24,7 @@ endfunction()
 
 add_subdirectory(framework)
 add_subdirectory(plugins)
+add_subdirectory(conformance)
 if(PRIORLAB_WITH_PYTHON)
   add_subdirectory(python)
 endif()

@@ -36,6 +36,7 @@ const char* ActorCritic::schema() {
   return R"json({
   "$schema": "http://json-schema.org/draft-07/schema#",
   "title": "actor_critic",
+  "x-priorlab-conformance": {"warmup_steps": 64, "batch_size": 16},
   "description": "The paper's actor-critic (Sec. IV) in the SAC-v1 layout: twin Q, V, Polyak target V, Gaussian policy, with a pluggable regulariser: entropy (SAC), value_penalty or policy_constraint (the expert-prior agents).",
   "type": "object", "additionalProperties": false,
   "properties": {

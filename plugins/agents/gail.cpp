@@ -34,6 +34,7 @@ const char* Gail::schema() {
   return R"json({
   "$schema": "http://json-schema.org/draft-07/schema#",
   "title": "gail",
+  "x-priorlab-conformance": {"generator": {"horizon": 64, "epochs": 2, "minibatch": 16}, "disc_minibatches": 2},
   "x-priorlab-needs": ["demos"],
   "description": "GAIL: the ppo agent as generator, rewarded log(D(s,a) + 1e-8) (or -log(1 - D(s,a) + 1e-8)) by a discriminator of the Q network's shape with a sigmoid; needs demonstrations.",
   "type": "object", "additionalProperties": false,

@@ -45,6 +45,7 @@ const char* Ppo::schema() {
   return R"json({
   "$schema": "http://json-schema.org/draft-07/schema#",
   "title": "ppo",
+  "x-priorlab-conformance": {"horizon": 64, "epochs": 2, "minibatch": 16},
   "description": "PPO with the clipped surrogate and GAE (the paper's PPO baseline); tanh-squashed Gaussian policy and a V network.",
   "type": "object", "additionalProperties": false,
   "properties": {

@@ -8,6 +8,8 @@ set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 
 find_package(priorlab REQUIRED)
+# ctest then runs the conformance harness over the plugin (sdk_example.Conformance).
+enable_testing()
 
 # line_world needs only the SDK; action_l2 is a torch-side component (priorlab::torch).
 priorlab_add_plugin(sdk_example SOURCES plugin.cpp line_world.cpp action_l2.cpp LIBS priorlab::torch)

@@ -19,6 +19,10 @@ cmake --build "$work/build" > "$work/build.log" || { cat "$work/build.log"; exit
 if grep -q -- "-I$src/framework" "$work/build/compile_commands.json" 2>/dev/null; then
   echo "the SDK project saw the source tree's headers"; exit 1
 fi
+# The conformance harness the SDK registers for the plugin: line_world and action_l2 pass it.
+(cd "$work/build" && ctest --output-on-failure -R '^sdk_example.Conformance$' > "$work/conformance.log") \
+  || { cat "$work/conformance.log"; exit 1; }
+grep -q "1 tests passed\|100% tests passed" "$work/conformance.log" || { cat "$work/conformance.log"; exit 1; }
 priorlab="$work/prefix/bin/priorlab"
 cat > "$work/m.json" <<JSON
 {"name": "sdk", "plugin_paths": ["$work/build/plugins"], "env": "line_world",
