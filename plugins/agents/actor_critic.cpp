@@ -281,17 +281,19 @@ Metrics ActorCritic::finish_update(const RegulariserTerms& terms, const ActorCri
 // The first and last phases are two independent lists of work, which run_pair runs one after the
 // other, or side by side on two threads (side_by_side_: this thread the policy, its sample, Q1
 // and the target V on the first half of s'; the helper Q2, V and the target V on the rest).
-// The encoders' features enter the heads as leaves, so the heads' backward stops at them and each
-// encoder's backward runs from its leaf's gradient, which is exactly the gradient that would reach
-// those features in one autograd pass (every feature tensor has one consumer that is not
-// detached): one and two threads learn the same bits (a test compares them). The target V's
+// On two threads the encoders' features enter the heads as leaves, so the heads' backward stops
+// at them and each encoder's backward runs from its leaf's gradient on its own thread; that is
+// exactly the gradient one autograd pass brings to those features (every feature tensor has one
+// consumer that is not detached), and on one thread the features are the encoders' own outputs
+// and one pass goes through all (fewer autograd calls): one and two threads learn the same bits
+// (a test compares them). The target V's
 // encoder, which has no backward pass, is split by image only on two threads and only where each
 // image's features are those of the whole batch (oneDNN's AVX-512 kernels; the test checks it);
 // splitting a network with a weight gradient would split that gradient's sum over the batch. Its
 // head runs on the whole batch after the phase: OpenBLAS's Linear on half a batch does not give
 // the same bits.
 Metrics ActorCritic::sac_update(ReplayBatch& b) {
-  auto leaf = [](const torch::Tensor& f) { return f.detach().requires_grad_(true); };
+  auto leaf = [this](const torch::Tensor& f) { return side_by_side_ ? f.detach().requires_grad_(true) : f; };
   torch::Tensor v_next, f_pi, f1, f2, f_v, l_pi, l1, l2, l_v, q1_data, q2_data, q1_pi, q2_pi, v;
   Sample pi;
   const std::int64_t images = b.next_obs.size(0);
@@ -345,19 +347,20 @@ Metrics ActorCritic::sac_update(ReplayBatch& b) {
   ActorCriticLosses l =
       actor_critic_losses(q1_data, q2_data, q1_pi, q2_pi, v, v_next, b.reward, b.terminated, terms, gamma_);
 
-  backward_losses(l);  // down to the features' leaves
+  backward_losses(l);  // on two threads down to the features' leaves, on one through the encoders
   auto encoder_backward = [](const torch::Tensor& features, const torch::Tensor& leaf_of_it) {
     torch::autograd::backward({features}, {leaf_of_it.grad()});
   };
-  run_pair(
-      [&] {
-        encoder_backward(f_pi, l_pi);
-        encoder_backward(f1, l1);
-      },
-      [&] {
-        encoder_backward(f2, l2);
-        encoder_backward(f_v, l_v);
-      });
+  if (side_by_side_)
+    run_pair(
+        [&] {
+          encoder_backward(f_pi, l_pi);
+          encoder_backward(f1, l1);
+        },
+        [&] {
+          encoder_backward(f2, l2);
+          encoder_backward(f_v, l_v);
+        });
   run_pair(
       [&] {
         policy_opt_->step();
