@@ -30,11 +30,14 @@ std::vector<CatalogEntry> catalog() {
 std::shared_ptr<Demonstrator> make_demonstrator(const std::string& name, const nlohmann::json& config,
                                                 const Context& context) {
   if (name == "left_turn_aggressive")
-    return std::make_shared<LeftTurnDemonstrator>(LeftTurnConfig::from_json(config, true));
+    return std::make_shared<LeftTurnDemonstrator>(LeftTurnConfig::from_json(config, true),
+                                                  step_seconds_of(context, "left_turn_aggressive"));
   if (name == "left_turn_conservative")
-    return std::make_shared<LeftTurnDemonstrator>(LeftTurnConfig::from_json(config, false));
+    return std::make_shared<LeftTurnDemonstrator>(LeftTurnConfig::from_json(config, false),
+                                                  step_seconds_of(context, "left_turn_conservative"));
   if (name == "roundabout")
-    return std::make_shared<RoundaboutDemonstrator>(RoundaboutConfig::from_json(config));
+    return std::make_shared<RoundaboutDemonstrator>(RoundaboutConfig::from_json(config),
+                                                    step_seconds_of(context, "roundabout"));
   if (name == "keyboard")
     return std::make_shared<KeyboardDemonstrator>(KeyboardConfig::from_json(config), context);
   if (name == "pendulum_swing_up")

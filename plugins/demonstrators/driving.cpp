@@ -5,6 +5,8 @@
 #include <limits>
 #include <map>
 
+#include "priorlab/user_error.h"
+
 namespace priorlab::demonstrators {
 namespace {
 
@@ -14,7 +16,6 @@ KeyboardDriver::Config driver_config(int key_interval_steps) {
   return c;
 }
 
-constexpr double kDt = 0.1;
 constexpr double kAccel = 2.6, kDecel = 4.5;  // the ego's limits in env_sumo
 
 }  // namespace
@@ -24,8 +25,15 @@ double config_number(const nlohmann::json& config, const char* key, double fallb
   return fallback;
 }
 
-DrivingDemonstrator::DrivingDemonstrator(int key_interval_steps)
-    : driver_(driver_config(key_interval_steps)) {}
+double step_seconds_of(const Context& context, const char* demonstrator) {
+  if (!context.env_spec || !(context.env_spec->step_seconds > 0))
+    throw UserError(std::string("demonstrator ") + demonstrator +
+                    ": needs the environment's spec with its step length (Context::env_spec->step_seconds)");
+  return context.env_spec->step_seconds;
+}
+
+DrivingDemonstrator::DrivingDemonstrator(int key_interval_steps, double step_seconds)
+    : driver_(driver_config(key_interval_steps)), dt_(step_seconds) {}
 
 void DrivingDemonstrator::begin_episode(const Scene& scene) {
   driver_.reset(scene.ego.lane_index);
@@ -39,7 +47,7 @@ void DrivingDemonstrator::observe(const Scene& scene) {
   std::map<std::string, double> speeds;
   for (const VehicleState& v : scene.others) {
     auto it = last_speed_.find(v.id);
-    accel_[v.id] = it == last_speed_.end() ? 0.0 : (v.speed - it->second) / kDt;
+    accel_[v.id] = it == last_speed_.end() ? 0.0 : (v.speed - it->second) / dt_;
     speeds[v.id] = v.speed;
   }
   for (auto it = accel_.begin(); it != accel_.end();)
@@ -147,7 +155,7 @@ Conflict DrivingDemonstrator::predict_conflict(const Scene& scene, const Path& p
   double s = s_front, speed = scene.ego.speed, target = driver_.target_speed();
   const int interval = driver_.config().min_press_interval_steps;
   int since_press = driver_.can_press_longitudinal() ? interval : 0;
-  for (double t = 0; t <= check.horizon_s && s - ego_len < check.s_end; t += kDt) {
+  for (double t = 0; t <= check.horizon_s && s - ego_len < check.s_end; t += dt_) {
     Pose p = path.at(s - 0.5 * scene.ego.length);
     const Box ego_margin{p.position.x(), p.position.y(), p.heading, ego_len, ego_wid};
     const Box ego_exact{p.position.x(), p.position.y(), p.heading, scene.ego.length + 0.2,
@@ -195,8 +203,8 @@ Conflict DrivingDemonstrator::predict_conflict(const Scene& scene, const Path& p
       since_press = 0;
     }
     ++since_press;
-    speed = std::clamp(target, speed - kDecel * kDt, speed + kAccel * kDt);
-    s += speed * kDt;
+    speed = std::clamp(target, speed - kDecel * dt_, speed + kAccel * dt_);
+    s += speed * dt_;
   }
   return result;
 }

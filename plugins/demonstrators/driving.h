@@ -11,6 +11,7 @@
 
 #include "geometry.h"
 #include "keyboard_driver.h"
+#include "priorlab/abi.h"
 #include "priorlab/demonstrator.h"
 
 namespace priorlab::demonstrators {
@@ -47,8 +48,9 @@ struct Conflict {
 
 class DrivingDemonstrator : public Demonstrator {
  public:
-  // `key_interval_steps`: at most one speed key every that many steps (human pace).
-  explicit DrivingDemonstrator(int key_interval_steps);
+  // `key_interval_steps`: at most one speed key every that many steps (human pace);
+  // `step_seconds`: the environment's step (EnvSpec::step_seconds, step_seconds_of).
+  DrivingDemonstrator(int key_interval_steps, double step_seconds);
 
   void begin_episode(const Scene& scene) override;
 
@@ -72,8 +74,13 @@ class DrivingDemonstrator : public Demonstrator {
   void locate(const Scene& scene, const Path& path, double* s_front, double* d) const;
 
   KeyboardDriver driver_;
+  double dt_;                                         // s per environment step
   std::map<std::string, double> last_speed_, accel_;  // the others' speeds and accelerations
 };
+
+// The step length of the environment a demonstrator is built for, from its Context; throws
+// UserError naming the demonstrator when the host gave no spec.
+double step_seconds_of(const Context& context, const char* demonstrator);
 
 // Reads a number from a config block (already completed with defaults by the host) or the
 // given default when the key is missing (direct construction in tools and tests).

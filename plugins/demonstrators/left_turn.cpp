@@ -57,7 +57,8 @@ std::string LeftTurnConfig::schema(bool aggressive) {
         {"minimum", 1},
         {"maximum", 20},
         {"default", c.key_interval_steps},
-        {"description", "at most one speed key per this many 0.1 s steps (human pace)"}}}};
+        {"description",
+         "at most one speed key per this many environment steps (0.1 s in env_sumo; human pace)"}}}};
   props["creep_speed"] = number(c.creep_speed, 0, 10, "m/s creeping into the junction while not clear");
   props["creep_distance_m"] =
       number(c.creep_distance_m, 0, 6, "m past the stop line the ego creeps to (short of the first lane)");
@@ -80,8 +81,8 @@ std::string LeftTurnConfig::schema(bool aggressive) {
   return schema.dump();
 }
 
-LeftTurnDemonstrator::LeftTurnDemonstrator(const LeftTurnConfig& config)
-    : DrivingDemonstrator(config.key_interval_steps), config_(config) {}
+LeftTurnDemonstrator::LeftTurnDemonstrator(const LeftTurnConfig& config, double step_seconds)
+    : DrivingDemonstrator(config.key_interval_steps, step_seconds), config_(config) {}
 
 void LeftTurnDemonstrator::begin_episode(const Scene& scene) {
   DrivingDemonstrator::begin_episode(scene);
@@ -159,10 +160,10 @@ bool LeftTurnDemonstrator::act(const void*, const Scene& scene, float* action) {
       if (phase_ == Phase::wait) {
         ++waited_steps_;
         ++total_wait_steps_;
-        if (clear && waited_steps_ * 0.1 >= config_.min_wait_s) {
+        if (clear && waited_steps_ * dt_ >= config_.min_wait_s) {
           phase_ = Phase::go;
         } else if (config_.patience_s > 0 &&
-                   total_wait_steps_ * 0.1 >= config_.min_wait_s + config_.patience_s) {
+                   total_wait_steps_ * dt_ >= config_.min_wait_s + config_.patience_s) {
           // No acceptable gap in all that time (saturated main road): edge forward over the
           // line so that the main-road traffic sees it and lets it in.
           phase_ = Phase::edge;

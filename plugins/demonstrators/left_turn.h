@@ -50,7 +50,7 @@ struct LeftTurnConfig {
 
 class LeftTurnDemonstrator final : public DrivingDemonstrator {
  public:
-  explicit LeftTurnDemonstrator(const LeftTurnConfig& config);
+  LeftTurnDemonstrator(const LeftTurnConfig& config, double step_seconds);
   std::string style() const override { return config_.aggressive ? "aggressive" : "conservative"; }
   void begin_episode(const Scene& scene) override;
   bool act(const void* obs, const Scene& scene, float* action) override;

@@ -89,12 +89,13 @@ std::string RoundaboutConfig::schema() {
           {"minimum", 1},
           {"maximum", 20},
           {"default", c.key_interval_steps},
-          {"description", "at most one speed key per this many 0.1 s steps (human pace)"}}}}}};
+          {"description",
+           "at most one speed key per this many environment steps (0.1 s in env_sumo; human pace)"}}}}}};
   return schema.dump();
 }
 
-RoundaboutDemonstrator::RoundaboutDemonstrator(const RoundaboutConfig& config)
-    : DrivingDemonstrator(config.key_interval_steps), config_(config) {}
+RoundaboutDemonstrator::RoundaboutDemonstrator(const RoundaboutConfig& config, double step_seconds)
+    : DrivingDemonstrator(config.key_interval_steps, step_seconds), config_(config) {}
 
 void RoundaboutDemonstrator::begin_episode(const Scene& scene) {
   DrivingDemonstrator::begin_episode(scene);
@@ -180,7 +181,7 @@ bool RoundaboutDemonstrator::act(const void*, const Scene& scene, float* action)
       // Standing at the line: after entry_patience_s it accepts a shorter gap and counts on
       // ring traffic that brakes for it.
       if (scene.ego.speed < 0.3 && kRoundaboutEntry - s < 3.0) ++entry_wait_steps_;
-      const bool impatient = entry_wait_steps_ * 0.1 >= config_.entry_patience_s;
+      const bool impatient = entry_wait_steps_ * dt_ >= config_.entry_patience_s;
       check.gap_front_s = impatient ? config_.entry_edge_gap_s : config_.entry_gap_s;
       check.trust_braking = impatient;
       check.gap_back_s = config_.gap_behind_s;
@@ -220,7 +221,7 @@ bool RoundaboutDemonstrator::act(const void*, const Scene& scene, float* action)
         // Still inside near the exit: leave from the inner lane when the outer lane is clear
         // at the crossing, else stop short of it.
         if (scene.ego.speed < 0.3 && to_exit < 8.0) ++exit_wait_steps_;
-        const bool impatient = exit_wait_steps_ * 0.1 >= config_.exit_patience_s;
+        const bool impatient = exit_wait_steps_ * dt_ >= config_.exit_patience_s;
         if (!inner_exit_clear(scene, path, s, impatient))
           desired = std::min(desired, stopping_speed(to_exit - 3.0, 2.0));
       }

@@ -57,7 +57,7 @@ struct RoundaboutConfig {
 
 class RoundaboutDemonstrator final : public DrivingDemonstrator {
  public:
-  explicit RoundaboutDemonstrator(const RoundaboutConfig& config);
+  RoundaboutDemonstrator(const RoundaboutConfig& config, double step_seconds);
   std::string style() const override { return "roundabout"; }
   void begin_episode(const Scene& scene) override;
   bool act(const void* obs, const Scene& scene, float* action) override;

@@ -72,6 +72,7 @@ void add_demos_command(CLI::App& app, Host& host) {
     ctx.log = &log;
     auto env = registry.create_as<Environment>(ComponentKind::environment,
                                                block_from(o->env_name, o->env_config, "--config"), ctx);
+    ctx.env_spec = &env->spec();
     auto demonstrator = registry.create_as<Demonstrator>(
         ComponentKind::demonstrator,
         block_from(o->demonstrator, o->demonstrator_config, "--demonstrator-config"), ctx);

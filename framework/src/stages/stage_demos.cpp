@@ -28,6 +28,7 @@ int run_demos_stage(StageRun& stage) {
   ctx.seed =
       mix_seed(demos["seed"].get<std::uint64_t>(), seeds::demos);  // the demos' own seed, not the run's
   auto env = stage.registry.create_as<Environment>(ComponentKind::environment, stage.run["env"], ctx);
+  ctx.env_spec = &env->spec();  // the demonstrator drives this environment (its step length)
   auto demonstrator =
       stage.registry.create_as<Demonstrator>(ComponentKind::demonstrator, demos["demonstrator"], ctx);
   CollectOptions options;

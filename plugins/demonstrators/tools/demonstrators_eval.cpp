@@ -78,7 +78,9 @@ int main(int argc, char** argv) {
         with_schema_defaults(std::string(classic::Pendulum::schema()), env_config));
   else
     env = std::make_unique<env_sumo::SumoEnv>(env_name, env_config);
-  auto demo = demonstrators::make_demonstrator(demo_name, demo_config);
+  Context context;  // what the host gives a demonstrator: the environment's spec
+  context.env_spec = &env->spec();
+  auto demo = demonstrators::make_demonstrator(demo_name, demo_config, context);
   const EnvSpec& spec = env->spec();
   Split split = split_name == "test" ? Split::test : Split::train;
   int n = flows > 0 ? flows : (split == Split::test ? spec.test_flows : spec.train_flows);

@@ -60,7 +60,9 @@ struct Stats {
 inline Stats evaluate(const std::string& scenario, const std::string& demonstrator, Split split, int flows,
                       const nlohmann::json& env_config = nlohmann::json::object()) {
   env_sumo::SumoEnv env(scenario, env_config);
-  auto demo = make_demonstrator(demonstrator, nlohmann::json::object());
+  Context context;  // what the host gives a demonstrator: the environment's spec
+  context.env_spec = &env.spec();
+  auto demo = make_demonstrator(demonstrator, nlohmann::json::object(), context);
   Stats s;
   double total = 0;
   for (int f = 0; f < flows; ++f) {

@@ -20,6 +20,13 @@
 namespace priorlab::demonstrators {
 namespace {
 
+// What the host gives a demonstrator: the spec of the environment it drives (its step length).
+Context for_env(const Environment& env) {
+  Context c;
+  c.env_spec = &env.spec();
+  return c;
+}
+
 std::vector<float> act_and_read(KeyboardDriver& k) {
   std::vector<float> a(2);
   k.action(a.data());
@@ -121,7 +128,7 @@ TEST(Demonstrators, SameSeedAndFlowGiveTheSameActions) {
   for (const char* name : {"left_turn_aggressive", "left_turn_conservative", "roundabout"}) {
     std::string scenario = std::string(name) == "roundabout" ? "roundabout" : "left_turn";
     env_sumo::SumoEnv env(scenario, nlohmann::json::object());  // the reference traffic
-    auto demo = make_demonstrator(name, nlohmann::json::object());
+    auto demo = make_demonstrator(name, nlohmann::json::object(), for_env(env));
     Episode a = run(env, *demo, {7, Split::train, 3});
     Episode b = run(env, *demo, {7, Split::train, 3});
     EXPECT_EQ(a.actions, b.actions) << name;
@@ -137,7 +144,7 @@ TEST(Demonstrators, SameSeedAndFlowGiveTheSameActions) {
 
 TEST(Demonstrators, SpeedKeysComeAtMostOneEveryThreeSteps) {
   env_sumo::SumoEnv env("left_turn", nlohmann::json::object());
-  auto demo = make_demonstrator("left_turn_conservative", nlohmann::json::object());
+  auto demo = make_demonstrator("left_turn_conservative", nlohmann::json::object(), for_env(env));
   Episode e = run(env, *demo, {1, Split::train, 5});
   int last_change = -100;
   float previous = -0.6f;  // 2 m/s at the start
@@ -162,7 +169,7 @@ TEST(Demonstrators, PathsFollowTheRoads) {
   for (const Case& c : {Case{"left_turn", "left_turn_aggressive", &left_turn_path()},
                         Case{"roundabout", "roundabout", &roundabout_path()}}) {
     env_sumo::SumoEnv env(c.scenario, nlohmann::json{{"traffic", "bernoulli"}, {"traffic_scale", 0.0}});
-    auto demo = make_demonstrator(c.demonstrator, nlohmann::json{{"use_inner_lane", false}});
+    auto demo = make_demonstrator(c.demonstrator, nlohmann::json{{"use_inner_lane", false}}, for_env(env));
     Episode e = run(env, *demo, {0, Split::train, 0}, /*keep_scenes=*/true);
     double worst = 0;
     for (const Scene& scene : e.scenes) {
@@ -201,7 +208,7 @@ TEST(Demonstrators, LeftTurnStylesSucceedOnTheTrainingFlows) {
 TEST(Demonstrators, AggressiveNudgesInConservativeStopsBeforeTheLine) {
   env_sumo::SumoEnv env("left_turn", nlohmann::json::object());
   for (const char* name : {"left_turn_aggressive", "left_turn_conservative"}) {
-    auto demo = make_demonstrator(name, nlohmann::json::object());
+    auto demo = make_demonstrator(name, nlohmann::json::object(), for_env(env));
     int stood_before = 0, stood_past = 0;
     for (int flow = 0; flow < 5; ++flow) {
       Episode t = run(env, *demo, {static_cast<std::uint64_t>(flow), Split::train, flow}, true);
@@ -229,7 +236,7 @@ TEST(Demonstrators, AggressiveNudgesInConservativeStopsBeforeTheLine) {
 // (both lanes exit there): 36 of its 57 exits over the 70 flows were from the outer lane.
 TEST(Demonstrators, RoundaboutUsesTheInnerLaneAndLeavesFromTheOuterOne) {
   env_sumo::SumoEnv env("roundabout", nlohmann::json{{"traffic", "bernoulli"}});
-  auto demo = make_demonstrator("roundabout", nlohmann::json::object());
+  auto demo = make_demonstrator("roundabout", nlohmann::json::object(), for_env(env));
   int inner_episodes = 0, exits = 0, outer_exits = 0;
   for (int flow = 0; flow < 6; ++flow) {
     Episode t = run(env, *demo, {static_cast<std::uint64_t>(flow), Split::train, flow}, true);
@@ -257,7 +264,7 @@ TEST(Demonstrators, RoundaboutUsesTheInnerLaneAndLeavesFromTheOuterOne) {
 
 TEST(Demonstrators, PendulumSwingUpBeatsMinus250) {
   classic::Pendulum env(nlohmann::json{{"g", 10.0}, {"max_episode_steps", 200}});
-  auto demo = make_demonstrator("pendulum_swing_up", nlohmann::json::object());
+  auto demo = make_demonstrator("pendulum_swing_up", nlohmann::json::object(), for_env(env));
   double total = 0;
   for (int seed = 0; seed < 20; ++seed)
     total += run(env, *demo, {static_cast<std::uint64_t>(seed), Split::train, -1}).ret;
@@ -296,6 +303,19 @@ TEST(Demonstrators, LoadThroughTheHostWithoutWarnings) {
   auto swing =
       registry.create_as<Demonstrator>(ComponentKind::demonstrator, json{{"name", "pendulum_swing_up"}}, ctx);
   EXPECT_GE(run(*pendulum, *swing, {3, Split::train, -1}).ret, -400.0);
+}
+
+// A scripted driver times its waits and predictions in the environment's steps: without the
+// spec it is refused, naming itself, rather than assuming a step length.
+TEST(Demonstrators, ScriptedDriversNeedTheEnvironmentsStepLength) {
+  try {
+    make_demonstrator("roundabout", nlohmann::json::object(), Context{});
+    FAIL() << "built without an environment spec";
+  } catch (const UserError& e) {
+    EXPECT_NE(std::string(e.what()).find("demonstrator roundabout: needs the environment's spec"),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 }  // namespace
