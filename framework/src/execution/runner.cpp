@@ -1,5 +1,6 @@
 #include "execution/runner.h"
 
+#include <algorithm>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
@@ -135,6 +136,229 @@ void record_failure(const Stage& s, const std::string& why) {
   }
 }
 
+// The local pool: the plan's stages as processes, at most `jobs` at a time, each started once its
+// inputs are done. One pass of run() starts what is ready, reaps one finished stage or shows the
+// running ones' progress, until nothing is left to start (or a stop was asked for).
+class LocalRunner {
+ public:
+  LocalRunner(Plan& plan, const Manifest& manifest, const RunOptions& options, int threads)
+      : plan_(plan),
+        manifest_(manifest),
+        options_(options),
+        threads_(threads),
+        state_(plan.stages.size(), St::pending),
+        retry_at_(plan.stages.size(), 0.0),
+        display_(options.quiet) {
+    for (std::size_t i = 0; i < plan.stages.size(); ++i)
+      if (plan.stages[i].state == StageState::cached || plan.stages[i].state == StageState::recorded)
+        state_[i] = St::done;
+  }
+
+  int run() {
+    announce();
+    install_stop_handlers();
+    while (true) {
+      const int level = stop_level();
+      forward_stops(level);
+      if (level == 0) start_ready();
+      if (running_.empty() && (level > 0 || !any_pending())) break;
+      int status = 0;
+      pid_t pid = ::waitpid(-1, &status, WNOHANG);
+      if (pid > 0) {
+        reap(pid, status);
+        continue;
+      }
+      show_progress();
+      ::usleep(200 * 1000);
+    }
+    display_.finish();
+    refresh_states(plan_);
+    try {
+      write_plan(plan_);
+    } catch (const UserError& e) {
+      // Every stage has ended already; only the plan's summary is missing (a full disk).
+      std::fprintf(stderr, "priorlab: %s\n", e.what());
+      any_failed_ = true;
+    }
+    if (interrupted_ || stop_level() > 0) return kStageInterrupted;
+    return any_failed_ ? 1 : 0;
+  }
+
+ private:
+  enum class St { pending, running, done, failed, skipped };
+
+  // The plan in one line, and the settings that a person would want to know are ignored.
+  void announce() {
+    // A run's encoder backend and byte patches are its manifest's (config.json records them), so
+    // the environment variables that could also choose them are kept from the stages.
+    for (const char* name : {"PRIORLAB_ENCODER_BACKEND", "PRIORLAB_BYTE_PATCHES"})
+      if (const char* v = std::getenv(name); v && *v)
+        std::fprintf(
+            stderr, "priorlab: warning: %s=%s is ignored by runs: set the manifest's %s (or --set) instead\n",
+            name, v, std::string(name) == "PRIORLAB_ENCODER_BACKEND" ? "encoder_backend" : "byte_patches");
+    int cached = 0, recorded = 0;
+    for (const auto& s : plan_.stages) {
+      cached += s.state == StageState::cached;
+      recorded += s.state == StageState::recorded;
+    }
+    display_.message("priorlab: " + std::to_string(plan_.runs.size()) + " run(s), " +
+                     std::to_string(plan_.stages.size()) + " stage(s), " + std::to_string(cached) +
+                     " cached" +
+                     (recorded > 0 ? ", " + std::to_string(recorded) + " in the ledger" : std::string()) +
+                     "; " + std::to_string(options_.jobs) + " job(s) x " + std::to_string(threads_) +
+                     " thread(s); output in " + plan_.out_dir);
+    if (!manifest_.runs.empty() && compute_settings_of(manifest_.runs[0].config).portable() && threads_ > 1)
+      std::fprintf(stderr,
+                   "priorlab: note: portable kernels compute on one thread a stage: --jobs %d would keep the "
+                   "cores busy\n",
+                   options_.jobs * threads_);
+  }
+
+  // Each new Ctrl-C goes to the stage processes (they live in their own groups).
+  void forward_stops(int level) {
+    while (forwarded_ < level) {
+      ++forwarded_;
+      for (const auto& r : running_) ::kill(r.pid, SIGINT);
+      display_.message(forwarded_ == 1 ? "priorlab: stopping: running stages finish their episode and "
+                                         "checkpoint (Ctrl-C again to stop at once)"
+                                       : "priorlab: stopping at once");
+    }
+  }
+
+  bool any_pending() const {
+    for (auto s : state_)
+      if (s == St::pending) return true;
+    return false;
+  }
+
+  // Starts every pending stage whose inputs are done, up to `jobs` running; skips those whose
+  // inputs failed.
+  void start_ready() {
+    for (std::size_t i = 0; i < plan_.stages.size(); ++i) {
+      if (state_[i] != St::pending || static_cast<int>(running_.size()) >= options_.jobs) continue;
+      bool ready = true, blocked = false;
+      for (int in : plan_.stages[i].inputs) {
+        if (state_[in] == St::failed || state_[in] == St::skipped) blocked = true;
+        if (state_[in] != St::done) ready = false;
+      }
+      if (blocked) {
+        state_[i] = St::skipped;
+        display_.message("skipped " + stage_label(plan_, static_cast<int>(i)) + ": an input stage failed");
+        continue;
+      }
+      if (!ready || monotonic_seconds() < retry_at_[i]) continue;
+      start(static_cast<int>(i));
+    }
+  }
+
+  void start(int i) {
+    const Stage& s = plan_.stages[i];
+    if (stage_finished(s)) {  // another runner sharing its folder finished it since the plan was made
+      state_[i] = St::done;
+      display_.message("finished " + stage_label(plan_, i) + " (computed by another runner)");
+      return;
+    }
+    fs::create_directories(s.dir);
+    std::string spec_file =
+        (fs::path(s.dir) / (std::string("stage-") + to_string(s.kind) + ".json")).string();
+    write_json_file(spec_file, stage_spec(plan_, manifest_, i, threads_));
+    int reason_fd = -1;
+    pid_t pid =
+        launch(options_.executable, spec_file, (fs::path(s.dir) / "log.txt").string(), threads_, &reason_fd);
+    if (pid < 0) {
+      state_[i] = St::failed;
+      any_failed_ = true;
+      return;
+    }
+    running_.push_back({pid, i, reason_fd});
+    state_[i] = St::running;
+    display_.message("started " + stage_label(plan_, i) +
+                     (s.state == StageState::partial ? " (resuming from its checkpoint)" : "") + " -> " +
+                     s.dir);
+  }
+
+  // A stage process ended: done, busy elsewhere (tried again later), interrupted or failed.
+  void reap(pid_t pid, int status) {
+    auto it = std::find_if(running_.begin(), running_.end(), [&](const Running& r) { return r.pid == pid; });
+    if (it == running_.end()) return;
+    const int i = it->stage;
+    const std::string reason = read_reason(it->reason_fd);
+    running_.erase(it);
+    const Stage& s = plan_.stages[i];
+    const std::string label = stage_label(plan_, i);
+    const bool ok = WIFEXITED(status) && WEXITSTATUS(status) == kStageOk && stage_finished(s);
+    std::string drift;
+    if (ok) {
+      try {
+        drift = ledger_check_regenerated(plan_.ledger_dir, s);
+      } catch (const std::exception& e) {
+        drift = e.what();
+      }
+    }
+    if (!drift.empty()) {
+      // Regenerated demonstrations or a prior that differ from what the ledger's runs read.
+      state_[i] = St::failed;
+      any_failed_ = true;
+      record_failure(s, drift);
+      display_.message("FAILED " + label + ": " + drift);
+    } else if (ok) {
+      state_[i] = St::done;
+      display_.message("finished " + label);
+    } else if (WIFEXITED(status) && WEXITSTATUS(status) == kStageBusy) {
+      if (retry_at_[i] == 0) display_.message("waiting for " + label + ": another runner is computing it");
+      state_[i] = St::pending;
+      retry_at_[i] = monotonic_seconds() + 2.0;
+    } else if (WIFEXITED(status) && WEXITSTATUS(status) == kStageInterrupted) {
+      state_[i] = St::pending;
+      interrupted_ = true;
+      display_.message("interrupted " + label + " (rerun to resume)");
+    } else {
+      state_[i] = St::failed;
+      any_failed_ = true;
+      display_.message("FAILED " + label + ": " + failure_of(s, status, reason) + " (log: " + s.dir +
+                       "/log.txt)");
+    }
+  }
+
+  // Why a stage failed: what it recorded itself, else what its exit says (then recorded by the
+  // runner for it, if the disk lets it: a stage that died without a word, or on a full disk).
+  static std::string failure_of(const Stage& s, int status, const std::string& reason) {
+    std::string why = WIFSIGNALED(status) ? "killed by signal " + std::to_string(WTERMSIG(status)) +
+                                                (reason.empty() ? std::string() : ": " + reason)
+                      : !reason.empty() ? reason
+                                        : "exit code " + std::to_string(WEXITSTATUS(status));
+    std::string error = why;
+    try {
+      json st = read_stage_status(s.dir, to_string(s.kind));
+      if (st.value("status", std::string()) == "failed" && st["error"].is_string())
+        error = st["error"].get<std::string>();
+      else
+        record_failure(s, why);
+    } catch (const std::exception&) {
+    }
+    return error;
+  }
+
+  void show_progress() {
+    std::vector<ProgressLine> lines;
+    for (const auto& r : running_)
+      lines.push_back(
+          {stage_label(plan_, r.stage), (fs::path(plan_.stages[r.stage].dir) / "progress.json").string()});
+    display_.update(lines);
+  }
+
+  Plan& plan_;
+  const Manifest& manifest_;
+  const RunOptions& options_;
+  const int threads_;
+  std::vector<St> state_;
+  std::vector<double> retry_at_;  // a stage another process is computing (kStageBusy) is retried then
+  ProgressDisplay display_;
+  std::vector<Running> running_;
+  int forwarded_ = 0;
+  bool any_failed_ = false, interrupted_ = false;
+};
+
 }  // namespace
 
 int run_plan(Plan& plan, const Manifest& manifest, const RunOptions& given) {
@@ -147,171 +371,7 @@ int run_plan(Plan& plan, const Manifest& manifest, const RunOptions& given) {
   write_plan(plan);
   const int threads = threads_per_job(manifest.runs.empty() ? 0 : manifest.runs[0].config.value("threads", 0),
                                       options.jobs, options.cores);
-  enum class St { pending, running, done, failed, skipped };
-  std::vector<St> state(plan.stages.size(), St::pending);
-  // A stage another process is computing (kStageBusy) is tried again after this time.
-  std::vector<double> retry_at(plan.stages.size(), 0.0);
-  for (std::size_t i = 0; i < plan.stages.size(); ++i)
-    if (plan.stages[i].state == StageState::cached || plan.stages[i].state == StageState::recorded)
-      state[i] = St::done;
-
-  ProgressDisplay display(options.quiet);
-  // A run's encoder backend and byte patches are its manifest's (config.json records them), so
-  // the environment variables that could also choose them are kept from the stages.
-  for (const char* name : {"PRIORLAB_ENCODER_BACKEND", "PRIORLAB_BYTE_PATCHES"})
-    if (const char* v = std::getenv(name); v && *v)
-      std::fprintf(
-          stderr, "priorlab: warning: %s=%s is ignored by runs: set the manifest's %s (or --set) instead\n",
-          name, v, std::string(name) == "PRIORLAB_ENCODER_BACKEND" ? "encoder_backend" : "byte_patches");
-  int cached = 0, recorded = 0;
-  for (const auto& s : plan.stages) {
-    cached += s.state == StageState::cached;
-    recorded += s.state == StageState::recorded;
-  }
-  display.message("priorlab: " + std::to_string(plan.runs.size()) + " run(s), " +
-                  std::to_string(plan.stages.size()) + " stage(s), " + std::to_string(cached) + " cached" +
-                  (recorded > 0 ? ", " + std::to_string(recorded) + " in the ledger" : std::string()) + "; " +
-                  std::to_string(options.jobs) + " job(s) x " + std::to_string(threads) +
-                  " thread(s); output in " + plan.out_dir);
-  if (!manifest.runs.empty() && compute_settings_of(manifest.runs[0].config).portable() && threads > 1)
-    std::fprintf(stderr,
-                 "priorlab: note: portable kernels compute on one thread a stage: --jobs %d would keep the "
-                 "cores busy\n",
-                 options.jobs * threads);
-  install_stop_handlers();
-  int forwarded = 0;
-  std::vector<Running> running;
-  bool any_failed = false, interrupted = false;
-  while (true) {
-    // Forward each new Ctrl-C to the stage processes (they live in their own groups).
-    int level = stop_level();
-    while (forwarded < level) {
-      ++forwarded;
-      for (const auto& r : running) ::kill(r.pid, SIGINT);
-      display.message(forwarded == 1 ? "priorlab: stopping: running stages finish their episode and "
-                                       "checkpoint (Ctrl-C again to stop at once)"
-                                     : "priorlab: stopping at once");
-    }
-    // Start what is ready.
-    for (std::size_t i = 0; i < plan.stages.size() && level == 0; ++i) {
-      if (state[i] != St::pending || static_cast<int>(running.size()) >= options.jobs) continue;
-      bool ready = true, blocked = false;
-      for (int in : plan.stages[i].inputs) {
-        if (state[in] == St::failed || state[in] == St::skipped) blocked = true;
-        if (state[in] != St::done) ready = false;
-      }
-      if (blocked) {
-        state[i] = St::skipped;
-        display.message("skipped " + stage_label(plan, static_cast<int>(i)) + ": an input stage failed");
-        continue;
-      }
-      if (!ready || monotonic_seconds() < retry_at[i]) continue;
-      const Stage& s = plan.stages[i];
-      if (stage_finished(s)) {  // another runner sharing its folder finished it since the plan was made
-        state[i] = St::done;
-        display.message("finished " + stage_label(plan, static_cast<int>(i)) +
-                        " (computed by another runner)");
-        continue;
-      }
-      fs::create_directories(s.dir);
-      std::string spec_file =
-          (fs::path(s.dir) / (std::string("stage-") + to_string(s.kind) + ".json")).string();
-      write_json_file(spec_file, stage_spec(plan, manifest, static_cast<int>(i), threads));
-      int reason_fd = -1;
-      pid_t pid =
-          launch(options.executable, spec_file, (fs::path(s.dir) / "log.txt").string(), threads, &reason_fd);
-      if (pid < 0) {
-        state[i] = St::failed;
-        any_failed = true;
-        continue;
-      }
-      running.push_back({pid, static_cast<int>(i), reason_fd});
-      state[i] = St::running;
-      display.message("started " + stage_label(plan, static_cast<int>(i)) +
-                      (s.state == StageState::partial ? " (resuming from its checkpoint)" : "") + " -> " +
-                      s.dir);
-    }
-    if (running.empty()) {
-      bool pending = false;
-      for (auto s : state) pending |= s == St::pending;
-      if (!pending || level > 0) break;
-    }
-    // Reap finished stages.
-    int status = 0;
-    pid_t pid = ::waitpid(-1, &status, WNOHANG);
-    if (pid > 0) {
-      auto it = std::find_if(running.begin(), running.end(), [&](const Running& r) { return r.pid == pid; });
-      if (it == running.end()) continue;
-      int i = it->stage;
-      const std::string reason = read_reason(it->reason_fd);
-      running.erase(it);
-      const Stage& s = plan.stages[i];
-      std::string label = stage_label(plan, i);
-      std::string drift;
-      if (WIFEXITED(status) && WEXITSTATUS(status) == kStageOk && stage_finished(s)) {
-        try {
-          drift = ledger_check_regenerated(plan.ledger_dir, s);
-        } catch (const std::exception& e) {
-          drift = e.what();
-        }
-      }
-      if (!drift.empty()) {
-        // Regenerated demonstrations or a prior that differ from what the ledger's runs read.
-        state[i] = St::failed;
-        any_failed = true;
-        record_failure(s, drift);
-        display.message("FAILED " + label + ": " + drift);
-      } else if (WIFEXITED(status) && WEXITSTATUS(status) == kStageOk && stage_finished(s)) {
-        state[i] = St::done;
-        display.message("finished " + label);
-      } else if (WIFEXITED(status) && WEXITSTATUS(status) == kStageBusy) {
-        if (retry_at[i] == 0) display.message("waiting for " + label + ": another runner is computing it");
-        state[i] = St::pending;
-        retry_at[i] = monotonic_seconds() + 2.0;
-      } else if (WIFEXITED(status) && WEXITSTATUS(status) == kStageInterrupted) {
-        state[i] = St::pending;
-        interrupted = true;
-        display.message("interrupted " + label + " (rerun to resume)");
-      } else {
-        state[i] = St::failed;
-        any_failed = true;
-        std::string why = WIFSIGNALED(status) ? "killed by signal " + std::to_string(WTERMSIG(status)) +
-                                                    (reason.empty() ? std::string() : ": " + reason)
-                          : !reason.empty() ? reason
-                                            : "exit code " + std::to_string(WEXITSTATUS(status));
-        // A stage that died without a word (or could not write it: a full disk) gets its end
-        // recorded by the runner, if the disk lets it.
-        std::string error = why;
-        try {
-          json st = read_stage_status(s.dir, to_string(s.kind));
-          if (st.value("status", std::string()) == "failed" && st["error"].is_string())
-            error = st["error"].get<std::string>();
-          else
-            record_failure(s, why);
-        } catch (const std::exception&) {
-        }
-        display.message("FAILED " + label + ": " + error + " (log: " + s.dir + "/log.txt)");
-      }
-      continue;
-    }
-    std::vector<ProgressLine> lines;
-    for (const auto& r : running)
-      lines.push_back(
-          {stage_label(plan, r.stage), (fs::path(plan.stages[r.stage].dir) / "progress.json").string()});
-    display.update(lines);
-    ::usleep(200 * 1000);
-  }
-  display.finish();
-  refresh_states(plan);
-  try {
-    write_plan(plan);
-  } catch (const UserError& e) {
-    // Every stage has ended already; only the plan's summary is missing (a full disk).
-    std::fprintf(stderr, "priorlab: %s\n", e.what());
-    any_failed = true;
-  }
-  if (interrupted || stop_level() > 0) return kStageInterrupted;
-  return any_failed ? 1 : 0;
+  return LocalRunner(plan, manifest, options, threads).run();
 }
 
 }  // namespace priorlab
