@@ -313,6 +313,140 @@ LedgerMigration ledger_migrate(const std::string& ledger_dir,
   return m;
 }
 
+namespace {
+
+// A run's input stage (demonstrations or a prior) as a ledger record with its content hash,
+// checked against the record of an earlier add; a prior's files travel with it.
+void record_input_stage(const fs::path& ledger, const json& stage, std::set<std::string>& seen_stages,
+                        LedgerAddResult& result) {
+  std::error_code ec;
+  StageKind kind;
+  if (!parse_stage_kind(stage.value("kind", std::string()), &kind)) return;
+  std::string id = std::string(to_string(kind)) + "-" + stage.value("key", std::string());
+  if (!seen_stages.insert(id).second) return;
+  std::string sdir = stage.value("dir", std::string());
+  // A prior read from this ledger's own carried copy is recorded already, with these bits.
+  std::error_code same_ec;
+  if (fs::equivalent(sdir, ledger / "stages" / id, same_ec)) return;
+  // Another ledger's carried prior has its record there instead of a stage's provenance.
+  const bool from_record =
+      !fs::exists(fs::path(sdir) / "provenance.json", ec) && fs::exists(fs::path(sdir) / "record.json", ec);
+  json sprov =
+      from_record
+          ? read_json_file((fs::path(sdir) / "record.json").string()).value("provenance", json::object())
+          : read_json_file((fs::path(sdir) / "provenance.json").string());
+  json record = {{"kind", to_string(kind)},
+                 {"key", stage.value("key", std::string())},
+                 {"content_sha256", stage_content_hash(kind, sdir)},
+                 {"provenance", sprov}};
+  if (kind == StageKind::demos)
+    if (json episodes = demo_episodes_of(sdir); !episodes.is_null()) record["episodes"] = episodes;
+  fs::path spec = fs::path(sdir) / (std::string("stage-") + to_string(kind) + ".json");
+  if (fs::exists(spec, ec))
+    record["config"] = read_json_file(spec.string()).value("run", json::object());
+  else if (from_record)
+    record["config"] = read_json_file((fs::path(sdir) / "record.json").string()).value("config", json());
+  fs::path rec_file = ledger / "stages" / id / "record.json";
+  // A prior's files travel with its record (ledger.h); the carried folder is its own source.
+  const bool carry =
+      kind == StageKind::prior && fs::is_directory(fs::path(sdir) / "prior", ec) &&
+      fs::absolute(sdir).lexically_normal() != fs::absolute(rec_file.parent_path()).lexically_normal();
+  auto carry_files = [&] {
+    const fs::path to = rec_file.parent_path() / "prior";
+    fs::remove_all(to);
+    fs::copy(fs::path(sdir) / "prior", to, fs::copy_options::recursive);
+    // The run spec it was fitted from: its content hash reads the prior block's seed there.
+    copy_if_there(fs::path(sdir) / "stage-prior.json", rec_file.parent_path() / "stage-prior.json");
+  };
+  if (fs::exists(rec_file, ec)) {
+    verify_checksums(rec_file.parent_path().string(), "ledger record");
+    std::string before = read_json_file(rec_file.string()).value("content_sha256", std::string());
+    if (before != record["content_sha256"])
+      throw UserError(rec_file.string() + ": the ledger's " + id + " has SHA-256 " + before.substr(0, 16) +
+                      "..., " + sdir + " has " + record["content_sha256"].get<std::string>().substr(0, 16) +
+                      "...: its runs were trained on different inputs; record them in another ledger");
+    // A record made before priors were carried gets the files now that the same bits are here.
+    const bool add_files = carry && !fs::is_directory(rec_file.parent_path() / "prior", ec);
+    if (add_files) carry_files();
+    // So does a demonstrations record made before it kept their episodes.
+    json kept = read_json_file(rec_file.string());
+    const bool add_episodes = record.contains("episodes") && !kept.contains("episodes");
+    if (add_episodes) {
+      kept["episodes"] = record["episodes"];
+      write_json_file(rec_file.string(), kept);
+    }
+    if (add_files || add_episodes || !fs::exists(rec_file.parent_path() / kChecksumsFile, ec)) {
+      fs::remove(rec_file.parent_path() / kChecksumsFile, ec);
+      write_checksums(rec_file.parent_path().string());
+    }
+    return;
+  }
+  fs::create_directories(rec_file.parent_path());
+  write_json_file(rec_file.string(), record);
+  if (carry) carry_files();
+  // A record edited or damaged later is refused by plan and report, naming the file.
+  write_checksums(rec_file.parent_path().string());
+  ++result.stages;
+}
+
+// A finished run's compact record: config, provenance, metrics, updates, best.json, the
+// evaluation and its dynamics (and the policy with --with-policy). One recorded already with the
+// same stages is kept.
+void record_run(const fs::path& ledger, const fs::path& dir, const std::string& name, const json& prov,
+                bool with_policy, LedgerAddResult& result) {
+  std::error_code ec;
+  fs::path to = ledger / "runs" / name;
+  if (fs::exists(to / "provenance.json", ec) &&
+      read_json_file((to / "provenance.json").string()).value("stages", json::object()) ==
+          prov.value("stages", json::object())) {
+    verify_checksums(to.string(), "ledger record");
+    if (!fs::exists(to / kChecksumsFile, ec)) write_checksums(to.string());  // recorded before checksums
+    result.already.push_back(name);
+    return;
+  }
+  fs::create_directories(to);
+  for (const char* f : {"config.json", "provenance.json", "metrics.csv"}) copy_if_there(dir / f, to / f);
+  copy_updates_compact(dir / "updates.csv", to / "updates.csv");
+  copy_if_there(dir / "best" / "best.json", to / "best.json");
+  if (fs::exists(dir / "eval.json", ec)) {
+    const json eval = read_json_file((dir / "eval.json").string());
+    write_json_file((to / "eval.json").string(), compact_eval(eval), -1);
+    write_ledger_dynamics(eval, (to / kDynamicsFile).string());
+  }
+  if (with_policy) {
+    fs::path policy =
+        fs::exists(dir / "best" / "agent", ec) ? dir / "best" / "agent" : dir / "checkpoint" / "agent";
+    fs::remove_all(to / "policy");
+    if (fs::exists(policy, ec)) fs::copy(policy, to / "policy", fs::copy_options::recursive);
+  }
+  fs::remove(to / kChecksumsFile, ec);
+  write_checksums(to.string());
+  result.added.push_back(name);
+}
+
+// The manifest's plan, merged with what the ledger had: a smaller sweep (three seeds of ten)
+// never drops the labels of runs recorded before.
+void merge_plan(const fs::path& ledger, const fs::path& plan_file, const json& plan,
+                const json& recorded_runs) {
+  fs::path ledger_plan = ledger / "plans" / plan_file.filename();
+  if (plan_file.filename() == "plan.json")
+    ledger_plan = ledger / "plans" / (plan.value("name", std::string("experiment")) + ".json");
+  std::map<std::string, json> by_dir;
+  std::error_code ec;
+  if (fs::exists(ledger_plan, ec))
+    for (const auto& r : read_json_file(ledger_plan.string()).value("runs", json::array()))
+      by_dir[r["dir"]] = r;
+  for (const auto& r : recorded_runs) by_dir[r["dir"]] = r;
+  json runs = json::array();
+  for (auto& [dir, r] : by_dir) runs.push_back(r);
+  write_json_file(ledger_plan.string(),
+                  {{"name", plan.value("name", std::string())},
+                   {"manifest", fs::path(plan.value("manifest", std::string())).filename().string()},
+                   {"runs", runs}});
+}
+
+}  // namespace
+
 LedgerAddResult ledger_add(const std::string& out_dir, const std::string& ledger_dir, bool with_policy) {
   LedgerAddResult result;
   auto plans = plan_files(out_dir);
@@ -372,121 +506,10 @@ LedgerAddResult ledger_add(const std::string& out_dir, const std::string& ledger
       recorded_runs.push_back(entry);
       if (!seen_runs.insert(name).second) continue;
       // Demonstrations and priors: a record with the content hash, checked against an older one.
-      for (const json* s : inputs) {
-        StageKind kind;
-        if (!parse_stage_kind(s->value("kind", std::string()), &kind)) continue;
-        std::string id = std::string(to_string(kind)) + "-" + s->value("key", std::string());
-        if (!seen_stages.insert(id).second) continue;
-        std::string sdir = s->value("dir", std::string());
-        // A prior read from this ledger's own carried copy is recorded already, with these bits.
-        std::error_code same_ec;
-        if (fs::equivalent(sdir, ledger / "stages" / id, same_ec)) continue;
-        // Another ledger's carried prior has its record there instead of a stage's provenance.
-        const bool from_record = !fs::exists(fs::path(sdir) / "provenance.json", ec) &&
-                                 fs::exists(fs::path(sdir) / "record.json", ec);
-        json sprov = from_record ? read_json_file((fs::path(sdir) / "record.json").string())
-                                       .value("provenance", json::object())
-                                 : read_json_file((fs::path(sdir) / "provenance.json").string());
-        json record = {{"kind", to_string(kind)},
-                       {"key", s->value("key", std::string())},
-                       {"content_sha256", stage_content_hash(kind, sdir)},
-                       {"provenance", sprov}};
-        if (kind == StageKind::demos)
-          if (json episodes = demo_episodes_of(sdir); !episodes.is_null()) record["episodes"] = episodes;
-        fs::path spec = fs::path(sdir) / (std::string("stage-") + to_string(kind) + ".json");
-        if (fs::exists(spec, ec))
-          record["config"] = read_json_file(spec.string()).value("run", json::object());
-        else if (from_record)
-          record["config"] =
-              read_json_file((fs::path(sdir) / "record.json").string()).value("config", json());
-        fs::path rec_file = ledger / "stages" / id / "record.json";
-        // A prior's files travel with its record (ledger.h); the carried folder is its own source.
-        const bool carry =
-            kind == StageKind::prior && fs::is_directory(fs::path(sdir) / "prior", ec) &&
-            fs::absolute(sdir).lexically_normal() != fs::absolute(rec_file.parent_path()).lexically_normal();
-        auto carry_files = [&] {
-          const fs::path to = rec_file.parent_path() / "prior";
-          fs::remove_all(to);
-          fs::copy(fs::path(sdir) / "prior", to, fs::copy_options::recursive);
-          // The run spec it was fitted from: its content hash reads the prior block's seed there.
-          copy_if_there(fs::path(sdir) / "stage-prior.json", rec_file.parent_path() / "stage-prior.json");
-        };
-        if (fs::exists(rec_file, ec)) {
-          verify_checksums(rec_file.parent_path().string(), "ledger record");
-          std::string before = read_json_file(rec_file.string()).value("content_sha256", std::string());
-          if (before != record["content_sha256"])
-            throw UserError(rec_file.string() + ": the ledger's " + id + " has SHA-256 " +
-                            before.substr(0, 16) + "..., " + sdir + " has " +
-                            record["content_sha256"].get<std::string>().substr(0, 16) +
-                            "...: its runs were trained on different inputs; record them in another ledger");
-          // A record made before priors were carried gets the files now that the same bits are here.
-          const bool add_files = carry && !fs::is_directory(rec_file.parent_path() / "prior", ec);
-          if (add_files) carry_files();
-          // So does a demonstrations record made before it kept their episodes.
-          json kept = read_json_file(rec_file.string());
-          const bool add_episodes = record.contains("episodes") && !kept.contains("episodes");
-          if (add_episodes) {
-            kept["episodes"] = record["episodes"];
-            write_json_file(rec_file.string(), kept);
-          }
-          if (add_files || add_episodes || !fs::exists(rec_file.parent_path() / kChecksumsFile, ec)) {
-            fs::remove(rec_file.parent_path() / kChecksumsFile, ec);
-            write_checksums(rec_file.parent_path().string());
-          }
-          continue;
-        }
-        fs::create_directories(rec_file.parent_path());
-        write_json_file(rec_file.string(), record);
-        if (carry) carry_files();
-        // A record edited or damaged later is refused by plan and report, naming the file.
-        write_checksums(rec_file.parent_path().string());
-        ++result.stages;
-      }
-      fs::path to = ledger / "runs" / name;
-      if (fs::exists(to / "provenance.json", ec) &&
-          read_json_file((to / "provenance.json").string()).value("stages", json::object()) ==
-              prov.value("stages", json::object())) {
-        verify_checksums(to.string(), "ledger record");
-        if (!fs::exists(to / kChecksumsFile, ec)) write_checksums(to.string());  // recorded before checksums
-        result.already.push_back(name);
-        continue;
-      }
-      fs::create_directories(to);
-      for (const char* f : {"config.json", "provenance.json", "metrics.csv"}) copy_if_there(dir / f, to / f);
-      copy_updates_compact(dir / "updates.csv", to / "updates.csv");
-      copy_if_there(dir / "best" / "best.json", to / "best.json");
-      if (fs::exists(dir / "eval.json", ec)) {
-        const json eval = read_json_file((dir / "eval.json").string());
-        write_json_file((to / "eval.json").string(), compact_eval(eval), -1);
-        write_ledger_dynamics(eval, (to / kDynamicsFile).string());
-      }
-      if (with_policy) {
-        fs::path policy =
-            fs::exists(dir / "best" / "agent", ec) ? dir / "best" / "agent" : dir / "checkpoint" / "agent";
-        fs::remove_all(to / "policy");
-        if (fs::exists(policy, ec)) fs::copy(policy, to / "policy", fs::copy_options::recursive);
-      }
-      fs::remove(to / kChecksumsFile, ec);
-      write_checksums(to.string());
-      result.added.push_back(name);
+      for (const json* s : inputs) record_input_stage(ledger, *s, seen_stages, result);
+      record_run(ledger, dir, name, prov, with_policy, result);
     }
-    // The manifest's plan, merged with what the ledger had: a smaller sweep (three seeds of ten)
-    // never drops the labels of runs recorded before.
-    fs::path ledger_plan = ledger / "plans" / plan_file.filename();
-    if (plan_file.filename() == "plan.json")
-      ledger_plan = ledger / "plans" / (plan.value("name", std::string("experiment")) + ".json");
-    std::map<std::string, json> by_dir;
-    std::error_code ec;
-    if (fs::exists(ledger_plan, ec))
-      for (const auto& r : read_json_file(ledger_plan.string()).value("runs", json::array()))
-        by_dir[r["dir"]] = r;
-    for (const auto& r : recorded_runs) by_dir[r["dir"]] = r;
-    json runs = json::array();
-    for (auto& [dir, r] : by_dir) runs.push_back(r);
-    write_json_file(ledger_plan.string(),
-                    {{"name", plan.value("name", std::string())},
-                     {"manifest", fs::path(plan.value("manifest", std::string())).filename().string()},
-                     {"runs", runs}});
+    merge_plan(ledger, plan_file, plan, recorded_runs);
   }
   return result;
 }
