@@ -420,6 +420,60 @@ void write_curves(std::ofstream& csv, const fs::path& file, const std::vector<Cu
   if (!csv) throw std::runtime_error(file.string() + ": write failed");
 }
 
+// The demonstrations' frames and actions as tensors over their buffers (no copy), and how a
+// minibatch or a raw frame reaches the networks.
+FitInputs fit_inputs(DemoData& data, bool image, torch::Device device,
+                     std::function<torch::Tensor(const torch::Tensor&)> input) {
+  const DemoFileInfo& fi = data.info;
+  auto to_tensors = [&](DemoSplit& split) {
+    std::vector<std::int64_t> shape{split.samples};
+    shape.insert(shape.end(), fi.obs_shape.begin(), fi.obs_shape.end());
+    auto obs = torch::from_blob(split.obs.data(), shape,
+                                torch::TensorOptions().dtype(image ? torch::kUInt8 : torch::kFloat32));
+    auto act =
+        torch::from_blob(split.actions.data(), {split.samples, static_cast<std::int64_t>(fi.action_dim())},
+                         torch::TensorOptions().dtype(torch::kFloat32));
+    return std::make_pair(obs, act);
+  };
+  FitInputs in;
+  std::tie(in.train_obs, in.train_act) = to_tensors(data.train);
+  std::tie(in.held_obs, in.held_act) = to_tensors(data.heldout);
+  in.has_heldout = data.heldout.samples > 0;
+  in.device = device;
+  in.input = input;
+  // Image minibatches are gathered from the file's HWC bytes and handed to the networks as they
+  // are (channels-last): the gather is the one copy.
+  in.batch_input = [image, device, input](const torch::Tensor& gathered) {
+    return image ? gathered.permute({0, 3, 1, 2}).to(device) : input(gathered);
+  };
+  return in;
+}
+
+// The fit's figures (PriorFitReport::final), with the prior as it is queried (offset, mixture or
+// fixed sigma) on the held-out frames.
+PriorFitReport fit_report(const Prior& prior, const DemoData& data, const FitInputs& in,
+                          const std::string& csv_name, int epochs, double final_train, double final_heldout,
+                          double seconds) {
+  PriorFitReport report;
+  report.metrics_csv = csv_name;
+  report.final["train_nll"] = final_train;  // mean over members, last epoch
+  report.final["train_frames"] = static_cast<double>(data.train.samples);
+  report.final["train_demos"] = static_cast<double>(data.train.demos.size());
+  report.final["heldout_demos"] = static_cast<double>(data.heldout.demos.size());
+  report.final["heldout_frames"] = static_cast<double>(data.heldout.samples);
+  report.final["fit_seconds"] = seconds;
+  report.final["seconds_per_epoch"] = seconds / epochs;  // all members together
+  if (in.has_heldout) {
+    report.final["heldout_nll"] = final_heldout;
+    std::vector<float> mean(in.held_act.numel()), std(in.held_act.numel());
+    prior.query(data.heldout.obs.data(), static_cast<int>(data.heldout.samples), mean.data(), std.data());
+    auto m = torch::from_blob(mean.data(), in.held_act.sizes(), torch::kFloat32);
+    auto s = torch::from_blob(std.data(), in.held_act.sizes(), torch::kFloat32);
+    report.final["heldout_nll_prior"] = nn::gaussian_nll(m, s, in.held_act).item<double>();
+  }
+  return report;
+}
+
 }  // namespace
 
 std::unique_ptr<EnsemblePrior::Networks> EnsemblePrior::networks_for(const std::string& demonstrations,
@@ -454,29 +508,9 @@ PriorFitReport EnsemblePrior::fit(const std::string& demonstrations, const std::
                     fi.action_high);
   std::unique_ptr<Networks> nets = networks_for(demonstrations, fi);
 
-  auto to_tensors = [&](DemoSplit& split) {
-    std::vector<std::int64_t> shape{split.samples};
-    shape.insert(shape.end(), fi.obs_shape.begin(), fi.obs_shape.end());
-    auto obs =
-        torch::from_blob(split.obs.data(), shape,
-                         torch::TensorOptions().dtype(nets->layout.image ? torch::kUInt8 : torch::kFloat32));
-    auto act =
-        torch::from_blob(split.actions.data(), {split.samples, static_cast<std::int64_t>(fi.action_dim())},
-                         torch::TensorOptions().dtype(torch::kFloat32));
-    return std::make_pair(obs, act);
-  };
-  FitInputs in;
-  std::tie(in.train_obs, in.train_act) = to_tensors(data.train);
-  std::tie(in.held_obs, in.held_act) = to_tensors(data.heldout);
-  in.has_heldout = data.heldout.samples > 0;
-  in.device = nets->device;
   const Networks& n_ref = *nets;
-  in.input = [&n_ref](const torch::Tensor& raw) { return n_ref.input(raw); };
-  // Image minibatches are gathered from the file's HWC bytes and handed to the networks as they
-  // are (channels-last): the gather is the one copy.
-  in.batch_input = [&n_ref](const torch::Tensor& gathered) {
-    return n_ref.layout.image ? gathered.permute({0, 3, 1, 2}).to(n_ref.device) : n_ref.input(gathered);
-  };
+  FitInputs in = fit_inputs(data, nets->layout.image, nets->device,
+                            [&n_ref](const torch::Tensor& raw) { return n_ref.input(raw); });
 
   fs::create_directories(work_dir);
   const std::string csv_name = "prior_metrics.csv";
@@ -517,24 +551,8 @@ PriorFitReport EnsemblePrior::fit(const std::string& demonstrations, const std::
   nets_ = std::move(nets);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
 
-  PriorFitReport report;
-  report.metrics_csv = csv_name;
-  report.final["train_nll"] = final_train;  // mean over members, last epoch
-  report.final["train_frames"] = static_cast<double>(data.train.samples);
-  report.final["train_demos"] = static_cast<double>(data.train.demos.size());
-  report.final["heldout_demos"] = static_cast<double>(data.heldout.demos.size());
-  report.final["heldout_frames"] = static_cast<double>(data.heldout.samples);
-  report.final["fit_seconds"] = seconds;
-  report.final["seconds_per_epoch"] = seconds / config_.epochs;  // all members together
-  if (in.has_heldout) {
-    report.final["heldout_nll"] = final_heldout;
-    // The prior as it is queried (offset, mixture or fixed sigma) on the held-out frames.
-    std::vector<float> mean(in.held_act.numel()), std(in.held_act.numel());
-    query(data.heldout.obs.data(), static_cast<int>(data.heldout.samples), mean.data(), std.data());
-    auto m = torch::from_blob(mean.data(), in.held_act.sizes(), torch::kFloat32);
-    auto s = torch::from_blob(std.data(), in.held_act.sizes(), torch::kFloat32);
-    report.final["heldout_nll_prior"] = nn::gaussian_nll(m, s, in.held_act).item<double>();
-  }
+  PriorFitReport report =
+      fit_report(*this, data, in, csv_name, config_.epochs, final_train, final_heldout, seconds);
   fit_summary_ = {{"demonstrations", demonstrations},
                   {"train_demos", data.train.demos},
                   {"heldout_demos", data.heldout.demos},
