@@ -8,6 +8,8 @@
 
 namespace priorlab::cli {
 
+// Long only as a list: each subcommand's options and help text, then its callback, which hands
+// the parsed options to bench.h.
 void add_bench_command(CLI::App& app, Host& host) {
   auto* bench = app.add_subcommand("bench", "Throughput figures");
   bench->require_subcommand(1);

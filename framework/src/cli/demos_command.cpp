@@ -12,6 +12,8 @@
 
 namespace priorlab::cli {
 
+// Long only as a list: the subcommands' options and help text, then callbacks that hand them to
+// stages/demos.h.
 void add_demos_command(CLI::App& app, Host& host) {
   auto* demos = app.add_subcommand("demos", "Demonstration files");
   demos->require_subcommand(1);

@@ -12,6 +12,8 @@
 
 namespace priorlab::cli {
 
+// Long only as a list: the options and help text, then a callback that hands them to
+// reporting/report.h and reporting/report_site.h.
 void add_report_command(CLI::App& app, Host&) {
   auto* cmd = app.add_subcommand(
       "report",

@@ -25,6 +25,8 @@
 
 using namespace priorlab;
 
+// A tool for people: argument parsing, then one loop over the flows (a line each, or one flow's
+// trace and frames) and the summary; kept in one piece so that it reads top to bottom.
 int main(int argc, char** argv) {
   if (argc < 3) {
     std::fprintf(stderr,

@@ -170,6 +170,8 @@ int usage(const char* why) {
 
 }  // namespace
 
+// A tool for people: argument parsing, then the probes in the order the output lists them; kept
+// in one piece so that it reads top to bottom.
 int main(int argc, char** argv) {
   std::string prior_dir, demos_file, heldout_dir;
   std::vector<std::pair<std::string, std::string>> state_files;  // name, file
