@@ -21,10 +21,10 @@ function(conformance_catches name pattern)
   set_tests_properties(Conformance.Catches${name} PROPERTIES LABELS "unit;conformance"
                        PASS_REGULAR_EXPRESSION "${pattern}" ENVIRONMENT "PRIORLAB_PLUGIN_PATH=")
 endfunction()
-conformance_catches(AnEnvironmentWritingPastItsObservation "wrote outside its obs_bytes"
+conformance_catches(AnEnvironmentWritingPastItsObservation "faulty_env' wrote past its observation of 12 bytes"
                     --config "faulty_env={\"fault\": \"overflow\", \"at_step\": 5}"
                     --gtest_filter=Environment.faulty_env.*)
-conformance_catches(AnEnvironmentWithANanObservation "Value of: a.obs_finite"
+conformance_catches(AnEnvironmentWithANanObservation "faulty_env' wrote observation\\[1\\] = inf"
                     --config "faulty_env={\"fault\": \"nan_obs\", \"at_step\": 5}"
                     --gtest_filter=Environment.faulty_env.*)
 conformance_catches(APriorAnsweringNan "Value of: std::isfinite\\(answer"

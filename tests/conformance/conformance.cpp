@@ -11,9 +11,10 @@
 // component NAME (of any kind), to check it in a configuration of its own.
 //
 // Per kind (docs/plugin_authoring.md, "Conformance"):
-//   environment   observations fill exactly obs_bytes (guard bytes around the buffer stay
-//                 untouched); the same seed and actions give the same bytes, rewards and
-//                 outcomes; rewards and float observations are finite; episodes end by the cap.
+//   environment   through the SDK's episode loop (priorlab/episode.h): observations fill no more
+//                 than obs_bytes (its guard bytes stay untouched), rewards and float observations
+//                 are finite; the same seed and actions give the same bytes, rewards and
+//                 outcomes; episodes end by the cap.
 //   agent         actions finite and in [-1, 1]; two agents with one seed act and learn alike;
 //                 save then load into a fresh agent continues exactly as the saved one does;
 //                 save_policy / load_policy act alike deterministically.
@@ -49,6 +50,7 @@
 #include "priorlab/agent.h"
 #include "priorlab/demo_file.h"
 #include "priorlab/environment.h"
+#include "priorlab/episode.h"
 #include "priorlab/prior.h"
 #ifdef PRIORLAB_CONFORMANCE_TORCH
 #include <torch/torch.h>
@@ -79,13 +81,17 @@ std::map<std::string, json>& config_overrides() {
   return overrides;
 }
 
+// This process's scratch folder, removed when the tests have run.
+fs::path scratch_root() {
+  return fs::temp_directory_path() / ("priorlab-conformance-" + std::to_string(::getpid()));
+}
+
 fs::path scratch(const std::string& name) {
   const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
   std::string test = std::string(info->test_suite_name()) + "." + info->name();
   for (char& c : test)
     if (c == '/') c = '_';
-  fs::path dir =
-      fs::temp_directory_path() / ("priorlab-conformance-" + std::to_string(::getpid())) / test / name;
+  fs::path dir = scratch_root() / test / name;
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;
@@ -120,71 +126,44 @@ json block_of(const LoadedComponent& c) {
 
 // ---- environments ----------------------------------------------------------------------------
 
-constexpr std::size_t kGuard = 64;
-constexpr unsigned char kGuardByte = 0xA5;
-
-// An observation buffer with guard bytes before and after.
-struct GuardedBuffer {
-  explicit GuardedBuffer(std::size_t bytes) : size(bytes), data(bytes + 2 * kGuard, kGuardByte) {}
-  void* obs() { return data.data() + kGuard; }
-  const unsigned char* bytes() const { return data.data() + kGuard; }
-  bool guards_intact() const {
-    for (std::size_t i = 0; i < kGuard; ++i)
-      if (data[i] != kGuardByte || data[kGuard + size + i] != kGuardByte) return false;
-    return true;
-  }
-  std::size_t size;
-  std::vector<unsigned char> data;
-};
-
 // One episode's record: every observation's bytes, reward and outcome.
 struct EpisodeTrace {
   std::vector<std::vector<unsigned char>> obs;
   std::vector<double> rewards;
   std::vector<std::string> outcomes;
-  bool guards_intact = true;
-  bool rewards_finite = true, obs_finite = true;
   bool ended = false;
   long steps = 0;
 };
 
-bool finite_floats(const unsigned char* bytes, std::size_t n) {
-  for (std::size_t i = 0; i < n; ++i) {
-    float v;
-    std::memcpy(&v, bytes + i * sizeof(float), sizeof(float));
-    if (!std::isfinite(v)) return false;
-  }
-  return true;
-}
-
-// Runs up to max_steps steps from reset(seed) with uniform actions from action_seed.
+// Up to max_steps steps from reset(seed) with uniform actions from action_seed, through the SDK's
+// episode loop, which is also what checks the contracts a step can break: an observation written
+// past obs_bytes (its guard bytes), a float observation or a reward that is not finite (it
+// throws, naming the environment, the value and the step).
 EpisodeTrace run_episode(Environment& env, std::uint64_t seed, std::uint64_t action_seed, long max_steps) {
-  const EnvSpec& spec = env.spec();
-  GuardedBuffer buffer(spec.obs_bytes());
-  EpisodeTrace t;
-  auto record = [&] {
-    t.obs.emplace_back(buffer.bytes(), buffer.bytes() + buffer.size);
-    t.guards_intact &= buffer.guards_intact();
-    if (spec.obs_dtype == DType::float32) t.obs_finite &= finite_floats(buffer.bytes(), spec.obs_elements());
-  };
-  env.reset({seed, Split::train, -1}, buffer.obs());
-  record();
-  std::mt19937_64 rng(action_seed);
-  std::uniform_real_distribution<float> uniform(-1.0f, 1.0f);
-  std::vector<float> action(static_cast<std::size_t>(spec.action_dim));
-  for (long s = 0; s < max_steps; ++s) {
-    for (float& a : action) a = uniform(rng);
-    StepResult r = env.step(action.data(), buffer.obs());
-    record();
-    t.rewards.push_back(r.reward);
-    t.rewards_finite &= std::isfinite(r.reward);
-    t.outcomes.push_back(to_string(r.outcome));
-    ++t.steps;
-    if (r.done()) {
-      t.ended = true;
-      break;
+  const std::size_t bytes = env.spec().obs_bytes();
+  struct Recorder : EpisodeObserver {
+    EpisodeTrace& t;
+    std::size_t bytes;
+    Recorder(EpisodeTrace& trace, std::size_t n) : t(trace), bytes(n) {}
+    void record(const void* obs) {
+      const auto* b = static_cast<const unsigned char*>(obs);
+      t.obs.emplace_back(b, b + bytes);
     }
-  }
+    void on_begin(const Environment&, const void* obs) override { record(obs); }
+    void on_step(const Environment&, const StepView& step) override {
+      record(step.next_obs);
+      t.rewards.push_back(step.result.reward);
+      t.outcomes.push_back(to_string(step.result.outcome));
+    }
+  };
+  EpisodeTrace t;
+  Recorder recorder(t, bytes);
+  UniformRandomPolicy uniform(action_seed, env.spec().action_dim);
+  EpisodeLimits limits;
+  limits.max_steps = max_steps;
+  EpisodeEnd end = EpisodeDriver(env).run(uniform, {seed, Split::train, -1}, {&recorder}, limits);
+  t.ended = end.done();
+  t.steps = end.length;
   return t;
 }
 
@@ -240,9 +219,6 @@ class EnvironmentBuffersAndDeterminism : public EnvironmentConformance {
     ASSERT_EQ(first.size(), again.size());
     for (std::size_t e = 0; e < first.size(); ++e) {
       const EpisodeTrace &a = first[e], &b = again[e];
-      EXPECT_TRUE(a.guards_intact) << "episode " << e << ": the environment wrote outside its obs_bytes";
-      EXPECT_TRUE(a.rewards_finite) << "episode " << e;
-      EXPECT_TRUE(a.obs_finite) << "episode " << e;
       ASSERT_EQ(a.steps, b.steps) << "episode " << e;
       EXPECT_EQ(a.rewards, b.rewards) << "episode " << e;
       EXPECT_EQ(a.outcomes, b.outcomes) << "episode " << e;
@@ -654,5 +630,8 @@ int main(int argc, char** argv) {
     std::cerr << "priorlab-conformance: no component to test\n";
     return 2;
   }
-  return RUN_ALL_TESTS();
+  const int failed = RUN_ALL_TESTS();
+  std::error_code ec;
+  std::filesystem::remove_all(conformance::scratch_root(), ec);
+  return failed;
 }
