@@ -352,7 +352,7 @@ Metrics ActorCritic::sac_update(ReplayBatch& b) {
     torch::autograd::backward({features}, {leaf_of_it.grad()});
   };
   if (side_by_side_)
-    run_pair(
+    nn::run_side_by_side(
         [&] {
           encoder_backward(f_pi, l_pi);
           encoder_backward(f1, l1);
