@@ -55,6 +55,8 @@ struct LoopState {
     s.best = j.value("best", json(nullptr));
     return s;
   }
+  // What the progress line and progress.json show beside the step count.
+  json progress() const { return {{"episode", episode}, {"rolling_success", rolling_rate()}}; }
   double rolling_rate() const {
     if (recent.empty()) return 0.0;
     return std::accumulate(recent.begin(), recent.end(), 0.0) / static_cast<double>(recent.size());
@@ -115,7 +117,7 @@ class StepRecords : public EpisodeObserver {
     updates_.add(state_.step + 1, feed_.metrics());
     ++state_.step;
     // Rate-limited inside (one clock read per step): long episodes show progress too.
-    progress_.update(state_.step, {{"episode", state_.episode}, {"rolling_success", state_.rolling_rate()}});
+    progress_.update(state_.step, state_.progress());
   }
 
  private:
@@ -190,7 +192,7 @@ class Checkpointer : public EpisodeObserver {
         every_(every) {}
   void on_end(const Environment&, const EpisodeEnd& end) override {
     if (!end.done()) return;
-    progress_.update(state_.step, {{"episode", state_.episode}, {"rolling_success", state_.rolling_rate()}});
+    progress_.update(state_.step, state_.progress());
     stopping_ = stop_level() >= 1;
     if (stopping_ || state_.step - state_.last_checkpoint >= every_) checkpoint_now();
   }
@@ -310,7 +312,7 @@ int run_train_stage(StageRun& stage) {
     return kStageInterrupted;
   }
   checkpointer.checkpoint_now();
-  progress.update(state.step, {{"episode", state.episode}, {"rolling_success", state.rolling_rate()}}, true);
+  progress.update(state.step, state.progress(), true);
   env->close();
   return kStageOk;
 }
