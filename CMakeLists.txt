@@ -48,8 +48,9 @@ set(PRIORLAB_PLUGIN_DIR ${CMAKE_BINARY_DIR}/lib/priorlab/plugins)
 set(PRIORLAB_SHARE_DIR ${CMAKE_BINARY_DIR}/share/priorlab)
 set(PRIORLAB_INSTALL_PLUGIN_DIR ${CMAKE_INSTALL_LIBDIR}/priorlab/plugins)
 set(PRIORLAB_INSTALL_SHARE_DIR ${CMAKE_INSTALL_DATADIR}/priorlab)
-# The paper's numbers, for reports beside ours.
+# The paper's numbers, for reports beside ours, and its results site's layout (report --site).
 configure_file(docs/paper_results.json ${PRIORLAB_SHARE_DIR}/paper_results.json COPYONLY)
+configure_file(experiments/paper/site.layout.json ${PRIORLAB_SHARE_DIR}/paper_site.json COPYONLY)
 set(PRIORLAB_TEST_PLUGIN_DIR ${CMAKE_BINARY_DIR}/test_plugins)
 
 include(cmake/priorlab.cmake)

@@ -1,7 +1,7 @@
 # The installed SDK: `cmake --install build --prefix P` gives
 #   P/bin/priorlab                      the host (finds the rest relative to itself)
 #   P/lib/priorlab/plugins/*.so         the plugins
-#   P/share/priorlab/                   scenario data (env_sumo/), schemas/, paper_results.json
+#   P/share/priorlab/                   scenario data (env_sumo/), schemas/, paper_results.json, paper_site.json
 #   P/include/priorlab/                 the plugin ABI, component interfaces, demo_file.h,
 #                                       user_error.h, torch/ (the shared networks, for torch plugins)
 #   P/lib/cmake/priorlab/               find_package(priorlab): priorlab::sdk, priorlab::demo_io,

@@ -20,10 +20,14 @@ set_target_properties(priorlab_geometry PROPERTIES EXPORT_NAME geometry)
 add_custom_target(priorlab_plugins)
 
 # The host library: everything the executable does, so that tests can call it directly.
-# The manifest schema is compiled in, so the host needs no data files at run time.
+# The manifest and results-site layout schemas are compiled in, so the host needs no data files
+# at run time to check them.
 set(PRIORLAB_MANIFEST_SCHEMA ${PROJECT_SOURCE_DIR}/schemas/manifest.schema.json)
-set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PRIORLAB_MANIFEST_SCHEMA})
+set(PRIORLAB_SITE_LAYOUT_SCHEMA ${PROJECT_SOURCE_DIR}/schemas/site_layout.schema.json)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PRIORLAB_MANIFEST_SCHEMA}
+                                                              ${PRIORLAB_SITE_LAYOUT_SCHEMA})
 file(READ ${PRIORLAB_MANIFEST_SCHEMA} PRIORLAB_MANIFEST_SCHEMA_TEXT)
+file(READ ${PRIORLAB_SITE_LAYOUT_SCHEMA} PRIORLAB_SITE_LAYOUT_SCHEMA_TEXT)
 configure_file(src/core/schemas_embedded.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/schemas_embedded.cpp @ONLY)
 
 # Demonstration files (HDF5), also linked into plugins that read them (priors, GAIL).
@@ -57,7 +61,8 @@ add_library(priorlab_core STATIC
   # records/: run folders, checksums and the results ledger.
   src/records/records.cpp src/records/checksums.cpp src/records/ledger.cpp
   # reporting/: tables, figures and the results site.
-  src/reporting/report.cpp src/reporting/plots.cpp src/reporting/report_site.cpp
+  src/reporting/report.cpp src/reporting/plots.cpp src/reporting/site_layout.cpp
+  src/reporting/site_compute.cpp src/reporting/site_render.cpp src/reporting/report_site.cpp
   # bench/: `priorlab bench`'s measurements.
   src/bench/bench.cpp
 )

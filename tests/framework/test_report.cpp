@@ -145,6 +145,14 @@ TEST(Report, CurvesOnAGridAreStepFunctionsAndTheEmaFollows) {
 }
 
 namespace {
+// The paper's results-site layout, which the reports' tables follow.
+const SiteLayout& paper_layout() {
+  static const SiteLayout layout = parse_site_layout(
+      read_json_file(std::string(PRIORLAB_SOURCE_DIR) + "/experiments/paper/site.layout.json"),
+      "site.layout.json");
+  return layout;
+}
+
 void write_run(const std::filesystem::path& dir, const std::string& method, const std::string& task, int seed,
                const std::vector<std::pair<bool, double>>& episodes) {
   std::filesystem::create_directories(dir);
@@ -181,7 +189,7 @@ TEST(Report, CellsAgainstHandComputedValuesWithThePaperBeside) {
   ASSERT_EQ(runs.size(), 3u);
   json paper = json::parse(R"({"table2_success_rate_percent": {"value_penalty": {"left_turn_aggressive": 96}},
                               "table3_duration_seconds_mean_sd": {"value_penalty": {"left_turn_aggressive": [14.26, 1.24]}}})");
-  json report = build_report(runs, paper);
+  json report = build_report(runs, paper, paper_layout());
   ASSERT_EQ(report["cells"].size(), 2u);
   const json& vp = report["cells"][0];  // sorted by task: left_turn_aggressive first
   EXPECT_EQ(vp["method"], "value_penalty");
@@ -259,7 +267,7 @@ TEST(Report, ARunTwoManifestsShareIsReportedUnderEachOnesLabels) {
   write_json_file((dir / "plan.json").string(), plan("left_turn_conservative", "bc_c"));  // the latest
   auto runs = find_runs({dir.string()});
   ASSERT_EQ(runs.size(), 4u);
-  json report = build_report(runs, json::object());
+  json report = build_report(runs, json::object(), paper_layout());
   std::map<std::pair<std::string, std::string>, int> cells;
   for (const auto& c : report["cells"]) cells[{c["task"], c["method"]}] = c["runs"];
   EXPECT_EQ(cells,
@@ -319,6 +327,88 @@ TEST(Report, ResultsSiteTestsThePaperProtocolsPolicyAndPrintsBothIntervals) {
   EXPECT_NE(md.find("| Ours (value penalty) | 20.00 ± – · 14.00 ± 4.32 · **–** |"), std::string::npos) << md;
   EXPECT_TRUE(std::filesystem::exists(dir / "site" / "figures" / "fig4_learning_curves.png"));
   EXPECT_TRUE(std::filesystem::exists(dir / "site" / "results.json"));
+}
+
+// The site's layout is data: a made-up "paper" (two tasks, one table, one claim) renders through
+// the same code as the paper's, and nothing of the paper's tasks, tables or methods shows.
+TEST(Report, AMadeUpPaperRendersThroughTheSameSiteCode) {
+  auto dir = testkit::scratch_dir("r");
+  write_run(dir / "a", "slow", "north", 0, {{true, 10}, {false, 3}});   // 50%
+  write_run(dir / "b", "slow", "north", 1, {{false, 10}, {false, 3}});  // 0%
+  write_run(dir / "c", "fast", "north", 0, {{true, 5}, {true, 6}});     // 100%
+  write_run(dir / "d", "fast", "north", 1, {{true, 5}, {true, 7}});     // 100%
+  write_run(dir / "e", "fast", "south", 0, {{true, 5}, {false, 6}});    // 50%
+  for (const char* run : {"a", "b", "c", "d", "e"}) {
+    json config = read_json_file((dir / run / "config.json").string());
+    config["train"] = {{"steps", 1000}};
+    config["report"] = {{"paper_table", "gate_success"}};
+    write_json_file((dir / run / "config.json").string(), config);
+  }
+  const json layout = json::parse(R"json({
+    "title": "A made-up paper",
+    "tasks": [{"key": "north", "title": "North gate"}, {"key": "south", "title": "South gate"}],
+    "tables": [{"key": "gate_success", "title": "Table 1: success at the gates (%)",
+                "rows": [{"key": "slow", "name": "Slow driver"}, {"key": "fast", "name": "Fast driver"}]}],
+    "claims": {"success": [{"a": "fast", "b": "slow", "tasks": ["north"]}]}})json");
+  const json paper = json::parse(R"({"gate_success": {"fast": {"north": 90, "south": 80}}})");
+  SiteOptions options;
+  options.dir = (dir / "site").string();
+  options.command = "priorlab report X --site Y --layout made_up.json";
+  options.resamples = 500;
+  options.layout = layout;
+  const json site = write_results_site(find_runs({dir.string()}), paper, options);
+  EXPECT_EQ(site["layout"], layout);
+  ASSERT_EQ(site["tables"]["gate_success"].size(), 3u);
+  const std::string md = read_text_file((dir / "site" / "README.md").string());
+  EXPECT_EQ(md.rfind("# A made-up paper\n", 0), 0u) << md;
+  EXPECT_NE(
+      md.find("## Table 1: success at the gates (%)\n\n| method | North gate | South gate |\n|---|---|---|\n"
+              "| Slow driver | 50 [9, 91] · 25.0 [0.0, 50.0] n=2 · **–** | not run · **–** |\n"
+              "| Fast driver | 100 [34, 100] · 100.0 [100.0, 100.0] n=2 · **90** | "
+              "50 [9, 91] · 50.0 [50.0, 50.0] n=1 · **80** |\n"),
+      std::string::npos)
+      << md;
+  // Its one claim, on the task it names only: the seeds' intervals separate (both have two
+  // seeds); the paper-protocol policies' Wilson intervals (2/2 against 1/2) overlap.
+  EXPECT_NE(md.find("| test success fast > slow | North gate | fast [100.0, 100.0] | slow [0.0, 50.0] | "
+                    "**supported** | inconclusive |"),
+            std::string::npos)
+      << md;
+  EXPECT_EQ(md.find("| test success fast > slow | South gate"), std::string::npos) << md;
+  for (const char* paper_word :
+       {"Left turn", "Roundabout", "Table 2", "Table 3", "Fig. 4", "Fig. 5", "value_penalty",
+        "policy_constraint", "What the priors are", "Sample efficiency", "How the test episodes end"})
+    EXPECT_EQ(md.find(paper_word), std::string::npos) << paper_word;
+  // The page is results.json's alone: rendered again from the file, it is the same page.
+  EXPECT_EQ(render_results_site(read_json_file((dir / "site" / "results.json").string())), md);
+}
+
+// A layout's mistakes are named by the file and the JSON pointer: a schema violation, and a claim
+// naming a task the layout does not have.
+TEST(Report, ABadLayoutIsNamedByItsPointer) {
+  auto reason = [](const json& doc) {
+    try {
+      parse_site_layout(doc, "made_up.json");
+    } catch (const UserError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  const json good = json::parse(R"({"tasks": [{"key": "north", "title": "North"}],
+    "tables": [{"key": "t", "title": "T", "rows": [{"key": "fast", "name": "Fast"}]}]})");
+  EXPECT_EQ(reason(good), "accepted");
+  json bad = good;
+  bad.erase("tasks");
+  EXPECT_EQ(reason(bad).rfind("made_up.json: /", 0), 0u) << reason(bad);
+  bad = good;
+  bad["claims"] = {{"success", {{{"a", "fast"}, {"b", "fast"}, {"tasks", {"south"}}}}}};
+  EXPECT_EQ(reason(bad), "made_up.json: /claims/success/0/tasks/0: \"south\" is not a task of the layout");
+  bad = good;
+  bad["tables"][0]["rows"][0]["colour"] = "red";
+  EXPECT_NE(reason(bad).find("made_up.json: /tables/0/rows/0"), std::string::npos) << reason(bad);
+  // The paper's own layout passes.
+  EXPECT_EQ(reason(read_json_file(std::string(PRIORLAB_SOURCE_DIR) + "/experiments/paper/site.layout.json")),
+            "accepted");
 }
 
 TEST(Report, PlotsAreWrittenAsPngAndSvg) {
@@ -740,9 +830,10 @@ TEST(Report, AblationClaimsOrderTheRowsAndTheGapGrowsWithDifficulty) {
       << md;
   EXPECT_NE(
       md.find(
-          "| Table 4: ensemble minus fixed_sigma wider in the roundabout than in the left turn (A) | "
+          "| Table 4: ensemble minus fixed_sigma wider in Roundabout than in Left turn (A) | "
           "Roundabout vs "
-          "Left turn (A) | difference of differences [100.0, 100.0] points (paper protocol [100.0, 100.0]) | "
+          "Left turn (A) | difference of differences [100.0, 100.0] points (paper protocol [100.0, 100.0] "
+          "points) | "
           "paper 12 points | **supported** | **supported** |"),
       std::string::npos)
       << md;

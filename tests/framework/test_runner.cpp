@@ -293,9 +293,12 @@ TEST_F(RunnerTest, EveryShippedManifestValidates) {
   int checked = 0;
   for (const auto& e : fs::recursive_directory_iterator(fs::path(PRIORLAB_TEST_SOURCE_DIR) / "experiments")) {
     std::string name = e.path().filename().string();
-    if (e.path().extension() != ".json" ||
-        (name.size() > 10 && name.substr(name.size() - 10) == ".base.json"))
-      continue;
+    auto ends_with = [&](const std::string& tail) {
+      return name.size() > tail.size() && name.compare(name.size() - tail.size(), tail.size(), tail) == 0;
+    };
+    // Bases are checked through the manifests that extend them; a results-site layout is not a
+    // manifest (Report.ABadLayoutIsNamedByItsPointer checks the paper's).
+    if (e.path().extension() != ".json" || ends_with(".base.json") || ends_with(".layout.json")) continue;
     Result v = run("validate " + e.path().string());
     EXPECT_EQ(v.code, 0) << v.output;
     ++checked;

@@ -3,7 +3,9 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <map>
 #include <memory>
+#include <tuple>
 
 #include "cli/cli.h"
 #include "core/docs.h"
@@ -21,7 +23,7 @@ void add_report_command(CLI::App& app, Host&) {
   struct Options {
     std::vector<std::string> dirs;
     std::string format = "markdown", plots_dir, paper_file, output, curve = "success", site_dir,
-                score = "success_rate";
+                score = "success_rate", layout_file;
     double smooth_steps = 3000;
   };
   auto o = std::make_shared<Options>();
@@ -46,8 +48,19 @@ void add_report_command(CLI::App& app, Host&) {
       "Write the results site into this folder (docs/results): README.md with Tables 2-5 in the "
       "paper's layout, Figs. 4-7, sample efficiency against SAC, probability of improvement, IQM, "
       "diagnostics, the runs' speed and CPU-hours, and results.json");
+  cmd->add_option("--layout", o->layout_file,
+                  "The results site's layout: its tasks, tables, rows, figures, claims and colours "
+                  "(schemas/site_layout.schema.json; default: PRIORLAB_SITE_LAYOUT, else the paper's, "
+                  "experiments/paper/site.layout.json, installed as share/priorlab/paper_site.json)")
+      ->check(CLI::ExistingFile);
   cmd->add_option("--output,-o", o->output, "Write the table to this file instead of stdout");
   cmd->callback([o] {
+    // The layout (the paper's unless --layout) names the tables the paper's numbers come from; it
+    // is checked before anything is written, so that a mistake in it is the whole message.
+    json layout;
+    std::string layout_origin;
+    std::tie(layout, layout_origin) = load_site_layout(o->layout_file);
+    const SiteLayout site_layout = parse_site_layout(layout, layout_origin);
     auto runs = find_runs(o->dirs);
     // A results site may be drawn before any run is recorded (every cell "not run").
     if (runs.empty() && o->site_dir.empty()) throw UserError("no run folders under " + o->dirs.front());
@@ -65,7 +78,7 @@ void add_report_command(CLI::App& app, Host&) {
         std::fprintf(stderr, "wrote %s and %s\n", json_file.c_str(), csv_file.c_str());
       }
     } else {
-      json report = build_report(runs, load_paper_results(o->paper_file));
+      json report = build_report(runs, load_paper_results(o->paper_file), site_layout);
       std::string text = render_report(report, o->format);
       if (o->output.empty())
         std::cout << text;
@@ -73,10 +86,12 @@ void add_report_command(CLI::App& app, Host&) {
         write_text_file(o->output, text);
     }
     if (!o->plots_dir.empty())
-      for (const auto& f : write_plots(runs, o->plots_dir, o->smooth_steps, o->curve))
+      for (const auto& f : write_plots(runs, o->plots_dir, o->smooth_steps, o->curve, site_layout.colours))
         std::fprintf(stderr, "wrote %s\n", f.c_str());
     if (o->site_dir.empty()) return;
     SiteOptions site;
+    site.layout = layout;
+    site.layout_origin = layout_origin;
     site.dir = o->site_dir;
     site.smooth_steps = o->smooth_steps;
     site.command = "priorlab report";

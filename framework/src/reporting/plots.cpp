@@ -57,19 +57,13 @@ std::string sanitise(const std::string& s) {
   for (char c : s) out += std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' ? c : '_';
   return out.empty() ? "task" : out;
 }
-// The same colour for a method in every figure (the paper's methods first).
-std::string colour_of(const std::string& method, int fallback) {
-  static const std::map<std::string, std::string> known = {
-      {"value_penalty", "#d62728"}, {"policy_constraint", "#1f77b4"},
-      {"sac", "#2ca02c"},           {"ppo", "#ff7f0e"},
-      {"gail", "#9467bd"},          {"bc", "#8c564b"},
-      {"ensemble", "#d62728"},      {"gaussian", "#1f77b4"},
-      {"fixed_sigma", "#2ca02c"},   {"demos_40", "#d62728"},
-      {"demos_20", "#1f77b4"},      {"demos_10", "#2ca02c"}};
+// A method's colour: the layout's for it, else the cycle's next.
+std::string colour_of(const std::string& method, const std::map<std::string, std::string>& colours,
+                      int fallback) {
   const char* cycle[] = {"#1f77b4", "#d62728", "#2ca02c", "#ff7f0e",
                          "#9467bd", "#8c564b", "#e377c2", "#7f7f7f"};
-  auto it = known.find(method);
-  return it != known.end() ? it->second : cycle[fallback % 8];
+  auto it = colours.find(method);
+  return it != colours.end() ? it->second : cycle[fallback % 8];
 }
 }  // namespace
 
@@ -125,7 +119,8 @@ void run_gnuplot(const std::string& script, const std::string& base) {
 }
 
 std::vector<std::string> write_curve_panels(const std::string& base, const std::vector<CurvePanel>& panels,
-                                            double smooth_steps) {
+                                            double smooth_steps,
+                                            const std::map<std::string, std::string>& colours) {
   // Per panel and method, the mean over its runs of each run's curve (points on a common grid,
   // EMA-smoothed) and a 95% percentile-bootstrap band over runs (cut to [0, 1] for rates, at 0
   // for quantities that cannot be negative).
@@ -163,7 +158,7 @@ std::vector<std::string> write_curve_panels(const std::string& base, const std::
           data << grid[i] << " " << band.mean[i] << " " << lo << " " << hi << "\n";
         }
         data << "\n\n";
-        std::string colour = colour_of(method, index++);
+        std::string colour = colour_of(method, colours, index++);
         std::string label =
             method + " (" + std::to_string(curves.size()) + (curves.size() == 1 ? " run)" : " runs)");
         if (!plot_cmd.empty()) plot_cmd += ", \\\n     ";
@@ -257,7 +252,8 @@ int rolling_window_of(const nlohmann::json& config) {
 }
 
 std::vector<std::string> write_plots(const std::vector<RunRecord>& runs, const std::string& dir,
-                                     double smooth_steps, const std::string& curve) {
+                                     double smooth_steps, const std::string& curve,
+                                     const std::map<std::string, std::string>& colours) {
   const bool success_curve = curve != "return";
   if (find_program("gnuplot").empty())
     throw UserError("--plots needs gnuplot (Debian package gnuplot-nox): run tools/bootstrap");
@@ -285,15 +281,15 @@ std::vector<std::string> write_plots(const std::vector<RunRecord>& runs, const s
     add(write_curve_panels((fs::path(dir) / ("curves_" + name)).string(),
                            {{task, success_curve ? "success rate (last 20 episodes)" : "episode return",
                              success_curve, false, curves}},
-                           smooth_steps));
+                           smooth_steps, colours));
     add(write_curve_panels(
         (fs::path(dir) / ("kl_" + name)).string(),
         {{task + ": KL(agent || prior)", "KL to the expert prior (batch mean)", false, true, kl}},
-        smooth_steps));
+        smooth_steps, colours));
     add(write_curve_panels((fs::path(dir) / ("multiplier_" + name)).string(),
                            {{task + ": policy constraint's lambda, SAC's temperature", "lambda / temperature",
                              false, true, multiplier}},
-                           smooth_steps));
+                           smooth_steps, colours));
   }
   return written;
 }

@@ -23,9 +23,11 @@ struct CurvePanel {
 
 // One figure of panels side by side (base.png, base.svg, with base.dat and base.gp beside them):
 // per method, the mean of its runs' EMA-smoothed curves and a 95% bootstrap band over runs.
-// Empty when no panel has a point.
+// Empty when no panel has a point. A method takes its colour from `colours` (a results-site
+// layout's), else from a fixed cycle in the order of the panel's methods.
 std::vector<std::string> write_curve_panels(const std::string& base, const std::vector<CurvePanel>& panels,
-                                            double smooth_steps);
+                                            double smooth_steps,
+                                            const std::map<std::string, std::string>& colours = {});
 
 // (step, value) of one column of a run's updates.csv; empty when the file or column is missing.
 std::vector<std::pair<double, double>> updates_column(const std::string& dir, const std::string& column);

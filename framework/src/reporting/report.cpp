@@ -1,4 +1,5 @@
 #include "reporting/report.h"
+#include "reporting/site_layout.h"
 
 #include "core/plugin_registry.h"
 #include "execution/process.h"
@@ -43,7 +44,7 @@ std::vector<RunRecord> find_runs(const std::vector<std::string>& paths) {
     r.seed = r.config.value("seed", 0);
     r.status = p.value("status", "");
     json rep = r.config.value("report", json::object());
-    r.paper_table = rep.value("paper_table", std::string("table2_success_rate_percent"));
+    r.paper_table = rep.value("paper_table", std::string());
     r.paper_row = rep.value("paper_row", r.method);
     r.paper_task = rep.value("paper_task", r.task);
     if (fs::exists(dir / "eval.json", ec)) r.eval = read_json_file((dir / "eval.json").string());
@@ -399,7 +400,11 @@ std::string score_matrices_csv(const json& scores) {
   return text;
 }
 
-json build_report(const std::vector<RunRecord>& runs, const json& paper) {
+std::string table_of(const RunRecord& run, const SiteLayout& layout) {
+  return run.paper_table.empty() ? layout.main_table : run.paper_table;
+}
+
+json build_report(const std::vector<RunRecord>& runs, const json& paper, const SiteLayout& layout) {
   std::map<std::pair<std::string, std::string>, std::vector<const RunRecord*>> cells;
   for (const auto& r : runs) cells[{r.task, r.method}].push_back(&r);
   json report = {{"cells", json::array()}, {"overall", json::array()}};
@@ -436,10 +441,14 @@ json build_report(const std::vector<RunRecord>& runs, const json& paper) {
     cell["duration_mean_s"] = number_or_null(mean_of(durations));
     cell["duration_sd_s"] = durations.empty() ? json(nullptr) : json(sample_sd(durations));
     const RunRecord* first = group.front();
-    cell["paper_table"] = first->paper_table;
-    cell["paper_success_rate"] = paper_cell(paper, first->paper_table, first->paper_row, first->paper_task);
-    json d = paper_cell(paper, "table3_duration_seconds_mean_sd", first->paper_row, first->paper_task);
-    cell["paper_duration_s"] = first->paper_table == "table2_success_rate_percent" ? d : json(nullptr);
+    const std::string table = table_of(*first, layout);
+    const SiteLayout::Table* in_layout = layout.table(table);
+    cell["paper_table"] = table;
+    cell["paper_success_rate"] = paper_cell(paper, table, first->paper_row, first->paper_task);
+    cell["paper_duration_s"] =
+        in_layout && !in_layout->durations_key.empty()
+            ? paper_cell(paper, in_layout->durations_key, first->paper_row, first->paper_task)
+            : json(nullptr);
     report["cells"].push_back(cell);
     if (!success.empty()) per_method_strata[key.second].push_back(success);
   }

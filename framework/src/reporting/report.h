@@ -4,6 +4,7 @@
 #pragma once
 
 #include <functional>
+#include <map>
 #include <ostream>
 #include <random>
 #include <string>
@@ -18,6 +19,8 @@ struct RunRecord {
   int seed = 0;
   json config, eval;  // eval: {} when the run has none yet
   std::string status;
+  // The cell of a results-site layout the run fills (config "report"): its table ("" for the
+  // layout's main table), row (default: the method) and task (default: the task).
   std::string paper_table, paper_row, paper_task;
 };
 
@@ -49,8 +52,13 @@ double mean_of(const std::vector<double>& values);
 // paper_results.json's cell table/row/task; null when it has none.
 json paper_cell(const json& paper, const std::string& table, const std::string& row, const std::string& task);
 
-// The report as JSON: {"cells": [...per task and method...], "overall": [...per method...]}.
-json build_report(const std::vector<RunRecord>& runs, const json& paper);
+struct SiteLayout;
+// A run's table in `layout`: its paper_table, else the layout's main table.
+std::string table_of(const RunRecord& run, const SiteLayout& layout);
+
+// The report as JSON: {"cells": [...per task and method...], "overall": [...per method...]}; the
+// paper's numbers beside each cell from the run's table of `layout` (and its duration table).
+json build_report(const std::vector<RunRecord>& runs, const json& paper, const SiteLayout& layout);
 
 std::string render_report(const json& report, const std::string& format);
 
@@ -68,9 +76,11 @@ json load_paper_results(const std::string& explicit_file);
 // Training curves (rolling success vs steps, mean and 95% band over seeds), one figure per task,
 // written as PNG and SVG by gnuplot. Returns the files written.
 // `curve` is "success" (the rolling success rate, the paper's Fig. 4) or "return" (episode
-// return, for tasks without a goal such as pendulum).
+// return, for tasks without a goal such as pendulum). `colours`: a method's colour (a results-site
+// layout's), others from a fixed cycle.
 std::vector<std::string> write_plots(const std::vector<RunRecord>& runs, const std::string& dir,
-                                     double smooth_steps = 3000.0, const std::string& curve = "success");
+                                     double smooth_steps = 3000.0, const std::string& curve = "success",
+                                     const std::map<std::string, std::string>& colours = {});
 
 // Wilson score interval of a binomial proportion k/n, in [0, 1] (the paper protocol's interval:
 // one policy's 50 test episodes).
