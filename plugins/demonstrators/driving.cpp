@@ -20,11 +20,6 @@ constexpr double kAccel = 2.6, kDecel = 4.5;  // the ego's limits in env_sumo
 
 }  // namespace
 
-double config_number(const nlohmann::json& config, const char* key, double fallback) {
-  if (config.is_object() && config.contains(key) && config[key].is_number()) return config[key].get<double>();
-  return fallback;
-}
-
 double step_seconds_of(const Context& context, const char* demonstrator) {
   if (!context.env_spec || !(context.env_spec->step_seconds > 0))
     throw UserError(std::string("demonstrator ") + demonstrator +

@@ -82,8 +82,4 @@ class DrivingDemonstrator : public Demonstrator {
 // UserError naming the demonstrator when the host gave no spec.
 double step_seconds_of(const Context& context, const char* demonstrator);
 
-// Reads a number from a config block (already completed with defaults by the host) or the
-// given default when the key is missing (direct construction in tools and tests).
-double config_number(const nlohmann::json& config, const char* key, double fallback);
-
 }  // namespace priorlab::demonstrators

@@ -16,40 +16,22 @@ namespace {
 constexpr const char* kWindow = "priorlab keyboard demonstrator";
 }
 
-KeyboardConfig KeyboardConfig::from_json(const nlohmann::json& j) {
-  KeyboardConfig c;
-  c.slowdown = config_number(j, "slowdown", c.slowdown);
-  c.step_seconds = config_number(j, "step_seconds", c.step_seconds);
-  c.window_px = static_cast<int>(config_number(j, "window_px", c.window_px));
-  return c;
+const Parameters<KeyboardConfig>& KeyboardConfig::parameters() {
+  using C = KeyboardConfig;
+  static const Parameters<C> table = [] {
+    Parameters<C> p("keyboard");
+    p.number("slowdown", &C::slowdown, 1.0, Range::above_up_to(0, 20),
+             "wall time per step / simulated step time (1: real time)");
+    p.integer("window_px", &C::window_px, 480, Range::between(160, 2000),
+              "height of each of the two views in the window");
+    return p;
+  }();
+  return table;
 }
 
-std::string KeyboardConfig::schema() {
-  KeyboardConfig c;
-  nlohmann::json schema = {{"$schema", "http://json-schema.org/draft-07/schema#"},
-                           {"title", "keyboard"},
-                           {"type", "object"},
-                           {"additionalProperties", false},
-                           {"properties",
-                            {{"slowdown",
-                              {{"type", "number"},
-                               {"exclusiveMinimum", 0},
-                               {"maximum", 20},
-                               {"default", c.slowdown},
-                               {"description", "wall time per step / simulated step time (1: real time)"}}},
-                             {"step_seconds",
-                              {{"type", "number"},
-                               {"exclusiveMinimum", 0},
-                               {"default", c.step_seconds},
-                               {"description", "simulated s per step when the environment does not say"}}},
-                             {"window_px",
-                              {{"type", "integer"},
-                               {"minimum", 160},
-                               {"maximum", 2000},
-                               {"default", c.window_px},
-                               {"description", "height of each of the two views in the window"}}}}}};
-  return schema.dump();
-}
+KeyboardConfig KeyboardConfig::from_json(const nlohmann::json& j) { return parameters().bind(j); }
+
+std::string KeyboardConfig::schema() { return parameters().schema("keyboard").dump(); }
 
 Key key_from_code(int code) {
   switch (code) {
@@ -73,12 +55,11 @@ Key key_from_code(int code) {
 bool is_give_up_code(int code) { return code == 27 || code == 'q' || code == 'Q'; }
 
 KeyboardDemonstrator::KeyboardDemonstrator(const KeyboardConfig& config, const Context& context)
-    : config_(config) {
+    : config_(config), step_seconds_(step_seconds_of(context, "keyboard")) {
   KeyboardDriver::Config dc;
   dc.min_press_interval_steps = 1;
   driver_ = KeyboardDriver(dc);
   if (context.env_spec) {
-    if (context.env_spec->step_seconds > 0) config_.step_seconds = context.env_spec->step_seconds;
     const auto& shape = context.env_spec->obs_shape;
     if (shape.size() == 3 && context.env_spec->obs_dtype == DType::uint8) {
       obs_h_ = static_cast<int>(shape[0]), obs_w_ = static_cast<int>(shape[1]),
@@ -161,7 +142,7 @@ bool KeyboardDemonstrator::act(const void* obs, const Scene& scene, float* actio
   auto t0 = std::chrono::steady_clock::now();
   driver_.observe(scene.ego.lane_index);
   show(obs, scene);
-  const double budget_ms = 1000.0 * config_.step_seconds * config_.slowdown;
+  const double budget_ms = 1000.0 * step_seconds_ * config_.slowdown;
   // One key per step at most (the driver model), waiting out the rest of the step's wall time.
   bool pressed = false;
   while (true) {

@@ -15,13 +15,16 @@
 #include "keyboard_driver.h"
 #include "priorlab/abi.h"
 #include "priorlab/demonstrator.h"
+#include "priorlab/parameters.h"
 
 namespace priorlab::demonstrators {
 
+// The person's window: the rows of KeyboardConfig::parameters give each setting its default,
+// range and meaning. The step it paces itself by is the environment's (EnvSpec::step_seconds).
 struct KeyboardConfig {
-  double slowdown = 1.0;
-  double step_seconds = 0.1;
-  int window_px = 480;
+  double slowdown;
+  int window_px;
+  static const Parameters<KeyboardConfig>& parameters();
   static KeyboardConfig from_json(const nlohmann::json& config);
   static std::string schema();
 };
@@ -42,6 +45,7 @@ class KeyboardDemonstrator final : public Demonstrator {
   void show(const void* obs, const Scene& scene);
 
   KeyboardConfig config_;
+  double step_seconds_;  // the environment's step: a real-time step takes this long
   KeyboardDriver driver_;
   int obs_h_ = 80, obs_w_ = 80, obs_c_ = 9;
   bool window_open_ = false;

@@ -5,80 +5,62 @@
 
 namespace priorlab::demonstrators {
 
-LeftTurnConfig LeftTurnConfig::defaults(bool aggressive) {
-  LeftTurnConfig c;
-  c.aggressive = aggressive;
-  if (!aggressive) {
-    c.gap_s = 3.0;
-    c.gap_behind_s = 1.0;
-    c.cruise = 8.0;
-    c.approach_speed = 6.0;
-    c.min_wait_s = 1.5;
-    c.patience_s = 0.5;
+namespace {
+
+// One style's table: the rows both styles have, with the style's defaults, then its own.
+Parameters<LeftTurnConfig> left_turn_parameters(bool aggressive) {
+  using C = LeftTurnConfig;
+  const bool A = aggressive;
+  Parameters<C> p(A ? "left_turn_aggressive" : "left_turn_conservative");
+  p.number("gap_s", &C::gap_s, A ? 1.0 : 3.0, Range::between(0, 10),
+           "s a main-road vehicle may at least arrive after the ego has cleared its path");
+  p.number("gap_behind_s", &C::gap_behind_s, A ? 0.3 : 1.0, Range::between(0, 10),
+           "s the ego passes at least behind a vehicle that has crossed");
+  p.number("cruise_speed", &C::cruise, A ? 10.0 : 8.0, Range::between(2, 10),
+           "m/s target through the junction and after");
+  p.number("approach_speed", &C::approach_speed, 6.0, Range::between(2, 10),
+           "m/s towards the junction while it is not clear");
+  p.number("clear_after_m", &C::clear_after_m, 8.0, Range::between(0, 60),
+           "m into the westbound lane the gap check covers");
+  p.integer("key_interval_steps", &C::key_interval_steps, 3, Range::between(1, 20),
+            "at most one speed key per this many environment steps (0.1 s in env_sumo; human pace)");
+  p.number("creep_speed", &C::creep_speed, 2.0, Range::between(0, 10),
+           "m/s creeping into the junction while not clear");
+  p.number("creep_distance_m", &C::creep_distance_m, 2.5, Range::between(0, 6),
+           "m past the stop line the ego creeps to (short of the first lane)");
+  if (A) {
+    p.number("entry_speed", &C::entry_speed, 8.0, Range::between(2, 10),
+             "m/s at most before it is committed, while the way is clear");
+  } else {
+    p.number("stop_margin_m", &C::stop_margin_m, 1.0, Range::between(0, 10),
+             "m before the stop line the ego stops");
+    p.number("min_wait_s", &C::min_wait_s, 1.5, Range::between(0, 20),
+             "s standing at the line, looking, before going");
+    p.number("patience_s", &C::patience_s, 0.5, Range::between(0, 40),
+             "s more at the line without a gap before it edges forward (0: never)");
+    p.number("edge_gap_s", &C::edge_gap_s, 1.5, Range::between(0, 10), "gap_s once it is edging forward");
+    p.number("edge_gap_behind_s", &C::edge_gap_behind_s, 0.5, Range::between(0, 10),
+             "gap_behind_s once it is edging forward");
   }
-  return c;
+  return p;
+}
+
+}  // namespace
+
+const Parameters<LeftTurnConfig>& LeftTurnConfig::parameters(bool aggressive) {
+  static const Parameters<LeftTurnConfig> tables[2] = {left_turn_parameters(false),
+                                                       left_turn_parameters(true)};
+  return tables[aggressive ? 1 : 0];
 }
 
 LeftTurnConfig LeftTurnConfig::from_json(const nlohmann::json& j, bool aggressive) {
-  LeftTurnConfig c = defaults(aggressive);
-  c.gap_s = config_number(j, "gap_s", c.gap_s);
-  c.gap_behind_s = config_number(j, "gap_behind_s", c.gap_behind_s);
-  c.cruise = config_number(j, "cruise_speed", c.cruise);
-  c.approach_speed = config_number(j, "approach_speed", c.approach_speed);
-  c.creep_speed = config_number(j, "creep_speed", c.creep_speed);
-  c.entry_speed = config_number(j, "entry_speed", c.entry_speed);
-  c.creep_distance_m = config_number(j, "creep_distance_m", c.creep_distance_m);
-  c.stop_margin_m = config_number(j, "stop_margin_m", c.stop_margin_m);
-  c.min_wait_s = config_number(j, "min_wait_s", c.min_wait_s);
-  c.patience_s = config_number(j, "patience_s", c.patience_s);
-  c.edge_gap_s = config_number(j, "edge_gap_s", c.edge_gap_s);
-  c.edge_gap_behind_s = config_number(j, "edge_gap_behind_s", c.edge_gap_behind_s);
-  c.clear_after_m = config_number(j, "clear_after_m", c.clear_after_m);
-  c.key_interval_steps = static_cast<int>(config_number(j, "key_interval_steps", c.key_interval_steps));
+  LeftTurnConfig c = parameters(aggressive).bind(j);
+  c.aggressive = aggressive;
   return c;
 }
 
 std::string LeftTurnConfig::schema(bool aggressive) {
-  LeftTurnConfig c = defaults(aggressive);
-  auto number = [](double def, double min, double max, const char* text) {
-    return nlohmann::json{
-        {"type", "number"}, {"minimum", min}, {"maximum", max}, {"default", def}, {"description", text}};
-  };
-  nlohmann::json props = {
-      {"gap_s", number(c.gap_s, 0, 10,
-                       "s a main-road vehicle may at least arrive after the ego has cleared its path")},
-      {"gap_behind_s",
-       number(c.gap_behind_s, 0, 10, "s the ego passes at least behind a vehicle that has crossed")},
-      {"cruise_speed", number(c.cruise, 2, 10, "m/s target through the junction and after")},
-      {"approach_speed", number(c.approach_speed, 2, 10, "m/s towards the junction while it is not clear")},
-      {"clear_after_m", number(c.clear_after_m, 0, 60, "m into the westbound lane the gap check covers")},
-      {"key_interval_steps",
-       {{"type", "integer"},
-        {"minimum", 1},
-        {"maximum", 20},
-        {"default", c.key_interval_steps},
-        {"description",
-         "at most one speed key per this many environment steps (0.1 s in env_sumo; human pace)"}}}};
-  props["creep_speed"] = number(c.creep_speed, 0, 10, "m/s creeping into the junction while not clear");
-  props["creep_distance_m"] =
-      number(c.creep_distance_m, 0, 6, "m past the stop line the ego creeps to (short of the first lane)");
-  if (aggressive) {
-    props["entry_speed"] =
-        number(c.entry_speed, 2, 10, "m/s at most before it is committed, while the way is clear");
-  } else {
-    props["stop_margin_m"] = number(c.stop_margin_m, 0, 10, "m before the stop line the ego stops");
-    props["min_wait_s"] = number(c.min_wait_s, 0, 20, "s standing at the line, looking, before going");
-    props["patience_s"] =
-        number(c.patience_s, 0, 40, "s more at the line without a gap before it edges forward (0: never)");
-    props["edge_gap_s"] = number(c.edge_gap_s, 0, 10, "gap_s once it is edging forward");
-    props["edge_gap_behind_s"] = number(c.edge_gap_behind_s, 0, 10, "gap_behind_s once it is edging forward");
-  }
-  nlohmann::json schema = {{"$schema", "http://json-schema.org/draft-07/schema#"},
-                           {"title", aggressive ? "left_turn_aggressive" : "left_turn_conservative"},
-                           {"type", "object"},
-                           {"additionalProperties", false},
-                           {"properties", props}};
-  return schema.dump();
+  return parameters(aggressive).schema(aggressive ? "left_turn_aggressive" : "left_turn_conservative").dump();
 }
 
 LeftTurnDemonstrator::LeftTurnDemonstrator(const LeftTurnConfig& config, double step_seconds)

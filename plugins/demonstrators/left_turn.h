@@ -20,30 +20,31 @@
 #include <nlohmann/json.hpp>
 
 #include "driving.h"
+#include "priorlab/parameters.h"
 
 namespace priorlab::demonstrators {
 
+// The two styles' settings: the rows of LeftTurnConfig::parameters (left_turn.cpp) give each
+// field of a style its default, range and meaning; a field a style has no row for is 0 (unused
+// by that style).
 struct LeftTurnConfig {
   bool aggressive = true;
-  double gap_s = 1.0;
-  double gap_behind_s = 0.3;
-  double cruise = 10.0;           // m/s
-  double approach_speed = 6.0;    // m/s before the junction while it is not clear
-  double creep_speed = 2.0;       // m/s (aggressive)
-  double entry_speed = 8.0;       // m/s at most before committing (aggressive)
-  double creep_distance_m = 2.5;  // m past the stop line (aggressive)
-  double stop_margin_m = 1.0;     // m before the stop line (conservative)
-  double min_wait_s = 0.0;        // s standing at the line before going (conservative)
+  double gap_s, gap_behind_s;
+  double cruise;            // m/s
+  double approach_speed;    // m/s before the junction while it is not clear
+  double creep_speed;       // m/s
+  double entry_speed;       // m/s at most before committing (aggressive)
+  double creep_distance_m;  // m past the stop line
+  double stop_margin_m;     // m before the stop line (conservative)
+  double min_wait_s;        // s standing at the line before going (conservative)
   // Conservative: after min_wait_s + patience_s at the line without an acceptable gap it edges
   // forward like the aggressive driver (creep_speed to creep_distance_m past the line) and
   // then takes edge_gap_s / edge_gap_behind_s gaps, trusting braking traffic (0: never edges).
-  double patience_s = 0.0;
-  double edge_gap_s = 1.5;
-  double edge_gap_behind_s = 0.5;
-  double clear_after_m = 8.0;  // m into CW the gap check covers
-  int key_interval_steps = 3;
+  double patience_s, edge_gap_s, edge_gap_behind_s;
+  double clear_after_m;  // m into CW the gap check covers
+  int key_interval_steps;
 
-  static LeftTurnConfig defaults(bool aggressive);
+  static const Parameters<LeftTurnConfig>& parameters(bool aggressive);
   static LeftTurnConfig from_json(const nlohmann::json& config, bool aggressive);
   static std::string schema(bool aggressive);
 };

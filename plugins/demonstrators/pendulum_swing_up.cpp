@@ -7,37 +7,29 @@
 
 namespace priorlab::demonstrators {
 
-PendulumSwingUpConfig PendulumSwingUpConfig::from_json(const nlohmann::json& j) {
-  PendulumSwingUpConfig c;
-  c.g = config_number(j, "g", c.g);
-  c.kp = config_number(j, "kp", c.kp);
-  c.kd = config_number(j, "kd", c.kd);
-  c.balance_angle = config_number(j, "balance_angle", c.balance_angle);
-  c.pump_gain = config_number(j, "pump_gain", c.pump_gain);
-  c.max_torque = config_number(j, "max_torque", c.max_torque);
-  return c;
+const Parameters<PendulumSwingUpConfig>& PendulumSwingUpConfig::parameters() {
+  using C = PendulumSwingUpConfig;
+  static const Parameters<C> table = [] {
+    Parameters<C> p("pendulum_swing_up");
+    p.number("g", &C::g, 10.0, Range::between(0.1, 100), "m/s^2, the environment's gravity");
+    p.number("kp", &C::kp, 10.0, Range::between(0, 100), "N m/rad, balance law");
+    p.number("kd", &C::kd, 2.0, Range::between(0, 100), "N m s/rad, balance law");
+    p.number("balance_angle", &C::balance_angle, 0.6, Range::between(0, 3.2),
+             "rad from upright where balancing starts");
+    p.number("pump_gain", &C::pump_gain, 1.0, Range::between(0, 100),
+             "energy pumping gain (saturated at max_torque)");
+    p.number("max_torque", &C::max_torque, 2.0, Range::between(0, 2),
+             "N m, the environment's limit (action = torque / 2)");
+    return p;
+  }();
+  return table;
 }
 
-std::string PendulumSwingUpConfig::schema() {
-  PendulumSwingUpConfig c;
-  auto number = [](double def, double min, double max, const char* text) {
-    return nlohmann::json{
-        {"type", "number"}, {"minimum", min}, {"maximum", max}, {"default", def}, {"description", text}};
-  };
-  nlohmann::json schema = {
-      {"$schema", "http://json-schema.org/draft-07/schema#"},
-      {"title", "pendulum_swing_up"},
-      {"type", "object"},
-      {"additionalProperties", false},
-      {"properties",
-       {{"g", number(c.g, 0.1, 100, "m/s^2, the environment's gravity")},
-        {"kp", number(c.kp, 0, 100, "N m/rad, balance law")},
-        {"kd", number(c.kd, 0, 100, "N m s/rad, balance law")},
-        {"balance_angle", number(c.balance_angle, 0, 3.2, "rad from upright where balancing starts")},
-        {"pump_gain", number(c.pump_gain, 0, 100, "energy pumping gain (saturated at max_torque)")},
-        {"max_torque", number(c.max_torque, 0, 2, "N m, the environment's limit (action = torque / 2)")}}}};
-  return schema.dump();
+PendulumSwingUpConfig PendulumSwingUpConfig::from_json(const nlohmann::json& j) {
+  return parameters().bind(j);
 }
+
+std::string PendulumSwingUpConfig::schema() { return parameters().schema("pendulum_swing_up").dump(); }
 
 bool PendulumSwingUp::act(const void* obs, const Scene&, float* action) {
   const float* o = static_cast<const float*>(obs);

@@ -12,17 +12,22 @@
 
 #include <nlohmann/json.hpp>
 
+#include "priorlab/parameters.h"
+
 #include "priorlab/demonstrator.h"
 
 namespace priorlab::demonstrators {
 
+// The swing-up's settings: the rows of PendulumSwingUpConfig::parameters give each its default,
+// range and meaning.
 struct PendulumSwingUpConfig {
-  double g = 10.0;             // m/s^2, as the environment's
-  double kp = 10.0, kd = 2.0;  // N m per rad, N m s per rad
-  double balance_angle = 0.6;  // rad from the top where the balance law takes over
-  double pump_gain = 1.0;      // N m per (J-like energy unit x rad/s), saturated at max torque
-  double max_torque = 2.0;     // N m
+  double g;              // m/s^2, as the environment's
+  double kp, kd;         // N m per rad, N m s per rad
+  double balance_angle;  // rad from the top where the balance law takes over
+  double pump_gain;      // N m per (J-like energy unit x rad/s), saturated at max torque
+  double max_torque;     // N m
 
+  static const Parameters<PendulumSwingUpConfig>& parameters();
   static PendulumSwingUpConfig from_json(const nlohmann::json& config);
   static std::string schema();
 };

@@ -5,94 +5,63 @@
 
 namespace priorlab::demonstrators {
 
-RoundaboutConfig RoundaboutConfig::from_json(const nlohmann::json& j) {
-  RoundaboutConfig c;
-  c.entry_gap_s = config_number(j, "entry_gap_s", c.entry_gap_s);
-  c.gap_behind_s = config_number(j, "gap_behind_s", c.gap_behind_s);
-  c.merge_clear_m = config_number(j, "merge_clear_m", c.merge_clear_m);
-  c.approach_speed = config_number(j, "approach_speed", c.approach_speed);
-  c.cruise = config_number(j, "cruise_speed", c.cruise);
-  c.exit_guess_speed = config_number(j, "exit_guess_speed", c.exit_guess_speed);
-  c.exit_guess_m = config_number(j, "exit_guess_m", c.exit_guess_m);
-  c.entry_speed = config_number(j, "entry_speed", c.entry_speed);
-  c.lane_gap_m = config_number(j, "lane_gap_m", c.lane_gap_m);
-  c.lane_gap_s = config_number(j, "lane_gap_s", c.lane_gap_s);
-  c.exit_prepare_m = config_number(j, "exit_prepare_m", c.exit_prepare_m);
-  c.exit_slow_m = config_number(j, "exit_slow_m", c.exit_slow_m);
-  c.entry_patience_s = config_number(j, "entry_patience_s", c.entry_patience_s);
-  c.entry_edge_gap_s = config_number(j, "entry_edge_gap_s", c.entry_edge_gap_s);
-  c.exit_slow_speed = config_number(j, "exit_slow_speed", c.exit_slow_speed);
-  c.inner_exit_gap_s = config_number(j, "inner_exit_gap_s", c.inner_exit_gap_s);
-  c.exit_patience_s = config_number(j, "exit_patience_s", c.exit_patience_s);
-  c.exit_edge_gap_s = config_number(j, "exit_edge_gap_s", c.exit_edge_gap_s);
-  if (j.is_object() && j.contains("use_inner_lane") && j["use_inner_lane"].is_boolean())
-    c.use_inner_lane = j["use_inner_lane"].get<bool>();
-  c.key_interval_steps = static_cast<int>(config_number(j, "key_interval_steps", c.key_interval_steps));
-  return c;
+namespace {
+
+Parameters<RoundaboutConfig> roundabout_parameters() {
+  using C = RoundaboutConfig;
+  Parameters<C> p("roundabout");
+  p.number("entry_gap_s", &C::entry_gap_s, 1.5, Range::between(0, 10),
+           "s a ring vehicle may at least arrive after the ego has merged");
+  p.number("gap_behind_s", &C::gap_behind_s, 0.5, Range::between(0, 10),
+           "s the ego enters at least behind a ring vehicle that passed");
+  p.number("merge_clear_m", &C::merge_clear_m, 8.0, Range::between(0, 60),
+           "m into the ring the entry check covers");
+  p.number("approach_speed", &C::approach_speed, 6.0, Range::between(2, 10),
+           "m/s towards the entry while it is not clear");
+  p.number("entry_speed", &C::entry_speed, 8.0, Range::between(2, 10),
+           "m/s at most until the ego is on the ring");
+  p.number("exit_guess_speed", &C::exit_guess_speed, 9.0, Range::between(0, 30),
+           "m/s: a slower, not accelerating outer-ring vehicle near the east exit is taken to turn off");
+  p.number("exit_guess_m", &C::exit_guess_m, 30.0, Range::between(0, 100),
+           "m before the east exit where that guess is made");
+  p.number("cruise_speed", &C::cruise, 10.0, Range::between(2, 10), "m/s on the ring and after");
+  p.number("lane_gap_m", &C::lane_gap_m, 6.0, Range::between(0, 50),
+           "m of free lane needed ahead and behind for a lane change");
+  p.number("lane_gap_s", &C::lane_gap_s, 2.5, Range::between(0, 10), "s x closing speed added to lane_gap_m");
+  p.number("exit_prepare_m", &C::exit_prepare_m, 140.0, Range::between(10, 200),
+           "m before the exit where the ego asks for the outer lane");
+  p.number("entry_patience_s", &C::entry_patience_s, 3.0, Range::between(0, 60),
+           "s standing at the entry line without a gap before it accepts entry_edge_gap_s (0: at once)");
+  p.number("entry_edge_gap_s", &C::entry_edge_gap_s, 0.8, Range::between(0, 10),
+           "entry gap once its patience ran out; braking ring vehicles count as yielding");
+  p.number("exit_slow_m", &C::exit_slow_m, 30.0, Range::between(0, 100),
+           "m before the exit where it slows down if still inside");
+  p.number("exit_slow_speed", &C::exit_slow_speed, 6.0, Range::between(2, 10), "m/s it slows to there");
+  p.number("inner_exit_gap_s", &C::inner_exit_gap_s, 1.5, Range::between(0, 10),
+           "s an outer-lane vehicle must reach the exit before or after an ego leaving from the inner lane");
+  p.number(
+      "exit_patience_s", &C::exit_patience_s, 3.0, Range::between(0, 60),
+      "s standing before the inner-lane exit without a gap before it accepts exit_edge_gap_s (0: at once)");
+  p.number(
+      "exit_edge_gap_s", &C::exit_edge_gap_s, 0.8, Range::between(0, 10),
+      "inner-lane exit gap once its patience ran out; then only a vehicle within 3 m of the crossing stops "
+      "it");
+  p.boolean("use_inner_lane", &C::use_inner_lane, true, "move to the inner lane on the ring");
+  p.integer("key_interval_steps", &C::key_interval_steps, 3, Range::between(1, 20),
+            "at most one speed key per this many environment steps (0.1 s in env_sumo; human pace)");
+  return p;
 }
 
-std::string RoundaboutConfig::schema() {
-  RoundaboutConfig c;
-  auto number = [](double def, double min, double max, const char* text) {
-    return nlohmann::json{
-        {"type", "number"}, {"minimum", min}, {"maximum", max}, {"default", def}, {"description", text}};
-  };
-  nlohmann::json schema = {
-      {"$schema", "http://json-schema.org/draft-07/schema#"},
-      {"title", "roundabout"},
-      {"type", "object"},
-      {"additionalProperties", false},
-      {"properties",
-       {{"entry_gap_s",
-         number(c.entry_gap_s, 0, 10, "s a ring vehicle may at least arrive after the ego has merged")},
-        {"gap_behind_s",
-         number(c.gap_behind_s, 0, 10, "s the ego enters at least behind a ring vehicle that passed")},
-        {"merge_clear_m", number(c.merge_clear_m, 0, 60, "m into the ring the entry check covers")},
-        {"approach_speed", number(c.approach_speed, 2, 10, "m/s towards the entry while it is not clear")},
-        {"entry_speed", number(c.entry_speed, 2, 10, "m/s at most until the ego is on the ring")},
-        {"exit_guess_speed",
-         number(
-             c.exit_guess_speed, 0, 30,
-             "m/s: a slower, not accelerating outer-ring vehicle near the east exit is taken to turn off")},
-        {"exit_guess_m", number(c.exit_guess_m, 0, 100, "m before the east exit where that guess is made")},
-        {"cruise_speed", number(c.cruise, 2, 10, "m/s on the ring and after")},
-        {"lane_gap_m",
-         number(c.lane_gap_m, 0, 50, "m of free lane needed ahead and behind for a lane change")},
-        {"lane_gap_s", number(c.lane_gap_s, 0, 10, "s x closing speed added to lane_gap_m")},
-        {"exit_prepare_m",
-         number(c.exit_prepare_m, 10, 200, "m before the exit where the ego asks for the outer lane")},
-        {"entry_patience_s",
-         number(
-             c.entry_patience_s, 0, 60,
-             "s standing at the entry line without a gap before it accepts entry_edge_gap_s (0: at once)")},
-        {"entry_edge_gap_s",
-         number(c.entry_edge_gap_s, 0, 10,
-                "entry gap once its patience ran out; braking ring vehicles count as yielding")},
-        {"exit_slow_m",
-         number(c.exit_slow_m, 0, 100, "m before the exit where it slows down if still inside")},
-        {"exit_slow_speed", number(c.exit_slow_speed, 2, 10, "m/s it slows to there")},
-        {"inner_exit_gap_s", number(c.inner_exit_gap_s, 0, 10,
-                                    "s an outer-lane vehicle must reach the exit before or after an ego "
-                                    "leaving from the inner lane")},
-        {"exit_patience_s", number(c.exit_patience_s, 0, 60,
-                                   "s standing before the inner-lane exit without a gap before it accepts "
-                                   "exit_edge_gap_s (0: at once)")},
-        {"exit_edge_gap_s", number(c.exit_edge_gap_s, 0, 10,
-                                   "inner-lane exit gap once its patience ran out; then only a vehicle "
-                                   "within 3 m of the crossing stops it")},
-        {"use_inner_lane",
-         {{"type", "boolean"},
-          {"default", c.use_inner_lane},
-          {"description", "move to the inner lane on the ring"}}},
-        {"key_interval_steps",
-         {{"type", "integer"},
-          {"minimum", 1},
-          {"maximum", 20},
-          {"default", c.key_interval_steps},
-          {"description",
-           "at most one speed key per this many environment steps (0.1 s in env_sumo; human pace)"}}}}}};
-  return schema.dump();
+}  // namespace
+
+const Parameters<RoundaboutConfig>& RoundaboutConfig::parameters() {
+  static const Parameters<RoundaboutConfig> table = roundabout_parameters();
+  return table;
 }
+
+RoundaboutConfig RoundaboutConfig::from_json(const nlohmann::json& j) { return parameters().bind(j); }
+
+std::string RoundaboutConfig::schema() { return parameters().schema("roundabout").dump(); }
 
 RoundaboutDemonstrator::RoundaboutDemonstrator(const RoundaboutConfig& config, double step_seconds)
     : DrivingDemonstrator(config.key_interval_steps, step_seconds), config_(config) {}

@@ -24,33 +24,26 @@
 #include <nlohmann/json.hpp>
 
 #include "driving.h"
+#include "priorlab/parameters.h"
 
 namespace priorlab::demonstrators {
 
+// The roundabout driver's settings: the rows of RoundaboutConfig::parameters (roundabout.cpp)
+// give each field its default, range and meaning.
 struct RoundaboutConfig {
-  double entry_gap_s = 1.5;
-  double entry_patience_s = 3.0;
-  double entry_edge_gap_s = 0.8;
-  double gap_behind_s = 0.5;
-  double merge_clear_m = 8.0;
-  double approach_speed = 6.0;
-  double entry_speed = 8.0;
-  double cruise = 10.0;
-  double exit_guess_speed = 9.0;
-  double exit_guess_m = 30.0;
-  double lane_gap_m = 6.0;
-  double lane_gap_s = 2.5;
-  double exit_prepare_m = 140.0;
-  double exit_slow_m = 30.0;
-  double exit_slow_speed = 6.0;
-  double inner_exit_gap_s = 1.5;
+  double entry_gap_s, entry_patience_s, entry_edge_gap_s, gap_behind_s, merge_clear_m;
+  double approach_speed, entry_speed, cruise;  // m/s
+  double exit_guess_speed, exit_guess_m;
+  double lane_gap_m, lane_gap_s;
+  double exit_prepare_m, exit_slow_m, exit_slow_speed;
+  double inner_exit_gap_s;
   // The exit's own patience: how long a driver waits at the entry says nothing about how long
   // it waits to cross the outer lane at its exit, so the two are separate settings.
-  double exit_patience_s = 3.0;
-  double exit_edge_gap_s = 0.8;
-  bool use_inner_lane = true;
-  int key_interval_steps = 3;
+  double exit_patience_s, exit_edge_gap_s;
+  bool use_inner_lane;
+  int key_interval_steps;
 
+  static const Parameters<RoundaboutConfig>& parameters();
   static RoundaboutConfig from_json(const nlohmann::json& config);
   static std::string schema();
 };

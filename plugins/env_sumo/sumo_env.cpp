@@ -132,110 +132,49 @@ std::string default_data_dir() {
   return PRIORLAB_ENV_SUMO_DATA_DIR;  // linked into a test executable
 }
 
-SumoEnvConfig SumoEnvConfig::from_json(const nlohmann::json& j) {
-  if (!j.is_null() && !j.is_object()) throw std::runtime_error("env_sumo: config must be an object");
-  SumoEnvConfig c;
-  if (j.is_null()) return c;
-  try {
-    c.reward = j.value("reward", c.reward);
-    c.traffic = j.value("traffic", c.traffic);
-    c.warmup_s = j.value("warmup_s", c.warmup_s);
-    c.time_limit_s = j.value("time_limit_s", c.time_limit_s);
-    c.traffic_scale = j.value("traffic_scale", c.traffic_scale);
-    c.gui = j.value("gui", c.gui);
-    c.gui_delay_ms = j.value("gui_delay_ms", c.gui_delay_ms);
-    c.data_dir = j.value("data_dir", c.data_dir);
-    c.lane_change_hold_steps = j.value("lane_change_hold_steps", c.lane_change_hold_steps);
-    c.lane_change_duration_s = j.value("lane_change_duration_s", c.lane_change_duration_s);
-    c.traffic_lane_change_duration_s =
-        j.value("traffic_lane_change_duration_s", c.traffic_lane_change_duration_s);
-    c.box_collision_check = j.value("box_collision_check", c.box_collision_check);
-    c.vehicle_boxes = j.value("vehicle_boxes", c.vehicle_boxes);
-  } catch (const nlohmann::json::exception& e) {
-    throw std::runtime_error(std::string("env_sumo: bad config: ") + e.what());
-  }
-  if (c.reward != "sparse" && c.reward != "shaped")
-    throw std::runtime_error("env_sumo: reward must be \"sparse\" or \"shaped\", not \"" + c.reward + "\"");
-  population_from_string(c.traffic);  // throws with the reason
-  if (c.traffic_scale < 0) throw std::runtime_error("env_sumo: traffic_scale must be >= 0");
-  if (c.lane_change_duration_s < 0 || c.traffic_lane_change_duration_s < 0)
-    throw std::runtime_error("env_sumo: lane change durations must be >= 0");
-  if (c.vehicle_boxes != "smarts" && c.vehicle_boxes != "sumo")
-    throw std::runtime_error("env_sumo: vehicle_boxes must be \"smarts\" or \"sumo\", not \"" +
-                             c.vehicle_boxes + "\"");
-  if (c.lane_change_hold_steps < 1) throw std::runtime_error("env_sumo: lane_change_hold_steps must be >= 1");
-  return c;
+Parameters<SumoEnvConfig> SumoEnvConfig::parameters(const Scenario& s) {
+  using C = SumoEnvConfig;
+  Parameters<C> p(s.name);
+  p.choice("reward", &C::reward, "sparse", {"sparse", "shaped"},
+           "sparse: +1 goal, -1 collision/off-road; shaped: + 0.001 x speed");
+  p.choice(
+      "traffic", &C::traffic, "reference", {"reference", "bernoulli"},
+      "reference: the reference's endless population (one vehicle per route and driver type at t = 0 and "
+      "periodically, arrivals re-inserted); bernoulli: light 100 veh/h random flows per route, no "
+      "re-insertion");
+  p.number("warmup_s", &C::warmup_s, s.warmup_s, Range::at_least(0), "s of traffic before the ego enters");
+  p.number("time_limit_s", &C::time_limit_s, s.time_limit_s, Range::above(0),
+           "episode cap in s (a truncation); max_episode_steps = 10 x this");
+  p.number("traffic_scale", &C::traffic_scale, 1.0, Range::at_least(0),
+           "SUMO --scale of the route file (either population); 0: no traffic");
+  p.boolean("gui", &C::gui, false, "watch in sumo-gui (in process)");
+  p.number("gui_delay_ms", &C::gui_delay_ms, 100, Range::at_least(0), "sumo-gui's delay per step, ms");
+  p.text("data_dir", &C::data_dir, "", "folder of the .net.xml and flows; empty: the build's");
+  p.integer("lane_change_hold_steps", &C::lane_change_hold_steps, 3, Range::at_least(1),
+            "consecutive steps a lane-change command must be held");
+  p.number("lane_change_duration_s", &C::lane_change_duration_s, 1.0, Range::at_least(0),
+           "s the ego's lane change takes once started (0: instantaneous)");
+  p.number("traffic_lane_change_duration_s", &C::traffic_lane_change_duration_s, 3.0, Range::at_least(0),
+           "SUMO --lanechange.duration for the traffic (SMARTS sets 3 s)");
+  p.choice(
+      "vehicle_boxes", &C::vehicle_boxes, "smarts", {"smarts", "sumo"},
+      "smarts: every vehicle drawn and collision-tested as SMARTS's 3.68 x 1.47 m passenger box, collisions "
+      "by the boxes alone (the ego is that size in SUMO too); sumo: SUMO's 5 x 1.8 m cars and SUMO's "
+      "collision list beside the box test");
+  p.boolean(
+      "box_collision_check", &C::box_collision_check, true,
+      "with vehicle_boxes sumo: also test the ego box against neighbour boxes (with smarts the boxes always "
+      "decide)");
+  return p;
 }
 
-std::string config_schema(const Scenario& s) {
-  nlohmann::json schema = {
-      {"$schema", "http://json-schema.org/draft-07/schema#"},
-      {"title", s.name},
-      {"type", "object"},
-      {"additionalProperties", false},
-      {"properties",
-       {{"reward",
-         {{"enum", {"sparse", "shaped"}},
-          {"default", "sparse"},
-          {"description", "sparse: +1 goal, -1 collision/off-road; shaped: + 0.001 x speed"}}},
-        {"traffic",
-         {{"enum", {"reference", "bernoulli"}},
-          {"default", "reference"},
-          {"description",
-           "reference: the reference's endless population (one vehicle per route and driver type "
-           "at t = 0 and periodically, arrivals re-inserted); bernoulli: light 100 veh/h random "
-           "flows per route, no re-insertion"}}},
-        {"warmup_s",
-         {{"type", "number"},
-          {"minimum", 0},
-          {"default", s.warmup_s},
-          {"description", "s of traffic before the ego enters"}}},
-        {"time_limit_s",
-         {{"type", "number"},
-          {"exclusiveMinimum", 0},
-          {"default", s.time_limit_s},
-          {"description", "episode cap in s (a truncation); max_episode_steps = 10 x this"}}},
-        {"traffic_scale",
-         {{"type", "number"},
-          {"minimum", 0},
-          {"default", 1.0},
-          {"description", "SUMO --scale of the route file (either population); 0: no traffic"}}},
-        {"gui", {{"type", "boolean"}, {"default", false}, {"description", "watch in sumo-gui (in process)"}}},
-        {"gui_delay_ms", {{"type", "number"}, {"minimum", 0}, {"default", 100}}},
-        {"data_dir",
-         {{"type", "string"},
-          {"default", ""},
-          {"description", "folder of the .net.xml and flows; empty: the build's"}}},
-        {"lane_change_hold_steps",
-         {{"type", "integer"},
-          {"minimum", 1},
-          {"default", 3},
-          {"description", "consecutive steps a lane-change command must be held"}}},
-        {"lane_change_duration_s",
-         {{"type", "number"},
-          {"minimum", 0},
-          {"default", 1.0},
-          {"description", "s the ego's lane change takes once started (0: instantaneous)"}}},
-        {"traffic_lane_change_duration_s",
-         {{"type", "number"},
-          {"minimum", 0},
-          {"default", 3.0},
-          {"description", "SUMO --lanechange.duration for the traffic (SMARTS sets 3 s)"}}},
-        {"vehicle_boxes",
-         {{"enum", {"smarts", "sumo"}},
-          {"default", "smarts"},
-          {"description",
-           "smarts: every vehicle drawn and collision-tested as SMARTS's 3.68 x 1.47 m passenger "
-           "box, collisions by the boxes alone (the ego is that size in SUMO too); sumo: SUMO's "
-           "5 x 1.8 m cars and SUMO's collision list beside the box test"}}},
-        {"box_collision_check",
-         {{"type", "boolean"},
-          {"default", true},
-          {"description",
-           "with vehicle_boxes sumo: also test the ego box against neighbour boxes (with smarts the boxes "
-           "always decide)"}}}}}};
-  return schema.dump();
+SumoEnvConfig SumoEnvConfig::from_json(const std::string& scenario, const nlohmann::json& config) {
+  const Scenario* s = find_scenario(scenario);
+  if (!s) throw UserError("env_sumo: unknown scenario '" + scenario + "' (known: left_turn, roundabout)");
+  return parameters(*s).bind(config);
 }
+
+std::string config_schema(const Scenario& s) { return SumoEnvConfig::parameters(s).schema(s.name).dump(); }
 
 SumoEnv::SumoEnv(const std::string& scenario, const SumoEnvConfig& config, const Context& context)
     : scenario_(find_scenario(scenario)), config_(config), context_(context) {
@@ -258,8 +197,8 @@ SumoEnv::SumoEnv(const std::string& scenario, const SumoEnvConfig& config, const
                                " (build the target priorlab_env_sumo or set data_dir)");
     }
   }
-  warmup_s_ = config_.warmup_s >= 0 ? config_.warmup_s : scenario_->warmup_s;
-  double time_limit = config_.time_limit_s > 0 ? config_.time_limit_s : scenario_->time_limit_s;
+  warmup_s_ = config_.warmup_s;
+  const double time_limit = config_.time_limit_s;
 
   spec_.name = scenario_->name;
   spec_.obs_shape = {BevRenderer::kSize, BevRenderer::kSize, 9};

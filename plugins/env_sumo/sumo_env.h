@@ -35,32 +35,31 @@
 #include "judge.h"
 #include "priorlab/abi.h"
 #include "priorlab/environment.h"
+#include "priorlab/parameters.h"
 #include "scenario.h"
 
 namespace priorlab::env_sumo {
 
+// A scenario's config: its fields, their defaults, ranges and meanings are the rows of
+// SumoEnvConfig::parameters (sumo_env.cpp), from which the schema and the binding come.
 struct SumoEnvConfig {
-  std::string reward = "sparse";                // "sparse" | "shaped"
-  std::string traffic = "reference";            // "reference" (endless, heavy) | "bernoulli" (light)
-  double warmup_s = -1;                         // < 0: the scenario's (15 s / 30 s)
-  double time_limit_s = -1;                     // < 0: the scenario's (40 s / 60 s)
-  double traffic_scale = 1.0;                   // SUMO --scale of the route file; 0: no traffic at all
-  bool gui = false;                             // run sumo-gui (in process) to watch
-  double gui_delay_ms = 100;                    // sumo-gui delay per step
-  std::string data_dir;                         // "": the build's generated data
-  int lane_change_hold_steps = 3;               // consecutive steps a lane-change command must be held
-  double lane_change_duration_s = 1.0;          // the ego's lane change takes this long (its maxSpeedLat)
-  double traffic_lane_change_duration_s = 3.0;  // SUMO --lanechange.duration (SMARTS's 3 s)
-  bool box_collision_check = true;  // "sumo" boxes: also test the ego's box (always with "smarts")
-  // "smarts": every vehicle is SMARTS's passenger box (3.68 x 1.47 m) for the BEV and the
-  // collision test, and only the boxes decide collisions, as SMARTS judges them; SUMO still
-  // drives its traffic as 5 m cars, and the ego is 3.68 x 1.47 m in SUMO too (SMARTS pushes
-  // its agents in with their own size). "sumo": SUMO's vehicle sizes (5 x 1.8 m) and SUMO's
-  // collision list beside the box test.
-  std::string vehicle_boxes = "smarts";
+  std::string reward;   // "sparse" | "shaped"
+  std::string traffic;  // "reference" (endless, heavy) | "bernoulli" (light)
+  double warmup_s = 0, time_limit_s = 0;
+  double traffic_scale = 0;  // SUMO --scale of the route file; 0: no traffic at all
+  bool gui = false;
+  double gui_delay_ms = 0;
+  std::string data_dir;  // "": the build's generated data
+  int lane_change_hold_steps = 0;
+  double lane_change_duration_s = 0;          // the ego's lane change takes this long (its maxSpeedLat)
+  double traffic_lane_change_duration_s = 0;  // SUMO --lanechange.duration (SMARTS's 3 s)
+  bool box_collision_check = false;
+  std::string vehicle_boxes;  // "smarts" | "sumo"
 
-  // Reads a config block; missing keys keep the defaults above. Throws std::runtime_error.
-  static SumoEnvConfig from_json(const nlohmann::json& config);
+  // The scenario's parameter table (its warm-up and time cap are the scenario's defaults).
+  static Parameters<SumoEnvConfig> parameters(const Scenario& scenario);
+  // A config block of the scenario read through its table; throws UserError naming the key.
+  static SumoEnvConfig from_json(const std::string& scenario, const nlohmann::json& config);
 };
 
 // The JSON Schema (draft 7) of a scenario's config, defaults included.
@@ -73,7 +72,7 @@ class SumoEnv final : public Environment {
   // Throws std::runtime_error (one line) for an unknown scenario or missing SUMO files.
   SumoEnv(const std::string& scenario, const SumoEnvConfig& config, const Context& context = {});
   SumoEnv(const std::string& scenario, const nlohmann::json& config, const Context& context = {})
-      : SumoEnv(scenario, SumoEnvConfig::from_json(config), context) {}
+      : SumoEnv(scenario, SumoEnvConfig::from_json(scenario, config), context) {}
   ~SumoEnv() override;
 
   const EnvSpec& spec() const override { return spec_; }

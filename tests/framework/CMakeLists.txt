@@ -5,7 +5,7 @@ endif()
 
 priorlab_add_test(test_framework
   SOURCES test_json_util.cpp test_schema.cpp test_plugin_registry.cpp test_manifest.cpp
-          test_plan.cpp test_report.cpp test_demo_file.cpp test_docs.cpp test_geometry.cpp
+          test_plan.cpp test_parameters.cpp test_report.cpp test_demo_file.cpp test_docs.cpp test_geometry.cpp
           test_fuzz.cpp
   LIBS priorlab_core priorlab_geometry)
 add_dependencies(test_framework priorlab_test_plugins priorlab_plugins)

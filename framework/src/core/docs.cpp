@@ -145,4 +145,48 @@ std::string components_reference(const PluginRegistry& registry) {
   return out;
 }
 
+namespace {
+
+const std::string kOpen = "<!-- parameters ", kClose = "<!-- /parameters -->";
+
+const LoadedComponent* component_named(const PluginRegistry& registry, const std::string& kind_name) {
+  const auto slash = kind_name.find('/');
+  if (slash == std::string::npos) return nullptr;
+  for (const auto* c : registry.components())
+    if (to_string(c->kind) == kind_name.substr(0, slash) && c->name == kind_name.substr(slash + 1)) return c;
+  return nullptr;
+}
+
+}  // namespace
+
+std::vector<std::string> parameter_table_names(const std::string& text) {
+  std::vector<std::string> names;
+  for (std::size_t at = text.find(kOpen); at != std::string::npos; at = text.find(kOpen, at + 1)) {
+    const std::size_t end = text.find(" -->", at);
+    if (end != std::string::npos) names.push_back(text.substr(at + kOpen.size(), end - at - kOpen.size()));
+  }
+  return names;
+}
+
+std::string with_parameter_tables(const std::string& text, const PluginRegistry& registry,
+                                  const std::string& origin) {
+  std::string out;
+  std::size_t from = 0;
+  for (std::size_t at = text.find(kOpen); at != std::string::npos; at = text.find(kOpen, from)) {
+    const std::size_t head_end = text.find("-->\n", at);
+    const std::size_t close = text.find(kClose, at);
+    if (head_end == std::string::npos || close == std::string::npos)
+      throw UserError(origin + ": a parameters block is not closed by \"" + kClose + "\"");
+    const std::string name = text.substr(at + kOpen.size(), text.find(" -->", at) - at - kOpen.size());
+    const LoadedComponent* c = component_named(registry, name);
+    if (!c) throw UserError(origin + ": parameters block " + name + ": no such component is loaded");
+    const json& schema = c->schema.document();
+    const bool none = !schema.contains("properties") || schema["properties"].empty();
+    out += text.substr(from, head_end + 4 - from) +
+           (none ? std::string("No parameters.\n") : schema_table(schema));
+    from = close;
+  }
+  return out + text.substr(from);
+}
+
 }  // namespace priorlab

@@ -165,11 +165,13 @@ TEST(Demonstrators, PathsFollowTheRoads) {
     const char* scenario;
     const char* demonstrator;
     const Path* path;
+    nlohmann::json config;  // the roundabout driver keeps to the outer lane, whose path this is
   };
-  for (const Case& c : {Case{"left_turn", "left_turn_aggressive", &left_turn_path()},
-                        Case{"roundabout", "roundabout", &roundabout_path()}}) {
+  for (const Case& c :
+       {Case{"left_turn", "left_turn_aggressive", &left_turn_path(), nlohmann::json::object()},
+        Case{"roundabout", "roundabout", &roundabout_path(), {{"use_inner_lane", false}}}}) {
     env_sumo::SumoEnv env(c.scenario, nlohmann::json{{"traffic", "bernoulli"}, {"traffic_scale", 0.0}});
-    auto demo = make_demonstrator(c.demonstrator, nlohmann::json{{"use_inner_lane", false}}, for_env(env));
+    auto demo = make_demonstrator(c.demonstrator, c.config, for_env(env));
     Episode e = run(env, *demo, {0, Split::train, 0}, /*keep_scenes=*/true);
     double worst = 0;
     for (const Scene& scene : e.scenes) {

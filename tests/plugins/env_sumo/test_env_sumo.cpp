@@ -680,12 +680,16 @@ TEST(EnvSumo, BadConfigGetsAClearError) {
             std::string::npos);
   EXPECT_NE(message([] {
               SumoEnv("left_turn", nlohmann::json{{"reward", "dense"}});
-            }).find("reward"),
+            }).find("left_turn: reward must be one of [\"sparse\",\"shaped\"], not \"dense\""),
             std::string::npos);
   EXPECT_NE(message([] {
               SumoEnv("left_turn", nlohmann::json{{"traffic_scale", "lots"}});
-            }).find("bad config"),
+            }).find("left_turn: traffic_scale must be a number, not \"lots\""),
             std::string::npos);
+  EXPECT_EQ(message([] {
+              SumoEnv("left_turn", nlohmann::json{{"sed", 1}});
+            }),
+            "left_turn: sed is not a parameter");
 }
 
 }  // namespace
