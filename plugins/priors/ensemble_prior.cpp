@@ -152,9 +152,12 @@ std::string EnsemblePrior::schema(PriorRule rule) {
           {"description", "The constant std in the normalised action space (paper Sec. VI-C: 0.2)."}};
       break;
   }
+  // `priorlab bench prior` fits with these over the defaults unless told otherwise: two epochs
+  // time an epoch as well as a hundred, in a minute rather than an hour.
   json s = {{"$schema", "http://json-schema.org/draft-07/schema#"},
             {"type", "object"},
             {"additionalProperties", false},
+            {"x-priorlab-bench", {{"epochs", 2}}},
             {"properties", props}};
   return s.dump();
 }
@@ -557,6 +560,11 @@ PriorFitReport EnsemblePrior::fit(const std::string& demonstrations, const std::
                   {"train_demos", data.train.demos},
                   {"heldout_demos", data.heldout.demos},
                   {"final", report.final}};
+  // The fit's units of work, so that a reader of the report (bench prior, the results site's
+  // speed) can put its time per member and epoch without knowing this prior's keys. Not in the
+  // sidecar's summary above: the ledger hashes the saved prior, and priors fitted before this
+  // figure existed must hash as they did.
+  report.final["member_epochs"] = static_cast<double>(config_.epochs) * members_;
   return report;
 }
 

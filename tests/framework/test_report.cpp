@@ -634,7 +634,7 @@ TEST(Report, SpeedAndCpuHoursCountEverySegmentOfAResumedRun) {
       md.find("| value_penalty | left_turn_aggressive | 0 | box (Test CPU, 4 cores) | 2 | 1.00 | 2.0 |"),
       std::string::npos)
       << md;
-  EXPECT_NE(md.find("| ensemble abc | 5 | 100 | 6000 | 16.7 | 2.00 | 1 | box |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| ensemble abc | 500 | 6000 | 16.7 | 2.00 | 1 | box |"), std::string::npos) << md;
   // CPU-hours: 3,600 s x 2 threads of training (not the segment's 100 s) + 1,000 s of the prior.
   EXPECT_NE(md.find("**2.3 CPU-hours**"), std::string::npos) << md;
   EXPECT_NE(md.find("span 2026-01-01 09:00 to 2026-01-01 10:01 UTC"), std::string::npos) << md;

@@ -237,19 +237,20 @@ TEST_F(RunnerTest, BenchUpdateFitsThePriorItIsGiven) {
   EXPECT_NE(bad.output.find("members"), std::string::npos) << bad.output;
 }
 
-// The prior bench fits as the prior stage does, on random driving, and reports per epoch and
-// member; the members side by side (--threads 2) fit the same frames.
+// The prior bench fits as the prior stage does, on random driving, and reports per unit of work
+// the prior reports (the ensemble's members x epochs); the members side by side (--threads 2)
+// fit the same frames. The ensemble's own quick-fit settings (x-priorlab-bench: 2 epochs) stand
+// under what --prior-config says.
 TEST_F(RunnerTest, BenchPriorTimesAFitPerEpochAndMember) {
   if (!have_torch_plugins()) GTEST_SKIP() << "needs the torch plugins";
   for (int threads : {1, 2}) {
     Result r = run(
-        R"(bench prior --prior-config '{"members": 2}' --epochs 1 --env pendulum --frames 300 --length 100 )"
+        R"(bench prior --prior-config '{"members": 2, "epochs": 1}' --env pendulum --frames 300 --length 100 )"
         "--threads " +
         std::to_string(threads) + " --json");
     ASSERT_EQ(r.code, 0) << r.output;
     json out = json::parse(last_line(r.output));
-    EXPECT_EQ(out["members"], 2);
-    EXPECT_EQ(out["epochs"], 1);
+    EXPECT_EQ(out["member_epochs"], 2);
     EXPECT_EQ(out["threads"], threads);
     // 300 frames of 100-step episodes: 3 episodes, one held out.
     EXPECT_EQ(out["frames"].get<double>() + out["heldout_frames"].get<double>(), 300.0);
@@ -257,6 +258,9 @@ TEST_F(RunnerTest, BenchPriorTimesAFitPerEpochAndMember) {
     EXPECT_GT(out["seconds_per_epoch_member"].get<double>(), 0.0);
     EXPECT_NEAR(out["seconds_per_epoch_member"].get<double>() * 2, out["fit_s"].get<double>(), 1e-9);
   }
+  Result quick = run(R"(bench prior --prior-config '{"members": 1}' --env pendulum --frames 300 --json)");
+  ASSERT_EQ(quick.code, 0) << quick.output;
+  EXPECT_EQ(json::parse(last_line(quick.output))["member_epochs"], 2);  // its 2 epochs, 1 member
   Result bad =
       run(R"(bench prior --prior ensemble --prior-config '{"members": 0}' --env pendulum --frames 50)");
   EXPECT_NE(bad.code, 0);

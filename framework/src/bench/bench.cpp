@@ -244,21 +244,32 @@ json bench_prior(PluginRegistry& registry, const json& env_block, const json& pr
       file = (dir / "demos.h5").string();
       write_random_demos(*env, ctx, file, 0, length, frames);
     }
-    auto [prior, completed] = make_prior(registry, prior_block, ctx, env->spec(), dir / "prior");
+    // What the prior declares a quick fit to be, under what the command line says.
+    const LoadedComponent* component =
+        registry.find(ComponentKind::prior, prior_block.value("name", std::string()));
+    json block =
+        component ? component->schema.document().value("x-priorlab-bench", json::object()) : json::object();
+    deep_merge(block, prior_block);
+    auto [prior, completed] = make_prior(registry, block, ctx, env->spec(), dir / "prior");
     const double start = monotonic_seconds();
     PriorFitReport report = prior->fit(file, (dir / "prior").string());
     const double seconds = monotonic_seconds() - start;
-    const int members = completed.value("members", 1), epochs = completed.value("epochs", 1);
-    out = {{"prior", completed.value("name", std::string())},
-           {"members", members},
-           {"epochs", epochs},
-           {"frames", report.final.count("train_frames") ? report.final.at("train_frames") : 0.0},
-           {"heldout_frames", report.final.count("heldout_frames") ? report.final.at("heldout_frames") : 0.0},
-           {"fit_s", seconds},
-           {"seconds_per_epoch_member", seconds / (static_cast<double>(members) * epochs)},
-           {"threads", threads},
-           {"environment", tuning_environment()},
-           {"kernel_path", kernel_path()}};
+    // Its time per unit of work in the units the prior reports (the ensemble: members x epochs),
+    // so that the host reads none of the prior's own keys.
+    auto reported = [&](const char* key) {
+      return report.final.count(key) ? json(report.final.at(key)) : json(nullptr);
+    };
+    const json units = reported("member_epochs");
+    out = {
+        {"prior", completed.value("name", std::string())},
+        {"member_epochs", units},
+        {"frames", report.final.count("train_frames") ? report.final.at("train_frames") : 0.0},
+        {"heldout_frames", report.final.count("heldout_frames") ? report.final.at("heldout_frames") : 0.0},
+        {"fit_s", seconds},
+        {"seconds_per_epoch_member", units.is_number() ? json(seconds / units.get<double>()) : json(nullptr)},
+        {"threads", threads},
+        {"environment", tuning_environment()},
+        {"kernel_path", kernel_path()}};
   } catch (...) {
     fs::remove_all(dir);
     throw;

@@ -21,10 +21,11 @@ json bench_update(PluginRegistry& registry, const json& env_block, const json& a
                   const json& prior_block, int updates, std::uint64_t seed, int threads, long max_warmup);
 
 // Fits a prior as the prior stage does and times it: {"seconds_per_epoch_member" (the fit's wall
-// time over members x epochs: loading, every epoch's held-out NLL and the final query included),
-// "fit_s", "members", "epochs", "frames" (training frames), "heldout_frames", ...}. The
-// demonstrations are `demos` when given, else random driving in the environment, episodes of at
-// most `length` steps until `frames` frames are written.
+// time over the units of work it reports, "member_epochs": loading, every epoch's held-out NLL and
+// the final query included), "fit_s", "frames" (training frames), "heldout_frames", ...}. The
+// prior's block is its schema's "x-priorlab-bench" settings (the ensemble's: 2 epochs) with
+// `prior_block` over them. The demonstrations are `demos` when given, else random driving in the
+// environment, episodes of at most `length` steps until `frames` frames are written.
 json bench_prior(PluginRegistry& registry, const json& env_block, const json& prior_block,
                  const std::string& demos, long frames, long length, std::uint64_t seed, int threads);
 

@@ -16,7 +16,7 @@ void add_bench_command(CLI::App& app, Host& host) {
   struct Options {
     std::string env_name, env_config, agent_name, agent_config, regulariser, prior_name, prior_config;
     long steps = 20000, max_warmup = 100000;
-    int updates = 20, threads = 1, epochs = 2;
+    int updates = 20, threads = 1;
     long length = 150, frames = 6600;
     std::string demos, kernels, encoder_backend, byte_patches;
     std::uint64_t seed = 0;
@@ -107,10 +107,8 @@ void add_bench_command(CLI::App& app, Host& host) {
   auto* prior = bench->add_subcommand("prior", "Seconds per epoch and member of a prior's fit");
   prior->add_option("--prior", o->prior_name, "Prior name (default ensemble)");
   prior->add_option("--prior-config", o->prior_config,
-                    "Prior config as JSON (as a manifest's prior block, less the name)");
-  auto* epochs =
-      prior->add_option("--epochs", o->epochs, "Epochs to fit (default 2, unless --prior-config sets them)")
-          ->check(CLI::PositiveNumber);
+                    "Prior config as JSON (as a manifest's prior block, less the name), over the prior's own "
+                    "quick-fit settings (its schema's x-priorlab-bench)");
   prior->add_option("--demos", o->demos, "Demonstration file to fit on (default: random driving in --env)")
       ->check(CLI::ExistingFile);
   prior
@@ -128,10 +126,11 @@ void add_bench_command(CLI::App& app, Host& host) {
   prior->add_flag("--json", o->json, "JSON output");
   compute_options(prior);
   prior->footer(
-      "The figure is the fit's wall time over members x epochs, as the prior stage would spend it: "
+      "The figure is the fit's wall time over the units of work the prior reports (member_epochs in its "
+      "fit report), as the prior stage would spend it: "
       "loading the file, the epochs and each epoch's held-out NLL. The frames' content does not change "
       "what a fit costs, so random driving stands in for demonstrations unless --demos is given.");
-  prior->callback([o, &host, epochs, apply_compute] {
+  prior->callback([o, &host, apply_compute] {
     apply_compute();
     PluginRegistry& registry = host.plugins();
     std::string env_name = o->env_name;
@@ -139,7 +138,6 @@ void add_bench_command(CLI::App& app, Host& host) {
       env_name = registry.find(ComponentKind::environment, "left_turn") ? "left_turn" : "pendulum";
     json block =
         block_from(o->prior_name.empty() ? "ensemble" : o->prior_name, o->prior_config, "--prior-config");
-    if (epochs->count() > 0 || !block.contains("epochs")) block["epochs"] = o->epochs;
     print_fields(bench_prior(registry, block_from(env_name, o->env_config, "--config"), block, o->demos,
                              o->frames, o->length, o->seed, o->threads),
                  o->json);

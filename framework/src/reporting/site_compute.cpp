@@ -1192,15 +1192,19 @@ void compute_speed(SiteData& s) {
     const json st = provenance.value("stages", json::object()).value("prior", json::object());
     const json result = st.value("result", json::object());
     const json prior = record.value("config", json::object()).value("prior", json::object());
-    const int members = std::max(1, prior.value("members", 1));
+    // The fit's time per unit of work in the units its report gives (member_epochs); a record
+    // made before priors reported them (2026-12-23) has the ensemble's members and epochs in its
+    // prior block, which is what its fit ran.
+    const double units = result.contains("member_epochs") ? json_number(result["member_epochs"])
+                                                          : std::max(1, prior.value("members", 1)) *
+                                                                static_cast<double>(prior.value("epochs", 0));
     speed["priors"].push_back(
         {{"key", record.value("key", std::string())},
          {"name", prior.value("name", std::string())},
-         {"members", members},
-         {"epochs", prior.value("epochs", 0)},
+         {"member_epochs", units},
          {"frames", json_number(result.value("train_frames", json()))},
          {"fit_s", json_number(result.value("fit_seconds", json()))},
-         {"s_per_epoch_and_member", json_number(result.value("seconds_per_epoch", json())) / members},
+         {"s_per_epoch_and_member", json_number(result.value("fit_seconds", json())) / units},
          {"threads", stage_threads(st)},
          {"machine", machine_of(provenance)}});
   }

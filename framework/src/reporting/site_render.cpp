@@ -531,13 +531,14 @@ void render_speed(Page& p) {
   p.md << "## Speed of these runs\n\n";
   render_speed_of_runs(p, speed);
   if (!speed["priors"].empty()) {
-    p.md << "Prior fits (the ledger's prior stages; their own `fit_seconds` and `seconds_per_epoch`):\n\n| "
+    p.md << "Prior fits (the ledger's prior stages; their own `fit_seconds` over their `member_epochs`, or "
+            "for records before 2026-12-23 their prior block's members x epochs):\n\n| "
             "prior "
-            "| members | epochs | frames | fit (min) | s per epoch and member | threads | machine |\n"
-         << "|---|---|---|---|---|---|---|---|\n";
+            "| members x epochs | frames | fit (min) | s per epoch and member | threads | machine |\n"
+         << "|---|---|---|---|---|---|---|\n";
     for (const auto& x : speed["priors"])
       p.md << "| " << x["name"].get<std::string>() << " " << x["key"].get<std::string>() << " | "
-           << x["members"] << " | " << x["epochs"] << " | " << fmt(num(x["frames"]), 0) << " | "
+           << fmt(num(x["member_epochs"]), 0) << " | " << fmt(num(x["frames"]), 0) << " | "
            << fmt(num(x["fit_s"]) / 60.0, 1) << " | " << fmt(num(x["s_per_epoch_and_member"]), 2) << " | "
            << x["threads"] << " | " << x["machine"].get<std::string>() << " |\n";
     p.md << "\n";
