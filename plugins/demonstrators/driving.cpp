@@ -16,8 +16,6 @@ KeyboardDriver::Config driver_config(int key_interval_steps) {
   return c;
 }
 
-constexpr double kAccel = 2.6, kDecel = 4.5;  // the ego's limits in env_sumo
-
 }  // namespace
 
 double step_seconds_of(const Context& context, const char* demonstrator) {
@@ -31,6 +29,9 @@ DrivingDemonstrator::DrivingDemonstrator(int key_interval_steps, double step_sec
     : driver_(driver_config(key_interval_steps)), dt_(step_seconds) {}
 
 void DrivingDemonstrator::begin_episode(const Scene& scene) {
+  // The ego's limits are the environment's (env_sumo publishes them in the scene).
+  max_accel_ = scene.fact("ego_max_accel", "demonstrator " + style());
+  max_decel_ = scene.fact("ego_max_decel", "demonstrator " + style());
   driver_.reset(scene.ego.lane_index);
   last_speed_.clear();
   accel_.clear();
@@ -198,7 +199,7 @@ Conflict DrivingDemonstrator::predict_conflict(const Scene& scene, const Path& p
       since_press = 0;
     }
     ++since_press;
-    speed = std::clamp(target, speed - kDecel * dt_, speed + kAccel * dt_);
+    speed = std::clamp(target, speed - max_decel_ * dt_, speed + max_accel_ * dt_);
     s += speed * dt_;
   }
   return result;

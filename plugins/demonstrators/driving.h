@@ -75,6 +75,7 @@ class DrivingDemonstrator : public Demonstrator {
 
   KeyboardDriver driver_;
   double dt_;                                         // s per environment step
+  double max_accel_ = 0, max_decel_ = 0;              // the ego's limits, m/s^2 (the scene's)
   std::map<std::string, double> last_speed_, accel_;  // the others' speeds and accelerations
 };
 

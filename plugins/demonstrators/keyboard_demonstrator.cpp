@@ -114,8 +114,10 @@ void KeyboardDemonstrator::show(const void* obs, const Scene& scene) {
                      int(std::lround((scene.ego.y - y) / res + px / 2)));
   };
   const Path* route = nullptr;
-  if (!scene.ego_route.empty() && scene.ego_route.front() == "SC") route = &left_turn_path();
-  if (!scene.ego_route.empty() && scene.ego_route.front() == "E_in") route = &roundabout_path();
+  auto named = scene.names.find("ego_route");
+  const std::string first = named == scene.names.end() || named->second.empty() ? "" : named->second.front();
+  if (first == "SC") route = &left_turn_path();
+  if (first == "E_in") route = &roundabout_path();
   if (route) {
     std::vector<cv::Point> line;
     for (const Vec2& p : route->points()) line.push_back(to_px(p.x(), p.y()));

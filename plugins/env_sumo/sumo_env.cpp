@@ -40,6 +40,9 @@ namespace {
 
 using internal::kEgo;
 constexpr const char* kEgoType = "priorlab_ego";
+// The ego's acceleration limits (SUMO's passenger car's, as SMARTS leaves them), m/s^2: set on its
+// vehicle type and published in the scene for the drivers that plan with them.
+constexpr double kEgoAccel = 2.6, kEgoDecel = 4.5;
 constexpr const char* kEgoRoute = "priorlab_ego_route";
 // The ego's size: SMARTS's passenger box (its VEHICLE_CONFIGS), or SUMO's passenger car.
 constexpr double kSmartsLength = 3.68, kSmartsWidth = 1.47;
@@ -214,7 +217,10 @@ SumoEnv::SumoEnv(const std::string& scenario, const SumoEnvConfig& config, const
   spec_.test_flows = kTestFlows;
 
   for (auto& f : frames_) f = cv::Mat(BevRenderer::kSize, BevRenderer::kSize, CV_8UC3);
-  scene_.ego_route = scenario_->ego_route;
+  // The task's part of the scene (the README's "Scene"): what the drivers written for it read.
+  scene_.names["ego_route"] = scenario_->ego_route;
+  scene_.facts["ego_max_accel"] = kEgoAccel;
+  scene_.facts["ego_max_decel"] = kEgoDecel;
   static const bool registered = (std::atexit(close_at_exit), true);
   (void)registered;
 }
@@ -369,8 +375,8 @@ void SumoEnv::reset(const ResetOptions& options, void* obs) {
 
   const Scenario& s = *scenario_;
   VehicleType::copy("DEFAULT_VEHTYPE", kEgoType);
-  VehicleType::setAccel(kEgoType, 2.6);
-  VehicleType::setDecel(kEgoType, 4.5);
+  VehicleType::setAccel(kEgoType, kEgoAccel);
+  VehicleType::setDecel(kEgoType, kEgoDecel);
   VehicleType::setLength(kEgoType, smarts_boxes() ? kSmartsLength : kSumoLength);
   VehicleType::setWidth(kEgoType, smarts_boxes() ? kSmartsWidth : kSumoWidth);
   VehicleType::setMaxSpeed(kEgoType, kMaxTarget);
@@ -480,7 +486,7 @@ void SumoEnv::read_state() {
   for (std::size_t i = 0; i < tracked_.size(); ++i) {
     other_boxes_[i] = read_vehicle(tracked_[i].id, scene_.others[i]);
   }
-  scene_.target_speed = target_speed_;
+  scene_.facts["target_speed"] = target_speed_;
   if (!ego_present_) return;
   VehicleState& e = scene_.ego;
   e.id = kEgo;
@@ -492,8 +498,8 @@ void SumoEnv::read_state() {
   ego_odometer_ = Vehicle::getDistance(kEgo);
   double s = route_s0_ + ego_odometer_;
   scene_.time = Simulation::getTime() - ego_t0_;
-  scene_.distance_to_conflict = conflict_s_ - s;
-  scene_.distance_to_goal = goal_s_ - s;
+  scene_.facts["distance_to_conflict"] = conflict_s_ - s;
+  scene_.facts["distance_to_goal"] = goal_s_ - s;
 }
 
 void SumoEnv::render_frame() {

@@ -20,10 +20,9 @@ bool SumoEnv::render_top_view(int width, int height, std::uint8_t* rgb) const {
   draw_roads(roads_, image, x0, y0, res, cv::Scalar(80, 80, 80));
   // The ego's route in green (the paper's Fig. 2 shows the accessible route that way).
   RoadGeometry route;
-  for (const auto& lane : roads_.lanes) {
-    if (std::find(scene_.ego_route.begin(), scene_.ego_route.end(), lane.edge) != scene_.ego_route.end())
-      route.lanes.push_back(lane);
-  }
+  const auto& edges = scenario_->ego_route;
+  for (const auto& lane : roads_.lanes)
+    if (std::find(edges.begin(), edges.end(), lane.edge) != edges.end()) route.lanes.push_back(lane);
   draw_roads(route, image, x0, y0, res, cv::Scalar(50, 110, 50));
   auto to_pixel = [&](const Point2& p) { return Point2((p.x() - x0) / res, (y0 - p.y()) / res); };
   // Goal marker.

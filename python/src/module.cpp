@@ -174,11 +174,10 @@ class NativeEnv {
     py::list others;
     for (const auto& v : s.others) others.append(vehicle_dict(v));
     d["others"] = others;
-    d["ego_route"] = s.ego_route;
-    d["distance_to_conflict"] = s.distance_to_conflict;
-    d["distance_to_goal"] = s.distance_to_goal;
-    d["target_speed"] = s.target_speed;
     d["state"] = s.state;
+    // The task's own part (Scene::facts and Scene::names), by the environment's keys.
+    d["facts"] = s.facts;
+    d["names"] = s.names;
     return d;
   }
 

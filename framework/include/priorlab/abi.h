@@ -18,7 +18,7 @@
 
 namespace priorlab {
 
-inline constexpr std::uint32_t kAbiVersion = 2;  // 2: Agent::save_policy/load_policy
+inline constexpr std::uint32_t kAbiVersion = 3;  // 2: Agent::save_policy/load_policy; 3: Scene::facts
 
 enum class ComponentKind { environment, demonstrator, prior, regulariser, agent };
 

@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "priorlab/user_error.h"
+
 namespace priorlab {
 
 enum class DType { uint8, float32 };
@@ -101,11 +103,21 @@ struct Scene {
   double time = 0;  // s since the ego entered
   VehicleState ego;
   std::vector<VehicleState> others;
-  std::vector<std::string> ego_route;  // edges
-  double distance_to_conflict = 0;     // m along the route to the conflict zone (negative: past it)
-  double distance_to_goal = 0;         // m along the route
-  double target_speed = 0;             // m/s, the last commanded target
-  std::vector<double> state;           // generic tasks (pendulum): the true state vector
+  std::vector<double> state;  // generic tasks (pendulum): the true state vector
+  // The task's own part of the scene, which its environment publishes for the demonstrators
+  // written for it; the host reads none of it. Numbers and lists of names by key, each
+  // environment's README naming its keys (env_sumo: the ego's route, its distances to the
+  // conflict zone and the goal, its acceleration limits, the last target speed).
+  std::map<std::string, double> facts;
+  std::map<std::string, std::vector<std::string>> names;
+
+  // A fact the reader needs, or UserError naming the reader and the key.
+  double fact(const std::string& key, const std::string& reader) const {
+    auto it = facts.find(key);
+    if (it == facts.end())
+      throw UserError(reader + ": the environment's scene has no fact \"" + key + "\" (Scene::facts)");
+    return it->second;
+  }
 };
 
 class Environment {

@@ -138,6 +138,83 @@ json read_jobs(const fs::path& root) {
   json j = read_json_file(file.string());
   return j.is_object() ? j : json::object();  // stage dir -> {job, kind, key, submitted}
 }
+// What every stage's batch script shares: the submission's settings.
+struct BatchSettings {
+  std::string name;  // the manifest's, in the job names
+  fs::path root;     // OUT/slurm
+  int cpus, threads, grace;
+  json settings;  // the manifest's slurm block
+  std::vector<std::string> sbatch_args;
+  std::string executable;
+};
+
+// One stage's batch script: its #SBATCH lines, then the stage process in the background so that
+// the script can forward USR1 (the time limit is near) and TERM (pre-emption, scancel) to it; a
+// train stage that checkpointed on one of them goes back to the queue and resumes.
+std::string batch_script(const Stage& s, const BatchSettings& b, const std::string& spec_file) {
+  const std::string kind = to_string(s.kind);
+  const fs::path& root = b.root;
+  const json& settings = b.settings;
+  const int cpus = b.cpus, threads = b.threads, grace = b.grace;
+  const std::string& name = b.name;
+  const bool requeueable = s.kind == StageKind::train;
+  std::string script = "#!/bin/bash\n";
+  script += "#SBATCH --job-name=priorlab-" + name + "-" + kind + "-" + s.key.substr(0, 8) + "\n";
+  script += "#SBATCH --output=" + (root / "logs").string() + "/" + kind + "-" + s.key + ".out\n";
+  script += "#SBATCH --cpus-per-task=" + std::to_string(cpus) + "\n";
+  if (requeueable) {
+    script += "#SBATCH --requeue\n";
+    script += "#SBATCH --signal=B:USR1@" + std::to_string(grace) + "\n";
+  }
+  script += sbatch_lines(settings);
+  script += sbatch_lines(settings.value(kind, json::object()));
+  for (const auto& a : b.sbatch_args) script += "#SBATCH " + a + "\n";
+  script += "export OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=" + std::to_string(threads) + "\n";
+  script += "spec=" + shell_quote(spec_file) + "\n";
+  script += "dir=" + shell_quote(s.dir) + "\n";
+  script += shell_quote(b.executable) + " _stage --spec \"$spec\" >>\"$dir/log.txt\" 2>&1 &\n";
+  script += "child=$!\n";
+  script += "requeue=0\n";
+  // USR1: the time limit is near; TERM: pre-emption or scancel. Either way the stage
+  // checkpoints and stops; a train job then goes back to the queue and resumes.
+  script += "trap 'requeue=1; kill -TERM \"$child\" 2>/dev/null' USR1 TERM\n";
+  script += "code=0\n";
+  script += "while :; do wait \"$child\"; code=$?; kill -0 \"$child\" 2>/dev/null || break; done\n";
+  if (requeueable) {
+    script += "if [ \"$requeue\" = 1 ] && [ \"$code\" -eq 130 ]; then\n";
+    script +=
+        "  echo \"$(date -u +%FT%TZ) [slurm] checkpointed before the time limit or pre-emption: requeued "
+        "as job $SLURM_JOB_ID\" >>\"$dir/log.txt\"\n";
+    script += "  scontrol requeue \"$SLURM_JOB_ID\" >>\"$dir/log.txt\" 2>&1\n";
+    script += "  exit 0\n";
+    script += "fi\n";
+  }
+  script += "exit \"$code\"\n";
+  return script;
+}
+
+// Submits a script with sbatch --parsable after the jobs in `deps` (":id:id"); returns "" and
+// sets *job, or the reason it failed.
+std::string submit_batch_script(const std::string& sbatch, const std::string& deps, const std::string& script,
+                                std::string* job) {
+  std::vector<std::string> command = {sbatch, "--parsable"};
+  if (!deps.empty()) {
+    command.push_back("--dependency=afterok" + deps);
+    command.push_back("--kill-on-invalid-dep=yes");
+  }
+  command.push_back(script);
+  ProcessResult r = run_process(command, {StderrTo::capture, ""});
+  std::string out = r.out;
+  while (!out.empty() && (out.back() == '\n' || out.back() == '\r' || out.back() == ' ')) out.pop_back();
+  if (!r.failure.empty()) return "sbatch did not start: " + r.failure;
+  if (r.exit_code != 0)
+    return "sbatch failed (exit " + std::to_string(r.exit_code) + "): " + one_line(r.err + " " + r.out);
+  if (!parsable_job_id(out))
+    return "sbatch --parsable printed no job id (<digits>[;cluster]): '" + one_line(out) + "'";
+  *job = out.substr(0, out.find(';'));
+  return "";
+}
+
 }  // namespace
 
 int submit_slurm(Plan& plan, const Manifest& manifest, const RunOptions& options) {
@@ -189,66 +266,20 @@ int submit_slurm(Plan& plan, const Manifest& manifest, const RunOptions& options
     const std::string kind = to_string(s.kind);
     std::string spec_file = (fs::path(s.dir) / ("stage-" + kind + ".json")).string();
     write_json_file(spec_file, stage_spec(plan, manifest, static_cast<int>(i), threads));
-    const bool requeueable = s.kind == StageKind::train;
-    std::string script = "#!/bin/bash\n";
-    script += "#SBATCH --job-name=priorlab-" + name + "-" + kind + "-" + s.key.substr(0, 8) + "\n";
-    script += "#SBATCH --output=" + (root / "logs").string() + "/" + kind + "-" + s.key + ".out\n";
-    script += "#SBATCH --cpus-per-task=" + std::to_string(cpus) + "\n";
-    if (requeueable) {
-      script += "#SBATCH --requeue\n";
-      script += "#SBATCH --signal=B:USR1@" + std::to_string(grace) + "\n";
-    }
-    script += sbatch_lines(settings);
-    script += sbatch_lines(settings.value(kind, json::object()));
-    for (const auto& a : options.sbatch_args) script += "#SBATCH " + a + "\n";
-    script += "export OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=" + std::to_string(threads) + "\n";
-    script += "spec=" + shell_quote(spec_file) + "\n";
-    script += "dir=" + shell_quote(s.dir) + "\n";
-    script += shell_quote(options.executable) + " _stage --spec \"$spec\" >>\"$dir/log.txt\" 2>&1 &\n";
-    script += "child=$!\n";
-    script += "requeue=0\n";
-    // USR1: the time limit is near; TERM: pre-emption or scancel. Either way the stage
-    // checkpoints and stops; a train job then goes back to the queue and resumes.
-    script += "trap 'requeue=1; kill -TERM \"$child\" 2>/dev/null' USR1 TERM\n";
-    script += "code=0\n";
-    script += "while :; do wait \"$child\"; code=$?; kill -0 \"$child\" 2>/dev/null || break; done\n";
-    if (requeueable) {
-      script += "if [ \"$requeue\" = 1 ] && [ \"$code\" -eq 130 ]; then\n";
-      script +=
-          "  echo \"$(date -u +%FT%TZ) [slurm] checkpointed before the time limit or pre-emption: requeued "
-          "as job $SLURM_JOB_ID\" >>\"$dir/log.txt\"\n";
-      script += "  scontrol requeue \"$SLURM_JOB_ID\" >>\"$dir/log.txt\" 2>&1\n";
-      script += "  exit 0\n";
-      script += "fi\n";
-    }
-    script += "exit \"$code\"\n";
+    const std::string script = batch_script(
+        s, {name, root, cpus, threads, grace, settings, options.sbatch_args, options.executable}, spec_file);
     fs::path script_file = root / (kind + "-" + s.key + ".sbatch");
     write_text_file(script_file.string(), script);
     std::string deps;
     for (int in : s.inputs)
       if (job_of.count(in)) deps += ":" + job_of[in];
-    std::vector<std::string> command = {sbatch, "--parsable"};
-    if (!deps.empty()) {
-      command.push_back("--dependency=afterok" + deps);
-      command.push_back("--kill-on-invalid-dep=yes");
-    }
-    command.push_back(script_file.string());
-    ProcessResult r = run_process(command, {StderrTo::capture, ""});
-    std::string out = r.out;
-    while (!out.empty() && (out.back() == '\n' || out.back() == '\r' || out.back() == ' ')) out.pop_back();
-    std::string failure;
-    if (!r.failure.empty())
-      failure = "sbatch did not start: " + r.failure;
-    else if (r.exit_code != 0)
-      failure = "sbatch failed (exit " + std::to_string(r.exit_code) + "): " + one_line(r.err + " " + r.out);
-    else if (!parsable_job_id(out))
-      failure = "sbatch --parsable printed no job id (<digits>[;cluster]): '" + one_line(out) + "'";
+    std::string job;
+    const std::string failure = submit_batch_script(sbatch, deps, script_file.string(), &job);
     if (!failure.empty()) {
       std::fprintf(stderr, "priorlab: %s: %s\n", script_file.c_str(), failure.c_str());
       write_json_file((root / "jobs.json").string(), jobs);
       return 1;
     }
-    std::string job = out.substr(0, out.find(';'));
     job_of[static_cast<int>(i)] = job;
     jobs[job_key(s.dir, kind)] = {{"job", job},
                                   {"kind", kind},

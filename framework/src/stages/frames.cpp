@@ -65,8 +65,13 @@ struct FrameWriter::Impl {
     }
     const Scene& scene = env.scene();
     char text[200];
-    std::snprintf(text, sizeof text, "t=%.1fs step %ld  speed %.1f m/s  target %.1f  %s", scene.time, step,
-                  scene.ego.speed, scene.target_speed, to_string(r.outcome));
+    // The commanded target speed where the task's scene publishes one (a driving task's).
+    const auto target = scene.facts.find("target_speed");
+    char target_text[32] = "";
+    if (target != scene.facts.end())
+      std::snprintf(target_text, sizeof target_text, "  target %.1f", target->second);
+    std::snprintf(text, sizeof text, "t=%.1fs step %ld  speed %.1f m/s%s  %s", scene.time, step,
+                  scene.ego.speed, target_text, to_string(r.outcome));
     cv::putText(canvas, text, cv::Point(8, kTop + 27), cv::FONT_HERSHEY_SIMPLEX, 0.6,
                 cv::Scalar(230, 230, 230), 1, cv::LINE_AA);
     if (!o.png_dir.empty()) {

@@ -117,8 +117,9 @@ int main(int argc, char** argv) {
       const Scene& s = env.scene();
       std::printf(
           "t=%5.1f a=(%+.2f,%+.2f) v=%5.2f tgt=%4.1f pos=(%6.1f,%6.1f) lane=%s dconf=%6.1f dgoal=%6.1f %s\n",
-          s.time, v.action[0], v.action[1], s.ego.speed, s.target_speed, s.ego.x, s.ego.y, s.ego.lane.c_str(),
-          s.distance_to_conflict, s.distance_to_goal, demonstrators::debug_state(*demo).c_str());
+          s.time, v.action[0], v.action[1], s.ego.speed, s.facts.at("target_speed"), s.ego.x, s.ego.y,
+          s.ego.lane.c_str(), s.facts.at("distance_to_conflict"), s.facts.at("distance_to_goal"),
+          demonstrators::debug_state(*demo).c_str());
       if (others && (v.index % 10 == 0 || v.result.done()))
         for (const auto& o : s.others)
           if (std::hypot(o.x - s.ego.x, o.y - s.ego.y) < radius)

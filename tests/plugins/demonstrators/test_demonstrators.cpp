@@ -320,5 +320,20 @@ TEST(Demonstrators, ScriptedDriversNeedTheEnvironmentsStepLength) {
   }
 }
 
+// The ego's limits the drivers plan with are the environment's, from the scene's task part: a
+// scene without them is refused, naming the driver and the fact, rather than assumed.
+TEST(Demonstrators, ScriptedDriversPlanWithTheScenesLimits) {
+  env_sumo::SumoEnv env("left_turn", nlohmann::json{{"traffic", "bernoulli"}, {"traffic_scale", 0.0}});
+  auto demo = make_demonstrator("left_turn_aggressive", nlohmann::json::object(), for_env(env));
+  try {
+    demo->begin_episode(Scene{});
+    FAIL() << "began an episode without the ego's limits";
+  } catch (const UserError& e) {
+    EXPECT_EQ(
+        std::string(e.what()),
+        "demonstrator aggressive: the environment's scene has no fact \"ego_max_accel\" (Scene::facts)");
+  }
+}
+
 }  // namespace
 }  // namespace priorlab::demonstrators

@@ -222,8 +222,12 @@ TEST(EnvSumo, EmptyRoadLeftTurnReachesTheGoal) {
   EXPECT_TRUE(env.scene().others.empty());
   // The reference's mission: 40 m into the 54.23 m approach; goal 17.5 m of turn and 64 m of CW
   // further on.
-  EXPECT_NEAR(env.scene().distance_to_conflict, 14.23, 0.05);
-  EXPECT_NEAR(env.scene().distance_to_goal, 14.23 + 17.50 + 64.0, 0.1);
+  EXPECT_NEAR(env.scene().facts.at("distance_to_conflict"), 14.23, 0.05);
+  EXPECT_NEAR(env.scene().facts.at("distance_to_goal"), 14.23 + 17.50 + 64.0, 0.1);
+  // The task's part of the scene its drivers read: the route and the ego's limits.
+  EXPECT_EQ(env.scene().names.at("ego_route"), (std::vector<std::string>{"SC", "CW"}));
+  EXPECT_EQ(env.scene().facts.at("ego_max_accel"), 2.6);
+  EXPECT_EQ(env.scene().facts.at("ego_max_decel"), 4.5);
   double max_accel = 0;
   bool valid = true;
   EpisodeEnd end = drive(
@@ -240,7 +244,7 @@ TEST(EnvSumo, EmptyRoadLeftTurnReachesTheGoal) {
   EXPECT_TRUE(r.terminated);
   EXPECT_FALSE(r.truncated);
   EXPECT_DOUBLE_EQ(r.reward, 1.0);
-  EXPECT_LE(env.scene().distance_to_goal, 1.0);
+  EXPECT_LE(env.scene().facts.at("distance_to_goal"), 1.0);
   EXPECT_EQ(env.scene().ego.road, "CW");
   EXPECT_LT(steps, 200);              // 96 m at up to 10 m/s
   EXPECT_NEAR(max_accel, 2.6, 0.05);  // the passenger-car limit
@@ -436,8 +440,8 @@ TEST(EnvSumo, EgoKeepsItsLaneAndADeadEndIsOffRoad) {
   EXPECT_EQ(r.outcome, Outcome::off_road);
   EXPECT_TRUE(r.terminated);
   EXPECT_DOUBLE_EQ(r.reward, -1.0);
-  EXPECT_LT(steps, 100);                                    // 14 m at 2-5 m/s, not a timeout
-  EXPECT_NEAR(env.scene().distance_to_conflict, 0.0, 1.5);  // at the stop line
+  EXPECT_LT(steps, 100);                                                // 14 m at 2-5 m/s, not a timeout
+  EXPECT_NEAR(env.scene().facts.at("distance_to_conflict"), 0.0, 1.5);  // at the stop line
 }
 
 // In the roundabout both ring lanes lead out (the reference's network), so no exit can be
