@@ -264,6 +264,55 @@ void ProgressFile::update(long done, const json& extra, bool force) {
   }
 }
 
+namespace {
+
+// One process per stage folder: the lock dies with its holder, so no crash leaves it stuck.
+// Null, with *code kStageBusy, when another process holds it or has completed the stage since
+// the runner looked; kStageFailed when the lock cannot be taken.
+std::unique_ptr<FolderLock> lock_stage(const StageRun& stage, const std::string& kind, int* code) {
+  try {
+    std::string holder;
+    auto lock = FolderLock::try_acquire(
+        stage.dir, ".lock-" + kind, "stage " + kind + " " + stage.spec.value("key", std::string()), &holder);
+    if (!lock) {
+      std::fprintf(stderr, "%s info [stage] %s: %s is computing this stage; not computing it twice\n",
+                   now_iso8601().c_str(), stage.dir.c_str(), holder.c_str());
+      *code = kStageBusy;
+      return nullptr;
+    }
+    if (stage_status_complete(read_stage_status(stage.dir, kind), stage.spec.value("key", std::string()))) {
+      std::fprintf(stderr, "%s info [stage] %s: this stage was completed by another process\n",
+                   now_iso8601().c_str(), stage.dir.c_str());
+      *code = kStageBusy;
+      return nullptr;
+    }
+    return lock;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s error [%s] %s\n", now_iso8601().c_str(), kind.c_str(), e.what());
+    *code = kStageFailed;
+    return nullptr;
+  }
+}
+
+// The plugins the stage's components come from (the default paths and the manifest's), and
+// the crash handlers that name them; the stage's status records them with its kernels.
+void load_stage_plugins(StageRun& stage, const ComputeSettings& compute) {
+  std::vector<std::string> paths = PluginRegistry::default_search_paths();
+  for (const auto& p : stage.spec.value("plugin_paths", json::array())) paths.push_back(p);
+  stage.registry.load_directories(paths);
+  for (const auto& e : stage.registry.errors()) stage.log.write(LogLevel::warning, "plugins", e);
+    // Not under the sanitizers: their own reports say more than this handler would.
+#if !defined(__SANITIZE_ADDRESS__)
+  install_crash_handlers(stage.registry);
+#endif
+  json plugins = json::object();
+  for (const auto* c : stage.registry.components())
+    plugins[std::string(to_string(c->kind)) + "/" + c->name] = c->library + " " + c->library_version;
+  stage.status({{"plugins", plugins}, {"kernels", kernel_path()}, {"compute", compute_record(compute)}});
+}
+
+}  // namespace
+
 int run_stage_file(const std::string& spec_file) {
   StageRun stage;
   std::string kind = "unknown";
@@ -301,26 +350,9 @@ int run_stage_file(const std::string& spec_file) {
     }
     return kStageFailed;
   };
-  try {
-    // One process per stage folder: the lock dies with its holder, so no crash leaves it stuck.
-    std::string holder;
-    lock = FolderLock::try_acquire(stage.dir, ".lock-" + kind,
-                                   "stage " + kind + " " + stage.spec.value("key", std::string()), &holder);
-    if (!lock) {
-      std::fprintf(stderr, "%s info [stage] %s: %s is computing this stage; not computing it twice\n",
-                   now_iso8601().c_str(), stage.dir.c_str(), holder.c_str());
-      return kStageBusy;
-    }
-    // Finished by another process between the runner's look and this lock: nothing to do.
-    if (stage_status_complete(read_stage_status(stage.dir, kind), stage.spec.value("key", std::string()))) {
-      std::fprintf(stderr, "%s info [stage] %s: this stage was completed by another process\n",
-                   now_iso8601().c_str(), stage.dir.c_str());
-      return kStageBusy;
-    }
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "%s error [%s] %s\n", now_iso8601().c_str(), kind.c_str(), e.what());
-    return kStageFailed;
-  }
+  int busy_or_failed = kStageOk;
+  lock = lock_stage(stage, kind, &busy_or_failed);
+  if (!lock) return busy_or_failed;
   try {
     fs::create_directories(stage.dir);
     stage.status({{"status", "running"},
@@ -329,18 +361,7 @@ int run_stage_file(const std::string& spec_file) {
                   {"started", now_iso8601()},
                   {"threads", stage.threads},
                   {"error", nullptr}});
-    std::vector<std::string> paths = PluginRegistry::default_search_paths();
-    for (const auto& p : stage.spec.value("plugin_paths", json::array())) paths.push_back(p);
-    stage.registry.load_directories(paths);
-    for (const auto& e : stage.registry.errors()) stage.log.write(LogLevel::warning, "plugins", e);
-      // Not under the sanitizers: their own reports say more than this handler would.
-#if !defined(__SANITIZE_ADDRESS__)
-    install_crash_handlers(stage.registry);
-#endif
-    json plugins = json::object();
-    for (const auto* c : stage.registry.components())
-      plugins[std::string(to_string(c->kind)) + "/" + c->name] = c->library + " " + c->library_version;
-    stage.status({{"plugins", plugins}, {"kernels", kernel_path()}, {"compute", compute_record(compute)}});
+    load_stage_plugins(stage, compute);
     stage.log.info("stage", kind + " " + stage.spec["key"].get<std::string>() + " in " + stage.dir);
     int code = kStageFailed;
     if (kind == "train")

@@ -15,6 +15,34 @@
 namespace priorlab {
 namespace fs = std::filesystem;
 
+namespace {
+
+// eval.policy: "final" (the last checkpoint) or "best" (the best training return, the paper's
+// protocol), loaded into the agent. A run too short to have a best (at most 20 episodes) is
+// tested with its final policy, and eval.json says so. Returns the policy tested and its
+// step and episode.
+std::pair<std::string, json> load_tested_policy(StageRun& stage, Agent& agent, std::string policy) {
+  const fs::path dir = stage.dir;
+  json policy_info;
+  if (policy == "best" && fs::exists(dir / "best" / "best.json")) {
+    verify_checksums((dir / "best").string(), "best policy");
+    policy_info = read_json_file((dir / "best" / "best.json").string());
+    agent.load_policy((dir / "best" / "agent").string());
+  } else {
+    if (policy == "best")
+      stage.log.write(LogLevel::warning, "eval",
+                      "no best policy (fewer than 21 training episodes): testing the final one");
+    policy = "final";
+    verify_checksums((dir / "checkpoint").string(), "checkpoint");
+    agent.load((dir / "checkpoint" / "agent").string());
+    json state = read_json_file((dir / "checkpoint" / "state.json").string());
+    policy_info = {{"step", state.value("step", 0L)}, {"episode", state.value("episode", 0L)}};
+  }
+  return {policy, policy_info};
+}
+
+}  // namespace
+
 int run_eval_stage(StageRun& stage) {
   const json& eval = stage.run["eval"];
   const int episodes = eval["episodes"].get<int>();
@@ -28,28 +56,9 @@ int run_eval_stage(StageRun& stage) {
                                                    stage.context(seeds::eval_env));
   const EnvSpec& spec = env->spec();
   auto agent = stage.make_agent(spec);
-  fs::path checkpoint = fs::path(stage.dir) / "checkpoint" / "agent";
-  if (!fs::exists(checkpoint))
+  if (!fs::exists(fs::path(stage.dir) / "checkpoint" / "agent"))
     throw UserError(stage.dir + ": no trained agent to evaluate (checkpoint/agent)");
-  // eval.policy: "final" (the last checkpoint) or "best" (the best training return, the paper's
-  // protocol). A run too short to have a best (at most 20 episodes) is tested with its final
-  // policy, and eval.json says so.
-  std::string policy = eval.at("policy").get<std::string>();
-  json policy_info;
-  if (policy == "best" && fs::exists(fs::path(stage.dir) / "best" / "best.json")) {
-    verify_checksums((fs::path(stage.dir) / "best").string(), "best policy");
-    policy_info = read_json_file((fs::path(stage.dir) / "best" / "best.json").string());
-    agent->load_policy((fs::path(stage.dir) / "best" / "agent").string());
-  } else {
-    if (policy == "best")
-      stage.log.write(LogLevel::warning, "eval",
-                      "no best policy (fewer than 21 training episodes): testing the final one");
-    policy = "final";
-    verify_checksums((fs::path(stage.dir) / "checkpoint").string(), "checkpoint");
-    agent->load(checkpoint.string());
-    json state = read_json_file((fs::path(stage.dir) / "checkpoint" / "state.json").string());
-    policy_info = {{"step", state.value("step", 0L)}, {"episode", state.value("episode", 0L)}};
-  }
+  const auto [policy, policy_info] = load_tested_policy(stage, *agent, eval.at("policy").get<std::string>());
 
   if (videos > 0 && !has_agent_view(spec)) {
     stage.log.write(
