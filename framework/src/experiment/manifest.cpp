@@ -123,6 +123,50 @@ std::string overrides_label(const json& overrides) {
   return label;
 }
 
+namespace {
+
+// What the agent needs decides which stages the run has: no prior fitted for SAC, PPO or GAIL,
+// no demonstrations collected for SAC or PPO (the paper did neither). A need without its block
+// is a problem; returns whether the agent is seeded.
+bool check_needs(const PluginRegistry& registry, const json& config, const std::string& file,
+                 const std::string& note, std::vector<ManifestProblem>* problems) {
+  ComponentNeeds needs = registry.needs(ComponentKind::agent, config["train"]["agent"]);
+  std::string agent_name = block_name(config["train"]["agent"]);
+  if (needs.prior && !config.contains("prior"))
+    problems->push_back(
+        {file, "/prior", "agent '" + agent_name + "' needs an expert prior: add a \"prior\" block" + note});
+  if (needs.demos && !config.contains("demos"))
+    problems->push_back(
+        {file, "/demos", "agent '" + agent_name + "' needs demonstrations: add a \"demos\" block" + note});
+  return needs.seeded;
+}
+
+// Report labels: defaults derived from the components unless the manifest names them.
+void default_labels(const PluginRegistry& registry, json& config) {
+  if (!config.contains("method")) {
+    // The agent's name, or the name of the component it is assembled with (a nested block
+    // its schema declares, as actor_critic's regulariser): the host reads no agent's keys.
+    const json& agent = config["train"]["agent"];
+    std::string method = block_name(agent);
+    for (const auto& nested : registry.nested_components(ComponentKind::agent, method)) {
+      if (agent.is_object() && agent.contains(nested.first) && !block_name(agent[nested.first]).empty()) {
+        method = block_name(agent[nested.first]);
+        break;
+      }
+    }
+    config["method"] = method;
+  }
+  if (!config.contains("task")) {
+    // The paper's task names are the demonstrators' (left_turn_aggressive, roundabout).
+    std::string task = block_name(config["env"]);
+    if (config.contains("demos") && config["demos"].contains("demonstrator"))
+      task = block_name(config["demos"]["demonstrator"]);
+    config["task"] = task;
+  }
+}
+
+}  // namespace
+
 Manifest load_manifest(const std::string& file, const std::vector<std::string>& sets,
                        PluginRegistry& registry, std::vector<ManifestProblem>* problems) {
   Manifest m;
@@ -205,43 +249,14 @@ Manifest load_manifest(const std::string& file, const std::vector<std::string>& 
     if (config.contains("prior") && !config.contains("demos"))
       problems->push_back(
           {file, "/prior", "a prior is fitted on demonstrations: add a \"demos\" block" + note});
-    // What the agent needs decides which stages the run has: no prior fitted for SAC, PPO or GAIL,
-    // no demonstrations collected for SAC or PPO (the paper did neither).
-    ComponentNeeds needs = registry.needs(ComponentKind::agent, config["train"]["agent"]);
-    std::string agent_name = block_name(config["train"]["agent"]);
-    if (needs.prior && !config.contains("prior"))
-      problems->push_back(
-          {file, "/prior", "agent '" + agent_name + "' needs an expert prior: add a \"prior\" block" + note});
-    if (needs.demos && !config.contains("demos"))
-      problems->push_back(
-          {file, "/demos", "agent '" + agent_name + "' needs demonstrations: add a \"demos\" block" + note});
-    run.seeded = needs.seeded;
+    run.seeded = check_needs(registry, config, file, note, problems);
     if (config.contains("demos") && config["demos"].contains("file")) {
       fs::path demo_file = config["demos"]["file"].get<std::string>();
       if (demo_file.is_relative()) demo_file = fs::path(m.directory) / demo_file;
       config["demos"]["file"] = demo_file.lexically_normal().string();
     }
-    // Report labels: defaults derived from the components unless the manifest names them.
-    if (!config.contains("method")) {
-      // The agent's name, or the name of the component it is assembled with (a nested block
-      // its schema declares, as actor_critic's regulariser): the host reads no agent's keys.
-      const json& agent = config["train"]["agent"];
-      std::string method = block_name(agent);
-      for (const auto& nested : registry.nested_components(ComponentKind::agent, method)) {
-        if (agent.is_object() && agent.contains(nested.first) && !block_name(agent[nested.first]).empty()) {
-          method = block_name(agent[nested.first]);
-          break;
-        }
-      }
-      config["method"] = method;
-    }
-    if (!config.contains("task")) {
-      // The paper's task names are the demonstrators' (left_turn_aggressive, roundabout).
-      std::string task = block_name(config["env"]);
-      if (config.contains("demos") && config["demos"].contains("demonstrator"))
-        task = block_name(config["demos"]["demonstrator"]);
-      config["task"] = task;
-    }
+    default_labels(registry, config);
+    const ComponentNeeds needs = registry.needs(ComponentKind::agent, config["train"]["agent"]);
     if (!needs.prior) config.erase("prior");
     if (!needs.demos) config.erase("demos");
     if (!labels.insert(run.label).second) {
