@@ -127,9 +127,9 @@ namespace {
 
 // What the agent needs decides which stages the run has: no prior fitted for SAC, PPO or GAIL,
 // no demonstrations collected for SAC or PPO (the paper did neither). A need without its block
-// is a problem; returns whether the agent is seeded.
-bool check_needs(const PluginRegistry& registry, const json& config, const std::string& file,
-                 const std::string& note, std::vector<ManifestProblem>* problems) {
+// is a problem; returns the needs.
+ComponentNeeds check_needs(const PluginRegistry& registry, const json& config, const std::string& file,
+                           const std::string& note, std::vector<ManifestProblem>* problems) {
   ComponentNeeds needs = registry.needs(ComponentKind::agent, config["train"]["agent"]);
   std::string agent_name = block_name(config["train"]["agent"]);
   if (needs.prior && !config.contains("prior"))
@@ -138,7 +138,7 @@ bool check_needs(const PluginRegistry& registry, const json& config, const std::
   if (needs.demos && !config.contains("demos"))
     problems->push_back(
         {file, "/demos", "agent '" + agent_name + "' needs demonstrations: add a \"demos\" block" + note});
-  return needs.seeded;
+  return needs;
 }
 
 // Report labels: defaults derived from the components unless the manifest names them.
@@ -249,14 +249,14 @@ Manifest load_manifest(const std::string& file, const std::vector<std::string>& 
     if (config.contains("prior") && !config.contains("demos"))
       problems->push_back(
           {file, "/prior", "a prior is fitted on demonstrations: add a \"demos\" block" + note});
-    run.seeded = check_needs(registry, config, file, note, problems);
+    const ComponentNeeds needs = check_needs(registry, config, file, note, problems);
+    run.seeded = needs.seeded;
     if (config.contains("demos") && config["demos"].contains("file")) {
       fs::path demo_file = config["demos"]["file"].get<std::string>();
       if (demo_file.is_relative()) demo_file = fs::path(m.directory) / demo_file;
       config["demos"]["file"] = demo_file.lexically_normal().string();
     }
     default_labels(registry, config);
-    const ComponentNeeds needs = registry.needs(ComponentKind::agent, config["train"]["agent"]);
     if (!needs.prior) config.erase("prior");
     if (!needs.demos) config.erase("demos");
     if (!labels.insert(run.label).second) {
