@@ -613,20 +613,23 @@ std::string render_report(const json& report, const std::string& format) {
   return out.str();
 }
 
-json load_paper_results(const std::string& explicit_file) {
+std::string find_share_file(const std::string& name, const char* env_var) {
   std::vector<std::string> candidates;
-  if (!explicit_file.empty()) return read_json_file(explicit_file);
-  if (const char* env = std::getenv("PRIORLAB_PAPER_RESULTS")) candidates.push_back(env);
+  if (const char* env = std::getenv(env_var)) candidates.push_back(env);
   // Beside the executable (share/priorlab in an install and in the build tree), then the build's.
-  candidates.push_back(
-      (fs::path(installation_prefix()) / PRIORLAB_INSTALL_SHARE_DIR / "paper_results.json").string());
-  candidates.push_back(std::string(PRIORLAB_BUILD_PLUGIN_DIR) +
-                       "/../../../share/priorlab/paper_results.json");
+  candidates.push_back((fs::path(installation_prefix()) / PRIORLAB_INSTALL_SHARE_DIR / name).string());
+  candidates.push_back(std::string(PRIORLAB_BUILD_PLUGIN_DIR) + "/../../../share/priorlab/" + name);
   for (const auto& c : candidates) {
     std::error_code ec;
-    if (fs::exists(c, ec)) return read_json_file(c);
+    if (fs::exists(c, ec)) return c;
   }
-  return json::object();
+  return "";
+}
+
+json load_paper_results(const std::string& explicit_file) {
+  if (!explicit_file.empty()) return read_json_file(explicit_file);
+  const std::string file = find_share_file("paper_results.json", "PRIORLAB_PAPER_RESULTS");
+  return file.empty() ? json::object() : read_json_file(file);
 }
 
 }  // namespace priorlab

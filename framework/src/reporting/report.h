@@ -70,6 +70,9 @@ std::string render_report(const json& report, const std::string& format);
 json score_matrices(const std::vector<RunRecord>& runs, const std::string& score);
 std::string score_matrices_csv(const json& scores);
 
+// A data file the build and an install carry: `env_var`'s file, else share/priorlab/NAME beside the
+// executable, else the build tree's; "" when none exists.
+std::string find_share_file(const std::string& name, const char* env_var);
 // The paper's numbers: --paper FILE, PRIORLAB_PAPER_RESULTS, or the shared reference copy.
 json load_paper_results(const std::string& explicit_file);
 

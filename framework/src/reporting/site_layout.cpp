@@ -4,8 +4,8 @@
 #include <filesystem>
 #include <set>
 
-#include "core/plugin_registry.h"
 #include "core/schema.h"
+#include "reporting/report.h"
 
 namespace priorlab {
 
@@ -194,19 +194,13 @@ SiteLayout parse_site_layout(const json& doc, const std::string& origin) {
 
 std::pair<json, std::string> load_site_layout(const std::string& explicit_file) {
   if (!explicit_file.empty()) return {read_json_file(explicit_file), explicit_file};
-  std::vector<std::string> candidates;
-  if (const char* env = std::getenv("PRIORLAB_SITE_LAYOUT")) candidates.push_back(env);
-  // Beside the executable (share/priorlab in an install and in the build tree), then the build's.
-  candidates.push_back(
-      (fs::path(installation_prefix()) / PRIORLAB_INSTALL_SHARE_DIR / "paper_site.json").string());
-  candidates.push_back(std::string(PRIORLAB_BUILD_PLUGIN_DIR) + "/../../../share/priorlab/paper_site.json");
-  for (const auto& c : candidates) {
-    std::error_code ec;
-    if (fs::exists(c, ec)) return {read_json_file(c), c};
-  }
-  throw UserError(
-      "no results-site layout: pass --layout FILE (experiments/paper/site.layout.json is the paper's) or set "
-      "PRIORLAB_SITE_LAYOUT");
+  const std::string file = find_share_file("paper_site.json", "PRIORLAB_SITE_LAYOUT");
+  if (file.empty())
+    throw UserError(
+        "no results-site layout: pass --layout FILE (experiments/paper/site.layout.json is the paper's) or "
+        "set "
+        "PRIORLAB_SITE_LAYOUT");
+  return {read_json_file(file), file};
 }
 
 }  // namespace priorlab
