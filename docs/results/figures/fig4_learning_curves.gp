@@ -34,7 +34,7 @@ plot 'docs/results/figures/fig4_learning_curves.dat' index 5 using 1:3:4 with fi
      'docs/results/figures/fig4_learning_curves.dat' index 6 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#1f77b4' notitle, 'docs/results/figures/fig4_learning_curves.dat' index 6 using 1:2 with lines lw 2 lc rgb '#1f77b4' title 'policy\_constraint (3 runs)', \
      'docs/results/figures/fig4_learning_curves.dat' index 7 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#ff7f0e' notitle, 'docs/results/figures/fig4_learning_curves.dat' index 7 using 1:2 with lines lw 2 lc rgb '#ff7f0e' title 'ppo (3 runs)', \
      'docs/results/figures/fig4_learning_curves.dat' index 8 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#2ca02c' notitle, 'docs/results/figures/fig4_learning_curves.dat' index 8 using 1:2 with lines lw 2 lc rgb '#2ca02c' title 'sac (3 runs)', \
-     'docs/results/figures/fig4_learning_curves.dat' index 9 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#d62728' notitle, 'docs/results/figures/fig4_learning_curves.dat' index 9 using 1:2 with lines lw 2 lc rgb '#d62728' title 'value\_penalty (2 runs)'
+     'docs/results/figures/fig4_learning_curves.dat' index 9 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#d62728' notitle, 'docs/results/figures/fig4_learning_curves.dat' index 9 using 1:2 with lines lw 2 lc rgb '#d62728' title 'value\_penalty (3 runs)'
 unset multiplot
 set terminal svg size 2300,560 font 'sans,11'
 set output 'docs/results/figures/fig4_learning_curves.svg'
@@ -72,5 +72,5 @@ plot 'docs/results/figures/fig4_learning_curves.dat' index 5 using 1:3:4 with fi
      'docs/results/figures/fig4_learning_curves.dat' index 6 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#1f77b4' notitle, 'docs/results/figures/fig4_learning_curves.dat' index 6 using 1:2 with lines lw 2 lc rgb '#1f77b4' title 'policy\_constraint (3 runs)', \
      'docs/results/figures/fig4_learning_curves.dat' index 7 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#ff7f0e' notitle, 'docs/results/figures/fig4_learning_curves.dat' index 7 using 1:2 with lines lw 2 lc rgb '#ff7f0e' title 'ppo (3 runs)', \
      'docs/results/figures/fig4_learning_curves.dat' index 8 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#2ca02c' notitle, 'docs/results/figures/fig4_learning_curves.dat' index 8 using 1:2 with lines lw 2 lc rgb '#2ca02c' title 'sac (3 runs)', \
-     'docs/results/figures/fig4_learning_curves.dat' index 9 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#d62728' notitle, 'docs/results/figures/fig4_learning_curves.dat' index 9 using 1:2 with lines lw 2 lc rgb '#d62728' title 'value\_penalty (2 runs)'
+     'docs/results/figures/fig4_learning_curves.dat' index 9 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#d62728' notitle, 'docs/results/figures/fig4_learning_curves.dat' index 9 using 1:2 with lines lw 2 lc rgb '#d62728' title 'value\_penalty (3 runs)'
 unset multiplot
