@@ -30,7 +30,7 @@ struct GoCheck {
   double horizon_s = 12;
   double margin_long = 1.0;           // m added to the ego's length
   double margin_lat = 0.6;            // m added to the ego's width
-  bool ring = false;                  // predict vehicles on the ring round it (roundabout)
+  const Ring* ring = nullptr;         // predict vehicles on this ring round it (roundabout)
   bool inner_lane_may_change = true;  // ring: inner-lane vehicles count on the outer lane too
   // Predict a vehicle seen braking harder than braking_threshold m/s^2 (it yields to the ego)
   // to keep braking to a stop (the aggressive driver counts on it).
@@ -46,12 +46,31 @@ struct Conflict {
   double time = 0;  // s into the plan
 };
 
+// The patience of a driver waiting at a line for a gap: how many steps it has stood there, and
+// whether that is longer than it will wait before it accepts a shorter gap.
+class Patience {
+ public:
+  void reset() { standing_steps_ = 0; }
+  // Counts the step when the ego stands (under 0.3 m/s) less than `near_m` before the line.
+  void observe(double ego_speed, double to_line_m, double near_m) {
+    if (ego_speed < 0.3 && to_line_m < near_m) ++standing_steps_;
+  }
+  bool run_out(double patience_s, double step_seconds) const {
+    return standing_steps_ * step_seconds >= patience_s;
+  }
+
+ private:
+  int standing_steps_ = 0;
+};
+
 class DrivingDemonstrator : public Demonstrator {
  public:
   // `key_interval_steps`: at most one speed key every that many steps (human pace);
   // `step_seconds`: the environment's step (EnvSpec::step_seconds, step_seconds_of).
   DrivingDemonstrator(int key_interval_steps, double step_seconds);
 
+  // Reads what the environment publishes for its drivers: the ego's limits, its path, and the
+  // path's yield line and merge point.
   void begin_episode(const Scene& scene) override;
 
  protected:
@@ -73,9 +92,17 @@ class DrivingDemonstrator : public Demonstrator {
   // The ego's front along the path and its lateral offset.
   void locate(const Scene& scene, const Path& path, double* s_front, double* d) const;
 
+  // The name a driver gives in the reasons for what it cannot read from the scene.
+  std::string reader() const { return "demonstrator " + style(); }
+
   KeyboardDriver driver_;
-  double dt_;                                         // s per environment step
-  double max_accel_ = 0, max_decel_ = 0;              // the ego's limits, m/s^2 (the scene's)
+  double dt_;                             // s per environment step
+  double max_accel_ = 0, max_decel_ = 0;  // the ego's limits, m/s^2 (the scene's)
+  // The ego's path, where on it the ego's road meets the priority road (its stop or entry line)
+  // and where it joins the road it merges into (the scene's "ego_path", "yield_line_s",
+  // "merge_s").
+  Path path_;
+  double yield_line_s_ = 0, merge_s_ = 0;
   std::map<std::string, double> last_speed_, accel_;  // the others' speeds and accelerations
 };
 

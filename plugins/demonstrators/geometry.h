@@ -1,13 +1,12 @@
-// Geometry the scripted drivers reason with: the ego's path as a polyline (arc length s along
-// it, signed lateral offset d, positive to the left), oriented boxes, and constant-speed
-// predictions of the other vehicles (straight on, or round the ring in the roundabout).
-// Units: m, s, rad (counter-clockwise from +x), world frame of the SUMO network.
-//
-// The paths are those of plugins/env_sumo's networks (left_turn SC_1 -> :C_3_0 -> CW_0;
-// roundabout E_in -> ring lane 0 -> S_out); tests/plugins/demonstrators checks that an ego
-// driven by env_sumo on empty roads stays on them.
+// Geometry the scripted drivers reason with: the ego's path and the task's map as the
+// environment publishes them in the scene (Scene::lists, facts and names; env_sumo's README,
+// "Scene"), oriented boxes, and constant-speed predictions of the other vehicles (straight on,
+// or round a roundabout's ring). Units: m, s, rad (counter-clockwise from +x), the
+// environment's world frame. Nothing here knows a network: tests/plugins/demonstrators checks
+// that an ego driven by env_sumo on empty roads stays on the published path.
 #pragma once
 
+#include <set>
 #include <string>
 #include <vector>
 
@@ -20,48 +19,45 @@ using Vec2 = geometry::Vec2;
 // An oriented box: centre, heading, length along the heading, width across (env_sumo's
 // collision box and test, priorlab/geometry.h).
 using Box = geometry::OrientedBox;
+// The ego's path: arc length s along it, signed lateral offset d, positive to the left.
+using Path = geometry::Polyline;
 
 struct Pose {
   Vec2 position = Vec2::Zero();
   double heading = 0;
 };
+Pose pose_at(const Path& path, double s);  // clamped to the ends
 
-class Path {
- public:
-  Path() = default;
-  explicit Path(std::vector<Vec2> points);
-  double length() const { return s_.empty() ? 0.0 : s_.back(); }
-  Pose at(double s) const;  // clamped to the ends
-  // Projection of a point: arc length of the nearest point and the signed lateral offset.
-  void project(const Vec2& point, double* s, double* d) const;
-  const std::vector<Vec2>& points() const { return points_; }
+// The scene's "ego_path", or UserError naming the reader.
+Path path_of(const Scene& scene, const std::string& reader);
 
- private:
-  std::vector<Vec2> points_;
-  std::vector<double> s_;
+// Roads (edge ids) of one role, from a list of the scene's names.
+struct RoadSet {
+  std::set<std::string> ids;
+  bool contains(const std::string& road) const { return ids.count(road) > 0; }
+};
+RoadSet roads_of(const Scene& scene, const std::string& key, const std::string& reader);
+
+// A roundabout's ring as its environment publishes it: centre, lane-centre radii (lane 0 outer,
+// lane 1 inner), lane width, the angle of the exit just before the ego's entry, and the roads
+// on the ring, towards it (arms and entry lanes) and away from it.
+struct Ring {
+  Vec2 centre = Vec2::Zero();
+  double inner_radius = 0, outer_radius = 0, lane_width = 0, previous_exit_angle = 0;
+  RoadSet ring_roads, entry_roads, exit_roads;
+
+  static Ring of(const Scene& scene, const std::string& reader);
+  double radius_of(const VehicleState& v) const;
+  double angle_of(const VehicleState& v) const;
+  bool on_inner_lane(const VehicleState& v) const;  // nearer the inner lane's centre line
+  bool on_ring(const VehicleState& v) const;        // on a ring road, or within the annulus unseen
+  bool is_entering(const VehicleState& v) const;    // on an arm towards the ring or an entry lane
+  bool on_arm(const VehicleState& v) const;         // entering, or on an arm away from the ring
 };
 
-// left_turn: from the start of SC's left-turn lane (1.6, -64.63) to the end of CW's lane 0
-// (-69, 4.8). Stop line (end of SC, the conflict zone's edge) at s = 54.23; CW starts at
-// s = kLeftTurnMergeEnd (about 71.7).
-const Path& left_turn_path();
-inline constexpr double kLeftTurnStopLine = 54.23;
-extern const double kLeftTurnMergeEnd;  // s where the path joins CW (-4, 4.8)
-// roundabout: from the start of E_in (73.62, 1.6) round the ring's outer lane to S_out's end
-// (-1.6, -71.34). Entry (end of E_in) at s = 16.33; the exit junction :RS_2_0 starts at
-// s = kRoundaboutExit.
-const Path& roundabout_path();
-inline constexpr double kRoundaboutEntry = 16.33;
-extern const double kRoundaboutRingStart;  // s where the path joins the ring (51.49, 6.94)
-extern const double kRoundaboutExit;       // s where it leaves the ring (-6.94, -51.49)
-// Lane centre radii of the ring (lane 0 outer, lane 1 inner).
-inline constexpr double kRingOuterRadius = 52.0, kRingInnerRadius = 48.8, kLaneWidth = 3.2;
-bool on_ring(const VehicleState& v);      // on a ring edge or a ring junction's through lane
-bool is_entering(const VehicleState& v);  // on an arm towards the ring or an entry lane
-
 // Where a vehicle will be after driving `distance` m (negative: where it was): straight on
-// along its heading, or, on the ring, round the centre (0, 0) at its radius (counter-clockwise).
-Box predict(const VehicleState& v, double distance, bool ring_model);
+// along its heading, or, given a ring, round its centre at its radius (counter-clockwise).
+Box predict(const VehicleState& v, double distance, const Ring* ring);
 Box box_of(const VehicleState& v);
 
 }  // namespace priorlab::demonstrators

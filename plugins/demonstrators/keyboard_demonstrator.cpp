@@ -113,14 +113,12 @@ void KeyboardDemonstrator::show(const void* obs, const Scene& scene) {
     return cv::Point(int(std::lround((x - scene.ego.x) / res + px / 2)),
                      int(std::lround((scene.ego.y - y) / res + px / 2)));
   };
-  const Path* route = nullptr;
-  auto named = scene.names.find("ego_route");
-  const std::string first = named == scene.names.end() || named->second.empty() ? "" : named->second.front();
-  if (first == "SC") route = &left_turn_path();
-  if (first == "E_in") route = &roundabout_path();
-  if (route) {
+  // The ego's path where the environment publishes one (env_sumo's "ego_path").
+  auto path = scene.lists.find("ego_path");
+  if (path != scene.lists.end() && path->second.size() >= 4) {
     std::vector<cv::Point> line;
-    for (const Vec2& p : route->points()) line.push_back(to_px(p.x(), p.y()));
+    for (std::size_t i = 0; i + 1 < path->second.size(); i += 2)
+      line.push_back(to_px(path->second[i], path->second[i + 1]));
     cv::polylines(top, line, false, cv::Scalar(60, 120, 60), std::max(2, int(3.2 / res)), cv::LINE_AA);
   }
   auto draw = [&](const VehicleState& v, cv::Scalar colour) {

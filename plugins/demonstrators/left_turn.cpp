@@ -68,6 +68,7 @@ LeftTurnDemonstrator::LeftTurnDemonstrator(const LeftTurnConfig& config, double 
 
 void LeftTurnDemonstrator::begin_episode(const Scene& scene) {
   DrivingDemonstrator::begin_episode(scene);
+  clear_of_path_ = roads_of(scene, "roads_clear_of_path", reader());
   phase_ = Phase::approach;
   waited_steps_ = 0;
   total_wait_steps_ = 0;
@@ -87,7 +88,7 @@ std::string LeftTurnDemonstrator::debug() const {
 
 bool LeftTurnDemonstrator::act(const void*, const Scene& scene, float* action) {
   observe(scene);
-  const Path& path = left_turn_path();
+  const Path& path = path_;
   double s = 0, d = 0;
   locate(scene, path, &s, &d);
   double desired = config_.cruise;
@@ -96,28 +97,26 @@ bool LeftTurnDemonstrator::act(const void*, const Scene& scene, float* action) {
   // taken again every step until the ego is committed: creep_distance_m into the junction
   // (creeping, both styles) or 1 m past the stop line (conservative, from its stop).
   const bool creeping = config_.aggressive || phase_ == Phase::edge || edged_;
-  const double commit = kLeftTurnStopLine + (creeping ? config_.creep_distance_m - 0.5 : 1.0);
+  const double commit = yield_line_s_ + (creeping ? config_.creep_distance_m - 0.5 : 1.0);
   if (phase_ != Phase::go || s < commit) {
     GoCheck check;
     check.cruise = config_.cruise;
     check.gap_front_s = creeping && !config_.aggressive ? config_.edge_gap_s : config_.gap_s;
     check.gap_back_s = creeping && !config_.aggressive ? config_.edge_gap_behind_s : config_.gap_behind_s;
-    check.s_end = kLeftTurnMergeEnd + config_.clear_after_m;
+    check.s_end = merge_s_ + config_.clear_after_m;
     // A main-road vehicle seen braking hard yields to the ego: the aggressive driver counts on
     // it, the conservative one only once it is edging forward.
     check.trust_braking = config_.aggressive || creeping;
-    // Traffic that never crosses the ego's path: the minor road beside and behind it (SC, its
-    // right turn :C_2) and the eastbound road beyond the junction (CE). A right-turner
-    // predicted straight along its heading would otherwise seem to cut across the ego.
-    check.ignore = [](const VehicleState& v, double) {
-      return v.road == "SC" || v.road == ":C_2" || v.road == "CE";
-    };
+    // Traffic the environment says never crosses the ego's path (env_sumo: the minor road
+    // beside and behind it, its right turn, the eastbound road beyond the junction). A
+    // right-turner predicted straight along its heading would otherwise seem to cut across it.
+    check.ignore = [this](const VehicleState& v, double) { return clear_of_path_.contains(v.road); };
     last_conflict_ = predict_conflict(scene, path, s, check);
     const bool clear = !last_conflict_.found;
     // Creeping over the stop line towards creep_distance_m, short of the first main-road lane.
     auto creep = [&] {
-      double line = kLeftTurnStopLine + config_.creep_distance_m;
-      double near_line = kLeftTurnStopLine - 6.0;
+      double line = yield_line_s_ + config_.creep_distance_m;
+      double near_line = yield_line_s_ - 6.0;
       return s < near_line
                  ? std::min(config_.approach_speed, std::max(config_.creep_speed, stopping_speed(line - s)))
                  : std::min(config_.creep_speed, stopping_speed(line - s, 1.0));
@@ -132,7 +131,7 @@ bool LeftTurnDemonstrator::act(const void*, const Scene& scene, float* action) {
         desired = creep();
       }
     } else {
-      double line = kLeftTurnStopLine - config_.stop_margin_m;
+      double line = yield_line_s_ - config_.stop_margin_m;
       if (phase_ == Phase::go && !clear) {
         // Not committed yet and the gap closed: stop again (behind the line if still there).
         phase_ = creeping ? Phase::edge : Phase::wait;

@@ -66,6 +66,7 @@ class LeftTurnDemonstrator final : public DrivingDemonstrator {
   int waited_steps_ = 0;      // since the last stop
   int total_wait_steps_ = 0;  // over the episode (patience)
   bool edged_ = false;        // has edged over the line
+  RoadSet clear_of_path_;     // roads whose traffic never crosses the ego's path (the scene's)
   Conflict last_conflict_;
 };
 

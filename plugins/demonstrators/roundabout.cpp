@@ -68,9 +68,11 @@ RoundaboutDemonstrator::RoundaboutDemonstrator(const RoundaboutConfig& config, d
 
 void RoundaboutDemonstrator::begin_episode(const Scene& scene) {
   DrivingDemonstrator::begin_episode(scene);
+  ring_ = Ring::of(scene, reader());
+  ring_exit_s_ = scene.fact("ring_exit_s", reader());
   phase_ = Phase::approach;
-  entry_wait_steps_ = 0;
-  exit_wait_steps_ = 0;
+  entry_patience_.reset();
+  exit_patience_.reset();
 }
 
 std::string RoundaboutDemonstrator::debug() const {
@@ -88,8 +90,8 @@ bool RoundaboutDemonstrator::lane_gap_ok(const Scene& scene, const Path& path, d
     // Traffic entering from an arm joins the outer lane: none may be close by. One standing at
     // its entry line waits for the ring (the reference's short arms hold a queue at every
     // entry, which would otherwise forbid the change for good).
-    const bool entering = is_entering(v) && v.speed > 1.0;
-    if (target_d < 0.5 * kLaneWidth && entering &&
+    const bool entering = ring_.is_entering(v) && v.speed > 1.0;
+    if (target_d < 0.5 * ring_.lane_width && entering &&
         std::hypot(v.x - scene.ego.x, v.y - scene.ego.y) < config_.lane_gap_m + 20.0)
       return false;
     double s = 0, d = 0;
@@ -114,16 +116,14 @@ bool RoundaboutDemonstrator::inner_exit_clear(const Scene& scene, const Path& pa
   // only a vehicle within 3 m of the crossing, not 6 m, stops it.
   const double gap_s = impatient ? config_.exit_edge_gap_s : config_.inner_exit_gap_s;
   const double crossing_m = impatient ? 3.0 : 6.0;
-  const double t_ego = std::max(0.0, kRoundaboutExit - s) / std::max(scene.ego.speed, 1.0);
+  const double t_ego = std::max(0.0, ring_exit_s_ - s) / std::max(scene.ego.speed, 1.0);
   for (const VehicleState& v : scene.others) {
     // Traffic on an arm or entering from it yields to the ring (the ego included).
-    const bool on_arm = v.road.size() > 3 && (v.road.compare(v.road.size() - 3, 3, "_in") == 0 ||
-                                              v.road.compare(v.road.size() - 4, 4, "_out") == 0);
-    if (on_arm || is_entering(v)) continue;
+    if (ring_.on_arm(v)) continue;
     double sv = 0, dv = 0;
     path.project({v.x, v.y}, &sv, &dv);
-    if (std::fabs(dv) > 0.5 * kLaneWidth) continue;  // not on the outer lane
-    const double to_exit = kRoundaboutExit - sv;
+    if (std::fabs(dv) > 0.5 * ring_.lane_width) continue;  // not on the outer lane
+    const double to_exit = ring_exit_s_ - sv;
     if (to_exit < -4.0 || to_exit > 60.0) continue;  // past the crossing, or far
     if (to_exit < crossing_m) return false;          // in or at the crossing
     if (v.speed < 0.5) continue;                     // queued before it: the ego crosses in front
@@ -134,51 +134,50 @@ bool RoundaboutDemonstrator::inner_exit_clear(const Scene& scene, const Path& pa
 
 bool RoundaboutDemonstrator::act(const void*, const Scene& scene, float* action) {
   observe(scene);
-  const Path& path = roundabout_path();
+  const Path& path = path_;
   double s = 0, d = 0;
   locate(scene, path, &s, &d);
   double desired = config_.cruise;
-  const bool inner = d > 0.5 * kLaneWidth;
-  const double lane_d = inner ? kLaneWidth : 0.0;
+  const bool inner = d > 0.5 * ring_.lane_width;
+  const double lane_d = inner ? ring_.lane_width : 0.0;
 
   if (phase_ == Phase::approach) {
-    if (s > kRoundaboutEntry + 1.0) {
+    if (s > yield_line_s_ + 1.0) {
       phase_ = Phase::ring;
     } else {
       GoCheck check;
       check.cruise = config_.cruise;
       // Standing at the line: after entry_patience_s it accepts a shorter gap and counts on
       // ring traffic that brakes for it.
-      if (scene.ego.speed < 0.3 && kRoundaboutEntry - s < 3.0) ++entry_wait_steps_;
-      const bool impatient = entry_wait_steps_ * dt_ >= config_.entry_patience_s;
+      entry_patience_.observe(scene.ego.speed, yield_line_s_ - s, 3.0);
+      const bool impatient = entry_patience_.run_out(config_.entry_patience_s, dt_);
       check.gap_front_s = impatient ? config_.entry_edge_gap_s : config_.entry_gap_s;
       check.trust_braking = impatient;
       check.gap_back_s = config_.gap_behind_s;
-      check.s_end = kRoundaboutRingStart + config_.merge_clear_m;
-      check.ring = true;
-      // Ring traffic about to leave by the east exit has slowed down for the turn (through
-      // traffic runs at 15-28 m/s there); a driver reads that as "it is turning off".
+      check.s_end = merge_s_ + config_.merge_clear_m;
+      check.ring = &ring_;
+      // Outer-lane traffic about to leave by the exit before the ego's entry has slowed down
+      // for the turn (through traffic runs at 15-28 m/s there); a driver reads that as "it is
+      // turning off".
       const double guess_speed = config_.exit_guess_speed, guess_m = config_.exit_guess_m;
-      check.ignore = [guess_speed, guess_m](const VehicleState& v, double accel) {
-        if (!on_ring(v) || std::hypot(v.x, v.y) < 0.5 * (kRingInnerRadius + kRingOuterRadius)) return false;
-        double angle = std::atan2(v.y, v.x);  // the east exit is at angle ~ -0.13 rad
-        double to_exit = (-0.13 - angle) * kRingOuterRadius;
+      check.ignore = [this, guess_speed, guess_m](const VehicleState& v, double accel) {
+        if (!ring_.on_ring(v) || ring_.on_inner_lane(v)) return false;
+        double to_exit = (ring_.previous_exit_angle - ring_.angle_of(v)) * ring_.outer_radius;
         return to_exit > 0 && to_exit < guess_m && v.speed < guess_speed && accel < 0.3;
       };
       last_conflict_ = predict_conflict(scene, path, s, check);
       if (last_conflict_.found)
-        desired = std::min(config_.approach_speed, stopping_speed(kRoundaboutEntry - 0.5 - s, 2.0));
+        desired = std::min(config_.approach_speed, stopping_speed(yield_line_s_ - 0.5 - s, 2.0));
       else
         desired = std::min(desired, config_.entry_speed);
     }
   }
-  if (phase_ == Phase::ring && s > kRoundaboutExit + 2.0) phase_ = Phase::exit;
+  if (phase_ == Phase::ring && s > ring_exit_s_ + 2.0) phase_ = Phase::exit;
   if (phase_ == Phase::ring) {
-    const double to_exit = kRoundaboutExit - s;
-    if (!inner && config_.use_inner_lane && s > kRoundaboutRingStart + 8.0 &&
-        to_exit > config_.exit_prepare_m + 10.0) {
+    const double to_exit = ring_exit_s_ - s;
+    if (!inner && config_.use_inner_lane && s > merge_s_ + 8.0 && to_exit > config_.exit_prepare_m + 10.0) {
       // Press while the gap is there; let go when it closes before the change has begun.
-      bool ok = lane_gap_ok(scene, path, s, kLaneWidth);
+      bool ok = lane_gap_ok(scene, path, s, ring_.lane_width);
       if (driver_.lane_request() == 0 && ok) driver_.press(Key::left);
       if (driver_.lane_request() != 0 && !ok) driver_.release_lane();
     } else if (inner && to_exit < config_.exit_prepare_m) {
@@ -189,8 +188,8 @@ bool RoundaboutDemonstrator::act(const void*, const Scene& scene, float* action)
         desired = std::min(desired, config_.exit_slow_speed);
         // Still inside near the exit: leave from the inner lane when the outer lane is clear
         // at the crossing, else stop short of it.
-        if (scene.ego.speed < 0.3 && to_exit < 8.0) ++exit_wait_steps_;
-        const bool impatient = exit_wait_steps_ * dt_ >= config_.exit_patience_s;
+        exit_patience_.observe(scene.ego.speed, to_exit, 8.0);
+        const bool impatient = exit_patience_.run_out(config_.exit_patience_s, dt_);
         if (!inner_exit_clear(scene, path, s, impatient))
           desired = std::min(desired, stopping_speed(to_exit - 3.0, 2.0));
       }
@@ -200,7 +199,7 @@ bool RoundaboutDemonstrator::act(const void*, const Scene& scene, float* action)
   }
   // A vehicle waiting on an entry lane (still at an angle to the ring) yields to the ring
   // traffic: following it would stop the ego on the ring and both would wait for ever.
-  auto yielding = [](const VehicleState& v, double along) { return is_entering(v) && along < 0.8; };
+  auto yielding = [this](const VehicleState& v, double along) { return ring_.is_entering(v) && along < 0.8; };
   desired = std::min(desired, follow_speed(scene, path, s, lane_d, 1.8, yielding));
   key_towards(desired);
   driver_.action(action);

@@ -65,7 +65,9 @@ class RoundaboutDemonstrator final : public DrivingDemonstrator {
 
   RoundaboutConfig config_;
   Phase phase_ = Phase::approach;
-  int entry_wait_steps_ = 0, exit_wait_steps_ = 0;
+  Patience entry_patience_, exit_patience_;  // at the entry line; before an inner-lane exit
+  Ring ring_;                                // the scene's ring
+  double ring_exit_s_ = 0;                   // where the path leaves the ring (the scene's "ring_exit_s")
   Conflict last_conflict_;
 };
 

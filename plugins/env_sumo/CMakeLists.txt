@@ -16,7 +16,7 @@ set(ENV_SUMO_DATA_DIR ${PRIORLAB_SHARE_DIR}/env_sumo)
 add_library(priorlab_env_sumo_scenarios STATIC scenario.cpp flows.cpp)
 target_include_directories(priorlab_env_sumo_scenarios PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 set_target_properties(priorlab_env_sumo_scenarios PROPERTIES CXX_VISIBILITY_PRESET hidden)
-target_link_libraries(priorlab_env_sumo_scenarios PUBLIC priorlab_abi)
+target_link_libraries(priorlab_env_sumo_scenarios PUBLIC priorlab_abi priorlab_geometry)
 add_executable(env_sumo_make_flows tools/make_flows.cpp)
 target_link_libraries(env_sumo_make_flows PRIVATE priorlab_env_sumo_scenarios)
 

@@ -1,7 +1,75 @@
 #include "scenario.h"
 
+#include <cmath>
+
+#include "priorlab/geometry.h"
+
 namespace priorlab::env_sumo {
 namespace {
+
+using geometry::Polyline;
+using geometry::Vec2;
+
+std::vector<Vec2> ring_arc(double radius, double from_deg, double to_deg, double step_deg) {
+  std::vector<Vec2> out;
+  int n = static_cast<int>(std::ceil((to_deg - from_deg) / step_deg));
+  for (int i = 0; i <= n; ++i) {
+    double a = (from_deg + (to_deg - from_deg) * i / n) * M_PI / 180.0;
+    out.emplace_back(radius * std::cos(a), radius * std::sin(a));
+  }
+  return out;
+}
+
+// The ego's path on the left turn: SC_1 from the ego's start, its connection :C_3_0 to CW's
+// lane 0, and CW_0 to its end (the network's lane shapes, to the centimetre).
+void add_left_turn_map(Scenario& s) {
+  const Polyline path({{1.60, -64.63},
+                       {1.60, -10.40},
+                       {1.25, -3.75},
+                       {0.20, 1.00},
+                       {-1.55, 3.85},
+                       {-4.00, 4.80},
+                       {-69.00, 4.80}});
+  s.ego_path = path.flat();
+  s.facts["yield_line_s"] = 54.23;                // SC's end: the stop line
+  s.facts["merge_s"] = path.s_of({-4.00, 4.80});  // CW's start
+  // Traffic that never crosses the ego's path: the minor road beside and behind it (SC, its
+  // right turn :C_2) and the eastbound road beyond the junction (CE).
+  s.names["roads_clear_of_path"] = {"SC", ":C_2", "CE"};
+}
+
+// The ego's path in the roundabout, round the ring's outer lane, and the ring's roads.
+void add_roundabout_map(Scenario& s) {
+  constexpr double outer_radius = 52.0;
+  // E_in_0, then :RE_0_0 (the entry onto ring lane 0).
+  std::vector<Vec2> p = {{73.62, 1.60}, {57.29, 1.60}, {55.02, 1.93}, {53.29, 2.93}, {52.12, 4.60}};
+  // Ring lane 0 from the entry (51.49, 6.94) at 7.68 degrees to the exit (-6.94, -51.49) at
+  // 262.32 degrees, counter-clockwise.
+  for (const Vec2& q : ring_arc(outer_radius, 7.68, 262.32, 2.5)) p.push_back(q);
+  // :RS_2_0 (the outer lane's exit), S_out_0.
+  for (const Vec2& q :
+       std::vector<Vec2>{{-4.60, -52.12}, {-2.93, -53.29}, {-1.93, -55.02}, {-1.60, -57.29}, {-1.60, -71.34}})
+    p.push_back(q);
+  const Polyline path(std::move(p));
+  s.ego_path = path.flat();
+  s.facts["yield_line_s"] = 16.33;                      // E_in's end: the entry line
+  s.facts["merge_s"] = path.s_of({51.49, 6.94});        // where the path joins the ring
+  s.facts["ring_exit_s"] = path.s_of({-6.94, -51.49});  // where it leaves it (:RS_2_0)
+  // The ring: centre, lane-centre radii (lane 0 outer, lane 1 inner), lane width, and the angle
+  // of the exit just before the ego's entry (E_out), counter-clockwise from +x.
+  s.facts["ring_centre_x"] = 0.0;
+  s.facts["ring_centre_y"] = 0.0;
+  s.facts["ring_outer_radius"] = outer_radius;
+  s.facts["ring_inner_radius"] = 48.8;
+  s.facts["lane_width"] = 3.2;
+  s.facts["ring_previous_exit_angle"] = -0.13;
+  // The ring's edges and the ring junctions' through lanes (outer and inner); the arms towards
+  // the ring and the junctions' entry lanes; the arms away from it.
+  s.names["ring_roads"] = {"RE_RN", "RN_RW", "RW_RS", "RS_RE", ":RE_3", ":RE_5",
+                           ":RN_3", ":RN_5", ":RS_3", ":RS_5", ":RW_1", ":RW_3"};
+  s.names["entry_roads"] = {"E_in", "N_in", "W_in", "S_in", ":RE_0", ":RN_0", ":RS_0", ":RW_4"};
+  s.names["exit_roads"] = {"E_out", "N_out", "W_out", "S_out"};
+}
 
 Scenario make_left_turn() {
   Scenario s;
@@ -29,6 +97,7 @@ Scenario make_left_turn() {
               {"se0", {"SC", "CE"}, 0, 0, "random"}};
   s.release_period_s = 144.0;
   s.top_view_m = 100.0;
+  add_left_turn_map(s);
   return s;
 }
 
@@ -68,6 +137,7 @@ Scenario make_roundabout() {
   s.routes.push_back({"ring1", {"RE_RN", "RN_RW", "RW_RS", "S_out"}, 1, 0, "random"});
   s.release_period_s = 216.0;
   s.top_view_m = 170.0;
+  add_roundabout_map(s);
   return s;
 }
 

@@ -2,6 +2,7 @@
 // ego's start, route and goal, the traffic routes, and the episode timing. Units: m, s.
 #pragma once
 
+#include <map>
 #include <string>
 #include <vector>
 
@@ -35,6 +36,12 @@ struct Scenario {
   // over the types).
   double release_period_s = 0;
   double top_view_m = 0;  // width of the people's top view, m
+  // The task's part of the scene that the drivers written for this scenario read (README,
+  // "Scene"), so that they hard-code nothing of its network: the centre line of the ego's lanes
+  // as a polyline (x0, y0, x1, y1, ...), arc lengths along it, the ring's shape, roads by role.
+  std::vector<double> ego_path;
+  std::map<std::string, double> facts;
+  std::map<std::string, std::vector<std::string>> names;
 };
 
 // nullptr when the name is unknown.

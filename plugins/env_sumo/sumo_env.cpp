@@ -218,7 +218,10 @@ SumoEnv::SumoEnv(const std::string& scenario, const SumoEnvConfig& config, const
 
   for (auto& f : frames_) f = cv::Mat(BevRenderer::kSize, BevRenderer::kSize, CV_8UC3);
   // The task's part of the scene (the README's "Scene"): what the drivers written for it read.
+  scene_.names = scenario_->names;
   scene_.names["ego_route"] = scenario_->ego_route;
+  scene_.facts = scenario_->facts;
+  scene_.lists["ego_path"] = scenario_->ego_path;
   scene_.facts["ego_max_accel"] = kEgoAccel;
   scene_.facts["ego_max_decel"] = kEgoDecel;
   static const bool registered = (std::atexit(close_at_exit), true);
@@ -358,21 +361,9 @@ void SumoEnv::find_dead_end_lanes() {
   }
 }
 
-void SumoEnv::reset(const ResetOptions& options, void* obs) {
+// The ego's vehicle type (its limits, box and colour) and its route.
+void SumoEnv::define_ego_type() {
   using namespace libsumo;
-  load_simulation(options);
-  if (!geometry_ready_) {
-    read_road_geometry();
-    find_dead_end_lanes();
-  }
-  traffic_.clear();
-  pending_.clear();
-  looping_.clear();
-  standing_.clear();
-  reinserted_ = 0;
-  traffic_rng_ = traffic_stream(options.seed);
-  ego_arrived_ = false;
-
   const Scenario& s = *scenario_;
   VehicleType::copy("DEFAULT_VEHTYPE", kEgoType);
   VehicleType::setAccel(kEgoType, kEgoAccel);
@@ -387,10 +378,11 @@ void SumoEnv::reset(const ResetOptions& options, void* obs) {
   VehicleType::setMaxSpeedLat(
       kEgoType, config_.lane_change_duration_s > 0 ? lane_width / config_.lane_change_duration_s : 100.0);
   Route::add(kEgoRoute, s.ego_route);
+}
 
-  const int warmup_steps = static_cast<int>(std::lround(warmup_s_ / kStepSeconds));
-  for (int i = 0; i < warmup_steps; ++i) advance();
-
+void SumoEnv::insert_ego() {
+  using namespace libsumo;
+  const Scenario& s = *scenario_;
   // Clear the ego's insertion spot on its lane so that SUMO's insertion checks (leader and
   // follower gaps) do not delay it; Vehicle::add inserts during the next step, so clear and
   // step until it is in (vehicles departing in that same step can still block it). The cleared
@@ -420,7 +412,29 @@ void SumoEnv::reset(const ResetOptions& options, void* obs) {
     clear_spot();
   }
   if (!ego_present_) throw std::runtime_error("env_sumo: SUMO did not insert the ego vehicle");
+}
 
+void SumoEnv::reset(const ResetOptions& options, void* obs) {
+  using namespace libsumo;
+  load_simulation(options);
+  if (!geometry_ready_) {
+    read_road_geometry();
+    find_dead_end_lanes();
+  }
+  traffic_.clear();
+  pending_.clear();
+  looping_.clear();
+  standing_.clear();
+  reinserted_ = 0;
+  traffic_rng_ = traffic_stream(options.seed);
+  ego_arrived_ = false;
+
+  define_ego_type();
+  const int warmup_steps = static_cast<int>(std::lround(warmup_s_ / kStepSeconds));
+  for (int i = 0; i < warmup_steps; ++i) advance();
+  insert_ego();
+
+  const Scenario& s = *scenario_;
   ego_t0_ = Simulation::getTime();
   route_s0_ = Vehicle::getLanePosition(kEgo) - Vehicle::getDistance(kEgo);
   conflict_s_ = Lane::getLength(s.conflict_edge + "_0");

@@ -102,6 +102,9 @@ class SumoEnv final : public Environment {
   bool smarts_boxes() const { return config_.vehicle_boxes == "smarts"; }
 
   void load_simulation(const ResetOptions& options);
+  void define_ego_type();
+  // Inserts the ego at its start after the warm-up, clearing its spot; throws if SUMO will not.
+  void insert_ego();
   // A step in its parts (step() calls them in this order): the policy's action as SUMO commands;
   // SUMO's step (advance, traffic.cpp); whether the ego collided; the facts judge() rules on;
   // the ego's dynamics.

@@ -175,8 +175,9 @@ class NativeEnv {
     for (const auto& v : s.others) others.append(vehicle_dict(v));
     d["others"] = others;
     d["state"] = s.state;
-    // The task's own part (Scene::facts and Scene::names), by the environment's keys.
+    // The task's own part (Scene::facts, Scene::lists and Scene::names), by the environment's keys.
     d["facts"] = s.facts;
+    d["lists"] = s.lists;
     d["names"] = s.names;
     return d;
   }

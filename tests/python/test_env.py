@@ -165,6 +165,10 @@ class LeftTurnApi(unittest.TestCase):
         self.assertGreater(frame.std(), 1.0)
         scene = env.scene()
         self.assertEqual(scene["ego"]["road"], "SC")
+        # The task's part: the ego's path as x, y pairs starting at SC's lane 1, its stop line.
+        self.assertEqual(scene["lists"]["ego_path"][:2], [1.6, -64.63])
+        self.assertEqual(scene["facts"]["yield_line_s"], 54.23)
+        self.assertEqual(scene["names"]["ego_route"], ["SC", "CW"])
         with self.assertRaisesRegex(ValueError, "flow 50 out of range: the test split has 50 flows"):
             env.reset(seed=0, options={"split": "test", "flow": 50})
 

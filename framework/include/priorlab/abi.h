@@ -18,7 +18,8 @@
 
 namespace priorlab {
 
-inline constexpr std::uint32_t kAbiVersion = 3;  // 2: Agent::save_policy/load_policy; 3: Scene::facts
+// 2: Agent::save_policy/load_policy; 3: Scene::facts; 4: Scene::lists (the ego's path)
+inline constexpr std::uint32_t kAbiVersion = 4;
 
 enum class ComponentKind { environment, demonstrator, prior, regulariser, agent };
 

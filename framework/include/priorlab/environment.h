@@ -105,10 +105,12 @@ struct Scene {
   std::vector<VehicleState> others;
   std::vector<double> state;  // generic tasks (pendulum): the true state vector
   // The task's own part of the scene, which its environment publishes for the demonstrators
-  // written for it; the host reads none of it. Numbers and lists of names by key, each
-  // environment's README naming its keys (env_sumo: the ego's route, its distances to the
-  // conflict zone and the goal, its acceleration limits, the last target speed).
+  // written for it; the host reads none of it. Numbers, lists of numbers and lists of names by
+  // key, each environment's README naming its keys (env_sumo: the ego's route and its path as a
+  // polyline with its stop line and merge point, the roads by role, the ego's acceleration
+  // limits, its distances to the conflict zone and the goal, the last target speed).
   std::map<std::string, double> facts;
+  std::map<std::string, std::vector<double>> lists;  // a path as x0, y0, x1, y1, ...
   std::map<std::string, std::vector<std::string>> names;
 
   // A fact the reader needs, or UserError naming the reader and the key.
@@ -116,6 +118,18 @@ struct Scene {
     auto it = facts.find(key);
     if (it == facts.end())
       throw UserError(reader + ": the environment's scene has no fact \"" + key + "\" (Scene::facts)");
+    return it->second;
+  }
+  const std::vector<double>& list(const std::string& key, const std::string& reader) const {
+    auto it = lists.find(key);
+    if (it == lists.end())
+      throw UserError(reader + ": the environment's scene has no list \"" + key + "\" (Scene::lists)");
+    return it->second;
+  }
+  const std::vector<std::string>& names_of(const std::string& key, const std::string& reader) const {
+    auto it = names.find(key);
+    if (it == names.end())
+      throw UserError(reader + ": the environment's scene has no names \"" + key + "\" (Scene::names)");
     return it->second;
   }
 };

@@ -1,6 +1,6 @@
 // The demonstrators against real SUMO (libsumo, no mocks) and the pendulum: the keyboard model
-// by hand-worked key sequences, determinism, the paths against env_sumo's roads, the left-turn
-// styles on the 20 training flows of the reference (heavy) traffic, the roundabout driver's lane
+// by hand-worked key sequences, determinism, env_sumo's published path and ring as the drivers read them, the
+// left-turn styles on the 20 training flows of the reference (heavy) traffic, the roundabout driver's lane
 // use, pendulum return, and loading through the host without warnings. The acceptance numbers on
 // the 50 test flows are in test_demonstrators_slow.cpp (ctest label "slow").
 #include <gtest/gtest.h>
@@ -159,44 +159,57 @@ TEST(Demonstrators, SpeedKeysComeAtMostOneEveryThreeSteps) {
   }
 }
 
-// The scripted drivers' paths are env_sumo's roads: an ego on empty roads stays on them.
+// The path the scripted drivers follow is the one env_sumo publishes: an ego on empty roads
+// stays on it, and the drivers read the ring's roads by role from the scene.
 TEST(Demonstrators, PathsFollowTheRoads) {
   struct Case {
     const char* scenario;
     const char* demonstrator;
-    const Path* path;
     nlohmann::json config;  // the roundabout driver keeps to the outer lane, whose path this is
   };
-  for (const Case& c :
-       {Case{"left_turn", "left_turn_aggressive", &left_turn_path(), nlohmann::json::object()},
-        Case{"roundabout", "roundabout", &roundabout_path(), {{"use_inner_lane", false}}}}) {
+  for (const Case& c : {Case{"left_turn", "left_turn_aggressive", nlohmann::json::object()},
+                        Case{"roundabout", "roundabout", {{"use_inner_lane", false}}}}) {
     env_sumo::SumoEnv env(c.scenario, nlohmann::json{{"traffic", "bernoulli"}, {"traffic_scale", 0.0}});
     auto demo = make_demonstrator(c.demonstrator, c.config, for_env(env));
     Episode e = run(env, *demo, {0, Split::train, 0}, /*keep_scenes=*/true);
+    const Path path = path_of(e.scenes.front(), "test");
     double worst = 0;
     for (const Scene& scene : e.scenes) {
       double s = 0, d = 0;
-      c.path->project({scene.ego.x, scene.ego.y}, &s, &d);
+      path.project({scene.ego.x, scene.ego.y}, &s, &d);
       worst = std::max(worst, std::fabs(d));
     }
     EXPECT_EQ(e.outcome, Outcome::success) << c.scenario;
     EXPECT_LT(worst, 0.8) << c.scenario;  // junction shapes vs the sampled arc
   }
-  double s = 0, d = 0;
-  left_turn_path().project({1.6, -10.4}, &s, &d);
-  EXPECT_NEAR(s, kLeftTurnStopLine, 1e-6);
-  roundabout_path().project({57.29, 1.6}, &s, &d);
-  EXPECT_NEAR(s, kRoundaboutEntry, 1e-6);
-  // The ring's lanes and the junction lanes the drivers tell apart (roundabout.net.xml).
+  env_sumo::SumoEnv env("roundabout", nlohmann::json{{"traffic_scale", 0.0}});
+  std::vector<std::uint8_t> obs(env.spec().obs_bytes());
+  env.reset({}, obs.data());
+  const Ring ring = Ring::of(env.scene(), "test");
   VehicleState v;
   v.road = ":RW_1";  // outer lane through the west junction
-  EXPECT_TRUE(on_ring(v));
+  EXPECT_TRUE(ring.on_ring(v));
+  EXPECT_FALSE(ring.on_arm(v));
   v.road = ":RW_4";  // the west arm's entry
-  EXPECT_FALSE(on_ring(v));
-  EXPECT_TRUE(is_entering(v));
+  EXPECT_FALSE(ring.on_ring(v));
+  EXPECT_TRUE(ring.is_entering(v));
   v.road = "RW_RS";
-  EXPECT_TRUE(on_ring(v));
-  EXPECT_NEAR(kLeftTurnMergeEnd, kLeftTurnStopLine + 17.5, 0.2);  // :C_3_0 is 17.50 m
+  EXPECT_TRUE(ring.on_ring(v));
+  v.road = "S_out";
+  EXPECT_TRUE(ring.on_arm(v));
+  EXPECT_FALSE(ring.is_entering(v));
+  // Unseen road: by position in the annulus.
+  v.road = "";
+  v.x = 0, v.y = -50.0;
+  EXPECT_TRUE(ring.on_ring(v));
+  v.y = -40.0;
+  EXPECT_FALSE(ring.on_ring(v));
+  // A ring vehicle predicted a quarter of its circle on, counter-clockwise round the centre.
+  v.x = 52.0, v.y = 0, v.heading = M_PI / 2, v.length = 4, v.width = 2;
+  const Box b = predict(v, 0.5 * M_PI * 52.0, &ring);
+  EXPECT_NEAR(b.centre.x(), 0.0, 1e-9);
+  EXPECT_NEAR(b.centre.y(), 52.0, 1e-9);
+  EXPECT_NEAR(b.heading, M_PI, 1e-9);
 }
 
 // The reference traffic (about 19 vehicles on the left turn for the whole episode): both styles
@@ -217,10 +230,11 @@ TEST(Demonstrators, AggressiveNudgesInConservativeStopsBeforeTheLine) {
       for (const Scene& s : t.scenes) {
         if (s.ego.speed > 0.1) continue;
         double along = 0, d = 0;
-        left_turn_path().project({s.ego.x, s.ego.y}, &along, &d);
+        const double line = s.facts.at("yield_line_s");
+        path_of(s, "test").project({s.ego.x, s.ego.y}, &along, &d);
         double front = along + 0.5 * s.ego.length;
-        if (front > kLeftTurnStopLine - 4.0 && front <= kLeftTurnStopLine) ++stood_before;
-        if (front > kLeftTurnStopLine && front < kLeftTurnStopLine + 4.0) ++stood_past;
+        if (front > line - 4.0 && front <= line) ++stood_before;
+        if (front > line && front < line + 4.0) ++stood_past;
       }
     }
     if (std::string(name) == "left_turn_aggressive") {
@@ -332,6 +346,16 @@ TEST(Demonstrators, ScriptedDriversPlanWithTheScenesLimits) {
     EXPECT_EQ(
         std::string(e.what()),
         "demonstrator aggressive: the environment's scene has no fact \"ego_max_accel\" (Scene::facts)");
+  }
+  // Nor is the ego's path assumed: it is the environment's.
+  Scene limits_only;
+  limits_only.facts = {{"ego_max_accel", 2.6}, {"ego_max_decel", 4.5}};
+  try {
+    demo->begin_episode(limits_only);
+    FAIL() << "began an episode without the ego's path";
+  } catch (const UserError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "demonstrator aggressive: the environment's scene has no list \"ego_path\" (Scene::lists)");
   }
 }
 

@@ -13,9 +13,12 @@
 #include <sstream>
 #include <vector>
 
+#include <libsumo/libsumo.h>
+
 #include "flows.h"
 #include "judge.h"
 #include "priorlab/episode.h"
+#include "priorlab/geometry.h"
 #include "sumo_env.h"
 
 namespace priorlab::env_sumo {
@@ -213,6 +216,59 @@ TEST(EnvSumo, DrivingIntoCrossingTrafficIsACollision) {
     EXPECT_THROW(env.step(action, obs.data()), std::runtime_error);  // no step after the end
   }
   EXPECT_GE(collisions, 1);
+}
+
+// What the environment publishes for its drivers is its network's: every road it names by role
+// is an edge of the network, the ego's path runs along the ego's lanes (their shapes in SUMO),
+// and the arc lengths it gives are those of the lanes between the marks.
+TEST(EnvSumo, TheDriversMapIsTheNetworks) {
+  struct Case {
+    const char* scenario;
+    std::vector<std::string> lanes;                          // the ego's lanes along its path
+    std::vector<std::pair<std::string, std::string>> marks;  // an arc length, the lane ending there
+    double tolerance;  // m: the ring is sampled every 2.5 degrees; its junction lanes bulge 0.17 m
+  };
+  for (const Case& c :
+       {Case{
+            "left_turn", {"SC_1", ":C_3_0", "CW_0"}, {{"yield_line_s", "SC_1"}, {"merge_s", ":C_3_0"}}, 0.01},
+        Case{"roundabout",
+             {"E_in_0", ":RE_0_0", "RE_RN_0", ":RN_3_0", "RN_RW_0", ":RW_1_0", "RW_RS_0", ":RS_2_0",
+              "S_out_0"},
+             {{"yield_line_s", "E_in_0"}, {"merge_s", ":RE_0_0"}, {"ring_exit_s", "RW_RS_0"}},
+             0.25}}) {
+    SumoEnv env(c.scenario, empty_roads());
+    Obs obs(env.spec().obs_bytes());
+    env.reset({}, obs.data());
+    const Scene& scene = env.scene();
+    const std::vector<std::string> edges = libsumo::Edge::getIDList();
+    const std::set<std::string> network(edges.begin(), edges.end());
+    for (const auto& [key, ids] : scene.names)
+      for (const std::string& id : ids)
+        EXPECT_TRUE(network.count(id)) << c.scenario << " " << key << ": " << id;
+    const geometry::Polyline path = geometry::Polyline::from_flat(scene.lists.at("ego_path"));
+    double worst = 0;
+    std::map<std::string, double> lane_end;  // arc length at each lane's last point
+    for (const std::string& lane : c.lanes) {
+      for (const auto& p : libsumo::Lane::getShape(lane).value) {
+        double s = 0, d = 0;
+        path.project({p.x, p.y}, &s, &d);
+        worst = std::max(worst, std::fabs(d));
+        lane_end[lane] = s;
+      }
+    }
+    EXPECT_LT(worst, c.tolerance) << c.scenario;
+    for (const auto& [fact, lane] : c.marks)
+      EXPECT_NEAR(scene.facts.at(fact), lane_end.at(lane), 0.02) << c.scenario << " " << fact;
+    if (std::string(c.scenario) == "roundabout") {
+      // The ring's radii and lane width are those of its lanes round the published centre.
+      const double cx = scene.facts.at("ring_centre_x"), cy = scene.facts.at("ring_centre_y");
+      for (const auto& [lane, radius] : std::vector<std::pair<std::string, std::string>>{
+               {"RN_RW_0", "ring_outer_radius"}, {"RN_RW_1", "ring_inner_radius"}})
+        for (const auto& p : libsumo::Lane::getShape(lane).value)
+          EXPECT_NEAR(std::hypot(p.x - cx, p.y - cy), scene.facts.at(radius), 0.05) << lane;
+      EXPECT_DOUBLE_EQ(scene.facts.at("lane_width"), libsumo::Lane::getWidth("RN_RW_0"));
+    }
+  }
 }
 
 TEST(EnvSumo, EmptyRoadLeftTurnReachesTheGoal) {
