@@ -32,52 +32,75 @@ ActorCriticLosses actor_critic_losses(const torch::Tensor& q1_data, const torch:
   return l;
 }
 
-const char* ActorCritic::schema() {
-  return R"json({
-  "$schema": "http://json-schema.org/draft-07/schema#",
-  "title": "actor_critic",
-  "x-priorlab-conformance": {"warmup_steps": 64, "batch_size": 16},
-  "description": "The paper's actor-critic (Sec. IV) in the SAC-v1 layout: twin Q, V, Polyak target V, Gaussian policy, with a pluggable regulariser: entropy (SAC), value_penalty or policy_constraint (the expert-prior agents).",
-  "type": "object", "additionalProperties": false,
-  "properties": {
-    "regulariser": {"x-priorlab-component": "regulariser", "type": ["string", "object"], "default": "entropy",
-                    "description": "Regulariser block: entropy (SAC, tanh-squashed policy), value_penalty or policy_constraint (plain Gaussian; need a prior)"},
-    "gamma": {"type": "number", "minimum": 0, "maximum": 1, "default": 0.99, "description": "Discount factor"},
-    "tau": {"type": "number", "exclusiveMinimum": 0, "maximum": 1, "default": 0.005, "description": "Polyak rate of the target V"},
-    "lr": {"type": "number", "exclusiveMinimum": 0, "default": 0.0003, "description": "Adam learning rate of every network"},
-    "beta1": {"type": "number", "minimum": 0, "maximum": 1, "default": 0.9, "description": "Adam beta1 of every network (Keras' 0.9, as the reference code has it; its log multiplier/temperature use 0.5)"},
-    "batch_size": {"type": "integer", "minimum": 1, "default": 32, "description": "Transitions per gradient update"},
-    "replay_capacity": {"type": "integer", "minimum": 1, "default": 20000, "description": "Transitions the replay holds"},
-    "warmup_steps": {"type": "integer", "minimum": 0, "default": 5000, "description": "Transitions with uniform random actions before the first update"},
-    "update_every": {"type": "integer", "minimum": 1, "default": 1, "description": "Environment steps per gradient update"},
-    "frame_channels": {"type": "integer", "minimum": 1, "default": 3, "description": "Channels per frame of an image stack (RGB: 3); the replay stores each frame once"},
-    "shared_encoder": {"type": "boolean", "default": true, "description": "One encoder pass per Q network serves Q(s,a) and Q(s,a~) (same result, less work)"},
-    "cache_prior": {"type": "boolean", "default": true, "description": "Query the prior once per stored state and cache its answer (same result as querying every batch)"},
-    "encoder_precision": {"enum": ["fp32", "bf16"], "default": "fp32", "x-priorlab-keyed-when-set": true, "description": "Arithmetic of the image encoders' matmuls: fp32, or bf16 operands with float accumulation and float master weights (opt-in: needs AVX512_BF16 and the onednn backend; changes the learning's bits, docs/agents.md)"}
-  }
-})json";
+const Parameters<ActorCriticConfig>& ActorCriticConfig::parameters() {
+  static const Parameters<ActorCriticConfig> table = [] {
+    using C = ActorCriticConfig;
+    Parameters<C> p("actor_critic");
+    p.component("regulariser", &C::regulariser, "entropy", "regulariser",
+                "Regulariser block: entropy (SAC, tanh-squashed policy), value_penalty or policy_constraint "
+                "(plain Gaussian; need a prior)");
+    p.number("gamma", &C::gamma, 0.99, Range::between(0, 1), "Discount factor");
+    p.number("tau", &C::tau, 0.005, Range::above_up_to(0, 1), "Polyak rate of the target V");
+    p.number("lr", &C::lr, 0.0003, Range::above(0), "Adam learning rate of every network");
+    p.number("beta1", &C::beta1, 0.9, Range::between(0, 1),
+             "Adam beta1 of every network (Keras' 0.9, as the reference code has it; its log "
+             "multiplier/temperature use 0.5)");
+    p.integer("batch_size", &C::batch_size, 32, Range::at_least(1), "Transitions per gradient update");
+    p.integer("replay_capacity", &C::replay_capacity, 20000L, Range::at_least(1),
+              "Transitions the replay holds");
+    p.integer("warmup_steps", &C::warmup_steps, 5000L, Range::at_least(0),
+              "Transitions with uniform random actions before the first update");
+    p.integer("update_every", &C::update_every, 1L, Range::at_least(1),
+              "Environment steps per gradient update");
+    p.integer("frame_channels", &C::frame_channels, 3, Range::at_least(1),
+              "Channels per frame of an image stack (RGB: 3); the replay stores each frame once");
+    p.boolean("shared_encoder", &C::shared_encoder, true,
+              "One encoder pass per Q network serves Q(s,a) and Q(s,a~) (same result, less work)");
+    p.boolean(
+        "cache_prior", &C::cache_prior, true,
+        "Query the prior once per stored state and cache its answer (same result as querying every batch)");
+    p.choice("encoder_precision", &C::encoder_precision, "fp32", {"fp32", "bf16"},
+             "Arithmetic of the image encoders' matmuls: fp32, or bf16 operands with float accumulation and "
+             "float master weights (opt-in: needs AVX512_BF16 and the onednn backend; changes the learning's "
+             "bits, docs/agents.md)")
+        .annotate("x-priorlab-keyed-when-set", true);
+    return p;
+  }();
+  return table;
+}
+
+std::string ActorCritic::schema() {
+  nlohmann::json s = ActorCriticConfig::parameters().schema(
+      "actor_critic",
+      "The paper's actor-critic (Sec. IV) in the SAC-v1 layout: twin Q, V, Polyak target V, Gaussian policy, "
+      "with a pluggable regulariser: entropy (SAC), value_penalty or policy_constraint (the expert-prior "
+      "agents).");
+  // The conformance harness's small sizes.
+  s["x-priorlab-conformance"] = {{"warmup_steps", 64}, {"batch_size", 16}};
+  return s.dump();
 }
 
 ActorCritic::ActorCritic(const nlohmann::json& config, const Context& context,
                          std::shared_ptr<Regulariser> regulariser)
     : config_(config),
+      settings_(ActorCriticConfig::parameters().bind(config)),
       context_(context),
       spec_(*context.env_spec),
       device_(device_of(context)),
       layout_(nn::layout_of(*context.env_spec)),
       regulariser_(std::move(regulariser)),
       prior_(context.prior),
-      gamma_(config.at("gamma").get<double>()),
-      tau_(config.at("tau").get<double>()),
-      batch_size_(config.at("batch_size").get<int>()),
-      warmup_(config.at("warmup_steps").get<long>()),
-      update_every_(config.at("update_every").get<long>()),
+      gamma_(settings_.gamma),
+      tau_(settings_.tau),
+      batch_size_(settings_.batch_size),
+      warmup_(settings_.warmup_steps),
+      update_every_(settings_.update_every),
       rng_(context.seed) {
   nn::configure_threads(context.threads);
   if (!regulariser_) {
     if (!context.factory)
       throw std::runtime_error("actor_critic: no component factory to build the regulariser with");
-    nlohmann::json block = config.at("regulariser");
+    nlohmann::json block = settings_.regulariser;
     regulariser_ = std::static_pointer_cast<Regulariser>(
         context.factory->create(ComponentKind::regulariser, block, context));
   }
@@ -85,8 +108,8 @@ ActorCritic::ActorCritic(const nlohmann::json& config, const Context& context,
     throw std::runtime_error(
         "actor_critic: the regulariser needs an expert prior and Context::prior is empty");
   squashed_ = regulariser_->squashed_policy();
-  shared_encoder_ = config.at("shared_encoder").get<bool>();
-  cache_prior_ = config.at("cache_prior").get<bool>() && prior_ != nullptr;
+  shared_encoder_ = settings_.shared_encoder;
+  cache_prior_ = settings_.cache_prior && prior_ != nullptr;
   // With two threads the image networks' encoder passes run two at a time, each on one thread
   // (its small matmuls split poorly between two); every pass computes what it computes alone.
   side_by_side_ = context.threads >= 2 && shared_encoder_ && device_.is_cpu() && layout_.image;
@@ -96,11 +119,16 @@ ActorCritic::ActorCritic(const nlohmann::json& config, const Context& context,
   if (side_by_side_) at::set_num_threads(1);
 
   const nn::Precision precision =
-      nn::parse_precision(config.value("encoder_precision", "fp32"), "actor_critic: encoder_precision");
+      nn::parse_precision(settings_.encoder_precision, "actor_critic: encoder_precision");
   if (precision == nn::Precision::bf16)
     nn::require_bf16_encoders("actor_critic: encoder_precision", layout_.image, device_.is_cpu());
 
-  torch::manual_seed(context.seed);  // network initialisation only; sampling uses rng_
+  build_networks(precision);
+  allocate_batches();
+}
+
+void ActorCritic::build_networks(nn::Precision precision) {
+  torch::manual_seed(context_.seed);  // network initialisation only; sampling uses rng_
   const std::int64_t a = spec_.action_dim;
   policy_ = nn::GaussianPolicy(layout_, a, squashed_);
   q1_ = nn::QNetwork(layout_, a);
@@ -115,16 +143,19 @@ ActorCritic::ActorCritic(const nlohmann::json& config, const Context& context,
   nn::polyak_update(*v_target_, *v_, 1.0);
   for (auto& p : v_target_->parameters()) p.set_requires_grad(false);
 
-  const double lr = config.at("lr").get<double>(), beta1 = config.at("beta1").get<double>();
+  const double lr = settings_.lr, beta1 = settings_.beta1;
   policy_opt_ = make_adam(policy_->parameters(), lr, beta1, "actor_critic's policy network");
   auto q_params = q1_->parameters();
   for (auto& p : q2_->parameters()) q_params.push_back(p);
   q_opt_ = make_adam(q_params, lr, beta1,
                      "actor_critic's Q networks");  // Adam is per parameter: one optimiser = two
   v_opt_ = make_adam(v_->parameters(), lr, beta1, "actor_critic's V network");
+}
 
-  replay_ = std::make_unique<ReplayBuffer>(spec_, config.at("replay_capacity").get<long>(),
-                                           config.at("frame_channels").get<int>(), cache_prior_);
+void ActorCritic::allocate_batches() {
+  const std::int64_t a = spec_.action_dim;
+  replay_ = std::make_unique<ReplayBuffer>(spec_, settings_.replay_capacity, settings_.frame_channels,
+                                           cache_prior_);
   batch_ = replay_->make_batch(batch_size_);
   if (!batch_.prior_mean.defined() && prior_) {
     batch_.prior_mean = torch::empty({batch_size_, a});

@@ -21,6 +21,7 @@
 #include "common.h"
 #include "priorlab/abi.h"
 #include "priorlab/agent.h"
+#include "priorlab/parameters.h"
 #include "priorlab/prior.h"
 #include "priorlab/torch/networks.h"
 #include "priorlab/torch/regulariser.h"
@@ -39,9 +40,21 @@ ActorCriticLosses actor_critic_losses(const torch::Tensor& q1_data, const torch:
                                       const torch::Tensor& reward, const torch::Tensor& terminated,
                                       const RegulariserTerms& terms, double gamma);
 
+// The actor-critic's settings: the rows of ActorCriticConfig::parameters (actor_critic.cpp)
+// give each field its default, range and meaning.
+struct ActorCriticConfig {
+  nlohmann::json regulariser;  // the regulariser's block, resolved by the host
+  double gamma, tau, lr, beta1;
+  int batch_size, frame_channels;
+  long replay_capacity, warmup_steps, update_every;
+  bool shared_encoder, cache_prior;
+  std::string encoder_precision;
+  static const Parameters<ActorCriticConfig>& parameters();
+};
+
 class ActorCritic : public Agent {
  public:
-  static const char* schema();
+  static std::string schema();
   // `regulariser` overrides the config's block (tests); otherwise it is built through
   // context.factory.
   ActorCritic(const nlohmann::json& config, const Context& context,
@@ -84,9 +97,15 @@ class ActorCritic : public Agent {
   Metrics finish_update(const RegulariserTerms& terms, const ActorCriticLosses& l,
                         const torch::Tensor& q1_data, const torch::Tensor& q2_data, const Sample& pi);
   NamedState named_state() const;  // what save and load keep in networks.pt
+  // The constructor's parts, in this order (network initialisation draws from torch's seed):
+  // the policy, twin Q, V and target V networks with their optimisers; the replay buffer and
+  // the batch tensors an update fills.
+  void build_networks(nn::Precision precision);
+  void allocate_batches();
 
  private:
   nlohmann::json config_;
+  ActorCriticConfig settings_;
   Context context_;
   const EnvSpec& spec_;
   torch::Device device_;

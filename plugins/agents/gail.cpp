@@ -30,33 +30,53 @@ torch::Tensor gail_reward(const torch::Tensor& d, GailReward form) {
   return torch::log(d + 1e-8);
 }
 
-const char* Gail::schema() {
-  return R"json({
-  "$schema": "http://json-schema.org/draft-07/schema#",
-  "title": "gail",
-  "x-priorlab-conformance": {"generator": {"horizon": 64, "epochs": 2, "minibatch": 16}, "disc_minibatches": 2},
-  "x-priorlab-needs": ["demos"],
-  "description": "GAIL: the ppo agent as generator, rewarded log(D(s,a) + 1e-8) (or -log(1 - D(s,a) + 1e-8)) by a discriminator of the Q network's shape with a sigmoid; needs demonstrations.",
-  "type": "object", "additionalProperties": false,
-  "properties": {
-    "generator": {"type": "object", "default": {}, "description": "Config of the ppo generator (the ppo schema; its defaults apply)"},
-    "disc_lr": {"type": "number", "exclusiveMinimum": 0, "default": 0.0003, "description": "Discriminator Adam learning rate"},
-    "disc_beta1": {"type": "number", "minimum": 0, "maximum": 1, "default": 0.9, "description": "Discriminator Adam beta1"},
-    "disc_max_grad_norm": {"type": "number", "exclusiveMinimum": 0, "default": 5.0, "description": "Discriminator gradient-norm clip"},
-    "disc_minibatches": {"type": "integer", "minimum": 0, "default": 16, "description": "Discriminator steps after each PPO update"},
-    "disc_batch": {"type": "integer", "minimum": 1, "default": 32, "description": "Expert and policy samples per discriminator step (each)"},
-    "reward": {"enum": ["log_d", "minus_log_one_minus_d"], "default": "log_d", "x-priorlab-keyed-when-set": true, "description": "The generator's reward from D: log(D + 1e-8), the reference's (always negative, so ending an episode early pays), or -log(1 - D + 1e-8) (always positive, so surviving pays); docs/agents.md"},
-    "expert_action_noise": {"type": "number", "minimum": 0, "default": 0.1, "description": "Std of the N(0, s^2) noise added once to the raw expert actions before they are clipped and normalised (the prior's treatment; 0: the raw grid)"}
-  }
-})json";
+const Parameters<GailConfig>& GailConfig::parameters() {
+  static const Parameters<GailConfig> table = [] {
+    using C = GailConfig;
+    Parameters<C> p("gail");
+    p.block("generator", &C::generator, "Config of the ppo generator (the ppo schema; its defaults apply)");
+    p.number("disc_lr", &C::disc_lr, 0.0003, Range::above(0), "Discriminator Adam learning rate");
+    p.number("disc_beta1", &C::disc_beta1, 0.9, Range::between(0, 1), "Discriminator Adam beta1");
+    p.number("disc_max_grad_norm", &C::disc_max_grad_norm, 5.0, Range::above(0),
+             "Discriminator gradient-norm clip");
+    p.integer("disc_minibatches", &C::disc_minibatches, 16, Range::at_least(0),
+              "Discriminator steps after each PPO update");
+    p.integer("disc_batch", &C::disc_batch, 32, Range::at_least(1),
+              "Expert and policy samples per discriminator step (each)");
+    p.choice(
+         "reward", &C::reward, "log_d", {"log_d", "minus_log_one_minus_d"},
+         "The generator's reward from D: log(D + 1e-8), the reference's (always negative, so ending an "
+         "episode early pays), or -log(1 - D + 1e-8) (always positive, so surviving pays); docs/agents.md")
+        .annotate("x-priorlab-keyed-when-set", true);
+    p.number("expert_action_noise", &C::expert_action_noise, 0.1, Range::at_least(0),
+             "Std of the N(0, s^2) noise added once to the raw expert actions before they are clipped and "
+             "normalised (the prior's treatment; 0: the raw grid)");
+    return p;
+  }();
+  return table;
+}
+
+std::string Gail::schema() {
+  nlohmann::json s = GailConfig::parameters().schema(
+      "gail",
+      "GAIL: the ppo agent as generator, rewarded log(D(s,a) + 1e-8) (or -log(1 - D(s,a) + 1e-8)) by a "
+      "discriminator of the Q network's shape with a sigmoid; needs demonstrations.");
+  s["x-priorlab-needs"] = {"demos"};
+  // The conformance harness's small sizes.
+  s["x-priorlab-conformance"] = {{"generator", {{"horizon", 64}, {"epochs", 2}, {"minibatch", 16}}},
+                                 {"disc_minibatches", 2}};
+  return s.dump();
 }
 
 Gail::Gail(const nlohmann::json& config, const Context& context)
+    : Gail(config, GailConfig::parameters().bind(config), context) {}
+
+Gail::Gail(const nlohmann::json& config, const GailConfig& c, const Context& context)
     : config_(config),
-      disc_minibatches_(config.at("disc_minibatches").get<int>()),
-      disc_batch_(config.at("disc_batch").get<int>()),
-      max_grad_norm_(config.at("disc_max_grad_norm").get<double>()),
-      reward_(parse_gail_reward(config.value("reward", std::string("log_d")))) {
+      disc_minibatches_(c.disc_minibatches),
+      disc_batch_(c.disc_batch),
+      max_grad_norm_(c.disc_max_grad_norm),
+      reward_(parse_gail_reward(c.reward)) {
   if (context.demonstrations.empty())
     throw std::runtime_error(
         "gail needs demonstrations (Context::demonstrations is empty: add a demos stage)");
@@ -64,7 +84,7 @@ Gail::Gail(const nlohmann::json& config, const Context& context)
   // Every demonstration, none held out, through the prior's loader (noise, clip, normalise).
   DemoDataOptions options;
   options.heldout_fraction = 0.0;
-  options.action_noise = config.at("expert_action_noise").get<double>();
+  options.action_noise = c.expert_action_noise;
   options.seed = context.seed;
   DemoData data = load_demo_data(context.demonstrations, options);
   const DemoFileInfo& info = data.info;
@@ -84,13 +104,11 @@ Gail::Gail(const nlohmann::json& config, const Context& context)
 
   // The generator is built here rather than by the host, so its block gets the ppo schema's
   // defaults here (the host completed only gail's own).
-  generator_ = std::make_unique<Ppo>(with_schema_defaults(std::string(Ppo::schema()), config.at("generator")),
-                                     context, &hooks_);
+  generator_ = std::make_unique<Ppo>(with_schema_defaults(Ppo::schema(), c.generator), context, &hooks_);
   torch::manual_seed(initialisation_stream(context.seed));
   disc_ = nn::QNetwork(generator_->layout(), spec.action_dim, /*sigmoid=*/true);
   disc_->to(generator_->device());
-  disc_opt_ = make_adam(disc_->parameters(), config.at("disc_lr").get<double>(),
-                        config.at("disc_beta1").get<double>(), "gail's discriminator");
+  disc_opt_ = make_adam(disc_->parameters(), c.disc_lr, c.disc_beta1, "gail's discriminator");
   context.info("gail", "expert data: " + std::to_string(info.episodes) + " episodes, " +
                            std::to_string(total) + " steps");
 }

@@ -26,9 +26,19 @@ enum class GailReward { log_d, minus_log_one_minus_d };
 GailReward parse_gail_reward(const std::string& name);
 torch::Tensor gail_reward(const torch::Tensor& d, GailReward form = GailReward::log_d);
 
+// GAIL's settings: the rows of GailConfig::parameters (gail.cpp) give each field its default,
+// range and meaning.
+struct GailConfig {
+  nlohmann::json generator;  // a ppo config (its defaults apply)
+  double disc_lr, disc_beta1, disc_max_grad_norm, expert_action_noise;
+  int disc_minibatches, disc_batch;
+  std::string reward;
+  static const Parameters<GailConfig>& parameters();
+};
+
 class Gail : public Agent {
  public:
-  static const char* schema();
+  static std::string schema();
   Gail(const nlohmann::json& config, const Context& context);
 
   void act(const void* obs, ActMode mode, float* action) override { generator_->act(obs, mode, action); }
@@ -45,6 +55,7 @@ class Gail : public Agent {
   std::vector<torch::Tensor> all_parameters() const;
 
  private:
+  Gail(const nlohmann::json& config, const GailConfig& settings, const Context& context);
   NamedState named_state() const;  // what discriminator.pt keeps
   // What the generator calls around its updates.
   class Hooks : public RolloutHooks {

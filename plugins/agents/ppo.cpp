@@ -41,43 +41,58 @@ torch::Tensor clipped_surrogate_loss(const torch::Tensor& log_prob, const torch:
   return -torch::min(ratio * advantage, torch::clamp(ratio, 1.0 - clip, 1.0 + clip) * advantage).mean();
 }
 
-const char* Ppo::schema() {
-  return R"json({
-  "$schema": "http://json-schema.org/draft-07/schema#",
-  "title": "ppo",
-  "x-priorlab-conformance": {"horizon": 64, "epochs": 2, "minibatch": 16},
-  "description": "PPO with the clipped surrogate and GAE (the paper's PPO baseline); tanh-squashed Gaussian policy and a V network.",
-  "type": "object", "additionalProperties": false,
-  "properties": {
-    "gamma": {"type": "number", "minimum": 0, "maximum": 1, "default": 0.99, "description": "Discount factor"},
-    "gae_lambda": {"type": "number", "minimum": 0, "maximum": 1, "default": 0.95, "description": "GAE lambda"},
-    "clip": {"type": "number", "exclusiveMinimum": 0, "default": 0.2, "description": "Surrogate clip range c"},
-    "epochs": {"type": "integer", "minimum": 1, "default": 10, "description": "Passes over each rollout"},
-    "minibatch": {"type": "integer", "minimum": 1, "default": 32, "description": "Minibatch size"},
-    "horizon": {"type": "integer", "minimum": 1, "default": 512, "description": "Transitions per rollout (per update)"},
-    "entropy_coef": {"type": "number", "minimum": 0, "default": 0.01, "description": "Weight c_H of the entropy bonus (entropy of the pre-squash Gaussian)"},
-    "lr": {"type": "number", "exclusiveMinimum": 0, "default": 0.0003, "description": "Adam learning rate of actor and critic"},
-    "beta1": {"type": "number", "minimum": 0, "maximum": 1, "default": 0.9, "description": "Adam beta1 of actor and critic (Keras' 0.9, as the reference code has it)"},
-    "max_grad_norm": {"type": "number", "exclusiveMinimum": 0, "default": 5.0, "description": "Gradient-norm clip of actor and critic"},
-    "normalise_advantages": {"type": "boolean", "default": true, "description": "Advantages to zero mean and unit std per rollout"}
-  }
-})json";
+const Parameters<PpoConfig>& PpoConfig::parameters() {
+  static const Parameters<PpoConfig> table = [] {
+    using C = PpoConfig;
+    Parameters<C> p("ppo");
+    p.number("gamma", &C::gamma, 0.99, Range::between(0, 1), "Discount factor");
+    p.number("gae_lambda", &C::gae_lambda, 0.95, Range::between(0, 1), "GAE lambda");
+    p.number("clip", &C::clip, 0.2, Range::above(0), "Surrogate clip range c");
+    p.integer("epochs", &C::epochs, 10, Range::at_least(1), "Passes over each rollout");
+    p.integer("minibatch", &C::minibatch, 32, Range::at_least(1), "Minibatch size");
+    p.integer("horizon", &C::horizon, 512L, Range::at_least(1), "Transitions per rollout (per update)");
+    p.number("entropy_coef", &C::entropy_coef, 0.01, Range::at_least(0),
+             "Weight c_H of the entropy bonus (entropy of the pre-squash Gaussian)");
+    p.number("lr", &C::lr, 0.0003, Range::above(0), "Adam learning rate of actor and critic");
+    p.number("beta1", &C::beta1, 0.9, Range::between(0, 1),
+             "Adam beta1 of actor and critic (Keras' 0.9, as the reference code has it)");
+    p.number("max_grad_norm", &C::max_grad_norm, 5.0, Range::above(0),
+             "Gradient-norm clip of actor and critic");
+    p.boolean("normalise_advantages", &C::normalise_advantages, true,
+              "Advantages to zero mean and unit std per rollout");
+    return p;
+  }();
+  return table;
+}
+
+std::string Ppo::schema() {
+  nlohmann::json s = PpoConfig::parameters().schema("ppo",
+                                                    "PPO with the clipped surrogate and GAE (the paper's PPO "
+                                                    "baseline); tanh-squashed Gaussian policy and a "
+                                                    "V network.");
+  // The conformance harness's small sizes (a rollout and its updates in well under a second).
+  s["x-priorlab-conformance"] = {{"horizon", 64}, {"epochs", 2}, {"minibatch", 16}};
+  return s.dump();
 }
 
 Ppo::Ppo(const nlohmann::json& config, const Context& context, RolloutHooks* hooks)
+    : Ppo(config, PpoConfig::parameters().bind(config), context, hooks) {}
+
+Ppo::Ppo(const nlohmann::json& config, const PpoConfig& c, const Context& context, RolloutHooks* hooks)
     : config_(config),
       spec_(*context.env_spec),
       device_(device_of(context)),
       layout_(nn::layout_of(*context.env_spec)),
       hooks_(hooks),
-      gamma_(config.at("gamma").get<double>()),
-      lambda_(config.at("gae_lambda").get<double>()),
-      clip_(config.at("clip").get<double>()),
-      entropy_coef_(config.at("entropy_coef").get<double>()),
-      max_grad_norm_(config.at("max_grad_norm").get<double>()),
-      epochs_(config.at("epochs").get<int>()),
-      minibatch_(config.at("minibatch").get<int>()),
-      horizon_(config.at("horizon").get<long>()),
+      gamma_(c.gamma),
+      lambda_(c.gae_lambda),
+      clip_(c.clip),
+      entropy_coef_(c.entropy_coef),
+      max_grad_norm_(c.max_grad_norm),
+      epochs_(c.epochs),
+      minibatch_(c.minibatch),
+      horizon_(c.horizon),
+      normalise_advantages_(c.normalise_advantages),
       rng_(context.seed) {
   nn::configure_threads(context.threads);
   torch::manual_seed(context.seed);
@@ -85,7 +100,7 @@ Ppo::Ppo(const nlohmann::json& config, const Context& context, RolloutHooks* hoo
   v_ = nn::VNetwork(layout_);
   policy_->to(device_);
   v_->to(device_);
-  const double lr = config.at("lr").get<double>(), beta1 = config.at("beta1").get<double>();
+  const double lr = c.lr, beta1 = c.beta1;
   policy_opt_ = make_adam(policy_->parameters(), lr, beta1, "ppo's policy network");
   v_opt_ = make_adam(v_->parameters(), lr, beta1, "ppo's value network");
 
@@ -207,7 +222,7 @@ Metrics Ppo::update() {
   auto done = torch::clamp(terminated_ + truncated_, 0, 1);
   auto adv = generalised_advantages(rollout.reward, value, next_value, terminated_, done, gamma_, lambda_);
   auto returns = (adv + value).to(device_);
-  if (config_.at("normalise_advantages").get<bool>()) adv = (adv - adv.mean()) / (adv.std() + 1e-8);
+  if (normalise_advantages_) adv = (adv - adv.mean()) / (adv.std() + 1e-8);
   adv = adv.to(device_);
   auto u = u_.to(device_), old_logp = log_prob_.to(device_);
 

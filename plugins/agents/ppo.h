@@ -20,6 +20,7 @@
 #include "common.h"
 #include "priorlab/abi.h"
 #include "priorlab/agent.h"
+#include "priorlab/parameters.h"
 #include "priorlab/torch/networks.h"
 
 namespace priorlab::agents {
@@ -51,9 +52,19 @@ class RolloutHooks {
   virtual void load(const std::string& dir) = 0;
 };
 
+// PPO's settings: the rows of PpoConfig::parameters (ppo.cpp) give each field its default,
+// range and meaning.
+struct PpoConfig {
+  double gamma, gae_lambda, clip, entropy_coef, lr, beta1, max_grad_norm;
+  int epochs, minibatch;
+  long horizon;
+  bool normalise_advantages;
+  static const Parameters<PpoConfig>& parameters();
+};
+
 class Ppo : public Agent {
  public:
-  static const char* schema();
+  static std::string schema();
   Ppo(const nlohmann::json& config, const Context& context, RolloutHooks* hooks = nullptr);
 
   void act(const void* obs, ActMode mode, float* action) override;
@@ -71,6 +82,7 @@ class Ppo : public Agent {
   long updates() const { return updates_; }
 
  private:
+  Ppo(const nlohmann::json& config, const PpoConfig& settings, const Context& context, RolloutHooks* hooks);
   Metrics update();
   torch::Tensor values_of(const torch::Tensor& obs);
   NamedState named_state() const;  // what save and load keep in ppo.pt
@@ -83,6 +95,7 @@ class Ppo : public Agent {
   double gamma_, lambda_, clip_, entropy_coef_, max_grad_norm_;
   int epochs_, minibatch_;
   long horizon_;
+  bool normalise_advantages_;
 
   nn::GaussianPolicy policy_{nullptr};
   nn::VNetwork v_{nullptr};

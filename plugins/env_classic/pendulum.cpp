@@ -10,18 +10,22 @@ constexpr double kPi = 3.14159265358979323846;
 double normalise_angle(double x) { return std::fmod(std::fmod(x + kPi, 2 * kPi) + 2 * kPi, 2 * kPi) - kPi; }
 }  // namespace
 
-const char* Pendulum::schema() {
-  return R"({
-    "type": "object",
-    "additionalProperties": false,
-    "properties": {
-      "g": {"type": "number", "exclusiveMinimum": 0, "default": 10.0, "description": "Gravity (m/s^2); Gymnasium's default is 10."},
-      "max_episode_steps": {"type": "integer", "minimum": 1, "default": 200, "description": "Time cap (a truncation)."}
-    }
-  })";
+const Parameters<PendulumConfig>& PendulumConfig::parameters() {
+  static const Parameters<PendulumConfig> table = [] {
+    Parameters<PendulumConfig> p("pendulum");
+    p.number("g", &PendulumConfig::g, 10.0, Range::above(0), "Gravity (m/s^2); Gymnasium's default is 10.");
+    p.integer("max_episode_steps", &PendulumConfig::max_episode_steps, 200, Range::at_least(1),
+              "Time cap (a truncation).");
+    return p;
+  }();
+  return table;
 }
 
-Pendulum::Pendulum(const nlohmann::json& config) : g_(config.at("g").get<double>()) {
+std::string Pendulum::schema() { return PendulumConfig::parameters().schema("pendulum").dump(); }
+
+Pendulum::Pendulum(const nlohmann::json& config) : Pendulum(PendulumConfig::parameters().bind(config)) {}
+
+Pendulum::Pendulum(const PendulumConfig& config) : g_(config.g) {
   spec_.name = "pendulum";
   spec_.obs_shape = {3};
   spec_.obs_dtype = DType::float32;
@@ -29,7 +33,7 @@ Pendulum::Pendulum(const nlohmann::json& config) : g_(config.at("g").get<double>
   spec_.action_low = {-static_cast<float>(max_torque_)};
   spec_.action_high = {static_cast<float>(max_torque_)};
   spec_.action_names = {"torque_Nm"};
-  spec_.max_episode_steps = config.at("max_episode_steps").get<int>();
+  spec_.max_episode_steps = config.max_episode_steps;
   spec_.step_seconds = dt_;
 }
 

@@ -14,13 +14,22 @@
 #include <nlohmann/json.hpp>
 
 #include "priorlab/environment.h"
+#include "priorlab/parameters.h"
 
 namespace priorlab::classic {
 
+// The pendulum's settings: the rows of PendulumConfig::parameters (pendulum.cpp).
+struct PendulumConfig {
+  double g;
+  int max_episode_steps;
+  static const Parameters<PendulumConfig>& parameters();
+};
+
 class Pendulum : public Environment {
  public:
-  static const char* schema();
+  static std::string schema();
   explicit Pendulum(const nlohmann::json& config);
+  explicit Pendulum(const PendulumConfig& config);
 
   const EnvSpec& spec() const override { return spec_; }
   void reset(const ResetOptions& options, void* obs) override;

@@ -19,24 +19,29 @@ namespace {
 constexpr const char* kMarker = "bc.json";
 }
 
-const char* BcAgent::schema() {
-  return R"({
-    "$schema": "http://json-schema.org/draft-07/schema#",
-    "type": "object",
-    "additionalProperties": false,
-    "x-priorlab-needs": ["prior"],
-    "x-priorlab-seeded": {"properties": {"explore": {"const": "sample"}}},
-    "properties": {
-      "explore": {"type": "string", "enum": ["mean", "sample"], "default": "mean",
-                  "description": "Action when exploring (training stage): the prior's mean, as at test time, or a draw from the prior's Gaussian. Deterministic acting always uses the mean."}
-    }
-  })";
+const Parameters<BcConfig>& BcConfig::parameters() {
+  static const Parameters<BcConfig> table = [] {
+    Parameters<BcConfig> p("bc");
+    p.choice("explore", &BcConfig::explore, "mean", {"mean", "sample"},
+             "Action when exploring (training stage): the prior's mean, as at test time, or a draw from the "
+             "prior's Gaussian. Deterministic acting always uses the mean.");
+    return p;
+  }();
+  return table;
+}
+
+std::string BcAgent::schema() {
+  nlohmann::json s = BcConfig::parameters().schema("bc");
+  // BC acts with the fitted prior, and draws random numbers only when it explores by sampling.
+  s["x-priorlab-needs"] = {"prior"};
+  s["x-priorlab-seeded"] = {{"properties", {{"explore", {{"const", "sample"}}}}}};
+  return s.dump();
 }
 
 BcAgent::BcAgent(const nlohmann::json& config, const Context& context)
     : prior_(context.prior),
       action_dim_(0),
-      sample_when_exploring_(config.at("explore").get<std::string>() == "sample"),
+      sample_when_exploring_(BcConfig::parameters().bind(config).explore == "sample"),
       rng_(sampling_stream(context.seed)) {
   if (!prior_)
     throw std::runtime_error(

@@ -16,13 +16,20 @@
 
 #include "priorlab/abi.h"
 #include "priorlab/agent.h"
+#include "priorlab/parameters.h"
 #include "priorlab/prior.h"
 
 namespace priorlab::priors {
 
+// BC's one setting; BcConfig::parameters (bc_agent.cpp) gives its default and meaning.
+struct BcConfig {
+  std::string explore;  // "mean" or "sample"
+  static const Parameters<BcConfig>& parameters();
+};
+
 class BcAgent : public Agent {
  public:
-  static const char* schema();
+  static std::string schema();
   BcAgent(const nlohmann::json& config, const Context& context);
 
   void act(const void* obs, ActMode mode, float* action) override;

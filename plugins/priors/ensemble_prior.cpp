@@ -54,65 +54,6 @@ std::string shape_text(const std::vector<std::int64_t>& shape) {
   return s + "]";
 }
 
-json common_properties() {
-  return {
-      {"epochs",
-       {{"type", "integer"},
-        {"minimum", 1},
-        {"default", 100},
-        {"description", "Passes over the training demonstrations per member."}}},
-      {"lr",
-       {{"type", "number"},
-        {"exclusiveMinimum", 0},
-        {"default", 3e-4},
-        {"description", "Adam learning rate (LibTorch's default would be 1e-3)."}}},
-      {"adam_beta1",
-       {{"type", "number"},
-        {"minimum", 0},
-        {"exclusiveMaximum", 1},
-        {"default", 0.9},
-        {"description", "Adam beta1; Keras' 0.9 as in the reference code (beta2 0.999, epsilon 1e-7)."}}},
-      {"batch_size",
-       {{"type", "integer"}, {"minimum", 1}, {"default", 32}, {"description", "Minibatch size (frames)."}}},
-      {"action_noise",
-       {{"type", "number"},
-        {"minimum", 0},
-        {"default", 0.1},
-        {"description",
-         "Std of N(0, noise^2) added once to each demonstrated action, in raw units "
-         "(m/s for the target speed, the stored lane-change value), before clipping to "
-         "the raw action bounds and mapping to [-1, 1]."}}},
-      {"demo_count",
-       {{"type", "integer"},
-        {"minimum", 0},
-        {"default", 0},
-        {"description",
-         "Use the first N demonstrations of the file (the paper's Table 5: 10/20/40); 0: all."}}},
-      {"encoder_precision",
-       {{"enum", {"fp32", "bf16"}},
-        {"default", "fp32"},
-        {"x-priorlab-keyed-when-set", true},
-        {"description",
-         "Arithmetic of the image encoder's matmuls in the fit and the queries: fp32, "
-         "or bf16 operands with float accumulation and float master weights (opt-in: "
-         "needs AVX512_BF16; docs/priors.md)."}}},
-      {"heldout_fraction",
-       {{"type", "number"},
-        {"minimum", 0},
-        {"maximum", 0.9},
-        {"default", 0.1},
-        {"description",
-         "Fraction of the selected demonstrations (whole trajectories, at least one "
-         "when > 0) held out to report the held-out NLL; 0 trains on all."}}}};
-}
-
-json std_offset_property() {
-  return {{"type", "number"},
-          {"minimum", 0},
-          {"default", 0.1},
-          {"description", "Added to each member's std before the mixture (reference code: 0.1)."}};
-}
-
 }  // namespace
 
 const char* to_string(PriorRule rule) {
@@ -127,60 +68,78 @@ const char* to_string(PriorRule rule) {
   return "unknown";
 }
 
-std::string EnsemblePrior::schema(PriorRule rule) {
-  json props = common_properties();
+namespace {
+
+// One rule's table: the rows every rule has, then the rule's own.
+Parameters<PriorConfig> prior_parameters(PriorRule rule) {
+  using C = PriorConfig;
+  Parameters<C> p(to_string(rule));
+  p.integer("epochs", &C::epochs, 100, Range::at_least(1),
+            "Passes over the training demonstrations per member.");
+  p.number("lr", &C::lr, 3e-4, Range::above(0), "Adam learning rate (LibTorch's default would be 1e-3).");
+  p.number("adam_beta1", &C::adam_beta1, 0.9, Range::at_least_below(0, 1),
+           "Adam beta1; Keras' 0.9 as in the reference code (beta2 0.999, epsilon 1e-7).");
+  p.integer("batch_size", &C::batch_size, 32, Range::at_least(1), "Minibatch size (frames).");
+  p.number("action_noise", &C::action_noise, 0.1, Range::at_least(0),
+           "Std of N(0, noise^2) added once to each demonstrated action, in raw units (m/s for the target "
+           "speed, the stored lane-change value), before clipping to the raw action bounds and mapping to "
+           "[-1, 1].");
+  p.integer("demo_count", &C::demo_count, 0, Range::at_least(0),
+            "Use the first N demonstrations of the file (the paper's Table 5: 10/20/40); 0: all.");
+  p.choice(
+       "encoder_precision", &C::encoder_precision, "fp32", {"fp32", "bf16"},
+       "Arithmetic of the image encoder's matmuls in the fit and the queries: fp32, or bf16 operands with "
+       "float accumulation and float master weights (opt-in: needs AVX512_BF16; docs/priors.md).")
+      .annotate("x-priorlab-keyed-when-set", true);
+  p.number("heldout_fraction", &C::heldout_fraction, 0.1, Range::between(0, 0.9),
+           "Fraction of the selected demonstrations (whole trajectories, at least one when > 0) held out to "
+           "report the held-out NLL; 0 trains on all.");
   switch (rule) {
     case PriorRule::ensemble:
-      props["members"] = {
-          {"type", "integer"},
-          {"minimum", 1},
-          {"default", 5},
-          {"description", "Ensemble size M (different seeds for init and data order, no bootstrap)."}};
-      props["std_offset"] = std_offset_property();
+      p.integer("members", &C::members, 5, Range::at_least(1),
+                "Ensemble size M (different seeds for init and data order, no bootstrap).");
+      p.number("std_offset", &C::std_offset, 0.1, Range::at_least(0),
+               "Added to each member's std before the mixture (reference code: 0.1).");
       break;
     case PriorRule::gaussian:
-      props["std_offset"] = std_offset_property();
-      props["std_offset"]["description"] =
+      p.number(
+          "std_offset", &C::std_offset, 0.1, Range::at_least(0),
           "Added to the network's std, as the ensemble adds it to each member, so that this prior is the "
-          "ensemble's first member alone; 0 gives the bare NLL fit.";
+          "ensemble's first member alone; 0 gives the bare NLL fit.");
       break;
     case PriorRule::fixed_sigma:
-      props["sigma"] = {
-          {"type", "number"},
-          {"exclusiveMinimum", 0},
-          {"default", 0.2},
-          {"description", "The constant std in the normalised action space (paper Sec. VI-C: 0.2)."}};
+      p.number("sigma", &C::sigma, 0.2, Range::above(0),
+               "The constant std in the normalised action space (paper Sec. VI-C: 0.2).");
       break;
   }
+  return p;
+}
+
+}  // namespace
+
+const Parameters<PriorConfig>& PriorConfig::parameters(PriorRule rule) {
+  static const Parameters<PriorConfig> tables[3] = {prior_parameters(PriorRule::gaussian),
+                                                    prior_parameters(PriorRule::fixed_sigma),
+                                                    prior_parameters(PriorRule::ensemble)};
+  return tables[static_cast<int>(rule)];
+}
+
+std::string EnsemblePrior::schema(PriorRule rule) {
+  json s = PriorConfig::parameters(rule).schema(to_string(rule));
   // `priorlab bench prior` fits with these over the defaults unless told otherwise: two epochs
   // time an epoch as well as a hundred, in a minute rather than an hour.
-  json s = {{"$schema", "http://json-schema.org/draft-07/schema#"},
-            {"type", "object"},
-            {"additionalProperties", false},
-            {"x-priorlab-bench", {{"epochs", 2}}},
-            {"properties", props}};
+  s["x-priorlab-bench"] = {{"epochs", 2}};
   return s.dump();
 }
 
 PriorConfig PriorConfig::from_json(PriorRule rule, const json& c) {
-  // The validated block, completed with the rule's schema defaults (the only place they live).
-  PriorConfig p;
-  p.epochs = c.at("epochs").get<int>();
-  p.lr = c.at("lr").get<double>();
-  p.adam_beta1 = c.at("adam_beta1").get<double>();
-  p.batch_size = c.at("batch_size").get<int>();
-  p.action_noise = c.at("action_noise").get<double>();
-  p.demo_count = c.at("demo_count").get<int>();
-  p.heldout_fraction = c.at("heldout_fraction").get<double>();
-  p.std_offset = rule == PriorRule::fixed_sigma ? 0.0 : c.at("std_offset").get<double>();
-  p.sigma = rule == PriorRule::fixed_sigma ? c.at("sigma").get<double>() : 1.0;  // unused by the others
-  p.members = rule == PriorRule::ensemble ? c.at("members").get<int>() : 1;
-  p.bf16 =
-      nn::parse_precision(c.value("encoder_precision", "fp32"),
-                          std::string(to_string(rule)) + " prior: encoder_precision") == nn::Precision::bf16;
-  if (p.epochs < 1 || p.batch_size < 1 || p.members < 1 || p.lr <= 0 || p.sigma <= 0)
-    throw std::invalid_argument(std::string(to_string(rule)) +
-                                " prior: epochs, batch_size, members, lr and sigma must be positive");
+  PriorConfig p = parameters(rule).bind(c);
+  // The rows a rule does not have: no offset for the fixed sigma, one member but the
+  // ensemble's, and a sigma only the fixed-sigma rule reads.
+  if (rule == PriorRule::fixed_sigma) p.std_offset = 0.0;
+  if (rule != PriorRule::fixed_sigma) p.sigma = 1.0;
+  if (rule != PriorRule::ensemble) p.members = 1;
+  p.bf16 = p.encoder_precision == "bf16";
   return p;
 }
 

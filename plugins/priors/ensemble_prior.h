@@ -26,6 +26,7 @@
 
 #include "priorlab/abi.h"
 #include "priorlab/demo_file.h"
+#include "priorlab/parameters.h"
 #include "priorlab/prior.h"
 
 namespace priorlab::priors {
@@ -33,10 +34,11 @@ namespace priorlab::priors {
 enum class PriorRule { gaussian, fixed_sigma, ensemble };
 const char* to_string(PriorRule rule);
 
-// The fit's settings, read from the validated config (their defaults are the schema's, below).
+// The fit's settings: the rows of PriorConfig::parameters (ensemble_prior.cpp) give each field
+// its default, range and meaning.
 struct PriorConfig {
   int epochs = 0;
-  double lr = 0;  // the schema's 3e-4 (LibTorch's Adam default would be 1e-3)
+  double lr = 0;
   double adam_beta1 = 0;
   int batch_size = 0;
   double action_noise = 0;
@@ -45,7 +47,12 @@ struct PriorConfig {
   double std_offset = 0;  // ensemble and gaussian
   double sigma = 0;       // fixed_sigma
   int members = 1;        // ensemble (1 for the others)
-  bool bf16 = false;      // encoder_precision: the image encoder's matmuls in bf16 (opt-in)
+  std::string encoder_precision = "fp32";
+  bool bf16 = false;  // encoder_precision bf16: the image encoder's matmuls in bf16 (opt-in)
+
+  // The rule's declared parameters (key, field, default, range, description), from which its
+  // schema, its binding and its README table come.
+  static const Parameters<PriorConfig>& parameters(PriorRule rule);
   static PriorConfig from_json(PriorRule rule, const nlohmann::json& config);
 };
 

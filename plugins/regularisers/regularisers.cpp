@@ -62,22 +62,27 @@ void LogScalar::load(torch::serialize::InputArchive& archive, const std::string&
 
 // ---- value_penalty ------------------------------------------------------------------------
 
-const char* ValuePenalty::schema() {
-  return R"json({
-  "$schema": "http://json-schema.org/draft-07/schema#",
-  "title": "value_penalty",
-  "x-priorlab-needs": ["prior"],
-  "description": "alpha KL(pi || pi_E) subtracted from the V target and added to the actor loss (paper Sec. IV-A, Eq. 7-8). Needs an expert prior.",
-  "type": "object", "additionalProperties": false,
-  "properties": {
-    "alpha": {"type": "number", "minimum": 0, "default": 0.002,
-              "description": "Weight of the KL penalty (fixed; the reference code's 0.002)"}
-  }
-})json";
+const Parameters<ValuePenaltyConfig>& ValuePenaltyConfig::parameters() {
+  static const Parameters<ValuePenaltyConfig> table = [] {
+    Parameters<ValuePenaltyConfig> p("value_penalty");
+    p.number("alpha", &ValuePenaltyConfig::alpha, 0.002, Range::at_least(0),
+             "Weight of the KL penalty (fixed; the reference code's 0.002)");
+    return p;
+  }();
+  return table;
+}
+
+std::string ValuePenalty::schema() {
+  nlohmann::json s = ValuePenaltyConfig::parameters().schema(
+      "value_penalty",
+      "alpha KL(pi || pi_E) subtracted from the V target and added to the actor loss (paper Sec. IV-A, Eq. "
+      "7-8). Needs an expert prior.");
+  s["x-priorlab-needs"] = {"prior"};
+  return s.dump();
 }
 
 ValuePenalty::ValuePenalty(const nlohmann::json& config, const Context& context)
-    : alpha_(config.at("alpha").get<double>()) {
+    : alpha_(ValuePenaltyConfig::parameters().bind(config).alpha) {
   require_prior("value_penalty", context);
 }
 
@@ -94,27 +99,34 @@ Metrics ValuePenalty::update(const RegulariserTerms& terms) {
 
 // ---- policy_constraint --------------------------------------------------------------------
 
-const char* PolicyConstraint::schema() {
-  return R"json({
-  "$schema": "http://json-schema.org/draft-07/schema#",
-  "title": "policy_constraint",
-  "x-priorlab-needs": ["prior"],
-  "description": "KL(pi || pi_E) <= eps as a Lagrangian with a learned multiplier (paper Sec. IV-B, Eq. 9-11): actor loss mean(lambda (KL - eps) - minQ); lambda by dual gradient descent on log lambda with loss lambda * stopgrad(eps - KL). Needs an expert prior.",
-  "type": "object", "additionalProperties": false,
-  "properties": {
-    "epsilon": {"type": "number", "minimum": 0, "default": 0.8, "description": "KL tolerance eps (nats)"},
-    "initial_multiplier": {"type": "number", "exclusiveMinimum": 0, "default": 0.01,
-                           "description": "lambda at the start"},
-    "lr": {"type": "number", "exclusiveMinimum": 0, "default": 0.0003, "description": "Adam learning rate of log lambda"},
-    "beta1": {"type": "number", "minimum": 0, "maximum": 1, "default": 0.5, "description": "Adam beta1 of log lambda"}
-  }
-})json";
+const Parameters<PolicyConstraintConfig>& PolicyConstraintConfig::parameters() {
+  static const Parameters<PolicyConstraintConfig> table = [] {
+    using C = PolicyConstraintConfig;
+    Parameters<C> p("policy_constraint");
+    p.number("epsilon", &C::epsilon, 0.8, Range::at_least(0), "KL tolerance eps (nats)");
+    p.number("initial_multiplier", &C::initial_multiplier, 0.01, Range::above(0), "lambda at the start");
+    p.number("lr", &C::lr, 0.0003, Range::above(0), "Adam learning rate of log lambda");
+    p.number("beta1", &C::beta1, 0.5, Range::between(0, 1), "Adam beta1 of log lambda");
+    return p;
+  }();
+  return table;
+}
+
+std::string PolicyConstraint::schema() {
+  nlohmann::json s = PolicyConstraintConfig::parameters().schema(
+      "policy_constraint",
+      "KL(pi || pi_E) <= eps as a Lagrangian with a learned multiplier (paper Sec. IV-B, Eq. 9-11): actor "
+      "loss mean(lambda (KL - eps) - minQ); lambda by dual gradient descent on log lambda with loss lambda * "
+      "stopgrad(eps - KL). Needs an expert prior.");
+  s["x-priorlab-needs"] = {"prior"};
+  return s.dump();
 }
 
 PolicyConstraint::PolicyConstraint(const nlohmann::json& config, const Context& context)
-    : epsilon_(config.at("epsilon").get<double>()),
-      lambda_(config.at("initial_multiplier").get<double>(), config.at("lr").get<double>(),
-              config.at("beta1").get<double>(), device_of(context)) {
+    : PolicyConstraint(PolicyConstraintConfig::parameters().bind(config), context) {}
+
+PolicyConstraint::PolicyConstraint(const PolicyConstraintConfig& c, const Context& context)
+    : epsilon_(c.epsilon), lambda_(c.initial_multiplier, c.lr, c.beta1, device_of(context)) {
   require_prior("policy_constraint", context);
 }
 
@@ -145,31 +157,42 @@ void PolicyConstraint::load(const std::string& dir) {
 
 // ---- entropy ------------------------------------------------------------------------------
 
-const char* Entropy::schema() {
-  return R"json({
-  "$schema": "http://json-schema.org/draft-07/schema#",
-  "title": "entropy",
-  "description": "SAC's entropy bonus with automatic temperature: V target minQ - T log pi, actor loss mean(T log pi - minQ), temperature loss -log T * stopgrad(log pi + H_target). Uses the tanh-squashed policy.",
-  "type": "object", "additionalProperties": false,
-  "properties": {
-    "initial_temperature": {"type": "number", "exclusiveMinimum": 0, "default": 0.2, "description": "T at the start"},
-    "learn_temperature": {"type": "boolean", "default": true, "description": "Tune T towards the target entropy (false: T fixed)"},
-    "target_entropy": {"type": ["number", "null"], "default": null, "description": "H_target in nats; null: -dim(A)"},
-    "squashed": {"type": "boolean", "default": true, "description": "Use the tanh-squashed policy (SAC); false: plain Gaussian"},
-    "lr": {"type": "number", "exclusiveMinimum": 0, "default": 0.0003, "description": "Adam learning rate of log T"},
-    "beta1": {"type": "number", "minimum": 0, "maximum": 1, "default": 0.5, "description": "Adam beta1 of log T"}
-  }
-})json";
+const Parameters<EntropyConfig>& EntropyConfig::parameters() {
+  static const Parameters<EntropyConfig> table = [] {
+    using C = EntropyConfig;
+    Parameters<C> p("entropy");
+    p.number("initial_temperature", &C::initial_temperature, 0.2, Range::above(0), "T at the start");
+    p.boolean("learn_temperature", &C::learn_temperature, true,
+              "Tune T towards the target entropy (false: T fixed)");
+    p.optional_number("target_entropy", &C::target_entropy, Range::any(), "H_target in nats; null: -dim(A)");
+    p.boolean("squashed", &C::squashed, true, "Use the tanh-squashed policy (SAC); false: plain Gaussian");
+    p.number("lr", &C::lr, 0.0003, Range::above(0), "Adam learning rate of log T");
+    p.number("beta1", &C::beta1, 0.5, Range::between(0, 1), "Adam beta1 of log T");
+    return p;
+  }();
+  return table;
+}
+
+std::string Entropy::schema() {
+  return EntropyConfig::parameters()
+      .schema(
+          "entropy",
+          "SAC's entropy bonus with automatic temperature: V target minQ - T log pi, actor loss mean(T log "
+          "pi - minQ), temperature loss -log T * stopgrad(log pi + H_target). Uses the tanh-squashed "
+          "policy.")
+      .dump();
 }
 
 Entropy::Entropy(const nlohmann::json& config, const Context& context)
-    : learn_(config.at("learn_temperature").get<bool>()),
-      squashed_(config.at("squashed").get<bool>()),
-      target_entropy_(config.contains("target_entropy") && !config["target_entropy"].is_null()
-                          ? config["target_entropy"].get<double>()
+    : Entropy(EntropyConfig::parameters().bind(config), context) {}
+
+Entropy::Entropy(const EntropyConfig& c, const Context& context)
+    : learn_(c.learn_temperature),
+      squashed_(c.squashed),
+      target_entropy_(c.target_entropy
+                          ? *c.target_entropy
                           : -static_cast<double>(context.env_spec ? context.env_spec->action_dim : 1)),
-      temperature_(config.at("initial_temperature").get<double>(), config.at("lr").get<double>(),
-                   config.at("beta1").get<double>(), device_of(context)) {}
+      temperature_(c.initial_temperature, c.lr, c.beta1, device_of(context)) {}
 
 RegulariserTerms Entropy::terms(const PolicyBatch& batch) {
   auto actor = temperature_.value() * batch.log_prob;

@@ -8,12 +8,14 @@
 #pragma once
 
 #include <memory>
+#include <optional>
 #include <string>
 
 #include <torch/torch.h>
 #include <nlohmann/json.hpp>
 
 #include "priorlab/abi.h"
+#include "priorlab/parameters.h"
 #include "priorlab/torch/regulariser.h"
 
 namespace priorlab::regularisers {
@@ -34,9 +36,27 @@ class LogScalar {
   std::unique_ptr<torch::optim::Adam> optimiser_;
 };
 
+// Each regulariser's settings: the rows of its parameters() (regularisers.cpp) give each field
+// its default, range and meaning, and its schema and README table come from them.
+struct ValuePenaltyConfig {
+  double alpha;
+  static const Parameters<ValuePenaltyConfig>& parameters();
+};
+struct PolicyConstraintConfig {
+  double epsilon, initial_multiplier, lr, beta1;
+  static const Parameters<PolicyConstraintConfig>& parameters();
+};
+struct EntropyConfig {
+  double initial_temperature;
+  bool learn_temperature, squashed;
+  std::optional<double> target_entropy;  // none: -dim(A)
+  double lr, beta1;
+  static const Parameters<EntropyConfig>& parameters();
+};
+
 class ValuePenalty : public Regulariser {
  public:
-  static const char* schema();
+  static std::string schema();
   ValuePenalty(const nlohmann::json& config, const Context& context);
   bool squashed_policy() const override { return false; }
   bool needs_prior() const override { return true; }
@@ -51,8 +71,9 @@ class ValuePenalty : public Regulariser {
 
 class PolicyConstraint : public Regulariser {
  public:
-  static const char* schema();
+  static std::string schema();
   PolicyConstraint(const nlohmann::json& config, const Context& context);
+  PolicyConstraint(const PolicyConstraintConfig& config, const Context& context);
   bool squashed_policy() const override { return false; }
   bool needs_prior() const override { return true; }
   RegulariserTerms terms(const PolicyBatch& batch) override;
@@ -68,8 +89,9 @@ class PolicyConstraint : public Regulariser {
 
 class Entropy : public Regulariser {
  public:
-  static const char* schema();
+  static std::string schema();
   Entropy(const nlohmann::json& config, const Context& context);
+  Entropy(const EntropyConfig& config, const Context& context);
   bool squashed_policy() const override { return squashed_; }
   bool needs_prior() const override { return false; }
   RegulariserTerms terms(const PolicyBatch& batch) override;

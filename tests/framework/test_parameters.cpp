@@ -96,3 +96,48 @@ TEST(Parameters, ADeclarationMistakeIsFoundWhenTheTableIsBuilt) {
   EXPECT_THROW(p.number("scale", &Knobs::scale, -1.0, Range::at_least(0), "a default out of its range"),
                UserError);
 }
+
+// The rows the priors and regularisers declare: an interval open at its top (Adam's beta1 in
+// [0, 1)), a number that may be null (its component derives it then), and an annotation for
+// the host's readers of schemas.
+struct Fit {
+  double beta1;
+  std::optional<double> target;
+  std::string precision;
+};
+
+TEST(Parameters, OpenTopsNullableNumbersAndAnnotations) {
+  Parameters<Fit> p("fit");
+  p.number("beta1", &Fit::beta1, 0.9, Range::at_least_below(0, 1), "Adam beta1");
+  p.optional_number("target", &Fit::target, Range::at_least(-10), "a target; null: derived");
+  p.choice("precision", &Fit::precision, "fp32", {"fp32", "bf16"}, "arithmetic")
+      .annotate("x-priorlab-keyed-when-set", true);
+  const json s = p.schema("fit");
+  EXPECT_EQ(s["properties"]["beta1"]["minimum"], 0);
+  EXPECT_EQ(s["properties"]["beta1"]["exclusiveMaximum"], 1);
+  EXPECT_FALSE(s["properties"]["beta1"].contains("maximum"));
+  EXPECT_EQ(s["properties"]["target"]["type"], json({"number", "null"}));
+  EXPECT_TRUE(s["properties"]["target"]["default"].is_null());
+  EXPECT_EQ(s["properties"]["precision"]["x-priorlab-keyed-when-set"], true);
+  const Schema compiled = Schema::from_json(s, "fit");
+  EXPECT_FALSE(compiled.validate(json{{"beta1", 1.0}}).empty());
+  EXPECT_TRUE(compiled.validate(json{{"target", nullptr}}).empty());
+
+  const Fit defaults = p.bind(json::object());
+  EXPECT_DOUBLE_EQ(defaults.beta1, 0.9);
+  EXPECT_FALSE(defaults.target.has_value());
+  EXPECT_EQ(p.bind(json{{"target", -3.5}}).target, std::optional<double>(-3.5));
+  auto refused = [&](const json& config) {
+    try {
+      p.bind(config);
+    } catch (const UserError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_EQ(refused(json{{"beta1", 1}}), "fit: beta1 must be >= 0, < 1, not 1");
+  EXPECT_EQ(refused(json{{"target", "low"}}), "fit: target must be a number or null, not \"low\"");
+  EXPECT_EQ(refused(json{{"target", -11}}), "fit: target must be >= -10, not -11");
+  Parameters<Fit> empty("fit");
+  EXPECT_THROW(empty.annotate("x-priorlab-keyed-when-set", true), UserError);
+}

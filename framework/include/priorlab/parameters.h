@@ -33,22 +33,23 @@ namespace priorlab {
 // A number's allowed interval; an end left out is open.
 struct Range {
   std::optional<double> min, max;
-  bool min_exclusive = false;
+  bool min_exclusive = false, max_exclusive = false;
 
   static Range any() { return {}; }
   static Range between(double lo, double hi) { return {lo, hi, false}; }
   static Range at_least(double lo) { return {lo, std::nullopt, false}; }
   static Range above(double lo) { return {lo, std::nullopt, true}; }
   static Range above_up_to(double lo, double hi) { return {lo, hi, true}; }
+  static Range at_least_below(double lo, double hi) { return {lo, hi, false, true}; }
 
   bool contains(double v) const {
     if (min && (min_exclusive ? !(v > *min) : !(v >= *min))) return false;
-    return !max || v <= *max;
+    return !max || (max_exclusive ? v < *max : v <= *max);
   }
   // The schema's words for it (a whole bound as an integer: "minimum": 1, not 1.0).
   void describe(nlohmann::json& schema) const {
     if (min) schema[min_exclusive ? "exclusiveMinimum" : "minimum"] = bound(*min);
-    if (max) schema["maximum"] = bound(*max);
+    if (max) schema[max_exclusive ? "exclusiveMaximum" : "maximum"] = bound(*max);
   }
   static nlohmann::json bound(double v) {
     return v == std::floor(v) && std::fabs(v) < 1e15 ? nlohmann::json(static_cast<long long>(v))
@@ -58,7 +59,7 @@ struct Range {
     auto n = [](double v) { return bound(v).dump(); };
     std::string t;
     if (min) t += (min_exclusive ? "> " : ">= ") + n(*min);
-    if (max) t += (t.empty() ? "<= " : ", <= ") + n(*max);
+    if (max) t += (t.empty() ? "" : ", ") + std::string(max_exclusive ? "< " : "<= ") + n(*max);
     return t;
   }
 };
@@ -99,6 +100,25 @@ class Parameters {
         });
   }
 
+  // A number that may be left null (its default): the component then derives the value itself.
+  Parameters& optional_number(const char* key, std::optional<double> Config::*field, Range range,
+                              const char* description) {
+    nlohmann::json s = {{"type", {"number", "null"}}, {"default", nullptr}, {"description", description}};
+    range.describe(s);
+    return add(
+        key, s,
+        [component = component_, key = std::string(key), field, range](Config& c, const nlohmann::json& v) {
+          if (v.is_null()) {
+            c.*field = std::nullopt;
+            return;
+          }
+          if (!v.is_number()) fail(component, key, "must be a number or null, not " + v.dump());
+          if (!range.contains(v.get<double>()))
+            fail(component, key, "must be " + range.text() + ", not " + v.dump());
+          c.*field = v.get<double>();
+        });
+  }
+
   Parameters& boolean(const char* key, bool Config::*field, bool def, const char* description) {
     nlohmann::json s = {{"type", "boolean"}, {"default", def}, {"description", description}};
     return add(key, s,
@@ -131,6 +151,43 @@ class Parameters {
                  if (!v.is_string()) fail(component, key, "must be a string, not " + v.dump());
                  c.*field = v.get<std::string>();
                });
+  }
+
+  // A nested component's block (`kind` as the host names it: "regulariser"): its name or an
+  // object with "name" and its own keys, which the host resolves against that component's schema
+  // before this one sees it.
+  Parameters& component(const char* key, nlohmann::json Config::*field, const std::string& def,
+                        const char* kind, const char* description) {
+    nlohmann::json s = {{"x-priorlab-component", kind},
+                        {"type", {"string", "object"}},
+                        {"default", def},
+                        {"description", description}};
+    return add(key, s,
+               [component = component_, key = std::string(key), field](Config& c, const nlohmann::json& v) {
+                 if (!v.is_string() && !v.is_object())
+                   fail(component, key, "must be a component's name or block, not " + v.dump());
+                 c.*field = v;
+               });
+  }
+
+  // A block of another schema's keys (default {}), which the component completes itself (for
+  // example GAIL's generator, a PPO config).
+  Parameters& block(const char* key, nlohmann::json Config::*field, const char* description) {
+    nlohmann::json s = {
+        {"type", "object"}, {"default", nlohmann::json::object()}, {"description", description}};
+    return add(key, s,
+               [component = component_, key = std::string(key), field](Config& c, const nlohmann::json& v) {
+                 if (!v.is_object()) fail(component, key, "must be an object, not " + v.dump());
+                 c.*field = v;
+               });
+  }
+
+  // An annotation on the row declared last, for the host's readers of schemas, for example
+  // ("x-priorlab-keyed-when-set", true); it changes no binding.
+  Parameters& annotate(const char* name, nlohmann::json value) {
+    if (rows_.empty()) fail(component_, name, "annotates no row");
+    rows_.back().schema[name] = std::move(value);
+    return *this;
   }
 
   // The JSON Schema (draft 7) of a config block with these keys and no others.

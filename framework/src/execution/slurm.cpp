@@ -215,12 +215,10 @@ std::string submit_batch_script(const std::string& sbatch, const std::string& de
   return "";
 }
 
-}  // namespace
-
-int submit_slurm(Plan& plan, const Manifest& manifest, const RunOptions& options) {
-  fs::path root = fs::path(plan.out_dir) / "slurm";
-  const json settings =
-      manifest.runs.empty() ? json::object() : manifest.runs[0].config.value("slurm", json::object());
+// What would make a batch script wrong, refused before anything is written: the manifest's
+// slurm block, each --sbatch option, and an output folder a script cannot name.
+void check_submission(const json& settings, const Manifest& manifest, const RunOptions& options,
+                      const Plan& plan, const fs::path& root) {
   check_sbatch_settings(settings, "/slurm", manifest.file);
   for (const auto& a : options.sbatch_args) {
     const std::string problem = has_control_character(a)   ? sbatch_value_problem(a, true)
@@ -232,6 +230,15 @@ int submit_slurm(Plan& plan, const Manifest& manifest, const RunOptions& options
   if (has_control_character(fs::absolute(root).string()))
     throw UserError(one_line(plan.out_dir, 120) +
                     ": an output folder whose path has control characters cannot be named in a batch script");
+}
+
+}  // namespace
+
+int submit_slurm(Plan& plan, const Manifest& manifest, const RunOptions& options) {
+  fs::path root = fs::path(plan.out_dir) / "slurm";
+  const json settings =
+      manifest.runs.empty() ? json::object() : manifest.runs[0].config.value("slurm", json::object());
+  check_submission(settings, manifest, options, plan, root);
   fs::create_directories(root / "logs");
   write_plan(plan);
   const int cpus = settings.value("cpus_per_task", options.cores > 0 ? options.cores : 1);

@@ -165,6 +165,83 @@ void default_labels(const PluginRegistry& registry, json& config) {
   }
 }
 
+// --set path=value overrides, applied to the document before it is validated.
+void apply_sets(json& document, const std::vector<std::string>& sets, const std::string& file,
+                std::vector<ManifestProblem>* problems) {
+  for (const auto& set : sets) {
+    auto eq = set.find('=');
+    if (eq == std::string::npos || eq == 0) {
+      problems->push_back({file, "", "--set '" + set + "': expected path=value"});
+      continue;
+    }
+    try {
+      set_dotted(document, set.substr(0, eq), parse_cli_value(set.substr(eq + 1)));
+    } catch (const UserError& e) {
+      problems->push_back({file, dotted_to_pointer(set.substr(0, eq)), std::string("--set: ") + e.what()});
+    }
+  }
+}
+
+// The plugin folders the manifest names (relative to it), loaded into the registry.
+void load_plugin_paths(const json& doc, Manifest& m, PluginRegistry& registry,
+                       std::vector<ManifestProblem>* problems) {
+  for (const auto& p : doc.value("plugin_paths", json::array())) {
+    fs::path path = p.get<std::string>();
+    if (path.is_relative()) path = fs::path(m.directory) / path;
+    m.plugin_paths.push_back(path.lexically_normal().string());
+  }
+  if (m.plugin_paths.empty()) return;
+  std::size_t known = registry.errors().size();
+  registry.load_directories(m.plugin_paths);
+  for (std::size_t i = known; i < registry.errors().size(); ++i)
+    problems->push_back({m.file, "/plugin_paths", registry.errors()[i]});
+}
+
+// One run's complete config: the base with the run's overrides applied and validated, each
+// block resolved against its component, the stages its agent needs kept and its labels set.
+// false (with the problems) when the run cannot be had.
+bool complete_run(const json& base, const Schema& schema, PluginRegistry& registry, const Manifest& m,
+                  RunSpec& run, std::vector<ManifestProblem>* problems) {
+  const std::string& file = m.file;
+  std::string note = run.label.empty() ? "" : " (in run " + run.label + ")";
+  json config = base;
+  bool ok = true;
+  for (auto it = run.overrides.begin(); it != run.overrides.end(); ++it) {
+    try {
+      set_dotted(config, it.key(), it.value());
+    } catch (const UserError& e) {
+      problems->push_back({file, "/sweep", e.what()});
+      ok = false;
+    }
+  }
+  if (!ok) return false;
+  auto errors = schema.validate(config);
+  for (const auto& e : errors) problems->push_back({file, e.pointer, e.message + note});
+  if (!errors.empty()) return false;
+  config = schema.with_defaults(config);
+  resolve_block(registry, ComponentKind::environment, config, "env", file, note, problems);
+  resolve_block(registry, ComponentKind::demonstrator, config, "demos.demonstrator", file, note, problems);
+  resolve_prior_block(registry, config, file, note, problems);
+  resolve_block(registry, ComponentKind::agent, config, "train.agent", file, note, problems);
+  if (config.contains("prior") && !config.contains("demos"))
+    problems->push_back(
+        {file, "/prior", "a prior is fitted on demonstrations: add a \"demos\" block" + note});
+  const ComponentNeeds needs = check_needs(registry, config, file, note, problems);
+  run.seeded = needs.seeded;
+  if (config.contains("demos") && config["demos"].contains("file")) {
+    fs::path demo_file = config["demos"]["file"].get<std::string>();
+    if (demo_file.is_relative()) demo_file = fs::path(m.directory) / demo_file;
+    config["demos"]["file"] = demo_file.lexically_normal().string();
+  }
+  default_labels(registry, config);
+  if (!needs.prior) config.erase("prior");
+  if (!needs.demos) config.erase("demos");
+  config.erase("extends");
+  config.erase("$schema");
+  run.config = config;
+  return true;
+}
+
 }  // namespace
 
 Manifest load_manifest(const std::string& file, const std::vector<std::string>& sets,
@@ -184,18 +261,7 @@ Manifest load_manifest(const std::string& file, const std::vector<std::string>& 
         {what.substr(0, colon), "", colon == std::string::npos ? what : what.substr(colon + 2)});
     return m;
   }
-  for (const auto& set : sets) {
-    auto eq = set.find('=');
-    if (eq == std::string::npos || eq == 0) {
-      problems->push_back({file, "", "--set '" + set + "': expected path=value"});
-      continue;
-    }
-    try {
-      set_dotted(m.document, set.substr(0, eq), parse_cli_value(set.substr(eq + 1)));
-    } catch (const UserError& e) {
-      problems->push_back({file, dotted_to_pointer(set.substr(0, eq)), std::string("--set: ") + e.what()});
-    }
-  }
+  apply_sets(m.document, sets, file, problems);
   if (problems->size() > before) return m;
 
   static const Schema manifest_schema = Schema::parse(manifest_schema_text(), "manifest schema");
@@ -203,18 +269,7 @@ Manifest load_manifest(const std::string& file, const std::vector<std::string>& 
     problems->push_back({file, e.pointer, e.message});
   if (problems->size() > before) return m;
   json doc = manifest_schema.with_defaults(m.document);
-
-  for (const auto& p : doc.value("plugin_paths", json::array())) {
-    fs::path path = p.get<std::string>();
-    if (path.is_relative()) path = fs::path(m.directory) / path;
-    m.plugin_paths.push_back(path.lexically_normal().string());
-  }
-  if (!m.plugin_paths.empty()) {
-    std::size_t known = registry.errors().size();
-    registry.load_directories(m.plugin_paths);
-    for (std::size_t i = known; i < registry.errors().size(); ++i)
-      problems->push_back({file, "/plugin_paths", registry.errors()[i]});
-  }
+  load_plugin_paths(doc, m, registry, problems);
 
   // Sweep paths must name something the manifest can hold: apply each set and re-validate.
   std::vector<json> override_sets = expand_sweep(doc.value("sweep", json::object()));
@@ -226,46 +281,11 @@ Manifest load_manifest(const std::string& file, const std::vector<std::string>& 
     run.index = static_cast<int>(i);
     run.overrides = override_sets[i];
     run.label = overrides_label(run.overrides);
-    std::string note = run.label.empty() ? "" : " (in run " + run.label + ")";
-    json config = base;
-    bool ok = true;
-    for (auto it = run.overrides.begin(); it != run.overrides.end(); ++it) {
-      try {
-        set_dotted(config, it.key(), it.value());
-      } catch (const UserError& e) {
-        problems->push_back({file, "/sweep", e.what()});
-        ok = false;
-      }
-    }
-    if (!ok) continue;
-    auto errors = manifest_schema.validate(config);
-    for (const auto& e : errors) problems->push_back({file, e.pointer, e.message + note});
-    if (!errors.empty()) continue;
-    config = manifest_schema.with_defaults(config);
-    resolve_block(registry, ComponentKind::environment, config, "env", file, note, problems);
-    resolve_block(registry, ComponentKind::demonstrator, config, "demos.demonstrator", file, note, problems);
-    resolve_prior_block(registry, config, file, note, problems);
-    resolve_block(registry, ComponentKind::agent, config, "train.agent", file, note, problems);
-    if (config.contains("prior") && !config.contains("demos"))
-      problems->push_back(
-          {file, "/prior", "a prior is fitted on demonstrations: add a \"demos\" block" + note});
-    const ComponentNeeds needs = check_needs(registry, config, file, note, problems);
-    run.seeded = needs.seeded;
-    if (config.contains("demos") && config["demos"].contains("file")) {
-      fs::path demo_file = config["demos"]["file"].get<std::string>();
-      if (demo_file.is_relative()) demo_file = fs::path(m.directory) / demo_file;
-      config["demos"]["file"] = demo_file.lexically_normal().string();
-    }
-    default_labels(registry, config);
-    if (!needs.prior) config.erase("prior");
-    if (!needs.demos) config.erase("demos");
+    if (!complete_run(base, manifest_schema, registry, m, run, problems)) continue;
     if (!labels.insert(run.label).second) {
       problems->push_back({file, "/sweep", "two runs have the same overrides '" + run.label + "'"});
       continue;
     }
-    config.erase("extends");
-    config.erase("$schema");
-    run.config = config;
     m.runs.push_back(run);
   }
   if (problems->size() > before) m.runs.clear();

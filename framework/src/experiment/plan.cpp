@@ -87,18 +87,14 @@ int add_stage(Plan& plan, std::map<std::string, int>& by_key, Stage stage, int r
   return by_key[id];
 }
 
-}  // namespace
-
-Plan make_plan(const Manifest& manifest, const std::string& out_dir_in, const std::string& ledger_in) {
-  Plan plan;
-  plan.manifest = manifest.file;
-  std::string name = manifest.document.value("name", std::string("experiment"));
-  plan.name = name;
-  // --out, else the manifest's out_dir (manifests that share stages name the same one), else
-  // runs/<name>; relative to the working directory.
+// The output folder (--out, else the manifest's out_dir, which manifests that share stages name
+// alike, else runs/<name>; relative to the working directory) and the ledger (--ledger, else
+// the manifest's, relative to it; "none": no ledger).
+void place_plan(Plan& plan, const Manifest& manifest, const std::string& out_dir_in,
+                const std::string& ledger_in) {
   fs::path out = out_dir_in;
   if (out.empty()) out = manifest.document.value("out_dir", std::string());
-  if (out.empty()) out = fs::path("runs") / name;
+  if (out.empty()) out = fs::path("runs") / plan.name;
   plan.out_dir = fs::absolute(out).lexically_normal().string();
   fs::path ledger = ledger_in;
   if (ledger.empty()) {
@@ -106,71 +102,83 @@ Plan make_plan(const Manifest& manifest, const std::string& out_dir_in, const st
     if (!named.empty()) ledger = fs::path(manifest.directory) / named;
   }
   if (!ledger.empty() && ledger != "none") plan.ledger_dir = fs::absolute(ledger).lexically_normal().string();
+}
+
+// One run's stages (demos, prior, train, eval), each keyed by what changes its bits and shared
+// with any earlier run that has the same key.
+void add_run_stages(Plan& plan, std::map<std::string, int>& by_key, const RunSpec& spec, int run) {
+  const json& c = spec.config;
+  int demos = -1, prior = -1;
+  // The kernels and the encoder backend change a prior's and a training's bits (not the
+  // demonstrations', which are the demonstrator's driving): in their keys, where not the default.
+  const json compute = compute_key_fields(compute_settings_of(c));
+  json train_inputs = json::object();
+  if (c.contains("demos")) {
+    Stage s;
+    s.kind = StageKind::demos;
+    s.config = {{"env", c["env"]}, {"demos", c["demos"]}};
+    s.key = stable_hash(s.config);
+    s.dir = (fs::path(plan.out_dir) / "stages" / ("demos-" + s.key)).string();
+    demos = add_stage(plan, by_key, s, run);
+    train_inputs["demos"] = plan.stages[demos].key;
+  }
+  if (c.contains("prior") && demos >= 0) {
+    Stage s;
+    s.kind = StageKind::prior;
+    // Not the run seed: a seed sweep shares one prior (its own seed is in its config).
+    s.config = {{"prior", c["prior"]}, {"env", c["env"]}, {"device", c["device"]}};
+    s.config["demos_key"] = plan.stages[demos].key;
+    s.config.update(compute);
+    s.key = stable_hash(s.config);
+    s.dir = (fs::path(plan.out_dir) / "stages" / ("prior-" + s.key)).string();
+    s.inputs = {demos};
+    prior = add_stage(plan, by_key, s, run);
+    train_inputs["prior"] = plan.stages[prior].key;
+  }
+  Stage train;
+  train.kind = StageKind::train;
+  // An unseeded run (BC on the prior's mean) is the same run for every seed of a sweep.
+  train.config = {{"env", c["env"]},
+                  {"train", c["train"]},
+                  {"seed", spec.seeded ? c["seed"] : json(nullptr)},
+                  {"device", c["device"]},
+                  {"inputs", train_inputs}};
+  train.config.update(compute);
+  train.key = stable_hash(train.config);
+  std::string run_dir = (fs::path(plan.out_dir) / "runs" / run_folder_name(spec, train.key)).string();
+  train.dir = run_dir;
+  if (demos >= 0) train.inputs.push_back(demos);
+  if (prior >= 0) train.inputs.push_back(prior);
+  // An unseeded training (BC: the prior's mean) is one policy for every seed of a sweep, but
+  // each seed's run draws its own test episodes into its own folder: one train stage per run
+  // folder, with the same key (the same bits), and eval keys that differ by the seed.
+  int t = add_stage(plan, by_key, train, run, spec.seeded ? std::string() : run_dir);
+  plan.run_dirs.push_back(plan.stages[t].dir);
+  if (c["eval"].value("episodes", 0) > 0) {
+    Stage eval;
+    eval.kind = StageKind::eval;
+    eval.config = eval_stage_config(c, plan.stages[t].key, spec.seeded);
+    eval.key = stable_hash(eval.config);
+    eval.dir = plan.stages[t].dir;
+    // The agent is rebuilt for evaluation: it needs the train stage and what the train stage read.
+    eval.inputs = {t};
+    for (int in : plan.stages[t].inputs) eval.inputs.push_back(in);
+    add_stage(plan, by_key, eval, run);
+  }
+}
+
+}  // namespace
+
+Plan make_plan(const Manifest& manifest, const std::string& out_dir_in, const std::string& ledger_in) {
+  Plan plan;
+  plan.manifest = manifest.file;
+  plan.name = manifest.document.value("name", std::string("experiment"));
+  place_plan(plan, manifest, out_dir_in, ledger_in);
   require_current_ledger(plan.ledger_dir);
   plan.runs = manifest.runs;
   std::map<std::string, int> by_key;
-  for (std::size_t r = 0; r < manifest.runs.size(); ++r) {
-    const json& c = manifest.runs[r].config;
-    int run = static_cast<int>(r);
-    int demos = -1, prior = -1;
-    // The kernels and the encoder backend change a prior's and a training's bits (not the
-    // demonstrations', which are the demonstrator's driving): in their keys, where not the default.
-    const json compute = compute_key_fields(compute_settings_of(c));
-    json train_inputs = json::object();
-    if (c.contains("demos")) {
-      Stage s;
-      s.kind = StageKind::demos;
-      s.config = {{"env", c["env"]}, {"demos", c["demos"]}};
-      s.key = stable_hash(s.config);
-      s.dir = (fs::path(plan.out_dir) / "stages" / ("demos-" + s.key)).string();
-      demos = add_stage(plan, by_key, s, run);
-      train_inputs["demos"] = plan.stages[demos].key;
-    }
-    if (c.contains("prior") && demos >= 0) {
-      Stage s;
-      s.kind = StageKind::prior;
-      // Not the run seed: a seed sweep shares one prior (its own seed is in its config).
-      s.config = {{"prior", c["prior"]}, {"env", c["env"]}, {"device", c["device"]}};
-      s.config["demos_key"] = plan.stages[demos].key;
-      s.config.update(compute);
-      s.key = stable_hash(s.config);
-      s.dir = (fs::path(plan.out_dir) / "stages" / ("prior-" + s.key)).string();
-      s.inputs = {demos};
-      prior = add_stage(plan, by_key, s, run);
-      train_inputs["prior"] = plan.stages[prior].key;
-    }
-    Stage train;
-    train.kind = StageKind::train;
-    // An unseeded run (BC on the prior's mean) is the same run for every seed of a sweep.
-    train.config = {{"env", c["env"]},
-                    {"train", c["train"]},
-                    {"seed", manifest.runs[r].seeded ? c["seed"] : json(nullptr)},
-                    {"device", c["device"]},
-                    {"inputs", train_inputs}};
-    train.config.update(compute);
-    train.key = stable_hash(train.config);
-    std::string run_dir =
-        (fs::path(plan.out_dir) / "runs" / run_folder_name(manifest.runs[r], train.key)).string();
-    train.dir = run_dir;
-    if (demos >= 0) train.inputs.push_back(demos);
-    if (prior >= 0) train.inputs.push_back(prior);
-    // An unseeded training (BC: the prior's mean) is one policy for every seed of a sweep, but
-    // each seed's run draws its own test episodes into its own folder: one train stage per run
-    // folder, with the same key (the same bits), and eval keys that differ by the seed.
-    int t = add_stage(plan, by_key, train, run, manifest.runs[r].seeded ? std::string() : run_dir);
-    plan.run_dirs.push_back(plan.stages[t].dir);
-    if (c["eval"].value("episodes", 0) > 0) {
-      Stage eval;
-      eval.kind = StageKind::eval;
-      eval.config = eval_stage_config(c, plan.stages[t].key, manifest.runs[r].seeded);
-      eval.key = stable_hash(eval.config);
-      eval.dir = plan.stages[t].dir;
-      // The agent is rebuilt for evaluation: it needs the train stage and what the train stage read.
-      eval.inputs = {t};
-      for (int in : plan.stages[t].inputs) eval.inputs.push_back(in);
-      add_stage(plan, by_key, eval, run);
-    }
-  }
+  for (std::size_t r = 0; r < manifest.runs.size(); ++r)
+    add_run_stages(plan, by_key, manifest.runs[r], static_cast<int>(r));
   refresh_states(plan);
   return plan;
 }

@@ -118,6 +118,40 @@ void run_gnuplot(const std::string& script, const std::string& base) {
   if (fs::file_size(log, ec) == 0) fs::remove(log, ec);
 }
 
+namespace {
+
+// One panel's gnuplot commands: its axes and title, then its curves (`plot_cmd`), or, for a
+// panel without runs, a note that keeps its place in the row.
+std::string panel_script(const CurvePanel& panel, bool in_row, double max_step, const std::string& plot_cmd) {
+  std::string head = "set xlabel 'environment steps'\nset ylabel " + gp_quote(panel.ylabel) + "\n" +
+                     (panel.unit_range ? "set yrange [0:1]\n" : "set autoscale y\n") + "set grid\nset key " +
+                     (in_row ? "below" : "left top") + "\nset title " + gp_quote(panel.title) + "\n";
+  if (max_step > 0) head += "set xrange [0:" + format_number(max_step) + "]\n";
+  return head + (plot_cmd.empty() ? "set label 1 'no runs yet' at graph 0.4, graph 0.5\nplot "
+                                    "[0:1] [0:1] NaN notitle\nunset label 1\n"
+                                  : "plot " + plot_cmd + "\n");
+}
+
+// The panels side by side as BASE.png and BASE.svg (one gnuplot script, BASE.gp).
+std::vector<std::string> draw_panels(const std::string& base, const std::vector<std::string>& plots) {
+  const int count = static_cast<int>(plots.size());
+  const int width = 900 * count - 200 * (count - 1);
+  std::string gp = base + ".gp";
+  std::ofstream out(gp);
+  for (const char* terminal : {"png", "svg"}) {
+    out << (std::string(terminal) == "png" ? "set terminal pngcairo" : "set terminal svg") << " size "
+        << width << ",560 font 'sans,11'\nset output " << gp_path(base + "." + terminal) << "\n";
+    if (count > 1) out << "set multiplot layout 1," << count << "\n";
+    for (const auto& p : plots) out << p;
+    if (count > 1) out << "unset multiplot\n";
+  }
+  out.close();
+  run_gnuplot(gp, base);
+  return {base + ".png", base + ".svg"};
+}
+
+}  // namespace
+
 std::vector<std::string> write_curve_panels(const std::string& base, const std::vector<CurvePanel>& panels,
                                             double smooth_steps,
                                             const std::map<std::string, std::string>& colours) {
@@ -170,35 +204,16 @@ std::vector<std::string> write_curve_panels(const std::string& base, const std::
         any = true;
       }
     }
-    std::string head = "set xlabel 'environment steps'\nset ylabel " + gp_quote(panel.ylabel) + "\n" +
-                       (panel.unit_range ? "set yrange [0:1]\n" : "set autoscale y\n") +
-                       "set grid\nset key " + (panels.size() > 1 ? "below" : "left top") + "\nset title " +
-                       gp_quote(panel.title) + "\n";
-    if (max_step > 0) head += "set xrange [0:" + format_number(max_step) + "]\n";
-    // An empty panel keeps its place in a row of panels, saying so.
-    plots.push_back(head + (plot_cmd.empty() ? "set label 1 'no runs yet' at graph 0.4, graph 0.5\nplot "
-                                               "[0:1] [0:1] NaN notitle\nunset label 1\n"
-                                             : "plot " + plot_cmd + "\n"));
+    plots.push_back(panel_script(panel, panels.size() > 1, max_step, plot_cmd));
   }
   data.close();
   if (!any) {
+    // No runs: no figure, and none left over from a page drawn when there were some.
     std::error_code ec;
-    fs::remove(base + ".dat", ec);
+    for (const char* ext : {".dat", ".gp", ".png", ".svg"}) fs::remove(base + ext, ec);
     return {};
   }
-  const int width = 900 * static_cast<int>(panels.size()) - 200 * static_cast<int>(panels.size() - 1);
-  std::string gp = base + ".gp";
-  std::ofstream out(gp);
-  for (const char* terminal : {"png", "svg"}) {
-    out << (std::string(terminal) == "png" ? "set terminal pngcairo" : "set terminal svg") << " size "
-        << width << ",560 font 'sans,11'\nset output " << gp_path(base + "." + terminal) << "\n";
-    if (panels.size() > 1) out << "set multiplot layout 1," << panels.size() << "\n";
-    for (const auto& p : plots) out << p;
-    if (panels.size() > 1) out << "unset multiplot\n";
-  }
-  out.close();
-  run_gnuplot(gp, base);
-  return {base + ".png", base + ".svg"};
+  return draw_panels(base, plots);
 }
 
 std::vector<std::pair<double, double>> updates_column(const std::string& dir, const std::string& column) {

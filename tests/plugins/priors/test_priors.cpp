@@ -171,6 +171,41 @@ double mean_of(const std::vector<float>& v) {
 
 }  // namespace
 
+// Each rule's declared parameters: the defaults the paper's priors are fitted with, the rows a
+// rule does not have, and one-line reasons naming the rule and the key.
+TEST(PriorConfig, EachRuleBindsItsDeclaredRows) {
+  const PriorConfig e = PriorConfig::from_json(PriorRule::ensemble, nlohmann::json::object());
+  EXPECT_EQ(e.epochs, 100);
+  EXPECT_DOUBLE_EQ(e.lr, 3e-4);
+  EXPECT_EQ(e.members, 5);
+  EXPECT_DOUBLE_EQ(e.std_offset, 0.1);
+  EXPECT_DOUBLE_EQ(e.sigma, 1.0);  // read by the fixed-sigma rule only
+  EXPECT_FALSE(e.bf16);
+  const PriorConfig f = PriorConfig::from_json(PriorRule::fixed_sigma, {{"encoder_precision", "bf16"}});
+  EXPECT_DOUBLE_EQ(f.sigma, 0.2);
+  EXPECT_DOUBLE_EQ(f.std_offset, 0.0);
+  EXPECT_EQ(f.members, 1);
+  EXPECT_TRUE(f.bf16);
+  auto refused = [](PriorRule rule, const nlohmann::json& config) {
+    try {
+      PriorConfig::from_json(rule, config);
+    } catch (const UserError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_EQ(refused(PriorRule::ensemble, {{"epochs", 0}}), "ensemble: epochs must be >= 1, not 0");
+  EXPECT_EQ(refused(PriorRule::gaussian, {{"adam_beta1", 1.0}}),
+            "gaussian: adam_beta1 must be >= 0, < 1, not 1.0");
+  EXPECT_EQ(refused(PriorRule::fixed_sigma, {{"members", 3}}), "fixed_sigma: members is not a parameter");
+  EXPECT_EQ(refused(PriorRule::fixed_sigma, {{"sigma", 0}}), "fixed_sigma: sigma must be > 0, not 0");
+  // The schema the host validates with is the table's, with the quick-fit settings of bench prior.
+  const auto schema = nlohmann::json::parse(EnsemblePrior::schema(PriorRule::ensemble));
+  EXPECT_EQ(schema["properties"]["members"]["default"], 5);
+  EXPECT_EQ(schema["properties"]["encoder_precision"]["x-priorlab-keyed-when-set"], true);
+  EXPECT_EQ(schema["x-priorlab-bench"], nlohmann::json({{"epochs", 2}}));
+}
+
 TEST(PriorFormulas, MixtureMomentsByHand) {
   nn::configure_threads(1);
   // Two members, one state, one action: m = (0.2, 0.6), s = (0.1, 0.3), offset 0.1 -> s' = (0.2, 0.4).
@@ -498,7 +533,9 @@ TEST(EnsemblePrior, SaveLoadRoundTripOnImages) {
     }
     return std::string("no error");
   };
-  EXPECT_NE(load_error(PriorRule::gaussian, cfg, &spec)
+  auto gaussian = cfg;
+  gaussian.erase("members");  // not a parameter of the gaussian rule
+  EXPECT_NE(load_error(PriorRule::gaussian, gaussian, &spec)
                 .find("holds a 'ensemble' prior, but this component is 'gaussian'"),
             std::string::npos);
   auto three = cfg;

@@ -172,6 +172,36 @@ TEST(Regularisers, PriorRegularisersFailClearlyWithoutAPrior) {
   EXPECT_NO_THROW(Entropy(testkit::configured<Entropy>(nlohmann::json::object()), f.ctx));
 }
 
+// Each regulariser's settings come from its declared table: a null target entropy is derived
+// from the action dimension, and a value a row refuses is named with the regulariser and key
+// even when the regulariser is built directly (without the host's validation).
+TEST(Regularisers, SettingsComeFromEachDeclaredTable) {
+  Fixture f;
+  EXPECT_DOUBLE_EQ(Entropy(nlohmann::json::object(), f.ctx).target_entropy(), -2.0);
+  EXPECT_DOUBLE_EQ(Entropy(nlohmann::json{{"target_entropy", -0.5}}, f.ctx).target_entropy(), -0.5);
+  auto refused = [&](auto make) {
+    try {
+      make();
+    } catch (const UserError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_EQ(refused([&] {
+              PolicyConstraint(nlohmann::json{{"lr", 0}}, f.ctx);
+            }),
+            "policy_constraint: lr must be > 0, not 0");
+  EXPECT_EQ(refused([&] {
+              ValuePenalty(nlohmann::json{{"alpha", -1}}, f.ctx);
+            }),
+            "value_penalty: alpha must be >= 0, not -1");
+  EXPECT_EQ(refused([&] {
+              Entropy(nlohmann::json{{"target_entropy", "low"}}, f.ctx);
+            }),
+            "entropy: target_entropy must be a number or null, not \"low\"");
+  EXPECT_EQ(nlohmann::json::parse(ValuePenalty::schema())["x-priorlab-needs"], nlohmann::json({"prior"}));
+}
+
 TEST(Regularisers, LoadThroughTheHostWithoutWarnings) {
   Fixture f;
   PluginRegistry registry;
