@@ -442,8 +442,8 @@ TEST(Ledger, EveryTestEpisodesDynamicsAreKeptCompressedAndReadBack) {
   fs::remove_all(dir);
 }
 
-// The results ledger of the reproduction under the keys of now: every recorded run of the left
-// turn (aggressive) is planned as done, none to run again. Its two BC records are one
+// The results ledger of the reproduction under the keys of now: every recorded run is planned as
+// done by the paper's manifests, none to run again. Its two BC records are one
 // policy (one train key) with two test draws (eval keys that differ by the seed), which format 2
 // keys; a copy put back to format 1 (their eval keys of before, one for both, and no ledger.json)
 // is refused by plan, naming the migration, and `ledger_migrate` brings it back to the committed
@@ -453,12 +453,16 @@ TEST(Plan, TheReproductionLedgerIsDoneUnderTheKeysOfNowAndItsMigrationIsExact) {
   testkit::load_build_plugins(r);
   namespace fs = std::filesystem;
   const fs::path committed = fs::path(PRIORLAB_TEST_SOURCE_DIR) / "results" / "paper";
-  // The ledger's run folders that a main manifest's plan (any of the three columns; SAC and PPO
-  // are shared by the two left turns) holds as done.
+  // The ledger's run folders that a paper manifest's plan (a main table's or an ablation's, any
+  // of the three columns; SAC and PPO are shared by the two left turns) holds as done.
+  std::vector<std::string> manifests;
+  for (const char* table : {"main_", "table4_", "table5_"})
+    for (const char* task : {"left_turn_aggressive", "left_turn_conservative", "roundabout"})
+      manifests.push_back(std::string(PRIORLAB_TEST_SOURCE_DIR) + "/experiments/paper/" + table + task +
+                          ".json");
   auto recorded_done = [&](const fs::path& ledger) {
     std::set<std::string> done;
-    for (const char* task : {"left_turn_aggressive", "left_turn_conservative", "roundabout"}) {
-      std::string file = std::string(PRIORLAB_TEST_SOURCE_DIR) + "/experiments/paper/main_" + task + ".json";
+    for (const std::string& file : manifests) {
       std::vector<ManifestProblem> problems;
       Manifest m = load_manifest(file, {}, r, &problems);
       for (const auto& p : problems) ADD_FAILURE() << p.line();
