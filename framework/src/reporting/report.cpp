@@ -351,9 +351,7 @@ json paper_cell(const json& paper, const std::string& table, const std::string& 
   return t[row][task];
 }
 
-namespace {
-json number_or_null(double v) { return std::isnan(v) ? json(nullptr) : json(v); }
-}  // namespace
+json number_or_null(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
 
 json score_matrices(const std::vector<RunRecord>& runs, const std::string& score) {
   std::set<std::string> tasks;

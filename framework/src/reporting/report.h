@@ -51,6 +51,8 @@ double sample_sd(const std::vector<double>& values);
 double mean_of(const std::vector<double>& values);
 // paper_results.json's cell table/row/task; null when it has none.
 json paper_cell(const json& paper, const std::string& table, const std::string& row, const std::string& task);
+// A statistic as JSON: NaN (no data) and infinities as null.
+json number_or_null(double v);
 
 struct SiteLayout;
 // A run's table in `layout`: its paper_table, else the layout's main table.

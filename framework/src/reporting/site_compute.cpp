@@ -23,7 +23,6 @@ namespace priorlab {
 namespace fs = std::filesystem;
 using site::ci_json;
 using site::fmt;
-using site::number_or_null;
 
 namespace site {
 
@@ -55,8 +54,6 @@ std::string utc_text(long t) {
   std::strftime(buf, sizeof buf, "%Y-%m-%d %H:%M", &tm);
   return buf;
 }
-
-json number_or_null(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
 
 json ci_json(std::pair<double, double> ci) {
   if (std::isnan(ci.first) || std::isnan(ci.second)) return nullptr;

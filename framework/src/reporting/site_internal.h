@@ -23,7 +23,5 @@ std::string utc_text(long t);
 json ci_json(std::pair<double, double> ci);
 // Back from results.json: NaNs for null, +infinity for a null end.
 std::pair<double, double> ci_of_json(const json& ci);
-// A number or null (NaN, infinity).
-json number_or_null(double v);
 
 }  // namespace priorlab::site
