@@ -32,8 +32,7 @@ void DrivingDemonstrator::begin_episode(const Scene& scene) {
   // The ego's limits and its path are the environment's (env_sumo publishes them in the scene).
   max_accel_ = scene.fact("ego_max_accel", reader());
   max_decel_ = scene.fact("ego_max_decel", reader());
-  const std::vector<double>& xy = scene.list("ego_path", reader());
-  if (path_.points().empty() || path_.flat() != xy) path_ = path_of(scene, reader());
+  path_ = path_of(scene, reader());
   yield_line_s_ = scene.fact("yield_line_s", reader());
   merge_s_ = scene.fact("merge_s", reader());
   driver_.reset(scene.ego.lane_index);
