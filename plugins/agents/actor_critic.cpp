@@ -4,6 +4,7 @@
 #include <optional>
 #include <stdexcept>
 
+#include "priorlab/torch/archive_file.h"
 #include "priorlab/torch/gaussian.h"
 #include "priorlab/torch/observations.h"
 #include "priorlab/torch/onednn_encoder.h"
@@ -415,7 +416,7 @@ void ActorCritic::save(const std::string& dir) const {
   torch::serialize::OutputArchive archive;
   named_state().save(archive);
   rng_.save_torch(archive);
-  archive.save_to((fs::path(dir) / "networks.pt").string());
+  priorlab::nn::save_archive_file(archive, (fs::path(dir) / "networks.pt").string());
   regulariser_->save((fs::path(dir) / "regulariser").string());
   replay_->save((fs::path(dir) / "replay.bin").string());
   write_json((fs::path(dir) / "actor_critic.json").string(), {{"transitions", transitions_},

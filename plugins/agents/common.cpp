@@ -2,6 +2,7 @@
 
 #include <ATen/CPUGeneratorImpl.h>
 
+#include "priorlab/torch/archive_file.h"
 #include "priorlab/torch/fused_adam.h"
 
 #include <filesystem>
@@ -26,7 +27,7 @@ void save_policy_file(const std::string& dir, const torch::nn::Module& policy) {
   std::filesystem::create_directories(dir);
   torch::serialize::OutputArchive archive;
   save_module(archive, "policy", policy);
-  archive.save_to(dir + "/policy.pt");
+  priorlab::nn::save_archive_file(archive, dir + "/policy.pt");
 }
 
 void load_policy_file(const std::string& dir, torch::nn::Module& policy, const torch::Device& device) {
@@ -80,9 +81,7 @@ torch::Device device_of(const Context& context) {
 }
 
 void write_json(const std::string& file, const nlohmann::json& j) {
-  std::ofstream out(file);
-  out << j.dump(1) << "\n";
-  if (!out) throw std::runtime_error(file + ": cannot write");
+  priorlab::files::write_file(file, j.dump(1) + "\n");
 }
 
 nlohmann::json read_json(const std::string& file) {

@@ -6,6 +6,7 @@
 
 #include "priorlab/demo_file.h"
 #include "priorlab/schema_defaults.h"
+#include "priorlab/torch/archive_file.h"
 #include "priorlab/torch/demo_dataset.h"
 #include "priorlab/torch/observations.h"
 
@@ -176,7 +177,7 @@ NamedState Gail::named_state() const {
 void Gail::save_discriminator(const std::string& dir) const {
   torch::serialize::OutputArchive archive;
   named_state().save(archive);
-  archive.save_to((fs::path(dir) / "discriminator.pt").string());
+  priorlab::nn::save_archive_file(archive, (fs::path(dir) / "discriminator.pt").string());
 }
 
 void Gail::load_discriminator(const std::string& dir) {

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <stdexcept>
 
+#include "priorlab/torch/archive_file.h"
 #include "priorlab/torch/gaussian.h"
 #include "priorlab/torch/observations.h"
 #include "priorlab/torch/threads.h"
@@ -290,7 +291,7 @@ void Ppo::save(const std::string& dir) const {
                          {"terminated", &terminated_},
                          {"truncated", &truncated_}})
     archive.write(name, t->narrow(0, 0, n_).clone());
-  archive.save_to((fs::path(dir) / "ppo.pt").string());
+  priorlab::nn::save_archive_file(archive, (fs::path(dir) / "ppo.pt").string());
   write_json((fs::path(dir) / "ppo.json").string(), {{"n", n_},
                                                      {"updates", updates_},
                                                      {"transitions", transitions_},

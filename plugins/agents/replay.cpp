@@ -4,6 +4,8 @@
 #include <fstream>
 #include <stdexcept>
 
+#include "priorlab/files.h"
+
 namespace priorlab::agents {
 
 namespace {
@@ -196,16 +198,16 @@ void ReplayBuffer::gather(const std::vector<long>& index, ReplayBatch& batch) co
 
 namespace {
 template <class T>
-void write_vec(std::ofstream& out, const std::vector<T>& v) {
-  out.write(reinterpret_cast<const char*>(v.data()), static_cast<std::streamsize>(v.size() * sizeof(T)));
+void write_vec(priorlab::files::OutputFile& out, const std::vector<T>& v) {
+  out.write(v.data(), v.size() * sizeof(T));
 }
 template <class T>
 void read_vec(std::ifstream& in, std::vector<T>& v) {
   in.read(reinterpret_cast<char*>(v.data()), static_cast<std::streamsize>(v.size() * sizeof(T)));
 }
 template <class T>
-void write_pod(std::ofstream& out, const T& v) {
-  out.write(reinterpret_cast<const char*>(&v), sizeof(T));
+void write_pod(priorlab::files::OutputFile& out, const T& v) {
+  out.write(&v, sizeof(T));
 }
 template <class T>
 void read_pod(std::ifstream& in, T& v) {
@@ -214,8 +216,8 @@ void read_pod(std::ifstream& in, T& v) {
 }  // namespace
 
 void ReplayBuffer::save(const std::string& file) const {
-  std::ofstream out(file, std::ios::binary | std::ios::trunc);
-  if (!out) throw std::runtime_error(file + ": cannot write");
+  // Whole or not at all, and a refused write names the file and the reason (priorlab/files.h).
+  priorlab::files::OutputFile out(file);
   write_pod(out, kReplayMagic);
   write_pod(out, kReplayVersion);
   const std::int64_t header[] = {capacity_,
@@ -238,8 +240,8 @@ void ReplayBuffer::save(const std::string& file) const {
   write_vec(out, prior_std_);
   // The frames in use, in one write (the ring is written as stored; unused slots are skipped).
   const std::int64_t live = std::min<std::int64_t>(next_frame_, frame_capacity_);
-  out.write(reinterpret_cast<const char*>(frames_.data()), static_cast<std::streamsize>(live * frame_bytes_));
-  if (!out) throw std::runtime_error(file + ": write failed");
+  out.write(frames_.data(), static_cast<std::size_t>(live) * frame_bytes_);
+  out.commit();
 }
 
 void ReplayBuffer::load(const std::string& file) {

@@ -4,6 +4,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "priorlab/files.h"
+
 namespace priorlab::basic {
 
 const char* RandomAgent::schema() {
@@ -24,9 +26,9 @@ Metrics RandomAgent::observe(const Transition&) {
 }
 
 void RandomAgent::save(const std::string& dir) const {
-  std::ofstream out(dir + "/random_agent.txt");
+  std::ostringstream out;
   out << transitions_ << "\n" << rng_ << "\n";
-  if (!out) throw std::runtime_error(dir + "/random_agent.txt: cannot write");
+  priorlab::files::write_file(dir + "/random_agent.txt", out.str());
 }
 
 void RandomAgent::load(const std::string& dir) {

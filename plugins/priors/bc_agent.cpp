@@ -6,6 +6,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "priorlab/files.h"
+
 namespace priorlab::priors {
 
 namespace {
@@ -73,9 +75,7 @@ void BcAgent::save(const std::string& dir) const {
   nlohmann::json marker = {{"agent", "bc"},
                            {"policy", "the fitted prior of the prior stage (not stored here)"},
                            {"rng", rng.str()}};
-  std::ofstream out(fs::path(dir) / kMarker);
-  out << marker.dump(2) << '\n';
-  if (!out) throw std::runtime_error((fs::path(dir) / kMarker).string() + ": cannot write");
+  priorlab::files::write_file((fs::path(dir) / kMarker).string(), marker.dump(2) + "\n");
 }
 
 void BcAgent::load(const std::string& dir) {

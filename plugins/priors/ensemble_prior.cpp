@@ -16,6 +16,7 @@
 #include <torch/torch.h>
 
 #include "mixture.h"
+#include "priorlab/files.h"
 #include "priorlab/seeds.h"
 #include "priorlab/torch/demo_dataset.h"
 #include "priorlab/torch/fused_adam.h"
@@ -370,16 +371,17 @@ void for_each_member(int members, int workers, const std::function<void(int)>& f
 }
 
 // The curves in member order (as one member after the other writes them), after the header.
-void write_curves(std::ofstream& csv, const fs::path& file, const std::vector<Curve>& curves,
-                  bool has_heldout) {
+void write_curves(priorlab::files::OutputFile& file, const std::vector<Curve>& curves, bool has_heldout) {
+  std::ostringstream csv;
+  csv << "epoch,member,train_nll,heldout_nll\n";
   for (std::size_t m = 0; m < curves.size(); ++m)
     for (std::size_t epoch = 1; epoch <= curves[m].train.size(); ++epoch) {
       csv << epoch << ',' << m << ',' << curves[m].train[epoch - 1] << ',';
       if (has_heldout) csv << curves[m].heldout[epoch - 1];
       csv << '\n';
     }
-  csv.flush();
-  if (!csv) throw std::runtime_error(file.string() + ": write failed");
+  file.write(csv.str());
+  file.commit();
 }
 
 // The demonstrations' frames and actions as tensors over their buffers (no copy), and how a
@@ -477,9 +479,8 @@ PriorFitReport EnsemblePrior::fit(const std::string& demonstrations, const std::
   fs::create_directories(work_dir);
   const std::string csv_name = "prior_metrics.csv";
   const fs::path csv_file = fs::path(work_dir) / csv_name;
-  std::ofstream csv(csv_file);  // opened first: an unwritable folder fails before the fit
-  if (!csv) throw std::runtime_error(csv_file.string() + ": cannot write");
-  csv << "epoch,member,train_nll,heldout_nll\n";
+  priorlab::files::OutputFile csv(
+      csv_file.string());  // opened first: an unwritable folder fails before the fit
   const int workers = nets->device.is_cpu() ? std::min(threads_, members_) : 1;
   info("fitting " + std::to_string(members_) + " member(s) on " + std::to_string(data.train.demos.size()) +
        " demonstrations (" + std::to_string(data.train.samples) + " frames), " +
@@ -504,7 +505,7 @@ PriorFitReport EnsemblePrior::fit(const std::string& demonstrations, const std::
         fit_member(nets->members[m], in, config_, data_order_stream(seed_, m),
                    "ensemble member " + std::to_string(m), progress);
   });
-  write_curves(csv, csv_file, curves, in.has_heldout);
+  write_curves(csv, curves, in.has_heldout);
   double final_train = 0, final_heldout = 0;
   for (const Curve& curve : curves) {
     final_train += curve.train.back() / members_;
@@ -567,7 +568,9 @@ void EnsemblePrior::save(const std::string& dir) const {
   json files = json::array();
   for (int i = 0; i < members_; ++i) {
     std::string name = "member_" + std::to_string(i) + ".pt";
-    torch::save(nets_->members[i], (fs::path(dir) / name).string());
+    std::ostringstream bytes;  // to memory first: torch::save(path) terminates on a full disk
+    torch::save(nets_->members[i], bytes);
+    priorlab::files::write_file((fs::path(dir) / name).string(), bytes.str());
     files.push_back(name);
   }
   std::vector<std::uint64_t> seeds;
@@ -590,13 +593,7 @@ void EnsemblePrior::save(const std::string& dir) const {
                   {"member_seeds", seeds},
                   {"network", "torch_common GaussianPolicy (plain, softplus std)"},
                   {"fit", fit_summary_}};
-  fs::path tmp = fs::path(dir) / (std::string(kSidecar) + ".tmp");
-  {
-    std::ofstream out(tmp);
-    out << sidecar.dump(2) << '\n';
-    if (!out) throw std::runtime_error(tmp.string() + ": cannot write");
-  }
-  fs::rename(tmp, fs::path(dir) / kSidecar);
+  priorlab::files::write_file((fs::path(dir) / kSidecar).string(), sidecar.dump(2) + "\n");
 }
 
 void EnsemblePrior::load(const std::string& dir) {

@@ -2,6 +2,7 @@
 
 #include <stdexcept>
 
+#include "priorlab/torch/archive_file.h"
 #include "priorlab/torch/fused_adam.h"
 #include "priorlab/torch/gaussian.h"
 
@@ -146,7 +147,7 @@ Metrics PolicyConstraint::update(const RegulariserTerms& terms) {
 void PolicyConstraint::save(const std::string& dir) const {
   torch::serialize::OutputArchive archive;
   lambda_.save(archive, "log_lambda");
-  archive.save_to(file_of(dir, "policy_constraint.pt"));
+  priorlab::nn::save_archive_file(archive, file_of(dir, "policy_constraint.pt"));
 }
 
 void PolicyConstraint::load(const std::string& dir) {
@@ -208,7 +209,7 @@ Metrics Entropy::update(const RegulariserTerms& terms) {
 void Entropy::save(const std::string& dir) const {
   torch::serialize::OutputArchive archive;
   temperature_.save(archive, "log_temperature");
-  archive.save_to(file_of(dir, "entropy.pt"));
+  priorlab::nn::save_archive_file(archive, file_of(dir, "entropy.pt"));
 }
 
 void Entropy::load(const std::string& dir) {

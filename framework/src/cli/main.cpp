@@ -8,6 +8,7 @@
 #include "cli/cli.h"
 #include "core/kernels.h"
 #include "execution/process.h"
+#include "priorlab/files.h"
 
 namespace fs = std::filesystem;
 using namespace priorlab;
@@ -48,12 +49,16 @@ int main(int argc, char** argv) {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
+  } catch (const files::IoError& e) {
+    // The system refused a write: not the user's mistake.
+    std::fprintf(stderr, "priorlab: %s\n", one_line(e.what(), 100000).c_str());
+    return 1;
   } catch (const UserError& e) {
     // One line, whatever a manifest's or ledger's strings quoted in the message hold.
     std::fprintf(stderr, "priorlab: %s\n", one_line(e.what(), 100000).c_str());
     return 2;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "priorlab: error: %s\n", one_line(e.what(), 100000).c_str());
+    std::fprintf(stderr, "priorlab: %s\n", one_line(error_text(e), 100000).c_str());
     return 1;
   }
   return host.exit_code;

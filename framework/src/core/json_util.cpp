@@ -1,9 +1,12 @@
 #include "core/json_util.h"
 
+#include "priorlab/files.h"
+
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -42,23 +45,23 @@ json read_json_file(const std::string& path) {
   }
 }
 
-void write_text_file(const std::string& path, const std::string& text) {
-  std::string tmp = path + ".tmp" + std::to_string(::getpid());
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw UserError(path + ": cannot write: " + std::strerror(errno));
-    out << text;
-    out.flush();
-    if (!out) {
-      // A full disk or a file-size limit: say so, and leave the old file as it was.
-      const int error = errno;
-      out.close();
-      std::remove(tmp.c_str());
-      throw UserError(path + ": write failed: " + std::strerror(error));
-    }
+std::string error_text(const std::exception& e) {
+  const auto* fe = dynamic_cast<const std::filesystem::filesystem_error*>(&e);
+  if (fe == nullptr || fe->path1().empty()) return e.what();
+  // what() is "filesystem error: OPERATION: REASON [PATH1] [PATH2]".
+  std::string what = fe->what(), operation = "failed";
+  const std::string prefix = "filesystem error: ", reason = fe->code().message();
+  if (what.rfind(prefix, 0) == 0) {
+    const auto end = what.find(": " + reason, prefix.size());
+    if (end != std::string::npos) operation = what.substr(prefix.size(), end - prefix.size());
   }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0)
-    throw UserError(path + ": cannot rename into place: " + std::strerror(errno));
+  return fe->path1().string() + ": " + operation +
+         (fe->path2().empty() ? std::string() : " (to " + fe->path2().string() + ")") + ": " + reason;
+}
+
+void write_text_file(const std::string& path, const std::string& text) {
+  // Whole or not at all: a full disk leaves the old file as it was (priorlab/files.h).
+  files::write_file(path, text);
 }
 
 void write_json_file(const std::string& path, const json& value, int indent) {

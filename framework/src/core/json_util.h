@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstdint>
+#include <exception>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -20,6 +21,11 @@ json read_json_file(const std::string& path);
 void write_json_file(const std::string& path, const json& value, int indent = 2);
 void write_text_file(const std::string& path, const std::string& text);
 std::string read_text_file(const std::string& path);
+
+// An exception's message in priorlab's form: a std::filesystem error ("filesystem error: cannot
+// copy file: No space left on device [A] [B]") becomes "A: cannot copy file (to B): No space left
+// on device", the file first, like every other message; anything else is its what().
+std::string error_text(const std::exception& e);
 
 // "train.agent.lr" -> "/train/agent/lr"
 std::string dotted_to_pointer(const std::string& dotted);

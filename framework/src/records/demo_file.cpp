@@ -1,5 +1,7 @@
 #include "priorlab/demo_file.h"
 
+#include <cerrno>
+#include <cstring>
 #include <filesystem>
 
 #include <H5Cpp.h>
@@ -98,6 +100,14 @@ float raw_action(float normalised, float low, float high) {
   return low + (normalised + 1.0f) * 0.5f * (high - low);
 }
 
+// What a failed HDF5 write says: the kernel's reason when the library's last call was refused by
+// it (HDF5's own message, "file write failed", names neither the error nor the disk).
+static std::string hdf5_failure(int error, const H5::Exception& e) {
+  if (error == ENOSPC || error == EIO || error == EDQUOT || error == EFBIG || error == EROFS)
+    return std::string("write failed: ") + std::strerror(error) + " (HDF5: " + e.getDetailMsg() + ")";
+  return "HDF5 write failed: " + e.getDetailMsg();
+}
+
 // H5 objects are held by pointer: their copy assignment is deprecated.
 struct DemoWriter::Impl {
   std::unique_ptr<H5::H5File> file;
@@ -123,6 +133,7 @@ DemoWriter::DemoWriter(const std::string& path, const EnvSpec& spec, const std::
     }
   }
   if (reopened) return;
+  errno = 0;
   try {
     impl_->file = std::make_unique<H5::H5File>(path, H5F_ACC_TRUNC);
     H5::Group root = impl_->file->openGroup("/");
@@ -144,7 +155,7 @@ DemoWriter::DemoWriter(const std::string& path, const EnvSpec& spec, const std::
     write_scalar_attr<long>(*impl_->data, "attempts", H5::PredType::NATIVE_LONG, 0);
     impl_->file->flush(H5F_SCOPE_GLOBAL);
   } catch (const H5::Exception& e) {
-    throw UserError(path + ": cannot create HDF5 file: " + e.getDetailMsg());
+    throw UserError(path + ": " + hdf5_failure(errno, e) + " (creating the file)");
   }
 }
 
@@ -153,11 +164,12 @@ DemoWriter::~DemoWriter() = default;
 void DemoWriter::add(const DemoEpisode& e) {
   // HDF5's exceptions are not std::exceptions: a write the disk refuses becomes one line here.
   // The episodes flushed before it stay readable (the file is flushed after each one).
+  errno = 0;
   try {
     write_episode(e);
   } catch (const H5::Exception& ex) {
-    throw UserError(impl_->path + ": cannot write demonstration " + std::to_string(episodes_) + ": " +
-                    ex.getDetailMsg() + " (is the disk full?)");
+    throw UserError(impl_->path + ": " + hdf5_failure(errno, ex) + " (demonstration " +
+                    std::to_string(episodes_) + ")");
   }
 }
 
@@ -193,11 +205,12 @@ void DemoWriter::write_episode(const DemoEpisode& e) {
 
 void DemoWriter::set_attempts(long attempts) {
   attempts_ = attempts;
+  errno = 0;
   try {
     write_scalar_attr<long>(*impl_->data, "attempts", H5::PredType::NATIVE_LONG, attempts);
     impl_->file->flush(H5F_SCOPE_GLOBAL);
   } catch (const H5::Exception& ex) {
-    throw UserError(impl_->path + ": cannot write the attempt count: " + ex.getDetailMsg());
+    throw UserError(impl_->path + ": " + hdf5_failure(errno, ex) + " (the attempt count)");
   }
 }
 

@@ -1,6 +1,7 @@
 #include "records/records.h"
 #include "core/kernels.h"
 #include "execution/process.h"
+#include "priorlab/files.h"
 
 #include <algorithm>
 #include <array>
@@ -16,6 +17,7 @@
 #include <thread>
 
 #include <H5public.h>
+#include <fcntl.h>
 #include <unistd.h>
 #include <nlohmann/json.hpp>
 
@@ -157,21 +159,24 @@ CsvLines read_csv_lines(const std::string& path) {
 std::size_t fields_of(const std::string& row) {
   return static_cast<std::size_t>(std::count(row.begin(), row.end(), ',')) + 1;
 }
-// Appends and flushes a row; a write the kernel refused (a full disk, a file-size limit, an
-// unwritable folder) stops the stage naming the file. A half-written row is dropped on resume.
-void append_row(std::FILE* file, const std::string& path, const std::string& text) {
-  if (std::fputs(text.c_str(), file) == EOF || std::fflush(file) == EOF) {
-    const int error = errno;
-    std::clearerr(file);
-    throw UserError(path + ": write failed: " + std::strerror(error));
+// Appends a row with one write(2): the kernel has it once this returns, so a SIGKILL of this process
+// loses nothing. A write the kernel refused (a full disk, a file-size limit, an unwritable folder)
+// stops the stage naming the file; a half-written row is dropped on resume.
+void append_row(int fd, const std::string& path, const std::string& text) {
+  std::size_t done = 0;
+  while (done < text.size()) {
+    const ssize_t w = ::write(fd, text.data() + done, text.size() - done);
+    if (w < 0 && errno == EINTR) continue;
+    if (w <= 0) files::fail(path, "write failed", w < 0 ? errno : ENOSPC);
+    done += static_cast<std::size_t>(w);
   }
 }
 // Rewrites path as content (the rows a resumed run keeps) and opens it for appending.
-std::FILE* rewrite_for_append(const std::string& path, const std::string& content) {
+int rewrite_for_append(const std::string& path, const std::string& content) {
   write_text_file(path, content);
-  std::FILE* file = std::fopen(path.c_str(), "a");
-  if (!file) throw UserError(path + ": cannot append");
-  return file;
+  const int fd = ::open(path.c_str(), O_WRONLY | O_APPEND | O_CLOEXEC);
+  if (fd < 0) files::fail(path, "cannot append", errno);
+  return fd;
 }
 }  // namespace
 
@@ -188,7 +193,7 @@ MetricsWriter::MetricsWriter(const std::string& path, long keep_episodes) : path
 }
 
 MetricsWriter::~MetricsWriter() {
-  if (file_) std::fclose(file_);
+  if (file_ >= 0) ::close(file_);
 }
 
 void MetricsWriter::append(long step, long episode, double episode_return, bool success, long length,
@@ -229,7 +234,7 @@ UpdatesWriter::UpdatesWriter(const std::string& path, long keep_until_step, long
 }
 
 UpdatesWriter::~UpdatesWriter() {
-  if (file_) std::fclose(file_);
+  if (file_ >= 0) ::close(file_);
 }
 
 void UpdatesWriter::add(long step, const std::map<std::string, double>& metrics) {

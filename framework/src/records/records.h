@@ -45,7 +45,7 @@ class MetricsWriter {
 
  private:
   std::string path_;
-  std::FILE* file_ = nullptr;
+  int file_ = -1;  // O_APPEND
 };
 
 // updates.csv: the training diagnostics an agent reports from its updates (Agent::observe's
@@ -71,7 +71,7 @@ class UpdatesWriter {
  private:
   void write_row(long step);
   std::string path_;
-  std::FILE* file_ = nullptr;
+  int file_ = -1;  // O_APPEND
   long every_ = 100, updates_ = 0, count_ = 0, last_step_ = 0;
   std::vector<std::string> columns_;  // metric names of the header; empty until the first row
   std::map<std::string, double> sums_;

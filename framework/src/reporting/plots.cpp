@@ -109,6 +109,8 @@ void run_gnuplot(const std::string& script, const std::string& base) {
   if (gnuplot.empty())
     throw UserError("--plots needs gnuplot (Debian package gnuplot-nox): run tools/bootstrap");
   const std::string log = base + ".gnuplot.log";
+  std::error_code gone;
+  for (const char* ext : {".png", ".svg"}) fs::remove(base + ext, gone);  // an old image proves nothing
   // An absolute script path: a relative one starting with '-' would read as an option.
   ProcessResult r = run_process({gnuplot, fs::absolute(script).string()}, {StderrTo::file, log});
   if (!r.ok())
@@ -116,6 +118,14 @@ void run_gnuplot(const std::string& script, const std::string& base) {
                     ")");
   std::error_code ec;
   if (fs::file_size(log, ec) == 0) fs::remove(log, ec);
+  // gnuplot warns and exits 0 when it cannot write its output (a full disk): an image it did not
+  // write is a failure here, naming the file.
+  for (const char* ext : {".png", ".svg"}) {
+    const std::string image = base + ext;
+    if (!fs::exists(image, ec) || fs::file_size(image, ec) == 0)
+      throw UserError(image + ": gnuplot wrote no image (" +
+                      (fs::exists(log, ec) ? "see " + log : "is the disk full?") + ")");
+  }
 }
 
 namespace {
@@ -137,7 +147,7 @@ std::vector<std::string> draw_panels(const std::string& base, const std::vector<
   const int count = static_cast<int>(plots.size());
   const int width = 900 * count - 200 * (count - 1);
   std::string gp = base + ".gp";
-  std::ofstream out(gp);
+  std::ostringstream out;
   for (const char* terminal : {"png", "svg"}) {
     out << (std::string(terminal) == "png" ? "set terminal pngcairo" : "set terminal svg") << " size "
         << width << ",560 font 'sans,11'\nset output " << gp_path(base + "." + terminal) << "\n";
@@ -145,7 +155,7 @@ std::vector<std::string> draw_panels(const std::string& base, const std::vector<
     for (const auto& p : plots) out << p;
     if (count > 1) out << "unset multiplot\n";
   }
-  out.close();
+  write_text_file(gp, out.str());
   run_gnuplot(gp, base);
   return {base + ".png", base + ".svg"};
 }
@@ -158,7 +168,7 @@ std::vector<std::string> write_curve_panels(const std::string& base, const std::
   // Per panel and method, the mean over its runs of each run's curve (points on a common grid,
   // EMA-smoothed) and a 95% percentile-bootstrap band over runs (cut to [0, 1] for rates, at 0
   // for quantities that cannot be negative).
-  std::ofstream data(base + ".dat");
+  std::ostringstream data;
   std::vector<std::string> plots;
   int block = 0;
   bool any = false;
@@ -206,7 +216,7 @@ std::vector<std::string> write_curve_panels(const std::string& base, const std::
     }
     plots.push_back(panel_script(panel, panels.size() > 1, max_step, plot_cmd));
   }
-  data.close();
+  write_text_file(base + ".dat", data.str());
   if (!any) {
     // No runs: no figure, and none left over from a page drawn when there were some.
     std::error_code ec;
