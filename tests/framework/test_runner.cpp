@@ -956,12 +956,13 @@ TEST_F(RunnerTest, AFaultyPluginFailsItsRunNamingItAndTheOthersFinish) {
     "eval": {"episodes": 1},
     "sweep": {"list": [{"env.fault": "none"}, {"env.fault": "throw", "env.at_step": 130},
       {"env.fault": "overflow", "env.at_step": 160}, {"env.fault": "segfault", "env.at_step": 190},
-      {"env.fault": "nan_reward", "env.at_step": 120}, {"env.fault": "nan_obs", "env.at_step": 175}]}})");
+      {"env.fault": "nan_reward", "env.at_step": 120}, {"env.fault": "nan_obs", "env.at_step": 175},
+      {"env.fault": "thread_throw", "env.at_step": 140}, {"env.fault": "noexcept_throw", "env.at_step": 145}]}})");
   fs::path out = dir_ / "out";
   Result r = run("run " + m + " --out " + out.string());
   EXPECT_EQ(r.code, 1) << r.output;
   auto by = train_stages_by(out, "/env/fault");
-  ASSERT_EQ(by.size(), 6u);
+  ASSERT_EQ(by.size(), 8u);
   EXPECT_EQ(by["none"]["status"], "complete");
   struct Expected {
     const char* fault;
@@ -978,6 +979,15 @@ TEST_F(RunnerTest, AFaultyPluginFailsItsRunNamingItAndTheOthersFinish) {
              Expected{"nan_reward", "environment 'faulty_env' returned reward nan at step 20", 120},
              Expected{"nan_obs", "environment 'faulty_env' wrote observation[1] = inf in step at step 25",
                       175},
+             // Thrown where nothing catches it: reported, not std::terminate's abort.
+             Expected{
+                 "thread_throw",
+                 "a worker thread of the simulator failed (as asked) (thrown where nothing catches it: a "
+                 "destructor, a noexcept function or a thread, in plugin library 'test_faulty'",
+                 140},
+             Expected{"noexcept_throw",
+                      "a noexcept path of the simulator threw (as asked) (thrown where nothing catches it",
+                      145},
 #if defined(__SANITIZE_ADDRESS__)
              // AddressSanitizer's own SEGV report replaces the stage's handler (and aborts).
              Expected {
@@ -1122,6 +1132,55 @@ TEST_F(RunnerTest, OneRunnerPerFolderAndASharedStageIsComputedOnce) {
 
 // A checkpoint changed on disk is refused on resume, naming the file (a changed prior or
 // demonstration file: DemosPriorTrainEvalWithTheValuePenaltyEndToEnd).
+// A run folder's append-only records are checked on resume up to the checkpoint's last row, and a
+// finished stage seals what it wrote: plan, ledger add and report refuse a changed metrics.csv
+// naming it; put back, everything goes on.
+TEST_F(RunnerTest, SealedRunFilesAreRefusedWhenChanged) {
+  std::string m = slow_manifest(3000, 400, 400);
+  fs::path out = dir_ / "out";
+  pid_t runner = spawn({"run", m, "--out", out.string()}, (dir_ / "int.log").string());
+  const fs::path run_dir = wait_for_run(out, [](const fs::path& d) { return has_checkpoint(d.string()); });
+  ASSERT_FALSE(run_dir.empty());
+  ::kill(runner, SIGINT);
+  EXPECT_EQ(wait_exit(runner), 130);
+  const fs::path metrics = run_dir / "metrics.csv";
+  auto change_a_digit = [](std::string text, std::size_t from) {
+    const std::size_t at = text.find_first_of("0123456789", from);
+    text[at] = text[at] == '9' ? '8' : '9';
+    return text;
+  };
+  const std::string good = slurp(metrics);
+  std::ofstream(metrics, std::ios::binary) << change_a_digit(good, good.find('\n') + 1);  // the first row
+  Result r = run("run " + m + " --out " + out.string());
+  EXPECT_EQ(r.code, 1) << r.output;
+  EXPECT_NE(r.output.find(metrics.string() + ": its first "), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("differ from what the checkpoint recorded"), std::string::npos) << r.output;
+  std::ofstream(metrics, std::ios::binary) << good;
+  r = run("run " + m + " --out " + out.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_TRUE(verify_checksums(run_dir.string(), "train stage", true, "checksums-train.json"));
+  EXPECT_TRUE(verify_checksums(run_dir.string(), "eval stage", true, "checksums-eval.json"));
+
+  const std::string finished = slurp(metrics);
+  std::ofstream(metrics, std::ios::binary)
+      << change_a_digit(finished, finished.rfind('\n', finished.size() - 2));
+  const fs::path ledger = dir_ / "ledger";
+  for (const std::string& command :
+       {"plan " + m + " --out " + out.string(), "ledger add " + out.string() + " " + ledger.string(),
+        "report " + out.string()}) {
+    Result x = run(command);
+    EXPECT_NE(x.code, 0) << command << "\n" << x.output;
+    EXPECT_NE(x.output.find(metrics.string() + ": content differs from its SHA-256 in checksums-train.json"),
+              std::string::npos)
+        << command << "\n"
+        << x.output;
+  }
+  EXPECT_FALSE(fs::exists(ledger / "runs" / run_dir.filename())) << "nothing recorded from a changed run";
+  std::ofstream(metrics, std::ios::binary) << finished;
+  r = run("ledger add " + out.string() + " " + ledger.string());
+  EXPECT_EQ(r.code, 0) << r.output;
+}
+
 TEST_F(RunnerTest, ACorruptCheckpointIsRefusedOnResumeNamingTheFile) {
   std::string m = slow_manifest(3000, 400, 400);
   fs::path out = dir_ / "out";

@@ -1,9 +1,11 @@
 #include "execution/runner.h"
 
 #include <algorithm>
+#include <cerrno>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <map>
 #include <thread>
@@ -173,13 +175,22 @@ class LocalRunner {
     }
     display_.finish();
     refresh_states(plan_);
+    std::string plan_failure;
     try {
       write_plan(plan_);
-    } catch (const UserError& e) {
-      // Every stage has ended already; only the plan's summary is missing (a full disk).
-      std::fprintf(stderr, "priorlab: %s\n", e.what());
+    } catch (const std::exception& e) {
+      // Every stage has ended already; only the plan's summary is missing (a full disk): it goes
+      // to stderr whole, so that nothing the runner knew is lost.
+      std::fprintf(stderr, "priorlab: %s; the plan follows\n%s\n", e.what(), plan_.to_json().dump(1).c_str());
       any_failed_ = true;
+      if (first_failure_.empty()) plan_failure = e.what();
     }
+    if (!first_failure_.empty())
+      std::fprintf(stderr, "priorlab: %d stage(s) failed; the first: %s\n", failed_count_,
+                   first_failure_.c_str());
+    else if (!plan_failure.empty())
+      std::fprintf(stderr, "priorlab: the stages ended, but the plan could not be saved: %s\n",
+                   plan_failure.c_str());
     if (interrupted_ || stop_level() > 0) return kStageInterrupted;
     return any_failed_ ? 1 : 0;
   }
@@ -258,16 +269,21 @@ class LocalRunner {
       display_.message("finished " + stage_label(plan_, i) + " (computed by another runner)");
       return;
     }
-    fs::create_directories(s.dir);
     std::string spec_file =
         (fs::path(s.dir) / (std::string("stage-") + to_string(s.kind) + ".json")).string();
-    write_json_file(spec_file, stage_spec(plan_, manifest_, i, threads_));
+    try {
+      fs::create_directories(s.dir);
+      write_json_file(spec_file, stage_spec(plan_, manifest_, i, threads_));
+    } catch (const std::exception& e) {
+      // A disk that refuses the stage's folder or spec: the stage fails before it starts.
+      fail(i, "not started: " + std::string(e.what()));
+      return;
+    }
     int reason_fd = -1;
     pid_t pid =
         launch(options_.executable, spec_file, (fs::path(s.dir) / "log.txt").string(), threads_, &reason_fd);
     if (pid < 0) {
-      state_[i] = St::failed;
-      any_failed_ = true;
+      fail(i, "not started: cannot start " + options_.executable + ": " + std::strerror(errno));
       return;
     }
     running_.push_back({pid, i, reason_fd});
@@ -297,10 +313,8 @@ class LocalRunner {
     }
     if (!drift.empty()) {
       // Regenerated demonstrations or a prior that differ from what the ledger's runs read.
-      state_[i] = St::failed;
-      any_failed_ = true;
       record_failure(s, drift);
-      display_.message("FAILED " + label + ": " + drift);
+      fail(i, drift);
     } else if (ok) {
       state_[i] = St::done;
       display_.message("finished " + label);
@@ -313,11 +327,19 @@ class LocalRunner {
       interrupted_ = true;
       display_.message("interrupted " + label + " (rerun to resume)");
     } else {
-      state_[i] = St::failed;
-      any_failed_ = true;
-      display_.message("FAILED " + label + ": " + failure_of(s, status, reason) + " (log: " + s.dir +
-                       "/log.txt)");
+      fail(i, failure_of(s, status, reason), " (log: " + s.dir + "/log.txt)");
     }
+  }
+
+  // A stage failed: said at once, and the first failure's cause kept for the last line, where a
+  // later consequence (a plan.json the full disk refuses too) would otherwise have the last word.
+  void fail(std::size_t i, const std::string& why, const std::string& where = "") {
+    state_[i] = St::failed;
+    any_failed_ = true;
+    ++failed_count_;
+    const std::string line = stage_label(plan_, i) + ": " + why;
+    if (first_failure_.empty()) first_failure_ = line;
+    display_.message("FAILED " + line + where);
   }
 
   // Why a stage failed: what it recorded itself, else what its exit says (then recorded by the
@@ -357,6 +379,8 @@ class LocalRunner {
   std::vector<Running> running_;
   int forwarded_ = 0;
   bool any_failed_ = false, interrupted_ = false;
+  int failed_count_ = 0;
+  std::string first_failure_;  // "LABEL: why" of the first stage that failed
 };
 
 }  // namespace

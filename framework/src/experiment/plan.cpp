@@ -6,6 +6,7 @@
 #include <map>
 
 #include "core/kernels.h"
+#include "records/checksums.h"
 #include "records/ledger.h"
 #include "records/records.h"
 
@@ -288,6 +289,13 @@ void refresh_states(Plan& plan) {
   for (auto& s : plan.stages) {
     if (stage_finished(s)) {
       s.state = StageState::cached;
+      // A finished stage's sealed files are what it wrote, or the plan refuses naming the file.
+      if (s.kind == StageKind::train || s.kind == StageKind::eval) {
+        std::error_code ec;
+        const std::string seal = seal_file(to_string(s.kind));
+        if (fs::exists(fs::path(s.dir) / seal, ec))
+          verify_checksums(s.dir, std::string("run's ") + to_string(s.kind) + " stage", true, seal);
+      }
     } else if (s.kind == StageKind::train && has_checkpoint(s.dir)) {
       s.state = StageState::partial;
     } else {

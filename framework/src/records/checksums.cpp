@@ -28,7 +28,7 @@ void list_files(const fs::path& dir, const fs::path& under, std::vector<std::str
 
 }  // namespace
 
-void write_checksums(const std::string& dir, const std::vector<std::string>& paths) {
+void write_checksums(const std::string& dir, const std::vector<std::string>& paths, const std::string& list) {
   std::vector<std::string> files;
   if (paths.empty()) list_files(dir, ".", files);
   for (const auto& p : paths) list_files(dir, p, files);
@@ -40,14 +40,15 @@ void write_checksums(const std::string& dir, const std::vector<std::string>& pat
     const fs::path full = fs::path(dir) / f;
     entries[f] = {{"bytes", fs::file_size(full)}, {"sha256", sha256_file(full.string())}};
   }
-  write_json_file((fs::path(dir) / kChecksumsFile).string(), {{"format", "priorlab-checksums"},
-                                                              {"version", kChecksumsVersion},
-                                                              {"algorithm", "sha256"},
-                                                              {"files", entries}});
+  write_json_file((fs::path(dir) / list).string(), {{"format", "priorlab-checksums"},
+                                                    {"version", kChecksumsVersion},
+                                                    {"algorithm", "sha256"},
+                                                    {"files", entries}});
 }
 
-bool verify_checksums(const std::string& dir, const std::string& what, bool required) {
-  const fs::path list = fs::path(dir) / kChecksumsFile;
+bool verify_checksums(const std::string& dir, const std::string& what, bool required,
+                      const std::string& list_name) {
+  const fs::path list = fs::path(dir) / list_name;
   std::error_code ec;
   if (!fs::exists(list, ec)) {
     if (required) throw UserError(list.string() + ": missing, so the " + what + " cannot be trusted");
@@ -72,18 +73,46 @@ bool verify_checksums(const std::string& dir, const std::string& what, bool requ
         !entry.contains("sha256") || !entry["sha256"].is_string())
       throw UserError(list.string() + ": damaged entry for " + name);
     if (!fs::is_regular_file(full, ec))
-      throw UserError(full.string() + ": missing from the " + what + " (checksums.json lists it)");
+      throw UserError(full.string() + ": missing from the " + what + " (" + list_name + " lists it)");
     const auto bytes = fs::file_size(full, ec);
     if (bytes != entry["bytes"].get<std::uintmax_t>())
-      throw UserError(full.string() + ": " + std::to_string(bytes) + " bytes, checksums.json says " +
+      throw UserError(full.string() + ": " + std::to_string(bytes) + " bytes, " + list_name + " says " +
                       entry["bytes"].dump() + " (truncated or changed); the " + what + " is corrupt");
     if (sha256_file(full.string()) != entry["sha256"].get<std::string>())
-      throw UserError(full.string() +
-                      ": content differs from its SHA-256 in checksums.json (the file or the list "
+      throw UserError(full.string() + ": content differs from its SHA-256 in " + list_name +
+                      " (the file or the list "
                       "is corrupt or was changed); the " +
                       what + " is corrupt");
   }
   return true;
+}
+
+}  // namespace priorlab
+
+namespace priorlab {
+
+std::string seal_file(const std::string& stage_kind) { return "checksums-" + stage_kind + ".json"; }
+
+std::vector<std::string> seal_paths(const std::string& run_dir, const std::string& stage_kind) {
+  std::vector<std::string> names = stage_kind == "train"
+                                       ? std::vector<std::string>{"config.json", "metrics.csv", "updates.csv"}
+                                       : std::vector<std::string>{"eval.json", "videos"};
+  std::vector<std::string> present;
+  std::error_code ec;
+  for (const auto& n : names)
+    if (fs::exists(fs::path(run_dir) / n, ec)) present.push_back(n);
+  return present;
+}
+
+bool verify_run_seals(const std::string& run_dir) {
+  bool any = false;
+  for (const char* kind : {"train", "eval"}) {
+    std::error_code ec;
+    if (!fs::exists(fs::path(run_dir) / seal_file(kind), ec)) continue;
+    verify_checksums(run_dir, std::string("run's ") + kind + " stage", true, seal_file(kind));
+    any = true;
+  }
+  return any;
 }
 
 }  // namespace priorlab

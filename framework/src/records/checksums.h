@@ -16,12 +16,22 @@ inline constexpr const char* kChecksumsFile = "checksums.json";
 // (files or folders, relative to DIR; folders recursively), or under DIR itself when `paths` is
 // empty (checksums.json itself excluded). Throws UserError when a file cannot be read or the
 // list cannot be written.
-void write_checksums(const std::string& dir, const std::vector<std::string>& paths = {});
+void write_checksums(const std::string& dir, const std::vector<std::string>& paths = {},
+                     const std::string& list = kChecksumsFile);
 
-// Checks every file DIR/checksums.json lists. Throws UserError naming the first file that is
+// Checks every file DIR/checksums.json (or DIR/LIST) lists. Throws UserError naming the first file that is
 // missing, of another size or of another content, or the list itself when it is unreadable or of
 // another version. `what` names the thing for the message ("checkpoint", "prior"). Without a
 // checksums.json: false when `required` is false (a folder from before checksums), else throws.
-bool verify_checksums(const std::string& dir, const std::string& what, bool required = false);
+bool verify_checksums(const std::string& dir, const std::string& what, bool required = false,
+                      const std::string& list = kChecksumsFile);
+
+// A run folder's seals: what each finished stage produced there beside its own checksummed
+// folders (train: config.json, metrics.csv, updates.csv; eval: eval.json and its videos), written
+// by the stage as it completes and verified by ledger add, report and a rerun.
+std::string seal_file(const std::string& stage_kind);  // "checksums-train.json"
+std::vector<std::string> seal_paths(const std::string& run_dir, const std::string& stage_kind);
+// Verifies the seals of the stages a run folder has (none of a folder from before seals: false).
+bool verify_run_seals(const std::string& run_dir);
 
 }  // namespace priorlab

@@ -1,17 +1,21 @@
 #include "records/ledger.h"
 
 #include <algorithm>
+#include <cerrno>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <set>
 #include <sstream>
 
+#include <unistd.h>
 #include <zlib.h>
 
 #include "core/sha256.h"
 #include "execution/folder_lock.h"
 #include "priorlab/demo_file.h"
+#include "priorlab/files.h"
 #include "records/checksums.h"
 #include "records/records.h"
 #include "stages/stage.h"
@@ -52,6 +56,21 @@ void restore_config_seed(json& doc, const fs::path& stage_dir) {
   doc["config"]["seed"] = prior_block_seed(prior);
 }
 
+// A record is written into RECORD.partial (emptied first: a failed add leaves one behind), then
+// swapped in whole over RECORD.
+fs::path begin_record(const fs::path& to) {
+  const fs::path partial = to.string() + ".partial";
+  fs::remove_all(partial);
+  fs::create_directories(partial);
+  return partial;
+}
+void commit_record(const fs::path& partial, const fs::path& to) {
+  fs::remove_all(to);
+  fs::rename(partial, to);
+}
+
+std::string tmp_of(const fs::path& to) { return to.string() + ".tmp" + std::to_string(::getpid()); }
+
 void copy_if_there(const fs::path& from, const fs::path& to) {
   std::error_code ec;
   if (fs::exists(from, ec)) fs::copy_file(from, to, fs::copy_options::overwrite_existing);
@@ -70,7 +89,7 @@ void copy_updates_compact(const fs::path& from, const fs::path& to) {
   std::error_code ec;
   if (!fs::exists(from, ec)) return;
   std::ifstream in(from);
-  std::ofstream out(to);
+  std::ostringstream out;
   std::string line;
   if (std::getline(in, line)) out << line << "\n";
   while (std::getline(in, line)) {
@@ -87,6 +106,7 @@ void copy_updates_compact(const fs::path& from, const fs::path& to) {
     }
     out << row << "\n";
   }
+  write_text_file(to.string(), out.str());
 }
 
 // eval.json with per-step dynamics kept for the first successful episode only: the vehicle-
@@ -142,10 +162,20 @@ void write_ledger_dynamics(const json& eval, const std::string& to_file) {
       csv += "\n";
     }
   }
-  gzFile gz = gzopen(to.string().c_str(), "wb9");
-  if (!gz) throw UserError(to.string() + ": cannot write");
+  // Written beside and renamed into place, whole or not at all; zlib reports a refused write as a
+  // bare Z_ERRNO, so the kernel's reason is taken from errno.
+  gzFile gz = gzopen(tmp_of(to).c_str(), "wb9");
+  if (!gz) files::fail(to.string(), "cannot write", errno);
+  errno = 0;
   const bool ok = gzwrite(gz, csv.data(), static_cast<unsigned>(csv.size())) == static_cast<int>(csv.size());
-  if (gzclose(gz) != Z_OK || !ok) throw UserError(to.string() + ": cannot write");
+  const int error = errno;
+  if (gzclose(gz) != Z_OK || !ok) {
+    const int close_error = errno;
+    std::remove(tmp_of(to).c_str());
+    files::fail(to.string(), "write failed", error ? error : close_error ? close_error : EIO);
+  }
+  if (std::rename(tmp_of(to).c_str(), to.string().c_str()) != 0)
+    files::fail(to.string(), "cannot rename into place", errno);
 }
 
 namespace {
@@ -284,7 +314,7 @@ LedgerMigration ledger_migrate(const std::string& ledger_dir,
   auto lock = FolderLock::acquire(ledger.string(), "", "priorlab ledger migrate");
   std::vector<fs::path> runs;
   for (const auto& e : fs::directory_iterator(ledger / "runs"))
-    if (e.is_directory()) runs.push_back(e.path());
+    if (e.is_directory() && !is_partial_record(e.path())) runs.push_back(e.path());
   std::sort(runs.begin(), runs.end());
   for (const auto& dir : runs) {
     verify_checksums(dir.string(), "ledger record");
@@ -351,12 +381,12 @@ void record_input_stage(const fs::path& ledger, const json& stage, std::set<std:
   const bool carry =
       kind == StageKind::prior && fs::is_directory(fs::path(sdir) / "prior", ec) &&
       fs::absolute(sdir).lexically_normal() != fs::absolute(rec_file.parent_path()).lexically_normal();
-  auto carry_files = [&] {
-    const fs::path to = rec_file.parent_path() / "prior";
+  auto carry_files = [&](const fs::path& record_dir) {
+    const fs::path to = record_dir / "prior";
     fs::remove_all(to);
     fs::copy(fs::path(sdir) / "prior", to, fs::copy_options::recursive);
     // The run spec it was fitted from: its content hash reads the prior block's seed there.
-    copy_if_there(fs::path(sdir) / "stage-prior.json", rec_file.parent_path() / "stage-prior.json");
+    copy_if_there(fs::path(sdir) / "stage-prior.json", record_dir / "stage-prior.json");
   };
   if (fs::exists(rec_file, ec)) {
     verify_checksums(rec_file.parent_path().string(), "ledger record");
@@ -367,7 +397,7 @@ void record_input_stage(const fs::path& ledger, const json& stage, std::set<std:
                       "...: its runs were trained on different inputs; record them in another ledger");
     // A record made before priors were carried gets the files now that the same bits are here.
     const bool add_files = carry && !fs::is_directory(rec_file.parent_path() / "prior", ec);
-    if (add_files) carry_files();
+    if (add_files) carry_files(rec_file.parent_path());
     // So does a demonstrations record made before it kept their episodes.
     json kept = read_json_file(rec_file.string());
     const bool add_episodes = record.contains("episodes") && !kept.contains("episodes");
@@ -381,11 +411,14 @@ void record_input_stage(const fs::path& ledger, const json& stage, std::set<std:
     }
     return;
   }
-  fs::create_directories(rec_file.parent_path());
-  write_json_file(rec_file.string(), record);
-  if (carry) carry_files();
+  // Built beside and renamed into place with its checksums: a failure half-way (a full disk)
+  // leaves no record that a later add would take for a finished one.
+  const fs::path partial = begin_record(rec_file.parent_path());
+  write_json_file((partial / "record.json").string(), record);
+  if (carry) carry_files(partial);
   // A record edited or damaged later is refused by plan and report, naming the file.
-  write_checksums(rec_file.parent_path().string());
+  write_checksums(partial.string());
+  commit_record(partial, rec_file.parent_path());
   ++result.stages;
 }
 
@@ -404,23 +437,24 @@ void record_run(const fs::path& ledger, const fs::path& dir, const std::string& 
     result.already.push_back(name);
     return;
   }
-  fs::create_directories(to);
-  for (const char* f : {"config.json", "provenance.json", "metrics.csv"}) copy_if_there(dir / f, to / f);
-  copy_updates_compact(dir / "updates.csv", to / "updates.csv");
-  copy_if_there(dir / "best" / "best.json", to / "best.json");
+  // What the stages sealed is what gets recorded: a metrics.csv changed since is refused here.
+  verify_run_seals(dir.string());
+  const fs::path partial = begin_record(to);
+  for (const char* f : {"config.json", "provenance.json", "metrics.csv"}) copy_if_there(dir / f, partial / f);
+  copy_updates_compact(dir / "updates.csv", partial / "updates.csv");
+  copy_if_there(dir / "best" / "best.json", partial / "best.json");
   if (fs::exists(dir / "eval.json", ec)) {
     const json eval = read_json_file((dir / "eval.json").string());
-    write_json_file((to / "eval.json").string(), compact_eval(eval), -1);
-    write_ledger_dynamics(eval, (to / kDynamicsFile).string());
+    write_json_file((partial / "eval.json").string(), compact_eval(eval), -1);
+    write_ledger_dynamics(eval, (partial / kDynamicsFile).string());
   }
   if (with_policy) {
     fs::path policy =
         fs::exists(dir / "best" / "agent", ec) ? dir / "best" / "agent" : dir / "checkpoint" / "agent";
-    fs::remove_all(to / "policy");
-    if (fs::exists(policy, ec)) fs::copy(policy, to / "policy", fs::copy_options::recursive);
+    if (fs::exists(policy, ec)) fs::copy(policy, partial / "policy", fs::copy_options::recursive);
   }
-  fs::remove(to / kChecksumsFile, ec);
-  write_checksums(to.string());
+  write_checksums(partial.string());
+  commit_record(partial, to);
   result.added.push_back(name);
 }
 
@@ -461,6 +495,15 @@ LedgerAddResult ledger_add(const std::string& out_dir, const std::string& ledger
   }
   // Two `ledger add`s into one ledger at once would interleave their records.
   auto lock = FolderLock::acquire(ledger.string(), "", "priorlab ledger add");
+  // What an add that failed half-way (a full disk, a kill) left unfinished goes first.
+  for (const char* sub : {"runs", "stages"}) {
+    std::error_code ec;
+    if (!fs::is_directory(ledger / sub, ec)) continue;
+    std::vector<fs::path> partial;
+    for (const auto& e : fs::directory_iterator(ledger / sub))
+      if (is_partial_record(e.path())) partial.push_back(e.path());
+    for (const auto& p : partial) fs::remove_all(p);
+  }
   std::set<std::string> seen_runs, seen_stages;
   for (const auto& plan_path : plans) {
     const fs::path plan_file = plan_path;

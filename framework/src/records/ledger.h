@@ -18,6 +18,7 @@
 // does a prior fitted again where the ledger's record carries no files).
 #pragma once
 
+#include <filesystem>
 #include <functional>
 #include <string>
 #include <vector>
@@ -38,6 +39,13 @@ struct LedgerAddResult {
 // ledger_dir. Throws UserError when a demos or prior stage's content differs from the hash the
 // ledger already holds for the same key.
 LedgerAddResult ledger_add(const std::string& out_dir, const std::string& ledger_dir, bool with_policy);
+
+// A record folder an add is still writing, or left unfinished (RECORD.partial): never read as a
+// record, removed by the next add.
+inline bool is_partial_record(const std::filesystem::path& dir) {
+  const std::string name = dir.filename().string();
+  return name.size() > 8 && name.compare(name.size() - 8, 8, ".partial") == 0;
+}
 
 // The content hash of a finished demos or prior stage folder: SHA-256 of demos.h5; for a prior,
 // of every file under prior/ (names and bytes, sorted), prior.json without what is not content

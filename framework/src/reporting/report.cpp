@@ -5,6 +5,7 @@
 #include "execution/process.h"
 #include "experiment/plan.h"
 #include "records/checksums.h"
+#include "records/ledger.h"
 
 #include <algorithm>
 #include <cmath>
@@ -30,6 +31,7 @@ std::vector<RunRecord> find_runs(const std::vector<std::string>& paths) {
     std::error_code ec;
     if (!fs::exists(config, ec) || !fs::exists(prov, ec)) return;
     verify_checksums(dir.string(), "run record");  // a ledger's records carry checksums
+    verify_run_seals(dir.string());                // a run folder's stages seal what they wrote
     json p = read_json_file(prov.string());
     if (!p.contains("stages") || !p["stages"].contains("train")) return;
     RunRecord r;
@@ -70,7 +72,8 @@ std::vector<RunRecord> find_runs(const std::vector<std::string>& paths) {
          ++it) {
       if (!it->is_directory()) continue;
       std::string name = it->path().filename().string();
-      if (name == "checkpoint" || name == "checkpoint.old" || name == "checkpoint.tmp") {
+      if (name == "checkpoint" || name == "checkpoint.old" || name == "checkpoint.tmp" ||
+          is_partial_record(it->path())) {
         it.disable_recursion_pending();
         continue;
       }

@@ -14,6 +14,7 @@
 #include <set>
 #include <tuple>
 
+#include "records/ledger.h"
 #include "records/records.h"
 #include "reporting/plots.h"
 #include "reporting/report_site.h"
@@ -226,6 +227,7 @@ std::vector<json> read_stage_records(const std::vector<std::string>& dirs) {
     std::error_code ec;
     if (!fs::is_directory(dir, ec)) continue;
     for (const auto& e : fs::directory_iterator(dir)) {
+      if (is_partial_record(e.path())) continue;
       fs::path rec = e.path() / "record.json";
       if (fs::exists(rec, ec)) records.push_back(read_json_file(rec.string()));
     }
@@ -511,7 +513,7 @@ std::string draw_prior_probe(SiteData& s, const json& probe, const std::string& 
   };
   const double step_seconds = step_seconds_of(s.infos, task);
   for (std::size_t k = 0; k < sets.size(); ++k) {
-    std::ofstream data(base + "_" + std::to_string(k) + ".dat");
+    std::ostringstream data;
     const std::size_t n = sets[k]["rules"][rules.front().key]["along_episodes"].size();
     for (std::size_t i = 0; i < n; ++i) {
       data << format_number(static_cast<double>(i + 1) * step_seconds);
@@ -519,8 +521,9 @@ std::string draw_prior_probe(SiteData& s, const json& probe, const std::string& 
         data << " " << format_number(sets[k]["rules"][rule.key]["along_episodes"][i].get<double>());
       data << " " << sets[k]["rules"][rules.front().key]["episodes_running"][i].get<int>() << "\n";
     }
+    write_text_file(base + "_" + std::to_string(k) + ".dat", data.str());
   }
-  std::ofstream gp(base + ".gp");
+  std::ostringstream gp;
   for (const char* terminal : {"png", "svg"}) {
     gp << (std::string(terminal) == "png" ? "set terminal pngcairo" : "set terminal svg") << " size 760,"
        << 340 * sets.size() + 40 << " font 'sans,10'\nset output " << gp_path(base + "." + terminal)
@@ -543,7 +546,7 @@ std::string draw_prior_probe(SiteData& s, const json& probe, const std::string& 
     }
     gp << "unset multiplot\n";
   }
-  gp.close();
+  write_text_file(base + ".gp", gp.str());
   run_gnuplot(base + ".gp", base);
   s.add_figure("figures/priors_" + task + ".png");
   return "figures/priors_" + task + ".png";
@@ -601,14 +604,14 @@ void compute_prior_probes(SiteData& s) {
 void draw_dynamics(const std::string& base, const std::string& title, const json& episode,
                    double step_seconds) {
   const json& d = episode["dynamics"];
-  std::ofstream data(base + ".dat");
+  std::ostringstream data;
   const std::size_t n = d["speed"].size();
   for (std::size_t i = 0; i < n; ++i)
     data << format_number(static_cast<double>(i + 1) * step_seconds) << " "
          << format_number(d["speed"][i].get<double>()) << " " << format_number(d["accel"][i].get<double>())
          << " " << format_number(d["curvature"][i].get<double>()) << "\n";
-  data.close();
-  std::ofstream gp(base + ".gp");
+  write_text_file(base + ".dat", data.str());
+  std::ostringstream gp;
   for (const char* terminal : {"png", "svg"}) {
     gp << (std::string(terminal) == "png" ? "set terminal pngcairo" : "set terminal svg")
        << " size 700,760 font 'sans,11'\nset output " << gp_path(base + "." + terminal) << "\n"
@@ -621,7 +624,7 @@ void draw_dynamics(const std::string& base, const std::string& title, const json
          << " with lines lw 2 lc rgb '" << colours[k] << "' notitle\n";
     gp << "unset multiplot\n";
   }
-  gp.close();
+  write_text_file(base + ".gp", gp.str());
   run_gnuplot(base + ".gp", base);
 }
 

@@ -6,7 +6,9 @@
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
+#include <exception>
 #include <filesystem>
+#include <functional>
 #include <iostream>
 
 #include <cstring>
@@ -57,7 +59,8 @@ void crash_write(const char* text) {
   write_reason(text, n);
 }
 
-extern "C" void on_crash_signal(int signal) {
+// The first plugin library on the current stack, or null (no allocation: a crash handler calls it).
+const char* plugin_on_stack() {
   void* frames[64];
   int depth = ::backtrace(frames, 64);
   const char* library = nullptr;
@@ -67,6 +70,11 @@ extern "C" void on_crash_signal(int signal) {
     for (int i = 0; i < g_crash_library_count.load(); ++i)
       if (std::strcmp(info.dli_fname, g_crash_libraries[i].file) == 0) library = g_crash_libraries[i].name;
   }
+  return library;
+}
+
+extern "C" void on_crash_signal(int signal) {
+  const char* library = plugin_on_stack();
   char line[1024];
   std::snprintf(line, sizeof line, "crashed with signal %d (%s) in %s\n", signal, strsignal(signal),
                 library ? library : "priorlab or a library it uses (no plugin on the stack)");
@@ -92,7 +100,43 @@ void install_crash_handlers(const PluginRegistry& registry) {
   for (int signal : {SIGSEGV, SIGBUS, SIGFPE, SIGILL, SIGABRT}) std::signal(signal, on_crash_signal);
 }
 
+// What the stage does with a fault it cannot return from (set by run_stage_file), and how the
+// running stage words where it was (set by the train stage: its step and kept checkpoint).
+std::function<void(const std::string&)> g_fail_stage;
+std::function<std::string(const std::string&)> g_fault_context;
+
+// An exception thrown where nothing can catch it — out of a destructor, a noexcept function or a
+// thread (LibTorch's file writer throws from its destructor on a full disk) — would end the
+// stage in std::terminate, an abort and a stack trace. It is reported instead as the error it
+// is, with the plugin library on the stack, in the stage's one line, and the stage fails.
+[[noreturn]] void on_terminate() {
+  std::string what = "std::terminate was called without an exception";
+  if (std::exception_ptr e = std::current_exception()) {
+    try {
+      std::rethrow_exception(e);
+    } catch (const std::exception& x) {
+      what = x.what();
+    } catch (...) {
+      what = "an exception that is not a std::exception";
+    }
+  }
+  const char* library = plugin_on_stack();
+  std::string why = what +
+                    " (thrown where nothing catches it: a destructor, a noexcept function or a thread, in " +
+                    (library ? library : "priorlab or a library it uses") + ")";
+  try {
+    if (g_fault_context) why = g_fault_context(why);
+    if (g_fail_stage) g_fail_stage(why);
+  } catch (...) {
+  }
+  std::_Exit(kStageFailed);
+}
+
 }  // namespace
+
+void set_fault_context(std::function<std::string(const std::string&)> context) {
+  g_fault_context = std::move(context);
+}
 
 int stop_level() { return g_stop.load(); }
 
@@ -350,6 +394,8 @@ int run_stage_file(const std::string& spec_file) {
     }
     return kStageFailed;
   };
+  g_fail_stage = [&](const std::string& why) { fail(why); };
+  std::set_terminate(on_terminate);
   int busy_or_failed = kStageOk;
   lock = lock_stage(stage, kind, &busy_or_failed);
   if (!lock) return busy_or_failed;
@@ -378,7 +424,7 @@ int run_stage_file(const std::string& spec_file) {
     stage.status({{"status", status}, {"ended", now_iso8601()}});
     return code;
   } catch (const std::exception& e) {
-    return fail(e.what());
+    return fail(error_text(e));
   } catch (...) {
     // A plugin threw something that is not a std::exception.
     return fail("a component threw a non-standard exception");

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <atomic>
+#include <functional>
 #include <memory>
 #include <string>
 
@@ -29,6 +30,11 @@ inline constexpr int kStageReasonFd = 3;
 int stop_level();
 // SIGINT/SIGTERM raise the stop level by one each time.
 void install_stop_handlers();
+
+// How the running stage words a fault it could not return from (one thrown where nothing catches
+// it: a destructor, a noexcept function, a thread): the train stage adds its step and the
+// checkpoint it kept. Empty: the fault's own words.
+void set_fault_context(std::function<std::string(const std::string&)> context);
 
 // Writes timestamped lines to stderr (the stage's log.txt) and counts warnings and errors.
 class StageLog : public Log {

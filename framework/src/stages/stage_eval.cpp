@@ -112,6 +112,7 @@ int run_eval_stage(StageRun& stage) {
               {"episodes", results}};
   write_json_file((fs::path(stage.dir) / "eval.json").string(), out, -1);
   env->close();
+  write_checksums(stage.dir, seal_paths(stage.dir, "eval"), seal_file("eval"));
   return kStageOk;
 }
 

@@ -10,6 +10,7 @@
 #include <numeric>
 #include <vector>
 
+#include "core/sha256.h"
 #include "priorlab/episode.h"
 #include "records/checksums.h"
 #include "records/records.h"
@@ -63,6 +64,65 @@ struct LoopState {
   }
 };
 
+// The append-only records as the checkpoint finds them: their rows so far and a SHA-256 of them,
+// so that a resume checks that the rows it keeps (those up to the checkpoint) are the ones that
+// were written. updates.csv is digested less its two timing columns, which differ from run to run:
+// the checkpoint of a run is the same bytes however fast it ran.
+struct RecordsDigest {
+  long rows = 0;
+  std::string sha256;
+};
+RecordsDigest digest_rows(const std::string& text, bool drop_timing, long max_rows) {
+  RecordsDigest d;
+  Sha256 hash;
+  std::size_t at = 0;
+  for (long line = 0; at < text.size() && (max_rows < 0 || line <= max_rows); ++line) {
+    const std::size_t end = text.find('\n', at);
+    if (end == std::string::npos) break;  // a row cut short is no row
+    std::string row = text.substr(at, end - at);
+    if (drop_timing) {
+      // step,updates,wall_s,steps_per_s,...: fields 3 and 4 out.
+      std::size_t c1 = row.find(','), c2 = c1 == std::string::npos ? c1 : row.find(',', c1 + 1);
+      std::size_t c4 = c2 == std::string::npos ? c2 : row.find(',', row.find(',', c2 + 1) + 1);
+      if (c4 != std::string::npos) row = row.substr(0, c2) + row.substr(c4);
+    }
+    hash.update(row + "\n");
+    if (line > 0) ++d.rows;  // the header is not a row
+    at = end + 1;
+  }
+  d.sha256 = hash.hex();
+  return d;
+}
+json records_so_far(const std::string& dir) {
+  json records = json::object();
+  for (const char* name : {"metrics.csv", "updates.csv"}) {
+    const fs::path file = fs::path(dir) / name;
+    std::error_code ec;
+    if (!fs::exists(file, ec)) continue;
+    const RecordsDigest d =
+        digest_rows(read_text_file(file.string()), std::string(name) == "updates.csv", -1);
+    records[name] = {{"rows", d.rows}, {"sha256_of_rows", d.sha256}};
+  }
+  return records;
+}
+
+// On resume: the first rows of each record are what the checkpoint saw, else the file was changed
+// or damaged since, and the run would continue from rows it never wrote.
+void verify_records_prefix(const std::string& dir, const json& records, long step) {
+  for (const auto& [name, want] : records.items()) {
+    const fs::path file = fs::path(dir) / name;
+    const long rows = want.at("rows").get<long>();
+    std::error_code ec;
+    const std::string text = fs::exists(file, ec) ? read_text_file(file.string()) : std::string();
+    const RecordsDigest d = digest_rows(text, name == "updates.csv", rows);
+    if (d.rows < rows || d.sha256 != want.at("sha256_of_rows").get<std::string>())
+      throw UserError(file.string() + ": its first " + std::to_string(rows) +
+                      " rows (those up to the checkpoint at step " + std::to_string(step) +
+                      ") differ from what the checkpoint recorded: the file was changed " +
+                      "or damaged; restore it, or delete the run folder to start again");
+  }
+}
+
 // Writes the agent and the loop state beside the old checkpoint, then swaps them in, so that a
 // kill at any moment leaves one complete checkpoint.
 void write_checkpoint(const std::string& dir, const Agent& agent, const LoopState& state,
@@ -75,6 +135,7 @@ void write_checkpoint(const std::string& dir, const Agent& agent, const LoopStat
   json state_json = state.to_json();
   state_json["key"] = key;
   state_json["checkpoint_format"] = kCheckpointFormat;
+  state_json["records"] = records_so_far(dir);
   write_json_file((tmp / "state.json").string(), state_json);
   write_checksums(tmp.string());  // last: a checkpoint with its checksums is a complete one
   fs::remove_all(old);
@@ -234,13 +295,14 @@ void resume(StageRun& stage, Agent& agent, LoopState& state, const std::string& 
     throw UserError(stage.dir + "/checkpoint: belongs to another configuration (key " +
                     saved.value("key", std::string("?")) + ", expected " + key + ")");
   state = LoopState::from_json(saved);
+  verify_records_prefix(stage.dir, saved.value("records", json::object()), state.step);
   agent.load((checkpoint / "agent").string());
   stage.log.info("train", "resuming at step " + std::to_string(state.step) + ", episode " +
                               std::to_string(state.episode));
 }
 
 // The message of a fault that stopped the loop: where the run was, and what is left of it.
-std::string train_fault(const StageRun& stage, const LoopState& state, const std::exception& e) {
+std::string train_fault(const StageRun& stage, const LoopState& state, const std::string& what) {
   const fs::path checkpoint = fs::path(stage.dir) / "checkpoint";
   std::string kept = fs::exists(checkpoint / "state.json")
                          ? "the last good checkpoint, at step " + std::to_string(state.last_checkpoint) +
@@ -251,7 +313,7 @@ std::string train_fault(const StageRun& stage, const LoopState& state, const std
                                       std::to_string(state.episode + 1) + ")"
                                 : "after step " + std::to_string(state.step) + " (the end of episode " +
                                       std::to_string(state.episode) + ")";
-  return "train stopped " + where + ": " + e.what() + "; " + kept;
+  return "train stopped " + where + ": " + what + "; " + kept;
 }
 
 }  // namespace
@@ -286,6 +348,13 @@ int run_train_stage(StageRun& stage) {
   EpisodeLimits limits;
   limits.stop = [] { return stop_level() >= 2; };
   bool hard_stop = false;
+  // A fault that cannot be caught here (thrown in a plugin's thread) is worded the same way.
+  struct FaultContext {
+    FaultContext(const StageRun& stage, const LoopState& state) {
+      set_fault_context([&stage, &state](const std::string& why) { return train_fault(stage, state, why); });
+    }
+    ~FaultContext() { set_fault_context(nullptr); }
+  } fault_context(stage, state);
   // Whatever stops the loop on a fault (a NaN, a plugin that throws or writes out of its
   // buffers, a write that fails) is reported with where the run was and what is left of it:
   // the last checkpoint is never touched after it was written, so a fix and a rerun resume there.
@@ -304,16 +373,23 @@ int run_train_stage(StageRun& stage) {
       }
     }
   } catch (const std::exception& e) {
-    throw std::runtime_error(train_fault(stage, state, e));
+    throw std::runtime_error(train_fault(stage, state, error_text(e)));
   }
   if (hard_stop) {
     stage.log.info(
         "train", "stopped at once; the last checkpoint is at step " + std::to_string(state.last_checkpoint));
     return kStageInterrupted;
   }
-  checkpointer.checkpoint_now();
-  progress.update(state.step, state.progress(), true);
-  env->close();
+  state.in_records = true;  // the budget is spent: a fault now is in the last records
+  try {
+    checkpointer.checkpoint_now();
+    progress.update(state.step, state.progress(), true);
+    env->close();
+    // Sealed: ledger add, report and a rerun refuse a changed metrics.csv or updates.csv.
+    write_checksums(stage.dir, seal_paths(stage.dir, "train"), seal_file("train"));
+  } catch (const std::exception& e) {
+    throw std::runtime_error(train_fault(stage, state, error_text(e)));
+  }
   return kStageOk;
 }
 

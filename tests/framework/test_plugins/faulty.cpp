@@ -9,6 +9,7 @@
 #include <fstream>
 #include <limits>
 #include <stdexcept>
+#include <thread>
 
 #include "priorlab/abi.h"
 #include "priorlab/environment.h"
@@ -17,6 +18,12 @@
 namespace {
 
 using priorlab::StepResult;
+
+[[noreturn]] void fail_hard() {
+  throw std::runtime_error("a noexcept path of the simulator threw (as asked)");
+}
+// As a destructor that throws: the exception cannot leave a noexcept function.
+void fail_inside_noexcept() noexcept { fail_hard(); }
 
 // A 3-float observation, one action, 50-step episodes; reward -a^2. `fault` strikes at the
 // `at_step`-th step of the environment's life (0: never).
@@ -50,6 +57,11 @@ class FaultyEnv : public priorlab::Environment {
       if (fault_ == "nan_reward") r.reward = std::numeric_limits<double>::quiet_NaN();
       if (fault_ == "nan_obs") static_cast<float*>(obs)[1] = std::numeric_limits<float>::infinity();
       if (fault_ == "segfault") std::raise(SIGSEGV);
+      if (fault_ == "thread_throw")  // escapes a thread: std::terminate, unless the host reports it
+        std::thread([] {
+          throw std::runtime_error("a worker thread of the simulator failed (as asked)");
+        }).join();
+      if (fault_ == "noexcept_throw") fail_inside_noexcept();
     }
     if (t_ >= spec_.max_episode_steps) {
       r.truncated = true;
@@ -113,7 +125,7 @@ const priorlab::LibraryDescriptor* describe() {
       "0.1.0",
       {{priorlab::ComponentKind::environment, "faulty_env", "a tiny task that breaks at a given step (tests)",
         R"({"type": "object", "additionalProperties": false, "properties": {
-             "fault": {"type": "string", "enum": ["none", "throw", "overflow", "nan_reward", "nan_obs", "segfault"], "default": "none"},
+             "fault": {"type": "string", "enum": ["none", "throw", "overflow", "nan_reward", "nan_obs", "segfault", "thread_throw", "noexcept_throw"], "default": "none"},
              "at_step": {"type": "integer", "minimum": 0, "default": 0, "description": "0: never"}}})",
         [](const nlohmann::json& config, const priorlab::Context& context) {
           return priorlab::make_component<priorlab::Environment, FaultyEnv>(config, context);
