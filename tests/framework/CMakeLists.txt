@@ -58,6 +58,29 @@ set_tests_properties(Faults.AFullDiskOrAReadOnlyFolderLosesNothing PROPERTIES
   LABELS "unit" SKIP_RETURN_CODE 77 TIMEOUT 300
   ENVIRONMENT "PRIORLAB_PLUGIN_PATH=;OPENBLAS_NUM_THREADS=1")
 
+# I/O fault injection (faults/io_faults.py): a preloaded library makes the Nth write-like call of
+# a run fail. The default suite takes a sample of N; label slow runs every N.
+enable_language(C)
+add_library(priorlab_inject_io_faults MODULE faults/inject_io_faults.c)
+target_link_libraries(priorlab_inject_io_faults PRIVATE ${CMAKE_DL_LIBS})
+set_target_properties(priorlab_inject_io_faults PROPERTIES PREFIX "lib" C_STANDARD 11)
+foreach(mode sample every)
+  if(mode STREQUAL "sample")
+    set(name Faults.EveryWritePointFailsInOneLineAndResumesIdentical.Sample)
+    set(labels "unit")
+    set(timeout 1500)
+  else()
+    set(name Faults.EveryWritePointFailsInOneLineAndResumesIdentical)
+    set(labels "slow")
+    set(timeout 14400)
+  endif()
+  add_test(NAME ${name}
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/faults/io_faults.py $<TARGET_FILE:priorlab>
+                   $<TARGET_FILE:priorlab_inject_io_faults> ${CMAKE_CURRENT_SOURCE_DIR}/faults/every_write.json ${mode})
+  set_tests_properties(${name} PROPERTIES LABELS "${labels}" TIMEOUT ${timeout}
+    ENVIRONMENT "PRIORLAB_PLUGIN_PATH=;OPENBLAS_NUM_THREADS=1;OMP_NUM_THREADS=1")
+endforeach()
+
 # The fair update reference (tools/bench_update_reference.py) in each of its quick configurations
 # and priorlab's own bench beside it, two updates each (label bench: a timing tool, not a test of
 # speed; skipped without Debian's python3-torch).
