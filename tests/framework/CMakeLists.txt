@@ -76,7 +76,8 @@ foreach(mode sample every)
   endif()
   add_test(NAME ${name}
            COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/faults/io_faults.py $<TARGET_FILE:priorlab>
-                   $<TARGET_FILE:priorlab_inject_io_faults> ${CMAKE_CURRENT_SOURCE_DIR}/faults/every_write.json ${mode})
+                   $<TARGET_FILE:priorlab_inject_io_faults> ${CMAKE_CURRENT_SOURCE_DIR}/faults/every_write.json ${mode}
+                   --jobs 2)
   set_tests_properties(${name} PROPERTIES LABELS "${labels}" TIMEOUT ${timeout}
     ENVIRONMENT "PRIORLAB_PLUGIN_PATH=;OPENBLAS_NUM_THREADS=1;OMP_NUM_THREADS=1")
 endforeach()

@@ -163,6 +163,15 @@ class RunnerTest : public ::testing::Test {
                                 R"(, "checkpoint_every": )" + std::to_string(checkpoint_every) + R"(},
       "eval": {"episodes": 2}})");
   }
+  // Runs manifest m into out until its train stage has a checkpoint, then stops it with Ctrl-C;
+  // the run's folder, or empty when no checkpoint came.
+  fs::path interrupted_after_a_checkpoint(const std::string& m, const fs::path& out) {
+    pid_t runner = spawn({"run", m, "--out", out.string()}, (dir_ / "int.log").string());
+    const fs::path run_dir = wait_for_run(out, [](const fs::path& d) { return has_checkpoint(d.string()); });
+    ::kill(runner, SIGINT);
+    EXPECT_EQ(wait_exit(runner), 130);
+    return run_dir;
+  }
   fs::path dir_;
 };
 
@@ -1130,19 +1139,14 @@ TEST_F(RunnerTest, OneRunnerPerFolderAndASharedStageIsComputedOnce) {
   EXPECT_EQ(metrics_rows(only_run_dir(shared) / "metrics.csv"), 15);
 }
 
-// A checkpoint changed on disk is refused on resume, naming the file (a changed prior or
-// demonstration file: DemosPriorTrainEvalWithTheValuePenaltyEndToEnd).
 // A run folder's append-only records are checked on resume up to the checkpoint's last row, and a
 // finished stage seals what it wrote: plan, ledger add and report refuse a changed metrics.csv
 // naming it; put back, everything goes on.
 TEST_F(RunnerTest, SealedRunFilesAreRefusedWhenChanged) {
   std::string m = slow_manifest(3000, 400, 400);
   fs::path out = dir_ / "out";
-  pid_t runner = spawn({"run", m, "--out", out.string()}, (dir_ / "int.log").string());
-  const fs::path run_dir = wait_for_run(out, [](const fs::path& d) { return has_checkpoint(d.string()); });
+  const fs::path run_dir = interrupted_after_a_checkpoint(m, out);
   ASSERT_FALSE(run_dir.empty());
-  ::kill(runner, SIGINT);
-  EXPECT_EQ(wait_exit(runner), 130);
   const fs::path metrics = run_dir / "metrics.csv";
   auto change_a_digit = [](std::string text, std::size_t from) {
     const std::size_t at = text.find_first_of("0123456789", from);
@@ -1181,14 +1185,13 @@ TEST_F(RunnerTest, SealedRunFilesAreRefusedWhenChanged) {
   EXPECT_EQ(r.code, 0) << r.output;
 }
 
+// A checkpoint changed on disk is refused on resume, naming the file (a changed prior or
+// demonstration file: DemosPriorTrainEvalWithTheValuePenaltyEndToEnd).
 TEST_F(RunnerTest, ACorruptCheckpointIsRefusedOnResumeNamingTheFile) {
   std::string m = slow_manifest(3000, 400, 400);
   fs::path out = dir_ / "out";
-  pid_t runner = spawn({"run", m, "--out", out.string()}, (dir_ / "int.log").string());
-  const fs::path run_dir = wait_for_run(out, [](const fs::path& d) { return has_checkpoint(d.string()); });
+  const fs::path run_dir = interrupted_after_a_checkpoint(m, out);
   ASSERT_FALSE(run_dir.empty());
-  ::kill(runner, SIGINT);
-  EXPECT_EQ(wait_exit(runner), 130);
   const fs::path state = run_dir / "checkpoint" / "agent" / "state.txt";
   const std::string good = slurp(state);
   std::string bad = good;

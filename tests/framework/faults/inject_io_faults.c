@@ -144,42 +144,42 @@ static int fault_path(const char* call, const char* path) {
   return fault(call, full);
 }
 
-#define REAL(name)                                  \
-  static __typeof__(&name) real_##name = NULL;      \
+// The next definition of a function this library stands in for (libc's own, usually).
+#define REAL(name)                             \
+  static __typeof__(&name) real_##name = NULL; \
   if (!real_##name) real_##name = (__typeof__(&name))dlsym(RTLD_NEXT, #name)
 
 static int writes(int flags) { return (flags & (O_WRONLY | O_RDWR | O_CREAT | O_TRUNC | O_APPEND)) != 0; }
 
 static int mode_writes(const char* mode) { return strchr(mode, 'w') || strchr(mode, 'a') || strchr(mode, '+'); }
 
-#define OPEN_LIKE(name)                                                \
-  int name(const char* path, int flags, ...) {                         \
-    mode_t mode = 0;                                                   \
-    if (flags & (O_CREAT | O_TMPFILE)) {                               \
-      va_list ap;                                                      \
-      va_start(ap, flags);                                             \
-      mode = va_arg(ap, mode_t);                                       \
-      va_end(ap);                                                      \
-    }                                                                  \
-    if (writes(flags) && fault_path(#name, path)) return -1;           \
-    REAL(name);                        \
-    return real_##name(path, flags, mode);                             \
+// The mode an open that creates is passed (only then: reading it otherwise is undefined).
+#define MODE_OF(flags, mode)             \
+  mode_t mode = 0;                       \
+  if ((flags) & (O_CREAT | O_TMPFILE)) { \
+    va_list ap;                          \
+    va_start(ap, flags);                 \
+    mode = va_arg(ap, mode_t);           \
+    va_end(ap);                          \
+  }
+
+#define OPEN_LIKE(name)                                      \
+  int name(const char* path, int flags, ...) {               \
+    MODE_OF(flags, mode)                                     \
+    if (writes(flags) && fault_path(#name, path)) return -1; \
+    REAL(name);                                              \
+    return real_##name(path, flags, mode);                   \
   }
 OPEN_LIKE(open)
 OPEN_LIKE(open64)
 
-#define OPENAT_LIKE(name)                                                   \
-  int name(int dirfd, const char* path, int flags, ...) {                   \
-    mode_t mode = 0;                                                        \
-    if (flags & (O_CREAT | O_TMPFILE)) {                                    \
-      va_list ap;                                                           \
-      va_start(ap, flags);                                                  \
-      mode = va_arg(ap, mode_t);                                            \
-      va_end(ap);                                                           \
-    }                                                                       \
+// Relative to a directory descriptor: counted when the path is absolute or relative to the cwd.
+#define OPENAT_LIKE(name)                                                                             \
+  int name(int dirfd, const char* path, int flags, ...) {                                             \
+    MODE_OF(flags, mode)                                                                              \
     if (writes(flags) && (dirfd == AT_FDCWD || path[0] == '/') && fault_path(#name, path)) return -1; \
-    REAL(name);                        \
-    return real_##name(dirfd, path, flags, mode);                           \
+    REAL(name);                                                                                       \
+    return real_##name(dirfd, path, flags, mode);                                                     \
   }
 OPENAT_LIKE(openat)
 OPENAT_LIKE(openat64)

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """I/O faults at every write point, the way SQLite tests its I/O errors.
 
-    io_faults.py PRIORLAB INJECT_LIBRARY MANIFEST sample|every [--phases run,ledger,report] [--stride K]
+    io_faults.py PRIORLAB INJECT_LIBRARY MANIFEST sample|every [--phases run,ledger,report] [--stride K] [--jobs J]
 
 A reference pass runs MANIFEST (every agent kind, a tiny budget), `ledger add` and
 `report --site` with the injection library counting their write-like calls (the write points:
@@ -20,6 +20,7 @@ Nth write failing — odd N with ENOSPC from there on (a disk that stays full), 
 suite); `every` takes every N (label slow). Prints the count of write points covered and one line
 per N.
 """
+import concurrent.futures
 import hashlib
 import json
 import os
@@ -28,6 +29,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import threading
 from pathlib import Path
 
 PRIORLAB, LIBRARY, MANIFEST, MODE = sys.argv[1:5]
@@ -36,6 +38,8 @@ if "--phases" in sys.argv:
     PHASES = sys.argv[sys.argv.index("--phases") + 1].split(",")
 # every: N = 1, 1 + STRIDE, 1 + 2 STRIDE, … (1 by default: every write point)
 STRIDE = int(sys.argv[sys.argv.index("--stride") + 1]) if "--stride" in sys.argv else 1
+# Cases at once (each in its own folder with its own counter): --jobs 2 keeps two cores busy.
+JOBS = int(sys.argv[sys.argv.index("--jobs") + 1]) if "--jobs" in sys.argv else 1
 ERRORS = {"ENOSPC": "No space left on device", "EIO": "Input/output error"}
 # Files whose bytes are allowed to differ from the reference's: what a run says about itself
 # (logs, times, pids, hosts) and the two timing columns of updates.csv (cut before comparing).
@@ -62,9 +66,9 @@ def command(phase, out, ledger, site):
     return [PRIORLAB, "report", str(ledger), "--site", str(site)]
 
 
-def run(cmd, fault_at=0, errno_name="ENOSPC", persist=False, trace=None):
+def run(cmd, fault_at=0, errno_name="ENOSPC", persist=False, trace=None, counter=None):
     env = dict(ENV)
-    counter = work / "counter"
+    counter = counter or work / "counter"
     counter.write_bytes(b"\0" * 8)
     env.update(LD_PRELOAD=LIBRARY, PRIORLAB_FAULT_COUNTER=str(counter), PRIORLAB_FAULT_UNDER=str(work) + "/",
                PRIORLAB_FAULT_SKIP="progress.json", PRIORLAB_FAULT_AT=str(fault_at),
@@ -174,54 +178,61 @@ def main():
               ", ".join(f"{c} {n}" for c, n in sorted(calls.items())) + ")")
     ref = work / "ref"
     references = {"run": tree(out, ref), "ledger": tree(ledger, ref), "report": tree(site, ref)}
-    covered = 0
     counts = {"failed_in_one_line": 0, "absorbed": 0}
-    for phase in PHASES:
+    lock = threading.Lock()
+
+    def one_case(phase, n):
         rows = totals[phase]
-        for n in pick(len(rows), 12 if phase == "run" else 4):
-            persist = n % 2 == 1
-            errno_name = "ENOSPC" if persist else "EIO"
-            case = work / f"{phase}-{n}"
-            shutil.rmtree(case, ignore_errors=True)
-            case.mkdir()
-            c_out, c_ledger, c_site = case / "out", case / "ledger", case / "site"
-            # The phases before this one, fault-free: ledger add needs the runs, report the ledger.
-            if phase in ("ledger", "report"):
-                shutil.copytree(out, c_out, symlinks=True)
-            if phase == "report":
-                shutil.copytree(ledger, c_ledger, symlinks=True)
-            cmd = command(phase, c_out, c_ledger, c_site)
-            code, lines = run(cmd, fault_at=n, errno_name=errno_name, persist=persist)
-            point = rows[n - 1]
-            label = f"{phase} N={n} ({point[1]} {point[2].replace(str(work), '')}, {errno_name}{' from there on' if persist else ' once'})"
-            target = {"run": c_out, "ledger": c_ledger, "report": c_site}[phase]
-            problems = []
-            if code == 0:
-                # A fault the command survived (a retry, a file it could do without): its output must
-                # be exactly the reference's.
-                counts["absorbed"] += 1
-                said = "absorbed"
-            else:
-                counts["failed_in_one_line"] += 1
-                problems += one_line_checks(phase, lines, ERRORS[errno_name])
-                said = said_line(phase, lines)
-                if code not in (1, 2):
-                    problems.append(f"exit status {code}")
-            problems += [f"torn: {t}" for t in torn(target)]
-            rcode, rtext = rerun(cmd)
-            if rcode != 0:
-                problems.append(f"the rerun without the fault failed ({rcode}): {rtext.splitlines()[-1:]}")
-            else:
-                d = diff(tree(target, case), references[phase])
-                if d:
-                    problems.append(f"after the rerun {len(d)} file(s) differ from the reference: {d[:8]}")
-            covered += 1
+        persist = n % 2 == 1
+        errno_name = "ENOSPC" if persist else "EIO"
+        case = work / f"{phase}-{n}"
+        shutil.rmtree(case, ignore_errors=True)
+        case.mkdir()
+        c_out, c_ledger, c_site = case / "out", case / "ledger", case / "site"
+        # The phases before this one, fault-free: ledger add needs the runs, report the ledger.
+        if phase in ("ledger", "report"):
+            shutil.copytree(out, c_out, symlinks=True)
+        if phase == "report":
+            shutil.copytree(ledger, c_ledger, symlinks=True)
+        cmd = command(phase, c_out, c_ledger, c_site)
+        code, lines = run(cmd, fault_at=n, errno_name=errno_name, persist=persist, counter=case / "counter")
+        point = rows[n - 1]
+        label = f"{phase} N={n} ({point[1]} {point[2].replace(str(work), '')}, {errno_name}{' from there on' if persist else ' once'})"
+        target = {"run": c_out, "ledger": c_ledger, "report": c_site}[phase]
+        problems = []
+        if code == 0:
+            # A fault the command survived (a retry, a file it could do without): its output must
+            # be exactly the reference's.
+            kind = "absorbed"
+            said = "absorbed"
+        else:
+            kind = "failed_in_one_line"
+            problems += one_line_checks(phase, lines, ERRORS[errno_name])
+            said = said_line(phase, lines)
+            if code not in (1, 2):
+                problems.append(f"exit status {code}")
+        problems += [f"torn: {t}" for t in torn(target)]
+        rcode, rtext = rerun(cmd)
+        if rcode != 0:
+            problems.append(f"the rerun without the fault failed ({rcode}): {rtext.splitlines()[-1:]}")
+        else:
+            d = diff(tree(target, case), references[phase])
+            if d:
+                problems.append(f"after the rerun {len(d)} file(s) differ from the reference: {d[:8]}")
+        with lock:
+            counts[kind] += 1
             print(f"{label}: exit {code}: {said[:400]}" + ("" if not problems else "\n    PROBLEM " + "\n    PROBLEM ".join(problems)))
             sys.stdout.flush()
             if problems:
                 failures.append(label)
-            else:
-                shutil.rmtree(case, ignore_errors=True)
+        if not problems:
+            shutil.rmtree(case, ignore_errors=True)
+
+    cases = [(phase, n) for phase in PHASES for n in pick(len(totals[phase]), 12 if phase == "run" else 4)]
+    with concurrent.futures.ThreadPoolExecutor(max_workers=JOBS) as pool:
+        for f in [pool.submit(one_case, *c) for c in cases]:
+            f.result()
+    covered = len(cases)
     print(f"io_faults: {covered} fault(s) injected over {sum(len(totals[p]) for p in PHASES)} write points "
           f"({counts['failed_in_one_line']} failed in one line, {counts['absorbed']} absorbed); "
           f"{len(failures)} with problems")
