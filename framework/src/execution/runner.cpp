@@ -74,8 +74,10 @@ std::string read_reason(int fd) {
   while ((n = ::read(fd, buf, sizeof buf)) > 0) text.append(buf, static_cast<std::size_t>(n));
   ::close(fd);
   while (!text.empty() && text.back() == '\n') text.pop_back();
-  auto last = text.rfind('\n');
-  return last == std::string::npos ? text : text.substr(last + 1);
+  // The first line is the cause; a later one (a crash on the way out) is what followed it.
+  const auto first = text.find('\n');
+  if (first == std::string::npos) return text;
+  return text.substr(0, first) + "; then " + text.substr(text.rfind('\n') + 1);
 }
 
 std::string stage_label(const Plan& plan, int index) {

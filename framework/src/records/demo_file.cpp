@@ -102,10 +102,28 @@ float raw_action(float normalised, float low, float high) {
 
 // What a failed HDF5 write says: the kernel's reason when the library's last call was refused by
 // it (HDF5's own message, "file write failed", names neither the error nor the disk).
+constexpr const char* kDiscarded = "; the partial file was removed (a rerun collects again)";
+
 static std::string hdf5_failure(int error, const H5::Exception& e) {
   if (error == ENOSPC || error == EIO || error == EDQUOT || error == EFBIG || error == EROFS)
     return std::string("write failed: ") + std::strerror(error) + " (HDF5: " + e.getDetailMsg() + ")";
   return "HDF5 write failed: " + e.getDetailMsg();
+}
+
+// A write HDF5 could not finish leaves a file whose next appends would not be the bytes of an
+// undisturbed collection (or whose metadata points at data never written): it is closed and
+// removed, and a rerun collects again, deterministically, to the same file. A kill between
+// flushes leaves a file that reopens as it was: that one is resumed.
+static void discard(std::unique_ptr<H5::Group>& data, std::unique_ptr<H5::H5File>& file,
+                    const std::string& path) {
+  H5::Exception::dontPrint();
+  try {
+    data.reset();
+    file.reset();
+  } catch (...) {
+  }
+  std::error_code ec;
+  fs::remove(path, ec);
 }
 
 // H5 objects are held by pointer: their copy assignment is deprecated.
@@ -155,7 +173,9 @@ DemoWriter::DemoWriter(const std::string& path, const EnvSpec& spec, const std::
     write_scalar_attr<long>(*impl_->data, "attempts", H5::PredType::NATIVE_LONG, 0);
     impl_->file->flush(H5F_SCOPE_GLOBAL);
   } catch (const H5::Exception& e) {
-    throw UserError(path + ": " + hdf5_failure(errno, e) + " (creating the file)");
+    const int error = errno;
+    discard(impl_->data, impl_->file, impl_->path);
+    throw UserError(path + ": " + hdf5_failure(error, e) + " (creating the file)" + kDiscarded);
   }
 }
 
@@ -168,8 +188,10 @@ void DemoWriter::add(const DemoEpisode& e) {
   try {
     write_episode(e);
   } catch (const H5::Exception& ex) {
-    throw UserError(impl_->path + ": " + hdf5_failure(errno, ex) + " (demonstration " +
-                    std::to_string(episodes_) + ")");
+    const int error = errno;
+    discard(impl_->data, impl_->file, impl_->path);
+    throw UserError(impl_->path + ": " + hdf5_failure(error, ex) + " (demonstration " +
+                    std::to_string(episodes_) + ")" + kDiscarded);
   }
 }
 
@@ -210,7 +232,9 @@ void DemoWriter::set_attempts(long attempts) {
     write_scalar_attr<long>(*impl_->data, "attempts", H5::PredType::NATIVE_LONG, attempts);
     impl_->file->flush(H5F_SCOPE_GLOBAL);
   } catch (const H5::Exception& ex) {
-    throw UserError(impl_->path + ": " + hdf5_failure(errno, ex) + " (the attempt count)");
+    const int error = errno;
+    discard(impl_->data, impl_->file, impl_->path);
+    throw UserError(impl_->path + ": " + hdf5_failure(error, ex) + " (the attempt count)" + kDiscarded);
   }
 }
 

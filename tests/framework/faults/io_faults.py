@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """I/O faults at every write point, the way SQLite tests its I/O errors.
 
-    io_faults.py PRIORLAB INJECT_LIBRARY MANIFEST sample|every [--phases run,ledger,report] [--stride K] [--jobs J]
+    io_faults.py PRIORLAB INJECT_LIBRARY MANIFEST sample|every [--phases run,ledger,report] [--stride K] [--only N,…] [--jobs J]
 
 A reference pass runs MANIFEST (every agent kind, a tiny budget), `ledger add` and
 `report --site` with the injection library counting their write-like calls (the write points:
@@ -38,6 +38,8 @@ if "--phases" in sys.argv:
     PHASES = sys.argv[sys.argv.index("--phases") + 1].split(",")
 # every: N = 1, 1 + STRIDE, 1 + 2 STRIDE, … (1 by default: every write point)
 STRIDE = int(sys.argv[sys.argv.index("--stride") + 1]) if "--stride" in sys.argv else 1
+# --only N,M,…: just those N (to look at one case again)
+ONLY = [int(x) for x in sys.argv[sys.argv.index("--only") + 1].split(",")] if "--only" in sys.argv else None
 # Cases at once (each in its own folder with its own counter): --jobs 2 keeps two cores busy.
 JOBS = int(sys.argv[sys.argv.index("--jobs") + 1]) if "--jobs" in sys.argv else 1
 ERRORS = {"ENOSPC": "No space left on device", "EIO": "Input/output error"}
@@ -155,6 +157,8 @@ def one_line_checks(phase, lines, reason):
 
 
 def pick(total, count):
+    if ONLY:
+        return [n for n in ONLY if 1 <= n <= total]
     if MODE == "every" or total <= count:
         return list(range(1, total + 1, STRIDE if MODE == "every" else 1))
     return sorted({1 + round(i * (total - 1) / (count - 1)) for i in range(count)})
