@@ -53,6 +53,10 @@ class DemoWriter {
   // Writes the episode and flushes it to disk.
   void add(const DemoEpisode& episode);
   void set_attempts(long attempts);
+  // Closes the file; HDF5 writes what it still holds here, so a refused write throws UserError
+  // (and removes the partial file) as add() does. The destructor closes an unclosed writer
+  // quietly: it runs on the way out of an error already being reported.
+  void close();
 
  private:
   void write_episode(const DemoEpisode& episode);

@@ -33,6 +33,18 @@ class __attribute__((visibility("default"))) IoError : public UserError {
   throw IoError(path + ": " + what + ": " + std::strerror(error));
 }
 
+// Writes all n bytes to fd (a short write is continued), or throws "PATH: write failed: reason".
+inline void write_all(int fd, const std::string& path, const void* data, std::size_t n) {
+  const char* p = static_cast<const char*>(data);
+  while (n > 0) {
+    const ssize_t w = ::write(fd, p, n);
+    if (w < 0 && errno == EINTR) continue;
+    if (w <= 0) fail(path, "write failed", w < 0 ? errno : ENOSPC);
+    p += w;
+    n -= static_cast<std::size_t>(w);
+  }
+}
+
 class OutputFile {
  public:
   explicit OutputFile(std::string path)
@@ -48,16 +60,7 @@ class OutputFile {
     if (!committed_) ::unlink(tmp_.c_str());
   }
 
-  void write(const void* data, std::size_t n) {
-    const char* p = static_cast<const char*>(data);
-    while (n > 0) {
-      const ssize_t w = ::write(fd_, p, n);
-      if (w < 0 && errno == EINTR) continue;
-      if (w <= 0) fail(path_, "write failed", w < 0 ? errno : ENOSPC);
-      p += w;
-      n -= static_cast<std::size_t>(w);
-    }
-  }
+  void write(const void* data, std::size_t n) { write_all(fd_, path_, data, n); }
   void write(std::string_view bytes) { write(bytes.data(), bytes.size()); }
 
   // Synced before the rename: after a power cut the new name never points at missing data.

@@ -109,6 +109,7 @@ void write_random_demos(Environment& env, const Context& ctx, const fs::path& fi
             .length;
     writer.add(episode);
   }
+  writer.close();
 }
 
 // Demonstrations and a prior fitted just enough to answer queries, in `dir` as the demos and

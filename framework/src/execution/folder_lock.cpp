@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include "core/json_util.h"
+#include "priorlab/files.h"
 #include "records/records.h"
 
 namespace priorlab {
@@ -22,7 +23,7 @@ std::unique_ptr<FolderLock> FolderLock::try_acquire(const std::string& dir, cons
   // O_CLOEXEC: the stage processes a runner starts must not inherit (and so keep) its lock.
   int fd = name.empty() ? ::open(path.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC)
                         : ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-  if (fd < 0) throw UserError(path + ": cannot open the lock file: " + std::strerror(errno));
+  if (fd < 0) files::fail(path, "cannot open the lock file", errno);  // exits 1: the system refused
   if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
     const int error = errno;
     if (error != EWOULDBLOCK) {

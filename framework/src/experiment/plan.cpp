@@ -290,12 +290,8 @@ void refresh_states(Plan& plan) {
     if (stage_finished(s)) {
       s.state = StageState::cached;
       // A finished stage's sealed files are what it wrote, or the plan refuses naming the file.
-      if (s.kind == StageKind::train || s.kind == StageKind::eval) {
-        std::error_code ec;
-        const std::string seal = seal_file(to_string(s.kind));
-        if (fs::exists(fs::path(s.dir) / seal, ec))
-          verify_checksums(s.dir, std::string("run's ") + to_string(s.kind) + " stage", true, seal);
-      }
+      if (s.kind == StageKind::train || s.kind == StageKind::eval)
+        verify_stage_seal(s.dir, to_string(s.kind));
     } else if (s.kind == StageKind::train && has_checkpoint(s.dir)) {
       s.state = StageState::partial;
     } else {

@@ -104,14 +104,15 @@ std::vector<std::string> seal_paths(const std::string& run_dir, const std::strin
   return present;
 }
 
+bool verify_stage_seal(const std::string& run_dir, const std::string& stage_kind) {
+  std::error_code ec;
+  if (!fs::exists(fs::path(run_dir) / seal_file(stage_kind), ec)) return false;
+  return verify_checksums(run_dir, "run's " + stage_kind + " stage", true, seal_file(stage_kind));
+}
+
 bool verify_run_seals(const std::string& run_dir) {
   bool any = false;
-  for (const char* kind : {"train", "eval"}) {
-    std::error_code ec;
-    if (!fs::exists(fs::path(run_dir) / seal_file(kind), ec)) continue;
-    verify_checksums(run_dir, std::string("run's ") + kind + " stage", true, seal_file(kind));
-    any = true;
-  }
+  for (const char* kind : {"train", "eval"}) any = verify_stage_seal(run_dir, kind) || any;
   return any;
 }
 

@@ -31,6 +31,8 @@ bool verify_checksums(const std::string& dir, const std::string& what, bool requ
 // by the stage as it completes and verified by ledger add, report and a rerun.
 std::string seal_file(const std::string& stage_kind);  // "checksums-train.json"
 std::vector<std::string> seal_paths(const std::string& run_dir, const std::string& stage_kind);
+// Verifies one stage's seal in a run folder (false when it has none: a folder from before seals).
+bool verify_stage_seal(const std::string& run_dir, const std::string& stage_kind);
 // Verifies the seals of the stages a run folder has (none of a folder from before seals: false).
 bool verify_run_seals(const std::string& run_dir);
 

@@ -179,7 +179,28 @@ DemoWriter::DemoWriter(const std::string& path, const EnvSpec& spec, const std::
   }
 }
 
-DemoWriter::~DemoWriter() = default;
+DemoWriter::~DemoWriter() {
+  if (!impl_->file) return;
+  try {
+    impl_->data.reset();
+    impl_->file.reset();
+  } catch (...) {  // an error is already on its way out (close() was not reached)
+  }
+}
+
+void DemoWriter::close() {
+  if (!impl_->file) return;
+  errno = 0;
+  try {
+    impl_->data.reset();
+    impl_->file->close();
+    impl_->file.reset();
+  } catch (const H5::Exception& ex) {
+    const int error = errno;
+    discard(impl_->data, impl_->file, impl_->path);
+    throw UserError(impl_->path + ": " + hdf5_failure(error, ex) + " (closing the file)" + kDiscarded);
+  }
+}
 
 void DemoWriter::add(const DemoEpisode& e) {
   // HDF5's exceptions are not std::exceptions: a write the disk refuses becomes one line here.

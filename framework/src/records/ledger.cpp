@@ -69,7 +69,24 @@ void commit_record(const fs::path& partial, const fs::path& to) {
   fs::rename(partial, to);
 }
 
-std::string tmp_of(const fs::path& to) { return to.string() + ".tmp" + std::to_string(::getpid()); }
+// gzip's bytes of `data`, made in memory (the file is then written whole, through files::write_file,
+// like every other file of a record). The settings are gzopen(…, "wb9")'s, so the bytes are those a
+// gzwrite would have written.
+std::string gzip(const std::string& data) {
+  z_stream z{};
+  if (deflateInit2(&z, 9, Z_DEFLATED, 15 + 16, 8, Z_DEFAULT_STRATEGY) != Z_OK)
+    throw std::runtime_error("zlib: deflateInit2 failed");
+  std::string out(deflateBound(&z, static_cast<uLong>(data.size())), '\0');
+  z.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(data.data()));
+  z.avail_in = static_cast<uInt>(data.size());
+  z.next_out = reinterpret_cast<Bytef*>(out.data());
+  z.avail_out = static_cast<uInt>(out.size());
+  const int done = deflate(&z, Z_FINISH);
+  out.resize(z.total_out);
+  deflateEnd(&z);
+  if (done != Z_STREAM_END) throw std::runtime_error("zlib: deflate did not finish");
+  return out;
+}
 
 void copy_if_there(const fs::path& from, const fs::path& to) {
   std::error_code ec;
@@ -162,20 +179,7 @@ void write_ledger_dynamics(const json& eval, const std::string& to_file) {
       csv += "\n";
     }
   }
-  // Written beside and renamed into place, whole or not at all; zlib reports a refused write as a
-  // bare Z_ERRNO, so the kernel's reason is taken from errno.
-  gzFile gz = gzopen(tmp_of(to).c_str(), "wb9");
-  if (!gz) files::fail(to.string(), "cannot write", errno);
-  errno = 0;
-  const bool ok = gzwrite(gz, csv.data(), static_cast<unsigned>(csv.size())) == static_cast<int>(csv.size());
-  const int error = errno;
-  if (gzclose(gz) != Z_OK || !ok) {
-    const int close_error = errno;
-    std::remove(tmp_of(to).c_str());
-    files::fail(to.string(), "write failed", error ? error : close_error ? close_error : EIO);
-  }
-  if (std::rename(tmp_of(to).c_str(), to.string().c_str()) != 0)
-    files::fail(to.string(), "cannot rename into place", errno);
+  files::write_file(to.string(), gzip(csv));
 }
 
 namespace {

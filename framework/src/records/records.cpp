@@ -163,13 +163,7 @@ std::size_t fields_of(const std::string& row) {
 // loses nothing. A write the kernel refused (a full disk, a file-size limit, an unwritable folder)
 // stops the stage naming the file; a half-written row is dropped on resume.
 void append_row(int fd, const std::string& path, const std::string& text) {
-  std::size_t done = 0;
-  while (done < text.size()) {
-    const ssize_t w = ::write(fd, text.data() + done, text.size() - done);
-    if (w < 0 && errno == EINTR) continue;
-    if (w <= 0) files::fail(path, "write failed", w < 0 ? errno : ENOSPC);
-    done += static_cast<std::size_t>(w);
-  }
+  files::write_all(fd, path, text.data(), text.size());
 }
 // Rewrites path as content (the rows a resumed run keeps) and opens it for appending.
 int rewrite_for_append(const std::string& path, const std::string& content) {

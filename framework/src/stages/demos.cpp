@@ -54,6 +54,7 @@ json collect_demonstrations(Environment& env, Demonstrator& demonstrator, const 
                      " steps; kept " + std::to_string(writer.episodes()) + "/" + std::to_string(o.count));
     if (progress) progress->update(writer.episodes(), {{"attempts", attempt}});
   }
+  writer.close();
   return {{"episodes", writer.episodes()},
           {"attempts", attempt},
           {"success_rate", attempt ? static_cast<double>(writer.episodes()) / attempt : 0.0}};

@@ -312,30 +312,24 @@ namespace {
 
 // One process per stage folder: the lock dies with its holder, so no crash leaves it stuck.
 // Null, with *code kStageBusy, when another process holds it or has completed the stage since
-// the runner looked; kStageFailed when the lock cannot be taken.
+// the runner looked. A lock that cannot be taken (its file refused by the disk) throws.
 std::unique_ptr<FolderLock> lock_stage(const StageRun& stage, const std::string& kind, int* code) {
-  try {
-    std::string holder;
-    auto lock = FolderLock::try_acquire(
-        stage.dir, ".lock-" + kind, "stage " + kind + " " + stage.spec.value("key", std::string()), &holder);
-    if (!lock) {
-      std::fprintf(stderr, "%s info [stage] %s: %s is computing this stage; not computing it twice\n",
-                   now_iso8601().c_str(), stage.dir.c_str(), holder.c_str());
-      *code = kStageBusy;
-      return nullptr;
-    }
-    if (stage_status_complete(read_stage_status(stage.dir, kind), stage.spec.value("key", std::string()))) {
-      std::fprintf(stderr, "%s info [stage] %s: this stage was completed by another process\n",
-                   now_iso8601().c_str(), stage.dir.c_str());
-      *code = kStageBusy;
-      return nullptr;
-    }
-    return lock;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "%s error [%s] %s\n", now_iso8601().c_str(), kind.c_str(), e.what());
-    *code = kStageFailed;
+  std::string holder;
+  auto lock = FolderLock::try_acquire(
+      stage.dir, ".lock-" + kind, "stage " + kind + " " + stage.spec.value("key", std::string()), &holder);
+  if (!lock) {
+    std::fprintf(stderr, "%s info [stage] %s: %s is computing this stage; not computing it twice\n",
+                 now_iso8601().c_str(), stage.dir.c_str(), holder.c_str());
+    *code = kStageBusy;
     return nullptr;
   }
+  if (stage_status_complete(read_stage_status(stage.dir, kind), stage.spec.value("key", std::string()))) {
+    std::fprintf(stderr, "%s info [stage] %s: this stage was completed by another process\n",
+                 now_iso8601().c_str(), stage.dir.c_str());
+    *code = kStageBusy;
+    return nullptr;
+  }
+  return lock;
 }
 
 // The plugins the stage's components come from (the default paths and the manifest's), and
@@ -397,7 +391,11 @@ int run_stage_file(const std::string& spec_file) {
   g_fail_stage = [&](const std::string& why) { fail(why); };
   std::set_terminate(on_terminate);
   int busy_or_failed = kStageOk;
-  lock = lock_stage(stage, kind, &busy_or_failed);
+  try {
+    lock = lock_stage(stage, kind, &busy_or_failed);
+  } catch (const std::exception& e) {
+    return fail(error_text(e));  // said on the reason pipe too: the runner's summary names it
+  }
   if (!lock) return busy_or_failed;
   try {
     fs::create_directories(stage.dir);

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """I/O faults at every write point, the way SQLite tests its I/O errors.
 
-    io_faults.py PRIORLAB INJECT_LIBRARY MANIFEST sample|every [--phases run,ledger,report] [--stride K] [--only N,…] [--jobs J]
+    io_faults.py PRIORLAB INJECT_LIBRARY MANIFEST sample|every [--phases run,run.K,ledger,report] [--stride K] [--only N,…] [--jobs J]
 
 A reference pass runs MANIFEST (every agent kind, a tiny budget), `ledger add` and
 `report --site` with the injection library counting their write-like calls (the write points:
@@ -17,7 +17,8 @@ Nth write failing — odd N with ENOSPC from there on (a disk that stays full), 
   * once the fault is gone, finish on a rerun with output byte-identical to the reference (timing
     columns, logs and provenance aside: see VOLATILE).
 `sample` takes 12 N spread over the run and 4 each over ledger add and report --site (the default
-suite); `every` takes every N (label slow). Prints the count of write points covered and one line
+suite); `every` takes every N (label slow), the run's in parts, one per run of the manifest (see
+ENTRIES); `--phases run.3` takes one part. Prints the count of write points covered and one line
 per N.
 """
 import concurrent.futures
@@ -60,9 +61,21 @@ work = Path(tempfile.mkdtemp(prefix="priorlab-io-faults."))
 failures = []
 
 
+# `every` takes the run in parts, one per entry of the manifest's sweep.list ("run.0", "run.1", …):
+# the first from an empty folder (the demonstrations, the prior, its run and the runner's plan),
+# each other one from a folder holding the first one's finished demos and prior stages, as a sweep
+# resumed finds them. Every write point of the whole run is one of a part's; a case then reruns one
+# run's stages instead of all seven runs', which makes every N affordable (the whole run's N are
+# the sample's).
+ENTRIES = json.loads(Path(MANIFEST).read_text())["sweep"]["list"]
+
+
 def command(phase, out, ledger, site):
-    if phase == "run":
-        return [PRIORLAB, "run", MANIFEST, "--out", str(out), "--ledger", "none", "--jobs", "1", "--cores", "1", "-q"]
+    if phase == "run" or phase.startswith("run."):
+        cmd = [PRIORLAB, "run", MANIFEST, "--out", str(out), "--ledger", "none", "--jobs", "1", "--cores", "1", "-q"]
+        if phase.startswith("run."):
+            cmd += ["--set", "sweep.list=" + json.dumps([ENTRIES[int(phase[4:])]])]
+        return cmd
     if phase == "ledger":
         return [PRIORLAB, "ledger", "add", str(out), str(ledger)]
     return [PRIORLAB, "report", str(ledger), "--site", str(site)]
@@ -133,7 +146,7 @@ def diff(a, b):
 
 def said_line(phase, lines):
     """The line a user reads: the runner's last (-q: its summary), else the command's error line."""
-    if phase == "run":
+    if phase.startswith("run"):
         return lines[-1] if lines else ""
     return next((l for l in lines if l.startswith("priorlab: ")), lines[-1] if lines else "")
 
@@ -144,14 +157,14 @@ def one_line_checks(phase, lines, reason):
     line = said_line(phase, lines)
     if not line.startswith("priorlab: "):
         return [f"no 'priorlab:' line: {lines[-3:]}"]
-    if phase == "run" and "failed; the first: " not in line and "the plan could not be saved" not in line \
+    if phase.startswith("run") and "failed; the first: " not in line and "the plan could not be saved" not in line \
             and len(lines) != 1:
         problems.append(f"the runner's last line is not its summary of the first failure: {line}")
     if reason not in line:
         problems.append(f"the line does not name the error ({reason}): {line}")
     if not re.search(r"(^|[ '(:])/\S", line):
         problems.append(f"the line names no file: {line}")
-    if phase == "run" and re.search(r"the first: train .*: train stopped", line) and "checkpoint" not in line:
+    if phase.startswith("run") and re.search(r"the first: train .*: train stopped", line) and "checkpoint" not in line:
         problems.append(f"a train failure without its checkpoint: {line}")
     return problems
 
@@ -164,24 +177,50 @@ def pick(total, count):
     return sorted({1 + round(i * (total - 1) / (count - 1)) for i in range(count)})
 
 
+def count_pass(phase, root, cmd):
+    """The reference: the command run untouched, its write points traced (N = 1, 2, …)."""
+    trace = work / f"trace.{phase}.tsv"
+    code, lines = run(cmd, trace=trace, counter=root / "counter")
+    if code != 0:
+        sys.exit(f"io_faults: the reference {phase} failed ({code}): " + "\n".join(lines[-5:]))
+    rows = [r.split("\t") for r in trace.read_text().splitlines()]
+    calls = {}
+    for r in rows:
+        calls[r[1]] = calls.get(r[1], 0) + 1
+    print(f"io_faults: {phase}: {len(rows)} write points (" +
+          ", ".join(f"{c} {n}" for c, n in sorted(calls.items())) + ")")
+    sys.stdout.flush()
+    return rows
+
+
+def seed_part(phase, out):
+    """A later part's folder starts with the first part's finished demos and prior stages."""
+    if phase.startswith("run.") and phase != "run.0":
+        shutil.copytree(work / "run.0" / "out" / "stages", out / "stages", symlinks=True)
+
+
 def main():
     out, ledger, site = work / "ref" / "out", work / "ref" / "ledger", work / "ref" / "site"
     (work / "ref").mkdir()  # as each case's folder is: the same write points, in the same order
-    totals, references = {}, {}
+    totals, references, roots = {}, {}, {}
     for phase in ["run", "ledger", "report"]:
-        trace = work / f"trace.{phase}.tsv"
-        code, lines = run(command(phase, out, ledger, site), trace=trace)
-        if code != 0:
-            sys.exit(f"io_faults: the reference {phase} failed ({code}): " + "\n".join(lines[-5:]))
-        rows = [r.split("\t") for r in trace.read_text().splitlines()]
-        totals[phase] = rows
-        calls = {}
-        for r in rows:
-            calls[r[1]] = calls.get(r[1], 0) + 1
-        print(f"io_faults: {phase}: {len(rows)} write points (" +
-              ", ".join(f"{c} {n}" for c, n in sorted(calls.items())) + ")")
+        totals[phase] = count_pass(phase, work / "ref", command(phase, out, ledger, site))
     ref = work / "ref"
     references = {"run": tree(out, ref), "ledger": tree(ledger, ref), "report": tree(site, ref)}
+    if MODE == "every" and "run" in PHASES:
+        PHASES[PHASES.index("run"):PHASES.index("run") + 1] = [f"run.{i}" for i in range(len(ENTRIES))]
+    parts = [p for p in PHASES if p.startswith("run.")]
+    if parts and "run.0" not in parts:
+        parts.insert(0, "run.0")  # the others start from its stages
+    if parts:
+        for phase in parts:
+            root = work / phase
+            root.mkdir()
+            seed_part(phase, root / "out")
+            totals[phase] = count_pass(phase, root, command(phase, root / "out", None, None))
+            references[phase] = tree(root / "out", root)
+        print(f"io_faults: the run in {len(parts)} part(s): {sum(len(totals[p]) for p in parts)} write points "
+              f"(the whole run has {len(totals['run'])})")
     counts = {"failed_in_one_line": 0, "absorbed": 0}
     lock = threading.Lock()
 
@@ -194,6 +233,7 @@ def main():
         case.mkdir()
         c_out, c_ledger, c_site = case / "out", case / "ledger", case / "site"
         # The phases before this one, fault-free: ledger add needs the runs, report the ledger.
+        seed_part(phase, c_out)
         if phase in ("ledger", "report"):
             shutil.copytree(out, c_out, symlinks=True)
         if phase == "report":
@@ -202,7 +242,7 @@ def main():
         code, lines = run(cmd, fault_at=n, errno_name=errno_name, persist=persist, counter=case / "counter")
         point = rows[n - 1]
         label = f"{phase} N={n} ({point[1]} {point[2].replace(str(work), '')}, {errno_name}{' from there on' if persist else ' once'})"
-        target = {"run": c_out, "ledger": c_ledger, "report": c_site}[phase]
+        target = {"ledger": c_ledger, "report": c_site}.get(phase, c_out)
         problems = []
         if code == 0:
             # A fault the command survived (a retry, a file it could do without): its output must
@@ -233,6 +273,7 @@ def main():
             shutil.rmtree(case, ignore_errors=True)
 
     cases = [(phase, n) for phase in PHASES for n in pick(len(totals[phase]), 12 if phase == "run" else 4)]
+
     with concurrent.futures.ThreadPoolExecutor(max_workers=JOBS) as pool:
         for f in [pool.submit(one_case, *c) for c in cases]:
             f.result()
