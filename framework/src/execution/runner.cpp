@@ -278,7 +278,7 @@ class LocalRunner {
       write_json_file(spec_file, stage_spec(plan_, manifest_, i, threads_));
     } catch (const std::exception& e) {
       // A disk that refuses the stage's folder or spec: the stage fails before it starts.
-      fail(i, "not started: " + std::string(e.what()));
+      fail(i, "not started: " + error_text(e));
       return;
     }
     int reason_fd = -1;

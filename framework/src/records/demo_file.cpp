@@ -6,6 +6,7 @@
 
 #include <H5Cpp.h>
 
+#include "priorlab/files.h"
 #include "priorlab/user_error.h"
 
 namespace priorlab {
@@ -175,7 +176,7 @@ DemoWriter::DemoWriter(const std::string& path, const EnvSpec& spec, const std::
   } catch (const H5::Exception& e) {
     const int error = errno;
     discard(impl_->data, impl_->file, impl_->path);
-    throw UserError(path + ": " + hdf5_failure(error, e) + " (creating the file)" + kDiscarded);
+    throw files::IoError(path + ": " + hdf5_failure(error, e) + " (creating the file)" + kDiscarded);
   }
 }
 
@@ -197,8 +198,12 @@ void DemoWriter::close() {
     impl_->file.reset();
   } catch (const H5::Exception& ex) {
     const int error = errno;
-    discard(impl_->data, impl_->file, impl_->path);
-    throw UserError(impl_->path + ": " + hdf5_failure(error, ex) + " (closing the file)" + kDiscarded);
+    // H5File keeps the id a failed H5Fclose left, and its destructor would close it again, which
+    // crashes inside HDF5 (SIGSEGV in H5F__close): the wrapper is let go, the file removed.
+    (void)impl_->file.release();
+    std::error_code ec;
+    fs::remove(impl_->path, ec);
+    throw files::IoError(impl_->path + ": " + hdf5_failure(error, ex) + " (closing the file)" + kDiscarded);
   }
 }
 
@@ -211,7 +216,7 @@ void DemoWriter::add(const DemoEpisode& e) {
   } catch (const H5::Exception& ex) {
     const int error = errno;
     discard(impl_->data, impl_->file, impl_->path);
-    throw UserError(impl_->path + ": " + hdf5_failure(error, ex) + " (demonstration " +
+    throw files::IoError(impl_->path + ": " + hdf5_failure(error, ex) + " (demonstration " +
                     std::to_string(episodes_) + ")" + kDiscarded);
   }
 }
@@ -255,7 +260,7 @@ void DemoWriter::set_attempts(long attempts) {
   } catch (const H5::Exception& ex) {
     const int error = errno;
     discard(impl_->data, impl_->file, impl_->path);
-    throw UserError(impl_->path + ": " + hdf5_failure(error, ex) + " (the attempt count)" + kDiscarded);
+    throw files::IoError(impl_->path + ": " + hdf5_failure(error, ex) + " (the attempt count)" + kDiscarded);
   }
 }
 

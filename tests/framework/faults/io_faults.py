@@ -107,6 +107,10 @@ def normalised(path, root):
         def drop(v):
             return {k: drop(x) for k, x in v.items() if "seconds" not in k} if isinstance(v, dict) else v
         data = json.dumps(drop(json.loads(data)), sort_keys=True).encode()
+    if re.fullmatch(r"stage-[a-z]+\.json", path.name):  # less what it says of itself (as provenance.json)
+        doc = json.loads(data)
+        doc.pop("provenance", None)
+        data = json.dumps(doc, sort_keys=True).encode()
     if path.name == "updates.csv":  # less its timing columns, wall_s and steps_per_s
         data = b"\n".join(b",".join(r.split(b",")[:2] + r.split(b",")[4:]) for r in data.split(b"\n"))
     return hashlib.sha256(data).hexdigest()
