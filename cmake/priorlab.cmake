@@ -1,6 +1,7 @@
 # priorlab_add_plugin(NAME SOURCES src... [LIBS libs...])
 # Builds plugins/NAME as the shared library priorlab_NAME in the build's plugin folder, with
-# hidden visibility so that its Boost.DLL entry point is the only exported symbol.
+# hidden visibility so that its Boost.DLL entry point is the only exported symbol (and, in a
+# library built on priorlab::torch, bench update's matmul probe: framework/torch_common/matmul_census.h).
 # Put the component code in a static library (priorlab_add_plugin_core) so tests can link it.
 # Registers the ctest test Conformance.NAME: the conformance harness over the library.
 function(priorlab_add_plugin name)

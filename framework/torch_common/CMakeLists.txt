@@ -5,7 +5,7 @@
 find_path(DNNL_INCLUDE_DIR oneapi/dnnl/dnnl.hpp REQUIRED)
 find_library(DNNL_LIBRARY dnnl REQUIRED)
 priorlab_add_plugin_core(priorlab_torch_common
-  SOURCES networks.cpp gaussian.cpp observations.cpp threads.cpp onednn_encoder.cpp byte_patches_avx512.cpp
+  SOURCES networks.cpp gaussian.cpp observations.cpp threads.cpp onednn_encoder.cpp matmul_census.cpp byte_patches_avx512.cpp
           fused_adam.cpp task_pair.cpp demo_dataset.cpp
   LIBS ${TORCH_LIBRARIES} ${DNNL_LIBRARY} ${CMAKE_DL_LIBS} priorlab_demo_io)
 target_include_directories(priorlab_torch_common PRIVATE ${DNNL_INCLUDE_DIR})

@@ -1,6 +1,7 @@
 #include "priorlab/torch/onednn_encoder.h"
 
 #include <array>
+#include <chrono>
 #include <cstdlib>
 #include <cstring>
 #include <map>
@@ -10,11 +11,13 @@
 #include <string>
 #include <tuple>
 #include <type_traits>
+#include <unordered_map>
 #include <vector>
 
 #include <ATen/Parallel.h>
 #include <oneapi/dnnl/dnnl.hpp>
 #include "byte_patches_avx512.h"
+#include "matmul_census.h"
 #include "priorlab/torch/vector_clones.h"
 
 namespace priorlab::nn {
@@ -485,15 +488,30 @@ torch::Tensor first_layer_patches(const torch::Tensor& x, const Layer& l) {
   return e.patches;
 }
 
+// Runs one matmul primitive; inside a census (bench update's floor) its shape and time are counted.
+void execute(dnnl::matmul& mm, const std::unordered_map<int, dnnl::memory>& args,
+             const census::MatmulCall& call) {
+  if (!census::counting()) {
+    mm.execute(cpu_stream(), args);
+    return;
+  }
+  const auto start = std::chrono::steady_clock::now();
+  mm.execute(cpu_stream(), args);
+  cpu_stream().wait();
+  census::record(call, std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+}
+
 // Y = relu(P W^T + b) for one layer, from its patches P.
 torch::Tensor forward_layer(const Layer& l, const torch::Tensor& patches, const torch::Tensor& w,
                             const torch::Tensor& bias) {
   auto out = torch::empty({l.rows(), l.oc});
   auto plan = plan_for(l, false);
-  plan->fwd.execute(cpu_stream(), {{DNNL_ARG_SRC, memory_of(plan->patches, patches)},
-                                   {DNNL_ARG_WEIGHTS, memory_of(plan->weights_t, w)},
-                                   {DNNL_ARG_BIAS, memory_of(plan->bias, bias)},
-                                   {DNNL_ARG_DST, memory_of(plan->out, out)}});
+  execute(plan->fwd,
+          {{DNNL_ARG_SRC, memory_of(plan->patches, patches)},
+           {DNNL_ARG_WEIGHTS, memory_of(plan->weights_t, w)},
+           {DNNL_ARG_BIAS, memory_of(plan->bias, bias)},
+           {DNNL_ARG_DST, memory_of(plan->out, out)}},
+          {l.rows(), l.patch(), l.oc, false, true, true, l.bf16, "forward"});
   return out;
 }
 
@@ -502,7 +520,6 @@ torch::Tensor forward_layer(const Layer& l, const torch::Tensor& patches, const 
 // has an input gradient.
 torch::Tensor backward_layer(const Layer& l, const torch::Tensor& patches, const torch::Tensor& w,
                              const torch::Tensor& grad, torch::Tensor* grad_weight) {
-  auto& stream = cpu_stream();
   auto plan = plan_for(l, true);
   torch::Tensor grad_in = grad;  // dY as the matmuls read it
   if (l.bf16) {
@@ -510,15 +527,19 @@ torch::Tensor backward_layer(const Layer& l, const torch::Tensor& patches, const
     to_bf16(grad_in.data_ptr<c10::BFloat16>(), grad.data_ptr<float>(), grad.numel());
   }
   auto gw = torch::empty({l.oc, l.patch()});
-  plan->bwd_weights->execute(stream, {{DNNL_ARG_SRC, memory_of(plan->grad_t, grad_in)},
-                                      {DNNL_ARG_WEIGHTS, memory_of(plan->patches, patches)},
-                                      {DNNL_ARG_DST, memory_of(plan->grad_weights, gw)}});
+  execute(*plan->bwd_weights,
+          {{DNNL_ARG_SRC, memory_of(plan->grad_t, grad_in)},
+           {DNNL_ARG_WEIGHTS, memory_of(plan->patches, patches)},
+           {DNNL_ARG_DST, memory_of(plan->grad_weights, gw)}},
+          {l.oc, l.rows(), l.patch(), true, false, false, l.bf16, "weight gradient"});
   *grad_weight = weight_gradient(gw, l);
   if (!l.input_grad) return {};
   auto gp = torch::empty({l.rows(), l.patch()});
-  plan->bwd_data->execute(stream, {{DNNL_ARG_SRC, memory_of(plan->grad, grad_in)},
-                                   {DNNL_ARG_WEIGHTS, memory_of(plan->weights, w)},
-                                   {DNNL_ARG_DST, memory_of(plan->grad_patches, gp)}});
+  execute(*plan->bwd_data,
+          {{DNNL_ARG_SRC, memory_of(plan->grad, grad_in)},
+           {DNNL_ARG_WEIGHTS, memory_of(plan->weights, w)},
+           {DNNL_ARG_DST, memory_of(plan->grad_patches, gp)}},
+          {l.rows(), l.oc, l.patch(), false, false, false, l.bf16, "input gradient"});
   return col2im(gp, l);
 }
 

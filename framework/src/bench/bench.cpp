@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <string>
 
+#include <dlfcn.h>
 #include <unistd.h>
 #include <vector>
 
@@ -150,6 +151,62 @@ json tuning_environment() {
 }
 }  // namespace
 
+// The matmul census of every loaded library that offers one (torch plugins: the agent's and the
+// prior's encoders; framework/torch_common/matmul_census.h): counting switched on around each
+// timed update, and at the end each library's tally with its floor.
+class MatmulCensus {
+ public:
+  explicit MatmulCensus(const PluginRegistry& registry) {
+    const json libraries = registry.libraries();
+    for (const auto& [file, info] : libraries.items()) {
+      // Already loaded by the registry: RTLD_NOLOAD only finds its handle.
+      void* handle = ::dlopen(file.c_str(), RTLD_NOW | RTLD_NOLOAD);
+      if (!handle) continue;
+      auto count = reinterpret_cast<void (*)(int)>(::dlsym(handle, "priorlab_matmul_census_count"));
+      auto floor = reinterpret_cast<char* (*)(int)>(::dlsym(handle, "priorlab_matmul_census_floor"));
+      if (count && floor) libraries_.push_back({info.value("library", file), count, floor});
+      ::dlclose(handle);  // the registry's own handle keeps it loaded
+    }
+  }
+  void count(bool on) {
+    for (auto& l : libraries_) l.count(on ? 1 : 0);
+  }
+  // Every library's shapes (tagged with the library) and the totals over them.
+  json floor(int updates) {
+    json shapes = json::array();
+    double gflop = 0, floor_ms = 0, inside_ms = 0;
+    for (auto& l : libraries_) {
+      char* text = l.floor(updates);
+      if (!text) continue;
+      json one = json::parse(text);
+      std::free(text);
+      if (one.contains("error"))
+        throw std::runtime_error("matmul floor (" + l.name + "): " + one["error"].get<std::string>());
+      for (auto shape : one["shapes"]) {
+        shape["library"] = l.name;
+        shapes.push_back(shape);
+      }
+      gflop += one["gflop_per_update"].get<double>();
+      floor_ms += one["floor_ms"].get<double>();
+      inside_ms += one["matmul_ms_in_update"].get<double>();
+    }
+    return {{"shapes", shapes},
+            {"gflop_per_update", gflop},
+            {"matmul_ms_in_update", inside_ms},
+            {"floor_ms", floor_ms},
+            {"best_gflops", floor_ms > 0 ? gflop / floor_ms * 1e3 : 0.0}};
+  }
+  bool empty() const { return libraries_.empty(); }
+
+ private:
+  struct Library {
+    std::string name;
+    void (*count)(int);
+    char* (*floor)(int);
+  };
+  std::vector<Library> libraries_;
+};
+
 json bench_update(PluginRegistry& registry, const json& env_block, const json& agent_block,
                   const json& prior_block, int updates, std::uint64_t seed, int threads, long max_warmup) {
   NullLog log;
@@ -179,16 +236,23 @@ json bench_update(PluginRegistry& registry, const json& env_block, const json& a
   // Timing observe() alone, in three phases: fill until the first update (at most max_warmup
   // transitions), five updates untimed (the allocator's and the kernels' first touches), then
   // `updates` timed ones.
+  // The timed updates also run with the matmul census counting: its time per call is measured
+  // with a wait after each (oneDNN runs them synchronously on the CPU anyway).
+  MatmulCensus census(registry);
   struct Timer : EpisodeObserver {
     Agent& agent;
+    MatmulCensus& census;
     long transitions = 0, warmup = -1;
     int skipped = 0;
     std::vector<double> times;
-    explicit Timer(Agent& a) : agent(a) {}
+    Timer(Agent& a, MatmulCensus& c) : agent(a), census(c) {}
     void on_step(const Environment&, const StepView& v) override {
+      const bool timed = warmup >= 0 && skipped >= 5;
+      if (timed) census.count(true);
       double start = monotonic_seconds();
       bool did = !agent.observe(v.transition()).empty();
       double dt = monotonic_seconds() - start;
+      if (timed) census.count(false);
       ++transitions;
       if (!did) return;
       if (warmup < 0)
@@ -198,7 +262,7 @@ json bench_update(PluginRegistry& registry, const json& env_block, const json& a
       else
         times.push_back(1e3 * dt);
     }
-  } timer(*agent);
+  } timer(*agent, census);
   EpisodeDriver driver(*env);
   AgentPolicy explore(*agent, ActMode::explore);
   EpisodeLimits limits;
@@ -219,14 +283,26 @@ json bench_update(PluginRegistry& registry, const json& env_block, const json& a
   std::sort(times.begin(), times.end());
   const double median = times.size() % 2 ? times[times.size() / 2]
                                          : 0.5 * (times[times.size() / 2 - 1] + times[times.size() / 2]);
-  return {{"update_ms", total / static_cast<double>(times.size())},
-          {"update_ms_median", median},
-          {"update_ms_min", times.front()},
-          {"updates", times.size()},
-          {"warmup_transitions", timer.warmup},
-          {"threads", threads},
-          {"environment", tuning_environment()},
-          {"kernel_path", kernel_path()}};
+  const double mean = total / static_cast<double>(times.size());
+  json out = {{"update_ms", mean},
+              {"update_ms_median", median},
+              {"update_ms_min", times.front()},
+              {"updates", times.size()},
+              {"warmup_transitions", timer.warmup},
+              {"threads", threads},
+              {"environment", tuning_environment()},
+              {"kernel_path", kernel_path()}};
+  // The floor: the update's encoder matmuls, each shape timed alone by the best implementation
+  // (docs/agents.md, "The floor"); the ratio is the mean update against it.
+  if (!census.empty()) {
+    json floor = census.floor(static_cast<int>(times.size()));
+    if (floor["floor_ms"].get<double>() > 0) {
+      out["ratio_to_floor"] = mean / floor["floor_ms"].get<double>();
+      out["ratio_to_floor_median"] = median / floor["floor_ms"].get<double>();
+    }
+    out["floor"] = floor;
+  }
+  return out;
 }
 
 json bench_prior(PluginRegistry& registry, const json& env_block, const json& prior_block,

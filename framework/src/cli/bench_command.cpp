@@ -1,4 +1,6 @@
 // priorlab bench env|update|prior: throughput figures for docs and benchmarks.
+#include <algorithm>
+#include <cstdio>
 #include <cstdlib>
 #include <memory>
 
@@ -88,7 +90,12 @@ void add_bench_command(CLI::App& app, Host& host) {
       "bytes take AVX-512 kernels where the CPU has them unless --byte-patches scalar (the same bits); "
       "--kernels portable caps oneDNN, ATen and OpenBLAS to their AVX2 kernels. The figures give the kernels "
       "that ran under \"kernel_path\" and the kernel and allocator variables (PRIORLAB_*, OMP_*, OPENBLAS_*, "
-      "MALLOC_*, DNNL_*, ATEN_*, ...) the process had under \"environment\".");
+      "MALLOC_*, DNNL_*, ATEN_*, ...) the process had under \"environment\". The floor (torch agents): every "
+      "matmul the image encoders ran in the timed updates, by shape, each timed alone (hot, on these "
+      "threads) by "
+      "the best of the primitive as the update runs it, a plain row-major oneDNN matmul and OpenBLAS; its "
+      "sum per "
+      "update is floor_ms, and ratio_to_floor is update_ms over it (docs/agents.md, \"The floor\").");
   update->callback([o, &host, apply_compute] {
     apply_compute();
     PluginRegistry& registry = host.plugins();
@@ -99,9 +106,32 @@ void add_bench_command(CLI::App& app, Host& host) {
       env_name = registry.find(ComponentKind::environment, "left_turn") ? "left_turn" : "pendulum";
     json prior =
         o->prior_name.empty() ? json(nullptr) : block_from(o->prior_name, o->prior_config, "--prior-config");
-    print_fields(bench_update(registry, block_from(env_name, o->env_config, "--config"), agent, prior,
-                              o->updates, o->seed, o->threads, o->max_warmup),
-                 o->json);
+    json figures = bench_update(registry, block_from(env_name, o->env_config, "--config"), agent, prior,
+                                o->updates, o->seed, o->threads, o->max_warmup);
+    if (o->json || !figures.contains("floor")) {
+      print_fields(figures, o->json);
+      return;
+    }
+    // Text: the figures, then the floor's matmuls one per line.
+    json floor = figures["floor"];
+    figures.erase("floor");
+    print_fields(figures, false);
+    std::printf("floor: %.2f ms (%.3f GFLOP at %.0f GFLOP/s), the matmuls inside the update %.2f ms\n",
+                floor["floor_ms"].get<double>(), floor["gflop_per_update"].get<double>(),
+                floor["best_gflops"].get<double>(), floor["matmul_ms_in_update"].get<double>());
+    std::printf("  %-9s %-16s %6s %6s %6s %-8s %6s %9s %9s  %s\n", "library", "pass", "m", "k", "n", "layout",
+                "calls", "in update", "alone", "best by");
+    for (const auto& m : floor["shapes"]) {
+      double alone = 1e30;
+      for (const auto& [name, ms] : m["ms_per_call_alone"].items()) alone = std::min(alone, ms.get<double>());
+      std::printf("  %-9s %-16s %6lld %6lld %6lld %-8s %6.2f %7.3fms %7.3fms  %s\n",
+                  m["library"].get<std::string>().c_str(), m["pass"].get<std::string>().c_str(),
+                  static_cast<long long>(m["m"].get<std::int64_t>()),
+                  static_cast<long long>(m["k"].get<std::int64_t>()),
+                  static_cast<long long>(m["n"].get<std::int64_t>()), m["layout"].get<std::string>().c_str(),
+                  m["per_update"].get<double>(), m["ms_per_call_in_update"].get<double>(), alone,
+                  m["best"].get<std::string>().c_str());
+    }
   });
 
   auto* prior = bench->add_subcommand("prior", "Seconds per epoch and member of a prior's fit");

@@ -217,7 +217,7 @@ void DemoWriter::add(const DemoEpisode& e) {
     const int error = errno;
     discard(impl_->data, impl_->file, impl_->path);
     throw files::IoError(impl_->path + ": " + hdf5_failure(error, ex) + " (demonstration " +
-                    std::to_string(episodes_) + ")" + kDiscarded);
+                         std::to_string(episodes_) + ")" + kDiscarded);
   }
 }
 

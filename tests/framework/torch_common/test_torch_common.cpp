@@ -2,8 +2,11 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 #include <sstream>
+
+#include <nlohmann/json.hpp>
 
 #include "priorlab/torch/fused_adam.h"
 #include "priorlab/torch/gaussian.h"
@@ -300,6 +303,62 @@ TEST(OneDnnEncoder, SharesFirstLayerPatchesOnlyInAScopeAndForTheSameUnchangedInp
   ASSERT_EQ(x._version(), version);
   EXPECT_FALSE(torch::allclose(encoder->forward(x), before));
   EXPECT_TRUE(torch::equal(encoder->forward(x), encoder->forward(x.clone())));
+}
+
+// bench update's probe (framework/torch_common/matmul_census.h), as the host finds it by name.
+extern "C" void priorlab_matmul_census_count(int on);
+extern "C" char* priorlab_matmul_census_floor(int updates);
+
+namespace {
+nlohmann::json census_floor(int updates) {
+  char* text = priorlab_matmul_census_floor(updates);
+  nlohmann::json out = nlohmann::json::parse(text);
+  std::free(text);
+  return out;
+}
+}  // namespace
+
+// The census counts exactly the paper encoder's matmuls (by hand: layer i has rows n*oh*ow of the
+// crop its layer above reads, 80 -> 23 -> 11 -> 5 -> 2, patch k*k*ic, oc outputs), only while
+// counting is on, and its floor is each shape timed alone.
+TEST(MatmulCensus, CountsTheEncodersMatmulsByHandAndTimesTheirFloor) {
+  configure_threads(1);
+  torch::manual_seed(8);
+  Encoder encoder(image_layout());
+  auto x = torch::rand({2, 9, 80, 80}).contiguous(at::MemoryFormat::ChannelsLast);
+  census_floor(1);  // cleared
+  priorlab_matmul_census_count(1);
+  for (int i = 0; i < 3; ++i) encoder->forward(x).sum().backward();
+  priorlab_matmul_census_count(0);
+  encoder->forward(x).sum().backward();  // not counted
+  const nlohmann::json floor = census_floor(3);
+  // (rows, patch, oc) per layer at batch 2.
+  const std::int64_t layers[4][3] = {
+      {2 * 23 * 23, 81, 16}, {2 * 11 * 11, 144, 64}, {2 * 5 * 5, 576, 128}, {2 * 2 * 2, 1152, 256}};
+  double flops = 0;
+  for (int l = 0; l < 4; ++l) {
+    const double f = 2.0 * layers[l][0] * layers[l][1] * layers[l][2];
+    flops += f * (l == 0 ? 2 : 3);  // forward, weight gradient, and input gradient above the first
+  }
+  EXPECT_NEAR(floor["gflop_per_update"].get<double>(), flops * 1e-9, 1e-12);
+  ASSERT_EQ(floor["shapes"].size(), 11u);
+  int forward = 0;
+  for (const auto& s : floor["shapes"]) {
+    EXPECT_DOUBLE_EQ(s["per_update"].get<double>(), 1.0) << s.dump();
+    EXPECT_GT(s["best_gflops"].get<double>(), 0.0);
+    if (s["pass"] == "forward") {
+      ++forward;
+      EXPECT_EQ(s["layout"], "A B^T");
+      EXPECT_TRUE(s["bias_relu"].get<bool>());
+    }
+    if (s["pass"] == "weight gradient") {
+      EXPECT_EQ(s["layout"], "A^T B");
+    }
+  }
+  EXPECT_EQ(forward, 4);
+  EXPECT_GT(floor["floor_ms"].get<double>(), 0.0);
+  EXPECT_GT(floor["matmul_ms_in_update"].get<double>(), 0.0);
+  EXPECT_TRUE(census_floor(1)["shapes"].empty());  // the tally was cleared
 }
 
 TEST(OneDnnEncoder, RejectsWhatItCannotDo) {
