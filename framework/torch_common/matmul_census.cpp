@@ -13,9 +13,9 @@
 #include <vector>
 
 #include <ATen/Parallel.h>
+#include <torch/torch.h>
 #include <nlohmann/json.hpp>
 #include <oneapi/dnnl/dnnl.hpp>
-#include <torch/torch.h>
 
 namespace priorlab::nn::census {
 
@@ -73,8 +73,10 @@ dnnl::engine& engine() {
 // c = a b through a oneDNN matmul with the given layouts, timed alone.
 double time_onednn(const MatmulCall& c, bool a_t, bool b_t, bool bias_relu) {
   const dt in = c.bf16 ? dt::bf16 : dt::f32;
-  const auto a_md = a_t ? dnnl::memory::desc({c.m, c.k}, in, dims{1, c.m}) : dnnl::memory::desc({c.m, c.k}, in, tag::ab);
-  const auto b_md = b_t ? dnnl::memory::desc({c.k, c.n}, in, dims{1, c.k}) : dnnl::memory::desc({c.k, c.n}, in, tag::ab);
+  const auto a_md =
+      a_t ? dnnl::memory::desc({c.m, c.k}, in, dims{1, c.m}) : dnnl::memory::desc({c.m, c.k}, in, tag::ab);
+  const auto b_md =
+      b_t ? dnnl::memory::desc({c.k, c.n}, in, dims{1, c.k}) : dnnl::memory::desc({c.k, c.n}, in, tag::ab);
   const dnnl::memory::desc bias_md({1, c.n}, dt::f32, tag::ab), c_md({c.m, c.n}, dt::f32, tag::ab);
   dnnl::primitive_attr attr;
   if (bias_relu) {
@@ -82,7 +84,8 @@ double time_onednn(const MatmulCall& c, bool a_t, bool b_t, bool bias_relu) {
     ops.append_eltwise(1.0f, dnnl::algorithm::eltwise_relu, 0.0f, 0.0f);
     attr.set_post_ops(ops);
   }
-  const auto desc = bias_relu ? dnnl::matmul::desc(a_md, b_md, bias_md, c_md) : dnnl::matmul::desc(a_md, b_md, c_md);
+  const auto desc =
+      bias_relu ? dnnl::matmul::desc(a_md, b_md, bias_md, c_md) : dnnl::matmul::desc(a_md, b_md, c_md);
   dnnl::matmul mm(dnnl::matmul::primitive_desc(desc, attr, engine()));
   const auto type = c.bf16 ? torch::kBFloat16 : torch::kFloat;
   auto a = torch::rand({c.m * c.k}).to(type), b = torch::rand({c.k * c.n}).to(type);
