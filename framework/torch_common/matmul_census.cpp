@@ -1,5 +1,7 @@
 #include "matmul_census.h"
 
+#include "onednn_common.h"
+
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -65,11 +67,6 @@ double best_seconds(F f) {
   return best;
 }
 
-dnnl::engine& engine() {
-  static dnnl::engine e(dnnl::engine::kind::cpu, 0);
-  return e;
-}
-
 // c = a b through a oneDNN matmul with the given layouts, timed alone.
 double time_onednn(const MatmulCall& c, bool a_t, bool b_t, bool bias_relu) {
   const dt in = c.bf16 ? dt::bf16 : dt::f32;
@@ -78,23 +75,19 @@ double time_onednn(const MatmulCall& c, bool a_t, bool b_t, bool bias_relu) {
   const auto b_md =
       b_t ? dnnl::memory::desc({c.k, c.n}, in, dims{1, c.k}) : dnnl::memory::desc({c.k, c.n}, in, tag::ab);
   const dnnl::memory::desc bias_md({1, c.n}, dt::f32, tag::ab), c_md({c.m, c.n}, dt::f32, tag::ab);
-  dnnl::primitive_attr attr;
-  if (bias_relu) {
-    dnnl::post_ops ops;
-    ops.append_eltwise(1.0f, dnnl::algorithm::eltwise_relu, 0.0f, 0.0f);
-    attr.set_post_ops(ops);
-  }
+  const dnnl::primitive_attr attr = bias_relu ? relu_attr() : dnnl::primitive_attr();
   const auto desc =
       bias_relu ? dnnl::matmul::desc(a_md, b_md, bias_md, c_md) : dnnl::matmul::desc(a_md, b_md, c_md);
-  dnnl::matmul mm(dnnl::matmul::primitive_desc(desc, attr, engine()));
+  dnnl::matmul mm(dnnl::matmul::primitive_desc(desc, attr, cpu_engine()));
   const auto type = c.bf16 ? torch::kBFloat16 : torch::kFloat;
   auto a = torch::rand({c.m * c.k}).to(type), b = torch::rand({c.k * c.n}).to(type);
   auto bias = torch::rand({c.n}), out = torch::empty({c.m * c.n});
-  dnnl::stream stream(engine());
-  std::unordered_map<int, dnnl::memory> args{{DNNL_ARG_SRC, dnnl::memory(a_md, engine(), a.data_ptr())},
-                                             {DNNL_ARG_WEIGHTS, dnnl::memory(b_md, engine(), b.data_ptr())},
-                                             {DNNL_ARG_DST, dnnl::memory(c_md, engine(), out.data_ptr())}};
-  if (bias_relu) args[DNNL_ARG_BIAS] = dnnl::memory(bias_md, engine(), bias.data_ptr());
+  dnnl::stream& stream = cpu_stream();
+  std::unordered_map<int, dnnl::memory> args{
+      {DNNL_ARG_SRC, dnnl::memory(a_md, cpu_engine(), a.data_ptr())},
+      {DNNL_ARG_WEIGHTS, dnnl::memory(b_md, cpu_engine(), b.data_ptr())},
+      {DNNL_ARG_DST, dnnl::memory(c_md, cpu_engine(), out.data_ptr())}};
+  if (bias_relu) args[DNNL_ARG_BIAS] = dnnl::memory(bias_md, cpu_engine(), bias.data_ptr());
   return best_seconds([&] {
     mm.execute(stream, args);
     stream.wait();

@@ -18,9 +18,28 @@
 #include <oneapi/dnnl/dnnl.hpp>
 #include "byte_patches_avx512.h"
 #include "matmul_census.h"
+#include "onednn_common.h"
 #include "priorlab/torch/vector_clones.h"
 
 namespace priorlab::nn {
+
+dnnl::engine& cpu_engine() {
+  static dnnl::engine engine(dnnl::engine::kind::cpu, 0);
+  return engine;
+}
+
+dnnl::stream& cpu_stream() {
+  thread_local dnnl::stream stream(cpu_engine());
+  return stream;
+}
+
+dnnl::primitive_attr relu_attr() {
+  dnnl::post_ops ops;
+  ops.append_eltwise(1.0f, dnnl::algorithm::eltwise_relu, 0.0f, 0.0f);
+  dnnl::primitive_attr attr;
+  attr.set_post_ops(ops);
+  return attr;
+}
 
 namespace {
 
@@ -52,16 +71,6 @@ EncoderBackend& backend_setting() {
   return backend;
 }
 
-dnnl::engine& cpu_engine() {
-  static dnnl::engine engine(dnnl::engine::kind::cpu, 0);
-  return engine;
-}
-
-dnnl::stream& cpu_stream() {
-  thread_local dnnl::stream stream(cpu_engine());
-  return stream;
-}
-
 // One layer's geometry. Activations are NHWC, i.e. a row-major (n * oh * ow, channels) matrix.
 // oh x ow is the part of the layer's output that the layer above reads, which can be less than
 // the whole map: a stride-2 k3 layer on a 12x12 map reads rows 0-10 only, so row 11 of its input
@@ -90,14 +99,6 @@ struct Layer {
 
 dnnl::memory memory_of(const dnnl::memory::desc& md, const torch::Tensor& t) {
   return dnnl::memory(md, cpu_engine(), t.data_ptr());
-}
-
-dnnl::primitive_attr relu_attr() {
-  dnnl::post_ops ops;
-  ops.append_eltwise(1.0f, dnnl::algorithm::eltwise_relu, 0.0f, 0.0f);
-  dnnl::primitive_attr attr;
-  attr.set_post_ops(ops);
-  return attr;
 }
 
 // A layer as im2col + matmul: patches P (rows, k*k*ic), weights W (oc, k*k*ic) with columns in

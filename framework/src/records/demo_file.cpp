@@ -101,10 +101,10 @@ float raw_action(float normalised, float low, float high) {
   return low + (normalised + 1.0f) * 0.5f * (high - low);
 }
 
-// What a failed HDF5 write says: the kernel's reason when the library's last call was refused by
-// it (HDF5's own message, "file write failed", names neither the error nor the disk).
 constexpr const char* kDiscarded = "; the partial file was removed (a rerun collects again)";
 
+// What a failed HDF5 write says: the kernel's reason when the library's last call was refused by
+// it (HDF5's own message, "file write failed", names neither the error nor the disk).
 static std::string hdf5_failure(int error, const H5::Exception& e) {
   if (error == ENOSPC || error == EIO || error == EDQUOT || error == EFBIG || error == EROFS)
     return std::string("write failed: ") + std::strerror(error) + " (HDF5: " + e.getDetailMsg() + ")";
@@ -115,14 +115,19 @@ static std::string hdf5_failure(int error, const H5::Exception& e) {
 // undisturbed collection (or whose metadata points at data never written): it is closed and
 // removed, and a rerun collects again, deterministically, to the same file. A kill between
 // flushes leaves a file that reopens as it was: that one is resumed.
-static void discard(std::unique_ptr<H5::Group>& data, std::unique_ptr<H5::H5File>& file,
-                    const std::string& path) {
+// Closes the group and the file, ignoring what HDF5 says: an error is already on its way out.
+static void close_quietly(std::unique_ptr<H5::Group>& data, std::unique_ptr<H5::H5File>& file) {
   H5::Exception::dontPrint();
   try {
     data.reset();
     file.reset();
   } catch (...) {
   }
+}
+
+static void discard(std::unique_ptr<H5::Group>& data, std::unique_ptr<H5::H5File>& file,
+                    const std::string& path) {
+  close_quietly(data, file);
   std::error_code ec;
   fs::remove(path, ec);
 }
@@ -180,14 +185,8 @@ DemoWriter::DemoWriter(const std::string& path, const EnvSpec& spec, const std::
   }
 }
 
-DemoWriter::~DemoWriter() {
-  if (!impl_->file) return;
-  try {
-    impl_->data.reset();
-    impl_->file.reset();
-  } catch (...) {  // an error is already on its way out (close() was not reached)
-  }
-}
+// Not closed (close() was not reached): an error is on its way out.
+DemoWriter::~DemoWriter() { close_quietly(impl_->data, impl_->file); }
 
 void DemoWriter::close() {
   if (!impl_->file) return;
