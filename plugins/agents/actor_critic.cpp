@@ -238,7 +238,7 @@ void ActorCritic::act(const void* obs, ActMode mode, float* action) {
 
 Metrics ActorCritic::observe(const Transition& t) {
   if (cache_prior_) {
-    prior_->query(t.obs, 1, prior_mean_.data(), prior_std_.data());
+    prior_clock_.time([&] { prior_->query(t.obs, 1, prior_mean_.data(), prior_std_.data()); });
     replay_->add(t, prior_mean_.data(), prior_std_.data());
   } else {
     replay_->add(t);
@@ -246,18 +246,32 @@ Metrics ActorCritic::observe(const Transition& t) {
   ++transitions_;
   if (transitions_ < warmup_ || replay_->size() < 1 || (transitions_ - warmup_) % update_every_ != 0)
     return {};
-  return update();
+  return update_clock_.time([&] { return update(); });
+}
+
+std::map<std::string, double> ActorCritic::profile() const {
+  return {{"update_s", update_clock_.seconds() - prior_in_updates_s_}, {"prior_s", prior_clock_.seconds()}};
+}
+
+void ActorCritic::reset_profile() {
+  update_clock_.reset();
+  prior_clock_.reset();
+  prior_in_updates_s_ = 0;
 }
 
 Metrics ActorCritic::update() {
   replay_->sample(rng_.std_rng, batch_);
   if (prior_ && !cache_prior_) {
     // As the reference code does it: the prior on every batch (same answer, more work).
-    const std::size_t bytes = spec_.obs_bytes();
-    for (int j = 0; j < batch_size_; ++j)
-      replay_->observation(batch_.index[j], false, &prior_obs_[j * bytes]);
-    prior_->query(prior_obs_.data(), batch_size_, batch_.prior_mean.data_ptr<float>(),
-                  batch_.prior_std.data_ptr<float>());
+    const double before = prior_clock_.seconds();
+    prior_clock_.time([&] {
+      const std::size_t bytes = spec_.obs_bytes();
+      for (int j = 0; j < batch_size_; ++j)
+        replay_->observation(batch_.index[j], false, &prior_obs_[j * bytes]);
+      prior_->query(prior_obs_.data(), batch_size_, batch_.prior_mean.data_ptr<float>(),
+                    batch_.prior_std.data_ptr<float>());
+    });
+    prior_in_updates_s_ += prior_clock_.seconds() - before;
   }
   ReplayBatch& b = device_batch_;
   if (!device_.is_cpu()) {

@@ -67,6 +67,9 @@ class ActorCritic : public Agent {
   void save_policy(const std::string& dir) const override;
   void load_policy(const std::string& dir) override;
   void load(const std::string& dir) override;
+  // update_s: update() less its prior queries; prior_s: every query of the prior.
+  std::map<std::string, double> profile() const override;
+  void reset_profile() override;
 
   // One gradient update on a fresh batch (also what observe() calls).
   Metrics update();
@@ -131,6 +134,8 @@ class ActorCritic : public Agent {
   long transitions_ = 0, updates_ = 0;
   std::vector<float> prior_mean_, prior_std_;
   std::vector<unsigned char> prior_obs_;  // uncached prior: the batch in the environment's layout
+  PartClock update_clock_, prior_clock_;  // profile(): update() as a whole, and the prior's queries
+  double prior_in_updates_s_ = 0;         // the part of prior_clock_ spent inside update()
 };
 
 }  // namespace priorlab::agents

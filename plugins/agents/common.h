@@ -3,6 +3,8 @@
 // so that nothing else in the process can shift an agent's sequence), and checkpoint helpers.
 #pragma once
 
+#include <chrono>
+#include <map>
 #include <memory>
 #include <random>
 #include <string>
@@ -41,6 +43,29 @@ struct RandomStreams {
 };
 
 torch::Device device_of(const Context& context);
+
+// The wall time of one part of an agent's work, summed until the train stage reads it
+// (Agent::profile, updates.csv's time split): two steady-clock reads a call, about 50 ns.
+class PartClock {
+ public:
+  template <class F>
+  decltype(auto) time(F&& f) {
+    const Add add{*this, std::chrono::steady_clock::now()};
+    return f();
+  }
+  double seconds() const { return seconds_; }
+  void reset() { seconds_ = 0; }
+
+ private:
+  struct Add {
+    PartClock& clock;
+    std::chrono::steady_clock::time_point start;
+    ~Add() {
+      clock.seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    }
+  };
+  double seconds_ = 0;
+};
 
 void write_json(const std::string& file, const nlohmann::json& j);
 nlohmann::json read_json(const std::string& file);

@@ -47,6 +47,8 @@ class Gail : public Agent {
   void load(const std::string& dir) override { generator_->load(dir); }
   void save_policy(const std::string& dir) const override { generator_->save_policy(dir); }
   void load_policy(const std::string& dir) override { generator_->load_policy(dir); }
+  std::map<std::string, double> profile() const override { return generator_->profile(); }
+  void reset_profile() override { generator_->reset_profile(); }
 
   long expert_samples() const { return expert_obs_raw_.size(0); }
   const torch::Tensor& expert_actions() const { return expert_action_; }  // normalised, noised

@@ -183,7 +183,7 @@ Metrics Ppo::observe(const Transition& t) {
   ++n_;
   ++transitions_;
   if (n_ < horizon_) return {};
-  return update();
+  return update_clock_.time([&] { return update(); });
 }
 
 torch::Tensor Ppo::values_of(const torch::Tensor& obs) {

@@ -74,6 +74,9 @@ class Ppo : public Agent {
   void save_policy(const std::string& dir) const override;
   void load_policy(const std::string& dir) override;
   void load(const std::string& dir) override;
+  // update_s: the PPO updates with their hooks (GAIL's relabelling and discriminator steps).
+  std::map<std::string, double> profile() const override { return {{"update_s", update_clock_.seconds()}}; }
+  void reset_profile() override { update_clock_.reset(); }
 
   std::vector<torch::Tensor> all_parameters() const;
   const nn::ObsLayout& layout() const { return layout_; }
@@ -113,6 +116,7 @@ class Ppo : public Agent {
   std::vector<float> last_action_, last_u_;
   float last_log_prob_ = 0;
   bool have_last_ = false;
+  PartClock update_clock_;
 };
 
 }  // namespace priorlab::agents

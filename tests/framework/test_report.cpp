@@ -2,10 +2,12 @@
 #include <gtest/gtest.h>
 
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <fstream>
 #include <map>
 #include <sstream>
+#include <thread>
 #include <vector>
 
 #include "host_fixture.h"
@@ -441,23 +443,28 @@ TEST(Report, PlotsAreWrittenAsPngAndSvg) {
   EXPECT_DOUBLE_EQ(mean, 2.0);
 }
 
+namespace {
+std::vector<std::string> lines_of(const std::string& path) {
+  std::ifstream in(path);
+  std::vector<std::string> lines;
+  for (std::string l; std::getline(in, l);) lines.push_back(l);
+  return lines;
+}
+std::vector<std::string> csv_fields(const std::string& line) {
+  std::vector<std::string> f;
+  std::stringstream ss(line);
+  for (std::string part; std::getline(ss, part, ',');) f.push_back(part);
+  return f;
+}
+}  // namespace
+
 // updates.csv: means over every `every` updates by hand, the header from the first row, and a
 // resume that keeps the rows up to the checkpoint and continues the partial window.
 TEST(Records, UpdatesCsvAveragesWindowsAndResumesThePartialOne) {
   auto dir = testkit::scratch_dir("updates_csv");
   const std::string path = (dir / "updates.csv").string();
-  auto read_lines = [&] {
-    std::ifstream in(path);
-    std::vector<std::string> lines;
-    for (std::string l; std::getline(in, l);) lines.push_back(l);
-    return lines;
-  };
-  auto fields = [](const std::string& line) {
-    std::vector<std::string> f;
-    std::stringstream ss(line);
-    for (std::string part; std::getline(ss, part, ',');) f.push_back(part);
-    return f;
-  };
+  const std::string header =
+      "step,updates,wall_s,steps_per_s,update_s,prior_s,observe_s,act_s,env_s,other_s,kl,lambda";
   json window;
   {
     UpdatesWriter w(path, 0, 2);
@@ -468,33 +475,87 @@ TEST(Records, UpdatesCsvAveragesWindowsAndResumesThePartialOne) {
     window = w.window_json();  // one update of the next window, as a checkpoint at step 4 saves it
     w.add(5, {{"kl", 20.0}, {"lambda", 7.0}});  // past the checkpoint: lost with the kill
   }
-  auto lines = read_lines();
+  auto lines = lines_of(path);
   ASSERT_EQ(lines.size(), 3u);
-  EXPECT_EQ(lines[0], "step,updates,wall_s,steps_per_s,kl,lambda");
-  auto row = fields(lines[1]);
-  ASSERT_EQ(row.size(), 6u);
+  EXPECT_EQ(lines[0], header);
+  auto row = csv_fields(lines[1]);
+  ASSERT_EQ(row.size(), 12u);
   EXPECT_EQ(row[0], "2");
   EXPECT_EQ(row[1], "2");
-  EXPECT_DOUBLE_EQ(std::stod(row[4]), 2.0);  // (1 + 3) / 2
-  EXPECT_DOUBLE_EQ(std::stod(row[5]), 1.0);  // (0.5 + 1.5) / 2
-  row = fields(lines[2]);
+  EXPECT_GE(std::stod(row[2]), 0.0);                        // wall_s
+  for (int i = 4; i < 10; ++i) EXPECT_EQ(row[i], "") << i;  // no time split given: empty
+  EXPECT_DOUBLE_EQ(std::stod(row[10]), 2.0);                // (1 + 3) / 2
+  EXPECT_DOUBLE_EQ(std::stod(row[11]), 1.0);                // (0.5 + 1.5) / 2
+  row = csv_fields(lines[2]);
   EXPECT_EQ(row[0], "5");
-  EXPECT_DOUBLE_EQ(std::stod(row[4]), 15.0);  // (10 + 20) / 2
-  EXPECT_DOUBLE_EQ(std::stod(row[5]), 7.0);   // lambda only once in that window
+  EXPECT_DOUBLE_EQ(std::stod(row[10]), 15.0);  // (10 + 20) / 2
+  EXPECT_DOUBLE_EQ(std::stod(row[11]), 7.0);   // lambda only once in that window
   // Resume from the checkpoint at step 4: the row at step 5 goes, the window comes back.
   {
     UpdatesWriter w(path, 4, 2);
     w.restore_window(window);
     w.add(5, {{"kl", 30.0}, {"new_metric", 1.0}});
   }
-  lines = read_lines();
+  lines = lines_of(path);
   ASSERT_EQ(lines.size(), 3u);
-  EXPECT_EQ(lines[0], "step,updates,wall_s,steps_per_s,kl,lambda");  // the header stays
-  row = fields(lines[2]);
-  ASSERT_EQ(row.size(), 5u);  // lambda empty at the end of the line
+  EXPECT_EQ(lines[0], header);  // the header stays
+  row = csv_fields(lines[2]);
+  ASSERT_EQ(row.size(), 11u);  // lambda empty at the end of the line
   EXPECT_EQ(row[0], "5");
   EXPECT_EQ(row[1], "4");
-  EXPECT_DOUBLE_EQ(std::stod(row[4]), 20.0);  // (10 + 30) / 2
+  EXPECT_DOUBLE_EQ(std::stod(row[10]), 20.0);  // (10 + 30) / 2
+}
+
+// The time split: each row takes the source's parts once, other_s is the row's wall_s less the
+// loop's three parts; a file written before the split (four leading columns) keeps its header
+// when resumed, and its rows their width.
+TEST(Records, UpdatesCsvWritesTheTimeSplitAndResumesOldHeadersAsTheyAre) {
+  auto dir = testkit::scratch_dir("updates_csv_split");
+  const std::string path = (dir / "updates.csv").string();
+  int calls = 0;
+  {
+    UpdatesWriter w(path, 0, 1);
+    w.set_time_split([&] {
+      ++calls;
+      return std::map<std::string, double>{
+          {"update_s", 0.25}, {"prior_s", 0.125}, {"observe_s", 0.5}, {"act_s", 0.0625}, {"env_s", 0.03125}};
+    });
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    w.add(1, {{"kl", 1.0}});
+    w.add(2, {{"kl", 2.0}});
+  }
+  EXPECT_EQ(calls, 2);  // once per row
+  auto lines = lines_of(path);
+  ASSERT_EQ(lines.size(), 3u);
+  auto row = csv_fields(lines[1]);
+  ASSERT_EQ(row.size(), 11u);
+  const double wall = std::stod(row[2]);
+  EXPECT_GE(wall, 0.02);
+  EXPECT_DOUBLE_EQ(std::stod(row[4]), 0.25);
+  EXPECT_DOUBLE_EQ(std::stod(row[5]), 0.125);
+  EXPECT_DOUBLE_EQ(std::stod(row[6]), 0.5);
+  EXPECT_DOUBLE_EQ(std::stod(row[7]), 0.0625);
+  EXPECT_DOUBLE_EQ(std::stod(row[8]), 0.03125);
+  EXPECT_NEAR(std::stod(row[9]), wall - 0.5 - 0.0625 - 0.03125, 1e-12);  // other_s
+  EXPECT_DOUBLE_EQ(std::stod(row[10]), 1.0);
+
+  // A file from before the split, resumed at step 2.
+  std::ofstream(path) << "step,updates,wall_s,steps_per_s,kl\n1,1,0.5,2,1\n2,2,0.5,2,2\n3,3,0.5,2,3\n";
+  {
+    UpdatesWriter w(path, 2, 1);
+    w.set_time_split([] { return std::map<std::string, double>{{"update_s", 1.0}}; });
+    w.add(3, {{"kl", 7.0}});
+  }
+  lines = lines_of(path);
+  ASSERT_EQ(lines.size(), 4u);
+  EXPECT_EQ(lines[0], "step,updates,wall_s,steps_per_s,kl");
+  EXPECT_EQ(lines[2], "2,2,0.5,2,2");
+  row = csv_fields(lines[3]);
+  ASSERT_EQ(row.size(), 5u);
+  EXPECT_EQ(row[0], "3");
+  EXPECT_DOUBLE_EQ(std::stod(row[4]), 7.0);
+  EXPECT_TRUE(UpdatesWriter::is_timing_column("other_s"));
+  EXPECT_FALSE(UpdatesWriter::is_timing_column("kl"));
 }
 
 // One seed a side is no interval: the seeds verdict says so instead of "supported" from two
@@ -600,10 +661,11 @@ TEST(Report, SpeedAndCpuHoursCountEverySegmentOfAResumedRun) {
   provenance["stages"]["train"].update(
       {{"started", "2026-01-01T10:00:00Z"}, {"ended", "2026-01-01T10:01:40Z"}, {"threads", 2}});
   write_json_file((dir / "runs" / "vp" / "provenance.json").string(), provenance);
-  // Three rows of 600, 1,200 and 1,800 s: 3,600 s for 7,200 steps, 2 steps/s.
+  // Three rows of 600, 1,200 and 1,800 s: 3,600 s for 7,200 steps, 2 steps/s; in updates after
+  // the first row (the warm-up's): (1,080 + 1,710) / (1,200 + 1,800) = 93%.
   std::ofstream(dir / "runs" / "vp" / "updates.csv")
-      << "step,updates,wall_s,steps_per_s\n"
-      << "2400,100,600,4\n4800,200,1200,2\n7200,300,1800,1.33\n";
+      << "step,updates,wall_s,steps_per_s,update_s\n"
+      << "2400,100,600,4,10\n4800,200,1200,2,1080\n7200,300,1800,1.33,1710\n";
   // A prior stage record: 5 members, 10 s an epoch for all of them.
   json record = {
       {"kind", "prior"},
@@ -628,10 +690,12 @@ TEST(Report, SpeedAndCpuHoursCountEverySegmentOfAResumedRun) {
   ASSERT_EQ(site["speed"]["runs"].size(), 1u);
   EXPECT_DOUBLE_EQ(site["speed"]["runs"][0]["training_s"].get<double>(), 3600.0);
   EXPECT_DOUBLE_EQ(site["speed"]["runs"][0]["steps_per_s"].get<double>(), 2.0);
+  EXPECT_DOUBLE_EQ(site["speed"]["runs"][0]["update_share"].get<double>(), 0.93);
   EXPECT_DOUBLE_EQ(site["speed"]["priors"][0]["s_per_epoch_and_member"].get<double>(), 2.0);
   std::string md = read_text_file((dir / "site" / "README.md").string());
   EXPECT_NE(
-      md.find("| value_penalty | left_turn_aggressive | 0 | box (Test CPU, 4 cores) | 2 | 1.00 | 2.0 |"),
+      md.find(
+          "| value_penalty | left_turn_aggressive | 0 | box (Test CPU, 4 cores) | 2 | 1.00 | 2.0 | 93.0% |"),
       std::string::npos)
       << md;
   EXPECT_NE(md.find("| ensemble abc | 500 | 6000 | 16.7 | 2.00 | 1 | box |"), std::string::npos) << md;

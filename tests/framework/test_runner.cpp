@@ -423,12 +423,32 @@ TEST_F(RunnerTest, DemosPriorTrainEvalWithTheValuePenaltyEndToEnd) {
     std::string header, row;
     ASSERT_TRUE(std::getline(updates, header)) << e.path();
     for (const char* column :
-         {"step,updates,wall_s,steps_per_s", "actor_loss", "kl", "policy_std", "q_loss", "q_mean", "v_loss"})
+         {"step,updates,wall_s,steps_per_s,update_s,prior_s,observe_s,act_s,env_s,other_s", "actor_loss",
+          "kl", "policy_std", "q_loss", "q_mean", "v_loss"})
       EXPECT_NE(header.find(column), std::string::npos) << column << " not in " << header;
     int rows = 0;
     while (std::getline(updates, row)) {
       ++rows;
       EXPECT_EQ(row.substr(0, row.find(',')), rows == 1 ? "249" : "349") << row;
+      // The time split: every part there, the agent's inside its observe(), the loop's inside the
+      // row's wall time (other_s is what is left), and the updates most of it.
+      std::vector<double> t;
+      std::stringstream fields(row);
+      std::string f;
+      for (int i = 0; i < 10 && std::getline(fields, f, ','); ++i) {
+        ASSERT_FALSE(f.empty()) << "column " << i << " of " << row;
+        t.push_back(std::stod(f));
+      }
+      ASSERT_EQ(t.size(), 10u);
+      const double wall = t[2], update = t[4], prior = t[5], observe = t[6], act = t[7], env = t[8];
+      EXPECT_GT(update, 0) << row;
+      EXPECT_GT(prior, 0) << row;  // the cached prior: one query per stored state
+      EXPECT_LE(update + prior, observe * (1 + 1e-9)) << row;
+      EXPECT_GT(act, 0) << row;
+      EXPECT_GT(env, 0) << row;
+      EXPECT_NEAR(t[9], wall - observe - act - env, 1e-9 + 1e-6 * wall) << row;
+      EXPECT_GE(t[9], 0) << row;
+      EXPECT_GT(update, 0.5 * wall) << row;  // 100 updates of three networks against 100 pendulum steps
     }
     EXPECT_EQ(rows, 2);
   }

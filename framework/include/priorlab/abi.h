@@ -18,8 +18,9 @@
 
 namespace priorlab {
 
-// 2: Agent::save_policy/load_policy; 3: Scene::facts; 4: Scene::lists (the ego's path)
-inline constexpr std::uint32_t kAbiVersion = 4;
+// 2: Agent::save_policy/load_policy; 3: Scene::facts; 4: Scene::lists (the ego's path);
+// 5: Agent::profile/reset_profile (updates.csv's time split)
+inline constexpr std::uint32_t kAbiVersion = 5;
 
 enum class ComponentKind { environment, demonstrator, prior, regulariser, agent };
 

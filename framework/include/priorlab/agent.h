@@ -40,6 +40,12 @@ class Agent {
   // The default is the whole state; agents with large state override both.
   virtual void save_policy(const std::string& dir) const { save(dir); }
   virtual void load_policy(const std::string& dir) { load(dir); }
+  // Where the agent's time went since the last reset_profile(), in seconds, by part, the parts
+  // disjoint: "update_s" (its gradient updates, the batch's sampling included) and "prior_s"
+  // (its queries of the expert prior). The train stage writes them into updates.csv beside the
+  // loop's own parts (docs/run_folder.md); an agent that reports none leaves those cells empty.
+  virtual std::map<std::string, double> profile() const { return {}; }
+  virtual void reset_profile() {}
 };
 
 }  // namespace priorlab

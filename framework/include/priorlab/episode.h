@@ -174,16 +174,21 @@ class AgentFeed : public EpisodeObserver {
   // An update whose loss, gradient norm or any other metric is not finite stops the loop here,
   // before the next checkpoint could save what it did to the networks.
   void on_step(const Environment&, const StepView& step) override {
+    const auto start = std::chrono::steady_clock::now();
     metrics_ = agent_.observe(step.transition());
+    observe_s_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     for (const auto& [name, value] : metrics_)
       if (!std::isfinite(value))
         throw NonFiniteError("the agent's update gave " + name + " = " + non_finite_name(value));
   }
   const Metrics& metrics() const { return metrics_; }
+  // The wall time spent in the agent's observe() (storing, the prior, its updates) so far.
+  double observe_s() const { return observe_s_; }
 
  private:
   Agent& agent_;
   Metrics metrics_;
+  double observe_s_ = 0;
 };
 
 // Throughput loops: the wall time from the first episode's first observation to the last
@@ -236,16 +241,23 @@ class EpisodeDriver {
 
   Environment& env() { return env_; }
 
+  // Where the loop's time went over every run() so far, in seconds: the environment's resets and
+  // steps, and the policy's actions (the train stage's time split in updates.csv).
+  struct Times {
+    double env_s = 0, act_s = 0;
+  };
+  const Times& times() const { return times_; }
+
   EpisodeEnd run(Policy& policy, const ResetOptions& reset,
                  const std::vector<EpisodeObserver*>& observers = {}, const EpisodeLimits& limits = {}) {
     EpisodeEnd end;
-    guarded("reset", 0, [&] { env_.reset(reset, obs_.data()); });
+    timed(times_.env_s, [&] { guarded("reset", 0, [&] { env_.reset(reset, obs_.data()); }); });
     check_observation(obs_, "reset", 0);
     policy.begin_episode(env_);
     for (auto* o : observers) o->on_begin(env_, obs_.data());
     const std::size_t dims = action_.size();
     while (limits.max_steps < 0 || end.length < limits.max_steps) {
-      if (!policy.act(obs_.data(), env_, action_.data())) {
+      if (!timed(times_.act_s, [&] { return policy.act(obs_.data(), env_, action_.data()); })) {
         end.gave_up = true;
         break;
       }
@@ -254,7 +266,8 @@ class EpisodeDriver {
         throw NonFiniteError("the policy's action[" + std::to_string(d) + "] is " +
                              non_finite_name(action_[d]) + " at step " + std::to_string(step) +
                              " of an episode of '" + env_.spec().name + "'");
-      guarded("step", step, [&] { end.result = env_.step(action_.data(), next_.data()); });
+      timed(times_.env_s,
+            [&] { guarded("step", step, [&] { end.result = env_.step(action_.data(), next_.data()); }); });
       check_observation(next_, "step", step);
       if (!std::isfinite(end.result.reward))
         throw NonFiniteError("environment '" + env_.spec().name + "' returned reward " +
@@ -284,6 +297,17 @@ class EpisodeDriver {
   // writes more than its spec says is caught at the step it did so, not by a crash later.
   static constexpr std::size_t kGuardBytes = 64;
   static constexpr unsigned char kGuardByte = 0xA5;
+
+  // f(), its wall time added to `into` (when it returns).
+  template <class F>
+  static auto timed(double& into, F&& f) -> decltype(f()) {
+    struct Add {
+      double& into;
+      std::chrono::steady_clock::time_point start;
+      ~Add() { into += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); }
+    } add{into, std::chrono::steady_clock::now()};
+    return f();
+  }
 
   // Runs the environment's reset or step; what it throws comes back naming it and the step.
   template <class F>
@@ -317,6 +341,7 @@ class EpisodeDriver {
   std::size_t bytes_;
   std::vector<unsigned char> obs_, next_;
   std::vector<float> action_;
+  Times times_;
 };
 
 }  // namespace priorlab

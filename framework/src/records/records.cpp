@@ -204,21 +204,29 @@ double seconds_now() {
 }
 }  // namespace
 
+bool UpdatesWriter::is_timing_column(const std::string& name) {
+  return std::find(kTimingColumns.begin(), kTimingColumns.end(), name) != kTimingColumns.end();
+}
+
 UpdatesWriter::UpdatesWriter(const std::string& path, long keep_until_step, long every)
     : path_(path), every_(std::max(1L, every)) {
   CsvLines csv = read_csv_lines(path);
   std::string content;
   if (!csv.header.empty()) {
-    // The header fixes the columns of a resumed run.
+    // The header fixes the columns of a resumed run: its leading step, updates and timing
+    // columns, then the metrics.
     std::stringstream names(csv.header);
     std::string name;
-    for (int index = 0; std::getline(names, name, ','); ++index)
-      if (index >= 4) columns_.push_back(name);
+    for (int index = 0; std::getline(names, name, ','); ++index) {
+      const bool leading = columns_.empty() && (index < 2 || is_timing_column(name));
+      (leading ? fixed_ : columns_).push_back(name);
+    }
     content = csv.header + "\n";
   }
   for (const auto& row : csv.rows) {
     // Rows past the checkpoint are written again; a row cut short by a kill is dropped.
-    if (fields_of(row) != 4 + columns_.size() || std::stol(row.substr(0, row.find(','))) > keep_until_step)
+    if (fields_of(row) != fixed_.size() + columns_.size() ||
+        std::stol(row.substr(0, row.find(','))) > keep_until_step)
       break;
     content += row + "\n";
   }
@@ -244,15 +252,27 @@ void UpdatesWriter::add(long step, const std::map<std::string, double>& metrics)
 }
 
 void UpdatesWriter::write_row(long step) {
-  if (columns_.empty()) {
+  if (fixed_.empty()) {
+    fixed_ = {"step", "updates"};
+    fixed_.insert(fixed_.end(), kTimingColumns.begin(), kTimingColumns.end());
     for (const auto& [name, sum] : sums_) columns_.push_back(name);
-    std::string header = kFixedColumns;
+    std::string header;
+    for (const auto& name : fixed_) header += (header.empty() ? "" : ",") + name;
     for (const auto& name : columns_) header += "," + name;
     append_row(file_, path_, header + "\n");
   }
   const double now = seconds_now(), dt = now - last_time_;
-  std::string row = std::to_string(step) + "," + std::to_string(updates_) + "," + format_number(dt) + "," +
-                    format_number(dt > 0 ? static_cast<double>(step - last_step_) / dt : 0.0);
+  std::map<std::string, double> split = split_ ? split_() : std::map<std::string, double>();
+  split["wall_s"] = dt;
+  split["steps_per_s"] = dt > 0 ? static_cast<double>(step - last_step_) / dt : 0.0;
+  if (split.count("observe_s") && split.count("act_s") && split.count("env_s"))
+    split["other_s"] = dt - split["observe_s"] - split["act_s"] - split["env_s"];
+  std::string row = std::to_string(step) + "," + std::to_string(updates_);
+  for (std::size_t i = 2; i < fixed_.size(); ++i) {
+    auto part = split.find(fixed_[i]);
+    row += ",";
+    if (part != split.end()) row += format_number(part->second);
+  }
   for (const auto& name : columns_) {
     auto n = counts_.find(name);
     row += ",";

@@ -1,6 +1,9 @@
 // Run records: provenance.json (with per-stage status), metrics.csv, checkpoints.
 #pragma once
 
+#include <array>
+#include <functional>
+
 #include <cstdio>
 #include <map>
 #include <string>
@@ -50,19 +53,32 @@ class MetricsWriter {
 
 // updates.csv: the training diagnostics an agent reports from its updates (Agent::observe's
 // Metrics: losses, KL to the prior, lambda or temperature, Q mean, policy std, discriminator
-// accuracy, ...), averaged over every `every` updates. Columns: step, updates (in this run),
-// wall_s and steps_per_s (since the previous row: timing, not reproducible), then the metric
-// names in alphabetical order as the first row had them (a metric named step or updates is
-// dropped: those columns are the writer's); a name the header lacks is not written,
-// one missing from a row is left empty. Numbers as in metrics.csv. The partial window is part of
-// the loop's checkpoint (window_json), so a resumed run writes the rows the uninterrupted one
-// would have (timing columns aside).
+// accuracy, ...), averaged over every `every` updates. Columns: step, updates (in this run), the
+// timing columns (since the previous row, not reproducible: wall_s, steps_per_s and the time
+// split, kTimingColumns), then the metric names in alphabetical order as the first row had them
+// (a metric named step or updates is dropped: those columns are the writer's); a name the header
+// lacks is not written, one missing from a row is left empty. Numbers as in metrics.csv. The
+// partial window is part of the loop's checkpoint (window_json), so a resumed run writes the rows
+// the uninterrupted one would have (timing columns aside). A file whose header has fewer of the
+// leading columns (one written before the time split) keeps its header's columns when resumed.
 class UpdatesWriter {
  public:
-  static constexpr const char* kFixedColumns = "step,updates,wall_s,steps_per_s";
+  // The time split: seconds by part since the previous row, from the agent's profile (update_s,
+  // prior_s) and the loop (observe_s: all of the agent's observe(), the two before included;
+  // act_s; env_s: resets and steps); other_s is the row's wall_s less observe_s, act_s and env_s
+  // (records, checkpoints, the best policy's saves, the loop itself). A part the source does not
+  // give is left empty.
+  static constexpr std::array<const char*, 8> kTimingColumns = {
+      "wall_s", "steps_per_s", "update_s", "prior_s", "observe_s", "act_s", "env_s", "other_s"};
+  static bool is_timing_column(const std::string& name);
+  using TimeSplit = std::function<std::map<std::string, double>()>;
+
   // Opens run_dir/updates.csv, keeping the rows up to step keep_until_step (the checkpoint's).
   UpdatesWriter(const std::string& path, long keep_until_step, long every);
   ~UpdatesWriter();
+  // What each row's split is read from: called once per row, it returns each part's seconds
+  // since its previous call.
+  void set_time_split(TimeSplit split) { split_ = std::move(split); }
   // One update's metrics at environment step `step`; writes a row once `every` are summed.
   void add(long step, const std::map<std::string, double>& metrics);
   json window_json() const;
@@ -73,10 +89,12 @@ class UpdatesWriter {
   std::string path_;
   int file_ = -1;  // O_APPEND
   long every_ = 100, updates_ = 0, count_ = 0, last_step_ = 0;
+  std::vector<std::string> fixed_;    // step, updates and the timing columns the header has
   std::vector<std::string> columns_;  // metric names of the header; empty until the first row
   std::map<std::string, double> sums_;
   std::map<std::string, long> counts_;
   double last_time_ = 0;
+  TimeSplit split_;
 };
 
 struct MetricsRow {

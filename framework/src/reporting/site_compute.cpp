@@ -96,15 +96,27 @@ int stage_threads(const json& st) {
 // A run's training as updates.csv saw it: the last row's step and the sum of the rows' wall_s
 // (each row's time since the one before). Unlike the train stage's provenance, whose "started"
 // is its last resume's, the rows span every segment of a resumed run. Zeros without rows.
+// Where the rows have the time split (docs/run_folder.md), the seconds in the agent's updates and
+// the wall seconds of those rows, from the second row on (the first holds the warm-up).
 struct TrainingTime {
   double steps = 0, seconds = 0;
+  double update_seconds = 0, split_seconds = 0;
 };
 
 TrainingTime training_time(const std::string& run_dir) {
   TrainingTime t;
+  std::map<double, double> update;
+  for (const auto& [step, u] : updates_column(run_dir, "update_s")) update[step] = u;
+  bool first = true;
   for (const auto& [step, wall] : updates_column(run_dir, "wall_s")) {
     t.steps = step;
     t.seconds += wall;
+    auto u = update.find(step);
+    if (!first && u != update.end()) {
+      t.update_seconds += u->second;
+      t.split_seconds += wall;
+    }
+    first = false;
   }
   return t;
 }
@@ -1154,15 +1166,18 @@ void speed_of_runs(SiteData& s, json& speed) {
   // then by machine within it: the model name alone does not tell an AVX-512 machine from another.
   std::map<std::string, std::map<std::string, std::pair<int, TrainingTime>>> classes;
   for (const auto& r : rows) {
-    speed["runs"].push_back({{"method", r.method},
-                             {"task", r.task},
-                             {"seed", r.seed},
-                             {"machine", r.machine},
-                             {"machine_class", r.machine_class},
-                             {"threads", r.threads},
-                             {"training_s", r.time.seconds},
-                             {"steps", r.time.steps},
-                             {"steps_per_s", r.time.steps / r.time.seconds}});
+    speed["runs"].push_back(
+        {{"method", r.method},
+         {"task", r.task},
+         {"seed", r.seed},
+         {"machine", r.machine},
+         {"machine_class", r.machine_class},
+         {"threads", r.threads},
+         {"training_s", r.time.seconds},
+         {"steps", r.time.steps},
+         {"steps_per_s", r.time.steps / r.time.seconds},
+         {"update_share",
+          r.time.split_seconds > 0 ? json(r.time.update_seconds / r.time.split_seconds) : json(nullptr)}});
     auto& m = classes[r.machine_class][r.machine];
     ++m.first;
     m.second.steps += r.time.steps;

@@ -508,13 +508,17 @@ void render_speed_of_runs(Page& p, const json& speed) {
   }
   p.md << "Training time and environment steps per second of each run, from its updates.csv (the sum of its "
           "rows' wall_s: every segment of a resumed run, in wall time, with whatever else the machine ran "
-          "meanwhile), and the threads its train stage ran with:\n\n| method | task | seed | machine | "
-          "threads | "
-          "training (h) | steps/s |\n|---|---|---|---|---|---|---|\n";
-  for (const auto& r : speed["runs"])
+          "meanwhile), the threads its train stage ran with, and the share of its time in the agent's "
+          "updates after the warm-up (updates.csv's update_s over wall_s; runs from before that column "
+          "have none):\n\n| method | task | seed | machine | threads | training (h) | steps/s | in updates "
+          "|\n|---|---|---|---|---|---|---|---|\n";
+  for (const auto& r : speed["runs"]) {
+    const json share = r.value("update_share", json(nullptr));
     p.md << "| " << r["method"].get<std::string>() << " | " << r["task"].get<std::string>() << " | "
          << r["seed"] << " | " << r["machine"].get<std::string>() << " | " << r["threads"] << " | "
-         << fmt(num(r["training_s"]) / 3600.0, 2) << " | " << fmt(num(r["steps_per_s"]), 1) << " |\n";
+         << fmt(num(r["training_s"]) / 3600.0, 2) << " | " << fmt(num(r["steps_per_s"]), 1) << " | "
+         << (share.is_number() ? fmt(100.0 * share.get<double>(), 1) + "%" : std::string("—")) << " |\n";
+  }
   p.md
       << "\nPer machine class and machine (all their runs' steps over all their training hours; the class is "
          "the CPU's vector extensions and the kernels the train stage ran, recorded since 2026-12-21):\n\n"

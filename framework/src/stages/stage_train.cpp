@@ -66,25 +66,36 @@ struct LoopState {
 
 // The append-only records as the checkpoint finds them: their rows so far and a SHA-256 of them,
 // so that a resume checks that the rows it keeps (those up to the checkpoint) are the ones that
-// were written. updates.csv is digested less its two timing columns, which differ from run to run:
-// the checkpoint of a run is the same bytes however fast it ran.
+// were written. updates.csv is digested less its timing columns (its header names them), which
+// differ from run to run: the checkpoint of a run is the same bytes however fast it ran.
 struct RecordsDigest {
   long rows = 0;
   std::string sha256;
 };
+std::vector<std::string> fields(const std::string& row) {
+  std::vector<std::string> out;
+  std::size_t at = 0;
+  for (std::size_t comma; (comma = row.find(',', at)) != std::string::npos; at = comma + 1)
+    out.push_back(row.substr(at, comma - at));
+  out.push_back(row.substr(at));
+  return out;
+}
 RecordsDigest digest_rows(const std::string& text, bool drop_timing, long max_rows) {
   RecordsDigest d;
   Sha256 hash;
   std::size_t at = 0;
+  std::vector<bool> timing;  // per column of the header
   for (long line = 0; at < text.size() && (max_rows < 0 || line <= max_rows); ++line) {
     const std::size_t end = text.find('\n', at);
     if (end == std::string::npos) break;  // a row cut short is no row
     std::string row = text.substr(at, end - at);
     if (drop_timing) {
-      // step,updates,wall_s,steps_per_s,...: fields 3 and 4 out.
-      std::size_t c1 = row.find(','), c2 = c1 == std::string::npos ? c1 : row.find(',', c1 + 1);
-      std::size_t c4 = c2 == std::string::npos ? c2 : row.find(',', row.find(',', c2 + 1) + 1);
-      if (c4 != std::string::npos) row = row.substr(0, c2) + row.substr(c4);
+      const std::vector<std::string> values = fields(row);
+      if (line == 0)
+        for (const auto& name : values) timing.push_back(UpdatesWriter::is_timing_column(name));
+      row.clear();
+      for (std::size_t i = 0; i < values.size(); ++i)
+        if (i >= timing.size() || !timing[i]) row += (i == 0 ? "" : ",") + values[i];
     }
     hash.update(row + "\n");
     if (line > 0) ++d.rows;  // the header is not a row
@@ -338,12 +349,26 @@ int run_train_stage(StageRun& stage) {
   updates.restore_window(state.updates_window);
   ProgressFile progress(stage.dir, "train", steps);
   AgentFeed feed(*agent);
+  EpisodeDriver driver(*env);
+  // Each row's time split (docs/run_folder.md): the agent's parts since its last profile reset,
+  // the loop's since the previous row.
+  agent->reset_profile();
+  updates.set_time_split([&, last = EpisodeDriver::Times{}, last_observe = 0.0]() mutable {
+    std::map<std::string, double> split = agent->profile();
+    agent->reset_profile();
+    const EpisodeDriver::Times now = driver.times();
+    split["observe_s"] = feed.observe_s() - last_observe;
+    split["act_s"] = now.act_s - last.act_s;
+    split["env_s"] = now.env_s - last.env_s;
+    last = now;
+    last_observe = feed.observe_s();
+    return split;
+  });
   StepRecords step_records(feed, state, updates, progress);
   EpisodeRecords episode_records(state, metrics, train["rolling_window"].get<std::size_t>());
   BestPolicyKeeper best(state, *agent, stage.dir);
   Checkpointer checkpointer(state, *agent, updates, progress, stage.dir, key,
                             train["checkpoint_every"].get<long>());
-  EpisodeDriver driver(*env);
   AgentPolicy explore(*agent, ActMode::explore);
   EpisodeLimits limits;
   limits.stop = [] { return stop_level() >= 2; };

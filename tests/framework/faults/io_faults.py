@@ -99,6 +99,10 @@ def rerun(cmd):
     return p.returncode, p.stdout.strip()
 
 
+# updates.csv's columns that differ from run to run (records.h, UpdatesWriter::kTimingColumns).
+TIMING_COLUMNS = {"wall_s", "steps_per_s", "update_s", "prior_s", "observe_s", "act_s", "env_s", "other_s"}
+
+
 def normalised(path, root):
     # Paths inside files (plans, stage specs, the site's sources) name each case's own folder, or
     # the reference's, whose runs the ledger and report cases start from.
@@ -111,8 +115,10 @@ def normalised(path, root):
         doc = json.loads(data)
         doc.pop("provenance", None)
         data = json.dumps(doc, sort_keys=True).encode()
-    if path.name == "updates.csv":  # less its timing columns, wall_s and steps_per_s
-        data = b"\n".join(b",".join(r.split(b",")[:2] + r.split(b",")[4:]) for r in data.split(b"\n"))
+    if path.name == "updates.csv":  # less its timing columns (named by its header)
+        rows = [r.split(b",") for r in data.split(b"\n")]
+        keep = [i for i, name in enumerate(rows[0]) if name.decode() not in TIMING_COLUMNS]
+        data = b"\n".join(b",".join(r[i] for i in keep if i < len(r)) for r in rows)
     return hashlib.sha256(data).hexdigest()
 
 

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The golden runs: manifest.json (every agent kind, a few hundred steps on the left turn) run
 # afresh and compared byte for byte with what is committed in expected/CLASS/METHOD/ —
-# metrics.csv, eval.json and updates.csv less its two timing columns (seconds, steps_per_s).
+# metrics.csv, eval.json and updates.csv less its timing columns (wall_s, steps_per_s and the time split).
 # A refactor that changes what priorlab computes shows here; a deliberate change regenerates the
 # files with
 #   golden.sh PRIORLAB SOURCE_DIR --update
@@ -59,13 +59,18 @@ for c in sorted(root.glob("*/class.json")):
 EOF
 }
 
+less_timing() {  # updates.csv less its timing columns (named by its header: they differ run to run)
+  awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) drop[i] = $i ~ /^(wall_s|steps_per_s|update_s|prior_s|observe_s|act_s|env_s|other_s)$/ }
+           { row = ""; for (i = 1; i <= NF; i++) if (!drop[i]) row = row (i == 1 ? "" : ",") $i; print row }' "$1"
+}
+
 compare() {  # compare OUT FOLDER: every run of OUT against expected/FOLDER/
   local out=$1 folder=$2
   for run in "$out"/runs/*/; do
     local method
     method=$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["method"])' "$run/config.json")
     local expected="$here/expected/$folder/$method"
-    cut -d, -f1,2,5- "$run/updates.csv" > "$work/updates.$method.csv"
+    less_timing "$run/updates.csv" > "$work/updates.$method.csv"
     if [ "$update" = "--update" ]; then
       mkdir -p "$expected"
       cp "$run/metrics.csv" "$run/eval.json" "$expected/"
