@@ -28,7 +28,8 @@ set grid
 set key below
 set title 'Roundabout'
 set xrange [0:100000]
-plot 'docs/results/figures/fig6_prior_uncertainty.dat' index 0 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#2ca02c' notitle, 'docs/results/figures/fig6_prior_uncertainty.dat' index 0 using 1:2 with lines lw 2 lc rgb '#2ca02c' title 'fixed\_sigma (1 run)'
+plot 'docs/results/figures/fig6_prior_uncertainty.dat' index 0 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#2ca02c' notitle, 'docs/results/figures/fig6_prior_uncertainty.dat' index 0 using 1:2 with lines lw 2 lc rgb '#2ca02c' title 'fixed\_sigma (1 run)', \
+     'docs/results/figures/fig6_prior_uncertainty.dat' index 1 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#1f77b4' notitle, 'docs/results/figures/fig6_prior_uncertainty.dat' index 1 using 1:2 with lines lw 2 lc rgb '#1f77b4' title 'gaussian (1 run)'
 unset multiplot
 set terminal svg size 2300,560 font 'sans,11'
 set output 'docs/results/figures/fig6_prior_uncertainty.svg'
@@ -60,5 +61,6 @@ set grid
 set key below
 set title 'Roundabout'
 set xrange [0:100000]
-plot 'docs/results/figures/fig6_prior_uncertainty.dat' index 0 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#2ca02c' notitle, 'docs/results/figures/fig6_prior_uncertainty.dat' index 0 using 1:2 with lines lw 2 lc rgb '#2ca02c' title 'fixed\_sigma (1 run)'
+plot 'docs/results/figures/fig6_prior_uncertainty.dat' index 0 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#2ca02c' notitle, 'docs/results/figures/fig6_prior_uncertainty.dat' index 0 using 1:2 with lines lw 2 lc rgb '#2ca02c' title 'fixed\_sigma (1 run)', \
+     'docs/results/figures/fig6_prior_uncertainty.dat' index 1 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#1f77b4' notitle, 'docs/results/figures/fig6_prior_uncertainty.dat' index 1 using 1:2 with lines lw 2 lc rgb '#1f77b4' title 'gaussian (1 run)'
 unset multiplot
