@@ -300,17 +300,26 @@ TEST(Plan, PaperManifestsShareOneOutputFolderByDefault) {
   Plan t = paper_plan(r, "table5_left_turn_aggressive", "");
   EXPECT_EQ(a.out_dir, (std::filesystem::current_path() / "runs" / "paper").string());
   EXPECT_EQ(a.out_dir, t.out_dir);
-  // Table 5's 40-demonstration ensemble is Table 2's.
+  // Table 5's 40-demonstration row is Table 2's value penalty, which the results page takes
+  // (site.layout.json, runs_of): the manifest lists only the 10 and 20, so that nothing of
+  // Table 2's is trained again under another run folder's name.
   std::set<std::string> priors_a, priors_t;
   for (const auto& s : a.stages)
     if (s.kind == StageKind::prior) priors_a.insert(s.key);
   for (const auto& s : t.stages)
     if (s.kind == StageKind::prior) priors_t.insert(s.key);
-  EXPECT_EQ(priors_t.size(), 3u);
-  EXPECT_EQ(priors_t.count(*priors_a.begin()), 1u);
-  // And its value-penalty runs are Table 2's.
-  auto main_runs = train_stages(a), table5 = train_stages(t);
-  EXPECT_EQ(main_runs.at({"value_penalty", 3})->key, table5.at({"demos_40", 3})->key);
+  EXPECT_EQ(priors_t.size(), 2u);
+  EXPECT_EQ(priors_t.count(*priors_a.begin()), 0u);
+  std::set<std::string> main_keys;
+  for (const auto& s : a.stages)
+    if (s.kind == StageKind::train) main_keys.insert(s.key);
+  for (const char* table : {"table4_", "table5_"}) {
+    Plan p = paper_plan(r, std::string(table) + "left_turn_aggressive", "");
+    for (const auto& s : p.stages)
+      if (s.kind == StageKind::train) {
+        EXPECT_EQ(main_keys.count(s.key), 0u) << table << " trains " << s.dir;
+      }
+  }
 }
 
 TEST(Plan, AnAgentThatNeedsAPriorWithoutOneIsAManifestError) {

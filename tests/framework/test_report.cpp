@@ -906,6 +906,42 @@ TEST(Report, AblationClaimsOrderTheRowsAndTheGapGrowsWithDifficulty) {
   EXPECT_NE(md.find("| Table 5 | 40 | 10 | 0 | not run | – |"), std::string::npos) << md;
 }
 
+// Table 4's policy+model row and Table 5's 40 row are the main table's value penalty (the paper
+// layout's runs_of): its runs fill those cells and curves, a run of the row's own under the same
+// train key counts once, and the other rows keep only their own.
+TEST(Report, AblationRowsThatAreTheMainTablesRunsTakeThem) {
+  auto dir = testkit::scratch_dir("r");
+  for (int seed : {0, 1})
+    write_run(dir / "runs" / ("vp-key" + std::to_string(seed)), "value_penalty", "roundabout", seed,
+              {{true, 10}, {seed == 0, 10}});
+  // The 40 row's own run of seed 0: the same train key as the main table's.
+  const auto own = dir / "runs" / "demos40-key0";
+  write_run(own, "demos_40", "roundabout", 0, {{true, 10}, {true, 10}});
+  json config = read_json_file((own / "config.json").string());
+  config["report"] = {{"paper_table", "table5_demo_count_success_percent"}, {"paper_row", "40"}};
+  write_json_file((own / "config.json").string(), config);
+  update_stage_status(own.string(), "train", {{"status", "complete"}, {"key", "k-vp-key0"}});
+  SiteOptions options;
+  options.dir = (dir / "site").string();
+  options.command = "priorlab report X --site Y";
+  options.resamples = 100;
+  json site = write_results_site(find_runs({(dir / "runs").string()}), json::object(), options);
+  auto cell = [&](const std::string& table, const std::string& row) {
+    for (const auto& c : site["tables"][table])
+      if (c["row"] == row && c["task"] == "roundabout") return c;
+    return json();
+  };
+  const json ensemble = cell("table4_prior_uncertainty_success_percent", "ensemble");
+  ASSERT_FALSE(ensemble.is_null()) << site["tables"].dump();
+  EXPECT_EQ(ensemble["seeds"].size(), 2u) << ensemble.dump();
+  EXPECT_DOUBLE_EQ(ensemble["seeds_mean"].get<double>(), 75.0) << ensemble.dump();  // 100 and 50
+  const json forty = cell("table5_demo_count_success_percent", "40");
+  ASSERT_FALSE(forty.is_null());
+  EXPECT_EQ(forty["seeds"].size(), 2u) << forty.dump();  // its own seed 0 once, the main table's seed 1
+  EXPECT_DOUBLE_EQ(forty["seeds_mean"].get<double>(), 75.0) << forty.dump();  // its own 100, seed 1's 50
+  EXPECT_TRUE(cell("table4_prior_uncertainty_success_percent", "gaussian").is_null());
+}
+
 // "What the priors are": a probe the ledger keeps (tools/probe_priors' JSON) becomes one table
 // row per prior and one figure per task.
 TEST(Report, PriorProbesBecomeATableAndAFigurePerTask) {

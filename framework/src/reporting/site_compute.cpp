@@ -477,7 +477,8 @@ json compute_table_curves(SiteData& s, const SiteLayout::Table& t, double budget
       for (const RunInfo* r : s.runs_of(t.key, row.key, task.key)) {
         auto points = metrics_points(r->record->dir, true, rolling_window_of(r->record->config));
         if (!points.empty() && r->record->config.value("train", json::object()).value("steps", 0) > 1)
-          panel.by_method[r->record->method].push_back(points);
+          panel.by_method[row.runs_of_method.empty() ? r->record->method : row.runs_of_method].push_back(
+              points);
       }
     panels.push_back(panel);
   }
@@ -1240,6 +1241,22 @@ json compute_results_site(const std::vector<RunRecord>& records, const SiteLayou
   for (const auto& info : s.infos)
     s.cells[{table_of(*info.record, layout), info.record->paper_row, info.record->paper_task}].push_back(
         &info);
+  // A row that is the main table's runs (Table 4's policy+model, Table 5's 40 demonstrations: the
+  // value penalty with the paper's prior) holds them beside any of its own.
+  for (const auto& t : layout.tables)
+    for (const auto& row : t.rows) {
+      if (row.runs_of_row.empty() || t.key == layout.main_table) continue;
+      for (const auto& task : layout.tasks) {
+        auto main = s.cells.find({layout.main_table, row.runs_of_row, task.key});
+        if (main == s.cells.end()) continue;
+        // A run of the row's own under the same train key is that very run: once.
+        auto& cell = s.cells[{t.key, row.key, task.key}];
+        std::set<std::string> held;
+        for (const RunInfo* r : cell) held.insert(train_key_of(*r));
+        for (const RunInfo* r : main->second)
+          if (held.insert(train_key_of(*r)).second) cell.push_back(r);
+      }
+    }
   for (const auto& [key, runs] : s.cells)
     if (const SiteLayout::Table* t = layout.table(std::get<0>(key)))
       s.numbers[key] = cell_json(runs, paper, *t, std::get<1>(key), std::get<2>(key));

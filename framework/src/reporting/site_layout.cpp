@@ -50,7 +50,11 @@ SiteLayout::Table table_of(const json& t) {
     table.figure_title = t["figure"]["title"];
     table.figure_file = t["figure"]["file"];
   }
-  for (const auto& r : t["rows"]) table.rows.push_back({r["key"], r["name"]});
+  for (const auto& r : t["rows"]) {
+    const json of = r.value("runs_of", json::object());
+    table.rows.push_back(
+        {r["key"], r["name"], of.value("row", std::string()), of.value("method", std::string())});
+  }
   if (t.contains("durations")) {
     table.durations_key = t["durations"]["key"];
     table.durations_title = t["durations"]["title"];
@@ -151,6 +155,9 @@ void check_references(const SiteLayout& L, const json& doc, const std::string& o
   refs.method("/claims/collisions/baseline");
   refs.methods("/claims/collisions/methods");
   refs.tasks("/claims/collisions/tasks");
+  for (std::size_t t = 0; t < L.tables.size(); ++t)
+    for (std::size_t r = 0; r < L.tables[t].rows.size(); ++r)
+      refs.method("/tables/" + std::to_string(t) + "/rows/" + std::to_string(r) + "/runs_of/row");
   refs.task("/claims/ablation_gap/hard");
   refs.task("/claims/ablation_gap/easy");
 }

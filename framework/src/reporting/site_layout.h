@@ -18,6 +18,9 @@ struct SiteLayout {
   };
   struct Row {
     std::string key, name;
+    // Another row's runs (the main table's row runs_of_row), named runs_of_method in the curves;
+    // empty: the row's own runs (a run's report.paper_row).
+    std::string runs_of_row, runs_of_method;
   };
   struct Table {
     std::string key, title, short_name;
