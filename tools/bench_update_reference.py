@@ -26,12 +26,20 @@ priorlab runs under the fastest configuration's environment variables (it sets i
 options either way). In the same run: the FLOP rate of a large single-precision matmul and the
 FLOPs of the (optimised) update counted layer by layer.
 
+--kernels portable: the AVX2 class's kernels on whatever x86 CPU this is, as priorlab's own
+`--kernels portable` runs them (DNNL_MAX_CPU_ISA=AVX2, ATEN_CPU_CAPABILITY=avx2,
+OPENBLAS_CORETYPE=Haswell): every reference configuration gets the same caps, the isa=avx512 and
+blas=unset values are ruled out (both would run AVX-512 kernels), no bf16, and priorlab's bench
+runs with --kernels portable. The kernels are an AVX2-only machine's; its clock, caches and
+memory are not.
+
 bf16, where the CPU has AVX512_BF16: the reference's best configuration once more under CPU
 autocast to bfloat16 (reference_bf16_update_ms), and priorlab with its opt-in
 encoder_precision bf16 (priorlab_bf16_update_ms), each against the fp32 reference and against
 the bf16 one.
 
-  python3 tools/bench_update_reference.py [--updates 20] [--priorlab build/bin/priorlab] [--quick] [--no-bf16] [--json]
+  python3 tools/bench_update_reference.py [--updates 20] [--priorlab build/bin/priorlab] [--quick] [--no-bf16]
+      [--kernels native|portable] [--json]
 """
 import argparse
 import ctypes
@@ -238,6 +246,22 @@ def cpu_flags():
     return None
 
 
+# --kernels portable: the AVX2 class's kernels, as priorlab's kernels.cpp caps its own.
+PORTABLE_CAPS = {"DNNL_MAX_CPU_ISA": "AVX2", "ATEN_CPU_CAPABILITY": "avx2", "OPENBLAS_CORETYPE": "Haswell"}
+PORTABLE = False  # set by main() from --kernels
+
+
+def ruled_out(config):
+    """Why --kernels portable does not run this configuration, or None."""
+    if not PORTABLE:
+        return None
+    if config["isa"] == "avx512":
+        return "--kernels portable: AVX2 kernels only"
+    if config["blas"] == "unset":
+        return "--kernels portable: OpenBLAS capped to Haswell (unset picks this CPU's own kernels)"
+    return None
+
+
 def unrunnable_isas():
     """isa value -> why this CPU cannot run it (nothing is ruled out where the flags are unknown)."""
     flags = cpu_flags()
@@ -261,6 +285,8 @@ def environment_of(config):
         env["ATEN_CPU_CAPABILITY"] = "avx512"
     if config["blas"] == "unset":
         env.pop("OPENBLAS_CORETYPE", None)
+    if PORTABLE:
+        env.update(PORTABLE_CAPS)
     return env
 
 
@@ -347,6 +373,9 @@ def sweep(configs, updates):
         if config["isa"] in cannot:
             skipped.append({"config": config, "reason": cannot[config["isa"]]})
             continue
+        if ruled_out(config):
+            skipped.append({"config": config, "reason": ruled_out(config)})
+            continue
         result, reason = run_worker(config, updates)
         if result is None:
             print("bench_update_reference: skipping %s: failed: %s" % (json.dumps(config), reason), file=sys.stderr)
@@ -365,12 +394,16 @@ def main():
     ap.add_argument("--quick", action="store_true", help="one axis at a time from the tuned allocator (7 runs, not 32)")
     ap.add_argument("--json", action="store_true")
     ap.add_argument("--no-bf16", action="store_true", help="skip the bf16 runs (otherwise made where the CPU has AVX512_BF16)")
+    ap.add_argument("--kernels", choices=("native", "portable"), default="native",
+                    help="portable: every run on the AVX2 class's kernels (see above)")
     ap.add_argument("--worker", help=argparse.SUPPRESS)
     args = ap.parse_args()
+    global PORTABLE
+    PORTABLE = args.kernels == "portable"
     if args.worker:
         worker(json.loads(args.worker), args.updates)
         return
-    out = {"torch": torch.__version__, "threads": 1, "batch": BATCH}
+    out = {"torch": torch.__version__, "threads": 1, "batch": BATCH, "kernels": args.kernels}
     configs = configurations(args.quick)
     results, skipped = sweep(configs, args.updates)
     if not results:
@@ -390,7 +423,7 @@ def main():
     out["update_gflop"] = update_flops() / 1e9  # what our update executes
     out["update_gflop_uncropped"] = update_flops(cropped=False) / 1e9
     # bf16 (priorlab's opt-in encoder_precision) only where the CPU has it natively.
-    bf16 = not args.no_bf16 and "avx512_bf16" in open("/proc/cpuinfo").read().split()
+    bf16 = not args.no_bf16 and not PORTABLE and "avx512_bf16" in open("/proc/cpuinfo").read().split()
     if bf16:
         bf16_config = dict(best["config"], precision="bf16")
         result, reason = run_worker(bf16_config, args.updates)
@@ -401,7 +434,8 @@ def main():
             out["reference_bf16_update_ms"] = result["update_ms"]
     if args.priorlab:
         cmd = [args.priorlab, "bench", "update", "--agent", "actor_critic", "--regulariser", "value_penalty",
-               "--prior", args.prior, "--env", args.env, "--updates", str(args.updates), "--json"]
+               "--prior", args.prior, "--env", args.env, "--updates", str(args.updates), "--kernels", args.kernels,
+               "--json"]
         bf16_cmd = cmd + ["--agent-config", '{"encoder_precision": "bf16"}']
         runs = {}
         timed = [("best", best["config"], cmd), ("untuned", untuned_config, cmd)]
