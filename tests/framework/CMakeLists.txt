@@ -92,3 +92,11 @@ set_tests_properties(Bench.UpdateReferenceRunsEveryConfigurationAndOurs PROPERTI
   LABELS "bench" TIMEOUT 900
   PASS_REGULAR_EXPRESSION "\"ratio_to_reference\""
   ENVIRONMENT "PRIORLAB_PLUGIN_PATH=;OPENBLAS_NUM_THREADS=1")
+# The same on the AVX2 class's kernels (--kernels portable): the AVX-512 values ruled out.
+add_test(NAME Bench.UpdateReferenceOnPortableKernels
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/bench_update_reference.py --updates 2 --quick
+                 --kernels portable --priorlab $<TARGET_FILE:priorlab> --json)
+set_tests_properties(Bench.UpdateReferenceOnPortableKernels PROPERTIES
+  LABELS "bench" TIMEOUT 900
+  PASS_REGULAR_EXPRESSION "\"kernels\": \"portable\".*\"ratio_to_reference\""
+  ENVIRONMENT "PRIORLAB_PLUGIN_PATH=;OPENBLAS_NUM_THREADS=1")
