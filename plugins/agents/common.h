@@ -3,7 +3,6 @@
 // so that nothing else in the process can shift an agent's sequence), and checkpoint helpers.
 #pragma once
 
-#include <chrono>
 #include <map>
 #include <memory>
 #include <random>
@@ -15,6 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include "priorlab/abi.h"
+#include "priorlab/agent.h"
 
 namespace priorlab::agents {
 
@@ -45,25 +45,17 @@ struct RandomStreams {
 torch::Device device_of(const Context& context);
 
 // The wall time of one part of an agent's work, summed until the train stage reads it
-// (Agent::profile, updates.csv's time split): two steady-clock reads a call, about 50 ns.
+// (Agent::profile, updates.csv's time split), by priorlab::add_wall_time.
 class PartClock {
  public:
   template <class F>
   decltype(auto) time(F&& f) {
-    const Add add{*this, std::chrono::steady_clock::now()};
-    return f();
+    return add_wall_time(seconds_, std::forward<F>(f));
   }
   double seconds() const { return seconds_; }
   void reset() { seconds_ = 0; }
 
  private:
-  struct Add {
-    PartClock& clock;
-    std::chrono::steady_clock::time_point start;
-    ~Add() {
-      clock.seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    }
-  };
   double seconds_ = 0;
 };
 

@@ -2,6 +2,7 @@
 // actor + learner behind one object; the host's environment loop drives it).
 #pragma once
 
+#include <chrono>
 #include <map>
 #include <string>
 
@@ -24,6 +25,19 @@ struct Transition {
 enum class ActMode { explore, deterministic };
 
 using Metrics = std::map<std::string, double>;
+
+// f(), its wall time in seconds added to `into` when it returns or throws: the one stopwatch of
+// updates.csv's time split (the agents' Agent::profile parts, the loop's observe, act and
+// environment times). Two steady-clock reads a call, about 50 ns.
+template <class F>
+decltype(auto) add_wall_time(double& into, F&& f) {
+  struct Add {
+    double& into;
+    std::chrono::steady_clock::time_point start;
+    ~Add() { into += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); }
+  } const add{into, std::chrono::steady_clock::now()};
+  return f();
+}
 
 class Agent {
  public:

@@ -174,9 +174,7 @@ class AgentFeed : public EpisodeObserver {
   // An update whose loss, gradient norm or any other metric is not finite stops the loop here,
   // before the next checkpoint could save what it did to the networks.
   void on_step(const Environment&, const StepView& step) override {
-    const auto start = std::chrono::steady_clock::now();
-    metrics_ = agent_.observe(step.transition());
-    observe_s_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    metrics_ = add_wall_time(observe_s_, [&] { return agent_.observe(step.transition()); });
     for (const auto& [name, value] : metrics_)
       if (!std::isfinite(value))
         throw NonFiniteError("the agent's update gave " + name + " = " + non_finite_name(value));
@@ -251,13 +249,13 @@ class EpisodeDriver {
   EpisodeEnd run(Policy& policy, const ResetOptions& reset,
                  const std::vector<EpisodeObserver*>& observers = {}, const EpisodeLimits& limits = {}) {
     EpisodeEnd end;
-    timed(times_.env_s, [&] { guarded("reset", 0, [&] { env_.reset(reset, obs_.data()); }); });
+    add_wall_time(times_.env_s, [&] { guarded("reset", 0, [&] { env_.reset(reset, obs_.data()); }); });
     check_observation(obs_, "reset", 0);
     policy.begin_episode(env_);
     for (auto* o : observers) o->on_begin(env_, obs_.data());
     const std::size_t dims = action_.size();
     while (limits.max_steps < 0 || end.length < limits.max_steps) {
-      if (!timed(times_.act_s, [&] { return policy.act(obs_.data(), env_, action_.data()); })) {
+      if (!add_wall_time(times_.act_s, [&] { return policy.act(obs_.data(), env_, action_.data()); })) {
         end.gave_up = true;
         break;
       }
@@ -266,8 +264,9 @@ class EpisodeDriver {
         throw NonFiniteError("the policy's action[" + std::to_string(d) + "] is " +
                              non_finite_name(action_[d]) + " at step " + std::to_string(step) +
                              " of an episode of '" + env_.spec().name + "'");
-      timed(times_.env_s,
-            [&] { guarded("step", step, [&] { end.result = env_.step(action_.data(), next_.data()); }); });
+      add_wall_time(times_.env_s, [&] {
+        guarded("step", step, [&] { end.result = env_.step(action_.data(), next_.data()); });
+      });
       check_observation(next_, "step", step);
       if (!std::isfinite(end.result.reward))
         throw NonFiniteError("environment '" + env_.spec().name + "' returned reward " +
@@ -297,17 +296,6 @@ class EpisodeDriver {
   // writes more than its spec says is caught at the step it did so, not by a crash later.
   static constexpr std::size_t kGuardBytes = 64;
   static constexpr unsigned char kGuardByte = 0xA5;
-
-  // f(), its wall time added to `into` (when it returns).
-  template <class F>
-  static auto timed(double& into, F&& f) -> decltype(f()) {
-    struct Add {
-      double& into;
-      std::chrono::steady_clock::time_point start;
-      ~Add() { into += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); }
-    } add{into, std::chrono::steady_clock::now()};
-    return f();
-  }
 
   // Runs the environment's reset or step; what it throws comes back naming it and the step.
   template <class F>
