@@ -8,8 +8,10 @@ from . import _priorlab
 
 def load(path, obs=False):
     """One row per demonstrated step: ``episode``, ``step``, the episode's ``flow``, ``seed``,
-    ``success``, ``style``, ``scenario``, and one column per action dimension (its name, raw units
-    as stored, e.g. target_speed_mps). ``obs=True`` adds an ``obs`` column holding each frame (a
+    ``success``, ``style``, ``scenario``, one column per action dimension (its name, raw units
+    as stored, e.g. target_speed_mps), then ``reward`` and ``done`` as the environment gave them
+    (``rewards_recomputed`` True where a format 1 file had none: the sparse reward of the episode's
+    success, docs/demonstrators.md). ``obs=True`` adds an ``obs`` column holding each frame (a
     numpy array). The file's attributes (env, demonstrator, obs_shape, action bounds, attempts)
     are in ``frame.attrs``. A missing, truncated or foreign file is a ValueError naming it."""
     data = _priorlab.read_demos(str(path), True)
@@ -29,10 +31,14 @@ def load(path, obs=False):
         })
         for d, name in enumerate(names):
             part[name] = e["actions"][:, d]
+        part["reward"] = e["rewards"]
+        part["done"] = e["dones"].astype(bool)
+        part["rewards_recomputed"] = bool(e["rewards_recomputed"])
         if obs:
             part["obs"] = list(e["obs"])
         parts.append(part)
-    columns = ["episode", "step", "flow", "seed", "success", "style", "scenario"] + list(names)
+    columns = (["episode", "step", "flow", "seed", "success", "style", "scenario"] + list(names) +
+               ["reward", "done", "rewards_recomputed"])
     frame = pd.concat(parts, ignore_index=True) if parts else pd.DataFrame(columns=columns)
     frame.attrs.update(info)
     return frame

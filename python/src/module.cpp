@@ -215,7 +215,8 @@ class NativeEnv {
   bool closed_ = false;
 };
 
-// A demonstration file as numpy arrays: {"info": {...}, "episodes": [{attrs, "obs", "actions"}]}.
+// A demonstration file as numpy arrays: {"info": {...}, "episodes": [{attrs, "obs", "actions", "rewards",
+// "dones", "rewards_recomputed"}]} (a format 1 file's rewards recomputed: demo_file.h).
 py::dict read_demos(const std::string& path, bool with_obs) {
   priorlab::DemoReader reader(path);
   const priorlab::DemoFileInfo& info = reader.info();
@@ -254,6 +255,13 @@ py::dict read_demos(const std::string& path, bool with_obs) {
           {static_cast<py::ssize_t>(e.length), static_cast<py::ssize_t>(info.action_dim())});
       std::memcpy(actions.mutable_data(), e.actions.data(), e.actions.size() * sizeof(float));
       ep["actions"] = actions;
+      py::array_t<float> rewards(static_cast<py::ssize_t>(e.length));
+      std::memcpy(rewards.mutable_data(), e.rewards.data(), e.rewards.size() * sizeof(float));
+      ep["rewards"] = rewards;
+      py::array_t<std::uint8_t> dones(static_cast<py::ssize_t>(e.length));
+      std::memcpy(dones.mutable_data(), e.dones.data(), e.dones.size());
+      ep["dones"] = dones;
+      ep["rewards_recomputed"] = e.rewards_recomputed;
     }
     episodes.append(ep);
   }

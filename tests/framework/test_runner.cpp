@@ -837,6 +837,73 @@ TEST_F(RunnerTest, LedgerRecordsAreDoneElsewhereAndRegeneratedInputsMatchTheirHa
   }
 }
 
+// Demonstrations of format 1 (no rewards) recorded in a ledger, regenerated as format 2: their
+// file's SHA-256 differs, so the regeneration is refused until `ledger migrate --demos` gives the
+// record its episodes' digest from the format 1 file; then the same episodes pass, and a record's
+// digest is the same whichever format the file it was taken from.
+TEST_F(RunnerTest, FormatTwoDemonstrationsRegenerateAFormatOneRecordByTheirEpisodes) {
+  if (!have_torch_plugins()) GTEST_SKIP() << "needs the torch plugins";
+  if (std::system("/usr/bin/python3 -c 'import h5py' 2>/dev/null") != 0)
+    FAIL() << "Debian python3-h5py missing: run tools/bootstrap";
+  std::string m = manifest("formats", R"({"name": "formats", "env": "pendulum", "ledger": "results",
+    "demos": {"demonstrator": "pendulum_swing_up", "count": 2, "keep": "all"},
+    "prior": {"name": "ensemble", "members": 2, "epochs": 2},
+    "train": {"agent": {"name": "actor_critic", "regulariser": "value_penalty", "warmup_steps": 50},
+              "steps": 60, "checkpoint_every": 60},
+    "eval": {"episodes": 1}, "sweep": {"grid": {"seed": [0, 1]}}})");
+  fs::path out = dir_ / "out", ledger = dir_ / "results";
+  Result r = run("run " + m + " --out " + out.string() + " -q --set 'sweep.grid.seed=[0]'");
+  ASSERT_EQ(r.code, 0) << r.output;
+  r = run("ledger add " + out.string() + " " + ledger.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  const fs::path demos_dir = only_stage_dir(out, "demos");
+  const fs::path record_dir = ledger / "stages" / demos_dir.filename();
+  const std::string format2 = (demos_dir / "demos.h5").string();
+  {
+    DemoReader reader(format2);
+    EXPECT_EQ(reader.info().format_version, kDemoFormatVersion);
+    EXPECT_FALSE(reader.episode(0).rewards_recomputed);
+  }
+  json record = read_json_file((record_dir / "record.json").string());
+  ASSERT_TRUE(record.contains("episodes_sha256")) << record.dump();
+  EXPECT_EQ(record["episodes_sha256"], demos_episodes_sha256(format2));
+  // The file as format 1 held it, and the record a build of then made from it.
+  const std::string format1 = (dir_ / "format1.h5").string();
+  fs::copy_file(format2, format1);
+  const std::string script = (dir_ / "downgrade.py").string();
+  std::ofstream(script) << R"(import sys, h5py
+f = h5py.File(sys.argv[1], 'r+')
+for name in f['data']:
+    del f['data'][name]['rewards']
+    del f['data'][name]['dones']
+f['data'].attrs['format_version'] = 1
+)";
+  ASSERT_EQ(std::system(("/usr/bin/python3 '" + script + "' '" + format1 + "'").c_str()), 0);
+  EXPECT_EQ(demos_episodes_sha256(format1), record["episodes_sha256"]) << "the digest saw the format";
+  record.erase("episodes_sha256");
+  record["content_sha256"] = sha256_file(format1);
+  write_json_file((record_dir / "record.json").string(), record);
+  write_checksums(record_dir.string());
+  // Seed 1 regenerates the demonstrations in format 2: refused against the old record.
+  r = run("run " + m + " --out " + (dir_ / "before").string() + " -q --set 'sweep.grid.seed=[1]'");
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.output.find("regenerated output has SHA-256"), std::string::npos) << r.output;
+  // A file that is no record's is named; the format 1 file gives the record its digest.
+  r = run("ledger migrate " + ledger.string() + " --demos " + format2);
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.output.find("priorlab: " + format2 + ": SHA-256 "), std::string::npos) << r.output;
+  r = run("ledger migrate " + ledger.string() + " --demos " + format1);
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("1 demos record(s) given their episodes' digest"), std::string::npos) << r.output;
+  EXPECT_EQ(read_json_file((record_dir / "record.json").string())["episodes_sha256"],
+            demos_episodes_sha256(format2));
+  r = run("run " + m + " --out " + (dir_ / "after").string() + " -q --set 'sweep.grid.seed=[1]'");
+  ASSERT_EQ(r.code, 0) << r.output;
+  r = run("ledger add " + (dir_ / "after").string() + " " + ledger.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("1 run(s) recorded"), std::string::npos) << r.output;
+}
+
 // Portable kernels (docs/portability.md): config.json and every stage's provenance
 // record them, the stage computes on one thread whatever --cores gives it, and oneDNN, ATen and
 // OpenBLAS run their AVX2 (Haswell) kernels. A stage process that finds OpenBLAS loaded before it

@@ -50,6 +50,15 @@ class Files(unittest.TestCase):
             self.assertEqual(list(ep["step"]), list(range(200)))
         self.assertEqual(frame["obs"].iloc[0].shape, (3,))
         self.assertEqual(frame["obs"].iloc[0].dtype, np.float32)
+        # Each step's pendulum reward as the environment gave it (a cost: never positive, dense),
+        # no terminal step (200-step caps are timeouts), and nothing recomputed.
+        self.assertTrue((frame["reward"] <= 0).all())
+        self.assertGreater(frame["reward"].nunique(), 100)
+        self.assertFalse(frame["done"].any())
+        self.assertFalse(frame["rewards_recomputed"].any())
+        inspect_rewards = json.loads(subprocess.run([EXE, "demos", "inspect", self.demos, "--json"], check=True,
+                                                    capture_output=True, text=True).stdout)["rewards"]
+        self.assertAlmostEqual(inspect_rewards["return_mean"], frame["reward"].sum() / 3, places=2)
         # What `demos inspect` reports of the same file.
         inspect = json.loads(subprocess.run([EXE, "demos", "inspect", self.demos, "--json"], check=True,
                                             capture_output=True, text=True).stdout)

@@ -3,7 +3,15 @@
 //                                     action_low, action_high, demonstrator, style, attempts
 //   /data/demo_N/obs           (T, *obs_shape) uint8 or float32, the observation acted on
 //   /data/demo_N/actions       (T, action_dim) float32 in raw units (e.g. m/s)
+//   /data/demo_N/rewards       (T) float32, each step's reward as the environment gave it
+//   /data/demo_N/dones         (T) uint8, 1 where the step ended the episode in a terminal state
+//                              (success, collision, off-road; a timeout is not one): robomimic's
+//                              names, so offline-RL tools and RLPD read them
 //   /data/demo_N               attrs: scenario, style, flow, seed, length, success
+// Format 1 files (before 2026-12-24) have no rewards or dones: the reader recomputes them from
+// the sparse reward and the episode's recorded outcome (+1 and done on the last step of a
+// success, 0 everywhere else: a failure's cause was not recorded) and says so
+// (DemoEpisode::rewards_recomputed). A format 2 episode written without rewards reads the same way.
 #pragma once
 
 #include <cstdint>
@@ -17,7 +25,8 @@
 
 namespace priorlab {
 
-inline constexpr int kDemoFormatVersion = 1;
+inline constexpr int kDemoFormatVersion = 2;
+inline constexpr int kOldestDemoFormatVersion = 1;  // still read
 
 struct DemoEpisode {
   std::string scenario, style;
@@ -26,8 +35,16 @@ struct DemoEpisode {
   bool success = false;
   std::vector<unsigned char> obs;  // length * obs_bytes
   std::vector<float> actions;      // length * action_dim, raw units
+  // length entries each, or both empty (the writer then stores none, and the reader recomputes).
+  std::vector<float> rewards;
+  std::vector<std::uint8_t> dones;
+  bool rewards_recomputed = false;  // read: not in the file, recomputed as the header says
   long length = 0;
 };
+
+// The rewards and dones a file without them reads as: the sparse reward of the episode's
+// recorded outcome (+1 and done on the last step of a success, else 0 and not done).
+void recompute_sparse_rewards(DemoEpisode& episode);
 
 struct DemoFileInfo {
   int format_version = 0;

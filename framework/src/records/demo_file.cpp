@@ -207,6 +207,12 @@ void DemoWriter::close() {
 }
 
 void DemoWriter::add(const DemoEpisode& e) {
+  const auto steps = static_cast<std::size_t>(e.length);
+  if (!(e.rewards.empty() && e.dones.empty()) && (e.rewards.size() != steps || e.dones.size() != steps))
+    throw std::invalid_argument(impl_->path + ": demonstration " + std::to_string(episodes_) + " has " +
+                                std::to_string(e.rewards.size()) + " rewards and " +
+                                std::to_string(e.dones.size()) + " dones for " + std::to_string(steps) +
+                                " steps");
   // HDF5's exceptions are not std::exceptions: a write the disk refuses becomes one line here.
   // The episodes flushed before it stay readable (the file is flushed after each one).
   errno = 0;
@@ -240,6 +246,15 @@ void DemoWriter::write_episode(const DemoEpisode& e) {
   H5::DataSet act =
       g.createDataSet("actions", H5::PredType::NATIVE_FLOAT, H5::DataSpace(2, act_dims), act_props);
   act.write(e.actions.data(), H5::PredType::NATIVE_FLOAT);
+  if (!e.rewards.empty()) {
+    hsize_t steps[1] = {static_cast<hsize_t>(e.length)};
+    H5::DSetCreatPropList step_props;
+    H5Pset_obj_track_times(step_props.getId(), false);
+    g.createDataSet("rewards", H5::PredType::NATIVE_FLOAT, H5::DataSpace(1, steps), step_props)
+        .write(e.rewards.data(), H5::PredType::NATIVE_FLOAT);
+    g.createDataSet("dones", H5::PredType::NATIVE_UINT8, H5::DataSpace(1, steps), step_props)
+        .write(e.dones.data(), H5::PredType::NATIVE_UINT8);
+  }
   write_string_attr(g, "scenario", e.scenario);
   write_string_attr(g, "style", e.style);
   write_scalar_attr<int>(g, "flow", H5::PredType::NATIVE_INT, e.flow);
@@ -286,9 +301,10 @@ DemoReader::DemoReader(const std::string& path) : impl_(std::make_unique<Impl>()
       throw UserError(path + ": no /data group: not a priorlab demonstration file");
     impl_->data = std::make_unique<H5::Group>(impl_->file->openGroup("/data"));
     info_.format_version = read_scalar_attr<int>(*impl_->data, "format_version", H5::PredType::NATIVE_INT, 0);
-    if (info_.format_version != kDemoFormatVersion)
+    if (info_.format_version < kOldestDemoFormatVersion || info_.format_version > kDemoFormatVersion)
       throw UserError(path + ": /data format_version " + std::to_string(info_.format_version) +
-                      ", this priorlab reads " + std::to_string(kDemoFormatVersion));
+                      ", this priorlab reads " + std::to_string(kOldestDemoFormatVersion) + " to " +
+                      std::to_string(kDemoFormatVersion));
     info_.env = read_string_attr(*impl_->data, "env");
     info_.demonstrator = read_string_attr(*impl_->data, "demonstrator");
     info_.style = read_string_attr(*impl_->data, "style");
@@ -357,6 +373,22 @@ DemoEpisode DemoReader::episode(int index) const {
     obs.read(e.obs.data(), obs_type(info_.obs_dtype));
     e.actions.resize(static_cast<std::size_t>(e.length) * info_.action_dim());
     g.openDataSet("actions").read(e.actions.data(), H5::PredType::NATIVE_FLOAT);
+    if (!g.nameExists("rewards")) {
+      recompute_sparse_rewards(e);
+      return e;
+    }
+    for (const char* step_set : {"rewards", "dones"}) {
+      if (!g.nameExists(step_set))
+        throw UserError(path_ + ":" + name + ": has rewards but no dones, or dones but no rewards");
+      H5::DataSpace space = g.openDataSet(step_set).getSpace();
+      if (space.getSimpleExtentNdims() != 1 || space.getSimpleExtentNpoints() != e.length)
+        throw UserError(path_ + ":" + name + "/" + step_set + ": expected " + std::to_string(e.length) +
+                        " values, one per step");
+    }
+    e.rewards.resize(static_cast<std::size_t>(e.length));
+    e.dones.resize(static_cast<std::size_t>(e.length));
+    g.openDataSet("rewards").read(e.rewards.data(), H5::PredType::NATIVE_FLOAT);
+    g.openDataSet("dones").read(e.dones.data(), H5::PredType::NATIVE_UINT8);
     return e;
   } catch (const H5::Exception& ex) {
     throw UserError(path_ + ":" + name + ": " + ex.getDetailMsg());
@@ -366,6 +398,16 @@ DemoEpisode DemoReader::episode(int index) const {
 }  // namespace priorlab
 
 namespace priorlab {
+
+void recompute_sparse_rewards(DemoEpisode& e) {
+  e.rewards.assign(static_cast<std::size_t>(e.length), 0.0f);
+  e.dones.assign(static_cast<std::size_t>(e.length), 0);
+  if (e.success && e.length > 0) {
+    e.rewards.back() = 1.0f;
+    e.dones.back() = 1;
+  }
+  e.rewards_recomputed = true;
+}
 
 json inspect_demos(const std::string& path) {
   DemoReader reader(path);
@@ -393,9 +435,17 @@ json inspect_demos(const std::string& path) {
     steps += e.length;
     flows[std::to_string(e.flow)] = flows.value(std::to_string(e.flow), 0) + 1;
   }
-  // Actions only (the frames stay on disk): read each demo's action table.
+  // Each demo's actions and rewards (its frames are read too, and dropped).
+  int recomputed = 0;
+  double returns = 0;
+  long terminal = 0;
   for (int i = 0; i < info.episodes; ++i) {
     DemoEpisode e = reader.episode(i);
+    recomputed += e.rewards_recomputed;
+    for (long t = 0; t < e.length; ++t) {
+      returns += e.rewards[t];
+      terminal += e.dones[t];
+    }
     for (long t = 0; t < e.length; ++t)
       for (int d = 0; d < info.action_dim(); ++d) {
         float a =
@@ -406,6 +456,9 @@ json inspect_demos(const std::string& path) {
   }
   out["steps"] = steps;
   out["lengths"] = lengths;
+  out["rewards"] = {{"recomputed_episodes", recomputed},
+                    {"return_mean", info.episodes > 0 ? returns / info.episodes : 0.0},
+                    {"terminal_steps", terminal}};
   if (!lengths.empty()) {
     double mean = static_cast<double>(steps) / lengths.size();
     out["length_mean"] = mean;
@@ -444,6 +497,18 @@ std::string format_demo_summary(const json& s) {
     out += buf;
   }
   out += "  flows: " + s["flows"].dump() + "\n";
+  if (s.contains("rewards")) {
+    const json& r = s["rewards"];
+    std::snprintf(buf, sizeof buf, "  rewards: mean return %.3f, %ld terminal step(s)",
+                  r["return_mean"].get<double>(), r["terminal_steps"].get<long>());
+    out += buf;
+    const int recomputed = r["recomputed_episodes"].get<int>();
+    if (recomputed > 0)
+      out += ", " + std::to_string(recomputed) +
+             " episode(s) without recorded rewards: recomputed from the sparse reward and each episode's "
+             "success";
+    out += "\n";
+  }
   for (const auto& h : s["action_histograms"]) {
     out += "  action " + h["name"].get<std::string>() + ":\n";
     long most = 1;

@@ -207,6 +207,37 @@ json demo_episodes_of(const fs::path& stage_dir) {
 
 }  // namespace
 
+std::string demos_episodes_sha256(const std::string& demos_h5) {
+  DemoReader reader(demos_h5);
+  const DemoFileInfo& info = reader.info();
+  Sha256 all;
+  // Text fields as JSON (lengths and escapes included), numbers and arrays by their bytes.
+  all.update(json({{"env", info.env},
+                   {"demonstrator", info.demonstrator},
+                   {"style", info.style},
+                   {"obs_dtype", to_string(info.obs_dtype)},
+                   {"obs_shape", info.obs_shape},
+                   {"action_names", info.action_names},
+                   {"attempts", info.attempts},
+                   {"episodes", info.episodes}})
+                 .dump());
+  all.update(info.action_low.data(), info.action_low.size() * sizeof(float));
+  all.update(info.action_high.data(), info.action_high.size() * sizeof(float));
+  for (int i = 0; i < info.episodes; ++i) {
+    const DemoEpisode e = reader.episode(i);
+    all.update(json({{"scenario", e.scenario},
+                     {"style", e.style},
+                     {"flow", e.flow},
+                     {"seed", e.seed},
+                     {"length", e.length},
+                     {"success", e.success}})
+                   .dump());
+    all.update(e.obs.data(), e.obs.size());
+    all.update(e.actions.data(), e.actions.size() * sizeof(float));
+  }
+  return all.hex();
+}
+
 std::string stage_content_hash(StageKind kind, const std::string& dir) {
   if (kind == StageKind::demos) return sha256_file((fs::path(dir) / "demos.h5").string());
   if (kind != StageKind::prior)
@@ -268,6 +299,12 @@ std::string ledger_check_regenerated(const std::string& ledger_dir, const Stage&
   std::string want = record.value("content_sha256", std::string());
   std::string got = stage_content_hash(stage.kind, stage.dir);
   if (want.empty() || want == got) return "";
+  // Demonstrations by their episodes where the record has their digest: format 2 adds rewards.
+  if (stage.kind == StageKind::demos && record.contains("episodes_sha256")) {
+    want = record["episodes_sha256"].get<std::string>();
+    got = demos_episodes_sha256((fs::path(stage.dir) / "demos.h5").string());
+    if (want == got) return "";
+  }
   return std::string(to_string(stage.kind)) + " " + stage.key + ": regenerated output has SHA-256 " +
          got.substr(0, 16) + "..., the ledger's runs read " + want.substr(0, 16) + "... (" + ledger_dir +
          "/stages/" + to_string(stage.kind) + "-" + stage.key +
@@ -304,6 +341,36 @@ void write_ledger_format(const fs::path& ledger) {
                                                        "`priorlab ledger migrate` brings an older one up"}});
 }
 }  // namespace
+
+std::vector<std::string> ledger_add_demos_digests(const std::string& ledger_dir,
+                                                  const std::vector<std::string>& files) {
+  std::vector<std::string> changed;
+  const fs::path stages = fs::path(ledger_dir) / "stages";
+  for (const auto& file : files) {
+    const std::string sha = sha256_file(file);
+    bool matched = false;
+    std::error_code ec;
+    for (const auto& entry : fs::directory_iterator(stages, ec)) {
+      const fs::path rec = entry.path() / "record.json";
+      if (entry.path().filename().string().rfind("demos-", 0) != 0 || !fs::exists(rec, ec)) continue;
+      verify_checksums(entry.path().string(), "ledger record");
+      json kept = read_json_file(rec.string());
+      if (kept.value("content_sha256", std::string()) != sha) continue;
+      matched = true;
+      if (kept.contains("episodes_sha256")) continue;
+      kept["episodes_sha256"] = demos_episodes_sha256(file);
+      write_json_file(rec.string(), kept);
+      fs::remove(entry.path() / kChecksumsFile, ec);
+      write_checksums(entry.path().string());
+      changed.push_back(entry.path().filename().string() + ": episodes_sha256 " +
+                        kept["episodes_sha256"].get<std::string>().substr(0, 16) + "... (from " + file + ")");
+    }
+    if (!matched)
+      throw UserError(file + ": SHA-256 " + sha.substr(0, 16) + "... is no demos record's in " + ledger_dir +
+                      "/stages: not the demonstrations a recorded run read");
+  }
+  return changed;
+}
 
 LedgerMigration ledger_migrate(const std::string& ledger_dir,
                                const std::function<bool(const json&)>& seeded) {
@@ -373,8 +440,11 @@ void record_input_stage(const fs::path& ledger, const json& stage, std::set<std:
                  {"key", stage.value("key", std::string())},
                  {"content_sha256", stage_content_hash(kind, sdir)},
                  {"provenance", sprov}};
-  if (kind == StageKind::demos)
+  if (kind == StageKind::demos) {
     if (json episodes = demo_episodes_of(sdir); !episodes.is_null()) record["episodes"] = episodes;
+    if (fs::exists(fs::path(sdir) / "demos.h5", ec))
+      record["episodes_sha256"] = demos_episodes_sha256((fs::path(sdir) / "demos.h5").string());
+  }
   fs::path spec = fs::path(sdir) / (std::string("stage-") + to_string(kind) + ".json");
   if (fs::exists(spec, ec))
     record["config"] = read_json_file(spec.string()).value("run", json::object());
@@ -394,19 +464,25 @@ void record_input_stage(const fs::path& ledger, const json& stage, std::set<std:
   };
   if (fs::exists(rec_file, ec)) {
     verify_checksums(rec_file.parent_path().string(), "ledger record");
-    std::string before = read_json_file(rec_file.string()).value("content_sha256", std::string());
-    if (before != record["content_sha256"])
+    json kept = read_json_file(rec_file.string());
+    std::string before = kept.value("content_sha256", std::string());
+    // Demonstrations regenerated in another format are the same when their episodes are.
+    const bool same_episodes = kept.contains("episodes_sha256") && record.contains("episodes_sha256") &&
+                               kept["episodes_sha256"] == record["episodes_sha256"];
+    if (before != record["content_sha256"] && !same_episodes)
       throw UserError(rec_file.string() + ": the ledger's " + id + " has SHA-256 " + before.substr(0, 16) +
                       "..., " + sdir + " has " + record["content_sha256"].get<std::string>().substr(0, 16) +
                       "...: its runs were trained on different inputs; record them in another ledger");
     // A record made before priors were carried gets the files now that the same bits are here.
     const bool add_files = carry && !fs::is_directory(rec_file.parent_path() / "prior", ec);
     if (add_files) carry_files(rec_file.parent_path());
-    // So does a demonstrations record made before it kept their episodes.
-    json kept = read_json_file(rec_file.string());
-    const bool add_episodes = record.contains("episodes") && !kept.contains("episodes");
+    // So does a demonstrations record made before it kept their episodes or their digest (the
+    // same file: its SHA-256 matched).
+    const bool add_episodes = (record.contains("episodes") && !kept.contains("episodes")) ||
+                              (record.contains("episodes_sha256") && !kept.contains("episodes_sha256"));
     if (add_episodes) {
-      kept["episodes"] = record["episodes"];
+      for (const char* field : {"episodes", "episodes_sha256"})
+        if (record.contains(field) && !kept.contains(field)) kept[field] = record[field];
       write_json_file(rec_file.string(), kept);
     }
     if (add_files || add_episodes || !fs::exists(rec_file.parent_path() / kChecksumsFile, ec)) {

@@ -25,6 +25,8 @@ void DemoRecorder::on_step(const Environment& env, const StepView& step) {
     float high = spec.action_high.empty() ? 1.0f : spec.action_high[d];
     episode_.actions.push_back(raw_action(a, low, high));
   }
+  episode_.rewards.push_back(static_cast<float>(step.result.reward));
+  episode_.dones.push_back(step.result.terminated ? 1 : 0);
 }
 
 json episode_record(int index, int flow, std::uint64_t seed, const EpisodeEnd& end, const EnvSpec& spec) {
