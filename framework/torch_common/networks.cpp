@@ -89,20 +89,35 @@ GaussianOut GaussianPolicyImpl::head(const torch::Tensor& features) {
   return out;
 }
 
-QNetworkImpl::QNetworkImpl(const ObsLayout& layout, std::int64_t action_dim, bool sigmoid)
+namespace {
+// relu(l(x)), or relu(norm(l(x))) where the critic has its LayerNorms.
+torch::Tensor hidden(torch::nn::Linear& l, torch::nn::LayerNorm& norm, const torch::Tensor& x) {
+  return torch::relu(norm ? norm(l(x)) : l(x));
+}
+torch::nn::LayerNorm layer_norm_of(std::int64_t width) {
+  return torch::nn::LayerNorm(torch::nn::LayerNormOptions({width}));
+}
+}  // namespace
+
+QNetworkImpl::QNetworkImpl(const ObsLayout& layout, std::int64_t action_dim, bool sigmoid, bool layer_norm)
     : sigmoid_(sigmoid) {
   encoder_ = register_module("encoder", Encoder(layout));
   a1_ = register_module("action", torch::nn::Linear(action_dim, 64));
   h1_ = register_module("fc1", torch::nn::Linear(EncoderImpl::kFeatures + 64, 128));
   h2_ = register_module("fc2", torch::nn::Linear(128, 32));
   out_ = register_module("out", torch::nn::Linear(32, 1));
+  if (layer_norm) {  // after the Linears: their initial draws are those without LayerNorm
+    n_a1_ = register_module("action_norm", layer_norm_of(64));
+    n_h1_ = register_module("fc1_norm", layer_norm_of(128));
+    n_h2_ = register_module("fc2_norm", layer_norm_of(32));
+  }
 }
 
 torch::Tensor QNetworkImpl::encode(const torch::Tensor& obs) { return encoder_(obs); }
 
 torch::Tensor QNetworkImpl::head(const torch::Tensor& features, const torch::Tensor& action) {
-  auto h = torch::cat({features, torch::relu(a1_(action))}, 1);
-  h = torch::relu(h2_(torch::relu(h1_(h))));
+  auto h = torch::cat({features, hidden(a1_, n_a1_, action)}, 1);
+  h = hidden(h2_, n_h2_, hidden(h1_, n_h1_, h));
   auto q = out_(h).squeeze(1);
   return sigmoid_ ? torch::sigmoid(q) : q;
 }
@@ -111,11 +126,15 @@ torch::Tensor QNetworkImpl::forward(const torch::Tensor& obs, const torch::Tenso
   return head(encode(obs), action);
 }
 
-VNetworkImpl::VNetworkImpl(const ObsLayout& layout) {
+VNetworkImpl::VNetworkImpl(const ObsLayout& layout, bool layer_norm) {
   encoder_ = register_module("encoder", Encoder(layout));
   h1_ = register_module("fc1", torch::nn::Linear(EncoderImpl::kFeatures, 128));
   h2_ = register_module("fc2", torch::nn::Linear(128, 32));
   out_ = register_module("out", torch::nn::Linear(32, 1));
+  if (layer_norm) {
+    n_h1_ = register_module("fc1_norm", layer_norm_of(128));
+    n_h2_ = register_module("fc2_norm", layer_norm_of(32));
+  }
 }
 
 torch::Tensor VNetworkImpl::forward(const torch::Tensor& obs) { return head(encode(obs)); }
@@ -123,7 +142,7 @@ torch::Tensor VNetworkImpl::forward(const torch::Tensor& obs) { return head(enco
 torch::Tensor VNetworkImpl::encode(const torch::Tensor& obs) { return encoder_(obs); }
 
 torch::Tensor VNetworkImpl::head(const torch::Tensor& features) {
-  return out_(torch::relu(h2_(torch::relu(h1_(features))))).squeeze(1);
+  return out_(hidden(h2_, n_h2_, hidden(h1_, n_h1_, features))).squeeze(1);
 }
 
 void polyak_update(torch::nn::Module& target, const torch::nn::Module& source, double tau) {

@@ -1,8 +1,12 @@
 #include "actor_critic.h"
 
+#include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <optional>
 #include <stdexcept>
+
+#include "priorlab/demo_file.h"
 
 #include "priorlab/torch/archive_file.h"
 #include "priorlab/torch/gaussian.h"
@@ -19,12 +23,14 @@ ActorCriticLosses actor_critic_losses(const torch::Tensor& q1_data, const torch:
                                       const torch::Tensor& q1_pi, const torch::Tensor& q2_pi,
                                       const torch::Tensor& v, const torch::Tensor& v_target_next,
                                       const torch::Tensor& reward, const torch::Tensor& terminated,
-                                      const RegulariserTerms& terms, double gamma) {
+                                      const RegulariserTerms& terms, double gamma,
+                                      const torch::Tensor& imitation_q) {
   ActorCriticLosses l;
   l.q_target = (reward + gamma * (1.0 - terminated) * v_target_next).detach();
   auto min_q_pi = torch::min(q1_pi, q2_pi);
   // A target: no gradient, whatever a regulariser's value term carries.
   l.v_target = (min_q_pi.detach() - terms.value).detach();
+  if (imitation_q.defined()) l.v_target = torch::max(l.v_target, imitation_q.detach());
   // Plain means of squared errors, as the reference's Keras losses (docs/reference/paper.md,
   // Optimisers: no 1/2 factor).
   l.q_loss = (q1_data - l.q_target).pow(2).mean() + (q2_data - l.q_target).pow(2).mean();
@@ -65,6 +71,22 @@ const Parameters<ActorCriticConfig>& ActorCriticConfig::parameters() {
              "float master weights (opt-in: needs AVX512_BF16 and the onednn backend; changes the learning's "
              "bits, docs/agents.md)")
         .annotate("x-priorlab-keyed-when-set", true);
+    // The parts of the baselines after the paper (rlpd, ibrl: docs/agents.md); at their defaults
+    // the agent is the paper's, bit for bit, under the same keys.
+    p.number("demo_ratio", &C::demo_ratio, 0.0, Range::at_least_below(0, 1),
+             "Share of every batch drawn from a replay of the demonstrations (RLPD's symmetric sampling: "
+             "0.5); needs demonstrations")
+        .annotate("x-priorlab-keyed-when-set", true);
+    p.boolean("critic_layer_norm", &C::critic_layer_norm, false,
+              "A LayerNorm after each hidden layer of the Q and V heads (RLPD's critics)")
+        .annotate("x-priorlab-keyed-when-set", true);
+    p.integer("updates_per_step", &C::updates_per_step, 1L, Range::at_least(1),
+              "Gradient updates per update step (the update-to-data ratio: the paper's 1, RLPD's own 20)")
+        .annotate("x-priorlab-keyed-when-set", true);
+    p.choice("imitation_actor", &C::imitation_actor, "none", {"none", "prior_mean"},
+             "IBRL: prior_mean proposes the prior's mean beside the policy's action; acting and the V "
+             "target take the one with the higher Q (needs a prior)")
+        .annotate("x-priorlab-keyed-when-set", true);
     return p;
   }();
   return table;
@@ -79,6 +101,38 @@ std::string ActorCritic::schema() {
   // The conformance harness's small sizes.
   s["x-priorlab-conformance"] = {{"warmup_steps", 64}, {"batch_size", 16}};
   return s.dump();
+}
+
+namespace {
+// actor_critic's schema with some defaults changed, those fields then always in the block.
+std::string schema_with(const char* name, const char* description, const nlohmann::json& defaults,
+                        const nlohmann::json& needs) {
+  nlohmann::json s = ActorCriticConfig::parameters().schema(name, description);
+  for (const auto& [field, value] : defaults.items()) {
+    auto& property = s["properties"][field];
+    property["default"] = value;
+    property.erase("x-priorlab-keyed-when-set");
+  }
+  s["x-priorlab-needs"] = needs;
+  s["x-priorlab-conformance"] = {{"warmup_steps", 64}, {"batch_size", 16}};
+  return s.dump();
+}
+}  // namespace
+
+std::string ActorCritic::rlpd_schema() {
+  return schema_with("rlpd",
+                     "RLPD (Ball et al. 2023) on the paper's actor-critic: SAC whose every batch is half "
+                     "demonstrations, half "
+                     "online data, with LayerNorm critics and no pretraining; needs demonstrations.",
+                     {{"demo_ratio", 0.5}, {"critic_layer_norm", true}}, {"demos"});
+}
+
+std::string ActorCritic::ibrl_schema() {
+  return schema_with(
+      "ibrl",
+      "IBRL (Hu et al. 2024) on the paper's actor-critic: SAC with the prior's mean as the imitation actor; "
+      "acting and the V target take the better of the two actions by Q; needs a prior.",
+      {{"imitation_actor", "prior_mean"}}, {"prior"});
 }
 
 ActorCritic::ActorCritic(const nlohmann::json& config, const Context& context,
@@ -111,6 +165,25 @@ ActorCritic::ActorCritic(const nlohmann::json& config, const Context& context,
   squashed_ = regulariser_->squashed_policy();
   shared_encoder_ = settings_.shared_encoder;
   cache_prior_ = settings_.cache_prior && prior_ != nullptr;
+  imitation_ = settings_.imitation_actor == "prior_mean";
+  if (imitation_ && !prior_)
+    throw std::runtime_error(
+        "actor_critic: imitation_actor prior_mean needs an expert prior (Context::prior is empty)");
+  if (imitation_ && !cache_prior_)
+    throw std::runtime_error(
+        "actor_critic: imitation_actor prior_mean reads the prior's cached answers: cache_prior must be "
+        "true");
+  if (settings_.demo_ratio > 0 && context.demonstrations.empty())
+    throw std::runtime_error(
+        "actor_critic: demo_ratio > 0 needs demonstrations (Context::demonstrations is empty: add a demos "
+        "stage)");
+  if (settings_.demo_ratio > 0 && prior_ && !cache_prior_)
+    throw std::runtime_error("actor_critic: demo_ratio > 0 with a prior needs cache_prior true");
+  demo_rows_ = static_cast<long>(std::lround(settings_.demo_ratio * settings_.batch_size));
+  if (settings_.demo_ratio > 0 && (demo_rows_ < 1 || demo_rows_ >= settings_.batch_size))
+    throw std::runtime_error("actor_critic: demo_ratio " + std::to_string(settings_.demo_ratio) +
+                             " of batch_size " + std::to_string(settings_.batch_size) +
+                             " leaves no demonstration or no online row");
   // With two threads the image networks' encoder passes run two at a time, each on one thread
   // (its small matmuls split poorly between two); every pass computes what it computes alone.
   side_by_side_ = context.threads >= 2 && shared_encoder_ && device_.is_cpu() && layout_.image;
@@ -132,10 +205,11 @@ void ActorCritic::build_networks(nn::Precision precision) {
   torch::manual_seed(context_.seed);  // network initialisation only; sampling uses rng_
   const std::int64_t a = spec_.action_dim;
   policy_ = nn::GaussianPolicy(layout_, a, squashed_);
-  q1_ = nn::QNetwork(layout_, a);
-  q2_ = nn::QNetwork(layout_, a);
-  v_ = nn::VNetwork(layout_);
-  v_target_ = nn::VNetwork(layout_);
+  const bool norm = settings_.critic_layer_norm;
+  q1_ = nn::QNetwork(layout_, a, false, norm);
+  q2_ = nn::QNetwork(layout_, a, false, norm);
+  v_ = nn::VNetwork(layout_, norm);
+  v_target_ = nn::VNetwork(layout_, norm);
   for (torch::nn::Module* m : std::initializer_list<torch::nn::Module*>{policy_.get(), q1_.get(), q2_.get(),
                                                                         v_.get(), v_target_.get()}) {
     m->to(device_);
@@ -178,6 +252,55 @@ void ActorCritic::allocate_batches() {
   noise_ = device_.is_cpu() ? noise_cpu_ : noise_cpu_.to(device_);
   prior_mean_.resize(a);
   prior_std_.resize(a);
+  if (demo_rows_ > 0) load_demonstrations();
+}
+
+void ActorCritic::load_demonstrations() {
+  DemoReader reader(context_.demonstrations);
+  const DemoFileInfo& info = reader.info();
+  if (info.obs_shape != spec_.obs_shape || info.obs_dtype != spec_.obs_dtype ||
+      info.action_dim() != spec_.action_dim)
+    throw std::runtime_error(context_.demonstrations +
+                             ": its observations or actions are not this environment's (" + spec_.name + ")");
+  std::vector<DemoEpisode> episodes;
+  long steps = 0;
+  int recomputed = 0;
+  for (int i = 0; i < info.episodes; ++i) {
+    episodes.push_back(reader.episode(i));
+    steps += episodes.back().length;
+    recomputed += episodes.back().rewards_recomputed;
+  }
+  if (steps == 0) throw std::runtime_error(context_.demonstrations + ": no demonstrated steps");
+  if (recomputed > 0)
+    context_.warn("actor_critic",
+                  context_.demonstrations + ": " + std::to_string(recomputed) +
+                      " demonstration(s) without recorded rewards (format 1): the sparse reward of "
+                      "each one's success is used (docs/demonstrators.md)");
+  demo_replay_ = std::make_unique<ReplayBuffer>(spec_, steps, settings_.frame_channels, cache_prior_);
+  const std::size_t bytes = spec_.obs_bytes();
+  std::vector<float> action(static_cast<std::size_t>(spec_.action_dim));
+  for (const DemoEpisode& e : episodes)
+    for (long t = 0; t < e.length; ++t) {
+      const bool done = e.dones[t] != 0, last = t + 1 == e.length;
+      // A last step that is no terminal (a timeout) has no next observation in the file.
+      if (last && !done) break;
+      for (int d = 0; d < spec_.action_dim; ++d)
+        action[d] =
+            normalise_action(e.actions[t * spec_.action_dim + d], info.action_low[d], info.action_high[d]);
+      Transition tr;
+      tr.obs = &e.obs[t * bytes];
+      tr.next_obs = last ? tr.obs : &e.obs[(t + 1) * bytes];  // a terminal's is never read
+      tr.action = action.data();
+      tr.reward = e.rewards[t];
+      tr.terminated = done;
+      tr.episode_start = t == 0;
+      if (cache_prior_) {
+        prior_->query(tr.obs, 1, prior_mean_.data(), prior_std_.data());
+        demo_replay_->add(tr, prior_mean_.data(), prior_std_.data());
+      } else {
+        demo_replay_->add(tr);
+      }
+    }
 }
 
 std::vector<torch::Tensor> ActorCritic::all_parameters() const {
@@ -232,21 +355,58 @@ void ActorCritic::act(const void* obs, ActMode mode, float* action) {
   } else {
     out = sample_policy(x).action;
   }
+  if (imitation_) {
+    choose_with_imitation(obs, x, out, action);
+    return;
+  }
   out = out.to(torch::kCPU).contiguous();
   std::copy(out.data_ptr<float>(), out.data_ptr<float>() + a, action);
 }
 
+void ActorCritic::choose_with_imitation(const void* obs, const torch::Tensor& x,
+                                        const torch::Tensor& policy_action, float* action) {
+  const int a = spec_.action_dim;
+  acted_mean_.resize(a);
+  acted_std_.resize(a);
+  prior_->query(obs, 1, acted_mean_.data(), acted_std_.data());
+  const auto* bytes = static_cast<const unsigned char*>(obs);
+  acted_obs_.assign(bytes, bytes + spec_.obs_bytes());
+  // The prior's mean as an action, as BC acts with it: clipped to the action box.
+  torch::Tensor imitation = torch::from_blob(acted_mean_.data(), {1, a}).clamp(-1.0, 1.0).to(device_);
+  auto both = torch::cat({policy_action.to(imitation.dtype()), imitation});  // (2, A)
+  auto q_of = [&](nn::QNetwork& q) {
+    auto f = q->encode(x);
+    return q->head(f.expand({2, f.size(1)}), both);
+  };
+  auto q = torch::min(q_of(q1_), q_of(q2_)).to(torch::kCPU);
+  const int pick = better_proposal(q[0].item<double>(), q[1].item<double>());
+  ++acts_;
+  imitation_acts_ += pick;
+  auto chosen = both[pick].to(torch::kCPU).contiguous();
+  std::copy(chosen.data_ptr<float>(), chosen.data_ptr<float>() + a, action);
+}
+
 Metrics ActorCritic::observe(const Transition& t) {
   if (cache_prior_) {
-    prior_clock_.time([&] { prior_->query(t.obs, 1, prior_mean_.data(), prior_std_.data()); });
-    replay_->add(t, prior_mean_.data(), prior_std_.data());
+    // IBRL's act() asked the prior about this observation already: the same answer.
+    const bool asked = !acted_obs_.empty() && std::memcmp(acted_obs_.data(), t.obs, acted_obs_.size()) == 0;
+    if (asked) {
+      replay_->add(t, acted_mean_.data(), acted_std_.data());
+    } else {
+      prior_clock_.time([&] { prior_->query(t.obs, 1, prior_mean_.data(), prior_std_.data()); });
+      replay_->add(t, prior_mean_.data(), prior_std_.data());
+    }
   } else {
     replay_->add(t);
   }
   ++transitions_;
   if (transitions_ < warmup_ || replay_->size() < 1 || (transitions_ - warmup_) % update_every_ != 0)
     return {};
-  return update_clock_.time([&] { return update(); });
+  return update_clock_.time([&] {
+    Metrics m;
+    for (long i = 0; i < settings_.updates_per_step; ++i) m = update();
+    return m;
+  });
 }
 
 std::map<std::string, double> ActorCritic::profile() const {
@@ -260,7 +420,13 @@ void ActorCritic::reset_profile() {
 }
 
 Metrics ActorCritic::update() {
-  replay_->sample(rng_.std_rng, batch_);
+  if (demo_replay_) {
+    // RLPD's symmetric sampling: the online rows first, then the demonstrations'.
+    replay_->sample_rows(rng_.std_rng, batch_, 0, batch_size_ - demo_rows_);
+    demo_replay_->sample_rows(rng_.std_rng, batch_, batch_size_ - demo_rows_, demo_rows_);
+  } else {
+    replay_->sample(rng_.std_rng, batch_);
+  }
   if (prior_ && !cache_prior_) {
     // As the reference code does it: the prior on every batch (same answer, more work).
     const double before = prior_clock_.seconds();
@@ -319,6 +485,14 @@ Metrics ActorCritic::finish_update(const RegulariserTerms& terms, const ActorCri
   m["q_mean"] = torch::min(q1_data, q2_data).mean().item<double>();
   m["policy_std"] = pi.dist.std.mean().item<double>();
   m["updates"] = static_cast<double>(updates_);
+  if (imitation_) {
+    // How often the imitation actor won since the last update, acting (explore or test), and in
+    // this batch's V targets.
+    if (acts_ > 0)
+      m["imitation_action_share"] = static_cast<double>(imitation_acts_) / static_cast<double>(acts_);
+    acts_ = imitation_acts_ = 0;
+  }
+  if (demo_replay_) m["demo_rows"] = static_cast<double>(demo_rows_);
   return m;
 }
 
@@ -390,8 +564,15 @@ Metrics ActorCritic::sac_update(ReplayBatch& b) {
   q2_pi = shared_encoder_ ? q2_->head(l2.detach(), pi.action) : q2_->forward(b.obs, pi.action);
   PolicyBatch pb{pi.dist.mean, pi.dist.std, pi.log_prob, b.prior_mean, b.prior_std};
   RegulariserTerms terms = regulariser_->terms(pb);
-  ActorCriticLosses l =
-      actor_critic_losses(q1_data, q2_data, q1_pi, q2_pi, v, v_next, b.reward, b.terminated, terms, gamma_);
+  torch::Tensor imitation_q;  // IBRL: min_i Q_i(s, mu_E(s)), a target only
+  if (imitation_) {
+    torch::NoGradGuard no_grad;
+    const auto mu = b.prior_mean.clamp(-1.0, 1.0);
+    imitation_q = shared_encoder_ ? torch::min(q1_->head(l1.detach(), mu), q2_->head(l2.detach(), mu))
+                                  : torch::min(q1_->forward(b.obs, mu), q2_->forward(b.obs, mu));
+  }
+  ActorCriticLosses l = actor_critic_losses(q1_data, q2_data, q1_pi, q2_pi, v, v_next, b.reward, b.terminated,
+                                            terms, gamma_, imitation_q);
 
   backward_losses(l);  // on two threads down to the features' leaves, on one through the encoders
   auto encoder_backward = [](const torch::Tensor& features, const torch::Tensor& leaf_of_it) {
@@ -413,7 +594,13 @@ Metrics ActorCritic::sac_update(ReplayBatch& b) {
         v_opt_->step();
       },
       [&] { q_opt_->step(); });
-  return finish_update(terms, l, q1_data, q2_data, pi);
+  Metrics m = finish_update(terms, l, q1_data, q2_data, pi);
+  if (imitation_)
+    m["imitation_bootstrap_share"] = (imitation_q > torch::min(q1_pi, q2_pi).detach() - terms.value)
+                                         .to(torch::kFloat)
+                                         .mean()
+                                         .item<double>();
+  return m;
 }
 
 NamedState ActorCritic::named_state() const {
@@ -439,9 +626,32 @@ void ActorCritic::save(const std::string& dir) const {
                                                               {"config", config_}});
 }
 
-void ActorCritic::save_policy(const std::string& dir) const { save_policy_file(dir, *policy_); }
+// IBRL acts with its critics too (the better proposal by Q): they go into policy.pt beside the
+// policy, so that the kept best policy tests as it acted.
+void ActorCritic::save_policy(const std::string& dir) const {
+  if (!imitation_) {
+    save_policy_file(dir, *policy_);
+    return;
+  }
+  fs::create_directories(dir);
+  torch::serialize::OutputArchive archive;
+  save_module(archive, "policy", *policy_);
+  save_module(archive, "q1", *q1_);
+  save_module(archive, "q2", *q2_);
+  priorlab::nn::save_archive_file(archive, (fs::path(dir) / "policy.pt").string());
+}
 
-void ActorCritic::load_policy(const std::string& dir) { load_policy_file(dir, *policy_, device_); }
+void ActorCritic::load_policy(const std::string& dir) {
+  if (!imitation_) {
+    load_policy_file(dir, *policy_, device_);
+    return;
+  }
+  torch::serialize::InputArchive archive;
+  archive.load_from((fs::path(dir) / "policy.pt").string(), device_);
+  load_module(archive, "policy", *policy_);
+  load_module(archive, "q1", *q1_);
+  load_module(archive, "q2", *q2_);
+}
 
 void ActorCritic::load(const std::string& dir) {
   nlohmann::json state = read_json((fs::path(dir) / "actor_critic.json").string());

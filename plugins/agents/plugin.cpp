@@ -1,4 +1,5 @@
-// agents: the learning agents (actor_critic with its regularisers, ppo, gail).
+// agents: the learning agents (actor_critic with its regularisers, rlpd and ibrl built from it, ppo,
+// gail).
 #include "actor_critic.h"
 #include "gail.h"
 #include "ppo.h"
@@ -24,6 +25,21 @@ const priorlab::LibraryDescriptor* describe() {
         a::ActorCritic::schema(),
         [](const nlohmann::json& c, const Context& ctx) {
           require_spec(ctx, "actor_critic");
+          return priorlab::make_component<Agent, a::ActorCritic>(c, ctx);
+        }},
+       {ComponentKind::agent, "rlpd",
+        "RLPD: the actor-critic as SAC with symmetric sampling from the demonstrations and LayerNorm critics",
+        a::ActorCritic::rlpd_schema(),
+        [](const nlohmann::json& c, const Context& ctx) {
+          require_spec(ctx, "rlpd");
+          return priorlab::make_component<Agent, a::ActorCritic>(c, ctx);
+        }},
+       {ComponentKind::agent, "ibrl",
+        "IBRL: the actor-critic as SAC with the prior's mean as imitation actor, acting and bootstrapping by "
+        "Q",
+        a::ActorCritic::ibrl_schema(),
+        [](const nlohmann::json& c, const Context& ctx) {
+          require_spec(ctx, "ibrl");
           return priorlab::make_component<Agent, a::ActorCritic>(c, ctx);
         }},
        {ComponentKind::agent, "ppo", "PPO with the clipped surrogate and GAE", a::Ppo::schema(),

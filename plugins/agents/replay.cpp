@@ -164,13 +164,19 @@ ReplayBatch ReplayBuffer::make_batch(int batch_size) const {
 }
 
 void ReplayBuffer::sample(std::mt19937_64& rng, ReplayBatch& batch) const {
-  if (size() == 0) throw std::logic_error("sampling an empty replay");
-  std::uniform_int_distribution<long> pick(0, size() - 1);
-  for (auto& i : batch.index) i = pick(rng);
-  gather(batch.index, batch);
+  sample_rows(rng, batch, 0, static_cast<long>(batch.index.size()));
 }
 
-void ReplayBuffer::gather(const std::vector<long>& index, ReplayBatch& batch) const {
+void ReplayBuffer::sample_rows(std::mt19937_64& rng, ReplayBatch& batch, long begin, long count) const {
+  if (size() == 0) throw std::logic_error("sampling an empty replay");
+  std::uniform_int_distribution<long> pick(0, size() - 1);
+  std::vector<long> index(static_cast<std::size_t>(count));
+  for (auto& i : index) i = pick(rng);
+  std::copy(index.begin(), index.end(), batch.index.begin() + begin);
+  gather(index, batch, begin);
+}
+
+void ReplayBuffer::gather(const std::vector<long>& index, ReplayBatch& batch, long begin) const {
   const std::size_t stack = frame_bytes_ * k_;
   auto* obs = static_cast<unsigned char*>(batch.obs.data_ptr());
   auto* next = static_cast<unsigned char*>(batch.next_obs.data_ptr());
@@ -178,8 +184,9 @@ void ReplayBuffer::gather(const std::vector<long>& index, ReplayBatch& batch) co
   float* reward = batch.reward.data_ptr<float>();
   float* term = batch.terminated.data_ptr<float>();
   float* trunc = batch.truncated.data_ptr<float>();
-  for (std::size_t j = 0; j < index.size(); ++j) {
-    const long at = slot(index[j]);
+  for (std::size_t i = 0; i < index.size(); ++i) {
+    const auto j = static_cast<std::size_t>(begin) + i;  // the batch row
+    const long at = slot(index[i]);
     const std::int64_t* ids = &ids_[static_cast<std::size_t>(at) * 2 * k_];
     join(ids, obs + j * stack);
     join(ids + k_, next + j * stack);

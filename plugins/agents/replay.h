@@ -55,7 +55,10 @@ class ReplayBuffer {
   ReplayBatch make_batch(int batch_size) const;
   // Uniform sample (with replacement) into the batch; converts to the network input.
   void sample(std::mt19937_64& rng, ReplayBatch& batch) const;
-  void gather(const std::vector<long>& index, ReplayBatch& batch) const;
+  // The same into rows [begin, begin + count) of the batch, their indices into batch.index
+  // there (RLPD's symmetric sampling fills one batch from two buffers).
+  void sample_rows(std::mt19937_64& rng, ReplayBatch& batch, long begin, long count) const;
+  void gather(const std::vector<long>& index, ReplayBatch& batch, long begin = 0) const;
 
   // Transition i (0 = oldest stored) as the environment wrote it (tests, uncached priors).
   void observation(long i, bool next, void* out) const;

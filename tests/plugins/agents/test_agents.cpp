@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <random>
+#include <set>
 
 #include <cmath>
 #include <cstdio>
@@ -347,6 +348,140 @@ TEST(ActorCritic, PriorIsQueriedOncePerStoredTransition) {
   auto a = agent.all_parameters(), b = plain.all_parameters();
   ASSERT_EQ(a.size(), b.size());
   for (std::size_t i = 0; i < a.size(); ++i) EXPECT_TRUE(torch::allclose(a[i], b[i], 1e-4, 1e-5)) << i;
+}
+
+// RLPD's batches (docs/agents.md): of a batch of 8 at demo_ratio 0.5, the last 4 rows are
+// demonstrated transitions and the first 4 online ones, counted by their observations; the
+// demonstrations' replay holds every step (a format 1 file's rewards recomputed: +1 and terminal
+// on each success's last step); its critics have their LayerNorms; updates_per_step multiplies
+// the updates.
+TEST(Rlpd, EveryBatchIsHalfDemonstrationsAndItsCriticsAreLayerNormed) {
+  auto dir = testkit::scratch_dir("rlpd");
+  World w(4);
+  w.ctx.demonstrations = write_demos(dir);
+  w.ctx.prior = nullptr;
+  auto config = small_ac();
+  config["demo_ratio"] = 0.5;
+  config["critic_layer_norm"] = true;
+  ActorCritic agent(config, w.ctx, make_regulariser("entropy", w.ctx));
+  ASSERT_NE(agent.demo_replay(), nullptr);
+  EXPECT_EQ(agent.demo_replay()->size(), 150);
+  int terminals = 0;
+  for (long i = 0; i < 150; ++i) terminals += agent.demo_replay()->terminated(i);
+  EXPECT_EQ(terminals, 3);
+  EXPECT_EQ(agent.demo_replay()->reward(49), 1.0f);
+  EXPECT_EQ(agent.demo_replay()->reward(48), 0.0f);
+  std::set<std::vector<float>> demonstrated;
+  {
+    DemoReader reader(w.ctx.demonstrations);
+    for (int e = 0; e < 3; ++e) {
+      const DemoEpisode ep = reader.episode(e);
+      const auto* f = reinterpret_cast<const float*>(ep.obs.data());
+      for (long t = 0; t < ep.length; ++t) demonstrated.insert(std::vector<float>(f + 3 * t, f + 3 * t + 3));
+    }
+  }
+  run_episodes(agent, 0, 1);  // 50 steps: 21 updates
+  EXPECT_EQ(agent.updates(), 21);
+  const ReplayBatch& b = agent.last_batch();
+  const float* obs = b.obs.data_ptr<float>();
+  for (int row = 0; row < 8; ++row)
+    EXPECT_EQ(demonstrated.count(std::vector<float>(obs + 3 * row, obs + 3 * row + 3)), row >= 4 ? 1u : 0u)
+        << "row " << row;
+  int norms = 0;
+  for (const auto& p : agent.q1()->named_parameters()) norms += p.key().find("_norm") != std::string::npos;
+  EXPECT_EQ(norms, 6);  // three LayerNorms, each a scale and a shift
+  World plain_world(4);
+  ActorCritic plain(small_ac(), plain_world.ctx, make_regulariser("entropy", plain_world.ctx));
+  for (const auto& p : plain.q1()->named_parameters()) EXPECT_EQ(p.key().find("_norm"), std::string::npos);
+  // The update-to-data ratio.
+  World w3(4);
+  w3.ctx.demonstrations = w.ctx.demonstrations;
+  w3.ctx.prior = nullptr;
+  config["updates_per_step"] = 3;
+  ActorCritic utd(config, w3.ctx, make_regulariser("entropy", w3.ctx));
+  run_episodes(utd, 0, 1);
+  EXPECT_EQ(utd.updates(), 63);
+  Context no_demos = w.ctx;
+  no_demos.demonstrations.clear();
+  EXPECT_THROW(ActorCritic(config, no_demos, make_regulariser("entropy", no_demos)), std::runtime_error);
+}
+
+Metrics drive_pendulum_until(Agent& agent, const std::string& key);  // below, with the GAIL tests
+
+namespace {
+// Sets both critics of `agent` by hand to Q(s, a) = sign * a_0 + 1 for |a_0| <= 1: every weight
+// zero but the path from the action's first component through one unit of each layer.
+void set_critics_by_hand(ActorCritic& agent, float sign) {
+  torch::NoGradGuard no_grad;
+  for (nn::QNetwork* q : {&agent.q1(), &agent.q2()}) {
+    for (auto& p : (*q)->parameters()) p.zero_();
+    auto named = (*q)->named_parameters();
+    named["action.weight"][0][0] = sign;
+    named["action.bias"][0] = 1.0f;
+    named["fc1.weight"][0][nn::EncoderImpl::kFeatures] = 1.0f;
+    named["fc2.weight"][0][0] = 1.0f;
+    named["out.weight"][0][0] = 1.0f;
+  }
+}
+}  // namespace
+
+// IBRL: acting takes whichever of the policy's action and the prior's mean (clipped) the critics
+// value more, with critics set by hand so that the right answer is known; the prior's answer for
+// the observation acted on is the one observe() stores (one query); the V target is the better of
+// the policy's soft value and the imitation actor's Q, against hand-computed values.
+TEST(Ibrl, ActsAndBootstrapsWithTheBetterOfThePolicyAndThePriorsMean) {
+  World w(6);
+  auto config = small_ac();
+  config["imitation_actor"] = "prior_mean";
+  ActorCritic agent(config, w.ctx, make_regulariser("entropy", w.ctx));
+  const float obs[3] = {1.0f, 0.0f, 0.0f};  // the stand-in prior's mean: 0.5 tanh(1)
+  const float imitation = static_cast<float>(0.5 * std::tanh(1.0));
+  float policy_action = 0;
+  {
+    torch::NoGradGuard no_grad;
+    policy_action =
+        torch::tanh(agent.policy()->forward(torch::from_blob(const_cast<float*>(obs), {1, 3})).mean)
+            .item<float>();
+  }
+  ASSERT_NE(policy_action, imitation);
+  for (float sign : {1.0f, -1.0f}) {
+    set_critics_by_hand(agent, sign);
+    float action = 0;
+    agent.act(obs, ActMode::deterministic, &action);
+    const float q_policy = sign * policy_action + 1, q_imitation = sign * imitation + 1;
+    EXPECT_FLOAT_EQ(action, q_imitation > q_policy ? imitation : policy_action) << "sign " << sign;
+  }
+  EXPECT_EQ(better_proposal(1.0, 2.0), 1);
+  EXPECT_EQ(better_proposal(2.0, 1.0), 0);
+  EXPECT_EQ(better_proposal(1.0, 1.0), 0);
+  // observe() of the observation just acted on stores the prior's answer from act().
+  const long before = w.prior->queries;
+  float action = 0;
+  const float fresh[3] = {0.2f, 0.3f, 0.4f}, next[3] = {0.9f, 0.1f, 0.0f};
+  agent.act(fresh, ActMode::deterministic, &action);
+  EXPECT_EQ(w.prior->queries, before + 1);
+  agent.observe(Transition{fresh, &action, -1.0, next, false, false, true});
+  EXPECT_EQ(w.prior->queries, before + 1);
+  agent.observe(Transition{next, &action, -1.0, fresh, false, false, false});  // not acted on
+  EXPECT_EQ(w.prior->queries, before + 2);
+  // The V target: max(min Q(s, a~) - value term, min Q(s, mu_E)).
+  auto t = [](std::vector<float> v) { return torch::tensor(v); };
+  RegulariserTerms terms{t({0.1f, 0.1f}), t({0.0f, 0.0f}), t({0.0f, 0.0f})};
+  ActorCriticLosses l = actor_critic_losses(t({0, 0}), t({0, 0}), t({1.0f, 2.0f}), t({1.5f, 1.0f}), t({0, 0}),
+                                            t({0, 0}), t({0, 0}), t({0, 0}), terms, 0.99, t({2.0f, 0.5f}));
+  EXPECT_FLOAT_EQ(l.v_target[0].item<float>(), 2.0f);
+  EXPECT_FLOAT_EQ(l.v_target[1].item<float>(), 0.9f);
+  ActorCriticLosses plain = actor_critic_losses(t({0, 0}), t({0, 0}), t({1.0f, 2.0f}), t({1.5f, 1.0f}),
+                                                t({0, 0}), t({0, 0}), t({0, 0}), t({0, 0}), terms, 0.99);
+  EXPECT_FLOAT_EQ(plain.v_target[0].item<float>(), 0.9f);
+  // Its updates report how often the imitation actor won.
+  Metrics m = drive_pendulum_until(agent, "imitation_bootstrap_share");
+  ASSERT_TRUE(m.count("imitation_action_share"));
+  EXPECT_GE(m["imitation_bootstrap_share"], 0.0);
+  EXPECT_LE(m["imitation_bootstrap_share"], 1.0);
+  Context no_prior = w.ctx;
+  no_prior.prior = nullptr;
+  EXPECT_THROW(ActorCritic(config, no_prior, make_regulariser("entropy", no_prior)), std::runtime_error);
 }
 
 TEST(Ppo, HalfSaveLoadHalfEqualsStraightMidRollout) {

@@ -2,7 +2,8 @@
 //   SAC (actor_critic + entropy) mean return >= -250 over the last 10 episodes within 20,000
 //   steps, 3 of 3 seeds; PPO from random to >= -600 within 300,000 steps; GAIL from a SAC
 //   expert's demonstrations reaches at least half the expert's improvement over random;
-//   actor_critic with an ensemble prior fitted on those demonstrations learns faster than SAC.
+//   actor_critic with an ensemble prior fitted on those demonstrations learns faster than SAC, and
+//   so do RLPD (those demonstrations in half of each batch) and IBRL (that prior's mean as actor).
 // Each test prints its numbers (docs/agents.md collects them).
 #include <gtest/gtest.h>
 
@@ -220,4 +221,53 @@ TEST(Learning, AnExpertPriorMakesTheActorCriticLearnFaster) {
       "[learning] over 3 seeds: policy_constraint + prior %.1f, value_penalty + prior %.1f, SAC %.1f\n",
       m_with, mean3(penalty), m_without);
   EXPECT_GT(m_with, m_without);
+}
+
+// The baselines after the paper (docs/agents.md) on the SAC expert's demonstrations (their rewards
+// recorded as the environment gave them): RLPD with half of each batch from them, IBRL with the
+// ensemble prior's mean as its imitation actor, against SAC, same seeds and budget as the test
+// above. Each must beat SAC's mean return over episodes 6-30 across three seeds.
+TEST(Learning, RlpdAndIbrlLearnFasterThanSacFromTheExpertsDemonstrations) {
+  PluginRegistry registry;
+  testkit::load_build_plugins(registry);
+  if (!registry.find(ComponentKind::prior, "ensemble")) GTEST_SKIP() << "the priors plugin is not built";
+  double expert = 0;
+  const std::string demos = expert_demos(&expert);
+  {
+    DemoReader reader(demos);
+    ASSERT_FALSE(reader.episode(0).rewards_recomputed) << "the expert's rewards were not recorded";
+  }
+  World fit(0);
+  auto prior = registry.create_as<Prior>(ComponentKind::prior, nlohmann::json("ensemble"), fit.ctx);
+  auto fit_dir = shared_dir() / "prior_fit_ibrl";
+  std::filesystem::create_directories(fit_dir);
+  prior->fit(demos, fit_dir.string());
+  const long steps = 6000;
+  auto entropy = [](const Context& ctx) {
+    return std::make_shared<regularisers::Entropy>(testkit::configured<regularisers::Entropy>(), ctx);
+  };
+  std::vector<double> rlpd, ibrl, sac;
+  for (std::uint64_t seed : {0, 1, 2}) {
+    World a(seed), b(seed), c(seed);
+    a.ctx.demonstrations = demos;
+    b.ctx.prior = prior;
+    auto rlpd_config = sac_config();
+    rlpd_config["demo_ratio"] = 0.5;
+    rlpd_config["critic_layer_norm"] = true;
+    auto ibrl_config = sac_config();
+    ibrl_config["imitation_actor"] = "prior_mean";
+    ActorCritic r(rlpd_config, a.ctx, entropy(a.ctx)), i(ibrl_config, b.ctx, entropy(b.ctx)),
+        s(sac_config(), c.ctx, entropy(c.ctx));
+    auto rr = train(r, steps, seed), ri = train(i, steps, seed), rs = train(s, steps, seed);
+    rlpd.push_back(mean_of(rr, 5, rr.size()));
+    ibrl.push_back(mean_of(ri, 5, ri.size()));
+    sac.push_back(mean_of(rs, 5, rs.size()));
+    std::printf("[learning] seed %llu, episodes 6-30: RLPD %.1f, IBRL %.1f, SAC %.1f (expert %.1f)\n",
+                static_cast<unsigned long long>(seed), rlpd.back(), ibrl.back(), sac.back(), expert);
+  }
+  auto mean3 = [](const std::vector<double>& v) { return std::accumulate(v.begin(), v.end(), 0.0) / 3; };
+  std::printf("[learning] over 3 seeds: RLPD %.1f, IBRL %.1f, SAC %.1f\n", mean3(rlpd), mean3(ibrl),
+              mean3(sac));
+  EXPECT_GT(mean3(rlpd), mean3(sac));
+  EXPECT_GT(mean3(ibrl), mean3(sac));
 }

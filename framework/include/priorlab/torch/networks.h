@@ -11,6 +11,10 @@
 // Q network: 256 features ++ (action -> 64 ReLU) -> 128 ReLU -> 32 ReLU -> 1.
 // V network: 256 features -> 128 ReLU -> 32 ReLU -> 1.
 // Discriminator: the Q network's shape with a sigmoid output.
+// Critics with layer_norm (RLPD's LayerNorm critics, Ball et al. 2023): each hidden Linear of the
+// Q and V heads is followed by a LayerNorm (learned scale and shift) before its ReLU; the
+// encoder is unchanged. Off by default, and then the modules and their initialisation are
+// exactly those without it.
 #pragma once
 
 #include <cstdint>
@@ -76,7 +80,8 @@ TORCH_MODULE(GaussianPolicy);
 
 class QNetworkImpl : public torch::nn::Module {
  public:
-  QNetworkImpl(const ObsLayout& layout, std::int64_t action_dim, bool sigmoid = false);
+  QNetworkImpl(const ObsLayout& layout, std::int64_t action_dim, bool sigmoid = false,
+               bool layer_norm = false);
   torch::Tensor forward(const torch::Tensor& obs, const torch::Tensor& action);
   // With the encoder's features already computed: one encoder pass serves several actions.
   torch::Tensor encode(const torch::Tensor& obs);
@@ -86,12 +91,13 @@ class QNetworkImpl : public torch::nn::Module {
   bool sigmoid_;
   Encoder encoder_{nullptr};
   torch::nn::Linear a1_{nullptr}, h1_{nullptr}, h2_{nullptr}, out_{nullptr};
+  torch::nn::LayerNorm n_a1_{nullptr}, n_h1_{nullptr}, n_h2_{nullptr};  // layer_norm only
 };
 TORCH_MODULE(QNetwork);
 
 class VNetworkImpl : public torch::nn::Module {
  public:
-  explicit VNetworkImpl(const ObsLayout& layout);
+  explicit VNetworkImpl(const ObsLayout& layout, bool layer_norm = false);
   torch::Tensor forward(const torch::Tensor& obs);
   torch::Tensor encode(const torch::Tensor& obs);
   torch::Tensor head(const torch::Tensor& features);
@@ -99,6 +105,7 @@ class VNetworkImpl : public torch::nn::Module {
  private:
   Encoder encoder_{nullptr};
   torch::nn::Linear h1_{nullptr}, h2_{nullptr}, out_{nullptr};
+  torch::nn::LayerNorm n_h1_{nullptr}, n_h2_{nullptr};  // layer_norm only
 };
 TORCH_MODULE(VNetwork);
 
