@@ -126,6 +126,22 @@ std::string expert_demos(double* expert_return) {
   return file;
 }
 
+// The ensemble prior fitted on those demonstrations (fitted once; reused by the prior and IBRL
+// tests), or null where the priors plugin is not built.
+std::shared_ptr<Prior> expert_prior(const std::string& demos) {
+  static PluginRegistry registry;  // declared first: its libraries outlive the prior
+  static std::shared_ptr<Prior> prior;
+  if (prior) return prior;
+  testkit::load_build_plugins(registry);
+  if (!registry.find(ComponentKind::prior, "ensemble")) return nullptr;
+  World w(0);
+  prior = registry.create_as<Prior>(ComponentKind::prior, nlohmann::json("ensemble"), w.ctx);
+  auto fit_dir = shared_dir() / "prior_fit";
+  std::filesystem::create_directories(fit_dir);
+  prior->fit(demos, fit_dir.string());
+  return prior;
+}
+
 }  // namespace
 
 TEST(Learning, SacSolvesPendulumWithin20kStepsOnThreeSeeds) {
@@ -176,16 +192,9 @@ TEST(Learning, GailReachesHalfTheExpertsImprovementOverRandom) {
 }
 
 TEST(Learning, AnExpertPriorMakesTheActorCriticLearnFaster) {
-  PluginRegistry registry;
-  testkit::load_build_plugins(registry);
-  if (!registry.find(ComponentKind::prior, "ensemble")) GTEST_SKIP() << "the priors plugin is not built";
   double expert = 0;
-  const std::string demos = expert_demos(&expert);
-  World w(0);
-  auto prior = registry.create_as<Prior>(ComponentKind::prior, nlohmann::json("ensemble"), w.ctx);
-  auto fit_dir = shared_dir() / "prior_fit";
-  std::filesystem::create_directories(fit_dir);
-  prior->fit(demos, fit_dir.string());
+  auto prior = expert_prior(expert_demos(&expert));
+  if (!prior) GTEST_SKIP() << "the priors plugin is not built";
   const long steps = 6000;
   // The policy constraint holds KL(pi || prior) under eps whatever the rewards' scale, so it is
   // the variant this test asserts on. The value penalty's alpha (0.002) is the paper's for +-1
@@ -228,20 +237,14 @@ TEST(Learning, AnExpertPriorMakesTheActorCriticLearnFaster) {
 // ensemble prior's mean as its imitation actor, against SAC, same seeds and budget as the test
 // above. Each must beat SAC's mean return over episodes 6-30 across three seeds.
 TEST(Learning, RlpdAndIbrlLearnFasterThanSacFromTheExpertsDemonstrations) {
-  PluginRegistry registry;
-  testkit::load_build_plugins(registry);
-  if (!registry.find(ComponentKind::prior, "ensemble")) GTEST_SKIP() << "the priors plugin is not built";
   double expert = 0;
   const std::string demos = expert_demos(&expert);
   {
     DemoReader reader(demos);
     ASSERT_FALSE(reader.episode(0).rewards_recomputed) << "the expert's rewards were not recorded";
   }
-  World fit(0);
-  auto prior = registry.create_as<Prior>(ComponentKind::prior, nlohmann::json("ensemble"), fit.ctx);
-  auto fit_dir = shared_dir() / "prior_fit_ibrl";
-  std::filesystem::create_directories(fit_dir);
-  prior->fit(demos, fit_dir.string());
+  auto prior = expert_prior(demos);
+  if (!prior) GTEST_SKIP() << "the priors plugin is not built";
   const long steps = 6000;
   auto entropy = [](const Context& ctx) {
     return std::make_shared<regularisers::Entropy>(testkit::configured<regularisers::Entropy>(), ctx);
