@@ -262,24 +262,18 @@ void ActorCritic::load_demonstrations() {
       info.action_dim() != spec_.action_dim)
     throw std::runtime_error(context_.demonstrations +
                              ": its observations or actions are not this environment's (" + spec_.name + ")");
-  std::vector<DemoEpisode> episodes;
+  // The capacity from the headers; then one episode's frames in memory at a time (the
+  // roundabout's 40 are about 1 GB of frames).
   long steps = 0;
-  int recomputed = 0;
-  for (int i = 0; i < info.episodes; ++i) {
-    episodes.push_back(reader.episode(i));
-    steps += episodes.back().length;
-    recomputed += episodes.back().rewards_recomputed;
-  }
+  for (int i = 0; i < info.episodes; ++i) steps += reader.episode_header(i).length;
   if (steps == 0) throw std::runtime_error(context_.demonstrations + ": no demonstrated steps");
-  if (recomputed > 0)
-    context_.warn("actor_critic",
-                  context_.demonstrations + ": " + std::to_string(recomputed) +
-                      " demonstration(s) without recorded rewards (format 1): the sparse reward of "
-                      "each one's success is used (docs/demonstrators.md)");
   demo_replay_ = std::make_unique<ReplayBuffer>(spec_, steps, settings_.frame_channels, cache_prior_);
   const std::size_t bytes = spec_.obs_bytes();
   std::vector<float> action(static_cast<std::size_t>(spec_.action_dim));
-  for (const DemoEpisode& e : episodes)
+  int recomputed = 0;
+  for (int i = 0; i < info.episodes; ++i) {
+    const DemoEpisode e = reader.episode(i);
+    recomputed += e.rewards_recomputed;
     for (long t = 0; t < e.length; ++t) {
       const bool done = e.dones[t] != 0, last = t + 1 == e.length;
       // A last step that is no terminal (a timeout) has no next observation in the file.
@@ -301,6 +295,12 @@ void ActorCritic::load_demonstrations() {
         demo_replay_->add(tr);
       }
     }
+  }
+  if (recomputed > 0)
+    context_.warn("actor_critic",
+                  context_.demonstrations + ": " + std::to_string(recomputed) +
+                      " demonstration(s) without recorded rewards (format 1): the sparse reward of "
+                      "each one's success is used (docs/demonstrators.md)");
 }
 
 std::vector<torch::Tensor> ActorCritic::all_parameters() const {
