@@ -29,6 +29,11 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PRIORLAB_MANIFE
 file(READ ${PRIORLAB_MANIFEST_SCHEMA} PRIORLAB_MANIFEST_SCHEMA_TEXT)
 file(READ ${PRIORLAB_SITE_LAYOUT_SCHEMA} PRIORLAB_SITE_LAYOUT_SCHEMA_TEXT)
 configure_file(src/core/schemas_embedded.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/schemas_embedded.cpp @ONLY)
+# The bridge to Optuna of a manifest's sweep.search, run as `python3 -c TEXT` (search/search.h).
+set(PRIORLAB_OPTUNA_BRIDGE ${CMAKE_CURRENT_SOURCE_DIR}/src/search/optuna_bridge.py)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PRIORLAB_OPTUNA_BRIDGE})
+file(READ ${PRIORLAB_OPTUNA_BRIDGE} PRIORLAB_OPTUNA_BRIDGE_TEXT)
+configure_file(src/search/search_embedded.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/search_embedded.cpp @ONLY)
 
 # Demonstration files (HDF5), also linked into plugins that read them (priors, GAIL).
 # Its header is public (include/priorlab/demo_file.h); HDF5's headers stay its own.
@@ -46,7 +51,7 @@ find_package(OpenSSL REQUIRED COMPONENTS Crypto)
 # The ledger keeps every test episode's dynamics gzip-compressed (ledger.cpp).
 find_package(ZLIB REQUIRED)
 add_library(priorlab_core STATIC
-  ${CMAKE_CURRENT_BINARY_DIR}/schemas_embedded.cpp
+  ${CMAKE_CURRENT_BINARY_DIR}/schemas_embedded.cpp ${CMAKE_CURRENT_BINARY_DIR}/search_embedded.cpp
   # core/: JSON, schemas, the plugin registry, hashes, the CPU kernels mode, reference docs.
   src/core/json_util.cpp src/core/plugin_registry.cpp src/core/schema.cpp src/core/sha256.cpp src/core/kernels.cpp
   src/core/docs.cpp
@@ -63,6 +68,8 @@ add_library(priorlab_core STATIC
   # reporting/: tables, figures and the results site.
   src/reporting/report.cpp src/reporting/plots.cpp src/reporting/site_layout.cpp
   src/reporting/site_compute.cpp src/reporting/site_render.cpp src/reporting/report_site.cpp
+  # search/: a manifest's sweep.search, trials asked of Optuna.
+  src/search/search.cpp
   # bench/: `priorlab bench`'s measurements.
   src/bench/bench.cpp
 )

@@ -15,6 +15,11 @@ priorlab_add_test(test_runner SOURCES test_runner.cpp LIBS priorlab_core)
 add_dependencies(test_runner priorlab priorlab_test_plugins priorlab_plugins)
 target_compile_definitions(test_runner PRIVATE PRIORLAB_EXE="$<TARGET_FILE:priorlab>")
 
+# Adaptive search (sweep.search) with the real Optuna: trials, workers, kills, failures.
+priorlab_add_test(test_search SOURCES test_search.cpp LIBS priorlab_core)
+add_dependencies(test_search priorlab priorlab_test_plugins priorlab_plugins)
+target_compile_definitions(test_search PRIVATE PRIORLAB_EXE="$<TARGET_FILE:priorlab>")
+
 # Hostile strings in every field of a manifest and a ledger record (docs/security.md): refused in one line
 # or inert through validate, plan, run, ledger add, report and Slurm scripts; nothing runs.
 priorlab_add_test(test_hostile SOURCES test_hostile.cpp LIBS priorlab_core)

@@ -6,6 +6,7 @@
 #include "cli/cli.h"
 #include "execution/process.h"
 #include "experiment/plan.h"
+#include "search/search.h"
 
 namespace priorlab::cli {
 
@@ -36,6 +37,11 @@ void add_plan_command(CLI::App& app, Host& host) {
     std::printf("%s: %zu run(s) in %s\n", o->manifest.c_str(), plan.runs.size(),
                 one_line(plan.out_dir, 4096).c_str());
     print_manifest_plugin_libraries(m);
+    SearchSpec search;
+    if (search_spec(m, plan.out_dir, &search))
+      std::printf("search: study '%s' in %s, %d trial(s) of the run(s) below with Optuna's settings (%s)\n",
+                  one_line(search.study, 200).c_str(), one_line(search.storage, 4096).c_str(), search.trials,
+                  one_line(search.block["parameters"].dump(), 600).c_str());
     if (!plan.ledger_dir.empty()) std::printf("ledger: %s\n", one_line(plan.ledger_dir, 4096).c_str());
     // Labels and report names are a manifest's strings: printed on one line each, so that none
     // can move the terminal's cursor or fake a line of this output.

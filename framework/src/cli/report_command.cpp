@@ -11,6 +11,7 @@
 #include "core/docs.h"
 #include "reporting/report.h"
 #include "reporting/report_site.h"
+#include "search/search.h"
 
 namespace priorlab::cli {
 
@@ -80,6 +81,20 @@ void add_report_command(CLI::App& app, Host&) {
     } else {
       json report = build_report(runs, load_paper_results(o->paper_file), site_layout);
       std::string text = render_report(report, o->format);
+      // A folder's adaptive searches (sweep.search): each study's trials, best and importances,
+      // from the snapshot its last step wrote (no Optuna needed to read it).
+      std::vector<json> studies;
+      for (const auto& d : o->dirs)
+        for (auto& s : search_snapshots(d)) studies.push_back(std::move(s));
+      if (!studies.empty() && o->format == "json") {
+        json doc = json::parse(text);
+        doc["searches"] = studies;
+        text = doc.dump(2) + "\n";
+      } else if (o->format == "markdown") {
+        std::vector<std::string> figures;
+        for (const auto& s : studies) text += "\n" + render_search(s, o->plots_dir, &figures);
+        for (const auto& f : figures) std::fprintf(stderr, "wrote %s\n", f.c_str());
+      }
       if (o->output.empty())
         std::cout << text;
       else

@@ -5,6 +5,7 @@
 #include "cli/cli.h"
 #include "execution/runner.h"
 #include "experiment/plan.h"
+#include "search/search.h"
 
 namespace priorlab::cli {
 
@@ -38,6 +39,16 @@ void add_run_command(CLI::App& app, Host& host) {
       return;
     }
     o->run.executable = host.executable;
+    if (m.document.contains("sweep") && m.document["sweep"].contains("search")) {
+      // Trials asked of Optuna, each loaded as this manifest with its settings as the sweep's list.
+      auto load = [&](const std::vector<std::string>& extra, Manifest* trial) {
+        std::vector<std::string> sets = o->sets;
+        sets.insert(sets.end(), extra.begin(), extra.end());
+        return load_checked(o->manifest, sets, host.plugins(), trial);
+      };
+      host.exit_code = run_search(m, load, o->out_dir, o->ledger_dir, o->run);
+      return;
+    }
     host.exit_code = run_plan(plan, m, o->run);
   });
 }

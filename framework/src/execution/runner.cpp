@@ -391,8 +391,10 @@ int run_plan(Plan& plan, const Manifest& manifest, const RunOptions& given) {
   RunOptions options = given;
   if (options.jobs <= 0) options.jobs = default_jobs(plan.runs.size(), options.cores);
   // One runner per output folder (a second one would start the same stages again).
-  auto lock = FolderLock::acquire(plan.out_dir, ".priorlab-run.lock",
-                                  "priorlab run " + fs::path(manifest.file).filename().string());
+  std::unique_ptr<FolderLock> lock;
+  if (!options.holds_folder_lock)
+    lock = FolderLock::acquire(plan.out_dir, ".priorlab-run.lock",
+                               "priorlab run " + fs::path(manifest.file).filename().string());
   if (options.backend == "slurm") return submit_slurm(plan, manifest, options);
   write_plan(plan);
   const int threads = threads_per_job(manifest.runs.empty() ? 0 : manifest.runs[0].config.value("threads", 0),

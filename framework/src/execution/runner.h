@@ -16,6 +16,7 @@ struct RunOptions {
   int cores = 0;                  // 0: the machine's
   bool quiet = false;
   std::vector<std::string> sbatch_args;  // Slurm: extra #SBATCH lines (--sbatch), after the manifest's
+  bool holds_folder_lock = false;  // the caller holds the output folder's lock (a search, for all its steps)
 };
 
 // Exit code: 0 when every stage finished, 1 when any failed, 130 when interrupted.
