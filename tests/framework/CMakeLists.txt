@@ -15,6 +15,9 @@ priorlab_add_test(test_runner SOURCES test_runner.cpp LIBS priorlab_core)
 add_dependencies(test_runner priorlab priorlab_test_plugins priorlab_plugins)
 target_compile_definitions(test_runner PRIVATE PRIORLAB_EXE="$<TARGET_FILE:priorlab>")
 
+# Stop signals counted on their own thread (a binary of its own: the count stays raised).
+priorlab_add_test(test_stop_signals SOURCES test_stop_signals.cpp LIBS priorlab_core)
+
 # Adaptive search (sweep.search) with the real Optuna: trials, workers, kills, failures.
 priorlab_add_test(test_search SOURCES test_search.cpp LIBS priorlab_core)
 add_dependencies(test_search priorlab priorlab_test_plugins priorlab_plugins)

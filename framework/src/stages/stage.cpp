@@ -10,11 +10,14 @@
 #include <filesystem>
 #include <functional>
 #include <iostream>
+#include <mutex>
+#include <thread>
 
 #include <cstring>
 
 #include <dlfcn.h>
 #include <execinfo.h>
+#include <pthread.h>
 #include <unistd.h>
 
 #include "core/kernels.h"
@@ -141,12 +144,35 @@ void set_fault_context(std::function<std::string(const std::string&)> context) {
 int stop_level() { return g_stop.load(); }
 
 void install_stop_handlers() {
-  struct sigaction action {};
-  action.sa_handler = on_stop_signal;
-  sigemptyset(&action.sa_mask);
-  action.sa_flags = 0;
-  sigaction(SIGINT, &action, nullptr);
-  sigaction(SIGTERM, &action, nullptr);
+  // SIGINT and SIGTERM are taken by a thread of their own, waiting for them (sigwait), while the
+  // other threads (this one, and every thread it starts from now on) block them. A stop signal
+  // delivered to the training thread instead ran its handler on that thread's stack, below the
+  // 128 bytes the kernel spares, and interrupted its system calls: about one stage in three that
+  // was stopped shortly after resuming died of a corrupted heap ("free(): invalid size",
+  // "corrupted size vs. prev_size", a segmentation fault in the next allocation; docs/testing.md,
+  // "Stop signals"). A signal that arrives before this (a stage process the runner started with
+  // them blocked) stays pending and is counted here. The handler stays for a thread started
+  // before this call, where the kernel may still deliver one: it only counts.
+  static std::once_flag once;
+  std::call_once(once, [] {
+    struct sigaction action {};
+    action.sa_handler = on_stop_signal;
+    sigemptyset(&action.sa_mask);
+    action.sa_flags = SA_RESTART;
+    sigaction(SIGINT, &action, nullptr);
+    sigaction(SIGTERM, &action, nullptr);
+    sigset_t stops;
+    sigemptyset(&stops);
+    sigaddset(&stops, SIGINT);
+    sigaddset(&stops, SIGTERM);
+    ::pthread_sigmask(SIG_BLOCK, &stops, nullptr);
+    std::thread([stops] {
+      while (true) {
+        int signal = 0;
+        if (::sigwait(&stops, &signal) == 0) on_stop_signal(signal);
+      }
+    }).detach();
+  });
   // Past a file-size limit (RLIMIT_FSIZE) a write fails with EFBIG, which the writers report
   // naming the file, instead of the signal killing the process without a word.
   std::signal(SIGXFSZ, SIG_IGN);
