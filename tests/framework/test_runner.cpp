@@ -13,6 +13,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "cli_process.h"
 #include "core/json_util.h"
 #include "core/schema.h"
 #include "core/sha256.h"
@@ -29,20 +30,9 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct Result {
-  int code;
-  std::string output;
-};
+using Result = testkit::CliResult;
 
-Result run(const std::string& args) {
-  std::string command = std::string(PRIORLAB_EXE) + " " + args + " 2>&1";
-  std::FILE* pipe = ::popen(command.c_str(), "r");
-  std::string out;
-  std::array<char, 512> buf{};
-  while (std::fgets(buf.data(), buf.size(), pipe)) out += buf.data();
-  int status = ::pclose(pipe);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status), out};
-}
+Result run(const std::string& args) { return testkit::run_cli(args); }
 
 // Whether the host finds the LibTorch plugins (actor_critic): the tests that need them skip
 // without.
@@ -66,18 +56,7 @@ bool have_torch_plugins() {
 }
 
 pid_t spawn(const std::vector<std::string>& args, const std::string& log) {
-  pid_t pid = ::fork();
-  if (pid == 0) {
-    std::FILE* f = std::freopen(log.c_str(), "w", stderr);
-    (void)f;
-    ::dup2(2, 1);
-    std::vector<char*> argv{const_cast<char*>(PRIORLAB_EXE)};
-    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-    argv.push_back(nullptr);
-    ::execv(PRIORLAB_EXE, argv.data());
-    ::_exit(127);
-  }
-  return pid;
+  return testkit::spawn_cli(args, log);
 }
 
 int wait_exit(pid_t pid) {

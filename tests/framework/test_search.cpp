@@ -14,6 +14,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "cli_process.h"
 #include "core/json_util.h"
 #include "host_fixture.h"
 #include "search/search.h"
@@ -23,34 +24,12 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct Result {
-  int code;
-  std::string output;
-};
+using Result = testkit::CliResult;
 
-Result run(const std::string& args) {
-  std::string command = std::string(PRIORLAB_EXE) + " " + args + " 2>&1";
-  std::FILE* pipe = ::popen(command.c_str(), "r");
-  std::string out;
-  std::array<char, 512> buf{};
-  while (std::fgets(buf.data(), buf.size(), pipe)) out += buf.data();
-  int status = ::pclose(pipe);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status), out};
-}
+Result run(const std::string& args) { return testkit::run_cli(args); }
 
 pid_t spawn(const std::vector<std::string>& args, const std::string& log) {
-  pid_t pid = ::fork();
-  if (pid == 0) {
-    std::FILE* f = std::freopen(log.c_str(), "w", stderr);
-    (void)f;
-    ::dup2(2, 1);
-    std::vector<char*> argv{const_cast<char*>(PRIORLAB_EXE)};
-    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-    argv.push_back(nullptr);
-    ::execv(PRIORLAB_EXE, argv.data());
-    ::_exit(127);
-  }
-  return pid;
+  return testkit::spawn_cli(args, log);
 }
 
 bool have_optuna() {
@@ -89,9 +68,9 @@ double value_of(const json& trial) { return trial["params"]["train.agent.value"]
 }  // namespace
 
 TEST(Search, TrainingReturnWindowsAgainstHandValues) {
-  EXPECT_DOUBLE_EQ(best_window_mean({1, 5, 3, 4, -2}, 2), 4.0);     // (5 + 3) / 2
-  EXPECT_DOUBLE_EQ(last_window_mean({1, 5, 3, 4, -2}, 2), 1.0);     // (4 - 2) / 2
-  EXPECT_DOUBLE_EQ(best_window_mean({1, 5}, 20), 3.0);              // fewer than the window: all
+  EXPECT_DOUBLE_EQ(best_window_mean({1, 5, 3, 4, -2}, 2), 4.0);  // (5 + 3) / 2
+  EXPECT_DOUBLE_EQ(last_window_mean({1, 5, 3, 4, -2}, 2), 1.0);  // (4 - 2) / 2
+  EXPECT_DOUBLE_EQ(best_window_mean({1, 5}, 20), 3.0);           // fewer than the window: all
   EXPECT_DOUBLE_EQ(last_window_mean({2, 4, 9}, 1), 9.0);
   EXPECT_TRUE(std::isnan(best_window_mean({}, 3)));
 }
@@ -119,7 +98,8 @@ TEST(Search, ABadSearchBlockIsOneLineNamingItsPointer) {
     Result r = run("run " + file.string() + " --out " + (dir / "out").string());
     EXPECT_NE(r.code, 0) << r.output;
     EXPECT_NE(r.output.find(c.says), std::string::npos) << c.says << "\n" << r.output;
-    EXPECT_FALSE(fs::exists(dir / "out" / "search" / "bowl.journal")) << "no trial may be asked for: " << c.says;
+    EXPECT_FALSE(fs::exists(dir / "out" / "search" / "bowl.journal"))
+        << "no trial may be asked for: " << c.says;
   }
 }
 
@@ -132,7 +112,8 @@ TEST(Search, SeededTpeFindsTheBowlsBottomBeatsRandomTrialsAndResumesItsStudy) {
     const fs::path sub = dir / sampler;
     fs::create_directories(sub);
     const fs::path file = write_manifest(
-        sub, bowl_manifest({{"trials", trials}, {"sampler", {{"name", sampler}, {"seed", 3}, {"startup_trials", startup}}}}));
+        sub, bowl_manifest({{"trials", trials},
+                            {"sampler", {{"name", sampler}, {"seed", 3}, {"startup_trials", startup}}}}));
     Result r = run("run " + file.string() + " --out " + (sub / "out").string() + " --jobs 1 --quiet");
     ASSERT_EQ(r.code, 0) << r.output;
     studies[sampler] = snapshot(sub / "out");
@@ -159,8 +140,8 @@ TEST(Search, SeededTpeFindsTheBowlsBottomBeatsRandomTrialsAndResumesItsStudy) {
   const json plan = read_json_file((dir / "tpe" / "out" / "plans" / "bowl.json").string());
   EXPECT_EQ(plan["runs"].size(), static_cast<std::size_t>(trials));
   // Rerunning finds the study full: nothing is asked or run again, and the study is unchanged.
-  Result again = run("run " + (dir / "tpe" / "bowl.json").string() + " --out " + (dir / "tpe" / "out").string() +
-                     " --jobs 1 --quiet");
+  Result again = run("run " + (dir / "tpe" / "bowl.json").string() + " --out " +
+                     (dir / "tpe" / "out").string() + " --jobs 1 --quiet");
   ASSERT_EQ(again.code, 0) << again.output;
   EXPECT_EQ(again.output.find("search: trial"), std::string::npos) << again.output;
   EXPECT_EQ(snapshot(dir / "tpe" / "out")["best"]["number"], tpe["best"]["number"]);
@@ -180,8 +161,10 @@ TEST(Search, TwoWorkersOnOneJournalRunEveryTrialOnceAndNoMore) {
   const fs::path file = write_manifest(dir, bowl_manifest({{"trials", trials},
                                                            {"sampler", {{"name", "random"}, {"seed", 1}}},
                                                            {"storage", (dir / "study.journal").string()}}));
-  pid_t a = spawn({"run", file.string(), "--out", (dir / "a").string(), "--jobs", "1"}, (dir / "a.log").string());
-  pid_t b = spawn({"run", file.string(), "--out", (dir / "b").string(), "--jobs", "1"}, (dir / "b.log").string());
+  pid_t a =
+      spawn({"run", file.string(), "--out", (dir / "a").string(), "--jobs", "1"}, (dir / "a.log").string());
+  pid_t b =
+      spawn({"run", file.string(), "--out", (dir / "b").string(), "--jobs", "1"}, (dir / "b.log").string());
   int sa = 0, sb = 0;
   ::waitpid(a, &sa, 0);
   ::waitpid(b, &sb, 0);
@@ -189,7 +172,9 @@ TEST(Search, TwoWorkersOnOneJournalRunEveryTrialOnceAndNoMore) {
   ASSERT_TRUE(WIFEXITED(sb) && WEXITSTATUS(sb) == 0);
   // The study as the journal holds it once both are done.
   const json s = optuna_bridge(
-      "summary", {{"search", {{"storage", (dir / "study.journal").string()}, {"study", "bowl"}, {"direction", "maximize"}}}});
+      "summary",
+      {{"search",
+        {{"storage", (dir / "study.journal").string()}, {"study", "bowl"}, {"direction", "maximize"}}}});
   ASSERT_EQ(s["trials"].size(), static_cast<std::size_t>(trials)) << s.dump();
   std::set<int> numbers;
   std::set<std::string> folders;
@@ -215,19 +200,22 @@ TEST(Search, AKilledStudyLosesNoFinishedTrialAndItsRunningTrialResumes) {
   const fs::path dir = testkit::scratch_dir("kill");
   const int trials = 4;
   // A slow agent (a sleep per step), so that the kill finds a trial's run halfway.
-  json m = bowl_manifest({{"trials", trials}, {"sampler", {{"name", "random"}, {"seed", 2}}},
-                          {"parameters", {{"env.target", {{"type", "float"}, {"low", 0}, {"high", 1}}}}}},
-                         {{"agent", {{"name", "test_agent"}, {"sleep_us", 20000}}}, {"steps", 200},
-                          {"checkpoint_every", 20}});
+  json m = bowl_manifest(
+      {{"trials", trials},
+       {"sampler", {{"name", "random"}, {"seed", 2}}},
+       {"parameters", {{"env.target", {{"type", "float"}, {"low", 0}, {"high", 1}}}}}},
+      {{"agent", {{"name", "test_agent"}, {"sleep_us", 20000}}}, {"steps", 200}, {"checkpoint_every", 20}});
   const fs::path file = write_manifest(dir, m);
-  const std::vector<std::string> args = {"run", file.string(), "--out", (dir / "out").string(), "--jobs", "1"};
+  const std::vector<std::string> args = {"run", file.string(), "--out", (dir / "out").string(), "--jobs",
+                                         "1"};
   pid_t pid = spawn(args, (dir / "first.log").string());
   // Wait for the second trial's run to be under way, then kill the worker outright.
   const fs::path log = dir / "first.log";
   for (int i = 0; i < 600; ++i) {
     std::ifstream in(log);
     std::string text((std::istreambuf_iterator<char>(in)), {});
-    if (text.find("search: trial 1:") != std::string::npos && text.find("started train") != text.rfind("started train"))
+    if (text.find("search: trial 1:") != std::string::npos &&
+        text.find("started train") != text.rfind("started train"))
       break;
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
@@ -240,7 +228,8 @@ TEST(Search, AKilledStudyLosesNoFinishedTrialAndItsRunningTrialResumes) {
   ASSERT_EQ(second.code, 0) << second.output;
   EXPECT_NE(second.output.find("search: trial 1 (resumed from a killed worker)"), std::string::npos)
       << second.output;
-  EXPECT_EQ(second.output.find("search: trial 0:"), std::string::npos) << "trial 0 had finished: " << second.output;
+  EXPECT_EQ(second.output.find("search: trial 0:"), std::string::npos)
+      << "trial 0 had finished: " << second.output;
   const json s = snapshot(dir / "out");
   ASSERT_EQ(s["trials"].size(), static_cast<std::size_t>(trials)) << s.dump();
   for (const auto& t : s["trials"]) EXPECT_EQ(t["state"], "complete") << t.dump();
@@ -266,7 +255,8 @@ TEST(Search, AFailedTrialIsToldFailedNeverAZero) {
     if (t["params"]["train.agent.fail_at_step"] == 5) {
       EXPECT_EQ(t["state"], "fail") << t.dump();
       EXPECT_TRUE(t["value"].is_null()) << t.dump();
-      EXPECT_NE(t["why"].get<std::string>().find("failing agent failed at step 5"), std::string::npos) << t.dump();
+      EXPECT_NE(t["why"].get<std::string>().find("failing agent failed at step 5"), std::string::npos)
+          << t.dump();
       ++failed;
     } else {
       EXPECT_EQ(t["state"], "complete") << t.dump();

@@ -103,7 +103,8 @@ bool search_spec(const Manifest& manifest, const std::string& out_dir, SearchSpe
     const double low = p["low"].get<double>(), high = p["high"].get<double>();
     if (!(low < high)) throw UserError(where + "low must be below high");
     if (p.value("log", false) && low <= 0) throw UserError(where + "a log range needs low > 0");
-    if (p.value("log", false) && p.contains("step")) throw UserError(where + "step and log exclude each other");
+    if (p.value("log", false) && p.contains("step"))
+      throw UserError(where + "step and log exclude each other");
     if (p["type"] == "int" && (std::floor(low) != low || std::floor(high) != high))
       throw UserError(where + "an int range needs whole low and high");
   }
@@ -184,7 +185,7 @@ Objective run_objective(const std::string& run_dir, const SearchSpec& spec) {
       return o;
     }
     o.value = spec.metric == "best_training_return" ? best_window_mean(returns, spec.window)
-                                                     : last_window_mean(returns, spec.window);
+                                                    : last_window_mean(returns, spec.window);
   }
   o.ok = std::isfinite(o.value);
   if (!o.ok) o.why = "the objective is not a finite number";
@@ -199,8 +200,8 @@ std::string search_python() {
 
 json optuna_bridge(const std::string& command, const json& request) {
   const std::string python = search_python();
-  ProcessResult r = run_process({python, "-c", optuna_bridge_text(), command, request.dump()},
-                                {StderrTo::capture, ""});
+  ProcessResult r =
+      run_process({python, "-c", optuna_bridge_text(), command, request.dump()}, {StderrTo::capture, ""});
   if (r.exit_code == -1) throw UserError("sweep.search needs Python with Optuna: " + r.failure);
   if (!r.ok()) {
     std::string why = one_line(r.err.empty() ? "exit code " + std::to_string(r.exit_code) : r.err, 600);
@@ -230,19 +231,22 @@ int run_search(const Manifest& base, const ManifestLoader& load, const std::stri
   const Plan base_plan = make_plan(base, out_dir, ledger_dir);
   if (!search_spec(base, base_plan.out_dir, &spec)) throw std::logic_error("run_search without sweep.search");
   if (options.backend != "local")
-    throw UserError("sweep.search runs its trials here: with Slurm, start `priorlab run` in each task of a job "
-                    "array, every task a worker of the same study (docs/manifests.md, \"Adaptive search\")");
+    throw UserError(
+        "sweep.search runs its trials here: with Slurm, start `priorlab run` in each task of a job "
+        "array, every task a worker of the same study (docs/manifests.md, \"Adaptive search\")");
   // The output folder is this worker's for the whole search (another worker of the study has its
   // own folder and the same storage), taken before any trial is asked for.
   fs::create_directories(base_plan.out_dir);
   auto lock = FolderLock::acquire(base_plan.out_dir, ".priorlab-run.lock",
                                   "priorlab run " + fs::path(base.file).filename().string());
   options.holds_folder_lock = true;
-  if (spec.storage.find("://") == std::string::npos) fs::create_directories(fs::path(spec.storage).parent_path());
+  if (spec.storage.find("://") == std::string::npos)
+    fs::create_directories(fs::path(spec.storage).parent_path());
   fs::create_directories(fs::path(spec.lock).parent_path());
   const std::size_t runs_per_trial = std::max<std::size_t>(base.runs.size(), 1);
   const int cores = options.cores > 0 ? options.cores : static_cast<int>(::sysconf(_SC_NPROCESSORS_ONLN));
-  const int jobs = options.jobs > 0 ? options.jobs : default_jobs(std::max<std::size_t>(runs_per_trial, 2), cores);
+  const int jobs =
+      options.jobs > 0 ? options.jobs : default_jobs(std::max<std::size_t>(runs_per_trial, 2), cores);
   options.jobs = jobs;
   const int per_step = std::max(1, jobs / static_cast<int>(runs_per_trial));
   const json own_list = base.document["sweep"].value("list", json::array());
@@ -255,12 +259,13 @@ int run_search(const Manifest& base, const ManifestLoader& load, const std::stri
   {
     Manifest check;
     if (!load({"sweep.list=" + trial_list(probe, own_list).dump()}, &check))
-      throw UserError(base.file + ":/sweep/search/parameters: the settings at their lower bounds do not make a "
+      throw UserError(base.file +
+                      ":/sweep/search/parameters: the settings at their lower bounds do not make a "
                       "valid manifest (above)");
   }
   install_stop_handlers();
-  std::printf("search: study '%s' in %s, %d trial(s), %d at a time\n", spec.study.c_str(), spec.storage.c_str(),
-              spec.trials, per_step);
+  std::printf("search: study '%s' in %s, %d trial(s), %d at a time\n", spec.study.c_str(),
+              spec.storage.c_str(), spec.trials, per_step);
   std::fflush(stdout);
 
   json tells = json::array();
@@ -269,7 +274,8 @@ int run_search(const Manifest& base, const ManifestLoader& load, const std::stri
   while (true) {
     const bool stopping = stop_level() > 0;
     json answer = optuna_bridge(
-        "step", {{"search", spec.block}, {"worker", worker}, {"count", stopping ? 0 : per_step}, {"tells", tells}});
+        "step",
+        {{"search", spec.block}, {"worker", worker}, {"count", stopping ? 0 : per_step}, {"tells", tells}});
     tells = json::array();
     if (stopping) {
       exit_code = kStageInterrupted;
@@ -284,7 +290,8 @@ int run_search(const Manifest& base, const ManifestLoader& load, const std::stri
       const json params = t["params"];
       Manifest check;
       if (!load({"sweep.list=" + trial_list(params, own_list).dump()}, &check)) {
-        std::fprintf(stderr, "search: trial %d failed: its settings are not valid (above)\n", t["number"].get<int>());
+        std::fprintf(stderr, "search: trial %d failed: its settings are not valid (above)\n",
+                     t["number"].get<int>());
         tells.push_back({{"number", t["number"]},
                          {"state", "fail"},
                          {"attrs", {{"priorlab_failure", "its settings are not valid for the manifest"}}}});
@@ -294,7 +301,8 @@ int run_search(const Manifest& base, const ManifestLoader& load, const std::stri
       for (const auto& e : trial_list(params, own_list)) list.push_back(e);
       running.push_back(t);
       std::printf("search: trial %d%s: %s\n", t["number"].get<int>(),
-                  t.value("reclaimed", false) ? " (resumed from a killed worker)" : "", params.dump().c_str());
+                  t.value("reclaimed", false) ? " (resumed from a killed worker)" : "",
+                  params.dump().c_str());
     }
     if (running.empty()) continue;
     std::fflush(stdout);
@@ -333,9 +341,10 @@ int run_search(const Manifest& base, const ManifestLoader& load, const std::stri
       if (!failure.empty() || values.empty()) {
         if (failure.empty()) failure = "no run of the trial was found in the plan";
         std::fprintf(stderr, "search: trial %d failed: %s\n", number, one_line(failure, 400).c_str());
-        tells.push_back({{"number", number},
-                         {"state", "fail"},
-                         {"attrs", {{"priorlab_runs", folders}, {"priorlab_failure", one_line(failure, 400)}}}});
+        tells.push_back(
+            {{"number", number},
+             {"state", "fail"},
+             {"attrs", {{"priorlab_runs", folders}, {"priorlab_failure", one_line(failure, 400)}}}});
         any_failed = true;
         continue;
       }
@@ -395,8 +404,9 @@ std::string render_search(const json& s, const std::string& plots_dir, std::vect
   for (const auto& t : trials) ++states[t.value("state", std::string("?"))];
   md << trials.size() << " of " << s.value("size", 0) << " trial(s)";
   for (const auto& [state, n] : states) md << ", " << n << " " << state;
-  md << "; objective " << s.value("metric", std::string("?")) << " (" << s.value("direction", std::string("?"))
-     << "), storage " << s.value("storage", std::string("?")) << "\n\n";
+  md << "; objective " << s.value("metric", std::string("?")) << " ("
+     << s.value("direction", std::string("?")) << "), storage " << s.value("storage", std::string("?"))
+     << "\n\n";
   std::vector<const json*> done;
   for (const auto& t : trials)
     if (t.value("state", std::string()) == "complete" && t["value"].is_number()) done.push_back(&t);
@@ -410,7 +420,8 @@ std::string render_search(const json& s, const std::string& plots_dir, std::vect
     for (std::size_t i = 0; i < std::min<std::size_t>(done.size(), 5); ++i) {
       const json& t = *done[i];
       std::string runs;
-      for (const auto& r : t.value("runs", json::array())) runs += (runs.empty() ? "" : ", ") + r.get<std::string>();
+      for (const auto& r : t.value("runs", json::array()))
+        runs += (runs.empty() ? "" : ", ") + r.get<std::string>();
       md << "| " << i + 1 << " | " << t["number"].get<int>() << " | " << t["value"].get<double>() << " | "
          << one_line(t["params"].dump(), 400) << " | " << runs << " |\n";
     }
@@ -419,7 +430,8 @@ std::string render_search(const json& s, const std::string& plots_dir, std::vect
   for (const auto& t : trials)
     if (t.value("state", std::string()) == "fail")
       md << "- trial " << t["number"].get<int>() << " failed: "
-         << one_line(t.value("why", json()).is_string() ? t["why"].get<std::string>() : std::string("no reason recorded"),
+         << one_line(t.value("why", json()).is_string() ? t["why"].get<std::string>()
+                                                        : std::string("no reason recorded"),
                      400)
          << "\n";
   const json& importance = s.value("importance", json::object());
@@ -436,8 +448,9 @@ std::string render_search(const json& s, const std::string& plots_dir, std::vect
     const std::string base = (fs::path(plots_dir) / ("search_" + study)).string();
     std::ofstream dat(base + ".dat");
     std::vector<const json*> by_number(done.begin(), done.end());
-    std::sort(by_number.begin(), by_number.end(),
-              [](const json* a, const json* b) { return (*a)["number"].get<int>() < (*b)["number"].get<int>(); });
+    std::sort(by_number.begin(), by_number.end(), [](const json* a, const json* b) {
+      return (*a)["number"].get<int>() < (*b)["number"].get<int>();
+    });
     double best = maximize ? -INFINITY : INFINITY;
     for (const json* t : by_number) {
       const double v = (*t)["value"].get<double>();
@@ -450,7 +463,8 @@ std::string render_search(const json& s, const std::string& plots_dir, std::vect
        << "set title " << gp_quote("study " + study + ": objective over trials") << "\n"
        << "set xlabel 'trial'\nset ylabel " << gp_quote(s.value("metric", std::string("objective"))) << "\n"
        << "set key below\nset grid\n"
-       << "plot " << gp_path(base + ".dat") << " using 1:2 with points pt 7 title 'trial', '' using 1:3 with steps lw 2 "
+       << "plot " << gp_path(base + ".dat")
+       << " using 1:2 with points pt 7 title 'trial', '' using 1:3 with steps lw 2 "
        << "title 'best so far'\n"
        << "set terminal svg size 800,500\nset output " << gp_path(base + ".svg") << "\nreplot\n";
     gp.close();

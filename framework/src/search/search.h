@@ -72,6 +72,7 @@ std::vector<json> search_snapshots(const std::string& out_dir);
 
 // The study as Markdown: trials, best, importances; and the objective over trials as a gnuplot
 // PNG in `plots_dir` (skipped when empty), whose path is added to `written`.
-std::string render_search(const json& snapshot, const std::string& plots_dir, std::vector<std::string>* written);
+std::string render_search(const json& snapshot, const std::string& plots_dir,
+                          std::vector<std::string>* written);
 
 }  // namespace priorlab
