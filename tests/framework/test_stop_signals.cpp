@@ -33,11 +33,13 @@ TEST(StopSignals, AreCountedByTheirOwnThreadAndNeverInterruptTheWorkingOne) {
   const int slept = ::nanosleep(&want, &left);
   sender.join();
   EXPECT_EQ(slept, 0) << "the sleep was interrupted, " << left.tv_nsec / 1000000 << " ms left";
-  for (int i = 0; i < 100 && stop_level() == before; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  for (int i = 0; i < 100 && stop_level() == before; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
   EXPECT_EQ(stop_level(), before + 1);
   // SIGTERM counts the same; the count stops at 2 (stop at once).
   ::kill(::getpid(), SIGTERM);
   ::kill(::getpid(), SIGTERM);
-  for (int i = 0; i < 100 && stop_level() < 2; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  for (int i = 0; i < 100 && stop_level() < 2; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
   EXPECT_EQ(stop_level(), 2);
 }
