@@ -17,7 +17,7 @@
 using namespace priorlab;
 
 TEST(StopSignals, AreCountedByTheirOwnThreadAndNeverInterruptTheWorkingOne) {
-  install_stop_handlers();
+  install_stop_handlers(/*on_own_thread=*/true);
   sigset_t mask;
   ASSERT_EQ(::pthread_sigmask(SIG_BLOCK, nullptr, &mask), 0);
   EXPECT_TRUE(sigismember(&mask, SIGINT));

@@ -67,7 +67,7 @@ void add_demos_command(CLI::App& app, Host& host) {
   // Both drive the demonstrator in the environment, as the demos stage does.
   auto drive = [o, &host](bool collecting) {
     PluginRegistry& registry = host.plugins();
-    install_stop_handlers();
+    install_stop_handlers(/*on_own_thread=*/true);
     StageLog log;
     Context ctx;
     ctx.seed = mix_seed(o->collect.seed, seeds::demos);

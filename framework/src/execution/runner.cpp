@@ -111,6 +111,13 @@ pid_t launch(const std::string& executable, const std::string& spec_file, const 
   // forwards it once per press; and a signal when the runner dies, so it checkpoints then.
   ::setpgid(0, 0);
   ::prctl(PR_SET_PDEATHSIG, SIGINT);
+  // A stop that comes before the stage has set up its signal thread (while it starts) waits,
+  // blocked, and is counted then, instead of killing it before it can checkpoint.
+  sigset_t stops;
+  sigemptyset(&stops);
+  sigaddset(&stops, SIGINT);
+  sigaddset(&stops, SIGTERM);
+  ::sigprocmask(SIG_BLOCK, &stops, nullptr);
   int fd = ::open(log_file.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
   if (fd >= 0) {
     ::dup2(fd, 1);

@@ -143,24 +143,24 @@ void set_fault_context(std::function<std::string(const std::string&)> context) {
 
 int stop_level() { return g_stop.load(); }
 
-void install_stop_handlers() {
-  // SIGINT and SIGTERM are taken by a thread of their own, waiting for them (sigwait), while the
-  // other threads (this one, and every thread it starts from now on) block them. A stop signal
-  // delivered to the training thread instead ran its handler on that thread's stack, below the
-  // 128 bytes the kernel spares, and interrupted its system calls: about one stage in three that
-  // was stopped shortly after resuming died of a corrupted heap ("free(): invalid size",
-  // "corrupted size vs. prev_size", a segmentation fault in the next allocation; docs/testing.md,
-  // "Stop signals"). A signal that arrives before this (a stage process the runner started with
-  // them blocked) stays pending and is counted here. The handler stays for a thread started
-  // before this call, where the kernel may still deliver one: it only counts.
+void install_stop_handlers(bool on_own_thread) {
+  // In a stage, SIGINT and SIGTERM are taken by a thread of their own, waiting for them
+  // (sigwait), while the other threads (this one, and every thread it starts from now on) block
+  // them. A stop signal delivered to the training thread instead ran its handler on that thread's
+  // stack and interrupted its system calls: 3 of 10 stages stopped shortly after resuming died of
+  // a corrupted heap ("free(): invalid size", "corrupted size vs. prev_size", a segmentation
+  // fault in the next allocation; docs/testing.md, "Stop signals"). A signal that arrives before
+  // the thread is there stays pending and is counted by it. The handler stays for a thread
+  // started before this call, where the kernel may still deliver one: it only counts.
   static std::once_flag once;
-  std::call_once(once, [] {
+  std::call_once(once, [on_own_thread] {
     struct sigaction action {};
     action.sa_handler = on_stop_signal;
     sigemptyset(&action.sa_mask);
-    action.sa_flags = SA_RESTART;
+    action.sa_flags = on_own_thread ? SA_RESTART : 0;
     sigaction(SIGINT, &action, nullptr);
     sigaction(SIGTERM, &action, nullptr);
+    if (!on_own_thread) return;
     sigset_t stops;
     sigemptyset(&stops);
     sigaddset(&stops, SIGINT);
@@ -173,8 +173,6 @@ void install_stop_handlers() {
       }
     }).detach();
   });
-  // Past a file-size limit (RLIMIT_FSIZE) a write fails with EFBIG, which the writers report
-  // naming the file, instead of the signal killing the process without a word.
   std::signal(SIGXFSZ, SIG_IGN);
 }
 
@@ -401,7 +399,7 @@ int run_stage_file(const std::string& spec_file) {
   }
   // Portable bits are one thread's: on some CPU classes the thread count changes the last bits.
   if (compute.portable()) stage.threads = 1;
-  install_stop_handlers();
+  install_stop_handlers(/*on_own_thread=*/true);
   std::unique_ptr<FolderLock> lock;
   auto fail = [&](const std::string& why) {
     std::fprintf(stderr, "%s error [%s] %s\n", now_iso8601().c_str(), kind.c_str(), why.c_str());

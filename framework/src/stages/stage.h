@@ -28,8 +28,12 @@ inline constexpr int kStageReasonFd = 3;
 
 // 0: run on; 1: finish the current episode, checkpoint and stop; 2: stop now.
 int stop_level();
-// SIGINT/SIGTERM raise the stop level by one each time.
-void install_stop_handlers();
+// SIGINT/SIGTERM raise the stop level by one each time. `on_own_thread` (a process that computes:
+// a stage, demos collect): counted by a thread that waits for them while every other thread
+// blocks them, so that no signal interrupts the work. A process that starts stages (the runner)
+// keeps a plain handler: a second thread there would make the kernel send each stage its
+// parent-death signal once per exiting thread, a "stop at once" where one stop was meant.
+void install_stop_handlers(bool on_own_thread = false);
 
 // How the running stage words a fault it could not return from (one thrown where nothing catches
 // it: a destructor, a noexcept function, a thread): the train stage adds its step and the
