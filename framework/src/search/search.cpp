@@ -16,6 +16,7 @@
 #include "execution/process.h"
 #include "experiment/plan.h"
 #include "priorlab/user_error.h"
+#include "records/records.h"
 #include "reporting/plots.h"
 #include "stages/stage.h"
 
@@ -50,29 +51,25 @@ bool run_of_trial(const RunSpec& run, const json& params) {
   return true;
 }
 
-// Why a run did not finish, from its stages' provenance (the runner records a failure there).
-std::string run_failure(const Plan& plan, int run) {
-  for (const auto& s : plan.stages) {
-    if (std::find(s.runs.begin(), s.runs.end(), run) == s.runs.end() || stage_finished(s)) continue;
-    const fs::path provenance = fs::path(s.dir) / "provenance.json";
-    try {
-      json p = read_json_file(provenance.string());
-      const json& st = p.value("stages", json::object());
-      if (st.contains(to_string(s.kind)) && st[to_string(s.kind)].contains("error"))
-        return std::string(to_string(s.kind)) + ": " + st[to_string(s.kind)]["error"].get<std::string>();
-    } catch (const std::exception&) {
-    }
-    return std::string(to_string(s.kind)) + " stage did not finish (log: " + s.dir + "/log.txt)";
-  }
-  return "";
+// A stage of the run that needs nothing more: finished in the output folder, or in the ledger.
+bool stage_done(const Stage& s) { return s.state == StageState::recorded || stage_finished(s); }
+
+// The first of the run's stages that is not done, or null.
+const Stage* unfinished_stage(const Plan& plan, int run) {
+  for (const auto& s : plan.stages)
+    if (std::find(s.runs.begin(), s.runs.end(), run) != s.runs.end() && !stage_done(s)) return &s;
+  return nullptr;
 }
 
-bool run_finished(const Plan& plan, int run) {
-  for (const auto& s : plan.stages)
-    if (std::find(s.runs.begin(), s.runs.end(), run) != s.runs.end() && !stage_finished(s) &&
-        s.state != StageState::recorded)
-      return false;
-  return true;
+// Why that stage did not finish: the failure the runner (or the stage) recorded for it.
+std::string stage_failure(const Stage& s) {
+  try {
+    const json st = read_stage_status(s.dir, to_string(s.kind));
+    if (st.value("status", std::string()) == "failed" && st["error"].is_string())
+      return std::string(to_string(s.kind)) + ": " + st["error"].get<std::string>();
+  } catch (const std::exception&) {
+  }
+  return std::string(to_string(s.kind)) + " stage did not finish (log: " + s.dir + "/log.txt)";
 }
 
 json worker_identity() {
@@ -320,11 +317,11 @@ int run_search(const Manifest& base, const ManifestLoader& load, const std::stri
       for (std::size_t i = 0; i < plan.runs.size(); ++i) {
         if (!run_of_trial(plan.runs[i], params)) continue;
         folders.push_back(fs::relative(plan.run_dirs[i], plan.out_dir).string());
-        if (!run_finished(plan, static_cast<int>(i))) {
+        if (const Stage* stage = unfinished_stage(plan, static_cast<int>(i))) {
           if (rc == kStageInterrupted) {
             unfinished = true;
           } else if (failure.empty()) {
-            failure = run_failure(plan, static_cast<int>(i));
+            failure = stage_failure(*stage);
           }
           continue;
         }
