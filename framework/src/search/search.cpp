@@ -355,9 +355,7 @@ int run_search(const Manifest& base, const ManifestLoader& load, const std::stri
                        {"attrs", {{"priorlab_runs", folders}, {"priorlab_values", per_run}}}});
     }
     std::fflush(stdout);
-    if (rc == kStageInterrupted) {
-      optuna_bridge("step", {{"search", spec.block}, {"worker", worker}, {"count", 0}, {"tells", tells}});
-      tells = json::array();
+    if (rc == kStageInterrupted) {  // the finished trials are told below
       exit_code = kStageInterrupted;
       break;
     }
