@@ -2,6 +2,7 @@
 // of the test plugins pays -(a - 0.3)^2 a step, so its best setting is known.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
@@ -17,6 +18,7 @@
 #include "cli_process.h"
 #include "core/json_util.h"
 #include "host_fixture.h"
+#include "reporting/plots.h"
 #include "search/search.h"
 
 using namespace priorlab;
@@ -75,6 +77,26 @@ TEST(Search, TrainingReturnWindowsAgainstHandValues) {
   EXPECT_TRUE(std::isnan(best_window_mean({}, 3)));
 }
 
+TEST(Search, TrainingCurveForThePrunerAgainstHandValues) {
+  // Two runs' (episode end step, return); the first has its episodes to step 35, the second to 20.
+  const std::vector<std::vector<std::pair<double, double>>> runs = {{{5, 1}, {10, 3}, {20, 5}, {30, 7}},
+                                                                    {{8, -1}, {20, 1}}};
+  // interval 10, window 2: step 10: (1+3)/2 = 2 and -1 -> 0.5; step 20: (3+5)/2 = 4 and 0 -> 2.
+  // Step 30 is past the second run's reachable 20: not yet known.
+  const auto curve = training_curve(runs, {35, 20}, 10, 2);
+  ASSERT_EQ(curve.size(), 2u);
+  EXPECT_EQ(curve[0].first, 10);
+  EXPECT_DOUBLE_EQ(curve[0].second, 0.5);
+  EXPECT_EQ(curve[1].first, 20);
+  EXPECT_DOUBLE_EQ(curve[1].second, 2.0);
+  // A step at which a run has no finished episode yet is left out (step 5: the second run has none).
+  const auto early = training_curve(runs, {35, 20}, 5, 1);
+  ASSERT_FALSE(early.empty());
+  EXPECT_EQ(early[0].first, 10);  // (3 + (-1)) / 2
+  EXPECT_DOUBLE_EQ(early[0].second, 1.0);
+  EXPECT_TRUE(training_curve(runs, {35, 0}, 10, 2).empty());
+}
+
 TEST(Search, ABadSearchBlockIsOneLineNamingItsPointer) {
   const fs::path dir = testkit::scratch_dir("bad");
   struct Case {
@@ -88,6 +110,9 @@ TEST(Search, ABadSearchBlockIsOneLineNamingItsPointer) {
        "/sweep/search/parameters/train.agent.value: a log range needs low > 0"},
       {{{"sampler", {{"name", "grid"}}}}, "/sweep/search/sampler/name"},
       {{{"trials", 0}}, "/sweep/search/trials"},
+      {{{"pruner", json::object()}}, "/sweep/search/pruner"},
+      {{{"direction", "minimize"}, {"pruner", {{"interval_steps", 10}}}},
+       "/sweep/search/pruner: the pruner judges the training return"},
       {{{"parameters", {{"train.agent.no_such_setting", {{"choices", {1, 2}}}}}}},
        "/sweep/search/parameters: the settings at their lower bounds do not make a valid manifest"},
   };
@@ -266,4 +291,99 @@ TEST(Search, AFailedTrialIsToldFailedNeverAZero) {
   ASSERT_GT(failed, 0) << s.dump();
   ASSERT_GT(complete, 0) << s.dump();
   EXPECT_EQ(r.code, 1) << "a failed trial fails the command, as a failed run of a sweep does\n" << r.output;
+}
+
+namespace {
+
+// The median of `values` as numpy's percentile computes it (linear between the middle two).
+double median(std::vector<double> values) {
+  std::sort(values.begin(), values.end());
+  const std::size_t n = values.size();
+  return n % 2 ? values[n / 2] : (values[n / 2 - 1] + values[n / 2]) / 2;
+}
+
+}  // namespace
+
+TEST(Search, TheMedianPrunerStopsTrialsBelowItsReferencesAndTheVerdictsDoNotDependOnTiming) {
+  if (!have_optuna()) GTEST_SKIP() << "python3-optuna is not installed (tools/bootstrap)";
+  const fs::path dir = testkit::scratch_dir("prune");
+  const int trials = 6, startup = 2, steps = 800, interval = 100, warmup = 300;
+  const json search = {
+      {"trials", trials},
+      {"sampler", {{"name", "random"}, {"seed", 4}}},
+      {"pruner", {{"interval_steps", interval}, {"startup_trials", startup}, {"warmup_steps", warmup}}}};
+  // The same study twice: with a slow agent, which the watcher sees training and stops; and with
+  // a fast one, whose runs finish before the watcher looks, pruned by its whole curve when told.
+  std::map<std::string, json> studies;
+  for (const std::string pace : {"slow", "fast"}) {
+    const fs::path sub = dir / pace;
+    fs::create_directories(sub);
+    json m = bowl_manifest(search, {{"steps", steps}, {"checkpoint_every", 100}});
+    m["train"]["agent"] = {{"name", "test_constant"}, {"sleep_us", pace == "slow" ? 10000 : 0}};
+    const fs::path file = write_manifest(sub, m);
+    Result r = run("run " + file.string() + " --out " + (sub / "out").string() + " --jobs 1");
+    ASSERT_EQ(r.code, 0) << "a pruned trial is not a failure\n" << r.output;
+    studies[pace] = snapshot(sub / "out");
+    ASSERT_EQ(studies[pace]["trials"].size(), static_cast<std::size_t>(trials));
+    if (pace == "slow") {
+      EXPECT_NE(r.output.find(" pruned at step "), std::string::npos) << r.output;
+      Result status = run("status " + (sub / "out").string());
+      EXPECT_NE(status.output.find("train pruned: trial "), std::string::npos) << status.output;
+    }
+  }
+  const json& slow = studies["slow"];
+  int pruned = 0, complete = 0, stopped_early = 0;
+  std::map<int, const json*> by_number;
+  for (const auto& t : slow["trials"]) by_number[t["number"].get<int>()] = &t;
+  for (const auto& t : slow["trials"]) {
+    const int number = t["number"].get<int>();
+    const fs::path run_dir = dir / "slow" / "out" / t["runs"][0].get<std::string>();
+    // The rule by hand: the references are the trials complete before it (one worker); at each
+    // step its best value so far against their median there.
+    std::vector<const json*> refs;
+    for (int k = 0; k < number; ++k)
+      if ((*by_number[k])["state"] == "complete") refs.push_back(by_number[k]);
+    long first_below = -1;
+    double best = -INFINITY;
+    for (const auto& point : t["curve"]) {
+      const long step = point[0].get<long>();
+      best = std::max(best, point[1].get<double>());
+      std::vector<double> there;
+      for (const json* r : refs)
+        for (const auto& q : (*r)["curve"])
+          if (q[0].get<long>() == step) there.push_back(q[1].get<double>());
+      if (step >= warmup && static_cast<int>(refs.size()) >= startup && !there.empty() &&
+          best < median(there)) {
+        first_below = step;
+        break;
+      }
+    }
+    if (t["state"] == "pruned") {
+      ++pruned;
+      EXPECT_EQ(t["pruned_at"].get<long>(), first_below) << t.dump();
+      EXPECT_EQ(t["curve"].back()[0].get<long>(), first_below) << "the curve as the pruner judged it";
+      EXPECT_FALSE(fs::exists(run_dir / "eval.json")) << "a pruned trial is not evaluated";
+      stopped_early += metrics_points(run_dir.string(), false).back().first < steps;
+    } else {
+      ASSERT_EQ(t["state"], "complete") << t.dump();
+      ++complete;
+      EXPECT_EQ(first_below, -1) << t.dump();
+      // Every step before the last (at the last, the objective scores it).
+      EXPECT_EQ(t["curve"].size(), static_cast<std::size_t>((steps - 1) / interval)) << t.dump();
+    }
+  }
+  EXPECT_GT(pruned, 0) << slow.dump();
+  EXPECT_GT(complete, startup) << slow.dump();
+  EXPECT_GT(stopped_early, 0) << "the watcher stopped a pruned run before its end";
+  // Exact: the fast study's trials end the same way, at the same steps, with the same curves.
+  const json& fast = studies["fast"];
+  for (std::size_t i = 0; i < static_cast<std::size_t>(trials); ++i) {
+    EXPECT_EQ(fast["trials"][i]["params"], slow["trials"][i]["params"]);
+    EXPECT_EQ(fast["trials"][i]["state"], slow["trials"][i]["state"]) << i;
+    EXPECT_EQ(fast["trials"][i]["pruned_at"], slow["trials"][i]["pruned_at"]) << i;
+    EXPECT_EQ(fast["trials"][i]["curve"], slow["trials"][i]["curve"]) << i;
+  }
+  // report lists the pruned trials with their step.
+  Result report = run("report " + (dir / "slow" / "out").string());
+  EXPECT_NE(report.output.find(" pruned at step "), std::string::npos) << report.output;
 }

@@ -42,6 +42,9 @@ void add_plan_command(CLI::App& app, Host& host) {
       std::printf("search: study '%s' in %s, %d trial(s) of the run(s) below with Optuna's settings (%s)\n",
                   one_line(search.study, 200).c_str(), one_line(search.storage, 4096).c_str(), search.trials,
                   one_line(search.block["parameters"].dump(), 600).c_str());
+    if (search.prune_interval > 0)
+      std::printf("search: median pruner on the training return every %ld steps (%s)\n",
+                  search.prune_interval, one_line(search.block["pruner"].dump(), 300).c_str());
     if (!plan.ledger_dir.empty()) std::printf("ledger: %s\n", one_line(plan.ledger_dir, 4096).c_str());
     // Labels and report names are a manifest's strings: printed on one line each, so that none
     // can move the terminal's cursor or fake a line of this output.

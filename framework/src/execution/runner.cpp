@@ -8,6 +8,7 @@
 #include <cstring>
 #include <filesystem>
 #include <map>
+#include <set>
 #include <thread>
 
 #include <fcntl.h>
@@ -180,6 +181,7 @@ class LocalRunner {
         continue;
       }
       show_progress();
+      if (level == 0) watch();
       ::usleep(200 * 1000);
     }
     display_.finish();
@@ -205,7 +207,27 @@ class LocalRunner {
   }
 
  private:
-  enum class St { pending, running, done, failed, skipped };
+  enum class St { pending, running, done, failed, skipped, stopped };
+
+  // The caller's watcher (a search's pruner), about once a second: what it names is stopped for good.
+  void watch() {
+    if (!options_.watch || monotonic_seconds() < next_watch_) return;
+    next_watch_ = monotonic_seconds() + 1.0;
+    std::vector<int> running;
+    for (const auto& r : running_) running.push_back(r.stage);
+    for (int i : options_.watch(running)) {
+      if (i < 0 || static_cast<std::size_t>(i) >= state_.size()) continue;
+      if (state_[i] == St::pending) {
+        state_[i] = St::stopped;
+        display_.message("not starting " + stage_label(plan_, i) + ": stopped by the search (pruned)");
+      } else if (state_[i] == St::running && !stop_asked_.count(i)) {
+        stop_asked_.insert(i);
+        for (const auto& r : running_)
+          if (r.stage == i) ::kill(r.pid, SIGINT);
+        display_.message("stopping " + stage_label(plan_, i) + ": the search pruned it");
+      }
+    }
+  }
 
   // The plan in one line, and the settings that a person would want to know are ignored.
   void announce() {
@@ -238,7 +260,9 @@ class LocalRunner {
   void forward_stops(int level) {
     while (forwarded_ < level) {
       ++forwarded_;
-      for (const auto& r : running_) ::kill(r.pid, SIGINT);
+      for (const auto& r : running_)
+        // A stage the watcher stopped has had its one signal; a second would stop it at once.
+        if (forwarded_ > 1 || !stop_asked_.count(r.stage)) ::kill(r.pid, SIGINT);
       display_.message(forwarded_ == 1 ? "priorlab: stopping: running stages finish their episode and "
                                          "checkpoint (Ctrl-C again to stop at once)"
                                        : "priorlab: stopping at once");
@@ -261,9 +285,13 @@ class LocalRunner {
         if (state_[in] == St::failed || state_[in] == St::skipped) blocked = true;
         if (state_[in] != St::done) ready = false;
       }
-      if (blocked) {
-        state_[i] = St::skipped;
-        display_.message("skipped " + stage_label(plan_, static_cast<int>(i)) + ": an input stage failed");
+      bool stopped = false;
+      for (int in : plan_.stages[i].inputs) stopped |= state_[in] == St::stopped;
+      if (blocked || stopped) {
+        state_[i] = stopped ? St::stopped : St::skipped;
+        display_.message(
+            "skipped " + stage_label(plan_, static_cast<int>(i)) +
+            (stopped ? ": an input stage was stopped by the search" : ": an input stage failed"));
         continue;
       }
       if (!ready || monotonic_seconds() < retry_at_[i]) continue;
@@ -331,6 +359,9 @@ class LocalRunner {
       if (retry_at_[i] == 0) display_.message("waiting for " + label + ": another runner is computing it");
       state_[i] = St::pending;
       retry_at_[i] = monotonic_seconds() + 2.0;
+    } else if (WIFEXITED(status) && WEXITSTATUS(status) == kStageInterrupted && stop_asked_.count(i)) {
+      state_[i] = St::stopped;  // at the watcher's word: done with, not to be resumed by this runner
+      display_.message("stopped " + label + " (pruned; its checkpoint is kept)");
     } else if (WIFEXITED(status) && WEXITSTATUS(status) == kStageInterrupted) {
       state_[i] = St::pending;
       interrupted_ = true;
@@ -387,6 +418,8 @@ class LocalRunner {
   ProgressDisplay display_;
   std::vector<Running> running_;
   int forwarded_ = 0;
+  std::set<int> stop_asked_;  // stages the watcher stopped
+  double next_watch_ = 0;
   bool any_failed_ = false, interrupted_ = false;
   int failed_count_ = 0;
   std::string first_failure_;  // "LABEL: why" of the first stage that failed

@@ -2,6 +2,7 @@
 // and a crash must not take the sweep down), up to --jobs at once, or as Slurm job arrays.
 #pragma once
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -17,6 +18,11 @@ struct RunOptions {
   bool quiet = false;
   std::vector<std::string> sbatch_args;  // Slurm: extra #SBATCH lines (--sbatch), after the manifest's
   bool holds_folder_lock = false;  // the caller holds the output folder's lock (a search, for all its steps)
+  // Asked about once a second with the running stages (plan indices): the stages it returns are
+  // stopped for good (a search's pruner). A running one is asked to stop once (it finishes its
+  // episode and checkpoints, as on one Ctrl-C) and is not restarted; a pending one is not started;
+  // neither counts as failed or interrupted, and the stages that read them are skipped.
+  std::function<std::vector<int>(const std::vector<int>& running)> watch;
 };
 
 // Exit code: 0 when every stage finished, 1 when any failed, 130 when interrupted.

@@ -337,7 +337,14 @@ json run_status(const std::string& out_dir) {
             state = "failed", entry["reason"] = st.value("error", std::string("(no reason recorded)"));
           else if (status == "interrupted")
             state = "interrupted";
-          else if (status == "running")
+          else if (status == "pruned" && st.contains("pruned")) {
+            // Stopped for good by a search's pruner (sweep.search.pruner), its checkpoint kept.
+            state = "pruned";
+            const json& p = st["pruned"];
+            entry["reason"] = "trial " + std::to_string(p.value("trial", -1)) + " of study " +
+                              p.value("study", std::string("?")) + ", at step " +
+                              std::to_string(p.value("step", 0L));
+          } else if (status == "running")
             state = "running";
         }
         const std::string entry_key = job_key(dir, kind);

@@ -469,7 +469,8 @@ json build_report(const std::vector<RunRecord>& runs, const json& paper, const S
   }
   // The test episodes recorded as MP4 (eval.videos), for the report to link.
   json videos = json::array();
-  for (const auto& r : runs)
+  for (const auto& r : runs) {
+    if (!r.eval.is_object()) continue;  // not evaluated (yet, or a pruned trial's run)
     for (const auto& e : r.eval.value("episodes", json::array()))
       if (e.contains("video"))
         videos.push_back({{"task", r.task},
@@ -479,6 +480,7 @@ json build_report(const std::vector<RunRecord>& runs, const json& paper, const S
                           {"flow", e["flow"]},
                           {"outcome", e["outcome"]},
                           {"file", (std::filesystem::path(r.dir) / e["video"].get<std::string>()).string()}});
+  }
   if (!videos.empty()) report["videos"] = videos;
   return report;
 }

@@ -72,6 +72,80 @@ std::string stage_failure(const Stage& s) {
   return std::string(to_string(s.kind)) + " stage did not finish (log: " + s.dir + "/log.txt)";
 }
 
+// A trial's runs in a plan: their indices and their train stages'.
+struct TrialRuns {
+  std::vector<int> runs, train_stages, stages;
+};
+
+TrialRuns trial_runs(const Plan& plan, const json& params) {
+  TrialRuns t;
+  for (std::size_t i = 0; i < plan.runs.size(); ++i)
+    if (run_of_trial(plan.runs[i], params)) t.runs.push_back(static_cast<int>(i));
+  for (std::size_t k = 0; k < plan.stages.size(); ++k) {
+    const Stage& s = plan.stages[k];
+    if (s.kind != StageKind::train && s.kind != StageKind::eval) continue;
+    for (int r : t.runs)
+      if (std::find(s.runs.begin(), s.runs.end(), r) != s.runs.end()) {
+        t.stages.push_back(static_cast<int>(k));
+        if (s.kind == StageKind::train) t.train_stages.push_back(static_cast<int>(k));
+        break;
+      }
+  }
+  return t;
+}
+
+// The trial's curve as its runs' folders have it now. A run's episodes up to its last recorded
+// one are all known (metrics.csv is written in order), and all of a finished run's; a run not yet
+// started has none.
+json trial_curve(const Plan& plan, const TrialRuns& t, const SearchSpec& spec, const std::set<int>& running) {
+  std::vector<std::vector<std::pair<double, double>>> points;
+  std::vector<long> reachable;
+  for (int r : t.runs) {
+    const Stage* train = nullptr;
+    for (int k : t.train_stages)
+      if (std::find(plan.stages[k].runs.begin(), plan.stages[k].runs.end(), r) != plan.stages[k].runs.end())
+        train = &plan.stages[k];
+    points.push_back(metrics_points(plan.run_dirs[r], false));
+    // Steps before the run's last: at its end the trial is scored by its objective, not pruned.
+    const long total = plan.runs[r].config["train"].value("steps", 0L);
+    long reach = 0;
+    if (train && stage_done(*train))
+      reach = total - 1;
+    else if (train && !points.back().empty() &&
+             (running.count(static_cast<int>(train - plan.stages.data())) ||
+              train->state == StageState::partial))
+      reach = static_cast<long>(points.back().back().first);
+    reachable.push_back(std::min(reach, total - 1));
+  }
+  json curve = json::array();
+  for (const auto& [step, value] : training_curve(points, reachable, spec.prune_interval, spec.window))
+    curve.push_back({step, value});
+  return curve;
+}
+
+// Marks a pruned trial's stages in their folders, so that `priorlab status` says pruned (and at
+// which step) where it would say interrupted or todo.
+void mark_pruned(const Plan& plan, const TrialRuns& t, const SearchSpec& spec, int number, long step) {
+  for (int k : t.stages) {
+    const Stage& s = plan.stages[k];
+    if (stage_finished(s)) continue;
+    try {
+      update_stage_status(s.dir, to_string(s.kind),
+                          {{"key", s.key},
+                           {"status", "pruned"},
+                           {"ended", now_iso8601()},
+                           {"pruned", {{"study", spec.study}, {"trial", number}, {"step", step}}}});
+    } catch (const std::exception&) {
+    }
+  }
+}
+
+std::string short_number(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.4g", v);
+  return buf;
+}
+
 json worker_identity() {
   json w = {{"pid", static_cast<long>(::getpid())}};
   char host[256] = {0};
@@ -134,6 +208,19 @@ bool search_spec(const Manifest& manifest, const std::string& out_dir, SearchSpe
   if (!sampler.contains("seed")) sampler["seed"] = doc.value("seed", 0);
   block["sampler"] = sampler;
   s.snapshot = (out / "search" / (s.study + ".json")).string();
+  if (block.contains("pruner")) {
+    json& pruner = block["pruner"];
+    if (block["direction"] != "maximize")
+      throw UserError(manifest.file +
+                      ":/sweep/search/pruner: the pruner judges the training return, which a study "
+                      "that minimizes its objective does not want high: set direction maximize or "
+                      "leave the pruner out");
+    if (!pruner.contains("name")) pruner["name"] = "median";
+    if (!pruner.contains("warmup_steps")) pruner["warmup_steps"] = 0;
+    if (!pruner.contains("startup_trials")) pruner["startup_trials"] = 5;
+    if (!pruner.contains("min_trials")) pruner["min_trials"] = 1;
+    s.prune_interval = pruner["interval_steps"].get<long>();
+  }
   s.block = block;
   *spec = s;
   return true;
@@ -187,6 +274,30 @@ Objective run_objective(const std::string& run_dir, const SearchSpec& spec) {
   o.ok = std::isfinite(o.value);
   if (!o.ok) o.why = "the objective is not a finite number";
   return o;
+}
+
+std::vector<std::pair<long, double>> training_curve(
+    const std::vector<std::vector<std::pair<double, double>>>& runs, const std::vector<long>& reachable,
+    long interval, int window) {
+  std::vector<std::pair<long, double>> curve;
+  if (runs.empty() || interval <= 0) return curve;
+  const long last = *std::min_element(reachable.begin(), reachable.end());
+  for (long step = interval; step <= last; step += interval) {
+    double sum = 0;
+    bool every_run = true;
+    for (const auto& points : runs) {
+      std::vector<double> returns;
+      for (const auto& [end, r] : points)
+        if (end <= static_cast<double>(step)) returns.push_back(r);
+      if (returns.empty()) {
+        every_run = false;
+        break;
+      }
+      sum += last_window_mean(returns, window);
+    }
+    if (every_run) curve.emplace_back(step, sum / static_cast<double>(runs.size()));
+  }
+  return curve;
 }
 
 std::string search_python() {
@@ -266,14 +377,26 @@ int run_search(const Manifest& base, const ManifestLoader& load, const std::stri
   std::fflush(stdout);
 
   json tells = json::array();
+  // One step with Optuna: the tells, then `count` new trials. A trial told complete whose whole
+  // curve the pruner stops is told pruned instead (its runs had finished before the watcher saw).
+  auto step = [&](int count) {
+    json answer = optuna_bridge(
+        "step", {{"search", spec.block}, {"worker", worker}, {"count", count}, {"tells", tells}});
+    std::set<int> told_complete;
+    for (const auto& t : tells)
+      if (t["state"] == "complete") told_complete.insert(t["number"].get<int>());
+    for (const auto& t : answer.value("told", json::array()))
+      if (t.value("state", std::string()) == "pruned" && told_complete.count(t["number"].get<int>()))
+        std::printf("search: trial %d pruned at step %ld by its whole curve (its runs finished first)\n",
+                    t["number"].get<int>(), t["pruned_at"].get<long>());
+    tells = json::array();
+    return answer;
+  };
   bool any_failed = false;
   int exit_code = 0;
   while (true) {
     const bool stopping = stop_level() > 0;
-    json answer = optuna_bridge(
-        "step",
-        {{"search", spec.block}, {"worker", worker}, {"count", stopping ? 0 : per_step}, {"tells", tells}});
-    tells = json::array();
+    json answer = step(stopping ? 0 : per_step);
     if (stopping) {
       exit_code = kStageInterrupted;
       break;
@@ -306,10 +429,54 @@ int run_search(const Manifest& base, const ManifestLoader& load, const std::stri
     Manifest m;
     if (!load({"sweep.list=" + list.dump()}, &m)) return 2;
     Plan plan = make_plan(m, out_dir, ledger_dir);
-    const int rc = run_plan(plan, m, options);
+    std::vector<TrialRuns> of_trial;
+    for (const auto& t : running) of_trial.push_back(trial_runs(plan, t["params"]));
+    // The pruner's watch: a trial's curve goes to Optuna when it has a step more than last time,
+    // and a trial the median pruner stops has its runs stopped (and not started).
+    std::map<int, long> pruned_at;  // trial number -> step
+    std::vector<std::size_t> reported(running.size(), 0);
+    RunOptions step_options = options;
+    if (spec.prune_interval > 0)
+      step_options.watch = [&](const std::vector<int>& now) {
+        std::vector<int> stop;
+        const std::set<int> live(now.begin(), now.end());
+        for (std::size_t j = 0; j < running.size(); ++j) {
+          const int number = running[j]["number"].get<int>();
+          if (pruned_at.count(number)) continue;
+          bool active = false;
+          for (int k : of_trial[j].train_stages) active |= live.count(k) > 0;
+          if (!active) continue;
+          const json curve = trial_curve(plan, of_trial[j], spec, live);
+          if (curve.size() <= reported[j]) continue;
+          reported[j] = curve.size();
+          const json answer =
+              optuna_bridge("report", {{"search", spec.block}, {"number", number}, {"curve", curve}});
+          if (!answer["pruned_at"].is_number()) continue;
+          pruned_at[number] = answer["pruned_at"].get<long>();
+          std::printf("search: trial %d pruned at step %ld\n", number, pruned_at[number]);
+          std::fflush(stdout);
+          stop.insert(stop.end(), of_trial[j].stages.begin(), of_trial[j].stages.end());
+        }
+        return stop;
+      };
+    const int rc = run_plan(plan, m, step_options);
     refresh_states(plan);
-    for (const auto& t : running) {
+    for (std::size_t j = 0; j < running.size(); ++j) {
+      const json& t = running[j];
       const json params = t["params"];
+      const int number = t["number"].get<int>();
+      const json curve = spec.prune_interval > 0 ? trial_curve(plan, of_trial[j], spec, {}) : json::array();
+      if (pruned_at.count(number)) {
+        json folders = json::array();
+        for (int r : of_trial[j].runs)
+          folders.push_back(fs::relative(plan.run_dirs[r], plan.out_dir).string());
+        mark_pruned(plan, of_trial[j], spec, number, pruned_at[number]);
+        tells.push_back({{"number", number},
+                         {"state", "pruned"},
+                         {"curve", curve},
+                         {"attrs", {{"priorlab_runs", folders}}}});
+        continue;
+      }
       std::vector<double> values;
       json folders = json::array(), per_run = json::array();
       std::string failure;
@@ -333,7 +500,6 @@ int run_search(const Manifest& base, const ManifestLoader& load, const std::stri
         values.push_back(o.value);
         per_run.push_back(o.value);
       }
-      const int number = t["number"].get<int>();
       if (unfinished && failure.empty()) continue;  // interrupted: RUNNING until a rerun resumes it
       if (!failure.empty() || values.empty()) {
         if (failure.empty()) failure = "no run of the trial was found in the plan";
@@ -352,6 +518,7 @@ int run_search(const Manifest& base, const ManifestLoader& load, const std::stri
       tells.push_back({{"number", number},
                        {"state", "complete"},
                        {"value", mean},
+                       {"curve", curve},
                        {"attrs", {{"priorlab_runs", folders}, {"priorlab_values", per_run}}}});
     }
     std::fflush(stdout);
@@ -360,8 +527,7 @@ int run_search(const Manifest& base, const ManifestLoader& load, const std::stri
       break;
     }
   }
-  if (!tells.empty())
-    optuna_bridge("step", {{"search", spec.block}, {"worker", worker}, {"count", 0}, {"tells", tells}});
+  if (!tells.empty()) step(0);
   const json summary = search_summary(spec);
   if (summary.contains("best") && summary["best"].is_object())
     std::printf("search: best trial %d: %s = %.6g with %s\n", summary["best"]["number"].get<int>(),
@@ -429,6 +595,15 @@ std::string render_search(const json& s, const std::string& plots_dir, std::vect
                                                         : std::string("no reason recorded"),
                      400)
          << "\n";
+  for (const auto& t : trials)
+    if (t.value("state", std::string()) == "pruned")
+      md << "- trial " << t["number"].get<int>() << " pruned at step "
+         << (t.value("pruned_at", json()).is_number() ? std::to_string(t["pruned_at"].get<long>())
+                                                      : std::string("?"))
+         << (t["value"].is_number()
+                 ? " (training return there " + short_number(t["value"].get<double>()) + ")"
+                 : std::string())
+         << ": " << one_line(t["params"].dump(), 300) << "\n";
   const json& importance = s.value("importance", json::object());
   if (!importance.empty()) {
     md << "\nParameter importance (Optuna's fANOVA):\n\n| parameter | importance |\n|---|---:|\n";

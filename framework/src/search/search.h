@@ -17,14 +17,15 @@
 namespace priorlab {
 
 struct SearchSpec {
-  json block;            // sweep.search, defaults filled, storage resolved
-  std::string study;     // the study's name (default: the manifest's name)
-  std::string storage;   // a journal file (absolute) or a storage URL
-  std::string lock;      // the file the bridge locks while it counts and asks
-  std::string metric;    // test_success | test_return | best_training_return | last_training_return
-  int window = 20;       // episodes of the training-return metrics
-  int trials = 0;        // the study's size, every trial counted whatever its end
-  std::string snapshot;  // OUT/search/<study>.json: the study as the last step left it
+  json block;               // sweep.search, defaults filled, storage resolved
+  std::string study;        // the study's name (default: the manifest's name)
+  std::string storage;      // a journal file (absolute) or a storage URL
+  std::string lock;         // the file the bridge locks while it counts and asks
+  std::string metric;       // test_success | test_return | best_training_return | last_training_return
+  int window = 20;          // episodes of the training-return metrics
+  int trials = 0;           // the study's size, every trial counted whatever its end
+  std::string snapshot;     // OUT/search/<study>.json: the study as the last step left it
+  long prune_interval = 0;  // sweep.search.pruner.interval_steps; 0: no pruner
 };
 
 // sweep.search of a loaded manifest, resolved against the run's output folder; false when the
@@ -43,6 +44,14 @@ Objective run_objective(const std::string& run_dir, const SearchSpec& spec);
 // mean of the last `window`: the training-return objectives, on metrics.csv's returns.
 double best_window_mean(const std::vector<double>& values, int window);
 double last_window_mean(const std::vector<double>& values, int window);
+
+// A trial's training curve for the pruner: at each multiple s of `interval` up to the least of
+// `reachable` (per run: the steps whose episodes are all in its metrics.csv), the mean over the
+// runs of the mean return of each run's last `window` episodes that ended by step s. `runs` are
+// the runs' (episode end step, return); a step where a run has no episode yet is left out.
+std::vector<std::pair<long, double>> training_curve(
+    const std::vector<std::vector<std::pair<double, double>>>& runs, const std::vector<long>& reachable,
+    long interval, int window);
 
 // The Python interpreter with Optuna: PRIORLAB_PYTHON, else Debian's /usr/bin/python3 (a pyenv
 // shim earlier on PATH has none of Debian's packages), else python3 on PATH.

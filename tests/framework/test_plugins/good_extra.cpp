@@ -94,14 +94,20 @@ class Bowl : public priorlab::Environment {
 
 class Constant : public priorlab::Agent {
  public:
-  Constant(const nlohmann::json& config, const priorlab::Context&) : value_(config.value("value", 0.0f)) {}
-  void act(const void*, priorlab::ActMode, float* action) override { action[0] = value_; }
+  Constant(const nlohmann::json& config, const priorlab::Context&)
+      : value_(config.value("value", 0.0f)), sleep_us_(config.value("sleep_us", 0)) {}
+  void act(const void*, priorlab::ActMode, float* action) override {
+    // Slowed on request, so that a search's watcher sees the run while it trains (pruning tests).
+    if (sleep_us_ > 0) std::this_thread::sleep_for(std::chrono::microseconds(sleep_us_));
+    action[0] = value_;
+  }
   priorlab::Metrics observe(const priorlab::Transition&) override { return {}; }
   void save(const std::string& dir) const override { std::ofstream(dir + "/value.txt") << value_ << "\n"; }
   void load(const std::string&) override {}
 
  private:
   float value_;
+  int sleep_us_;
 };
 
 const priorlab::LibraryDescriptor* describe() {
@@ -128,7 +134,8 @@ const priorlab::LibraryDescriptor* describe() {
         }},
        {priorlab::ComponentKind::agent, "test_constant", "always plays `value` (the adaptive search's tests)",
         R"({"type": "object", "additionalProperties": false, "properties": {
-             "value": {"type": "number", "minimum": -1, "maximum": 1, "default": 0}}})",
+             "value": {"type": "number", "minimum": -1, "maximum": 1, "default": 0},
+             "sleep_us": {"type": "integer", "minimum": 0, "default": 0}}})",
         [](const nlohmann::json& config, const priorlab::Context& context) {
           return priorlab::make_component<priorlab::Agent, Constant>(config, context);
         }}}};
