@@ -72,7 +72,7 @@ std::string stage_failure(const Stage& s) {
   return std::string(to_string(s.kind)) + " stage did not finish (log: " + s.dir + "/log.txt)";
 }
 
-// A trial's runs in a plan: their indices and their train stages'.
+// A trial's runs in a plan: their indices, their train stages, and their train and eval stages.
 struct TrialRuns {
   std::vector<int> runs, train_stages, stages;
 };
