@@ -28,7 +28,7 @@ set title 'Roundabout'
 set xrange [0:100000]
 plot 'docs/results/figures/fig6_prior_uncertainty.dat' index 1 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#d62728' notitle, 'docs/results/figures/fig6_prior_uncertainty.dat' index 1 using 1:2 with lines lw 2 lc rgb '#d62728' title 'ensemble (3 runs)', \
      'docs/results/figures/fig6_prior_uncertainty.dat' index 2 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#2ca02c' notitle, 'docs/results/figures/fig6_prior_uncertainty.dat' index 2 using 1:2 with lines lw 2 lc rgb '#2ca02c' title 'fixed\_sigma (3 runs)', \
-     'docs/results/figures/fig6_prior_uncertainty.dat' index 3 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#1f77b4' notitle, 'docs/results/figures/fig6_prior_uncertainty.dat' index 3 using 1:2 with lines lw 2 lc rgb '#1f77b4' title 'gaussian (2 runs)'
+     'docs/results/figures/fig6_prior_uncertainty.dat' index 3 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#1f77b4' notitle, 'docs/results/figures/fig6_prior_uncertainty.dat' index 3 using 1:2 with lines lw 2 lc rgb '#1f77b4' title 'gaussian (3 runs)'
 unset multiplot
 set terminal svg size 2300,560 font 'sans,11'
 set output 'docs/results/figures/fig6_prior_uncertainty.svg'
@@ -60,5 +60,5 @@ set title 'Roundabout'
 set xrange [0:100000]
 plot 'docs/results/figures/fig6_prior_uncertainty.dat' index 1 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#d62728' notitle, 'docs/results/figures/fig6_prior_uncertainty.dat' index 1 using 1:2 with lines lw 2 lc rgb '#d62728' title 'ensemble (3 runs)', \
      'docs/results/figures/fig6_prior_uncertainty.dat' index 2 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#2ca02c' notitle, 'docs/results/figures/fig6_prior_uncertainty.dat' index 2 using 1:2 with lines lw 2 lc rgb '#2ca02c' title 'fixed\_sigma (3 runs)', \
-     'docs/results/figures/fig6_prior_uncertainty.dat' index 3 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#1f77b4' notitle, 'docs/results/figures/fig6_prior_uncertainty.dat' index 3 using 1:2 with lines lw 2 lc rgb '#1f77b4' title 'gaussian (2 runs)'
+     'docs/results/figures/fig6_prior_uncertainty.dat' index 3 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#1f77b4' notitle, 'docs/results/figures/fig6_prior_uncertainty.dat' index 3 using 1:2 with lines lw 2 lc rgb '#1f77b4' title 'gaussian (3 runs)'
 unset multiplot
