@@ -634,7 +634,7 @@ std::string render_search(const json& s, const std::string& plots_dir, std::vect
        << "set xlabel 'trial'\nset ylabel " << gp_quote(s.value("metric", std::string("objective"))) << "\n"
        << "set key below\nset grid\n"
        << "plot " << gp_path(base + ".dat")
-       << " using 1:2 with points pt 7 title 'trial', '' using 1:3 with steps lw 2 "
+       << " using 1:2 with points pt 7 title 'each trial', '' using 1:3 with steps lw 2 "
        << "title 'best so far'\n"
        << "set terminal svg size 800,500\nset output " << gp_path(base + ".svg") << "\nreplot\n";
     gp.close();
