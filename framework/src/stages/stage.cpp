@@ -173,6 +173,8 @@ void install_stop_handlers(bool on_own_thread) {
       }
     }).detach();
   });
+  // Past a file-size limit (RLIMIT_FSIZE) a write fails with EFBIG, which the writers report
+  // naming the file, instead of the signal killing the process without a word.
   std::signal(SIGXFSZ, SIG_IGN);
 }
 
