@@ -72,7 +72,8 @@ std::string stage_failure(const Stage& s) {
   return std::string(to_string(s.kind)) + " stage did not finish (log: " + s.dir + "/log.txt)";
 }
 
-// A trial's runs in a plan: their indices, their train stages, and their train and eval stages.
+// A trial's runs in a plan: their indices, each one's train stage (-1: none), and all their train
+// and eval stages.
 struct TrialRuns {
   std::vector<int> runs, train_stages, stages;
 };
@@ -81,15 +82,17 @@ TrialRuns trial_runs(const Plan& plan, const json& params) {
   TrialRuns t;
   for (std::size_t i = 0; i < plan.runs.size(); ++i)
     if (run_of_trial(plan.runs[i], params)) t.runs.push_back(static_cast<int>(i));
+  t.train_stages.assign(t.runs.size(), -1);
   for (std::size_t k = 0; k < plan.stages.size(); ++k) {
     const Stage& s = plan.stages[k];
     if (s.kind != StageKind::train && s.kind != StageKind::eval) continue;
-    for (int r : t.runs)
-      if (std::find(s.runs.begin(), s.runs.end(), r) != s.runs.end()) {
-        t.stages.push_back(static_cast<int>(k));
-        if (s.kind == StageKind::train) t.train_stages.push_back(static_cast<int>(k));
-        break;
+    bool of_trial = false;
+    for (std::size_t j = 0; j < t.runs.size(); ++j)
+      if (std::find(s.runs.begin(), s.runs.end(), t.runs[j]) != s.runs.end()) {
+        of_trial = true;
+        if (s.kind == StageKind::train) t.train_stages[j] = static_cast<int>(k);
       }
+    if (of_trial) t.stages.push_back(static_cast<int>(k));
   }
   return t;
 }
@@ -100,20 +103,16 @@ TrialRuns trial_runs(const Plan& plan, const json& params) {
 json trial_curve(const Plan& plan, const TrialRuns& t, const SearchSpec& spec, const std::set<int>& running) {
   std::vector<std::vector<std::pair<double, double>>> points;
   std::vector<long> reachable;
-  for (int r : t.runs) {
-    const Stage* train = nullptr;
-    for (int k : t.train_stages)
-      if (std::find(plan.stages[k].runs.begin(), plan.stages[k].runs.end(), r) != plan.stages[k].runs.end())
-        train = &plan.stages[k];
+  for (std::size_t j = 0; j < t.runs.size(); ++j) {
+    const int r = t.runs[j], k = t.train_stages[j];
+    const Stage* train = k >= 0 ? &plan.stages[k] : nullptr;
     points.push_back(metrics_points(plan.run_dirs[r], false));
     // Steps before the run's last: at its end the trial is scored by its objective, not pruned.
     const long total = plan.runs[r].config["train"].value("steps", 0L);
     long reach = 0;
     if (train && stage_done(*train))
       reach = total - 1;
-    else if (train && !points.back().empty() &&
-             (running.count(static_cast<int>(train - plan.stages.data())) ||
-              train->state == StageState::partial))
+    else if (train && !points.back().empty() && (running.count(k) || train->state == StageState::partial))
       reach = static_cast<long>(points.back().back().first);
     reachable.push_back(std::min(reach, total - 1));
   }
@@ -463,13 +462,11 @@ int run_search(const Manifest& base, const ManifestLoader& load, const std::stri
     refresh_states(plan);
     for (std::size_t j = 0; j < running.size(); ++j) {
       const json& t = running[j];
-      const json params = t["params"];
       const int number = t["number"].get<int>();
       const json curve = spec.prune_interval > 0 ? trial_curve(plan, of_trial[j], spec, {}) : json::array();
+      json folders = json::array();
+      for (int r : of_trial[j].runs) folders.push_back(fs::relative(plan.run_dirs[r], plan.out_dir).string());
       if (pruned_at.count(number)) {
-        json folders = json::array();
-        for (int r : of_trial[j].runs)
-          folders.push_back(fs::relative(plan.run_dirs[r], plan.out_dir).string());
         mark_pruned(plan, of_trial[j], spec, number, pruned_at[number]);
         tells.push_back({{"number", number},
                          {"state", "pruned"},
@@ -478,13 +475,11 @@ int run_search(const Manifest& base, const ManifestLoader& load, const std::stri
         continue;
       }
       std::vector<double> values;
-      json folders = json::array(), per_run = json::array();
+      json per_run = json::array();
       std::string failure;
       bool unfinished = false;
-      for (std::size_t i = 0; i < plan.runs.size(); ++i) {
-        if (!run_of_trial(plan.runs[i], params)) continue;
-        folders.push_back(fs::relative(plan.run_dirs[i], plan.out_dir).string());
-        if (const Stage* stage = unfinished_stage(plan, static_cast<int>(i))) {
+      for (int i : of_trial[j].runs) {
+        if (const Stage* stage = unfinished_stage(plan, i)) {
           if (rc == kStageInterrupted) {
             unfinished = true;
           } else if (failure.empty()) {
