@@ -16,9 +16,7 @@ set grid
 set key below
 set title 'Left turn (C)'
 set xrange [0:100000]
-set label 1 'no runs yet' at graph 0.4, graph 0.5
-plot [0:1] [0:1] NaN notitle
-unset label 1
+plot 'docs/results/figures/fig7_demo_count.dat' index 1 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#d62728' notitle, 'docs/results/figures/fig7_demo_count.dat' index 1 using 1:2 with lines lw 2 lc rgb '#d62728' title 'demos\_40 (1 run)'
 set xlabel 'environment steps'
 set ylabel 'success rate (last 20 episodes)'
 set yrange [0:1]
@@ -26,9 +24,9 @@ set grid
 set key below
 set title 'Roundabout'
 set xrange [0:100000]
-plot 'docs/results/figures/fig7_demo_count.dat' index 1 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#2ca02c' notitle, 'docs/results/figures/fig7_demo_count.dat' index 1 using 1:2 with lines lw 2 lc rgb '#2ca02c' title 'demos\_10 (3 runs)', \
-     'docs/results/figures/fig7_demo_count.dat' index 2 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#1f77b4' notitle, 'docs/results/figures/fig7_demo_count.dat' index 2 using 1:2 with lines lw 2 lc rgb '#1f77b4' title 'demos\_20 (3 runs)', \
-     'docs/results/figures/fig7_demo_count.dat' index 3 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#d62728' notitle, 'docs/results/figures/fig7_demo_count.dat' index 3 using 1:2 with lines lw 2 lc rgb '#d62728' title 'demos\_40 (3 runs)'
+plot 'docs/results/figures/fig7_demo_count.dat' index 2 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#2ca02c' notitle, 'docs/results/figures/fig7_demo_count.dat' index 2 using 1:2 with lines lw 2 lc rgb '#2ca02c' title 'demos\_10 (3 runs)', \
+     'docs/results/figures/fig7_demo_count.dat' index 3 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#1f77b4' notitle, 'docs/results/figures/fig7_demo_count.dat' index 3 using 1:2 with lines lw 2 lc rgb '#1f77b4' title 'demos\_20 (3 runs)', \
+     'docs/results/figures/fig7_demo_count.dat' index 4 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#d62728' notitle, 'docs/results/figures/fig7_demo_count.dat' index 4 using 1:2 with lines lw 2 lc rgb '#d62728' title 'demos\_40 (3 runs)'
 unset multiplot
 set terminal svg size 2300,560 font 'sans,11'
 set output 'docs/results/figures/fig7_demo_count.svg'
@@ -48,9 +46,7 @@ set grid
 set key below
 set title 'Left turn (C)'
 set xrange [0:100000]
-set label 1 'no runs yet' at graph 0.4, graph 0.5
-plot [0:1] [0:1] NaN notitle
-unset label 1
+plot 'docs/results/figures/fig7_demo_count.dat' index 1 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#d62728' notitle, 'docs/results/figures/fig7_demo_count.dat' index 1 using 1:2 with lines lw 2 lc rgb '#d62728' title 'demos\_40 (1 run)'
 set xlabel 'environment steps'
 set ylabel 'success rate (last 20 episodes)'
 set yrange [0:1]
@@ -58,7 +54,7 @@ set grid
 set key below
 set title 'Roundabout'
 set xrange [0:100000]
-plot 'docs/results/figures/fig7_demo_count.dat' index 1 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#2ca02c' notitle, 'docs/results/figures/fig7_demo_count.dat' index 1 using 1:2 with lines lw 2 lc rgb '#2ca02c' title 'demos\_10 (3 runs)', \
-     'docs/results/figures/fig7_demo_count.dat' index 2 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#1f77b4' notitle, 'docs/results/figures/fig7_demo_count.dat' index 2 using 1:2 with lines lw 2 lc rgb '#1f77b4' title 'demos\_20 (3 runs)', \
-     'docs/results/figures/fig7_demo_count.dat' index 3 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#d62728' notitle, 'docs/results/figures/fig7_demo_count.dat' index 3 using 1:2 with lines lw 2 lc rgb '#d62728' title 'demos\_40 (3 runs)'
+plot 'docs/results/figures/fig7_demo_count.dat' index 2 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#2ca02c' notitle, 'docs/results/figures/fig7_demo_count.dat' index 2 using 1:2 with lines lw 2 lc rgb '#2ca02c' title 'demos\_10 (3 runs)', \
+     'docs/results/figures/fig7_demo_count.dat' index 3 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#1f77b4' notitle, 'docs/results/figures/fig7_demo_count.dat' index 3 using 1:2 with lines lw 2 lc rgb '#1f77b4' title 'demos\_20 (3 runs)', \
+     'docs/results/figures/fig7_demo_count.dat' index 4 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#d62728' notitle, 'docs/results/figures/fig7_demo_count.dat' index 4 using 1:2 with lines lw 2 lc rgb '#d62728' title 'demos\_40 (3 runs)'
 unset multiplot
