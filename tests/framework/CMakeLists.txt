@@ -108,3 +108,13 @@ set_tests_properties(Bench.UpdateReferenceOnPortableKernels PROPERTIES
   LABELS "bench" TIMEOUT 900
   PASS_REGULAR_EXPRESSION "\"kernels\": \"portable\".*\"ratio_to_reference\""
   ENVIRONMENT "PRIORLAB_PLUGIN_PATH=;OPENBLAS_NUM_THREADS=1")
+
+# tools/time_split (where a policy's test time goes: standing against moving, and flow by flow
+# against the demonstrator) against hand-computed values and demonstrators_eval's own mean.
+if(TARGET demonstrators_eval)
+  add_test(NAME Tools.TimeSplitCountsStandingAndPairsTheDemonstratorsFlows
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/time_split_test.py
+                   ${PROJECT_SOURCE_DIR}/tools/time_split ${CMAKE_BINARY_DIR})
+  set_tests_properties(Tools.TimeSplitCountsStandingAndPairsTheDemonstratorsFlows PROPERTIES TIMEOUT 120
+    ENVIRONMENT "PRIORLAB_PLUGIN_PATH=")
+endif()
