@@ -8,6 +8,7 @@
 #include <fstream>
 #include <mutex>
 #include <numeric>
+#include <optional>
 #include <random>
 #include <sstream>
 #include <stdexcept>
@@ -384,6 +385,114 @@ void write_curves(priorlab::files::OutputFile& file, const std::vector<Curve>& c
   file.commit();
 }
 
+// What a fit killed before it finished left half-written (OutputFile's NAME.tmpPID, for the names
+// starting with `prefix`): the stage holds its folder alone, so no other live process writes there.
+void remove_partial_files(const fs::path& dir, const std::string& prefix) {
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) return;
+  std::vector<fs::path> partial;
+  for (const auto& e : fs::directory_iterator(dir, ec)) {
+    const std::string name = e.path().filename().string();
+    if (name.rfind(prefix, 0) == 0 && name.find(".tmp", prefix.size()) != std::string::npos)
+      partial.push_back(e.path());
+  }
+  for (const auto& f : partial) fs::remove(f, ec);
+}
+
+// The finished members of an interrupted fit, so that a kill or a crash loses at most the member
+// being fitted (a roundabout ensemble is five members of about 25 minutes each on one core). Each
+// member, once fitted, goes to WORK/members/: its archive, then a JSON with its learning curve and
+// what its fit read, renamed into place last, so that a member counts only when both are whole. A
+// fit in the same folder loads those members instead of fitting them again. A member's fit reads
+// only its own two seeds, the demonstrations, the config and the kernels (for_each_member: the
+// members share nothing), so a member loaded is bit for bit the one a fit from scratch makes; the
+// JSON's `inputs` must equal this fit's, else the member is fitted again. The folder goes once the
+// fit is complete: the prior itself is what save() writes.
+class FinishedMembers {
+ public:
+  FinishedMembers(const fs::path& work_dir, json inputs)
+      : dir_(work_dir / "members"), inputs_(std::move(inputs)) {
+    remove_partial_files(dir_, "member_");
+  }
+
+  // The member's curve, its weights loaded into `net`; nothing (and `why` set when there was a
+  // record) when it has to be fitted.
+  std::optional<Curve> load(int m, nn::GaussianPolicy& net, std::string* why) const {
+    const fs::path record = record_file(m), archive = archive_file(m);
+    std::error_code ec;
+    if (!fs::exists(record, ec)) return std::nullopt;
+    try {
+      std::ifstream in(record);
+      const json r = json::parse(in);
+      if (r.at("inputs") != member_inputs(m)) {
+        *why = record.string() + " was fitted from other inputs (config, seeds, demonstrations or kernels)";
+        return std::nullopt;
+      }
+      torch::load(net, archive.string(), torch::Device(torch::kCPU));
+      Curve curve;
+      curve.train = r.at("train").get<std::vector<double>>();
+      curve.heldout = r.at("heldout").get<std::vector<double>>();
+      return curve;
+    } catch (const std::exception& e) {
+      *why = record.string() + " or its archive is unreadable (" + std::string(e.what()).substr(0, 200) + ")";
+      return std::nullopt;
+    }
+  }
+
+  void save(int m, nn::GaussianPolicy& net, const Curve& curve) const {
+    fs::create_directories(dir_);
+    std::ostringstream bytes;  // to memory first: torch::save(path) terminates on a full disk
+    torch::save(net, bytes);
+    priorlab::files::write_file(archive_file(m).string(), bytes.str());
+    const json r = {{"inputs", member_inputs(m)}, {"train", curve.train}, {"heldout", curve.heldout}};
+    priorlab::files::write_file(record_file(m).string(), r.dump() + "\n");
+  }
+
+  void remove() const {
+    std::error_code ec;
+    fs::remove_all(dir_, ec);
+  }
+
+ private:
+  fs::path archive_file(int m) const { return dir_ / ("member_" + std::to_string(m) + ".pt"); }
+  fs::path record_file(int m) const { return dir_ / ("member_" + std::to_string(m) + ".json"); }
+  json member_inputs(int m) const {
+    json in = inputs_;
+    in["member"] = m;
+    return in;
+  }
+
+  fs::path dir_;
+  json inputs_;
+};
+
+// What every member's fit reads besides its own seeds: the kernels enter as the settings that
+// choose them (docs/portability.md) and the CPU features that native kernels follow.
+json fit_inputs_record(const json& config, std::uint64_t seed, const std::string& demonstrations,
+                       const DemoData& data) {
+  json kernels = json::object();
+  for (const char* name : {"DNNL_MAX_CPU_ISA", "ATEN_CPU_CAPABILITY", "OPENBLAS_CORETYPE",
+                           "PRIORLAB_BYTE_PATCHES", "PRIORLAB_ENCODER_BACKEND"}) {
+    const char* v = std::getenv(name);
+    kernels[name] = v ? v : "";
+  }
+  const json cpu = {{"avx2", __builtin_cpu_supports("avx2") != 0},
+                    {"avx512f", __builtin_cpu_supports("avx512f") != 0},
+                    {"avx512vbmi", __builtin_cpu_supports("avx512vbmi") != 0},
+                    {"avx512bf16", __builtin_cpu_supports("avx512bf16") != 0}};
+  std::error_code ec;
+  return {{"format", 1},
+          {"config", config},
+          {"seed", seed},
+          {"demonstrations_bytes", fs::file_size(demonstrations, ec)},
+          {"train_demos", data.train.demos},
+          {"heldout_demos", data.heldout.demos},
+          {"train_frames", data.train.samples},
+          {"heldout_frames", data.heldout.samples},
+          {"kernels", kernels},
+          {"cpu", cpu}};
+}
+
 // The demonstrations' frames and actions as tensors over their buffers (no copy), and how a
 // minibatch or a raw frame reaches the networks.
 FitInputs fit_inputs(DemoData& data, bool image, torch::Device device,
@@ -479,6 +588,7 @@ PriorFitReport EnsemblePrior::fit(const std::string& demonstrations, const std::
   fs::create_directories(work_dir);
   const std::string csv_name = "prior_metrics.csv";
   const fs::path csv_file = fs::path(work_dir) / csv_name;
+  remove_partial_files(work_dir, csv_name);
   priorlab::files::OutputFile csv(
       csv_file.string());  // opened first: an unwritable folder fails before the fit
   const int workers = nets->device.is_cpu() ? std::min(threads_, members_) : 1;
@@ -491,7 +601,23 @@ PriorFitReport EnsemblePrior::fit(const std::string& demonstrations, const std::
   nets->build(members_, seed_, /*seeded=*/true);
   std::vector<Curve> curves(static_cast<std::size_t>(members_));
   std::mutex log_mutex;
+  const FinishedMembers finished(work_dir, fit_inputs_record(config_json_, seed_, demonstrations, data));
   for_each_member(members_, workers, [&](int m) {
+    std::string why;
+    if (auto kept = finished.load(m, nets->members[m], &why)) {
+      nets->members[m]->to(nets->device);
+      nets->members[m]->eval();
+      curves[static_cast<std::size_t>(m)] = *kept;
+      std::lock_guard<std::mutex> lock(log_mutex);
+      info("member " + std::to_string(m + 1) + "/" + std::to_string(members_) +
+           ": fitted before this fit was interrupted, loaded from members/member_" + std::to_string(m) +
+           ".pt");
+      return;
+    }
+    if (!why.empty()) {
+      std::lock_guard<std::mutex> lock(log_mutex);
+      info("member " + std::to_string(m + 1) + "/" + std::to_string(members_) + ": fitted again: " + why);
+    }
     auto progress = [&](int epoch, const Curve& curve) {
       if (epoch % 10 != 0 && epoch != config_.epochs) return;
       std::ostringstream line;
@@ -504,8 +630,10 @@ PriorFitReport EnsemblePrior::fit(const std::string& demonstrations, const std::
     curves[static_cast<std::size_t>(m)] =
         fit_member(nets->members[m], in, config_, data_order_stream(seed_, m),
                    "ensemble member " + std::to_string(m), progress);
+    finished.save(m, nets->members[m], curves[static_cast<std::size_t>(m)]);
   });
   write_curves(csv, curves, in.has_heldout);
+  finished.remove();
   double final_train = 0, final_heldout = 0;
   for (const Curve& curve : curves) {
     final_train += curve.train.back() / members_;

@@ -591,6 +591,69 @@ TEST_F(RunnerTest, SigkillOfATrainStageLosesNoFinishedEpisodeAndResumesExactly) 
   EXPECT_EQ(slurp(run_dir / "metrics.csv"), reference);
 }
 
+// A prior fit killed half-way keeps its finished members: the rerun loads them instead of
+// fitting them again, and the prior and its learning curves come out byte for byte as an
+// uninterrupted fit's. A member whose record says it was fitted from other inputs is fitted again.
+TEST_F(RunnerTest, SigkillOfAPriorFitKeepsItsFinishedMembersAndResumesExactly) {
+  if (!have_torch_plugins()) GTEST_SKIP() << "needs the torch plugins";
+  // Four members, two at a time on two threads, about a second each.
+  std::string m = manifest("prior_kill", R"({"name": "prior_kill", "env": "pendulum",
+    "demos": {"demonstrator": "pendulum_swing_up", "count": 2, "keep": "all"},
+    "prior": {"name": "ensemble", "members": 4, "epochs": 120, "heldout_fraction": 0.5},
+    "train": {"agent": "bc", "steps": 1}, "eval": {"episodes": 1}})");
+  const std::string flags = " --ledger none --jobs 1 --cores 2 -q";
+  ASSERT_EQ(run("run " + m + " --out " + (dir_ / "reference").string() + flags).code, 0);
+  const fs::path reference = only_stage_dir(dir_ / "reference", "prior");
+  EXPECT_FALSE(fs::exists(reference / "members")) << "a finished fit keeps no member records";
+
+  fs::path out = dir_ / "killed";
+  pid_t runner =
+      spawn({"run", m, "--out", out.string(), "--ledger", "none", "--jobs", "1", "--cores", "2", "-q"},
+            (dir_ / "killed.log").string());
+  fs::path stage;
+  ASSERT_TRUE(wait_for(
+      [&] {
+        if (!fs::exists(out / "stages")) return false;
+        for (const auto& e : fs::directory_iterator(out / "stages"))
+          if (e.path().filename().string().rfind("prior-", 0) == 0) stage = e.path();
+        return !stage.empty() && fs::exists(stage / "members" / "member_0.json") &&
+               fs::exists(stage / "members" / "member_1.json");
+      },
+      120));
+  json p = read_json_file((stage / "provenance.json").string());
+  ASSERT_EQ(::kill(p["stages"]["prior"]["pid"].get<int>(), SIGKILL), 0);
+  EXPECT_EQ(wait_exit(runner), 1);
+  ASSERT_FALSE(fs::exists(stage / "prior" / "prior.json")) << "the fit finished before it was killed";
+  int kept = 0;
+  for (int i = 0; i < 4; ++i)
+    kept += fs::exists(stage / "members" / ("member_" + std::to_string(i) + ".json"));
+  ASSERT_GE(kept, 2);
+  ASSERT_LT(kept, 4) << "every member finished before the kill: slow the fit down";
+  // Member 1's record claims another seed: it must be fitted again, not loaded.
+  {
+    const fs::path record = stage / "members" / "member_1.json";
+    json r = read_json_file(record.string());
+    r["inputs"]["seed"] = r["inputs"]["seed"].get<std::uint64_t>() + 1;
+    std::ofstream(record) << r.dump();
+  }
+
+  Result resumed = run("run " + m + " --out " + out.string() + flags);
+  ASSERT_EQ(resumed.code, 0) << resumed.output;
+  const std::string log = slurp(stage / "log.txt");
+  EXPECT_NE(log.find("member 1/4: fitted before this fit was interrupted, loaded from members/member_0.pt"),
+            std::string::npos)
+      << log;
+  EXPECT_NE(log.find("member 2/4: fitted again: "), std::string::npos) << log;
+  for (const auto& e : fs::directory_iterator(reference / "prior")) {
+    if (e.path().extension() != ".pt") continue;
+    EXPECT_EQ(slurp(stage / "prior" / e.path().filename()), slurp(e.path())) << e.path().filename();
+  }
+  EXPECT_EQ(slurp(stage / "prior_metrics.csv"), slurp(reference / "prior_metrics.csv"));
+  EXPECT_FALSE(fs::exists(stage / "members"));
+  for (const auto& e : fs::directory_iterator(stage))
+    EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << e.path() << " left behind";
+}
+
 TEST_F(RunnerTest, CtrlCCheckpointsStopsCleanlyAndResumes) {
   std::string m = slow_manifest(3000, 400, 100000);  // no periodic checkpoint: only Ctrl-C's
   ASSERT_EQ(run("run " + m + " --out " + (dir_ / "reference").string()).code, 0);
