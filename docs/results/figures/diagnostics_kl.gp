@@ -17,7 +17,7 @@ set grid
 set key below
 set title 'Left turn (C): KL(agent || prior)'
 set xrange [0:99999]
-plot 'docs/results/figures/diagnostics_kl.dat' index 2 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#d62728' notitle, 'docs/results/figures/diagnostics_kl.dat' index 2 using 1:2 with lines lw 2 lc rgb '#d62728' title 'value\_penalty (1 run)'
+plot 'docs/results/figures/diagnostics_kl.dat' index 2 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#d62728' notitle, 'docs/results/figures/diagnostics_kl.dat' index 2 using 1:2 with lines lw 2 lc rgb '#d62728' title 'value\_penalty (2 runs)'
 set xlabel 'environment steps'
 set ylabel 'KL (batch mean)'
 set autoscale y
@@ -47,7 +47,7 @@ set grid
 set key below
 set title 'Left turn (C): KL(agent || prior)'
 set xrange [0:99999]
-plot 'docs/results/figures/diagnostics_kl.dat' index 2 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#d62728' notitle, 'docs/results/figures/diagnostics_kl.dat' index 2 using 1:2 with lines lw 2 lc rgb '#d62728' title 'value\_penalty (1 run)'
+plot 'docs/results/figures/diagnostics_kl.dat' index 2 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#d62728' notitle, 'docs/results/figures/diagnostics_kl.dat' index 2 using 1:2 with lines lw 2 lc rgb '#d62728' title 'value\_penalty (2 runs)'
 set xlabel 'environment steps'
 set ylabel 'KL (batch mean)'
 set autoscale y

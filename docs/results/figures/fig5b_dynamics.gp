@@ -1,6 +1,6 @@
 set terminal pngcairo size 700,760 font 'sans,11'
 set output 'docs/results/figures/fig5b_dynamics.png'
-set multiplot layout 3,1 title '(b) value penalty, conservative expert, left turn, seed 1, test flow 0'
+set multiplot layout 3,1 title '(b) value penalty, conservative expert, left turn, seed 0, test flow 0'
 set grid
 set xlabel 'time (s)'
 set ylabel 'speed (m/s)'
@@ -12,7 +12,7 @@ plot 'docs/results/figures/fig5b_dynamics.dat' using 1:4 with lines lw 2 lc rgb 
 unset multiplot
 set terminal svg size 700,760 font 'sans,11'
 set output 'docs/results/figures/fig5b_dynamics.svg'
-set multiplot layout 3,1 title '(b) value penalty, conservative expert, left turn, seed 1, test flow 0'
+set multiplot layout 3,1 title '(b) value penalty, conservative expert, left turn, seed 0, test flow 0'
 set grid
 set xlabel 'time (s)'
 set ylabel 'speed (m/s)'
