@@ -385,6 +385,16 @@ void write_curves(priorlab::files::OutputFile& file, const std::vector<Curve>& c
   file.commit();
 }
 
+// A member's archive: its file name in a saved prior (and in members/), and its bytes written
+// whole, to memory first (torch::save(path) terminates on a full disk).
+std::string member_archive_name(int m) { return "member_" + std::to_string(m) + ".pt"; }
+
+void write_member_archive(nn::GaussianPolicy& net, const fs::path& path) {
+  std::ostringstream bytes;
+  torch::save(net, bytes);
+  priorlab::files::write_file(path.string(), bytes.str());
+}
+
 // What a fit killed before it finished left half-written (OutputFile's NAME.tmpPID, for the names
 // starting with `prefix`): the stage holds its folder alone, so no other live process writes there.
 void remove_partial_files(const fs::path& dir, const std::string& prefix) {
@@ -441,9 +451,7 @@ class FinishedMembers {
 
   void save(int m, nn::GaussianPolicy& net, const Curve& curve) const {
     fs::create_directories(dir_);
-    std::ostringstream bytes;  // to memory first: torch::save(path) terminates on a full disk
-    torch::save(net, bytes);
-    priorlab::files::write_file(archive_file(m).string(), bytes.str());
+    write_member_archive(net, archive_file(m));
     const json r = {{"inputs", member_inputs(m)}, {"train", curve.train}, {"heldout", curve.heldout}};
     priorlab::files::write_file(record_file(m).string(), r.dump() + "\n");
   }
@@ -454,7 +462,7 @@ class FinishedMembers {
   }
 
  private:
-  fs::path archive_file(int m) const { return dir_ / ("member_" + std::to_string(m) + ".pt"); }
+  fs::path archive_file(int m) const { return dir_ / member_archive_name(m); }
   fs::path record_file(int m) const { return dir_ / ("member_" + std::to_string(m) + ".json"); }
   json member_inputs(int m) const {
     json in = inputs_;
@@ -610,8 +618,7 @@ PriorFitReport EnsemblePrior::fit(const std::string& demonstrations, const std::
       curves[static_cast<std::size_t>(m)] = *kept;
       std::lock_guard<std::mutex> lock(log_mutex);
       info("member " + std::to_string(m + 1) + "/" + std::to_string(members_) +
-           ": fitted before this fit was interrupted, loaded from members/member_" + std::to_string(m) +
-           ".pt");
+           ": fitted before this fit was interrupted, loaded from members/" + member_archive_name(m));
       return;
     }
     if (!why.empty()) {
@@ -695,10 +702,8 @@ void EnsemblePrior::save(const std::string& dir) const {
   fs::create_directories(dir);
   json files = json::array();
   for (int i = 0; i < members_; ++i) {
-    std::string name = "member_" + std::to_string(i) + ".pt";
-    std::ostringstream bytes;  // to memory first: torch::save(path) terminates on a full disk
-    torch::save(nets_->members[i], bytes);
-    priorlab::files::write_file((fs::path(dir) / name).string(), bytes.str());
+    const std::string name = member_archive_name(i);
+    write_member_archive(nets_->members[i], fs::path(dir) / name);
     files.push_back(name);
   }
   std::vector<std::uint64_t> seeds;
