@@ -8,9 +8,20 @@
 // on other states (a file of episodes the demonstrator drove on the test flows), step by step
 // along those episodes, and, for a prior fitted with demonstrations held out, its NLL on the
 // held-out demonstrations' recorded actions (the fit's own NLL, without the fit's action noise).
+// With --policy, it also says how far a trained policy is from the ensemble prior on each state
+// set: KL(pi || pi_E) per state, the quantity the value penalty charges and the policy constraint
+// bounds by its batch average (issue 30: where a constrained policy drives away from the prior),
+// over all the set's states and split by what the set's driver did there: commanded a stop
+// (target speed below --stop-below m/s, the waiting at the line) or went on.
 //
 //   prior_probe --prior DIR --demos FILE --states NAME=FILE [--states ...] [--heldout-prior DIR]
-//               [--sigma 0.2]
+//               [--sigma 0.2] [--policy NAME=RUN [--policy ...]] [--stop-below 0.1]
+//               [--epsilon 0.8]
+//
+// RUN is a run folder of an actor-critic with a KL regulariser (value_penalty or
+// policy_constraint: their policy is the plain Gaussian the KL is taken of); its best policy
+// (best/agent/policy.pt) is probed, and its config.json names the regulariser and its epsilon.
+// share_kl_above_epsilon counts the states whose KL exceeds --epsilon (the paper's 0.8 nats).
 //
 // Each --states file is a demonstration file of whole episodes (`priorlab demos collect
 // --keep-all --split test`): the task's own demonstrator on the test flows (new traffic, the
@@ -36,6 +47,9 @@
 #include "ensemble_prior.h"
 #include "priorlab/demo_file.h"
 #include "priorlab/schema_defaults.h"
+#include "priorlab/torch/gaussian.h"
+#include "priorlab/torch/networks.h"
+#include "priorlab/torch/observations.h"
 
 using nlohmann::json;
 using namespace priorlab;
@@ -119,7 +133,8 @@ json std_summary(const std::vector<float>& std, long frames, int dim, const std:
 
 struct Frames {
   std::vector<unsigned char> obs;
-  std::vector<float> actions;  // normalised to [-1, 1]
+  std::vector<float> actions;      // normalised to [-1, 1]
+  std::vector<float> raw_actions;  // as recorded
   std::vector<long> lengths;
   json episodes = json::array();
 };
@@ -133,6 +148,7 @@ Frames read_frames(const DemoReader& reader, const std::set<int>& take) {
     if (!take.empty() && !take.count(i)) continue;
     DemoEpisode e = reader.episode(i);
     f.obs.insert(f.obs.end(), e.obs.begin(), e.obs.end());
+    f.raw_actions.insert(f.raw_actions.end(), e.actions.begin(), e.actions.end());
     for (long t = 0; t < e.length; ++t)
       for (int d = 0; d < dim; ++d)
         f.actions.push_back(normalise_action(e.actions[static_cast<std::size_t>(t) * dim + d],
@@ -160,11 +176,115 @@ std::set<int> indices(const json& list) {
   return out;
 }
 
+// A trained policy to probe: its best policy network and the regulariser its run trained it with.
+struct Policy {
+  std::string name, run, regulariser;
+  double epsilon = std::nan("");  // the policy constraint's tolerance (nats); none for the penalty
+  nn::GaussianPolicy net{nullptr};
+  nn::ObsLayout layout;
+};
+
+Policy load_policy(const std::string& name, const std::string& run, const DemoFileInfo& info) {
+  const fs::path config_path = fs::path(run) / "config.json";
+  std::ifstream in(config_path);
+  if (!in) throw std::runtime_error(config_path.string() + ": no such file (not a run folder)");
+  const json config = json::parse(in);
+  const json agent = config.value("train", json::object()).value("agent", json::object());
+  const json reg = agent.value("regulariser", json::object());
+  Policy p;
+  p.name = name;
+  p.run = run;
+  p.regulariser = reg.value("name", std::string());
+  if (agent.value("name", std::string()) != "actor_critic" ||
+      (p.regulariser != "value_penalty" && p.regulariser != "policy_constraint"))
+    throw std::runtime_error(config_path.string() + ": /train/agent is '" +
+                             agent.value("name", std::string()) + "' with regulariser '" + p.regulariser +
+                             "'; the probe needs actor_critic with value_penalty or policy_constraint (the "
+                             "plain Gaussian policy that the KL is taken of)");
+  if (p.regulariser == "policy_constraint") p.epsilon = reg.value("epsilon", 0.8);
+  p.layout.shape = info.obs_shape;
+  p.layout.image = info.obs_dtype == DType::uint8 && info.obs_shape.size() == 3;
+  p.net = nn::GaussianPolicy(p.layout, info.action_dim(), /*squashed=*/false);
+  const fs::path file = fs::path(run) / "best" / "agent" / "policy.pt";
+  if (!fs::exists(file))
+    throw std::runtime_error(file.string() + ": no such file (the run kept no best policy)");
+  torch::serialize::InputArchive archive, sub;
+  archive.load_from(file.string());
+  archive.read("policy", sub);
+  p.net->load(sub);
+  p.net->eval();
+  return p;
+}
+
+// The policy's (mean, std) of n frames, in chunks as ask() does.
+void ask_policy(Policy& policy, const unsigned char* obs, std::size_t obs_bytes, long n, int dim,
+                std::vector<float>& mean, std::vector<float>& std) {
+  torch::NoGradGuard no_grad;
+  mean.assign(static_cast<std::size_t>(n) * dim, 0.0f);
+  std.assign(static_cast<std::size_t>(n) * dim, 0.0f);
+  const long chunk = 256;
+  for (long at = 0; at < n; at += chunk) {
+    const long k = std::min(chunk, n - at);
+    auto out = policy.net->forward(
+        nn::observations_to_tensor(policy.layout, obs + static_cast<std::size_t>(at) * obs_bytes, k));
+    auto m = out.mean.contiguous(), s = out.std.contiguous();
+    std::copy(m.data_ptr<float>(), m.data_ptr<float>() + k * dim,
+              mean.data() + static_cast<std::size_t>(at) * dim);
+    std::copy(s.data_ptr<float>(), s.data_ptr<float>() + k * dim,
+              std.data() + static_cast<std::size_t>(at) * dim);
+  }
+}
+
+// KL(pi || pi_E) of each frame, summed over the action dimensions: the regularisers' own
+// nn::gaussian_kl (priorlab/torch/gaussian.h), so the probe measures what training measured.
+std::vector<double> frame_kl(const std::vector<float>& m1, const std::vector<float>& s1,
+                             const std::vector<float>& m2, const std::vector<float>& s2, long n, int dim) {
+  auto t = [&](const std::vector<float>& v) {
+    return torch::from_blob(const_cast<float*>(v.data()), {n, dim}, torch::kFloat32);
+  };
+  auto kl = nn::gaussian_kl(t(m1), t(s1), t(m2), t(s2)).to(torch::kFloat64).contiguous();
+  return std::vector<double>(kl.data_ptr<double>(), kl.data_ptr<double>() + n);
+}
+
+// One group of frames: how far the policy is from the prior there, and the target speed (action
+// 0, in m/s as the environment applies it: clipped to the action box) the policy's mean, the
+// prior's mean and the set's driver command.
+json policy_group(const std::vector<long>& frames, const std::vector<double>& kl, double epsilon,
+                  const std::vector<float>& policy_mean, const std::vector<float>& prior_mean,
+                  const Frames& set, const DemoFileInfo& info) {
+  const int dim = info.action_dim();
+  std::vector<double> v;
+  double sum = 0, above = 0, pol = 0, pri = 0, drv = 0;
+  auto speed = [&](float normalised) {
+    return static_cast<double>(
+        raw_action(std::clamp(normalised, -1.0f, 1.0f), info.action_low[0], info.action_high[0]));
+  };
+  for (long i : frames) {
+    const std::size_t at = static_cast<std::size_t>(i) * dim;
+    v.push_back(kl[static_cast<std::size_t>(i)]);
+    sum += kl[static_cast<std::size_t>(i)];
+    if (kl[static_cast<std::size_t>(i)] > epsilon) above += 1;
+    pol += speed(policy_mean[at]);
+    pri += speed(prior_mean[at]);
+    drv += set.raw_actions[at];
+  }
+  const double n = static_cast<double>(frames.size());
+  const double none = std::nan("");
+  return {{"frames", frames.size()},
+          {"kl_mean", n ? sum / n : none},
+          {"kl_p50", quantile_of(v, 0.5)},
+          {"kl_p90", quantile_of(v, 0.9)},
+          {"share_kl_above_epsilon", n ? above / n : none},
+          {"target_speed_policy", n ? pol / n : none},
+          {"target_speed_prior", n ? pri / n : none},
+          {"target_speed_driver", n ? drv / n : none}};
+}
+
 int usage(const char* why) {
   std::cerr << "prior_probe: " << why
             << "\nusage: prior_probe --prior DIR --demos FILE --states NAME=FILE [--states ...] "
                "[--heldout-prior DIR] "
-               "[--sigma 0.2]\n";
+               "[--sigma 0.2] [--policy NAME=RUN ...] [--stop-below 0.1] [--epsilon 0.8]\n";
   return 2;
 }
 
@@ -175,7 +295,10 @@ int usage(const char* why) {
 int main(int argc, char** argv) {
   std::string prior_dir, demos_file, heldout_dir;
   std::vector<std::pair<std::string, std::string>> state_files;  // name, file
+  std::vector<std::pair<std::string, std::string>> policy_runs;  // name, run folder
   double sigma = 0.2;                                            // fixed_sigma's schema default, the paper's
+  double stop_below = 0.1;  // m/s: time_split's standing threshold, here on the driver's command
+  double epsilon = 0.8;     // the KL a state counts as far from the prior above: the paper's eps
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto next = [&]() -> std::string {
@@ -193,7 +316,17 @@ int main(int argc, char** argv) {
         if (eq == std::string::npos || eq == 0)
           return usage(("--states " + v + ": expected NAME=FILE").c_str());
         state_files.emplace_back(v.substr(0, eq), v.substr(eq + 1));
-      } else if (a == "--heldout-prior")
+      } else if (a == "--policy") {
+        const std::string v = next();
+        const auto eq = v.find('=');
+        if (eq == std::string::npos || eq == 0)
+          return usage(("--policy " + v + ": expected NAME=RUN").c_str());
+        policy_runs.emplace_back(v.substr(0, eq), v.substr(eq + 1));
+      } else if (a == "--stop-below")
+        stop_below = std::stod(next());
+      else if (a == "--epsilon")
+        epsilon = std::stod(next());
+      else if (a == "--heldout-prior")
         heldout_dir = next();
       else if (a == "--sigma")
         sigma = std::stod(next());
@@ -211,6 +344,8 @@ int main(int argc, char** argv) {
     const DemoFileInfo& info = demos.info();
     const int dim = info.action_dim();
     const std::size_t obs_bytes = info.obs_bytes();
+    std::vector<Policy> policies;
+    for (const auto& [name, run] : policy_runs) policies.push_back(load_policy(name, run, info));
     // The states the prior was fitted on: its fit's train demonstrations (all of them when it
     // recorded none).
     const json fit = paper.sidecar.value("fit", json::object());
@@ -223,6 +358,14 @@ int main(int argc, char** argv) {
                 {"demo_episodes", on.episodes.size()},
                 {"rules", json::object()},
                 {"state_sets", json::array()}};
+    if (!policies.empty()) {
+      out["policies"] = json::object();
+      for (const Policy& p : policies)
+        out["policies"][p.name] = {{"run", p.run},
+                                   {"regulariser", p.regulariser},
+                                   {"epsilon", std::isnan(p.epsilon) ? json(nullptr) : json(p.epsilon)}};
+      out["policy_groups"] = {{"epsilon", epsilon}, {"stop_below_mps", stop_below}};
+    }
     const long n_on = static_cast<long>(on.obs.size() / obs_bytes);
     for (PriorRule rule : kRules) {
       std::vector<float> mean, std_on;
@@ -268,6 +411,28 @@ int main(int argc, char** argv) {
         set["rules"][to_string(rule)] = {{"states", std_summary(std_off, n_off, dim, info.action_names)},
                                          {"along_episodes", along},
                                          {"episodes_running", running}};
+      }
+      // The policies on the same states, against the ensemble (the paper's prior, the one they
+      // were trained against).
+      if (!policies.empty()) {
+        std::vector<float> prior_mean, prior_std;
+        ask(*paper.prior, PriorRule::ensemble, sigma, off.obs.data(), obs_bytes, n_off, dim, prior_mean,
+            prior_std);
+        std::vector<long> all, stop, go;
+        for (long i = 0; i < n_off; ++i) {
+          all.push_back(i);
+          (off.raw_actions[static_cast<std::size_t>(i) * dim] < stop_below ? stop : go).push_back(i);
+        }
+        set["policies"] = json::object();
+        for (Policy& policy : policies) {
+          std::vector<float> mean, std;
+          ask_policy(policy, off.obs.data(), obs_bytes, n_off, dim, mean, std);
+          const std::vector<double> kl = frame_kl(mean, std, prior_mean, prior_std, n_off, dim);
+          set["policies"][policy.name] = {
+              {"all", policy_group(all, kl, epsilon, mean, prior_mean, off, info)},
+              {"driver_stops", policy_group(stop, kl, epsilon, mean, prior_mean, off, info)},
+              {"driver_goes", policy_group(go, kl, epsilon, mean, prior_mean, off, info)}};
+        }
       }
       out["state_sets"].push_back(set);
     }

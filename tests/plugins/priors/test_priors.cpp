@@ -22,6 +22,7 @@
 #include "priorlab/demo_file.h"
 #include "priorlab/torch/demo_dataset.h"
 #include "priorlab/torch/gaussian.h"
+#include "priorlab/torch/networks.h"
 #include "priorlab/torch/onednn_encoder.h"
 #include "priorlab/torch/threads.h"
 
@@ -786,4 +787,111 @@ TEST(PriorProbe, StdsAndHeldOutNllAgreeWithThePriorsOwnAnswers) {
   std::string line;
   std::getline(err, line);
   EXPECT_NE(line.find("gaussian/prior.json: holds a 'gaussian' prior"), std::string::npos) << line;
+}
+
+// prior_probe --policy (issue 30: where a constrained policy drives away from its prior): a
+// policy's KL to the ensemble on each state of a set, computed here by hand from the policy's
+// and the prior's answers, split by the set's recorded command (below --stop-below: the driver
+// stops), with the share above --epsilon and the target speeds; a run whose policy is not the
+// plain Gaussian the KL is taken of is refused in one line naming its config.json.
+TEST(PriorProbe, PolicyKlAgreesWithAHandComputedOneAndSplitsByTheDriversStops) {
+  auto dir = testkit::scratch_dir("probe_policy");
+  EnvSpec spec = vector_spec();
+  auto demos = write_linear_demos(dir, spec, 6, 60, 13);
+  EnsemblePrior ensemble(PriorRule::ensemble,
+                         completed(PriorRule::ensemble, fast_config(3, {{"members", 2}})),
+                         make_context(5, nullptr, &spec));
+  ensemble.fit(demos, (dir / "fit").string());
+  ensemble.save((dir / "prior").string());
+  // The set: two episodes of 30 states; the driver commands -1 (a stop) on even steps, 0.5 else.
+  const std::string set_file = (dir / "set.h5").string();
+  std::vector<float> obs, commands;
+  {
+    DemoWriter writer(set_file, spec, "synthetic", "set");
+    for (int e = 0; e < 2; ++e) {
+      DemoEpisode ep;
+      ep.scenario = "synthetic";
+      ep.style = "set";
+      ep.flow = e;
+      ep.length = 30;
+      auto o = random_vectors(30, 8, -1.5f, 1.5f, 60 + e);
+      obs.insert(obs.end(), o.begin(), o.end());
+      ep.obs.resize(o.size() * sizeof(float));
+      std::memcpy(ep.obs.data(), o.data(), ep.obs.size());
+      for (int t = 0; t < 30; ++t) ep.actions.push_back(t % 2 == 0 ? -1.0f : 0.5f);
+      commands.insert(commands.end(), ep.actions.begin(), ep.actions.end());
+      writer.add(ep);
+    }
+  }
+  // A run folder: its config names the regulariser, best/agent/policy.pt holds the policy.
+  torch::manual_seed(3);
+  priorlab::nn::ObsLayout layout;
+  layout.shape = {8};
+  priorlab::nn::GaussianPolicy policy(layout, 1, /*squashed=*/false);
+  auto write_run = [&](const fs::path& run, const std::string& regulariser) {
+    fs::create_directories(run / "best" / "agent");
+    torch::serialize::OutputArchive archive, sub;
+    policy->save(sub);
+    archive.write("policy", sub);
+    archive.save_to((run / "best" / "agent" / "policy.pt").string());
+    std::ofstream(run / "config.json") << nlohmann::json{
+        {"train", {{"agent", {{"name", "actor_critic"}, {"regulariser", {{"name", regulariser}}}}}}}};
+  };
+  write_run(dir / "run_pc", "policy_constraint");
+  write_run(dir / "run_sac", "entropy");
+  const std::string out = (dir / "probe.json").string();
+  const std::string cmd = std::string(PRIORLAB_PRIOR_PROBE) + " --prior " + (dir / "prior").string() +
+                          " --demos " + demos + " --states set=" + set_file +
+                          " --policy pc=" + (dir / "run_pc").string() + " --stop-below 0 --epsilon 0.3 > " +
+                          out;
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  std::ifstream in(out);
+  const nlohmann::json probe = nlohmann::json::parse(in);
+  EXPECT_EQ(probe["policies"]["pc"]["regulariser"], "policy_constraint");
+  EXPECT_EQ(probe["policies"]["pc"]["epsilon"], 0.8);  // the schema's, the config named none
+
+  // By hand: KL(N(m, s^2) || N(pm, ps^2)) = log(ps / s) + (s^2 + (m - pm)^2) / (2 ps^2) - 1/2.
+  const int n = 60;
+  Answer prior = ask(ensemble, obs, n, 1);
+  torch::NoGradGuard no_grad;
+  auto answer = policy->forward(torch::from_blob(obs.data(), {n, 8}, torch::kFloat32).clone());
+  struct Group {
+    double frames = 0, kl = 0, above = 0, speed = 0, prior_speed = 0;
+  } stops, goes;
+  for (int i = 0; i < n; ++i) {
+    const double m = answer.mean[i][0].item<double>(), sd = answer.std[i][0].item<double>();
+    const double pm = prior.mean[i], ps = prior.std[i];
+    const double kl = std::log(ps / sd) + (sd * sd + (m - pm) * (m - pm)) / (2 * ps * ps) - 0.5;
+    Group& g = commands[i] < 0 ? stops : goes;
+    g.frames += 1;
+    g.kl += kl;
+    g.above += kl > 0.3;
+    g.speed += std::clamp(m, -1.0, 1.0);  // the action box is [-1, 1]: raw units are normalised ones
+    g.prior_speed += std::clamp(pm, -1.0, 1.0);
+  }
+  const auto& got = probe["state_sets"][0]["policies"]["pc"];
+  for (auto [name, g] : {std::pair<const char*, Group>{"driver_stops", stops}, {"driver_goes", goes}}) {
+    const auto& x = got[name];
+    EXPECT_EQ(x["frames"], 30) << name;
+    EXPECT_NEAR(x["kl_mean"].get<double>(), g.kl / g.frames, 1e-4 * (1 + g.kl / g.frames)) << name;
+    EXPECT_NEAR(x["share_kl_above_epsilon"].get<double>(), g.above / g.frames, 1e-9) << name;
+    EXPECT_NEAR(x["target_speed_policy"].get<double>(), g.speed / g.frames, 1e-5) << name;
+    EXPECT_NEAR(x["target_speed_prior"].get<double>(), g.prior_speed / g.frames, 1e-5) << name;
+  }
+  EXPECT_NEAR(got["driver_stops"]["target_speed_driver"].get<double>(), -1.0, 1e-9);
+  EXPECT_NEAR(got["driver_goes"]["target_speed_driver"].get<double>(), 0.5, 1e-9);
+  EXPECT_NEAR(got["all"]["kl_mean"].get<double>(), (stops.kl + goes.kl) / n,
+              1e-4 * (1 + (stops.kl + goes.kl) / n));
+  // A squashed policy (SAC's entropy regulariser) is refused, naming the run's config.json.
+  const std::string bad = std::string(PRIORLAB_PRIOR_PROBE) + " --prior " + (dir / "prior").string() +
+                          " --demos " + demos + " --states set=" + set_file +
+                          " --policy sac=" + (dir / "run_sac").string() + " > /dev/null 2> " +
+                          (dir / "err.txt").string();
+  EXPECT_NE(std::system(bad.c_str()), 0);
+  std::ifstream err(dir / "err.txt");
+  std::string line;
+  std::getline(err, line);
+  EXPECT_NE(line.find("run_sac/config.json: /train/agent is 'actor_critic' with regulariser 'entropy'"),
+            std::string::npos)
+      << line;
 }
