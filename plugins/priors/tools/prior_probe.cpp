@@ -20,7 +20,9 @@
 //
 // RUN is a run folder of an actor-critic with a KL regulariser (value_penalty or
 // policy_constraint: their policy is the plain Gaussian the KL is taken of); its best policy
-// (best/agent/policy.pt) is probed, and its config.json names the regulariser and its epsilon.
+// (best/agent/policy.pt) is probed, and its config.json names the regulariser and its epsilon,
+// and the prior it was trained against (/prior/name and sigma), which the --prior ensemble
+// answers for: the KL and the prior's target speed are that rule's.
 // share_kl_above_epsilon counts the states whose KL exceeds --epsilon (the paper's 0.8 nats).
 //
 // Each --states file is a demonstration file of whole episodes (`priorlab demos collect
@@ -180,6 +182,10 @@ std::set<int> indices(const json& list) {
 struct Policy {
   std::string name, run, regulariser;
   double epsilon = std::nan("");  // the policy constraint's tolerance (nats); none for the penalty
+  // The prior it was trained against, as one of the --prior ensemble's rules (its member 0 is
+  // the gaussian and fixed_sigma priors' network for the same seed): the run's /prior block.
+  PriorRule rule = PriorRule::ensemble;
+  double sigma = 0.2;
   nn::GaussianPolicy net{nullptr};
   nn::ObsLayout layout;
 };
@@ -202,6 +208,15 @@ Policy load_policy(const std::string& name, const std::string& run, const DemoFi
                              "'; the probe needs actor_critic with value_penalty or policy_constraint (the "
                              "plain Gaussian policy that the KL is taken of)");
   if (p.regulariser == "policy_constraint") p.epsilon = reg.value("epsilon", 0.8);
+  const json prior = config.value("prior", json::object());
+  const std::string rule = prior.value("name", std::string("ensemble"));
+  bool known = false;
+  for (PriorRule r : kRules)
+    if (rule == to_string(r)) p.rule = r, known = true;
+  if (!known)
+    throw std::runtime_error(config_path.string() + ": /prior/name is '" + rule +
+                             "'; the probe answers for ensemble, gaussian and fixed_sigma");
+  p.sigma = prior.value("sigma", 0.2);
   p.layout.shape = info.obs_shape;
   p.layout.image = info.obs_dtype == DType::uint8 && info.obs_shape.size() == 3;
   p.net = nn::GaussianPolicy(p.layout, info.action_dim(), /*squashed=*/false);
@@ -361,9 +376,12 @@ int main(int argc, char** argv) {
     if (!policies.empty()) {
       out["policies"] = json::object();
       for (const Policy& p : policies)
-        out["policies"][p.name] = {{"run", p.run},
-                                   {"regulariser", p.regulariser},
-                                   {"epsilon", std::isnan(p.epsilon) ? json(nullptr) : json(p.epsilon)}};
+        out["policies"][p.name] = {
+            {"run", p.run},
+            {"regulariser", p.regulariser},
+            {"prior", to_string(p.rule)},
+            {"sigma", p.rule == PriorRule::fixed_sigma ? json(p.sigma) : json(nullptr)},
+            {"epsilon", std::isnan(p.epsilon) ? json(nullptr) : json(p.epsilon)}};
       out["policy_groups"] = {{"epsilon", epsilon}, {"stop_below_mps", stop_below}};
     }
     const long n_on = static_cast<long>(on.obs.size() / obs_bytes);
@@ -412,12 +430,8 @@ int main(int argc, char** argv) {
                                          {"along_episodes", along},
                                          {"episodes_running", running}};
       }
-      // The policies on the same states, against the ensemble (the paper's prior, the one they
-      // were trained against).
+      // The policies on the same states, each against the prior it was trained against.
       if (!policies.empty()) {
-        std::vector<float> prior_mean, prior_std;
-        ask(*paper.prior, PriorRule::ensemble, sigma, off.obs.data(), obs_bytes, n_off, dim, prior_mean,
-            prior_std);
         std::vector<long> all, stop, go;
         for (long i = 0; i < n_off; ++i) {
           all.push_back(i);
@@ -425,7 +439,9 @@ int main(int argc, char** argv) {
         }
         set["policies"] = json::object();
         for (Policy& policy : policies) {
-          std::vector<float> mean, std;
+          std::vector<float> prior_mean, prior_std, mean, std;
+          ask(*paper.prior, policy.rule, policy.sigma, off.obs.data(), obs_bytes, n_off, dim, prior_mean,
+              prior_std);
           ask_policy(policy, off.obs.data(), obs_bytes, n_off, dim, mean, std);
           const std::vector<double> kl = frame_kl(mean, std, prior_mean, prior_std, n_off, dim);
           set["policies"][policy.name] = {

@@ -828,27 +828,34 @@ TEST(PriorProbe, PolicyKlAgreesWithAHandComputedOneAndSplitsByTheDriversStops) {
   priorlab::nn::ObsLayout layout;
   layout.shape = {8};
   priorlab::nn::GaussianPolicy policy(layout, 1, /*squashed=*/false);
-  auto write_run = [&](const fs::path& run, const std::string& regulariser) {
+  auto write_run = [&](const fs::path& run, const std::string& regulariser,
+                       const nlohmann::json& prior = nlohmann::json::object()) {
     fs::create_directories(run / "best" / "agent");
     torch::serialize::OutputArchive archive, sub;
     policy->save(sub);
     archive.write("policy", sub);
     archive.save_to((run / "best" / "agent" / "policy.pt").string());
     std::ofstream(run / "config.json") << nlohmann::json{
-        {"train", {{"agent", {{"name", "actor_critic"}, {"regulariser", {{"name", regulariser}}}}}}}};
+        {"train", {{"agent", {{"name", "actor_critic"}, {"regulariser", {{"name", regulariser}}}}}}},
+        {"prior", prior}};
   };
   write_run(dir / "run_pc", "policy_constraint");
+  // The same policy as if trained against the fixed-sigma prior: member 0's mean, std 0.3.
+  write_run(dir / "run_fixed", "value_penalty", {{"name", "fixed_sigma"}, {"sigma", 0.3}});
   write_run(dir / "run_sac", "entropy");
   const std::string out = (dir / "probe.json").string();
-  const std::string cmd = std::string(PRIORLAB_PRIOR_PROBE) + " --prior " + (dir / "prior").string() +
-                          " --demos " + demos + " --states set=" + set_file +
-                          " --policy pc=" + (dir / "run_pc").string() + " --stop-below 0 --epsilon 0.3 > " +
-                          out;
+  const std::string cmd =
+      std::string(PRIORLAB_PRIOR_PROBE) + " --prior " + (dir / "prior").string() + " --demos " + demos +
+      " --states set=" + set_file + " --policy pc=" + (dir / "run_pc").string() +
+      " --policy fixed=" + (dir / "run_fixed").string() + " --stop-below 0 --epsilon 0.3 > " + out;
   ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
   std::ifstream in(out);
   const nlohmann::json probe = nlohmann::json::parse(in);
   EXPECT_EQ(probe["policies"]["pc"]["regulariser"], "policy_constraint");
   EXPECT_EQ(probe["policies"]["pc"]["epsilon"], 0.8);  // the schema's, the config named none
+  EXPECT_EQ(probe["policies"]["pc"]["prior"], "ensemble");
+  EXPECT_EQ(probe["policies"]["fixed"]["prior"], "fixed_sigma");
+  EXPECT_EQ(probe["policies"]["fixed"]["sigma"], 0.3);
 
   // By hand: KL(N(m, s^2) || N(pm, ps^2)) = log(ps / s) + (s^2 + (m - pm)^2) / (2 ps^2) - 1/2.
   const int n = 60;
@@ -882,6 +889,19 @@ TEST(PriorProbe, PolicyKlAgreesWithAHandComputedOneAndSplitsByTheDriversStops) {
   EXPECT_NEAR(got["driver_goes"]["target_speed_driver"].get<double>(), 0.5, 1e-9);
   EXPECT_NEAR(got["all"]["kl_mean"].get<double>(), (stops.kl + goes.kl) / n,
               1e-4 * (1 + (stops.kl + goes.kl) / n));
+  // Against the fixed-sigma rule: member 0's mean with std 0.3, over the driver's stops.
+  Answer m0 = ask_member(ensemble, 0, obs, n, 1);
+  double fixed_kl = 0, fixed_prior_speed = 0;
+  for (int i = 0; i < n; i += 2) {  // the even steps: the stops
+    const double m = answer.mean[i][0].item<double>(), sd = answer.std[i][0].item<double>();
+    const double pm = m0.mean[i];
+    fixed_kl += std::log(0.3 / sd) + (sd * sd + (m - pm) * (m - pm)) / (2 * 0.09) - 0.5;
+    fixed_prior_speed += std::clamp(pm, -1.0, 1.0);
+  }
+  const auto& fixed = probe["state_sets"][0]["policies"]["fixed"]["driver_stops"];
+  EXPECT_NEAR(fixed["kl_mean"].get<double>(), fixed_kl / 30, 1e-4 * (1 + fixed_kl / 30));
+  EXPECT_NEAR(fixed["target_speed_prior"].get<double>(), fixed_prior_speed / 30, 1e-5);
+  EXPECT_GT(std::fabs(fixed["kl_mean"].get<double>() - got["driver_stops"]["kl_mean"].get<double>()), 1e-3);
   // A squashed policy (SAC's entropy regulariser) is refused, naming the run's config.json.
   const std::string bad = std::string(PRIORLAB_PRIOR_PROBE) + " --prior " + (dir / "prior").string() +
                           " --demos " + demos + " --states set=" + set_file +
