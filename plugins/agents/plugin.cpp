@@ -1,14 +1,16 @@
 // agents: the learning agents (actor_critic with its regularisers, rlpd and ibrl built from it, ppo,
-// gail).
+// gail), and trained_policy, a demonstrator that drives with a trained actor-critic's policy.
 #include "actor_critic.h"
 #include "gail.h"
 #include "ppo.h"
+#include "trained_policy.h"
 
 namespace {
 
 using priorlab::Agent;
 using priorlab::ComponentKind;
 using priorlab::Context;
+using priorlab::Demonstrator;
 namespace a = priorlab::agents;
 
 void require_spec(const Context& context, const char* name) {
@@ -52,6 +54,12 @@ const priorlab::LibraryDescriptor* describe() {
         [](const nlohmann::json& c, const Context& ctx) {
           require_spec(ctx, "gail");
           return priorlab::make_component<Agent, a::Gail>(c, ctx);
+        }},
+       {ComponentKind::demonstrator, "trained_policy",
+        "A trained actor-critic's policy driving as in its test episodes: a run's own states as "
+        "demonstrations",
+        a::TrainedPolicy::schema(), [](const nlohmann::json& c, const Context& ctx) {
+          return priorlab::make_component<Demonstrator, a::TrainedPolicy>(c, ctx);
         }}}};
   return &descriptor;
 }

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 
 #include "actor_critic.h"
 #include "configured.h"
@@ -17,6 +18,7 @@
 #include "pendulum.h"
 #include "ppo.h"
 #include "priorlab/demo_file.h"
+#include "priorlab/demonstrator.h"
 #include "priorlab/episode.h"
 #include "priorlab/torch/demo_dataset.h"
 #include "priorlab/torch/fused_adam.h"
@@ -707,4 +709,66 @@ TEST(Agents, LoadThroughTheHostWithoutWarnings) {
   } catch (const std::exception& e) {
     EXPECT_NE(std::string(e.what()).find("needs an expert prior"), std::string::npos) << e.what();
   }
+}
+
+// trained_policy (a demonstrator driving with a run's best policy, for a run's own states as a
+// demonstration file): through the host, it acts on every step of an episode exactly as the
+// agent's deterministic test action does, squashed (SAC) and plain (the KL regularisers); a run
+// it cannot rebuild, or without a best policy, is refused in one line naming the file.
+TEST(TrainedPolicy, DrivesAsTheRunsTestEpisodesDoThroughTheHost) {
+  PluginRegistry registry;
+  testkit::load_build_plugins(registry);
+  testkit::FailOnWarningLog log;
+  World w(12);
+  w.ctx.log = &log;
+  const auto dir = testkit::scratch_dir("runs");
+  for (const char* reg : {"entropy", "value_penalty"}) {
+    nlohmann::json block{
+        {"name", "actor_critic"}, {"regulariser", reg}, {"warmup_steps", 10}, {"batch_size", 4}};
+    auto agent = registry.create_as<Agent>(ComponentKind::agent, block, w.ctx);
+    run_episodes(*agent, 0, 1);  // 50 steps, 40 updates: a policy that is not its initial draw
+    const auto run = dir / reg;
+    agent->save_policy((run / "best" / "agent").string());
+    std::ofstream(run / "config.json") << nlohmann::json{
+        {"method", std::string("m_") + reg},
+        {"train", {{"agent", {{"name", "actor_critic"}, {"regulariser", {{"name", reg}}}}}}}};
+    auto demonstrator = registry.create_as<Demonstrator>(
+        ComponentKind::demonstrator, nlohmann::json{{"name", "trained_policy"}, {"run", run.string()}},
+        w.ctx);
+    EXPECT_EQ(demonstrator->style(), std::string("m_") + reg);
+    Pendulum env(pendulum_config());
+    std::vector<float> obs(env.spec().obs_bytes() / sizeof(float));
+    env.reset({7, Split::test, -1}, obs.data());
+    demonstrator->begin_episode(env.scene());
+    int steps = 0, moved = 0;
+    for (bool done = false; !done; ++steps) {
+      float mine = 0, agents = 0;
+      ASSERT_TRUE(demonstrator->act(obs.data(), env.scene(), &mine));
+      agent->act(obs.data(), ActMode::deterministic, &agents);
+      ASSERT_EQ(mine, agents) << reg << " step " << steps;
+      moved += std::fabs(mine) > 1e-3f;
+      done = env.step(&mine, obs.data()).done();
+    }
+    EXPECT_EQ(steps, 50);
+    EXPECT_GT(moved, 0) << reg;  // it acted, not a zero action throughout
+  }
+  auto refused = [&](const nlohmann::json& config, const std::filesystem::path& run) {
+    std::filesystem::create_directories(run);
+    std::ofstream(run / "config.json") << config;
+    try {
+      registry.create(ComponentKind::demonstrator,
+                      nlohmann::json{{"name", "trained_policy"}, {"run", run.string()}}, w.ctx);
+    } catch (const std::exception& e) {
+      return std::string(e.what());
+    }
+    return std::string("(not refused)");
+  };
+  EXPECT_NE(refused({{"train", {{"agent", {{"name", "ppo"}}}}}}, dir / "ppo")
+                .find("ppo/config.json: /train/agent is 'ppo'; trained_policy drives actor_critic and rlpd"),
+            std::string::npos);
+  EXPECT_NE(
+      refused({{"train", {{"agent", {{"name", "actor_critic"}, {"regulariser", {{"name", "entropy"}}}}}}}},
+              dir / "unfinished")
+          .find("unfinished/best/agent/policy.pt: no such file"),
+      std::string::npos);
 }

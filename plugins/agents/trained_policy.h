@@ -1,0 +1,45 @@
+// trained_policy: a demonstrator that drives with a trained actor-critic's policy, as the test
+// episodes do (its deterministic action: the mean, through tanh when squashed). It makes a run's
+// own driving a demonstration file (`priorlab demos collect --demonstrator trained_policy
+// --demonstrator-config '{"run": RUN}' --keep-all --split test`): the states a policy visits, for
+// prior_probe's --states (docs/priors.md: where a policy departs from its prior along its own
+// episodes), or as demonstrations for a prior of its own.
+#pragma once
+
+#include <string>
+
+#include <torch/torch.h>
+#include <nlohmann/json.hpp>
+
+#include "priorlab/abi.h"
+#include "priorlab/demonstrator.h"
+#include "priorlab/parameters.h"
+#include "priorlab/torch/networks.h"
+
+namespace priorlab::agents {
+
+struct TrainedPolicyConfig {
+  std::string run;
+  static const Parameters<TrainedPolicyConfig>& parameters();
+};
+
+class TrainedPolicy : public Demonstrator {
+ public:
+  static std::string schema();
+  TrainedPolicy(const nlohmann::json& config, const Context& context);
+
+  std::string style() const override { return style_; }
+  void begin_episode(const Scene&) override {}
+  bool act(const void* obs, const Scene& scene, float* action) override;
+
+  bool squashed() const { return squashed_; }
+
+ private:
+  nn::ObsLayout layout_;
+  int action_dim_;
+  bool squashed_ = false;
+  std::string style_;
+  nn::GaussianPolicy policy_{nullptr};
+};
+
+}  // namespace priorlab::agents
