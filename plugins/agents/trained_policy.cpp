@@ -26,8 +26,8 @@ const Parameters<TrainedPolicyConfig>& TrainedPolicyConfig::parameters() {
 std::string TrainedPolicy::schema() {
   return TrainedPolicyConfig::parameters()
       .schema("trained_policy",
-              "Drives with a trained actor-critic's policy as its test episodes do (the mean action, tanh-squashed "
-              "for SAC): a run's own states as a demonstration file")
+              "Drives with a trained actor-critic's policy as its test episodes do (the mean action, "
+              "tanh-squashed for SAC): a run's own states as a demonstration file")
       .dump();
 }
 
@@ -37,17 +37,21 @@ TrainedPolicy::TrainedPolicy(const nlohmann::json& config, const Context& contex
   if (c.run.empty()) throw std::runtime_error("trained_policy: /run: the run folder is required");
   const fs::path config_path = fs::path(c.run) / "config.json";
   std::ifstream in(config_path);
-  if (!in) throw std::runtime_error(config_path.string() + ": no such file (trained_policy's /run is not a run folder)");
+  if (!in)
+    throw std::runtime_error(config_path.string() +
+                             ": no such file (trained_policy's /run is not a run folder)");
   const nlohmann::json run = nlohmann::json::parse(in);
-  const nlohmann::json agent = run.value("train", nlohmann::json::object()).value("agent", nlohmann::json::object());
+  const nlohmann::json agent =
+      run.value("train", nlohmann::json::object()).value("agent", nlohmann::json::object());
   const std::string agent_name = agent.value("name", std::string());
   const nlohmann::json reg = agent.value("regulariser", nlohmann::json::object());
   // IBRL acts with the better of two proposals by its critics, PPO and GAIL keep other networks:
   // only the actor-critic's own Gaussian policy is what this demonstrator rebuilds.
   if ((agent_name != "actor_critic" && agent_name != "rlpd") ||
       agent.value("imitation_actor", std::string("none")) != "none")
-    throw std::runtime_error(config_path.string() + ": /train/agent is '" + agent_name +
-                             "'; trained_policy drives actor_critic and rlpd policies (not ibrl, ppo, gail or bc)");
+    throw std::runtime_error(
+        config_path.string() + ": /train/agent is '" + agent_name +
+        "'; trained_policy drives actor_critic and rlpd policies (not ibrl, ppo, gail or bc)");
   // The regularisers' own rule (regularisers.h): entropy squashes unless told not to.
   squashed_ = reg.value("name", std::string("entropy")) == "entropy" && reg.value("squashed", true);
   style_ = run.value("method", agent_name);
@@ -56,7 +60,8 @@ TrainedPolicy::TrainedPolicy(const nlohmann::json& config, const Context& contex
   policy_ = nn::GaussianPolicy(layout_, action_dim_, squashed_);
   const fs::path dir = fs::path(c.run) / "best" / "agent";
   if (!fs::exists(dir / "policy.pt"))
-    throw std::runtime_error((dir / "policy.pt").string() + ": no such file (the run kept no best policy yet)");
+    throw std::runtime_error((dir / "policy.pt").string() +
+                             ": no such file (the run kept no best policy yet)");
   load_policy_file(dir.string(), *policy_, torch::kCPU);
   policy_->eval();
 }
