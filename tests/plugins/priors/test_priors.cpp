@@ -10,6 +10,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iostream>
 #include <iterator>
 #include <random>
@@ -168,6 +169,35 @@ double mean_of(const std::vector<float>& v) {
   double s = 0;
   for (float x : v) s += x;
   return s / static_cast<double>(v.size());
+}
+
+// prior_probe's input: the ensemble fitted on `demos` (its work folder dir/fit) and saved to dir/prior.
+void fit_and_save(EnsemblePrior& prior, const std::string& demos, const fs::path& dir) {
+  prior.fit(demos, (dir / "fit").string());
+  prior.save((dir / "prior").string());
+}
+
+// A state file for prior_probe --states: two episodes of 30 random 8-vectors in [low, high)
+// (episode e drawn with seed0 + e), step t's recorded action command(t). Returns the states.
+std::vector<float> write_state_file(const std::string& file, const EnvSpec& spec, const std::string& style,
+                                    float low, float high, unsigned seed0,
+                                    const std::function<float(int)>& command) {
+  std::vector<float> all;
+  DemoWriter writer(file, spec, "synthetic", style);
+  for (int e = 0; e < 2; ++e) {
+    DemoEpisode ep;
+    ep.scenario = "synthetic";
+    ep.style = style;
+    ep.flow = e;
+    ep.length = 30;
+    auto obs = random_vectors(30, 8, low, high, seed0 + e);
+    all.insert(all.end(), obs.begin(), obs.end());
+    ep.obs.resize(obs.size() * sizeof(float));
+    std::memcpy(ep.obs.data(), obs.data(), ep.obs.size());
+    for (int t = 0; t < 30; ++t) ep.actions.push_back(command(t));
+    writer.add(ep);
+  }
+  return all;
 }
 
 }  // namespace
@@ -701,25 +731,10 @@ TEST(PriorProbe, StdsAndHeldOutNllAgreeWithThePriorsOwnAnswers) {
   EnsemblePrior ensemble(PriorRule::ensemble,
                          completed(PriorRule::ensemble, fast_config(15, {{"members", 5}})),
                          make_context(4, nullptr, &spec));
-  ensemble.fit(demos, (dir / "fit").string());
-  ensemble.save((dir / "prior").string());
+  fit_and_save(ensemble, demos, dir);
   // States far from the demonstrations: two episodes of vectors in [6, 10].
   const std::string far_file = (dir / "far.h5").string();
-  {
-    DemoWriter writer(far_file, spec, "synthetic", "far");
-    for (int e = 0; e < 2; ++e) {
-      DemoEpisode ep;
-      ep.scenario = "synthetic";
-      ep.style = "far";
-      ep.flow = e;
-      ep.length = 30;
-      auto obs = random_vectors(30, 8, 6.0f, 10.0f, 40 + e);
-      ep.obs.resize(obs.size() * sizeof(float));
-      std::memcpy(ep.obs.data(), obs.data(), ep.obs.size());
-      ep.actions.assign(30, 0.0f);
-      writer.add(ep);
-    }
-  }
+  write_state_file(far_file, spec, "far", 6.0f, 10.0f, 40, [](int) { return 0.0f; });
   const std::string out = (dir / "probe.json").string();
   const std::string cmd = std::string(PRIORLAB_PRIOR_PROBE) + " --prior " + (dir / "prior").string() +
                           " --demos " + demos + " --states far=" + far_file + " --heldout-prior " +
@@ -801,28 +816,13 @@ TEST(PriorProbe, PolicyKlAgreesWithAHandComputedOneAndSplitsByTheDriversStops) {
   EnsemblePrior ensemble(PriorRule::ensemble,
                          completed(PriorRule::ensemble, fast_config(3, {{"members", 2}})),
                          make_context(5, nullptr, &spec));
-  ensemble.fit(demos, (dir / "fit").string());
-  ensemble.save((dir / "prior").string());
+  fit_and_save(ensemble, demos, dir);
   // The set: two episodes of 30 states; the driver commands -1 (a stop) on even steps, 0.5 else.
   const std::string set_file = (dir / "set.h5").string();
-  std::vector<float> obs, commands;
-  {
-    DemoWriter writer(set_file, spec, "synthetic", "set");
-    for (int e = 0; e < 2; ++e) {
-      DemoEpisode ep;
-      ep.scenario = "synthetic";
-      ep.style = "set";
-      ep.flow = e;
-      ep.length = 30;
-      auto o = random_vectors(30, 8, -1.5f, 1.5f, 60 + e);
-      obs.insert(obs.end(), o.begin(), o.end());
-      ep.obs.resize(o.size() * sizeof(float));
-      std::memcpy(ep.obs.data(), o.data(), ep.obs.size());
-      for (int t = 0; t < 30; ++t) ep.actions.push_back(t % 2 == 0 ? -1.0f : 0.5f);
-      commands.insert(commands.end(), ep.actions.begin(), ep.actions.end());
-      writer.add(ep);
-    }
-  }
+  auto command = [](int t) { return t % 2 == 0 ? -1.0f : 0.5f; };
+  std::vector<float> obs = write_state_file(set_file, spec, "set", -1.5f, 1.5f, 60, command);
+  std::vector<float> commands;
+  for (int i = 0; i < 60; ++i) commands.push_back(command(i % 30));
   // A run folder: its config names the regulariser, best/agent/policy.pt holds the policy.
   torch::manual_seed(3);
   priorlab::nn::ObsLayout layout;
