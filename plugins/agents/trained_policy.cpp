@@ -31,39 +31,50 @@ std::string TrainedPolicy::schema() {
       .dump();
 }
 
+RunSettings read_run_settings(const std::string& run) {
+  RunSettings r;
+  r.config_path = (fs::path(run) / "config.json").string();
+  std::ifstream in(r.config_path);
+  if (!in) throw std::runtime_error(r.config_path + ": no such file (not a run folder)");
+  r.config = nlohmann::json::parse(in);
+  const nlohmann::json agent =
+      r.config.value("train", nlohmann::json::object()).value("agent", nlohmann::json::object());
+  r.agent = agent.value("name", std::string());
+  r.regulariser = agent.value("regulariser", nlohmann::json::object());
+  r.imitation = agent.value("imitation_actor", std::string("none")) != "none";
+  r.squashed = r.regulariser.value("name", std::string("entropy")) == "entropy" &&
+               r.regulariser.value("squashed", true);
+  return r;
+}
+
+nn::GaussianPolicy load_best_policy(const std::string& run, const nn::ObsLayout& layout, int action_dim,
+                                    bool squashed) {
+  const fs::path dir = fs::path(run) / "best" / "agent";
+  if (!fs::exists(dir / "policy.pt"))
+    throw std::runtime_error((dir / "policy.pt").string() +
+                             ": no such file (the run kept no best policy yet)");
+  nn::GaussianPolicy policy(layout, action_dim, squashed);
+  load_policy_file(dir.string(), *policy, torch::kCPU);
+  policy->eval();
+  return policy;
+}
+
 TrainedPolicy::TrainedPolicy(const nlohmann::json& config, const Context& context) {
   const TrainedPolicyConfig c = TrainedPolicyConfig::parameters().bind(config);
   if (!context.env_spec) throw std::runtime_error("trained_policy: no environment spec in the context");
   if (c.run.empty()) throw std::runtime_error("trained_policy: /run: the run folder is required");
-  const fs::path config_path = fs::path(c.run) / "config.json";
-  std::ifstream in(config_path);
-  if (!in)
-    throw std::runtime_error(config_path.string() +
-                             ": no such file (trained_policy's /run is not a run folder)");
-  const nlohmann::json run = nlohmann::json::parse(in);
-  const nlohmann::json agent =
-      run.value("train", nlohmann::json::object()).value("agent", nlohmann::json::object());
-  const std::string agent_name = agent.value("name", std::string());
-  const nlohmann::json reg = agent.value("regulariser", nlohmann::json::object());
+  const RunSettings run = read_run_settings(c.run);
   // IBRL acts with the better of two proposals by its critics, PPO and GAIL keep other networks:
   // only the actor-critic's own Gaussian policy is what this demonstrator rebuilds.
-  if ((agent_name != "actor_critic" && agent_name != "rlpd") ||
-      agent.value("imitation_actor", std::string("none")) != "none")
+  if ((run.agent != "actor_critic" && run.agent != "rlpd") || run.imitation)
     throw std::runtime_error(
-        config_path.string() + ": /train/agent is '" + agent_name +
+        run.config_path + ": /train/agent is '" + run.agent +
         "'; trained_policy drives actor_critic and rlpd policies (not ibrl, ppo, gail or bc)");
-  // The regularisers' own rule (regularisers.h): entropy squashes unless told not to.
-  squashed_ = reg.value("name", std::string("entropy")) == "entropy" && reg.value("squashed", true);
-  style_ = run.value("method", agent_name);
+  squashed_ = run.squashed;
+  style_ = run.config.value("method", run.agent);
   layout_ = nn::layout_of(*context.env_spec);
   action_dim_ = context.env_spec->action_dim;
-  policy_ = nn::GaussianPolicy(layout_, action_dim_, squashed_);
-  const fs::path dir = fs::path(c.run) / "best" / "agent";
-  if (!fs::exists(dir / "policy.pt"))
-    throw std::runtime_error((dir / "policy.pt").string() +
-                             ": no such file (the run kept no best policy yet)");
-  load_policy_file(dir.string(), *policy_, torch::kCPU);
-  policy_->eval();
+  policy_ = load_best_policy(c.run, layout_, action_dim_, squashed_);
 }
 
 bool TrainedPolicy::act(const void* obs, const Scene&, float* action) {

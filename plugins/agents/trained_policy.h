@@ -18,6 +18,23 @@
 
 namespace priorlab::agents {
 
+// What a finished run's config.json says of the policy it trained: what trained_policy and
+// prior_probe --policy both read before they rebuild it.
+struct RunSettings {
+  std::string config_path;  // RUN/config.json, for the callers' one-line refusals
+  nlohmann::json config;    // the whole file
+  std::string agent;        // /train/agent/name
+  nlohmann::json regulariser;
+  bool imitation = false;  // IBRL's imitation actor: it acts with its critics too
+  bool squashed = false;   // the regularisers' own rule (regularisers.h): entropy squashes unless told not to
+};
+RunSettings read_run_settings(const std::string& run);
+
+// The run's best policy (RUN/best/agent/policy.pt, the paper protocol's test policy) in the
+// Gaussian policy network its settings describe, on the CPU, in eval mode.
+nn::GaussianPolicy load_best_policy(const std::string& run, const nn::ObsLayout& layout, int action_dim,
+                                    bool squashed);
+
 struct TrainedPolicyConfig {
   std::string run;
   static const Parameters<TrainedPolicyConfig>& parameters();

@@ -7,5 +7,6 @@ priorlab_add_plugin(priors SOURCES plugin.cpp LIBS priorlab_priors_core)
 
 # What a fitted ensemble's three priors say about states: std on and off the demonstrations,
 # NLL on held-out demonstrations (docs/priors.md, "What the priors are").
+# --policy reads a run's best policy with the agents' own loader (trained_policy.h).
 add_executable(prior_probe tools/prior_probe.cpp)
-target_link_libraries(prior_probe PRIVATE priorlab_priors_core)
+target_link_libraries(prior_probe PRIVATE priorlab_priors_core priorlab_agents_core)

@@ -52,6 +52,7 @@
 #include "priorlab/torch/gaussian.h"
 #include "priorlab/torch/networks.h"
 #include "priorlab/torch/observations.h"
+#include "trained_policy.h"
 
 using nlohmann::json;
 using namespace priorlab;
@@ -191,43 +192,30 @@ struct Policy {
 };
 
 Policy load_policy(const std::string& name, const std::string& run, const DemoFileInfo& info) {
-  const fs::path config_path = fs::path(run) / "config.json";
-  std::ifstream in(config_path);
-  if (!in) throw std::runtime_error(config_path.string() + ": no such file (not a run folder)");
-  const json config = json::parse(in);
-  const json agent = config.value("train", json::object()).value("agent", json::object());
-  const json reg = agent.value("regulariser", json::object());
+  const agents::RunSettings settings = agents::read_run_settings(run);
   Policy p;
   p.name = name;
   p.run = run;
-  p.regulariser = reg.value("name", std::string());
-  if (agent.value("name", std::string()) != "actor_critic" ||
+  p.regulariser = settings.regulariser.value("name", std::string());
+  if (settings.agent != "actor_critic" ||
       (p.regulariser != "value_penalty" && p.regulariser != "policy_constraint"))
-    throw std::runtime_error(config_path.string() + ": /train/agent is '" +
-                             agent.value("name", std::string()) + "' with regulariser '" + p.regulariser +
+    throw std::runtime_error(settings.config_path + ": /train/agent is '" + settings.agent +
+                             "' with regulariser '" + p.regulariser +
                              "'; the probe needs actor_critic with value_penalty or policy_constraint (the "
                              "plain Gaussian policy that the KL is taken of)");
-  if (p.regulariser == "policy_constraint") p.epsilon = reg.value("epsilon", 0.8);
-  const json prior = config.value("prior", json::object());
+  if (p.regulariser == "policy_constraint") p.epsilon = settings.regulariser.value("epsilon", 0.8);
+  const json prior = settings.config.value("prior", json::object());
   const std::string rule = prior.value("name", std::string("ensemble"));
   bool known = false;
   for (PriorRule r : kRules)
     if (rule == to_string(r)) p.rule = r, known = true;
   if (!known)
-    throw std::runtime_error(config_path.string() + ": /prior/name is '" + rule +
+    throw std::runtime_error(settings.config_path + ": /prior/name is '" + rule +
                              "'; the probe answers for ensemble, gaussian and fixed_sigma");
   p.sigma = prior.value("sigma", 0.2);
   p.layout.shape = info.obs_shape;
   p.layout.image = info.obs_dtype == DType::uint8 && info.obs_shape.size() == 3;
-  p.net = nn::GaussianPolicy(p.layout, info.action_dim(), /*squashed=*/false);
-  const fs::path file = fs::path(run) / "best" / "agent" / "policy.pt";
-  if (!fs::exists(file))
-    throw std::runtime_error(file.string() + ": no such file (the run kept no best policy)");
-  torch::serialize::InputArchive archive, sub;
-  archive.load_from(file.string());
-  archive.read("policy", sub);
-  p.net->load(sub);
-  p.net->eval();
+  p.net = agents::load_best_policy(run, p.layout, info.action_dim(), /*squashed=*/false);
   return p;
 }
 
