@@ -39,9 +39,11 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <set>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -390,9 +392,20 @@ int main(int argc, char** argv) {
                   {"style", states.info().style},
                   {"episodes", off.episodes},
                   {"rules", json::object()}};
+      // Each rule's answers on the set, asked once: the rules' summaries and the policies' KL
+      // share them (a set's frames through five members take most of the probe's time).
+      using Answers = std::pair<std::vector<float>, std::vector<float>>;  // mean, std
+      std::map<std::pair<PriorRule, double>, Answers> answers;
+      auto answer = [&](PriorRule rule, double rule_sigma) -> const Answers& {
+        // Only fixed_sigma's answers depend on sigma.
+        auto [it, fresh] = answers.try_emplace({rule, rule == PriorRule::fixed_sigma ? rule_sigma : 0.0});
+        if (fresh)
+          ask(*paper.prior, rule, rule_sigma, off.obs.data(), obs_bytes, n_off, dim, it->second.first,
+              it->second.second);
+        return it->second;
+      };
       for (PriorRule rule : kRules) {
-        std::vector<float> mean, std_off;
-        ask(*paper.prior, rule, sigma, off.obs.data(), obs_bytes, n_off, dim, mean, std_off);
+        const std::vector<float>& std_off = answer(rule, sigma).second;
         // Along the episodes: the std averaged over the action dimensions at each step, then over
         // the episodes still running at that step.
         std::vector<double> along_sum, along_n;
@@ -427,9 +440,8 @@ int main(int argc, char** argv) {
         }
         set["policies"] = json::object();
         for (Policy& policy : policies) {
-          std::vector<float> prior_mean, prior_std, mean, std;
-          ask(*paper.prior, policy.rule, policy.sigma, off.obs.data(), obs_bytes, n_off, dim, prior_mean,
-              prior_std);
+          const auto& [prior_mean, prior_std] = answer(policy.rule, policy.sigma);
+          std::vector<float> mean, std;
           ask_policy(policy, off.obs.data(), obs_bytes, n_off, dim, mean, std);
           const std::vector<double> kl = frame_kl(mean, std, prior_mean, prior_std, n_off, dim);
           set["policies"][policy.name] = {
