@@ -49,8 +49,6 @@ class TrainedPolicy : public Demonstrator {
   void begin_episode(const Scene&) override {}
   bool act(const void* obs, const Scene& scene, float* action) override;
 
-  bool squashed() const { return squashed_; }
-
  private:
   nn::ObsLayout layout_;
   int action_dim_;
