@@ -959,6 +959,17 @@ TEST(Report, PriorProbesBecomeATableAndAFigurePerTask) {
                 {"rules", json::object()},
                 {"state_sets", json::array()},
                 {"heldout", {{"nll", {{"ensemble", -1.0}, {"gaussian", -0.5}, {"fixed_sigma", 0.25}}}}}};
+  // The refit's curves as prior_probe --heldout-curves gives them.
+  auto member = [](int m, json train, json held, int best_epoch, double best) {
+    return json{{"member", m},
+                {"train_nll", std::move(train)},
+                {"heldout_nll", std::move(held)},
+                {"best_epoch", best_epoch},
+                {"best_heldout_nll", best}};
+  };
+  probe["heldout"]["train_demos"] = 36;
+  probe["heldout"]["curves"]["members"] = {member(0, {-1.0, -1.5, -2.0}, {-0.5, -0.8, 0.25}, 2, -0.8),
+                                           member(1, {-1.1, -1.6, -2.5}, {-0.7, -0.6, 1.5}, 1, -0.7)};
   json own = {{"name", "own_driver"},
               {"demonstrator", "left_turn_aggressive"},
               {"episodes", json::array({1, 2})},
@@ -996,6 +1007,16 @@ TEST(Report, PriorProbesBecomeATableAndAFigurePerTask) {
       << md;
   EXPECT_TRUE(std::filesystem::exists(dir / "site" / "figures" / "priors_left_turn_aggressive.png"));
   EXPECT_GT(std::filesystem::file_size(dir / "site" / "figures" / "priors_left_turn_aggressive.png"), 1000u);
+  // The refit's curves: a figure, and where its members' held-out NLL bottoms out against the
+  // fit's last epoch, as ranges over the members.
+  EXPECT_GT(std::filesystem::file_size(dir / "site" / "figures" / "priors_left_turn_aggressive_refit.png"),
+            1000u);
+  EXPECT_NE(
+      md.find("Left turn (A), the held-out refit's 2 members: their held-out NLL is lowest at epoch 1-2 "
+              "(-0.800 to -0.700); at the fit's last epoch, 3, it is 0.250 to 1.500, against a train NLL "
+              "of -2.500 to -2.000"),
+      std::string::npos)
+      << md;
   // Without probes the section says so.
   options.probe_files.clear();
   write_results_site(find_runs({(dir / "runs").string()}), json::object(), options);

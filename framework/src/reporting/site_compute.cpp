@@ -599,6 +599,63 @@ json prior_probe_rows(const SiteData& s, const json& probe) {
   return rows;
 }
 
+// The held-out refit's members' NLL by epoch (tools/probe_priors' heldout.curves, from the
+// refit's prior_metrics.csv): held-out solid, train dashed, one colour per member. Whether the
+// fit's epochs overfit the demonstrations it did not see is what a reader asks of the
+// held-out NLL column. Null without curves.
+json draw_refit_curves(SiteData& s, const json& probe, const std::string& task) {
+  if (!probe.contains("heldout") || !probe["heldout"].contains("curves")) return nullptr;
+  const json members = probe["heldout"]["curves"]["members"];
+  if (members.empty()) return nullptr;
+  static const char* kColours[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b"};
+  const std::string base = s.figure("priors_" + task + "_refit");
+  std::ostringstream data;
+  const std::size_t epochs = members[0]["heldout_nll"].size();
+  for (std::size_t e = 0; e < epochs; ++e) {
+    data << e + 1;
+    for (const auto& m : members)
+      for (const char* key : {"train_nll", "heldout_nll"})
+        data << " " << (e < m[key].size() ? format_number(m[key][e].get<double>()) : std::string("NaN"));
+    data << "\n";
+  }
+  write_text_file(base + ".dat", data.str());
+  std::ostringstream gp;
+  for (const char* terminal : {"png", "svg"}) {
+    gp << (std::string(terminal) == "png" ? "set terminal pngcairo" : "set terminal svg")
+       << " size 760,380 font 'sans,10'\nset output " << gp_path(base + "." + terminal) << "\nset title "
+       << gp_quote(s.L.task_title(task) + ": the refit on " +
+                   std::to_string(probe["heldout"].value("train_demos", 0)) +
+                   " demonstrations: NLL by epoch (solid held-out, dashed train)")
+       << "\nset grid\nset xlabel 'epoch'\nset ylabel 'NLL (the networks'' own std)'\nset key below "
+          "horizontal\nplot ";
+    for (std::size_t m = 0; m < members.size(); ++m) {
+      const std::string colour = kColours[m % (sizeof(kColours) / sizeof(kColours[0]))];
+      gp << (m ? ", " : "") << gp_path(base + ".dat") << " using 1:" << 2 * m + 3
+         << " with lines lw 2 lc rgb '" << colour << "' title "
+         << gp_quote("member " + std::to_string(members[m].value("member", 0))) << ", "
+         << gp_path(base + ".dat") << " using 1:" << 2 * m + 2 << " with lines dt 2 lw 1 lc rgb '" << colour
+         << "' notitle";
+    }
+    gp << "\n";
+  }
+  write_text_file(base + ".gp", gp.str());
+  run_gnuplot(base + ".gp", base);
+  s.add_figure("figures/priors_" + task + "_refit.png");
+  json best_epochs = json::array(), best = json::array(), last = json::array(), last_train = json::array();
+  for (const auto& m : members) {
+    best_epochs.push_back(m["best_epoch"]);
+    best.push_back(m["best_heldout_nll"]);
+    last.push_back(m["heldout_nll"].back());
+    last_train.push_back(m["train_nll"].back());
+  }
+  return {{"figure", "figures/priors_" + task + "_refit.png"},
+          {"epochs", epochs},
+          {"best_epochs", best_epochs},
+          {"best_heldout_nll", best},
+          {"last_heldout_nll", last},
+          {"last_train_nll", last_train}};
+}
+
 void compute_prior_probes(SiteData& s) {
   json probes = json::array();
   for (const auto& file : s.options.probe_files) {
@@ -608,7 +665,8 @@ void compute_prior_probes(SiteData& s) {
     probes.push_back({{"task", task},
                       {"command", probe.value("command", std::string())},
                       {"rows", prior_probe_rows(s, probe)},
-                      {"figure", figure.empty() ? json(nullptr) : json(figure)}});
+                      {"figure", figure.empty() ? json(nullptr) : json(figure)},
+                      {"refit", draw_refit_curves(s, probe, task)}});
   }
   s.out["prior_probes"] = probes;
 }

@@ -1,5 +1,6 @@
 // The results site's page (README.md) written from results.json alone, one function per section
 // in the page's order; the layout it names says which tables, rows, figures and claims there are.
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -267,6 +268,24 @@ void render_prior_probes(Page& p) {
          << ": each prior's std along the test-flow episodes (the mean over the episodes still running at "
             "that "
             "time); dashed, the same prior's mean on the demonstrations' states.\n\n";
+    const json refit = probe.value("refit", json(nullptr));
+    if (refit.is_null()) continue;
+    // Each figure as its range over the members: the reader compares where the held-out NLL
+    // bottoms out with where the fit stops.
+    auto range = [](const json& v, int digits) {
+      double lo = num(v[0]), hi = lo;
+      for (const auto& x : v) lo = std::min(lo, num(x)), hi = std::max(hi, num(x));
+      return digits < 0 ? std::to_string(static_cast<long>(lo)) +
+                              (hi > lo ? "-" + std::to_string(static_cast<long>(hi)) : std::string())
+                        : fmt(lo, digits) + (hi > lo ? " to " + fmt(hi, digits) : std::string());
+    };
+    p.md << "![refit " << task << "](" << refit["figure"].get<std::string>() << ")\n\n"
+         << p.L.task_title(task) << ", the held-out refit's " << refit["best_epochs"].size()
+         << " members: their held-out NLL is lowest at epoch " << range(refit["best_epochs"], -1) << " ("
+         << range(refit["best_heldout_nll"], 3) << "); at the fit's last epoch, "
+         << refit["epochs"].get<long>() << ", it is " << range(refit["last_heldout_nll"], 3)
+         << ", against a train NLL of " << range(refit["last_train_nll"], 3)
+         << " (the networks' own std, without the prior's std_offset, which the table's column adds).\n\n";
   }
   p.md << "The probes' commands: " << join(json(commands), "; ") << ".\n\n";
 }

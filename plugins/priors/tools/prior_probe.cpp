@@ -7,15 +7,18 @@
 // For each rule it reports the std on the states of the demonstrations the prior was fitted on,
 // on other states (a file of episodes the demonstrator drove on the test flows), step by step
 // along those episodes, and, for a prior fitted with demonstrations held out, its NLL on the
-// held-out demonstrations' recorded actions (the fit's own NLL, without the fit's action noise).
+// held-out demonstrations' recorded actions (the fit's own NLL, without the fit's action noise);
+// with --heldout-curves (that fit's prior_metrics.csv), its members' train and held-out NLL by
+// epoch as the fit logged them (the networks' own std, without std_offset), and each member's
+// epoch of lowest held-out NLL: whether the fit's epochs overfit demonstrations it did not see.
 // With --policy, it also says how far a trained policy is from the ensemble prior on each state
 // set: KL(pi || pi_E) per state, the quantity the value penalty charges and the policy constraint
 // bounds by its batch average (issue 30: where a constrained policy drives away from the prior),
 // over all the set's states and split by what the set's driver did there: commanded a stop
 // (target speed below --stop-below m/s, the waiting at the line) or went on.
 //
-//   prior_probe --prior DIR --demos FILE --states NAME=FILE [--states ...] [--heldout-prior DIR]
-//               [--sigma 0.2] [--policy NAME=RUN [--policy ...]] [--stop-below 0.1]
+//   prior_probe --prior DIR --demos FILE --states NAME=FILE [--states ...] [--heldout-prior DIR
+//               [--heldout-curves CSV]] [--sigma 0.2] [--policy NAME=RUN [--policy ...]] [--stop-below 0.1]
 //               [--epsilon 0.8]
 //
 // RUN is a run folder of an actor-critic with a KL regulariser (value_penalty or
@@ -51,6 +54,7 @@
 #include "ensemble_prior.h"
 #include "priorlab/demo_file.h"
 #include "priorlab/schema_defaults.h"
+#include "priorlab/torch/demo_dataset.h"
 #include "priorlab/torch/gaussian.h"
 #include "priorlab/torch/networks.h"
 #include "priorlab/torch/observations.h"
@@ -144,7 +148,8 @@ struct Frames {
   json episodes = json::array();
 };
 
-// The frames of the episodes `take` picks (every one when it is empty).
+// The frames of the episodes `take` picks (every one when it is empty), their actions as the fit
+// takes them (clamped to the action space, normalised; without its noise).
 Frames read_frames(const DemoReader& reader, const std::set<int>& take) {
   Frames f;
   const DemoFileInfo& info = reader.info();
@@ -156,8 +161,8 @@ Frames read_frames(const DemoReader& reader, const std::set<int>& take) {
     f.raw_actions.insert(f.raw_actions.end(), e.actions.begin(), e.actions.end());
     for (long t = 0; t < e.length; ++t)
       for (int d = 0; d < dim; ++d)
-        f.actions.push_back(normalise_action(e.actions[static_cast<std::size_t>(t) * dim + d],
-                                             info.action_low[d], info.action_high[d]));
+        f.actions.push_back(prepare_action(e.actions[static_cast<std::size_t>(t) * dim + d], 0.0f,
+                                           info.action_low[d], info.action_high[d]));
     f.lengths.push_back(e.length);
     f.episodes.push_back({{"index", i}, {"flow", e.flow}, {"length", e.length}, {"success", e.success}});
   }
@@ -285,10 +290,48 @@ json policy_group(const std::vector<long>& frames, const std::vector<double>& kl
           {"target_speed_driver", n ? drv / n : none}};
 }
 
+// A fit's prior_metrics.csv (epoch,member,train_nll,heldout_nll, one row per epoch and member)
+// as per-member curves, each with its epoch of lowest held-out NLL (the first, on ties).
+json fit_curves(const std::string& file) {
+  std::ifstream in(file);
+  if (!in) throw std::runtime_error(file + ": cannot be read");
+  std::string line;
+  if (!std::getline(in, line) || line != "epoch,member,train_nll,heldout_nll")
+    throw std::runtime_error(file + ": line 1: expected the header epoch,member,train_nll,heldout_nll");
+  std::map<int, std::pair<std::vector<double>, std::vector<double>>> members;
+  for (int row = 2; std::getline(in, line); ++row) {
+    int epoch = 0, member = 0;
+    double train = 0, held = 0;
+    char tail = 0;
+    if (std::sscanf(line.c_str(), "%d,%d,%lf,%lf%c", &epoch, &member, &train, &held, &tail) != 4)
+      throw std::runtime_error(
+          file + ": line " + std::to_string(row) +
+          ": expected epoch,member,train_nll,heldout_nll (a fit with demonstrations held out)");
+    auto& [t, h] = members[member];
+    if (epoch != static_cast<int>(t.size()) + 1)
+      throw std::runtime_error(file + ": line " + std::to_string(row) + ": member " + std::to_string(member) +
+                               " epoch " + std::to_string(epoch) + " out of order");
+    t.push_back(train);
+    h.push_back(held);
+  }
+  if (members.empty()) throw std::runtime_error(file + ": no epochs");
+  json out = {{"file", file}, {"members", json::array()}};
+  for (const auto& [m, curve] : members) {
+    const auto& held = curve.second;
+    const auto best = std::min_element(held.begin(), held.end()) - held.begin();
+    out["members"].push_back({{"member", m},
+                              {"train_nll", curve.first},
+                              {"heldout_nll", held},
+                              {"best_epoch", best + 1},
+                              {"best_heldout_nll", held[static_cast<std::size_t>(best)]}});
+  }
+  return out;
+}
+
 int usage(const char* why) {
   std::cerr << "prior_probe: " << why
             << "\nusage: prior_probe --prior DIR --demos FILE --states NAME=FILE [--states ...] "
-               "[--heldout-prior DIR] "
+               "[--heldout-prior DIR [--heldout-curves CSV]] "
                "[--sigma 0.2] [--policy NAME=RUN ...] [--stop-below 0.1] [--epsilon 0.8]\n";
   return 2;
 }
@@ -298,7 +341,7 @@ int usage(const char* why) {
 // A tool for people: argument parsing, then the probes in the order the output lists them; kept
 // in one piece so that it reads top to bottom.
 int main(int argc, char** argv) {
-  std::string prior_dir, demos_file, heldout_dir;
+  std::string prior_dir, demos_file, heldout_dir, heldout_curves;
   std::vector<std::pair<std::string, std::string>> state_files;  // name, file
   std::vector<std::pair<std::string, std::string>> policy_runs;  // name, run folder
   double sigma = 0.2;                                            // fixed_sigma's schema default, the paper's
@@ -333,6 +376,8 @@ int main(int argc, char** argv) {
         epsilon = std::stod(next());
       else if (a == "--heldout-prior")
         heldout_dir = next();
+      else if (a == "--heldout-curves")
+        heldout_curves = next();
       else if (a == "--sigma")
         sigma = std::stod(next());
       else
@@ -343,6 +388,7 @@ int main(int argc, char** argv) {
   }
   if (prior_dir.empty() || demos_file.empty() || state_files.empty())
     return usage("--prior, --demos and --states are required");
+  if (!heldout_curves.empty() && heldout_dir.empty()) return usage("--heldout-curves needs --heldout-prior");
   try {
     Loaded paper = load_ensemble(prior_dir);
     DemoReader demos(demos_file);
@@ -471,6 +517,7 @@ int main(int argc, char** argv) {
         ask(*refit.prior, rule, sigma, unseen.obs.data(), obs_bytes, n, dim, mean, std);
         out["heldout"]["nll"][to_string(rule)] = gaussian_nll(mean, std, unseen.actions);
       }
+      if (!heldout_curves.empty()) out["heldout"]["curves"] = fit_curves(heldout_curves);
     }
     std::cout << out.dump(1) << "\n";
   } catch (const std::exception& e) {

@@ -738,7 +738,8 @@ TEST(PriorProbe, StdsAndHeldOutNllAgreeWithThePriorsOwnAnswers) {
   const std::string out = (dir / "probe.json").string();
   const std::string cmd = std::string(PRIORLAB_PRIOR_PROBE) + " --prior " + (dir / "prior").string() +
                           " --demos " + demos + " --states far=" + far_file + " --heldout-prior " +
-                          (dir / "prior").string() + " > " + out;
+                          (dir / "prior").string() + " --heldout-curves " +
+                          (dir / "fit" / "prior_metrics.csv").string() + " > " + out;
   ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
   std::ifstream in(out);
   const nlohmann::json probe = nlohmann::json::parse(in);
@@ -758,7 +759,9 @@ TEST(PriorProbe, StdsAndHeldOutNllAgreeWithThePriorsOwnAnswers) {
     std::memcpy(obs.data(), e.obs.data(), e.obs.size());
     auto& to = i == held ? held_obs : train_obs;
     to.insert(to.end(), obs.begin(), obs.end());
-    if (i == held) held_actions.insert(held_actions.end(), e.actions.begin(), e.actions.end());
+    // The recorded actions as the fit takes them (demo_dataset.h): clamped to the action space.
+    if (i == held)
+      for (float a : e.actions) held_actions.push_back(std::clamp(a, -1.0f, 1.0f));
   }
   const int n_train = static_cast<int>(train_obs.size() / 8), n_held = static_cast<int>(held_obs.size() / 8);
   // The ensemble's and member 0's std on the train demonstrations' states, averaged by hand.
@@ -789,6 +792,45 @@ TEST(PriorProbe, StdsAndHeldOutNllAgreeWithThePriorsOwnAnswers) {
   EXPECT_NEAR(probe["heldout"]["nll"]["fixed_sigma"].get<double>(), 0.5 * nll / n_held, 1e-4);
   EXPECT_LT(probe["heldout"]["nll"]["ensemble"].get<double>(),
             probe["heldout"]["nll"]["fixed_sigma"].get<double>());
+  // The fit's own curves: five members of 15 epochs, each member's best epoch the argmin of its
+  // held-out curve, and member 0's last held-out NLL (the fit's, logged with 6 digits) that of its
+  // network on the held-out frames by hand: query_member's std less the std_offset (0.1) the fit's
+  // NLL does not add.
+  const auto& curves = probe["heldout"]["curves"]["members"];
+  ASSERT_EQ(curves.size(), 5u);
+  for (const auto& c : curves) {
+    const std::vector<double> held = c["heldout_nll"].get<std::vector<double>>();
+    ASSERT_EQ(held.size(), 15u);
+    ASSERT_EQ(c["train_nll"].size(), 15u);
+    const auto best = std::min_element(held.begin(), held.end()) - held.begin();
+    EXPECT_EQ(c["best_epoch"].get<long>(), best + 1);
+    EXPECT_DOUBLE_EQ(c["best_heldout_nll"].get<double>(), held[static_cast<std::size_t>(best)]);
+  }
+  double raw = 0;
+  for (int i = 0; i < n_held; ++i) {
+    const double sd = m0.std[i] - 0.1, v = sd * sd + 1e-6, r = held_actions[i] - m0.mean[i];
+    raw += std::log(v) + r * r / v;
+  }
+  raw *= 0.5 / n_held;
+  // A metrics file of a fit that held nothing out is refused in one line naming it.
+  const std::string no_heldout = (dir / "no_heldout.csv").string();
+  {
+    std::ofstream csv(no_heldout);
+    csv << "epoch,member,train_nll,heldout_nll\n1,0,-0.5,\n";
+  }
+  const std::string bad_curves = std::string(PRIORLAB_PRIOR_PROBE) + " --prior " + (dir / "prior").string() +
+                                 " --demos " + demos + " --states far=" + far_file + " --heldout-prior " +
+                                 (dir / "prior").string() + " --heldout-curves " + no_heldout +
+                                 " > /dev/null 2> " + (dir / "curves_err.txt").string();
+  EXPECT_NE(std::system(bad_curves.c_str()), 0);
+  {
+    std::ifstream curves_err(dir / "curves_err.txt");
+    std::string first;
+    std::getline(curves_err, first);
+    EXPECT_NE(first.find("no_heldout.csv: line 2: expected epoch,member,train_nll,heldout_nll"),
+              std::string::npos)
+        << first;
+  }
   // A prior that is not an ensemble is refused in one line naming its sidecar.
   EnsemblePrior gaussian(PriorRule::gaussian, completed(PriorRule::gaussian, fast_config(1)),
                          make_context(4, nullptr, &spec));
