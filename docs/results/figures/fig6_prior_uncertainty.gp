@@ -16,7 +16,7 @@ set grid
 set key below
 set title 'Left turn (C)'
 set xrange [0:100000]
-plot 'docs/results/figures/fig6_prior_uncertainty.dat' index 1 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#d62728' notitle, 'docs/results/figures/fig6_prior_uncertainty.dat' index 1 using 1:2 with lines lw 2 lc rgb '#d62728' title 'ensemble (2 runs)'
+plot 'docs/results/figures/fig6_prior_uncertainty.dat' index 1 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#d62728' notitle, 'docs/results/figures/fig6_prior_uncertainty.dat' index 1 using 1:2 with lines lw 2 lc rgb '#d62728' title 'ensemble (3 runs)'
 set xlabel 'environment steps'
 set ylabel 'success rate (last 20 episodes)'
 set yrange [0:1]
@@ -46,7 +46,7 @@ set grid
 set key below
 set title 'Left turn (C)'
 set xrange [0:100000]
-plot 'docs/results/figures/fig6_prior_uncertainty.dat' index 1 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#d62728' notitle, 'docs/results/figures/fig6_prior_uncertainty.dat' index 1 using 1:2 with lines lw 2 lc rgb '#d62728' title 'ensemble (2 runs)'
+plot 'docs/results/figures/fig6_prior_uncertainty.dat' index 1 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#d62728' notitle, 'docs/results/figures/fig6_prior_uncertainty.dat' index 1 using 1:2 with lines lw 2 lc rgb '#d62728' title 'ensemble (3 runs)'
 set xlabel 'environment steps'
 set ylabel 'success rate (last 20 episodes)'
 set yrange [0:1]

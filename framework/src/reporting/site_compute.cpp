@@ -627,7 +627,7 @@ json draw_refit_curves(SiteData& s, const json& probe, const std::string& task) 
                    std::to_string(probe["heldout"].value("train_demos", 0)) +
                    " demonstrations: NLL by epoch (solid held-out, dashed train)")
        << "\nset grid\nset xlabel 'epoch'\nset ylabel 'NLL (the networks'' own std)'\nset key below "
-          "horizontal\nplot ";
+          "horizontal reverse Left\nplot ";
     for (std::size_t m = 0; m < members.size(); ++m) {
       const std::string colour = kColours[m % (sizeof(kColours) / sizeof(kColours[0]))];
       gp << (m ? ", " : "") << gp_path(base + ".dat") << " using 1:" << 2 * m + 3
