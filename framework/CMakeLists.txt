@@ -60,6 +60,7 @@ add_library(priorlab_core STATIC
   # stages/: what one stage does in its own process (demos, prior, train, eval).
   src/stages/stage.cpp src/stages/stage_demos.cpp src/stages/stage_prior.cpp src/stages/stage_train.cpp
   src/stages/stage_eval.cpp src/stages/demos.cpp src/stages/episodes.cpp src/stages/frames.cpp
+  src/stages/scene_trace.cpp
   # execution/: running a plan (processes, Slurm, folder locks, progress lines).
   src/execution/runner.cpp src/execution/slurm.cpp src/execution/process.cpp src/execution/folder_lock.cpp
   src/execution/progress.cpp
@@ -77,7 +78,7 @@ target_include_directories(priorlab_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/incl
                                                 ${CMAKE_CURRENT_SOURCE_DIR}/src
                                                 ${HDF5_INCLUDE_DIRS})
 target_include_directories(priorlab_core SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
-target_link_libraries(priorlab_core PRIVATE ${OpenCV_LIBS} OpenSSL::Crypto ZLIB::ZLIB)
+target_link_libraries(priorlab_core PRIVATE ${OpenCV_LIBS} OpenSSL::Crypto ZLIB::ZLIB priorlab_geometry)
 target_link_libraries(priorlab_core PUBLIC priorlab_abi priorlab_demo_io Boost::filesystem ${HDF5_LIBRARIES}
                                             Threads::Threads ${CMAKE_DL_LIBS})
 target_compile_definitions(priorlab_core PUBLIC

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "priorlab/geometry.h"
+#include "stages/scene_trace.h"
 
 using priorlab::geometry::OrientedBox;
 using priorlab::geometry::overlap;
@@ -52,4 +53,79 @@ TEST(Geometry, TheSeparatingAxisOfARotatedBoxDecides) {
 TEST(Geometry, CrossIsPositiveToTheLeft) {
   EXPECT_DOUBLE_EQ(priorlab::geometry::cross(Vec2(1, 0), Vec2(0, 2)), 2.0);
   EXPECT_DOUBLE_EQ(priorlab::geometry::cross(Vec2(1, 0), Vec2(0, -2)), -2.0);
+}
+
+// stages/scene_trace.h: the vehicle ahead on the ego's path, as `demos evaluate --scene-trace`
+// reports it, on hand-built scenes: a straight road and a ring of radius 50 m, where a leader 20 m
+// ahead along the arc sits 4 m off the ego's heading line, so a straight-ahead test would miss it.
+namespace {
+priorlab::VehicleState vehicle(const std::string& id, double x, double y, double heading, double speed) {
+  priorlab::VehicleState v;
+  v.id = id, v.x = x, v.y = y, v.heading = heading, v.speed = speed, v.length = 4.0, v.width = 1.8;
+  return v;
+}
+}  // namespace
+
+TEST(SceneTrace, TheLeaderIsTheNearestVehicleAheadInTheEgosLaneOnAStraightRoad) {
+  priorlab::Scene scene;
+  scene.lists["ego_path"] = {0, 0, 200, 0};
+  scene.ego = vehicle("ego", 50, 0, 0, 8);
+  scene.others = {vehicle("behind", 40, 0, 0, 9),              // behind: never a leader
+                  vehicle("other_lane", 60, 3.2, 0, 2),        // the next lane
+                  vehicle("far", 90, 0.3, 0, 5),               // ahead, in the lane
+                  vehicle("near", 70, -0.4, 0.1, 5),           // nearer, in the lane
+                  vehicle("crossing", 65, 0.5, M_PI / 2, 6)};  // crossing the path, moving
+  const priorlab::LeaderAhead l = priorlab::leader_ahead(scene);
+  ASSERT_TRUE(l.found);
+  EXPECT_EQ(l.id, "near");
+  EXPECT_NEAR(l.gap_m, (70 - 2) - (50 + 2), 1e-9);  // its rear to the ego's front
+  EXPECT_NEAR(l.speed_mps, 5 * std::cos(0.1), 1e-9);
+  EXPECT_NEAR(l.closing_mps, 8 - 5 * std::cos(0.1), 1e-9);
+  // A standing vehicle across the path is a leader (a queue's tail, turned), a moving one is not.
+  scene.others = {vehicle("crossing", 65, 0.5, M_PI / 2, 0.0)};
+  EXPECT_EQ(priorlab::leader_ahead(scene).id, "crossing");
+  scene.others = {vehicle("other_lane", 60, 3.2, 0, 2)};
+  EXPECT_FALSE(priorlab::leader_ahead(scene).found);
+  // Beyond the horizon: none.
+  scene.others = {vehicle("far", 150, 0, 0, 2)};
+  EXPECT_FALSE(priorlab::leader_ahead(scene, 1.6, 80).found);
+}
+
+TEST(SceneTrace, OnARingTheLeaderIsFoundAlongTheArcAndPlacesFollowTheFacts) {
+  priorlab::Scene scene;
+  const double r = 50;
+  std::vector<double> path;
+  for (int i = 0; i <= 360; ++i) {  // counter-clockwise from (50, 0)
+    const double a = i * M_PI / 180;
+    path.push_back(r * std::cos(a));
+    path.push_back(r * std::sin(a));
+  }
+  scene.lists["ego_path"] = path;
+  auto on_ring = [&](const std::string& id, double arc, double radius, double speed) {
+    const double a = arc / r;
+    return vehicle(id, radius * std::cos(a), radius * std::sin(a), a + M_PI / 2, speed);
+  };
+  scene.ego = on_ring("ego", 10, r, 9);
+  scene.others = {on_ring("inner_lane", 18, r - 3.2, 4), on_ring("leader", 30, r, 4)};
+  const priorlab::LeaderAhead l = priorlab::leader_ahead(scene);
+  ASSERT_TRUE(l.found);
+  EXPECT_EQ(l.id, "leader");
+  // 20 m of arc between the centres, less the two half lengths, within the polyline's chords.
+  EXPECT_NEAR(l.gap_m, 20 - 4, 0.05);
+  EXPECT_NEAR(l.closing_mps, 5, 0.01);
+  scene.facts = {{"yield_line_s", 5}, {"merge_s", 8}, {"ring_exit_s", 200}};
+  EXPECT_EQ(priorlab::place_on_path(scene, 2), "approach");
+  EXPECT_EQ(priorlab::place_on_path(scene, 6), "entry");
+  EXPECT_EQ(priorlab::place_on_path(scene, 100), "ring");
+  EXPECT_EQ(priorlab::place_on_path(scene, 250), "after");
+  scene.facts.clear();
+  EXPECT_EQ(priorlab::place_on_path(scene, 6), "");
+  // A scene without the path is refused, naming what is missing.
+  scene.lists.clear();
+  try {
+    priorlab::leader_ahead(scene);
+    FAIL() << "no ego_path accepted";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("\"ego_path\""), std::string::npos) << e.what();
+  }
 }

@@ -3,11 +3,13 @@
 #include <cstdio>
 #include <iostream>
 #include <memory>
+#include <optional>
 
 #include "cli/cli.h"
 #include "priorlab/demo_file.h"
 #include "priorlab/demonstrator.h"
 #include "stages/demos.h"
+#include "stages/scene_trace.h"
 #include "stages/stage.h"
 
 namespace priorlab::cli {
@@ -18,7 +20,7 @@ void add_demos_command(CLI::App& app, Host& host) {
   auto* demos = app.add_subcommand("demos", "Demonstration files");
   demos->require_subcommand(1);
   struct Options {
-    std::string file, env_name, env_config, demonstrator, demonstrator_config, split = "train";
+    std::string file, env_name, env_config, demonstrator, demonstrator_config, split = "train", scene_trace;
     CollectOptions collect;
     int episodes = 0;
     bool json = false;
@@ -63,6 +65,9 @@ void add_demos_command(CLI::App& app, Host& host) {
   evaluate->add_option("--episodes", o->episodes, "Episodes (default: one per flow of the split)");
   evaluate->add_option("--seed", o->collect.seed, "Seed of the episodes");
   evaluate->add_flag("--json", o->json, "JSON output with every episode");
+  evaluate->add_option("--scene-trace", o->scene_trace,
+                       "Also write FILE, a CSV of every step: the ego's place, speed and command, and the "
+                       "vehicle ahead of it on its path (gap, speed, time to collision)");
 
   // Both drive the demonstrator in the environment, as the demos stage does.
   auto drive = [o, &host](bool collecting) {
@@ -91,7 +96,10 @@ void add_demos_command(CLI::App& app, Host& host) {
         host.exit_code = r["episodes"].get<int>() >= o->collect.count ? 0 : 1;
       return;
     }
-    json r = evaluate_demonstrator(*env, *demonstrator, split, o->episodes, o->collect.seed);
+    std::optional<SceneTrace> trace;
+    if (!o->scene_trace.empty()) trace.emplace(o->scene_trace);
+    json r = evaluate_demonstrator(*env, *demonstrator, split, o->episodes, o->collect.seed,
+                                   trace ? &*trace : nullptr);
     if (o->json) {
       std::cout << r.dump(2) << "\n";
       return;

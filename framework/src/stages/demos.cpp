@@ -4,6 +4,7 @@
 
 #include "priorlab/demo_file.h"
 #include "stages/episodes.h"
+#include "stages/scene_trace.h"
 #include "stages/stage.h"
 
 namespace priorlab {
@@ -12,13 +13,14 @@ namespace {
 // One demonstrator episode; `record` (when given) keeps its frames and raw actions. Stops at
 // once (the episode unfinished) on a hard stop request.
 EpisodeEnd drive(EpisodeDriver& driver, Demonstrator& demonstrator, const ResetOptions& reset,
-                 DemoEpisode* record) {
+                 DemoEpisode* record, EpisodeObserver* also = nullptr) {
   DemonstratorPolicy policy(demonstrator);
   EpisodeLimits limits;
   limits.stop = [] { return stop_level() >= 2; };
   std::vector<EpisodeObserver*> observers;
   std::optional<DemoRecorder> recorder;
   if (record) observers.push_back(&recorder.emplace(*record));
+  if (also) observers.push_back(also);
   return driver.run(policy, reset, observers, limits);
 }
 }  // namespace
@@ -61,7 +63,7 @@ json collect_demonstrations(Environment& env, Demonstrator& demonstrator, const 
 }
 
 json evaluate_demonstrator(Environment& env, Demonstrator& demonstrator, Split split, int episodes,
-                           std::uint64_t seed) {
+                           std::uint64_t seed, SceneTrace* trace) {
   const EnvSpec& spec = env.spec();
   const int flows = split == Split::test ? spec.test_flows : spec.train_flows;
   if (episodes <= 0) episodes = flows > 0 ? flows : 20;
@@ -70,7 +72,8 @@ json evaluate_demonstrator(Environment& env, Demonstrator& demonstrator, Split s
   for (int i = 0; i < episodes && stop_level() == 0; ++i) {
     int flow = flows > 0 ? i % flows : -1;
     std::uint64_t episode_seed = seeds::demo_evaluation_episode(seed, i);
-    EpisodeEnd end = drive(driver, demonstrator, {episode_seed, split, flow}, nullptr);
+    if (trace) trace->episode(i, flow);
+    EpisodeEnd end = drive(driver, demonstrator, {episode_seed, split, flow}, nullptr, trace);
     const StepResult& r = end.result;
     const bool gave_up = end.gave_up;
     double duration = env.scene().time;

@@ -30,7 +30,9 @@ json collect_demonstrations(Environment& env, Demonstrator& demonstrator, const 
 
 // One episode per flow of the split (or `episodes` episodes when the split has no flows):
 // {"episodes": [...], "aggregate": {...}} as in eval.json.
+// With `trace`, every step goes into it as well (stages/scene_trace.h).
+class SceneTrace;
 json evaluate_demonstrator(Environment& env, Demonstrator& demonstrator, Split split, int episodes,
-                           std::uint64_t seed);
+                           std::uint64_t seed, SceneTrace* trace = nullptr);
 
 }  // namespace priorlab

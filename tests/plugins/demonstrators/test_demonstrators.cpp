@@ -5,7 +5,11 @@
 // the 50 test flows are in test_demonstrators_slow.cpp (ctest label "slow").
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <fstream>
+#include <map>
+#include <sstream>
 #include <vector>
 
 #include "catalog.h"
@@ -15,6 +19,8 @@
 #include "keyboard_demonstrator.h"
 #include "keyboard_driver.h"
 #include "pendulum.h"
+#include "stages/demos.h"
+#include "stages/scene_trace.h"
 #include "sumo_env.h"
 
 namespace priorlab::demonstrators {
@@ -357,6 +363,74 @@ TEST(Demonstrators, ScriptedDriversPlanWithTheScenesLimits) {
     EXPECT_EQ(std::string(e.what()),
               "demonstrator aggressive: the environment's scene has no list \"ego_path\" (Scene::lists)");
   }
+}
+
+// `demos evaluate --scene-trace` through the host on the roundabout: one row per step of every
+// episode, the places along the path in their order, and the leader's figures consistent with
+// each other; the demonstrator's episodes as evaluate_demonstrator reports them.
+TEST(Demonstrators, SceneTraceHasEveryStepAndTheLeaderAheadOnTheRoundabout) {
+  PluginRegistry registry;
+  testkit::load_build_plugins(registry);
+  testkit::FailOnWarningLog log;
+  Context ctx;
+  ctx.log = &log;
+  auto env = registry.create_as<Environment>(ComponentKind::environment, json{{"name", "roundabout"}}, ctx);
+  ctx.env_spec = &env->spec();
+  auto demo =
+      registry.create_as<Demonstrator>(ComponentKind::demonstrator, json{{"name", "roundabout"}}, ctx);
+  const std::string file = (testkit::scratch_dir("trace") / "trace.csv").string();
+  json r;
+  {
+    SceneTrace trace(file);
+    r = evaluate_demonstrator(*env, *demo, Split::test, 3, 0, &trace);
+  }
+  std::ifstream in(file);
+  std::string line;
+  std::getline(in, line);
+  EXPECT_EQ(line,
+            "episode,flow,step,time_s,s_m,place,speed_mps,target_speed_mps,leader_gap_m,leader_speed_mps,"
+            "closing_mps,ttc_s,outcome");
+  const std::vector<std::string> order = {"approach", "entry", "ring", "after"};
+  std::map<int, long> rows;
+  std::map<int, std::string> last_outcome;
+  std::map<int, std::size_t> place_index;
+  int with_leader = 0;
+  while (std::getline(in, line)) {
+    std::vector<std::string> f;
+    std::stringstream ss(line);
+    for (std::string x; std::getline(ss, x, ',');) f.push_back(x);
+    if (line.back() == ',') f.push_back("");
+    ASSERT_EQ(f.size(), 13u) << line;
+    const int episode = std::stoi(f[0]);
+    EXPECT_EQ(std::stol(f[2]), ++rows[episode]) << line;  // steps count from 1, none missing
+    const auto at = std::find(order.begin(), order.end(), f[5]);
+    ASSERT_NE(at, order.end()) << line;
+    const std::size_t p = static_cast<std::size_t>(at - order.begin());
+    EXPECT_GE(p, place_index[episode]) << "places out of order: " << line;
+    place_index[episode] = p;
+    last_outcome[episode] = f[12];
+    if (!f[8].empty()) {
+      ++with_leader;
+      const double gap = std::stod(f[8]), speed = std::stod(f[6]), lead = std::stod(f[9]),
+                   closing = std::stod(f[10]);
+      EXPECT_NEAR(closing, speed - lead, 2e-3) << line;
+      EXPECT_LE(gap, 80.0) << line;
+      if (closing > 0) {  // the CSV's 3 decimals of closing bound the ratio's agreement
+        const double ttc = std::max(0.0, gap) / closing;
+        EXPECT_NEAR(std::stod(f[11]), ttc, 2e-3 + ttc * 1e-3 / closing) << line;
+      }
+    }
+  }
+  ASSERT_EQ(rows.size(), 3u);
+  for (int e = 0; e < 3; ++e) {
+    const json& ep = r["episodes"][e];
+    EXPECT_EQ(last_outcome[e], ep["outcome"].get<std::string>()) << e;
+    EXPECT_NEAR(rows[e] * 0.1, ep["duration_s"].get<double>(), 0.11) << e;
+    if (ep["outcome"] == "success") {
+      EXPECT_EQ(order[place_index[e]], "after") << e;
+    }
+  }
+  EXPECT_GT(with_leader, 0);  // the ring's traffic is ahead of the ego somewhere
 }
 
 }  // namespace
