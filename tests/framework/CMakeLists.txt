@@ -118,3 +118,9 @@ if(TARGET demonstrators_eval)
   set_tests_properties(Tools.TimeSplitCountsStandingAndPairsTheDemonstratorsFlows PROPERTIES TIMEOUT 120
     ENVIRONMENT "PRIORLAB_PLUGIN_PATH=")
 endif()
+
+# tools/leader_gaps (how a driver follows the vehicle ahead, from a scene trace) against counts by
+# hand on a trace written by the test.
+add_test(NAME Tools.LeaderGapsCountsOverspeedBehindALeaderAndTheSecondBeforeACollision
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/leader_gaps_test.py ${PROJECT_SOURCE_DIR}/tools/leader_gaps)
+set_tests_properties(Tools.LeaderGapsCountsOverspeedBehindALeaderAndTheSecondBeforeACollision PROPERTIES TIMEOUT 60)
