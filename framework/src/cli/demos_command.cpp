@@ -54,6 +54,10 @@ void add_demos_command(CLI::App& app, Host& host) {
   collect->add_option("--out", o->file, "HDF5 file to write")->required();
   collect->add_flag("--keep-all", o->collect.keep_all,
                     "Keep every finished episode, not only successful ones");
+  collect->add_option(
+      "--scene-trace", o->scene_trace,
+      "Also write FILE, a CSV of every kept episode's steps, labelled with its index in the file "
+      "(as demos evaluate --scene-trace)");
 
   auto* evaluate = demos->add_subcommand(
       "evaluate", "Success rate and duration of a demonstrator on every flow of a split");
@@ -86,8 +90,10 @@ void add_demos_command(CLI::App& app, Host& host) {
     Split split = o->split == "test" ? Split::test : Split::train;
     if (collecting) {
       o->collect.split = split;
-      json r =
-          collect_demonstrations(*env, *demonstrator, o->demonstrator, o->file, o->collect, &log, nullptr);
+      std::optional<SceneTrace> trace;
+      if (!o->scene_trace.empty()) trace.emplace(o->scene_trace);
+      json r = collect_demonstrations(*env, *demonstrator, o->demonstrator, o->file, o->collect, &log,
+                                      nullptr, trace ? &*trace : nullptr);
       std::printf("%s: %d demonstration(s) kept of %ld attempt(s)\n", o->file.c_str(),
                   r["episodes"].get<int>(), r["attempts"].get<long>());
       if (stop_level() > 0)

@@ -27,7 +27,7 @@ EpisodeEnd drive(EpisodeDriver& driver, Demonstrator& demonstrator, const ResetO
 
 json collect_demonstrations(Environment& env, Demonstrator& demonstrator, const std::string& name,
                             const std::string& file, const CollectOptions& o, Log* log,
-                            ProgressFile* progress) {
+                            ProgressFile* progress, SceneTrace* trace) {
   const EnvSpec& spec = env.spec();
   DemoWriter writer(file, spec, name, demonstrator.style());
   const int flows = o.split == Split::test ? spec.test_flows : spec.train_flows;
@@ -41,13 +41,16 @@ json collect_demonstrations(Environment& env, Demonstrator& demonstrator, const 
     e.style = demonstrator.style();
     e.flow = flow;
     e.seed = episode_seed;
-    EpisodeEnd end = drive(driver, demonstrator, {episode_seed, o.split, flow}, &e);
+    if (trace) trace->episode(writer.episodes(), flow);  // the index the file gives it if kept
+    EpisodeEnd end = drive(driver, demonstrator, {episode_seed, o.split, flow}, &e, trace);
     const StepResult& r = end.result;
     const bool gave_up = end.gave_up;
     if (!r.done() && !gave_up) break;  // stopped at once: the episode is not finished
     ++attempt;
     e.success = !gave_up && r.outcome == Outcome::success;
-    if (e.success || (o.keep_all && !gave_up)) writer.add(e);
+    const bool kept = e.success || (o.keep_all && !gave_up);
+    if (kept) writer.add(e);
+    if (trace) trace->finish(kept);
     writer.set_attempts(attempt);
     if (log)
       log->write(LogLevel::info, "demos",
@@ -74,6 +77,7 @@ json evaluate_demonstrator(Environment& env, Demonstrator& demonstrator, Split s
     std::uint64_t episode_seed = seeds::demo_evaluation_episode(seed, i);
     if (trace) trace->episode(i, flow);
     EpisodeEnd end = drive(driver, demonstrator, {episode_seed, split, flow}, nullptr, trace);
+    if (trace) trace->finish(true);
     const StepResult& r = end.result;
     const bool gave_up = end.gave_up;
     double duration = env.scene().time;

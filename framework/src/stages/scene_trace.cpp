@@ -99,15 +99,22 @@ void SceneTrace::on_step(const Environment& env, const StepView& step) {
   const double ttc = l.found && l.closing_mps > 0 ? std::max(0.0, l.gap_m) / l.closing_mps
                                                   : std::numeric_limits<double>::infinity();
   const auto target = after.facts.find("target_speed");
-  std::fprintf(out_, "%d,%d,%ld,%s,%s,%s,%s,%s,%s,%s,%s,%s,%s\n", index_, flow_, step.index,
-               number(before_.time).c_str(), number(before_.s).c_str(), before_.place.c_str(),
-               number(before_.speed).c_str(),
-               number(target == after.facts.end() ? std::nan("") : target->second).c_str(),
-               number(l.gap_m).c_str(), l.found ? number(l.speed_mps).c_str() : "",
-               l.found ? number(l.closing_mps).c_str() : "", number(ttc).c_str(),
-               to_string(step.result.outcome));
-  if (std::ferror(out_)) throw UserError(file_ + ": write failed");
+  char row[512];
+  std::snprintf(row, sizeof row, "%d,%d,%ld,%s,%s,%s,%s,%s,%s,%s,%s,%s,%s\n", index_, flow_, step.index,
+                number(before_.time).c_str(), number(before_.s).c_str(), before_.place.c_str(),
+                number(before_.speed).c_str(),
+                number(target == after.facts.end() ? std::nan("") : target->second).c_str(),
+                number(l.gap_m).c_str(), l.found ? number(l.speed_mps).c_str() : "",
+                l.found ? number(l.closing_mps).c_str() : "", number(ttc).c_str(),
+                to_string(step.result.outcome));
+  rows_ += row;
   before_ = read(after);
+}
+
+void SceneTrace::finish(bool kept) {
+  if (kept) std::fputs(rows_.c_str(), out_);
+  rows_.clear();
+  if (std::fflush(out_) != 0 || std::ferror(out_)) throw UserError(file_ + ": write failed");
 }
 
 }  // namespace priorlab

@@ -40,8 +40,10 @@ class SceneTrace : public EpisodeObserver {
   ~SceneTrace() override;
   SceneTrace(const SceneTrace&) = delete;
   SceneTrace& operator=(const SceneTrace&) = delete;
-  // The episode's labels for the rows that follow.
-  void episode(int index, int flow) { index_ = index, flow_ = flow; }
+  // The episode's labels for the rows that follow; its rows are held until finish() says whether
+  // the episode is kept (written) or not (dropped: a demonstration file's discarded attempt).
+  void episode(int index, int flow) { index_ = index, flow_ = flow, rows_.clear(); }
+  void finish(bool kept);
   void on_begin(const Environment& env, const void* obs) override;
   void on_step(const Environment& env, const StepView& step) override;
 
@@ -55,6 +57,7 @@ class SceneTrace : public EpisodeObserver {
   std::string file_;
   std::FILE* out_ = nullptr;
   int index_ = 0, flow_ = -1;
+  std::string rows_;
   Before before_;
 };
 

@@ -11,6 +11,10 @@
 // with --heldout-curves (that fit's prior_metrics.csv), its members' train and held-out NLL by
 // epoch as the fit logged them (the networks' own std, without std_offset), and each member's
 // epoch of lowest held-out NLL: whether the fit's epochs overfit demonstrations it did not see.
+// --frames-csv FILE writes every state's answers, one row per frame of every --states set (set,
+// episode, frame; the driver's recorded target speed; each rule's target speed and std; each
+// policy's target speed and KL), to join with the set's `demos collect --scene-trace` rows
+// (its step = frame + 1): what the prior and a policy say where the scene says something.
 // With --policy, it also says how far a trained policy is from the ensemble prior on each state
 // set: KL(pi || pi_E) per state, the quantity the value penalty charges and the policy constraint
 // bounds by its batch average (issue 30: where a constrained policy drives away from the prior),
@@ -18,7 +22,8 @@
 // (target speed below --stop-below m/s, the waiting at the line) or went on.
 //
 //   prior_probe --prior DIR --demos FILE --states NAME=FILE [--states ...] [--heldout-prior DIR
-//               [--heldout-curves CSV]] [--sigma 0.2] [--policy NAME=RUN [--policy ...]] [--stop-below 0.1]
+//               [--heldout-curves CSV]] [--frames-csv FILE] [--sigma 0.2] [--policy NAME=RUN [--policy ...]]
+//               [--stop-below 0.1]
 //               [--epsilon 0.8]
 //
 // RUN is a run folder of an actor-critic with a KL regulariser (value_penalty or
@@ -331,7 +336,7 @@ json fit_curves(const std::string& file) {
 int usage(const char* why) {
   std::cerr << "prior_probe: " << why
             << "\nusage: prior_probe --prior DIR --demos FILE --states NAME=FILE [--states ...] "
-               "[--heldout-prior DIR [--heldout-curves CSV]] "
+               "[--heldout-prior DIR [--heldout-curves CSV]] [--frames-csv FILE] "
                "[--sigma 0.2] [--policy NAME=RUN ...] [--stop-below 0.1] [--epsilon 0.8]\n";
   return 2;
 }
@@ -341,7 +346,7 @@ int usage(const char* why) {
 // A tool for people: argument parsing, then the probes in the order the output lists them; kept
 // in one piece so that it reads top to bottom.
 int main(int argc, char** argv) {
-  std::string prior_dir, demos_file, heldout_dir, heldout_curves;
+  std::string prior_dir, demos_file, heldout_dir, heldout_curves, frames_csv;
   std::vector<std::pair<std::string, std::string>> state_files;  // name, file
   std::vector<std::pair<std::string, std::string>> policy_runs;  // name, run folder
   double sigma = 0.2;                                            // fixed_sigma's schema default, the paper's
@@ -378,6 +383,8 @@ int main(int argc, char** argv) {
         heldout_dir = next();
       else if (a == "--heldout-curves")
         heldout_curves = next();
+      else if (a == "--frames-csv")
+        frames_csv = next();
       else if (a == "--sigma")
         sigma = std::stod(next());
       else
@@ -425,6 +432,16 @@ int main(int argc, char** argv) {
       std::vector<float> mean, std_on;
       ask(*paper.prior, rule, sigma, on.obs.data(), obs_bytes, n_on, dim, mean, std_on);
       out["rules"][to_string(rule)] = {{"demo_states", std_summary(std_on, n_on, dim, info.action_names)}};
+    }
+    std::ofstream frames_out;
+    if (!frames_csv.empty()) {
+      frames_out.open(frames_csv);
+      if (!frames_out) throw std::runtime_error(frames_csv + ": cannot be written");
+      frames_out << "set,episode,frame,driver_target_speed_mps";
+      for (PriorRule rule : kRules)
+        frames_out << ',' << to_string(rule) << "_target_speed_mps," << to_string(rule) << "_std";
+      for (const Policy& p : policies) frames_out << ',' << p.name << "_target_speed_mps," << p.name << "_kl";
+      frames_out << '\n';
     }
     for (const auto& [name, file] : state_files) {
       DemoReader states(file);
@@ -478,6 +495,7 @@ int main(int argc, char** argv) {
                                          {"episodes_running", running}};
       }
       // The policies on the same states, each against the prior it was trained against.
+      std::vector<std::pair<std::vector<float>, std::vector<double>>> policy_frames;  // mean, KL
       if (!policies.empty()) {
         std::vector<long> all, stop, go;
         for (long i = 0; i < n_off; ++i) {
@@ -490,11 +508,32 @@ int main(int argc, char** argv) {
           std::vector<float> mean, std;
           ask_policy(policy, off.obs.data(), obs_bytes, n_off, dim, mean, std);
           const std::vector<double> kl = frame_kl(mean, std, prior_mean, prior_std, n_off, dim);
+          policy_frames.push_back({mean, kl});
           set["policies"][policy.name] = {
               {"all", policy_group(all, kl, epsilon, mean, prior_mean, off, info)},
               {"driver_stops", policy_group(stop, kl, epsilon, mean, prior_mean, off, info)},
               {"driver_goes", policy_group(go, kl, epsilon, mean, prior_mean, off, info)}};
         }
+      }
+      if (frames_out.is_open()) {
+        auto speed = [&](float normalised) {
+          return raw_action(std::clamp(normalised, -1.0f, 1.0f), info.action_low[0], info.action_high[0]);
+        };
+        long at = 0;
+        for (std::size_t e = 0; e < off.lengths.size(); ++e)
+          for (long t = 0; t < off.lengths[e]; ++t, ++at) {
+            const std::size_t i = static_cast<std::size_t>(at) * dim;
+            frames_out << name << ',' << off.episodes[e]["index"].get<int>() << ',' << t << ','
+                       << off.raw_actions[i];
+            for (PriorRule rule : kRules) {
+              const Answers& a = answer(rule, sigma);
+              frames_out << ',' << speed(a.first[i]) << ',' << a.second[i];
+            }
+            for (const auto& [mean, kl] : policy_frames)
+              frames_out << ',' << speed(mean[i]) << ',' << kl[static_cast<std::size_t>(at)];
+            frames_out << '\n';
+          }
+        if (!frames_out) throw std::runtime_error(frames_csv + ": write failed");
       }
       out["state_sets"].push_back(set);
     }

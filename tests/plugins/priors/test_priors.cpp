@@ -14,6 +14,7 @@
 #include <iostream>
 #include <iterator>
 #include <random>
+#include <sstream>
 
 #include "bc_agent.h"
 #include "configured.h"
@@ -739,7 +740,8 @@ TEST(PriorProbe, StdsAndHeldOutNllAgreeWithThePriorsOwnAnswers) {
   const std::string cmd = std::string(PRIORLAB_PRIOR_PROBE) + " --prior " + (dir / "prior").string() +
                           " --demos " + demos + " --states far=" + far_file + " --heldout-prior " +
                           (dir / "prior").string() + " --heldout-curves " +
-                          (dir / "fit" / "prior_metrics.csv").string() + " > " + out;
+                          (dir / "fit" / "prior_metrics.csv").string() + " --frames-csv " +
+                          (dir / "frames.csv").string() + " > " + out;
   ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
   std::ifstream in(out);
   const nlohmann::json probe = nlohmann::json::parse(in);
@@ -812,6 +814,32 @@ TEST(PriorProbe, StdsAndHeldOutNllAgreeWithThePriorsOwnAnswers) {
     raw += std::log(v) + r * r / v;
   }
   raw *= 0.5 / n_held;
+  // --frames-csv: one row per frame of the far set (2 episodes of 30), its ensemble std column
+  // averaging to the set's summary, its driver column the recorded commands.
+  {
+    std::ifstream frames(dir / "frames.csv");
+    std::string row;
+    std::getline(frames, row);
+    EXPECT_EQ(
+        row.rfind("set,episode,frame,driver_target_speed_mps,ensemble_target_speed_mps,ensemble_std,", 0), 0u)
+        << row;
+    int rows = 0;
+    double std_sum = 0;
+    while (std::getline(frames, row)) {
+      std::vector<std::string> f;
+      std::stringstream ss(row);
+      for (std::string x; std::getline(ss, x, ',');) f.push_back(x);
+      ASSERT_EQ(f.size(), 10u) << row;
+      EXPECT_EQ(f[0], "far");
+      EXPECT_EQ(std::stoi(f[1]), rows / 30);
+      EXPECT_EQ(std::stoi(f[2]), rows % 30);
+      EXPECT_EQ(std::stod(f[3]), 0.0);  // write_state_file's command
+      std_sum += std::stod(f[5]);
+      ++rows;
+    }
+    EXPECT_EQ(rows, 60);
+    EXPECT_NEAR(std_sum / rows, far["ensemble"]["states"]["dims"][0]["std_mean"].get<double>(), 1e-5);
+  }
   // A metrics file of a fit that held nothing out is refused in one line naming it.
   const std::string no_heldout = (dir / "no_heldout.csv").string();
   {
