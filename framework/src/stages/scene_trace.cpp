@@ -26,12 +26,11 @@ std::string number(double v) {
   std::snprintf(buf, sizeof buf, "%.3f", v);
   return buf;
 }
-}  // namespace
 
-LeaderAhead leader_ahead(const Scene& scene, double lane_tolerance, double horizon) {
-  const geometry::Polyline path = geometry::Polyline::from_flat(scene.list("ego_path", kReader));
-  double s_ego = 0, d_ego = 0;
-  path.project({scene.ego.x, scene.ego.y}, &s_ego, &d_ego);
+// The leader on a path the ego has been projected onto (s_ego, d_ego): SceneTrace builds the
+// path and projects the ego once per step for its own columns and this.
+LeaderAhead leader_on(const Scene& scene, const geometry::Polyline& path, double s_ego, double d_ego,
+                      double lane_tolerance, double horizon) {
   const double front = s_ego + 0.5 * scene.ego.length;
   LeaderAhead best;
   for (const VehicleState& v : scene.others) {
@@ -52,6 +51,14 @@ LeaderAhead leader_ahead(const Scene& scene, double lane_tolerance, double horiz
   }
   if (best.found) best.closing_mps = scene.ego.speed - best.speed_mps;
   return best;
+}
+}  // namespace
+
+LeaderAhead leader_ahead(const Scene& scene, double lane_tolerance, double horizon) {
+  const geometry::Polyline path = geometry::Polyline::from_flat(scene.list("ego_path", kReader));
+  double s_ego = 0, d_ego = 0;
+  path.project({scene.ego.x, scene.ego.y}, &s_ego, &d_ego);
+  return leader_on(scene, path, s_ego, d_ego, lane_tolerance, horizon);
 }
 
 std::string place_on_path(const Scene& scene, double s) {
@@ -87,7 +94,7 @@ SceneTrace::Before SceneTrace::read(const Scene& scene) {
   b.time = scene.time;
   b.speed = scene.ego.speed;
   b.place = place_on_path(scene, b.s);
-  b.leader = leader_ahead(scene);
+  b.leader = leader_on(scene, path, b.s, d, 1.6, 80.0);  // leader_ahead's defaults
   return b;
 }
 

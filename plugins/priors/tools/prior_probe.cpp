@@ -264,16 +264,19 @@ std::vector<double> frame_kl(const std::vector<float>& m1, const std::vector<flo
 // One group of frames: how far the policy is from the prior there, and the target speed (action
 // 0, in m/s as the environment applies it: clipped to the action box) the policy's mean, the
 // prior's mean and the set's driver command.
+// Action 0 of a normalised answer as a target speed: clipped to the action box, in m/s.
+double target_speed_mps(float normalised, const DemoFileInfo& info) {
+  return static_cast<double>(
+      raw_action(std::clamp(normalised, -1.0f, 1.0f), info.action_low[0], info.action_high[0]));
+}
+
 json policy_group(const std::vector<long>& frames, const std::vector<double>& kl, double epsilon,
                   const std::vector<float>& policy_mean, const std::vector<float>& prior_mean,
                   const Frames& set, const DemoFileInfo& info) {
   const int dim = info.action_dim();
   std::vector<double> v;
   double sum = 0, above = 0, pol = 0, pri = 0, drv = 0;
-  auto speed = [&](float normalised) {
-    return static_cast<double>(
-        raw_action(std::clamp(normalised, -1.0f, 1.0f), info.action_low[0], info.action_high[0]));
-  };
+  auto speed = [&](float normalised) { return target_speed_mps(normalised, info); };
   for (long i : frames) {
     const std::size_t at = static_cast<std::size_t>(i) * dim;
     v.push_back(kl[static_cast<std::size_t>(i)]);
@@ -507,18 +510,17 @@ int main(int argc, char** argv) {
           const auto& [prior_mean, prior_std] = answer(policy.rule, policy.sigma);
           std::vector<float> mean, std;
           ask_policy(policy, off.obs.data(), obs_bytes, n_off, dim, mean, std);
-          const std::vector<double> kl = frame_kl(mean, std, prior_mean, prior_std, n_off, dim);
-          policy_frames.push_back({mean, kl});
+          std::vector<double> kl = frame_kl(mean, std, prior_mean, prior_std, n_off, dim);
+
           set["policies"][policy.name] = {
               {"all", policy_group(all, kl, epsilon, mean, prior_mean, off, info)},
               {"driver_stops", policy_group(stop, kl, epsilon, mean, prior_mean, off, info)},
               {"driver_goes", policy_group(go, kl, epsilon, mean, prior_mean, off, info)}};
+          if (frames_out.is_open()) policy_frames.emplace_back(std::move(mean), std::move(kl));
         }
       }
       if (frames_out.is_open()) {
-        auto speed = [&](float normalised) {
-          return raw_action(std::clamp(normalised, -1.0f, 1.0f), info.action_low[0], info.action_high[0]);
-        };
+        auto speed = [&](float normalised) { return target_speed_mps(normalised, info); };
         long at = 0;
         for (std::size_t e = 0; e < off.lengths.size(); ++e)
           for (long t = 0; t < off.lengths[e]; ++t, ++at) {
