@@ -463,9 +463,10 @@ TEST(Plan, TheReproductionLedgerIsDoneUnderTheKeysOfNowAndItsMigrationIsExact) {
   namespace fs = std::filesystem;
   const fs::path committed = fs::path(PRIORLAB_TEST_SOURCE_DIR) / "results" / "paper";
   // The ledger's run folders that a paper manifest's plan (a main table's or an ablation's, any
-  // of the three columns; SAC and PPO are shared by the two left turns) holds as done.
+  // of the three columns; SAC and PPO are shared by the two left turns; the held-out refits that
+  // the page's "What the priors are" reads, each with its BC test) holds as done.
   std::vector<std::string> manifests;
-  for (const char* table : {"main_", "table4_", "table5_"})
+  for (const char* table : {"main_", "table4_", "table5_", "prior_heldout_"})
     for (const char* task : {"left_turn_aggressive", "left_turn_conservative", "roundabout"})
       manifests.push_back(std::string(PRIORLAB_TEST_SOURCE_DIR) + "/experiments/paper/" + table + task +
                           ".json");
