@@ -17,7 +17,7 @@ set grid
 set key below
 set title 'Left turn (C): KL(agent || prior)'
 set xrange [0:99999]
-plot 'docs/results/figures/diagnostics_kl.dat' index 2 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#1f77b4' notitle, 'docs/results/figures/diagnostics_kl.dat' index 2 using 1:2 with lines lw 2 lc rgb '#1f77b4' title 'policy\_constraint (2 runs)', \
+plot 'docs/results/figures/diagnostics_kl.dat' index 2 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#1f77b4' notitle, 'docs/results/figures/diagnostics_kl.dat' index 2 using 1:2 with lines lw 2 lc rgb '#1f77b4' title 'policy\_constraint (3 runs)', \
      'docs/results/figures/diagnostics_kl.dat' index 3 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#d62728' notitle, 'docs/results/figures/diagnostics_kl.dat' index 3 using 1:2 with lines lw 2 lc rgb '#d62728' title 'value\_penalty (3 runs)'
 set xlabel 'environment steps'
 set ylabel 'KL (batch mean)'
@@ -48,7 +48,7 @@ set grid
 set key below
 set title 'Left turn (C): KL(agent || prior)'
 set xrange [0:99999]
-plot 'docs/results/figures/diagnostics_kl.dat' index 2 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#1f77b4' notitle, 'docs/results/figures/diagnostics_kl.dat' index 2 using 1:2 with lines lw 2 lc rgb '#1f77b4' title 'policy\_constraint (2 runs)', \
+plot 'docs/results/figures/diagnostics_kl.dat' index 2 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#1f77b4' notitle, 'docs/results/figures/diagnostics_kl.dat' index 2 using 1:2 with lines lw 2 lc rgb '#1f77b4' title 'policy\_constraint (3 runs)', \
      'docs/results/figures/diagnostics_kl.dat' index 3 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#d62728' notitle, 'docs/results/figures/diagnostics_kl.dat' index 3 using 1:2 with lines lw 2 lc rgb '#d62728' title 'value\_penalty (3 runs)'
 set xlabel 'environment steps'
 set ylabel 'KL (batch mean)'
