@@ -94,7 +94,7 @@ SceneTrace::Before SceneTrace::read(const Scene& scene) {
   b.time = scene.time;
   b.speed = scene.ego.speed;
   b.place = place_on_path(scene, b.s);
-  b.leader = leader_on(scene, path, b.s, d, 1.6, 80.0);  // leader_ahead's defaults
+  b.leader = leader_on(scene, path, b.s, d, kLeaderLaneTolerance, kLeaderHorizon);
   return b;
 }
 

@@ -24,7 +24,9 @@ struct LeaderAhead {
   double gap_m = std::numeric_limits<double>::infinity();
   double speed_mps = 0, closing_mps = 0;
 };
-LeaderAhead leader_ahead(const Scene& scene, double lane_tolerance = 1.6, double horizon = 80.0);
+inline constexpr double kLeaderLaneTolerance = 1.6, kLeaderHorizon = 80.0;  // the scripted drivers'
+LeaderAhead leader_ahead(const Scene& scene, double lane_tolerance = kLeaderLaneTolerance,
+                         double horizon = kLeaderHorizon);
 
 // Where along the ego's path it is, by the scene's facts: "approach" before the yield line,
 // "entry" from it to the merge point, "ring" to the ring's exit (the roundabout), "after" past

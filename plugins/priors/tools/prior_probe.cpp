@@ -261,14 +261,15 @@ std::vector<double> frame_kl(const std::vector<float>& m1, const std::vector<flo
   return std::vector<double>(kl.data_ptr<double>(), kl.data_ptr<double>() + n);
 }
 
-// One group of frames: how far the policy is from the prior there, and the target speed (action
-// 0, in m/s as the environment applies it: clipped to the action box) the policy's mean, the
-// prior's mean and the set's driver command.
 // Action 0 of a normalised answer as a target speed: clipped to the action box, in m/s.
 double target_speed_mps(float normalised, const DemoFileInfo& info) {
   return static_cast<double>(
       raw_action(std::clamp(normalised, -1.0f, 1.0f), info.action_low[0], info.action_high[0]));
 }
+
+// One group of frames: how far the policy is from the prior there, and the target speed (action
+// 0, in m/s as the environment applies it: clipped to the action box) the policy's mean, the
+// prior's mean and the set's driver command.
 
 json policy_group(const std::vector<long>& frames, const std::vector<double>& kl, double epsilon,
                   const std::vector<float>& policy_mean, const std::vector<float>& prior_mean,
@@ -511,7 +512,6 @@ int main(int argc, char** argv) {
           std::vector<float> mean, std;
           ask_policy(policy, off.obs.data(), obs_bytes, n_off, dim, mean, std);
           std::vector<double> kl = frame_kl(mean, std, prior_mean, prior_std, n_off, dim);
-
           set["policies"][policy.name] = {
               {"all", policy_group(all, kl, epsilon, mean, prior_mean, off, info)},
               {"driver_stops", policy_group(stop, kl, epsilon, mean, prior_mean, off, info)},
