@@ -119,6 +119,11 @@ if(TARGET demonstrators_eval)
     ENVIRONMENT "PRIORLAB_PLUGIN_PATH=")
 endif()
 
+# tools/run_summary (a run's figures as the notes quote them) against values computed by hand.
+add_test(NAME Tools.RunSummaryCountsOutcomesWilsonIntervalAndTrainingBins
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/run_summary_test.py ${PROJECT_SOURCE_DIR}/tools/run_summary)
+set_tests_properties(Tools.RunSummaryCountsOutcomesWilsonIntervalAndTrainingBins PROPERTIES TIMEOUT 60)
+
 # tools/leader_gaps (how a driver follows the vehicle ahead, from a scene trace) against counts by
 # hand on a trace written by the test.
 add_test(NAME Tools.LeaderGapsCountsOverspeedBehindALeaderAndTheSecondBeforeACollision
