@@ -270,7 +270,6 @@ double target_speed_mps(float normalised, const DemoFileInfo& info) {
 // One group of frames: how far the policy is from the prior there, and the target speed (action
 // 0, in m/s as the environment applies it: clipped to the action box) the policy's mean, the
 // prior's mean and the set's driver command.
-
 json policy_group(const std::vector<long>& frames, const std::vector<double>& kl, double epsilon,
                   const std::vector<float>& policy_mean, const std::vector<float>& prior_mean,
                   const Frames& set, const DemoFileInfo& info) {
