@@ -20,7 +20,7 @@ set grid
 set key below
 set title 'Left turn (C)'
 set xrange [0:100000]
-plot 'docs/results/figures/fig4_learning_curves.dat' index 5 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#9467bd' notitle, 'docs/results/figures/fig4_learning_curves.dat' index 5 using 1:2 with lines lw 2 lc rgb '#9467bd' title 'gail (2 runs)', \
+plot 'docs/results/figures/fig4_learning_curves.dat' index 5 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#9467bd' notitle, 'docs/results/figures/fig4_learning_curves.dat' index 5 using 1:2 with lines lw 2 lc rgb '#9467bd' title 'gail (3 runs)', \
      'docs/results/figures/fig4_learning_curves.dat' index 6 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#1f77b4' notitle, 'docs/results/figures/fig4_learning_curves.dat' index 6 using 1:2 with lines lw 2 lc rgb '#1f77b4' title 'policy\_constraint (3 runs)', \
      'docs/results/figures/fig4_learning_curves.dat' index 7 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#ff7f0e' notitle, 'docs/results/figures/fig4_learning_curves.dat' index 7 using 1:2 with lines lw 2 lc rgb '#ff7f0e' title 'ppo (4 runs)', \
      'docs/results/figures/fig4_learning_curves.dat' index 8 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#2ca02c' notitle, 'docs/results/figures/fig4_learning_curves.dat' index 8 using 1:2 with lines lw 2 lc rgb '#2ca02c' title 'sac (4 runs)', \
@@ -60,7 +60,7 @@ set grid
 set key below
 set title 'Left turn (C)'
 set xrange [0:100000]
-plot 'docs/results/figures/fig4_learning_curves.dat' index 5 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#9467bd' notitle, 'docs/results/figures/fig4_learning_curves.dat' index 5 using 1:2 with lines lw 2 lc rgb '#9467bd' title 'gail (2 runs)', \
+plot 'docs/results/figures/fig4_learning_curves.dat' index 5 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#9467bd' notitle, 'docs/results/figures/fig4_learning_curves.dat' index 5 using 1:2 with lines lw 2 lc rgb '#9467bd' title 'gail (3 runs)', \
      'docs/results/figures/fig4_learning_curves.dat' index 6 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#1f77b4' notitle, 'docs/results/figures/fig4_learning_curves.dat' index 6 using 1:2 with lines lw 2 lc rgb '#1f77b4' title 'policy\_constraint (3 runs)', \
      'docs/results/figures/fig4_learning_curves.dat' index 7 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#ff7f0e' notitle, 'docs/results/figures/fig4_learning_curves.dat' index 7 using 1:2 with lines lw 2 lc rgb '#ff7f0e' title 'ppo (4 runs)', \
      'docs/results/figures/fig4_learning_curves.dat' index 8 using 1:3:4 with filledcurves fs transparent solid 0.2 noborder lc rgb '#2ca02c' notitle, 'docs/results/figures/fig4_learning_curves.dat' index 8 using 1:2 with lines lw 2 lc rgb '#2ca02c' title 'sac (4 runs)', \
