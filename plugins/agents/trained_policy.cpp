@@ -17,7 +17,8 @@ const Parameters<TrainedPolicyConfig>& TrainedPolicyConfig::parameters() {
     Parameters<C> p("trained_policy");
     p.text("run", &C::run, "",
            "Run folder of an actor_critic or rlpd run: its config.json, and best/agent/policy.pt (the paper "
-           "protocol's test policy), which drives");
+           "protocol's test policy), which drives; or its ledger record made with --with-policy "
+           "(policy/policy.pt)");
     return p;
   }();
   return table;
@@ -49,10 +50,13 @@ RunSettings read_run_settings(const std::string& run) {
 
 nn::GaussianPolicy load_best_policy(const std::string& run, const nn::ObsLayout& layout, int action_dim,
                                     bool squashed) {
-  const fs::path dir = fs::path(run) / "best" / "agent";
+  fs::path dir = fs::path(run) / "best" / "agent";
+  const fs::path record = fs::path(run) / "policy";  // a ledger record's copy of best/agent
+  if (!fs::exists(dir / "policy.pt") && fs::exists(record / "policy.pt")) dir = record;
   if (!fs::exists(dir / "policy.pt"))
     throw std::runtime_error((dir / "policy.pt").string() +
-                             ": no such file (the run kept no best policy yet)");
+                             ": no such file (the run kept no best policy yet; a ledger record keeps "
+                             "it as policy/ only when recorded with --with-policy)");
   nn::GaussianPolicy policy(layout, action_dim, squashed);
   load_policy_file(dir.string(), *policy, torch::kCPU);
   policy->eval();

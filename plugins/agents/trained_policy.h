@@ -31,7 +31,9 @@ struct RunSettings {
 RunSettings read_run_settings(const std::string& run);
 
 // The run's best policy (RUN/best/agent/policy.pt, the paper protocol's test policy) in the
-// Gaussian policy network its settings describe, on the CPU, in eval mode.
+// Gaussian policy network its settings describe, on the CPU, in eval mode. RUN may also be a
+// ledger record made with `priorlab ledger add --with-policy` (its config.json beside policy/,
+// the same files): a run whose folder is gone is driven again from the ledger on any machine.
 nn::GaussianPolicy load_best_policy(const std::string& run, const nn::ObsLayout& layout, int action_dim,
                                     bool squashed);
 

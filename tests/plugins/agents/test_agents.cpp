@@ -751,6 +751,25 @@ TEST(TrainedPolicy, DrivesAsTheRunsTestEpisodesDoThroughTheHost) {
     }
     EXPECT_EQ(steps, 50);
     EXPECT_GT(moved, 0) << reg;  // it acted, not a zero action throughout
+    // A ledger record (`ledger add --with-policy`: config.json, and best/agent copied as policy/)
+    // drives the same, so a run whose folder is gone can be driven again from the ledger.
+    const auto record = dir / (std::string(reg) + "_record");
+    std::filesystem::create_directories(record);
+    std::filesystem::copy(run / "config.json", record / "config.json");
+    std::filesystem::copy(run / "best" / "agent", record / "policy",
+                          std::filesystem::copy_options::recursive);
+    auto from_record = registry.create_as<Demonstrator>(
+        ComponentKind::demonstrator, nlohmann::json{{"name", "trained_policy"}, {"run", record.string()}},
+        w.ctx);
+    env.reset({7, Split::test, -1}, obs.data());
+    from_record->begin_episode(env.scene());
+    for (int step = 0; step < 10; ++step) {
+      float mine = 0, agents = 0;
+      ASSERT_TRUE(from_record->act(obs.data(), env.scene(), &mine));
+      agent->act(obs.data(), ActMode::deterministic, &agents);
+      ASSERT_EQ(mine, agents) << reg << " record, step " << step;
+      env.step(&mine, obs.data());
+    }
   }
   auto refused = [&](const nlohmann::json& config, const std::filesystem::path& run) {
     std::filesystem::create_directories(run);
