@@ -27,11 +27,11 @@
 //               [--epsilon 0.8]
 //
 // RUN is a run folder of an actor-critic with a KL regulariser (value_penalty or
-// policy_constraint: their policy is the plain Gaussian the KL is taken of); its best policy
-// (best/agent/policy.pt, or policy/policy.pt in a ledger record made with --with-policy) is
-// probed, and its config.json names the regulariser and its epsilon,
-// and the prior it was trained against (/prior/name and sigma), which the --prior ensemble
-// answers for: the KL and the prior's target speed are that rule's.
+// policy_constraint: their policy is the plain Gaussian the KL is taken of), or its ledger record
+// made with --with-policy; its best policy (best/agent/policy.pt, a record's policy/policy.pt) is
+// probed, and its config.json names the regulariser and its epsilon, and the prior it was trained
+// against (/prior/name and sigma), which the --prior ensemble answers for: the KL and the prior's
+// target speed are that rule's.
 // share_kl_above_epsilon counts the states whose KL exceeds --epsilon (the paper's 0.8 nats).
 //
 // Each --states file is a demonstration file of whole episodes (`priorlab demos collect

@@ -732,25 +732,6 @@ TEST(TrainedPolicy, DrivesAsTheRunsTestEpisodesDoThroughTheHost) {
     std::ofstream(run / "config.json") << nlohmann::json{
         {"method", std::string("m_") + reg},
         {"train", {{"agent", {{"name", "actor_critic"}, {"regulariser", {{"name", reg}}}}}}}};
-    auto demonstrator = registry.create_as<Demonstrator>(
-        ComponentKind::demonstrator, nlohmann::json{{"name", "trained_policy"}, {"run", run.string()}},
-        w.ctx);
-    EXPECT_EQ(demonstrator->style(), std::string("m_") + reg);
-    Pendulum env(pendulum_config());
-    std::vector<float> obs(env.spec().obs_bytes() / sizeof(float));
-    env.reset({7, Split::test, -1}, obs.data());
-    demonstrator->begin_episode(env.scene());
-    int steps = 0, moved = 0;
-    for (bool done = false; !done; ++steps) {
-      float mine = 0, agents = 0;
-      ASSERT_TRUE(demonstrator->act(obs.data(), env.scene(), &mine));
-      agent->act(obs.data(), ActMode::deterministic, &agents);
-      ASSERT_EQ(mine, agents) << reg << " step " << steps;
-      moved += std::fabs(mine) > 1e-3f;
-      done = env.step(&mine, obs.data()).done();
-    }
-    EXPECT_EQ(steps, 50);
-    EXPECT_GT(moved, 0) << reg;  // it acted, not a zero action throughout
     // A ledger record (`ledger add --with-policy`: config.json, and best/agent copied as policy/)
     // drives the same, so a run whose folder is gone can be driven again from the ledger.
     const auto record = dir / (std::string(reg) + "_record");
@@ -758,17 +739,26 @@ TEST(TrainedPolicy, DrivesAsTheRunsTestEpisodesDoThroughTheHost) {
     std::filesystem::copy(run / "config.json", record / "config.json");
     std::filesystem::copy(run / "best" / "agent", record / "policy",
                           std::filesystem::copy_options::recursive);
-    auto from_record = registry.create_as<Demonstrator>(
-        ComponentKind::demonstrator, nlohmann::json{{"name", "trained_policy"}, {"run", record.string()}},
-        w.ctx);
-    env.reset({7, Split::test, -1}, obs.data());
-    from_record->begin_episode(env.scene());
-    for (int step = 0; step < 10; ++step) {
-      float mine = 0, agents = 0;
-      ASSERT_TRUE(from_record->act(obs.data(), env.scene(), &mine));
-      agent->act(obs.data(), ActMode::deterministic, &agents);
-      ASSERT_EQ(mine, agents) << reg << " record, step " << step;
-      env.step(&mine, obs.data());
+    Pendulum env(pendulum_config());
+    std::vector<float> obs(env.spec().obs_bytes() / sizeof(float));
+    for (const auto& source : {run, record}) {
+      auto demonstrator = registry.create_as<Demonstrator>(
+          ComponentKind::demonstrator, nlohmann::json{{"name", "trained_policy"}, {"run", source.string()}},
+          w.ctx);
+      EXPECT_EQ(demonstrator->style(), std::string("m_") + reg);
+      env.reset({7, Split::test, -1}, obs.data());
+      demonstrator->begin_episode(env.scene());
+      int steps = 0, moved = 0;
+      for (bool done = false; !done; ++steps) {
+        float mine = 0, agents = 0;
+        ASSERT_TRUE(demonstrator->act(obs.data(), env.scene(), &mine));
+        agent->act(obs.data(), ActMode::deterministic, &agents);
+        ASSERT_EQ(mine, agents) << source << " step " << steps;
+        moved += std::fabs(mine) > 1e-3f;
+        done = env.step(&mine, obs.data()).done();
+      }
+      EXPECT_EQ(steps, 50) << source;
+      EXPECT_GT(moved, 0) << source;  // it acted, not a zero action throughout
     }
   }
   auto refused = [&](const nlohmann::json& config, const std::filesystem::path& run) {
